@@ -1,0 +1,1 @@
+# quadfx-codegen and the safetensors reader/writer (host only).

@@ -1,0 +1,4 @@
+# Bullet host simulator (quadfx-sim), HIL bridge and trainer (host only).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/train/CMakeLists.txt)
+  add_subdirectory(train)
+endif()
