@@ -23,15 +23,17 @@ add_library(quadfx_embedded_flags INTERFACE)
 target_compile_options(quadfx_embedded_flags INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti -fno-threadsafe-statics>)
 
-set(QUADFX_OPTIONAL_SUMMARY "" CACHE INTERNAL "")
+# Components left out (or found) are collected and printed once at the end of configure.
+set_property(GLOBAL PROPERTY QUADFX_COMPONENTS "")
 function(quadfx_note_component name state why)
-  set(QUADFX_OPTIONAL_SUMMARY "${QUADFX_OPTIONAL_SUMMARY}\n  ${name}: ${state} ${why}" CACHE INTERNAL "")
+  set_property(GLOBAL APPEND PROPERTY QUADFX_COMPONENTS "${name}: ${state} ${why}")
 endfunction()
 
 function(quadfx_print_summary)
-  if(QUADFX_OPTIONAL_SUMMARY)
-    message(STATUS "quadfx optional components:${QUADFX_OPTIONAL_SUMMARY}")
-  endif()
+  get_property(items GLOBAL PROPERTY QUADFX_COMPONENTS)
+  foreach(item IN LISTS items)
+    message(STATUS "quadfx component ${item}")
+  endforeach()
 endfunction()
 
 if(NOT CMAKE_CROSSCOMPILING)
