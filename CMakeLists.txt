@@ -15,12 +15,19 @@ include(QuadfxCommon)
 
 enable_testing()
 
+# QUADFX_SKIP: areas to leave out of this build tree, e.g. -DQUADFX_SKIP="host_sim;train"
+# (areas: codegen host_sim train, and test areas kernels codegen firmware link sim train target).
+set(QUADFX_SKIP "" CACHE STRING "Areas to leave out of this build (semicolon list)")
+
 add_subdirectory(kernels)
 add_subdirectory(weights)
 add_subdirectory(firmware)
 if(NOT CMAKE_CROSSCOMPILING)
-  add_subdirectory(codegen)
-  add_subdirectory(host_sim)
+  foreach(area codegen host_sim)
+    if(NOT area IN_LIST QUADFX_SKIP)
+      add_subdirectory(${area})
+    endif()
+  endforeach()
 endif()
 add_subdirectory(tests)
 
