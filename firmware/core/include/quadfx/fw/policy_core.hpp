@@ -1,0 +1,70 @@
+// Everything between a network and the Actuation, shared by the trainer and the firmware.
+//
+// Per policy step (Rates::kPolicyHz, dt = Rates::kPolicyDt):
+//   [estimator_input(s, c, in)]   -- optional, BEFORE prepare: phases and last action of the
+//                                    previous step, as the estimator was trained
+//   prepare(s, c, obs)            -- advances the gait clock and the reference gait by dt,
+//                                    contact schedule, builds the 58-float observation
+//   action = network(obs)
+//   apply(action, out)            -- residual on the reference gait:
+//        a      = clip(action, -kActionClip, kActionClip)             (stored as last action)
+//        q_des  = clamp(q_ref + kActionScale * a, q_min, q_max)
+//        qd_des = 0, Kp/Kd/tau_ff as the reference gait (reference_controller.hpp)
+// Between policy steps the caller holds the Actuation (decimation 4 at 200 Hz).
+//
+// Scale 0.25 rad per unit action (walk-these-ways) and clip 3 (so the policy can move a joint
+// up to 0.75 rad from the reference): a zero action is the reference gait itself, which walks
+// by itself, so training starts from a gait rather than from a standing pose.
+#pragma once
+
+#include "quadfx/fw/observation.hpp"
+#include "quadfx/fw/reference_controller.hpp"
+
+namespace quadfx::fw {
+
+struct PolicyConfig {
+  float action_scale_rad = 0.25f;
+  float action_clip = 3.0f;
+  ReferenceGains reference{};
+};
+
+class PolicyCore {
+ public:
+  static constexpr float kDefaultActionScale = 0.25f;
+  static constexpr float kDefaultActionClip = 3.0f;
+
+  explicit PolicyCore(const RobotDescription& robot = kGo1,
+                      const PolicyConfig& config = PolicyConfig{}) noexcept;
+
+  void reset() noexcept;
+
+  /// Estimator input from the current state (call before prepare() in the same policy step).
+  void estimator_input(const Sensors& sensors, const Commands& commands,
+                       float input[kEstimatorInputSize]) const noexcept;
+
+  /// Advance one policy step and build the observation.
+  void prepare(const Sensors& sensors, const Commands& commands,
+               float obs[kPolicyObsSize]) noexcept;
+
+  /// Compose the residual action with the reference targets into `out` (every field).
+  void apply(const float action[kActionSize], Actuation& out) noexcept;
+
+  const JointVec& q_ref() const noexcept { return reference_.q_ref(); }
+  const JointVec& q_des() const noexcept { return q_des_; }
+  const JointVec& last_action() const noexcept { return last_action_; }
+  const ReferenceGait& reference() const noexcept { return reference_; }
+  const PolicyConfig& config() const noexcept { return config_; }
+  const Telemetry& telemetry() const noexcept { return telemetry_; }
+  /// Set by the adaptive controller (decision layer) for logging.
+  void set_friction_estimate(float mu) noexcept { telemetry_.friction_estimate = mu; }
+
+ private:
+  const RobotDescription* robot_;
+  PolicyConfig config_;
+  ReferenceGait reference_;
+  JointVec last_action_{};
+  JointVec q_des_{};
+  Telemetry telemetry_{};
+};
+
+}  // namespace quadfx::fw

@@ -1,0 +1,120 @@
+// The model half of "model + learning": a phase-driven reference gait and the controller that
+// runs it alone.
+//
+// ReferenceGait (one update per call, any rate):
+//  1. gait clock: g <- (g + f dt) mod 1, per-foot phases (gait.hpp);
+//  2. desired contact C_i from the schedule (contact.hpp, binary or tanh);
+//  3. state estimate: attitude from projected gravity, planar velocity from stance-leg
+//     kinematics (state_estimator.hpp), weighted by C_i;
+//  4. foot targets in the yaw-aligned frame (origin at the trunk, z up):
+//       height   z = -(nominal_base_height + com_height_offset - foot_radius)
+//       stance   (phi < d, u = phi / d): p = p_touchdown - v_hip * u * T_stance
+//                (the foot sweeps back at the commanded velocity of its hip, v + wz x r)
+//       swing    (s = (phi - d) / (1 - d)): xy from the lift-off point to the Raibert foothold
+//                (foothold.hpp, with velocity feedback k_raibert (v_est - v_cmd)) along a
+//                smoothstep, z = z_stance + h_foot (1 - cos 2 pi s) / 2 (apex h_foot at s=1/2)
+//  5. attitude correction: the targets are rotated into the base frame as if the body had
+//     roll_des = -k_att * roll, pitch_des = pitch_cmd - k_att * (pitch - pitch_cmd), so the
+//     stance legs push the trunk back towards level (k_att = 0: plain levelling by the legs);
+//  6. IK (clamped into the workspace and the joint limits) -> q_ref;
+//  7. optional gravity feed-forward: stance legs share m g in proportion to C_i,
+//     tau_ff = J_i^T R^T (0, 0, -m g C_i / sum C).
+//
+// Gains, chosen in the Bullet sim (see the issue note for the measurements): Kp 40 Nm/rad,
+// Kd 1.0 Nm s/rad on every joint (walk-these-ways' Kp 20 / Kd 0.5 sags ~3 cm in Bullet; 40 / 1
+// stands at ~0.315 m), Raibert feedback 0.10 s, attitude gain 0.5, gravity feed-forward on.
+#pragma once
+
+#include <array>
+
+#include "quadfx/fw/contact.hpp"
+#include "quadfx/fw/foothold.hpp"
+#include "quadfx/fw/gait.hpp"
+#include "quadfx/fw/kinematics.hpp"
+#include "quadfx/fw/state_estimator.hpp"
+#include "quadfx/fw/types.hpp"
+
+namespace quadfx::fw {
+
+struct ReferenceGains {
+  float kp_nm_rad = 40.0f;
+  float kd_nm_s_rad = 1.0f;
+  float k_raibert_s = 0.10f;        // foothold shift per m/s of velocity error
+  float k_attitude = 0.5f;          // extra roll/pitch correction, rad per rad of error
+  bool gravity_feedforward = true;  // tau_ff from the stance legs' share of m g
+  ContactMode contact_mode = ContactMode::Tanh;
+  float contact_smoothness = kDefaultContactSmoothness;
+  float estimator_tau_s = 0.05f;
+};
+
+class ReferenceGait {
+ public:
+  explicit ReferenceGait(const RobotDescription& robot = kGo1,
+                         const ReferenceGains& gains = ReferenceGains{}) noexcept;
+
+  void reset() noexcept;
+
+  /// Advance by dt_s and recompute everything (steps 1-7 above).
+  void update(const Sensors& sensors, const Commands& commands, float dt_s) noexcept;
+
+  const JointVec& q_ref() const noexcept { return q_ref_; }
+  const JointVec& tau_ff() const noexcept { return tau_ff_; }
+  const GaitClock& clock() const noexcept { return clock_; }
+  const LegVec& desired_contact() const noexcept { return contact_; }
+  /// Binary stance flags of the last update (phi < duty).
+  const std::array<bool, kNumLegs>& in_stance() const noexcept { return stance_; }
+  const StateEstimate& state() const noexcept { return estimator_.estimate(); }
+  /// Foot targets of the last update, yaw-aligned frame and base frame, m.
+  const std::array<Vec3, kNumLegs>& foot_target_yaw() const noexcept { return target_yaw_; }
+  const std::array<Vec3, kNumLegs>& foot_target_base() const noexcept { return target_base_; }
+  const ContactSchedule& schedule() const noexcept { return schedule_; }
+  const ReferenceGains& gains() const noexcept { return gains_; }
+  const RobotDescription& robot() const noexcept { return *robot_; }
+
+  /// Writes q_des = q_ref, qd_des = 0, the PD gains and tau_ff into `out`.
+  void actuation(Actuation& out) const noexcept;
+
+ private:
+  const RobotDescription* robot_;
+  ReferenceGains gains_;
+  LegKinematics kin_;
+  ContactSchedule schedule_;
+  StateEstimator estimator_;
+  GaitClock clock_;
+  JointVec q_ref_{};
+  JointVec tau_ff_{};
+  LegVec contact_{};
+  std::array<bool, kNumLegs> stance_{};
+  std::array<Vec3, kNumLegs> target_yaw_{};
+  std::array<Vec3, kNumLegs> target_base_{};
+  std::array<Vec2f, kNumLegs> touchdown_xy_{};  // latched at swing -> stance
+  std::array<Vec2f, kNumLegs> liftoff_xy_{};    // latched at stance -> swing
+  bool first_update_ = true;
+};
+
+/// The reference gait alone, at the control rate (200 Hz): no network.
+class ReferenceController final : public Controller {
+ public:
+  explicit ReferenceController(const RobotDescription& robot = kGo1) noexcept
+      : ReferenceController(robot, ReferenceGains{}) {}
+  ReferenceController(const RobotDescription& robot, const ReferenceGains& gains) noexcept
+      : gait_(robot, gains) {}
+
+  void reset() noexcept override;
+  void step(const Sensors& sensors, const Commands& commands, Actuation& out) noexcept override;
+  const Telemetry& telemetry() const noexcept override { return telemetry_; }
+
+  /// One control period of the reference gait: advances it by Rates::kControlDt and returns
+  /// the joint targets (what step() sends as q_des).
+  void reference_targets(const Sensors& sensors, const Commands& commands,
+                         JointVec& q_ref) noexcept;
+
+  const ReferenceGait& gait() const noexcept { return gait_; }
+
+ private:
+  ReferenceGait gait_;
+  Telemetry telemetry_{};
+  std::uint32_t steps_ = 0;
+};
+
+}  // namespace quadfx::fw

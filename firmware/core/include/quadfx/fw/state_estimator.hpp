@@ -1,0 +1,57 @@
+// Body state from proprioception only: attitude from the IMU's projected gravity, planar
+// body velocity from the leg kinematics of the stance feet.
+//
+// Attitude: with R = Rz(yaw) Ry(pitch) Rx(roll), the projected gravity is
+//   g_b = R^T (0, 0, -1) = (sin p, -cos p sin r, -cos p cos r)
+// so pitch = asin(g_x), roll = atan2(-g_y, -g_z). Positive pitch is nose down.
+// Velocity: a foot in stance is still on the ground, so the base moves at
+//   v_b = -(J_i qd_i + omega x p_i)          (base frame, per stance foot i)
+// The estimate is the contact-weighted mean over feet, rotated into the yaw-aligned frame
+// (Ry(pitch) Rx(roll) v_b) and low-pass filtered (first order, time constant tau_s). Without a
+// stance foot (flight phase) the estimate holds its last value. There is no accelerometer in
+// Sensors, so there is no inertial fusion; the filter is what smooths the stance switches.
+#pragma once
+
+#include "quadfx/fw/kinematics.hpp"
+#include "quadfx/fw/types.hpp"
+
+namespace quadfx::fw {
+
+struct Attitude {
+  float roll_rad = 0.0f;
+  float pitch_rad = 0.0f;
+};
+
+/// Roll and pitch from projected gravity (any length; normalised inside).
+Attitude attitude_from_gravity(const std::array<float, 3>& projected_gravity) noexcept;
+
+/// Rotation base -> yaw-aligned frame, Ry(pitch) Rx(roll).
+Mat3 base_to_yaw_aligned(const Attitude& att) noexcept;
+
+struct StateEstimate {
+  Attitude attitude{};
+  Vec3 v_yaw_mps = Vec3::Zero();     // filtered base velocity, yaw-aligned frame
+  Vec3 v_raw_yaw_mps = Vec3::Zero(); // unfiltered value of the last update
+  float stance_weight = 0.0f;        // sum of the contact weights used in the last update
+};
+
+class StateEstimator {
+ public:
+  explicit StateEstimator(const RobotDescription& robot, float tau_s = 0.05f) noexcept
+      : kin_(robot), tau_s_(tau_s) {}
+
+  void reset() noexcept { est_ = StateEstimate{}; }
+
+  /// contact_weight_i in [0, 1]: how much foot i is trusted to stand still (the desired
+  /// contact schedule is a fine choice). dt_s is the time since the previous update.
+  void update(const Sensors& s, const LegVec& contact_weight, float dt_s) noexcept;
+
+  const StateEstimate& estimate() const noexcept { return est_; }
+
+ private:
+  LegKinematics kin_;
+  float tau_s_;
+  StateEstimate est_{};
+};
+
+}  // namespace quadfx::fw

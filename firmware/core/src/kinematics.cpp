@@ -1,0 +1,158 @@
+#include "quadfx/fw/kinematics.hpp"
+
+#include <cmath>
+
+namespace quadfx::fw {
+
+namespace {
+
+constexpr float kPi = 3.14159265358979323846f;
+
+float wrap_pi(float a) noexcept {
+  while (a > kPi) a -= 2.0f * kPi;
+  while (a < -kPi) a += 2.0f * kPi;
+  return a;
+}
+
+float clampf(float x, float lo, float hi) noexcept { return x < lo ? lo : (x > hi ? hi : x); }
+
+}  // namespace
+
+const char* ik_status_name(IkStatus status) noexcept {
+  switch (status) {
+    case IkStatus::Ok: return "ok";
+    case IkStatus::TooCloseToHipAxis: return "too close to the hip axis";
+    case IkStatus::OutOfReach: return "out of reach";
+    case IkStatus::OutsideJointLimits: return "outside the joint limits";
+  }
+  return "?";
+}
+
+Vec3 LegKinematics::hip_position(int leg) const noexcept {
+  return Vec3(leg_front(leg) * robot_->hip_offset_x_m, leg_side(leg) * robot_->hip_offset_y_m,
+              0.0f);
+}
+
+Vec3 LegKinematics::foot_position(int leg, const LegAngles& q) const noexcept {
+  const float l0 = leg_side(leg) * robot_->thigh_offset_y_m;
+  const float l1 = robot_->thigh_length_m;
+  const float l2 = robot_->calf_length_m;
+  const float s1 = std::sin(q.thigh_rad), c1 = std::cos(q.thigh_rad);
+  const float s12 = std::sin(q.thigh_rad + q.calf_rad), c12 = std::cos(q.thigh_rad + q.calf_rad);
+  const float s0 = std::sin(q.hip_rad), c0 = std::cos(q.hip_rad);
+  const float xs = -l1 * s1 - l2 * s12;
+  const float zs = -l1 * c1 - l2 * c12;
+  return hip_position(leg) + Vec3(xs, l0 * c0 - zs * s0, l0 * s0 + zs * c0);
+}
+
+Mat3 LegKinematics::jacobian(int leg, const LegAngles& q) const noexcept {
+  const float l0 = leg_side(leg) * robot_->thigh_offset_y_m;
+  const float l1 = robot_->thigh_length_m;
+  const float l2 = robot_->calf_length_m;
+  const float s1 = std::sin(q.thigh_rad), c1 = std::cos(q.thigh_rad);
+  const float s12 = std::sin(q.thigh_rad + q.calf_rad), c12 = std::cos(q.thigh_rad + q.calf_rad);
+  const float s0 = std::sin(q.hip_rad), c0 = std::cos(q.hip_rad);
+  const float zs = -l1 * c1 - l2 * c12;
+  // d(xs, zs)/dq1 and /dq2
+  const float dxs1 = -l1 * c1 - l2 * c12, dxs2 = -l2 * c12;
+  const float dzs1 = l1 * s1 + l2 * s12, dzs2 = l2 * s12;
+  Mat3 J;
+  // column 0: hip abduction
+  J(0, 0) = 0.0f;
+  J(1, 0) = -l0 * s0 - zs * c0;
+  J(2, 0) = l0 * c0 - zs * s0;
+  // column 1: thigh
+  J(0, 1) = dxs1;
+  J(1, 1) = -dzs1 * s0;
+  J(2, 1) = dzs1 * c0;
+  // column 2: calf
+  J(0, 2) = dxs2;
+  J(1, 2) = -dzs2 * s0;
+  J(2, 2) = dzs2 * c0;
+  return J;
+}
+
+IkStatus LegKinematics::inverse(int leg, const Vec3& foot_base_m, LegAngles& q) const noexcept {
+  const float l0 = robot_->thigh_offset_y_m;
+  const float side = leg_side(leg);
+  const float l1 = robot_->thigh_length_m;
+  const float l2 = robot_->calf_length_m;
+  const Vec3 p = foot_base_m - hip_position(leg);
+  if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
+    return IkStatus::OutOfReach;
+  }
+  const float r2_yz = p.y() * p.y() + p.z() * p.z();
+  if (r2_yz < l0 * l0 * (1.0f + 1e-6f)) return IkStatus::TooCloseToHipAxis;
+  // In the rotated hip frame the foot sits at (side*l0, zs) with zs < 0 (below the thigh axis).
+  const float zs = -std::sqrt(r2_yz - l0 * l0);
+  const float q0 = wrap_pi(std::atan2(p.z(), p.y()) - std::atan2(zs, side * l0));
+  const float xs = p.x();
+  const float d2 = xs * xs + zs * zs;
+  const float reach = l1 + l2;
+  const float inner = std::fabs(l1 - l2);
+  if (d2 > reach * reach || d2 < inner * inner || d2 < 1e-12f) return IkStatus::OutOfReach;
+  const float cos_knee = clampf((d2 - l1 * l1 - l2 * l2) / (2.0f * l1 * l2), -1.0f, 1.0f);
+  const float q2 = -std::acos(cos_knee);
+  // Foot direction measured from straight down, positive towards -x.
+  const float alpha = std::atan2(-xs, -zs);
+  const float q1 = alpha - std::atan2(l2 * std::sin(q2), l1 + l2 * std::cos(q2));
+  q.hip_rad = q0;
+  q.thigh_rad = wrap_pi(q1);
+  q.calf_rad = q2;
+  const auto& lim = robot_->limits;
+  const bool inside = q.hip_rad >= lim[0].q_min_rad && q.hip_rad <= lim[0].q_max_rad &&
+                      q.thigh_rad >= lim[1].q_min_rad && q.thigh_rad <= lim[1].q_max_rad &&
+                      q.calf_rad >= lim[2].q_min_rad && q.calf_rad <= lim[2].q_max_rad;
+  return inside ? IkStatus::Ok : IkStatus::OutsideJointLimits;
+}
+
+IkStatus LegKinematics::inverse_clamped(int leg, const Vec3& foot_base_m, LegAngles& q,
+                                        float max_reach_fraction) const noexcept {
+  LegAngles sol = q;
+  const IkStatus first = inverse(leg, foot_base_m, sol);
+  if (first == IkStatus::TooCloseToHipAxis || first == IkStatus::OutOfReach) {
+    // Pull the target back along the ray from the thigh joint (at default abduction) to it.
+    const float l0 = robot_->thigh_offset_y_m;
+    const float reach = max_reach_fraction * (robot_->thigh_length_m + robot_->calf_length_m);
+    const Vec3 hip = hip_position(leg);
+    Vec3 p = foot_base_m - hip;
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
+      p = Vec3(0.0f, 0.0f, -reach);
+    }
+    // Keep the foot outside the hip-axis cylinder and below it.
+    const float side = leg_side(leg);
+    Vec3 thigh_joint(0.0f, side * l0, 0.0f);
+    Vec3 d = p - thigh_joint;
+    float n = d.norm();
+    if (n < 1e-6f) {
+      d = Vec3(0.0f, 0.0f, -1.0f);
+      n = 1.0f;
+    }
+    if (n > reach) d *= reach / n;
+    if (n < 0.05f) d *= 0.05f / n;
+    Vec3 target = hip + thigh_joint + d;
+    (void)inverse(leg, target, sol);
+  }
+  const auto& lim = robot_->limits;
+  if (!std::isfinite(sol.hip_rad)) sol.hip_rad = 0.0f;
+  if (!std::isfinite(sol.thigh_rad)) sol.thigh_rad = 0.0f;
+  if (!std::isfinite(sol.calf_rad)) sol.calf_rad = lim[2].q_max_rad;
+  q.hip_rad = clampf(sol.hip_rad, lim[0].q_min_rad, lim[0].q_max_rad);
+  q.thigh_rad = clampf(sol.thigh_rad, lim[1].q_min_rad, lim[1].q_max_rad);
+  q.calf_rad = clampf(sol.calf_rad, lim[2].q_min_rad, lim[2].q_max_rad);
+  return first;
+}
+
+LegAngles LegKinematics::leg_angles(const JointVec& q, int leg) noexcept {
+  const auto b = static_cast<unsigned>(joint_index(leg, 0));
+  return LegAngles{q[b], q[b + 1], q[b + 2]};
+}
+
+void LegKinematics::set_leg_angles(JointVec& q, int leg, const LegAngles& a) noexcept {
+  const auto b = static_cast<unsigned>(joint_index(leg, 0));
+  q[b] = a.hip_rad;
+  q[b + 1] = a.thigh_rad;
+  q[b + 2] = a.calf_rad;
+}
+
+}  // namespace quadfx::fw

@@ -1,0 +1,97 @@
+#include "quadfx/fw/observation.hpp"
+
+#include <cmath>
+
+namespace quadfx::fw {
+
+namespace {
+
+constexpr float kTwoPi = 6.28318530717958647692f;
+
+void put_common_joint_blocks(const RobotDescription& robot, const Sensors& s,
+                             const JointVec& last_action, float* q_out, float* qd_out,
+                             float* a_out) noexcept {
+  for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
+    q_out[j] = s.q_rad[j] - robot.default_q_rad[j];
+    qd_out[j] = s.qd_rad_s[j];
+    a_out[j] = last_action[j];
+  }
+}
+
+}  // namespace
+
+void build_policy_observation(const RobotDescription& robot, const Sensors& s, const Commands& c,
+                              const ObservationContext& ctx, float obs[kPolicyObsSize]) noexcept {
+  using L = PolicyObsLayout;
+  for (unsigned i = 0; i < 3; ++i) {
+    obs[L::kGravity + i] = s.projected_gravity[i];
+    obs[L::kOmega + i] = s.omega_body_rad_s[i];
+  }
+  obs[L::kCommandVel + 0] = c.vx_mps;
+  obs[L::kCommandVel + 1] = c.vy_mps;
+  obs[L::kCommandVel + 2] = c.wz_rad_s;
+  obs[L::kFreq] = c.freq_hz;
+  obs[L::kDuty] = c.duty;
+  obs[L::kComHeightOffset] = c.com_height_offset_m;
+  obs[L::kSwingHeight] = c.swing_height_m;
+  obs[L::kPitch] = c.pitch_rad;
+  put_common_joint_blocks(robot, s, *ctx.last_action, obs + L::kJointPos, obs + L::kJointVel,
+                          obs + L::kLastAction);
+  for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
+    obs[L::kPhaseSin + i] = std::sin(kTwoPi * (*ctx.foot_phase)[i]);
+    obs[L::kDesiredContact + i] = (*ctx.desired_contact)[i];
+  }
+}
+
+void build_estimator_input(const RobotDescription& robot, const Sensors& s, const Commands& c,
+                           const ObservationContext& ctx,
+                           float in[kEstimatorInputSize]) noexcept {
+  using L = EstimatorInputLayout;
+  for (unsigned i = 0; i < 3; ++i) {
+    in[L::kGravity + i] = s.projected_gravity[i];
+    in[L::kOmega + i] = s.omega_body_rad_s[i];
+  }
+  put_common_joint_blocks(robot, s, *ctx.last_action, in + L::kJointPos, in + L::kJointVel,
+                          in + L::kLastAction);
+  in[L::kCommandVel + 0] = c.vx_mps;
+  in[L::kCommandVel + 1] = c.vy_mps;
+  in[L::kCommandVel + 2] = c.wz_rad_s;
+  for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
+    in[L::kPhaseSin + i] = std::sin(kTwoPi * (*ctx.foot_phase)[i]);
+  }
+}
+
+namespace {
+
+// clang-format off
+#define QFX_JOINTS(p) \
+  p "FL_hip", p "FL_thigh", p "FL_calf", p "FR_hip", p "FR_thigh", p "FR_calf", \
+  p "RL_hip", p "RL_thigh", p "RL_calf", p "RR_hip", p "RR_thigh", p "RR_calf"
+constexpr const char* kPolicyNames[kPolicyObsSize] = {
+    "gravity_x", "gravity_y", "gravity_z", "omega_x", "omega_y", "omega_z",
+    "cmd_vx", "cmd_vy", "cmd_wz", "cmd_freq", "cmd_duty", "cmd_com_height_offset",
+    "cmd_swing_height", "cmd_pitch",
+    QFX_JOINTS("q_"), QFX_JOINTS("qd_"), QFX_JOINTS("last_action_"),
+    "phase_sin_FL", "phase_sin_FR", "phase_sin_RL", "phase_sin_RR",
+    "contact_FL", "contact_FR", "contact_RL", "contact_RR",
+};
+constexpr const char* kEstimatorNames[kEstimatorInputSize] = {
+    "gravity_x", "gravity_y", "gravity_z", "omega_x", "omega_y", "omega_z",
+    QFX_JOINTS("q_"), QFX_JOINTS("qd_"), QFX_JOINTS("last_action_"),
+    "cmd_vx", "cmd_vy", "cmd_wz",
+    "phase_sin_FL", "phase_sin_FR", "phase_sin_RL", "phase_sin_RR",
+};
+#undef QFX_JOINTS
+// clang-format on
+
+}  // namespace
+
+const char* policy_obs_name(int i) noexcept {
+  return (i >= 0 && i < kPolicyObsSize) ? kPolicyNames[i] : "";
+}
+
+const char* estimator_input_name(int i) noexcept {
+  return (i >= 0 && i < kEstimatorInputSize) ? kEstimatorNames[i] : "";
+}
+
+}  // namespace quadfx::fw

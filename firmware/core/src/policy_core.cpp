@@ -1,0 +1,54 @@
+#include "quadfx/fw/policy_core.hpp"
+
+#include <cmath>
+
+namespace quadfx::fw {
+
+PolicyCore::PolicyCore(const RobotDescription& robot, const PolicyConfig& config) noexcept
+    : robot_(&robot), config_(config), reference_(robot, config.reference) {
+  reset();
+}
+
+void PolicyCore::reset() noexcept {
+  reference_.reset();
+  last_action_.fill(0.0f);
+  q_des_ = robot_->default_q_rad;
+  telemetry_ = Telemetry{};
+}
+
+void PolicyCore::estimator_input(const Sensors& sensors, const Commands& commands,
+                                 float input[kEstimatorInputSize]) const noexcept {
+  const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
+                               &reference_.desired_contact()};
+  build_estimator_input(*robot_, sensors, commands, ctx, input);
+}
+
+void PolicyCore::prepare(const Sensors& sensors, const Commands& commands,
+                         float obs[kPolicyObsSize]) noexcept {
+  reference_.update(sensors, commands, Rates::kPolicyDt);
+  const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
+                               &reference_.desired_contact()};
+  build_policy_observation(*robot_, sensors, commands, ctx, obs);
+  telemetry_.foot_phase = reference_.clock().foot_phase();
+  telemetry_.desired_contact = reference_.desired_contact();
+  telemetry_.com_height_offset_m = commands.com_height_offset_m;
+  ++telemetry_.policy_steps;
+}
+
+void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept {
+  reference_.actuation(out);
+  const float clip = config_.action_clip;
+  for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
+    float a = action[j];
+    if (!std::isfinite(a)) a = 0.0f;
+    a = a < -clip ? -clip : (a > clip ? clip : a);
+    last_action_[j] = a;
+    const auto& lim = robot_->limits[j % static_cast<unsigned>(kJointsPerLeg)];
+    float q = reference_.q_ref()[j] + config_.action_scale_rad * a;
+    q = q < lim.q_min_rad ? lim.q_min_rad : (q > lim.q_max_rad ? lim.q_max_rad : q);
+    q_des_[j] = q;
+  }
+  out.q_des_rad = q_des_;
+}
+
+}  // namespace quadfx::fw

@@ -1,0 +1,178 @@
+#include "quadfx/fw/reference_controller.hpp"
+
+#include <cmath>
+
+namespace quadfx::fw {
+
+namespace {
+
+constexpr float kPi = 3.14159265358979323846f;
+constexpr float kGravity = 9.81f;
+
+float clampf(float x, float lo, float hi) noexcept { return x < lo ? lo : (x > hi ? hi : x); }
+float finite_or(float x, float fallback) noexcept { return std::isfinite(x) ? x : fallback; }
+float smoothstep(float s) noexcept { return s * s * (3.0f - 2.0f * s); }
+
+}  // namespace
+
+ReferenceGait::ReferenceGait(const RobotDescription& robot, const ReferenceGains& gains) noexcept
+    : robot_(&robot),
+      gains_(gains),
+      kin_(robot),
+      schedule_(gains.contact_mode, gains.contact_smoothness),
+      estimator_(robot, gains.estimator_tau_s) {
+  reset();
+}
+
+void ReferenceGait::reset() noexcept {
+  clock_.reset(0.0f, Gait::Trot);
+  estimator_.reset();
+  q_ref_ = robot_->default_q_rad;
+  tau_ff_.fill(0.0f);
+  contact_.fill(1.0f);
+  stance_.fill(true);
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const auto k = static_cast<unsigned>(leg);
+    const Vec2f r = nominal_stance_point(*robot_, leg);
+    touchdown_xy_[k] = r;
+    liftoff_xy_[k] = r;
+    target_yaw_[k] = kin_.foot_position(leg, LegKinematics::leg_angles(q_ref_, leg));
+    target_base_[k] = target_yaw_[k];
+  }
+  first_update_ = true;
+}
+
+void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) noexcept {
+  // Sanitise commands: the controller never fails, whatever it is told.
+  const float freq = clampf(finite_or(c_in.freq_hz, 2.0f), 0.5f, 6.0f);
+  const float duty = clampf(finite_or(c_in.duty, 0.5f), 0.05f, 0.95f);
+  const float vx = clampf(finite_or(c_in.vx_mps, 0.0f), -3.0f, 3.0f);
+  const float vy = clampf(finite_or(c_in.vy_mps, 0.0f), -1.5f, 1.5f);
+  const float wz = clampf(finite_or(c_in.wz_rad_s, 0.0f), -2.0f, 2.0f);
+  const float h_off = clampf(finite_or(c_in.com_height_offset_m, 0.0f), -0.15f, 0.05f);
+  const float h_swing = clampf(finite_or(c_in.swing_height_m, 0.08f), 0.0f, 0.30f);
+  const float pitch_cmd = clampf(finite_or(c_in.pitch_rad, 0.0f), -0.5f, 0.5f);
+  const float dt = clampf(finite_or(dt_s, 0.0f), 0.0f, 0.1f);
+
+  // 1-2: clock and schedule.
+  if (first_update_) {
+    clock_.reset(0.0f, c_in.gait);
+  } else {
+    clock_.advance(freq, dt, c_in.gait);
+  }
+  const LegVec& phi = clock_.foot_phase();
+  schedule_.evaluate(phi, duty, contact_);
+
+  // 3: state estimate, trusting the feet the schedule puts on the ground.
+  estimator_.update(s, contact_, dt);
+  const StateEstimate& est = estimator_.estimate();
+
+  // 4: foot targets in the yaw-aligned frame.
+  const float t_stance = duty / freq;
+  const float z_stance = -(robot_->nominal_base_height_m + h_off - robot_->foot_radius_m);
+  FootholdCommand fc{vx, vy, wz, t_stance};
+  const Vec2f v_meas{est.v_yaw_mps.x(), est.v_yaw_mps.y()};
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const auto k = static_cast<unsigned>(leg);
+    const Vec2f r = nominal_stance_point(*robot_, leg);
+    const float vhx = vx - wz * r.y;
+    const float vhy = vy + wz * r.x;
+    const bool stance = GaitClock::in_stance(phi[k], duty);
+    Vec3 p;
+    if (stance) {
+      if (!stance_[k] && !first_update_) {
+        // Touchdown: the swing ended at its last target.
+        touchdown_xy_[k] = Vec2f{target_yaw_[k].x(), target_yaw_[k].y()};
+      }
+      if (first_update_) touchdown_xy_[k] = r;
+      const float u = phi[k] / duty;
+      p = Vec3(touchdown_xy_[k].x - vhx * u * t_stance, touchdown_xy_[k].y - vhy * u * t_stance,
+               z_stance);
+    } else {
+      if (stance_[k] || first_update_) {
+        // Lift-off: start the swing where the stance target was.
+        liftoff_xy_[k] = first_update_ ? r : Vec2f{target_yaw_[k].x(), target_yaw_[k].y()};
+      }
+      const float sw = clampf((phi[k] - duty) / (1.0f - duty), 0.0f, 1.0f);
+      const Vec2f fh = commanded_foothold(*robot_, leg, fc, v_meas, gains_.k_raibert_s);
+      const float b = smoothstep(sw);
+      p = Vec3(liftoff_xy_[k].x + (fh.x - liftoff_xy_[k].x) * b,
+               liftoff_xy_[k].y + (fh.y - liftoff_xy_[k].y) * b,
+               z_stance + h_swing * 0.5f * (1.0f - std::cos(2.0f * kPi * sw)));
+    }
+    stance_[k] = stance;
+    target_yaw_[k] = p;
+  }
+
+  // 5: attitude correction, 6: IK.
+  Attitude des;
+  des.roll_rad = clampf(-gains_.k_attitude * est.attitude.roll_rad, -0.3f, 0.3f);
+  des.pitch_rad =
+      clampf(pitch_cmd - gains_.k_attitude * (est.attitude.pitch_rad - pitch_cmd), -0.5f, 0.5f);
+  const Mat3 r_des_t = base_to_yaw_aligned(des).transpose();
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const auto k = static_cast<unsigned>(leg);
+    target_base_[k] = r_des_t * target_yaw_[k];
+    LegAngles a = LegKinematics::leg_angles(q_ref_, leg);
+    (void)kin_.inverse_clamped(leg, target_base_[k], a);
+    LegKinematics::set_leg_angles(q_ref_, leg, a);
+  }
+
+  // 7: gravity feed-forward on the measured configuration.
+  tau_ff_.fill(0.0f);
+  if (gains_.gravity_feedforward) {
+    float csum = 0.0f;
+    for (float ci : contact_) csum += ci;
+    if (csum > 0.05f) {
+      const Mat3 r_meas_t = base_to_yaw_aligned(est.attitude).transpose();
+      const float mg = total_mass_kg(*robot_) * kGravity;
+      for (int leg = 0; leg < kNumLegs; ++leg) {
+        const auto k = static_cast<unsigned>(leg);
+        if (contact_[k] < 1e-3f) continue;
+        const Vec3 f_base = r_meas_t * Vec3(0.0f, 0.0f, -mg * contact_[k] / csum);
+        const LegAngles qa = LegKinematics::leg_angles(s.q_rad, leg);
+        const Vec3 tau = kin_.jacobian(leg, qa).transpose() * f_base;
+        for (int j = 0; j < kJointsPerLeg; ++j) {
+          const auto idx = static_cast<unsigned>(joint_index(leg, j));
+          const float lim = robot_->limits[static_cast<unsigned>(j)].tau_max_nm;
+          tau_ff_[idx] = clampf(finite_or(tau(j), 0.0f), -lim, lim);
+        }
+      }
+    }
+  }
+  first_update_ = false;
+}
+
+void ReferenceGait::actuation(Actuation& out) const noexcept {
+  out.q_des_rad = q_ref_;
+  out.qd_des_rad_s.fill(0.0f);
+  out.kp_nm_rad.fill(gains_.kp_nm_rad);
+  out.kd_nm_s_rad.fill(gains_.kd_nm_s_rad);
+  out.tau_ff_nm = tau_ff_;
+}
+
+void ReferenceController::reset() noexcept {
+  gait_.reset();
+  telemetry_ = Telemetry{};
+  steps_ = 0;
+}
+
+void ReferenceController::reference_targets(const Sensors& sensors, const Commands& commands,
+                                            JointVec& q_ref) noexcept {
+  gait_.update(sensors, commands, Rates::kControlDt);
+  q_ref = gait_.q_ref();
+}
+
+void ReferenceController::step(const Sensors& sensors, const Commands& commands,
+                               Actuation& out) noexcept {
+  gait_.update(sensors, commands, Rates::kControlDt);
+  gait_.actuation(out);
+  ++steps_;
+  telemetry_.foot_phase = gait_.clock().foot_phase();
+  telemetry_.desired_contact = gait_.desired_contact();
+  telemetry_.com_height_offset_m = commands.com_height_offset_m;
+  telemetry_.friction_estimate = 0.0f;
+  telemetry_.policy_steps = steps_ / static_cast<std::uint32_t>(Rates::kDecimation);
+}
+
+}  // namespace quadfx::fw
