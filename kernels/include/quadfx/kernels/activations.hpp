@@ -1,0 +1,161 @@
+// int16 activations by table + linear interpolation: tanh, sigmoid, ELU; and ReLU.
+//
+// Formats (explicit in every name):
+//   tanh_q15(x)      x in Q3.12 ([-8, 8)), result in Q0.15. Odd symmetry, table on [0, 8].
+//   sigmoid_q15(x)   x in Q3.12, result in Q0.15 (sigmoid(-x) = 1 - sigmoid(x)).
+//   elu_q<F>(x)      x and result in Q(15-F).F (alpha = 1): x for x > 0, exp(x) - 1 otherwise;
+//                    table of exp(t) - 1 on [-16, 0].
+//   relu_q(x)        any format, max(x, 0).
+// Tables (constexpr-computed below in double precision and rounded half up to Q0.15, so the
+// host and ARM compilers produce the same integers; the golden-vector tests check it):
+//   tanh:    513 entries, step 1/64 on [0, 8]            (1026 bytes of flash)
+//   sigmoid: 513 entries, step 1/64 on [0, 8]            (1026 bytes)
+//   expm1:   1025 entries, step 1/64 on [-16, 0]         (2050 bytes)
+// Interpolation: y = T[i] + rounding_rshift((T[i+1] - T[i]) * frac, fracbits).
+// Maximum error against the exact function of the exact input (checked exhaustively over all
+// 65536 inputs by tests/kernels):
+//   tanh_q15 <= 2 LSB of Q0.15 (6.1e-5), sigmoid_q15 <= 1 LSB (3.1e-5);
+//   elu_q<F> <= 1 LSB of the output format for F <= 12, <= 3 LSB for F in 13..15.
+// (Interpolation error bound h^2/8 * max|f''|: tanh 0.77 LSB, sigmoid 0.1 LSB, expm1 1 LSB of
+// Q0.15, plus two roundings of 0.5 LSB.)
+#pragma once
+
+#include <cstdint>
+
+#include "quadfx/kernels/qformat.hpp"
+
+namespace quadfx::kern {
+
+namespace detail {
+
+// ---- constexpr double maths for the tables (IEEE double, evaluated by the compiler) ----
+constexpr double kLn2 = 0.693147180559945309417232121458176568;
+
+constexpr double cexp(double x) noexcept {
+  // exp(x) = 2^n * exp(r), r = x - n ln2, |r| <= ln2 / 2; Taylor series to 1e-17.
+  const double nf = x / kLn2;
+  long n = static_cast<long>(nf >= 0 ? nf + 0.5 : nf - 0.5);
+  const double r = x - static_cast<double>(n) * kLn2;
+  double term = 1.0, sum = 1.0;
+  for (int k = 1; k < 24; ++k) {
+    term *= r / k;
+    sum += term;
+  }
+  while (n > 0) { sum *= 2.0; --n; }
+  while (n < 0) { sum *= 0.5; ++n; }
+  return sum;
+}
+
+/// Round half up to an int16 in Q0.15, saturating at [-32768, 32767].
+constexpr q15_t to_q15_round(double v) noexcept {
+  const double s = v * 32768.0 + 0.5;
+  if (s >= 32767.0) return 32767;
+  if (s <= -32768.0) return -32768;
+  long t = static_cast<long>(s);
+  if (static_cast<double>(t) > s) --t;  // floor
+  return static_cast<q15_t>(t);
+}
+
+template <int N>
+struct Table {
+  q15_t v[N];
+};
+
+constexpr Table<513> make_tanh_table() noexcept {
+  Table<513> t{};
+  for (int i = 0; i < 513; ++i) {
+    const double x = i / 64.0;
+    const double e = cexp(-2.0 * x);
+    t.v[i] = to_q15_round((1.0 - e) / (1.0 + e));
+  }
+  return t;
+}
+constexpr Table<513> make_sigmoid_table() noexcept {
+  Table<513> t{};
+  for (int i = 0; i < 513; ++i) t.v[i] = to_q15_round(1.0 / (1.0 + cexp(-(i / 64.0))));
+  return t;
+}
+constexpr Table<1025> make_expm1_table() noexcept {
+  Table<1025> t{};
+  for (int i = 0; i < 1025; ++i) t.v[i] = to_q15_round(cexp(-(i / 64.0)) - 1.0);
+  return t;
+}
+
+inline constexpr Table<513> kTanhTable = make_tanh_table();
+inline constexpr Table<513> kSigmoidTable = make_sigmoid_table();
+inline constexpr Table<1025> kExpm1Table = make_expm1_table();
+
+/// Interpolate table T (last index Last) at position (i + f / 2^fb).
+template <int N>
+constexpr std::int32_t interp(const Table<N>& t, std::int32_t i, std::int32_t f, int fb) noexcept {
+  if (i >= N - 1) return t.v[N - 1];
+  const std::int32_t a = t.v[i];
+  const std::int32_t d = static_cast<std::int32_t>(t.v[i + 1]) - a;
+  return a + rounding_rshift(d * f, fb);
+}
+
+}  // namespace detail
+
+/// tanh: Q3.12 in, Q0.15 out.
+constexpr q15_t tanh_q15(q15_t x_q3_12) noexcept {
+  const std::int32_t a = x_q3_12 < 0 ? -static_cast<std::int32_t>(x_q3_12) : x_q3_12;
+  const std::int32_t y = detail::interp(detail::kTanhTable, a >> 6, a & 63, 6);
+  return static_cast<q15_t>(x_q3_12 < 0 ? -y : y);
+}
+
+/// sigmoid: Q3.12 in, Q0.15 out (saturates at 32767 for x >= ~7.6).
+constexpr q15_t sigmoid_q15(q15_t x_q3_12) noexcept {
+  const std::int32_t a = x_q3_12 < 0 ? -static_cast<std::int32_t>(x_q3_12) : x_q3_12;
+  const std::int32_t y = detail::interp(detail::kSigmoidTable, a >> 6, a & 63, 6);
+  return static_cast<q15_t>(x_q3_12 < 0 ? 32768 - y : y);
+}
+
+/// ELU (alpha = 1) on Q(15-F).F, result in the same format.
+template <int FracBits>
+constexpr q15_t elu_q(q15_t x) noexcept {
+  static_assert(FracBits >= 0 && FracBits <= 15, "ELU fraction bits in [0, 15]");
+  if (x > 0) return x;
+  const std::int32_t u = -static_cast<std::int32_t>(x);  // [0, 32768], units 2^-F
+  std::int32_t y;                                           // Q0.15, in [-32768, 0]
+  if constexpr (FracBits >= 6) {
+    constexpr int fb = FracBits - 6;
+    y = detail::interp(detail::kExpm1Table, u >> fb, u & ((std::int32_t{1} << fb) - 1), fb);
+  } else {
+    y = detail::interp(detail::kExpm1Table, u << (6 - FracBits), 0, 0);
+  }
+  return static_cast<q15_t>(rounding_rshift(y, 15 - FracBits));
+}
+
+constexpr q15_t relu_q(q15_t x) noexcept { return x > 0 ? x : q15_t{0}; }
+
+/// The maths provider: table activations (the default everywhere). A provider has the same
+/// static members; reference.hpp has FloatMaths (libm, then rounded) for tests.
+struct TableMaths {
+  static constexpr q15_t tanh(q15_t x_q3_12) noexcept { return tanh_q15(x_q3_12); }
+  static constexpr q15_t sigmoid(q15_t x_q3_12) noexcept { return sigmoid_q15(x_q3_12); }
+  template <int FracBits>
+  static constexpr q15_t elu(q15_t x) noexcept { return elu_q<FracBits>(x); }
+};
+
+/// Activation kinds for generated code.
+enum class Act : std::uint8_t { None, Relu, Elu, Tanh, Sigmoid };
+
+/// In-place activation of n values in Q(15-F).F. Tanh and Sigmoid need F == 12 (Q3.12) and
+/// leave the values in Q0.15.
+template <Act A, int FracBits, typename Maths = TableMaths>
+inline void activate(q15_t* x, int n) noexcept {
+  static_assert(!(A == Act::Tanh || A == Act::Sigmoid) || FracBits == 12,
+                "tanh/sigmoid take Q3.12 inputs (requantise the layer to F = 12)");
+  for (int i = 0; i < n; ++i) {
+    if constexpr (A == Act::Relu) x[i] = relu_q(x[i]);
+    else if constexpr (A == Act::Elu) x[i] = Maths::template elu<FracBits>(x[i]);
+    else if constexpr (A == Act::Tanh) x[i] = Maths::tanh(x[i]);
+    else if constexpr (A == Act::Sigmoid) x[i] = Maths::sigmoid(x[i]);
+  }
+}
+
+/// Fraction bits of the result of activate<A, FracBits>.
+template <Act A, int FracBits>
+inline constexpr int kActOutFrac = (A == Act::Tanh || A == Act::Sigmoid) ? 15 : FracBits;
+
+}  // namespace quadfx::kern
