@@ -1,0 +1,14 @@
+# Trainer tests: PPO core on a toy task, then the locomotion env, reward and export smoke test.
+if(NOT TARGET quadfx_train_ppo OR NOT GTest_FOUND)
+  return()
+endif()
+include(GoogleTest)
+
+add_executable(quadfx_test_train_ppo test_ppo.cpp)
+target_link_libraries(quadfx_test_train_ppo PRIVATE quadfx_train_ppo GTest::gtest_main)
+target_compile_options(quadfx_test_train_ppo PRIVATE -Wno-shadow -Wno-conversion)
+gtest_discover_tests(quadfx_test_train_ppo TEST_FILTER "Ppo.*" TEST_PREFIX "train."
+  PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+add_test(NAME train.PpoLearning.LearnsToReachTarget
+  COMMAND quadfx_test_train_ppo --gtest_filter=PpoLearning.*)
+set_tests_properties(train.PpoLearning.LearnsToReachTarget PROPERTIES LABELS functional TIMEOUT 120)
