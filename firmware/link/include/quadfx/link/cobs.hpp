@@ -1,0 +1,102 @@
+// Consistent Overhead Byte Stuffing (Cheshire & Baker, 1999): a framing that removes every
+// 0x00 from the payload so that 0x00 can delimit frames.
+//
+// Encoding: the payload is cut at each zero into blocks; each block is sent as a code byte
+// n = (block length + 1) followed by the block's n - 1 non-zero bytes, the zero itself being
+// implied. A block of 254 non-zero bytes is sent with code 0xFF and no implied zero. The
+// overhead is at most 1 byte per 254 bytes (+1): cobs_max_encoded_size().
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace quadfx::link {
+
+constexpr std::size_t cobs_max_encoded_size(std::size_t payload_size) noexcept {
+  return payload_size + payload_size / 254u + 1u;
+}
+
+/// Encodes `size` bytes of `in` into `out` (no delimiter). Returns the encoded length, or 0
+/// when `capacity` is too small (out is then unspecified).
+std::size_t cobs_encode(const std::uint8_t* in, std::size_t size, std::uint8_t* out,
+                        std::size_t capacity) noexcept;
+
+/// Decodes one whole COBS block sequence (without delimiter). Returns the decoded length, or
+/// -1 when the input holds a 0x00, ends inside a block, or does not fit in `capacity`.
+long cobs_decode(const std::uint8_t* in, std::size_t size, std::uint8_t* out,
+                 std::size_t capacity) noexcept;
+
+/// Streaming decoder: push the received bytes one at a time; a 0x00 ends a frame.
+/// `Capacity` bounds the decoded frame; a longer frame is dropped up to its delimiter.
+template <std::size_t Capacity>
+class CobsStreamDecoder {
+ public:
+  enum class Event : std::uint8_t {
+    None,       // byte consumed, frame not complete
+    Frame,      // a complete frame is in data()/size()
+    Empty,      // a delimiter with no data (idle line, or back-to-back delimiters)
+    Truncated,  // a delimiter arrived inside a block: the frame lost bytes
+    Overflow,   // the frame was longer than Capacity; dropped at its delimiter
+  };
+
+  Event push(std::uint8_t byte) noexcept {
+    if (byte == 0x00u) {
+      Event ev = Event::Frame;
+      if (overflow_) ev = Event::Overflow;
+      else if (remaining_ != 0) ev = Event::Truncated;
+      else if (!started_) ev = Event::Empty;
+      frame_size_ = (ev == Event::Frame) ? size_ : 0;
+      size_ = 0;
+      remaining_ = 0;
+      code_ = 0xFFu;
+      started_ = false;
+      overflow_ = false;
+      return ev;
+    }
+    if (overflow_) return Event::None;
+    if (remaining_ == 0) {
+      // A code byte. The previous block (unless it was a full 0xFF block) implies a zero.
+      if (started_ && code_ != 0xFFu) emit(0x00u);
+      started_ = true;
+      code_ = byte;
+      remaining_ = static_cast<std::uint8_t>(byte - 1u);
+    } else {
+      emit(byte);
+      --remaining_;
+    }
+    return Event::None;
+  }
+
+  /// The last complete frame (valid until the next push that completes or starts a frame).
+  const std::uint8_t* data() const noexcept { return buffer_; }
+  std::size_t size() const noexcept { return frame_size_; }
+  static constexpr std::size_t capacity() noexcept { return Capacity; }
+
+  void reset() noexcept {
+    size_ = 0;
+    frame_size_ = 0;
+    remaining_ = 0;
+    code_ = 0xFFu;
+    started_ = false;
+    overflow_ = false;
+  }
+
+ private:
+  void emit(std::uint8_t b) noexcept {
+    if (size_ >= Capacity) {
+      overflow_ = true;
+      return;
+    }
+    buffer_[size_++] = b;
+  }
+
+  std::uint8_t buffer_[Capacity]{};
+  std::size_t size_ = 0;
+  std::size_t frame_size_ = 0;
+  std::uint8_t remaining_ = 0;
+  std::uint8_t code_ = 0xFFu;
+  bool started_ = false;
+  bool overflow_ = false;
+};
+
+}  // namespace quadfx::link
