@@ -1,5 +1,6 @@
 #include "quadfx/fw/state_estimator.hpp"
 
+#include <Eigen/Geometry>
 #include <cmath>
 
 namespace quadfx::fw {

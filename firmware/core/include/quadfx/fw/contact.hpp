@@ -3,7 +3,9 @@
 //   binary: C = 1 if phi < d else 0
 //   tanh:   C = T(phi) (1 - T(phi - d)) + T(phi - 1) (1 - T(phi - 1 - d)),
 //           T(x) = (1 + tanh(x / s)) / 2
-// The second term makes the tanh schedule continuous across the wrap phi = 1 -> 0 (touchdown).
+// The second term makes the tanh schedule continuous across the wrap phi = 1 -> 0 (touchdown),
+// up to the neglected terms of the periodic sum, ~exp(-2 min(d, 1 - d) / s): below 1e-5 at the
+// default s for d = 0.5, visible for s above ~0.15.
 // walk-these-ways uses the normal CDF with kappa = 0.07 in place of T; tanh matches it at
 // s ~ 0.082 (the default). As s -> 0 the tanh schedule tends to the binary one (except at the
 // switching points phi = 0 and phi = d, where it is 1/2).

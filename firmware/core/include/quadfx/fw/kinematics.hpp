@@ -9,7 +9,8 @@
 // Written out, with the sagittal coordinates
 //   x_s = -l1 sin q1 - l2 sin(q1 + q2),   z_s = -l1 cos q1 - l2 cos(q1 + q2)
 //   p = h + (x_s,  s l0 cos q0 - z_s sin q0,  s l0 sin q0 + z_s cos q0).
-// IK is the knee-backwards branch (q2 < 0) used by the default pose. It refuses points the leg
+// IK is the knee-backwards branch (q2 < 0) with the foot below the thigh axis (z_s < 0), the one
+// every standing pose uses. It refuses points the leg
 // cannot reach (status, never NaN): closer to the hip's x axis than l0 in the y-z plane, or
 // outside the annulus |l1 - l2| .. l1 + l2 in the sagittal plane, or whose solution lies outside
 // the joint limits (then q is still written, for diagnosis, but the status says so).

@@ -1,0 +1,191 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <cmath>
+#include <cstring>
+#include <set>
+#include <string>
+
+#include "quadfx/fw/foothold.hpp"
+#include "quadfx/fw/observation.hpp"
+#include "quadfx/fw/state_estimator.hpp"
+
+namespace quadfx::fw {
+namespace {
+
+TEST(Foothold, NominalPointIsHipProjectionPlusThighOffset) {
+  const Vec2f fl = nominal_stance_point(kGo1, 0);
+  const Vec2f rr = nominal_stance_point(kGo1, 3);
+  EXPECT_FLOAT_EQ(fl.x, 0.1881f);
+  EXPECT_FLOAT_EQ(fl.y, 0.04675f + 0.08f);
+  EXPECT_FLOAT_EQ(rr.x, -0.1881f);
+  EXPECT_FLOAT_EQ(rr.y, -(0.04675f + 0.08f));
+}
+
+TEST(Foothold, RaibertKnownAnswers) {
+  // vx 0.5 m/s, stance 0.25 s: half the stance stride is 0.0625 m ahead of the hip.
+  FootholdCommand c{0.5f, 0.0f, 0.0f, 0.25f};
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const Vec2f r = nominal_stance_point(kGo1, leg);
+    const Vec2f p = commanded_foothold(kGo1, leg, c);
+    EXPECT_NEAR(p.x, r.x + 0.0625f, 1e-6f);
+    EXPECT_NEAR(p.y, r.y, 1e-6f);
+  }
+  // Lateral 0.2 m/s, stance 0.2 s: 0.02 m to the left.
+  c = FootholdCommand{0.0f, 0.2f, 0.0f, 0.2f};
+  EXPECT_NEAR(commanded_foothold(kGo1, 1, c).y, -(0.04675f + 0.08f) + 0.02f, 1e-6f);
+  // Yaw 1 rad/s, stance 0.2 s: FL hip (x 0.1881, y 0.12675) moves at (-0.12675, 0.1881).
+  c = FootholdCommand{0.0f, 0.0f, 1.0f, 0.2f};
+  const Vec2f fl = commanded_foothold(kGo1, 0, c);
+  EXPECT_NEAR(fl.x, 0.1881f - 0.12675f * 0.1f, 1e-6f);
+  EXPECT_NEAR(fl.y, 0.12675f + 0.1881f * 0.1f, 1e-6f);
+  // Feedback: measured 0.7 vs commanded 0.5 with gain 0.1 s: 0.02 m further ahead.
+  c = FootholdCommand{0.5f, 0.0f, 0.0f, 0.25f};
+  const Vec2f fb = commanded_foothold(kGo1, 2, c, Vec2f{0.7f, -0.1f}, 0.1f);
+  EXPECT_NEAR(fb.x, -0.1881f + 0.0625f + 0.02f, 1e-6f);
+  EXPECT_NEAR(fb.y, 0.12675f - 0.01f, 1e-6f);
+}
+
+TEST(Attitude, FromProjectedGravity) {
+  // Level.
+  Attitude a = attitude_from_gravity({0.0f, 0.0f, -1.0f});
+  EXPECT_NEAR(a.roll_rad, 0.0f, 1e-6f);
+  EXPECT_NEAR(a.pitch_rad, 0.0f, 1e-6f);
+  // g_b = (sin p, -cos p sin r, -cos p cos r), for r = 0.2, p = -0.3 (nose up).
+  const float r = 0.2f, p = -0.3f;
+  a = attitude_from_gravity({std::sin(p), -std::cos(p) * std::sin(r), -std::cos(p) * std::cos(r)});
+  EXPECT_NEAR(a.roll_rad, r, 1e-5f);
+  EXPECT_NEAR(a.pitch_rad, p, 1e-5f);
+  // base_to_yaw_aligned maps the projected gravity back to (0, 0, -1).
+  const Mat3 R = base_to_yaw_aligned(a);
+  const Vec3 g = R * Vec3(std::sin(p), -std::cos(p) * std::sin(r), -std::cos(p) * std::cos(r));
+  EXPECT_NEAR(g.x(), 0.0f, 1e-5f);
+  EXPECT_NEAR(g.y(), 0.0f, 1e-5f);
+  EXPECT_NEAR(g.z(), -1.0f, 1e-5f);
+  // Garbage in, level out.
+  a = attitude_from_gravity({0.0f, 0.0f, 0.0f});
+  EXPECT_EQ(a.roll_rad, 0.0f);
+}
+
+TEST(StateEstimator, StanceLegKinematicsGiveBodyVelocity) {
+  // Feet fixed on the ground, base moving forward at v: each foot moves backwards relative to
+  // the base at v. Build qd from the Jacobian so that J qd = (-v, 0, 0) for every foot.
+  LegKinematics kin(kGo1);
+  Sensors s;
+  s.q_rad = kGo1.default_q_rad;
+  const float v = 0.4f;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const LegAngles q = LegKinematics::leg_angles(s.q_rad, leg);
+    const Vec3 qd = kin.jacobian(leg, q).inverse() * Vec3(-v, 0.0f, 0.0f);
+    LegKinematics::set_leg_angles(s.qd_rad_s, leg, LegAngles{qd.x(), qd.y(), qd.z()});
+  }
+  StateEstimator est(kGo1, 0.05f);
+  const LegVec w{1.0f, 0.0f, 0.0f, 1.0f};
+  for (int i = 0; i < 200; ++i) est.update(s, w, 0.005f);
+  EXPECT_NEAR(est.estimate().v_yaw_mps.x(), v, 1e-3f);
+  EXPECT_NEAR(est.estimate().v_yaw_mps.y(), 0.0f, 1e-3f);
+  // The filter lags: one update from rest covers dt / (tau + dt) of the way.
+  StateEstimator fresh(kGo1, 0.05f);
+  fresh.update(s, w, 0.005f);
+  EXPECT_NEAR(fresh.estimate().v_yaw_mps.x(), v * 0.005f / 0.055f, 1e-4f);
+  // No stance foot: the estimate holds.
+  const LegVec none{0.0f, 0.0f, 0.0f, 0.0f};
+  est.update(s, none, 0.005f);
+  EXPECT_NEAR(est.estimate().v_yaw_mps.x(), v, 1e-3f);
+}
+
+class ObservationTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    for (int i = 0; i < 3; ++i) {
+      s.projected_gravity[i] = 0.1f * static_cast<float>(i + 1);
+      s.omega_body_rad_s[i] = 1.0f + static_cast<float>(i);
+    }
+    for (int j = 0; j < kNumJoints; ++j) {
+      s.q_rad[j] = kGo1.default_q_rad[j] + 0.01f * static_cast<float>(j);
+      s.qd_rad_s[j] = -0.5f * static_cast<float>(j);
+      last_action[j] = 0.1f * static_cast<float>(j) - 0.6f;
+    }
+    c.vx_mps = 1.5f;
+    c.vy_mps = -0.3f;
+    c.wz_rad_s = 0.25f;
+    c.freq_hz = 3.0f;
+    c.duty = 0.45f;
+    c.com_height_offset_m = -0.05f;
+    c.swing_height_m = 0.12f;
+    c.pitch_rad = 0.07f;
+    phase = {0.0f, 0.25f, 0.5f, 0.75f};
+    contact = {0.9f, 0.8f, 0.7f, 0.6f};
+  }
+  Sensors s;
+  Commands c;
+  JointVec last_action{};
+  LegVec phase{}, contact{};
+};
+
+TEST_F(ObservationTest, PolicyLayoutIndices) {
+  float obs[kPolicyObsSize + 1];
+  obs[kPolicyObsSize] = 12345.0f;  // guard: nothing written past the end
+  build_policy_observation(kGo1, s, c, ObservationContext{&last_action, &phase, &contact}, obs);
+  EXPECT_EQ(obs[kPolicyObsSize], 12345.0f);
+  EXPECT_FLOAT_EQ(obs[0], 0.1f);
+  EXPECT_FLOAT_EQ(obs[2], 0.3f);
+  EXPECT_FLOAT_EQ(obs[3], 1.0f);
+  EXPECT_FLOAT_EQ(obs[5], 3.0f);
+  EXPECT_FLOAT_EQ(obs[6], 1.5f);
+  EXPECT_FLOAT_EQ(obs[7], -0.3f);
+  EXPECT_FLOAT_EQ(obs[8], 0.25f);
+  EXPECT_FLOAT_EQ(obs[9], 3.0f);
+  EXPECT_FLOAT_EQ(obs[10], 0.45f);
+  EXPECT_FLOAT_EQ(obs[11], -0.05f);
+  EXPECT_FLOAT_EQ(obs[12], 0.12f);
+  EXPECT_FLOAT_EQ(obs[13], 0.07f);
+  for (int j = 0; j < kNumJoints; ++j) {
+    EXPECT_NEAR(obs[14 + j], 0.01f * static_cast<float>(j), 1e-6f) << j;
+    EXPECT_FLOAT_EQ(obs[26 + j], -0.5f * static_cast<float>(j));
+    EXPECT_FLOAT_EQ(obs[38 + j], last_action[j]);
+  }
+  EXPECT_NEAR(obs[50], 0.0f, 1e-6f);
+  EXPECT_NEAR(obs[51], 1.0f, 1e-6f);
+  EXPECT_NEAR(obs[52], 0.0f, 1e-6f);
+  EXPECT_NEAR(obs[53], -1.0f, 1e-6f);
+  EXPECT_FLOAT_EQ(obs[54], 0.9f);
+  EXPECT_FLOAT_EQ(obs[57], 0.6f);
+}
+
+TEST_F(ObservationTest, EstimatorLayoutIndices) {
+  float in[kEstimatorInputSize + 1];
+  in[kEstimatorInputSize] = 12345.0f;
+  build_estimator_input(kGo1, s, c, ObservationContext{&last_action, &phase, &contact}, in);
+  EXPECT_EQ(in[kEstimatorInputSize], 12345.0f);
+  EXPECT_FLOAT_EQ(in[0], 0.1f);
+  EXPECT_FLOAT_EQ(in[4], 2.0f);
+  for (int j = 0; j < kNumJoints; ++j) {
+    EXPECT_NEAR(in[6 + j], 0.01f * static_cast<float>(j), 1e-6f);
+    EXPECT_FLOAT_EQ(in[18 + j], -0.5f * static_cast<float>(j));
+    EXPECT_FLOAT_EQ(in[30 + j], last_action[j]);
+  }
+  EXPECT_FLOAT_EQ(in[42], 1.5f);
+  EXPECT_FLOAT_EQ(in[43], -0.3f);
+  EXPECT_FLOAT_EQ(in[44], 0.25f);
+  EXPECT_NEAR(in[46], 1.0f, 1e-6f);
+  EXPECT_NEAR(in[48], -1.0f, 1e-6f);
+}
+
+TEST(ObservationNames, UniqueAndInLayoutOrder) {
+  std::set<std::string> names;
+  for (int i = 0; i < kPolicyObsSize; ++i) names.insert(policy_obs_name(i));
+  EXPECT_EQ(names.size(), static_cast<size_t>(kPolicyObsSize));
+  EXPECT_STREQ(policy_obs_name(PolicyObsLayout::kJointPos), "q_FL_hip");
+  EXPECT_STREQ(policy_obs_name(PolicyObsLayout::kJointVel + 11), "qd_RR_calf");
+  EXPECT_STREQ(policy_obs_name(PolicyObsLayout::kDesiredContact + 3), "contact_RR");
+  EXPECT_STREQ(policy_obs_name(kPolicyObsSize), "");
+  names.clear();
+  for (int i = 0; i < kEstimatorInputSize; ++i) names.insert(estimator_input_name(i));
+  EXPECT_EQ(names.size(), static_cast<size_t>(kEstimatorInputSize));
+  EXPECT_STREQ(estimator_input_name(EstimatorInputLayout::kCommandVel), "cmd_vx");
+  EXPECT_STREQ(estimator_input_name(EstimatorInputLayout::kPhaseSin), "phase_sin_FL");
+}
+
+}  // namespace
+}  // namespace quadfx::fw

@@ -1,0 +1,187 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "quadfx/fw/contact.hpp"
+#include "quadfx/fw/gait.hpp"
+
+namespace quadfx::fw {
+namespace {
+
+constexpr int FL = 0, FR = 1, RL = 2, RR = 3;
+
+// Phase difference in cycles, in [0, 0.5].
+float phase_distance(float a, float b) {
+  float d = std::fabs(a - b);
+  d = d - std::floor(d);
+  return d > 0.5f ? 1.0f - d : d;
+}
+
+TEST(GaitClock, PhaseRelationsOfEachGait) {
+  // Expected in-phase groups (Table 1).
+  auto same = [](Gait g, int a, int b) {
+    switch (g) {
+      case Gait::Pronk: return true;
+      case Gait::Trot: return (a == FL || a == RR) == (b == FL || b == RR);   // diagonals
+      case Gait::Pace: return (a == FL || a == RL) == (b == FL || b == RL);   // lateral pairs
+      case Gait::Bound: return (a == FL || a == FR) == (b == FL || b == FR);  // front / rear
+    }
+    return false;
+  };
+  for (int gi = 0; gi < kNumGaits; ++gi) {
+    const Gait g = static_cast<Gait>(gi);
+    GaitClock clock;
+    clock.reset(0.0f, g);
+    for (int step = 0; step < 137; ++step) {
+      clock.advance(2.7f, 0.02f, g);
+      const LegVec& phi = clock.foot_phase();
+      for (int a = 0; a < 4; ++a) {
+        EXPECT_GE(phi[a], 0.0f);
+        EXPECT_LT(phi[a], 1.0f);
+        for (int b = 0; b < 4; ++b) {
+          const float d = phase_distance(phi[a], phi[b]);
+          if (same(g, a, b)) {
+            EXPECT_NEAR(d, 0.0f, 1e-5f) << gait_name(g) << " " << a << " " << b;
+          } else {
+            EXPECT_NEAR(d, 0.5f, 1e-5f) << gait_name(g) << " " << a << " " << b;
+          }
+        }
+      }
+      // Stance: the in-phase group is in stance together, the other one swings (d = 0.5).
+      if (g == Gait::Trot) {
+        EXPECT_EQ(GaitClock::in_stance(phi[FL], 0.5f), GaitClock::in_stance(phi[RR], 0.5f));
+        EXPECT_NE(GaitClock::in_stance(phi[FL], 0.5f), GaitClock::in_stance(phi[FR], 0.5f));
+      }
+    }
+  }
+}
+
+TEST(GaitClock, OneCycleTakesOneOverF) {
+  for (float f : {1.5f, 2.0f, 3.0f, 4.0f}) {
+    GaitClock clock;
+    clock.reset(0.0f, Gait::Trot);
+    const float dt = 0.005f;
+    // Count wraps of the global phase over 10 s: 10 f cycles.
+    int wraps = 0;
+    float prev = clock.global_phase();
+    const int steps = static_cast<int>(std::lround(10.0f / dt));
+    for (int i = 0; i < steps; ++i) {
+      clock.advance(f, dt, Gait::Trot);
+      if (clock.global_phase() < prev) ++wraps;
+      prev = clock.global_phase();
+    }
+    EXPECT_NEAR(static_cast<float>(wraps), 10.0f * f, 1.0f) << "f " << f;
+    // And g itself after 1/(4f) s is 1/4.
+    GaitClock c2;
+    c2.reset(0.0f, Gait::Trot);
+    c2.advance(f, 0.25f / f, Gait::Trot);
+    EXPECT_NEAR(c2.global_phase(), 0.25f, 1e-6f);
+    EXPECT_NEAR(c2.foot_phase(FR), 0.75f, 1e-6f);
+  }
+}
+
+TEST(GaitClock, WrapStaysInUnitInterval) {
+  EXPECT_EQ(wrap01(1.0f), 0.0f);
+  EXPECT_NEAR(wrap01(-0.25f), 0.75f, 1e-7f);
+  EXPECT_NEAR(wrap01(3.5f), 0.5f, 1e-7f);
+  EXPECT_LT(wrap01(-1e-9f), 1.0f);
+  EXPECT_EQ(wrap01(NAN), 0.0f);
+}
+
+TEST(GaitNames, RoundTrip) {
+  for (int i = 0; i < kNumGaits; ++i) {
+    Gait g{};
+    ASSERT_TRUE(parse_gait(gait_name(static_cast<Gait>(i)), &g));
+    EXPECT_EQ(static_cast<int>(g), i);
+  }
+  Gait g = Gait::Pace;
+  EXPECT_FALSE(parse_gait("gallop", &g));
+  EXPECT_EQ(g, Gait::Pace);
+}
+
+TEST(ContactSchedule, BinaryIsStanceIndicator) {
+  const ContactSchedule bin(ContactMode::Binary);
+  EXPECT_EQ(bin(0.0f, 0.5f), 1.0f);
+  EXPECT_EQ(bin(0.49f, 0.5f), 1.0f);
+  EXPECT_EQ(bin(0.5f, 0.5f), 0.0f);
+  EXPECT_EQ(bin(0.99f, 0.5f), 0.0f);
+  EXPECT_EQ(bin(0.3f, 0.25f), 0.0f);
+}
+
+TEST(ContactSchedule, TanhKnownValues) {
+  const ContactSchedule th(ContactMode::Tanh, 0.082f);
+  // Mid-stance and mid-swing are nearly binary.
+  EXPECT_NEAR(th(0.25f, 0.5f), 1.0f, 5e-3f);
+  EXPECT_NEAR(th(0.75f, 0.5f), 0.0f, 5e-3f);
+  EXPECT_GT(th(0.25f, 0.5f), 0.99f);
+  // At lift-off the value is one half, by symmetry of T.
+  EXPECT_NEAR(th(0.5f, 0.5f), 0.5f, 1e-3f);
+  // Touchdown (phi = 0 and phi -> 1) also one half.
+  EXPECT_NEAR(th(0.0f, 0.5f), 0.5f, 1e-3f);
+  EXPECT_NEAR(th(0.99999f, 0.5f), 0.5f, 1e-3f);
+  // A value from the formula: phi 0.1, d 0.5, s 0.082.
+  auto T = [](double x) { return 0.5 * (1.0 + std::tanh(x / 0.082)); };
+  const double expect = T(0.1) * (1 - T(0.1 - 0.5)) + T(0.1 - 1) * (1 - T(0.1 - 1.5));
+  EXPECT_NEAR(th(0.1f, 0.5f), expect, 1e-5);
+}
+
+TEST(ContactSchedule, BothInUnitIntervalAndTanhContinuous) {
+  for (float s : {0.01f, 0.05f, 0.082f, 0.2f, 0.5f}) {
+    const ContactSchedule th(ContactMode::Tanh, s);
+    const ContactSchedule bin(ContactMode::Binary);
+    float prev = th(0.0f, 0.5f);
+    const float dphi = 1e-4f;
+    // Largest slope of C is about 1/(2s); a step of dphi moves it at most ~dphi/(2s).
+    const float max_jump = 1.2f * dphi / (2.0f * s) + 1e-5f;
+    for (float phi = dphi; phi < 1.0f; phi += dphi) {
+      for (float d : {0.3f, 0.5f, 0.7f}) {
+        const float c = th(phi, d), b = bin(phi, d);
+        EXPECT_GE(c, 0.0f);
+        EXPECT_LE(c, 1.0f);
+        EXPECT_TRUE(b == 0.0f || b == 1.0f);
+      }
+      const float c = th(phi, 0.5f);
+      EXPECT_LT(std::fabs(c - prev), max_jump) << "s " << s << " phi " << phi;
+      prev = c;
+    }
+    // Across the wrap 1 -> 0 too, up to the two-term truncation ~exp(-2 d / s) (s <= 0.1).
+    if (s <= 0.1f) {
+      EXPECT_LT(std::fabs(th(0.99995f, 0.5f) - th(0.0f, 0.5f)), max_jump) << s;
+    }
+  }
+}
+
+TEST(ContactSchedule, TanhTendsToBinaryAsSmoothnessVanishes) {
+  const ContactSchedule bin(ContactMode::Binary);
+  float prev_err = 1e9f;
+  for (float s : {0.2f, 0.1f, 0.05f, 0.01f, 0.001f}) {
+    const ContactSchedule th(ContactMode::Tanh, s);
+    // Mean absolute difference over phase (switching points excluded by the grid).
+    double err = 0.0;
+    int n = 0;
+    for (float phi = 0.0005f; phi < 1.0f; phi += 0.001f, ++n) {
+      err += std::fabs(th(phi, 0.5f) - bin(phi, 0.5f));
+    }
+    err /= n;
+    EXPECT_LT(err, prev_err);
+    prev_err = static_cast<float>(err);
+  }
+  EXPECT_LT(prev_err, 2e-3f);
+  // Pointwise away from the switches.
+  const ContactSchedule sharp(ContactMode::Tanh, 1e-3f);
+  for (float phi : {0.02f, 0.2f, 0.48f, 0.52f, 0.8f, 0.98f}) {
+    EXPECT_NEAR(sharp(phi, 0.5f), bin(phi, 0.5f), 1e-4f) << phi;
+  }
+}
+
+TEST(ContactSchedule, NamesRoundTrip) {
+  ContactMode m{};
+  ASSERT_TRUE(parse_contact_mode("binary", &m));
+  EXPECT_EQ(m, ContactMode::Binary);
+  ASSERT_TRUE(parse_contact_mode(contact_mode_name(ContactMode::Tanh), &m));
+  EXPECT_EQ(m, ContactMode::Tanh);
+  EXPECT_FALSE(parse_contact_mode("soft", &m));
+}
+
+}  // namespace
+}  // namespace quadfx::fw

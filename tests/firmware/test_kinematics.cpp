@@ -1,0 +1,135 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "quadfx/fw/kinematics.hpp"
+
+namespace quadfx::fw {
+namespace {
+
+class KinematicsTest : public ::testing::Test {
+ protected:
+  LegKinematics kin{kGo1};
+};
+
+TEST_F(KinematicsTest, ZeroAnglesHangStraightDown) {
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const Vec3 p = kin.foot_position(leg, LegAngles{0.0f, 0.0f, 0.0f});
+    EXPECT_NEAR(p.x(), leg_front(leg) * kGo1.hip_offset_x_m, 1e-6f);
+    EXPECT_NEAR(p.y(), leg_side(leg) * (kGo1.hip_offset_y_m + kGo1.thigh_offset_y_m), 1e-6f);
+    EXPECT_NEAR(p.z(), -(kGo1.thigh_length_m + kGo1.calf_length_m), 1e-6f);
+  }
+}
+
+TEST_F(KinematicsTest, PositiveThighSwingsFootBackwardsAndHipAbductsAboutX) {
+  const Vec3 p0 = kin.foot_position(0, LegAngles{0.0f, 0.0f, 0.0f});
+  const Vec3 p1 = kin.foot_position(0, LegAngles{0.0f, 0.3f, 0.0f});
+  EXPECT_LT(p1.x(), p0.x() - 0.1f);
+  // A positive abduction (rotation about +x) takes a hanging foot (-z) towards +y.
+  const Vec3 p2 = kin.foot_position(0, LegAngles{0.2f, 0.0f, 0.0f});
+  EXPECT_GT(p2.y(), p0.y() + 0.05f);
+}
+
+TEST_F(KinematicsTest, DefaultPoseStandsNearNominalHeight) {
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const Vec3 p = kin.foot_position(leg, LegKinematics::leg_angles(kGo1.default_q_rad, leg));
+    const float base_height = -p.z() + kGo1.foot_radius_m;
+    EXPECT_GT(base_height, 0.28f);
+    EXPECT_LT(base_height, 0.34f);
+  }
+}
+
+TEST_F(KinematicsTest, FkOfIkIsIdentityOverTheWorkspace) {
+  int solved = 0;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    for (float q0 = -0.7f; q0 <= 0.7f; q0 += 0.1f) {
+      for (float q1 = -0.9f; q1 <= 2.2f; q1 += 0.1f) {
+        for (float q2 = -2.6f; q2 <= -0.95f; q2 += 0.1f) {
+          const LegAngles q{q0, q1, q2};
+          // The IK's branch: foot below the thigh axis (z_s < 0), as in any standing pose.
+          const float zs = -kGo1.thigh_length_m * std::cos(q1) -
+                           kGo1.calf_length_m * std::cos(q1 + q2);
+          if (zs > -0.03f) continue;
+          const Vec3 p = kin.foot_position(leg, q);
+          LegAngles sol{};
+          const IkStatus st = kin.inverse(leg, p, sol);
+          ASSERT_EQ(st, IkStatus::Ok) << "leg " << leg << " q " << q0 << " " << q1 << " " << q2;
+          // The knee-backwards branch is unique: angles come back too.
+          EXPECT_NEAR(sol.hip_rad, q0, 2e-3f);
+          EXPECT_NEAR(sol.thigh_rad, q1, 2e-3f);
+          EXPECT_NEAR(sol.calf_rad, q2, 2e-3f);
+          const Vec3 p2 = kin.foot_position(leg, sol);
+          EXPECT_LT((p2 - p).norm(), 1e-5f);
+          ++solved;
+        }
+      }
+    }
+  }
+  EXPECT_GT(solved, 3000);
+}
+
+TEST_F(KinematicsTest, IkRefusesUnreachablePointsCleanly) {
+  const LegAngles sentinel{0.123f, 0.456f, -1.789f};
+  const Vec3 hip = kin.hip_position(0);
+  struct Case {
+    Vec3 p;
+    IkStatus expect;
+  };
+  const Case cases[] = {
+      {hip + Vec3(0.0f, 0.08f, -0.5f), IkStatus::OutOfReach},         // too far below
+      {hip + Vec3(0.40f, 0.08f, -0.2f), IkStatus::OutOfReach},        // too far forward
+      {hip + Vec3(0.0f, 0.01f, 0.01f), IkStatus::TooCloseToHipAxis},  // inside the hip cylinder
+      {hip, IkStatus::TooCloseToHipAxis},
+      {Vec3(NAN, 0.0f, -0.3f), IkStatus::OutOfReach},
+      {Vec3(INFINITY, 0.0f, -0.3f), IkStatus::OutOfReach},
+  };
+  for (const Case& c : cases) {
+    LegAngles q = sentinel;
+    EXPECT_EQ(kin.inverse(0, c.p, q), c.expect);
+    EXPECT_EQ(q.hip_rad, sentinel.hip_rad);
+    EXPECT_EQ(q.thigh_rad, sentinel.thigh_rad);
+    EXPECT_EQ(q.calf_rad, sentinel.calf_rad);
+    // The clamped variant reports the same status and still gives finite, in-limit angles.
+    LegAngles qc = sentinel;
+    EXPECT_EQ(kin.inverse_clamped(0, c.p, qc), c.expect);
+    EXPECT_TRUE(std::isfinite(qc.hip_rad) && std::isfinite(qc.thigh_rad) &&
+                std::isfinite(qc.calf_rad));
+    EXPECT_GE(qc.calf_rad, kGo1.limits[2].q_min_rad);
+    EXPECT_LE(qc.calf_rad, kGo1.limits[2].q_max_rad);
+  }
+}
+
+TEST_F(KinematicsTest, IkFlagsSolutionsOutsideTheJointLimits) {
+  // Nearly straight knee (calf -0.3 rad) is reachable but beyond the calf limit -0.916.
+  const Vec3 p = kin.foot_position(1, LegAngles{0.0f, 0.2f, -0.3f});
+  LegAngles q{};
+  EXPECT_EQ(kin.inverse(1, p, q), IkStatus::OutsideJointLimits);
+  EXPECT_NEAR(q.calf_rad, -0.3f, 1e-3f);
+  LegAngles qc{};
+  kin.inverse_clamped(1, p, qc);
+  EXPECT_FLOAT_EQ(qc.calf_rad, kGo1.limits[2].q_max_rad);
+}
+
+TEST_F(KinematicsTest, JacobianMatchesFiniteDifferences) {
+  const float h = 1e-3f;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    for (const LegAngles& q : {LegAngles{0.1f, 0.8f, -1.5f}, LegAngles{-0.5f, 1.9f, -2.3f},
+                               LegAngles{0.6f, -0.5f, -1.0f}}) {
+      const Mat3 J = kin.jacobian(leg, q);
+      for (int j = 0; j < 3; ++j) {
+        LegAngles qp = q, qm = q;
+        float* fp = j == 0 ? &qp.hip_rad : (j == 1 ? &qp.thigh_rad : &qp.calf_rad);
+        float* fm = j == 0 ? &qm.hip_rad : (j == 1 ? &qm.thigh_rad : &qm.calf_rad);
+        *fp += h;
+        *fm -= h;
+        const Vec3 d = (kin.foot_position(leg, qp) - kin.foot_position(leg, qm)) / (2.0f * h);
+        for (int r = 0; r < 3; ++r) {
+          EXPECT_NEAR(J(r, j), d(r), 2e-3f) << "leg " << leg << " row " << r << " col " << j;
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace quadfx::fw

@@ -1,0 +1,223 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <cmath>
+
+#include "quadfx/fw/policy_core.hpp"
+#include "quadfx/fw/reference_controller.hpp"
+
+namespace quadfx::fw {
+namespace {
+
+Sensors standing() {
+  Sensors s;
+  s.q_rad = kGo1.default_q_rad;
+  return s;
+}
+
+bool within_limits(const JointVec& q) {
+  for (int j = 0; j < kNumJoints; ++j) {
+    const auto& lim = kGo1.limits[j % 3];
+    if (!(q[j] >= lim.q_min_rad && q[j] <= lim.q_max_rad)) return false;
+  }
+  return true;
+}
+
+TEST(ReferenceGait, StanceFeetSweepBackAtCommandedVelocity) {
+  ReferenceGains gains;
+  gains.k_raibert_s = 0.0f;
+  ReferenceGait ref(kGo1, gains);
+  Commands c;
+  c.vx_mps = 0.5f;
+  c.freq_hz = 2.0f;
+  const Sensors s = standing();
+  const float dt = 0.005f;
+  ref.update(s, c, dt);
+  // Follow FL (in stance from phi = 0) for a few steps.
+  float prev_x = ref.foot_target_yaw()[0].x();
+  for (int i = 0; i < 20; ++i) {
+    ref.update(s, c, dt);
+    ASSERT_TRUE(ref.in_stance()[0]);
+    const float x = ref.foot_target_yaw()[0].x();
+    EXPECT_NEAR((x - prev_x) / dt, -0.5f, 1e-3f);
+    EXPECT_NEAR(ref.foot_target_yaw()[0].z(),
+                -(kGo1.nominal_base_height_m - kGo1.foot_radius_m), 1e-6f);
+    prev_x = x;
+  }
+}
+
+TEST(ReferenceGait, SwingReachesApexAndLandsOnRaibertFoothold) {
+  ReferenceGains gains;
+  gains.k_raibert_s = 0.0f;
+  ReferenceGait ref(kGo1, gains);
+  Commands c;
+  c.vx_mps = 0.4f;
+  c.freq_hz = 2.0f;
+  c.swing_height_m = 0.1f;
+  const Sensors s = standing();
+  const float dt = 0.005f;
+  const float z_stance = -(kGo1.nominal_base_height_m - kGo1.foot_radius_m);
+  float max_z = -1.0f;
+  float last_swing_x = 0.0f;
+  bool saw_touchdown = false;
+  bool was_swing = false;
+  for (int i = 0; i < 400; ++i) {
+    ref.update(s, c, dt);
+    const bool swing = !ref.in_stance()[1];  // FR starts in swing
+    if (swing) {
+      max_z = std::fmax(max_z, ref.foot_target_yaw()[1].z());
+      last_swing_x = ref.foot_target_yaw()[1].x();
+    } else if (was_swing) {
+      saw_touchdown = true;
+      const Vec2f fh = commanded_foothold(kGo1, 1, FootholdCommand{0.4f, 0.0f, 0.0f, 0.25f});
+      EXPECT_NEAR(last_swing_x, fh.x, 5e-3f);
+    }
+    was_swing = swing;
+  }
+  EXPECT_TRUE(saw_touchdown);
+  EXPECT_NEAR(max_z - z_stance, 0.1f, 1e-3f);
+}
+
+TEST(ReferenceGait, ComHeightOffsetLowersStanceFeetTarget) {
+  ReferenceGait ref;
+  Commands c;
+  c.com_height_offset_m = -0.05f;
+  ref.update(standing(), c, 0.005f);
+  EXPECT_NEAR(ref.foot_target_yaw()[0].z(),
+              -(kGo1.nominal_base_height_m - 0.05f - kGo1.foot_radius_m), 1e-6f);
+}
+
+TEST(ReferenceGait, TargetsFiniteAndWithinLimitsForWildCommands) {
+  ReferenceGait ref;
+  Sensors s = standing();
+  s.projected_gravity = {0.3f, -0.2f, -0.9f};
+  Commands c;
+  const float vals[] = {-10.0f, -1.0f, 0.0f, 2.0f, 50.0f, NAN, INFINITY};
+  for (float v : vals) {
+    c.vx_mps = v;
+    c.vy_mps = -v;
+    c.wz_rad_s = v;
+    c.freq_hz = v;
+    c.duty = v;
+    c.com_height_offset_m = v;
+    c.swing_height_m = v;
+    for (int i = 0; i < 50; ++i) {
+      ref.update(s, c, 0.005f);
+      ASSERT_TRUE(within_limits(ref.q_ref())) << v;
+      for (float t : ref.tau_ff()) ASSERT_TRUE(std::isfinite(t));
+    }
+  }
+}
+
+TEST(ReferenceGait, GravityFeedforwardCarriesTheWeight) {
+  ReferenceGait ref;
+  Commands c;
+  const Sensors s = standing();
+  ref.update(s, c, 0.005f);
+  // Recover each stance foot's force from tau = J^T f and check they sum to m g downwards.
+  LegKinematics kin(kGo1);
+  float fz = 0.0f;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const Mat3 J = kin.jacobian(leg, LegKinematics::leg_angles(s.q_rad, leg));
+    const unsigned b = static_cast<unsigned>(joint_index(leg, 0));
+    const Vec3 tau(ref.tau_ff()[b], ref.tau_ff()[b + 1], ref.tau_ff()[b + 2]);
+    const Vec3 f = J.transpose().inverse() * tau;
+    EXPECT_NEAR(f.x(), 0.0f, 1e-3f);
+    fz += f.z();
+  }
+  EXPECT_NEAR(fz, -total_mass_kg(kGo1) * 9.81f, 0.05f);
+}
+
+TEST(ReferenceController, StepWritesEveryFieldAndTelemetry) {
+  ReferenceController ctl;
+  ctl.reset();
+  Actuation out;
+  out.kp_nm_rad.fill(-1.0f);
+  Commands c;
+  c.gait = Gait::Pace;
+  ctl.step(standing(), c, out);
+  for (int j = 0; j < kNumJoints; ++j) {
+    EXPECT_FLOAT_EQ(out.kp_nm_rad[j], 40.0f);
+    EXPECT_FLOAT_EQ(out.kd_nm_s_rad[j], 1.0f);
+    EXPECT_EQ(out.qd_des_rad_s[j], 0.0f);
+  }
+  EXPECT_TRUE(within_limits(out.q_des_rad));
+  // Standing still, phase 0: stance targets equal the default-pose depth, so close to default.
+  for (int j = 0; j < kNumJoints; ++j) EXPECT_NEAR(out.q_des_rad[j], kGo1.default_q_rad[j], 0.3f);
+  const Telemetry& t = ctl.telemetry();
+  // Pace: FL and RL in phase, FR and RR half a cycle later.
+  EXPECT_NEAR(t.foot_phase[0], t.foot_phase[2], 1e-6f);
+  EXPECT_NEAR(std::fabs(t.foot_phase[1] - t.foot_phase[0]), 0.5f, 1e-5f);
+  JointVec q_ref{};
+  ctl.reference_targets(standing(), c, q_ref);
+  EXPECT_EQ(q_ref, ctl.gait().q_ref());
+}
+
+TEST(PolicyCore, ZeroActionIsTheReferenceGait) {
+  PolicyCore core;
+  float obs[kPolicyObsSize];
+  Commands c;
+  c.vx_mps = 0.5f;
+  const Sensors s = standing();
+  core.prepare(s, c, obs);
+  const float zero[kActionSize] = {};
+  Actuation out;
+  core.apply(zero, out);
+  EXPECT_EQ(out.q_des_rad, core.q_ref());
+  EXPECT_FLOAT_EQ(out.kp_nm_rad[0], core.reference().gains().kp_nm_rad);
+  EXPECT_EQ(out.tau_ff_nm, core.reference().tau_ff());
+  EXPECT_EQ(core.telemetry().policy_steps, 1u);
+  // The observation carries the reference's phase and contact.
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kDesiredContact], core.reference().desired_contact()[0]);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], 0.5f);
+}
+
+TEST(PolicyCore, ResidualIsScaledClippedAndLimited) {
+  PolicyConfig cfg;
+  cfg.action_scale_rad = 0.5f;  // large enough to push a joint past its limit
+  PolicyCore core(kGo1, cfg);
+  float obs[kPolicyObsSize];
+  core.prepare(standing(), Commands{}, obs);
+  float a[kActionSize] = {};
+  a[0] = 0.5f;       // FL hip +0.25 rad
+  a[1] = 10.0f;      // FL thigh: clipped to 3 -> +1.5
+  a[2] = -1.0f;      // FL calf -0.5
+  a[3] = NAN;        // ignored
+  a[5] = 100.0f;     // FR calf: clipped, then held at the calf's upper limit
+  Actuation out;
+  core.apply(a, out);
+  const JointVec& r = core.q_ref();
+  EXPECT_NEAR(out.q_des_rad[0], r[0] + 0.25f, 1e-6f);
+  EXPECT_NEAR(out.q_des_rad[1], r[1] + 1.5f, 1e-6f);
+  EXPECT_NEAR(out.q_des_rad[2], r[2] - 0.5f, 1e-6f);
+  EXPECT_FLOAT_EQ(out.q_des_rad[3], r[3]);
+  EXPECT_FLOAT_EQ(out.q_des_rad[5], kGo1.limits[2].q_max_rad);
+  EXPECT_FLOAT_EQ(core.last_action()[0], 0.5f);
+  EXPECT_FLOAT_EQ(core.last_action()[1], 3.0f);
+  EXPECT_FLOAT_EQ(core.last_action()[3], 0.0f);
+  EXPECT_FLOAT_EQ(core.last_action()[5], 3.0f);
+  // The next observation carries the clipped action.
+  core.prepare(standing(), Commands{}, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kLastAction + 1], 3.0f);
+  // And so does the estimator input, with the phase the observation just used.
+  float in[kEstimatorInputSize];
+  core.estimator_input(standing(), Commands{}, in);
+  EXPECT_FLOAT_EQ(in[EstimatorInputLayout::kLastAction + 1], 3.0f);
+  EXPECT_FLOAT_EQ(in[EstimatorInputLayout::kPhaseSin], obs[PolicyObsLayout::kPhaseSin]);
+}
+
+TEST(PolicyCore, ClockAdvancesOnePolicyStepPerPrepare) {
+  PolicyCore core;
+  float obs[kPolicyObsSize];
+  Commands c;
+  c.freq_hz = 2.5f;
+  for (int i = 0; i < 11; ++i) core.prepare(standing(), c, obs);
+  // First prepare starts the clock at 0; ten more advance by 10 * 2.5 * 0.02 = 0.5 cycle.
+  EXPECT_NEAR(core.reference().clock().global_phase(), 0.5f, 1e-5f);
+  core.reset();
+  EXPECT_EQ(core.telemetry().policy_steps, 0u);
+  EXPECT_EQ(core.last_action()[0], 0.0f);
+}
+
+}  // namespace
+}  // namespace quadfx::fw
