@@ -1,0 +1,41 @@
+// Board-independent parts of the QEMU MPS2 boards: semihosting log/exit, SysTick counter.
+#include <cstdint>
+
+#include "quadfx/hal/board.hpp"
+#include "semihost.hpp"
+
+namespace quadfx::hal {
+
+void log_write(const char* s) noexcept { board::semihost_call(board::kSysWrite0, s); }
+
+void exit(int status) noexcept {
+  // SYS_EXIT_EXTENDED: QEMU exits with `status` (plain SYS_EXIT only has 0 / 1).
+  const std::uint32_t block[2] = {board::kAdpStoppedApplicationExit, static_cast<std::uint32_t>(status)};
+  board::semihost_call(board::kSysExitExtended, block);
+  // Not reached under QEMU; fall back to the plain call, then spin.
+  board::semihost_call(board::kSysExit, reinterpret_cast<const void*>(
+                                             status == 0 ? board::kAdpStoppedApplicationExit : 0x20023u));
+  for (;;) __asm__ volatile("wfi");
+}
+
+namespace {
+volatile std::uint32_t& syst_csr() { return *reinterpret_cast<volatile std::uint32_t*>(0xE000E010u); }
+volatile std::uint32_t& syst_rvr() { return *reinterpret_cast<volatile std::uint32_t*>(0xE000E014u); }
+volatile std::uint32_t& syst_cvr() { return *reinterpret_cast<volatile std::uint32_t*>(0xE000E018u); }
+}  // namespace
+
+/// SysTick free running on the processor clock, no interrupt, full 24-bit reload.
+void counter_init() noexcept {
+  syst_csr() = 0;
+  syst_rvr() = 0x00FFFFFFu;
+  syst_cvr() = 0;
+  syst_csr() = 0x5u;  // CLKSOURCE = processor clock, ENABLE, no TICKINT
+}
+
+std::uint32_t counter_now() noexcept { return 0x00FFFFFFu - (syst_cvr() & 0x00FFFFFFu); }
+
+std::uint32_t counter_elapsed(std::uint32_t start, std::uint32_t end) noexcept {
+  return (end - start) & 0x00FFFFFFu;
+}
+
+}  // namespace quadfx::hal

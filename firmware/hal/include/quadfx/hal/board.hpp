@@ -1,0 +1,50 @@
+// The board surface the firmware and the target tests use: init, log output, exit, and an
+// instruction/cycle counter. One implementation per board under firmware/boards/<board>/
+// (mps2-an386 = Cortex-M4F, mps2-an500 = Cortex-M7, host = the build machine).
+// Drivers (e.g. the CMSDK UART of the serial link) extend this surface in their own headers.
+//
+// No heap, no exceptions. log_* never allocate (a fixed stack buffer, then the board's
+// write: semihosting SYS_WRITE0 on the QEMU boards, stdout on the host).
+#pragma once
+
+#include <cstdarg>
+#include <cstdint>
+
+namespace quadfx::hal {
+
+/// Clocks, FPU, counter. Called once by the reset handler before constructors and main().
+void board_init() noexcept;
+
+/// Board name, e.g. "mps2-an386".
+const char* board_name() noexcept;
+
+/// Write a NUL-terminated string as is.
+void log_write(const char* s) noexcept;
+
+/// printf-like formatting into a fixed 256-byte buffer (longer lines are truncated).
+/// Supports %d %i %u %x %X %c %s %% with optional l / ll, width, '0' and '-' flags, and
+/// %f / %.Nf (N <= 9, |value| < 9.2e18). Returns the number of characters written.
+int log_printf(const char* fmt, ...) noexcept __attribute__((format(printf, 1, 2)));
+int log_vprintf(const char* fmt, std::va_list ap) noexcept;
+
+/// Format into buf (capacity n, always NUL-terminated when n > 0); same conversions.
+int format(char* buf, int n, const char* fmt, ...) noexcept __attribute__((format(printf, 3, 4)));
+int vformat(char* buf, int n, const char* fmt, std::va_list ap) noexcept;
+
+/// Stop the program with a status (QEMU: semihosting SYS_EXIT_EXTENDED -> QEMU's exit code).
+[[noreturn]] void exit(int status) noexcept;
+
+// ---- counter ----
+// QEMU boards: SysTick on the processor clock (25 MHz, 40 ns per tick), free running over
+// 24 bits. Under `qemu-system-arm -icount shift=N` each instruction takes 2^N ns of virtual
+// time, so ticks = instructions * 2^N / 40, deterministically (see kernels/README.md).
+// Host: a monotonic nanosecond clock / 40 (so the same arithmetic gives "ns").
+
+/// Current counter value, counting UP (modulo 2^24 on the QEMU boards, 2^32 on the host).
+std::uint32_t counter_now() noexcept;
+/// Ticks from start to end, wrap-safe for intervals shorter than one wrap.
+std::uint32_t counter_elapsed(std::uint32_t start, std::uint32_t end) noexcept;
+/// Nanoseconds of (virtual) time per tick: 40 on the QEMU boards.
+inline constexpr std::uint32_t kCounterNsPerTick = 40;
+
+}  // namespace quadfx::hal

@@ -1,0 +1,21 @@
+# Target tests: firmware images run in QEMU (label "target"); only in cross builds.
+if(NOT CMAKE_CROSSCOMPILING)
+  return()
+endif()
+include(QuadfxTarget)
+
+quadfx_add_firmware(quadfx-target-selftest SOURCES test_selftest.cpp)
+quadfx_add_target_test(quadfx-target-selftest TEST_NAME target.selftest TIMEOUT 60)
+
+# The failure paths of the infrastructure itself.
+quadfx_add_firmware(quadfx-target-canary-fail SOURCES canary_fail.cpp)
+quadfx_add_target_test(quadfx-target-canary-fail TEST_NAME target.harness_reports_failure TIMEOUT 60)
+set_tests_properties(target.harness_reports_failure PROPERTIES WILL_FAIL TRUE)
+
+quadfx_add_firmware(quadfx-target-canary-heap SOURCES canary_heap.cpp)
+set_target_properties(quadfx-target-canary-heap PROPERTIES EXCLUDE_FROM_ALL TRUE)
+add_test(NAME target.link_forbids_heap
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target quadfx-target-canary-heap)
+# Passes only when the link fails for the right reason (ctest ignores the exit code here).
+set_tests_properties(target.link_forbids_heap PROPERTIES LABELS target TIMEOUT 120
+  PASS_REGULAR_EXPRESSION "undefined reference to .__wrap_malloc")
