@@ -314,6 +314,7 @@ const char* status_counter_name(StatusCounter c) noexcept {
     case StatusCounter::TorqueClamps: return "torque_clamps";
     case StatusCounter::PositionClamps: return "position_clamps";
     case StatusCounter::LateSensorFrames: return "late_sensor_frames";
+    case StatusCounter::ControllerFaults: return "controller_faults";
     case StatusCounter::kCount: break;
   }
   return "?";

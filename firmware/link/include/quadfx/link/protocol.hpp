@@ -97,6 +97,7 @@ enum class StatusCounter : std::uint8_t {
   TorqueClamps,        // joint commands limited to the torque limit
   PositionClamps,      // joint targets limited to the joint range
   LateSensorFrames,    // valid sensor frames superseded before use, or for an old tick
+  ControllerFaults,    // controller outputs with a NaN/infinity (replaced by damping)
   kCount
 };
 inline constexpr std::size_t kNumStatusCounters = static_cast<std::size_t>(StatusCounter::kCount);

@@ -1,0 +1,116 @@
+// The control loop of the board, the same source on the host (tests, HIL reference) and on
+// the Cortex-M boards (firmware/drivers/board_main.cpp):
+//
+//   bytes in -> FrameDecoder -> Sensor frame: kept as the period's input
+//                            -> Sync frame:   run_period(tick)   (lock-step host-in-the-loop)
+//   board timer -------------------------->   run_period(tick)   (free-running on a robot)
+//
+//   run_period:  watchdog + sensor checks -> command clamps -> controller.step (it decimates:
+//                decision + execution layer every Rates::kDecimation-th period) -> actuation
+//                clamps -> Actuation frame out (+ Telemetry frame)
+//
+// Modes (link::SafetyMode): Boot until the first valid_periods_to_run valid frames; Run;
+// Hold for one period without a valid frame (last output repeated); Damping after
+// missed_periods_to_damping such periods, until valid_periods_to_run valid frames in a row
+// (the controller is reset on the way back to Run). Every event is counted in
+// link::StatusCounters, sent in every Actuation frame.
+//
+// In lock-step mode a Sensor frame counts for the period whose Sync carries the same tick; an
+// older frame is late (counted, not used). Without heap, exceptions or blocking.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "quadfx/app/safety.hpp"
+#include "quadfx/fw/types.hpp"
+#include "quadfx/link/protocol.hpp"
+
+namespace quadfx::app {
+
+/// Sends bytes on the link (the board's UART, a host socket, a test buffer). Must not fail;
+/// a full transmit path may drop bytes (the receiver counts what it lost).
+using TxFn = void (*)(void* ctx, const std::uint8_t* data, std::size_t size);
+/// A free-running counter for profiling (instructions or cycles, wrapping). Optional.
+using CounterFn = std::uint32_t (*)();
+
+/// Optional per-stage report of the controller (observation, estimator, policy, PD) for the
+/// period just stepped, in the same counter units. Return false when not available.
+using ControllerStagesFn = bool (*)(void* ctx, std::uint32_t* observation, std::uint32_t* estimator,
+                                    std::uint32_t* policy, std::uint32_t* pd);
+
+struct LoopConfig {
+  SafetyConfig safety{};
+  bool send_telemetry = true;
+};
+
+class ControlLoop {
+ public:
+  ControlLoop(fw::Controller& controller, const fw::RobotDescription& robot, TxFn tx, void* tx_ctx,
+              const LoopConfig& config = LoopConfig{}) noexcept;
+
+  void set_counter(CounterFn fn) noexcept { counter_ = fn; }
+  void set_controller_stages(ControllerStagesFn fn, void* ctx) noexcept {
+    stages_fn_ = fn;
+    stages_ctx_ = ctx;
+  }
+
+  /// Back to Boot: counters, decoder, controller and sequence numbers reset.
+  void reset() noexcept;
+
+  /// Feeds received bytes; runs a period for each Sync frame in them.
+  void receive(const std::uint8_t* data, std::size_t size) noexcept;
+
+  /// One control period now. `lockstep`: only a sensor frame with this tick counts.
+  void run_period(std::uint32_t tick, bool lockstep) noexcept;
+
+  link::SafetyMode mode() const noexcept { return mode_; }
+  const link::StatusCounters& counters() const noexcept { return counters_; }
+  std::uint32_t counter(link::StatusCounter c) const noexcept {
+    return counters_[static_cast<std::size_t>(c)];
+  }
+  const link::ActuationFrame& last_output() const noexcept { return out_; }
+  const link::TelemetryFrame& last_telemetry() const noexcept { return telemetry_; }
+  const Supervisor& supervisor() const noexcept { return supervisor_; }
+
+ private:
+  void on_frame(const link::FrameView& frame) noexcept;
+  void count(link::StatusCounter c, std::uint32_t n = 1) noexcept {
+    counters_[static_cast<std::size_t>(c)] += n;
+  }
+  std::uint32_t now() const noexcept { return counter_ ? counter_() : 0u; }
+  void sync_link_counters() noexcept;
+  void transmit() noexcept;
+
+  fw::Controller* controller_;
+  Supervisor supervisor_;
+  TxFn tx_;
+  void* tx_ctx_;
+  LoopConfig config_;
+  CounterFn counter_ = nullptr;
+  ControllerStagesFn stages_fn_ = nullptr;
+  void* stages_ctx_ = nullptr;
+
+  link::FrameDecoder decoder_{};
+  link::SensorFrame pending_{};
+  std::uint16_t pending_seq_ = 0;
+  bool have_pending_ = false;
+  bool have_used_ = false;
+  std::uint32_t last_used_tick_ = 0;
+
+  link::SafetyMode mode_ = link::SafetyMode::Boot;
+  int missed_streak_ = 0;
+  int valid_streak_ = 0;
+  fw::JointVec last_q_rad_{};
+  std::uint32_t last_policy_steps_ = 0;
+
+  link::StatusCounters counters_{};
+  link::ActuationFrame out_{};
+  link::TelemetryFrame telemetry_{};
+  std::uint32_t rx_count_ = 0;  // counter units spent decoding since the last period
+  std::uint32_t tx_count_ = 0;  // counter units of the previous period's transmit
+  std::uint16_t tx_seq_ = 0;
+  std::uint32_t type_errors_own_ = 0;
+};
+
+}  // namespace quadfx::app
