@@ -7,7 +7,8 @@ add_executable(quadfx_test_fw_core
   test_kinematics.cpp
   test_gait_contact.cpp
   test_foothold_observation.cpp
-  test_reference_policy.cpp)
+  test_reference_policy.cpp
+  test_controllers.cpp)
 target_link_libraries(quadfx_test_fw_core PRIVATE quadfx::fw_core GTest::gtest_main quadfx_warnings)
 include(GoogleTest)
 gtest_discover_tests(quadfx_test_fw_core PROPERTIES LABELS unit)

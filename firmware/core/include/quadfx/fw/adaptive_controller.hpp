@@ -1,0 +1,134 @@
+// AdaptiveController: the paper's two layers on the board.
+//
+// Decision layer, every policy step (50 Hz), before the policy:
+//   in      = PolicyCore::estimator_input(sensors, commands)  (49 floats, proprioception only)
+//   mu_raw  = Estimator(in)            (generated LSTM + head, state persists across steps)
+//   mu_est  = clamp(mu_raw, 0, 2)
+//   h_table = Table::lookup(mu_est, |v_cmd|)     (generated decision table, |v| = planar speed)
+//   h_com   = h_com + clamp(h_table - h_com, +-kMaxOffsetRate * dt)   (rate limit, no jumps)
+//   during the first kWarmupSteps policy steps the LSTM runs but h_com stays at 0: the
+//   estimate needs proprioceptive history before it means anything.
+// Execution layer: PolicyController's loop with commands.com_height_offset_m = h_com.
+//
+// Estimator: generated LSTM model type (Model::State, kInputSize 49, kOutputSize 1).
+// Table: a type with `static float lookup(float mu, float speed_mps) noexcept`; for the
+// generated weights/generated/decision_table.hpp use GeneratedDecisionTable (deployed_models.hpp).
+#pragma once
+
+#include <cmath>
+
+#include "quadfx/fw/network.hpp"
+#include "quadfx/fw/policy_core.hpp"
+
+namespace quadfx::fw {
+
+struct AdaptiveConfig {
+  float max_offset_rate_m_s = 0.2f;  // CoM height change per second at most
+  int warmup_policy_steps = 25;      // 0.5 s at 50 Hz
+  float mu_min = 0.0f;
+  float mu_max = 2.0f;
+};
+
+template <class Policy, class Estimator, class Table>
+class AdaptiveController final : public Controller {
+  static_assert(Policy::kInputSize == kPolicyObsSize,
+                "policy network input must be the 58-float observation (observation.hpp)");
+  static_assert(Policy::kOutputSize == kActionSize, "policy network must output 12 actions");
+  static_assert(Estimator::kInputSize == kEstimatorInputSize,
+                "estimator input must be the 49-float estimator input (observation.hpp)");
+  static_assert(Estimator::kOutputSize == 1, "estimator must output one friction estimate");
+
+ public:
+  explicit AdaptiveController(const RobotDescription& robot = kGo1,
+                              const PolicyConfig& config = PolicyConfig{},
+                              const AdaptiveConfig& adaptive = AdaptiveConfig{}) noexcept
+      : core_(robot, config), cfg_(adaptive) {
+    reset();
+  }
+
+  void set_float_reference(FloatNetwork* policy, FloatNetwork* estimator) noexcept {
+    policy_.set_float_reference(policy);
+    estimator_.set_float_reference(estimator);
+  }
+  bool float_reference_available() const noexcept {
+    return policy_.float_reference_available() && estimator_.float_reference_available();
+  }
+
+  void reset() noexcept override { reset(requested_mode_); }
+  /// Reset and select the inference mode for both networks; returns the mode in use.
+  InferenceMode reset(InferenceMode mode) noexcept {
+    requested_mode_ = mode;
+    const InferenceMode m = float_reference_available() ? mode : InferenceMode::FixedPoint;
+    policy_.reset(m);
+    estimator_.reset(m);
+    core_.reset();
+    steps_ = 0;
+    policy_steps_ = 0;
+    mu_est_ = 0.0f;
+    h_com_m_ = 0.0f;
+    held_ = Actuation{};
+    core_.reference().actuation(held_);
+    return m;
+  }
+  InferenceMode mode() const noexcept { return policy_.mode(); }
+
+  void step(const Sensors& sensors, const Commands& commands, Actuation& out) noexcept override {
+    if (steps_ % static_cast<std::uint32_t>(Rates::kDecimation) == 0) {
+      policy_step(sensors, commands);
+    }
+    ++steps_;
+    out = held_;
+  }
+
+  const Telemetry& telemetry() const noexcept override { return core_.telemetry(); }
+  const PolicyCore& core() const noexcept { return core_; }
+  float friction_estimate() const noexcept { return mu_est_; }
+  float com_height_offset_m() const noexcept { return h_com_m_; }
+  const float* estimator_input() const noexcept { return est_in_; }
+  const float* observation() const noexcept { return obs_; }
+
+ private:
+  void policy_step(const Sensors& sensors, const Commands& commands) noexcept {
+    // Decision layer.
+    core_.estimator_input(sensors, commands, est_in_);
+    float mu_raw[1] = {0.0f};
+    estimator_.forward(est_in_, mu_raw);
+    float mu = std::isfinite(mu_raw[0]) ? mu_raw[0] : mu_est_;
+    mu = mu < cfg_.mu_min ? cfg_.mu_min : (mu > cfg_.mu_max ? cfg_.mu_max : mu);
+    mu_est_ = mu;
+    const float speed = std::sqrt(commands.vx_mps * commands.vx_mps +
+                                  commands.vy_mps * commands.vy_mps);
+    float target = policy_steps_ < static_cast<std::uint32_t>(cfg_.warmup_policy_steps)
+                       ? 0.0f
+                       : Table::lookup(mu, std::isfinite(speed) ? speed : 0.0f);
+    if (!std::isfinite(target)) target = h_com_m_;
+    const float dmax = cfg_.max_offset_rate_m_s * Rates::kPolicyDt;
+    float dh = target - h_com_m_;
+    dh = dh < -dmax ? -dmax : (dh > dmax ? dmax : dh);
+    h_com_m_ += dh;
+    // Execution layer.
+    Commands c = commands;
+    c.com_height_offset_m = h_com_m_;
+    core_.prepare(sensors, c, obs_);
+    policy_.forward(obs_, action_);
+    core_.apply(action_, held_);
+    core_.set_friction_estimate(mu_est_);
+    ++policy_steps_;
+  }
+
+  PolicyCore core_;
+  AdaptiveConfig cfg_;
+  NetworkRunner<Policy> policy_{};
+  NetworkRunner<Estimator> estimator_{};
+  InferenceMode requested_mode_ = InferenceMode::FixedPoint;
+  std::uint32_t steps_ = 0;
+  std::uint32_t policy_steps_ = 0;
+  float mu_est_ = 0.0f;
+  float h_com_m_ = 0.0f;
+  Actuation held_{};
+  float est_in_[kEstimatorInputSize] = {};
+  float obs_[kPolicyObsSize] = {};
+  float action_[kActionSize] = {};
+};
+
+}  // namespace quadfx::fw

@@ -1,0 +1,172 @@
+// PolicyController / AdaptiveController plumbing with fake network types that have the
+// generated models' interface (weights/generated/<name>.hpp).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "quadfx/fw/adaptive_controller.hpp"
+#include "quadfx/fw/policy_controller.hpp"
+
+namespace quadfx::fw {
+namespace {
+
+// MLP-like: action = obs[kCommandVel] (vx) on every joint; counts calls.
+struct FakePolicy {
+  static constexpr int kInputSize = kPolicyObsSize;
+  static constexpr int kOutputSize = kActionSize;
+  static inline int calls = 0;
+  static inline float last_com_offset = 0.0f;
+  static void forward_float(const float* raw, float* out) noexcept {
+    ++calls;
+    last_com_offset = raw[PolicyObsLayout::kComHeightOffset];
+    for (int i = 0; i < kOutputSize; ++i) out[i] = raw[PolicyObsLayout::kCommandVel];
+  }
+};
+
+// Same, plus a float reference that answers the negative.
+struct FakePolicyWithReference : FakePolicy {
+  static void forward_reference(const float* raw, float* out) noexcept {
+    for (int i = 0; i < kOutputSize; ++i) out[i] = -raw[PolicyObsLayout::kCommandVel];
+  }
+};
+
+// LSTM-like: the state counts steps; output mu = 0.1 * steps, so a reset shows and a state
+// that did not persist would show too.
+struct FakeEstimator {
+  static constexpr int kInputSize = kEstimatorInputSize;
+  static constexpr int kOutputSize = 1;
+  struct State {
+    int steps = 0;
+    void reset() noexcept { steps = 0; }
+  };
+  static void forward_float(const float* /*raw*/, State& s, float* out) noexcept {
+    ++s.steps;
+    out[0] = 0.1f * static_cast<float>(s.steps);
+  }
+};
+
+// Lower CoM on slippery floors: -0.1 m below mu 0.5, 0 above; speed ignored.
+struct FakeTable {
+  static float lookup(float mu, float /*speed*/) noexcept { return mu < 0.5f ? -0.1f : 0.0f; }
+};
+
+class HostFloatNet final : public FloatNetwork {
+ public:
+  explicit HostFloatNet(int outputs) : outputs_(outputs) {}
+  void reset_state() noexcept override { resets++; }
+  void forward(const float* /*raw*/, float* out) noexcept override {
+    for (int i = 0; i < outputs_; ++i) out[i] = 0.5f;
+    calls++;
+  }
+  int calls = 0, resets = 0;
+
+ private:
+  int outputs_;
+};
+
+Sensors standing() {
+  Sensors s;
+  s.q_rad = kGo1.default_q_rad;
+  return s;
+}
+
+TEST(PolicyController, RunsThePolicyAt50HzAndHoldsTheActuation) {
+  FakePolicy::calls = 0;
+  PolicyController<FakePolicy> ctl;
+  Commands c;
+  c.vx_mps = 0.4f;
+  c.com_height_offset_m = -0.03f;
+  Actuation out[8];
+  for (auto& a : out) ctl.step(standing(), c, a);
+  EXPECT_EQ(FakePolicy::calls, 2);  // steps 0 and 4
+  EXPECT_EQ(out[0].q_des_rad, out[3].q_des_rad);
+  EXPECT_EQ(ctl.telemetry().policy_steps, 2u);
+  EXPECT_FLOAT_EQ(FakePolicy::last_com_offset, -0.03f);
+  // Residual: q_des = q_ref + 0.25 * 0.4.
+  const JointVec& q_ref = ctl.core().q_ref();
+  for (int j = 0; j < kNumJoints; ++j) EXPECT_NEAR(out[4].q_des_rad[j], q_ref[j] + 0.1f, 1e-5f);
+  EXPECT_EQ(ctl.mode(), InferenceMode::FixedPoint);
+  // Without a float reference the float mode falls back to fixed point and says so.
+  EXPECT_FALSE(ctl.float_reference_available());
+  EXPECT_EQ(ctl.reset(InferenceMode::FloatReference), InferenceMode::FixedPoint);
+}
+
+TEST(PolicyController, FloatReferenceModeSelectableAtReset) {
+  PolicyController<FakePolicyWithReference> ctl;
+  ASSERT_TRUE(ctl.float_reference_available());
+  Commands c;
+  c.vx_mps = 0.4f;
+  Actuation out;
+  EXPECT_EQ(ctl.reset(InferenceMode::FloatReference), InferenceMode::FloatReference);
+  ctl.step(standing(), c, out);
+  EXPECT_FLOAT_EQ(ctl.action()[0], -0.4f);
+  ctl.reset(InferenceMode::FixedPoint);
+  ctl.step(standing(), c, out);
+  EXPECT_FLOAT_EQ(ctl.action()[0], 0.4f);
+  // A host float network takes precedence.
+  HostFloatNet net(kActionSize);
+  ctl.set_float_reference(&net);
+  ctl.reset(InferenceMode::FloatReference);
+  EXPECT_EQ(net.resets, 1);
+  ctl.step(standing(), c, out);
+  EXPECT_EQ(net.calls, 1);
+  EXPECT_FLOAT_EQ(ctl.action()[0], 0.5f);
+  // reset() keeps the selected mode.
+  ctl.reset();
+  EXPECT_EQ(ctl.mode(), InferenceMode::FloatReference);
+}
+
+TEST(AdaptiveController, EstimatorStatePersistsAndDrivesTheComHeight) {
+  using Ctl = AdaptiveController<FakePolicy, FakeEstimator, FakeTable>;
+  AdaptiveConfig acfg;
+  acfg.warmup_policy_steps = 2;
+  acfg.max_offset_rate_m_s = 0.5f;  // 0.01 m per policy step
+  Ctl ctl(kGo1, PolicyConfig{}, acfg);
+  Commands c;
+  c.vx_mps = 1.0f;
+  c.com_height_offset_m = 0.05f;  // ignored: the decision layer decides
+  Actuation out;
+  float prev_h = 0.0f;
+  for (int k = 0; k < 4 * 12; ++k) {
+    ctl.step(standing(), c, out);
+    if (k % 4 != 0) continue;
+    const int n = k / 4 + 1;  // estimator steps so far
+    // State persisted: the estimate grows by 0.1 per policy step.
+    EXPECT_NEAR(ctl.friction_estimate(), 0.1f * static_cast<float>(n), 1e-5f);
+    EXPECT_NEAR(ctl.telemetry().friction_estimate, ctl.friction_estimate(), 1e-6f);
+    const float h = ctl.com_height_offset_m();
+    if (n <= 2) {
+      EXPECT_EQ(h, 0.0f);  // warm-up
+    } else if (ctl.friction_estimate() < 0.5f) {
+      EXPECT_NEAR(h, prev_h - 0.01f, 1e-6f);  // rate-limited descent towards -0.1
+    } else {
+      EXPECT_GE(h, prev_h - 1e-6f);  // back up towards 0
+    }
+    EXPECT_FLOAT_EQ(ctl.telemetry().com_height_offset_m, h);
+    EXPECT_FLOAT_EQ(FakePolicy::last_com_offset, h);
+    EXPECT_FLOAT_EQ(ctl.observation()[PolicyObsLayout::kComHeightOffset], h);
+    prev_h = h;
+  }
+  // Reset clears the LSTM state.
+  ctl.reset();
+  ctl.step(standing(), c, out);
+  EXPECT_NEAR(ctl.friction_estimate(), 0.1f, 1e-6f);
+  EXPECT_EQ(ctl.com_height_offset_m(), 0.0f);
+}
+
+TEST(AdaptiveController, EstimatorInputCarriesCommandsAndLastAction) {
+  using Ctl = AdaptiveController<FakePolicy, FakeEstimator, FakeTable>;
+  Ctl ctl;
+  Commands c;
+  c.vx_mps = 0.7f;
+  c.wz_rad_s = -0.2f;
+  Actuation out;
+  for (int k = 0; k < 5; ++k) ctl.step(standing(), c, out);
+  // Second policy step: last action is the first step's (0.7 on every joint, clipped to 3).
+  EXPECT_FLOAT_EQ(ctl.estimator_input()[EstimatorInputLayout::kLastAction + 4], 0.7f);
+  EXPECT_FLOAT_EQ(ctl.estimator_input()[EstimatorInputLayout::kCommandVel], 0.7f);
+  EXPECT_FLOAT_EQ(ctl.estimator_input()[EstimatorInputLayout::kCommandVel + 2], -0.2f);
+}
+
+}  // namespace
+}  // namespace quadfx::fw
