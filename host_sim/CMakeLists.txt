@@ -1,4 +1,29 @@
 # Bullet host simulator (quadfx-sim), HIL bridge and trainer (host only).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/train/CMakeLists.txt AND NOT "train" IN_LIST QUADFX_SKIP)
-  add_subdirectory(train)
+# Bullet is used here and nowhere else.
+if(NOT BULLET_FOUND OR NOT nlohmann_json_FOUND OR NOT CLI11_FOUND)
+  quadfx_note_component("host_sim" "NOT built" "(needs libbullet-dev, nlohmann-json3-dev, libcli11-dev)")
+  return()
 endif()
+
+add_library(quadfx_sim STATIC
+  src/world.cpp
+  src/metrics.cpp
+  src/controllers.cpp
+  src/run.cpp
+  src/plot.cpp)
+add_library(quadfx::sim ALIAS quadfx_sim)
+target_include_directories(quadfx_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(quadfx_sim SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
+target_link_libraries(quadfx_sim
+  PUBLIC quadfx::fw_core nlohmann_json::nlohmann_json
+  PRIVATE ${BULLET_LIBRARIES} quadfx_warnings)
+
+add_executable(quadfx-sim src/main.cpp)
+target_link_libraries(quadfx-sim PRIVATE quadfx_sim CLI11::CLI11 quadfx_warnings)
+quadfx_note_component("host_sim" "built" "(quadfx_sim library, quadfx-sim)")
+
+foreach(part train hil)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt AND NOT "${part}" IN_LIST QUADFX_SKIP)
+    add_subdirectory(${part})
+  endif()
+endforeach()

@@ -1,0 +1,80 @@
+// Controller registry for the simulator: names -> factories of fw::Controller.
+//
+// fw::Controller deliberately has no virtual destructor (the firmware link forbids operator
+// delete), so the host owns a controller through SimController, a small owning wrapper.
+// To add a controller (policy, adaptive, ...), add one entry in host_sim/src/controllers.cpp;
+// quadfx-sim run, the benchmark and the tests pick it up by name.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "quadfx/fw/robot.hpp"
+#include "quadfx/fw/types.hpp"
+
+namespace quadfx::sim {
+
+/// Everything a factory may need; controllers ignore what they do not use.
+struct ControllerOptions {
+  fw::RobotDescription robot = fw::kGo1;
+  std::optional<float> com_height_offset_m;  // --com-height: fixed CoM height offset
+  bool float_inference = false;              // --float: float network instead of fixed point
+  std::string weights_dir;                   // where learned controllers find their data
+};
+
+class SimController {
+ public:
+  virtual ~SimController() = default;
+  virtual fw::Controller& get() noexcept = 0;
+};
+
+template <class T>
+class OwnedController final : public SimController {
+ public:
+  template <class... Args>
+  explicit OwnedController(Args&&... args) : controller_(std::forward<Args>(args)...) {}
+  fw::Controller& get() noexcept override { return controller_; }
+  T& concrete() noexcept { return controller_; }
+
+ private:
+  T controller_;
+};
+
+/// For controllers that keep a pointer to their RobotDescription: owns a copy next to them,
+/// so the controller never outlives its description.
+template <class T>
+class RobotOwningController final : public SimController {
+ public:
+  template <class... Args>
+  explicit RobotOwningController(const fw::RobotDescription& robot, Args&&... args)
+      : robot_(robot), controller_(robot_, std::forward<Args>(args)...) {}
+  RobotOwningController(const RobotOwningController&) = delete;
+  RobotOwningController& operator=(const RobotOwningController&) = delete;
+  fw::Controller& get() noexcept override { return controller_; }
+  T& concrete() noexcept { return controller_; }
+
+ private:
+  fw::RobotDescription robot_;  // declared first: built before controller_
+  T controller_;
+};
+
+struct ControllerEntry {
+  std::string name;
+  std::string description;
+  std::function<std::unique_ptr<SimController>(const ControllerOptions&)> make;
+};
+
+/// Every controller the simulator knows, in listing order.
+const std::vector<ControllerEntry>& controller_registry();
+/// Builds a controller by name; throws std::invalid_argument naming the known ones.
+std::unique_ptr<SimController> make_controller(const std::string& name, const ControllerOptions& options);
+/// "a, b, c" for help texts and errors.
+std::string controller_names();
+/// True when the firmware's reference gait controller was available at build time.
+bool has_reference_controller() noexcept;
+
+}  // namespace quadfx::sim

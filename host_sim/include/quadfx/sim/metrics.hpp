@@ -1,0 +1,145 @@
+// Metrics, defined once (DESIGN.md "Metrics") and used by quadfx-sim, the trainer and the
+// experiment tools.
+//
+//   speed               mean forward base velocity (yaw-aligned frame) over the evaluation
+//                       window: every sample with t >= skip_s (the first 2 s are skipped).
+//   foot slip           per stance (contact = normal force > 1 N): the horizontal distance the
+//                       foot's contact point travels while in contact, in cm, as
+//                       |integral of v_xy dt| (net slide; rolling without slipping is 0). The
+//                       path length integral |v_xy| dt is reported beside it. Mean +- std over
+//                       the stances that start inside the window and end before the run does.
+//   CoM height change   the CoM height offset the controller commanded (fw::Telemetry), mean
+//                       over the window.
+//   contact agreement   fraction of (sample, foot) pairs in the window where measured contact
+//                       (normal force > 1 N) equals desired contact (C > 0.5).
+//   falls               number of times the base enters the fallen state: base height below
+//                       fall_height_m or |roll| or |pitch| above fall_angle_rad.
+//   tracking errors     RMS of (v - v_cmd) for vx and vy (yaw frame) and of (w_z - w_z_cmd).
+//
+// MetricsAccumulator takes one Sample per control step: no allocation, O(1) per sample.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+#include "quadfx/fw/robot.hpp"
+#include "quadfx/fw/types.hpp"
+
+namespace quadfx::sim {
+
+struct GroundTruth;
+
+struct MetricsConfig {
+  double skip_s = 2.0;
+  float contact_force_threshold_n = 1.0f;
+  float desired_contact_threshold = 0.5f;
+  float fall_height_m = 0.12f;
+  float fall_angle_rad = 1.0f;
+};
+
+/// What the metrics read at one control step.
+struct MetricSample {
+  double t_s = 0.0;
+  double dt_s = 0.0;  // duration this sample stands for (the control period)
+  float vx_mps = 0.0f;   // base velocity, yaw-aligned frame
+  float vy_mps = 0.0f;
+  float wz_rad_s = 0.0f;
+  float vx_cmd_mps = 0.0f;
+  float vy_cmd_mps = 0.0f;
+  float wz_cmd_rad_s = 0.0f;
+  float base_height_m = 0.0f;
+  float roll_rad = 0.0f;
+  float pitch_rad = 0.0f;
+  fw::LegVec foot_normal_force_n{};
+  std::array<std::array<float, 2>, fw::kNumLegs> foot_contact_vel_xy_mps{};
+  fw::LegVec desired_contact{};
+  float com_height_offset_m = 0.0f;
+};
+
+/// Fills a sample from the simulator's truth and the controller's telemetry.
+MetricSample make_sample(const GroundTruth& truth, const fw::Commands& commands,
+                         const fw::Telemetry& telemetry, double dt_s) noexcept;
+
+/// Running mean and standard deviation (Welford), population std.
+class RunningStat {
+ public:
+  void add(double x) noexcept {
+    ++n_;
+    const double d = x - mean_;
+    mean_ += d / static_cast<double>(n_);
+    m2_ += d * (x - mean_);
+  }
+  std::uint64_t count() const noexcept { return n_; }
+  double mean() const noexcept { return n_ ? mean_ : 0.0; }
+  double stddev() const noexcept { return n_ > 1 ? std::sqrt(m2_ / static_cast<double>(n_)) : 0.0; }
+  void merge(const RunningStat& o) noexcept;
+
+ private:
+  std::uint64_t n_ = 0;
+  double mean_ = 0.0;
+  double m2_ = 0.0;
+};
+
+struct Summary {
+  double evaluated_s = 0.0;  // length of the evaluation window actually used
+  double speed_mps = 0.0;
+  double vx_error_rms_mps = 0.0;
+  double vy_error_rms_mps = 0.0;
+  double yaw_rate_error_rms_rad_s = 0.0;
+  double slip_cm_mean = 0.0;
+  double slip_cm_std = 0.0;
+  double slip_path_cm_mean = 0.0;
+  double slip_path_cm_std = 0.0;
+  std::uint64_t stances = 0;
+  double com_height_change_m = 0.0;
+  double base_height_mean_m = 0.0;
+  double contact_agreement = 0.0;
+  int falls = 0;
+  double first_fall_s = -1.0;  // < 0: never fell
+};
+
+class MetricsAccumulator {
+ public:
+  explicit MetricsAccumulator(const MetricsConfig& config = {}) noexcept : cfg_(config) {}
+  void reset() noexcept { *this = MetricsAccumulator(cfg_); }
+  void add(const MetricSample& s) noexcept;
+  /// Summary of everything added so far. If no sample reached the evaluation window, the
+  /// window-based figures fall back to every sample (evaluated_s says how long that was).
+  Summary summary() const noexcept;
+  bool fallen() const noexcept { return fallen_; }
+  /// Net slide of the current stance of a foot so far (cm); 0 while the foot is in the air.
+  double stance_slip_cm(int leg) const noexcept {
+    const Stance& st = stance_[static_cast<std::size_t>(leg)];
+    return st.active ? 100.0 * std::sqrt(st.dx * st.dx + st.dy * st.dy) : 0.0;
+  }
+  const MetricsConfig& config() const noexcept { return cfg_; }
+
+ private:
+  struct Window {
+    double seconds = 0.0;
+    RunningStat vx, vx_err2, vy_err2, wz_err2, com_offset, height;
+    std::uint64_t agree = 0, pairs = 0;
+  };
+  struct Stance {
+    bool active = false;
+    bool counts = false;  // started inside the window
+    double dx = 0.0, dy = 0.0, path = 0.0;
+  };
+  static void add_window(Window& w, const MetricSample& s, const MetricsConfig& cfg) noexcept;
+  MetricsConfig cfg_;
+  Window all_{}, window_{};
+  std::array<Stance, fw::kNumLegs> stance_{};
+  RunningStat slip_cm_, slip_path_cm_;
+  int falls_ = 0;
+  bool fallen_ = false;
+  double first_fall_s_ = -1.0;
+};
+
+/// The fall rule alone.
+inline bool is_fallen(float base_height_m, float roll_rad, float pitch_rad, const MetricsConfig& c) noexcept {
+  return base_height_m < c.fall_height_m || std::fabs(roll_rad) > c.fall_angle_rad ||
+         std::fabs(pitch_rad) > c.fall_angle_rad;
+}
+
+}  // namespace quadfx::sim

@@ -1,0 +1,76 @@
+// One closed-loop episode: World + controller + metrics, and its outputs (CSV, JSON, plots).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "quadfx/fw/types.hpp"
+#include "quadfx/sim/controllers.hpp"
+#include "quadfx/sim/metrics.hpp"
+#include "quadfx/sim/world.hpp"
+
+namespace quadfx::sim {
+
+struct RunConfig {
+  WorldConfig world{};
+  ResetOptions reset{};
+  fw::Commands commands{};
+  std::string controller = "reference";
+  ControllerOptions controller_options{};
+  double seconds = 20.0;
+  MetricsConfig metrics{};
+  bool stop_on_fall = true;
+  bool record = true;  // keep the time series
+};
+
+/// One row of the time series (one control step).
+struct TimeRecord {
+  double t_s = 0.0;
+  Vec3 base_pos_m{};
+  Vec3 rpy_rad{};
+  Vec3 vel_yaw_mps{};
+  float wz_rad_s = 0.0f;
+  float com_height_offset_m = 0.0f;
+  float effective_mu = 0.0f;  // under the base
+  float friction_estimate = 0.0f;
+  int collisions = 0;
+  fw::LegVec foot_phase{};
+  fw::LegVec desired_contact{};
+  fw::LegVec normal_force_n{};
+  fw::LegVec stance_slip_cm{};  // net slide of the current stance so far, 0 in the air
+};
+
+struct RunResult {
+  Summary summary{};
+  std::vector<TimeRecord> series;
+  double simulated_s = 0.0;
+  double wall_s = 0.0;
+  std::uint64_t physics_steps = 0;
+  float effective_mu_start = 0.0f;  // effective coefficient under the robot at t = 0
+  float nominal_height_m = 0.0f;    // robot description's nominal base height
+};
+
+/// Validates the config (throws std::invalid_argument naming the problem) and runs it.
+RunResult run_episode(const RunConfig& config);
+
+/// Problems with commands / duration, empty when fine.
+std::string validate(const RunConfig& config);
+
+nlohmann::json summary_json(const RunConfig& config, const RunResult& result);
+std::string format_summary_table(const RunConfig& config, const RunResult& result);
+
+/// Writes text to path atomically (temporary file in the same folder, then rename).
+void write_file_atomic(const std::string& path, const std::string& text);
+std::string timeseries_csv(const RunResult& result);
+
+/// Writes DIR/com_height.png, speed.png, foot_slip.png, gait.png with gnuplot from
+/// DIR/timeseries.csv. Throws std::runtime_error when gnuplot is missing or fails.
+void write_plots(const std::string& dir, const RunConfig& config, const RunResult& result);
+
+const char* gait_name(fw::Gait gait) noexcept;
+bool parse_gait(const std::string& text, fw::Gait& out) noexcept;
+
+}  // namespace quadfx::sim

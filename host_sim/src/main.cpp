@@ -1,0 +1,241 @@
+// quadfx-sim: closed-loop runs of a controller on the Bullet Go1-class robot, and a benchmark.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "quadfx/sim/controllers.hpp"
+#include "quadfx/sim/run.hpp"
+
+namespace {
+
+using quadfx::sim::FrictionPatch;
+using quadfx::sim::FrictionSwitch;
+
+std::vector<float> split_floats(const std::string& text, const std::string& what, std::size_t n) {
+  std::vector<float> out;
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    const std::size_t next = text.find(':', pos);
+    const std::string part = text.substr(pos, next == std::string::npos ? std::string::npos : next - pos);
+    try {
+      std::size_t used = 0;
+      out.push_back(std::stof(part, &used));
+      if (used != part.size()) throw std::invalid_argument(part);
+    } catch (const std::exception&) {
+      throw std::invalid_argument(what + " '" + text + "': '" + part + "' is not a number");
+    }
+    if (next == std::string::npos) break;
+    pos = next + 1;
+  }
+  if (out.size() != n) throw std::invalid_argument(what + " '" + text + "': expected " + std::to_string(n) + " numbers separated by ':'");
+  return out;
+}
+
+struct CommonOptions {
+  std::string controller = "reference";
+  std::string gait = "trot";
+  std::string combine = "average";
+  std::vector<std::string> patches, switches;
+  std::string motor_strength;
+  std::optional<float> com_height;
+  quadfx::sim::RunConfig cfg;
+};
+
+void add_common(CLI::App& app, CommonOptions& o) {
+  auto& c = o.cfg;
+  app.add_option("--controller", o.controller, "controller: " + quadfx::sim::controller_names())->capture_default_str();
+  app.add_option("--gait", o.gait, "gait: pronk, trot, pace, bound")->capture_default_str();
+  app.add_option("--vx", c.commands.vx_mps, "forward velocity command, m/s (-3 .. 3)")->capture_default_str();
+  app.add_option("--vy", c.commands.vy_mps, "lateral velocity command, m/s (-1 .. 1)")->capture_default_str();
+  app.add_option("--wz", c.commands.wz_rad_s, "yaw-rate command, rad/s (-1 .. 1)")->capture_default_str();
+  app.add_option("--freq", c.commands.freq_hz, "gait frequency, Hz (1.5 .. 4)")->capture_default_str();
+  app.add_option("--duty", c.commands.duty, "stance fraction of the gait cycle")->capture_default_str();
+  app.add_option("--swing-height", c.commands.swing_height_m, "swing apex, m (0.03 .. 0.30)")->capture_default_str();
+  app.add_option("--com-height", o.com_height, "fixed CoM height offset, m (-0.45 .. 0.10)");
+  app.add_flag("--float", c.controller_options.float_inference, "learned controllers: float inference instead of fixed point");
+  app.add_option("--weights", c.controller_options.weights_dir, "learned controllers: weights folder");
+  app.add_option("--mu", c.world.mu, "ground friction coefficient (> 0), combined with the foot's 1.0")->capture_default_str();
+  app.add_option("--combine", o.combine, "friction combine mode: average (PhysX/Isaac Gym, the paper) or multiply (Coulomb mu)")->capture_default_str();
+  app.add_option("--patch", o.patches, "friction patch X0:X1:MU (world x range, m; repeatable)");
+  app.add_option("--switch", o.switches, "at time T the floor's mu becomes MU: T:MU (repeatable)");
+  app.add_option("--seed", c.world.seed, "random seed (noise, randomisation)")->capture_default_str();
+  app.add_option("--dt", c.world.dt_s, "control period and physics step, s")->capture_default_str();
+  app.add_option("--substeps", c.world.substeps, "physics steps per control period")->capture_default_str();
+  app.add_option("--solver-iterations", c.world.solver_iterations, "Bullet constraint solver iterations")->capture_default_str();
+  app.add_option("--gyro-noise", c.world.randomisation.gyro_noise_rad_s, "IMU angular-velocity noise std, rad/s")->capture_default_str();
+  app.add_option("--gravity-noise", c.world.randomisation.gravity_noise, "projected-gravity noise std")->capture_default_str();
+  app.add_option("--joint-noise", c.world.randomisation.joint_pos_noise_rad, "joint position noise std, rad")->capture_default_str();
+  app.add_option("--joint-vel-noise", c.world.randomisation.joint_vel_noise_rad_s, "joint velocity noise std, rad/s")->capture_default_str();
+  app.add_option("--latency", c.world.randomisation.latency_physics_steps, "actuation latency, physics steps")->capture_default_str();
+  app.add_option("--motor-strength", o.motor_strength, "motor strength range MIN:MAX (per joint, drawn per run)");
+}
+
+// Turns the parsed strings into the config; throws std::invalid_argument with the reason.
+void finish_common(CommonOptions& o) {
+  auto& c = o.cfg;
+  c.controller = o.controller;
+  if (!quadfx::sim::parse_gait(o.gait, c.commands.gait)) {
+    throw std::invalid_argument("unknown gait '" + o.gait + "' (known: pronk, trot, pace, bound)");
+  }
+  if (!quadfx::sim::parse_combine_mode(o.combine, c.world.combine)) {
+    throw std::invalid_argument("unknown combine mode '" + o.combine + "' (known: average, multiply)");
+  }
+  for (const std::string& p : o.patches) {
+    const auto v = split_floats(p, "--patch", 3);
+    c.world.patches.push_back(FrictionPatch{v[0], v[1], v[2]});
+  }
+  for (const std::string& s : o.switches) {
+    const auto v = split_floats(s, "--switch", 2);
+    c.world.switches.push_back(FrictionSwitch{v[0], v[1]});
+  }
+  if (!o.motor_strength.empty()) {
+    const auto v = split_floats(o.motor_strength, "--motor-strength", 2);
+    c.world.randomisation.motor_strength_min = v[0];
+    c.world.randomisation.motor_strength_max = v[1];
+  }
+  if (o.com_height) {
+    c.controller_options.com_height_offset_m = *o.com_height;
+    c.commands.com_height_offset_m = *o.com_height;
+  }
+  const std::string problem = quadfx::sim::validate(c);
+  if (!problem.empty()) throw std::invalid_argument(problem);
+  bool known = false;
+  for (const auto& e : quadfx::sim::controller_registry()) known = known || e.name == c.controller;
+  if (!known) quadfx::sim::make_controller(c.controller, c.controller_options);  // throws the reason
+}
+
+int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json) {
+  finish_common(o);
+  if (plot && out_dir.empty()) throw std::invalid_argument("--plot needs --out DIR");
+  if (!out_dir.empty()) std::filesystem::create_directories(out_dir);
+  o.cfg.record = !out_dir.empty();
+  const quadfx::sim::RunResult r = quadfx::sim::run_episode(o.cfg);
+  const nlohmann::json summary = quadfx::sim::summary_json(o.cfg, r);
+  if (!out_dir.empty()) {
+    quadfx::sim::write_file_atomic(out_dir + "/timeseries.csv", quadfx::sim::timeseries_csv(r));
+    quadfx::sim::write_file_atomic(out_dir + "/summary.json", summary.dump(2) + "\n");
+    if (plot) quadfx::sim::write_plots(out_dir, o.cfg, r);
+  }
+  if (json) {
+    std::cout << summary.dump(2) << "\n";
+  } else {
+    std::cout << quadfx::sim::format_summary_table(o.cfg, r);
+    if (!out_dir.empty()) {
+      std::cout << "  wrote            " << out_dir << "/timeseries.csv, summary.json"
+                << (plot ? ", com_height.png, speed.png, foot_slip.png, gait.png" : "") << "\n";
+    }
+  }
+  return 0;
+}
+
+// Times one robot walking: physics alone, controller alone, and variants of the physics
+// settings that cost time.
+int cmd_bench(CommonOptions& o, double seconds) {
+  finish_common(o);
+  struct Variant {
+    const char* name;
+    int solver_iterations;
+    bool joint_limits;
+    int substeps;
+  };
+  const Variant variants[] = {
+      {"default (10 iterations, joint limits, 1 substep)", o.cfg.world.solver_iterations, o.cfg.world.joint_limits, o.cfg.world.substeps},
+      {"no joint-limit constraints", o.cfg.world.solver_iterations, false, o.cfg.world.substeps},
+      {"5 solver iterations", 5, o.cfg.world.joint_limits, o.cfg.world.substeps},
+      {"20 solver iterations", 20, o.cfg.world.joint_limits, o.cfg.world.substeps},
+      {"2 substeps (400 Hz physics)", o.cfg.world.solver_iterations, o.cfg.world.joint_limits, 2},
+  };
+  std::printf("quadfx-sim bench: controller %s, gait %s, vx %.2f m/s, %.1f s simulated per variant, dt %.4f s\n",
+              o.cfg.controller.c_str(), quadfx::sim::gait_name(o.cfg.commands.gait), o.cfg.commands.vx_mps, seconds,
+              o.cfg.world.dt_s);
+  std::printf("%-48s %14s %12s %14s %10s %6s\n", "variant", "physics st/s", "physics RTF", "loop RTF", "ctrl us", "falls");
+  for (const Variant& v : variants) {
+    quadfx::sim::WorldConfig wc = o.cfg.world;
+    wc.solver_iterations = v.solver_iterations;
+    wc.joint_limits = v.joint_limits;
+    wc.substeps = v.substeps;
+    quadfx::sim::World world(wc);
+    world.reset(o.cfg.reset);
+    auto owned = quadfx::sim::make_controller(o.cfg.controller, o.cfg.controller_options);
+    quadfx::fw::Controller& ctl = owned->get();
+    ctl.reset();
+    quadfx::fw::Actuation act{};
+    const auto steps = static_cast<long>(seconds / static_cast<double>(wc.dt_s));
+    double t_phys = 0.0, t_ctl = 0.0;
+    int falls = 0;
+    using clock = std::chrono::steady_clock;
+    for (long k = 0; k < steps; ++k) {
+      const auto a = clock::now();
+      ctl.step(world.sensors(), o.cfg.commands, act);
+      const auto b = clock::now();
+      world.apply(act);
+      world.step();
+      const auto c = clock::now();
+      t_ctl += std::chrono::duration<double>(b - a).count();
+      t_phys += std::chrono::duration<double>(c - b).count();
+      if (world.truth().fallen) {
+        ++falls;
+        world.reset(o.cfg.reset);
+        ctl.reset();
+      }
+    }
+    const double sim_s = static_cast<double>(steps) * static_cast<double>(wc.dt_s);
+    const double phys_steps = static_cast<double>(steps) * wc.substeps;
+    std::printf("%-48s %14.0f %12.0f %14.0f %10.2f %6d\n", v.name, phys_steps / t_phys, sim_s / t_phys,
+                sim_s / (t_phys + t_ctl), 1e6 * t_ctl / static_cast<double>(steps), falls);
+  }
+  std::printf("physics st/s: Bullet steps per wall second on one core (PD evaluated every step); RTF = simulated / wall time.\n");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"quadfx-sim: Bullet simulator of the quadfx Go1-class robot (closed-loop runs, metrics, benchmark)"};
+  app.require_subcommand(1);
+
+  CommonOptions run_opts;
+  std::string out_dir;
+  bool plot = false, json = false, keep_going = false;
+  CLI::App* run = app.add_subcommand("run", "run a controller in closed loop and report the metrics");
+  add_common(*run, run_opts);
+  run->add_option("--seconds", run_opts.cfg.seconds, "simulated duration, s")->capture_default_str();
+  run->add_option("--skip", run_opts.cfg.metrics.skip_s, "seconds skipped before the metrics window")->capture_default_str();
+  run->add_option("--start-x", run_opts.cfg.reset.x_m, "initial base x, m (for patches)")->capture_default_str();
+  run->add_flag("--keep-going", keep_going, "keep simulating after a fall (default: stop at the first fall)");
+  run->add_option("--out", out_dir, "output folder: timeseries.csv, summary.json (and PNGs with --plot)");
+  run->add_flag("--plot", plot, "write com_height.png, speed.png, foot_slip.png, gait.png into --out (gnuplot)");
+  run->add_flag("--json", json, "print the summary JSON on stdout instead of the table");
+
+  CommonOptions bench_opts;
+  double bench_seconds = 20.0;
+  CLI::App* bench = app.add_subcommand("bench", "physics steps per second and real-time factor, one robot walking");
+  add_common(*bench, bench_opts);
+  bench->add_option("--seconds", bench_seconds, "simulated seconds per variant")->capture_default_str()->check(CLI::PositiveNumber);
+
+  CLI::App* list = app.add_subcommand("controllers", "list the controllers this build knows");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*run) {
+      run_opts.cfg.stop_on_fall = !keep_going;
+      return cmd_run(run_opts, out_dir, plot, json);
+    }
+    if (*bench) return cmd_bench(bench_opts, bench_seconds);
+    if (*list) {
+      for (const auto& e : quadfx::sim::controller_registry()) std::printf("%-12s %s\n", e.name.c_str(), e.description.c_str());
+      return 0;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quadfx-sim: error: %s\n", e.what());
+    return 2;
+  }
+  return 1;
+}

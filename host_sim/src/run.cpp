@@ -1,0 +1,261 @@
+#include "quadfx/sim/run.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace quadfx::sim {
+
+const char* gait_name(fw::Gait gait) noexcept {
+  switch (gait) {
+    case fw::Gait::Pronk: return "pronk";
+    case fw::Gait::Trot: return "trot";
+    case fw::Gait::Pace: return "pace";
+    case fw::Gait::Bound: return "bound";
+  }
+  return "?";
+}
+
+bool parse_gait(const std::string& text, fw::Gait& out) noexcept {
+  for (int g = 0; g < fw::kNumGaits; ++g) {
+    if (text == gait_name(static_cast<fw::Gait>(g))) {
+      out = static_cast<fw::Gait>(g);
+      return true;
+    }
+  }
+  return false;
+}
+
+std::string validate(const RunConfig& c) {
+  std::ostringstream err;
+  const std::string world = validate(c.world);
+  if (!world.empty()) err << world << "; ";
+  if (!(c.seconds > 0.0) || c.seconds > 3600.0) err << "duration must be in (0, 3600] s (got " << c.seconds << "); ";
+  const fw::Commands& k = c.commands;
+  if (!(k.freq_hz >= 1.5f && k.freq_hz <= 4.0f)) err << "gait frequency must be in 1.5 .. 4 Hz (got " << k.freq_hz << "); ";
+  if (!(k.duty > 0.0f && k.duty < 1.0f)) err << "duty must be in (0, 1) (got " << k.duty << "); ";
+  if (!(std::fabs(k.vx_mps) <= 3.0f)) err << "vx must be in -3 .. 3 m/s (got " << k.vx_mps << "); ";
+  if (!(std::fabs(k.vy_mps) <= 1.0f)) err << "vy must be in -1 .. 1 m/s (got " << k.vy_mps << "); ";
+  if (!(std::fabs(k.wz_rad_s) <= 1.0f)) err << "wz must be in -1 .. 1 rad/s (got " << k.wz_rad_s << "); ";
+  if (!(k.com_height_offset_m >= -0.45f && k.com_height_offset_m <= 0.10f)) {
+    err << "CoM height offset must be in -0.45 .. 0.10 m (got " << k.com_height_offset_m << "); ";
+  }
+  if (!(k.swing_height_m >= 0.03f && k.swing_height_m <= 0.30f)) {
+    err << "swing height must be in 0.03 .. 0.30 m (got " << k.swing_height_m << "); ";
+  }
+  if (!(c.metrics.skip_s >= 0.0)) err << "evaluation skip must be >= 0 s; ";
+  std::string s = err.str();
+  if (s.size() >= 2) s.resize(s.size() - 2);
+  return s;
+}
+
+RunResult run_episode(const RunConfig& config) {
+  const std::string problem = validate(config);
+  if (!problem.empty()) throw std::invalid_argument(problem);
+
+  World world(config.world);
+  world.reset(config.reset);
+  std::unique_ptr<SimController> owned = make_controller(config.controller, config.controller_options);
+  fw::Controller& controller = owned->get();
+  controller.reset();
+
+  fw::Commands commands = config.commands;
+  if (config.controller_options.com_height_offset_m) {
+    commands.com_height_offset_m = *config.controller_options.com_height_offset_m;
+  }
+  MetricsConfig mcfg = config.metrics;
+  mcfg.fall_height_m = config.world.fall_height_m;
+  mcfg.fall_angle_rad = config.world.fall_angle_rad;
+  MetricsAccumulator metrics(mcfg);
+
+  RunResult result;
+  result.effective_mu_start = world.truth().effective_mu_under_base;
+  result.nominal_height_m = config.world.robot.nominal_base_height_m;
+  const double dt = static_cast<double>(config.world.dt_s);
+  const auto steps = static_cast<std::int64_t>(std::llround(config.seconds / dt));
+  if (config.record) result.series.reserve(static_cast<std::size_t>(steps));
+
+  fw::Actuation actuation{};
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::int64_t k = 0; k < steps; ++k) {
+    controller.step(world.sensors(), commands, actuation);
+    world.apply(actuation);
+    world.step();
+    const GroundTruth& gt = world.truth();
+    const fw::Telemetry& tel = controller.telemetry();
+    metrics.add(make_sample(gt, commands, tel, dt));
+    if (config.record) {
+      TimeRecord r;
+      r.t_s = gt.time_s;
+      r.base_pos_m = gt.base_pos_world_m;
+      r.rpy_rad = gt.rpy_rad;
+      r.vel_yaw_mps = gt.base_lin_vel_yaw_mps;
+      r.wz_rad_s = gt.base_omega_world_rad_s[2];
+      r.com_height_offset_m = tel.com_height_offset_m;
+      r.effective_mu = gt.effective_mu_under_base;
+      r.friction_estimate = tel.friction_estimate;
+      r.collisions = gt.num_collisions;
+      for (int i = 0; i < fw::kNumLegs; ++i) {
+        const auto iu = static_cast<std::size_t>(i);
+        r.foot_phase[iu] = tel.foot_phase[iu];
+        r.desired_contact[iu] = tel.desired_contact[iu];
+        r.normal_force_n[iu] = gt.feet[iu].normal_force_n;
+        r.stance_slip_cm[iu] = static_cast<float>(metrics.stance_slip_cm(i));
+      }
+      result.series.push_back(r);
+    }
+    if (config.stop_on_fall && metrics.fallen()) break;
+  }
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.simulated_s = world.time_s();
+  result.physics_steps = world.physics_steps();
+  result.summary = metrics.summary();
+  return result;
+}
+
+nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
+  const Summary& s = r.summary;
+  nlohmann::json j;
+  j["controller"] = c.controller;
+  j["gait"] = gait_name(c.commands.gait);
+  j["commands"] = {{"vx_mps", c.commands.vx_mps},
+                   {"vy_mps", c.commands.vy_mps},
+                   {"wz_rad_s", c.commands.wz_rad_s},
+                   {"freq_hz", c.commands.freq_hz},
+                   {"duty", c.commands.duty},
+                   {"com_height_offset_m", c.controller_options.com_height_offset_m.value_or(c.commands.com_height_offset_m)},
+                   {"swing_height_m", c.commands.swing_height_m}};
+  j["speed_mps"] = s.speed_mps;
+  j["vx_error_rms_mps"] = s.vx_error_rms_mps;
+  j["vy_error_rms_mps"] = s.vy_error_rms_mps;
+  j["yaw_rate_error_rms_rad_s"] = s.yaw_rate_error_rms_rad_s;
+  j["slip_cm_mean"] = s.slip_cm_mean;
+  j["slip_cm_std"] = s.slip_cm_std;
+  j["slip_path_cm_mean"] = s.slip_path_cm_mean;
+  j["slip_path_cm_std"] = s.slip_path_cm_std;
+  j["stances"] = s.stances;
+  j["com_height_change_m"] = s.com_height_change_m;
+  j["base_height_mean_m"] = s.base_height_mean_m;
+  j["nominal_base_height_m"] = r.nominal_height_m;
+  j["contact_agreement"] = s.contact_agreement;
+  j["falls"] = s.falls;
+  if (s.first_fall_s >= 0.0) {
+    j["first_fall_s"] = s.first_fall_s;
+  } else {
+    j["first_fall_s"] = nullptr;
+  }
+  j["effective_mu"] = r.effective_mu_start;
+  j["ground_mu"] = c.world.mu;
+  j["foot_mu"] = kFootMaterialMu;
+  j["combine"] = to_string(c.world.combine);
+  nlohmann::json patches = nlohmann::json::array();
+  for (const FrictionPatch& p : c.world.patches) {
+    patches.push_back({{"x_min_m", p.x_min_m},
+                       {"x_max_m", p.x_max_m},
+                       {"ground_mu", p.mu},
+                       {"effective_mu", combine_mu(c.world.combine, p.mu)}});
+  }
+  j["patches"] = patches;
+  nlohmann::json switches = nlohmann::json::array();
+  for (const FrictionSwitch& w : c.world.switches) {
+    switches.push_back({{"t_s", w.t_s}, {"ground_mu", w.mu}, {"effective_mu", combine_mu(c.world.combine, w.mu)}});
+  }
+  j["switches"] = switches;
+  j["seconds"] = c.seconds;
+  j["simulated_s"] = r.simulated_s;
+  j["evaluated_s"] = s.evaluated_s;
+  j["skip_s"] = c.metrics.skip_s;
+  j["seed"] = c.world.seed;
+  j["dt_s"] = c.world.dt_s;
+  j["substeps"] = c.world.substeps;
+  j["physics_steps"] = r.physics_steps;
+  j["wall_s"] = r.wall_s;
+  j["real_time_factor"] = r.wall_s > 0.0 ? r.simulated_s / r.wall_s : 0.0;
+  return j;
+}
+
+std::string format_summary_table(const RunConfig& c, const RunResult& r) {
+  const Summary& s = r.summary;
+  char buf[4096];
+  std::snprintf(
+      buf, sizeof buf,
+      "quadfx-sim run: controller %s, gait %s, vx %.2f vy %.2f wz %.2f, f %.2f Hz\n"
+      "  floor            ground mu %.3f, combine %s, effective mu %.3f%s\n"
+      "  simulated        %.2f s (%llu physics steps, %.1fx real time), evaluated %.2f s\n"
+      "  speed            %.3f m/s (commanded %.3f)\n"
+      "  tracking rms     vx %.3f m/s, vy %.3f m/s, yaw rate %.3f rad/s\n"
+      "  foot slip        %.3f +- %.3f cm per stance (%llu stances; path %.3f +- %.3f cm)\n"
+      "  CoM height       change %.4f m commanded, base %.4f m mean (nominal %.3f)\n"
+      "  contact agree    %.3f\n"
+      "  falls            %d%s\n",
+      c.controller.c_str(), gait_name(c.commands.gait), c.commands.vx_mps, c.commands.vy_mps, c.commands.wz_rad_s,
+      c.commands.freq_hz, c.world.mu, to_string(c.world.combine), r.effective_mu_start,
+      c.world.patches.empty() && c.world.switches.empty() ? "" : " at start (patches/switches below in summary.json)",
+      r.simulated_s, static_cast<unsigned long long>(r.physics_steps), r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0,
+      s.evaluated_s, s.speed_mps, c.commands.vx_mps, s.vx_error_rms_mps, s.vy_error_rms_mps,
+      s.yaw_rate_error_rms_rad_s, s.slip_cm_mean, s.slip_cm_std, static_cast<unsigned long long>(s.stances),
+      s.slip_path_cm_mean, s.slip_path_cm_std, s.com_height_change_m, s.base_height_mean_m, r.nominal_height_m,
+      s.contact_agreement, s.falls, s.falls ? (" (first at " + std::to_string(s.first_fall_s) + " s)").c_str() : "");
+  return buf;
+}
+
+void write_file_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write " + tmp);
+    out << text;
+    out.flush();
+    if (!out) throw std::runtime_error("write failed: " + tmp);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot rename " + tmp + " to " + path);
+  }
+}
+
+std::string timeseries_csv(const RunResult& r) {
+  static const char* kFeet[] = {"FL", "FR", "RL", "RR"};
+  std::string out;
+  out.reserve(r.series.size() * 400 + 512);
+  out += "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,vx_mps,vy_mps,vz_mps,wz_rad_s,com_height_offset_m,"
+         "effective_mu,friction_estimate,collisions";
+  for (const char* f : {"phase", "desired_contact", "normal_force_n", "contact", "stance_slip_cm"}) {
+    for (const char* foot : kFeet) {
+      out += ',';
+      out += f;
+      out += '_';
+      out += foot;
+    }
+  }
+  out += '\n';
+  char buf[128];
+  for (const TimeRecord& t : r.series) {
+    std::snprintf(buf, sizeof buf, "%.4f", t.t_s);
+    out += buf;
+    auto num = [&](double v) {
+      std::snprintf(buf, sizeof buf, ",%.6g", v);
+      out += buf;
+    };
+    for (float v : t.base_pos_m) num(v);
+    for (float v : t.rpy_rad) num(v);
+    for (float v : t.vel_yaw_mps) num(v);
+    num(t.wz_rad_s);
+    num(t.com_height_offset_m);
+    num(t.effective_mu);
+    num(t.friction_estimate);
+    num(t.collisions);
+    for (float v : t.foot_phase) num(v);
+    for (float v : t.desired_contact) num(v);
+    for (float v : t.normal_force_n) num(v);
+    for (float v : t.normal_force_n) num(v > 1.0f ? 1 : 0);
+    for (float v : t.stance_slip_cm) num(v);
+    out += '\n';
+  }
+  return out;
+}
+
+}  // namespace quadfx::sim
