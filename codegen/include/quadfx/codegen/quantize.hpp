@@ -1,0 +1,117 @@
+// Fixed-point choice for a resolved model, and an integer runner that computes exactly what
+// the generated code computes on the target (it calls the same kernel primitives).
+//
+// Scheme (int16 activations "Q(15-F).F", int8/int16 weights with per-output-channel scales):
+// - input: F from max |normalised input| over the calibration set x headroom (or the clip,
+//   which bounds it exactly).
+// - dense layer: weight scale s_w[o] = max_i |W[o][i]| / (2^(bits-1) - 1), W_q = round(W / s_w)
+//   (symmetric, per output channel); bias at the accumulator scale 2^-F_in * s_w[o] (int32);
+//   pre-activation format F_pre from the calibrated max |W x + b| x headroom, forced to Q3.12
+//   before tanh/sigmoid (the tables' input); requant[o] = make_requant(2^-F_in s_w[o] / 2^-F_pre).
+//   Output format: F_pre (none/relu/elu) or Q0.15 (tanh/sigmoid).
+// - LSTM: the kernels' fixed formats (see lstm.hpp): x in F_in, h in Q0.15, c in Q4.11, gate
+//   pre-activations in Q3.12; weights per gate row as above.
+// "Fraction bits" F is chosen so that headroom x max |v| < 2^(15-F): F = 15 - ceil(log2(.)),
+// clamped to [0, 15].
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadfx/codegen/float_model.hpp"
+#include "quadfx/kernels/qformat.hpp"
+
+namespace quadfx::codegen {
+
+/// Calibration inputs as sequences (an MLP's rows are sequences of length 1).
+struct Calibration {
+  std::string path;
+  int width = 0;
+  std::vector<std::vector<std::vector<double>>> sequences;  // [sequence][step][input]
+  std::size_t samples() const noexcept;
+};
+
+/// Reads tensor "inputs": [N, width] (rows; for an LSTM model one sequence of N steps) or
+/// [S, T, width] (S sequences of T steps; the LSTM state is reset at each sequence start).
+Calibration read_calibration(const std::string& path, int expected_width);
+
+/// Smallest-error fraction bits for values with max |v| = absmax and the given headroom.
+int choose_frac_bits(double absmax, double headroom) noexcept;
+
+struct Range {
+  double min = 0.0, max = 0.0;
+  bool empty = true;
+  void add(double v) noexcept;
+  double absmax() const noexcept;
+};
+
+/// Per-output-channel symmetric quantisation of a row-major [rows][cols] matrix.
+struct QuantMatrix {
+  int rows = 0, cols = 0, bits = 16;
+  std::vector<std::int32_t> q;      // row-major, in [-(2^(bits-1)-1), 2^(bits-1)-1]
+  std::vector<double> scale;        // per row: real value of one LSB
+  double absmax = 0.0;
+};
+QuantMatrix quantize_matrix(const std::vector<double>& w, int rows, int cols, int bits);
+
+struct QuantDense {
+  int in = 0, out = 0;
+  Activation activation = Activation::None;
+  int in_frac = 0, pre_frac = 0, out_frac = 0;
+  QuantMatrix w;
+  std::vector<std::int32_t> bias;         // accumulator scale
+  std::vector<kern::Requant> requant;     // accumulator -> pre-activation format
+  Range pre_range, out_range;             // calibrated float ranges
+  std::string weight_name, bias_name;
+  std::size_t weight_bytes() const noexcept;
+  std::size_t macs() const noexcept { return static_cast<std::size_t>(in) * out; }
+};
+
+struct QuantLstm {
+  int in = 0, hidden = 0;
+  int in_frac = 0;                        // format of x
+  QuantMatrix w_ih, w_hh;                 // [4H][in], [4H][H]
+  std::vector<std::int32_t> bias;         // [4H] at the scale of the x accumulator
+  std::vector<kern::Requant> requant_ih;  // x accumulator -> Q3.12 gate
+  std::vector<kern::Requant> requant_hh;  // h accumulator -> Q3.12 gate
+  Range gate_range, c_range, h_range;
+  std::string prefix;
+  std::size_t weight_bytes() const noexcept;
+  std::size_t macs() const noexcept { return static_cast<std::size_t>(4) * hidden * (in + hidden); }
+};
+
+struct QuantModel {
+  std::string name;
+  int input_size = 0, output_size = 0;
+  int input_frac = 0;
+  Range input_range;
+  std::optional<QuantLstm> lstm;
+  std::vector<QuantDense> dense;
+  int output_frac() const noexcept;
+};
+
+/// Chooses every format from the weights and the calibrated float activations.
+QuantModel quantize_model(const FloatModel& model, const Calibration& calib);
+
+/// Integer network, step by step, with the kernels' primitives: bit-identical to the
+/// generated `forward`.
+class IntRunner {
+ public:
+  explicit IntRunner(const QuantModel& q);
+  void reset();
+  /// in: input_size int16 in Q(15-input_frac); out: output_size int16 in Q(15-output_frac).
+  void forward(const std::int16_t* in, std::int16_t* out);
+
+ private:
+  const QuantModel& q_;
+  std::vector<std::int16_t> h_, c_;
+};
+
+/// The float wrapper's input step, in float as the generated code does it.
+void quantize_input(const ResolvedModel& m, int input_frac, const float* raw, std::int16_t* out);
+/// The float wrapper's output step.
+void dequantize_output(const ResolvedModel& m, int output_frac, const std::int16_t* in, float* out);
+
+}  // namespace quadfx::codegen

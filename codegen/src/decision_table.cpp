@@ -1,0 +1,141 @@
+#include "quadfx/codegen/decision_table.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "quadfx/codegen/emit_util.hpp"
+#include "quadfx/codegen/error.hpp"
+#include "quadfx/codegen/safetensors.hpp"
+
+namespace quadfx::codegen {
+
+namespace {
+
+using nlohmann::json;
+
+std::vector<double> read_axis(const json& j, const char* key, const std::string& path) {
+  if (!j.contains(key) || !j[key].is_array() || j[key].size() < 2)
+    fail(path, std::string("field '") + key + "' must be an array of at least 2 numbers");
+  std::vector<double> axis;
+  for (const auto& x : j[key]) {
+    if (!x.is_number() || !std::isfinite(x.get<double>())) fail(path, std::string("field '") + key + "' must hold finite numbers");
+    axis.push_back(x.get<double>());
+  }
+  for (std::size_t i = 1; i < axis.size(); ++i)
+    if (!(axis[i] > axis[i - 1])) fail(path, std::string("field '") + key + "' must be strictly increasing (entry " + std::to_string(i) + ")");
+  return axis;
+}
+
+// Index of the cell [i, i+1] holding x (clamped) and the fraction within it.
+void locate(const std::vector<double>& axis, double x, std::size_t& i, double& t) {
+  if (x <= axis.front()) { i = 0; t = 0.0; return; }
+  if (x >= axis.back()) { i = axis.size() - 2; t = 1.0; return; }
+  i = 0;
+  while (x > axis[i + 1]) ++i;
+  t = (x - axis[i]) / (axis[i + 1] - axis[i]);
+}
+
+}  // namespace
+
+double DecisionTable::lookup(double friction, double speed_mps) const {
+  std::size_t i, j;
+  double tf, ts;
+  locate(friction_axis, friction, i, tf);
+  locate(speed_axis_mps, speed_mps, j, ts);
+  const double a = offset_m[i][j] + (offset_m[i][j + 1] - offset_m[i][j]) * ts;
+  const double b = offset_m[i + 1][j] + (offset_m[i + 1][j + 1] - offset_m[i + 1][j]) * ts;
+  return a + (b - a) * tf;
+}
+
+DecisionTable parse_decision_table_text(const std::string& text, const std::string& path) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    fail(path, std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object()) fail(path, "must be a JSON object");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const auto& k = it.key();
+    if (k != "name" && k != "comment" && k != "friction_axis" && k != "speed_axis_mps" && k != "com_height_offset_m")
+      fail(path, "unknown field '" + k + "' (allowed: name, comment, friction_axis, speed_axis_mps, com_height_offset_m)");
+  }
+  DecisionTable t;
+  t.path = path;
+  if (j.contains("name")) {
+    if (!j["name"].is_string()) fail(path, "field 'name' must be a string");
+    t.name = j["name"].get<std::string>();
+  }
+  if (j.contains("comment")) {
+    if (!j["comment"].is_string()) fail(path, "field 'comment' must be a string");
+    t.comment = j["comment"].get<std::string>();
+  }
+  t.friction_axis = read_axis(j, "friction_axis", path);
+  t.speed_axis_mps = read_axis(j, "speed_axis_mps", path);
+  const char* key = "com_height_offset_m";
+  if (!j.contains(key) || !j[key].is_array() || j[key].size() != t.friction_axis.size())
+    fail(path, "field 'com_height_offset_m' must have one row per friction_axis entry (" + std::to_string(t.friction_axis.size()) + ")");
+  std::size_t r = 0;
+  for (const auto& row : j[key]) {
+    if (!row.is_array() || row.size() != t.speed_axis_mps.size())
+      fail(path, "field 'com_height_offset_m' row " + std::to_string(r) + " must have one value per speed_axis_mps entry (" +
+                     std::to_string(t.speed_axis_mps.size()) + ")");
+    std::vector<double> vals;
+    for (const auto& x : row) {
+      if (!x.is_number() || !std::isfinite(x.get<double>())) fail(path, "field 'com_height_offset_m' row " + std::to_string(r) + " must hold finite numbers");
+      vals.push_back(x.get<double>());
+    }
+    t.offset_m.push_back(vals);
+    ++r;
+  }
+  return t;
+}
+
+DecisionTable parse_decision_table(const std::string& path) {
+  const auto bytes = read_file_bytes(path);
+  return parse_decision_table_text(std::string(bytes.begin(), bytes.end()), path);
+}
+
+std::string emit_decision_table_header(const DecisionTable& t, const std::string& input_digest) {
+  const std::size_t nf = t.friction_axis.size(), ns = t.speed_axis_mps.size();
+  std::string o = banner(std::vector<std::pair<std::string, std::string>>{{"decision table", input_digest}});
+  o += "// CoM height offset (m) from (friction estimate, commanded planar speed in m/s): both inputs\n"
+       "// are clamped to the axes, then interpolated bilinearly. No heap, no exceptions.\n";
+  if (!t.comment.empty()) o += "// Table note: " + t.comment + "\n";
+  o += "#pragma once\n\nnamespace quadfx::weights::" + t.name + " {\n\n";
+  o += "inline constexpr int kNumFriction = " + std::to_string(nf) + ";\n";
+  o += "inline constexpr int kNumSpeed = " + std::to_string(ns) + ";\n";
+  o += "inline constexpr float kFrictionAxis[kNumFriction] = {" + float_list(t.friction_axis) + "};\n";
+  o += "inline constexpr float kSpeedAxisMps[kNumSpeed] = {" + float_list(t.speed_axis_mps) + "};\n";
+  o += "inline constexpr float kComHeightOffsetM[kNumFriction][kNumSpeed] = {\n";
+  for (const auto& row : t.offset_m) o += "    {" + float_list(row) + "},\n";
+  o += "};\n\n";
+  o += "namespace detail {\n"
+       "/// Cell index i (axis[i] <= x <= axis[i+1]) and fraction t in [0, 1], x clamped to the axis.\n"
+       "template <int N>\n"
+       "constexpr void locate(const float (&axis)[N], float x, int& i, float& t) noexcept {\n"
+       "  static_assert(N >= 2, \"an axis needs two points\");\n"
+       "  if (!(x > axis[0])) { i = 0; t = 0.0f; return; }  // also catches NaN\n"
+       "  if (x >= axis[N - 1]) { i = N - 2; t = 1.0f; return; }\n"
+       "  i = 0;\n"
+       "  while (x > axis[i + 1]) ++i;\n"
+       "  t = (x - axis[i]) / (axis[i + 1] - axis[i]);\n"
+       "}\n"
+       "}  // namespace detail\n\n"
+       "/// CoM height offset in metres (<= 0 lowers the body) for a friction estimate and a\n"
+       "/// commanded planar speed |v_cmd| in m/s. Clamped to the table's axes, bilinear inside.\n"
+       "constexpr float com_height_offset_m(float friction, float speed_mps) noexcept {\n"
+       "  int i = 0, j = 0;\n"
+       "  float tf = 0.0f, ts = 0.0f;\n"
+       "  detail::locate(kFrictionAxis, friction, i, tf);\n"
+       "  detail::locate(kSpeedAxisMps, speed_mps, j, ts);\n"
+       "  const float a = kComHeightOffsetM[i][j] + (kComHeightOffsetM[i][j + 1] - kComHeightOffsetM[i][j]) * ts;\n"
+       "  const float b = kComHeightOffsetM[i + 1][j] + (kComHeightOffsetM[i + 1][j + 1] - kComHeightOffsetM[i + 1][j]) * ts;\n"
+       "  return a + (b - a) * tf;\n"
+       "}\n\n";
+  o += "}  // namespace quadfx::weights::" + t.name + "\n";
+  return o;
+}
+
+}  // namespace quadfx::codegen

@@ -1,0 +1,140 @@
+#include "quadfx/codegen/example.hpp"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "quadfx/codegen/error.hpp"
+#include "quadfx/codegen/safetensors.hpp"
+
+namespace quadfx::codegen {
+
+std::uint64_t SeededRng::next() noexcept {
+  std::uint64_t z = (state_ += 0x9e3779b97f4a7c15ull);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+double SeededRng::uniform() noexcept { return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0); }
+
+double SeededRng::normal() noexcept {
+  const double u1 = 1.0 - uniform();  // (0, 1]
+  const double u2 = uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+}
+
+namespace {
+
+using nlohmann::json;
+
+Tensor make(std::vector<std::int64_t> shape) {
+  Tensor t;
+  t.dtype = DType::F32;
+  t.shape = std::move(shape);
+  t.values.assign(static_cast<std::size_t>(t.numel()), 0.0);
+  return t;
+}
+
+// PyTorch's default init for Linear and LSTM: U(-1/sqrt(fan), 1/sqrt(fan)).
+void fill_uniform(Tensor& t, double bound, SeededRng& rng) {
+  for (auto& v : t.values) v = rng.uniform(-bound, bound);
+}
+
+void write_json(const std::string& path, const json& j) { write_file_atomic(path, j.dump(2) + "\n"); }
+
+}  // namespace
+
+void write_example(const ExampleOptions& o, const std::string& dir) {
+  SeededRng rng(o.seed);
+  std::map<std::string, Tensor> weights;
+  std::map<std::string, Tensor> calib;
+  json spec;
+  spec["name"] = o.name;
+  spec["weights"] = o.name + ".safetensors";
+  spec["calibration"] = o.name + ".calib.safetensors";
+  spec["weight_bits"] = o.weight_bits;
+  spec["headroom"] = 1.25;
+  if (o.kind == "mlp") {
+    if (o.sizes.size() < 2) throw Error("example '" + o.name + "': an mlp needs at least input and output sizes");
+    const int in = o.sizes.front();
+    spec["comment"] = "seeded example policy (random weights, seed " + std::to_string(o.seed) + "), not a trained network";
+    spec["input_size"] = in;
+    // Observation statistics as a running-mean/std normaliser would export them.
+    Tensor mean = make({in}), stdev = make({in});
+    for (int i = 0; i < in; ++i) {
+      mean.values[i] = 0.5 * rng.normal();
+      stdev.values[i] = 0.2 + 1.8 * rng.uniform();
+    }
+    weights["obs_mean"] = mean;
+    weights["obs_std"] = stdev;
+    spec["input"] = {{"mean", "obs_mean"}, {"std", "obs_std"}, {"clip", 5.0}};
+    json layers = json::array();
+    for (std::size_t l = 0; l + 1 < o.sizes.size(); ++l) {
+      const int fi = o.sizes[l], fo = o.sizes[l + 1];
+      const std::string base = "actor." + std::to_string(2 * l);
+      Tensor w = make({fo, fi}), b = make({fo});
+      fill_uniform(w, 1.0 / std::sqrt(static_cast<double>(fi)), rng);
+      fill_uniform(b, 1.0 / std::sqrt(static_cast<double>(fi)), rng);
+      weights[base + ".weight"] = w;
+      weights[base + ".bias"] = b;
+      const bool last = l + 2 == o.sizes.size();
+      layers.push_back({{"index", 2 * l}, {"activation", last ? "none" : o.activation}});
+    }
+    spec["mlp"] = {{"prefix", "actor"}, {"layers", layers}};
+    spec["output"] = {{"scale", 1.0}, {"offset", 0.0}};
+    Tensor x = make({o.calib_samples, in});
+    for (int n = 0; n < o.calib_samples; ++n)
+      for (int i = 0; i < in; ++i)
+        x.values[static_cast<std::size_t>(n) * in + i] = mean.values[i] + stdev.values[i] * rng.normal();
+    calib["inputs"] = x;
+  } else if (o.kind == "lstm") {
+    if (o.sizes.size() != 3) throw Error("example '" + o.name + "': an lstm example takes sizes input,hidden,head_output");
+    const int in = o.sizes[0], hidden = o.sizes[1], head = o.sizes[2];
+    spec["comment"] = "seeded example estimator (random weights, seed " + std::to_string(o.seed) + "), not a trained network";
+    spec["input_size"] = in;
+    const double k = 1.0 / std::sqrt(static_cast<double>(hidden));
+    Tensor w_ih = make({4 * hidden, in}), w_hh = make({4 * hidden, hidden}), b_ih = make({4 * hidden}), b_hh = make({4 * hidden});
+    fill_uniform(w_ih, k, rng);
+    fill_uniform(w_hh, k, rng);
+    fill_uniform(b_ih, k, rng);
+    fill_uniform(b_hh, k, rng);
+    weights["lstm.weight_ih_l0"] = w_ih;
+    weights["lstm.weight_hh_l0"] = w_hh;
+    weights["lstm.bias_ih_l0"] = b_ih;
+    weights["lstm.bias_hh_l0"] = b_hh;
+    Tensor hw = make({head, hidden}), hb = make({head});
+    fill_uniform(hw, k, rng);
+    fill_uniform(hb, k, rng);
+    weights["head.weight"] = hw;
+    weights["head.bias"] = hb;
+    spec["input"] = {{"mean", 0.0}, {"std", 1.0}, {"clip", 5.0}};
+    spec["lstm"] = {{"prefix", "lstm"}, {"hidden_size", hidden}};
+    spec["mlp"] = {{"layers", json::array({{{"weight", "head.weight"}, {"bias", "head.bias"}, {"activation", "none"}}})}};
+    // A friction-like output: mu = 0.5 + 0.5 * net.
+    spec["output"] = {{"scale", 0.5}, {"offset", 0.5}};
+    // Sequences of smooth proprioceptive-like signals: per-feature sinusoids plus noise.
+    Tensor x = make({o.calib_samples, o.calib_steps, in});
+    for (int s = 0; s < o.calib_samples; ++s) {
+      std::vector<double> amp(in), freq(in), phase(in);
+      for (int i = 0; i < in; ++i) {
+        amp[i] = 0.2 + 1.3 * rng.uniform();
+        freq[i] = 0.5 + 3.0 * rng.uniform();
+        phase[i] = 6.283185307179586 * rng.uniform();
+      }
+      for (int t = 0; t < o.calib_steps; ++t)
+        for (int i = 0; i < in; ++i)
+          x.values[(static_cast<std::size_t>(s) * o.calib_steps + t) * in + i] =
+              amp[i] * std::sin(6.283185307179586 * freq[i] * 0.02 * t + phase[i]) + 0.05 * rng.normal();
+    }
+    calib["inputs"] = x;
+  } else {
+    throw Error("example '" + o.name + "': unknown kind '" + o.kind + "' (mlp, lstm)");
+  }
+  const std::string d = dir.empty() ? std::string(".") : dir;
+  const std::map<std::string, std::string> meta{{"generator", "quadfx-codegen example"}, {"seed", std::to_string(o.seed)}};
+  write_safetensors(d + "/" + o.name + ".safetensors", weights, meta);
+  write_safetensors(d + "/" + o.name + ".calib.safetensors", calib, meta);
+  write_json(d + "/" + o.name + ".spec.json", spec);
+}
+
+}  // namespace quadfx::codegen

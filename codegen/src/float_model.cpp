@@ -1,0 +1,110 @@
+#include "quadfx/codegen/float_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace quadfx::codegen {
+
+double apply_activation(Activation a, double x) noexcept {
+  switch (a) {
+    case Activation::Elu: return x > 0.0 ? x : std::expm1(x);
+    case Activation::Tanh: return std::tanh(x);
+    case Activation::Relu: return x > 0.0 ? x : 0.0;
+    case Activation::Sigmoid: return 1.0 / (1.0 + std::exp(-x));
+    case Activation::None: break;
+  }
+  return x;
+}
+
+namespace {
+double sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+}  // namespace
+
+FloatModel::State FloatModel::make_state() const {
+  State s;
+  if (model_.lstm) {
+    s.h.assign(model_.lstm->hidden, 0.0);
+    s.c.assign(model_.lstm->hidden, 0.0);
+  }
+  return s;
+}
+
+void FloatModel::normalise(const double* raw, double* x) const {
+  const double clip = model_.spec.input_clip;
+  for (int i = 0; i < input_size(); ++i) {
+    double v = (raw[i] - model_.input_mean[i]) / model_.input_std[i];
+    if (clip > 0.0) v = std::clamp(v, -clip, clip);
+    x[i] = v;
+  }
+}
+
+void FloatModel::forward_normalised(const double* x, State* state, double* net_out, Trace* trace) const {
+  std::vector<double> cur(x, x + input_size());
+  if (trace) {
+    trace->input = cur;
+    trace->dense_pre.clear();
+    trace->dense_out.clear();
+  }
+  if (model_.lstm) {
+    const LstmWeights& l = *model_.lstm;
+    State local = make_state();
+    State& st = state ? *state : local;
+    if (st.h.size() != static_cast<std::size_t>(l.hidden)) st = make_state();
+    const int H = l.hidden;
+    std::vector<double> gates(4 * H);
+    for (int r = 0; r < 4 * H; ++r) {
+      double acc = l.b[r];
+      for (int i = 0; i < l.in; ++i) acc += l.w_ih[static_cast<std::size_t>(r) * l.in + i] * cur[i];
+      for (int j = 0; j < H; ++j) acc += l.w_hh[static_cast<std::size_t>(r) * H + j] * st.h[j];
+      gates[r] = acc;
+    }
+    for (int j = 0; j < H; ++j) {
+      const double ig = sigmoid(gates[j]), fg = sigmoid(gates[H + j]);
+      const double gg = std::tanh(gates[2 * H + j]), og = sigmoid(gates[3 * H + j]);
+      st.c[j] = fg * st.c[j] + ig * gg;
+      st.h[j] = og * std::tanh(st.c[j]);
+    }
+    if (trace) {
+      trace->lstm_gates = gates;
+      trace->lstm_c = st.c;
+      trace->lstm_h = st.h;
+    }
+    cur = st.h;
+  }
+  for (const DenseWeights& d : model_.dense) {
+    std::vector<double> pre(d.out), out(d.out);
+    for (int r = 0; r < d.out; ++r) {
+      double acc = d.b[r];
+      for (int i = 0; i < d.in; ++i) acc += d.w[static_cast<std::size_t>(r) * d.in + i] * cur[i];
+      pre[r] = acc;
+      out[r] = apply_activation(d.activation, acc);
+    }
+    if (trace) {
+      trace->dense_pre.push_back(pre);
+      trace->dense_out.push_back(out);
+    }
+    cur = std::move(out);
+  }
+  std::copy(cur.begin(), cur.end(), net_out);
+}
+
+void FloatModel::forward(const double* raw, State* state, double* out) const {
+  std::vector<double> x(input_size());
+  normalise(raw, x.data());
+  forward_normalised(x.data(), state, out);
+  for (int i = 0; i < output_size(); ++i) out[i] = out[i] * model_.output_scale[i] + model_.output_offset[i];
+}
+
+void FloatModel::forward(const float* raw, State* state, float* out) const {
+  std::vector<double> in(raw, raw + input_size()), o(output_size());
+  forward(in.data(), state, o.data());
+  for (int i = 0; i < output_size(); ++i) out[i] = static_cast<float>(o[i]);
+}
+
+FloatModel load_float_model(const std::string& spec_path, const std::string& weights_path) {
+  const ModelSpec spec = parse_spec(spec_path);
+  const TensorFile weights = read_safetensors(weights_path.empty() ? spec.weights_path() : weights_path);
+  return FloatModel(resolve_model(spec, weights));
+}
+
+}  // namespace quadfx::codegen

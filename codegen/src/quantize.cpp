@@ -1,0 +1,299 @@
+#include "quadfx/codegen/quantize.hpp"
+
+#include <algorithm>
+#include <array>
+#include <utility>
+#include <cmath>
+#include <limits>
+
+#include "quadfx/codegen/error.hpp"
+#include "quadfx/kernels/activations.hpp"
+
+namespace quadfx::codegen {
+
+namespace {
+
+using kern::q15_t;
+
+template <int F>
+q15_t from_float_frac(float v) noexcept {
+  return kern::Q<15 - F, F>::from_float(v);
+}
+template <int F>
+q15_t elu_frac(q15_t v) noexcept {
+  return kern::elu_q<F>(v);
+}
+
+template <std::size_t... I>
+constexpr auto from_float_table(std::index_sequence<I...>) {
+  return std::array<q15_t (*)(float) noexcept, sizeof...(I)>{&from_float_frac<static_cast<int>(I)>...};
+}
+template <std::size_t... I>
+constexpr auto elu_table(std::index_sequence<I...>) {
+  return std::array<q15_t (*)(q15_t) noexcept, sizeof...(I)>{&elu_frac<static_cast<int>(I)>...};
+}
+constexpr auto kFromFloat = from_float_table(std::make_index_sequence<16>{});
+constexpr auto kElu = elu_table(std::make_index_sequence<16>{});
+
+std::int64_t exact_dot(const std::int32_t* w, const std::int16_t* x, int n) {
+  std::int64_t acc = 0;
+  for (int i = 0; i < n; ++i) acc += static_cast<std::int64_t>(w[i]) * x[i];
+  return acc;
+}
+
+std::int32_t quantize_bias(double b, double acc_scale, const std::string& tensor, int index, const std::string& file) {
+  const double q = std::floor(b / acc_scale + 0.5);
+  if (!(std::fabs(q) <= static_cast<double>(std::numeric_limits<std::int32_t>::max())))
+    fail_tensor(file, tensor, "element " + std::to_string(index) + " (" + std::to_string(b) +
+                                  ") does not fit int32 at the accumulator scale " + std::to_string(acc_scale));
+  return static_cast<std::int32_t>(q);
+}
+
+}  // namespace
+
+std::size_t Calibration::samples() const noexcept {
+  std::size_t n = 0;
+  for (const auto& s : sequences) n += s.size();
+  return n;
+}
+
+Calibration read_calibration(const std::string& path, int expected_width) {
+  const TensorFile f = read_safetensors(path);
+  const Tensor& t = f.get("inputs");
+  Calibration c;
+  c.path = path;
+  std::int64_t S = 0, T = 0, W = 0;
+  if (t.shape.size() == 2) {
+    S = 1;
+    T = t.shape[0];
+    W = t.shape[1];
+  } else if (t.shape.size() == 3) {
+    S = t.shape[0];
+    T = t.shape[1];
+    W = t.shape[2];
+  } else {
+    fail_tensor(path, "inputs", "shape must be [N, input] or [sequences, steps, input], got " + std::to_string(t.shape.size()) + " dimensions");
+  }
+  if (W != expected_width)
+    fail_tensor(path, "inputs", "calibration width " + std::to_string(W) + " does not match the model's input_size " +
+                                    std::to_string(expected_width));
+  if (S * T == 0) fail_tensor(path, "inputs", "holds no samples");
+  c.width = static_cast<int>(W);
+  c.sequences.resize(static_cast<std::size_t>(S));
+  for (std::int64_t s = 0; s < S; ++s)
+    for (std::int64_t k = 0; k < T; ++k) {
+      const auto begin = t.values.begin() + (s * T + k) * W;
+      c.sequences[static_cast<std::size_t>(s)].emplace_back(begin, begin + W);
+    }
+  return c;
+}
+
+int choose_frac_bits(double absmax, double headroom) noexcept {
+  const double v = absmax * headroom;
+  if (!(v > 0.0)) return 15;
+  int int_bits = 0;
+  while (int_bits < 15 && std::ldexp(1.0, int_bits) <= v) ++int_bits;
+  return 15 - int_bits;
+}
+
+void Range::add(double v) noexcept {
+  if (empty) {
+    min = max = v;
+    empty = false;
+  } else {
+    min = std::min(min, v);
+    max = std::max(max, v);
+  }
+}
+double Range::absmax() const noexcept { return empty ? 0.0 : std::max(std::fabs(min), std::fabs(max)); }
+
+QuantMatrix quantize_matrix(const std::vector<double>& w, int rows, int cols, int bits) {
+  QuantMatrix m;
+  m.rows = rows;
+  m.cols = cols;
+  m.bits = bits;
+  m.q.resize(static_cast<std::size_t>(rows) * cols);
+  m.scale.resize(rows);
+  const double qmax = std::ldexp(1.0, bits - 1) - 1.0;
+  for (int r = 0; r < rows; ++r) {
+    double amax = 0.0;
+    for (int c = 0; c < cols; ++c) amax = std::max(amax, std::fabs(w[static_cast<std::size_t>(r) * cols + c]));
+    m.absmax = std::max(m.absmax, amax);
+    const double s = amax > 0.0 ? amax / qmax : 1.0;
+    m.scale[r] = s;
+    for (int c = 0; c < cols; ++c) {
+      const double q = std::floor(w[static_cast<std::size_t>(r) * cols + c] / s + 0.5);
+      m.q[static_cast<std::size_t>(r) * cols + c] = static_cast<std::int32_t>(std::clamp(q, -qmax, qmax));
+    }
+  }
+  return m;
+}
+
+std::size_t QuantDense::weight_bytes() const noexcept {
+  return static_cast<std::size_t>(in) * out * (w.bits / 8) + static_cast<std::size_t>(out) * (4 + 8);
+}
+std::size_t QuantLstm::weight_bytes() const noexcept {
+  return static_cast<std::size_t>(4) * hidden * (in + hidden) * (w_ih.bits / 8) + static_cast<std::size_t>(4) * hidden * (4 + 8 + 8);
+}
+
+int QuantModel::output_frac() const noexcept {
+  if (!dense.empty()) return dense.back().out_frac;
+  return 15;  // LSTM h
+}
+
+QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
+  const ResolvedModel& m = fm.model();
+  QuantModel q;
+  q.name = m.spec.name;
+  q.input_size = m.input_size();
+  q.output_size = m.output_size();
+  const double headroom = m.spec.headroom;
+
+  // 1. Float ranges over the calibration set.
+  Range in_range, gate_range, c_range, h_range;
+  std::vector<Range> pre(m.dense.size()), post(m.dense.size());
+  std::vector<double> x(m.input_size()), out(m.output_size());
+  Trace tr;
+  for (const auto& seq : calib.sequences) {
+    FloatModel::State st = fm.make_state();
+    for (const auto& raw : seq) {
+      fm.normalise(raw.data(), x.data());
+      fm.forward_normalised(x.data(), &st, out.data(), &tr);
+      for (double v : tr.input) in_range.add(v);
+      for (double v : tr.lstm_gates) gate_range.add(v);
+      for (double v : tr.lstm_c) c_range.add(v);
+      for (double v : tr.lstm_h) h_range.add(v);
+      for (std::size_t l = 0; l < m.dense.size(); ++l) {
+        for (double v : tr.dense_pre[l]) pre[l].add(v);
+        for (double v : tr.dense_out[l]) post[l].add(v);
+      }
+    }
+  }
+  q.input_range = in_range;
+  double in_bound = in_range.absmax() * headroom;
+  if (m.spec.input_clip > 0.0) in_bound = std::min(in_bound, m.spec.input_clip);
+  q.input_frac = choose_frac_bits(in_bound, 1.0);
+
+  int frac = q.input_frac;
+  if (m.lstm) {
+    const LstmWeights& l = *m.lstm;
+    QuantLstm ql;
+    ql.in = l.in;
+    ql.hidden = l.hidden;
+    ql.in_frac = frac;
+    ql.prefix = l.prefix;
+    ql.w_ih = quantize_matrix(l.w_ih, 4 * l.hidden, l.in, l.weight_bits);
+    ql.w_hh = quantize_matrix(l.w_hh, 4 * l.hidden, l.hidden, l.weight_bits);
+    ql.gate_range = gate_range;
+    ql.c_range = c_range;
+    ql.h_range = h_range;
+    const std::string bias_name = l.prefix.empty() ? "bias_ih_l0" : l.prefix + ".bias_ih_l0";
+    for (int r = 0; r < 4 * l.hidden; ++r) {
+      const double acc_x = std::ldexp(ql.w_ih.scale[r], -frac);
+      ql.bias.push_back(quantize_bias(l.b[r], acc_x, bias_name + " + bias_hh_l0", r, m.weights_path));
+      ql.requant_ih.push_back(kern::make_requant(acc_x / std::ldexp(1.0, -12)));
+      ql.requant_hh.push_back(kern::make_requant(std::ldexp(ql.w_hh.scale[r], -15) / std::ldexp(1.0, -12)));
+    }
+    q.lstm = ql;
+    frac = 15;  // h in Q0.15
+  }
+  for (std::size_t li = 0; li < m.dense.size(); ++li) {
+    const DenseWeights& d = m.dense[li];
+    QuantDense qd;
+    qd.in = d.in;
+    qd.out = d.out;
+    qd.activation = d.activation;
+    qd.in_frac = frac;
+    qd.weight_name = d.weight_name;
+    qd.bias_name = d.bias_name;
+    qd.pre_range = pre[li];
+    qd.out_range = post[li];
+    qd.w = quantize_matrix(d.w, d.out, d.in, d.weight_bits);
+    const bool table_in = d.activation == Activation::Tanh || d.activation == Activation::Sigmoid;
+    qd.pre_frac = table_in ? 12 : choose_frac_bits(pre[li].absmax(), headroom);
+    qd.out_frac = table_in ? 15 : qd.pre_frac;
+    for (int o = 0; o < d.out; ++o) {
+      const double acc = std::ldexp(qd.w.scale[o], -frac);
+      qd.bias.push_back(quantize_bias(d.b[o], acc, d.bias_name, o, m.weights_path));
+      qd.requant.push_back(kern::make_requant(acc / std::ldexp(1.0, -qd.pre_frac)));
+    }
+    frac = qd.out_frac;
+    q.dense.push_back(std::move(qd));
+  }
+  return q;
+}
+
+IntRunner::IntRunner(const QuantModel& q) : q_(q) {
+  if (q.lstm) {
+    h_.assign(q.lstm->hidden, 0);
+    c_.assign(q.lstm->hidden, 0);
+  }
+}
+
+void IntRunner::reset() {
+  std::fill(h_.begin(), h_.end(), std::int16_t{0});
+  std::fill(c_.begin(), c_.end(), std::int16_t{0});
+}
+
+void IntRunner::forward(const std::int16_t* in, std::int16_t* out) {
+  std::vector<std::int16_t> cur(in, in + q_.input_size);
+  if (q_.lstm) {
+    const QuantLstm& l = *q_.lstm;
+    const int H = l.hidden;
+    std::vector<std::int16_t> gx(4 * H), gh(4 * H);
+    for (int r = 0; r < 4 * H; ++r) {
+      gx[r] = kern::requantize(l.bias[r] + exact_dot(&l.w_ih.q[static_cast<std::size_t>(r) * l.in], cur.data(), l.in), l.requant_ih[r]);
+      gh[r] = kern::requantize(exact_dot(&l.w_hh.q[static_cast<std::size_t>(r) * H], h_.data(), H), l.requant_hh[r]);
+    }
+    // The same operations, in the same order, as kern::Lstm::step.
+    for (int j = 0; j < H; ++j) {
+      const std::int32_t ig = kern::sigmoid_q15(kern::add_sat16(gx[j], gh[j]));
+      const std::int32_t fg = kern::sigmoid_q15(kern::add_sat16(gx[H + j], gh[H + j]));
+      const std::int32_t gg = kern::tanh_q15(kern::add_sat16(gx[2 * H + j], gh[2 * H + j]));
+      const std::int32_t og = kern::sigmoid_q15(kern::add_sat16(gx[3 * H + j], gh[3 * H + j]));
+      const std::int64_t sum = std::int64_t{16} * (fg * static_cast<std::int32_t>(c_[j])) + static_cast<std::int64_t>(ig * gg);
+      const q15_t c_new = kern::sat16(kern::rounding_rshift(sum, 19));
+      const std::int32_t t = kern::tanh_q15(kern::shl_sat16(c_new, 1));
+      c_[j] = c_new;
+      h_[j] = static_cast<q15_t>(kern::rounding_rshift(og * t, 15));
+    }
+    cur = h_;
+  }
+  for (const QuantDense& d : q_.dense) {
+    std::vector<std::int16_t> nxt(d.out);
+    for (int o = 0; o < d.out; ++o) {
+      q15_t v = kern::requantize(d.bias[o] + exact_dot(&d.w.q[static_cast<std::size_t>(o) * d.in], cur.data(), d.in), d.requant[o]);
+      switch (d.activation) {
+        case Activation::Relu: v = kern::relu_q(v); break;
+        case Activation::Elu: v = kElu[static_cast<std::size_t>(d.pre_frac)](v); break;
+        case Activation::Tanh: v = kern::tanh_q15(v); break;
+        case Activation::Sigmoid: v = kern::sigmoid_q15(v); break;
+        case Activation::None: break;
+      }
+      nxt[o] = v;
+    }
+    cur = std::move(nxt);
+  }
+  std::copy(cur.begin(), cur.end(), out);
+}
+
+void quantize_input(const ResolvedModel& m, int input_frac, const float* raw, std::int16_t* out) {
+  const auto clip = static_cast<float>(m.spec.input_clip);
+  for (int i = 0; i < m.input_size(); ++i) {
+    const auto mean = static_cast<float>(m.input_mean[i]);
+    const auto inv_std = static_cast<float>(1.0 / m.input_std[i]);
+    float v = (raw[i] - mean) * inv_std;
+    if (clip > 0.0f) v = v < -clip ? -clip : (v > clip ? clip : v);
+    out[i] = kFromFloat[static_cast<std::size_t>(input_frac)](v);
+  }
+}
+
+void dequantize_output(const ResolvedModel& m, int output_frac, const std::int16_t* in, float* out) {
+  for (int i = 0; i < m.output_size(); ++i) {
+    const auto scale = static_cast<float>(std::ldexp(m.output_scale[i], -output_frac));
+    const auto offset = static_cast<float>(m.output_offset[i]);
+    out[i] = static_cast<float>(in[i]) * scale + offset;
+  }
+}
+
+}  // namespace quadfx::codegen
