@@ -53,7 +53,7 @@ set(QUADFX_FORBIDDEN_SYMBOLS
   __cxa_allocate_exception __cxa_throw __cxa_begin_catch __cxa_rethrow __gxx_personality_v0
   CACHE INTERNAL "Symbols the firmware link forbids")
 
-set(_quadfx_target_check_script ${CMAKE_CURRENT_LIST_FILE})
+set(QUADFX_TARGET_CHECK_SCRIPT ${CMAKE_CURRENT_LIST_FILE} CACHE INTERNAL "QuadfxTarget.cmake, run in script mode as the post-link check")
 
 function(quadfx_add_firmware name)
   cmake_parse_arguments(ARG "" "STACK_SIZE" "SOURCES;LIBS" ${ARGN})
@@ -79,7 +79,7 @@ function(quadfx_add_firmware name)
   set_property(TARGET ${name} APPEND PROPERTY LINK_DEPENDS ${QUADFX_BOARD_LINKER_SCRIPT})
   add_custom_command(TARGET ${name} POST_BUILD
     COMMAND ${CMAKE_COMMAND} -DELF=$<TARGET_FILE:${name}> -DNM=${QUADFX_ARM_NM}
-            "-DFORBIDDEN=${QUADFX_FORBIDDEN_SYMBOLS}" -P ${_quadfx_target_check_script}
+            "-DFORBIDDEN=${QUADFX_FORBIDDEN_SYMBOLS}" -P ${QUADFX_TARGET_CHECK_SCRIPT}
     COMMAND ${QUADFX_ARM_OBJCOPY} -O binary $<TARGET_FILE:${name}> $<TARGET_FILE_DIR:${name}>/${name}.bin
     COMMAND ${QUADFX_ARM_SIZE} $<TARGET_FILE:${name}>
     COMMENT "Checking ${name}.elf for heap/exception symbols, making ${name}.bin"

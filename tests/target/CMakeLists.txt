@@ -19,3 +19,8 @@ add_test(NAME target.link_forbids_heap
 # Passes only when the link fails for the right reason (ctest ignores the exit code here).
 set_tests_properties(target.link_forbids_heap PROPERTIES LABELS target TIMEOUT 120
   PASS_REGULAR_EXPRESSION "undefined reference to .__wrap_malloc")
+
+# Instruction counts under -icount (figures, not a timed test).
+quadfx_add_firmware(quadfx-bench-target SOURCES bench_target.cpp LIBS quadfx::kernels)
+target_compile_definitions(quadfx-bench-target PRIVATE QUADFX_ICOUNT_SHIFT=0)
+quadfx_add_target_test(quadfx-bench-target TEST_NAME target.bench TIMEOUT 300 ICOUNT_SHIFT 0)

@@ -96,33 +96,36 @@ struct Requant {
 };
 
 /// Exact requantisation: sat16(rounding_rshift(acc * m, 31 + s)), see the header comment.
-/// Fast path when acc fits int32 (one 32x32->64 multiply); otherwise an exact 96-bit
-/// evaluation. Both paths give the same integer for the same input.
+/// For total shift T = 31 + s >= 32 (real factor < 2^-1, the usual case) with
+/// acc = a1 * 2^32 + a0 (a0 unsigned 32-bit), Y = a1 * m + floor(a0 * m / 2^32) is exactly
+/// floor(acc * m / 2^32), and floor((acc * m + 2^(T-1)) / 2^T) = floor((Y + 2^(T-33)) / 2^(T-32))
+/// for T > 32 (Y + [bit 31 of a0 * m] for T = 32): one unsigned and one signed 32x32->64
+/// multiply, no 96-bit intermediate.
+/// T < 32 takes a general (slower) exact path. Same integer for every acc on every target.
 inline q15_t requantize(std::int64_t acc, Requant r) noexcept {
   const int total = 31 + r.shift;  // in [1, 62]
   const std::int64_t m = r.multiplier;
-  if (acc >= INT32_MIN && acc <= INT32_MAX) {
-    // |acc * m| < 2^62: exact in int64; adding the rounding term 2^(total-1) <= 2^61 is safe.
-    return sat16(rounding_rshift(acc * m, total));
+  if (total >= 32) {
+    // Y = floor(acc * m / 2^32) exactly, frac = (acc * m) mod 2^32.
+    const auto a0 = static_cast<std::uint32_t>(static_cast<std::uint64_t>(acc));
+    const auto a1 = static_cast<std::int32_t>(acc >> 32);
+    const std::uint64_t low = static_cast<std::uint64_t>(a0) * static_cast<std::uint32_t>(r.multiplier);
+    const std::int64_t y = static_cast<std::int64_t>(a1) * m + static_cast<std::int64_t>(low >> 32);
+    const int t = total - 32;  // [0, 30]
+    if (t == 0) return sat16(y + static_cast<std::int64_t>((low >> 31) & 1u));
+    // floor((Y * 2^32 + frac + 2^(T-1)) / 2^T) = floor((Y + 2^(t-1)) / 2^t) since frac < 2^32.
+    return sat16((y + (std::int32_t{1} << (t - 1))) >> t);
   }
-  // acc * m = hi * 2^32 + lo * m with hi = acc >> 32 (signed, |hi| <= 2^31), lo in [0, 2^32).
+  // total in [1, 31]: acc * m = hi * 2^32 + lo * m, hi = acc >> 32 (|hi| <= 2^31), lo < 2^32.
   const std::int64_t hi = acc >> 32;
   const std::uint64_t lo = static_cast<std::uint64_t>(acc) & 0xffffffffu;
   const std::uint64_t plo = lo * static_cast<std::uint64_t>(m);  // < 2^63
-  // value = H * 2^32 + L, H signed (|H| < 2^62 + 2^31), L in [0, 2^32)
+  // value = H * 2^32 + L with L in [0, 2^32); add the rounding term 2^(total-1) < 2^31 to L.
   std::int64_t H = hi * m + static_cast<std::int64_t>(plo >> 32);
-  std::uint64_t L = plo & 0xffffffffu;
-  // add the rounding term 2^(total-1)
-  if (total - 1 >= 32) {
-    H += std::int64_t{1} << (total - 1 - 32);
-  } else {
-    L += std::uint64_t{1} << (total - 1);
-    H += static_cast<std::int64_t>(L >> 32);
-    L &= 0xffffffffu;
-  }
-  // floor(value / 2^total); the result only matters up to saturation.
-  if (total >= 32) return sat16(H >> (total - 32));
-  // total < 32: result = H * 2^(32-total) + (L >> total); saturate before shifting H up.
+  std::uint64_t L = (plo & 0xffffffffu) + (std::uint64_t{1} << (total - 1));
+  H += static_cast<std::int64_t>(L >> 32);
+  L &= 0xffffffffu;
+  // result = H * 2^(32-total) + (L >> total); saturate before shifting H up.
   const int up = 32 - total;
   if (H > (std::int64_t{1} << (47 - up))) return q15_t{32767};
   if (H < -(std::int64_t{1} << (47 - up))) return q15_t{-32768};

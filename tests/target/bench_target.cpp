@@ -1,0 +1,156 @@
+// quadfx-bench-target: instruction counts of the kernels under QEMU -icount.
+//
+// With `-icount shift=N` every instruction advances virtual time by 2^N ns and SysTick ticks
+// every 40 ns (25 MHz), so instructions = ticks * 40 / 2^N (QUADFX_ICOUNT_SHIFT must match the
+// command line; the CTest uses shift 0). Each region runs kReps times between two counter
+// reads; the cost of an empty region is subtracted. Prints figures; fails only on a wrong
+// result (DSP vs portable mismatch), never on a figure.
+#include <cstdint>
+
+#include "harness.hpp"
+#include "quadfx/hal/board.hpp"
+#include "quadfx/kernels/dense.hpp"
+#include "quadfx/kernels/lstm.hpp"
+#include "quadfx/kernels/reference.hpp"
+
+#ifndef QUADFX_ICOUNT_SHIFT
+#define QUADFX_ICOUNT_SHIFT 0
+#endif
+
+using namespace quadfx::kern;
+
+namespace {
+
+constexpr int kReps = 8;
+
+std::uint32_t g_lcg = 12345u;
+std::uint32_t next_u32() noexcept {
+  g_lcg = g_lcg * 1664525u + 1013904223u;
+  return g_lcg;
+}
+
+template <typename F>
+double instructions_per_call(F&& f) noexcept {
+  using quadfx::hal::counter_elapsed;
+  using quadfx::hal::counter_now;
+  f();  // warm up (and page in nothing: QEMU has no caches, but keep it symmetric)
+  std::uint32_t t0 = counter_now();
+  for (int r = 0; r < kReps; ++r) __asm__ volatile("" ::: "memory");
+  std::uint32_t t1 = counter_now();
+  const std::uint32_t empty = counter_elapsed(t0, t1);
+  t0 = counter_now();
+  for (int r = 0; r < kReps; ++r) {
+    f();
+    __asm__ volatile("" ::: "memory");
+  }
+  t1 = counter_now();
+  const std::uint32_t ticks = counter_elapsed(t0, t1) - empty;
+  return static_cast<double>(ticks) * quadfx::hal::kCounterNsPerTick /
+         static_cast<double>(1u << QUADFX_ICOUNT_SHIFT) / kReps;
+}
+
+template <typename WeightT, int In, int Out>
+struct DenseBench {
+  using D = Dense<In, Out, WeightT>;
+  alignas(8) WeightT row_major[In * Out];
+  alignas(8) WeightT packed[D::kPackedWeights];
+  std::int32_t bias[Out];
+  Requant rq[Out];
+  alignas(8) q15_t x[In];
+  alignas(8) q15_t y[Out];
+  alignas(8) q15_t y_ref[Out];
+
+  void init() noexcept {
+    for (int i = 0; i < In * Out; ++i) row_major[i] = static_cast<WeightT>(next_u32() >> (sizeof(WeightT) == 1 ? 24 : 16));
+    D::pack_weights(row_major, packed);
+    for (int o = 0; o < Out; ++o) {
+      bias[o] = static_cast<std::int32_t>(next_u32() >> 12) - (1 << 19);
+      rq[o] = make_requant(sizeof(WeightT) == 1 ? 1.0 / 4096.0 : 1.0 / (1 << 20));
+    }
+    for (int i = 0; i < In; ++i) x[i] = static_cast<q15_t>(next_u32() >> 16);
+  }
+  typename D::Params params() const noexcept { return {packed, bias, rq}; }
+};
+
+DenseBench<std::int16_t, 256, 128> g_d16;
+DenseBench<std::int8_t, 256, 128> g_d8;
+
+using Lstm16 = Lstm<45, 64, std::int16_t>;
+using Lstm8 = Lstm<45, 64, std::int8_t>;
+template <typename WeightT>
+struct LstmBench {
+  using L = Lstm<45, 64, WeightT>;
+  alignas(8) WeightT wih[L::InputDense::kPackedWeights];
+  alignas(8) WeightT whh[L::RecurrentDense::kPackedWeights];
+  std::int32_t bias[256];
+  Requant rq_ih[256], rq_hh[256];
+  alignas(8) q15_t x[45];
+  typename L::State state;
+  void init() noexcept {
+    for (auto& w : wih) w = static_cast<WeightT>(static_cast<std::int32_t>(next_u32() >> 24) - 128);
+    for (auto& w : whh) w = static_cast<WeightT>(static_cast<std::int32_t>(next_u32() >> 24) - 128);
+    for (int k = 0; k < 256; ++k) {
+      bias[k] = static_cast<std::int32_t>(next_u32() >> 16) - 32768;
+      rq_ih[k] = make_requant(1.0 / 2048.0);
+      rq_hh[k] = make_requant(1.0 / 4096.0);
+    }
+    for (auto& v : x) v = static_cast<q15_t>(next_u32() >> 16);
+    state.reset();
+  }
+  typename L::Params params() const noexcept {
+    return {{wih, bias, rq_ih}, {whh, nullptr, rq_hh}};
+  }
+};
+LstmBench<std::int16_t> g_l16;
+LstmBench<std::int8_t> g_l8;
+
+float g_wf[256 * 128];
+float g_bf[128];
+float g_xf[256];
+float g_yf[128];
+
+}  // namespace
+
+template <typename B>
+void bench_dense(B& b, const char* name) {
+  using D = typename B::D;
+  const auto p = b.params();
+  const double dsp_instr = instructions_per_call([&] { D::forward(p, b.x, b.y); });
+  const double port_instr = instructions_per_call([&] { D::forward_portable(p, b.x, b.y_ref); });
+  bool same = true;
+  for (int o = 0; o < D::kOut; ++o) same = same && b.y[o] == b.y_ref[o];
+  quadfx::hal::log_printf("BENCH dense %dx%d %s: forward %.0f instr = %.3f instr/MAC (portable %.0f = %.3f instr/MAC)%s\n",
+                          D::kIn, D::kOut, name, dsp_instr, dsp_instr / D::kMacs, port_instr,
+                          port_instr / D::kMacs, same ? "" : "  MISMATCH");
+  QFX_CHECK(same);
+}
+
+template <typename B>
+void bench_lstm(B& b, const char* name) {
+  using L = typename B::L;
+  const auto p = b.params();
+  const double instr = instructions_per_call([&] { L::step(p, b.x, b.state); });
+  quadfx::hal::log_printf("BENCH lstm 45->64 %s: step %.0f instr = %.3f instr/MAC (%d MACs)\n", name,
+                          instr, instr / L::kMacs, static_cast<int>(L::kMacs));
+}
+
+QFX_TEST(bench) {
+  quadfx::hal::log_printf("kernels path: %s, icount shift %d, %d reps per figure\n",
+                          QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD)" : "portable", QUADFX_ICOUNT_SHIFT, kReps);
+  g_d16.init();
+  g_d8.init();
+  bench_dense(g_d16, "int16 weights");
+  bench_dense(g_d8, "int8 weights");
+  g_l16.init();
+  g_l8.init();
+  bench_lstm(g_l16, "int16 weights");
+  bench_lstm(g_l8, "int8 weights");
+  for (auto& w : g_wf) w = static_cast<float>(static_cast<std::int32_t>(next_u32() >> 16) - 32768) * 1e-5f;
+  for (auto& v : g_xf) v = static_cast<float>(static_cast<std::int32_t>(next_u32() >> 16) - 32768) * 1e-4f;
+  const DenseF<256, 128>::Params pf{g_wf, g_bf};
+  const double f_instr = instructions_per_call([&] { DenseF<256, 128>::forward(pf, g_xf, g_yf); });
+  quadfx::hal::log_printf("BENCH dense 256x128 float reference (double sums): %.0f instr = %.3f instr/MAC\n",
+                          f_instr, f_instr / (256.0 * 128.0));
+}
+
+int main() { return qfx_test::run_all("bench"); }
