@@ -5,3 +5,12 @@ add_library(quadfx::app ALIAS quadfx_app)
 target_include_directories(quadfx_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(quadfx_app PUBLIC quadfx::link quadfx::fw_core
   PRIVATE quadfx_embedded_flags quadfx_warnings)
+
+# The board firmware ELF: the loop over the CMSDK UART0 (cross builds with a board).
+if(CMAKE_CROSSCOMPILING AND TARGET quadfx::drivers AND QUADFX_BOARD_LINKER_SCRIPT)
+  include(QuadfxTarget)
+  quadfx_add_firmware(quadfx-fw SOURCES board/main.cpp LIBS quadfx::app quadfx::drivers
+    STACK_SIZE 16384)
+  target_link_libraries(quadfx-fw PRIVATE quadfx_warnings)
+  target_link_options(quadfx-fw PRIVATE -Wl,--print-memory-usage)
+endif()

@@ -382,3 +382,26 @@ TEST(Supervisor, AcceptsTheDefaultPose) {
   tilted.projected_gravity = {0.6f, 0.0f, -0.8f};  // 37 degrees of pitch: still plausible
   EXPECT_EQ(sup.check_sensors(tilted), app::SensorCheck::Ok);
 }
+
+TEST_F(ControlLoopTest, StopSyncEndsTheSessionWithoutAPeriod) {
+  valid(3);
+  const auto periods = loop.counter(StatusCounter::Periods);
+  std::uint8_t buf[ql::kMaxWireSize];
+  const std::size_t n = ql::encode(ql::SyncFrame{++tick, ql::kSyncFlagStop}, host.seq++, buf, sizeof buf);
+  EXPECT_FALSE(loop.stop_requested());
+  loop.receive(buf, n);
+  EXPECT_TRUE(loop.stop_requested());
+  EXPECT_EQ(loop.counter(StatusCounter::Periods), periods);
+}
+
+TEST_F(ControlLoopTest, NarrowCounterDifferencesWrap) {
+  // A 24-bit counter (the MPS2 SysTick) wrapping inside a period still gives small counts.
+  static std::uint32_t value = 0;
+  value = 0x00FFFF00u;
+  loop.set_counter([]() -> std::uint32_t { return (value += 0x40u) & 0x00FFFFFFu; }, 0x00FFFFFFu);
+  valid(3);
+  std::vector<ql::TelemetryFrame> tel;
+  wire.actuations(&tel);
+  ASSERT_FALSE(tel.empty());
+  for (const auto& t : tel) EXPECT_LT(t.stages[static_cast<int>(ql::Stage::Total)], 0x1000u);
+}

@@ -205,7 +205,7 @@ TEST(Protocol, RoundTripEveryType) {
   const auto s = sample_sensor_frame();
   std::size_t n = ql::encode(s, 10, buf, sizeof buf);
   stream.insert(stream.end(), buf, buf + n);
-  ql::SyncFrame y{99};
+  ql::SyncFrame y{99, ql::kSyncFlagStop};
   n = ql::encode(y, 11, buf, sizeof buf);
   stream.insert(stream.end(), buf, buf + n);
   const auto a = sample_actuation_frame();
@@ -220,6 +220,9 @@ TEST(Protocol, RoundTripEveryType) {
   t.telemetry.friction_estimate = 0.05f;
   t.telemetry.policy_steps = 123456;
   for (std::size_t i = 0; i < t.stages.size(); ++i) t.stages[i] = static_cast<std::uint32_t>(100 * i + 1);
+  for (int i = 0; i < fw::kNumJoints; ++i) t.trace.action[i] = 0.125f * static_cast<float>(i) - 1.0f;
+  t.trace.observation_crc = 0xDEADBEEFu;
+  t.trace.estimator_input_crc = 0x01234567u;
   n = ql::encode(t, 13, buf, sizeof buf);
   stream.insert(stream.end(), buf, buf + n);
 
@@ -253,6 +256,7 @@ TEST(Protocol, RoundTripEveryType) {
   ql::SyncFrame y2;
   ASSERT_TRUE(ql::decode_body(c.bodies[1].data(), c.bodies[1].size(), y2));
   EXPECT_EQ(y2.tick, 99u);
+  EXPECT_EQ(y2.flags, ql::kSyncFlagStop);
 
   ql::ActuationFrame a2;
   ASSERT_TRUE(ql::decode_body(c.bodies[2].data(), c.bodies[2].size(), a2));
@@ -276,6 +280,9 @@ TEST(Protocol, RoundTripEveryType) {
   EXPECT_EQ(t2.telemetry.friction_estimate, t.telemetry.friction_estimate);
   EXPECT_EQ(t2.telemetry.policy_steps, t.telemetry.policy_steps);
   EXPECT_EQ(t2.stages, t.stages);
+  EXPECT_EQ(t2.trace.action, t.trace.action);
+  EXPECT_EQ(t2.trace.observation_crc, t.trace.observation_crc);
+  EXPECT_EQ(t2.trace.estimator_input_crc, t.trace.estimator_input_crc);
 
   EXPECT_EQ(dec.counters().frames_ok, 4u);
   EXPECT_EQ(dec.counters().seq_gaps, 0u);
@@ -394,16 +401,16 @@ TEST(Decoder, VersionAndTypeChecked) {
   };
   ql::FrameDecoder dec;
   using R = ql::FrameDecoder::Result;
-  auto c = feed(dec, make(2, 2, 4));
+  auto c = feed(dec, make(2, 2, 5));
   ASSERT_EQ(c.errors.size(), 1u);
   EXPECT_EQ(c.errors[0], R::VersionError);
-  c = feed(dec, make(1, 9, 4));
+  c = feed(dec, make(1, 9, 5));
   ASSERT_EQ(c.errors.size(), 1u);
   EXPECT_EQ(c.errors[0], R::TypeError);
-  c = feed(dec, make(1, 2, 5));  // Sync with a 5-byte body
+  c = feed(dec, make(1, 2, 6));  // Sync with a 6-byte body
   ASSERT_EQ(c.errors.size(), 1u);
   EXPECT_EQ(c.errors[0], R::TypeError);
-  c = feed(dec, make(1, 2, 4));
+  c = feed(dec, make(1, 2, 5));
   EXPECT_EQ(c.frames.size(), 1u);
   EXPECT_EQ(dec.counters().version_errors, 1u);
   EXPECT_EQ(dec.counters().type_errors, 2u);

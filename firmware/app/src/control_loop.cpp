@@ -36,6 +36,7 @@ void ControlLoop::reset() noexcept {
   tx_count_ = 0;
   tx_seq_ = 0;
   type_errors_own_ = 0;
+  stop_requested_ = false;
 }
 
 void ControlLoop::receive(const std::uint8_t* data, std::size_t size) noexcept {
@@ -46,14 +47,18 @@ void ControlLoop::receive(const std::uint8_t* data, std::size_t size) noexcept {
     if (f.type == link::FrameType::Sync) {
       link::SyncFrame sync;
       link::decode_body(f.body, f.body_size, sync);
-      rx_count_ += now() - t0;
+      rx_count_ += elapsed(t0, now());
+      if (sync.flags & link::kSyncFlagStop) {
+        stop_requested_ = true;
+        return;  // the rest of the input is after the end of the session
+      }
       run_period(sync.tick, true);
       t0 = now();
     } else {
       on_frame(f);
     }
   }
-  rx_count_ += now() - t0;
+  rx_count_ += elapsed(t0, now());
 }
 
 void ControlLoop::on_frame(const link::FrameView& f) noexcept {
@@ -130,7 +135,7 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
   out_.tick = tick;
   out_.mode = mode_;
   out_.flags = valid ? link::kActuationFlagFresh : 0;
-  std::uint32_t t_safety = now() - t_start;
+  std::uint32_t t_safety = elapsed(t_start, now());
 
   if (mode_ == SafetyMode::Run) {
     fw::Commands cmd = pending_.commands;
@@ -147,12 +152,15 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
     count(StatusCounter::PositionClamps, ac.position);
     count(StatusCounter::ControllerFaults, ac.replaced);
     std::uint32_t t3 = now();
-    t_safety += (t1 - t0) + (t3 - t2);
-    stages[stage(Stage::Controller)] = t2 - t1;
+    t_safety += elapsed(t0, t1) + elapsed(t2, t3);
+    stages[stage(Stage::Controller)] = elapsed(t1, t2);
     count(StatusCounter::Steps);
     out_.sensor_seq = pending_seq_;
     const std::uint32_t steps = controller_->telemetry().policy_steps;
-    if (steps != last_policy_steps_) out_.flags |= link::kActuationFlagPolicyTick;
+    if (steps != last_policy_steps_) {
+      out_.flags |= link::kActuationFlagPolicyTick;
+      if (trace_fn_) trace_fn_(trace_ctx_, telemetry_.trace);
+    }
     last_policy_steps_ = steps;
     if (stages_fn_) {
       std::uint32_t obs = 0, est = 0, pol = 0, pd = 0;
@@ -168,7 +176,7 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
   }
   // Hold: out_.actuation keeps the previous period's command.
   stages[stage(Stage::Safety)] = t_safety;
-  stages[stage(Stage::Total)] = now() - t_start;
+  stages[stage(Stage::Total)] = elapsed(t_start, now());
 
   telemetry_.tick = tick;
   telemetry_.telemetry = controller_->telemetry();
@@ -201,7 +209,7 @@ void ControlLoop::transmit() noexcept {
     n = link::encode(telemetry_, tx_seq_++, wire, sizeof wire);
     if (tx_ && n) tx_(tx_ctx_, wire, n);
   }
-  tx_count_ = now() - t0;
+  tx_count_ = elapsed(t0, now());
 }
 
 }  // namespace quadfx::app

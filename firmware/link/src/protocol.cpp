@@ -127,8 +127,13 @@ std::size_t encode(const SensorFrame& f, std::uint16_t seq, std::uint8_t* out,
 
 std::size_t encode(const SyncFrame& f, std::uint16_t seq, std::uint8_t* out,
                    std::size_t capacity) noexcept {
-  return finish(FrameType::Sync, seq, kSyncBodySize, [&f](Writer& w) { w.u32(f.tick); }, out,
-                capacity);
+  return finish(
+      FrameType::Sync, seq, kSyncBodySize,
+      [&f](Writer& w) {
+        w.u32(f.tick);
+        w.u8(f.flags);
+      },
+      out, capacity);
 }
 
 std::size_t encode(const ActuationFrame& f, std::uint16_t seq, std::uint8_t* out,
@@ -162,6 +167,9 @@ std::size_t encode(const TelemetryFrame& f, std::uint16_t seq, std::uint8_t* out
         w.f32(f.telemetry.friction_estimate);
         w.u32(f.telemetry.policy_steps);
         for (std::uint32_t c : f.stages) w.u32(c);
+        w.f32s(f.trace.action);
+        w.u32(f.trace.observation_crc);
+        w.u32(f.trace.estimator_input_crc);
       },
       out, capacity);
 }
@@ -193,6 +201,7 @@ bool decode_body(const std::uint8_t* body, std::size_t size, SyncFrame& out) noe
   if (size != kSyncBodySize) return false;
   Reader r(body);
   out.tick = r.u32();
+  out.flags = r.u8();
   return true;
 }
 
@@ -224,6 +233,9 @@ bool decode_body(const std::uint8_t* body, std::size_t size, TelemetryFrame& out
   out.telemetry.friction_estimate = r.f32();
   out.telemetry.policy_steps = r.u32();
   for (std::uint32_t& c : out.stages) c = r.u32();
+  r.f32s(out.trace.action);
+  out.trace.observation_crc = r.u32();
+  out.trace.estimator_input_crc = r.u32();
   return true;
 }
 

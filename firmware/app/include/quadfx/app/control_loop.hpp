@@ -39,6 +39,9 @@ using CounterFn = std::uint32_t (*)();
 using ControllerStagesFn = bool (*)(void* ctx, std::uint32_t* observation, std::uint32_t* estimator,
                                     std::uint32_t* policy, std::uint32_t* pd);
 
+/// Optional: fills the network trace of the telemetry frame after a policy step.
+using NetworkTraceFn = void (*)(void* ctx, link::NetworkTrace& trace);
+
 struct LoopConfig {
   SafetyConfig safety{};
   bool send_telemetry = true;
@@ -49,10 +52,19 @@ class ControlLoop {
   ControlLoop(fw::Controller& controller, const fw::RobotDescription& robot, TxFn tx, void* tx_ctx,
               const LoopConfig& config = LoopConfig{}) noexcept;
 
-  void set_counter(CounterFn fn) noexcept { counter_ = fn; }
+  /// `mask`: the counter's width (differences are taken modulo mask + 1).
+  void set_counter(CounterFn fn, std::uint32_t mask = 0xFFFFFFFFu) noexcept {
+    counter_ = fn;
+    counter_mask_ = mask;
+  }
   void set_controller_stages(ControllerStagesFn fn, void* ctx) noexcept {
     stages_fn_ = fn;
     stages_ctx_ = ctx;
+  }
+
+  void set_network_trace(NetworkTraceFn fn, void* ctx) noexcept {
+    trace_fn_ = fn;
+    trace_ctx_ = ctx;
   }
 
   /// Back to Boot: counters, decoder, controller and sequence numbers reset.
@@ -72,6 +84,8 @@ class ControlLoop {
   const link::ActuationFrame& last_output() const noexcept { return out_; }
   const link::TelemetryFrame& last_telemetry() const noexcept { return telemetry_; }
   const Supervisor& supervisor() const noexcept { return supervisor_; }
+  /// A Sync frame with kSyncFlagStop arrived (the host ended the session).
+  bool stop_requested() const noexcept { return stop_requested_; }
 
  private:
   void on_frame(const link::FrameView& frame) noexcept;
@@ -79,6 +93,9 @@ class ControlLoop {
     counters_[static_cast<std::size_t>(c)] += n;
   }
   std::uint32_t now() const noexcept { return counter_ ? counter_() : 0u; }
+  std::uint32_t elapsed(std::uint32_t t0, std::uint32_t t1) const noexcept {
+    return (t1 - t0) & counter_mask_;
+  }
   void sync_link_counters() noexcept;
   void transmit() noexcept;
 
@@ -88,8 +105,11 @@ class ControlLoop {
   void* tx_ctx_;
   LoopConfig config_;
   CounterFn counter_ = nullptr;
+  std::uint32_t counter_mask_ = 0xFFFFFFFFu;
   ControllerStagesFn stages_fn_ = nullptr;
   void* stages_ctx_ = nullptr;
+  NetworkTraceFn trace_fn_ = nullptr;
+  void* trace_ctx_ = nullptr;
 
   link::FrameDecoder decoder_{};
   link::SensorFrame pending_{};
@@ -111,6 +131,7 @@ class ControlLoop {
   std::uint32_t tx_count_ = 0;  // counter units of the previous period's transmit
   std::uint16_t tx_seq_ = 0;
   std::uint32_t type_errors_own_ = 0;
+  bool stop_requested_ = false;
 };
 
 }  // namespace quadfx::app

@@ -27,8 +27,9 @@
 //   138 f32 freq_hz  142 f32 duty     146 f32 com_height_offset_m
 //   150 f32 swing_height_m            154 f32 pitch_rad
 //
-//   Sync       host -> board, 4 bytes: a control period boundary (the board's timer
+//   Sync       host -> board, 5 bytes: a control period boundary (the board's timer
 //     0 u32 tick   interrupt, sent by the simulator in lock-step host-in-the-loop).
+//     4 u8 flags (SyncFlags): with kSyncFlagStop no period runs; the board reports and stops.
 //
 //   Actuation  board -> host, 248 + 4 * kNumStatusCounters bytes: the joint commands of one
 //     control period and the supervisor's status.
@@ -38,11 +39,15 @@
 //   152 f32[12] kd_nm_s_rad   200 f32[12] tau_ff_nm
 //   248 u32[kNumStatusCounters] counters, in StatusCounter order
 //
-//   Telemetry  board -> host, 48 + 4 * kNumStages bytes: what the controller decided and the
-//     per-stage instruction counts of the period.
+//   Telemetry  board -> host, 104 + 4 * kNumStages bytes: what the controller decided, the
+//     per-stage counts of the period, and a trace of the networks (to compare board and host
+//     bit for bit: the policy output and CRC-32s of the network input vectors).
 //     0 u32 tick   4 f32[4] foot_phase   20 f32[4] desired_contact
 //    36 f32 com_height_offset_m   40 f32 friction_estimate   44 u32 policy_steps
 //    48 u32[kNumStages] stage counts (Stage order), in the board's counter units
+//    48 + 4 * kNumStages: f32[12] policy action (last network output, as the controller
+//       uses it), u32 CRC-32 of the policy observation floats, u32 CRC-32 of the estimator
+//       input floats (0 when the controller has no such network)
 #pragma once
 
 #include <array>
@@ -61,6 +66,11 @@ enum class FrameType : std::uint8_t { Sensor = 1, Sync = 2, Actuation = 3, Telem
 /// Sensor frame flags.
 enum SensorFlags : std::uint8_t {
   kSensorFlagResetController = 1u << 0,  // reset the controller before this period
+};
+
+/// Sync frame flags.
+enum SyncFlags : std::uint8_t {
+  kSyncFlagStop = 1u << 0,  // end of the session: no period; the board prints its report, exits
 };
 
 /// Safety supervisor mode reported in the actuation frame.
@@ -136,6 +146,7 @@ struct SensorFrame {
 
 struct SyncFrame {
   std::uint32_t tick = 0;
+  std::uint8_t flags = 0;
 };
 
 struct ActuationFrame {
@@ -147,18 +158,26 @@ struct ActuationFrame {
   StatusCounters counters{};
 };
 
+/// What the networks saw and produced in the last policy step (NetworkTrace in telemetry).
+struct NetworkTrace {
+  fw::JointVec action{};
+  std::uint32_t observation_crc = 0;
+  std::uint32_t estimator_input_crc = 0;
+};
+
 struct TelemetryFrame {
   std::uint32_t tick = 0;
   fw::Telemetry telemetry{};
   StageCounts stages{};
+  NetworkTrace trace{};
 };
 
 inline constexpr std::size_t kHeaderSize = 4;
 inline constexpr std::size_t kCrcSize = 4;
 inline constexpr std::size_t kSensorBodySize = 158;
-inline constexpr std::size_t kSyncBodySize = 4;
+inline constexpr std::size_t kSyncBodySize = 5;
 inline constexpr std::size_t kActuationBodySize = 248 + 4 * kNumStatusCounters;
-inline constexpr std::size_t kTelemetryBodySize = 48 + 4 * kNumStages;
+inline constexpr std::size_t kTelemetryBodySize = 104 + 4 * kNumStages;
 inline constexpr std::size_t kMaxBodySize = kActuationBodySize;
 inline constexpr std::size_t kMaxPayloadSize = kHeaderSize + kMaxBodySize + kCrcSize;
 /// Largest frame on the wire, both delimiters included.

@@ -1,0 +1,89 @@
+// quadfx-fw: the board firmware. The control loop (firmware/app) on UART0 of the MPS2 board.
+//
+// Lock-step host-in-the-loop: the simulator sends Sensor + Sync frames, the board answers each
+// Sync with an Actuation and a Telemetry frame (protocol.hpp). A Sync with kSyncFlagStop
+// ends the session: the board prints its counters and stack high-water mark through
+// semihosting and exits with status 0.
+//
+// Stack: painted with a pattern at start; the high-water mark is the deepest word changed.
+#include <cstddef>
+#include <cstdint>
+
+#include "quadfx/app/board_controller.hpp"
+#include "quadfx/app/control_loop.hpp"
+#include "quadfx/drivers/cmsdk_uart.hpp"
+#include "quadfx/fw/robot.hpp"
+#include "quadfx/hal/board.hpp"
+
+extern "C" std::uint32_t __stack_bottom__[];
+extern "C" std::uint32_t __stack_top__[];
+
+namespace {
+
+namespace app = quadfx::app;
+namespace fw = quadfx::fw;
+namespace hal = quadfx::hal;
+namespace ql = quadfx::link;
+using quadfx::drivers::CmsdkUart;
+
+constexpr std::uint32_t kBaud = 1562500u;  // BAUDDIV 16 at 25 MHz (QEMU does not time bytes)
+constexpr std::uint32_t kStackPaint = 0x5AC35AC3u;
+
+CmsdkUart g_uart0(quadfx::drivers::kMps2Uart0Base);
+app::BoardController g_controller;
+app::ControlLoop g_loop(g_controller, fw::kGo1,
+                        [](void*, const std::uint8_t* d, std::size_t n) { g_uart0.write(d, n); },
+                        nullptr);
+
+/// The 24-bit board counter extended to 32 bits (called far more often than once a wrap).
+std::uint32_t counter32() {
+  static std::uint32_t last = 0, high = 0;
+  const std::uint32_t now = hal::counter_now();
+  if (now < last) high += 0x01000000u;
+  last = now;
+  return high | now;
+}
+
+__attribute__((noinline)) void paint_stack() {
+  std::uint32_t* sp;
+  __asm__ volatile("mov %0, sp" : "=r"(sp));
+  for (std::uint32_t* p = __stack_bottom__; p < sp - 32; ++p) *p = kStackPaint;
+}
+
+std::uint32_t stack_high_water_bytes() {
+  const std::uint32_t* p = __stack_bottom__;
+  while (p < __stack_top__ && *p == kStackPaint) ++p;
+  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top__) -
+                                    reinterpret_cast<std::uintptr_t>(p));
+}
+
+}  // namespace
+
+int main() {
+  paint_stack();
+  g_uart0.init(quadfx::drivers::kMps2PclkHz, kBaud);
+  g_loop.set_counter(&counter32);
+  g_loop.set_network_trace(&app::board_network_trace, &g_controller);
+  hal::log_printf("quadfx-fw: board %s, controller %s, link protocol v%u, UART0 lock-step\n",
+                  hal::board_name(), app::kBoardControllerName,
+                  static_cast<unsigned>(ql::kProtocolVersion));
+  std::uint8_t rx[64];
+  while (!g_loop.stop_requested()) {
+    const std::size_t n = g_uart0.read_available(rx, sizeof rx);
+    if (n != 0) g_loop.receive(rx, n);
+  }
+  hal::log_printf("quadfx-fw: stop after %lu periods, mode %s\n",
+                  static_cast<unsigned long>(g_loop.counter(ql::StatusCounter::Periods)),
+                  ql::safety_mode_name(g_loop.mode()));
+  for (std::size_t i = 0; i < ql::kNumStatusCounters; ++i) {
+    hal::log_printf("quadfx-fw: counter %s=%lu\n",
+                    ql::status_counter_name(static_cast<ql::StatusCounter>(i)),
+                    static_cast<unsigned long>(g_loop.counters()[i]));
+  }
+  hal::log_printf("quadfx-fw: uart rx_overruns=%lu\n", static_cast<unsigned long>(g_uart0.rx_overruns()));
+  hal::log_printf("quadfx-fw: stack_high_water_bytes=%lu of %lu\n",
+                  static_cast<unsigned long>(stack_high_water_bytes()),
+                  static_cast<unsigned long>(reinterpret_cast<std::uintptr_t>(__stack_top__) -
+                                             reinterpret_cast<std::uintptr_t>(__stack_bottom__)));
+  hal::exit(0);
+}

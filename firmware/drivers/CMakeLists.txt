@@ -1,0 +1,8 @@
+# Board peripheral drivers (cross builds only): the CMSDK APB UART of the MPS2 boards.
+if(NOT CMAKE_CROSSCOMPILING)
+  return()
+endif()
+add_library(quadfx_drivers STATIC src/cmsdk_uart.cpp)
+add_library(quadfx::drivers ALIAS quadfx_drivers)
+target_include_directories(quadfx_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(quadfx_drivers PRIVATE quadfx_embedded_flags quadfx_warnings)
