@@ -26,6 +26,7 @@ bool within_limits(const JointVec& q) {
 TEST(ReferenceGait, StanceFeetSweepBackAtCommandedVelocity) {
   ReferenceGains gains;
   gains.k_raibert_s = 0.0f;
+  gains.k_velocity_i = 0.0f;
   ReferenceGait ref(kGo1, gains);
   Commands c;
   c.vx_mps = 0.5f;
@@ -49,6 +50,7 @@ TEST(ReferenceGait, StanceFeetSweepBackAtCommandedVelocity) {
 TEST(ReferenceGait, SwingReachesApexAndLandsOnRaibertFoothold) {
   ReferenceGains gains;
   gains.k_raibert_s = 0.0f;
+  gains.k_velocity_i = 0.0f;
   ReferenceGait ref(kGo1, gains);
   Commands c;
   c.vx_mps = 0.4f;
@@ -76,6 +78,43 @@ TEST(ReferenceGait, SwingReachesApexAndLandsOnRaibertFoothold) {
   }
   EXPECT_TRUE(saw_touchdown);
   EXPECT_NEAR(max_z - z_stance, 0.1f, 1e-3f);
+}
+
+TEST(ReferenceGait, VelocityIntegralSpeedsUpTheSweepWhenTheBodyLags) {
+  // Standing sensors: the estimated velocity stays 0 while 0.5 m/s is commanded, so the
+  // integral grows at k_vi * 0.5 per second up to its bound.
+  ReferenceGains gains;
+  gains.k_velocity_i = 1.0f;
+  gains.velocity_i_max_mps = 0.3f;
+  ReferenceGait ref(kGo1, gains);
+  Commands c;
+  c.vx_mps = 0.5f;
+  const Sensors s = standing();
+  for (int i = 0; i < 40; ++i) ref.update(s, c, 0.005f);
+  EXPECT_NEAR(ref.velocity_correction().x, 0.5f * 39 * 0.005f, 1e-4f);
+  EXPECT_NEAR(ref.velocity_correction().y, 0.0f, 1e-6f);
+  for (int i = 0; i < 400; ++i) ref.update(s, c, 0.005f);
+  EXPECT_FLOAT_EQ(ref.velocity_correction().x, 0.3f);
+  // Stance feet now sweep at 0.8 m/s.
+  const int leg = ref.in_stance()[0] ? 0 : 1;
+  const float x0 = ref.foot_target_yaw()[leg].x();
+  ref.update(s, c, 0.005f);
+  if (ref.in_stance()[leg]) {
+    EXPECT_NEAR((ref.foot_target_yaw()[leg].x() - x0) / 0.005f, -0.8f, 2e-3f);
+  }
+}
+
+TEST(ReferenceGait, HeadingHoldTurnsAgainstMeasuredYawRate) {
+  // The gyro says the body turns left at 0.2 rad/s while no turn is commanded: the heading
+  // error (commanded - estimated) grows negative, so the corrected yaw rate turns right.
+  ReferenceGait ref;
+  Sensors s = standing();
+  s.omega_body_rad_s = {0.0f, 0.0f, 0.2f};
+  Commands c;
+  for (int i = 0; i < 101; ++i) ref.update(s, c, 0.005f);
+  EXPECT_NEAR(ref.heading_error_rad(), -0.2f * 0.5f, 1e-4f);
+  for (int i = 0; i < 2000; ++i) ref.update(s, c, 0.005f);
+  EXPECT_NEAR(ref.heading_error_rad(), -0.5f, 1e-4f);  // bounded: no wind-up
 }
 
 TEST(ReferenceGait, ComHeightOffsetLowersStanceFeetTarget) {
@@ -137,9 +176,9 @@ TEST(ReferenceController, StepWritesEveryFieldAndTelemetry) {
   c.gait = Gait::Pace;
   ctl.step(standing(), c, out);
   for (int j = 0; j < kNumJoints; ++j) {
-    EXPECT_FLOAT_EQ(out.kp_nm_rad[j], 40.0f);
-    EXPECT_FLOAT_EQ(out.kd_nm_s_rad[j], 1.0f);
-    EXPECT_EQ(out.qd_des_rad_s[j], 0.0f);
+    EXPECT_FLOAT_EQ(out.kp_nm_rad[j], ReferenceGains{}.kp_nm_rad);
+    EXPECT_FLOAT_EQ(out.kd_nm_s_rad[j], ReferenceGains{}.kd_nm_s_rad);
+    EXPECT_EQ(out.qd_des_rad_s[j], ctl.gait().qd_ref()[j]);
   }
   EXPECT_TRUE(within_limits(out.q_des_rad));
   // Standing still, phase 0: stance targets equal the default-pose depth, so close to default.

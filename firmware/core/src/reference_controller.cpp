@@ -1,5 +1,6 @@
 #include "quadfx/fw/reference_controller.hpp"
 
+#include <Eigen/LU>
 #include <cmath>
 
 namespace quadfx::fw {
@@ -29,6 +30,7 @@ void ReferenceGait::reset() noexcept {
   estimator_.reset();
   q_ref_ = robot_->default_q_rad;
   tau_ff_.fill(0.0f);
+  qd_ref_.fill(0.0f);
   contact_.fill(1.0f);
   stance_.fill(true);
   for (int leg = 0; leg < kNumLegs; ++leg) {
@@ -39,6 +41,9 @@ void ReferenceGait::reset() noexcept {
     target_yaw_[k] = kin_.foot_position(leg, LegKinematics::leg_angles(q_ref_, leg));
     target_base_[k] = target_yaw_[k];
   }
+  v_integral_ = Vec2f{0.0f, 0.0f};
+  heading_est_rad_ = 0.0f;
+  heading_cmd_rad_ = 0.0f;
   first_update_ = true;
 }
 
@@ -46,9 +51,9 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
   // Sanitise commands: the controller never fails, whatever it is told.
   const float freq = clampf(finite_or(c_in.freq_hz, 2.0f), 0.5f, 6.0f);
   const float duty = clampf(finite_or(c_in.duty, 0.5f), 0.05f, 0.95f);
-  const float vx = clampf(finite_or(c_in.vx_mps, 0.0f), -3.0f, 3.0f);
-  const float vy = clampf(finite_or(c_in.vy_mps, 0.0f), -1.5f, 1.5f);
-  const float wz = clampf(finite_or(c_in.wz_rad_s, 0.0f), -2.0f, 2.0f);
+  const float vx_cmd = clampf(finite_or(c_in.vx_mps, 0.0f), -3.0f, 3.0f);
+  const float vy_cmd = clampf(finite_or(c_in.vy_mps, 0.0f), -1.5f, 1.5f);
+  const float wz_cmd = clampf(finite_or(c_in.wz_rad_s, 0.0f), -2.0f, 2.0f);
   const float h_off = clampf(finite_or(c_in.com_height_offset_m, 0.0f), -0.15f, 0.05f);
   const float h_swing = clampf(finite_or(c_in.swing_height_m, 0.08f), 0.0f, 0.30f);
   const float pitch_cmd = clampf(finite_or(c_in.pitch_rad, 0.0f), -0.5f, 0.5f);
@@ -63,15 +68,47 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
   const LegVec& phi = clock_.foot_phase();
   schedule_.evaluate(phi, duty, contact_);
 
-  // 3: state estimate, trusting the feet the schedule puts on the ground.
-  estimator_.update(s, contact_, dt);
+  // 3: state estimate, trusting the feet the schedule puts firmly on the ground: the weight
+  // 2C - 1 (clamped at 0) leaves out feet around touchdown and lift-off, which move.
+  LegVec trust{};
+  for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
+    const float bin = GaitClock::in_stance(phi[i], duty) ? 1.0f : 0.0f;
+    const float c = gains_.contact_mode == ContactMode::Binary ? bin : contact_[i];
+    trust[i] = clampf(2.0f * c - 1.0f, 0.0f, 1.0f);
+  }
+  estimator_.update(s, trust, dt);
   const StateEstimate& est = estimator_.estimate();
+
+  // Velocity and heading corrections.
+  const Vec3 omega_yaw =
+      base_to_yaw_aligned(est.attitude) *
+      Vec3(s.omega_body_rad_s[0], s.omega_body_rad_s[1], s.omega_body_rad_s[2]);
+  if (!first_update_) {
+    const float imax = gains_.velocity_i_max_mps;
+    v_integral_.x = clampf(v_integral_.x + gains_.k_velocity_i * (vx_cmd - est.v_yaw_mps.x()) * dt,
+                           -imax, imax);
+    v_integral_.y = clampf(v_integral_.y + gains_.k_velocity_i * (vy_cmd - est.v_yaw_mps.y()) * dt,
+                           -imax, imax);
+    if (!std::isfinite(v_integral_.x) || !std::isfinite(v_integral_.y)) v_integral_ = Vec2f{0, 0};
+    heading_est_rad_ += finite_or(omega_yaw.z(), 0.0f) * dt;
+    heading_cmd_rad_ += wz_cmd * dt;
+    // Keep the two close (no wind-up, no wrap): the error is what matters.
+    const float err = heading_cmd_rad_ - heading_est_rad_;
+    if (err > 0.5f) heading_cmd_rad_ = heading_est_rad_ + 0.5f;
+    if (err < -0.5f) heading_cmd_rad_ = heading_est_rad_ - 0.5f;
+    heading_est_rad_ -= heading_cmd_rad_;
+    heading_cmd_rad_ = 0.0f;
+  }
+  const float vx = vx_cmd + v_integral_.x;
+  const float vy = vy_cmd + v_integral_.y;
+  const float wz = wz_cmd + gains_.k_heading * (heading_cmd_rad_ - heading_est_rad_);
 
   // 4: foot targets in the yaw-aligned frame.
   const float t_stance = duty / freq;
   const float z_stance = -(robot_->nominal_base_height_m + h_off - robot_->foot_radius_m);
   FootholdCommand fc{vx, vy, wz, t_stance};
   const Vec2f v_meas{est.v_yaw_mps.x(), est.v_yaw_mps.y()};
+  std::array<Vec3, kNumLegs> vel_yaw{};
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const auto k = static_cast<unsigned>(leg);
     const Vec2f r = nominal_stance_point(*robot_, leg);
@@ -88,17 +125,24 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
       const float u = phi[k] / duty;
       p = Vec3(touchdown_xy_[k].x - vhx * u * t_stance, touchdown_xy_[k].y - vhy * u * t_stance,
                z_stance);
+      vel_yaw[k] = Vec3(-vhx, -vhy, 0.0f);
     } else {
       if (stance_[k] || first_update_) {
         // Lift-off: start the swing where the stance target was.
         liftoff_xy_[k] = first_update_ ? r : Vec2f{target_yaw_[k].x(), target_yaw_[k].y()};
       }
       const float sw = clampf((phi[k] - duty) / (1.0f - duty), 0.0f, 1.0f);
-      const Vec2f fh = commanded_foothold(*robot_, leg, fc, v_meas, gains_.k_raibert_s);
+      Vec2f fh = commanded_foothold(*robot_, leg, fc);
+      fh.x += gains_.k_raibert_s * (v_meas.x - vx_cmd);
+      fh.y += gains_.k_raibert_s * (v_meas.y - vy_cmd);
       const float b = smoothstep(sw);
       p = Vec3(liftoff_xy_[k].x + (fh.x - liftoff_xy_[k].x) * b,
                liftoff_xy_[k].y + (fh.y - liftoff_xy_[k].y) * b,
                z_stance + h_swing * 0.5f * (1.0f - std::cos(2.0f * kPi * sw)));
+      const float ds_dt = freq / (1.0f - duty);
+      const float db_dt = 6.0f * sw * (1.0f - sw) * ds_dt;
+      vel_yaw[k] = Vec3((fh.x - liftoff_xy_[k].x) * db_dt, (fh.y - liftoff_xy_[k].y) * db_dt,
+                        h_swing * kPi * std::sin(2.0f * kPi * sw) * ds_dt);
     }
     stance_[k] = stance;
     target_yaw_[k] = p;
@@ -116,6 +160,19 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
     LegAngles a = LegKinematics::leg_angles(q_ref_, leg);
     (void)kin_.inverse_clamped(leg, target_base_[k], a);
     LegKinematics::set_leg_angles(q_ref_, leg, a);
+    LegAngles qd{};
+    if (gains_.velocity_feedforward) {
+      const Mat3 J = kin_.jacobian(leg, a);
+      const float det = J.determinant();
+      if (std::fabs(det) > 1e-5f) {
+        const Vec3 w = J.inverse() * (r_des_t * vel_yaw[k]);
+        const float lim = 0.5f * robot_->limits[1].qd_max_rad_s;
+        qd = LegAngles{clampf(finite_or(w.x(), 0.0f), -lim, lim),
+                       clampf(finite_or(w.y(), 0.0f), -lim, lim),
+                       clampf(finite_or(w.z(), 0.0f), -lim, lim)};
+      }
+    }
+    LegKinematics::set_leg_angles(qd_ref_, leg, qd);
   }
 
   // 7: gravity feed-forward on the measured configuration.
@@ -145,7 +202,7 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
 
 void ReferenceGait::actuation(Actuation& out) const noexcept {
   out.q_des_rad = q_ref_;
-  out.qd_des_rad_s.fill(0.0f);
+  out.qd_des_rad_s = qd_ref_;
   out.kp_nm_rad.fill(gains_.kp_nm_rad);
   out.kd_nm_s_rad.fill(gains_.kd_nm_s_rad);
   out.tau_ff_nm = tau_ff_;

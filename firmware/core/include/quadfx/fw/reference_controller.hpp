@@ -16,7 +16,9 @@
 //  5. attitude correction: the targets are rotated into the base frame as if the body had
 //     roll_des = -k_att * roll, pitch_des = pitch_cmd - k_att * (pitch - pitch_cmd), so the
 //     stance legs push the trunk back towards level (k_att = 0: plain levelling by the legs);
-//  6. IK (clamped into the workspace and the joint limits) -> q_ref;
+//  6. IK (clamped into the workspace and the joint limits) -> q_ref, and the target velocity
+//     (analytic derivative of step 4, rotated like the targets) through J^-1 -> qd_ref, so that
+//     the PD's damping term pulls towards the motion instead of against it;
 //  7. optional gravity feed-forward: stance legs share m g in proportion to C_i,
 //     tau_ff = J_i^T R^T (0, 0, -m g C_i / sum C).
 //
@@ -38,10 +40,14 @@ namespace quadfx::fw {
 
 struct ReferenceGains {
   float kp_nm_rad = 40.0f;
-  float kd_nm_s_rad = 1.0f;
+  float kd_nm_s_rad = 1.5f;
   float k_raibert_s = 0.10f;        // foothold shift per m/s of velocity error
-  float k_attitude = 0.5f;          // extra roll/pitch correction, rad per rad of error
+  float k_attitude = 0.0f;          // extra roll/pitch correction, rad per rad of error
+  float k_velocity_i = 1.0f;        // 1/s: integral of the velocity error added to the sweep
+  float velocity_i_max_mps = 0.4f;  // bound of that integral (anti wind-up)
+  float k_heading = 1.0f;           // 1/s: yaw-rate correction per rad of heading error
   bool gravity_feedforward = true;  // tau_ff from the stance legs' share of m g
+  bool velocity_feedforward = true; // qd_des = J^-1 (foot target velocity), else qd_des = 0
   ContactMode contact_mode = ContactMode::Tanh;
   float contact_smoothness = kDefaultContactSmoothness;
   float estimator_tau_s = 0.05f;
@@ -59,11 +65,17 @@ class ReferenceGait {
 
   const JointVec& q_ref() const noexcept { return q_ref_; }
   const JointVec& tau_ff() const noexcept { return tau_ff_; }
+  /// Joint velocities that move the feet along their targets (0 when disabled).
+  const JointVec& qd_ref() const noexcept { return qd_ref_; }
   const GaitClock& clock() const noexcept { return clock_; }
   const LegVec& desired_contact() const noexcept { return contact_; }
   /// Binary stance flags of the last update (phi < duty).
   const std::array<bool, kNumLegs>& in_stance() const noexcept { return stance_; }
   const StateEstimate& state() const noexcept { return estimator_.estimate(); }
+  /// Velocity correction currently added to the command (integral term), m/s.
+  Vec2f velocity_correction() const noexcept { return v_integral_; }
+  /// Heading error the yaw correction works on, rad.
+  float heading_error_rad() const noexcept { return heading_cmd_rad_ - heading_est_rad_; }
   /// Foot targets of the last update, yaw-aligned frame and base frame, m.
   const std::array<Vec3, kNumLegs>& foot_target_yaw() const noexcept { return target_yaw_; }
   const std::array<Vec3, kNumLegs>& foot_target_base() const noexcept { return target_base_; }
@@ -71,7 +83,7 @@ class ReferenceGait {
   const ReferenceGains& gains() const noexcept { return gains_; }
   const RobotDescription& robot() const noexcept { return *robot_; }
 
-  /// Writes q_des = q_ref, qd_des = 0, the PD gains and tau_ff into `out`.
+  /// Writes q_des = q_ref, qd_des = qd_ref, the PD gains and tau_ff into `out`.
   void actuation(Actuation& out) const noexcept;
 
  private:
@@ -83,12 +95,16 @@ class ReferenceGait {
   GaitClock clock_;
   JointVec q_ref_{};
   JointVec tau_ff_{};
+  JointVec qd_ref_{};
   LegVec contact_{};
   std::array<bool, kNumLegs> stance_{};
   std::array<Vec3, kNumLegs> target_yaw_{};
   std::array<Vec3, kNumLegs> target_base_{};
   std::array<Vec2f, kNumLegs> touchdown_xy_{};  // latched at swing -> stance
   std::array<Vec2f, kNumLegs> liftoff_xy_{};    // latched at stance -> swing
+  Vec2f v_integral_{0.0f, 0.0f};  // m/s added to the commanded velocity
+  float heading_est_rad_ = 0.0f;  // integrated gyro yaw rate
+  float heading_cmd_rad_ = 0.0f;  // integrated commanded yaw rate
   bool first_update_ = true;
 };
 
