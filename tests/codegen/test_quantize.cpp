@@ -1,0 +1,291 @@
+// Q-format selection properties, codegen's weight packing against the kernels' own, and the
+// report's integer runner against the kernels it stands for (bit-exact).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "quadfx/codegen/emit.hpp"
+#include "quadfx/codegen/example.hpp"
+#include "quadfx/codegen/quantize.hpp"
+#include "quadfx/kernels/activations.hpp"
+#include "quadfx/kernels/dense.hpp"
+#include "quadfx/kernels/lstm.hpp"
+
+namespace qc = quadfx::codegen;
+namespace kern = quadfx::kern;
+
+TEST(QFormat, FracBitsCoverTheRangeWithTheMostPrecision) {
+  for (double a : {1e-6, 0.01, 0.3, 0.49, 0.5, 0.99, 1.0, 1.01, 3.9, 4.0, 7.99, 100.0, 30000.0}) {
+    for (double headroom : {1.0, 1.25, 2.0}) {
+      const int f = qc::choose_frac_bits(a, headroom);
+      ASSERT_GE(f, 0);
+      ASSERT_LE(f, 15);
+      const double limit = std::ldexp(1.0, 15 - f);  // format covers (-limit, limit)
+      if (a * headroom >= 32768.0) continue;  // beyond int16: clamped to Q15.0
+      EXPECT_GT(limit, a * headroom) << "a=" << a << " headroom=" << headroom;
+      if (f < 15) {
+        EXPECT_LE(limit / 2.0, a * headroom) << "one more fraction bit would also cover a=" << a;
+      }
+    }
+  }
+  EXPECT_EQ(qc::choose_frac_bits(0.0, 1.25), 15);
+  EXPECT_EQ(qc::choose_frac_bits(1e9, 1.0), 0) << "clamped to Q15.0";
+}
+
+TEST(QFormat, PerChannelWeightsUseTheFullRangeAndRoundToNearest) {
+  qc::SeededRng rng(7);
+  for (int bits : {8, 16}) {
+    std::vector<double> w(6 * 9);
+    for (auto& v : w) v = rng.uniform(-2.0, 2.0);
+    for (int c = 0; c < 9; ++c) w[2 * 9 + c] *= 1e-3;  // a row with tiny weights keeps its precision
+    for (int c = 0; c < 9; ++c) w[4 * 9 + c] = 0.0;    // an all-zero row
+    const auto m = qc::quantize_matrix(w, 6, 9, bits);
+    const int qmax = (1 << (bits - 1)) - 1;
+    for (int r = 0; r < 6; ++r) {
+      int peak = 0;
+      for (int c = 0; c < 9; ++c) {
+        const int q = m.q[static_cast<std::size_t>(r) * 9 + c];
+        peak = std::max(peak, std::abs(q));
+        EXPECT_LE(std::fabs(q * m.scale[r] - w[static_cast<std::size_t>(r) * 9 + c]), m.scale[r] * 0.5 + 1e-15);
+      }
+      EXPECT_EQ(peak, r == 4 ? 0 : qmax) << "row " << r;
+    }
+  }
+}
+
+TEST(QFormat, RequantConstantsStandForTheRealFactor) {
+  for (double f : {1e-7, 3.1e-4, 0.0123, 0.5, 0.999, 1.0, 3.75, 1000.0}) {
+    const auto r = kern::make_requant(f);
+    EXPECT_NEAR(kern::requant_scale(r) / f, 1.0, 1e-9) << f;
+  }
+}
+
+namespace {
+
+template <int In, int Out, typename W>
+void expect_same_packing(std::uint64_t seed) {
+  using D = kern::Dense<In, Out, W>;
+  qc::SeededRng rng(seed);
+  const int qmax = sizeof(W) == 1 ? 127 : 32767;
+  std::vector<std::int32_t> rm(static_cast<std::size_t>(In) * Out);
+  for (auto& v : rm) v = static_cast<std::int32_t>(std::floor(rng.uniform(-qmax, qmax)));
+  std::vector<W> rmw(rm.begin(), rm.end()), kp(D::kPackedWeights);
+  D::pack_weights(rmw.data(), kp.data());
+  const auto ours = qc::pack_dense_weights(rm, Out, In, sizeof(W) == 1 ? 8 : 16);
+  ASSERT_EQ(ours.size(), D::kPackedWeights) << In << "x" << Out;
+  for (std::size_t i = 0; i < ours.size(); ++i) ASSERT_EQ(ours[i], kp[i]) << In << "x" << Out << " at " << i;
+}
+
+}  // namespace
+
+TEST(Packing, CodegenPacksExactlyAsTheKernels) {
+  expect_same_packing<5, 3, std::int8_t>(1);
+  expect_same_packing<5, 3, std::int16_t>(2);
+  expect_same_packing<7, 6, std::int8_t>(3);
+  expect_same_packing<7, 6, std::int16_t>(4);
+  expect_same_packing<3, 9, std::int8_t>(5);
+  expect_same_packing<58, 256, std::int8_t>(6);
+  expect_same_packing<64, 1, std::int16_t>(7);
+  expect_same_packing<49, 256, std::int16_t>(8);
+}
+
+namespace {
+
+// A small random model: optional LSTM then dense layers with the given activations.
+qc::ResolvedModel random_model(std::uint64_t seed, int in, int lstm_hidden, const std::vector<int>& outs,
+                               const std::vector<qc::Activation>& acts, int bits) {
+  qc::SeededRng rng(seed);
+  qc::ResolvedModel m;
+  m.spec.name = "t";
+  m.spec.input_size = in;
+  m.spec.weight_bits = bits;
+  m.spec.input_clip = 4.0;
+  int width = in;
+  if (lstm_hidden > 0) {
+    qc::LstmWeights l;
+    l.in = in;
+    l.hidden = lstm_hidden;
+    l.weight_bits = bits;
+    for (int i = 0; i < 4 * lstm_hidden * in; ++i) l.w_ih.push_back(rng.uniform(-0.8, 0.8));
+    for (int i = 0; i < 4 * lstm_hidden * lstm_hidden; ++i) l.w_hh.push_back(rng.uniform(-0.8, 0.8));
+    for (int i = 0; i < 4 * lstm_hidden; ++i) l.b.push_back(rng.uniform(-0.5, 0.5));
+    m.lstm = l;
+    width = lstm_hidden;
+  }
+  for (std::size_t k = 0; k < outs.size(); ++k) {
+    qc::DenseWeights d;
+    d.in = width;
+    d.out = outs[k];
+    d.activation = acts[k];
+    d.weight_bits = bits;
+    for (int i = 0; i < d.in * d.out; ++i) d.w.push_back(rng.uniform(-1.0, 1.0) / std::sqrt(static_cast<double>(d.in)) * 2.0);
+    for (int i = 0; i < d.out; ++i) d.b.push_back(rng.uniform(-0.3, 0.3));
+    d.weight_name = "l" + std::to_string(k) + ".weight";
+    d.bias_name = "l" + std::to_string(k) + ".bias";
+    m.dense.push_back(d);
+    width = d.out;
+  }
+  m.input_mean.assign(in, 0.1);
+  m.input_std.assign(in, 1.5);
+  m.output_scale.assign(width, 1.0);
+  m.output_offset.assign(width, 0.0);
+  return m;
+}
+
+qc::Calibration random_calibration(std::uint64_t seed, int width, int sequences, int steps) {
+  qc::SeededRng rng(seed);
+  qc::Calibration c;
+  c.width = width;
+  c.sequences.resize(sequences);
+  for (auto& s : c.sequences)
+    for (int t = 0; t < steps; ++t) {
+      std::vector<double> row(width);
+      for (auto& v : row) v = 2.0 * rng.normal();
+      s.push_back(row);
+    }
+  return c;
+}
+
+template <typename W>
+struct PackedDense {
+  std::vector<W> w;
+  std::vector<std::int32_t> b;
+  std::vector<kern::Requant> r;
+};
+
+template <int In, int Out, typename W>
+PackedDense<W> pack(const qc::QuantMatrix& m, const std::vector<std::int32_t>* bias, const std::vector<kern::Requant>& r) {
+  PackedDense<W> p;
+  std::vector<W> rm(m.q.begin(), m.q.end());
+  p.w.resize(kern::Dense<In, Out, W>::kPackedWeights);
+  kern::Dense<In, Out, W>::pack_weights(rm.data(), p.w.data());
+  if (bias) p.b = *bias;
+  p.r = r;
+  return p;
+}
+
+template <int In, int Out, typename W>
+typename kern::Dense<In, Out, W>::Params params(const PackedDense<W>& p) {
+  return {p.w.data(), p.b.empty() ? nullptr : p.b.data(), p.r.data()};
+}
+
+template <int F>
+void apply(qc::Activation a, kern::q15_t* x, int n) {
+  switch (a) {
+    case qc::Activation::Elu: kern::activate<kern::Act::Elu, F>(x, n); break;
+    case qc::Activation::Relu: kern::activate<kern::Act::Relu, F>(x, n); break;
+    case qc::Activation::None: break;
+    default: ADD_FAILURE() << "unexpected activation";
+  }
+}
+
+}  // namespace
+
+// MLP 7 -(elu)-> 6 -(tanh)-> 4 -(sigmoid)-> 3 -(relu)-> 5 -(none)-> 2, int8 and int16.
+template <typename W>
+void mlp_runner_matches_kernels(int bits) {
+  using qc::Activation;
+  const auto m = random_model(11 + bits, 7, 0, {6, 4, 3, 5, 2},
+                              {Activation::Elu, Activation::Tanh, Activation::Sigmoid, Activation::Relu, Activation::None}, bits);
+  qc::FloatModel fm(m);
+  const auto calib = random_calibration(5, 7, 1, 64);
+  const auto q = qc::quantize_model(fm, calib);
+  ASSERT_EQ(q.dense.size(), 5u);
+  EXPECT_EQ(q.dense[1].pre_frac, 12) << "tanh input forced to Q3.12";
+  EXPECT_EQ(q.dense[1].out_frac, 15);
+  EXPECT_EQ(q.dense[2].pre_frac, 12);
+  EXPECT_EQ(q.dense[2].in_frac, 15) << "chained from tanh's Q0.15";
+  const auto p0 = pack<7, 6, W>(q.dense[0].w, &q.dense[0].bias, q.dense[0].requant);
+  const auto p1 = pack<6, 4, W>(q.dense[1].w, &q.dense[1].bias, q.dense[1].requant);
+  const auto p2 = pack<4, 3, W>(q.dense[2].w, &q.dense[2].bias, q.dense[2].requant);
+  const auto p3 = pack<3, 5, W>(q.dense[3].w, &q.dense[3].bias, q.dense[3].requant);
+  const auto p4 = pack<5, 2, W>(q.dense[4].w, &q.dense[4].bias, q.dense[4].requant);
+  qc::IntRunner runner(q);
+  qc::SeededRng rng(99);
+  for (int trial = 0; trial < 200; ++trial) {
+    alignas(8) kern::q15_t x[8];
+    for (int i = 0; i < 7; ++i) x[i] = static_cast<kern::q15_t>(std::floor(rng.uniform(-32768.0, 32767.0)));
+    alignas(8) kern::q15_t a[8], b[8], c[8], d[8], e[8];
+    kern::Dense<7, 6, W>::forward(params<7, 6, W>(p0), x, a);
+    switch (q.dense[0].pre_frac) {  // ELU's format is a template argument in generated code
+#define QFX_CASE(F) case F: apply<F>(Activation::Elu, a, 6); break;
+      QFX_CASE(8) QFX_CASE(9) QFX_CASE(10) QFX_CASE(11) QFX_CASE(12) QFX_CASE(13) QFX_CASE(14) QFX_CASE(15)
+#undef QFX_CASE
+      default: FAIL() << "unexpected format " << q.dense[0].pre_frac;
+    }
+    kern::Dense<6, 4, W>::forward(params<6, 4, W>(p1), a, b);
+    kern::activate<kern::Act::Tanh, 12>(b, 4);
+    kern::Dense<4, 3, W>::forward(params<4, 3, W>(p2), b, c);
+    kern::activate<kern::Act::Sigmoid, 12>(c, 3);
+    kern::Dense<3, 5, W>::forward(params<3, 5, W>(p3), c, d);
+    kern::activate<kern::Act::Relu, 0>(d, 5);
+    kern::Dense<5, 2, W>::forward(params<5, 2, W>(p4), d, e);
+    kern::q15_t got[2];
+    runner.forward(x, got);
+    ASSERT_EQ(got[0], e[0]) << "trial " << trial;
+    ASSERT_EQ(got[1], e[1]) << "trial " << trial;
+  }
+}
+
+TEST(IntRunner, MlpIsBitExactWithTheKernelsInt8) { mlp_runner_matches_kernels<std::int8_t>(8); }
+TEST(IntRunner, MlpIsBitExactWithTheKernelsInt16) { mlp_runner_matches_kernels<std::int16_t>(16); }
+
+template <typename W>
+void lstm_runner_matches_kernels(int bits) {
+  const auto m = random_model(21 + bits, 6, 5, {3}, {qc::Activation::None}, bits);
+  qc::FloatModel fm(m);
+  const auto calib = random_calibration(6, 6, 4, 20);
+  const auto q = qc::quantize_model(fm, calib);
+  ASSERT_TRUE(q.lstm.has_value());
+  using L = kern::Lstm<6, 5, W>;
+  const auto pin = pack<6, 20, W>(q.lstm->w_ih, &q.lstm->bias, q.lstm->requant_ih);
+  const auto prec = pack<5, 20, W>(q.lstm->w_hh, nullptr, q.lstm->requant_hh);
+  const auto phead = pack<5, 3, W>(q.dense[0].w, &q.dense[0].bias, q.dense[0].requant);
+  const typename L::Params lp{params<6, 20, W>(pin), params<5, 20, W>(prec)};
+  typename L::State st;
+  st.reset();
+  qc::IntRunner runner(q);
+  qc::SeededRng rng(5);
+  for (int t = 0; t < 300; ++t) {
+    if (t == 150) {  // both reset mid-stream: state must clear identically
+      st.reset();
+      runner.reset();
+    }
+    alignas(8) kern::q15_t x[8];
+    for (int i = 0; i < 6; ++i) x[i] = static_cast<kern::q15_t>(std::floor(rng.uniform(-20000.0, 20000.0)));
+    L::step(lp, x, st);
+    alignas(8) kern::q15_t y[4];
+    kern::Dense<5, 3, W>::forward(params<5, 3, W>(phead), st.h, y);
+    kern::q15_t got[3];
+    runner.forward(x, got);
+    for (int o = 0; o < 3; ++o) ASSERT_EQ(got[o], y[o]) << "step " << t << " output " << o;
+  }
+}
+
+TEST(IntRunner, LstmIsBitExactWithTheKernelsAcrossStepsInt8) { lstm_runner_matches_kernels<std::int8_t>(8); }
+TEST(IntRunner, LstmIsBitExactWithTheKernelsAcrossStepsInt16) { lstm_runner_matches_kernels<std::int16_t>(16); }
+
+TEST(Quantize, CalibratedFixedPointTracksTheFloatModel) {
+  using qc::Activation;
+  for (int bits : {8, 16}) {
+    const auto m = random_model(3, 10, 0, {16, 4}, {Activation::Elu, Activation::None}, bits);
+    qc::FloatModel fm(m);
+    const auto calib = random_calibration(8, 10, 1, 200);
+    const auto q = qc::quantize_model(fm, calib);
+    qc::IntRunner runner(q);
+    double worst = 0.0;
+    for (const auto& row : calib.sequences[0]) {
+      std::vector<float> raw(row.begin(), row.end());
+      std::vector<std::int16_t> xq(10), yq(4);
+      qc::quantize_input(m, q.input_frac, raw.data(), xq.data());
+      runner.forward(xq.data(), yq.data());
+      float y[4];
+      qc::dequantize_output(m, q.output_frac(), yq.data(), y);
+      std::vector<double> rd(raw.begin(), raw.end());
+      double yf[4];
+      fm.forward(rd.data(), nullptr, yf);
+      for (int o = 0; o < 4; ++o) worst = std::max(worst, std::fabs(y[o] - yf[o]));
+    }
+    EXPECT_LT(worst, bits == 8 ? 0.05 : 0.005) << bits << "-bit weights";
+  }
+}

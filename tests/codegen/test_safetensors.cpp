@@ -1,0 +1,150 @@
+// safetensors reader/writer: round trip, determinism, strictness of the parser.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "quadfx/codegen/error.hpp"
+#include "quadfx/codegen/safetensors.hpp"
+
+namespace qc = quadfx::codegen;
+
+namespace {
+
+qc::Tensor tensor(qc::DType dt, std::vector<std::int64_t> shape, std::vector<double> v) {
+  qc::Tensor t;
+  t.dtype = dt;
+  t.shape = std::move(shape);
+  t.values = std::move(v);
+  return t;
+}
+
+std::string header_text(const std::vector<std::uint8_t>& bytes) {
+  std::uint64_t n = 0;
+  for (int i = 7; i >= 0; --i) n = (n << 8) | bytes[i];
+  return std::string(bytes.begin() + 8, bytes.begin() + 8 + static_cast<std::ptrdiff_t>(n));
+}
+
+// Builds a file image from a header text and a data buffer.
+std::vector<std::uint8_t> image(const std::string& header, const std::vector<std::uint8_t>& data) {
+  std::vector<std::uint8_t> out;
+  const std::uint64_t n = header.size();
+  for (int i = 0; i < 8; ++i) out.push_back(static_cast<std::uint8_t>((n >> (8 * i)) & 0xffu));
+  out.insert(out.end(), header.begin(), header.end());
+  out.insert(out.end(), data.begin(), data.end());
+  return out;
+}
+
+std::string error_of(const std::vector<std::uint8_t>& bytes) {
+  try {
+    qc::parse_safetensors(bytes, "bad.safetensors");
+  } catch (const qc::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Safetensors, RoundTripKeepsNamesShapesValuesAndMetadata) {
+  std::map<std::string, qc::Tensor> in;
+  in["actor.0.weight"] = tensor(qc::DType::F32, {2, 3}, {0.5, -1.25, 3.0, 1e-3, -7.0, 2.0});
+  in["actor.0.bias"] = tensor(qc::DType::F32, {2}, {0.1, -0.2});
+  in["weight_ih_l0"] = tensor(qc::DType::F64, {1, 2}, {0.1, 1.0 / 3.0});
+  in["scalar"] = tensor(qc::DType::F64, {}, {42.0});
+  const auto bytes = qc::serialize_safetensors(in, {{"format", "pt"}});
+  const auto f = qc::parse_safetensors(bytes, "mem");
+  ASSERT_EQ(f.tensors.size(), 4u);
+  EXPECT_EQ(f.metadata.at("format"), "pt");
+  for (const auto& [name, t] : in) {
+    const auto& r = f.get(name);
+    EXPECT_EQ(r.dtype, t.dtype) << name;
+    EXPECT_EQ(r.shape, t.shape) << name;
+    ASSERT_EQ(r.values.size(), t.values.size()) << name;
+    for (std::size_t i = 0; i < t.values.size(); ++i) {
+      const double expect = t.dtype == qc::DType::F32 ? static_cast<double>(static_cast<float>(t.values[i])) : t.values[i];
+      EXPECT_EQ(r.values[i], expect) << name << "[" << i << "]";
+    }
+  }
+}
+
+TEST(Safetensors, WriterIsDeterministicSortedAndAligned) {
+  std::map<std::string, qc::Tensor> a;
+  a["b"] = tensor(qc::DType::F32, {1}, {1.0});
+  a["a"] = tensor(qc::DType::F32, {3}, {1.0, 2.0, 3.0});
+  const auto x = qc::serialize_safetensors(a, {{"k", "v"}});
+  const auto y = qc::serialize_safetensors(a, {{"k", "v"}});
+  EXPECT_EQ(x, y);
+  const std::string h = header_text(x);
+  EXPECT_EQ((h.size() + 8) % 8, 0u) << "header padded to 8 bytes";
+  EXPECT_LT(h.find("\"__metadata__\""), h.find("\"a\"")) << h;
+  EXPECT_LT(h.find("\"a\""), h.find("\"b\"")) << h;
+  // "a" is laid out first: offsets [0, 12), "b" [12, 16).
+  EXPECT_NE(h.find("\"data_offsets\":[0,12]"), std::string::npos) << h;
+  EXPECT_NE(h.find("\"data_offsets\":[12,16]"), std::string::npos) << h;
+}
+
+TEST(Safetensors, AcceptsAFileWrittenTheOfficialWay) {
+  // Hand-made image as safetensors.torch.save_file writes it: F32 [2], metadata, space padding.
+  std::vector<std::uint8_t> data(8);
+  const float v[2] = {1.5f, -2.0f};
+  std::memcpy(data.data(), v, 8);
+  const auto f = qc::parse_safetensors(
+      image("{\"__metadata__\":{\"format\":\"pt\"},\"x\":{\"dtype\":\"F32\",\"shape\":[2],\"data_offsets\":[0,8]}}    ", data), "m");
+  EXPECT_EQ(f.get("x").values, (std::vector<double>{1.5, -2.0}));
+}
+
+TEST(Safetensors, RejectsMalformedImagesNamingFileAndTensor) {
+  const std::vector<std::uint8_t> four(4, 0);
+  EXPECT_NE(error_of({1, 2, 3}).find("truncated"), std::string::npos);
+  EXPECT_NE(error_of({1, 2, 3}).find("bad.safetensors: "), std::string::npos) << "names the file";
+  EXPECT_TRUE(error_of(image("{}", {})).empty()) << "an empty file is valid";
+  {
+    auto img = image("{}", {});
+    img[0] = 200;  // header length past the end
+    EXPECT_NE(error_of(img).find("past the end"), std::string::npos);
+  }
+  EXPECT_NE(error_of(image("{not json", {})).find("not valid JSON"), std::string::npos);
+  EXPECT_NE(error_of(image("[1,2]", {})).find("not an object"), std::string::npos);
+  const std::string e1 = error_of(image("{\"w\":{\"dtype\":\"I64\",\"shape\":[1],\"data_offsets\":[0,8]}}", std::vector<std::uint8_t>(8)));
+  EXPECT_NE(e1.find("tensor 'w'"), std::string::npos) << e1;
+  EXPECT_NE(e1.find("unsupported dtype 'I64'"), std::string::npos) << e1;
+  EXPECT_NE(error_of(image("{\"w\":{\"dtype\":\"F32\",\"shape\":[2],\"data_offsets\":[0,4]}}", four)).find("needs 8"), std::string::npos);
+  EXPECT_NE(error_of(image("{\"w\":{\"dtype\":\"F32\",\"shape\":[1],\"data_offsets\":[0,8]}}", four)).find("past the end"), std::string::npos);
+  // Overlap: two tensors on the same bytes.
+  const std::string ov = error_of(image(
+      "{\"a\":{\"dtype\":\"F32\",\"shape\":[1],\"data_offsets\":[0,4]},\"b\":{\"dtype\":\"F32\",\"shape\":[1],\"data_offsets\":[0,4]}}", four));
+  EXPECT_NE(ov.find("overlaps"), std::string::npos) << ov;
+  // Hole and trailing bytes.
+  EXPECT_NE(error_of(image("{\"a\":{\"dtype\":\"F32\",\"shape\":[1],\"data_offsets\":[4,8]}}", std::vector<std::uint8_t>(8))).find("hole"),
+            std::string::npos);
+  EXPECT_NE(error_of(image("{\"a\":{\"dtype\":\"F32\",\"shape\":[1],\"data_offsets\":[0,4]}}", std::vector<std::uint8_t>(8))).find("trailing"),
+            std::string::npos);
+  EXPECT_NE(error_of(image("{\"a\":{\"dtype\":\"F32\",\"shape\":[-1],\"data_offsets\":[0,4]}}", four)).find("non-negative"), std::string::npos);
+  EXPECT_NE(error_of(image("{\"a\":{\"dtype\":\"F32\",\"shape\":[1]}}", four)).find("data_offsets"), std::string::npos);
+  EXPECT_NE(error_of(image("{\"__metadata__\":{\"k\":1}}", {})).find("__metadata__"), std::string::npos);
+}
+
+TEST(Safetensors, RejectsNonFiniteValuesNamingTheTensor) {
+  std::vector<std::uint8_t> data(8);
+  const float v[2] = {1.0f, std::numeric_limits<float>::quiet_NaN()};
+  std::memcpy(data.data(), v, 8);
+  const std::string e = error_of(image("{\"actor.0.weight\":{\"dtype\":\"F32\",\"shape\":[2],\"data_offsets\":[0,8]}}", data));
+  EXPECT_NE(e.find("tensor 'actor.0.weight'"), std::string::npos) << e;
+  EXPECT_NE(e.find("element 1 is NaN"), std::string::npos) << e;
+}
+
+TEST(Safetensors, MissingTensorListsWhatTheFileHas) {
+  std::map<std::string, qc::Tensor> in;
+  in["actor.0.weight"] = tensor(qc::DType::F32, {1}, {1.0});
+  const auto f = qc::parse_safetensors(qc::serialize_safetensors(in), "w.safetensors");
+  try {
+    f.get("actor.2.weight");
+    FAIL() << "no error";
+  } catch (const qc::Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("w.safetensors: tensor 'actor.2.weight': missing"), std::string::npos) << m;
+    EXPECT_NE(m.find("actor.0.weight"), std::string::npos) << m;
+  }
+}

@@ -1,0 +1,140 @@
+// Model spec parsing and resolution against weights.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "quadfx/codegen/error.hpp"
+#include "quadfx/codegen/float_model.hpp"
+#include "quadfx/codegen/spec.hpp"
+
+namespace qc = quadfx::codegen;
+
+namespace {
+
+qc::Tensor filled(std::vector<std::int64_t> shape, double v) {
+  qc::Tensor t;
+  t.shape = std::move(shape);
+  t.values.assign(static_cast<std::size_t>(t.numel()), v);
+  return t;
+}
+
+std::string spec_error(const std::string& text) {
+  try {
+    qc::parse_spec_text(text, "m.spec.json");
+  } catch (const qc::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const char* kMlp = R"({
+  "name": "pol", "weights": "pol.safetensors", "calibration": "calib/pol.calib.safetensors",
+  "input_size": 3, "weight_bits": 8, "headroom": 1.5,
+  "input": {"mean": "obs_mean", "std": [2.0], "clip": 4},
+  "mlp": {"prefix": "actor", "layers": [
+    {"index": 0, "activation": "elu"},
+    {"index": 2, "activation": "tanh", "weight_bits": 16, "out": 2}]},
+  "output": {"scale": [0.5, 2.0], "offset": 1}
+})";
+
+}  // namespace
+
+TEST(Spec, ParsesAnMlpWithPytorchNamesAndOverrides) {
+  const auto s = qc::parse_spec_text(kMlp, "dir/pol.spec.json");
+  EXPECT_EQ(s.name, "pol");
+  EXPECT_EQ(s.weights_path(), "dir/pol.safetensors");
+  EXPECT_EQ(s.calibration_path(), "dir/calib/pol.calib.safetensors");
+  EXPECT_EQ(s.input_size, 3);
+  EXPECT_EQ(s.weight_bits, 8);
+  EXPECT_DOUBLE_EQ(s.headroom, 1.5);
+  EXPECT_EQ(s.input_mean.tensor, "obs_mean");
+  EXPECT_EQ(s.input_std.values, std::vector<double>{2.0});
+  EXPECT_DOUBLE_EQ(s.input_clip, 4.0);
+  ASSERT_EQ(s.mlp.size(), 2u);
+  EXPECT_EQ(s.mlp[0].weight, "actor.0.weight");
+  EXPECT_EQ(s.mlp[1].bias, "actor.2.bias");
+  EXPECT_EQ(s.mlp[0].activation, qc::Activation::Elu);
+  EXPECT_EQ(s.mlp[1].activation, qc::Activation::Tanh);
+  EXPECT_EQ(s.mlp[0].weight_bits, 0);
+  EXPECT_EQ(s.mlp[1].weight_bits, 16);
+  EXPECT_FALSE(s.lstm.has_value());
+}
+
+TEST(Spec, ResolvesWeightsChainsSizesAndAppliesPerLayerBits) {
+  const auto s = qc::parse_spec_text(kMlp, "pol.spec.json");
+  qc::TensorFile w;
+  w.path = "pol.safetensors";
+  w.tensors["obs_mean"] = filled({3}, 0.25);
+  w.tensors["actor.0.weight"] = filled({4, 3}, 0.1);
+  w.tensors["actor.0.bias"] = filled({4}, 0.0);
+  w.tensors["actor.2.weight"] = filled({2, 4}, 0.2);
+  w.tensors["actor.2.bias"] = filled({2}, 0.0);
+  const auto m = qc::resolve_model(s, w);
+  EXPECT_EQ(m.output_size(), 2);
+  EXPECT_EQ(m.dense[0].weight_bits, 8);
+  EXPECT_EQ(m.dense[1].weight_bits, 16);
+  EXPECT_EQ(m.input_mean, (std::vector<double>{0.25, 0.25, 0.25}));
+  EXPECT_EQ(m.input_std, (std::vector<double>{2.0, 2.0, 2.0}));
+  EXPECT_EQ(m.output_scale, (std::vector<double>{0.5, 2.0}));
+  EXPECT_EQ(m.output_offset, (std::vector<double>{1.0, 1.0}));
+  // Float model: x = clip((1 - 0.25) / 2) = 0.375; h = elu(0.1 * 3 * 0.375); y = tanh(0.8 h).
+  qc::FloatModel fm(m);
+  const double raw[3] = {1.0, 1.0, 1.0};
+  double out[2];
+  fm.forward(raw, nullptr, out);
+  const double h = 0.1125;
+  EXPECT_NEAR(out[0], std::tanh(0.8 * h) * 0.5 + 1.0, 1e-12);
+  EXPECT_NEAR(out[1], std::tanh(0.8 * h) * 2.0 + 1.0, 1e-12);
+
+  w.tensors["actor.2.weight"] = filled({3, 4}, 0.2);
+  try {
+    qc::resolve_model(s, w);
+    FAIL();
+  } catch (const qc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("tensor 'actor.2.weight'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("out = 2"), std::string::npos) << e.what();
+  }
+  w.tensors["actor.2.weight"] = filled({2, 5}, 0.2);
+  try {
+    qc::resolve_model(s, w);
+    FAIL();
+  } catch (const qc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("does not chain"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Spec, ResolvesAnLstmWithEmptyPrefixAndSumsTheBiases) {
+  const auto s = qc::parse_spec_text(R"({"name": "est", "weights": "w", "input_size": 2, "lstm": {"hidden_size": 3}})", "e.spec.json");
+  qc::TensorFile w;
+  w.path = "w";
+  w.tensors["weight_ih_l0"] = filled({12, 2}, 0.1);
+  w.tensors["weight_hh_l0"] = filled({12, 3}, 0.1);
+  w.tensors["bias_ih_l0"] = filled({12}, 0.25);
+  w.tensors["bias_hh_l0"] = filled({12}, 0.5);
+  const auto m = qc::resolve_model(s, w);
+  ASSERT_TRUE(m.lstm.has_value());
+  EXPECT_EQ(m.lstm->hidden, 3);
+  EXPECT_EQ(m.output_size(), 3);
+  EXPECT_DOUBLE_EQ(m.lstm->b[7], 0.75);
+  w.tensors["weight_hh_l0"] = filled({12, 4}, 0.1);
+  EXPECT_THROW(qc::resolve_model(s, w), qc::Error);
+}
+
+TEST(Spec, RejectsBadSpecsNamingTheField) {
+  EXPECT_NE(spec_error("{").find("not valid JSON"), std::string::npos);
+  EXPECT_NE(spec_error(R"({"name": "a", "weights": "w", "input_size": 3, "mlp": {"layers": [{"index": 0}]}, "colour": 1})")
+                .find("unknown field 'colour'"),
+            std::string::npos);
+  EXPECT_NE(spec_error(R"({"name": "a", "weights": "w", "input_size": 3, "weight_bits": 12, "mlp": {"layers": [{"index": 0}]}})")
+                .find("must be 8 or 16"),
+            std::string::npos);
+  EXPECT_NE(spec_error(R"({"name": "a", "weights": "w", "input_size": 3, "mlp": {"layers": [{"index": 0, "activation": "gelu"}]}})")
+                .find("mlp.layers[0].activation"),
+            std::string::npos);
+  EXPECT_NE(spec_error(R"({"name": "a-b", "weights": "w", "input_size": 3, "lstm": {}})").find("C++ identifier"), std::string::npos);
+  EXPECT_NE(spec_error(R"({"name": "a", "weights": "w", "input_size": 3})").find("'lstm' stage, an 'mlp' stage"), std::string::npos);
+  EXPECT_NE(spec_error(R"({"name": "a", "input_size": 3, "lstm": {}})").find("missing field 'weights'"), std::string::npos);
+  EXPECT_NE(spec_error(R"({"name": "a", "weights": "w", "input_size": 3, "mlp": {"layers": [{"activation": "elu"}]}})")
+                .find("mlp.layers[0].weight"),
+            std::string::npos);
+}
