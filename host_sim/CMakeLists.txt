@@ -7,6 +7,7 @@ endif()
 
 add_library(quadfx_sim STATIC
   src/world.cpp
+  src/bullet_ground.cpp
   src/metrics.cpp
   src/controllers.cpp
   src/run.cpp

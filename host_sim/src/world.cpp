@@ -1,6 +1,8 @@
 // World: a Go1-class btMultiBody on a ground plane, built from fw::RobotDescription.
 #include "quadfx/sim/world.hpp"
 
+#include "bullet_ground.hpp"
+
 #include <btBulletDynamicsCommon.h>
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
@@ -20,64 +22,14 @@
 namespace quadfx::sim {
 namespace {
 
-// Tag in btCollisionObject::m_userIndex3 marking a quadfx ground whose user pointer is the
-// owning World's FrictionField.
-constexpr int kGroundTag = 0x51D0F1;
 // Collision filter groups: the robot collides with the ground only (no self-collision).
-constexpr int kGroupRobot = 1 << 6;
-constexpr int kGroupGround = 1 << 7;
+constexpr int kGroupRobot = detail::kGroupRobot;
+constexpr int kGroupGround = detail::kGroupGround;
 // A contact point within this distance of the foot sphere's surface belongs to the foot.
 constexpr float kFootContactTolerance_m = 0.0025f;
 // Gap between the calf capsule's lowest point and the foot sphere's top, so that every
 // contact is either clearly foot or clearly calf.
 constexpr float kCalfFootGap_m = 0.005f;
-
-const FrictionField* field_of(const btCollisionObject* object) {
-  if (object->getUserIndex3() != kGroundTag) return nullptr;
-  return static_cast<const FrictionField*>(object->getUserPointer());
-}
-
-// Replaces Bullet's process-wide friction rule. Pure: reads only the two objects and the
-// FrictionField of the world that owns the ground, so parallel worlds do not interact.
-btScalar combined_friction(const btCollisionObject* body0, const btCollisionObject* body1) {
-  if (const FrictionField* field = field_of(body0)) {
-    return field->effective_base_mu(static_cast<float>(body1->getFriction()));
-  }
-  if (const FrictionField* field = field_of(body1)) {
-    return field->effective_base_mu(static_cast<float>(body0->getFriction()));
-  }
-  // Anything else keeps Bullet's own rule (product, clamped to 10).
-  return btClamped(body0->getFriction() * body1->getFriction(), btScalar(-10), btScalar(10));
-}
-
-// Position-dependent friction (patches): called for grounds flagged
-// CF_CUSTOM_MATERIAL_CALLBACK after each contact point is added or refreshed.
-bool contact_added(btManifoldPoint& cp, const btCollisionObjectWrapper* wrap0, int, int,
-                   const btCollisionObjectWrapper* wrap1, int, int) {
-  const btCollisionObject* o0 = wrap0->getCollisionObject();
-  const btCollisionObject* o1 = wrap1->getCollisionObject();
-  const float x = static_cast<float>(0.5 * (cp.getPositionWorldOnA().x() + cp.getPositionWorldOnB().x()));
-  if (const FrictionField* field = field_of(o0)) {
-    cp.m_combinedFriction = field->effective_mu_at(x, static_cast<float>(o1->getFriction()));
-  } else if (const FrictionField* field1 = field_of(o1)) {
-    cp.m_combinedFriction = field1->effective_mu_at(x, static_cast<float>(o0->getFriction()));
-  }
-  return true;
-}
-
-void no_profile_enter(const char*) {}
-void no_profile_leave() {}
-
-void install_process_callbacks() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    gCalculateCombinedFrictionCallback = &combined_friction;
-    gContactAddedCallback = &contact_added;
-    // Bullet's built-in profiler costs time in every stepSimulation; quadfx never reads it.
-    btSetCustomEnterProfileZoneFunc(&no_profile_enter);
-    btSetCustomLeaveProfileZoneFunc(&no_profile_leave);
-  });
-}
 
 btVector3 to_bt(const fw::Vec3f& v) { return btVector3(v.x, v.y, v.z); }
 Vec3 to_vec3(const btVector3& v) {
@@ -190,13 +142,12 @@ struct World::Impl {
   void reset(const ResetOptions& o);
   void physics_step() noexcept;
   void refresh() noexcept;
-  void set_ground_flags() noexcept;
   float gauss(float std_dev) noexcept { return std_dev > 0.0f ? std_dev * normal(rng) : 0.0f; }
 };
 
 World::Impl::Impl(const WorldConfig& config)
     : cfg(config), field(config.mu, config.combine), switches(config.switches), rng(config.seed) {
-  install_process_callbacks();
+  detail::install_process_callbacks();
   for (const FrictionPatch& p : cfg.patches) field.add_patch(p);
   std::stable_sort(switches.begin(), switches.end(),
                    [](const FrictionSwitch& a, const FrictionSwitch& b) { return a.t_s < b.t_s; });
@@ -206,11 +157,7 @@ World::Impl::Impl(const WorldConfig& config)
   world.getSolverInfo().m_numIterations = cfg.solver_iterations;
 
   ground.setCollisionShape(&ground_shape);
-  ground.setFriction(cfg.mu);
-  ground.setRestitution(0);
-  ground.setUserPointer(&field);
-  ground.setUserIndex3(kGroundTag);
-  set_ground_flags();
+  detail::attach_friction_field(ground, field);
   world.addCollisionObject(&ground, kGroupGround, kGroupRobot);
 
   build_robot();
@@ -226,16 +173,6 @@ World::Impl::~Impl() {
   if (base_collider) world.removeCollisionObject(base_collider.get());
   if (body) world.removeMultiBody(body.get());
   world.removeCollisionObject(&ground);
-}
-
-void World::Impl::set_ground_flags() noexcept {
-  int flags = ground.getCollisionFlags() | btCollisionObject::CF_STATIC_OBJECT;
-  if (field.num_patches() > 0) {
-    flags |= btCollisionObject::CF_CUSTOM_MATERIAL_CALLBACK;
-  } else {
-    flags &= ~btCollisionObject::CF_CUSTOM_MATERIAL_CALLBACK;
-  }
-  ground.setCollisionFlags(flags);
 }
 
 void World::Impl::build_robot() {

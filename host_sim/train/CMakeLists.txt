@@ -21,3 +21,18 @@ if(NOT QUADFX_TRAIN_ENV_READY)
   return()
 endif()
 quadfx_note_component("trainer" "built" "(quadfx-train)")
+
+# The environment side is free of LibTorch (fast to compile, testable without it).
+add_library(quadfx_train_env STATIC src/locomotion_env.cpp)
+target_include_directories(quadfx_train_env PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(quadfx_train_env PUBLIC quadfx_sim PRIVATE quadfx_warnings)
+
+find_package(Threads REQUIRED)
+add_executable(quadfx-train src/main.cpp src/trainer.cpp)
+target_link_libraries(quadfx-train PRIVATE quadfx_train_ppo quadfx_train_env quadfx_codegen_lib CLI11::CLI11
+  nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(quadfx-train PRIVATE
+  QUADFX_TRAIN_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot_rewards.py")
+if(TARGET quadfx-codegen)
+  add_dependencies(quadfx-train quadfx-codegen)  # export runs the codegen found beside quadfx-train
+endif()

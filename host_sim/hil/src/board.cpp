@@ -1,0 +1,241 @@
+#include "quadfx/hil/board.hpp"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "quadfx/app/board_controller.hpp"
+#include "quadfx/app/control_loop.hpp"
+#include "quadfx/fw/robot.hpp"
+
+extern char** environ;
+
+namespace quadfx::hil {
+
+namespace {
+
+std::string errno_text(const std::string& what) { return what + ": " + std::strerror(errno); }
+
+class Fd {
+ public:
+  explicit Fd(int fd = -1) noexcept : fd_(fd) {}
+  ~Fd() { reset(); }
+  Fd(const Fd&) = delete;
+  Fd& operator=(const Fd&) = delete;
+  void reset(int fd = -1) noexcept {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = fd;
+  }
+  int get() const noexcept { return fd_; }
+
+ private:
+  int fd_;
+};
+
+class QemuBoard final : public Board {
+ public:
+  explicit QemuBoard(const QemuOptions& o) : options_(o) {
+    struct stat st {};
+    if (o.firmware_elf.empty() || ::stat(o.firmware_elf.c_str(), &st) != 0) {
+      throw std::runtime_error("firmware ELF '" + o.firmware_elf +
+                               "' not found (build the cross preset, e.g. cmake --build --preset cortex-m4, "
+                               "or pass --firmware)");
+    }
+    // Listening socket on loopback, ephemeral port.
+    listen_.reset(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0));
+    if (listen_.get() < 0) throw std::runtime_error(errno_text("socket"));
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    addr.sin_port = 0;
+    if (::bind(listen_.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0)
+      throw std::runtime_error(errno_text("bind 127.0.0.1"));
+    if (::listen(listen_.get(), 1) != 0) throw std::runtime_error(errno_text("listen"));
+    socklen_t len = sizeof addr;
+    ::getsockname(listen_.get(), reinterpret_cast<sockaddr*>(&addr), &len);
+    const int port = ntohs(addr.sin_port);
+
+    log_path_ = o.log_path;
+    if (log_path_.empty()) {
+      char tmpl[] = "/tmp/quadfx-hil-qemu-XXXXXX";
+      const int fd = ::mkstemp(tmpl);
+      if (fd < 0) throw std::runtime_error(errno_text("mkstemp"));
+      ::close(fd);
+      log_path_ = tmpl;
+      remove_log_ = true;
+    }
+    std::vector<std::string> args = {o.qemu, "-M", o.machine, "-display", "none", "-monitor", "none",
+                                      "-serial", "tcp:127.0.0.1:" + std::to_string(port) + ",nodelay",
+                                      "-semihosting-config", "enable=on,target=native",
+                                      "-kernel", o.firmware_elf};
+    if (o.icount_shift >= 0) {
+      args.push_back("-icount");
+      args.push_back("shift=" + std::to_string(o.icount_shift));
+    }
+    command_line_.clear();
+    for (const auto& a : args) command_line_ += (command_line_.empty() ? "" : " ") + a;
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    const int rc = ::posix_spawnp(&pid_, o.qemu.c_str(), &fa, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0) {
+      pid_ = -1;
+      throw std::runtime_error("cannot start '" + o.qemu + "': " + std::strerror(rc));
+    }
+    // QEMU connects to us.
+    pollfd p{listen_.get(), POLLIN, 0};
+    const auto t0 = std::chrono::steady_clock::now();
+    for (;;) {
+      const int r = ::poll(&p, 1, 200);
+      if (r > 0) break;
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        throw std::runtime_error("QEMU exited before connecting its UART (" + command_line_ + "):\n" + log());
+      }
+      if (std::chrono::steady_clock::now() - t0 > std::chrono::milliseconds(o.connect_timeout_ms))
+        throw std::runtime_error("QEMU did not connect its UART within " +
+                                 std::to_string(o.connect_timeout_ms) + " ms (" + command_line_ + ")");
+    }
+    conn_.reset(::accept4(listen_.get(), nullptr, nullptr, SOCK_CLOEXEC));
+    if (conn_.get() < 0) throw std::runtime_error(errno_text("accept"));
+    const int one = 1;
+    ::setsockopt(conn_.get(), IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  }
+
+  ~QemuBoard() override {
+    conn_.reset();
+    if (pid_ > 0) {
+      ::kill(pid_, SIGTERM);
+      int status = 0;
+      for (int i = 0; i < 50 && ::waitpid(pid_, &status, WNOHANG) == 0; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (::waitpid(pid_, &status, WNOHANG) == 0) {
+        ::kill(pid_, SIGKILL);
+        ::waitpid(pid_, &status, 0);
+      }
+    }
+    if (remove_log_) ::unlink(log_path_.c_str());
+  }
+
+  void send(const std::uint8_t* data, std::size_t size) override {
+    while (size > 0) {
+      const ssize_t n = ::send(conn_.get(), data, size, MSG_NOSIGNAL);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        throw std::runtime_error(errno_text("board link send"));
+      }
+      data += n;
+      size -= static_cast<std::size_t>(n);
+    }
+  }
+
+  std::size_t receive(std::uint8_t* out, std::size_t capacity, int timeout_ms) override {
+    pollfd p{conn_.get(), POLLIN, 0};
+    const int r = ::poll(&p, 1, timeout_ms);
+    if (r == 0) return 0;
+    if (r < 0) {
+      if (errno == EINTR) return 0;
+      throw std::runtime_error(errno_text("board link poll"));
+    }
+    const ssize_t n = ::recv(conn_.get(), out, capacity, 0);
+    if (n == 0) throw std::runtime_error("the board closed its UART link (QEMU exited?):\n" + log());
+    if (n < 0) throw std::runtime_error(errno_text("board link recv"));
+    return static_cast<std::size_t>(n);
+  }
+
+  int finish(int timeout_ms) override {
+    if (pid_ <= 0) return -1;
+    const auto t0 = std::chrono::steady_clock::now();
+    int status = 0;
+    while (::waitpid(pid_, &status, WNOHANG) == 0) {
+      if (std::chrono::steady_clock::now() - t0 > std::chrono::milliseconds(timeout_ms)) {
+        ::kill(pid_, SIGKILL);
+        ::waitpid(pid_, &status, 0);
+        pid_ = -1;
+        return -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    pid_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  std::string log() const override {
+    std::ifstream f(log_path_);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+  }
+
+  std::string name() const override { return options_.machine + " (QEMU, " + options_.firmware_elf + ")"; }
+
+ private:
+  QemuOptions options_;
+  Fd listen_, conn_;
+  pid_t pid_ = -1;
+  std::string log_path_;
+  bool remove_log_ = false;
+  std::string command_line_;
+};
+
+class HostBoard final : public Board {
+ public:
+  HostBoard()
+      : loop_(controller_, fw::kGo1, &HostBoard::tx, this) {
+    loop_.set_network_trace(&app::board_network_trace, &controller_);
+  }
+  void send(const std::uint8_t* data, std::size_t size) override { loop_.receive(data, size); }
+  std::size_t receive(std::uint8_t* out, std::size_t capacity, int) override {
+    std::size_t n = 0;
+    while (n < capacity && !out_.empty()) {
+      out[n++] = out_.front();
+      out_.pop_front();
+    }
+    return n;
+  }
+  int finish(int) override { return loop_.stop_requested() ? 0 : -1; }
+  std::string log() const override { return {}; }
+  std::string name() const override { return std::string("host (same loop, ") + app::kBoardControllerName + ")"; }
+
+ private:
+  static void tx(void* ctx, const std::uint8_t* d, std::size_t n) {
+    auto* self = static_cast<HostBoard*>(ctx);
+    self->out_.insert(self->out_.end(), d, d + n);
+  }
+  app::BoardController controller_{};
+  app::ControlLoop loop_;
+  std::deque<std::uint8_t> out_;
+};
+
+}  // namespace
+
+std::unique_ptr<Board> make_qemu_board(const QemuOptions& options) {
+  return std::make_unique<QemuBoard>(options);
+}
+std::unique_ptr<Board> make_host_board() { return std::make_unique<HostBoard>(); }
+
+}  // namespace quadfx::hil

@@ -1,0 +1,60 @@
+// quadfx-train sub-commands (implemented in the LibTorch translation unit trainer.cpp; this
+// header stays free of LibTorch so the command line compiles quickly).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace quadfx::train {
+
+struct PolicyOptions {
+  int iterations = 1500;
+  int envs = 256;
+  int steps_per_env = 24;
+  int threads = 2;          // simulation threads
+  int torch_threads = 2;    // LibTorch intra-op threads (learning phase)
+  std::string out = "runs/policy";
+  bool resume = false;
+  std::string contact = "tanh";  // tanh | binary
+  std::uint64_t seed = 1;
+  int checkpoint_every = 50;
+  int start_level = 0;
+  std::string hidden = "256,128,64";
+  float init_std = 0.5f;
+  float learning_rate = 1e-3f;
+  float episode_s = 15.0f;
+  // Export after training (safetensors + spec + calibration + codegen).
+  bool do_export = true;
+  std::string export_dir;     // default <out>/export
+  std::string codegen_out;    // quadfx-codegen --out-dir (empty: skip codegen)
+  std::string codegen_exe;    // default: quadfx-codegen beside quadfx-train
+  int calibration_samples = 2048;
+  std::string name = "policy";
+};
+
+struct EstimatorOptions {
+  std::string policy_checkpoint = "runs/policy/checkpoint.pt";
+  std::string out = "runs/estimator";
+  int envs = 64;
+  int rollout_seconds = 20;
+  int rollouts = 3;           // rounds of `envs` episodes each
+  int hidden = 32;
+  int epochs = 60;
+  int seq_len = 100;          // truncated BPTT window, policy steps (2 s)
+  int threads = 2;
+  int torch_threads = 2;
+  std::uint64_t seed = 1;
+  std::string export_dir;
+  std::string codegen_out;
+  std::string codegen_exe;
+  std::string name = "estimator";
+  std::string contact = "tanh";
+  bool resume = false;
+};
+
+/// Each returns the process exit code; errors are printed, naming what was wrong.
+int run_policy(const PolicyOptions& o);
+int export_policy_only(const PolicyOptions& o);
+int run_estimator(const EstimatorOptions& o);
+
+}  // namespace quadfx::train

@@ -1,0 +1,127 @@
+// N Bullet worlds, each with the firmware's PolicyCore, as one VecEnv for PPO.
+//
+// One policy step (50 Hz) of one environment, in the firmware's own order:
+//   obs    = PolicyCore::prepare(sensors, commands)      (written at the end of the previous step)
+//   action = policy(obs)                                  (PPO, outside)
+//   PolicyCore::apply(action, actuation)                  (residual over the reference gait)
+//   4 x { world.apply(actuation); world.step(); }         (200 Hz control, held actuation)
+//   reward (Table 3, reward.hpp), termination, command resampling, reset if done
+//   est_in = PolicyCore::estimator_input(...); obs = PolicyCore::prepare(...)
+// The observation builder and the residual are never re-implemented here.
+//
+// Environments are stepped on `threads` std::threads, each owning a contiguous slice.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "quadfx/fw/contact.hpp"
+#include "quadfx/fw/observation.hpp"
+#include "quadfx/fw/types.hpp"
+#include "quadfx/sim/world.hpp"
+#include "quadfx/train/reward.hpp"
+#include "quadfx/train/vec_env.hpp"
+
+namespace quadfx::train {
+
+/// Privileged extras appended to the actor observation for the critic.
+inline constexpr int kPrivilegedSize = 11;
+
+/// Command ranges of one curriculum level.
+struct CommandLevel {
+  float vx_min, vx_max;     // m/s
+  float vy_abs;             // |vy| <= vy_abs
+  float wz_abs;             // |wz| <= wz_abs
+  float freq_min, freq_max; // Hz
+  float trot_prob;          // probability of trot; other gaits share the rest equally
+  float mu_eff_min;         // lowest effective friction sampled at this level
+};
+
+/// The curriculum (trot at low speed first, then wider speed, then every gait).
+const std::vector<CommandLevel>& command_curriculum();
+
+/// Command-independent ranges (fitted to the Go1-class robot, README explains them).
+struct CommandRanges {
+  float com_offset_min_m = -0.10f, com_offset_max_m = 0.03f;
+  float swing_min_m = 0.04f, swing_max_m = 0.12f;
+  float mu_eff_max = 1.25f;
+  float added_mass_min_kg = -0.5f, added_mass_max_kg = 1.5f;
+  float motor_strength_min = 0.9f, motor_strength_max = 1.1f;
+  float zero_command_prob = 0.1f;
+};
+
+struct LocomotionEnvConfig {
+  int num_envs = 256;
+  int threads = 2;
+  std::uint64_t seed = 1;
+  fw::ContactMode contact = fw::ContactMode::Tanh;
+  float episode_s = 15.0f;
+  float resample_s = 5.0f;
+  RewardConfig reward = RewardConfig::paper();
+  CommandRanges ranges{};
+  int start_level = 0;
+  bool curriculum = true;
+  int min_iterations_per_level = 25;
+  float promote_tracking = 0.70f;   // mean planar-velocity kernel to move up a level
+  float promote_max_fall_rate = 0.15f;  // falls per finished episode
+};
+
+class LocomotionEnv final : public VecEnv {
+ public:
+  explicit LocomotionEnv(const LocomotionEnvConfig& config);
+  ~LocomotionEnv() override;
+
+  int num_envs() const override { return config_.num_envs; }
+  int obs_dim() const override { return fw::kPolicyObsSize; }
+  int critic_obs_dim() const override { return fw::kPolicyObsSize + kPrivilegedSize; }
+  int act_dim() const override { return fw::kActionSize; }
+  void reset_all(float* obs, float* critic_obs) override;
+  void step(const float* actions, float* obs, float* critic_obs, float* rewards,
+            std::uint8_t* dones, std::uint8_t* time_outs) override;
+  LogItems take_log() override;
+  void on_iteration(int iteration) override;
+  std::string save_state() const override;
+  void load_state(const std::string& state) override;
+
+  int level() const { return level_; }
+  void set_level(int level);
+  const LocomotionEnvConfig& config() const { return config_; }
+
+  /// Estimator input of env i, built by PolicyCore::estimator_input just before the last
+  /// prepare() (the firmware's order), and the ground-truth effective friction under it.
+  const float* estimator_input(int i) const;
+  float effective_mu(int i) const;
+  /// Change env i's floor now (switching-floor rollouts).
+  void set_floor(int i, sim::CombineMode mode, float mu_ground);
+  /// Per-env commands override (evaluation): applied now and kept on resets.
+  void set_fixed_commands(int i, const fw::Commands& c);
+  const sim::GroundTruth& truth(int i) const;
+  const fw::Commands& commands(int i) const;
+
+  /// Parse "0.05..1.25"-style mu from an effective coefficient and mode.
+  static float ground_mu_for_effective(sim::CombineMode mode, float mu_eff);
+
+ private:
+  struct Instance;
+  void reset_instance(Instance& e);
+  void sample_commands(Instance& e);
+  void sample_floor(Instance& e);
+  void step_instance(Instance& e, const float* action, float* obs, float* critic_obs,
+                     float& reward, std::uint8_t& done, std::uint8_t& time_out);
+  void write_obs(Instance& e, float* obs, float* critic_obs);
+  template <class F>
+  void parallel_for(F&& f);
+
+  LocomotionEnvConfig config_;
+  std::vector<std::unique_ptr<Instance>> envs_;
+  int level_ = 0;
+  int iterations_at_level_ = 0;
+  int last_iteration_ = 0;
+  std::mt19937_64 rng_;
+};
+
+}  // namespace quadfx::train

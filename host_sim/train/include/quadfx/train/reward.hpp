@@ -1,0 +1,110 @@
+// The paper's Table 3 reward, term by term, per policy step (50 Hz).
+//
+// Each term is a raw value x_k >= 0 (a "kernel" such as exp(-e^2/sigma), or a squared norm, or
+// a count) multiplied by its weight w_k; the step reward is sum_k w_k x_k. The paper prints
+// the weights per policy step (walk-these-ways scales times dt = 0.02). How every sign is read
+// is written next to the term and in host_sim/train/README.md:
+//  - planar velocity / yaw rate: exp(-e^2 / sigma), positive weight: reward for tracking.
+//  - swing force / stance velocity: printed as exp(-x^2/sigma) with a negative weight, which
+//    would PAY for large swing forces. Read as walk-these-ways does: the penalty kernel is
+//    (1 - exp(-x^2 / sigma)), zero when the swing foot is unloaded / the stance foot is still.
+//  - every other term is a non-negative quantity with a negative weight: a penalty.
+//  - joint torque and joint velocity: with tau in N m and qd in rad/s a weight of -9e-3 on
+//    ||tau||^2 would be about -2 per step while walking, a hundred times the tracking terms.
+//    Here they are taken over the joint's limits (tau / tau_max, qd / qd_max); see the README.
+#pragma once
+
+#include <array>
+#include <cstddef>
+
+namespace quadfx::train {
+
+enum class RewardGroup { Tracking, GaitExecution, Stability, Constraints };
+
+enum RewardTerm : int {
+  kRewPlanarVel = 0,
+  kRewYawRate,
+  kRewComHeight,
+  kRewPitch,
+  kRewSwingForce,
+  kRewStanceVel,
+  kRewTouchdown,
+  kRewVerticalVel,
+  kRewRollPitchRate,
+  kRewFootSlip,
+  kRewCollision,
+  kRewJointLimit,
+  kRewTorque,
+  kRewJointVel,
+  kRewJointAcc,
+  kRewActionRate,
+  kRewActionSmooth2,
+  kNumRewardTerms
+};
+
+struct RewardTermInfo {
+  const char* name;
+  RewardGroup group;
+  double paper_weight;  // Table 3, as printed
+};
+
+/// Table 3, in RewardTerm order. The Figure 4 grouping: kinematic tracking (velocity, yaw,
+/// CoM height, pitch), gait execution (swing force, stance velocity, touchdown deviation),
+/// motion stability (vertical velocity, roll/pitch rate, foot slip), motion constraints.
+inline constexpr std::array<RewardTermInfo, kNumRewardTerms> kRewardTerms{{
+    {"planar_velocity", RewardGroup::Tracking, 0.02},
+    {"yaw_rate", RewardGroup::Tracking, 0.01},
+    {"com_height", RewardGroup::Tracking, -0.08},
+    {"body_pitch", RewardGroup::Tracking, -0.10},
+    {"swing_force", RewardGroup::GaitExecution, -0.08},
+    {"stance_velocity", RewardGroup::GaitExecution, -0.08},
+    {"touchdown_deviation", RewardGroup::GaitExecution, -0.10},
+    {"vertical_velocity", RewardGroup::Stability, -4e-4},
+    {"roll_pitch_rate", RewardGroup::Stability, -2e-5},
+    {"foot_slip", RewardGroup::Stability, -8e-4},
+    {"collision", RewardGroup::Constraints, -0.02},
+    {"joint_limit", RewardGroup::Constraints, -0.20},
+    {"joint_torque", RewardGroup::Constraints, -9e-3},
+    {"joint_velocity", RewardGroup::Constraints, -9e-3},
+    {"joint_acceleration", RewardGroup::Constraints, -5e-9},
+    {"action_rate", RewardGroup::Constraints, -2e-3},
+    {"action_smoothness_2", RewardGroup::Constraints, -2e-3},
+}};
+
+inline const char* reward_group_name(RewardGroup g) {
+  switch (g) {
+    case RewardGroup::Tracking: return "kinematic_tracking";
+    case RewardGroup::GaitExecution: return "gait_execution";
+    case RewardGroup::Stability: return "motion_stability";
+    case RewardGroup::Constraints: return "motion_constraints";
+  }
+  return "";
+}
+
+struct RewardConfig {
+  std::array<double, kNumRewardTerms> weight{};  // per policy step
+  double sigma_vel = 0.25;         // (m/s)^2, walk-these-ways tracking_sigma
+  double sigma_yaw = 0.25;         // (rad/s)^2
+  double sigma_force = 100.0;      // N^2, walk-these-ways gait_force_sigma
+  double sigma_foot_vel = 10.0;    // (m/s)^2, walk-these-ways gait_vel_sigma
+  double contact_force_n = 1.0;    // measured contact: normal force above this (DESIGN.md)
+
+  /// Table 3 weights as printed.
+  static RewardConfig paper() {
+    RewardConfig c;
+    for (int k = 0; k < kNumRewardTerms; ++k) c.weight[k] = kRewardTerms[k].paper_weight;
+    return c;
+  }
+};
+
+/// Raw term values of one policy step, and their weighted sum.
+struct RewardTerms {
+  std::array<double, kNumRewardTerms> raw{};
+  double total(const RewardConfig& c) const {
+    double r = 0.0;
+    for (int k = 0; k < kNumRewardTerms; ++k) r += c.weight[k] * raw[k];
+    return r;
+  }
+};
+
+}  // namespace quadfx::train

@@ -1,0 +1,89 @@
+// quadfx-train: trains the execution layer (PPO policy) and the decision layer (LSTM friction
+// estimator), exports them (safetensors + model spec + calibration set) and runs quadfx-codegen.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+
+#include "quadfx/train/app.hpp"
+
+int main(int argc, char** argv) {
+  using namespace quadfx::train;
+  CLI::App app{"quadfx-train: PPO locomotion policy and LSTM friction estimator for quadfx"};
+  app.require_subcommand(1);
+
+  PolicyOptions po;
+  auto* pol = app.add_subcommand("policy", "train the locomotion policy with PPO, then export + codegen");
+  pol->add_option("--iterations", po.iterations, "train until this PPO iteration (counts across --resume)")
+      ->check(CLI::Range(1, 1000000))->capture_default_str();
+  pol->add_option("--envs", po.envs, "parallel simulated robots")->check(CLI::Range(1, 4096))->capture_default_str();
+  pol->add_option("--steps", po.steps_per_env, "policy steps per env per iteration")
+      ->check(CLI::Range(2, 1000))->capture_default_str();
+  pol->add_option("--out", po.out, "run folder: checkpoint.pt, progress.csv, reward_curves.png, export/")
+      ->capture_default_str();
+  pol->add_flag("--resume", po.resume, "continue from <out>/checkpoint.pt");
+  pol->add_option("--contact", po.contact, "contact schedule of the gait terms: tanh or binary")
+      ->check(CLI::IsMember({"tanh", "binary"}))->capture_default_str();
+  pol->add_option("--seed", po.seed, "random seed")->capture_default_str();
+  pol->add_option("--threads", po.threads, "simulation threads")->check(CLI::Range(1, 64))->capture_default_str();
+  pol->add_option("--torch-threads", po.torch_threads, "LibTorch threads")->check(CLI::Range(1, 64))->capture_default_str();
+  pol->add_option("--hidden", po.hidden, "actor/critic hidden layers, comma separated")->capture_default_str();
+  pol->add_option("--init-std", po.init_std, "initial action noise std (units of action)")
+      ->check(CLI::Range(0.01, 5.0))->capture_default_str();
+  pol->add_option("--lr", po.learning_rate, "initial learning rate (adaptive on KL)")
+      ->check(CLI::Range(1e-5, 1e-2))->capture_default_str();
+  pol->add_option("--episode-s", po.episode_s, "episode length, s")->check(CLI::Range(1.0, 60.0))->capture_default_str();
+  pol->add_option("--level", po.start_level, "curriculum level to start at (0..4)")
+      ->check(CLI::Range(0, 4))->capture_default_str();
+  pol->add_option("--checkpoint-every", po.checkpoint_every, "iterations between checkpoints")
+      ->check(CLI::Range(1, 100000))->capture_default_str();
+  pol->add_flag("!--no-export", po.do_export, "skip the export after training");
+  pol->add_option("--export-dir", po.export_dir, "where the safetensors/spec/calibration go (default <out>/export)");
+  pol->add_option("--codegen-out", po.codegen_out, "run quadfx-codegen into this folder (e.g. weights/generated)");
+  pol->add_option("--codegen", po.codegen_exe, "path of quadfx-codegen (default: beside quadfx-train)");
+  pol->add_option("--calibration-samples", po.calibration_samples, "observations in the calibration set")
+      ->check(CLI::Range(16, 1000000))->capture_default_str();
+  pol->add_option("--name", po.name, "model name (C++ identifier, file stem)")->capture_default_str();
+
+  PolicyOptions xo;
+  auto* exp = app.add_subcommand("export", "export a trained policy checkpoint (safetensors, spec, calibration) + codegen");
+  exp->add_option("--out", xo.out, "run folder holding checkpoint.pt")->capture_default_str();
+  exp->add_option("--export-dir", xo.export_dir, "output folder (default <out>/export)");
+  exp->add_option("--codegen-out", xo.codegen_out, "run quadfx-codegen into this folder");
+  exp->add_option("--codegen", xo.codegen_exe, "path of quadfx-codegen");
+  exp->add_option("--calibration-samples", xo.calibration_samples, "observations in the calibration set")
+      ->check(CLI::Range(16, 1000000))->capture_default_str();
+  exp->add_option("--name", xo.name, "model name")->capture_default_str();
+  exp->add_option("--seed", xo.seed, "seed of the calibration rollouts")->capture_default_str();
+
+  EstimatorOptions eo;
+  auto* est = app.add_subcommand("estimator", "train the LSTM friction estimator on rollouts of the policy, then export + codegen");
+  est->add_option("--policy", eo.policy_checkpoint, "policy checkpoint")->capture_default_str();
+  est->add_option("--out", eo.out, "run folder")->capture_default_str();
+  est->add_option("--envs", eo.envs, "parallel robots per rollout round")->check(CLI::Range(1, 4096))->capture_default_str();
+  est->add_option("--rounds", eo.rollouts, "rollout rounds for training (one more is kept for validation)")
+      ->check(CLI::Range(1, 100))->capture_default_str();
+  est->add_option("--seconds", eo.rollout_seconds, "length of each rollout, s")->check(CLI::Range(4, 120))->capture_default_str();
+  est->add_option("--hidden", eo.hidden, "LSTM hidden size (<= 64)")->check(CLI::Range(1, 64))->capture_default_str();
+  est->add_option("--epochs", eo.epochs, "training epochs")->check(CLI::Range(1, 10000))->capture_default_str();
+  est->add_option("--seq-len", eo.seq_len, "truncated-BPTT window, policy steps")->check(CLI::Range(5, 5000))->capture_default_str();
+  est->add_option("--threads", eo.threads, "simulation threads")->check(CLI::Range(1, 64))->capture_default_str();
+  est->add_option("--torch-threads", eo.torch_threads, "LibTorch threads")->check(CLI::Range(1, 64))->capture_default_str();
+  est->add_option("--seed", eo.seed, "random seed")->capture_default_str();
+  est->add_option("--export-dir", eo.export_dir, "output folder (default <out>/export)");
+  est->add_option("--codegen-out", eo.codegen_out, "run quadfx-codegen into this folder");
+  est->add_option("--codegen", eo.codegen_exe, "path of quadfx-codegen");
+  est->add_option("--name", eo.name, "model name")->capture_default_str();
+
+  CLI11_PARSE(app, argc, argv);
+  if (pol->parsed()) return run_policy(po);
+  if (exp->parsed()) return export_policy_only(xo);
+  if (est->parsed()) {
+    if (eo.seq_len > eo.rollout_seconds * 50) {
+      std::fprintf(stderr, "quadfx-train estimator: --seq-len %d longer than a rollout (%d steps)\n", eo.seq_len,
+                   eo.rollout_seconds * 50);
+      return 2;
+    }
+    return run_estimator(eo);
+  }
+  return 1;
+}

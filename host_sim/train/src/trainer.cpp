@@ -1,0 +1,557 @@
+// quadfx-train: policy (PPO), export, estimator (LSTM). The only LibTorch translation unit of
+// the tool besides ppo.cpp.
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include "quadfx/codegen/safetensors.hpp"
+#include "quadfx/fw/gait.hpp"
+#include "quadfx/fw/observation.hpp"
+#include "quadfx/train/app.hpp"
+#include "quadfx/train/locomotion_env.hpp"
+#include "quadfx/train/ppo.hpp"
+
+#ifndef QUADFX_TRAIN_PLOT_SCRIPT
+#define QUADFX_TRAIN_PLOT_SCRIPT ""
+#endif
+
+namespace fs = std::filesystem;
+namespace cg = quadfx::codegen;
+using json = nlohmann::json;
+
+namespace quadfx::train {
+namespace {
+
+constexpr float kObsClip = 5.0f;  // normalised observations clipped to +-5 (training = firmware)
+
+std::vector<int> parse_hidden(const std::string& text) {
+  std::vector<int> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) continue;
+    const int v = std::stoi(item);
+    if (v <= 0 || v > 4096) throw std::invalid_argument("--hidden: layer size " + item + " out of range 1..4096");
+    out.push_back(v);
+  }
+  if (out.empty()) throw std::invalid_argument("--hidden: no layer sizes in '" + text + "'");
+  return out;
+}
+
+std::string join(const std::vector<int>& v) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + std::to_string(v[i]);
+  return s;
+}
+
+fs::path exe_dir() {
+  std::error_code ec;
+  const auto p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::current_path() : p.parent_path();
+}
+
+std::string codegen_exe(const std::string& given) {
+  if (!given.empty()) return given;
+  return (exe_dir() / "quadfx-codegen").string();
+}
+
+fw::ContactMode parse_contact(const std::string& s) {
+  fw::ContactMode m;
+  if (!fw::parse_contact_mode(s.c_str(), &m)) throw std::invalid_argument("--contact: '" + s + "' is not tanh or binary");
+  return m;
+}
+
+cg::Tensor to_cg(const torch::Tensor& t) {
+  const auto c = t.detach().to(torch::kFloat64).contiguous();
+  cg::Tensor out;
+  out.dtype = cg::DType::F32;
+  for (auto d : c.sizes()) out.shape.push_back(d);
+  out.values.assign(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
+  return out;
+}
+
+void write_json_atomic(const fs::path& path, const json& j) {
+  cg::write_file_atomic(path.string(), j.dump(2) + "\n");
+}
+
+int run_codegen(const std::string& exe, const fs::path& spec, const std::string& out_dir) {
+  if (out_dir.empty()) return 0;
+  if (!fs::exists(exe)) {
+    std::fprintf(stderr, "quadfx-train: codegen tool not found at %s (build quadfx-codegen or give --codegen)\n", exe.c_str());
+    return 1;
+  }
+  fs::create_directories(out_dir);
+  const std::string cmd = "'" + exe + "' generate --out-dir '" + out_dir + "' '" + spec.string() + "'";
+  std::printf("running: %s\n", cmd.c_str());
+  std::fflush(stdout);
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    std::fprintf(stderr, "quadfx-train: quadfx-codegen failed (status %d) on %s\n", rc, spec.string().c_str());
+    return 1;
+  }
+  return 0;
+}
+
+void plot_curves(const fs::path& csv, const fs::path& png) {
+  const std::string script = QUADFX_TRAIN_PLOT_SCRIPT;
+  if (script.empty() || !fs::exists(script) || !fs::exists("/usr/bin/python3")) return;
+  const std::string cmd = "/usr/bin/python3 '" + script + "' '" + csv.string() + "' '" + png.string() + "' > /dev/null 2>&1";
+  if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "quadfx-train: plotting %s failed\n", png.string().c_str());
+}
+
+std::string fmt_eta(double s) {
+  char buf[32];
+  const int m = static_cast<int>(s / 60.0);
+  std::snprintf(buf, sizeof buf, "%dm%02ds", m, static_cast<int>(s - 60.0 * m));
+  return buf;
+}
+
+LocomotionEnvConfig env_config(const PolicyOptions& o) {
+  LocomotionEnvConfig c;
+  c.num_envs = o.envs;
+  c.threads = o.threads;
+  c.seed = o.seed;
+  c.contact = parse_contact(o.contact);
+  c.episode_s = o.episode_s;
+  c.start_level = o.start_level;
+  return c;
+}
+
+PpoConfig ppo_config(const std::vector<int>& hidden, const PolicyOptions& o) {
+  PpoConfig p;
+  p.actor_hidden = hidden;
+  p.critic_hidden = hidden;
+  p.init_std = o.init_std;
+  p.steps_per_env = o.steps_per_env;
+  p.learning_rate = o.learning_rate;
+  p.obs_clip = kObsClip;
+  return p;
+}
+
+json read_train_config(const fs::path& dir) {
+  const fs::path p = dir / "train_config.json";
+  if (!fs::exists(p)) return json::object();
+  std::ifstream in(p);
+  return json::parse(in);
+}
+
+/// Raw observations from deterministic rollouts of the policy (calibration set).
+torch::Tensor collect_calibration(OnPolicyRunner& runner, LocomotionEnv& env, int samples) {
+  const int n = env.num_envs();
+  std::vector<float> obs(static_cast<size_t>(n) * env.obs_dim()), cobs(static_cast<size_t>(n) * env.critic_obs_dim()),
+      rew(n), act(static_cast<size_t>(n) * env.act_dim());
+  std::vector<std::uint8_t> d(n), to(n);
+  env.reset_all(obs.data(), cobs.data());
+  std::vector<torch::Tensor> rows;
+  int have = 0, t = 0;
+  while (have < samples) {
+    const auto o = torch::from_blob(obs.data(), {n, env.obs_dim()}).clone();
+    if (t >= 25 && t % 5 == 0) {  // skip the first half second, decorrelate
+      rows.push_back(o);
+      have += n;
+    }
+    const auto a = runner.act_inference(o).contiguous();
+    std::copy(a.data_ptr<float>(), a.data_ptr<float>() + act.size(), act.begin());
+    env.step(act.data(), obs.data(), cobs.data(), rew.data(), d.data(), to.data());
+    ++t;
+  }
+  return torch::cat(rows, 0).slice(0, 0, samples);
+}
+
+int export_policy(OnPolicyRunner& runner, const PolicyOptions& o, const std::vector<int>& hidden) {
+  const fs::path dir = o.export_dir.empty() ? fs::path(o.out) / "export" : fs::path(o.export_dir);
+  fs::create_directories(dir);
+  auto& model = runner.ppo().model();
+  std::map<std::string, cg::Tensor> tensors;
+  for (const auto& item : model->named_parameters()) {
+    if (item.key().rfind("actor.", 0) == 0) tensors[item.key()] = to_cg(item.value());
+  }
+  auto& norm = runner.ppo().obs_normalizer();
+  tensors["obs_normalizer.mean"] = to_cg(norm->mean);
+  tensors["obs_normalizer.std"] = to_cg(norm->stddev());
+  tensors["action_std"] = to_cg(model->action_std());
+  const std::map<std::string, std::string> meta{
+      {"generator", "quadfx-train policy"},
+      {"iterations", std::to_string(runner.iteration())},
+      {"samples", std::to_string(runner.total_steps())},
+      {"contact", o.contact},
+      {"seed", std::to_string(o.seed)},
+      {"hidden", join(hidden)}};
+  const std::string wname = o.name + ".safetensors", cname = o.name + ".calib.safetensors";
+  cg::write_safetensors((dir / wname).string(), tensors, meta);
+
+  // Calibration: raw observations of the trained policy walking (fresh envs, own seed).
+  LocomotionEnvConfig ec = env_config(o);
+  ec.num_envs = 64;
+  ec.seed = o.seed + 7777;
+  ec.curriculum = false;
+  ec.start_level = static_cast<int>(command_curriculum().size()) - 1;
+  LocomotionEnv cal_env(ec);
+  const auto calib = collect_calibration(runner, cal_env, o.calibration_samples);
+  cg::write_safetensors((dir / cname).string(), {{"inputs", to_cg(calib)}}, meta);
+
+  json layers = json::array();
+  for (size_t l = 0; l <= hidden.size(); ++l) {
+    layers.push_back({{"index", 2 * l}, {"activation", l < hidden.size() ? "elu" : "none"}});
+  }
+  json spec;
+  spec["name"] = o.name;
+  spec["comment"] = "locomotion policy (PPO, residual over the reference gait, contact " + o.contact +
+                    "), " + std::to_string(runner.iteration()) + " iterations, " +
+                    std::to_string(runner.total_steps()) + " samples; output = action before "
+                    "PolicyCore::apply (clip 3, scale 0.25 rad there)";
+  spec["weights"] = wname;
+  spec["calibration"] = cname;
+  spec["input_size"] = fw::kPolicyObsSize;
+  spec["weight_bits"] = 16;
+  spec["headroom"] = 1.25;
+  spec["input"] = {{"mean", "obs_normalizer.mean"}, {"std", "obs_normalizer.std"}, {"clip", kObsClip}};
+  spec["mlp"] = {{"prefix", "actor"}, {"layers", layers}};
+  const fs::path spec_path = dir / (o.name + ".spec.json");
+  write_json_atomic(spec_path, spec);
+  std::printf("exported %s, %s, %s\n", (dir / wname).string().c_str(), (dir / cname).string().c_str(),
+              spec_path.string().c_str());
+  return run_codegen(codegen_exe(o.codegen_exe), spec_path, o.codegen_out);
+}
+
+}  // namespace
+
+// -------------------------------------------------------------------------------------------
+int run_policy(const PolicyOptions& o) {
+  try {
+    torch::set_num_threads(std::max(1, o.torch_threads));
+    const std::vector<int> hidden = parse_hidden(o.hidden);
+    const fs::path out(o.out);
+    fs::create_directories(out);
+    const fs::path ckpt = out / "checkpoint.pt", csv = out / "progress.csv", png = out / "reward_curves.png";
+    if (!o.resume && fs::exists(ckpt)) {
+      std::fprintf(stderr, "quadfx-train: %s exists: pass --resume to continue it or choose another --out\n",
+                   ckpt.string().c_str());
+      return 2;
+    }
+    json cfg = {{"hidden", join(hidden)}, {"contact", o.contact}, {"seed", o.seed}, {"envs", o.envs},
+                {"steps_per_env", o.steps_per_env}, {"init_std", o.init_std}, {"episode_s", o.episode_s}};
+    if (o.resume && fs::exists(ckpt)) {
+      const json old = read_train_config(out);
+      if (!old.empty() && (old.value("hidden", "") != cfg["hidden"] || old.value("contact", "") != o.contact)) {
+        std::fprintf(stderr, "quadfx-train: --resume: %s was trained with hidden %s contact %s\n",
+                     out.string().c_str(), old.value("hidden", "?").c_str(), old.value("contact", "?").c_str());
+        return 2;
+      }
+    }
+    write_json_atomic(out / "train_config.json", cfg);
+
+    LocomotionEnv env(env_config(o));
+    OnPolicyRunner runner(env, ppo_config(hidden, o), o.seed);
+    if (o.resume && fs::exists(ckpt)) {
+      runner.load(ckpt.string());
+      std::printf("resumed %s at iteration %d (%lld samples), level %d\n", ckpt.string().c_str(),
+                  runner.iteration(), static_cast<long long>(runner.total_steps()), env.level());
+    }
+    std::printf("quadfx-train policy: %d envs x %d steps, actor %s, contact %s, %d sim threads, %d torch threads\n",
+                o.envs, o.steps_per_env, join(hidden).c_str(), o.contact.c_str(), o.threads, o.torch_threads);
+
+    const bool new_csv = !fs::exists(csv) || !o.resume;
+    std::ofstream log(csv, new_csv ? std::ios::trunc : std::ios::app);
+    bool header = !new_csv;
+    runner.learn(
+        o.iterations,
+        [&](const IterationInfo& it) {
+          if (!header) {
+            log << "iteration,samples,steps_per_s,collect_s,learn_s,mean_return,mean_episode_len,mean_step_reward,"
+                   "kl,learning_rate,value_loss,surrogate_loss,entropy,action_std";
+            for (const auto& kv : it.env_log) log << "," << kv.first;
+            log << "\n";
+            header = true;
+          }
+          const double astd = runner.ppo().model()->action_std().mean().item<double>();
+          log << it.iteration << "," << it.total_steps << "," << it.steps_per_s << "," << it.collect_s << ","
+              << it.learn_s << "," << it.mean_return << "," << it.mean_episode_len << "," << it.mean_step_reward
+              << "," << it.update.kl << "," << it.update.learning_rate << "," << it.update.value_loss << ","
+              << it.update.surrogate_loss << "," << it.update.entropy << "," << astd;
+          std::map<std::string, double> m;
+          for (const auto& kv : it.env_log) {
+            log << "," << kv.second;
+            m[kv.first] = kv.second;
+          }
+          log << "\n";
+          log.flush();
+          std::printf(
+              "it %5d/%d | %6.0f steps/s (collect %.2fs learn %.2fs) | return %8.3f len %5.0f | r/step %.5f "
+              "[track %.5f gait %.5f stab %.5f constr %.5f] | vel %.2f falls %.2f lvl %.0f | kl %.4f lr %.1e std %.2f | "
+              "ETA %s\n",
+              it.iteration + 1, it.total_iterations, it.steps_per_s, it.collect_s, it.learn_s, it.mean_return,
+              it.mean_episode_len, m["rew_total"], m["grp_kinematic_tracking"], m["grp_gait_execution"],
+              m["grp_motion_stability"], m["grp_motion_constraints"], m["tracking_kernel"], m["fall_rate"],
+              m["level"], it.update.kl, it.update.learning_rate, astd, fmt_eta(it.eta_s).c_str());
+          std::fflush(stdout);
+          if ((it.iteration + 1) % 25 == 0) plot_curves(csv, png);
+        },
+        ckpt.string(), o.checkpoint_every);
+    log.close();
+    plot_curves(csv, png);
+    std::printf("checkpoint %s, log %s, curves %s\n", ckpt.string().c_str(), csv.string().c_str(), png.string().c_str());
+    if (!o.do_export) return 0;
+    return export_policy(runner, o, hidden);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quadfx-train policy: %s\n", e.what());
+    return 1;
+  }
+}
+
+int export_policy_only(const PolicyOptions& o) {
+  try {
+    torch::set_num_threads(std::max(1, o.torch_threads));
+    const fs::path out(o.out), ckpt = out / "checkpoint.pt";
+    if (!fs::exists(ckpt)) {
+      std::fprintf(stderr, "quadfx-train export: no checkpoint at %s\n", ckpt.string().c_str());
+      return 2;
+    }
+    PolicyOptions oo = o;
+    const json cfg = read_train_config(out);
+    if (cfg.contains("hidden")) oo.hidden = cfg["hidden"].get<std::string>();
+    if (cfg.contains("contact")) oo.contact = cfg["contact"].get<std::string>();
+    const std::vector<int> hidden = parse_hidden(oo.hidden);
+    LocomotionEnvConfig ec = env_config(oo);
+    ec.num_envs = 1;
+    LocomotionEnv env(ec);
+    OnPolicyRunner runner(env, ppo_config(hidden, oo), oo.seed);
+    runner.load(ckpt.string());
+    return export_policy(runner, oo, hidden);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quadfx-train export: %s\n", e.what());
+    return 1;
+  }
+}
+
+// -------------------------------------------------------------------------------------------
+namespace {
+
+struct EstimatorNetImpl : torch::nn::Module {
+  EstimatorNetImpl(int in, int hidden) {
+    lstm = register_module("lstm", torch::nn::LSTM(torch::nn::LSTMOptions(in, hidden).batch_first(true)));
+    head = register_module("head", torch::nn::Linear(hidden, 1));
+  }
+  // x [B, T, in] (normalised); returns [B, T] and the new state.
+  std::pair<torch::Tensor, std::tuple<torch::Tensor, torch::Tensor>> forward(
+      const torch::Tensor& x, const std::tuple<torch::Tensor, torch::Tensor>& state) {
+    auto [y, st] = lstm->forward(x, state);
+    return {head->forward(y).squeeze(-1), st};
+  }
+  torch::nn::LSTM lstm{nullptr};
+  torch::nn::Linear head{nullptr};
+};
+TORCH_MODULE(EstimatorNet);
+
+constexpr double kMuOffset = 0.65, kMuScale = 0.6;  // mu = offset + scale * net
+
+struct EstimatorData {
+  torch::Tensor x;     // [E, T, 49] raw
+  torch::Tensor mu;    // [E, T]
+  torch::Tensor mask;  // [E, T] 1 where valid (before any fall)
+};
+
+EstimatorData collect_estimator_data(OnPolicyRunner& runner, LocomotionEnv& env, int steps, std::mt19937_64& rng) {
+  const int n = env.num_envs();
+  const int w = fw::kEstimatorInputSize;
+  std::vector<float> obs(static_cast<size_t>(n) * env.obs_dim()), cobs(static_cast<size_t>(n) * env.critic_obs_dim()),
+      rew(n), act(static_cast<size_t>(n) * env.act_dim());
+  std::vector<std::uint8_t> d(n), to(n);
+  std::uniform_real_distribution<float> U(0.0f, 1.0f);
+  // Floors: effective mu 0.05..1.25, mostly `multiply`; each env switches floor 0-2 times.
+  auto pick_floor = [&](int i) {
+    const bool multiply = U(rng) < 0.75f;
+    const auto mode = multiply ? sim::CombineMode::Multiply : sim::CombineMode::Average;
+    const float lo = multiply ? 0.05f : 0.525f;
+    const float mu_eff = lo + (1.25f - lo) * U(rng);
+    env.set_floor(i, mode, LocomotionEnv::ground_mu_for_effective(mode, mu_eff));
+  };
+  for (int i = 0; i < n; ++i) pick_floor(i);
+  env.reset_all(obs.data(), cobs.data());
+  std::vector<int> switch_at(static_cast<size_t>(2 * n));
+  for (int i = 0; i < n; ++i) {
+    switch_at[2 * i] = U(rng) < 0.7f ? static_cast<int>(steps * (0.25f + 0.3f * U(rng))) : -1;
+    switch_at[2 * i + 1] = U(rng) < 0.4f ? static_cast<int>(steps * (0.6f + 0.3f * U(rng))) : -1;
+  }
+  auto x = torch::zeros({n, steps, w});
+  auto mu = torch::zeros({n, steps});
+  auto mask = torch::ones({n, steps});
+  auto xa = x.accessor<float, 3>();
+  auto ma = mu.accessor<float, 2>();
+  auto ka = mask.accessor<float, 2>();
+  std::vector<bool> dead(n, false);
+  for (int t = 0; t < steps; ++t) {
+    for (int i = 0; i < n; ++i) {
+      const float* in = env.estimator_input(i);
+      for (int k = 0; k < w; ++k) xa[i][t][k] = in[k];
+      ma[i][t] = env.effective_mu(i);
+      if (dead[i]) ka[i][t] = 0.0f;
+    }
+    const auto o = torch::from_blob(obs.data(), {n, env.obs_dim()}).clone();
+    const auto a = runner.act_inference(o).contiguous();
+    std::copy(a.data_ptr<float>(), a.data_ptr<float>() + act.size(), act.begin());
+    env.step(act.data(), obs.data(), cobs.data(), rew.data(), d.data(), to.data());
+    for (int i = 0; i < n; ++i) {
+      if (d[i]) dead[i] = true;  // the env was reset: the rest of its stream is another episode
+      if (switch_at[2 * i] == t || switch_at[2 * i + 1] == t) pick_floor(i);
+    }
+  }
+  return {x, mu, mask};
+}
+
+}  // namespace
+
+int run_estimator(const EstimatorOptions& o) {
+  try {
+    torch::set_num_threads(std::max(1, o.torch_threads));
+    torch::manual_seed(o.seed);
+    const fs::path ckpt(o.policy_checkpoint);
+    if (!fs::exists(ckpt)) {
+      std::fprintf(stderr, "quadfx-train estimator: policy checkpoint %s not found (run quadfx-train policy first)\n",
+                   ckpt.string().c_str());
+      return 2;
+    }
+    if (o.hidden <= 0 || o.hidden > 64) {
+      std::fprintf(stderr, "quadfx-train estimator: --hidden %d outside 1..64\n", o.hidden);
+      return 2;
+    }
+    const json pcfg = read_train_config(ckpt.parent_path());
+    PolicyOptions po;
+    po.hidden = pcfg.value("hidden", po.hidden);
+    po.contact = pcfg.value("contact", o.contact);
+    const std::vector<int> hidden = parse_hidden(po.hidden);
+    const int steps = o.rollout_seconds * fw::Rates::kPolicyHz;
+
+    LocomotionEnvConfig ec;
+    ec.num_envs = o.envs;
+    ec.threads = o.threads;
+    ec.seed = o.seed + 4242;
+    ec.contact = parse_contact(po.contact);
+    ec.episode_s = static_cast<float>(o.rollout_seconds) + 5.0f;  // no time-outs inside a rollout
+    ec.resample_s = 4.0f;
+    ec.curriculum = false;
+    LocomotionEnv env(ec);
+    OnPolicyRunner runner(env, ppo_config(hidden, po), o.seed);
+    runner.load(ckpt.string());  // also restores the curriculum level the policy reached
+    env.set_level(std::min(env.level(), 2));
+    std::printf("quadfx-train estimator: policy %s (level %d), %d envs x %d rounds x %d steps\n",
+                ckpt.string().c_str(), env.level(), o.envs, o.rollouts, steps);
+
+    std::mt19937_64 rng(o.seed);
+    std::vector<EstimatorData> rounds;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int r = 0; r < o.rollouts + 1; ++r) rounds.push_back(collect_estimator_data(runner, env, steps, rng));
+    const double collect_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EstimatorData val = rounds.back();
+    rounds.pop_back();
+    std::printf("collected %d x %d x %d samples in %.1f s\n", o.rollouts, o.envs, steps, collect_s);
+
+    // Input normalisation from the training data (valid samples).
+    const int w = fw::kEstimatorInputSize;
+    auto all_x = torch::cat(std::vector<torch::Tensor>{rounds[0].x.reshape({-1, w})}, 0);
+    for (size_t r = 1; r < rounds.size(); ++r) all_x = torch::cat({all_x, rounds[r].x.reshape({-1, w})}, 0);
+    const auto in_mean = all_x.mean(0);
+    const auto in_std = all_x.std(0).clamp_min(1e-2);
+    auto norm = [&](const torch::Tensor& x) { return ((x - in_mean) / in_std).clamp(-5.0, 5.0); };
+
+    EstimatorNet net(w, o.hidden);
+    torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(3e-3));
+    const int chunks = steps / o.seq_len;
+    auto zero_state = [&](int b) {
+      return std::make_tuple(torch::zeros({1, b, o.hidden}), torch::zeros({1, b, o.hidden}));
+    };
+    auto evaluate = [&](const EstimatorData& d) {
+      torch::NoGradGuard ng;
+      auto st = zero_state(o.envs);
+      auto [y, s2] = net->forward(norm(d.x), st);
+      (void)s2;
+      const auto mu_hat = kMuOffset + kMuScale * y;
+      const auto err = (mu_hat - d.mu).abs() * d.mask;
+      // after 2 s of each run
+      const auto late = d.mask.clone();
+      late.slice(1, 0, 2 * fw::Rates::kPolicyHz).zero_();
+      return std::make_pair((err.sum() / d.mask.sum()).item<double>(),
+                            ((err * late).sum() / late.sum().clamp_min(1.0)).item<double>());
+    };
+    for (int epoch = 0; epoch < o.epochs; ++epoch) {
+      double loss_sum = 0;
+      int n_loss = 0;
+      for (const EstimatorData& d : rounds) {
+        auto st = zero_state(o.envs);
+        const auto xn = norm(d.x);
+        for (int c = 0; c < chunks; ++c) {
+          const auto xs = xn.slice(1, c * o.seq_len, (c + 1) * o.seq_len);
+          const auto ys = (d.mu.slice(1, c * o.seq_len, (c + 1) * o.seq_len) - kMuOffset) / kMuScale;
+          const auto ms = d.mask.slice(1, c * o.seq_len, (c + 1) * o.seq_len);
+          auto [y, st2] = net->forward(xs, st);
+          const auto loss = ((y - ys).pow(2) * ms).sum() / ms.sum().clamp_min(1.0);
+          opt.zero_grad();
+          loss.backward();
+          torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);
+          opt.step();
+          st = std::make_tuple(std::get<0>(st2).detach(), std::get<1>(st2).detach());
+          loss_sum += loss.item<double>();
+          ++n_loss;
+        }
+      }
+      if (epoch % 5 == 4 || epoch == o.epochs - 1) {
+        const auto [mae, mae_late] = evaluate(val);
+        std::printf("epoch %3d/%d | train mse %.5f | validation |mu_hat - mu| %.4f (after 2 s: %.4f)\n", epoch + 1,
+                    o.epochs, loss_sum / std::max(1, n_loss), mae, mae_late);
+        std::fflush(stdout);
+      }
+    }
+
+    // Export: nn.LSTM names under "lstm.", the head as "head.", input normalisation tensors.
+    const fs::path dir = o.export_dir.empty() ? fs::path(o.out) / "export" : fs::path(o.export_dir);
+    fs::create_directories(dir);
+    std::map<std::string, cg::Tensor> tensors;
+    for (const auto& item : net->named_parameters()) tensors[item.key()] = to_cg(item.value());
+    tensors["input_mean"] = to_cg(in_mean);
+    tensors["input_std"] = to_cg(in_std);
+    const std::map<std::string, std::string> meta{{"generator", "quadfx-train estimator"},
+                                                  {"policy", ckpt.filename().string()},
+                                                  {"seed", std::to_string(o.seed)},
+                                                  {"epochs", std::to_string(o.epochs)}};
+    const std::string wname = o.name + ".safetensors", cname = o.name + ".calib.safetensors";
+    cg::write_safetensors((dir / wname).string(), tensors, meta);
+    const int cal_seqs = std::min(16, o.envs), cal_len = std::min(steps, 200);
+    cg::write_safetensors((dir / cname).string(),
+                          {{"inputs", to_cg(val.x.slice(0, 0, cal_seqs).slice(1, 0, cal_len))}}, meta);
+    json spec;
+    spec["name"] = o.name;
+    spec["comment"] = "LSTM friction estimator (effective coefficient from proprioception), trained "
+                      "supervised on rollouts of the policy over randomised and switching floors";
+    spec["weights"] = wname;
+    spec["calibration"] = cname;
+    spec["input_size"] = w;
+    spec["weight_bits"] = 16;
+    spec["headroom"] = 1.25;
+    spec["input"] = {{"mean", "input_mean"}, {"std", "input_std"}, {"clip", 5.0}};
+    spec["lstm"] = {{"prefix", "lstm"}, {"hidden_size", o.hidden}};
+    spec["mlp"] = {{"layers", json::array({{{"weight", "head.weight"}, {"bias", "head.bias"}, {"activation", "none"}}})}};
+    spec["output"] = {{"scale", kMuScale}, {"offset", kMuOffset}};
+    const fs::path spec_path = dir / (o.name + ".spec.json");
+    write_json_atomic(spec_path, spec);
+    std::printf("exported %s, %s, %s\n", (dir / wname).string().c_str(), (dir / cname).string().c_str(),
+                spec_path.string().c_str());
+    return run_codegen(codegen_exe(o.codegen_exe), spec_path, o.codegen_out);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quadfx-train estimator: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace quadfx::train

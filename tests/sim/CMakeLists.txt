@@ -1,0 +1,15 @@
+# Simulator tests: unit (world, friction, metrics) and closedloop (standing, reference gait).
+if(NOT TARGET quadfx_sim OR NOT GTest_FOUND)
+  return()
+endif()
+include(GoogleTest)
+
+add_executable(test_sim_unit test_world.cpp test_friction.cpp test_metrics.cpp)
+target_include_directories(test_sim_unit PRIVATE ${PROJECT_SOURCE_DIR}/host_sim/src)
+target_include_directories(test_sim_unit SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
+target_link_libraries(test_sim_unit PRIVATE quadfx_sim ${BULLET_LIBRARIES} GTest::gtest_main Threads::Threads)
+gtest_discover_tests(test_sim_unit PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+add_executable(test_sim_closedloop test_standing.cpp test_reference.cpp)
+target_link_libraries(test_sim_closedloop PRIVATE quadfx_sim GTest::gtest_main)
+gtest_discover_tests(test_sim_closedloop PROPERTIES LABELS closedloop DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,180 @@
+// Metrics on synthetic trajectories with known answers.
+#include <gtest/gtest.h>
+
+#include "quadfx/sim/metrics.hpp"
+
+namespace quadfx::sim {
+namespace {
+
+constexpr double kDt = 0.005;
+
+MetricSample standing_sample(double t) {
+  MetricSample s;
+  s.t_s = t;
+  s.dt_s = kDt;
+  s.base_height_m = 0.3f;
+  return s;
+}
+
+// Feeds `n` samples from t0 with foot 0 in contact (force 50 N) sliding at (vx, vy).
+double feed_stance(MetricsAccumulator& m, double t0, int n, float vx, float vy) {
+  double t = t0;
+  for (int k = 0; k < n; ++k, t += kDt) {
+    MetricSample s = standing_sample(t);
+    s.foot_normal_force_n[0] = 50.0f;
+    s.foot_contact_vel_xy_mps[0] = {vx, vy};
+    m.add(s);
+  }
+  return t;
+}
+
+double feed_air(MetricsAccumulator& m, double t0, int n) {
+  double t = t0;
+  for (int k = 0; k < n; ++k, t += kDt) m.add(standing_sample(t));
+  return t;
+}
+
+MetricsConfig no_skip() {
+  MetricsConfig c;
+  c.skip_s = 0.0;
+  return c;
+}
+
+TEST(Metrics, FootSlidingOneCentimetreInOneStance) {
+  MetricsAccumulator m(no_skip());
+  double t = feed_air(m, 0.0, 10);
+  // 50 samples x 5 ms = 0.25 s at 4 cm/s = 1 cm, diagonal direction.
+  t = feed_stance(m, t, 50, 0.04f * 0.6f, 0.04f * 0.8f);
+  feed_air(m, t, 10);
+  const Summary s = m.summary();
+  EXPECT_EQ(s.stances, 1u);
+  EXPECT_NEAR(s.slip_cm_mean, 1.0, 1e-5);
+  EXPECT_NEAR(s.slip_cm_std, 0.0, 1e-9);
+  EXPECT_NEAR(s.slip_path_cm_mean, 1.0, 1e-5);
+}
+
+TEST(Metrics, NetSlideIgnoresBackAndForthButPathDoesNot) {
+  MetricsAccumulator m(no_skip());
+  double t = feed_stance(m, 0.0, 25, 0.04f, 0.0f);
+  t = feed_stance(m, t, 25, -0.04f, 0.0f);
+  feed_air(m, t, 5);
+  const Summary s = m.summary();
+  EXPECT_EQ(s.stances, 1u);
+  EXPECT_NEAR(s.slip_cm_mean, 0.0, 1e-5);
+  EXPECT_NEAR(s.slip_path_cm_mean, 1.0, 1e-5);
+}
+
+TEST(Metrics, MeanAndStdOverStances) {
+  MetricsAccumulator m(no_skip());
+  double t = feed_stance(m, 0.0, 50, 0.04f, 0.0f);  // 1 cm
+  t = feed_air(m, t, 20);
+  t = feed_stance(m, t, 50, 0.12f, 0.0f);  // 3 cm
+  feed_air(m, t, 20);
+  const Summary s = m.summary();
+  EXPECT_EQ(s.stances, 2u);
+  EXPECT_NEAR(s.slip_cm_mean, 2.0, 1e-5);
+  EXPECT_NEAR(s.slip_cm_std, 1.0, 1e-5);  // population std of {1, 3}
+}
+
+TEST(Metrics, StanceOpenAtTheEndOrBeforeTheWindowIsNotCounted) {
+  MetricsConfig c;
+  c.skip_s = 1.0;
+  MetricsAccumulator m(c);
+  double t = feed_stance(m, 0.0, 50, 0.04f, 0.0f);  // starts before the window
+  t = feed_air(m, t, 200);
+  t = feed_stance(m, t, 50, 0.08f, 0.0f);  // inside: 2 cm
+  t = feed_air(m, t, 10);
+  feed_stance(m, t, 50, 0.2f, 0.0f);  // still open at the end
+  const Summary s = m.summary();
+  EXPECT_EQ(s.stances, 1u);
+  EXPECT_NEAR(s.slip_cm_mean, 2.0, 1e-5);
+}
+
+TEST(Metrics, ContactBelowOneNewtonIsAir) {
+  MetricsAccumulator m(no_skip());
+  double t = 0.0;
+  for (int k = 0; k < 50; ++k, t += kDt) {
+    MetricSample s = standing_sample(t);
+    s.foot_normal_force_n[0] = 0.9f;
+    s.foot_contact_vel_xy_mps[0] = {1.0f, 0.0f};
+    m.add(s);
+  }
+  feed_air(m, t, 5);
+  EXPECT_EQ(m.summary().stances, 0u);
+}
+
+TEST(Metrics, SpeedSkipsTheFirstTwoSeconds) {
+  MetricsAccumulator m;  // skip 2 s
+  for (int k = 0; k < 800; ++k) {
+    MetricSample s = standing_sample(k * kDt);
+    s.vx_mps = s.t_s < 2.0 ? 0.0f : 0.5f;
+    s.vx_cmd_mps = 0.5f;
+    s.vy_mps = 0.1f;
+    s.wz_rad_s = -0.2f;
+    s.wz_cmd_rad_s = 0.1f;
+    s.com_height_offset_m = -0.05f;
+    m.add(s);
+  }
+  const Summary s = m.summary();
+  EXPECT_NEAR(s.speed_mps, 0.5, 1e-6);
+  EXPECT_NEAR(s.vx_error_rms_mps, 0.0, 1e-6);
+  EXPECT_NEAR(s.vy_error_rms_mps, 0.1, 1e-6);
+  EXPECT_NEAR(s.yaw_rate_error_rms_rad_s, 0.3, 1e-6);
+  EXPECT_NEAR(s.com_height_change_m, -0.05, 1e-6);
+  EXPECT_NEAR(s.evaluated_s, 2.0, 1e-9);
+}
+
+TEST(Metrics, ShortRunFallsBackToEverySample) {
+  MetricsAccumulator m;  // skip 2 s, run only 1 s
+  for (int k = 0; k < 200; ++k) {
+    MetricSample s = standing_sample(k * kDt);
+    s.vx_mps = 0.25f;
+    m.add(s);
+  }
+  EXPECT_NEAR(m.summary().speed_mps, 0.25, 1e-6);
+  EXPECT_NEAR(m.summary().evaluated_s, 1.0, 1e-9);
+}
+
+TEST(Metrics, ContactAgreementCountsTimeFootPairs) {
+  MetricsAccumulator m(no_skip());
+  for (int k = 0; k < 100; ++k) {
+    MetricSample s = standing_sample(k * kDt);
+    s.desired_contact = {1.0f, 0.6f, 0.4f, 0.0f};
+    // Foot 0 agrees always, foot 1 half the time, foot 2 never (desired air, measured contact),
+    // foot 3 always (air, air).
+    s.foot_normal_force_n = {100.0f, k % 2 ? 100.0f : 0.0f, 20.0f, 0.0f};
+    m.add(s);
+  }
+  EXPECT_NEAR(m.summary().contact_agreement, (100 + 50 + 0 + 100) / 400.0, 1e-9);
+}
+
+TEST(Metrics, FallsCountEntriesIntoTheFallenState) {
+  MetricsAccumulator m(no_skip());
+  for (int k = 0; k < 300; ++k) {
+    MetricSample s = standing_sample(k * kDt);
+    if (k >= 100 && k < 150) s.base_height_m = 0.05f;  // first fall at k = 100
+    if (k >= 200 && k < 210) s.roll_rad = 1.2f;        // second: tipped over
+    if (k >= 250) s.pitch_rad = -0.9f;                 // within 1 rad: not a fall
+    m.add(s);
+  }
+  const Summary s = m.summary();
+  EXPECT_EQ(s.falls, 2);
+  EXPECT_NEAR(s.first_fall_s, 100 * kDt, 1e-9);
+  EXPECT_FALSE(m.fallen());
+}
+
+TEST(Metrics, RunningStatMergeEqualsOnePass) {
+  RunningStat a, b, all;
+  for (int i = 0; i < 10; ++i) {
+    const double x = i * i * 0.5 - 3.0;
+    (i < 4 ? a : b).add(x);
+    all.add(x);
+  }
+  a.merge(b);
+  EXPECT_EQ(a.count(), all.count());
+  EXPECT_NEAR(a.mean(), all.mean(), 1e-12);
+  EXPECT_NEAR(a.stddev(), all.stddev(), 1e-12);
+}
+
+}  // namespace
+}  // namespace quadfx::sim
