@@ -1,0 +1,126 @@
+// End to end: LibTorch network -> safetensors (project writer) -> quadfx-codegen -> this
+// compiled C++. The generated fixed-point models must stay within the error codegen reported
+// for them against LibTorch's own outputs; the float model must match LibTorch to 1e-5.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <type_traits>
+#include <nlohmann/json.hpp>
+
+#include "e2e_lstm_i16.hpp"
+#include "e2e_lstm_i8.hpp"
+#include "e2e_mlp_i16.hpp"
+#include "e2e_mlp_i8.hpp"
+#include "quadfx/codegen/float_model.hpp"
+#include "quadfx/codegen/safetensors.hpp"
+
+namespace qc = quadfx::codegen;
+
+namespace {
+
+// Float model (double) vs LibTorch (float32 kernels): the difference is float32 rounding in
+// LibTorch's sums, ~1e-6 for these sizes; 1e-5 absolute is the stated tolerance.
+constexpr double kTorchTolerance = 1e-5;
+
+std::string dir() { return QUADFX_E2E_DIR; }
+
+std::vector<double> reported_max_abs(const std::string& name) {
+  std::ifstream in(std::string(QUADFX_E2E_GENERATED) + "/" + name + ".report.json");
+  EXPECT_TRUE(in.good()) << name;
+  const auto j = nlohmann::json::parse(in);
+  return j["error"]["max_abs"].get<std::vector<double>>();
+}
+
+struct Case {
+  std::vector<std::vector<std::vector<float>>> seqs;  // [S][T][in]
+  std::vector<std::vector<std::vector<float>>> torch; // [S][T][out]
+};
+
+// [N, w] tensors become one sequence of N rows; [S, T, w] become S sequences.
+std::vector<std::vector<std::vector<float>>> split(const qc::Tensor& t) {
+  const bool seq = t.shape.size() == 3;
+  const std::int64_t S = seq ? t.shape[0] : 1, T = seq ? t.shape[1] : t.shape[0], W = t.shape.back();
+  std::vector<std::vector<std::vector<float>>> out(static_cast<std::size_t>(S));
+  for (std::int64_t s = 0; s < S; ++s)
+    for (std::int64_t k = 0; k < T; ++k) {
+      const auto b = t.values.begin() + (s * T + k) * W;
+      out[static_cast<std::size_t>(s)].emplace_back(b, b + W);
+    }
+  return out;
+}
+
+Case load(const std::string& family, bool heldout) {
+  const auto torch = qc::read_safetensors(dir() + "/" + family + ".torch.safetensors");
+  Case c;
+  if (heldout) {
+    c.seqs = split(torch.get("heldout_inputs"));
+    c.torch = split(torch.get("heldout_outputs"));
+  } else {
+    c.seqs = split(qc::read_safetensors(dir() + "/" + family + ".calib.safetensors").get("inputs"));
+    c.torch = split(torch.get("calib_outputs"));
+  }
+  return c;
+}
+
+template <typename M, typename = void>
+struct StateOf {
+  using type = int;
+};
+template <typename M>
+struct StateOf<M, std::void_t<typename M::State>> {
+  using type = typename M::State;
+};
+
+template <typename M, bool kRecurrent>
+void check_model(const std::string& name, const std::string& family) {
+  const auto max_abs = reported_max_abs(name);
+  ASSERT_EQ(max_abs.size(), static_cast<std::size_t>(M::kOutputSize));
+  const auto fm = qc::load_float_model(dir() + "/" + name + ".spec.json");
+  for (bool heldout : {false, true}) {
+    const Case c = load(family, heldout);
+    double worst_ratio = 0.0, worst_torch = 0.0;
+    for (std::size_t s = 0; s < c.seqs.size(); ++s) {
+      [[maybe_unused]] typename StateOf<M>::type state{};
+      if constexpr (kRecurrent) state.reset();
+      auto fstate = fm.make_state();
+      for (std::size_t k = 0; k < c.seqs[s].size(); ++k) {
+        float y[M::kOutputSize];
+        if constexpr (kRecurrent) M::forward_float(c.seqs[s][k].data(), state, y);
+        else M::forward_float(c.seqs[s][k].data(), y);
+        float yf[M::kOutputSize];
+        fm.forward(c.seqs[s][k].data(), &fstate, yf);
+        for (int o = 0; o < M::kOutputSize; ++o) {
+          const double ref = c.torch[s][k][static_cast<std::size_t>(o)];
+          const double err = std::fabs(y[o] - ref);
+          // On the calibration set the reported max error bounds the error (plus LibTorch's
+          // float rounding); on held-out inputs from the same distribution, twice that.
+          const double bound = (heldout ? 2.0 : 1.0) * max_abs[static_cast<std::size_t>(o)] + kTorchTolerance;
+          ASSERT_LE(err, bound) << name << (heldout ? " held-out" : " calibration") << " seq " << s << " step " << k << " out " << o;
+          worst_ratio = std::max(worst_ratio, err / (max_abs[static_cast<std::size_t>(o)] + 1e-12));
+          worst_torch = std::max(worst_torch, std::fabs(yf[o] - ref));
+          ASSERT_LE(std::fabs(yf[o] - ref), kTorchTolerance) << name << " float model vs LibTorch";
+        }
+      }
+    }
+    std::printf("%s %s: worst error / reported max %.3f, float model vs LibTorch %.2e\n", name.c_str(),
+                heldout ? "held-out   " : "calibration", worst_ratio, worst_torch);
+  }
+}
+
+}  // namespace
+
+TEST(EndToEnd, Mlp70x512x256x128x12Int8) { check_model<quadfx::weights::e2e_mlp_i8::Model, false>("e2e_mlp_i8", "e2e_mlp"); }
+TEST(EndToEnd, Mlp70x512x256x128x12Int16) { check_model<quadfx::weights::e2e_mlp_i16::Model, false>("e2e_mlp_i16", "e2e_mlp"); }
+TEST(EndToEnd, Lstm45x64Int16) { check_model<quadfx::weights::e2e_lstm_i16::Model, true>("e2e_lstm_i16", "e2e_lstm"); }
+TEST(EndToEnd, Lstm45x64Int8) { check_model<quadfx::weights::e2e_lstm_i8::Model, true>("e2e_lstm_i8", "e2e_lstm"); }
+
+TEST(EndToEnd, ReportedErrorsAreSmall) {
+  // Sanity on the reports themselves: int16 weights are at least as accurate as int8.
+  const auto a = reported_max_abs("e2e_mlp_i8"), b = reported_max_abs("e2e_mlp_i16");
+  double wa = 0, wb = 0;
+  for (double v : a) wa = std::max(wa, v);
+  for (double v : b) wb = std::max(wb, v);
+  EXPECT_LT(wb, wa);
+  EXPECT_LT(wa, 0.02);
+}
