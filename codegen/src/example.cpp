@@ -56,6 +56,8 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
   spec["headroom"] = 1.25;
   if (o.kind == "mlp") {
     if (o.sizes.size() < 2) throw Error("example '" + o.name + "': an mlp needs at least input and output sizes");
+    for (int v : o.sizes)
+      if (v <= 0) throw Error("example '" + o.name + "': mlp sizes must be positive");
     const int in = o.sizes.front();
     spec["comment"] = "seeded example policy (random weights, seed " + std::to_string(o.seed) + "), not a trained network";
     spec["input_size"] = in;
@@ -88,8 +90,9 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
         x.values[static_cast<std::size_t>(n) * in + i] = mean.values[i] + stdev.values[i] * rng.normal();
     calib["inputs"] = x;
   } else if (o.kind == "lstm") {
-    if (o.sizes.size() != 3) throw Error("example '" + o.name + "': an lstm example takes sizes input,hidden,head_output");
+    if (o.sizes.size() != 3) throw Error("example '" + o.name + "': an lstm example takes sizes input,hidden,head_output (0: no head)");
     const int in = o.sizes[0], hidden = o.sizes[1], head = o.sizes[2];
+    if (in <= 0 || hidden <= 0 || head < 0) throw Error("example '" + o.name + "': lstm input and hidden sizes must be positive");
     spec["comment"] = "seeded example estimator (random weights, seed " + std::to_string(o.seed) + "), not a trained network";
     spec["input_size"] = in;
     const double k = 1.0 / std::sqrt(static_cast<double>(hidden));
@@ -102,16 +105,20 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
     weights["lstm.weight_hh_l0"] = w_hh;
     weights["lstm.bias_ih_l0"] = b_ih;
     weights["lstm.bias_hh_l0"] = b_hh;
-    Tensor hw = make({head, hidden}), hb = make({head});
-    fill_uniform(hw, k, rng);
-    fill_uniform(hb, k, rng);
-    weights["head.weight"] = hw;
-    weights["head.bias"] = hb;
+    if (head > 0) {
+      Tensor hw = make({head, hidden}), hb = make({head});
+      fill_uniform(hw, k, rng);
+      fill_uniform(hb, k, rng);
+      weights["head.weight"] = hw;
+      weights["head.bias"] = hb;
+    }
     spec["input"] = {{"mean", 0.0}, {"std", 1.0}, {"clip", 5.0}};
     spec["lstm"] = {{"prefix", "lstm"}, {"hidden_size", hidden}};
-    spec["mlp"] = {{"layers", json::array({{{"weight", "head.weight"}, {"bias", "head.bias"}, {"activation", "none"}}})}};
-    // A friction-like output: mu = 0.5 + 0.5 * net.
-    spec["output"] = {{"scale", 0.5}, {"offset", 0.5}};
+    if (head > 0) {
+      spec["mlp"] = {{"layers", json::array({{{"weight", "head.weight"}, {"bias", "head.bias"}, {"activation", "none"}}})}};
+      // A friction-like output: mu = 0.5 + 0.5 * net.
+      spec["output"] = {{"scale", 0.5}, {"offset", 0.5}};
+    }
     // Sequences of smooth proprioceptive-like signals: per-feature sinusoids plus noise.
     Tensor x = make({o.calib_samples, o.calib_steps, in});
     for (int s = 0; s < o.calib_samples; ++s) {

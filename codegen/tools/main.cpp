@@ -34,7 +34,7 @@ std::vector<int> parse_sizes(const std::string& text) {
     const std::string item = text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
     char* end = nullptr;
     const long v = std::strtol(item.c_str(), &end, 10);
-    if (item.empty() || *end != '\0' || v <= 0 || v > 65535) throw Error("--sizes: '" + item + "' is not a positive size");
+    if (item.empty() || *end != '\0' || v < 0 || v > 65535) throw Error("--sizes: '" + item + "' is not a positive size");
     sizes.push_back(static_cast<int>(v));
     if (comma == std::string::npos) break;
     pos = comma + 1;
@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
   ex->add_option("-o,--out-dir", ex_dir, "Folder for <name>.safetensors, <name>.calib.safetensors, <name>.spec.json")->capture_default_str();
   ex->add_option("--name", ex_name, "Model name (default: write the two standard examples, example_policy and example_estimator)");
   ex->add_option("--kind", ex_kind, "mlp or lstm")->check(CLI::IsMember({"mlp", "lstm"}));
-  ex->add_option("--sizes", ex_sizes, "mlp: input,hidden...,output (e.g. 70,512,256,128,12); lstm: input,hidden,head_output");
+  ex->add_option("--sizes", ex_sizes, "mlp: input,hidden...,output (e.g. 70,512,256,128,12); lstm: input,hidden,head_output (0: LSTM only)");
   ex->add_option("--activation", ex_act, "Hidden activation of an mlp")->check(CLI::IsMember({"elu", "tanh", "relu", "sigmoid"}))->capture_default_str();
   ex->add_option("--weight-bits", ex_bits, "8 or 16")->check(CLI::IsMember({8, 16}))->capture_default_str();
   ex->add_option("--seed", ex_seed, "Random seed (default 1 for the policy, 2 for the estimator)");
