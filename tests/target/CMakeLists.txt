@@ -7,6 +7,11 @@ include(QuadfxTarget)
 quadfx_add_firmware(quadfx-target-selftest SOURCES test_selftest.cpp)
 quadfx_add_target_test(quadfx-target-selftest TEST_NAME target.selftest TIMEOUT 60)
 
+# Kernels: the host's golden vectors bit-exact on the board, DSP path == portable path.
+quadfx_add_firmware(quadfx-target-kernels SOURCES test_kernels.cpp LIBS quadfx::kernels)
+target_include_directories(quadfx-target-kernels PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
+quadfx_add_target_test(quadfx-target-kernels TEST_NAME target.kernels TIMEOUT 300)
+
 # The failure paths of the infrastructure itself.
 quadfx_add_firmware(quadfx-target-canary-fail SOURCES canary_fail.cpp)
 quadfx_add_target_test(quadfx-target-canary-fail TEST_NAME target.harness_reports_failure TIMEOUT 60)

@@ -9,9 +9,9 @@
 //       = 6 instructions per 8 MACs (0.75/MAC), 24 bytes of code per chunk
 //   int8 weights, 4 rows x 4 inputs per chunk: ldrd x, ldmia w{4}, 4 x (sxtb16, smlad,
 //       sxtb16 ror 8, smlad) = 18 instructions per 16 MACs (1.125/MAC), 72 bytes per chunk
-// The asm bodies live in noinline functions: GCC sizes an asm statement by its line count, not
-// by what .rept expands to, so inlined into a caller they would push its literal pool out of
-// range.
+// The asm bodies live in noinline, noclone functions: GCC sizes an asm statement by its line
+// count, not by what .rept expands to, so inlined (or const-propagated) into a caller they
+// would push the caller's literal pool out of range.
 // The int8 loop sums at most 64 chunks (256 inputs) in 32-bit registers from zero:
 // |sum| <= 256 * 128 * 32768 = 2^30, exact; the caller folds each block into int64.
 #pragma once
@@ -26,7 +26,7 @@ namespace detail {
 // weights r3, r11, r12, lr (ldmia loads them in that ascending order). r7 is not touched
 // (Thumb frame pointer).
 template <int N>
-__attribute__((noinline)) inline void dense16_rows2(const std::int16_t* w, const q15_t* x, std::int64_t* acc) noexcept {
+__attribute__((noinline, noclone)) inline void dense16_rows2(const std::int16_t* w, const q15_t* x, std::int64_t* acc) noexcept {
   register const std::int16_t* pw __asm__("r0") = w;
   register const q15_t* px __asm__("r1") = x;
   register std::int64_t* pa __asm__("r2") = acc;
@@ -52,7 +52,7 @@ __attribute__((noinline)) inline void dense16_rows2(const std::int16_t* w, const
 // Registers: x pair r4, r5; weights r9-r12; temporary lr; the compiler picks w, x and the
 // four sums from the rest (r0-r3, r6, r8). r7 is not touched.
 template <int N>
-__attribute__((noinline)) inline void dense8_rows4(const std::int8_t* w, const q15_t* x, std::int32_t* s) noexcept {
+__attribute__((noinline, noclone)) inline void dense8_rows4(const std::int8_t* w, const q15_t* x, std::int32_t* s) noexcept {
   static_assert(N >= 1 && N <= 64, "int8 blocks are 1..64 chunks");
   std::int32_t s0, s1, s2, s3;
   __asm__ volatile(
