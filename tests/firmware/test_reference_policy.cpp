@@ -27,6 +27,7 @@ TEST(ReferenceGait, StanceFeetSweepBackAtCommandedVelocity) {
   ReferenceGains gains;
   gains.k_raibert_s = 0.0f;
   gains.k_velocity_i = 0.0f;
+  gains.max_accel_mps2 = 0.0f;
   ReferenceGait ref(kGo1, gains);
   Commands c;
   c.vx_mps = 0.5f;
@@ -51,6 +52,7 @@ TEST(ReferenceGait, SwingReachesApexAndLandsOnRaibertFoothold) {
   ReferenceGains gains;
   gains.k_raibert_s = 0.0f;
   gains.k_velocity_i = 0.0f;
+  gains.max_accel_mps2 = 0.0f;
   ReferenceGait ref(kGo1, gains);
   Commands c;
   c.vx_mps = 0.4f;
@@ -86,6 +88,7 @@ TEST(ReferenceGait, VelocityIntegralSpeedsUpTheSweepWhenTheBodyLags) {
   ReferenceGains gains;
   gains.k_velocity_i = 1.0f;
   gains.velocity_i_max_mps = 0.3f;
+  gains.max_accel_mps2 = 0.0f;
   ReferenceGait ref(kGo1, gains);
   Commands c;
   c.vx_mps = 0.5f;

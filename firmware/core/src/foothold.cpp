@@ -7,6 +7,12 @@ Vec2f nominal_stance_point(const RobotDescription& robot, int leg) noexcept {
                leg_side(leg) * (robot.hip_offset_y_m + robot.thigh_offset_y_m)};
 }
 
+Vec2f commanded_foothold(Vec2f r, const FootholdCommand& cmd) noexcept {
+  const float half = 0.5f * cmd.stance_time_s;
+  return Vec2f{r.x + (cmd.vx_mps - cmd.wz_rad_s * r.y) * half,
+               r.y + (cmd.vy_mps + cmd.wz_rad_s * r.x) * half};
+}
+
 Vec2f commanded_foothold(const RobotDescription& robot, int leg, const FootholdCommand& cmd,
                          Vec2f v_meas_mps, float k_v_s) noexcept {
   const Vec2f r = nominal_stance_point(robot, leg);

@@ -25,6 +25,17 @@ ReferenceGait::ReferenceGait(const RobotDescription& robot, const ReferenceGains
   reset();
 }
 
+Vec2f ReferenceGait::stance_point(int leg, Gait gait) const noexcept {
+  const auto g = static_cast<unsigned>(gait) < static_cast<unsigned>(kNumGaits)
+                     ? static_cast<unsigned>(gait)
+                     : 1u;
+  Vec2f r = nominal_stance_point(*robot_, leg);
+  r.x *= gains_.stance_length_scale[g];
+  const float w = gains_.stance_half_width_m[g];
+  if (w > 0.0f) r.y = leg_side(leg) * w;
+  return r;
+}
+
 void ReferenceGait::reset() noexcept {
   clock_.reset(0.0f, Gait::Trot);
   estimator_.reset();
@@ -38,24 +49,27 @@ void ReferenceGait::reset() noexcept {
     const Vec2f r = nominal_stance_point(*robot_, leg);
     touchdown_xy_[k] = r;
     liftoff_xy_[k] = r;
+    foothold_xy_[k] = r;
     target_yaw_[k] = kin_.foot_position(leg, LegKinematics::leg_angles(q_ref_, leg));
     target_base_[k] = target_yaw_[k];
   }
   v_integral_ = Vec2f{0.0f, 0.0f};
   heading_est_rad_ = 0.0f;
   heading_cmd_rad_ = 0.0f;
+  time_s_ = 0.0f;
+  v_ramped_ = Vec2f{0.0f, 0.0f};
   first_update_ = true;
 }
 
 void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) noexcept {
   // Sanitise commands: the controller never fails, whatever it is told.
   const float freq = clampf(finite_or(c_in.freq_hz, 2.0f), 0.5f, 6.0f);
-  const float duty = clampf(finite_or(c_in.duty, 0.5f), 0.05f, 0.95f);
-  const float vx_cmd = clampf(finite_or(c_in.vx_mps, 0.0f), -3.0f, 3.0f);
-  const float vy_cmd = clampf(finite_or(c_in.vy_mps, 0.0f), -1.5f, 1.5f);
+  const float duty = clampf(finite_or(c_in.duty, 0.5f), 0.05f, 0.95f);  // of the schedule
+  const float vx_target = clampf(finite_or(c_in.vx_mps, 0.0f), -3.0f, 3.0f);
+  const float vy_target = clampf(finite_or(c_in.vy_mps, 0.0f), -1.5f, 1.5f);
   const float wz_cmd = clampf(finite_or(c_in.wz_rad_s, 0.0f), -2.0f, 2.0f);
   const float h_off = clampf(finite_or(c_in.com_height_offset_m, 0.0f), -0.15f, 0.05f);
-  const float h_swing = clampf(finite_or(c_in.swing_height_m, 0.08f), 0.0f, 0.30f);
+  float h_swing = clampf(finite_or(c_in.swing_height_m, 0.08f), 0.0f, 0.30f);
   const float pitch_cmd = clampf(finite_or(c_in.pitch_rad, 0.0f), -0.5f, 0.5f);
   const float dt = clampf(finite_or(dt_s, 0.0f), 0.0f, 0.1f);
 
@@ -64,20 +78,36 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
     clock_.reset(0.0f, c_in.gait);
   } else {
     clock_.advance(freq, dt, c_in.gait);
+    time_s_ += dt;
   }
+  if (gains_.startup_s > 0.0f && time_s_ < gains_.startup_s) h_swing *= time_s_ / gains_.startup_s;
   const LegVec& phi = clock_.foot_phase();
   schedule_.evaluate(phi, duty, contact_);
 
   // 3: state estimate, trusting the feet the schedule puts firmly on the ground: the weight
   // 2C - 1 (clamped at 0) leaves out feet around touchdown and lift-off, which move.
+  // The trajectories may use a longer stance than commanded (min_trajectory_duty).
+  const auto gi = static_cast<unsigned>(clock_.gait()) < static_cast<unsigned>(kNumGaits)
+                      ? static_cast<unsigned>(clock_.gait())
+                      : 1u;
+  const float d_traj = clampf(duty > gains_.min_trajectory_duty[gi] ? duty
+                                                                    : gains_.min_trajectory_duty[gi],
+                              0.05f, 0.95f);
   LegVec trust{};
+  schedule_.evaluate(phi, d_traj, trust);
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
-    const float bin = GaitClock::in_stance(phi[i], duty) ? 1.0f : 0.0f;
-    const float c = gains_.contact_mode == ContactMode::Binary ? bin : contact_[i];
-    trust[i] = clampf(2.0f * c - 1.0f, 0.0f, 1.0f);
+    trust[i] = clampf(2.0f * trust[i] - 1.0f, 0.0f, 1.0f);
   }
   estimator_.update(s, trust, dt);
   const StateEstimate& est = estimator_.estimate();
+
+  // Commanded velocity, rate-limited (a step from 0 to 1.5 m/s would tip the robot over).
+  if (first_update_) v_ramped_ = Vec2f{0.0f, 0.0f};
+  const float dv = gains_.max_accel_mps2 > 0.0f ? gains_.max_accel_mps2 * dt : 1e9f;
+  v_ramped_.x += clampf(vx_target - v_ramped_.x, -dv, dv);
+  v_ramped_.y += clampf(vy_target - v_ramped_.y, -dv, dv);
+  const float vx_cmd = v_ramped_.x;
+  const float vy_cmd = v_ramped_.y;
 
   // Velocity and heading corrections.
   const Vec3 omega_yaw =
@@ -104,55 +134,63 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
   const float wz = wz_cmd + gains_.k_heading * (heading_cmd_rad_ - heading_est_rad_);
 
   // 4: foot targets in the yaw-aligned frame.
-  const float t_stance = duty / freq;
+  const float t_stance = d_traj / freq;
   const float z_stance = -(robot_->nominal_base_height_m + h_off - robot_->foot_radius_m);
   FootholdCommand fc{vx, vy, wz, t_stance};
   const Vec2f v_meas{est.v_yaw_mps.x(), est.v_yaw_mps.y()};
   std::array<Vec3, kNumLegs> vel_yaw{};
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const auto k = static_cast<unsigned>(leg);
-    const Vec2f r = nominal_stance_point(*robot_, leg);
+    const Vec2f r = stance_point(leg, clock_.gait());
     const float vhx = vx - wz * r.y;
     const float vhy = vy + wz * r.x;
-    const bool stance = GaitClock::in_stance(phi[k], duty);
+    const bool stance = GaitClock::in_stance(phi[k], d_traj);
     Vec3 p;
     if (stance) {
       if (!stance_[k] && !first_update_) {
         // Touchdown: the swing ended at its last target.
         touchdown_xy_[k] = Vec2f{target_yaw_[k].x(), target_yaw_[k].y()};
       }
-      if (first_update_) touchdown_xy_[k] = r;
-      const float u = phi[k] / duty;
+      // At start the feet stand where the default pose put them (the robot's nominal stance
+      // point); a gait with its own stance geometry moves them there one swing at a time.
+      if (first_update_) touchdown_xy_[k] = nominal_stance_point(*robot_, leg);
+      const float u = phi[k] / d_traj;
       p = Vec3(touchdown_xy_[k].x - vhx * u * t_stance, touchdown_xy_[k].y - vhy * u * t_stance,
                z_stance);
       vel_yaw[k] = Vec3(-vhx, -vhy, 0.0f);
     } else {
       if (stance_[k] || first_update_) {
         // Lift-off: start the swing where the stance target was.
-        liftoff_xy_[k] = first_update_ ? r : Vec2f{target_yaw_[k].x(), target_yaw_[k].y()};
+        liftoff_xy_[k] = first_update_ ? nominal_stance_point(*robot_, leg)
+                                       : Vec2f{target_yaw_[k].x(), target_yaw_[k].y()};
       }
-      const float sw = clampf((phi[k] - duty) / (1.0f - duty), 0.0f, 1.0f);
-      Vec2f fh = commanded_foothold(*robot_, leg, fc);
+      const float sw = clampf((phi[k] - d_traj) / (1.0f - d_traj), 0.0f, 1.0f);
+      Vec2f fh = commanded_foothold(r, fc);
       fh.x += gains_.k_raibert_s * (v_meas.x - vx_cmd);
       fh.y += gains_.k_raibert_s * (v_meas.y - vy_cmd);
       const float b = smoothstep(sw);
       p = Vec3(liftoff_xy_[k].x + (fh.x - liftoff_xy_[k].x) * b,
                liftoff_xy_[k].y + (fh.y - liftoff_xy_[k].y) * b,
                z_stance + h_swing * 0.5f * (1.0f - std::cos(2.0f * kPi * sw)));
-      const float ds_dt = freq / (1.0f - duty);
+      const float ds_dt = freq / (1.0f - d_traj);
       const float db_dt = 6.0f * sw * (1.0f - sw) * ds_dt;
       vel_yaw[k] = Vec3((fh.x - liftoff_xy_[k].x) * db_dt, (fh.y - liftoff_xy_[k].y) * db_dt,
                         h_swing * kPi * std::sin(2.0f * kPi * sw) * ds_dt);
     }
     stance_[k] = stance;
     target_yaw_[k] = p;
+    foothold_xy_[k] = commanded_foothold(r, FootholdCommand{vx_cmd, vy_cmd, wz_cmd, t_stance});
   }
 
   // 5: attitude correction, 6: IK.
   Attitude des;
-  des.roll_rad = clampf(-gains_.k_attitude * est.attitude.roll_rad, -0.3f, 0.3f);
-  des.pitch_rad =
-      clampf(pitch_cmd - gains_.k_attitude * (est.attitude.pitch_rad - pitch_cmd), -0.5f, 0.5f);
+  // The targets are placed for a body attitude between the measured one (k = 0: the legs
+  // follow the body, feet reach the ground whatever its tilt) and the commanded one (k = 1:
+  // the legs level the body); k > 1 over-corrects.
+  const float k_att = gains_.k_attitude;
+  des.roll_rad = clampf(est.attitude.roll_rad + k_att * (0.0f - est.attitude.roll_rad), -0.5f, 0.5f);
+  des.pitch_rad = clampf(est.attitude.pitch_rad + k_att * (pitch_cmd - est.attitude.pitch_rad),
+                         -0.6f, 0.6f);
   const Mat3 r_des_t = base_to_yaw_aligned(des).transpose();
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const auto k = static_cast<unsigned>(leg);

@@ -31,6 +31,9 @@ struct FootholdCommand {
 /// Nominal stance point of a leg (x, y) in the yaw-aligned base frame.
 Vec2f nominal_stance_point(const RobotDescription& robot, int leg) noexcept;
 
+/// Raibert foothold about an explicit nominal stance point r (no feedback).
+Vec2f commanded_foothold(Vec2f nominal, const FootholdCommand& cmd) noexcept;
+
 /// Raibert foothold with optional velocity feedback. v_meas is the measured planar velocity
 /// of the base in the yaw-aligned frame (ignored when k_v_s is 0).
 Vec2f commanded_foothold(const RobotDescription& robot, int leg, const FootholdCommand& cmd,

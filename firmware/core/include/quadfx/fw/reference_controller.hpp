@@ -14,8 +14,9 @@
 //                (foothold.hpp, with velocity feedback k_raibert (v_est - v_cmd)) along a
 //                smoothstep, z = z_stance + h_foot (1 - cos 2 pi s) / 2 (apex h_foot at s=1/2)
 //  5. attitude correction: the targets are rotated into the base frame as if the body had
-//     roll_des = -k_att * roll, pitch_des = pitch_cmd - k_att * (pitch - pitch_cmd), so the
-//     stance legs push the trunk back towards level (k_att = 0: plain levelling by the legs);
+//     roll_des = roll + k_att * (0 - roll), pitch_des = pitch + k_att * (pitch_cmd - pitch):
+//     k_att = 0 follows the measured tilt (feet reach the ground however the body leans),
+//     k_att = 1 places the feet for a level body (the stance legs level it), > 1 over-corrects;
 //  6. IK (clamped into the workspace and the joint limits) -> q_ref, and the target velocity
 //     (analytic derivative of step 4, rotated like the targets) through J^-1 -> qd_ref, so that
 //     the PD's damping term pulls towards the motion instead of against it;
@@ -42,12 +43,25 @@ struct ReferenceGains {
   float kp_nm_rad = 40.0f;
   float kd_nm_s_rad = 1.5f;
   float k_raibert_s = 0.10f;        // foothold shift per m/s of velocity error
-  float k_attitude = 0.0f;          // extra roll/pitch correction, rad per rad of error
+  float k_attitude = 1.0f;          // 0 follow the measured tilt .. 1 level the body (step 5)
   float k_velocity_i = 1.0f;        // 1/s: integral of the velocity error added to the sweep
   float velocity_i_max_mps = 0.4f;  // bound of that integral (anti wind-up)
   float k_heading = 1.0f;           // 1/s: yaw-rate correction per rad of heading error
   bool gravity_feedforward = true;  // tau_ff from the stance legs' share of m g
   bool velocity_feedforward = true; // qd_des = J^-1 (foot target velocity), else qd_des = 0
+  /// Lateral half-width of the stance feet per gait (pronk, trot, pace, bound), m; <= 0 takes
+  /// the robot's nominal stance point (hip_offset_y + thigh_offset_y). Pace stands on one
+  /// side at a time: its feet go in towards the midline so the support line passes near the CoM.
+  std::array<float, kNumGaits> stance_half_width_m{{0.0f, 0.0f, 0.0f, 0.0f}};
+  /// Longitudinal position scale of the stance feet per gait (1 = under the hips).
+  std::array<float, kNumGaits> stance_length_scale{{1.0f, 1.0f, 1.0f, 1.0f}};
+  /// Shortest stance fraction the foot trajectories use per gait (pronk, trot, pace, bound),
+  /// whatever the commanded duty: position-controlled legs cannot carry pace (one side on the
+  /// ground, no double support) at duty 0.5 and 2 Hz. The desired contact schedule (and so
+  /// the observation) keeps the commanded duty.
+  std::array<float, kNumGaits> min_trajectory_duty{{0.7f, 0.0f, 0.7f, 0.7f}};
+  float startup_s = 0.5f;           // swing height ramps up from 0 over this time after reset
+  float max_accel_mps2 = 0.5f;      // the velocity command is followed at most this fast (0: off)
   ContactMode contact_mode = ContactMode::Tanh;
   float contact_smoothness = kDefaultContactSmoothness;
   float estimator_tau_s = 0.05f;
@@ -83,6 +97,12 @@ class ReferenceGait {
   const ReferenceGains& gains() const noexcept { return gains_; }
   const RobotDescription& robot() const noexcept { return *robot_; }
 
+  /// Nominal stance point of a leg for the current gait (yaw-aligned frame, x y), m.
+  Vec2f stance_point(int leg, Gait gait) const noexcept;
+  /// Raibert foothold (without the velocity feedback) for the commands of the last update:
+  /// where a swing foot is sent; what the trainer's touchdown-deviation penalty compares with.
+  const std::array<Vec2f, kNumLegs>& commanded_foothold_xy() const noexcept { return foothold_xy_; }
+
   /// Writes q_des = q_ref, qd_des = qd_ref, the PD gains and tau_ff into `out`.
   void actuation(Actuation& out) const noexcept;
 
@@ -102,7 +122,10 @@ class ReferenceGait {
   std::array<Vec3, kNumLegs> target_base_{};
   std::array<Vec2f, kNumLegs> touchdown_xy_{};  // latched at swing -> stance
   std::array<Vec2f, kNumLegs> liftoff_xy_{};    // latched at stance -> swing
+  std::array<Vec2f, kNumLegs> foothold_xy_{};
+  float time_s_ = 0.0f;
   Vec2f v_integral_{0.0f, 0.0f};  // m/s added to the commanded velocity
+  Vec2f v_ramped_{0.0f, 0.0f};    // rate-limited velocity command
   float heading_est_rad_ = 0.0f;  // integrated gyro yaw rate
   float heading_cmd_rad_ = 0.0f;  // integrated commanded yaw rate
   bool first_update_ = true;
