@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -16,6 +17,14 @@
 namespace {
 
 using quadfx::sim::FrictionPatch;
+
+// CPU time of the calling thread, s: on a shared machine this is the figure for "one core".
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 using quadfx::sim::FrictionSwitch;
 
 std::vector<float> split_floats(const std::string& text, const std::string& what, std::size_t n) {
@@ -150,12 +159,14 @@ int cmd_bench(CommonOptions& o, double seconds) {
       {"no joint-limit constraints", o.cfg.world.solver_iterations, false, o.cfg.world.substeps},
       {"5 solver iterations", 5, o.cfg.world.joint_limits, o.cfg.world.substeps},
       {"20 solver iterations", 20, o.cfg.world.joint_limits, o.cfg.world.substeps},
+      {"no joint limits, 5 iterations", 5, false, o.cfg.world.substeps},
       {"2 substeps (400 Hz physics)", o.cfg.world.solver_iterations, o.cfg.world.joint_limits, 2},
   };
   std::printf("quadfx-sim bench: controller %s, gait %s, vx %.2f m/s, %.1f s simulated per variant, dt %.4f s\n",
               o.cfg.controller.c_str(), quadfx::sim::gait_name(o.cfg.commands.gait), o.cfg.commands.vx_mps, seconds,
               o.cfg.world.dt_s);
-  std::printf("%-48s %14s %12s %14s %10s %6s\n", "variant", "physics st/s", "physics RTF", "loop RTF", "ctrl us", "falls");
+  std::printf("%-48s %12s %11s %12s %11s %9s %8s %6s\n", "variant", "phys st/s", "phys RTF", "cpu st/s", "cpu RTF", "loop RTF",
+              "ctrl us", "falls");
   for (const Variant& v : variants) {
     quadfx::sim::WorldConfig wc = o.cfg.world;
     wc.solver_iterations = v.solver_iterations;
@@ -168,15 +179,17 @@ int cmd_bench(CommonOptions& o, double seconds) {
     ctl.reset();
     quadfx::fw::Actuation act{};
     const auto steps = static_cast<long>(seconds / static_cast<double>(wc.dt_s));
-    double t_phys = 0.0, t_ctl = 0.0;
+    double t_phys = 0.0, t_ctl = 0.0, cpu_phys = 0.0;
     int falls = 0;
     using clock = std::chrono::steady_clock;
     for (long k = 0; k < steps; ++k) {
       const auto a = clock::now();
       ctl.step(world.sensors(), o.cfg.commands, act);
       const auto b = clock::now();
+      const double cpu0 = thread_cpu_s();
       world.apply(act);
       world.step();
+      cpu_phys += thread_cpu_s() - cpu0;
       const auto c = clock::now();
       t_ctl += std::chrono::duration<double>(b - a).count();
       t_phys += std::chrono::duration<double>(c - b).count();
@@ -188,10 +201,12 @@ int cmd_bench(CommonOptions& o, double seconds) {
     }
     const double sim_s = static_cast<double>(steps) * static_cast<double>(wc.dt_s);
     const double phys_steps = static_cast<double>(steps) * wc.substeps;
-    std::printf("%-48s %14.0f %12.0f %14.0f %10.2f %6d\n", v.name, phys_steps / t_phys, sim_s / t_phys,
-                sim_s / (t_phys + t_ctl), 1e6 * t_ctl / static_cast<double>(steps), falls);
+    std::printf("%-48s %12.0f %11.0f %12.0f %11.0f %9.0f %8.2f %6d\n", v.name, phys_steps / t_phys, sim_s / t_phys,
+                phys_steps / cpu_phys, sim_s / cpu_phys, sim_s / (t_phys + t_ctl),
+                1e6 * t_ctl / static_cast<double>(steps), falls);
   }
-  std::printf("physics st/s: Bullet steps per wall second on one core (PD evaluated every step); RTF = simulated / wall time.\n");
+  std::printf("phys: wall clock of World::apply+step (Bullet step, PD every physics step, sensors, truth); cpu: same on\n"
+              "this thread's CPU clock (excludes time other processes take the core); loop: physics + controller, wall.\n");
   return 0;
 }
 

@@ -43,7 +43,7 @@ void write_plots(const std::string& dir, const RunConfig& c, const RunResult& r)
                 c.world.mu, to_string(c.world.combine), r.effective_mu_start);
   std::ostringstream g;
   g << "set datafile separator ','\n"
-    << "set terminal pngcairo size 1000,500 noenhanced\n"
+    << "set terminal pngcairo size 1000,500 noenhanced butt\n"
     << "set grid\nset key outside right\n"
     << "set title " << quote(title) << "\n"
     << "set xlabel 'time (s)'\n";
@@ -69,10 +69,13 @@ void write_plots(const std::string& dir, const RunConfig& c, const RunResult& r)
     << "set title " << quote(std::string("contact sequence, ") + title) << "\n"
     << "set ylabel ''\nset yrange [-0.6:3.6]\nset ytics ('RR' 0, 'RL' 1, 'FR' 2, 'FL' 3)\n"
     << "set xrange [" << g0 << ":" << g1 << "]\n"
+    << "dt = " << c.world.dt_s << "\n"
     << "plot for [i=0:3] " << quote(csv) << " using " << kColT << ":(column(" << kColDesired
-    << "+i) > 0.5 ? 3-i+0.15 : 1/0) with lines lw 10 lc rgb '#9ecae1' title (i==0 ? 'desired C > 0.5' : ''), "
+    << "+i) > 0.5 ? 3-i+0.15 : 1/0):($1-dt):1:(3-i+0.04):(3-i+0.26)"
+    << " with boxxyerror fs solid 1.0 noborder lc rgb '#9ecae1' title (i==0 ? 'desired C > 0.5' : ''), "
     << "for [i=0:3] " << quote(csv) << " using " << kColT << ":(column(" << kColContact
-    << "+i) > 0.5 ? 3-i-0.15 : 1/0) with lines lw 10 lc rgb '#08519c' title (i==0 ? 'measured F_n > 1 N' : '')\n"
+    << "+i) > 0.5 ? 3-i-0.15 : 1/0):($1-dt):1:(3-i-0.26):(3-i-0.04)"
+    << " with boxxyerror fs solid 1.0 noborder lc rgb '#08519c' title (i==0 ? 'measured F_n > 1 N' : '')\n"
     << "unset output\n";
 
   const std::string script_path = dir + "/.plots.gp";

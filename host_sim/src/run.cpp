@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -74,7 +75,7 @@ RunResult run_episode(const RunConfig& config) {
   RunResult result;
   result.effective_mu_start = world.truth().effective_mu_under_base;
   result.nominal_height_m = config.world.robot.nominal_base_height_m;
-  const double dt = static_cast<double>(config.world.dt_s);
+  const double dt = std::round(static_cast<double>(config.world.dt_s) * 1e9) * 1e-9;
   const auto steps = static_cast<std::int64_t>(std::llround(config.seconds / dt));
   if (config.record) result.series.reserve(static_cast<std::size_t>(steps));
 
@@ -116,18 +117,27 @@ RunResult run_episode(const RunConfig& config) {
   return result;
 }
 
+namespace {
+// Floats as the decimal a person typed (0.08, not 0.07999999821186066).
+double r6(float v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", static_cast<double>(v));
+  return std::strtod(buf, nullptr);
+}
+}  // namespace
+
 nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   const Summary& s = r.summary;
   nlohmann::json j;
   j["controller"] = c.controller;
   j["gait"] = gait_name(c.commands.gait);
-  j["commands"] = {{"vx_mps", c.commands.vx_mps},
-                   {"vy_mps", c.commands.vy_mps},
-                   {"wz_rad_s", c.commands.wz_rad_s},
-                   {"freq_hz", c.commands.freq_hz},
-                   {"duty", c.commands.duty},
-                   {"com_height_offset_m", c.controller_options.com_height_offset_m.value_or(c.commands.com_height_offset_m)},
-                   {"swing_height_m", c.commands.swing_height_m}};
+  j["commands"] = {{"vx_mps", r6(c.commands.vx_mps)},
+                   {"vy_mps", r6(c.commands.vy_mps)},
+                   {"wz_rad_s", r6(c.commands.wz_rad_s)},
+                   {"freq_hz", r6(c.commands.freq_hz)},
+                   {"duty", r6(c.commands.duty)},
+                   {"com_height_offset_m", r6(c.controller_options.com_height_offset_m.value_or(c.commands.com_height_offset_m))},
+                   {"swing_height_m", r6(c.commands.swing_height_m)}};
   j["speed_mps"] = s.speed_mps;
   j["vx_error_rms_mps"] = s.vx_error_rms_mps;
   j["vy_error_rms_mps"] = s.vy_error_rms_mps;
@@ -139,7 +149,7 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   j["stances"] = s.stances;
   j["com_height_change_m"] = s.com_height_change_m;
   j["base_height_mean_m"] = s.base_height_mean_m;
-  j["nominal_base_height_m"] = r.nominal_height_m;
+  j["nominal_base_height_m"] = r6(r.nominal_height_m);
   j["contact_agreement"] = s.contact_agreement;
   j["falls"] = s.falls;
   if (s.first_fall_s >= 0.0) {
@@ -147,21 +157,21 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   } else {
     j["first_fall_s"] = nullptr;
   }
-  j["effective_mu"] = r.effective_mu_start;
-  j["ground_mu"] = c.world.mu;
-  j["foot_mu"] = kFootMaterialMu;
+  j["effective_mu"] = r6(r.effective_mu_start);
+  j["ground_mu"] = r6(c.world.mu);
+  j["foot_mu"] = r6(kFootMaterialMu);
   j["combine"] = to_string(c.world.combine);
   nlohmann::json patches = nlohmann::json::array();
   for (const FrictionPatch& p : c.world.patches) {
-    patches.push_back({{"x_min_m", p.x_min_m},
-                       {"x_max_m", p.x_max_m},
-                       {"ground_mu", p.mu},
-                       {"effective_mu", combine_mu(c.world.combine, p.mu)}});
+    patches.push_back({{"x_min_m", r6(p.x_min_m)},
+                       {"x_max_m", r6(p.x_max_m)},
+                       {"ground_mu", r6(p.mu)},
+                       {"effective_mu", r6(combine_mu(c.world.combine, p.mu))}});
   }
   j["patches"] = patches;
   nlohmann::json switches = nlohmann::json::array();
   for (const FrictionSwitch& w : c.world.switches) {
-    switches.push_back({{"t_s", w.t_s}, {"ground_mu", w.mu}, {"effective_mu", combine_mu(c.world.combine, w.mu)}});
+    switches.push_back({{"t_s", w.t_s}, {"ground_mu", r6(w.mu)}, {"effective_mu", r6(combine_mu(c.world.combine, w.mu))}});
   }
   j["switches"] = switches;
   j["seconds"] = c.seconds;
@@ -169,7 +179,7 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   j["evaluated_s"] = s.evaluated_s;
   j["skip_s"] = c.metrics.skip_s;
   j["seed"] = c.world.seed;
-  j["dt_s"] = c.world.dt_s;
+  j["dt_s"] = r6(c.world.dt_s);
   j["substeps"] = c.world.substeps;
   j["physics_steps"] = r.physics_steps;
   j["wall_s"] = r.wall_s;

@@ -31,6 +31,16 @@ constexpr float kFootContactTolerance_m = 0.0025f;
 // contact is either clearly foot or clearly calf.
 constexpr float kCalfFootGap_m = 0.005f;
 
+// Bullet's default collision configuration preallocates pools for 4096 manifolds and 4096
+// collision algorithms (megabytes per world, and a visible share of a short run's time in
+// page faults). One robot on a plane needs a few dozen; pools overflow to the heap if not.
+btDefaultCollisionConstructionInfo small_pools() {
+  btDefaultCollisionConstructionInfo info;
+  info.m_defaultMaxPersistentManifoldPoolSize = 64;
+  info.m_defaultMaxCollisionAlgorithmPoolSize = 64;
+  return info;
+}
+
 btVector3 to_bt(const fw::Vec3f& v) { return btVector3(v.x, v.y, v.z); }
 Vec3 to_vec3(const btVector3& v) {
   return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
@@ -90,7 +100,7 @@ struct World::Impl {
   std::vector<FrictionSwitch> switches;  // sorted by time
   std::size_t next_switch = 0;
 
-  btDefaultCollisionConfiguration collision_config;
+  btDefaultCollisionConfiguration collision_config{small_pools()};
   btCollisionDispatcher dispatcher{&collision_config};
   btDbvtBroadphase broadphase;
   btMultiBodyConstraintSolver solver;
@@ -120,6 +130,7 @@ struct World::Impl {
   btVector3 trunk_com;                                 // trunk origin -> COM, base frame
   std::array<btVector3, fw::kNumLegs> foot_in_calf{};  // foot centre in the calf COM frame
   float physics_dt = 0.005f;
+  double physics_dt_exact = 0.005;  // config dt rounded to whole nanoseconds / substeps
 
   std::array<fw::Actuation, kHistory> history{};
   int history_pos = 0;
@@ -152,6 +163,7 @@ World::Impl::Impl(const WorldConfig& config)
   std::stable_sort(switches.begin(), switches.end(),
                    [](const FrictionSwitch& a, const FrictionSwitch& b) { return a.t_s < b.t_s; });
   physics_dt = cfg.dt_s / static_cast<float>(cfg.substeps);
+  physics_dt_exact = std::round(static_cast<double>(cfg.dt_s) * 1e9) * 1e-9 / cfg.substeps;
 
   world.setGravity(btVector3(0, 0, -cfg.gravity_mps2));
   world.getSolverInfo().m_numIterations = cfg.solver_iterations;
@@ -370,7 +382,7 @@ void World::Impl::physics_step() noexcept {
   }
   world.stepSimulation(physics_dt, 0, physics_dt);
   ++steps;
-  time += static_cast<double>(physics_dt);
+  time = static_cast<double>(steps) * physics_dt_exact;
 }
 
 void World::Impl::refresh() noexcept {
@@ -420,6 +432,7 @@ void World::Impl::refresh() noexcept {
     gt.calf_collision[lu] = false;
   }
   gt.trunk_collision = false;
+  gt.contact_points = 0;
 
   // Contacts with the ground, classified by link (and, on the calf link, foot vs shin).
   const int num_manifolds = dispatcher.getNumManifolds();
@@ -430,6 +443,7 @@ void World::Impl::refresh() noexcept {
     const btMultiBodyLinkCollider* col = btMultiBodyLinkCollider::upcast(ground0 ? m->getBody1() : m->getBody0());
     if (col == nullptr || col->m_multiBody != body.get()) continue;
     const int link = col->m_link;
+    gt.contact_points += m->getNumContacts();
     for (int p = 0; p < m->getNumContacts(); ++p) {
       const btManifoldPoint& cp = m->getContactPoint(p);
       if (cp.getDistance() > 0 && cp.m_appliedImpulse <= 0) continue;  // not touching

@@ -121,7 +121,7 @@ TEST(Metrics, SpeedSkipsTheFirstTwoSeconds) {
   EXPECT_NEAR(s.vy_error_rms_mps, 0.1, 1e-6);
   EXPECT_NEAR(s.yaw_rate_error_rms_rad_s, 0.3, 1e-6);
   EXPECT_NEAR(s.com_height_change_m, -0.05, 1e-6);
-  EXPECT_NEAR(s.evaluated_s, 2.0, 1e-9);
+  EXPECT_NEAR(s.evaluated_s, (799 - 400) * kDt, 1e-9);  // samples with t > 2 s
 }
 
 TEST(Metrics, ShortRunFallsBackToEverySample) {

@@ -202,11 +202,12 @@ class QemuBoard final : public Board {
   std::string command_line_;
 };
 
+template <class C>
 class HostBoard final : public Board {
  public:
-  HostBoard()
-      : loop_(controller_, fw::kGo1, &HostBoard::tx, this) {
-    loop_.set_network_trace(&app::board_network_trace, &controller_);
+  explicit HostBoard(const char* controller_name)
+      : loop_(controller_, fw::kGo1, &HostBoard::tx, this), controller_name_(controller_name) {
+    loop_.set_network_trace(&app::network_trace<C>, &controller_);
   }
   void send(const std::uint8_t* data, std::size_t size) override { loop_.receive(data, size); }
   std::size_t receive(std::uint8_t* out, std::size_t capacity, int) override {
@@ -219,15 +220,16 @@ class HostBoard final : public Board {
   }
   int finish(int) override { return loop_.stop_requested() ? 0 : -1; }
   std::string log() const override { return {}; }
-  std::string name() const override { return std::string("host (same loop, ") + app::kBoardControllerName + ")"; }
+  std::string name() const override { return std::string("host (same loop, ") + controller_name_ + ")"; }
 
  private:
   static void tx(void* ctx, const std::uint8_t* d, std::size_t n) {
     auto* self = static_cast<HostBoard*>(ctx);
     self->out_.insert(self->out_.end(), d, d + n);
   }
-  app::BoardController controller_{};
+  C controller_{};
   app::ControlLoop loop_;
+  const char* controller_name_;
   std::deque<std::uint8_t> out_;
 };
 
@@ -236,6 +238,17 @@ class HostBoard final : public Board {
 std::unique_ptr<Board> make_qemu_board(const QemuOptions& options) {
   return std::make_unique<QemuBoard>(options);
 }
-std::unique_ptr<Board> make_host_board() { return std::make_unique<HostBoard>(); }
+bool have_adaptive_controller() noexcept { return QUADFX_HAVE_ADAPTIVE != 0; }
+
+std::unique_ptr<Board> make_host_board(const std::string& controller) {
+  if (controller == "reference")
+    return std::make_unique<HostBoard<app::ReferenceBoardController>>(app::kReferenceControllerName);
+#if QUADFX_HAVE_ADAPTIVE
+  if (controller == "adaptive")
+    return std::make_unique<HostBoard<app::AdaptiveBoardController>>(app::kAdaptiveControllerName);
+#endif
+  throw std::invalid_argument("controller '" + controller + "' is not in this build (known: " +
+                              (QUADFX_HAVE_ADAPTIVE ? "adaptive, reference" : "reference") + ")");
+}
 
 }  // namespace quadfx::hil

@@ -49,6 +49,9 @@ struct LocomotionEnv::Instance {
   float added_mass_kg = 0.0f;
   bool fixed_cmd = false;    // commands fixed by set_fixed_commands
   bool fixed_floor = false;  // floor fixed by set_floor
+  sim::CombineMode floor_mode = sim::CombineMode::Multiply;
+  float floor_mu = 1.0f;     // ground material coefficient
+  fw::JointVec qd_prev{};    // joint velocities at the previous policy step
   float obs[fw::kPolicyObsSize]{};
   float est_in[fw::kEstimatorInputSize]{};
   // Log accumulators (weighted term sums, steps, episodes, falls, raw tracking kernel).
@@ -145,8 +148,8 @@ void LocomotionEnv::sample_floor(Instance& e) {
   const auto mode = multiply ? sim::CombineMode::Multiply : sim::CombineMode::Average;
   const float lo = multiply ? L.mu_eff_min : std::max(L.mu_eff_min, 0.525f);
   const float mu_eff = U(lo, config_.ranges.mu_eff_max);
-  e.world.set_combine(mode);
-  e.world.set_mu(ground_mu_for_effective(mode, mu_eff));
+  e.floor_mode = mode;
+  e.floor_mu = ground_mu_for_effective(mode, mu_eff);
 }
 
 void LocomotionEnv::reset_instance(Instance& e) {
@@ -156,6 +159,9 @@ void LocomotionEnv::reset_instance(Instance& e) {
   for (auto& q : ro.q_offset_rad) q = U(-0.05f, 0.05f);
   if (!e.fixed_floor) sample_floor(e);
   e.world.reset(ro);
+  e.world.set_combine(e.floor_mode);  // reset() restores the config's floor
+  e.world.set_mu(e.floor_mu);
+  e.qd_prev = e.world.truth().qd_rad_s;
   e.core.reset();
   sample_commands(e);
   e.a_prev1.fill(0.0f);
@@ -284,7 +290,8 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   for (int j = 0; j < fw::kNumJoints; ++j) {
     const auto& lim = robot.limits[static_cast<size_t>(j % fw::kJointsPerLeg)];
     qd2 += sq(gt.qd_rad_s[j] / lim.qd_max_rad_s);
-    qdd2 += sq(gt.qdd_rad_s2[j]);
+    // legged_gym / walk-these-ways: acceleration over the policy step, (qd - qd_prev) / 0.02 s
+    qdd2 += sq((gt.qd_rad_s[j] - e.qd_prev[j]) / fw::Rates::kPolicyDt);
     ar += sq(e.a_prev1[j] - a[j]);
     as2 += sq(e.a_prev2[j] - 2.0f * e.a_prev1[j] + a[j]);
   }
@@ -294,6 +301,7 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   t.raw[kRewActionSmooth2] = e.step > 1 ? as2 : 0.0;
   e.a_prev2 = e.a_prev1;
   e.a_prev1 = a;
+  e.qd_prev = gt.qd_rad_s;
 
   bool bad = false;
   for (double x : t.raw) bad = bad || !std::isfinite(x);
@@ -431,6 +439,8 @@ float LocomotionEnv::effective_mu(int i) const {
 void LocomotionEnv::set_floor(int i, sim::CombineMode mode, float mu_ground) {
   Instance& e = *envs_[static_cast<size_t>(i)];
   e.fixed_floor = true;
+  e.floor_mode = mode;
+  e.floor_mu = mu_ground;
   e.world.set_combine(mode);
   e.world.set_mu(mu_ground);
 }

@@ -3,8 +3,48 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <random>
+#include <vector>
 
 #include "quadfx/train/app.hpp"
+#include "quadfx/train/locomotion_env.hpp"
+
+namespace {
+
+// Runs the env with Gaussian actions (std 0 = the reference gait) and prints the reward terms.
+int probe(int envs, int steps, float std_dev, int level, int threads, unsigned seed, float fixed_vx,
+          float fixed_mu) {
+  using namespace quadfx::train;
+  LocomotionEnvConfig c;
+  c.num_envs = envs;
+  c.threads = threads;
+  c.start_level = level;
+  c.curriculum = false;
+  c.seed = seed;
+  LocomotionEnv env(c);
+  for (int i = 0; i < envs; ++i) {
+    if (fixed_vx > -10.0f) {
+      quadfx::fw::Commands cmd;
+      cmd.vx_mps = fixed_vx;
+      env.set_fixed_commands(i, cmd);
+    }
+    if (fixed_mu > 0.0f) env.set_floor(i, quadfx::sim::CombineMode::Multiply, fixed_mu);
+  }
+  std::vector<float> obs(envs * env.obs_dim()), cobs(envs * env.critic_obs_dim()), rew(envs),
+      act(envs * env.act_dim());
+  std::vector<std::uint8_t> d(envs), to(envs);
+  env.reset_all(obs.data(), cobs.data());
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> n(0.0f, std_dev > 0 ? std_dev : 1.0f);
+  for (int t = 0; t < steps; ++t) {
+    for (float& a : act) a = std_dev > 0 ? n(rng) : 0.0f;
+    env.step(act.data(), obs.data(), cobs.data(), rew.data(), d.data(), to.data());
+  }
+  for (const auto& kv : env.take_log()) std::printf("%-28s %.6f\n", kv.first.c_str(), kv.second);
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace quadfx::train;
@@ -32,6 +72,8 @@ int main(int argc, char** argv) {
   pol->add_option("--lr", po.learning_rate, "initial learning rate (adaptive on KL)")
       ->check(CLI::Range(1e-5, 1e-2))->capture_default_str();
   pol->add_option("--episode-s", po.episode_s, "episode length, s")->check(CLI::Range(1.0, 60.0))->capture_default_str();
+  pol->add_option("--tracking-scale", po.tracking_scale, "factor on Table 3's tracking weights (1 = as printed)")
+      ->check(CLI::Range(0.1, 100.0))->capture_default_str();
   pol->add_option("--level", po.start_level, "curriculum level to start at (0..4)")
       ->check(CLI::Range(0, 4))->capture_default_str();
   pol->add_option("--checkpoint-every", po.checkpoint_every, "iterations between checkpoints")
@@ -74,7 +116,22 @@ int main(int argc, char** argv) {
   est->add_option("--codegen", eo.codegen_exe, "path of quadfx-codegen");
   est->add_option("--name", eo.name, "model name")->capture_default_str();
 
+  int pr_envs = 64, pr_steps = 500, pr_level = 0, pr_threads = 2;
+  float pr_std = 0.0f;
+  unsigned pr_seed = 1;
+  float pr_vx = -100.0f, pr_mu = 0.0f;
+  auto* prb = app.add_subcommand("probe", "run the env with Gaussian actions and print mean reward terms");
+  prb->add_option("--envs", pr_envs)->check(CLI::Range(1, 4096))->capture_default_str();
+  prb->add_option("--steps", pr_steps, "policy steps")->check(CLI::Range(1, 100000))->capture_default_str();
+  prb->add_option("--std", pr_std, "action noise std (0: zero residual = reference gait)")->capture_default_str();
+  prb->add_option("--level", pr_level, "curriculum level")->check(CLI::Range(0, 4))->capture_default_str();
+  prb->add_option("--threads", pr_threads)->check(CLI::Range(1, 64))->capture_default_str();
+  prb->add_option("--seed", pr_seed)->capture_default_str();
+  prb->add_option("--vx", pr_vx, "fixed command: trot 2 Hz at this vx (default: sampled)");
+  prb->add_option("--mu", pr_mu, "fixed floor, multiply mode (default: sampled)");
+
   CLI11_PARSE(app, argc, argv);
+  if (prb->parsed()) return probe(pr_envs, pr_steps, pr_std, pr_level, pr_threads, pr_seed, pr_vx, pr_mu);
   if (pol->parsed()) return run_policy(po);
   if (exp->parsed()) return export_policy_only(xo);
   if (est->parsed()) {

@@ -126,6 +126,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.contact = parse_contact(o.contact);
   c.episode_s = o.episode_s;
   c.start_level = o.start_level;
+  c.reward = RewardConfig::quadfx(o.tracking_scale);
   return c;
 }
 
@@ -242,7 +243,8 @@ int run_policy(const PolicyOptions& o) {
       return 2;
     }
     json cfg = {{"hidden", join(hidden)}, {"contact", o.contact}, {"seed", o.seed}, {"envs", o.envs},
-                {"steps_per_env", o.steps_per_env}, {"init_std", o.init_std}, {"episode_s", o.episode_s}};
+                {"steps_per_env", o.steps_per_env}, {"init_std", o.init_std}, {"episode_s", o.episode_s},
+                {"tracking_scale", o.tracking_scale}};
     if (o.resume && fs::exists(ckpt)) {
       const json old = read_train_config(out);
       if (!old.empty() && (old.value("hidden", "") != cfg["hidden"] || old.value("contact", "") != o.contact)) {

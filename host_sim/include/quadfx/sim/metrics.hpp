@@ -2,7 +2,7 @@
 // experiment tools.
 //
 //   speed               mean forward base velocity (yaw-aligned frame) over the evaluation
-//                       window: every sample with t >= skip_s (the first 2 s are skipped).
+//                       window: every sample with t > skip_s (the first 2 s are skipped).
 //   foot slip           per stance (contact = normal force > 1 N): the horizontal distance the
 //                       foot's contact point travels while in contact, in cm, as
 //                       |integral of v_xy dt| (net slide; rolling without slipping is 0). The

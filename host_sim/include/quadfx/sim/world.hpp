@@ -114,6 +114,7 @@ struct GroundTruth {
   std::array<bool, fw::kNumLegs> calf_collision{};   // calf capsule (not the foot) touches it
   bool trunk_collision = false;
   int num_collisions = 0;  // thigh + calf + trunk contacts this step
+  int contact_points = 0;  // robot-ground contact points in Bullet's manifolds (diagnostics)
   fw::JointVec q_rad{};
   fw::JointVec qd_rad_s{};
   fw::JointVec qdd_rad_s2{};  // finite difference over the last World::step()

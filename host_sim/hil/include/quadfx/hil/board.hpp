@@ -42,6 +42,9 @@ struct QemuOptions {
 };
 
 std::unique_ptr<Board> make_qemu_board(const QemuOptions& options);
-std::unique_ptr<Board> make_host_board();
+/// controller: "adaptive" (the networks, when this build has them) or "reference".
+std::unique_ptr<Board> make_host_board(const std::string& controller);
+/// True when this build has networks for the adaptive controller.
+bool have_adaptive_controller() noexcept;
 
 }  // namespace quadfx::hil

@@ -38,6 +38,7 @@ struct FaultConfig {
 struct HilOptions {
   sim::RunConfig run{};  // world, reset, commands, seconds, metrics, stop_on_fall
   std::string board = "mps2-an386";  // mps2-an386, mps2-an500, host
+  std::string controller = "adaptive";  // adaptive (quadfx-fw) or reference (quadfx-fw-reference)
   std::string firmware_elf;          // empty: default_firmware_path(board)
   std::string qemu = "qemu-system-arm";
   int icount_shift = 0;
@@ -99,8 +100,9 @@ struct HilResult {
 /// (QEMU / link failure), naming the problem.
 HilResult run_hil(const HilOptions& options);
 
-/// build/cortex-m4/bin/quadfx-fw.elf for mps2-an386, build/cortex-m7/... for mps2-an500.
-std::string default_firmware_path(const std::string& board);
+/// build/cortex-m4/bin/quadfx-fw.elf for mps2-an386, build/cortex-m7/... for mps2-an500
+/// (quadfx-fw-reference.elf for the reference controller).
+std::string default_firmware_path(const std::string& board, const std::string& controller);
 
 nlohmann::json hil_json(const HilOptions& options, const HilResult& result);
 std::string format_hil_report(const HilOptions& options, const HilResult& result);

@@ -12,7 +12,7 @@ struct PolicyOptions {
   int envs = 256;
   int steps_per_env = 24;
   int threads = 2;          // simulation threads
-  int torch_threads = 2;    // LibTorch intra-op threads (learning phase)
+  int torch_threads = 1;    // LibTorch intra-op threads (1 measured fastest: see README)
   std::string out = "runs/policy";
   bool resume = false;
   std::string contact = "tanh";  // tanh | binary
@@ -23,6 +23,7 @@ struct PolicyOptions {
   float init_std = 0.5f;
   float learning_rate = 1e-3f;
   float episode_s = 15.0f;
+  float tracking_scale = 10.0f;  // multiplies Table 3's two tracking weights (README)
   // Export after training (safetensors + spec + calibration + codegen).
   bool do_export = true;
   std::string export_dir;     // default <out>/export
@@ -42,7 +43,7 @@ struct EstimatorOptions {
   int epochs = 60;
   int seq_len = 100;          // truncated BPTT window, policy steps (2 s)
   int threads = 2;
-  int torch_threads = 2;
+  int torch_threads = 1;
   std::uint64_t seed = 1;
   std::string export_dir;
   std::string codegen_out;

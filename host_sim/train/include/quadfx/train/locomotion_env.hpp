@@ -61,7 +61,7 @@ struct LocomotionEnvConfig {
   fw::ContactMode contact = fw::ContactMode::Tanh;
   float episode_s = 15.0f;
   float resample_s = 5.0f;
-  RewardConfig reward = RewardConfig::paper();
+  RewardConfig reward = RewardConfig::quadfx();
   CommandRanges ranges{};
   int start_level = 0;
   bool curriculum = true;

@@ -52,6 +52,7 @@ struct RewardTermInfo {
 /// CoM height, pitch), gait execution (swing force, stance velocity, touchdown deviation),
 /// motion stability (vertical velocity, roll/pitch rate, foot slip), motion constraints.
 inline constexpr std::array<RewardTermInfo, kNumRewardTerms> kRewardTerms{{
+    // name, Figure 4 group, Table 3 weight
     {"planar_velocity", RewardGroup::Tracking, 0.02},
     {"yaw_rate", RewardGroup::Tracking, 0.01},
     {"com_height", RewardGroup::Tracking, -0.08},
@@ -93,6 +94,15 @@ struct RewardConfig {
   static RewardConfig paper() {
     RewardConfig c;
     for (int k = 0; k < kNumRewardTerms; ++k) c.weight[k] = kRewardTerms[k].paper_weight;
+    return c;
+  }
+  /// What quadfx trains with: Table 3 with the two tracking rewards scaled by
+  /// `tracking_scale` (README: with the printed 0.02 / 0.01 the reference gait earns about
+  /// -0.03 per step, so an early fall would pay; x10 makes walking worth +0.18 per step).
+  static RewardConfig quadfx(double tracking_scale = 10.0) {
+    RewardConfig c = paper();
+    c.weight[kRewPlanarVel] *= tracking_scale;
+    c.weight[kRewYawRate] *= tracking_scale;
     return c;
   }
 };

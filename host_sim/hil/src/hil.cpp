@@ -1,0 +1,462 @@
+#include "quadfx/hil/hil.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "quadfx/hil/board.hpp"
+#include "quadfx/sim/metrics.hpp"
+#include "quadfx/sim/world.hpp"
+
+#ifndef QUADFX_SOURCE_DIR
+#define QUADFX_SOURCE_DIR "."
+#endif
+
+namespace quadfx::hil {
+
+namespace {
+
+using ql_counter = link::StatusCounter;
+
+std::uint32_t bits(float x) {
+  std::uint32_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+/// Reads frames from a board until the Actuation and Telemetry of `tick` have arrived.
+class FrameReader {
+ public:
+  explicit FrameReader(Board& board) : board_(&board) {}
+
+  void await(std::uint32_t tick, int timeout_ms, link::ActuationFrame& act, link::TelemetryFrame& tel) {
+    bool have_act = false, have_tel = false;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    while (!(have_act && have_tel)) {
+      while (pos_ < n_ && !(have_act && have_tel)) {
+        if (dec_.push(buf_[pos_++]) != link::FrameDecoder::Result::Frame) continue;
+        const link::FrameView& f = dec_.frame();
+        if (f.type == link::FrameType::Actuation) {
+          link::ActuationFrame a;
+          link::decode_body(f.body, f.body_size, a);
+          if (a.tick == tick) {
+            act = a;
+            have_act = true;
+          }
+        } else if (f.type == link::FrameType::Telemetry) {
+          link::TelemetryFrame t;
+          link::decode_body(f.body, f.body_size, t);
+          if (t.tick == tick) {
+            tel = t;
+            have_tel = true;
+          }
+        }
+      }
+      if (have_act && have_tel) break;
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                            deadline - std::chrono::steady_clock::now())
+                            .count();
+      if (left <= 0) {
+        throw std::runtime_error("board " + board_->name() + " did not answer period " + std::to_string(tick) +
+                                 " within " + std::to_string(timeout_ms) + " ms");
+      }
+      n_ = board_->receive(buf_, sizeof buf_, static_cast<int>(left));
+      pos_ = 0;
+    }
+  }
+  const link::DecoderCounters& counters() const { return dec_.counters(); }
+
+ private:
+  Board* board_;
+  link::FrameDecoder dec_{};
+  std::uint8_t buf_[4096];
+  std::size_t n_ = 0, pos_ = 0;
+};
+
+template <std::size_t N>
+void compare(const std::array<float, N>& a, const std::array<float, N>& b, bool& differs, double& max_diff) {
+  for (std::size_t i = 0; i < N; ++i) {
+    if (bits(a[i]) != bits(b[i])) {
+      differs = true;
+      const double d = std::fabs(static_cast<double>(a[i]) - static_cast<double>(b[i]));
+      if (std::isfinite(d) && d > max_diff) max_diff = d;
+    }
+  }
+}
+
+long parse_stack(const std::string& log) {
+  const std::regex re("stack_high_water_bytes=([0-9]+)");
+  std::smatch m;
+  if (std::regex_search(log, m, re)) return std::stol(m[1]);
+  return -1;
+}
+
+}  // namespace
+
+std::string default_firmware_path(const std::string& board, const std::string& controller) {
+  const std::string root = QUADFX_SOURCE_DIR;
+  const std::string elf = controller == "reference" ? "quadfx-fw-reference.elf" : "quadfx-fw.elf";
+  if (board == "mps2-an386") return root + "/build/cortex-m4/bin/" + elf;
+  if (board == "mps2-an500") return root + "/build/cortex-m7/bin/" + elf;
+  return {};
+}
+
+HilResult run_hil(const HilOptions& o) {
+  const std::string problem = sim::validate(o.run);
+  if (!problem.empty()) throw std::invalid_argument(problem);
+  const FaultConfig& fc = o.faults;
+  for (double p : {fc.p_drop, fc.p_corrupt, fc.p_delay}) {
+    if (!(p >= 0.0 && p <= 1.0)) throw std::invalid_argument("fault probabilities must be in [0, 1]");
+  }
+  if (fc.p_drop + fc.p_corrupt + fc.p_delay > 1.0)
+    throw std::invalid_argument("drop + corrupt + delay probabilities add up to more than 1");
+
+  if (o.controller != "adaptive" && o.controller != "reference")
+    throw std::invalid_argument("unknown controller '" + o.controller + "' (known: adaptive, reference)");
+  if (o.controller == "adaptive" && !have_adaptive_controller())
+    throw std::invalid_argument("this build has no networks for the adaptive controller: use --controller reference");
+  std::unique_ptr<Board> board;
+  if (o.board == "host") {
+    board = make_host_board(o.controller);
+  } else if (o.board == "mps2-an386" || o.board == "mps2-an500") {
+    QemuOptions q;
+    q.qemu = o.qemu;
+    q.machine = o.board;
+    q.firmware_elf = o.firmware_elf.empty() ? default_firmware_path(o.board, o.controller) : o.firmware_elf;
+    q.icount_shift = o.icount_shift;
+    q.log_path = o.board_log_path;
+    board = make_qemu_board(q);
+  } else {
+    throw std::invalid_argument("unknown board '" + o.board + "' (known: mps2-an386, mps2-an500, host)");
+  }
+  std::unique_ptr<Board> shadow;
+  if (o.shadow && o.board != "host") shadow = make_host_board(o.controller);
+
+  HilResult res;
+  res.board_name = board->name();
+  res.shadow.enabled = shadow != nullptr;
+
+  sim::World world(o.run.world);
+  world.reset(o.run.reset);
+  fw::Commands commands = o.run.commands;
+  if (o.run.controller_options.com_height_offset_m)
+    commands.com_height_offset_m = *o.run.controller_options.com_height_offset_m;
+  sim::MetricsConfig mcfg = o.run.metrics;
+  mcfg.fall_height_m = o.run.world.fall_height_m;
+  mcfg.fall_angle_rad = o.run.world.fall_angle_rad;
+  sim::MetricsAccumulator metrics(mcfg);
+  res.run.effective_mu_start = world.truth().effective_mu_under_base;
+  res.run.nominal_height_m = o.run.world.robot.nominal_base_height_m;
+
+  const double dt = static_cast<double>(o.run.world.dt_s);
+  const auto steps = static_cast<std::int64_t>(std::llround(o.run.seconds / dt));
+  if (o.run.record) res.run.series.reserve(static_cast<std::size_t>(steps));
+
+  std::mt19937_64 rng(fc.seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::set<std::uint16_t> corrupted_seqs;
+  FrameReader reader(*board);
+  std::unique_ptr<FrameReader> shadow_reader = shadow ? std::make_unique<FrameReader>(*shadow) : nullptr;
+  std::uint16_t seq = 0;
+  std::uint8_t sensor_wire[link::kMaxWireSize], sync_wire[link::kMaxWireSize];
+  std::vector<std::uint8_t> wire;
+  link::ActuationFrame act, sact;
+  link::TelemetryFrame tel, stel;
+  bool was_damping = false;
+
+  const auto t_start = std::chrono::steady_clock::now();
+  for (std::int64_t k = 0; k < steps; ++k) {
+    const auto tick = static_cast<std::uint32_t>(k + 1);
+    const double t_now = static_cast<double>(k) * dt;
+    link::SensorFrame sf;
+    sf.tick = tick;
+    sf.sensors = world.sensors();
+    sf.commands = commands;
+    sf.gait_raw = static_cast<std::uint8_t>(commands.gait);
+    if (fc.nan_burst_start_s >= 0.0 && t_now >= fc.nan_burst_start_s &&
+        t_now < fc.nan_burst_start_s + fc.nan_burst_duration_s) {
+      const float nan = std::numeric_limits<float>::quiet_NaN();
+      sf.sensors.projected_gravity.fill(nan);
+      sf.sensors.omega_body_rad_s.fill(nan);
+      sf.sensors.q_rad.fill(nan);
+      sf.sensors.qd_rad_s.fill(nan);
+      ++res.faults.nan_frames;
+    }
+    const std::uint16_t sensor_seq = seq++;
+    const std::size_t ns = link::encode(sf, sensor_seq, sensor_wire, sizeof sensor_wire);
+    const std::size_t ny = link::encode(link::SyncFrame{tick, 0}, seq++, sync_wire, sizeof sync_wire);
+    ++res.faults.sensor_frames;
+
+    wire.clear();
+    const double u = uni(rng);
+    if (u < fc.p_drop) {
+      ++res.faults.dropped;
+      wire.insert(wire.end(), sync_wire, sync_wire + ny);
+    } else if (u < fc.p_drop + fc.p_corrupt) {
+      ++res.faults.corrupted;
+      corrupted_seqs.insert(sensor_seq);
+      std::vector<std::uint8_t> bad(sensor_wire, sensor_wire + ns);
+      const int flips = 1 + static_cast<int>(rng() % 3);
+      for (int f = 0; f < flips; ++f) {
+        const std::size_t i = rng() % bad.size();
+        bad[i] = static_cast<std::uint8_t>(bad[i] ^ (1u << (rng() % 8)));
+      }
+      wire.insert(wire.end(), bad.begin(), bad.end());
+      wire.insert(wire.end(), sync_wire, sync_wire + ny);
+    } else if (u < fc.p_drop + fc.p_corrupt + fc.p_delay) {
+      ++res.faults.delayed;
+      wire.insert(wire.end(), sync_wire, sync_wire + ny);
+      wire.insert(wire.end(), sensor_wire, sensor_wire + ns);
+    } else {
+      wire.insert(wire.end(), sensor_wire, sensor_wire + ns);
+      wire.insert(wire.end(), sync_wire, sync_wire + ny);
+    }
+
+    board->send(wire.data(), wire.size());
+    if (shadow) shadow->send(wire.data(), wire.size());
+    reader.await(tick, o.period_timeout_ms, act, tel);
+
+    // ---- checks and statistics
+    if ((act.flags & link::kActuationFlagFresh) && corrupted_seqs.count(act.sensor_seq))
+      ++res.faults.corrupted_accepted;
+    ++res.periods;
+    if (act.mode == link::SafetyMode::Damping) {
+      ++res.damping_periods;
+      res.last_damping_s = t_now;
+      was_damping = true;
+      res.recovered_after_damping = false;
+    } else if (act.mode == link::SafetyMode::Run && was_damping) {
+      res.recovered_after_damping = true;
+    }
+    if (act.mode == link::SafetyMode::Hold) ++res.hold_periods;
+    const bool policy_tick = (act.flags & link::kActuationFlagPolicyTick) != 0;
+    StageStats& st = res.stages;
+    for (std::size_t i = 0; i < link::kNumStages; ++i) {
+      const double v = tel.stages[i];
+      if (policy_tick) {
+        st.mean_policy[i] += v;
+        st.max_policy[i] = std::max(st.max_policy[i], v);
+      } else if (act.mode == link::SafetyMode::Run) {
+        st.mean_other[i] += v;
+        st.max_other[i] = std::max(st.max_other[i], v);
+      }
+    }
+    if (policy_tick) ++st.policy_periods;
+    else if (act.mode == link::SafetyMode::Run) ++st.other_periods;
+
+    if (shadow) {
+      shadow_reader->await(tick, o.period_timeout_ms, sact, stel);
+      ShadowReport& sh = res.shadow;
+      ++sh.periods;
+      bool d = false;
+      compare(act.actuation.q_des_rad, sact.actuation.q_des_rad, d, sh.max_abs_diff[0]);
+      compare(act.actuation.qd_des_rad_s, sact.actuation.qd_des_rad_s, d, sh.max_abs_diff[1]);
+      compare(act.actuation.kp_nm_rad, sact.actuation.kp_nm_rad, d, sh.max_abs_diff[2]);
+      compare(act.actuation.kd_nm_s_rad, sact.actuation.kd_nm_s_rad, d, sh.max_abs_diff[3]);
+      compare(act.actuation.tau_ff_nm, sact.actuation.tau_ff_nm, d, sh.max_abs_diff[4]);
+      if (d) ++sh.actuation_mismatch_periods;
+      if (d && std::getenv("QUADFX_HIL_DEBUG") && sh.actuation_mismatch_periods <= 20) {
+        for (int j = 0; j < fw::kNumJoints; ++j)
+          std::fprintf(stderr, "tick %u j%d q_des %.9g/%.9g kp %g/%g tau %.9g/%.9g mode %d/%d torque_clamps %u/%u\n", tick, j,
+                       act.actuation.q_des_rad[j], sact.actuation.q_des_rad[j], act.actuation.kp_nm_rad[j],
+                       sact.actuation.kp_nm_rad[j], act.actuation.tau_ff_nm[j], sact.actuation.tau_ff_nm[j],
+                       static_cast<int>(act.mode), static_cast<int>(sact.mode),
+                       act.counters[static_cast<std::size_t>(link::StatusCounter::TorqueClamps)],
+                       sact.counters[static_cast<std::size_t>(link::StatusCounter::TorqueClamps)]);
+      }
+      if (act.mode != sact.mode || act.flags != sact.flags || act.sensor_seq != sact.sensor_seq ||
+          act.counters != sact.counters)
+        ++sh.status_mismatch_periods;
+      if (policy_tick) {
+        ++sh.policy_steps;
+        const bool same_obs = tel.trace.observation_crc == stel.trace.observation_crc;
+        const bool same_est = tel.trace.estimator_input_crc == stel.trace.estimator_input_crc;
+        if (!same_obs) ++sh.observation_crc_mismatches;
+        if (!same_est) ++sh.estimator_input_crc_mismatches;
+        bool ad = false;
+        double amax = 0.0;
+        compare(tel.trace.action, stel.trace.action, ad, amax);
+        sh.max_action_abs_diff = std::max(sh.max_action_abs_diff, amax);
+        if (ad) {
+          ++sh.action_mismatch_any;
+          if (same_obs) ++sh.action_mismatch_same_input;
+        }
+      }
+    }
+
+    // ---- physics and metrics, exactly as quadfx-sim run
+    world.apply(act.actuation);
+    world.step();
+    const sim::GroundTruth& gt = world.truth();
+    metrics.add(sim::make_sample(gt, commands, tel.telemetry, dt));
+    if (o.run.record) {
+      sim::TimeRecord r;
+      r.t_s = gt.time_s;
+      r.base_pos_m = gt.base_pos_world_m;
+      r.rpy_rad = gt.rpy_rad;
+      r.vel_yaw_mps = gt.base_lin_vel_yaw_mps;
+      r.wz_rad_s = gt.base_omega_world_rad_s[2];
+      r.com_height_offset_m = tel.telemetry.com_height_offset_m;
+      r.effective_mu = gt.effective_mu_under_base;
+      r.friction_estimate = tel.telemetry.friction_estimate;
+      r.collisions = gt.num_collisions;
+      for (int i = 0; i < fw::kNumLegs; ++i) {
+        const auto iu = static_cast<std::size_t>(i);
+        r.foot_phase[iu] = tel.telemetry.foot_phase[iu];
+        r.desired_contact[iu] = tel.telemetry.desired_contact[iu];
+        r.normal_force_n[iu] = gt.feet[iu].normal_force_n;
+        r.stance_slip_cm[iu] = static_cast<float>(metrics.stance_slip_cm(i));
+      }
+      res.run.series.push_back(r);
+    }
+    if (o.run.stop_on_fall && metrics.fallen()) break;
+  }
+  res.board_counters = act.counters;
+
+  // ---- end of session: the board prints its report and exits
+  const std::size_t n = link::encode(link::SyncFrame{static_cast<std::uint32_t>(res.periods + 1), link::kSyncFlagStop},
+                                     seq++, sync_wire, sizeof sync_wire);
+  board->send(sync_wire, n);
+  res.board_exit_status = board->finish(10000);
+  res.board_log = board->log();
+  res.stack_high_water_bytes = parse_stack(res.board_log);
+
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  res.run.wall_s = res.wall_s;
+  res.run.simulated_s = world.time_s();
+  res.run.physics_steps = world.physics_steps();
+  res.run.summary = metrics.summary();
+  StageStats& st = res.stages;
+  for (std::size_t i = 0; i < link::kNumStages; ++i) {
+    if (st.policy_periods) st.mean_policy[i] /= static_cast<double>(st.policy_periods);
+    if (st.other_periods) st.mean_other[i] /= static_cast<double>(st.other_periods);
+  }
+  return res;
+}
+
+nlohmann::json hil_json(const HilOptions& o, const HilResult& r) {
+  sim::RunConfig rc = o.run;
+  rc.controller = "firmware " + o.controller;
+  nlohmann::json j = sim::summary_json(rc, r.run);
+  nlohmann::json h;
+  h["board"] = r.board_name;
+  h["periods"] = r.periods;
+  h["damping_periods"] = r.damping_periods;
+  h["hold_periods"] = r.hold_periods;
+  h["recovered_after_damping"] = r.recovered_after_damping;
+  h["board_exit_status"] = r.board_exit_status;
+  h["stack_high_water_bytes"] = r.stack_high_water_bytes;
+  h["wall_s"] = r.wall_s;
+  nlohmann::json counters;
+  for (std::size_t i = 0; i < link::kNumStatusCounters; ++i)
+    counters[link::status_counter_name(static_cast<link::StatusCounter>(i))] = r.board_counters[i];
+  h["board_counters"] = counters;
+  h["faults"] = {{"sensor_frames", r.faults.sensor_frames}, {"dropped", r.faults.dropped},
+                 {"corrupted", r.faults.corrupted},         {"delayed", r.faults.delayed},
+                 {"nan_frames", r.faults.nan_frames},       {"corrupted_accepted", r.faults.corrupted_accepted}};
+  const double ticks_to_instr = o.board == "host" ? 0.0 : 40.0 / std::ldexp(1.0, o.icount_shift);
+  nlohmann::json stages;
+  for (std::size_t i = 0; i < link::kNumStages; ++i) {
+    stages[link::stage_name(static_cast<link::Stage>(i))] = {
+        {"policy_tick_mean", r.stages.mean_policy[i] * ticks_to_instr},
+        {"policy_tick_max", r.stages.max_policy[i] * ticks_to_instr},
+        {"other_tick_mean", r.stages.mean_other[i] * ticks_to_instr},
+        {"other_tick_max", r.stages.max_other[i] * ticks_to_instr}};
+  }
+  h["stage_instructions"] = stages;
+  if (r.shadow.enabled) {
+    const ShadowReport& s = r.shadow;
+    h["shadow"] = {{"periods", s.periods},
+                   {"actuation_mismatch_periods", s.actuation_mismatch_periods},
+                   {"max_abs_diff", {{"q_des_rad", s.max_abs_diff[0]}, {"qd_des_rad_s", s.max_abs_diff[1]},
+                                     {"kp", s.max_abs_diff[2]}, {"kd", s.max_abs_diff[3]}, {"tau_ff_nm", s.max_abs_diff[4]}}},
+                   {"status_mismatch_periods", s.status_mismatch_periods},
+                   {"policy_steps", s.policy_steps},
+                   {"observation_crc_mismatches", s.observation_crc_mismatches},
+                   {"estimator_input_crc_mismatches", s.estimator_input_crc_mismatches},
+                   {"action_mismatch_same_input", s.action_mismatch_same_input},
+                   {"action_mismatch_any", s.action_mismatch_any},
+                   {"max_action_abs_diff", s.max_action_abs_diff}};
+  }
+  j["hil"] = h;
+  return j;
+}
+
+std::string format_hil_report(const HilOptions& o, const HilResult& r) {
+  sim::RunConfig rc = o.run;
+  rc.controller = "firmware " + o.controller;
+  std::ostringstream out;
+  std::string table = sim::format_summary_table(rc, r.run);
+  const std::string from = "quadfx-sim run:";
+  if (table.rfind(from, 0) == 0) table.replace(0, from.size(), "quadfx-sim hil:");
+  out << table;
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "  board            %s, %llu periods, %.1f s wall\n", r.board_name.c_str(),
+                static_cast<unsigned long long>(r.periods), r.wall_s);
+  out << buf;
+  const auto c = [&r](link::StatusCounter k) {
+    return static_cast<unsigned long long>(r.board_counters[static_cast<std::size_t>(k)]);
+  };
+  std::snprintf(buf, sizeof buf,
+                "  faults injected  %llu sensor frames: %llu dropped, %llu corrupted, %llu delayed, %llu NaN\n",
+                static_cast<unsigned long long>(r.faults.sensor_frames), static_cast<unsigned long long>(r.faults.dropped),
+                static_cast<unsigned long long>(r.faults.corrupted), static_cast<unsigned long long>(r.faults.delayed),
+                static_cast<unsigned long long>(r.faults.nan_frames));
+  out << buf;
+  std::snprintf(buf, sizeof buf,
+                "  board rejected   crc %llu, framing %llu, version %llu, type %llu; seq gaps %llu, late %llu; "
+                "corrupted frames used: %llu\n",
+                c(ql_counter::CrcErrors), c(ql_counter::FramingErrors), c(ql_counter::VersionErrors),
+                c(ql_counter::TypeErrors), c(ql_counter::SeqGaps), c(ql_counter::LateSensorFrames),
+                static_cast<unsigned long long>(r.faults.corrupted_accepted));
+  out << buf;
+  std::snprintf(buf, sizeof buf,
+                "  safety           missed %llu, hold %llu, damping entries %llu (%llu periods), recoveries %llu, "
+                "NaN rejects %llu, range rejects %llu, torque clamps %llu, position clamps %llu%s\n",
+                c(ql_counter::MissedPeriods), static_cast<unsigned long long>(r.hold_periods),
+                c(ql_counter::DampingEntries), static_cast<unsigned long long>(r.damping_periods),
+                c(ql_counter::Recoveries), c(ql_counter::SensorNanRejects), c(ql_counter::SensorRangeRejects),
+                c(ql_counter::TorqueClamps), c(ql_counter::PositionClamps),
+                r.damping_periods ? (r.recovered_after_damping ? ", recovered" : ", NOT recovered") : "");
+  out << buf;
+  if (o.board != "host") {
+    const double k = 40.0 / std::ldexp(1.0, o.icount_shift);
+    out << "  instructions     per period (QEMU -icount shift " << o.icount_shift << ", mean / max)\n";
+    for (std::size_t i = 0; i < link::kNumStages; ++i) {
+      std::snprintf(buf, sizeof buf, "    %-12s policy tick %9.0f / %9.0f   other tick %9.0f / %9.0f\n",
+                    link::stage_name(static_cast<link::Stage>(i)), r.stages.mean_policy[i] * k,
+                    r.stages.max_policy[i] * k, r.stages.mean_other[i] * k, r.stages.max_other[i] * k);
+      out << buf;
+    }
+    std::snprintf(buf, sizeof buf, "  stack            %ld bytes high-water; board exit status %d\n",
+                  r.stack_high_water_bytes, r.board_exit_status);
+    out << buf;
+  }
+  if (r.shadow.enabled) {
+    const ShadowReport& s = r.shadow;
+    std::snprintf(buf, sizeof buf,
+                  "  vs host loop     network output differs given identical inputs: %llu of %llu policy steps;\n"
+                  "                   inputs differ (obs %llu, estimator %llu); actuation differs in %llu of %llu "
+                  "periods (max |dq_des| %.3g rad, |dtau_ff| %.3g Nm); status differs in %llu\n",
+                  static_cast<unsigned long long>(s.action_mismatch_same_input),
+                  static_cast<unsigned long long>(s.policy_steps),
+                  static_cast<unsigned long long>(s.observation_crc_mismatches),
+                  static_cast<unsigned long long>(s.estimator_input_crc_mismatches),
+                  static_cast<unsigned long long>(s.actuation_mismatch_periods),
+                  static_cast<unsigned long long>(s.periods), s.max_abs_diff[0], s.max_abs_diff[4],
+                  static_cast<unsigned long long>(s.status_mismatch_periods));
+    out << buf;
+  }
+  return out.str();
+}
+
+}  // namespace quadfx::hil
