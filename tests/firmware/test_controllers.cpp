@@ -170,3 +170,43 @@ TEST(AdaptiveController, EstimatorInputCarriesCommandsAndLastAction) {
 
 }  // namespace
 }  // namespace quadfx::fw
+
+#include "quadfx/fw/deployed_models.hpp"
+
+namespace quadfx::fw {
+namespace {
+
+#if QUADFX_DEPLOYED_AVAILABLE
+TEST(DeployedControllers, GeneratedNetworksRunInTheLoop) {
+  DeployedAdaptiveController ctl;
+  ctl.reset(InferenceMode::FixedPoint);
+  Commands c;
+  c.vx_mps = 1.0f;
+  Sensors s = standing();
+  Actuation out;
+  float first_mu = 0.0f;
+  bool mu_changed = false;
+  for (int k = 0; k < 200; ++k) {
+    s.qd_rad_s[0] = 0.1f * static_cast<float>(k % 7);  // something for the LSTM to see
+    ctl.step(s, c, out);
+    for (int j = 0; j < kNumJoints; ++j) {
+      ASSERT_TRUE(std::isfinite(out.q_des_rad[j]));
+      const auto& lim = kGo1.limits[static_cast<unsigned>(j % 3)];
+      ASSERT_GE(out.q_des_rad[j], lim.q_min_rad);
+      ASSERT_LE(out.q_des_rad[j], lim.q_max_rad);
+    }
+    ASSERT_TRUE(std::isfinite(ctl.friction_estimate()));
+    if (k == 0) first_mu = ctl.friction_estimate();
+    if (std::fabs(ctl.friction_estimate() - first_mu) > 1e-6f) mu_changed = true;
+  }
+  EXPECT_TRUE(mu_changed) << "the estimator's recurrent state never changed its output";
+  EXPECT_EQ(ctl.telemetry().policy_steps, 50u);
+  DeployedPolicyController pol;
+  pol.reset(InferenceMode::FixedPoint);
+  pol.step(standing(), c, out);
+  EXPECT_EQ(pol.telemetry().policy_steps, 1u);
+}
+#endif
+
+}  // namespace
+}  // namespace quadfx::fw
