@@ -1,0 +1,119 @@
+// quadfx-sim as a user runs it: clear errors with a non-zero exit, complete outputs.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#ifndef QUADFX_SIM_EXE
+#error "QUADFX_SIM_EXE must name the quadfx-sim executable"
+#endif
+
+namespace {
+
+struct Outcome {
+  int exit_code = -1;
+  std::string out;  // stdout and stderr
+};
+
+Outcome run(const std::string& args, bool with_stderr = true) {
+  const std::string cmd = std::string(QUADFX_SIM_EXE) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+  Outcome o;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return o;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, pipe)) o.out += buf;
+  const int status = pclose(pipe);
+  o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return o;
+}
+
+std::filesystem::path temp_dir(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / ("quadfx_sim_cli_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(p);
+  return p;
+}
+
+void expect_error_raw(const std::string& args, const std::string& message) {
+  const Outcome o = run(args);
+  EXPECT_NE(o.exit_code, 0) << args;
+  EXPECT_NE(o.out.find(message), std::string::npos) << args << " printed: " << o.out;
+}
+
+void expect_error(const std::string& args, const std::string& message) {
+  expect_error_raw("run --controller stand --seconds 1 " + args, message);
+}
+
+TEST(Cli, RejectsBadValuesNamingThem) {
+  expect_error("--gait gallop", "unknown gait 'gallop'");
+  expect_error("--mu 0", "mu must be > 0");
+  expect_error("--mu -0.5", "mu must be > 0");
+  expect_error("--freq 5", "gait frequency must be in 1.5 .. 4 Hz");
+  expect_error("--freq 1.2", "gait frequency must be in 1.5 .. 4 Hz");
+  expect_error_raw("run --controller stand --seconds -3", "duration must be");
+  expect_error_raw("run --controller stand --seconds 0", "duration must be");
+  expect_error_raw("run --controller nope --seconds 1", "unknown controller 'nope'");
+  expect_error("--combine max", "unknown combine mode 'max'");
+  expect_error("--patch 1:2", "expected 3 numbers");
+  expect_error("--patch 1:x:0.5", "'x' is not a number");
+  expect_error("--plot", "--plot needs --out");
+}
+
+TEST(Cli, HelpListsTheOptions) {
+  const Outcome o = run("run --help");
+  EXPECT_EQ(o.exit_code, 0);
+  for (const char* opt : {"--controller", "--gait", "--vx", "--mu", "--combine", "--patch", "--switch", "--out", "--plot", "--json"}) {
+    EXPECT_NE(o.out.find(opt), std::string::npos) << opt;
+  }
+}
+
+TEST(Cli, RunWritesCsvAndSummaryAndPrintsJson) {
+  const auto dir = temp_dir("run");
+  const Outcome o = run("run --controller stand --seconds 3 --mu 0.4 --combine multiply --patch 5:6:0.2 --out " +
+                            dir.string() + " --json",
+                        false);
+  ASSERT_EQ(o.exit_code, 0) << o.out;
+  const auto printed = nlohmann::json::parse(o.out);
+  std::ifstream f(dir / "summary.json");
+  ASSERT_TRUE(f.good());
+  const auto saved = nlohmann::json::parse(f);
+  for (const char* key : {"speed_mps", "slip_cm_mean", "slip_cm_std", "com_height_change_m", "contact_agreement",
+                          "falls", "effective_mu", "vy_error_rms_mps", "yaw_rate_error_rms_rad_s", "combine"}) {
+    EXPECT_TRUE(saved.contains(key)) << key;
+  }
+  EXPECT_EQ(saved["speed_mps"], printed["speed_mps"]);
+  EXPECT_DOUBLE_EQ(saved["effective_mu"].get<double>(), 0.4);
+  EXPECT_EQ(saved["combine"], "multiply");
+  EXPECT_DOUBLE_EQ(saved["patches"][0]["effective_mu"].get<double>(), 0.2);
+  EXPECT_EQ(saved["falls"], 0);
+  std::ifstream csv(dir / "timeseries.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("t_s,x_m,y_m,z_m", 0), 0u);
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 600);  // 3 s at 200 Hz
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    EXPECT_NE(e.path().extension(), ".tmp") << "left behind: " << e.path();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Cli, PlotWritesTheFourPngs) {
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) GTEST_SKIP() << "gnuplot not installed";
+  const auto dir = temp_dir("plot");
+  const Outcome o = run("run --controller stand --seconds 3 --out " + dir.string() + " --plot");
+  ASSERT_EQ(o.exit_code, 0) << o.out;
+  EXPECT_NE(o.out.find("effective mu 1.000"), std::string::npos) << o.out;
+  for (const char* png : {"com_height.png", "speed.png", "foot_slip.png", "gait.png"}) {
+    EXPECT_GT(std::filesystem::file_size(dir / png), 1000u) << png;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
