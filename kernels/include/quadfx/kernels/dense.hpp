@@ -5,9 +5,9 @@
 //     acc_o  = bias[o] + sum_{i < In} W[o][i] * in[i]             (exact integer sum)
 //     out[o] = requantize(acc_o, requant[o])                       (qformat.hpp)
 // bias is at the accumulator scale (scale_in * scale_w[o]); bias == nullptr means 0.
-// Accumulation is exact: int64 in the portable path; the DSP path uses SMLALD (64-bit) for
-// int16 weights, and for int8 weights 32-bit SMLAD sums over blocks of at most 256 inputs
-// (|sum| <= 256 * 128 * 32768 = 2^30 < 2^31, so no block can overflow) folded into int64.
+// Accumulation is exact: int16 weights accumulate in int64 (SMLALD on the DSP path); int8
+// weights sum in int32 over blocks of at most 256 inputs (|sum| <= 256 * 128 * 32768 = 2^30
+// < 2^31, so no block can overflow; SMLAD on the DSP path), each block folded into int64.
 // Both paths compute the same exact sum, so they give bit-identical outputs; the tests check it.
 //
 // Packed weight layout (made by pack_weights() offline, read by forward()):
@@ -147,16 +147,38 @@ struct Dense {
         const int o = g * kRows + r;
         acc[r] = (p.bias != nullptr && o < Out) ? p.bias[o] : 0;
       }
-      for (int c = 0; c < kChunks; ++c) {
-        const q15_t* x = in + c * kChunk;
-        for (int r = 0; r < kRows; ++r) {
-          std::int64_t a = acc[r];
-          for (int k = 0; k < kChunk; ++k) {
-            a += static_cast<std::int32_t>(w[detail::PackTraits<WeightT>::slot(k)]) *
-                 static_cast<std::int32_t>(x[k]);
+      if constexpr (std::is_same_v<WeightT, std::int16_t>) {
+        for (int c = 0; c < kChunks; ++c) {
+          const q15_t* x = in + c * kChunk;
+          for (int r = 0; r < kRows; ++r) {
+            std::int64_t a = acc[r];
+            for (int k = 0; k < kChunk; ++k) {
+              a += static_cast<std::int32_t>(w[detail::PackTraits<WeightT>::slot(k)]) *
+                   static_cast<std::int32_t>(x[k]);
+            }
+            acc[r] = a;
+            w += kChunk;
           }
-          acc[r] = a;
-          w += kChunk;
+        }
+      } else {
+        // int8: exact int32 partial sums over blocks of <= 64 chunks (|sum| <= 2^30), as on
+        // the DSP path; lets the host compiler vectorise.
+        for (int c0 = 0; c0 < kChunks; c0 += 64) {
+          const int c1 = (kChunks - c0 > 64) ? c0 + 64 : kChunks;
+          std::int32_t s[kRows] = {};
+          for (int c = c0; c < c1; ++c) {
+            const q15_t* x = in + c * kChunk;
+            for (int r = 0; r < kRows; ++r) {
+              std::int32_t a = s[r];
+              for (int k = 0; k < kChunk; ++k) {
+                a += static_cast<std::int32_t>(w[detail::PackTraits<WeightT>::slot(k)]) *
+                     static_cast<std::int32_t>(x[k]);
+              }
+              s[r] = a;
+              w += kChunk;
+            }
+          }
+          for (int r = 0; r < kRows; ++r) acc[r] += s[r];
         }
       }
       accumulate_tail(w, in, acc);
