@@ -220,7 +220,7 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
     for (float ci : contact_) csum += ci;
     if (csum > 0.05f) {
       const Mat3 r_meas_t = base_to_yaw_aligned(est.attitude).transpose();
-      const float mg = total_mass_kg(*robot_) * kGravity;
+      const float mg = total_mass_kg(*robot_) * kGravity * gains_.gravity_ff_scale[gi];
       for (int leg = 0; leg < kNumLegs; ++leg) {
         const auto k = static_cast<unsigned>(leg);
         if (contact_[k] < 1e-3f) continue;

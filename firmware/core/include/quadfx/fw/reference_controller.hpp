@@ -48,6 +48,9 @@ struct ReferenceGains {
   float velocity_i_max_mps = 0.4f;  // bound of that integral (anti wind-up)
   float k_heading = 1.0f;           // 1/s: yaw-rate correction per rad of heading error
   bool gravity_feedforward = true;  // tau_ff from the stance legs' share of m g
+  /// Share of m g fed forward per gait (pronk, trot, pace, bound): pronk lands all four feet
+  /// at once, and the feed-forward on top of the landing spring makes it bounce ever higher.
+  std::array<float, kNumGaits> gravity_ff_scale{{0.0f, 1.0f, 1.0f, 1.0f}};
   bool velocity_feedforward = true; // qd_des = J^-1 (foot target velocity), else qd_des = 0
   /// Lateral half-width of the stance feet per gait (pronk, trot, pace, bound), m; <= 0 takes
   /// the robot's nominal stance point (hip_offset_y + thigh_offset_y). Pace stands on one
