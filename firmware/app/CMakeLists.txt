@@ -13,4 +13,10 @@ if(CMAKE_CROSSCOMPILING AND TARGET quadfx::drivers AND QUADFX_BOARD_LINKER_SCRIP
     STACK_SIZE 16384)
   target_link_libraries(quadfx-fw PRIVATE quadfx_warnings)
   target_link_options(quadfx-fw PRIVATE -Wl,--print-memory-usage)
+  # The same firmware with the reference gait alone (no network): a walking baseline for HIL.
+  quadfx_add_firmware(quadfx-fw-reference SOURCES board/main.cpp LIBS quadfx::app quadfx::drivers
+    STACK_SIZE 16384)
+  target_compile_definitions(quadfx-fw-reference PRIVATE QUADFX_FW_REFERENCE=1)
+  target_link_libraries(quadfx-fw-reference PRIVATE quadfx_warnings)
+  target_link_options(quadfx-fw-reference PRIVATE -Wl,--print-memory-usage)
 endif()

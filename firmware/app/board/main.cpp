@@ -59,17 +59,22 @@ std::uint32_t stack_high_water_bytes() {
 
 }  // namespace
 
+// Every external interrupt lands here (boards/common/startup.cpp); only UART0 RX is enabled.
+extern "C" void quadfx_irq_handler() { g_uart0.on_rx_irq(); }
+
 int main() {
   paint_stack();
   g_uart0.init(quadfx::drivers::kMps2PclkHz, kBaud);
   g_loop.set_counter(&counter32);
-  g_loop.set_network_trace(&app::board_network_trace, &g_controller);
+  g_loop.set_network_trace(&app::network_trace<app::BoardController>, &g_controller);
   hal::log_printf("quadfx-fw: board %s, controller %s, link protocol v%u, UART0 lock-step\n",
                   hal::board_name(), app::kBoardControllerName,
                   static_cast<unsigned>(ql::kProtocolVersion));
-  std::uint8_t rx[64];
+  g_uart0.enable_rx_irq(quadfx::drivers::kMps2Uart0RxIrq);
+  std::uint8_t rx[256];
   while (!g_loop.stop_requested()) {
-    const std::size_t n = g_uart0.read_available(rx, sizeof rx);
+    g_uart0.wait_for_rx();
+    const std::size_t n = g_uart0.ring_read(rx, sizeof rx);
     if (n != 0) g_loop.receive(rx, n);
   }
   hal::log_printf("quadfx-fw: stop after %lu periods, mode %s\n",
@@ -80,7 +85,9 @@ int main() {
                     ql::status_counter_name(static_cast<ql::StatusCounter>(i)),
                     static_cast<unsigned long>(g_loop.counters()[i]));
   }
-  hal::log_printf("quadfx-fw: uart rx_overruns=%lu\n", static_cast<unsigned long>(g_uart0.rx_overruns()));
+  hal::log_printf("quadfx-fw: uart rx_overruns=%lu ring_overflows=%lu\n",
+                  static_cast<unsigned long>(g_uart0.rx_overruns()),
+                  static_cast<unsigned long>(g_uart0.ring_overflows()));
   hal::log_printf("quadfx-fw: stack_high_water_bytes=%lu of %lu\n",
                   static_cast<unsigned long>(stack_high_water_bytes()),
                   static_cast<unsigned long>(reinterpret_cast<std::uintptr_t>(__stack_top__) -

@@ -26,6 +26,7 @@ void ControlLoop::reset() noexcept {
   mode_ = SafetyMode::Boot;
   missed_streak_ = 0;
   valid_streak_ = 0;
+  outage_periods_ = 0;
   last_q_rad_ = supervisor_.robot().default_q_rad;
   last_policy_steps_ = controller_->telemetry().policy_steps;
   counters_ = link::StatusCounters{};
@@ -109,7 +110,8 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
     if (mode_ == SafetyMode::Boot || mode_ == SafetyMode::Damping) {
       if (valid_streak_ >= cfg.valid_periods_to_run) {
         if (mode_ == SafetyMode::Damping) count(StatusCounter::Recoveries);
-        controller_->reset();
+        if (mode_ == SafetyMode::Boot || outage_periods_ >= cfg.reset_after_missed_periods)
+          controller_->reset();
         mode_ = SafetyMode::Run;
       }
     } else {
@@ -122,6 +124,8 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
     count(StatusCounter::MissedPeriods);
     valid_streak_ = 0;
     ++missed_streak_;
+    if (missed_streak_ == 1 && mode_ != SafetyMode::Damping) outage_periods_ = 0;
+    ++outage_periods_;
     if (mode_ == SafetyMode::Run || mode_ == SafetyMode::Hold) {
       if (missed_streak_ >= cfg.missed_periods_to_damping) {
         mode_ = SafetyMode::Damping;

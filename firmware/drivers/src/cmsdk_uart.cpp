@@ -49,4 +49,43 @@ void CmsdkUart::write(const std::uint8_t* data, std::size_t size) noexcept {
   }
 }
 
+void CmsdkUart::enable_rx_irq(int irq) noexcept {
+  reg(kIntStatus) = 0xFu;
+  reg(kCtrl) = reg(kCtrl) | (1u << 3);  // RX interrupt enable
+  volatile std::uint32_t* nvic_iser = reinterpret_cast<volatile std::uint32_t*>(0xE000E100u);
+  nvic_iser[irq / 32] = 1u << (irq % 32);
+}
+
+void CmsdkUart::on_rx_irq() noexcept {
+  reg(kIntStatus) = 1u << 1;  // clear RX before reading, so a byte arriving after is not lost
+  while (reg(kState) & kStateRxFull) {
+    const auto byte = static_cast<std::uint8_t>(reg(kData) & 0xFFu);
+    const std::uint32_t h = head_;
+    if (h - tail_ >= kRingSize) {
+      ++ring_overflows_;
+    } else {
+      ring_[h & (kRingSize - 1)] = byte;
+      head_ = h + 1;
+    }
+  }
+  check_overrun();
+}
+
+std::size_t CmsdkUart::ring_read(std::uint8_t* out, std::size_t capacity) noexcept {
+  std::size_t n = 0;
+  std::uint32_t t = tail_;
+  const std::uint32_t h = head_;
+  while (n < capacity && t != h) out[n++] = ring_[t++ & (kRingSize - 1)];
+  tail_ = t;
+  return n;
+}
+
+void CmsdkUart::wait_for_rx() noexcept {
+  // Interrupts off while checking, so an interrupt between the check and WFI still wakes it
+  // (WFI wakes on a pending interrupt even with PRIMASK set).
+  __asm__ volatile("cpsid i" ::: "memory");
+  if (head_ == tail_) __asm__ volatile("dsb\n wfi" ::: "memory");
+  __asm__ volatile("cpsie i\n isb" ::: "memory");
+}
+
 }  // namespace quadfx::drivers

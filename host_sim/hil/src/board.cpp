@@ -5,7 +5,7 @@
 #include <netinet/tcp.h>
 #include <poll.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -23,8 +23,6 @@
 #include "quadfx/app/board_controller.hpp"
 #include "quadfx/app/control_loop.hpp"
 #include "quadfx/fw/robot.hpp"
-
-extern char** environ;
 
 namespace quadfx::hil {
 
@@ -94,16 +92,24 @@ class QemuBoard final : public Board {
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
 
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    const int rc = ::posix_spawnp(&pid_, o.qemu.c_str(), &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    if (rc != 0) {
-      pid_ = -1;
-      throw std::runtime_error("cannot start '" + o.qemu + "': " + std::strerror(rc));
+    // fork + exec rather than posix_spawn: the child asks for SIGKILL when this process dies,
+    // so an interrupted run never leaves an emulator behind.
+    const pid_t parent = ::getpid();
+    pid_ = ::fork();
+    if (pid_ < 0) throw std::runtime_error(errno_text("fork"));
+    if (pid_ == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (::getppid() != parent) ::_exit(127);
+      const int log_fd = ::open(log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int null_fd = ::open("/dev/null", O_RDONLY);
+      if (log_fd < 0 || null_fd < 0) ::_exit(127);
+      ::dup2(null_fd, 0);
+      ::dup2(log_fd, 1);
+      ::dup2(log_fd, 2);
+      ::execvp(argv[0], argv.data());
+      const char msg[] = "quadfx-hil: cannot execute qemu\n";
+      (void)!::write(2, msg, sizeof msg - 1);
+      ::_exit(127);
     }
     // QEMU connects to us.
     pollfd p{listen_.get(), POLLIN, 0};
@@ -114,7 +120,9 @@ class QemuBoard final : public Board {
       int status = 0;
       if (::waitpid(pid_, &status, WNOHANG) == pid_) {
         pid_ = -1;
-        throw std::runtime_error("QEMU exited before connecting its UART (" + command_line_ + "):\n" + log());
+        const bool not_run = WIFEXITED(status) && WEXITSTATUS(status) == 127;
+        throw std::runtime_error((not_run ? "cannot run '" + o.qemu + "'" : std::string("QEMU exited before connecting its UART")) +
+                                 " (" + command_line_ + "):\n" + log());
       }
       if (std::chrono::steady_clock::now() - t0 > std::chrono::milliseconds(o.connect_timeout_ms))
         throw std::runtime_error("QEMU did not connect its UART within " +

@@ -12,7 +12,7 @@
 // Modes (link::SafetyMode): Boot until the first valid_periods_to_run valid frames; Run;
 // Hold for one period without a valid frame (last output repeated); Damping after
 // missed_periods_to_damping such periods, until valid_periods_to_run valid frames in a row
-// (the controller is reset on the way back to Run). Every event is counted in
+// (the controller is reset on the way back to Run after a long outage). Every event is counted in
 // link::StatusCounters, sent in every Actuation frame.
 //
 // In lock-step mode a Sensor frame counts for the period whose Sync carries the same tick; an
@@ -121,6 +121,7 @@ class ControlLoop {
   link::SafetyMode mode_ = link::SafetyMode::Boot;
   int missed_streak_ = 0;
   int valid_streak_ = 0;
+  int outage_periods_ = 0;  // missed periods of the current (or last) outage
   fw::JointVec last_q_rad_{};
   std::uint32_t last_policy_steps_ = 0;
 

@@ -45,11 +45,14 @@ struct SafetyConfig {
   float kp_max_nm_rad = 100.0f;
   float kd_max_nm_s_rad = 10.0f;
   /// Damping mode: kp 0, this kd, zero velocity and torque targets.
-  float damping_kd_nm_s_rad = 1.0f;
+  float damping_kd_nm_s_rad = 2.0f;
   /// Consecutive periods without a valid sensor frame before damping (1 less: hold).
   int missed_periods_to_damping = 2;
   /// Consecutive valid periods needed to leave damping (or boot).
   int valid_periods_to_run = 2;
+  /// Leaving damping after at least this many missed periods resets the controller (gait
+  /// clock, network state); a shorter outage resumes it where it paused.
+  int reset_after_missed_periods = 50;
 };
 
 enum class SensorCheck : std::uint8_t { Ok = 0, NotFinite, OutOfRange };

@@ -13,7 +13,14 @@
 // (it accepts a new byte only when RX is empty), so a polling reader loses nothing there; on
 // silicon a slow reader loses bytes and the RX overrun count says how many times.
 //
-// Polling, no interrupts: the control loop drains RX between periods. No heap.
+// Two ways to receive: polling (try_read / read_available), or interrupt driven: enable_rx_irq()
+// and call on_rx_irq() from the UART's RX interrupt, which moves bytes into a ring buffer the
+// main loop drains with ring_read(). wait_for_rx() sleeps (WFI) until a byte is in the ring:
+// in QEMU this keeps the vCPU from hammering the UART registers, which slows the emulator's
+// I/O thread (polling is ~2x slower per byte there). Transmit is always polling. No heap.
+//
+// MPS2 interrupt numbers (QEMU hw/arm/mps2.c, AN385/AN386/AN500): UART0 RX 0, TX 1; UART1 RX 2,
+// TX 3; UART2 RX 4, TX 5; combined overrun 12.
 #pragma once
 
 #include <cstddef>
@@ -23,6 +30,7 @@ namespace quadfx::drivers {
 
 inline constexpr std::uintptr_t kMps2Uart0Base = 0x40004000u;
 inline constexpr std::uint32_t kMps2PclkHz = 25000000u;
+inline constexpr int kMps2Uart0RxIrq = 0;
 
 class CmsdkUart {
  public:
@@ -45,6 +53,17 @@ class CmsdkUart {
   /// Sends `size` bytes, waiting for the TX buffer before each.
   void write(const std::uint8_t* data, std::size_t size) noexcept;
 
+  /// Interrupt-driven reception: RX interrupt enabled in the UART and in the NVIC.
+  void enable_rx_irq(int irq) noexcept;
+  /// Call from the RX interrupt handler: moves the waiting byte(s) into the ring.
+  void on_rx_irq() noexcept;
+  /// Bytes from the ring, up to `capacity`; returns the count.
+  std::size_t ring_read(std::uint8_t* out, std::size_t capacity) noexcept;
+  /// Sleeps until the ring holds a byte (returns at once if it does).
+  void wait_for_rx() noexcept;
+  /// Bytes lost because the ring was full.
+  std::uint32_t ring_overflows() const noexcept { return ring_overflows_; }
+
   /// RX overruns seen (bytes lost because the previous one was not read in time).
   std::uint32_t rx_overruns() const noexcept { return rx_overruns_; }
 
@@ -54,8 +73,13 @@ class CmsdkUart {
   }
   void check_overrun() noexcept;
 
+  static constexpr std::uint32_t kRingSize = 1024;  // power of two
   std::uintptr_t base_;
   std::uint32_t rx_overruns_ = 0;
+  std::uint32_t ring_overflows_ = 0;
+  std::uint8_t ring_[kRingSize]{};
+  volatile std::uint32_t head_ = 0;  // written by the interrupt
+  volatile std::uint32_t tail_ = 0;  // written by the main loop
 };
 
 }  // namespace quadfx::drivers
