@@ -78,6 +78,7 @@ void add_common(CLI::App& app, CommonOptions& o) {
   app.add_option("--dt", c.world.dt_s, "control period and physics step, s")->capture_default_str();
   app.add_option("--substeps", c.world.substeps, "physics steps per control period")->capture_default_str();
   app.add_option("--solver-iterations", c.world.solver_iterations, "Bullet constraint solver iterations")->capture_default_str();
+  app.add_flag("!--no-joint-limits", c.world.joint_limits, "leave out the joint-limit constraints (faster; PD only)");
   app.add_option("--gyro-noise", c.world.randomisation.gyro_noise_rad_s, "IMU angular-velocity noise std, rad/s")->capture_default_str();
   app.add_option("--gravity-noise", c.world.randomisation.gravity_noise, "projected-gravity noise std")->capture_default_str();
   app.add_option("--joint-noise", c.world.randomisation.joint_pos_noise_rad, "joint position noise std, rad")->capture_default_str();
