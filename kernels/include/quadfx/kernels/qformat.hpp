@@ -19,6 +19,10 @@
 #include <cstddef>
 #include <cstdint>
 
+/// Version of the kernels' integer contract (packed weight layout, requantisation, activation
+/// tables, LSTM formats). Generated code checks it; bump it whenever any of these changes.
+#define QUADFX_KERNELS_VERSION 1
+
 namespace quadfx::kern {
 
 using q7_t = std::int8_t;
@@ -109,12 +113,35 @@ inline q15_t requantize(std::int64_t acc, Requant r) noexcept {
     // Y = floor(acc * m / 2^32) exactly, frac = (acc * m) mod 2^32.
     const auto a0 = static_cast<std::uint32_t>(static_cast<std::uint64_t>(acc));
     const auto a1 = static_cast<std::int32_t>(acc >> 32);
+    const int t = total - 32;  // [0, 30]
+#if defined(__ARM_ARCH_7EM__) || defined(__ARM_ARCH_7M__)
+    // Cortex-M: one UMULL, one SMLAL, then the shift done on 32-bit halves (same integers).
+    std::uint32_t plo, ylo;
+    std::int32_t yhi = 0;
+    __asm__("umull %0, %1, %2, %3" : "=&r"(plo), "=&r"(ylo) : "r"(a0), "r"(r.multiplier));
+    __asm__("smlal %0, %1, %2, %3" : "+r"(ylo), "+r"(yhi) : "r"(a1), "r"(r.multiplier));
+    if (t == 0) {  // Y + bit 31 of the fraction
+      const std::uint32_t add = plo >> 31;
+      const std::uint32_t lo = ylo + add;
+      const std::int32_t hi = yhi + static_cast<std::int32_t>(lo < add);
+      if (hi != (static_cast<std::int32_t>(lo) >> 31)) return hi < 0 ? q15_t{-32768} : q15_t{32767};
+      return static_cast<q15_t>(__builtin_arm_ssat(static_cast<std::int32_t>(lo), 16));
+    }
+    // (Y + 2^(t-1)) >> t, |Y| < 2^62 so the add cannot overflow
+    const std::uint32_t rnd = std::uint32_t{1} << (t - 1);
+    const std::uint32_t zlo = ylo + rnd;
+    const std::int32_t zhi = yhi + static_cast<std::int32_t>(zlo < rnd);
+    const auto lo = static_cast<std::int32_t>((zlo >> t) | (static_cast<std::uint32_t>(zhi) << (32 - t)));
+    const std::int32_t hi = zhi >> t;
+    if (hi != (lo >> 31)) return hi < 0 ? q15_t{-32768} : q15_t{32767};
+    return static_cast<q15_t>(__builtin_arm_ssat(lo, 16));
+#else
     const std::uint64_t low = static_cast<std::uint64_t>(a0) * static_cast<std::uint32_t>(r.multiplier);
     const std::int64_t y = static_cast<std::int64_t>(a1) * m + static_cast<std::int64_t>(low >> 32);
-    const int t = total - 32;  // [0, 30]
     if (t == 0) return sat16(y + static_cast<std::int64_t>((low >> 31) & 1u));
     // floor((Y * 2^32 + frac + 2^(T-1)) / 2^T) = floor((Y + 2^(t-1)) / 2^t) since frac < 2^32.
     return sat16((y + (std::int32_t{1} << (t - 1))) >> t);
+#endif
   }
   // total in [1, 31]: acc * m = hi * 2^32 + lo * m, hi = acc >> 32 (|hi| <= 2^31), lo < 2^32.
   const std::int64_t hi = acc >> 32;
