@@ -63,6 +63,8 @@ TEST(QFormat, MakeRequantIsPrecise) {
 
 // requantize against a 128-bit evaluation of the stated formula, random accumulators of all
 // magnitudes and every total shift.
+__extension__ typedef __int128 int128_t;
+
 TEST(QFormat, RequantizeMatchesDefinition) {
   std::mt19937_64 rng(11);
   for (int i = 0; i < 200000; ++i) {
@@ -71,7 +73,7 @@ TEST(QFormat, RequantizeMatchesDefinition) {
     const int bits = static_cast<int>(rng() % 64);
     std::int64_t acc = static_cast<std::int64_t>(rng() >> (63 - bits));
     if (rng() & 1) acc = -acc;
-    __int128 v = static_cast<__int128>(acc) * r.multiplier + (static_cast<__int128>(1) << (total - 1));
+    int128_t v = static_cast<int128_t>(acc) * r.multiplier + (static_cast<int128_t>(1) << (total - 1));
     v >>= total;
     const std::int16_t want = static_cast<std::int16_t>(v > 32767 ? 32767 : (v < -32768 ? -32768 : v));
     ASSERT_EQ(requantize(acc, r), want) << "acc " << acc << " m " << r.multiplier << " s " << r.shift;

@@ -17,6 +17,17 @@ quadfx_add_firmware(quadfx-target-canary-fail SOURCES canary_fail.cpp)
 quadfx_add_target_test(quadfx-target-canary-fail TEST_NAME target.harness_reports_failure TIMEOUT 60)
 set_tests_properties(target.harness_reports_failure PROPERTIES WILL_FAIL TRUE)
 
+quadfx_add_firmware(quadfx-target-canary-fault SOURCES canary_fault.cpp)
+if(QUADFX_QEMU_SYSTEM_ARM)
+  add_test(NAME target.fault_handler_reports
+    COMMAND ${QUADFX_QEMU_SYSTEM_ARM} -M ${QUADFX_BOARD} -nographic
+            -semihosting-config enable=on,target=native
+            -kernel $<TARGET_FILE:quadfx-target-canary-fault> -icount shift=0)
+  # UDF escalates to HardFault (UsageFault is not enabled separately): the handler prints it.
+  set_tests_properties(target.fault_handler_reports PROPERTIES LABELS target TIMEOUT 60
+    PASS_REGULAR_EXPRESSION "\\*\\*\\* HardFault: pc=0x[0-9a-f]+ .*CFSR=0x00010000")
+endif()
+
 quadfx_add_firmware(quadfx-target-canary-heap SOURCES canary_heap.cpp)
 set_target_properties(quadfx-target-canary-heap PROPERTIES EXCLUDE_FROM_ALL TRUE)
 add_test(NAME target.link_forbids_heap
