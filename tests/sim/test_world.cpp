@@ -81,6 +81,34 @@ TEST(World, StandingContactForcesCarryTheWeight) {
   for (int j = 0; j < fw::kNumJoints; ++j) EXPECT_FLOAT_EQ(s.q_rad[static_cast<std::size_t>(j)], gt.q_rad[static_cast<std::size_t>(j)]);
 }
 
+TEST(World, FootFrictionOpposesTheSlide) {
+  // Land while moving forward at 0.6 m/s: the ground's friction on the feet points backwards
+  // and is bounded by the effective mu times the normal force.
+  WorldConfig c;
+  c.mu = 0.2f;
+  c.combine = CombineMode::Multiply;
+  World world(c);
+  ResetOptions o;
+  o.base_lin_vel_world_mps = {0.6f, 0.0f, 0.0f};
+  world.reset(o);
+  StandController stand;
+  fw::Actuation a;
+  double fx = 0.0, fn = 0.0;
+  for (int k = 0; k < 20; ++k) {
+    stand.step(world.sensors(), fw::Commands{}, a);
+    world.apply(a);
+    world.step();
+    for (const FootTruth& f : world.truth().feet) {
+      fx += f.friction_force_world_n[0];
+      fn += f.normal_force_n;
+      const float ft = std::hypot(f.friction_force_world_n[0], f.friction_force_world_n[1]);
+      EXPECT_LE(ft, 0.2f * f.normal_force_n * 1.05f + 0.5f) << "step " << k;
+    }
+  }
+  EXPECT_LT(fx, -0.1 * fn) << "friction should brake the slide";
+  EXPECT_LT(world.truth().base_lin_vel_world_mps[0], 0.6f);
+}
+
 TEST(World, EffectiveMuFollowsModePatchesAndSwitches) {
   WorldConfig c;
   c.mu = 0.2f;
