@@ -68,15 +68,21 @@ TEST(Attitude, FromProjectedGravity) {
 }
 
 TEST(StateEstimator, StanceLegKinematicsGiveBodyVelocity) {
-  // Feet fixed on the ground, base moving forward at v: each foot moves backwards relative to
-  // the base at v. Build qd from the Jacobian so that J qd = (-v, 0, 0) for every foot.
+  // Base moving forward at v over feet that roll without slipping: the foot centre moves over
+  // the ground at r * omega_foot (omega_foot = qd_thigh + qd_calf here, level body, no hip
+  // motion), so relative to the base it moves at v_rel = -v + r (qd1 + qd2) with J qd =
+  // (v_rel, 0, 0). With a = J^-1 e_x, qd = v_rel a and v_rel = -v / (1 - r (a1 + a2)).
   LegKinematics kin(kGo1);
   Sensors s;
   s.q_rad = kGo1.default_q_rad;
   const float v = 0.4f;
+  const float r = kGo1.foot_radius_m;
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const LegAngles q = LegKinematics::leg_angles(s.q_rad, leg);
-    const Vec3 qd = kin.jacobian(leg, q).inverse() * Vec3(-v, 0.0f, 0.0f);
+    const Vec3 a = kin.jacobian(leg, q).inverse() * Vec3(1.0f, 0.0f, 0.0f);
+    ASSERT_NEAR(a.x(), 0.0f, 1e-3f);  // a pure x motion of the foot needs no abduction rate
+    const float v_rel = -v / (1.0f - r * (a.y() + a.z()));
+    const Vec3 qd = v_rel * a;
     LegKinematics::set_leg_angles(s.qd_rad_s, leg, LegAngles{qd.x(), qd.y(), qd.z()});
   }
   StateEstimator est(kGo1, 0.05f);

@@ -27,6 +27,10 @@ Mat3 base_to_yaw_aligned(const Attitude& att) noexcept {
 void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s) noexcept {
   est_.attitude = attitude_from_gravity(s.projected_gravity);
   const Vec3 omega(s.omega_body_rad_s[0], s.omega_body_rad_s[1], s.omega_body_rad_s[2]);
+  Vec3 g_b(s.projected_gravity[0], s.projected_gravity[1], s.projected_gravity[2]);
+  const float gn = g_b.norm();
+  g_b = gn > 1e-6f && std::isfinite(gn) ? Vec3(g_b / gn) : Vec3(0.0f, 0.0f, -1.0f);
+  const Vec3 r_foot_g = foot_radius_m_ * g_b;
   Vec3 sum = Vec3::Zero();
   float wsum = 0.0f;
   for (int leg = 0; leg < kNumLegs; ++leg) {
@@ -37,7 +41,13 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s) noexc
     const Vec3 p = kin_.foot_position(leg, q);
     const Vec3 dq(qd.hip_rad, qd.thigh_rad, qd.calf_rad);
     const Vec3 v_foot_rel = kin_.jacobian(leg, q) * dq;
-    sum += wi * (-(v_foot_rel + omega.cross(p)));
+    // The foot is a sphere that rolls: its bottom point stands still, so its centre moves at
+    // -omega_foot x (r * g_b) (g_b: unit gravity, r g_b from the centre to the ground).
+    const float c0 = std::cos(q.hip_rad), s0 = std::sin(q.hip_rad);
+    const Vec3 omega_foot = omega + Vec3(qd.hip_rad, 0.0f, 0.0f) +
+                            (qd.thigh_rad + qd.calf_rad) * Vec3(0.0f, c0, s0);
+    const Vec3 v_centre = -omega_foot.cross(r_foot_g);
+    sum += wi * (v_centre - (v_foot_rel + omega.cross(p)));
     wsum += wi;
   }
   est_.stance_weight = wsum;

@@ -5,7 +5,10 @@
 //   g_b = R^T (0, 0, -1) = (sin p, -cos p sin r, -cos p cos r)
 // so pitch = asin(g_x), roll = atan2(-g_y, -g_z). Positive pitch is nose down.
 // Velocity: a foot in stance is still on the ground, so the base moves at
-//   v_b = -(J_i qd_i + omega x p_i)          (base frame, per stance foot i)
+//   v_b = v_roll_i - (J_i qd_i + omega x p_i)          (base frame, per stance foot i)
+// where v_roll_i = -omega_foot_i x (r g_b) is the velocity of the centre of the rolling foot
+// sphere (radius r) whose bottom point stands still; omega_foot = omega + hip, thigh and calf
+// rates about their axes. Without it the estimate reads ~6% low in a 0.5 m/s trot.
 // The estimate is the contact-weighted mean over feet, rotated into the yaw-aligned frame
 // (Ry(pitch) Rx(roll) v_b) and low-pass filtered (first order, time constant tau_s). Without a
 // stance foot (flight phase) the estimate holds its last value. There is no accelerometer in
@@ -38,7 +41,7 @@ struct StateEstimate {
 class StateEstimator {
  public:
   explicit StateEstimator(const RobotDescription& robot, float tau_s = 0.05f) noexcept
-      : kin_(robot), tau_s_(tau_s) {}
+      : kin_(robot), tau_s_(tau_s), foot_radius_m_(robot.foot_radius_m) {}
 
   void reset() noexcept { est_ = StateEstimate{}; }
 
@@ -51,6 +54,7 @@ class StateEstimator {
  private:
   LegKinematics kin_;
   float tau_s_;
+  float foot_radius_m_;
   StateEstimate est_{};
 };
 
