@@ -10,11 +10,9 @@
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
-#include <LinearMath/btQuickprof.h>
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -282,7 +280,7 @@ void World::Impl::build_robot() {
   if (cfg.joint_limits) {
     for (int j = 0; j < kLinks; ++j) {
       const fw::JointLimits& lim = r.limits[static_cast<std::size_t>(j % fw::kJointsPerLeg)];
-      // Hip limits mirror for the right legs (the description's are symmetric).
+      // Same limits on every leg, as the description and the firmware use them.
       auto c = std::make_unique<btMultiBodyJointLimitConstraint>(body.get(), j, lim.q_min_rad, lim.q_max_rad);
       world.addMultiBodyConstraint(c.get());
       limit_constraints[static_cast<std::size_t>(j)] = std::move(c);

@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> patches, switches;
   std::optional<float> com_height;
   bool json = false, keep_going = false, no_shadow = false;
+  bool require_upright = false, require_recovery = false, require_bit_identical = false, skip_missing = false;
 
   app.add_option("--board", o.board, "board: mps2-an386 (Cortex-M4F), mps2-an500 (Cortex-M7), host (the same loop, in process)")->capture_default_str();
   app.add_option("--controller", o.controller, "firmware controller: adaptive (quadfx-fw: the networks) or reference (quadfx-fw-reference: the reference gait)")->capture_default_str();
@@ -92,7 +93,19 @@ int main(int argc, char** argv) {
   app.add_flag("--keep-going", keep_going, "keep simulating after a fall (default: stop at the first fall)");
   app.add_option("--out", out_dir, "output folder: timeseries.csv, summary.json");
   app.add_flag("--json", json, "print the summary JSON on stdout instead of the table");
+  app.add_flag("--require-upright", require_upright, "exit 4 if the robot fell");
+  app.add_flag("--require-recovery", require_recovery, "exit 4 unless the board entered damping and came back to run");
+  app.add_flag("--require-bit-identical", require_bit_identical,
+               "exit 4 unless the network outputs equal the host loop's bit for bit whenever their inputs do");
+  app.add_flag("--skip-missing-firmware", skip_missing, "exit 77 (CTest: skipped) when the firmware ELF does not exist");
   CLI11_PARSE(app, argc, argv);
+  if (skip_missing && o.board != "host") {
+    const std::string elf = o.firmware_elf.empty() ? quadfx::hil::default_firmware_path(o.board, o.controller) : o.firmware_elf;
+    if (!std::filesystem::exists(elf)) {
+      std::printf("quadfx-hil: %s not built (build the cross preset first): skipped\n", elf.c_str());
+      return 77;
+    }
+  }
 
   try {
     if (!quadfx::sim::parse_gait(gait, c.commands.gait))
@@ -151,7 +164,30 @@ int main(int argc, char** argv) {
                    r.board_log.c_str());
       return 3;
     }
-    return 0;
+    int status = 0;
+    if (require_upright && r.run.summary.falls != 0) {
+      std::fprintf(stderr, "quadfx-hil: check failed: the robot fell\n");
+      status = 4;
+    }
+    if (require_recovery && (r.damping_periods == 0 || !r.recovered_after_damping)) {
+      std::fprintf(stderr, "quadfx-hil: check failed: %s\n",
+                   r.damping_periods == 0 ? "the board never entered damping" : "the board did not recover from damping");
+      status = 4;
+    }
+    if (require_bit_identical) {
+      const auto& sh = r.shadow;
+      if (!sh.enabled || sh.policy_steps == 0 || sh.action_mismatch_same_input != 0 ||
+          sh.observation_crc_mismatches == sh.policy_steps) {
+        std::fprintf(stderr,
+                     "quadfx-hil: check failed: network outputs vs host loop: %llu differ given identical inputs, "
+                     "%llu of %llu policy steps had different inputs\n",
+                     static_cast<unsigned long long>(sh.action_mismatch_same_input),
+                     static_cast<unsigned long long>(sh.observation_crc_mismatches),
+                     static_cast<unsigned long long>(sh.policy_steps));
+        status = 4;
+      }
+    }
+    return status;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "quadfx-hil: error: %s\n", e.what());
     return 2;

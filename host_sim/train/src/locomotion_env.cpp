@@ -22,12 +22,14 @@ float sq(float x) { return x * x; }
 
 const std::vector<CommandLevel>& command_curriculum() {
   static const std::vector<CommandLevel> levels = {
-      // vx_min vx_max vy   wz   f_min f_max trot  mu_min
-      {-0.3f, 1.0f, 0.2f, 0.5f, 2.0f, 3.0f, 1.0f, 0.40f},
-      {-0.6f, 1.5f, 0.4f, 0.8f, 1.5f, 3.5f, 1.0f, 0.20f},
-      {-0.8f, 2.0f, 0.5f, 1.0f, 1.5f, 4.0f, 0.5f, 0.05f},
-      {-1.0f, 2.5f, 0.6f, 1.0f, 1.5f, 4.0f, 0.25f, 0.05f},
-      {-1.0f, 3.0f, 0.6f, 1.0f, 1.5f, 4.0f, 0.25f, 0.05f},
+      // The reference gait alone falls in most episodes once the CoM is commanded 3 cm or more
+      // below nominal (measured with `quadfx-train probe`), so the CoM band opens with the levels.
+      // vx_min vx_max vy   wz   f_min f_max trot  mu_min com_min
+      {-0.3f, 1.0f, 0.2f, 0.5f, 2.0f, 3.0f, 1.0f, 0.40f, -0.02f},
+      {-0.6f, 1.5f, 0.4f, 0.8f, 1.5f, 3.5f, 1.0f, 0.20f, -0.05f},
+      {-0.8f, 2.0f, 0.5f, 1.0f, 1.5f, 4.0f, 0.5f, 0.05f, -0.10f},
+      {-1.0f, 2.5f, 0.6f, 1.0f, 1.5f, 4.0f, 0.25f, 0.05f, -0.10f},
+      {-1.0f, 3.0f, 0.6f, 1.0f, 1.5f, 4.0f, 0.25f, 0.05f, -0.10f},
   };
   return levels;
 }
@@ -133,7 +135,7 @@ void LocomotionEnv::sample_commands(Instance& e) {
   }
   c.freq_hz = U(L.freq_min, L.freq_max);
   c.duty = 0.5f;
-  c.com_height_offset_m = U(R.com_offset_min_m, R.com_offset_max_m);
+  c.com_height_offset_m = U(std::max(R.com_offset_min_m, L.com_offset_min_m), R.com_offset_max_m);
   c.swing_height_m = U(R.swing_min_m, R.swing_max_m);
   c.pitch_rad = 0.0f;
   e.cmd = c;

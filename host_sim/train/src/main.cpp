@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <vector>
 
@@ -21,6 +22,8 @@ int probe(int envs, int steps, float std_dev, int level, int threads, unsigned s
   c.start_level = level;
   c.curriculum = false;
   c.seed = seed;
+  if (const char* v = std::getenv("PROBE_COM")) c.ranges.com_offset_min_m = c.ranges.com_offset_max_m = std::strtof(v, nullptr);
+  if (const char* v = std::getenv("PROBE_SWING")) c.ranges.swing_min_m = c.ranges.swing_max_m = std::strtof(v, nullptr);
   LocomotionEnv env(c);
   for (int i = 0; i < envs; ++i) {
     if (fixed_vx > -10.0f) {

@@ -39,6 +39,7 @@ struct CommandLevel {
   float freq_min, freq_max; // Hz
   float trot_prob;          // probability of trot; other gaits share the rest equally
   float mu_eff_min;         // lowest effective friction sampled at this level
+  float com_offset_min_m;   // CoM height offset band of this level (within CommandRanges)
 };
 
 /// The curriculum (trot at low speed first, then wider speed, then every gait).
