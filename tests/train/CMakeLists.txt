@@ -12,3 +12,10 @@ gtest_discover_tests(quadfx_test_train_ppo TEST_FILTER "Ppo.*" TEST_PREFIX "trai
 add_test(NAME train.PpoLearning.LearnsToReachTarget
   COMMAND quadfx_test_train_ppo --gtest_filter=PpoLearning.*)
 set_tests_properties(train.PpoLearning.LearnsToReachTarget PROPERTIES LABELS functional TIMEOUT 120)
+
+if(TARGET quadfx_train_env)
+  add_executable(quadfx_test_train_env test_env.cpp)
+  target_link_libraries(quadfx_test_train_env PRIVATE quadfx_train_env GTest::gtest_main)
+  gtest_discover_tests(quadfx_test_train_env TEST_PREFIX "train." PROPERTIES LABELS functional
+    DISCOVERY_TIMEOUT 60)
+endif()

@@ -1,0 +1,116 @@
+// The locomotion env: firmware observation, reward terms, friction sampling, resets.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "quadfx/fw/observation.hpp"
+#include "quadfx/train/locomotion_env.hpp"
+
+namespace qt = quadfx::train;
+namespace fw = quadfx::fw;
+namespace sim = quadfx::sim;
+
+namespace {
+
+struct Rollout {
+  std::vector<float> obs, cobs, rew, act;
+  std::vector<std::uint8_t> done, to;
+  explicit Rollout(const qt::LocomotionEnv& e)
+      : obs(e.num_envs() * e.obs_dim()), cobs(e.num_envs() * e.critic_obs_dim()), rew(e.num_envs()),
+        act(e.num_envs() * e.act_dim(), 0.0f), done(e.num_envs()), to(e.num_envs()) {}
+};
+
+qt::LocomotionEnvConfig small(int n, std::uint64_t seed = 3) {
+  qt::LocomotionEnvConfig c;
+  c.num_envs = n;
+  c.threads = 2;
+  c.seed = seed;
+  c.curriculum = false;
+  return c;
+}
+
+}  // namespace
+
+TEST(LocomotionEnv, FrictionSampledInRangeInBothModes) {
+  qt::LocomotionEnvConfig c = small(24);
+  c.start_level = 2;  // mu down to 0.05
+  qt::LocomotionEnv env(c);
+  Rollout r(env);
+  env.reset_all(r.obs.data(), r.cobs.data());
+  env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
+  float lo = 10, hi = 0;
+  for (int i = 0; i < env.num_envs(); ++i) {
+    const float mu = env.effective_mu(i);
+    lo = std::min(lo, mu);
+    hi = std::max(hi, mu);
+    EXPECT_GE(mu, 0.05f - 1e-4f);
+    EXPECT_LE(mu, 1.25f + 1e-4f);
+  }
+  EXPECT_LT(lo, 0.5f);  // `multiply` envs reach below what `average` can
+  EXPECT_EQ(qt::LocomotionEnv::ground_mu_for_effective(sim::CombineMode::Average, 0.75f), 0.5f);
+  EXPECT_EQ(qt::LocomotionEnv::ground_mu_for_effective(sim::CombineMode::Multiply, 0.3f), 0.3f);
+}
+
+TEST(LocomotionEnv, ZeroResidualIsTheReferenceGaitAndWalks) {
+  qt::LocomotionEnv env(small(4));
+  fw::Commands cmd;
+  cmd.vx_mps = 0.5f;
+  cmd.freq_hz = 2.0f;
+  cmd.gait = fw::Gait::Trot;
+  for (int i = 0; i < 4; ++i) {
+    env.set_fixed_commands(i, cmd);
+    env.set_floor(i, sim::CombineMode::Multiply, 1.0f);
+  }
+  Rollout r(env);
+  env.reset_all(r.obs.data(), r.cobs.data());
+  // The observation is the firmware's: commands sit where observation.hpp puts them.
+  for (int i = 0; i < 4; ++i) {
+    const float* o = r.obs.data() + i * fw::kPolicyObsSize;
+    EXPECT_FLOAT_EQ(o[fw::PolicyObsLayout::kCommandVel], 0.5f);
+    EXPECT_FLOAT_EQ(o[fw::PolicyObsLayout::kFreq], 2.0f);
+    EXPECT_NEAR(o[fw::PolicyObsLayout::kGravity + 2], -1.0f, 0.05f);
+  }
+  env.take_log();
+  double vx = 0;
+  int n = 0, falls = 0;
+  for (int t = 0; t < 250; ++t) {
+    env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_TRUE(std::isfinite(r.rew[i]));
+      if (r.done[i] && !r.to[i]) ++falls;
+      if (t >= 100) {
+        vx += env.truth(i).base_lin_vel_yaw_mps[0];
+        ++n;
+      }
+    }
+  }
+  const auto log = env.take_log();
+  std::printf("reference gait through the env: vx %.3f m/s, falls %d\n", vx / n, falls);
+  for (const auto& kv : log) std::printf("  %-28s %.6f\n", kv.first.c_str(), kv.second);
+  EXPECT_EQ(falls, 0);
+  EXPECT_GT(vx / n, 0.25);
+  double touchdown = 0, tracking = 0;
+  for (const auto& kv : log) {
+    if (kv.first == "rew_touchdown_deviation") touchdown = kv.second;
+    if (kv.first == "tracking_kernel") tracking = kv.second;
+  }
+  EXPECT_LT(touchdown, 0.0);  // touchdowns happen and are penalised
+  EXPECT_GT(tracking, 0.5);
+}
+
+TEST(LocomotionEnv, FallsTerminateAndReset) {
+  qt::LocomotionEnv env(small(2));
+  Rollout r(env);
+  env.reset_all(r.obs.data(), r.cobs.data());
+  // Saturated random-sign actions knock the robot over within a few seconds.
+  bool fell = false;
+  for (int t = 0; t < 400 && !fell; ++t) {
+    for (size_t k = 0; k < r.act.size(); ++k) r.act[k] = ((t / 10 + k) % 2) ? 3.0f : -3.0f;
+    env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
+    for (int i = 0; i < 2; ++i) fell = fell || (r.done[i] && !r.to[i]);
+  }
+  EXPECT_TRUE(fell);
+  // After the reset the robot stands again: gravity points down in the new observation.
+  EXPECT_NEAR(r.obs[fw::PolicyObsLayout::kGravity + 2], -1.0f, 0.2f);
+}
