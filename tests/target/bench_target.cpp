@@ -109,6 +109,23 @@ float g_bf[128];
 float g_xf[256];
 float g_yf[128];
 
+// Baselines for the method: a plain C int16 x int16 loop (DESIGN.md measured 5.0 instr/MAC
+// for this at -O3) and a plain float32 loop on the single-precision FPU.
+__attribute__((noinline)) void plain_c_dense_q15(const std::int16_t* w, const q15_t* x, q15_t* y) noexcept {
+  for (int o = 0; o < 128; ++o) {
+    std::int32_t acc = 0;
+    for (int i = 0; i < 256; ++i) acc += static_cast<std::int32_t>(w[o * 256 + i]) * x[i];
+    y[o] = sat16(acc >> 15);
+  }
+}
+__attribute__((noinline)) void plain_c_dense_f32(const float* w, const float* x, float* y) noexcept {
+  for (int o = 0; o < 128; ++o) {
+    float acc = 0.0f;
+    for (int i = 0; i < 256; ++i) acc += w[o * 256 + i] * x[i];
+    y[o] = acc;
+  }
+}
+
 }  // namespace
 
 template <typename B>
@@ -149,8 +166,14 @@ QFX_TEST(bench) {
   for (auto& v : g_xf) v = static_cast<float>(static_cast<std::int32_t>(next_u32() >> 16) - 32768) * 1e-4f;
   const DenseF<256, 128>::Params pf{g_wf, g_bf};
   const double f_instr = instructions_per_call([&] { DenseF<256, 128>::forward(pf, g_xf, g_yf); });
-  quadfx::hal::log_printf("BENCH dense 256x128 float reference (double sums): %.0f instr = %.3f instr/MAC\n",
+  quadfx::hal::log_printf("BENCH dense 256x128 float reference DenseF (double sums): %.0f instr = %.3f instr/MAC\n",
                           f_instr, f_instr / (256.0 * 128.0));
+  const double c_instr = instructions_per_call([&] { plain_c_dense_q15(g_d16.row_major, g_d16.x, g_d16.y); });
+  quadfx::hal::log_printf("BENCH dense 256x128 plain C int16 loop (baseline): %.0f instr = %.3f instr/MAC\n",
+                          c_instr, c_instr / (256.0 * 128.0));
+  const double f32_instr = instructions_per_call([&] { plain_c_dense_f32(g_wf, g_xf, g_yf); });
+  quadfx::hal::log_printf("BENCH dense 256x128 plain C float32 loop (baseline): %.0f instr = %.3f instr/MAC\n",
+                          f32_instr, f32_instr / (256.0 * 128.0));
 }
 
 int main() { return qfx_test::run_all("bench"); }
