@@ -1,4 +1,16 @@
-# Link protocol and control-loop app tests (host): unit label.
+# Link protocol and control-loop app tests. Host: unit tests (GoogleTest), the bounded fuzz
+# run, and host-in-the-loop runs. Cross builds: the on-board link test in QEMU (label target).
+if(CMAKE_CROSSCOMPILING)
+  include(QuadfxTarget)
+  if(COMMAND quadfx_add_firmware AND TARGET quadfx::app)
+    quadfx_add_firmware(quadfx-target-link SOURCES target_link.cpp LIBS quadfx::app)
+    target_include_directories(quadfx-target-link PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+      ${PROJECT_SOURCE_DIR}/tests/target)
+    quadfx_add_target_test(quadfx-target-link TEST_NAME target.link TIMEOUT 120)
+  endif()
+  return()
+endif()
+
 if(NOT GTest_FOUND)
   quadfx_note_component("link tests" "NOT built" "(GoogleTest not found)")
   return()
@@ -6,7 +18,7 @@ endif()
 include(GoogleTest)
 
 add_executable(quadfx_link_tests test_link_protocol.cpp)
-target_link_libraries(quadfx_link_tests PRIVATE quadfx::link GTest::gtest_main quadfx_warnings)
+target_link_libraries(quadfx_link_tests PRIVATE quadfx::link quadfx::fw_core GTest::gtest_main quadfx_warnings)
 gtest_discover_tests(quadfx_link_tests PROPERTIES LABELS unit)
 
 # Fuzz target for the frame decoder: libFuzzer with clang (Debian's clang + libclang-rt-dev),
@@ -45,3 +57,36 @@ endif()
 add_executable(quadfx_app_tests test_control_loop.cpp)
 target_link_libraries(quadfx_app_tests PRIVATE quadfx::app GTest::gtest_main quadfx_warnings)
 gtest_discover_tests(quadfx_app_tests PROPERTIES LABELS unit)
+
+# Host-in-the-loop runs (quadfx-hil). The host board needs no emulator; the QEMU boards use the
+# firmware ELFs of the cortex-m4 / cortex-m7 presets (build/cortex-m*/bin) and are skipped
+# (exit 77) until those exist: scripts/test.sh builds every preset before running tests.
+if(TARGET quadfx-hil)
+  set(_hil $<TARGET_FILE:quadfx-hil>)
+  set(_faults --drop 0.1 --corrupt 0.01 --delay 0.02 --nan-burst 2:0.05)
+  add_test(NAME hil.host.trot_faults
+    COMMAND ${_hil} --board host --controller reference --vx 1.0 --seconds 5 ${_faults}
+            --require-upright --require-recovery)
+  set_tests_properties(hil.host.trot_faults PROPERTIES LABELS closedloop TIMEOUT 120)
+  set(QUADFX_HIL_FW_DIR_M4 ${PROJECT_SOURCE_DIR}/build/cortex-m4/bin CACHE PATH
+      "Where the HIL tests find quadfx-fw*.elf for mps2-an386 (the cortex-m4 preset's bin)")
+  set(QUADFX_HIL_FW_DIR_M7 ${PROJECT_SOURCE_DIR}/build/cortex-m7/bin CACHE PATH
+      "Where the HIL tests find quadfx-fw*.elf for mps2-an500 (the cortex-m7 preset's bin)")
+  if(QUADFX_QEMU)
+    foreach(board mps2-an386 mps2-an500)
+      if(board STREQUAL "mps2-an386")
+        set(_dir ${QUADFX_HIL_FW_DIR_M4})
+      else()
+        set(_dir ${QUADFX_HIL_FW_DIR_M7})
+      endif()
+      add_test(NAME hil.${board}.trot_faults
+        COMMAND ${_hil} --board ${board} --controller reference --firmware ${_dir}/quadfx-fw-reference.elf
+                --vx 1.0 --seconds 3 ${_faults} --require-upright --require-recovery --skip-missing-firmware)
+      add_test(NAME hil.${board}.networks_bit_identical
+        COMMAND ${_hil} --board ${board} --controller adaptive --firmware ${_dir}/quadfx-fw.elf
+                --vx 1.0 --seconds 1 --keep-going --require-bit-identical --skip-missing-firmware)
+      set_tests_properties(hil.${board}.trot_faults hil.${board}.networks_bit_identical PROPERTIES
+        LABELS target TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+    endforeach()
+  endif()
+endif()

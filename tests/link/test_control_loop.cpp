@@ -183,11 +183,21 @@ TEST_F(ControlLoopTest, OneMissedPeriodHoldsTwoGoToDampingAndRecovers) {
   valid(1);
   EXPECT_EQ(loop.mode(), SafetyMode::Run);
   EXPECT_EQ(ctrl.total_steps, steps_before + 1);
-  EXPECT_EQ(ctrl.resets, resets_before + 1);  // a clean controller state after damping
+  EXPECT_EQ(ctrl.resets, resets_before);  // a short outage resumes the controller
   EXPECT_EQ(loop.counter(StatusCounter::Recoveries), 1u);
   out = wire.actuations();
   EXPECT_EQ(out.back().counters[static_cast<int>(StatusCounter::Recoveries)], 1u);
   EXPECT_EQ(out.back().counters[static_cast<int>(StatusCounter::DampingEntries)], 1u);
+}
+
+TEST_F(ControlLoopTest, LongOutageResetsControllerOnRecovery) {
+  valid(5);
+  const int resets = ctrl.resets;
+  missed(loop.supervisor().config().reset_after_missed_periods);
+  valid(2);
+  EXPECT_EQ(loop.mode(), SafetyMode::Run);
+  EXPECT_EQ(ctrl.resets, resets + 1);
+  EXPECT_EQ(ctrl.steps, 1);  // stepped once since the reset
 }
 
 TEST_F(ControlLoopTest, NanBurstDrivesDampingAndLoopRecovers) {

@@ -444,3 +444,15 @@ TEST(Decoder, TruncatedFrameCountedAsFramingError) {
   EXPECT_TRUE(c.frames.empty());
   EXPECT_EQ(dec.counters().framing_errors + dec.counters().crc_errors, 1u);
 }
+
+#include "link_golden.hpp"
+
+TEST(Golden, WireBytesPinnedForHostAndTarget) {
+  std::uint8_t w[ql::kMaxWireSize];
+  std::size_t n = ql::encode(ql::golden::sensor_frame(), ql::golden::kSensorSeq, w, sizeof w);
+  EXPECT_EQ(n, ql::golden::kSensorWireSize);
+  EXPECT_EQ(ql::crc32(w, n), ql::golden::kSensorWireCrc);
+  n = ql::encode(ql::golden::actuation_frame(), ql::golden::kActuationSeq, w, sizeof w);
+  EXPECT_EQ(n, ql::golden::kActuationWireSize);
+  EXPECT_EQ(ql::crc32(w, n), ql::golden::kActuationWireCrc);
+}
