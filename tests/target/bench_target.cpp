@@ -1,9 +1,10 @@
 // quadfx-bench-target: instruction counts of the kernels under QEMU -icount.
 //
 // With `-icount shift=N` every instruction advances virtual time by 2^N ns and SysTick ticks
-// every 40 ns (25 MHz), so instructions = ticks * 40 / 2^N (QUADFX_ICOUNT_SHIFT must match the
-// command line; the CTest uses shift 0). Each region runs kReps times between two counter
-// reads; the cost of an empty region is subtracted. Prints figures; fails only on a wrong
+// every 40 ns (25 MHz), so instructions = ticks * 40 / 2^N. N is detected at start-up by
+// timing a loop of exactly 200,000 instructions (QUADFX_ICOUNT_SHIFT is only the fallback
+// when the detection is implausible, e.g. without -icount). Each region runs kReps times
+// between two counter reads; the cost of an empty region is subtracted. Prints figures; fails only on a wrong
 // result (DSP vs portable mismatch), never on a figure.
 #include <cstdint>
 
@@ -22,6 +23,23 @@ using namespace quadfx::kern;
 namespace {
 
 constexpr int kReps = 8;
+int g_shift = QUADFX_ICOUNT_SHIFT;
+
+/// Times 100,000 iterations of a 2-instruction loop (subs + bne) and derives the icount shift.
+int detect_icount_shift() noexcept {
+  std::uint32_t n = 100000;
+  const std::uint32_t t0 = quadfx::hal::counter_now();
+  __asm__ volatile("1: subs %0, %0, #1\n bne 1b\n" : "+r"(n) : : "cc");
+  const std::uint32_t ticks = quadfx::hal::counter_elapsed(t0, quadfx::hal::counter_now());
+  // ticks = 200000 * 2^N / 40 = 5000 * 2^N
+  for (int shift = 0; shift <= 8; ++shift) {
+    const std::uint32_t want = 5000u << shift;
+    if (ticks + want / 50 >= want && ticks <= want + want / 50) return shift;
+  }
+  quadfx::hal::log_printf("icount shift not detected (%u ticks for 200000 instructions): using %d\n",
+                          static_cast<unsigned>(ticks), QUADFX_ICOUNT_SHIFT);
+  return QUADFX_ICOUNT_SHIFT;
+}
 
 std::uint32_t g_lcg = 12345u;
 std::uint32_t next_u32() noexcept {
@@ -46,7 +64,7 @@ double instructions_per_call(F&& f) noexcept {
   t1 = counter_now();
   const std::uint32_t ticks = counter_elapsed(t0, t1) - empty;
   return static_cast<double>(ticks) * quadfx::hal::kCounterNsPerTick /
-         static_cast<double>(1u << QUADFX_ICOUNT_SHIFT) / kReps;
+         static_cast<double>(1u << g_shift) / kReps;
 }
 
 template <typename WeightT, int In, int Out>
@@ -152,8 +170,9 @@ void bench_lstm(B& b, const char* name) {
 }
 
 QFX_TEST(bench) {
-  quadfx::hal::log_printf("kernels path: %s, icount shift %d, %d reps per figure\n",
-                          QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD)" : "portable", QUADFX_ICOUNT_SHIFT, kReps);
+  g_shift = detect_icount_shift();
+  quadfx::hal::log_printf("kernels path: %s, icount shift %d (detected), %d reps per figure\n",
+                          QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD)" : "portable", g_shift, kReps);
   g_d16.init();
   g_d8.init();
   bench_dense(g_d16, "int16 weights");
