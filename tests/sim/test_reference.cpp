@@ -26,3 +26,52 @@ TEST(ReferenceController, TrotsTenSecondsAtHalfAMetrePerSecond) {
 
 }  // namespace
 }  // namespace quadfx::sim
+
+namespace quadfx::sim {
+namespace {
+
+RunConfig trot_config() {
+  RunConfig c;
+  c.controller = "reference";
+  c.commands.gait = fw::Gait::Trot;
+  c.commands.vx_mps = 0.5f;
+  c.seconds = 8.0;
+  c.world.combine = CombineMode::Multiply;
+  return c;
+}
+
+TEST(ReferenceController, LowFrictionPatchUnderTheRobotRaisesSlip) {
+  if (!has_reference_controller()) GTEST_SKIP() << "firmware reference controller not built";
+  RunConfig dry = trot_config();
+  dry.world.mu = 1.0f;
+  RunConfig icy = trot_config();
+  icy.world.mu = 1.0f;
+  icy.world.patches.push_back({-100.0f, 100.0f, 0.3f});  // the whole walk is on the patch
+  const RunResult a = run_episode(dry);
+  const RunResult b = run_episode(icy);
+  ASSERT_FALSE(b.series.empty());
+  EXPECT_FLOAT_EQ(b.series.back().effective_mu, 0.3f);
+  EXPECT_FLOAT_EQ(b.effective_mu_start, 0.3f);
+  EXPECT_EQ(b.summary.falls, 0);
+  EXPECT_GT(b.summary.slip_cm_mean, 2.0 * a.summary.slip_cm_mean)
+      << "dry " << a.summary.slip_cm_mean << " cm, icy " << b.summary.slip_cm_mean << " cm";
+}
+
+TEST(ReferenceController, CrossingIntoAPatchChangesTheFloorUnderTheFeet) {
+  if (!has_reference_controller()) GTEST_SKIP() << "firmware reference controller not built";
+  RunConfig c = trot_config();
+  c.world.mu = 1.0f;
+  c.world.patches.push_back({1.0f, 100.0f, 0.3f});
+  const RunResult r = run_episode(c);
+  ASSERT_GT(r.series.back().base_pos_m[0], 1.5f) << "did not walk far enough";
+  bool before = false, after = false;
+  for (const TimeRecord& t : r.series) {
+    if (t.base_pos_m[0] < 0.9f) before = before || t.effective_mu == 1.0f;
+    if (t.base_pos_m[0] > 1.1f) after = after || t.effective_mu == 0.3f;
+  }
+  EXPECT_TRUE(before);
+  EXPECT_TRUE(after);
+}
+
+}  // namespace
+}  // namespace quadfx::sim
