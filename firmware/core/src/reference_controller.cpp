@@ -58,6 +58,7 @@ void ReferenceGait::reset() noexcept {
   heading_cmd_rad_ = 0.0f;
   time_s_ = 0.0f;
   v_ramped_ = Vec2f{0.0f, 0.0f};
+  stride_capped_ = false;
   first_update_ = true;
 }
 
@@ -115,10 +116,10 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
       Vec3(s.omega_body_rad_s[0], s.omega_body_rad_s[1], s.omega_body_rad_s[2]);
   if (!first_update_) {
     const float imax = gains_.velocity_i_max_mps;
-    v_integral_.x = clampf(v_integral_.x + gains_.k_velocity_i * (vx_cmd - est.v_yaw_mps.x()) * dt,
-                           -imax, imax);
-    v_integral_.y = clampf(v_integral_.y + gains_.k_velocity_i * (vy_cmd - est.v_yaw_mps.y()) * dt,
-                           -imax, imax);
+    // Integrate only while the last sweep was not capped (no wind-up against the cap).
+    const float ki = stride_capped_ ? 0.0f : gains_.k_velocity_i;
+    v_integral_.x = clampf(v_integral_.x + ki * (vx_cmd - est.v_yaw_mps.x()) * dt, -imax, imax);
+    v_integral_.y = clampf(v_integral_.y + ki * (vy_cmd - est.v_yaw_mps.y()) * dt, -imax, imax);
     if (!std::isfinite(v_integral_.x) || !std::isfinite(v_integral_.y)) v_integral_ = Vec2f{0, 0};
     heading_est_rad_ += finite_or(omega_yaw.z(), 0.0f) * dt;
     heading_cmd_rad_ += wz_cmd * dt;
@@ -129,8 +130,26 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
     heading_est_rad_ -= heading_cmd_rad_;
     heading_cmd_rad_ = 0.0f;
   }
-  const float vx = vx_cmd + v_integral_.x;
-  const float vy = vy_cmd + v_integral_.y;
+  float vx = vx_cmd + v_integral_.x;
+  float vy = vy_cmd + v_integral_.y;
+  float stride_cap = 1.0f;
+  // Stride cap: a stance sweep longer than the legs can carry at this frequency tips the
+  // robot over (trot at 2 Hz fails beyond ~1.1 m/s); the sweep is shortened instead and the
+  // speed saturates at max_stride * f / d (the learned residual may go beyond).
+  {
+    const float t_st = (duty > gains_.min_trajectory_duty[gi] ? duty : gains_.min_trajectory_duty[gi]) / freq;
+    const float stride = std::sqrt(vx * vx + vy * vy) * t_st;
+    if (gains_.max_stride_m > 0.0f && stride > gains_.max_stride_m) {
+      const float k = gains_.max_stride_m / stride;
+      vx *= k;
+      vy *= k;
+      stride_cap = k;
+    }
+  }
+  stride_capped_ = stride_cap < 1.0f;
+  // What the feedback compares the estimate with: the command as far as the cap lets it go.
+  const float vx_ref = vx_cmd * stride_cap;
+  const float vy_ref = vy_cmd * stride_cap;
   const float wz = wz_cmd + gains_.k_heading * (heading_cmd_rad_ - heading_est_rad_);
 
   // 4: foot targets in the yaw-aligned frame.
@@ -166,8 +185,8 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
       }
       const float sw = clampf((phi[k] - d_traj) / (1.0f - d_traj), 0.0f, 1.0f);
       Vec2f fh = commanded_foothold(r, fc);
-      fh.x += gains_.k_raibert_s * (v_meas.x - vx_cmd);
-      fh.y += gains_.k_raibert_s * (v_meas.y - vy_cmd);
+      fh.x += gains_.k_raibert_s * (v_meas.x - vx_ref);
+      fh.y += gains_.k_raibert_s * (v_meas.y - vy_ref);
       const float b = smoothstep(sw);
       p = Vec3(liftoff_xy_[k].x + (fh.x - liftoff_xy_[k].x) * b,
                liftoff_xy_[k].y + (fh.y - liftoff_xy_[k].y) * b,

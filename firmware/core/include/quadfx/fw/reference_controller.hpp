@@ -64,6 +64,7 @@ struct ReferenceGains {
   /// the observation) keeps the commanded duty.
   std::array<float, kNumGaits> min_trajectory_duty{{0.7f, 0.0f, 0.7f, 0.7f}};
   float startup_s = 0.5f;           // swing height ramps up from 0 over this time after reset
+  float max_stride_m = 0.32f;       // longest stance sweep |v| T_stance (0: no cap)
   float max_accel_mps2 = 0.5f;      // the velocity command is followed at most this fast (0: off)
   ContactMode contact_mode = ContactMode::Tanh;
   float contact_smoothness = kDefaultContactSmoothness;
@@ -129,6 +130,7 @@ class ReferenceGait {
   float time_s_ = 0.0f;
   Vec2f v_integral_{0.0f, 0.0f};  // m/s added to the commanded velocity
   Vec2f v_ramped_{0.0f, 0.0f};    // rate-limited velocity command
+  bool stride_capped_ = false;
   float heading_est_rad_ = 0.0f;  // integrated gyro yaw rate
   float heading_cmd_rad_ = 0.0f;  // integrated commanded yaw rate
   bool first_update_ = true;
