@@ -31,7 +31,8 @@ target_link_libraries(quadfx-codegen PRIVATE quadfx::codegen CLI11::CLI11 quadfx
 function(quadfx_codegen_generate target)
   cmake_parse_arguments(ARG "" "SPEC;OUT_DIR;NAME" "DEPENDS" ${ARGN})
   set(outs ${ARG_OUT_DIR}/${ARG_NAME}.hpp ${ARG_OUT_DIR}/${ARG_NAME}.cpp
-           ${ARG_OUT_DIR}/${ARG_NAME}.report.md ${ARG_OUT_DIR}/${ARG_NAME}.report.json)
+           ${ARG_OUT_DIR}/${ARG_NAME}.report.md ${ARG_OUT_DIR}/${ARG_NAME}.report.json
+           ${ARG_OUT_DIR}/${ARG_NAME}.golden.hpp)
   add_custom_command(OUTPUT ${outs}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_OUT_DIR}
     COMMAND quadfx-codegen generate --out-dir ${ARG_OUT_DIR} ${ARG_SPEC}

@@ -1,6 +1,8 @@
 #include "quadfx/codegen/driver.hpp"
 
+#include <filesystem>
 #include <fstream>
+#include <system_error>
 #include <sstream>
 
 #include "quadfx/codegen/decision_table.hpp"
@@ -57,6 +59,7 @@ std::vector<OutputFile> generate_model_files(const std::string& spec_path, const
   files.push_back({spec.name + ".cpp", emit_model_source(q, fm.model(), in)});
   files.push_back({spec.name + ".report.md", report_markdown(q, fm.model(), ev, in)});
   files.push_back({spec.name + ".report.json", report_json(q, fm.model(), ev, in)});
+  files.push_back({spec.name + ".golden.hpp", emit_golden_header(q, ev, in)});
   return files;
 }
 
@@ -68,6 +71,11 @@ std::vector<OutputFile> generate_table_files(const std::string& table_path) {
 
 std::vector<std::string> write_outputs(const std::string& dir, const std::vector<OutputFile>& files) {
   std::vector<std::string> written;
+  if (!dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) fail(dir, "cannot create output folder: " + ec.message());
+  }
   for (const auto& f : files) {
     const std::string path = join(dir, f.name);
     std::string old;

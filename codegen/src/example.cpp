@@ -1,6 +1,8 @@
 #include "quadfx/codegen/example.hpp"
 
 #include <cmath>
+#include <filesystem>
+#include <system_error>
 #include <nlohmann/json.hpp>
 
 #include "quadfx/codegen/error.hpp"
@@ -138,6 +140,9 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
     throw Error("example '" + o.name + "': unknown kind '" + o.kind + "' (mlp, lstm)");
   }
   const std::string d = dir.empty() ? std::string(".") : dir;
+  std::error_code ec;
+  std::filesystem::create_directories(d, ec);
+  if (ec) fail(d, "cannot create folder: " + ec.message());
   const std::map<std::string, std::string> meta{{"generator", "quadfx-codegen example"}, {"seed", std::to_string(o.seed)}};
   write_safetensors(d + "/" + o.name + ".safetensors", weights, meta);
   write_safetensors(d + "/" + o.name + ".calib.safetensors", calib, meta);

@@ -208,4 +208,31 @@ std::string report_json(const QuantModel& q, const ResolvedModel& m, const Evalu
   return j.dump(1) + "\n";
 }
 
+std::string emit_golden_header(const QuantModel& q, const Evaluation& e, const EmitInputs& in) {
+  std::string o = banner(in.digests);
+  o += "// Golden vectors of model '" + q.name + "': the first " + std::to_string(e.golden_raw.size()) +
+       " steps of the first calibration sequence" + (q.lstm ? " (consecutive LSTM steps from reset)" : "") +
+       ".\n// kInputQ = Model::quantize_input(kRawInput), kOutputQ = Model::forward(kInputQ), as computed by\n"
+       "// quadfx-codegen's integer runner; the compiled model must reproduce them bit for bit.\n";
+  o += "#pragma once\n\n#include <cstdint>\n\nnamespace quadfx::weights::" + q.name + "::golden {\n\n";
+  o += "inline constexpr int kSteps = " + std::to_string(e.golden_raw.size()) + ";\n";
+  o += std::string("inline constexpr bool kSequential = ") + (q.lstm ? "true" : "false") + ";\n";
+  o += "inline constexpr float kRawInput[kSteps][" + std::to_string(q.input_size) + "] = {\n";
+  for (const auto& row : e.golden_raw) o += "    {" + float_list(std::vector<double>(row.begin(), row.end())) + "},\n";
+  o += "};\n";
+  auto ints = [&](const char* name, const std::vector<std::vector<std::int16_t>>& rows, int width) {
+    std::string s = "inline constexpr std::int16_t " + std::string(name) + "[kSteps][" + std::to_string(width) + "] = {\n";
+    for (const auto& row : rows) {
+      std::string line;
+      for (std::size_t i = 0; i < row.size(); ++i) line += (i ? ", " : "") + std::to_string(row[i]);
+      s += "    {" + line + "},\n";
+    }
+    return s + "};\n";
+  };
+  o += ints("kInputQ", e.golden_in_q, q.input_size);
+  o += ints("kOutputQ", e.golden_out_q, q.output_size);
+  o += "\n}  // namespace quadfx::weights::" + q.name + "::golden\n";
+  return o;
+}
+
 }  // namespace quadfx::codegen

@@ -1,4 +1,15 @@
 # Tests of quadfx-codegen (unit, functional) and of the committed generated models.
+if(CMAKE_CROSSCOMPILING)
+  # On the board: the committed generated models against their golden vectors (label target).
+  include(QuadfxTarget OPTIONAL)
+  if(COMMAND quadfx_add_firmware AND TARGET quadfx::hal)
+    quadfx_add_firmware(quadfx-target-generated SOURCES target_generated.cpp LIBS quadfx::weights)
+    target_include_directories(quadfx-target-generated PRIVATE ${PROJECT_SOURCE_DIR}/tests/target)
+    target_compile_definitions(quadfx-target-generated PRIVATE QUADFX_ICOUNT_SHIFT=0)
+    quadfx_add_target_test(quadfx-target-generated TEST_NAME target.generated_models TIMEOUT 300 ICOUNT_SHIFT 0)
+  endif()
+  return()
+endif()
 if(NOT TARGET quadfx-codegen OR NOT GTest_FOUND)
   quadfx_note_component("codegen tests" "left out" "(needs quadfx-codegen and GoogleTest)")
   return()

@@ -18,7 +18,7 @@ struct GenerateOptions {
   std::string calibration;  // overrides the spec's calibration file
 };
 
-/// <name>.hpp, <name>.cpp, <name>.report.md, <name>.report.json for one model spec.
+/// <name>.hpp, <name>.cpp, <name>.report.md, <name>.report.json, <name>.golden.hpp for one spec.
 std::vector<OutputFile> generate_model_files(const std::string& spec_path, const GenerateOptions& options = {});
 /// <name>.hpp for a decision table JSON.
 std::vector<OutputFile> generate_table_files(const std::string& table_path);

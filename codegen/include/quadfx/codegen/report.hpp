@@ -29,4 +29,8 @@ Evaluation evaluate(const FloatModel& fm, const QuantModel& q, const Calibration
 std::string report_markdown(const QuantModel& q, const ResolvedModel& m, const Evaluation& e, const EmitInputs& in);
 std::string report_json(const QuantModel& q, const ResolvedModel& m, const Evaluation& e, const EmitInputs& in);
 
+/// <name>.golden.hpp: the golden vectors as constexpr arrays (raw float inputs, integer inputs,
+/// integer outputs), for tests on the host and on the board (no heap, header only).
+std::string emit_golden_header(const QuantModel& q, const Evaluation& e, const EmitInputs& in);
+
 }  // namespace quadfx::codegen
