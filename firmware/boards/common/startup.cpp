@@ -16,20 +16,21 @@ extern void (*__preinit_array_end[])();
 extern void (*__init_array_start[])();
 extern void (*__init_array_end[])();
 
-int main();
-void Reset_Handler();
-void Default_Handler();
-void HardFault_Handler();
-void MemManage_Handler();
-void BusFault_Handler();
-void UsageFault_Handler();
+// The application's main(), called through another name: ISO C++ forbids calling main itself.
+int quadfx_application_main() __asm__("main");
+void Reset_Handler() noexcept;
+void Default_Handler() noexcept;
+void HardFault_Handler() noexcept;
+void MemManage_Handler() noexcept;
+void BusFault_Handler() noexcept;
+void UsageFault_Handler() noexcept;
 // Weak so a driver (e.g. the UART of the serial link) can provide its own.
-void NMI_Handler() __attribute__((weak, alias("Default_Handler")));
-void SVC_Handler() __attribute__((weak, alias("Default_Handler")));
-void DebugMon_Handler() __attribute__((weak, alias("Default_Handler")));
-void PendSV_Handler() __attribute__((weak, alias("Default_Handler")));
-void SysTick_Handler() __attribute__((weak, alias("Default_Handler")));
-void quadfx_irq_handler() __attribute__((weak, alias("Default_Handler")));
+void NMI_Handler() noexcept __attribute__((weak, alias("Default_Handler")));
+void SVC_Handler() noexcept __attribute__((weak, alias("Default_Handler")));
+void DebugMon_Handler() noexcept __attribute__((weak, alias("Default_Handler")));
+void PendSV_Handler() noexcept __attribute__((weak, alias("Default_Handler")));
+void SysTick_Handler() noexcept __attribute__((weak, alias("Default_Handler")));
+void quadfx_irq_handler() noexcept __attribute__((weak, alias("Default_Handler")));
 
 // C++ runtime hooks a no-heap, no-exception image still needs.
 void* __dso_handle = nullptr;
@@ -68,7 +69,7 @@ const Vector quadfx_vector_table[16 + kNumIrq] = {
     quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler,
 };
 
-extern "C" void Reset_Handler() {
+extern "C" void Reset_Handler() noexcept {
   // Enable the FPU (CP10, CP11 full access) before any code that may use VFP registers.
   volatile std::uint32_t& cpacr = *reinterpret_cast<volatile std::uint32_t*>(0xE000ED88u);
   cpacr = cpacr | (0xFu << 20);
@@ -80,7 +81,7 @@ extern "C" void Reset_Handler() {
   quadfx::hal::board_init();
   for (auto** f = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
   for (auto** f = __init_array_start; f < __init_array_end; ++f) (*f)();
-  const int status = main();
+  const int status = quadfx_application_main();
   quadfx::hal::exit(status);
 }
 
@@ -102,7 +103,7 @@ namespace {
 
 // Each fault handler picks the stack the exception frame was pushed on and reports it.
 #define QUADFX_FAULT_HANDLER(name, text)                                   \
-  extern "C" __attribute__((naked)) void name() {                          \
+  extern "C" __attribute__((naked)) void name() noexcept {                          \
     __asm__ volatile(                                                      \
         "tst lr, #4\n"                                                     \
         "ite eq\n"                                                         \
