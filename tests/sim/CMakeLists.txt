@@ -10,6 +10,12 @@ target_include_directories(test_sim_unit SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(test_sim_unit PRIVATE quadfx_sim ${BULLET_LIBRARIES} GTest::gtest_main Threads::Threads)
 gtest_discover_tests(test_sim_unit PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# Own executable: it replaces operator new and Bullet's allocator to count allocations.
+add_executable(test_sim_no_alloc test_no_alloc.cpp)
+target_include_directories(test_sim_no_alloc SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
+target_link_libraries(test_sim_no_alloc PRIVATE quadfx_sim ${BULLET_LIBRARIES} GTest::gtest_main)
+gtest_discover_tests(test_sim_no_alloc PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
 add_executable(test_sim_closedloop test_standing.cpp test_reference.cpp)
 target_link_libraries(test_sim_closedloop PRIVATE quadfx_sim GTest::gtest_main)
 gtest_discover_tests(test_sim_closedloop PROPERTIES LABELS closedloop DISCOVERY_TIMEOUT 60)
