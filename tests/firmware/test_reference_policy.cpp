@@ -263,3 +263,50 @@ TEST(PolicyCore, ClockAdvancesOnePolicyStepPerPrepare) {
 
 }  // namespace
 }  // namespace quadfx::fw
+
+namespace quadfx::fw {
+namespace {
+
+TEST(ReferenceGait, StrideCapLimitsTheSweep) {
+  ReferenceGains gains;
+  gains.k_velocity_i = 0.0f;
+  gains.max_accel_mps2 = 0.0f;
+  gains.max_stride_m = 0.32f;
+  ReferenceGait ref(kGo1, gains);
+  Commands c;
+  c.vx_mps = 3.0f;  // 0.75 m per 0.25 s stance at 2 Hz: far beyond the cap
+  c.freq_hz = 2.0f;
+  ref.update(standing(), c, 0.005f);
+  const float x0 = ref.foot_target_yaw()[0].x();
+  ref.update(standing(), c, 0.005f);
+  ASSERT_TRUE(ref.in_stance()[0]);
+  EXPECT_NEAR((ref.foot_target_yaw()[0].x() - x0) / 0.005f, -0.32f / 0.25f, 2e-3f);
+}
+
+TEST(PolicyCore, ReferenceAtControlRateAdvancesOneControlPeriodPerCall) {
+  PolicyConfig cfg;
+  cfg.reference_at_control_rate = true;
+  PolicyCore core(kGo1, cfg);
+  Commands c;
+  c.freq_hz = 2.0f;
+  float obs[kPolicyObsSize];
+  const float zero[kActionSize] = {};
+  float a[kActionSize] = {};
+  a[4] = 1.0f;
+  Actuation out;
+  core.prepare(standing(), c, obs);  // first update: clock at 0
+  core.apply(a, out);
+  for (int k = 0; k < 3; ++k) {
+    core.control_step(standing(), c, out);
+    // The held residual rides on the moving reference.
+    EXPECT_NEAR(out.q_des_rad[4], core.q_ref()[4] + 0.25f, 1e-6f);
+  }
+  core.prepare(standing(), c, obs);
+  core.apply(zero, out);
+  // 4 control periods of 5 ms at 2 Hz: g = 0.04 = one policy period, as without sub-steps.
+  EXPECT_NEAR(core.reference().clock().global_phase(), 4 * 0.005f * 2.0f, 1e-6f);
+  EXPECT_EQ(core.telemetry().policy_steps, 2u);
+}
+
+}  // namespace
+}  // namespace quadfx::fw

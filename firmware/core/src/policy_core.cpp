@@ -25,7 +25,8 @@ void PolicyCore::estimator_input(const Sensors& sensors, const Commands& command
 
 void PolicyCore::prepare(const Sensors& sensors, const Commands& commands,
                          float obs[kPolicyObsSize]) noexcept {
-  reference_.update(sensors, commands, Rates::kPolicyDt);
+  reference_.update(sensors, commands,
+                    config_.reference_at_control_rate ? Rates::kControlDt : Rates::kPolicyDt);
   const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
                                &reference_.desired_contact()};
   build_policy_observation(*robot_, sensors, commands, ctx, obs);
@@ -36,15 +37,28 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& commands,
 }
 
 void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept {
-  reference_.actuation(out);
   const float clip = config_.action_clip;
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
     float a = action[j];
     if (!std::isfinite(a)) a = 0.0f;
-    a = a < -clip ? -clip : (a > clip ? clip : a);
-    last_action_[j] = a;
+    last_action_[j] = a < -clip ? -clip : (a > clip ? clip : a);
+  }
+  compose(out);
+}
+
+void PolicyCore::control_step(const Sensors& sensors, const Commands& commands,
+                              Actuation& out) noexcept {
+  reference_.update(sensors, commands, Rates::kControlDt);
+  telemetry_.foot_phase = reference_.clock().foot_phase();
+  telemetry_.desired_contact = reference_.desired_contact();
+  compose(out);
+}
+
+void PolicyCore::compose(Actuation& out) noexcept {
+  reference_.actuation(out);
+  for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
     const auto& lim = robot_->limits[j % static_cast<unsigned>(kJointsPerLeg)];
-    float q = reference_.q_ref()[j] + config_.action_scale_rad * a;
+    float q = reference_.q_ref()[j] + config_.action_scale_rad * last_action_[j];
     q = q < lim.q_min_rad ? lim.q_min_rad : (q > lim.q_max_rad ? lim.q_max_rad : q);
     q_des_[j] = q;
   }

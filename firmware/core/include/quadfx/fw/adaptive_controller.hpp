@@ -75,6 +75,10 @@ class AdaptiveController final : public Controller {
   void step(const Sensors& sensors, const Commands& commands, Actuation& out) noexcept override {
     if (steps_ % static_cast<std::uint32_t>(Rates::kDecimation) == 0) {
       policy_step(sensors, commands);
+    } else if (core_.config().reference_at_control_rate) {
+      Commands c = commands;
+      c.com_height_offset_m = h_com_m_;
+      core_.control_step(sensors, c, held_);
     }
     ++steps_;
     out = held_;

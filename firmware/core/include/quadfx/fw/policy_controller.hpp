@@ -52,6 +52,8 @@ class PolicyController final : public Controller {
       core_.prepare(sensors, commands, obs_);
       policy_.forward(obs_, action_);
       core_.apply(action_, held_);
+    } else if (core_.config().reference_at_control_rate) {
+      core_.control_step(sensors, commands, held_);
     }
     ++steps_;
     out = held_;

@@ -26,6 +26,13 @@ struct PolicyConfig {
   float action_scale_rad = 0.25f;
   float action_clip = 3.0f;
   ReferenceGains reference{};
+  /// false: the reference gait is updated once per policy step (prepare advances it by
+  ///        kPolicyDt) and q_des is held for the kDecimation control steps.
+  /// true:  the caller also calls control_step() on each of the other kDecimation - 1 control
+  ///        steps; the reference then moves at the control rate (prepare and each
+  ///        control_step advance it by kControlDt) under the held residual. Measured in Bullet
+  ///        (zero action): pace and pronk at 0.5 m/s fall with false, walk with true.
+  bool reference_at_control_rate = false;
 };
 
 class PolicyCore {
@@ -49,6 +56,10 @@ class PolicyCore {
   /// Compose the residual action with the reference targets into `out` (every field).
   void apply(const float action[kActionSize], Actuation& out) noexcept;
 
+  /// Only with config.reference_at_control_rate: one control step between policy steps.
+  /// Advances the reference by kControlDt and recomposes `out` with the held (last) action.
+  void control_step(const Sensors& sensors, const Commands& commands, Actuation& out) noexcept;
+
   const JointVec& q_ref() const noexcept { return reference_.q_ref(); }
   const JointVec& q_des() const noexcept { return q_des_; }
   const JointVec& last_action() const noexcept { return last_action_; }
@@ -62,6 +73,8 @@ class PolicyCore {
   const RobotDescription* robot_;
   PolicyConfig config_;
   ReferenceGait reference_;
+  void compose(Actuation& out) noexcept;
+
   JointVec last_action_{};
   JointVec q_des_{};
   Telemetry telemetry_{};
