@@ -1,31 +1,41 @@
 // The model half of "model + learning": a phase-driven reference gait and the controller that
 // runs it alone.
 //
-// ReferenceGait (one update per call, any rate):
+// ReferenceGait (one update per call, any rate; 200 Hz in ReferenceController):
 //  1. gait clock: g <- (g + f dt) mod 1, per-foot phases (gait.hpp);
-//  2. desired contact C_i from the schedule (contact.hpp, binary or tanh);
+//  2. desired contact C_i from the schedule (contact.hpp, binary or tanh), commanded duty d;
 //  3. state estimate: attitude from projected gravity, planar velocity from stance-leg
-//     kinematics (state_estimator.hpp), weighted by C_i;
-//  4. foot targets in the yaw-aligned frame (origin at the trunk, z up):
+//     kinematics with the rolling-foot term (state_estimator.hpp), each foot weighted by
+//     max(0, 2 C_i - 1) so that feet near touchdown or lift-off do not count;
+//  4. velocity command: rate-limited (max_accel), plus k_vi * integral(v_cmd - v_est) (bounded),
+//     yaw rate plus k_heading * (heading_cmd - heading_gyro); the stance sweep |v| T_stance is
+//     capped at max_stride (the speed then saturates instead of the robot tipping over);
+//  5. foot targets in the yaw-aligned frame (origin at the trunk, z up), trajectory duty
+//     d_traj = max(d, min_trajectory_duty[gait]), T_stance = d_traj / f:
 //       height   z = -(nominal_base_height + com_height_offset - foot_radius)
-//       stance   (phi < d, u = phi / d): p = p_touchdown - v_hip * u * T_stance
-//                (the foot sweeps back at the commanded velocity of its hip, v + wz x r)
-//       swing    (s = (phi - d) / (1 - d)): xy from the lift-off point to the Raibert foothold
-//                (foothold.hpp, with velocity feedback k_raibert (v_est - v_cmd)) along a
-//                smoothstep, z = z_stance + h_foot (1 - cos 2 pi s) / 2 (apex h_foot at s=1/2)
-//  5. attitude correction: the targets are rotated into the base frame as if the body had
+//       stance   (phi < d_traj, u = phi / d_traj): p = p_touchdown - v_hip * u * T_stance
+//                (the foot sweeps back at the velocity of its hip, v + wz x r)
+//       swing    (s = (phi - d_traj) / (1 - d_traj)): xy from the lift-off point to the Raibert
+//                foothold (foothold.hpp) + k_raibert (v_est - v_cmd) along a smoothstep,
+//                z = z_stance + h_foot (1 - cos 2 pi s) / 2 (apex h_foot at s = 1/2; the apex
+//                ramps up from 0 over startup_s after reset)
+//  6. attitude: the targets are rotated into the base frame as if the body had
 //     roll_des = roll + k_att * (0 - roll), pitch_des = pitch + k_att * (pitch_cmd - pitch):
-//     k_att = 0 follows the measured tilt (feet reach the ground however the body leans),
-//     k_att = 1 places the feet for a level body (the stance legs level it), > 1 over-corrects;
-//  6. IK (clamped into the workspace and the joint limits) -> q_ref, and the target velocity
-//     (analytic derivative of step 4, rotated like the targets) through J^-1 -> qd_ref, so that
-//     the PD's damping term pulls towards the motion instead of against it;
-//  7. optional gravity feed-forward: stance legs share m g in proportion to C_i,
-//     tau_ff = J_i^T R^T (0, 0, -m g C_i / sum C).
+//     k_att = 0 follows the measured tilt, 1 places the feet for a level body, > 1 over-corrects;
+//  7. IK (clamped into the workspace and the joint limits) -> q_ref, and the target velocity
+//     (analytic derivative of step 5, rotated like the targets) through J^-1 -> qd_ref, so the
+//     PD's damping term pulls along the motion instead of against it;
+//  8. gravity feed-forward: stance legs share gravity_ff_scale[gait] * m g in proportion to
+//     C_i, tau_ff = J_i^T R^T (0, 0, -m g C_i / sum C).
 //
-// Gains, chosen in the Bullet sim (see the issue note for the measurements): Kp 40 Nm/rad,
-// Kd 1.0 Nm s/rad on every joint (walk-these-ways' Kp 20 / Kd 0.5 sags ~3 cm in Bullet; 40 / 1
-// stands at ~0.315 m), Raibert feedback 0.10 s, attitude gain 0.5, gravity feed-forward on.
+// Gains, chosen in the Bullet sim (quadfx-sim, mu 1.0 average, 20 s): Kp 40 Nm/rad and Kd 1.5
+// Nm s/rad on every joint (walk-these-ways' 20 / 0.5 sags ~3 cm in Bullet; Kd >= 2.5 goes
+// unstable at 5 ms); Raibert 0.10 s; k_vi 1.0 /s (without it trot reached 0.40 of 0.50 m/s: PD
+// lag and touchdown losses); heading 1.0 /s; k_att 1.0. Measured with these defaults, 2 Hz:
+//   trot  0.5 m/s: 0.500 m/s, slip 0.23 cm, contact agreement 0.93;  1.0 m/s: 0.95;
+//         1.5 m/s needs f >= 3 Hz (1.50 at 3 Hz), 2.0 m/s at 4 Hz: 2.01 (stride cap at 2 Hz ~0.97)
+//   pace  0.5 m/s: 0.47, slip 1.0 cm, agreement 0.83;  bound 0.49, 0.17 cm, 0.77;
+//   pronk 0.5 m/s: 0.29, slip 3.3 cm, agreement 0.80; all four in place 20 s without a fall.
 #pragma once
 
 #include <array>
@@ -53,8 +63,8 @@ struct ReferenceGains {
   std::array<float, kNumGaits> gravity_ff_scale{{0.0f, 1.0f, 1.0f, 1.0f}};
   bool velocity_feedforward = true; // qd_des = J^-1 (foot target velocity), else qd_des = 0
   /// Lateral half-width of the stance feet per gait (pronk, trot, pace, bound), m; <= 0 takes
-  /// the robot's nominal stance point (hip_offset_y + thigh_offset_y). Pace stands on one
-  /// side at a time: its feet go in towards the midline so the support line passes near the CoM.
+  /// the robot's nominal stance point (hip_offset_y + thigh_offset_y). (Narrower pace stances,
+  /// 0.03..0.09 m, fell sooner in Bullet than the nominal one: left at nominal.)
   std::array<float, kNumGaits> stance_half_width_m{{0.0f, 0.0f, 0.0f, 0.0f}};
   /// Longitudinal position scale of the stance feet per gait (1 = under the hips).
   std::array<float, kNumGaits> stance_length_scale{{1.0f, 1.0f, 1.0f, 1.0f}};
@@ -87,7 +97,7 @@ class ReferenceGait {
   const JointVec& qd_ref() const noexcept { return qd_ref_; }
   const GaitClock& clock() const noexcept { return clock_; }
   const LegVec& desired_contact() const noexcept { return contact_; }
-  /// Binary stance flags of the last update (phi < duty).
+  /// Binary stance flags of the last update (phi < trajectory duty, step 5).
   const std::array<bool, kNumLegs>& in_stance() const noexcept { return stance_; }
   const StateEstimate& state() const noexcept { return estimator_.estimate(); }
   /// Velocity correction currently added to the command (integral term), m/s.
