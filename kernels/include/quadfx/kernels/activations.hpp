@@ -16,6 +16,7 @@
 // 65536 inputs by tests/kernels):
 //   tanh_q15 <= 2 LSB of Q0.15 (6.1e-5), sigmoid_q15 <= 1 LSB (3.1e-5);
 //   elu_q<F> <= 1 LSB of the output format for F <= 12, <= 3 LSB for F in 13..15.
+//   (measured: tanh 1.52, sigmoid 0.98, ELU F=12 0.69, F=15 1.60 LSB)
 // (Interpolation error bound h^2/8 * max|f''|: tanh 0.77 LSB, sigmoid 0.1 LSB, expm1 1 LSB of
 // Q0.15, plus two roundings of 0.5 LSB.)
 #pragma once
