@@ -122,6 +122,8 @@ struct LstmBench {
 LstmBench<std::int16_t> g_l16;
 LstmBench<std::int8_t> g_l8;
 
+float g_lf_wih[256 * 45], g_lf_whh[256 * 64], g_lf_b[256], g_lf_x[45];
+LstmF<45, 64>::State g_lf_state;
 float g_wf[256 * 128];
 float g_bf[128];
 float g_xf[256];
@@ -181,6 +183,14 @@ QFX_TEST(bench) {
   g_l8.init();
   bench_lstm(g_l16, "int16 weights");
   bench_lstm(g_l8, "int8 weights");
+  for (auto& w : g_lf_wih) w = static_cast<float>(static_cast<std::int32_t>(next_u32() >> 16) - 32768) * 4e-6f;
+  for (auto& w : g_lf_whh) w = static_cast<float>(static_cast<std::int32_t>(next_u32() >> 16) - 32768) * 4e-6f;
+  for (auto& v : g_lf_x) v = static_cast<float>(static_cast<std::int32_t>(next_u32() >> 16) - 32768) * 3e-5f;
+  g_lf_state.reset();
+  const LstmF<45, 64>::Params plf{g_lf_wih, g_lf_whh, g_lf_b, nullptr};
+  const double lf_instr = instructions_per_call([&] { LstmF<45, 64>::step(plf, g_lf_x, g_lf_state); });
+  quadfx::hal::log_printf("BENCH lstm 45->64 float reference LstmF (double sums, libm): step %.0f instr = %.3f instr/MAC\n",
+                          lf_instr, lf_instr / 27904.0);
   for (auto& w : g_wf) w = static_cast<float>(static_cast<std::int32_t>(next_u32() >> 16) - 32768) * 1e-5f;
   for (auto& v : g_xf) v = static_cast<float>(static_cast<std::int32_t>(next_u32() >> 16) - 32768) * 1e-4f;
   const DenseF<256, 128>::Params pf{g_wf, g_bf};
