@@ -89,6 +89,22 @@ QFX_TEST(dsp_equals_portable_int8) {
   QFX_CHECK_EQ((dsp_vs_portable<1027, 5, std::int8_t>(4, 2)), 0);
 }
 
+// An input that is only 2-byte aligned must not fault (ldrd/ldmia need word alignment) and
+// must give the same integers.
+QFX_TEST(dense_unaligned_input) {
+  using D = quadfx::kern::Dense<70, 12, std::int16_t>;
+  alignas(8) static std::int16_t packed[D::kPackedWeights];
+  D::pack_weights(dense_i16_70x12::w, packed);
+  alignas(8) static quadfx::kern::q15_t buf[71];
+  quadfx::kern::q15_t* unaligned = buf + 1;
+  for (int i = 0; i < 70; ++i) unaligned[i] = dense_i16_70x12::x[i];
+  quadfx::kern::q15_t y[12];
+  D::forward({packed, dense_i16_70x12::bias, dense_i16_70x12::requant}, unaligned, y);
+  int bad = 0;
+  for (int o = 0; o < 12; ++o) bad += y[o] != dense_i16_70x12::y[o];
+  QFX_CHECK_EQ(bad, 0);
+}
+
 QFX_TEST(kernels_path_reported) {
   quadfx::hal::log_printf("  kernels path: %s\n", QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD inline asm)" : "portable");
 #if defined(__ARM_FEATURE_DSP) && __ARM_FEATURE_DSP

@@ -21,8 +21,9 @@
 //     then the tail: for r in [0, kRows): W[r][4*(In/4) + t] for t < In % 4,
 //     zero-padded so every group is a whole number of 32-bit words.
 //   kRows = 2 for int16 weights, 4 for int8 weights.
-// Alignment: weights and `in` must be 4-byte aligned (the DSP path loads words and
-// doublewords); codegen and the LSTM state align their arrays to 8 bytes.
+// Alignment: the packed weights must be 4-byte aligned (the DSP path loads words and
+// doublewords; codegen emits them alignas(8)). `in` should be 4-byte aligned; a 2-byte-aligned
+// input works but the DSP path first copies it to an aligned stack buffer.
 #pragma once
 
 #include <cstddef>
@@ -129,7 +130,7 @@ struct Dense {
   }
 
   /// out[o] = requantize(bias[o] + sum_i W[o][i] in[i], requant[o]) for o < Out.
-  /// in: In values, out: Out values (must not alias in), both 4-byte aligned.
+  /// in: In values (4-byte aligned for speed), out: Out values (must not alias in).
   static void forward(const Params& p, const q15_t* in, q15_t* out) noexcept {
 #if QUADFX_KERNELS_DSP
     forward_dsp(p, in, out);

@@ -94,6 +94,14 @@ __attribute__((noinline, noclone)) inline void dense8_rows4(const std::int8_t* w
 template <int In, int Out, typename WeightT>
 inline void Dense<In, Out, WeightT>::forward_dsp(const Params& p, const q15_t* in,
                                                  q15_t* out) noexcept {
+  // ldrd/ldmia fault on addresses that are not word aligned: an input that is only 2-byte
+  // aligned is copied to an aligned stack buffer first (In * 2 bytes), same result.
+  if ((reinterpret_cast<std::uintptr_t>(in) & 3u) != 0) {
+    alignas(8) q15_t aligned[In];
+    for (int i = 0; i < In; ++i) aligned[i] = in[i];
+    forward_dsp(p, aligned, out);
+    return;
+  }
   const WeightT* w = p.weights;
   for (int g = 0; g < kGroups; ++g) {
     alignas(8) std::int64_t acc[kRows];
