@@ -70,6 +70,21 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   const ql::DecoderCounters& c = dec.counters();
   if (c.frames_ok != accepted) std::abort();
+  // The bulk path (feed) gives exactly the same results and counters as push().
+  ql::FrameDecoder bulk;
+  std::uint32_t bulk_ok = 0, bulk_err = 0;
+  for (std::size_t i = 0; i < size;) {
+    ql::FrameDecoder::Result r;
+    const std::size_t used = bulk.feed(data + i, size - i, r);
+    if (used == 0) std::abort();
+    i += used;
+    if (r == ql::FrameDecoder::Result::Frame) ++bulk_ok;
+    else if (r != ql::FrameDecoder::Result::None) ++bulk_err;
+  }
+  const ql::DecoderCounters& b = bulk.counters();
+  if (bulk_ok != accepted || bulk_err != errors || b.frames_ok != c.frames_ok || b.crc_errors != c.crc_errors ||
+      b.framing_errors != c.framing_errors || b.seq_gaps != c.seq_gaps || b.seq_stale != c.seq_stale)
+    std::abort();
   if (c.crc_errors + c.framing_errors + c.version_errors + c.type_errors != errors) std::abort();
   return 0;
 }

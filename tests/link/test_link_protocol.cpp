@@ -1,6 +1,7 @@
 // Unit tests of the serial link: CRC, COBS, frame layouts, the streaming decoder.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -455,4 +456,33 @@ TEST(Golden, WireBytesPinnedForHostAndTarget) {
   n = ql::encode(ql::golden::actuation_frame(), ql::golden::kActuationSeq, w, sizeof w);
   EXPECT_EQ(n, ql::golden::kActuationWireSize);
   EXPECT_EQ(ql::crc32(w, n), ql::golden::kActuationWireCrc);
+}
+
+TEST(Decoder, BulkFeedEqualsBytewisePush) {
+  std::mt19937 rng(77);
+  std::vector<std::uint8_t> stream;
+  for (int k = 0; k < 200; ++k) {
+    auto w = wire(sample_sensor_frame(), static_cast<std::uint16_t>(k * 3));
+    if (k % 7 == 0) w[5 + rng() % 50] ^= 0x04;
+    if (k % 11 == 0) stream.insert(stream.end(), 300, 0x41);  // overlong garbage
+    stream.insert(stream.end(), w.begin(), w.end());
+  }
+  ql::FrameDecoder a, b;
+  std::vector<std::vector<std::uint8_t>> fa, fb;
+  for (std::uint8_t x : stream)
+    if (a.push(x) == ql::FrameDecoder::Result::Frame) fa.emplace_back(a.frame().body, a.frame().body + a.frame().body_size);
+  for (std::size_t i = 0; i < stream.size();) {
+    ql::FrameDecoder::Result r;
+    const std::size_t chunk = std::min<std::size_t>(stream.size() - i, 1 + rng() % 97);
+    const std::size_t used = b.feed(stream.data() + i, chunk, r);
+    ASSERT_GT(used, 0u);
+    i += used;
+    if (r == ql::FrameDecoder::Result::Frame) fb.emplace_back(b.frame().body, b.frame().body + b.frame().body_size);
+  }
+  EXPECT_EQ(fa, fb);
+  EXPECT_EQ(a.counters().frames_ok, b.counters().frames_ok);
+  EXPECT_EQ(a.counters().crc_errors, b.counters().crc_errors);
+  EXPECT_EQ(a.counters().framing_errors, b.counters().framing_errors);
+  EXPECT_EQ(a.counters().seq_gaps, b.counters().seq_gaps);
+  EXPECT_GT(a.counters().crc_errors + a.counters().framing_errors, 0u);
 }

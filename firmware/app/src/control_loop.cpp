@@ -42,8 +42,12 @@ void ControlLoop::reset() noexcept {
 
 void ControlLoop::receive(const std::uint8_t* data, std::size_t size) noexcept {
   std::uint32_t t0 = now();
-  for (std::size_t i = 0; i < size; ++i) {
-    if (decoder_.push(data[i]) != link::FrameDecoder::Result::Frame) continue;
+  while (size > 0) {
+    link::FrameDecoder::Result r;
+    const std::size_t used = decoder_.feed(data, size, r);
+    data += used;
+    size -= used;
+    if (r != link::FrameDecoder::Result::Frame) continue;
     const link::FrameView& f = decoder_.frame();
     if (f.type == link::FrameType::Sync) {
       link::SyncFrame sync;

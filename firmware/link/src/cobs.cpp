@@ -4,6 +4,8 @@ namespace quadfx::link {
 
 std::size_t cobs_encode(const std::uint8_t* in, std::size_t size, std::uint8_t* out,
                         std::size_t capacity) noexcept {
+  // One pass, one branch per byte: the payloads are float-heavy with many zero bytes (0.0f,
+  // small integers), where per-block setup would cost more than it saves.
   if (capacity < cobs_max_encoded_size(size)) return 0;
   std::size_t code_at = 0;  // where the current block's code byte goes
   std::size_t w = 1;

@@ -19,7 +19,12 @@ class Writer {
     u8(static_cast<std::uint8_t>(v >> 8));
   }
   void u32(std::uint32_t v) noexcept {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    std::memcpy(buf_ + n_, &v, 4);  // the value's bytes are already in wire order
+    n_ += 4;
+#else
     for (int i = 0; i < 4; ++i) u8(static_cast<std::uint8_t>((v >> (8 * i)) & 0xFFu));
+#endif
   }
   void f32(float v) noexcept {
     std::uint32_t bits = 0;
@@ -48,7 +53,12 @@ class Reader {
   }
   std::uint32_t u32() noexcept {
     std::uint32_t v = 0;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    std::memcpy(&v, buf_ + n_, 4);
+    n_ += 4;
+#else
     for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(u8()) << (8 * i);
+#endif
     return v;
   }
   float f32() noexcept {
@@ -241,9 +251,8 @@ bool decode_body(const std::uint8_t* body, std::size_t size, TelemetryFrame& out
 
 // ---- streaming decoder
 
-FrameDecoder::Result FrameDecoder::push(std::uint8_t byte) noexcept {
+FrameDecoder::Result FrameDecoder::complete(CobsStreamDecoder<kMaxPayloadSize>::Event ev) noexcept {
   using Ev = CobsStreamDecoder<kMaxPayloadSize>::Event;
-  const Ev ev = cobs_.push(byte);
   switch (ev) {
     case Ev::None:
     case Ev::Empty: return Result::None;

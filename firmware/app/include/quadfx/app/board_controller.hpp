@@ -1,10 +1,8 @@
 // The controllers the board firmware can run, shared with the host's shadow loop in
 // host-in-the-loop (so the two can be compared bit for bit given the same frames).
 //
-//   AdaptiveBoardController (when networks exist), in order of preference:
-//     1. quadfx/fw/deployed_models.hpp (the shipped networks): fw::DeployedAdaptiveController;
-//     2. the generated example networks (weights/generated/example_policy.hpp, ...) in the
-//        AdaptiveController with the generated decision table.
+//   AdaptiveBoardController: fw::DeployedAdaptiveController (quadfx/fw/deployed_models.hpp:
+//     the trained networks, or the seeded examples until they land), when networks exist.
 //   ReferenceBoardController: the reference gait alone (no network).
 //
 // The firmware ELF quadfx-fw runs the adaptive controller (the reference one without
@@ -20,29 +18,14 @@
 #include "quadfx/link/crc32.hpp"
 #include "quadfx/link/protocol.hpp"
 
-#if __has_include("quadfx/fw/deployed_models.hpp")
 #include "quadfx/fw/deployed_models.hpp"
+
+#if QUADFX_DEPLOYED_AVAILABLE && QUADFX_DEPLOYED_HAVE_TABLE
 #define QUADFX_HAVE_ADAPTIVE 1
 namespace quadfx::app {
 using AdaptiveBoardController = fw::DeployedAdaptiveController;
-inline constexpr const char* kAdaptiveControllerName = "adaptive (shipped networks)";
-}  // namespace quadfx::app
-#elif __has_include("example_policy.hpp") && __has_include("example_estimator.hpp") && \
-    __has_include("decision_table.hpp")
-#include "decision_table.hpp"
-#include "example_estimator.hpp"
-#include "example_policy.hpp"
-#include "quadfx/fw/adaptive_controller.hpp"
-#define QUADFX_HAVE_ADAPTIVE 1
-namespace quadfx::app {
-struct ExampleDecisionTable {
-  static float lookup(float mu, float speed_mps) noexcept {
-    return weights::decision_table::com_height_offset_m(mu, speed_mps);
-  }
-};
-using AdaptiveBoardController = fw::AdaptiveController<weights::example_policy::Model,
-                                                       weights::example_estimator::Model, ExampleDecisionTable>;
-inline constexpr const char* kAdaptiveControllerName = "adaptive (generated example networks)";
+inline constexpr const char* kAdaptiveControllerName =
+    QUADFX_DEPLOYED_TRAINED ? "adaptive (trained networks)" : "adaptive (seeded example networks)";
 }  // namespace quadfx::app
 #else
 #define QUADFX_HAVE_ADAPTIVE 0

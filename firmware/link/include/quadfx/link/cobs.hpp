@@ -67,6 +67,71 @@ class CobsStreamDecoder {
     return Event::None;
   }
 
+  /// Consumes bytes of `data` up to and including the first delimiter (or all of them); returns
+  /// how many were consumed and, in `ev`, the event of the last one (None when no delimiter).
+  /// Same result as push() byte by byte, with the state kept in registers.
+  std::size_t feed(const std::uint8_t* data, std::size_t n, Event& ev) noexcept {
+    std::size_t size = size_;
+    std::uint8_t remaining = remaining_;
+    std::uint8_t code = code_;
+    bool started = started_;
+    bool overflow = overflow_;
+    std::size_t i = 0;
+    ev = Event::None;
+    while (i < n) {
+      const std::uint8_t byte = data[i++];
+      if (byte == 0x00u) {
+        size_ = size;
+        remaining_ = remaining;
+        code_ = code;
+        started_ = started;
+        overflow_ = overflow;
+        ev = push(0x00u);
+        return i;
+      }
+      if (overflow) continue;
+      if (remaining == 0) {
+        if (started && code != 0xFFu) {
+          if (size >= Capacity) {
+            overflow = true;
+            continue;
+          }
+          buffer_[size++] = 0x00u;
+        }
+        started = true;
+        code = byte;
+        remaining = static_cast<std::uint8_t>(byte - 1u);
+      } else {
+        if (size >= Capacity) {
+          overflow = true;
+          continue;
+        }
+        buffer_[size++] = byte;
+        --remaining;
+        // The rest of the block: a tight copy that stops at a delimiter.
+        std::size_t k = remaining;
+        if (k > n - i) k = n - i;
+        if (k > Capacity - size) k = Capacity - size;
+        const std::uint8_t* src = data + i;
+        std::uint8_t* dst = buffer_ + size;
+        std::size_t c = 0;
+        while (c < k && src[c] != 0x00u) {
+          dst[c] = src[c];
+          ++c;
+        }
+        i += c;
+        size += c;
+        remaining = static_cast<std::uint8_t>(remaining - c);
+      }
+    }
+    size_ = size;
+    remaining_ = remaining;
+    code_ = code;
+    started_ = started;
+    overflow_ = overflow;
+    return i;
+  }
+
   /// The last complete frame (valid until the next push that completes or starts a frame).
   const std::uint8_t* data() const noexcept { return buffer_; }
   std::size_t size() const noexcept { return frame_size_; }

@@ -233,13 +233,26 @@ class FrameDecoder {
     TypeError,
   };
 
-  Result push(std::uint8_t byte) noexcept;
-  /// Valid after push() returned Frame, until the next push.
+  Result push(std::uint8_t byte) noexcept {
+    const auto ev = cobs_.push(byte);  // inlined: most bytes end here
+    if (ev == CobsStreamDecoder<kMaxPayloadSize>::Event::None) return Result::None;
+    return complete(ev);
+  }
+  /// Consumes bytes up to the end of the first frame (valid or not) or all of them; returns the
+  /// count consumed and, in `result`, what the last consumed byte completed (None: nothing).
+  std::size_t feed(const std::uint8_t* data, std::size_t n, Result& result) noexcept {
+    CobsStreamDecoder<kMaxPayloadSize>::Event ev;
+    const std::size_t used = cobs_.feed(data, n, ev);
+    result = ev == CobsStreamDecoder<kMaxPayloadSize>::Event::None ? Result::None : complete(ev);
+    return used;
+  }
+  /// Valid after push() or feed() returned Frame, until the next push / feed.
   const FrameView& frame() const noexcept { return view_; }
   const DecoderCounters& counters() const noexcept { return counters_; }
   void reset() noexcept;
 
  private:
+  Result complete(CobsStreamDecoder<kMaxPayloadSize>::Event ev) noexcept;
   void track_sequence(std::uint16_t seq) noexcept;
 
   CobsStreamDecoder<kMaxPayloadSize> cobs_{};

@@ -1,0 +1,217 @@
+// quadfx-profile: per-stage instruction counts of one control tick on the board (QEMU -icount),
+// the profiling build of issue 5. Prints figures; checks only that the stages add up.
+//
+// Stages of a policy tick, in the order the firmware runs them (AdaptiveController's policy
+// step, split with the public PolicyCore / generated model calls it is made of):
+//   link_rx      decode the Sensor + Sync frames of the period (FrameDecoder, decode_body)
+//   safety       sensor checks, command clamps, actuation clamps (Supervisor)
+//   est_input    estimator input build (PolicyCore::estimator_input)
+//   estimator    LSTM estimator (generated model, forward_float: quantise, LSTM, dequantise)
+//   decision     friction clamp + decision table + rate limit
+//   observation  gait clock, reference gait, contact schedule, observation (PolicyCore::prepare)
+//   policy       policy MLP (generated model, forward_float)
+//   pd           action -> joint targets and gains (PolicyCore::apply)
+//   link_tx      encode the Actuation + Telemetry frames
+// and, as a cross-check, the whole AdaptiveController::step on the same inputs.
+// Counter: SysTick at 25 MHz; under -icount shift=N one tick is 40 / 2^N instructions.
+#include <cmath>
+#include <cstdint>
+
+#include "harness.hpp"
+#include "quadfx/app/board_controller.hpp"
+#include "quadfx/app/safety.hpp"
+#include "quadfx/hal/board.hpp"
+#include "quadfx/link/protocol.hpp"
+
+#ifndef QUADFX_PROFILE_ICOUNT_SHIFT
+#define QUADFX_PROFILE_ICOUNT_SHIFT 2
+#endif
+
+namespace ql = quadfx::link;
+namespace fw = quadfx::fw;
+namespace app = quadfx::app;
+namespace hal = quadfx::hal;
+
+#if QUADFX_HAVE_ADAPTIVE
+namespace {
+
+template <class C>
+struct AdaptiveTraits;
+template <class P, class E, class T>
+struct AdaptiveTraits<fw::AdaptiveController<P, E, T>> {
+  using Policy = P;
+  using Estimator = E;
+  using Table = T;
+};
+using Traits = AdaptiveTraits<app::AdaptiveBoardController>;
+
+enum Stage { kRx, kSafety, kEstInput, kEstimator, kDecision, kObservation, kPolicy, kPd, kTx, kNum };
+const char* const kNames[kNum] = {"link_rx", "safety", "est_input", "estimator", "decision",
+                                  "observation", "policy", "pd", "link_tx"};
+
+constexpr int kTicks = 200;  // policy ticks measured
+constexpr double kInstrPerTick = 40.0 / (1 << QUADFX_PROFILE_ICOUNT_SHIFT);
+
+struct Acc {
+  double sum[kNum] = {};
+  std::uint32_t max[kNum] = {};
+  double whole_sum = 0;
+  std::uint32_t whole_max = 0;
+};
+
+fw::Sensors sensors_at(int k) {
+  fw::Sensors s;
+  const float t = 0.02f * static_cast<float>(k);
+  s.projected_gravity = {0.02f * std::sin(t), 0.02f * std::cos(t), -0.9996f};
+  s.omega_body_rad_s = {0.1f * std::sin(3.0f * t), 0.1f * std::cos(2.0f * t), 0.05f};
+  for (int j = 0; j < fw::kNumJoints; ++j) {
+    const auto u = static_cast<unsigned>(j);
+    s.q_rad[u] = fw::kGo1.default_q_rad[u] + 0.2f * std::sin(6.0f * t + 0.5f * static_cast<float>(j));
+    s.qd_rad_s[u] = 1.2f * std::cos(6.0f * t + 0.5f * static_cast<float>(j));
+  }
+  return s;
+}
+
+app::AdaptiveBoardController g_whole;
+fw::PolicyCore g_core(fw::kGo1);
+typename Traits::Estimator::State g_est_state{};
+app::Supervisor g_sup(fw::kGo1);
+Acc g_acc;
+
+inline std::uint32_t since(std::uint32_t t0) { return hal::counter_elapsed(t0, hal::counter_now()); }
+
+void run_profile() {
+  fw::Commands cmd;
+  cmd.vx_mps = 1.0f;
+  float est_in[fw::kEstimatorInputSize];
+  float obs[fw::kPolicyObsSize];
+  float action[fw::kActionSize];
+  float h_com = 0.0f;
+  std::uint8_t wire[2 * ql::kMaxWireSize];
+  ql::FrameDecoder dec;
+  g_core.reset();
+  g_est_state.reset();
+  g_whole.reset();
+  std::uint16_t seq = 0;
+  for (int k = 0; k < kTicks; ++k) {
+    std::uint32_t c[kNum] = {};
+    const fw::Sensors s_in = sensors_at(k);
+    // Host side (not measured): the period's frames.
+    ql::SensorFrame sf;
+    sf.tick = static_cast<std::uint32_t>(k + 1);
+    sf.sensors = s_in;
+    sf.commands = cmd;
+    std::size_t n = ql::encode(sf, seq++, wire, sizeof wire);
+    n += ql::encode(ql::SyncFrame{sf.tick, 0}, seq++, wire + n, sizeof wire - n);
+
+    std::uint32_t t0 = hal::counter_now();
+    ql::SensorFrame rx;
+    for (std::size_t i = 0; i < n;) {
+      ql::FrameDecoder::Result r;
+      i += dec.feed(wire + i, n - i, r);
+      if (r == ql::FrameDecoder::Result::Frame && dec.frame().type == ql::FrameType::Sensor)
+        ql::decode_body(dec.frame().body, dec.frame().body_size, rx);
+    }
+    c[kRx] = since(t0);
+
+    t0 = hal::counter_now();
+    const bool ok = g_sup.check_sensors(rx.sensors) == app::SensorCheck::Ok;
+    fw::Commands cc = rx.commands;
+    g_sup.clamp_commands(cc, rx.gait_raw);
+    c[kSafety] = since(t0);
+    QFX_CHECK(ok);
+
+    t0 = hal::counter_now();
+    g_core.estimator_input(rx.sensors, cc, est_in);
+    c[kEstInput] = since(t0);
+
+    t0 = hal::counter_now();
+    float mu_raw[1];
+    Traits::Estimator::forward_float(est_in, g_est_state, mu_raw);
+    c[kEstimator] = since(t0);
+
+    t0 = hal::counter_now();
+    float mu = std::isfinite(mu_raw[0]) ? mu_raw[0] : 0.0f;
+    mu = mu < 0.0f ? 0.0f : (mu > 2.0f ? 2.0f : mu);
+    const float target = Traits::Table::lookup(mu, std::sqrt(cc.vx_mps * cc.vx_mps + cc.vy_mps * cc.vy_mps));
+    const float dmax = 0.2f * fw::Rates::kPolicyDt;
+    float dh = target - h_com;
+    dh = dh < -dmax ? -dmax : (dh > dmax ? dmax : dh);
+    h_com += dh;
+    fw::Commands c2 = cc;
+    c2.com_height_offset_m = h_com;
+    c[kDecision] = since(t0);
+
+    t0 = hal::counter_now();
+    g_core.prepare(rx.sensors, c2, obs);
+    c[kObservation] = since(t0);
+
+    t0 = hal::counter_now();
+    Traits::Policy::forward_float(obs, action);
+    c[kPolicy] = since(t0);
+
+    ql::ActuationFrame af;
+    t0 = hal::counter_now();
+    g_core.apply(action, af.actuation);
+    c[kPd] = since(t0);
+
+    t0 = hal::counter_now();
+    g_sup.clamp_actuation(rx.sensors, af.actuation);
+    c[kSafety] += since(t0);
+
+    t0 = hal::counter_now();
+    ql::TelemetryFrame tf;
+    tf.telemetry = g_core.telemetry();
+    std::size_t m = ql::encode(af, seq, wire, sizeof wire);
+    m += ql::encode(tf, seq, wire + m, sizeof wire - m);
+    c[kTx] = since(t0);
+    QFX_CHECK(m > 0);
+
+    // The real controller on the same inputs: one policy tick (+ 3 held ticks, not summed).
+    fw::Actuation whole_out;
+    t0 = hal::counter_now();
+    g_whole.step(rx.sensors, cc, whole_out);
+    const std::uint32_t whole = since(t0);
+    for (int r = 0; r < fw::Rates::kDecimation - 1; ++r) g_whole.step(rx.sensors, cc, whole_out);
+
+    for (int i = 0; i < kNum; ++i) {
+      g_acc.sum[i] += c[i];
+      if (c[i] > g_acc.max[i]) g_acc.max[i] = c[i];
+    }
+    g_acc.whole_sum += whole;
+    if (whole > g_acc.whole_max) g_acc.whole_max = whole;
+  }
+}
+
+}  // namespace
+
+QFX_TEST(per_stage_instruction_counts_policy_tick) {
+  run_profile();
+  double total = 0.0, nets = 0.0;
+  hal::log_printf("quadfx-profile on %s (%s), -icount shift %d: instructions per policy tick, mean / max over %d ticks\n",
+                  hal::board_name(), app::kAdaptiveControllerName, QUADFX_PROFILE_ICOUNT_SHIFT, kTicks);
+  for (int i = 0; i < kNum; ++i) {
+    const double mean = g_acc.sum[i] / kTicks * kInstrPerTick;
+    total += mean;
+    if (i == kEstimator || i == kPolicy) nets += mean;
+    hal::log_printf("  %-12s %9.0f / %9.0f\n", kNames[i], mean, g_acc.max[i] * kInstrPerTick);
+  }
+  const double whole = g_acc.whole_sum / kTicks * kInstrPerTick;
+  hal::log_printf("  %-12s %9.0f\n", "tick total", total);
+  hal::log_printf("  %-12s %9.0f (AdaptiveController::step alone, policy tick; max %.0f)\n", "controller", whole,
+                  g_acc.whole_max * kInstrPerTick);
+  hal::log_printf("  network kernels (estimator + policy) %.0f = %.1f%% of the tick; everything else %.0f = %.1f%%\n",
+                  nets, 100.0 * nets / total, total - nets, 100.0 * (total - nets) / total);
+  hal::log_printf("  policy models: %u + %u MACs, %u + %u weight bytes\n",
+                  static_cast<unsigned>(Traits::Policy::kMacs), static_cast<unsigned>(Traits::Estimator::kMacs),
+                  static_cast<unsigned>(Traits::Policy::kWeightBytes),
+                  static_cast<unsigned>(Traits::Estimator::kWeightBytes));
+  // The split pieces are the controller's own calls: their sum must be close to the whole.
+  const double split = total - (g_acc.sum[kRx] + g_acc.sum[kSafety] + g_acc.sum[kTx]) / kTicks * kInstrPerTick;
+  QFX_CHECK(split > 0.8 * whole && split < 1.2 * whole);
+}
+#else
+QFX_TEST(no_networks_in_this_build) { hal::log_printf("quadfx-profile: no generated networks, nothing to profile\n"); }
+#endif
+
+int main() { return qfx_test::run_all("profile"); }
