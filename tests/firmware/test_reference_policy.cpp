@@ -310,3 +310,58 @@ TEST(PolicyCore, ReferenceAtControlRateAdvancesOneControlPeriodPerCall) {
 
 }  // namespace
 }  // namespace quadfx::fw
+
+namespace quadfx::fw {
+namespace {
+
+TEST(ReferenceGait, TargetsAreContinuousForEveryGaitAndAcrossGaitSwitches) {
+  // Open loop on standing sensors: touchdown and lift-off latch the targets, so the feet never
+  // jump, whatever the gait, the speed or a gait change mid-stride.
+  const float dt = 0.005f;
+  for (int gi = 0; gi < kNumGaits; ++gi) {
+    ReferenceGait ref;
+    Commands c;
+    c.gait = static_cast<Gait>(gi);
+    c.vx_mps = 0.8f;
+    c.wz_rad_s = 0.3f;
+    c.freq_hz = 2.5f;
+    std::array<Vec3, kNumLegs> prev{};
+    JointVec prev_q{};
+    for (int k = 0; k < 800; ++k) {
+      if (k == 400) c.gait = static_cast<Gait>((gi + 1) % kNumGaits);  // switch mid-run
+      ref.update(standing(), c, dt);
+      if (k > 0) {
+        for (int leg = 0; leg < kNumLegs; ++leg) {
+          const float step = (ref.foot_target_yaw()[leg] - prev[leg]).norm();
+          // Fastest legitimate motion: the swing, ~3 m/s at these settings.
+          ASSERT_LT(step, 3.0f * dt) << gait_name(static_cast<Gait>(gi)) << " leg " << leg
+                                     << " step " << k;
+        }
+        for (int j = 0; j < kNumJoints; ++j) {
+          ASSERT_LT(std::fabs(ref.q_ref()[j] - prev_q[j]), 0.15f)  // 30 rad/s: no jumps
+              << gait_name(static_cast<Gait>(gi)) << " joint " << j << " step " << k << " phi "
+              << ref.clock().foot_phase(j / 3);
+        }
+      }
+      prev = ref.foot_target_yaw();
+      prev_q = ref.q_ref();
+    }
+  }
+}
+
+TEST(ReferenceGait, BinaryModeScheduleAndTrajectoryDutyOnlyStretchesTheStance) {
+  ReferenceGains gains;
+  gains.contact_mode = ContactMode::Binary;
+  ReferenceGait ref(kGo1, gains);
+  Commands c;
+  c.gait = Gait::Pace;  // trajectory duty 0.7 by default, schedule duty 0.5
+  for (int k = 0; k < 60; ++k) {
+    ref.update(standing(), c, 0.005f);
+    const float phi = ref.clock().foot_phase(0);
+    EXPECT_EQ(ref.desired_contact()[0], phi < 0.5f ? 1.0f : 0.0f);
+    EXPECT_EQ(ref.in_stance()[0], phi < gains.min_trajectory_duty[static_cast<int>(Gait::Pace)]);
+  }
+}
+
+}  // namespace
+}  // namespace quadfx::fw
