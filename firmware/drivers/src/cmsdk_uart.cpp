@@ -54,6 +54,11 @@ void CmsdkUart::enable_rx_irq(int irq) noexcept {
   reg(kCtrl) = reg(kCtrl) | (1u << 3);  // RX interrupt enable
   volatile std::uint32_t* nvic_iser = reinterpret_cast<volatile std::uint32_t*>(0xE000E100u);
   nvic_iser[irq / 32] = 1u << (irq % 32);
+  // A byte that arrived before the enable raised no interrupt (the UART only flags bytes
+  // received while RX interrupts are on) and blocks the next one: take it now.
+  __asm__ volatile("cpsid i" ::: "memory");
+  on_rx_irq();
+  __asm__ volatile("cpsie i\n isb" ::: "memory");
 }
 
 void CmsdkUart::on_rx_irq() noexcept {
@@ -83,8 +88,13 @@ std::size_t CmsdkUart::ring_read(std::uint8_t* out, std::size_t capacity) noexce
 void CmsdkUart::wait_for_rx() noexcept {
   // Interrupts off while checking, so an interrupt between the check and WFI still wakes it
   // (WFI wakes on a pending interrupt even with PRIMASK set).
+  // A byte waiting in the UART without a pending interrupt is taken directly instead of
+  // sleeping on it (belt and braces: the UART would hold further bytes back forever).
   __asm__ volatile("cpsid i" ::: "memory");
-  if (head_ == tail_) __asm__ volatile("dsb\n wfi" ::: "memory");
+  if (head_ == tail_) {
+    if (reg(kState) & kStateRxFull) on_rx_irq();
+    else __asm__ volatile("dsb\n wfi" ::: "memory");
+  }
   __asm__ volatile("cpsie i\n isb" ::: "memory");
 }
 
