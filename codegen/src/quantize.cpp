@@ -223,7 +223,11 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
   return q;
 }
 
-IntRunner::IntRunner(const QuantModel& q) : q_(q) {
+namespace {
+bool at_rail(std::int16_t v) noexcept { return v == 32767 || v == -32768; }
+}  // namespace
+
+IntRunner::IntRunner(const QuantModel& q) : q_(q), sat_((q.lstm ? 1u : 0u) + q.dense.size()) {
   if (q.lstm) {
     h_.assign(q.lstm->hidden, 0);
     c_.assign(q.lstm->hidden, 0);
@@ -251,6 +255,8 @@ void IntRunner::forward(const std::int16_t* in, std::int16_t* out) {
       const std::int32_t fg = kern::sigmoid_q15(kern::add_sat16(gx[H + j], gh[H + j]));
       const std::int32_t gg = kern::tanh_q15(kern::add_sat16(gx[2 * H + j], gh[2 * H + j]));
       const std::int32_t og = kern::sigmoid_q15(kern::add_sat16(gx[3 * H + j], gh[3 * H + j]));
+      for (int g = 0; g < 4; ++g) sat_[0].saturated += at_rail(kern::add_sat16(gx[g * H + j], gh[g * H + j]));
+      sat_[0].total += 4;
       const std::int64_t sum = std::int64_t{16} * (fg * static_cast<std::int32_t>(c_[j])) + static_cast<std::int64_t>(ig * gg);
       const q15_t c_new = kern::sat16(kern::rounding_rshift(sum, 19));
       const std::int32_t t = kern::tanh_q15(kern::shl_sat16(c_new, 1));
@@ -259,10 +265,13 @@ void IntRunner::forward(const std::int16_t* in, std::int16_t* out) {
     }
     cur = h_;
   }
+  std::size_t stage = q_.lstm ? 1 : 0;
   for (const QuantDense& d : q_.dense) {
     std::vector<std::int16_t> nxt(d.out);
     for (int o = 0; o < d.out; ++o) {
       q15_t v = kern::requantize(d.bias[o] + exact_dot(&d.w.q[static_cast<std::size_t>(o) * d.in], cur.data(), d.in), d.requant[o]);
+      sat_[stage].saturated += at_rail(v);
+      ++sat_[stage].total;
       switch (d.activation) {
         case Activation::Relu: v = kern::relu_q(v); break;
         case Activation::Elu: v = kElu[static_cast<std::size_t>(d.pre_frac)](v); break;
@@ -272,6 +281,7 @@ void IntRunner::forward(const std::int16_t* in, std::int16_t* out) {
       }
       nxt[o] = v;
     }
+    ++stage;
     cur = std::move(nxt);
   }
   std::copy(cur.begin(), cur.end(), out);

@@ -38,6 +38,12 @@ struct Row {
   std::string ranges;
 };
 
+std::string saturation_text(const Evaluation& e, std::size_t stage) {
+  if (stage >= e.saturation.size() || e.saturation[stage].total == 0) return "-";
+  const auto& s = e.saturation[stage];
+  return std::to_string(s.saturated) + " / " + std::to_string(s.total);
+}
+
 }  // namespace
 
 Evaluation evaluate(const FloatModel& fm, const QuantModel& q, const Calibration& calib, std::size_t golden_steps) {
@@ -81,6 +87,7 @@ Evaluation evaluate(const FloatModel& fm, const QuantModel& q, const Calibration
     first = false;
   }
   for (auto& v : e.rms) v = std::sqrt(v / static_cast<double>(e.samples ? e.samples : 1));
+  e.saturation = runner.saturation();
   return e;
 }
 
@@ -123,11 +130,15 @@ std::string report_markdown(const QuantModel& q, const ResolvedModel& m, const E
   o += "- headroom " + fmt(m.spec.headroom) + ", weights + bias + requant " + std::to_string(bytes) + " bytes, " + std::to_string(macs) +
        " MACs per call\n";
   o += "- calibration: " + std::to_string(e.samples) + " samples in " + std::to_string(e.sequences) + " sequence(s)\n\n";
-  o += "## Layers\n\n| layer | kind | weight bits | weight bytes | MACs | formats (in -> pre -> out) | activation | calibrated float ranges | tensors |\n";
-  o += "|---|---|---|---|---|---|---|---|---|\n";
+  o += "## Layers\n\n| layer | kind | weight bits | weight bytes | MACs | formats (in -> pre -> out) | activation | calibrated float ranges | "
+       "saturated int16 pre-activations | tensors |\n";
+  o += "|---|---|---|---|---|---|---|---|---|---|\n";
+  std::size_t stage = 0;
   for (const auto& r : rows_of(q))
     o += "| " + r.layer + " | " + r.kind + " | " + std::to_string(r.bits) + " | " + std::to_string(r.bytes) + " | " + std::to_string(r.macs) +
-         " | " + r.formats + " | " + r.act + " | " + r.ranges + " | " + r.tensors + " |\n";
+         " | " + r.formats + " | " + r.act + " | " + r.ranges + " | " + saturation_text(e, stage++) + " | " + r.tensors + " |\n";
+  o += "\nSaturation counts the calibration-set pre-activations (LSTM: gate sums) that hit the int16\n"
+       "rails; before tanh/sigmoid (Q3.12, +-8) that is harmless, elsewhere raise `headroom`.\n";
   o += "\n## Fixed point vs float over the calibration set\n\n";
   o += "Fixed point = the generated float wrapper (normalise, quantise, integer kernels, dequantise,\nscale); float = the float model "
        "(double) on the same weights. Units of the scaled output.\n\n";
@@ -165,7 +176,9 @@ std::string report_json(const QuantModel& q, const ResolvedModel& m, const Evalu
                       {"weight_bytes", l.weight_bytes()}, {"macs", l.macs()}, {"input_format", q_name(l.in_frac)},
                       {"gate_format", "Q3.12"}, {"cell_format", "Q4.11"}, {"hidden_format", "Q0.15"},
                       {"weight_absmax", r6(std::max(l.w_ih.absmax, l.w_hh.absmax))}, {"gate_range", range_json(l.gate_range)},
-                      {"c_range", range_json(l.c_range)}, {"h_range", range_json(l.h_range)}});
+                      {"c_range", range_json(l.c_range)}, {"h_range", range_json(l.h_range)},
+                      {"saturated", e.saturation.empty() ? 0 : e.saturation[0].saturated},
+                      {"saturation_samples", e.saturation.empty() ? 0 : e.saturation[0].total}});
     bytes += l.weight_bytes();
     macs += l.macs();
   }
@@ -176,7 +189,9 @@ std::string report_json(const QuantModel& q, const ResolvedModel& m, const Evalu
                       {"weight_bytes", d.weight_bytes()}, {"macs", d.macs()}, {"input_format", q_name(d.in_frac)},
                       {"pre_activation_format", q_name(d.pre_frac)}, {"output_format", q_name(d.out_frac)},
                       {"weight_absmax", r6(d.w.absmax)}, {"pre_activation_range", range_json(d.pre_range)},
-                      {"output_range", range_json(d.out_range)}});
+                      {"output_range", range_json(d.out_range)},
+                      {"saturated", e.saturation[(q.lstm ? 1 : 0) + i].saturated},
+                      {"saturation_samples", e.saturation[(q.lstm ? 1 : 0) + i].total}});
     bytes += d.weight_bytes();
     macs += d.macs();
   }

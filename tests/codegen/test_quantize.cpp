@@ -289,3 +289,28 @@ TEST(Quantize, CalibratedFixedPointTracksTheFloatModel) {
     EXPECT_LT(worst, bits == 8 ? 0.05 : 0.005) << bits << "-bit weights";
   }
 }
+
+TEST(IntRunner, CountsSaturationOnlyBeyondTheCalibratedRange) {
+  using qc::Activation;
+  auto m = random_model(4, 6, 0, {8, 3}, {Activation::Relu, Activation::None}, 16);
+  m.spec.input_clip = 0.0;
+  m.spec.headroom = 1.25;
+  qc::FloatModel fm(m);
+  const auto calib = random_calibration(9, 6, 1, 100);
+  const auto q = qc::quantize_model(fm, calib);
+  qc::IntRunner inside(q), outside(q);
+  for (const auto& row : calib.sequences[0]) {
+    std::vector<float> raw(row.begin(), row.end()), big(row.begin(), row.end());
+    for (auto& v : big) v *= 8.0f;
+    std::vector<std::int16_t> xq(6), yq(3);
+    qc::quantize_input(m, q.input_frac, raw.data(), xq.data());
+    inside.forward(xq.data(), yq.data());
+    qc::quantize_input(m, q.input_frac, big.data(), xq.data());
+    outside.forward(xq.data(), yq.data());
+  }
+  ASSERT_EQ(inside.saturation().size(), 2u);
+  EXPECT_EQ(inside.saturation()[0].total, 800u);
+  EXPECT_EQ(inside.saturation()[0].saturated, 0u);
+  EXPECT_EQ(inside.saturation()[1].saturated, 0u);
+  EXPECT_GT(outside.saturation()[0].saturated + outside.saturation()[1].saturated, 0u);
+}

@@ -148,3 +148,34 @@ TEST(Safetensors, MissingTensorListsWhatTheFileHas) {
     EXPECT_NE(m.find("actor.0.weight"), std::string::npos) << m;
   }
 }
+
+TEST(Safetensors, RandomCorruptionEitherParsesOrFailsCleanly) {
+  // Mutated and truncated images of a valid file: the parser must throw Error or return a file
+  // whose tensors are consistent; never crash, hang or read out of bounds (ASan builds check).
+  std::map<std::string, qc::Tensor> in;
+  in["actor.0.weight"] = tensor(qc::DType::F32, {3, 4}, std::vector<double>(12, 0.5));
+  in["actor.0.bias"] = tensor(qc::DType::F64, {3}, {1.0, 2.0, 3.0});
+  const auto good = qc::serialize_safetensors(in, {{"format", "pt"}});
+  std::uint64_t state = 12345;
+  auto next = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<std::size_t>(state >> 33);
+  };
+  int parsed = 0, rejected = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    auto img = good;
+    const int edits = 1 + static_cast<int>(next() % 4);
+    for (int k = 0; k < edits; ++k) img[next() % img.size()] = static_cast<std::uint8_t>(next());
+    if (trial % 5 == 0) img.resize(next() % (img.size() + 1));
+    try {
+      const auto f = qc::parse_safetensors(img, "fuzz");
+      for (const auto& [name, t] : f.tensors) ASSERT_EQ(static_cast<std::int64_t>(t.values.size()), t.numel()) << name;
+      ++parsed;
+    } catch (const qc::Error& e) {
+      ASSERT_EQ(std::string(e.what()).rfind("fuzz: ", 0), 0u) << e.what();
+      ++rejected;
+    }
+  }
+  EXPECT_GT(rejected, 0);
+  EXPECT_GT(parsed, 0) << "mutations inside the data buffer keep the file valid";
+}

@@ -104,9 +104,17 @@ class IntRunner {
   /// in: input_size int16 in Q(15-input_frac); out: output_size int16 in Q(15-output_frac).
   void forward(const std::int16_t* in, std::int16_t* out);
 
+  /// Saturation counts since construction: per stage (LSTM first if present, then each dense
+  /// layer), how many int16 pre-activations hit -32768 or 32767, out of how many.
+  struct Saturation {
+    std::size_t saturated = 0, total = 0;
+  };
+  const std::vector<Saturation>& saturation() const noexcept { return sat_; }
+
  private:
   const QuantModel& q_;
   std::vector<std::int16_t> h_, c_;
+  std::vector<Saturation> sat_;
 };
 
 /// The float wrapper's input step, in float as the generated code does it.

@@ -15,6 +15,7 @@ struct Evaluation {
   std::size_t samples = 0, sequences = 0;
   std::vector<double> max_abs, rms;          // per output, in output units (after scaling)
   std::vector<Range> float_out;              // range of the float outputs
+  std::vector<IntRunner::Saturation> saturation;  // per stage (LSTM gates, then dense layers)
   // Golden vectors: the first steps of the first calibration sequence, from reset.
   std::vector<std::vector<float>> golden_raw;
   std::vector<std::vector<std::int16_t>> golden_in_q, golden_out_q;
