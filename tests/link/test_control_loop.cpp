@@ -160,7 +160,9 @@ TEST_F(ControlLoopTest, OneMissedPeriodHoldsTwoGoToDampingAndRecovers) {
   const float kd = loop.supervisor().config().damping_kd_nm_s_rad;
   valid(5);
   const auto before = wire.actuations().back();
+  const int steps_at_hold = ctrl.total_steps;
   missed(1);
+  EXPECT_EQ(ctrl.total_steps, steps_at_hold + 1);  // the gait keeps time through one lost frame
   auto out = wire.actuations();
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(out[0].mode, SafetyMode::Hold);
@@ -233,7 +235,9 @@ TEST_F(ControlLoopTest, OutOfRangeSensorsRejected) {
   bad.qd_rad_s[0] = 500.0f;
   host.period(loop, ++tick, &bad);
   EXPECT_EQ(loop.counter(StatusCounter::SensorRangeRejects), 3u);
-  EXPECT_EQ(ctrl.total_steps, steps);
+  EXPECT_EQ(ctrl.total_steps, steps + 1);           // one hold step, on the last valid frame
+  EXPECT_EQ(ctrl.last_sensors.q_rad, s.q_rad);      // never on a rejected one
+  EXPECT_EQ(ctrl.last_sensors.qd_rad_s, s.qd_rad_s);
   EXPECT_EQ(loop.mode(), SafetyMode::Damping);
 }
 
@@ -309,7 +313,8 @@ TEST_F(ControlLoopTest, CorruptedFramesRejectedAndCounted) {
   loop.receive(buf, n);
   n = ql::encode(ql::SyncFrame{tick}, host.seq++, buf, sizeof buf);
   loop.receive(buf, n);
-  EXPECT_EQ(ctrl.total_steps, steps);  // the corrupted frame was not used
+  EXPECT_EQ(ctrl.total_steps, steps + 1);  // a hold step on the last valid frame
+  EXPECT_EQ(ctrl.last_sensors.q_rad, s.q_rad);
   EXPECT_EQ(loop.mode(), SafetyMode::Hold);
   valid(1);
   const auto out = wire.actuations().back();
@@ -335,7 +340,7 @@ TEST_F(ControlLoopTest, LateFrameNotUsedForTheWrongPeriod) {
   loop.receive(buf, n);
   // Next period's frame arrives on time and supersedes it.
   valid(1);
-  EXPECT_EQ(ctrl.total_steps, steps + 1);
+  EXPECT_EQ(ctrl.total_steps, steps + 2);  // the hold step and the fresh one
   EXPECT_EQ(loop.counter(StatusCounter::LateSensorFrames), 1u);
   EXPECT_EQ(loop.counter(StatusCounter::MissedPeriods), 1u);
   EXPECT_EQ(loop.mode(), SafetyMode::Run);
@@ -414,4 +419,18 @@ TEST_F(ControlLoopTest, NarrowCounterDifferencesWrap) {
   wire.actuations(&tel);
   ASSERT_FALSE(tel.empty());
   for (const auto& t : tel) EXPECT_LT(t.stages[static_cast<int>(ql::Stage::Total)], 0x1000u);
+}
+
+TEST_F(ControlLoopTest, HoldRepeatsLastOutputWhenStepOnHoldOff) {
+  app::LoopConfig cfg;
+  cfg.safety.step_on_hold = false;
+  FakeController c2;
+  Wire w2;
+  app::ControlLoop l2(c2, fw::kGo1, &Wire::tx, &w2, cfg);
+  Host h2;
+  for (std::uint32_t t = 1; t <= 4; ++t) h2.period(l2, t, &s);
+  const int steps = c2.total_steps;
+  h2.period(l2, 5, nullptr);
+  EXPECT_EQ(l2.mode(), SafetyMode::Hold);
+  EXPECT_EQ(c2.total_steps, steps);
 }

@@ -124,6 +124,8 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
     have_used_ = true;
     last_used_tick_ = pending_.tick;
     last_q_rad_ = pending_.sensors.q_rad;
+    input_ = pending_;
+    input_seq_ = pending_seq_;
   } else {
     count(StatusCounter::MissedPeriods);
     valid_streak_ = 0;
@@ -145,17 +147,21 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
   out_.flags = valid ? link::kActuationFlagFresh : 0;
   std::uint32_t t_safety = elapsed(t_start, now());
 
-  if (mode_ == SafetyMode::Run) {
-    fw::Commands cmd = pending_.commands;
+  // Run: the fresh frame. Hold: the last valid frame again (one period old), so the gait
+  // clock keeps time through a single lost frame.
+  if (mode_ == SafetyMode::Run || (mode_ == SafetyMode::Hold && cfg.step_on_hold)) {
+    fw::Commands cmd = input_.commands;
     std::uint32_t t0 = now();
-    const ClampCounts cc = supervisor_.clamp_commands(cmd, pending_.gait_raw);
-    count(StatusCounter::CommandClamps, cc.clamped);
-    count(StatusCounter::CommandRejects, cc.replaced);
-    if (pending_.flags & link::kSensorFlagResetController) controller_->reset();
+    const ClampCounts cc = supervisor_.clamp_commands(cmd, input_.gait_raw);
+    if (valid) {
+      count(StatusCounter::CommandClamps, cc.clamped);
+      count(StatusCounter::CommandRejects, cc.replaced);
+      if (input_.flags & link::kSensorFlagResetController) controller_->reset();
+    }
     std::uint32_t t1 = now();
-    controller_->step(pending_.sensors, cmd, out_.actuation);
+    controller_->step(input_.sensors, cmd, out_.actuation);
     std::uint32_t t2 = now();
-    const ClampCounts ac = supervisor_.clamp_actuation(pending_.sensors, out_.actuation);
+    const ClampCounts ac = supervisor_.clamp_actuation(input_.sensors, out_.actuation);
     count(StatusCounter::TorqueClamps, ac.clamped);
     count(StatusCounter::PositionClamps, ac.position);
     count(StatusCounter::ControllerFaults, ac.replaced);
@@ -163,7 +169,7 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
     t_safety += elapsed(t0, t1) + elapsed(t2, t3);
     stages[stage(Stage::Controller)] = elapsed(t1, t2);
     count(StatusCounter::Steps);
-    out_.sensor_seq = pending_seq_;
+    out_.sensor_seq = input_seq_;
     const std::uint32_t steps = controller_->telemetry().policy_steps;
     if (steps != last_policy_steps_) {
       out_.flags |= link::kActuationFlagPolicyTick;
@@ -182,7 +188,7 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
   } else if (mode_ == SafetyMode::Boot || mode_ == SafetyMode::Damping) {
     supervisor_.damping_actuation(last_q_rad_, out_.actuation);
   }
-  // Hold: out_.actuation keeps the previous period's command.
+  // Hold without step_on_hold: out_.actuation keeps the previous period's command.
   stages[stage(Stage::Safety)] = t_safety;
   stages[stage(Stage::Total)] = elapsed(t_start, now());
 

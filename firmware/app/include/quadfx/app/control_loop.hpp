@@ -10,7 +10,8 @@
 //                clamps -> Actuation frame out (+ Telemetry frame)
 //
 // Modes (link::SafetyMode): Boot until the first valid_periods_to_run valid frames; Run;
-// Hold for one period without a valid frame (last output repeated); Damping after
+// Hold for one period without a valid frame (the controller steps once more on the last valid
+// frame, or with step_on_hold false the last output is repeated); Damping after
 // missed_periods_to_damping such periods, until valid_periods_to_run valid frames in a row
 // (the controller is reset on the way back to Run after a long outage). Every event is counted in
 // link::StatusCounters, sent in every Actuation frame.
@@ -113,6 +114,8 @@ class ControlLoop {
 
   link::FrameDecoder decoder_{};
   link::SensorFrame pending_{};
+  link::SensorFrame input_{};  // the last valid frame (used again in Hold)
+  std::uint16_t input_seq_ = 0;
   std::uint16_t pending_seq_ = 0;
   bool have_pending_ = false;
   bool have_used_ = false;

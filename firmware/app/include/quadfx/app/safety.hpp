@@ -48,6 +48,8 @@ struct SafetyConfig {
   float damping_kd_nm_s_rad = 2.0f;
   /// Consecutive periods without a valid sensor frame before damping (1 less: hold).
   int missed_periods_to_damping = 2;
+  /// In hold, step the controller on the last valid frame (else repeat the last output).
+  bool step_on_hold = true;
   /// Consecutive valid periods needed to leave damping (or boot).
   int valid_periods_to_run = 2;
   /// Leaving damping after at least this many missed periods resets the controller (gait

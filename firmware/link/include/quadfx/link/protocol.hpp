@@ -77,7 +77,7 @@ enum SyncFlags : std::uint8_t {
 enum class SafetyMode : std::uint8_t {
   Boot = 0,     // no valid sensor frame yet: damping output
   Run = 1,      // controller output (clamped)
-  Hold = 2,     // one period without a valid frame: last output repeated
+  Hold = 2,     // one period without a valid frame: controller on the last valid frame
   Damping = 3,  // two or more periods without a valid frame: kp 0, kd damping, no torque
 };
 
@@ -96,7 +96,7 @@ enum class StatusCounter : std::uint8_t {
   SeqGaps,             // frames missed according to the sequence numbers
   SeqStale,            // frames older than one already received (late or duplicated)
   Periods,             // control periods run
-  Steps,               // controller steps (periods with a fresh, valid sensor frame)
+  Steps,               // controller steps (fresh valid frames, and hold periods)
   MissedPeriods,       // periods without a fresh valid sensor frame
   DampingEntries,      // transitions into damping mode
   Recoveries,          // transitions from damping (or boot) back to run
