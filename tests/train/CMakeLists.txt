@@ -19,3 +19,11 @@ if(TARGET quadfx_train_env)
   gtest_discover_tests(quadfx_test_train_env TEST_PREFIX "train." PROPERTIES LABELS functional
     DISCOVERY_TIMEOUT 60)
 endif()
+
+# CI smoke: a few PPO iterations, resume, a tiny estimator, export and codegen into the build tree.
+if(TARGET quadfx-train AND TARGET quadfx-codegen)
+  add_test(NAME train.smoke_regenerate
+    COMMAND bash ${PROJECT_SOURCE_DIR}/host_sim/train/regenerate-weights.sh --smoke
+            $<TARGET_FILE_DIR:quadfx-train> ${CMAKE_CURRENT_BINARY_DIR}/smoke)
+  set_tests_properties(train.smoke_regenerate PROPERTIES LABELS functional TIMEOUT 240)
+endif()

@@ -378,6 +378,7 @@ LogItems LocomotionEnv::take_log() {
   }
   out.emplace_back("tracking_kernel", track / steps);
   out.emplace_back("fall_rate", episodes > 0 ? falls / episodes : 0.0);
+  out.emplace_back("survival_steps", steps / std::max(1.0, falls));  // policy steps per fall
   out.emplace_back("level", level_);
   return out;
 }
@@ -396,8 +397,9 @@ void LocomotionEnv::on_iteration(int iteration) {
   // Decide over windows of at least min_iterations_per_level iterations.
   if (iterations_at_level_ < config_.min_iterations_per_level || steps <= 0) return;
   const double tracking = track / steps;
-  const double fall_rate = episodes > 0 ? falls / episodes : 0.0;
-  if (tracking > config_.promote_tracking && fall_rate < config_.promote_max_fall_rate &&
+  (void)episodes;
+  const double survival = steps / std::max(1.0, falls);
+  if (tracking > config_.promote_tracking && survival > config_.promote_survival_steps &&
       level_ + 1 < static_cast<int>(command_curriculum().size())) {
     ++level_;
   }

@@ -265,28 +265,44 @@ int run_policy(const PolicyOptions& o) {
     std::printf("quadfx-train policy: %d envs x %d steps, actor %s, contact %s, %d sim threads, %d torch threads\n",
                 o.envs, o.steps_per_env, join(hidden).c_str(), o.contact.c_str(), o.threads, o.torch_threads);
 
-    const bool new_csv = !fs::exists(csv) || !o.resume;
-    std::ofstream log(csv, new_csv ? std::ios::trunc : std::ios::app);
-    bool header = !new_csv;
+    // progress.csv: one row per iteration. On --resume rows are appended under the existing
+    // header (columns matched by name), so the file stays one table across resumes.
+    std::vector<std::string> columns;
+    const bool append = o.resume && fs::exists(csv);
+    if (append) {
+      std::ifstream in(csv);
+      std::string line;
+      std::getline(in, line);
+      std::stringstream ss(line);
+      std::string c;
+      while (std::getline(ss, c, ',')) columns.push_back(c);
+    }
+    std::ofstream log(csv, append ? std::ios::app : std::ios::trunc);
     runner.learn(
         o.iterations,
         [&](const IterationInfo& it) {
-          if (!header) {
-            log << "iteration,samples,steps_per_s,collect_s,learn_s,mean_return,mean_episode_len,mean_step_reward,"
-                   "kl,learning_rate,value_loss,surrogate_loss,entropy,action_std";
-            for (const auto& kv : it.env_log) log << "," << kv.first;
-            log << "\n";
-            header = true;
-          }
           const double astd = runner.ppo().model()->action_std().mean().item<double>();
-          log << it.iteration << "," << it.total_steps << "," << it.steps_per_s << "," << it.collect_s << ","
-              << it.learn_s << "," << it.mean_return << "," << it.mean_episode_len << "," << it.mean_step_reward
-              << "," << it.update.kl << "," << it.update.learning_rate << "," << it.update.value_loss << ","
-              << it.update.surrogate_loss << "," << it.update.entropy << "," << astd;
-          std::map<std::string, double> m;
-          for (const auto& kv : it.env_log) {
-            log << "," << kv.second;
-            m[kv.first] = kv.second;
+          std::map<std::string, double> m = {
+              {"iteration", it.iteration}, {"samples", static_cast<double>(it.total_steps)},
+              {"steps_per_s", it.steps_per_s}, {"collect_s", it.collect_s}, {"learn_s", it.learn_s},
+              {"mean_return", it.mean_return}, {"mean_episode_len", it.mean_episode_len},
+              {"mean_step_reward", it.mean_step_reward}, {"kl", it.update.kl},
+              {"learning_rate", it.update.learning_rate}, {"value_loss", it.update.value_loss},
+              {"surrogate_loss", it.update.surrogate_loss}, {"entropy", it.update.entropy},
+              {"action_std", astd}};
+          if (columns.empty()) {
+            columns = {"iteration", "samples", "steps_per_s", "collect_s", "learn_s", "mean_return",
+                       "mean_episode_len", "mean_step_reward", "kl", "learning_rate", "value_loss",
+                       "surrogate_loss", "entropy", "action_std"};
+            for (const auto& kv : it.env_log) columns.push_back(kv.first);
+            for (size_t c = 0; c < columns.size(); ++c) log << (c ? "," : "") << columns[c];
+            log << "\n";
+          }
+          for (const auto& kv : it.env_log) m[kv.first] = kv.second;
+          for (size_t c = 0; c < columns.size(); ++c) {
+            log << (c ? "," : "");
+            const auto f = m.find(columns[c]);
+            if (f != m.end()) log << f->second;
           }
           log << "\n";
           log.flush();

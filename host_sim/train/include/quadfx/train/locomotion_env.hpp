@@ -66,9 +66,9 @@ struct LocomotionEnvConfig {
   CommandRanges ranges{};
   int start_level = 0;
   bool curriculum = true;
-  int min_iterations_per_level = 25;
-  float promote_tracking = 0.70f;   // mean planar-velocity kernel to move up a level
-  float promote_max_fall_rate = 0.15f;  // falls per finished episode
+  int min_iterations_per_level = 30;
+  float promote_tracking = 0.65f;      // mean planar-velocity kernel to move up a level
+  float promote_survival_steps = 300;  // and mean policy steps between falls (6 s)
 };
 
 class LocomotionEnv final : public VecEnv {

@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Regenerates every trained artefact: policy (PPO), estimator (LSTM), the decision table, and
+# the generated C++ of all three. Resumable: rerun the same command after an interruption; the
+# policy continues from its checkpoint, finished stages are skipped.
+#
+# usage: regenerate-weights.sh [--smoke] BIN_DIR RUN_DIR [WEIGHTS_DIR [GENERATED_DIR]]
+#   BIN_DIR        folder with quadfx-train and quadfx-codegen (e.g. build/host/bin)
+#   RUN_DIR        checkpoints and logs (e.g. runs/regen; git-ignored under runs/)
+#   WEIGHTS_DIR    exported safetensors/specs/calibration sets (default RUN_DIR/weights;
+#                  the committed ones live in weights/)
+#   GENERATED_DIR  quadfx-codegen output (default RUN_DIR/generated; committed: weights/generated)
+#   --smoke        CI version: a few iterations and tiny rollouts, starts from scratch
+# Environment: QUADFX_POLICY_ITERATIONS (default 600), QUADFX_ENVS (default 256),
+#              QUADFX_CONTACT (tanh|binary, default tanh).
+set -euo pipefail
+
+smoke=0
+if [[ "${1:-}" == "--smoke" ]]; then smoke=1; shift; fi
+if [[ $# -lt 2 ]]; then
+  sed -n '2,16p' "$0" >&2
+  exit 2
+fi
+bin=$1
+run=$2
+weights=${3:-$run/weights}
+gen=${4:-$run/generated}
+here=$(cd "$(dirname "$0")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+train=$bin/quadfx-train
+codegen=$bin/quadfx-codegen
+for exe in "$train" "$codegen"; do
+  [[ -x $exe ]] || { echo "regenerate-weights: $exe not found or not executable (build it first)" >&2; exit 2; }
+done
+
+if [[ $smoke == 1 ]]; then
+  rm -rf "$run"
+  policy_args=(--iterations 2 --envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
+  estimator_args=(--envs 4 --rounds 1 --seconds 4 --epochs 2 --seq-len 50)
+else
+  policy_args=(--iterations "${QUADFX_POLICY_ITERATIONS:-600}" --envs "${QUADFX_ENVS:-256}"
+               --init-std 0.3 --checkpoint-every 25)
+  estimator_args=()
+fi
+contact=${QUADFX_CONTACT:-tanh}
+mkdir -p "$run" "$weights" "$gen"
+start=$(date +%s)
+
+# 1. Policy (resumes from its checkpoint).
+resume=()
+[[ -f $run/policy/checkpoint.pt ]] && resume=(--resume)
+"$train" policy "${policy_args[@]}" "${resume[@]}" --contact "$contact" --out "$run/policy" \
+  --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+
+if [[ $smoke == 1 ]]; then
+  # Resume check: one more iteration from the checkpoint.
+  "$train" policy --iterations 3 --envs 8 --steps 8 --calibration-samples 64 --resume \
+    --contact "$contact" --out "$run/policy" --no-export | tee "$run/resume.log"
+  grep -q "resumed .* at iteration 2" "$run/resume.log"
+fi
+
+# 2. Estimator (skipped when its export is newer than the policy checkpoint).
+if [[ ! -f $weights/estimator.safetensors || $run/policy/checkpoint.pt -nt $weights/estimator.safetensors ]]; then
+  "$train" estimator "${estimator_args[@]}" --policy "$run/policy/checkpoint.pt" --out "$run/estimator" \
+    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+fi
+
+# 3. Decision table (CoM height from friction estimate and speed).
+"$codegen" generate --out-dir "$gen" "$repo/weights/decision_table.json"
+
+for f in policy.hpp policy.cpp estimator.hpp estimator.cpp; do
+  [[ -s $gen/$f ]] || { echo "regenerate-weights: $gen/$f missing" >&2; exit 1; }
+done
+echo "regenerate-weights: done in $(( $(date +%s) - start )) s; weights in $weights, code in $gen"
