@@ -73,7 +73,7 @@ int main() {
   g_uart0.enable_rx_irq(quadfx::drivers::kMps2Uart0RxIrq);
   std::uint8_t rx[256];
   while (!g_loop.stop_requested()) {
-    g_uart0.wait_for_rx();
+    g_uart0.wait_for_delimiter();
     const std::size_t n = g_uart0.ring_read(rx, sizeof rx);
     if (n != 0) g_loop.receive(rx, n);
   }

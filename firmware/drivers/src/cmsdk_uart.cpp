@@ -71,6 +71,7 @@ void CmsdkUart::on_rx_irq() noexcept {
     } else {
       ring_[h & (kRingSize - 1)] = byte;
       head_ = h + 1;
+      if (byte == 0x00u) delimiters_ = delimiters_ + 1;
     }
   }
   check_overrun();
@@ -80,8 +81,10 @@ std::size_t CmsdkUart::ring_read(std::uint8_t* out, std::size_t capacity) noexce
   std::size_t n = 0;
   std::uint32_t t = tail_;
   const std::uint32_t h = head_;
+  const std::uint32_t d = delimiters_;  // read before the bytes: never ahead of them
   while (n < capacity && t != h) out[n++] = ring_[t++ & (kRingSize - 1)];
   tail_ = t;
+  if (t == h) delimiters_seen_ = d;
   return n;
 }
 
@@ -96,6 +99,19 @@ void CmsdkUart::wait_for_rx() noexcept {
     else __asm__ volatile("dsb\n wfi" ::: "memory");
   }
   __asm__ volatile("cpsie i\n isb" ::: "memory");
+}
+
+void CmsdkUart::wait_for_delimiter() noexcept {
+  for (;;) {
+    __asm__ volatile("cpsid i" ::: "memory");
+    const bool ready = delimiters_ != delimiters_seen_ || head_ - tail_ >= kRingSize / 2;
+    if (!ready) {
+      if (reg(kState) & kStateRxFull) on_rx_irq();
+      else __asm__ volatile("dsb\n wfi" ::: "memory");
+    }
+    __asm__ volatile("cpsie i\n isb" ::: "memory");
+    if (ready) return;
+  }
 }
 
 }  // namespace quadfx::drivers

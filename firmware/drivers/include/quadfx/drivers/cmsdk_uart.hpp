@@ -61,6 +61,9 @@ class CmsdkUart {
   std::size_t ring_read(std::uint8_t* out, std::size_t capacity) noexcept;
   /// Sleeps until the ring holds a byte (returns at once if it does).
   void wait_for_rx() noexcept;
+  /// Sleeps until a 0x00 (a frame delimiter of the link) or half a ring of bytes has arrived
+  /// since the last ring_read(), so the loop decodes whole frames, not byte by byte.
+  void wait_for_delimiter() noexcept;
   /// Bytes lost because the ring was full.
   std::uint32_t ring_overflows() const noexcept { return ring_overflows_; }
 
@@ -80,6 +83,8 @@ class CmsdkUart {
   std::uint8_t ring_[kRingSize]{};
   volatile std::uint32_t head_ = 0;  // written by the interrupt
   volatile std::uint32_t tail_ = 0;  // written by the main loop
+  volatile std::uint32_t delimiters_ = 0;  // 0x00 bytes received (interrupt)
+  std::uint32_t delimiters_seen_ = 0;      // ... when the main loop last read the ring
 };
 
 }  // namespace quadfx::drivers
