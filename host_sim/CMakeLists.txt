@@ -19,6 +19,11 @@ target_link_libraries(quadfx_sim
   PUBLIC quadfx::fw_core nlohmann_json::nlohmann_json
   PRIVATE ${BULLET_LIBRARIES} quadfx_warnings)
 
+# The firmware core is built without RTTI (no typeinfo in its vtables), so UBSan's vptr check
+# cannot work on fw::Controller objects: it fails to link (missing typeinfo) or reports false
+# errors. Everything that links the simulator library leaves that one check out.
+target_compile_options(quadfx_sim PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fno-sanitize=vptr>)
+
 add_executable(quadfx-sim src/main.cpp)
 target_link_libraries(quadfx-sim PRIVATE quadfx_sim CLI11::CLI11 quadfx_warnings)
 quadfx_note_component("host_sim" "built" "(quadfx_sim library, quadfx-sim)")
