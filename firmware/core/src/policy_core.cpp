@@ -13,6 +13,7 @@ void PolicyCore::reset() noexcept {
   reference_.reset();
   last_action_.fill(0.0f);
   q_des_ = robot_->default_q_rad;
+  substeps_ = 0;
   telemetry_ = Telemetry{};
 }
 
@@ -25,8 +26,12 @@ void PolicyCore::estimator_input(const Sensors& sensors, const Commands& command
 
 void PolicyCore::prepare(const Sensors& sensors, const Commands& commands,
                          float obs[kPolicyObsSize]) noexcept {
-  reference_.update(sensors, commands,
-                    config_.reference_at_control_rate ? Rates::kControlDt : Rates::kPolicyDt);
+  // One policy period in all: whatever control_step() already advanced, the rest here (so a
+  // caller that never calls control_step() gets the 50 Hz behaviour whatever the flag says).
+  float dt = Rates::kPolicyDt - static_cast<float>(substeps_) * Rates::kControlDt;
+  if (dt < Rates::kControlDt) dt = Rates::kControlDt;
+  substeps_ = 0;
+  reference_.update(sensors, commands, dt);
   const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
                                &reference_.desired_contact()};
   build_policy_observation(*robot_, sensors, commands, ctx, obs);
@@ -49,6 +54,7 @@ void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept
 void PolicyCore::control_step(const Sensors& sensors, const Commands& commands,
                               Actuation& out) noexcept {
   reference_.update(sensors, commands, Rates::kControlDt);
+  ++substeps_;
   telemetry_.foot_phase = reference_.clock().foot_phase();
   telemetry_.desired_contact = reference_.desired_contact();
   compose(out);

@@ -37,6 +37,7 @@ Vec2f ReferenceGait::stance_point(int leg, Gait gait) const noexcept {
 }
 
 void ReferenceGait::reset() noexcept {
+  const float depth_m = robot_->nominal_base_height_m - robot_->foot_radius_m;
   clock_.reset(0.0f, Gait::Trot);
   estimator_.reset();
   q_ref_ = robot_->default_q_rad;
@@ -47,8 +48,10 @@ void ReferenceGait::reset() noexcept {
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const auto k = static_cast<unsigned>(leg);
     const Vec2f r = nominal_stance_point(*robot_, leg);
-    touchdown_xy_[k] = r;
-    liftoff_xy_[k] = r;
+    touchdown_pos_[k] = Vec3(r.x, r.y, -depth_m);
+    liftoff_pos_[k] = touchdown_pos_[k];
+    liftoff_phase_[k] = 0.5f;
+    stance_time_s_[k] = 0.0f;
     foothold_xy_[k] = r;
     target_yaw_[k] = kin_.foot_position(leg, LegKinematics::leg_angles(q_ref_, leg));
     target_base_[k] = target_yaw_[k];
@@ -163,38 +166,77 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
     const Vec2f r = stance_point(leg, clock_.gait());
     const float vhx = vx - wz * r.y;
     const float vhy = vy + wz * r.x;
-    const bool stance = GaitClock::in_stance(phi[k], d_traj);
+    bool stance = GaitClock::in_stance(phi[k], d_traj);
+    // A phase jump (gait switch) that would start a swing in the last tenth of the cycle leaves
+    // no time to swing: the foot stays on the ground until the wrap starts its next stance.
+    if (!stance && stance_[k] && !first_update_ && phi[k] > 0.9f) stance = true;
     Vec3 p;
     if (stance) {
-      if (!stance_[k] && !first_update_) {
-        // Touchdown: the swing ended at its last target.
-        touchdown_xy_[k] = Vec2f{target_yaw_[k].x(), target_yaw_[k].y()};
+      if (first_update_) {
+        // At start the feet stand where the default pose put them (the robot's nominal stance
+        // point); a gait with its own stance geometry moves them there one swing at a time.
+        const Vec2f n = nominal_stance_point(*robot_, leg);
+        touchdown_pos_[k] = Vec3(n.x, n.y, z_stance);
+        stance_time_s_[k] = 0.0f;
+      } else if (!stance_[k]) {
+        // Touchdown: the stance starts where the swing target was (normally on the ground;
+        // after a phase jump, e.g. a gait switch, possibly in the air: it then comes down).
+        touchdown_pos_[k] = target_yaw_[k];
+        stance_time_s_[k] = 0.0f;
+      } else {
+        stance_time_s_[k] += dt;
       }
-      // At start the feet stand where the default pose put them (the robot's nominal stance
-      // point); a gait with its own stance geometry moves them there one swing at a time.
-      if (first_update_) touchdown_xy_[k] = nominal_stance_point(*robot_, leg);
-      const float u = phi[k] / d_traj;
-      p = Vec3(touchdown_xy_[k].x - vhx * u * t_stance, touchdown_xy_[k].y - vhy * u * t_stance,
-               z_stance);
-      vel_yaw[k] = Vec3(-vhx, -vhy, 0.0f);
+      const float ts = stance_time_s_[k];
+      // Height: from the touchdown height to the stance height within kSettle_s.
+      constexpr float kSettle_s = 0.05f;
+      const float w = ts < kSettle_s ? 1.0f - ts / kSettle_s : 0.0f;
+      const float z = z_stance + (touchdown_pos_[k].z() - z_stance) * w;
+      p = Vec3(touchdown_pos_[k].x() - vhx * ts, touchdown_pos_[k].y() - vhy * ts, z);
+      vel_yaw[k] = Vec3(-vhx, -vhy, ts < kSettle_s ? -(touchdown_pos_[k].z() - z_stance) / kSettle_s : 0.0f);
     } else {
       if (stance_[k] || first_update_) {
-        // Lift-off: start the swing where the stance target was.
-        liftoff_xy_[k] = first_update_ ? nominal_stance_point(*robot_, leg)
-                                       : Vec2f{target_yaw_[k].x(), target_yaw_[k].y()};
+        // Lift-off: the swing starts where the stance target was, at this phase (normally
+        // d_traj; anywhere after a phase jump), and always ends at touchdown (phi -> 1).
+        if (first_update_) {
+          const Vec2f n = nominal_stance_point(*robot_, leg);
+          liftoff_pos_[k] = Vec3(n.x, n.y, z_stance);
+        } else {
+          liftoff_pos_[k] = target_yaw_[k];
+        }
+        liftoff_phase_[k] = phi[k] < 0.99f ? phi[k] : 0.99f;
+        swing_target_xy_[k] = Vec2f{liftoff_pos_[k].x(), liftoff_pos_[k].y()};
+        swing_target_init_[k] = false;
       }
-      const float sw = clampf((phi[k] - d_traj) / (1.0f - d_traj), 0.0f, 1.0f);
+      const float phi_lo = liftoff_phase_[k];
+      const float sw = clampf((phi[k] - phi_lo) / (1.0f - phi_lo), 0.0f, 1.0f);
       Vec2f fh = commanded_foothold(r, fc);
       fh.x += gains_.k_raibert_s * (v_meas.x - vx_ref);
       fh.y += gains_.k_raibert_s * (v_meas.y - vy_ref);
+      // The foothold moves with the commands (T_stance jumps with a gait, duty or frequency
+      // change): follow it at most kFootholdRate so the swing end never jumps.
+      {
+        constexpr float kFootholdRate_mps = 3.0f;
+        Vec2f& tgt = swing_target_xy_[k];
+        if (!swing_target_init_[k]) {
+          tgt = fh;
+          swing_target_init_[k] = true;
+        } else {
+          const float m = kFootholdRate_mps * dt;
+          tgt.x += clampf(fh.x - tgt.x, -m, m);
+          tgt.y += clampf(fh.y - tgt.y, -m, m);
+        }
+        fh = tgt;
+      }
       const float b = smoothstep(sw);
-      p = Vec3(liftoff_xy_[k].x + (fh.x - liftoff_xy_[k].x) * b,
-               liftoff_xy_[k].y + (fh.y - liftoff_xy_[k].y) * b,
-               z_stance + h_swing * 0.5f * (1.0f - std::cos(2.0f * kPi * sw)));
-      const float ds_dt = freq / (1.0f - d_traj);
+      const Vec3& lo = liftoff_pos_[k];
+      p = Vec3(lo.x() + (fh.x - lo.x()) * b, lo.y() + (fh.y - lo.y()) * b,
+               lo.z() + (z_stance - lo.z()) * b +
+                   h_swing * 0.5f * (1.0f - std::cos(2.0f * kPi * sw)));
+      const float ds_dt = freq / (1.0f - phi_lo);
       const float db_dt = 6.0f * sw * (1.0f - sw) * ds_dt;
-      vel_yaw[k] = Vec3((fh.x - liftoff_xy_[k].x) * db_dt, (fh.y - liftoff_xy_[k].y) * db_dt,
-                        h_swing * kPi * std::sin(2.0f * kPi * sw) * ds_dt);
+      vel_yaw[k] = Vec3((fh.x - lo.x()) * db_dt, (fh.y - lo.y()) * db_dt,
+                        (z_stance - lo.z()) * db_dt +
+                            h_swing * kPi * std::sin(2.0f * kPi * sw) * ds_dt);
     }
     stance_[k] = stance;
     target_yaw_[k] = p;

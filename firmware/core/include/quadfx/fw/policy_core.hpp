@@ -31,7 +31,11 @@ struct PolicyConfig {
   /// true:  the caller also calls control_step() on each of the other kDecimation - 1 control
   ///        steps; the reference then moves at the control rate (prepare and each
   ///        control_step advance it by kControlDt) under the held residual. Measured in Bullet
-  ///        (zero action): pace and pronk at 0.5 m/s fall with false, walk with true.
+  ///        (zero action, 20 s): at 50 Hz pace falls (in place and at 0.5 m/s) and trot at
+  ///        1.0 m/s falls after 15 s; at 200 Hz all walk (see reference_controller.hpp).
+  /// PolicyCore itself counts control_step() calls: prepare() advances the reference by what is
+  /// left of the policy period, so the clock is right either way. The flag tells the firmware
+  /// controllers whether to call control_step(); the trainer must do the same as they do.
   bool reference_at_control_rate = false;
 };
 
@@ -75,6 +79,7 @@ class PolicyCore {
   ReferenceGait reference_;
   void compose(Actuation& out) noexcept;
 
+  int substeps_ = 0;  // control_step() calls since the last prepare()
   JointVec last_action_{};
   JointVec q_des_{};
   Telemetry telemetry_{};

@@ -13,9 +13,10 @@
 //  5. foot targets in the yaw-aligned frame (origin at the trunk, z up), trajectory duty
 //     d_traj = max(d, min_trajectory_duty[gait]), T_stance = d_traj / f:
 //       height   z = -(nominal_base_height + com_height_offset - foot_radius)
-//       stance   (phi < d_traj, u = phi / d_traj): p = p_touchdown - v_hip * u * T_stance
+//       stance   (phi < d_traj): p = p_touchdown - v_hip * t_since_touchdown
 //                (the foot sweeps back at the velocity of its hip, v + wz x r)
-//       swing    (s = (phi - d_traj) / (1 - d_traj)): xy from the lift-off point to the Raibert
+//       swing    (s = (phi - phi_liftoff) / (1 - phi_liftoff), phi_liftoff = d_traj unless the
+//                phase jumped, e.g. at a gait switch): xy from the lift-off point to the Raibert
 //                foothold (foothold.hpp) + k_raibert (v_est - v_cmd) along a smoothstep,
 //                z = z_stance + h_foot (1 - cos 2 pi s) / 2 (apex h_foot at s = 1/2; the apex
 //                ramps up from 0 over startup_s after reset)
@@ -134,8 +135,12 @@ class ReferenceGait {
   std::array<bool, kNumLegs> stance_{};
   std::array<Vec3, kNumLegs> target_yaw_{};
   std::array<Vec3, kNumLegs> target_base_{};
-  std::array<Vec2f, kNumLegs> touchdown_xy_{};  // latched at swing -> stance
-  std::array<Vec2f, kNumLegs> liftoff_xy_{};    // latched at stance -> swing
+  std::array<Vec3, kNumLegs> touchdown_pos_{};  // latched at swing -> stance
+  std::array<Vec3, kNumLegs> liftoff_pos_{};    // latched at stance -> swing
+  LegVec liftoff_phase_{};                       // phase at lift-off (swing runs to phi = 1)
+  LegVec stance_time_s_{};                       // time since touchdown
+  std::array<Vec2f, kNumLegs> swing_target_xy_{};  // rate-limited Raibert foothold
+  std::array<bool, kNumLegs> swing_target_init_{};
   std::array<Vec2f, kNumLegs> foothold_xy_{};
   float time_s_ = 0.0f;
   Vec2f v_integral_{0.0f, 0.0f};  // m/s added to the commanded velocity
