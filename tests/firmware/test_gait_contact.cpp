@@ -185,3 +185,44 @@ TEST(ContactSchedule, NamesRoundTrip) {
 
 }  // namespace
 }  // namespace quadfx::fw
+
+namespace quadfx::fw {
+namespace {
+
+TEST(GaitClock, TransitionRateSlidesOffsetsTheShortWay) {
+  GaitClock clock;
+  clock.set_transition_rate(2.0f);  // half a cycle in 0.25 s
+  clock.reset(0.0f, Gait::Pronk);
+  // Pronk -> trot: FR and RL must move by half a cycle, FL and RR stay.
+  const float dt = 0.005f;
+  for (int i = 0; i < 25; ++i) clock.advance(2.0f, dt, Gait::Trot);  // 0.125 s
+  EXPECT_EQ(clock.gait(), Gait::Trot);
+  EXPECT_NEAR(clock.offsets()[1], 0.25f, 1e-5f);
+  EXPECT_NEAR(clock.offsets()[2], 0.25f, 1e-5f);
+  EXPECT_EQ(clock.offsets()[0], 0.0f);
+  EXPECT_EQ(clock.offsets()[3], 0.0f);
+  // Phases stay continuous: each step moves a phase by f dt + at most rate dt.
+  float prev = clock.foot_phase(1);
+  for (int i = 0; i < 40; ++i) {
+    clock.advance(2.0f, dt, Gait::Trot);
+    float d = clock.foot_phase(1) - prev;
+    d -= std::floor(d + 0.5f);
+    EXPECT_LE(std::fabs(d), (2.0f + 2.0f) * dt + 1e-5f);
+    prev = clock.foot_phase(1);
+  }
+  EXPECT_FLOAT_EQ(clock.offsets()[1], 0.5f);
+  // Trot -> pace: RL 0.5 -> 0 and RR 0 -> 0.5, each the shorter way (|0.5| either way).
+  for (int i = 0; i < 200; ++i) clock.advance(2.0f, dt, Gait::Pace);
+  const GaitOffsets pace = gait_offsets(Gait::Pace);
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    EXPECT_FLOAT_EQ(clock.offsets()[leg], pace.cycle_fraction[leg]) << leg;
+  }
+  // Default (rate 0) jumps at once.
+  GaitClock c3;
+  c3.reset(0.0f, Gait::Pronk);
+  c3.advance(2.0f, dt, Gait::Bound);
+  EXPECT_FLOAT_EQ(c3.offsets()[2], 0.5f);
+}
+
+}  // namespace
+}  // namespace quadfx::fw

@@ -43,16 +43,36 @@ void GaitClock::reset(float g0, Gait gait) noexcept {
 
 void GaitClock::advance(float freq_hz, float dt_s, Gait gait) noexcept {
   g_ = wrap01(g_ + freq_hz * dt_s);
-  set_gait(gait);
+  if (transition_rate_ <= 0.0f) {
+    set_gait(gait);
+    return;
+  }
+  gait_ = gait;
+  const GaitOffsets target = gait_offsets(gait);
+  const float max_step = transition_rate_ * (dt_s > 0.0f ? dt_s : 0.0f);
+  for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
+    // Signed shortest difference on the circle, in (-0.5, 0.5].
+    float d = wrap01(target.cycle_fraction[i] - offset_[i]);
+    if (d > 0.5f) d -= 1.0f;
+    if (d > max_step) d = max_step;
+    if (d < -max_step) d = -max_step;
+    offset_[i] = wrap01(offset_[i] + d);
+    // Snap when within rounding of the target.
+    float rest = wrap01(target.cycle_fraction[i] - offset_[i]);
+    if (rest > 0.5f) rest -= 1.0f;
+    if (rest < 1e-6f && rest > -1e-6f) offset_[i] = target.cycle_fraction[i];
+  }
+  update_phases();
 }
 
 void GaitClock::set_gait(Gait gait) noexcept {
   gait_ = gait;
-  const GaitOffsets off = gait_offsets(gait);
-  for (int i = 0; i < kNumLegs; ++i) {
-    const auto k = static_cast<unsigned>(i);
-    phi_[k] = wrap01(g_ + off.cycle_fraction[k]);
-  }
+  offset_ = gait_offsets(gait).cycle_fraction;
+  update_phases();
+}
+
+void GaitClock::update_phases() noexcept {
+  for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) phi_[i] = wrap01(g_ + offset_[i]);
 }
 
 }  // namespace quadfx::fw

@@ -37,6 +37,7 @@ Vec2f ReferenceGait::stance_point(int leg, Gait gait) const noexcept {
 }
 
 void ReferenceGait::reset() noexcept {
+  clock_.set_transition_rate(gains_.gait_transition_rate);
   const float depth_m = robot_->nominal_base_height_m - robot_->foot_radius_m;
   clock_.reset(0.0f, Gait::Trot);
   estimator_.reset();

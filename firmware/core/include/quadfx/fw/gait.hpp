@@ -49,7 +49,16 @@ class GaitClock {
   void advance(float freq_hz, float dt_s, Gait gait) noexcept;
 
   /// Recompute phi_i for `gait` without advancing g (e.g. when the gait command changes).
+  /// Jumps straight to the gait's offsets, whatever the transition rate.
   void set_gait(Gait gait) noexcept;
+
+  /// How fast advance() moves the offsets to a new gait's, in cycles per second (each foot's
+  /// offset slides along the shorter way round). 0 (default): at once, phases jump.
+  void set_transition_rate(float cycles_per_s) noexcept {
+    transition_rate_ = cycles_per_s > 0.0f ? cycles_per_s : 0.0f;
+  }
+  /// Current offsets theta_i / 2 pi (equal to gait_offsets(gait()) once a transition is over).
+  const LegVec& offsets() const noexcept { return offset_; }
 
   float global_phase() const noexcept { return g_; }
   const LegVec& foot_phase() const noexcept { return phi_; }
@@ -60,8 +69,12 @@ class GaitClock {
   static bool in_stance(float phi, float duty) noexcept { return phi < duty; }
 
  private:
+  void update_phases() noexcept;
+
   float g_ = 0.0f;
   LegVec phi_{};
+  LegVec offset_{};
+  float transition_rate_ = 0.0f;
   Gait gait_ = Gait::Trot;
 };
 

@@ -74,6 +74,7 @@ struct ReferenceGains {
   /// ground, no double support) at duty 0.5 and 2 Hz. The desired contact schedule (and so
   /// the observation) keeps the commanded duty.
   std::array<float, kNumGaits> min_trajectory_duty{{0.7f, 0.0f, 0.7f, 0.7f}};
+  float gait_transition_rate = 2.0f;  // cycles/s the phase offsets slide at a gait switch (0: jump)
   float startup_s = 0.5f;           // swing height ramps up from 0 over this time after reset
   float max_stride_m = 0.32f;       // longest stance sweep |v| T_stance (0: no cap)
   float max_accel_mps2 = 0.5f;      // the velocity command is followed at most this fast (0: off)
