@@ -33,3 +33,9 @@ foreach(part train hil)
     add_subdirectory(${part})
   endif()
 endforeach()
+
+# `quadfx-sim hil ...` forwards to the HIL bridge's command line when it is built.
+if(TARGET quadfx_hil)
+  target_link_libraries(quadfx-sim PRIVATE quadfx_hil)
+  target_compile_definitions(quadfx-sim PRIVATE QUADFX_SIM_HAVE_HIL=1)
+endif()

@@ -14,6 +14,10 @@
 #include "quadfx/sim/controllers.hpp"
 #include "quadfx/sim/run.hpp"
 
+#if defined(QUADFX_SIM_HAVE_HIL)
+#include "quadfx/hil/cli.hpp"
+#endif
+
 namespace {
 
 using quadfx::sim::FrictionPatch;
@@ -214,6 +218,10 @@ int cmd_bench(CommonOptions& o, double seconds) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#if defined(QUADFX_SIM_HAVE_HIL)
+  // The HIL bridge owns its options (the same as run's, plus the board's).
+  if (argc >= 2 && std::string(argv[1]) == "hil") return quadfx::hil::hil_main(argc - 1, argv + 1);
+#endif
   CLI::App app{"quadfx-sim: Bullet simulator of the quadfx Go1-class robot (closed-loop runs, metrics, benchmark)"};
   app.require_subcommand(1);
 
@@ -237,6 +245,9 @@ int main(int argc, char** argv) {
   bench->add_option("--seconds", bench_seconds, "simulated seconds per variant")->capture_default_str()->check(CLI::PositiveNumber);
 
   CLI::App* list = app.add_subcommand("controllers", "list the controllers this build knows");
+#if defined(QUADFX_SIM_HAVE_HIL)
+  app.add_subcommand("hil", "host-in-the-loop: firmware in QEMU against this simulator (quadfx-sim hil --help)");
+#endif
 
   CLI11_PARSE(app, argc, argv);
   try {
