@@ -3,6 +3,7 @@ if(NOT TARGET quadfx_sim OR NOT GTest_FOUND)
   return()
 endif()
 include(GoogleTest)
+find_package(Threads REQUIRED)
 
 add_executable(test_sim_unit test_world.cpp test_friction.cpp test_metrics.cpp)
 target_include_directories(test_sim_unit PRIVATE ${PROJECT_SOURCE_DIR}/host_sim/src)
