@@ -32,7 +32,21 @@ gtest_discover_tests(quadfx_link_tests PROPERTIES LABELS unit)
 #   build/<preset>/bin/quadfx_link_fuzz -max_total_time=600 <corpus dir>
 find_program(QUADFX_CLANGXX NAMES clang++-14 clang++)
 set(QUADFX_FUZZ_RUNS 200000 CACHE STRING "Inputs per bounded fuzz run in ctest")
-if(QUADFX_CLANGXX AND NOT QUADFX_SANITIZE)
+if(QUADFX_CLANGXX AND NOT DEFINED QUADFX_CLANG_HAS_LIBFUZZER)
+  # clang without its runtime (libclang-rt-dev) cannot link -fsanitize=fuzzer: check once.
+  set(_probe_dir ${CMAKE_CURRENT_BINARY_DIR}/fuzz_probe)
+  file(MAKE_DIRECTORY ${_probe_dir})
+  file(WRITE ${_probe_dir}/probe.cpp
+    "#include <cstddef>\n#include <cstdint>\nextern \"C\" int LLVMFuzzerTestOneInput(const std::uint8_t*, std::size_t) { return 0; }\n")
+  execute_process(COMMAND ${QUADFX_CLANGXX} -fsanitize=fuzzer,address,undefined ${_probe_dir}/probe.cpp -o ${_probe_dir}/probe
+    RESULT_VARIABLE _probe_rc OUTPUT_QUIET ERROR_QUIET)
+  if(_probe_rc EQUAL 0)
+    set(QUADFX_CLANG_HAS_LIBFUZZER ON CACHE INTERNAL "clang links -fsanitize=fuzzer")
+  else()
+    set(QUADFX_CLANG_HAS_LIBFUZZER OFF CACHE INTERNAL "clang links -fsanitize=fuzzer")
+  endif()
+endif()
+if(QUADFX_CLANGXX AND QUADFX_CLANG_HAS_LIBFUZZER AND NOT QUADFX_SANITIZE)
   set(_fuzz_bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/quadfx_link_fuzz)
   set(_link_src ${PROJECT_SOURCE_DIR}/firmware/link)
   add_custom_command(OUTPUT ${_fuzz_bin}
