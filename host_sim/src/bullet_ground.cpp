@@ -51,7 +51,9 @@ void install_process_callbacks() {
   std::call_once(once, [] {
     gCalculateCombinedFrictionCallback = &combined_friction;
     gContactAddedCallback = &contact_added;
-    // Bullet's built-in profiler costs time in every stepSimulation; quadfx never reads it.
+    // Bullet's built-in profiler, where a Bullet build has it (BT_ENABLE_PROFILE), would cost
+    // time in every step; quadfx never reads it. Debian's 3.24 compiles it out (measured: no
+    // instruction-count difference), so this only matters for other builds.
     btSetCustomEnterProfileZoneFunc(&no_profile_enter);
     btSetCustomLeaveProfileZoneFunc(&no_profile_leave);
   });

@@ -16,7 +16,7 @@ inline constexpr int kGroundTag = 0x51D0F1;
 inline constexpr int kGroupRobot = 1 << 6;
 inline constexpr int kGroupGround = 1 << 7;
 
-/// Installs the friction callbacks (idempotent, thread-safe) and silences Bullet's profiler.
+/// Installs the friction callbacks (idempotent, thread-safe) and no-op profiler hooks.
 void install_process_callbacks();
 
 /// Makes `ground` a static quadfx ground reading `field` (which must outlive it). Call again
