@@ -75,3 +75,28 @@ TEST(ReferenceController, CrossingIntoAPatchChangesTheFloorUnderTheFeet) {
 
 }  // namespace
 }  // namespace quadfx::sim
+
+namespace quadfx::sim {
+namespace {
+
+class ReferenceGaitInPlace : public ::testing::TestWithParam<fw::Gait> {};
+
+TEST_P(ReferenceGaitInPlace, WalksTenSecondsWithoutFallingOrWandering) {
+  if (!has_reference_controller()) GTEST_SKIP() << "firmware reference controller not built";
+  RunConfig c;
+  c.controller = "reference";
+  c.commands.gait = GetParam();
+  c.commands.vx_mps = 0.0f;
+  c.seconds = 10.0;
+  const RunResult r = run_episode(c);
+  EXPECT_EQ(r.summary.falls, 0) << gait_name(GetParam()) << " fell at " << r.summary.first_fall_s << " s";
+  EXPECT_LT(std::fabs(r.summary.speed_mps), 0.15) << gait_name(GetParam());
+  EXPECT_GT(r.summary.stances, 40u) << gait_name(GetParam()) << ": feet should be stepping";
+}
+
+INSTANTIATE_TEST_SUITE_P(AllGaits, ReferenceGaitInPlace,
+                         ::testing::Values(fw::Gait::Pronk, fw::Gait::Trot, fw::Gait::Pace, fw::Gait::Bound),
+                         [](const ::testing::TestParamInfo<fw::Gait>& info) { return std::string(gait_name(info.param)); });
+
+}  // namespace
+}  // namespace quadfx::sim
