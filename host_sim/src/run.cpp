@@ -189,6 +189,8 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
 
 std::string format_summary_table(const RunConfig& c, const RunResult& r) {
   const Summary& s = r.summary;
+  char fall_note[64] = "";
+  if (s.falls > 0) std::snprintf(fall_note, sizeof fall_note, " (first at %.3f s)", s.first_fall_s);
   char buf[4096];
   std::snprintf(
       buf, sizeof buf,
@@ -208,7 +210,7 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
       s.evaluated_s, s.speed_mps, c.commands.vx_mps, s.vx_error_rms_mps, s.vy_error_rms_mps,
       s.yaw_rate_error_rms_rad_s, s.slip_cm_mean, s.slip_cm_std, static_cast<unsigned long long>(s.stances),
       s.slip_path_cm_mean, s.slip_path_cm_std, s.com_height_change_m, s.base_height_mean_m, r.nominal_height_m,
-      s.contact_agreement, s.falls, s.falls ? (" (first at " + std::to_string(s.first_fall_s) + " s)").c_str() : "");
+      s.contact_agreement, s.falls, fall_note);
   return buf;
 }
 
