@@ -32,11 +32,13 @@
 // Gains, chosen in the Bullet sim (quadfx-sim, mu 1.0 average, 20 s): Kp 40 Nm/rad and Kd 1.5
 // Nm s/rad on every joint (walk-these-ways' 20 / 0.5 sags ~3 cm in Bullet; Kd >= 2.5 goes
 // unstable at 5 ms); Raibert 0.10 s; k_vi 1.0 /s (without it trot reached 0.40 of 0.50 m/s: PD
-// lag and touchdown losses); heading 1.0 /s; k_att 1.0. Measured with these defaults, 2 Hz:
-//   trot  0.5 m/s: 0.500 m/s, slip 0.23 cm, contact agreement 0.93;  1.0 m/s: 0.95;
-//         1.5 m/s needs f >= 3 Hz (1.50 at 3 Hz), 2.0 m/s at 4 Hz: 2.01 (stride cap at 2 Hz ~0.97)
-//   pace  0.5 m/s: 0.47, slip 1.0 cm, agreement 0.83;  bound 0.49, 0.17 cm, 0.77;
-//   pronk 0.5 m/s: 0.29, slip 3.3 cm, agreement 0.80; all four in place 20 s without a fall.
+// lag and touchdown losses); heading 1.0 /s; k_att 1.0; gait switches slide the phase
+// offsets at 2 cycles/s. Measured with these defaults (quadfx-sim run --controller reference
+// --gait G --vx V --seconds 20, f 2 Hz unless said; speed m/s, slip cm per stance, agreement):
+//   trot  0.5: 0.499, 0.23, 0.93   1.0: 0.98, 1.01, 0.94   1.5 at 3 Hz: 1.50   2.0 at 4 Hz: 2.03
+//         (at 2 Hz the stride cap holds the speed near 0.99 m/s instead of falling)
+//   pace  0.5: 0.46, 1.14, 0.83    bound 0.5: 0.49, 0.36, 0.76    pronk 0.5: 0.30, 2.99, 0.82
+//   in place, all four gaits, and gait switches every 5 s: no fall in 20 / 40 s.
 #pragma once
 
 #include <array>
