@@ -36,7 +36,8 @@ struct PolicyConfig {
   /// PolicyCore itself counts control_step() calls: prepare() advances the reference by what is
   /// left of the policy period, so the clock is right either way. The flag tells the firmware
   /// controllers whether to call control_step(); the trainer must do the same as they do.
-  bool reference_at_control_rate = false;
+  /// Default true: a residual policy should start from a reference that walks on its own.
+  bool reference_at_control_rate = true;
 };
 
 class PolicyCore {
