@@ -319,14 +319,9 @@ void World::Impl::reset(const ResetOptions& o) {
   body->clearForcesAndTorques();
   body->clearConstraintForces();
 
-  // Forget contacts of the previous episode (their warm-start impulses would kick).
-  auto forget = [&](btCollisionObject* c) {
-    if (c && c->getBroadphaseHandle()) {
-      broadphase.getOverlappingPairCache()->cleanProxyFromPairs(c->getBroadphaseHandle(), &dispatcher);
-    }
-  };
-  forget(base_collider.get());
-  for (auto& c : link_colliders) forget(c.get());
+  // Forget contacts of the previous episode (their warm-start impulses would kick). Clearing
+  // the manifolds keeps the collision algorithms, so reset() allocates nothing.
+  for (int i = 0; i < dispatcher.getNumManifolds(); ++i) dispatcher.getManifoldByIndexInternal(i)->clearManifold();
 
   // Motor strengths and the command history.
   std::uniform_real_distribution<float> uni(cfg.randomisation.motor_strength_min, cfg.randomisation.motor_strength_max);

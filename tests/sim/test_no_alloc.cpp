@@ -72,6 +72,20 @@ TEST(NoAllocation, SteppingAWalkingRobotAllocatesNothing) {
   EXPECT_EQ(g_news.load() - news0, 0) << "operator new during steps (" << name << ")";
   EXPECT_EQ(g_bullet_allocs.load() - bullet0, 0) << "btAlignedAlloc during steps";
   EXPECT_FALSE(world.truth().fallen);
+
+  // Episodes end and restart all the time in training: reset() allocates nothing either.
+  const long news1 = g_news.load(), bullet1 = g_bullet_allocs.load();
+  for (int episode = 0; episode < 5; ++episode) {
+    ResetOptions o;
+    o.yaw_rad = 0.3f * static_cast<float>(episode);
+    o.mu = 0.5f;
+    world.reset(o);
+    ctl.reset();
+    metrics.reset();
+    for (int k = 0; k < 300; ++k) step();
+  }
+  EXPECT_EQ(g_news.load() - news1, 0) << "operator new in reset/steps";
+  EXPECT_EQ(g_bullet_allocs.load() - bullet1, 0) << "btAlignedAlloc in reset/steps";
 }
 
 }  // namespace

@@ -267,6 +267,22 @@ TEST(World, DeterministicAndSafeToStepInParallel) {
   (void)b;
 }
 
+TEST(World, ResetReplaysAnEpisodeExactly) {
+  // Without sensor noise, an episode after reset() is bit-identical to the first one.
+  WorldConfig c;
+  ResetOptions o;
+  o.pitch_rad = 0.05f;
+  o.height_offset_m = 0.03f;
+  World world(c);
+  world.reset(o);
+  const GroundTruth first = stand_for(world, 300);
+  world.reset(o);
+  const GroundTruth again = stand_for(world, 300);
+  EXPECT_EQ(first.base_pos_world_m, again.base_pos_world_m);
+  EXPECT_EQ(first.q_rad, again.q_rad);
+  EXPECT_EQ(first.time_s, again.time_s);
+}
+
 TEST(World, KneelingReportsLimbCollisions) {
   // Thighs straight down, calves pointing forward and slightly up from the knee: the knees
   // (thigh and calf capsules) are lower than the feet and rest on the ground.

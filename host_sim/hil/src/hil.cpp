@@ -273,9 +273,17 @@ HilResult run_hil(const HilOptions& o) {
                        act.counters[static_cast<std::size_t>(link::StatusCounter::TorqueClamps)],
                        sact.counters[static_cast<std::size_t>(link::StatusCounter::TorqueClamps)]);
       }
-      if (act.mode != sact.mode || act.flags != sact.flags || act.sensor_seq != sact.sensor_seq ||
-          act.counters != sact.counters)
+      // Clamp counters follow float comparisons at the torque limit: a last-bit difference may
+      // clamp on one side only, and the counts then differ for good. Compared apart.
+      link::StatusCounters ca = act.counters, cb = sact.counters;
+      for (auto k : {link::StatusCounter::TorqueClamps, link::StatusCounter::PositionClamps}) {
+        ca[static_cast<std::size_t>(k)] = 0;
+        cb[static_cast<std::size_t>(k)] = 0;
+      }
+      if (act.mode != sact.mode || act.flags != sact.flags || act.sensor_seq != sact.sensor_seq || ca != cb)
         ++sh.status_mismatch_periods;
+      sh.torque_clamps_board = act.counters[static_cast<std::size_t>(link::StatusCounter::TorqueClamps)];
+      sh.torque_clamps_host = sact.counters[static_cast<std::size_t>(link::StatusCounter::TorqueClamps)];
       if (policy_tick) {
         ++sh.policy_steps;
         const bool same_obs = tel.trace.observation_crc == stel.trace.observation_crc;
@@ -380,6 +388,8 @@ nlohmann::json hil_json(const HilOptions& o, const HilResult& r) {
                    {"max_abs_diff", {{"q_des_rad", s.max_abs_diff[0]}, {"qd_des_rad_s", s.max_abs_diff[1]},
                                      {"kp", s.max_abs_diff[2]}, {"kd", s.max_abs_diff[3]}, {"tau_ff_nm", s.max_abs_diff[4]}}},
                    {"status_mismatch_periods", s.status_mismatch_periods},
+                   {"torque_clamps_board", s.torque_clamps_board},
+                   {"torque_clamps_host", s.torque_clamps_host},
                    {"policy_steps", s.policy_steps},
                    {"observation_crc_mismatches", s.observation_crc_mismatches},
                    {"estimator_input_crc_mismatches", s.estimator_input_crc_mismatches},
@@ -446,14 +456,17 @@ std::string format_hil_report(const HilOptions& o, const HilResult& r) {
     std::snprintf(buf, sizeof buf,
                   "  vs host loop     network output differs given identical inputs: %llu of %llu policy steps;\n"
                   "                   inputs differ (obs %llu, estimator %llu); actuation differs in %llu of %llu "
-                  "periods (max |dq_des| %.3g rad, |dtau_ff| %.3g Nm); status differs in %llu\n",
+                  "periods (max |dq_des| %.3g rad, |dtau_ff| %.3g Nm); mode/counters differ in %llu;\n"
+                  "                   torque clamps board %llu / host %llu\n",
                   static_cast<unsigned long long>(s.action_mismatch_same_input),
                   static_cast<unsigned long long>(s.policy_steps),
                   static_cast<unsigned long long>(s.observation_crc_mismatches),
                   static_cast<unsigned long long>(s.estimator_input_crc_mismatches),
                   static_cast<unsigned long long>(s.actuation_mismatch_periods),
                   static_cast<unsigned long long>(s.periods), s.max_abs_diff[0], s.max_abs_diff[4],
-                  static_cast<unsigned long long>(s.status_mismatch_periods));
+                  static_cast<unsigned long long>(s.status_mismatch_periods),
+                  static_cast<unsigned long long>(s.torque_clamps_board),
+                  static_cast<unsigned long long>(s.torque_clamps_host));
     out << buf;
   }
   return out.str();

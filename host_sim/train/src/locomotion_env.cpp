@@ -27,6 +27,7 @@ const std::vector<CommandLevel>& command_curriculum() {
       // vx_min vx_max vy   wz   f_min f_max trot  mu_min com_min
       {-0.3f, 1.0f, 0.2f, 0.5f, 2.0f, 3.0f, 1.0f, 0.40f, -0.02f},
       {-0.6f, 1.5f, 0.4f, 0.8f, 1.5f, 3.5f, 1.0f, 0.20f, -0.05f},
+      {-0.8f, 2.0f, 0.5f, 1.0f, 1.5f, 4.0f, 1.0f, 0.10f, -0.08f},
       {-0.8f, 2.0f, 0.5f, 1.0f, 1.5f, 4.0f, 0.5f, 0.05f, -0.10f},
       {-1.0f, 2.5f, 0.6f, 1.0f, 1.5f, 4.0f, 0.25f, 0.05f, -0.10f},
       {-1.0f, 3.0f, 0.6f, 1.0f, 1.5f, 4.0f, 0.25f, 0.05f, -0.10f},
@@ -67,7 +68,7 @@ LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
   if (config_.num_envs <= 0) throw std::invalid_argument("LocomotionEnv: num_envs must be > 0");
   config_.threads = std::max(1, config_.threads);
   level_ = std::clamp(level_, 0, static_cast<int>(command_curriculum().size()) - 1);
-  fw::PolicyConfig pc;
+  fw::PolicyConfig pc;  // the firmware's defaults (gains, scale, clip, reference rate)
   pc.reference.contact_mode = config_.contact;
   std::uniform_real_distribution<float> mass(config_.ranges.added_mass_min_kg,
                                              config_.ranges.added_mass_max_kg);
@@ -222,7 +223,11 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   double slip = 0, torque = 0, touchdown = 0, joint_limit = 0, collision = 0;
   bool fallen = false;
   const float yaw_cmd_stance = e.cmd.duty / std::max(e.cmd.freq_hz, 0.1f);
+  const bool control_rate = e.core.config().reference_at_control_rate;
   for (int k = 0; k < kDecimation; ++k) {
+    // As the firmware controllers do: with reference_at_control_rate the reference gait also
+    // advances on the control steps between policy steps, under the held residual.
+    if (k > 0 && control_rate) e.core.control_step(e.world.sensors(), e.cmd, e.act);
     e.world.apply(e.act);
     e.world.step();
     const sim::GroundTruth& gt = e.world.truth();
@@ -402,6 +407,8 @@ void LocomotionEnv::on_iteration(int iteration) {
   if (tracking > config_.promote_tracking && survival > config_.promote_survival_steps &&
       level_ + 1 < static_cast<int>(command_curriculum().size())) {
     ++level_;
+  } else if (level_ > 0 && survival < config_.demote_survival_steps) {
+    --level_;  // too hard: back to where the policy can still learn
   }
   // Next window (at the same or the new level).
   iterations_at_level_ = 0;

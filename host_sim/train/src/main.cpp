@@ -77,8 +77,8 @@ int main(int argc, char** argv) {
   pol->add_option("--episode-s", po.episode_s, "episode length, s")->check(CLI::Range(1.0, 60.0))->capture_default_str();
   pol->add_option("--tracking-scale", po.tracking_scale, "factor on Table 3's tracking weights (1 = as printed)")
       ->check(CLI::Range(0.1, 100.0))->capture_default_str();
-  pol->add_option("--level", po.start_level, "curriculum level to start at (0..4)")
-      ->check(CLI::Range(0, 4))->capture_default_str();
+  pol->add_option("--level", po.start_level, "curriculum level to start at (0..5)")
+      ->check(CLI::Range(0, 5))->capture_default_str();
   pol->add_option("--checkpoint-every", po.checkpoint_every, "iterations between checkpoints")
       ->check(CLI::Range(1, 100000))->capture_default_str();
   pol->add_flag("!--no-export", po.do_export, "skip the export after training");
@@ -127,13 +127,31 @@ int main(int argc, char** argv) {
   prb->add_option("--envs", pr_envs)->check(CLI::Range(1, 4096))->capture_default_str();
   prb->add_option("--steps", pr_steps, "policy steps")->check(CLI::Range(1, 100000))->capture_default_str();
   prb->add_option("--std", pr_std, "action noise std (0: zero residual = reference gait)")->capture_default_str();
-  prb->add_option("--level", pr_level, "curriculum level")->check(CLI::Range(0, 4))->capture_default_str();
+  prb->add_option("--level", pr_level, "curriculum level")->check(CLI::Range(0, 5))->capture_default_str();
   prb->add_option("--threads", pr_threads)->check(CLI::Range(1, 64))->capture_default_str();
   prb->add_option("--seed", pr_seed)->capture_default_str();
   prb->add_option("--vx", pr_vx, "fixed command: trot 2 Hz at this vx (default: sampled)");
   prb->add_option("--mu", pr_mu, "fixed floor, multiply mode (default: sampled)");
 
+  EvalOptions vo;
+  auto* ev = app.add_subcommand("eval", "run a trained policy (float, deterministic) under fixed commands; print speed and falls");
+  ev->add_option("--policy", vo.policy_checkpoint, "policy checkpoint")->capture_default_str();
+  ev->add_option("--envs", vo.envs, "robots (seeds)")->check(CLI::Range(1, 1024))->capture_default_str();
+  ev->add_option("--seconds", vo.seconds, "duration, s")->check(CLI::Range(2.5, 600.0))->capture_default_str();
+  ev->add_option("--vx", vo.vx, "m/s")->capture_default_str();
+  ev->add_option("--vy", vo.vy, "m/s")->capture_default_str();
+  ev->add_option("--wz", vo.wz, "rad/s")->capture_default_str();
+  ev->add_option("--freq", vo.freq, "gait frequency, Hz")->check(CLI::Range(1.5, 4.0))->capture_default_str();
+  ev->add_option("--com", vo.com, "CoM height offset, m")->check(CLI::Range(-0.15, 0.05))->capture_default_str();
+  ev->add_option("--swing", vo.swing, "swing height, m")->check(CLI::Range(0.02, 0.2))->capture_default_str();
+  ev->add_option("--gait", vo.gait, "pronk, trot, pace, bound")->capture_default_str();
+  ev->add_option("--mu", vo.mu, "ground coefficient")->check(CLI::PositiveNumber)->capture_default_str();
+  ev->add_option("--combine", vo.combine, "average or multiply")->capture_default_str();
+  ev->add_option("--threads", vo.threads)->check(CLI::Range(1, 64))->capture_default_str();
+  ev->add_option("--seed", vo.seed)->capture_default_str();
+
   CLI11_PARSE(app, argc, argv);
+  if (ev->parsed()) return run_eval(vo);
   if (prb->parsed()) return probe(pr_envs, pr_steps, pr_std, pr_level, pr_threads, pr_seed, pr_vx, pr_mu);
   if (pol->parsed()) return run_policy(po);
   if (exp->parsed()) return export_policy_only(xo);

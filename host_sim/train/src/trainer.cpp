@@ -572,4 +572,99 @@ int run_estimator(const EstimatorOptions& o) {
   }
 }
 
+// -------------------------------------------------------------------------------------------
+int run_eval(const EvalOptions& o) {
+  try {
+    torch::set_num_threads(1);
+    const fs::path ckpt(o.policy_checkpoint);
+    if (!fs::exists(ckpt)) {
+      std::fprintf(stderr, "quadfx-train eval: policy checkpoint %s not found\n", ckpt.string().c_str());
+      return 2;
+    }
+    fw::Gait gait;
+    if (!fw::parse_gait(o.gait.c_str(), &gait)) {
+      std::fprintf(stderr, "quadfx-train eval: unknown gait '%s' (pronk, trot, pace, bound)\n", o.gait.c_str());
+      return 2;
+    }
+    sim::CombineMode mode;
+    if (!sim::parse_combine_mode(o.combine, mode)) {
+      std::fprintf(stderr, "quadfx-train eval: --combine '%s' is not average or multiply\n", o.combine.c_str());
+      return 2;
+    }
+    const json pcfg = read_train_config(ckpt.parent_path());
+    PolicyOptions po;
+    po.hidden = pcfg.value("hidden", po.hidden);
+    po.contact = pcfg.value("contact", po.contact);
+    LocomotionEnvConfig ec;
+    ec.num_envs = o.envs;
+    ec.threads = o.threads;
+    ec.seed = o.seed;
+    ec.contact = parse_contact(po.contact);
+    ec.episode_s = o.seconds + 1.0f;
+    ec.resample_s = 1e6f;
+    ec.curriculum = false;
+    ec.ranges.added_mass_min_kg = ec.ranges.added_mass_max_kg = 0.0f;
+    ec.ranges.motor_strength_min = ec.ranges.motor_strength_max = 1.0f;
+    LocomotionEnv env(ec);
+    OnPolicyRunner runner(env, ppo_config(parse_hidden(po.hidden), po), o.seed);
+    runner.load(ckpt.string());
+    fw::Commands c;
+    c.vx_mps = o.vx;
+    c.vy_mps = o.vy;
+    c.wz_rad_s = o.wz;
+    c.gait = gait;
+    c.freq_hz = o.freq;
+    c.com_height_offset_m = o.com;
+    c.swing_height_m = o.swing;
+    for (int i = 0; i < o.envs; ++i) {
+      env.set_fixed_commands(i, c);
+      env.set_floor(i, mode, o.mu);
+    }
+    const int n = o.envs;
+    std::vector<float> obs(static_cast<size_t>(n) * env.obs_dim()), cobs(static_cast<size_t>(n) * env.critic_obs_dim()),
+        rew(n), act(static_cast<size_t>(n) * env.act_dim());
+    std::vector<std::uint8_t> d(n), to(n);
+    env.reset_all(obs.data(), cobs.data());
+    const int steps = static_cast<int>(o.seconds * fw::Rates::kPolicyHz);
+    std::vector<double> vx(n, 0), vy(n, 0), wz(n, 0);
+    std::vector<int> cnt(n, 0), falls(n, 0);
+    std::vector<bool> dead(n, false);
+    for (int t = 0; t < steps; ++t) {
+      const auto a = runner.act_inference(torch::from_blob(obs.data(), {n, env.obs_dim()})).contiguous();
+      std::copy(a.data_ptr<float>(), a.data_ptr<float>() + act.size(), act.begin());
+      env.step(act.data(), obs.data(), cobs.data(), rew.data(), d.data(), to.data());
+      for (int i = 0; i < n; ++i) {
+        if (d[i] && !to[i] && !dead[i]) {
+          falls[i] = 1;
+          dead[i] = true;
+        }
+        if (dead[i] || t < 2 * fw::Rates::kPolicyHz) continue;  // skip the first 2 s
+        const auto& gt = env.truth(i);
+        vx[i] += gt.base_lin_vel_yaw_mps[0];
+        vy[i] += gt.base_lin_vel_yaw_mps[1];
+        wz[i] += gt.base_omega_yaw_rad_s[2];
+        ++cnt[i];
+      }
+    }
+    double svx = 0, svy = 0, swz = 0;
+    int sc = 0, sf = 0;
+    for (int i = 0; i < n; ++i) {
+      if (cnt[i] > 0) {
+        svx += vx[i] / cnt[i];
+        svy += vy[i] / cnt[i];
+        swz += wz[i] / cnt[i];
+        ++sc;
+      }
+      sf += falls[i];
+    }
+    std::printf("eval %s %s vx %.2f vy %.2f wz %.2f f %.1f mu %.2f (%s): speed %.3f m/s, vy %.3f, wz %.3f, falls %d/%d (%.0f s, first 2 s skipped)\n",
+                ckpt.string().c_str(), o.gait.c_str(), o.vx, o.vy, o.wz, o.freq, o.mu, o.combine.c_str(),
+                sc ? svx / sc : 0.0, sc ? svy / sc : 0.0, sc ? swz / sc : 0.0, sf, n, o.seconds);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quadfx-train eval: %s\n", e.what());
+    return 1;
+  }
+}
+
 }  // namespace quadfx::train

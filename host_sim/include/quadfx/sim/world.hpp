@@ -133,7 +133,9 @@ class World {
   World(const World&) = delete;
   World& operator=(const World&) = delete;
 
-  /// Default pose (plus options), zero time, new motor strengths, clean contacts.
+  /// Default pose (plus options), zero time, new motor strengths, clean contacts, the
+  /// configured combine mode and floor (options.mu if > 0), switches re-armed. The sensor
+  /// noise stream continues (it is seeded once, at construction). Allocation-free.
   void reset(const ResetOptions& options = {});
   /// Latches the motor command used by the following physics steps.
   void apply(const fw::Actuation& actuation) noexcept;

@@ -64,6 +64,8 @@ struct ShadowReport {
   std::uint64_t actuation_mismatch_periods = 0;  // any actuation float differs in bits
   std::array<double, 5> max_abs_diff{};          // q_des, qd_des, kp, kd, tau_ff
   std::uint64_t status_mismatch_periods = 0;     // mode, flags, sensor_seq or counters differ
+                                                 // (clamp counters apart: below)
+  std::uint64_t torque_clamps_board = 0, torque_clamps_host = 0;
   std::uint64_t policy_steps = 0;
   std::uint64_t observation_crc_mismatches = 0;  // network inputs differ (float code upstream)
   std::uint64_t estimator_input_crc_mismatches = 0;

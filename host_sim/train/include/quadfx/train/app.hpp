@@ -53,9 +53,22 @@ struct EstimatorOptions {
   bool resume = false;
 };
 
+struct EvalOptions {
+  std::string policy_checkpoint = "runs/policy/checkpoint.pt";
+  int envs = 5;               // seeds
+  float seconds = 20.0f;
+  float vx = 1.0f, vy = 0.0f, wz = 0.0f, freq = 2.0f, com = 0.0f, swing = 0.08f;
+  std::string gait = "trot";
+  float mu = 1.0f;
+  std::string combine = "multiply";
+  int threads = 2;
+  std::uint64_t seed = 1;
+};
+
 /// Each returns the process exit code; errors are printed, naming what was wrong.
 int run_policy(const PolicyOptions& o);
 int export_policy_only(const PolicyOptions& o);
 int run_estimator(const EstimatorOptions& o);
+int run_eval(const EvalOptions& o);
 
 }  // namespace quadfx::train

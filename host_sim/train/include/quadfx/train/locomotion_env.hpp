@@ -69,6 +69,7 @@ struct LocomotionEnvConfig {
   int min_iterations_per_level = 30;
   float promote_tracking = 0.65f;      // mean planar-velocity kernel to move up a level
   float promote_survival_steps = 300;  // and mean policy steps between falls (6 s)
+  float demote_survival_steps = 100;   // down a level below this (2 s between falls)
 };
 
 class LocomotionEnv final : public VecEnv {
