@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <ctime>
 #include <cstdio>
 #include <filesystem>
@@ -125,13 +126,46 @@ void finish_common(CommonOptions& o) {
   if (!known) quadfx::sim::make_controller(c.controller, c.controller_options);  // throws the reason
 }
 
-int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json) {
+int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json, int seeds) {
   finish_common(o);
   if (plot && out_dir.empty()) throw std::invalid_argument("--plot needs --out DIR");
+  if (seeds < 1 || seeds > 1000) throw std::invalid_argument("--seeds must be 1 .. 1000 (got " + std::to_string(seeds) + ")");
   if (!out_dir.empty()) std::filesystem::create_directories(out_dir);
   o.cfg.record = !out_dir.empty();
-  const quadfx::sim::RunResult r = quadfx::sim::run_episode(o.cfg);
-  const nlohmann::json summary = quadfx::sim::summary_json(o.cfg, r);
+  // The first seed is the one written as a time series and plotted.
+  quadfx::sim::RunResult r = quadfx::sim::run_episode(o.cfg);
+  nlohmann::json summary = quadfx::sim::summary_json(o.cfg, r);
+  if (seeds > 1) {
+    std::vector<quadfx::sim::Summary> runs{r.summary};
+    nlohmann::json per_seed = nlohmann::json::array();
+    auto note = [&](std::uint64_t seed, const quadfx::sim::Summary& s) {
+      per_seed.push_back({{"seed", seed}, {"speed_mps", s.speed_mps}, {"slip_cm_mean", s.slip_cm_mean},
+                          {"slip_cm_std", s.slip_cm_std}, {"stances", s.stances}, {"falls", s.falls},
+                          {"contact_agreement", s.contact_agreement}});
+    };
+    note(o.cfg.world.seed, r.summary);
+    quadfx::sim::RunConfig other = o.cfg;
+    other.record = false;
+    for (int k = 1; k < seeds; ++k) {
+      other.world.seed = o.cfg.world.seed + static_cast<std::uint64_t>(k);
+      const quadfx::sim::RunResult rk = quadfx::sim::run_episode(other);
+      runs.push_back(rk.summary);
+      note(other.world.seed, rk.summary);
+      r.wall_s += rk.wall_s;
+      r.physics_steps += rk.physics_steps;
+    }
+    const quadfx::sim::PooledSummary pooled = quadfx::sim::pool_summaries(runs.data(), static_cast<int>(runs.size()));
+    r.summary = pooled.pooled;
+    const double dt_exact = std::round(static_cast<double>(o.cfg.world.dt_s) * 1e9) * 1e-9;
+    r.simulated_s = static_cast<double>(r.physics_steps) * dt_exact /
+                    static_cast<double>(o.cfg.world.substeps);  // all seeds, like wall_s and physics_steps
+    summary = quadfx::sim::summary_json(o.cfg, r);
+    summary["seeds"] = seeds;
+    summary["speed_std_over_seeds_mps"] = pooled.speed_std_over_runs_mps;
+    summary["per_seed"] = per_seed;
+    summary["pooled_over_seeds"] = "slip over all stances of all seeds; speed, agreement, CoM change: mean of seeds; "
+                                   "tracking errors: RMS over seeds; falls: total";
+  }
   if (!out_dir.empty()) {
     quadfx::sim::write_file_atomic(out_dir + "/timeseries.csv", quadfx::sim::timeseries_csv(r));
     quadfx::sim::write_file_atomic(out_dir + "/summary.json", summary.dump(2) + "\n");
@@ -141,6 +175,11 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json) 
     std::cout << summary.dump(2) << "\n";
   } else {
     std::cout << quadfx::sim::format_summary_table(o.cfg, r);
+    if (seeds > 1) {
+      std::cout << "  seeds            " << seeds << " (" << o.cfg.world.seed << " .. " << o.cfg.world.seed + static_cast<std::uint64_t>(seeds - 1)
+                << "), pooled; speed std over seeds " << summary["speed_std_over_seeds_mps"].get<double>()
+                << " m/s; time series and plots of seed " << o.cfg.world.seed << "\n";
+    }
     if (!out_dir.empty()) {
       std::cout << "  wrote            " << out_dir << "/timeseries.csv, summary.json"
                 << (plot ? ", com_height.png, speed.png, foot_slip.png, gait.png" : "") << "\n";
@@ -228,11 +267,13 @@ int main(int argc, char** argv) {
   CommonOptions run_opts;
   std::string out_dir;
   bool plot = false, json = false, keep_going = false;
+  int seeds = 1;
   CLI::App* run = app.add_subcommand("run", "run a controller in closed loop and report the metrics");
   add_common(*run, run_opts);
   run->add_option("--seconds", run_opts.cfg.seconds, "simulated duration, s")->capture_default_str();
   run->add_option("--skip", run_opts.cfg.metrics.skip_s, "seconds skipped before the metrics window")->capture_default_str();
   run->add_option("--start-x", run_opts.cfg.reset.x_m, "initial base x, m (for patches)")->capture_default_str();
+  run->add_option("--seeds", seeds, "run seeds seed .. seed+N-1 and pool the metrics (slip over all stances)")->capture_default_str();
   run->add_flag("--keep-going", keep_going, "keep simulating after a fall (default: stop at the first fall)");
   run->add_option("--out", out_dir, "output folder: timeseries.csv, summary.json (and PNGs with --plot)");
   run->add_flag("--plot", plot, "write com_height.png, speed.png, foot_slip.png, gait.png into --out (gnuplot)");
@@ -253,7 +294,7 @@ int main(int argc, char** argv) {
   try {
     if (*run) {
       run_opts.cfg.stop_on_fall = !keep_going;
-      return cmd_run(run_opts, out_dir, plot, json);
+      return cmd_run(run_opts, out_dir, plot, json, seeds);
     }
     if (*bench) return cmd_bench(bench_opts, bench_seconds);
     if (*list) {

@@ -113,4 +113,49 @@ Summary MetricsAccumulator::summary() const noexcept {
   return out;
 }
 
+
+
+PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
+  PooledSummary out;
+  out.runs = count;
+  if (count <= 0) return out;
+  RunningStat slip, path, speed;
+  double w_total = 0.0, speed_w = 0.0, com_w = 0.0, agree_w = 0.0, height_w = 0.0;
+  double vx2 = 0.0, vy2 = 0.0, wz2 = 0.0;
+  Summary& p = out.pooled;
+  p.first_fall_s = -1.0;
+  for (int i = 0; i < count; ++i) {
+    const Summary& s = runs[i];
+    slip.merge(RunningStat::from(s.stances, s.slip_cm_mean, s.slip_cm_std));
+    path.merge(RunningStat::from(s.stances, s.slip_path_cm_mean, s.slip_path_cm_std));
+    speed.add(s.speed_mps);
+    const double w = s.evaluated_s > 0.0 ? s.evaluated_s : 1.0;
+    w_total += w;
+    speed_w += w * s.speed_mps;
+    com_w += w * s.com_height_change_m;
+    agree_w += w * s.contact_agreement;
+    height_w += w * s.base_height_mean_m;
+    vx2 += w * s.vx_error_rms_mps * s.vx_error_rms_mps;
+    vy2 += w * s.vy_error_rms_mps * s.vy_error_rms_mps;
+    wz2 += w * s.yaw_rate_error_rms_rad_s * s.yaw_rate_error_rms_rad_s;
+    p.evaluated_s += s.evaluated_s;
+    p.falls += s.falls;
+    if (s.first_fall_s >= 0.0 && (p.first_fall_s < 0.0 || s.first_fall_s < p.first_fall_s)) p.first_fall_s = s.first_fall_s;
+  }
+  p.speed_mps = speed_w / w_total;
+  p.com_height_change_m = com_w / w_total;
+  p.contact_agreement = agree_w / w_total;
+  p.base_height_mean_m = height_w / w_total;
+  p.vx_error_rms_mps = std::sqrt(vx2 / w_total);
+  p.vy_error_rms_mps = std::sqrt(vy2 / w_total);
+  p.yaw_rate_error_rms_rad_s = std::sqrt(wz2 / w_total);
+  p.slip_cm_mean = slip.mean();
+  p.slip_cm_std = slip.stddev();
+  p.slip_path_cm_mean = path.mean();
+  p.slip_path_cm_std = path.stddev();
+  p.stances = slip.count();
+  out.speed_std_over_runs_mps = speed.stddev();
+  return out;
+}
+
 }  // namespace quadfx::sim

@@ -104,6 +104,18 @@ TEST(Cli, RunWritesCsvAndSummaryAndPrintsJson) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Cli, SeedsPoolTheMetrics) {
+  const Outcome o = run("run --controller stand --seconds 3 --seeds 3 --gyro-noise 0.05 --json", false);
+  ASSERT_EQ(o.exit_code, 0) << o.out;
+  const auto j = nlohmann::json::parse(o.out);
+  EXPECT_EQ(j["seeds"], 3);
+  ASSERT_EQ(j["per_seed"].size(), 3u);
+  EXPECT_EQ(j["per_seed"][2]["seed"], 3);
+  EXPECT_EQ(j["physics_steps"], 3 * 600);
+  EXPECT_NEAR(j["simulated_s"].get<double>(), 9.0, 1e-9);
+  expect_error("--seeds 0", "--seeds must be 1 .. 1000");
+}
+
 TEST(Cli, PlotWritesTheFourPngs) {
   if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) GTEST_SKIP() << "gnuplot not installed";
   const auto dir = temp_dir("plot");

@@ -176,5 +176,32 @@ TEST(Metrics, RunningStatMergeEqualsOnePass) {
   EXPECT_NEAR(a.stddev(), all.stddev(), 1e-12);
 }
 
+TEST(Metrics, PoolingSeedsEqualsOneAccumulatorOverAllStances) {
+  // Two runs: stances of 1 and 3 cm in the first, 2 cm in the second.
+  MetricsAccumulator a(no_skip()), b(no_skip()), all(no_skip());
+  double t = feed_stance(a, 0.0, 50, 0.04f, 0.0f);
+  t = feed_air(a, t, 10);
+  t = feed_stance(a, t, 50, 0.12f, 0.0f);
+  feed_air(a, t, 10);
+  t = feed_stance(b, 0.0, 50, 0.08f, 0.0f);
+  feed_air(b, t, 10);
+  Summary runs[2] = {a.summary(), b.summary()};
+  runs[0].speed_mps = 0.4;
+  runs[1].speed_mps = 0.6;
+  runs[1].falls = 1;
+  runs[1].first_fall_s = 3.0;
+  const PooledSummary p = pool_summaries(runs, 2);
+  EXPECT_EQ(p.runs, 2);
+  EXPECT_EQ(p.pooled.stances, 3u);
+  EXPECT_NEAR(p.pooled.slip_cm_mean, 2.0, 1e-5);
+  EXPECT_NEAR(p.pooled.slip_cm_std, std::sqrt(2.0 / 3.0), 1e-5);  // population std of {1, 3, 2}
+  EXPECT_EQ(p.pooled.falls, 1);
+  EXPECT_DOUBLE_EQ(p.pooled.first_fall_s, 3.0);
+  // Speeds weighted by evaluated time (0.6 s and 0.3 s).
+  EXPECT_NEAR(p.pooled.speed_mps, (0.4 * runs[0].evaluated_s + 0.6 * runs[1].evaluated_s) /
+                                      (runs[0].evaluated_s + runs[1].evaluated_s), 1e-9);
+  EXPECT_NEAR(p.speed_std_over_runs_mps, 0.1, 1e-9);
+}
+
 }  // namespace
 }  // namespace quadfx::sim

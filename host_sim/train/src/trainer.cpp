@@ -532,6 +532,68 @@ int run_estimator(const EstimatorOptions& o) {
       }
     }
 
+    // Check against the estimator targets: trot 1.0 m/s, `multiply`, fixed floors
+    // (mean estimate after 2 s) and a switch 1.0 -> 0.2 at 5 s (time to get within 0.1).
+    {
+      torch::NoGradGuard ng;
+      const std::vector<float> mus = {0.1f, 0.2f, 0.3f, 0.5f, 0.8f, 1.0f, 1.0f};
+      const int ne = static_cast<int>(mus.size());
+      LocomotionEnvConfig tc = ec;
+      tc.num_envs = ne;
+      tc.seed = o.seed + 99;
+      tc.ranges.added_mass_min_kg = tc.ranges.added_mass_max_kg = 0.0f;
+      LocomotionEnv te(tc);
+      fw::Commands c;
+      c.vx_mps = 1.0f;
+      for (int i = 0; i < ne; ++i) {
+        te.set_fixed_commands(i, c);
+        te.set_floor(i, sim::CombineMode::Multiply, mus[i]);
+      }
+      const int T = 10 * fw::Rates::kPolicyHz, t_switch = 5 * fw::Rates::kPolicyHz;
+      std::vector<float> obs(static_cast<size_t>(ne) * te.obs_dim()), cobs(static_cast<size_t>(ne) * te.critic_obs_dim()),
+          rew(ne), act(static_cast<size_t>(ne) * te.act_dim());
+      std::vector<std::uint8_t> d(ne), to(ne);
+      te.reset_all(obs.data(), cobs.data());
+      auto xs = torch::zeros({ne, T, w});
+      auto xa = xs.accessor<float, 3>();
+      int falls = 0;
+      for (int t = 0; t < T; ++t) {
+        for (int i = 0; i < ne; ++i) {
+          const float* in = te.estimator_input(i);
+          for (int k = 0; k < w; ++k) xa[i][t][k] = in[k];
+        }
+        const auto a = runner.act_inference(torch::from_blob(obs.data(), {ne, te.obs_dim()})).contiguous();
+        std::copy(a.data_ptr<float>(), a.data_ptr<float>() + act.size(), act.begin());
+        te.step(act.data(), obs.data(), cobs.data(), rew.data(), d.data(), to.data());
+        for (int i = 0; i < ne; ++i) falls += d[i] && !to[i];
+        if (t == t_switch) te.set_floor(ne - 1, sim::CombineMode::Multiply, 0.2f);
+      }
+      auto st = zero_state(ne);
+      auto [y, s2] = net->forward(norm(xs), st);
+      (void)s2;
+      const auto mu_hat = (kMuOffset + kMuScale * y).contiguous();
+      auto ma = mu_hat.accessor<float, 2>();
+      std::printf("estimator check (trot 1.0 m/s, multiply, %d falls):\n", falls);
+      for (int i = 0; i + 1 < ne; ++i) {
+        double m = 0;
+        for (int t = 2 * fw::Rates::kPolicyHz; t < T; ++t) m += ma[i][t];
+        m /= (T - 2 * fw::Rates::kPolicyHz);
+        std::printf("  mu %.2f: mean estimate after 2 s %.3f (error %+.3f)\n", mus[i], m, m - mus[i]);
+      }
+      int settle = -1;
+      for (int t = t_switch + 1; t < T; ++t) {
+        bool ok = true;
+        for (int u = t; u < T; ++u) ok = ok && std::fabs(ma[ne - 1][u] - 0.2f) <= 0.1f;
+        if (ok) {
+          settle = t - t_switch;
+          break;
+        }
+      }
+      std::printf("  switch 1.0 -> 0.2 at 5 s: estimate before %.3f, settles within 0.1 after %s\n",
+                  ma[ne - 1][t_switch - 1],
+                  settle < 0 ? "never (within 5 s)" : (std::to_string(settle * 0.02) + " s").c_str());
+    }
+
     // Export: nn.LSTM names under "lstm.", the head as "head.", input normalisation tensors.
     const fs::path dir = o.export_dir.empty() ? fs::path(o.out) / "export" : fs::path(o.export_dir);
     fs::create_directories(dir);

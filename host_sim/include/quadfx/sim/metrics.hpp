@@ -74,6 +74,14 @@ class RunningStat {
   double mean() const noexcept { return n_ ? mean_ : 0.0; }
   double stddev() const noexcept { return n_ > 1 ? std::sqrt(m2_ / static_cast<double>(n_)) : 0.0; }
   void merge(const RunningStat& o) noexcept;
+  /// Rebuilds a stat from its count, mean and population std (to pool summaries).
+  static RunningStat from(std::uint64_t n, double mean, double stddev) noexcept {
+    RunningStat r;
+    r.n_ = n;
+    r.mean_ = n ? mean : 0.0;
+    r.m2_ = n ? stddev * stddev * static_cast<double>(n) : 0.0;
+    return r;
+  }
 
  private:
   std::uint64_t n_ = 0;
@@ -135,6 +143,17 @@ class MetricsAccumulator {
   bool fallen_ = false;
   double first_fall_s_ = -1.0;
 };
+
+/// Pools the summaries of runs that differ only in their seed: slip mean +- std over all
+/// stances of all runs, tracking errors as the RMS over all runs, speed / CoM change /
+/// contact agreement / base height as the mean of the runs (speed_std_over_runs beside it),
+/// falls summed, first_fall_s the earliest. Runs are weighted by their evaluated time.
+struct PooledSummary {
+  Summary pooled{};
+  double speed_std_over_runs_mps = 0.0;
+  int runs = 0;
+};
+PooledSummary pool_summaries(const Summary* summaries, int count) noexcept;
 
 /// The fall rule alone.
 inline bool is_fallen(float base_height_m, float roll_rad, float pitch_rad, const MetricsConfig& c) noexcept {
