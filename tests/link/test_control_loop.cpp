@@ -109,10 +109,17 @@ class Host {
   std::uint16_t seq = 0;
 };
 
+/// Two valid frames to leave boot / damping (hysteresis), so the tests can tell 1 from 2.
+app::LoopConfig two_frame_recovery() {
+  app::LoopConfig c;
+  c.safety.valid_periods_to_run = 2;
+  return c;
+}
+
 struct ControlLoopTest : ::testing::Test {
   FakeController ctrl;
   Wire wire;
-  app::ControlLoop loop{ctrl, fw::kGo1, &Wire::tx, &wire};
+  app::ControlLoop loop{ctrl, fw::kGo1, &Wire::tx, &wire, two_frame_recovery()};
   Host host;
   fw::Sensors s = standing();
   std::uint32_t tick = 0;
@@ -433,4 +440,23 @@ TEST_F(ControlLoopTest, HoldRepeatsLastOutputWhenStepOnHoldOff) {
   h2.period(l2, 5, nullptr);
   EXPECT_EQ(l2.mode(), SafetyMode::Hold);
   EXPECT_EQ(c2.total_steps, steps);
+}
+
+TEST(ControlLoopDefaults, OneValidFrameRunsAndDampingIsKp0) {
+  FakeController c;
+  Wire w;
+  app::ControlLoop l(c, fw::kGo1, &Wire::tx, &w);
+  EXPECT_EQ(l.supervisor().config().valid_periods_to_run, 1);
+  EXPECT_EQ(l.supervisor().config().missed_periods_to_damping, 2);
+  Host h;
+  const fw::Sensors s = standing();
+  h.period(l, 1, &s);
+  EXPECT_EQ(l.mode(), SafetyMode::Run);
+  h.period(l, 2, nullptr);
+  h.period(l, 3, nullptr);
+  EXPECT_EQ(l.mode(), SafetyMode::Damping);
+  EXPECT_TRUE(is_damping(l.last_output().actuation, l.supervisor().config().damping_kd_nm_s_rad));
+  h.period(l, 4, &s);
+  EXPECT_EQ(l.mode(), SafetyMode::Run);
+  EXPECT_EQ(l.counter(StatusCounter::Recoveries), 1u);
 }

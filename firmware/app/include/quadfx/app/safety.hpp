@@ -44,14 +44,17 @@ struct SafetyConfig {
   /// Largest gains the controller may command.
   float kp_max_nm_rad = 100.0f;
   float kd_max_nm_s_rad = 10.0f;
-  /// Damping mode: kp 0, this kd, zero velocity and torque targets.
-  float damping_kd_nm_s_rad = 2.0f;
+  /// Damping mode: kp 0, this kd, zero velocity and torque targets. 0.5 (the walking kd) kept
+  /// the robot upright best through 10% frame loss in HIL (2 falls in 24 seeded 20 s runs,
+  /// against 5 in 12 at kd 2 with a 2-frame recovery and 8 in 12 at kd 5): brief damping
+  /// episodes are survived by letting the legs move, not by braking them.
+  float damping_kd_nm_s_rad = 0.5f;
   /// Consecutive periods without a valid sensor frame before damping (1 less: hold).
   int missed_periods_to_damping = 2;
   /// In hold, step the controller on the last valid frame (else repeat the last output).
   bool step_on_hold = true;
   /// Consecutive valid periods needed to leave damping (or boot).
-  int valid_periods_to_run = 2;
+  int valid_periods_to_run = 1;
   /// Leaving damping after at least this many missed periods resets the controller (gait
   /// clock, network state); a shorter outage resumes it where it paused.
   int reset_after_missed_periods = 50;
