@@ -460,3 +460,25 @@ TEST(ControlLoopDefaults, OneValidFrameRunsAndDampingIsKp0) {
   EXPECT_EQ(l.mode(), SafetyMode::Run);
   EXPECT_EQ(l.counter(StatusCounter::Recoveries), 1u);
 }
+
+TEST_F(ControlLoopTest, LateFrameKeepsWatchdogAliveButIsNotFresh) {
+  valid(4);
+  // Period tick+1: its frame arrives after the sync (late). Period tick+2: nothing fresh, but
+  // the late frame was received: hold (stepping on it), not damping.
+  ++tick;
+  host.period(loop, tick, nullptr);
+  EXPECT_EQ(loop.mode(), SafetyMode::Hold);
+  fw::Sensors late_s = s;
+  late_s.q_rad[0] += 0.01f;
+  std::uint8_t buf[ql::kMaxWireSize];
+  ql::SensorFrame f;
+  f.tick = tick;
+  f.sensors = late_s;
+  loop.receive(buf, ql::encode(f, host.seq++, buf, sizeof buf));
+  host.period(loop, ++tick, nullptr);
+  EXPECT_EQ(loop.mode(), SafetyMode::Hold);
+  EXPECT_EQ(ctrl.last_sensors.q_rad[0], late_s.q_rad[0]);  // the hold step used the late data
+  EXPECT_EQ(loop.counter(StatusCounter::DampingEntries), 0u);
+  host.period(loop, ++tick, nullptr);  // now two periods with nothing received
+  EXPECT_EQ(loop.mode(), SafetyMode::Damping);
+}

@@ -92,18 +92,20 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
   rx_count_ = 0;
 
   // ---- which input this period has
-  bool fresh = false;
+  bool fresh = false, late = false;
   if (have_pending_) {
     fresh = !lockstep || pending_.tick == tick;
-    if (!fresh) count(StatusCounter::LateSensorFrames);
+    late = !fresh;
+    if (late) count(StatusCounter::LateSensorFrames);
     have_pending_ = false;
   }
-  bool valid = false;
-  if (fresh) {
+  bool valid = false, late_valid = false;
+  if (fresh || late) {
     const SensorCheck check = supervisor_.check_sensors(pending_.sensors);
     if (check == SensorCheck::NotFinite) count(StatusCounter::SensorNanRejects);
     if (check == SensorCheck::OutOfRange) count(StatusCounter::SensorRangeRejects);
-    valid = check == SensorCheck::Ok;
+    valid = fresh && check == SensorCheck::Ok;
+    late_valid = late && check == SensorCheck::Ok;
   }
 
   // ---- watchdog / mode
@@ -130,6 +132,16 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
     count(StatusCounter::MissedPeriods);
     valid_streak_ = 0;
     ++missed_streak_;
+    if (late_valid) {
+      // A valid frame for an earlier period arrived during this one: the link is alive, its
+      // data one period old. It restarts the watchdog (hold, not damping) and is what a hold
+      // step runs on; it never ends damping (that needs a fresh frame).
+      missed_streak_ = 1;
+      input_ = pending_;
+      input_seq_ = pending_seq_;
+      last_used_tick_ = pending_.tick;
+      last_q_rad_ = pending_.sensors.q_rad;
+    }
     if (missed_streak_ == 1 && mode_ != SafetyMode::Damping) outage_periods_ = 0;
     ++outage_periods_;
     if (mode_ == SafetyMode::Run || mode_ == SafetyMode::Hold) {
