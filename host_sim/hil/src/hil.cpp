@@ -276,9 +276,9 @@ HilResult run_hil(const HilOptions& o) {
       // Clamp counters follow float comparisons at the torque limit: a last-bit difference may
       // clamp on one side only, and the counts then differ for good. Compared apart.
       link::StatusCounters ca = act.counters, cb = sact.counters;
-      for (auto k : {link::StatusCounter::TorqueClamps, link::StatusCounter::PositionClamps}) {
-        ca[static_cast<std::size_t>(k)] = 0;
-        cb[static_cast<std::size_t>(k)] = 0;
+      for (auto which : {link::StatusCounter::TorqueClamps, link::StatusCounter::PositionClamps}) {
+        ca[static_cast<std::size_t>(which)] = 0;
+        cb[static_cast<std::size_t>(which)] = 0;
       }
       if (act.mode != sact.mode || act.flags != sact.flags || act.sensor_seq != sact.sensor_seq || ca != cb)
         ++sh.status_mismatch_periods;
