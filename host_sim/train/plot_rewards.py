@@ -20,14 +20,19 @@ def main():
         sys.exit("usage: plot_rewards.py progress.csv out.png")
     src, dst = sys.argv[1], sys.argv[2]
     with open(src, newline="") as f:
-        rows = list(csv.DictReader(f))
+        rows = [{k.strip(): v for k, v in r.items() if k} for r in csv.DictReader(f)]
     if not rows:
         sys.exit(f"{src}: no rows")
 
-    def col(name):
-        return [float(r[name]) for r in rows if r.get(name) not in (None, "")]
+    def series(name):
+        xs, ys = [], []
+        for r in rows:
+            x, y = r.get("samples"), (r.get(name) or "").strip()
+            if x and y:
+                xs.append(float(x) / 1e6)
+                ys.append(float(y))
+        return xs, ys
 
-    samples = [s / 1e6 for s in col("samples")]
     panels = [
         ("rew_total", "total"),
         ("grp_kinematic_tracking", "kinematic tracking"),
@@ -40,8 +45,9 @@ def main():
     ]
     fig, axes = plt.subplots(2, 4, figsize=(16, 7))
     for ax, (key, title) in zip(axes.flat, panels):
-        if key in rows[0]:
-            ax.plot(samples, col(key), lw=1.0)
+        xs, ys = series(key)
+        if xs:
+            ax.plot(xs, ys, lw=1.0)
         ax.set_title(title)
         ax.set_xlabel("samples (M)")
         ax.grid(alpha=0.3)

@@ -77,8 +77,8 @@ int main(int argc, char** argv) {
   pol->add_option("--episode-s", po.episode_s, "episode length, s")->check(CLI::Range(1.0, 60.0))->capture_default_str();
   pol->add_option("--tracking-scale", po.tracking_scale, "factor on Table 3's tracking weights (1 = as printed)")
       ->check(CLI::Range(0.1, 100.0))->capture_default_str();
-  pol->add_option("--level", po.start_level, "curriculum level to start at (0..5)")
-      ->check(CLI::Range(0, 5))->capture_default_str();
+  pol->add_option("--level", po.start_level, "curriculum level to start at (0..5; with --resume overrides the checkpoint's)")
+      ->check(CLI::Range(0, 5));
   pol->add_option("--checkpoint-every", po.checkpoint_every, "iterations between checkpoints")
       ->check(CLI::Range(1, 100000))->capture_default_str();
   pol->add_flag("!--no-export", po.do_export, "skip the export after training");

@@ -125,7 +125,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.seed = o.seed;
   c.contact = parse_contact(o.contact);
   c.episode_s = o.episode_s;
-  c.start_level = o.start_level;
+  c.start_level = std::max(0, o.start_level);
   c.reward = RewardConfig::quadfx(o.tracking_scale);
   return c;
 }
@@ -259,6 +259,7 @@ int run_policy(const PolicyOptions& o) {
     OnPolicyRunner runner(env, ppo_config(hidden, o), o.seed);
     if (o.resume && fs::exists(ckpt)) {
       runner.load(ckpt.string());
+      if (o.start_level >= 0) env.set_level(o.start_level);  // explicit --level wins over the checkpoint
       std::printf("resumed %s at iteration %d (%lld samples), level %d\n", ckpt.string().c_str(),
                   runner.iteration(), static_cast<long long>(runner.total_steps()), env.level());
     }

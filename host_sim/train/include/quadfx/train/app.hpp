@@ -18,7 +18,7 @@ struct PolicyOptions {
   std::string contact = "tanh";  // tanh | binary
   std::uint64_t seed = 1;
   int checkpoint_every = 50;
-  int start_level = 0;
+  int start_level = -1;     // -1: 0 for a new run, the checkpoint's on --resume
   std::string hidden = "256,128,64";
   float init_std = 0.5f;
   float learning_rate = 1e-3f;
