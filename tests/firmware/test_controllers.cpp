@@ -72,7 +72,9 @@ Sensors standing() {
 
 TEST(PolicyController, RunsThePolicyAt50HzAndHoldsTheActuation) {
   FakePolicy::calls = 0;
-  PolicyController<FakePolicy> ctl;
+  PolicyConfig held;
+  held.reference_at_control_rate = false;
+  PolicyController<FakePolicy> ctl(kGo1, held);
   Commands c;
   c.vx_mps = 0.4f;
   c.com_height_offset_m = -0.03f;
@@ -89,6 +91,23 @@ TEST(PolicyController, RunsThePolicyAt50HzAndHoldsTheActuation) {
   // Without a float reference the float mode falls back to fixed point and says so.
   EXPECT_FALSE(ctl.float_reference_available());
   EXPECT_EQ(ctl.reset(InferenceMode::FloatReference), InferenceMode::FixedPoint);
+}
+
+TEST(PolicyController, ReferenceAtControlRateMovesTargetsUnderTheHeldResidual) {
+  FakePolicy::calls = 0;
+  PolicyController<FakePolicy> ctl;  // default: reference at the control rate
+  ASSERT_TRUE(ctl.core().config().reference_at_control_rate);
+  Commands c;
+  c.vx_mps = 0.4f;
+  Actuation out[8];
+  for (int k = 0; k < 8; ++k) {
+    ctl.step(standing(), c, out[k]);
+    // Residual 0.25 * 0.4 held on top of the reference of this very control step.
+    const JointVec& q_ref = ctl.core().q_ref();
+    for (int j = 0; j < kNumJoints; ++j) EXPECT_NEAR(out[k].q_des_rad[j], q_ref[j] + 0.1f, 1e-5f);
+  }
+  EXPECT_EQ(FakePolicy::calls, 2);  // the network still runs at 50 Hz
+  EXPECT_NE(out[0].q_des_rad, out[3].q_des_rad);  // but the reference moved in between
 }
 
 TEST(PolicyController, FloatReferenceModeSelectableAtReset) {
