@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "quadfx/fw/fastmath.hpp"
+
 namespace quadfx::fw {
 
 namespace {
@@ -37,9 +39,10 @@ Vec3 LegKinematics::foot_position(int leg, const LegAngles& q) const noexcept {
   const float l0 = leg_side(leg) * robot_->thigh_offset_y_m;
   const float l1 = robot_->thigh_length_m;
   const float l2 = robot_->calf_length_m;
-  const float s1 = std::sin(q.thigh_rad), c1 = std::cos(q.thigh_rad);
-  const float s12 = std::sin(q.thigh_rad + q.calf_rad), c12 = std::cos(q.thigh_rad + q.calf_rad);
-  const float s0 = std::sin(q.hip_rad), c0 = std::cos(q.hip_rad);
+  float s1, c1, s12, c12, s0, c0;
+  sin_cos(q.thigh_rad, s1, c1);
+  sin_cos(q.thigh_rad + q.calf_rad, s12, c12);
+  sin_cos(q.hip_rad, s0, c0);
   const float xs = -l1 * s1 - l2 * s12;
   const float zs = -l1 * c1 - l2 * c12;
   return hip_position(leg) + Vec3(xs, l0 * c0 - zs * s0, l0 * s0 + zs * c0);
@@ -49,9 +52,10 @@ Mat3 LegKinematics::jacobian(int leg, const LegAngles& q) const noexcept {
   const float l0 = leg_side(leg) * robot_->thigh_offset_y_m;
   const float l1 = robot_->thigh_length_m;
   const float l2 = robot_->calf_length_m;
-  const float s1 = std::sin(q.thigh_rad), c1 = std::cos(q.thigh_rad);
-  const float s12 = std::sin(q.thigh_rad + q.calf_rad), c12 = std::cos(q.thigh_rad + q.calf_rad);
-  const float s0 = std::sin(q.hip_rad), c0 = std::cos(q.hip_rad);
+  float s1, c1, s12, c12, s0, c0;
+  sin_cos(q.thigh_rad, s1, c1);
+  sin_cos(q.thigh_rad + q.calf_rad, s12, c12);
+  sin_cos(q.hip_rad, s0, c0);
   const float zs = -l1 * c1 - l2 * c12;
   // d(xs, zs)/dq1 and /dq2
   const float dxs1 = -l1 * c1 - l2 * c12, dxs2 = -l2 * c12;
@@ -72,6 +76,34 @@ Mat3 LegKinematics::jacobian(int leg, const LegAngles& q) const noexcept {
   return J;
 }
 
+void LegKinematics::foot_and_jacobian(int leg, const LegAngles& q, Vec3& p, Mat3& J,
+                                      float* c0_out, float* s0_out) const noexcept {
+  // Same expressions as foot_position() and jacobian() (bit-identical results).
+  const float l0 = leg_side(leg) * robot_->thigh_offset_y_m;
+  const float l1 = robot_->thigh_length_m;
+  const float l2 = robot_->calf_length_m;
+  float s1, c1, s12, c12, s0, c0;
+  sin_cos(q.thigh_rad, s1, c1);
+  sin_cos(q.thigh_rad + q.calf_rad, s12, c12);
+  sin_cos(q.hip_rad, s0, c0);
+  const float xs = -l1 * s1 - l2 * s12;
+  const float zs = -l1 * c1 - l2 * c12;
+  p = hip_position(leg) + Vec3(xs, l0 * c0 - zs * s0, l0 * s0 + zs * c0);
+  const float dxs1 = -l1 * c1 - l2 * c12, dxs2 = -l2 * c12;
+  const float dzs1 = l1 * s1 + l2 * s12, dzs2 = l2 * s12;
+  J(0, 0) = 0.0f;
+  J(1, 0) = -l0 * s0 - zs * c0;
+  J(2, 0) = l0 * c0 - zs * s0;
+  J(0, 1) = dxs1;
+  J(1, 1) = -dzs1 * s0;
+  J(2, 1) = dzs1 * c0;
+  J(0, 2) = dxs2;
+  J(1, 2) = -dzs2 * s0;
+  J(2, 2) = dzs2 * c0;
+  if (c0_out != nullptr) *c0_out = c0;
+  if (s0_out != nullptr) *s0_out = s0;
+}
+
 IkStatus LegKinematics::inverse(int leg, const Vec3& foot_base_m, LegAngles& q) const noexcept {
   const float l0 = robot_->thigh_offset_y_m;
   const float side = leg_side(leg);
@@ -85,7 +117,10 @@ IkStatus LegKinematics::inverse(int leg, const Vec3& foot_base_m, LegAngles& q) 
   if (r2_yz < l0 * l0 * (1.0f + 1e-6f)) return IkStatus::TooCloseToHipAxis;
   // In the rotated hip frame the foot sits at (side*l0, zs) with zs < 0 (below the thigh axis).
   const float zs = -std::sqrt(r2_yz - l0 * l0);
-  const float q0 = wrap_pi(std::atan2(p.z(), p.y()) - std::atan2(zs, side * l0));
+  // q0 = wrap_pi(atan2(p_z, p_y) - atan2(zs, side l0)) with one atan2: the angle from
+  // v = (side l0, zs) to u = (p_y, p_z) is atan2(v x u, v . u), already in (-pi, pi].
+  const float v0y = side * l0;
+  const float q0 = std::atan2(v0y * p.z() - zs * p.y(), v0y * p.y() + zs * p.z());
   const float xs = p.x();
   const float d2 = xs * xs + zs * zs;
   const float reach = l1 + l2;
@@ -94,8 +129,12 @@ IkStatus LegKinematics::inverse(int leg, const Vec3& foot_base_m, LegAngles& q) 
   const float cos_knee = clampf((d2 - l1 * l1 - l2 * l2) / (2.0f * l1 * l2), -1.0f, 1.0f);
   const float q2 = -std::acos(cos_knee);
   // Foot direction measured from straight down, positive towards -x.
-  const float alpha = std::atan2(-xs, -zs);
-  const float q1 = alpha - std::atan2(l2 * std::sin(q2), l1 + l2 * std::cos(q2));
+  // q1 = alpha - beta, alpha = atan2(-xs, -zs), beta = atan2(l2 sin q2, l1 + l2 cos q2),
+  // as one atan2 of the angle from (l1 + l2 cos q2, l2 sin q2) to (-zs, -xs).
+  float s2, c2;
+  sin_cos(q2, s2, c2);
+  const float bx = l1 + l2 * c2, by = l2 * s2;
+  const float q1 = std::atan2(bx * -xs - by * -zs, bx * -zs + by * -xs);
   q.hip_rad = q0;
   q.thigh_rad = wrap_pi(q1);
   q.calf_rad = q2;

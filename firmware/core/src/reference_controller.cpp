@@ -3,6 +3,8 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "quadfx/fw/fastmath.hpp"
+
 namespace quadfx::fw {
 
 namespace {
@@ -99,7 +101,11 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
                                                                     : gains_.min_trajectory_duty[gi],
                               0.05f, 0.95f);
   LegVec trust{};
-  schedule_.evaluate(phi, d_traj, trust);
+  if (d_traj == duty) {
+    trust = contact_;  // same schedule (e.g. trot): no second evaluation
+  } else {
+    schedule_.evaluate(phi, d_traj, trust);
+  }
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
     trust[i] = clampf(2.0f * trust[i] - 1.0f, 0.0f, 1.0f);
   }
@@ -115,8 +121,9 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
   const float vy_cmd = v_ramped_.y;
 
   // Velocity and heading corrections.
+  const Mat3& r_meas = estimator_.yaw_rotation();  // base_to_yaw_aligned(est.attitude)
   const Vec3 omega_yaw =
-      base_to_yaw_aligned(est.attitude) *
+      r_meas *
       Vec3(s.omega_body_rad_s[0], s.omega_body_rad_s[1], s.omega_body_rad_s[2]);
   if (!first_update_) {
     const float imax = gains_.velocity_i_max_mps;
@@ -229,15 +236,17 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
         fh = tgt;
       }
       const float b = smoothstep(sw);
+      float sin_sw, cos_sw;  // of 2 pi sw
+      sin_cos(2.0f * kPi * sw, sin_sw, cos_sw);
       const Vec3& lo = liftoff_pos_[k];
       p = Vec3(lo.x() + (fh.x - lo.x()) * b, lo.y() + (fh.y - lo.y()) * b,
                lo.z() + (z_stance - lo.z()) * b +
-                   h_swing * 0.5f * (1.0f - std::cos(2.0f * kPi * sw)));
+                   h_swing * 0.5f * (1.0f - cos_sw));
       const float ds_dt = freq / (1.0f - phi_lo);
       const float db_dt = 6.0f * sw * (1.0f - sw) * ds_dt;
       vel_yaw[k] = Vec3((fh.x - lo.x()) * db_dt, (fh.y - lo.y()) * db_dt,
                         (z_stance - lo.z()) * db_dt +
-                            h_swing * kPi * std::sin(2.0f * kPi * sw) * ds_dt);
+                            h_swing * kPi * sin_sw * ds_dt);
     }
     stance_[k] = stance;
     target_yaw_[k] = p;
@@ -263,9 +272,13 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
     LegAngles qd{};
     if (gains_.velocity_feedforward) {
       const Mat3 J = kin_.jacobian(leg, a);
-      const float det = J.determinant();
-      if (std::fabs(det) > 1e-5f) {
-        const Vec3 w = J.inverse() * (r_des_t * vel_yaw[k]);
+      // Determinant (cofactor expansion, as inverse() computes it) and inverse in one go.
+      Mat3 J_inv;
+      float det = 0.0f;
+      bool invertible = false;
+      J.computeInverseAndDetWithCheck(J_inv, det, invertible, 1e-5f);
+      if (invertible) {
+        const Vec3 w = J_inv * (r_des_t * vel_yaw[k]);
         const float lim = 0.5f * robot_->limits[1].qd_max_rad_s;
         qd = LegAngles{clampf(finite_or(w.x(), 0.0f), -lim, lim),
                        clampf(finite_or(w.y(), 0.0f), -lim, lim),
@@ -281,14 +294,18 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
     float csum = 0.0f;
     for (float ci : contact_) csum += ci;
     if (csum > 0.05f) {
-      const Mat3 r_meas_t = base_to_yaw_aligned(est.attitude).transpose();
+      const Mat3 r_meas_t = r_meas.transpose();
       const float mg = total_mass_kg(*robot_) * kGravity * gains_.gravity_ff_scale[gi];
       for (int leg = 0; leg < kNumLegs; ++leg) {
         const auto k = static_cast<unsigned>(leg);
         if (contact_[k] < 1e-3f) continue;
         const Vec3 f_base = r_meas_t * Vec3(0.0f, 0.0f, -mg * contact_[k] / csum);
-        const LegAngles qa = LegKinematics::leg_angles(s.q_rad, leg);
-        const Vec3 tau = kin_.jacobian(leg, qa).transpose() * f_base;
+        // The estimator already has J at the measured angles for the legs it trusted.
+        Mat3 Jm;
+        if (!estimator_.measured_jacobian(leg, Jm)) {
+          Jm = kin_.jacobian(leg, LegKinematics::leg_angles(s.q_rad, leg));
+        }
+        const Vec3 tau = Jm.transpose() * f_base;
         for (int j = 0; j < kJointsPerLeg; ++j) {
           const auto idx = static_cast<unsigned>(joint_index(leg, j));
           const float lim = robot_->limits[static_cast<unsigned>(j)].tau_max_nm;

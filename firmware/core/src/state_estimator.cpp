@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "quadfx/fw/fastmath.hpp"
+
 namespace quadfx::fw {
 
 Attitude attitude_from_gravity(const std::array<float, 3>& g) noexcept {
@@ -16,8 +18,9 @@ Attitude attitude_from_gravity(const std::array<float, 3>& g) noexcept {
 }
 
 Mat3 base_to_yaw_aligned(const Attitude& att) noexcept {
-  const float cr = std::cos(att.roll_rad), sr = std::sin(att.roll_rad);
-  const float cp = std::cos(att.pitch_rad), sp = std::sin(att.pitch_rad);
+  float cr, sr, cp, sp;
+  sin_cos(att.roll_rad, sr, cr);
+  sin_cos(att.pitch_rad, sp, cp);
   Mat3 rx, ry;
   rx << 1.0f, 0.0f, 0.0f, 0.0f, cr, -sr, 0.0f, sr, cr;
   ry << cp, 0.0f, sp, 0.0f, 1.0f, 0.0f, -sp, 0.0f, cp;
@@ -26,6 +29,8 @@ Mat3 base_to_yaw_aligned(const Attitude& att) noexcept {
 
 void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s) noexcept {
   est_.attitude = attitude_from_gravity(s.projected_gravity);
+  r_yaw_ = base_to_yaw_aligned(est_.attitude);
+  jac_valid_.fill(false);
   const Vec3 omega(s.omega_body_rad_s[0], s.omega_body_rad_s[1], s.omega_body_rad_s[2]);
   Vec3 g_b(s.projected_gravity[0], s.projected_gravity[1], s.projected_gravity[2]);
   const float gn = g_b.norm();
@@ -38,12 +43,16 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s) noexc
     if (!(wi > 1e-3f)) continue;
     const LegAngles q = LegKinematics::leg_angles(s.q_rad, leg);
     const LegAngles qd = LegKinematics::leg_angles(s.qd_rad_s, leg);
-    const Vec3 p = kin_.foot_position(leg, q);
+    // One set of sin/cos for the foot position, the Jacobian and the hip axis.
+    const auto k = static_cast<unsigned>(leg);
+    Vec3 p;
+    float c0 = 0.0f, s0 = 0.0f;
+    kin_.foot_and_jacobian(leg, q, p, jac_[k], &c0, &s0);
+    jac_valid_[k] = true;
     const Vec3 dq(qd.hip_rad, qd.thigh_rad, qd.calf_rad);
-    const Vec3 v_foot_rel = kin_.jacobian(leg, q) * dq;
+    const Vec3 v_foot_rel = jac_[k] * dq;
     // The foot is a sphere that rolls: its bottom point stands still, so its centre moves at
     // -omega_foot x (r * g_b) (g_b: unit gravity, r g_b from the centre to the ground).
-    const float c0 = std::cos(q.hip_rad), s0 = std::sin(q.hip_rad);
     const Vec3 omega_foot = omega + Vec3(qd.hip_rad, 0.0f, 0.0f) +
                             (qd.thigh_rad + qd.calf_rad) * Vec3(0.0f, c0, s0);
     const Vec3 v_centre = -omega_foot.cross(r_foot_g);
@@ -52,7 +61,7 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s) noexc
   }
   est_.stance_weight = wsum;
   if (wsum < 0.05f) return;  // flight: hold
-  const Vec3 v_yaw = base_to_yaw_aligned(est_.attitude) * (sum / wsum);
+  const Vec3 v_yaw = r_yaw_ * (sum / wsum);
   if (!std::isfinite(v_yaw.x()) || !std::isfinite(v_yaw.y()) || !std::isfinite(v_yaw.z())) return;
   est_.v_raw_yaw_mps = v_yaw;
   const float a = tau_s_ > 0.0f ? dt_s / (tau_s_ + dt_s) : 1.0f;

@@ -54,6 +54,11 @@ class LegKinematics {
   /// J = d foot_position / d (q0, q1, q2), base frame, columns per joint.
   Mat3 jacobian(int leg, const LegAngles& q) const noexcept;
 
+  /// foot_position() and jacobian() together (the same values, one set of sin/cos); also
+  /// cos/sin of the hip angle when asked for.
+  void foot_and_jacobian(int leg, const LegAngles& q, Vec3& p, Mat3& J, float* c0 = nullptr,
+                         float* s0 = nullptr) const noexcept;
+
   /// Foot centre in the base frame -> joint angles. On anything but Ok for the first two
   /// failure kinds, q is left untouched.
   IkStatus inverse(int leg, const Vec3& foot_base_m, LegAngles& q) const noexcept;

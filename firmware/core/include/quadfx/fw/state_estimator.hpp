@@ -43,7 +43,11 @@ class StateEstimator {
   explicit StateEstimator(const RobotDescription& robot, float tau_s = 0.05f) noexcept
       : kin_(robot), tau_s_(tau_s), foot_radius_m_(robot.foot_radius_m) {}
 
-  void reset() noexcept { est_ = StateEstimate{}; }
+  void reset() noexcept {
+    est_ = StateEstimate{};
+    r_yaw_ = Mat3::Identity();
+    jac_valid_.fill(false);
+  }
 
   /// contact_weight_i in [0, 1]: how much foot i is trusted to stand still (the desired
   /// contact schedule is a fine choice). dt_s is the time since the previous update.
@@ -51,11 +55,25 @@ class StateEstimator {
 
   const StateEstimate& estimate() const noexcept { return est_; }
 
+  /// base_to_yaw_aligned(estimate().attitude) of the last update (identity before the first).
+  const Mat3& yaw_rotation() const noexcept { return r_yaw_; }
+  /// The Jacobian at s.q_rad of the last update, for the legs that update used (weight > 1e-3);
+  /// false for the others (then compute it yourself).
+  bool measured_jacobian(int leg, Mat3& J) const noexcept {
+    const auto k = static_cast<unsigned>(leg);
+    if (k >= static_cast<unsigned>(kNumLegs) || !jac_valid_[k]) return false;
+    J = jac_[k];
+    return true;
+  }
+
  private:
   LegKinematics kin_;
   float tau_s_;
   float foot_radius_m_;
   StateEstimate est_{};
+  Mat3 r_yaw_ = Mat3::Identity();
+  std::array<Mat3, kNumLegs> jac_{};
+  std::array<bool, kNumLegs> jac_valid_{};
 };
 
 }  // namespace quadfx::fw
