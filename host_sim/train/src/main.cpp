@@ -118,6 +118,8 @@ int main(int argc, char** argv) {
   est->add_option("--codegen-out", eo.codegen_out, "run quadfx-codegen into this folder");
   est->add_option("--codegen", eo.codegen_exe, "path of quadfx-codegen");
   est->add_option("--name", eo.name, "model name")->capture_default_str();
+  est->add_option("--level", eo.level, "command curriculum level of the rollouts (at most the policy's)")
+      ->check(CLI::Range(0, 5))->capture_default_str();
 
   int pr_envs = 64, pr_steps = 500, pr_level = 0, pr_threads = 2;
   float pr_std = 0.0f;

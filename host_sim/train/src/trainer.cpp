@@ -464,7 +464,7 @@ int run_estimator(const EstimatorOptions& o) {
     LocomotionEnv env(ec);
     OnPolicyRunner runner(env, ppo_config(hidden, po), o.seed);
     runner.load(ckpt.string());  // also restores the curriculum level the policy reached
-    env.set_level(std::min(env.level(), 2));
+    env.set_level(std::min(env.level(), o.level));
     std::printf("quadfx-train estimator: policy %s (level %d), %d envs x %d rounds x %d steps\n",
                 ckpt.string().c_str(), env.level(), o.envs, o.rollouts, steps);
 

@@ -51,6 +51,7 @@ struct EstimatorOptions {
   std::string name = "estimator";
   std::string contact = "tanh";
   bool resume = false;
+  int level = 1;              // command level of the rollouts (at most the policy's)
 };
 
 struct EvalOptions {
