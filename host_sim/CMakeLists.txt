@@ -19,6 +19,14 @@ target_link_libraries(quadfx_sim
   PUBLIC quadfx::fw_core nlohmann_json::nlohmann_json
   PRIVATE ${BULLET_LIBRARIES} quadfx_warnings)
 
+# Network controllers (src/controllers.cpp): `--float` runs codegen's FloatModel on the same
+# weights (host only); the default --weights folder is the source tree's weights/.
+if(TARGET quadfx_codegen_lib)
+  target_link_libraries(quadfx_sim PRIVATE quadfx::codegen)
+  target_compile_definitions(quadfx_sim PRIVATE QUADFX_SIM_HAVE_FLOAT_MODEL=1)
+endif()
+target_compile_definitions(quadfx_sim PRIVATE QUADFX_SIM_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")
+
 # The firmware core is built without RTTI (no typeinfo in its vtables), so UBSan's vptr check
 # cannot work on fw::Controller objects: it fails to link (missing typeinfo) or reports false
 # errors. Everything that links the simulator library leaves that one check out.

@@ -1,9 +1,32 @@
 // The simulator's controller registry. Add new controllers here (one entry each).
 #include "quadfx/sim/controllers.hpp"
 
+#include <fstream>
 #include <stdexcept>
+#include <type_traits>
 
 #include "quadfx/sim/stand_controller.hpp"
+
+#if __has_include("quadfx/fw/deployed_models.hpp")
+#include "quadfx/fw/deployed_models.hpp"
+#endif
+#if defined(QUADFX_DEPLOYED_AVAILABLE) && QUADFX_DEPLOYED_AVAILABLE
+#define QUADFX_SIM_HAVE_NETWORKS 1
+#else
+#define QUADFX_SIM_HAVE_NETWORKS 0
+#endif
+
+// codegen's FloatModel (host only) for --float; host_sim/CMakeLists.txt links it when built.
+#if defined(QUADFX_SIM_HAVE_FLOAT_MODEL) && QUADFX_SIM_HAVE_FLOAT_MODEL && QUADFX_SIM_HAVE_NETWORKS
+#include "quadfx/codegen/float_model.hpp"
+#define QUADFX_SIM_FLOAT 1
+#else
+#define QUADFX_SIM_FLOAT 0
+#endif
+
+#ifndef QUADFX_SIM_WEIGHTS_DIR
+#define QUADFX_SIM_WEIGHTS_DIR "weights"
+#endif
 
 #if __has_include("quadfx/fw/reference_controller.hpp")
 #include "quadfx/fw/reference_controller.hpp"
@@ -15,6 +38,176 @@
 namespace quadfx::sim {
 
 bool has_reference_controller() noexcept { return QUADFX_SIM_HAVE_REFERENCE != 0; }
+bool has_network_controllers() noexcept { return QUADFX_SIM_HAVE_NETWORKS != 0; }
+bool has_float_inference() noexcept { return QUADFX_SIM_FLOAT != 0; }
+std::string default_weights_dir() { return QUADFX_SIM_WEIGHTS_DIR; }
+
+std::string deployed_policy_name() {
+#if defined(QUADFX_DEPLOYED_TRAINED) && QUADFX_DEPLOYED_TRAINED
+  return "policy";
+#else
+  return "example_policy";
+#endif
+}
+std::string deployed_estimator_name() {
+#if defined(QUADFX_DEPLOYED_TRAINED) && QUADFX_DEPLOYED_TRAINED
+  return "estimator";
+#else
+  return "example_estimator";
+#endif
+}
+
+namespace {
+
+#if QUADFX_SIM_HAVE_NETWORKS
+
+#if QUADFX_SIM_FLOAT
+/// fw::FloatNetwork on codegen's FloatModel: the spec's float maths (double inside) on the
+/// same safetensors the fixed-point model was generated from. Host only (allocates).
+class FloatModelNetwork final : public fw::FloatNetwork {
+ public:
+  explicit FloatModelNetwork(codegen::FloatModel model)
+      : model_(std::move(model)), state_(model_.make_state()) {}
+  void reset_state() noexcept override { state_.reset(); }
+  void forward(const float* raw, float* out) noexcept override {
+    model_.forward(raw, model_.has_lstm() ? &state_ : nullptr, out);
+  }
+
+ private:
+  codegen::FloatModel model_;
+  codegen::FloatModel::State state_;
+};
+#else
+class FloatModelNetwork final : public fw::FloatNetwork {
+ public:
+  void reset_state() noexcept override {}
+  void forward(const float*, float*) noexcept override {}
+};
+#endif
+
+std::string resolve_weights_dir(const ControllerOptions& o) {
+  std::string dir = o.weights_dir.empty() ? default_weights_dir() : o.weights_dir;
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  return dir;
+}
+
+bool readable(const std::string& path) { return std::ifstream(path, std::ios::binary).good(); }
+
+/// Loads weights/<name>.spec.json + <name>.safetensors as a float network; throws
+/// std::runtime_error with a clear reason when the files are missing or do not fit.
+std::unique_ptr<FloatModelNetwork> load_float_network(const ControllerOptions& o, const std::string& name,
+                                                      int input_size, int output_size, bool recurrent) {
+#if QUADFX_SIM_FLOAT
+  const std::string dir = resolve_weights_dir(o);
+  const std::string spec = dir + "/" + name + ".spec.json";
+  const std::string weights = dir + "/" + name + ".safetensors";
+  for (const std::string& f : {spec, weights}) {
+    if (!readable(f)) {
+      throw std::runtime_error("--float needs the float weights of '" + name + "': cannot read " + f +
+                               " (set --weights DIR to the folder with " + name + ".spec.json and " + name +
+                               ".safetensors)");
+    }
+  }
+  codegen::FloatModel model = [&] {
+    try {
+      return codegen::load_float_model(spec, weights);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("--float: cannot load " + spec + " / " + weights + ": " + e.what());
+    }
+  }();
+  if (model.input_size() != input_size || model.output_size() != output_size || model.has_lstm() != recurrent) {
+    throw std::runtime_error("--float: " + spec + " describes a " + std::to_string(model.input_size()) + " -> " +
+                             std::to_string(model.output_size()) + (model.has_lstm() ? " LSTM" : " MLP") +
+                             " but the deployed model '" + name + "' is " + std::to_string(input_size) + " -> " +
+                             std::to_string(output_size) + (recurrent ? " LSTM" : " MLP"));
+  }
+  return std::make_unique<FloatModelNetwork>(std::move(model));
+#else
+  (void)o;
+  (void)input_size;
+  (void)output_size;
+  (void)recurrent;
+  throw std::runtime_error("--float for '" + name +
+                           "' is not available in this build (the codegen library was not built)");
+#endif
+}
+
+/// Owns the firmware controller, its robot description and (for --float) the float networks.
+/// The float networks are declared before the controller, so they outlive it.
+template <class C>
+class NetworkSimController final : public SimController {
+ public:
+  NetworkSimController(const fw::RobotDescription& robot, std::unique_ptr<FloatModelNetwork> policy,
+                       std::unique_ptr<FloatModelNetwork> estimator)
+      : robot_(robot), policy_net_(std::move(policy)), estimator_net_(std::move(estimator)), controller_(robot_) {
+    if (policy_net_ == nullptr) {
+      controller_.reset(fw::InferenceMode::FixedPoint);
+      return;
+    }
+    if constexpr (std::is_same_v<C, fw::DeployedAdaptiveController>) {
+      controller_.set_float_reference(policy_net_.get(), estimator_net_.get());
+    } else {
+      controller_.set_float_reference(policy_net_.get());
+    }
+    if (controller_.reset(fw::InferenceMode::FloatReference) != fw::InferenceMode::FloatReference) {
+      throw std::runtime_error("--float: the controller did not accept the float networks");
+    }
+  }
+  NetworkSimController(const NetworkSimController&) = delete;
+  NetworkSimController& operator=(const NetworkSimController&) = delete;
+
+  fw::Controller& get() noexcept override { return controller_; }
+  const float* policy_observation() const noexcept override { return controller_.observation(); }
+  const float* policy_action() const noexcept override {
+    if constexpr (std::is_same_v<C, fw::DeployedAdaptiveController>) {
+      return nullptr;  // fw::AdaptiveController does not expose its action
+    } else {
+      return controller_.action();
+    }
+  }
+  const float* estimator_input() const noexcept override {
+    if constexpr (std::is_same_v<C, fw::DeployedAdaptiveController>) {
+      return controller_.estimator_input();
+    } else {
+      return nullptr;
+    }
+  }
+  bool float_inference() const noexcept override { return controller_.mode() == fw::InferenceMode::FloatReference; }
+
+ private:
+  fw::RobotDescription robot_;
+  std::unique_ptr<FloatModelNetwork> policy_net_;
+  std::unique_ptr<FloatModelNetwork> estimator_net_;
+  C controller_;
+};
+
+std::unique_ptr<SimController> make_policy(const ControllerOptions& o) {
+  using P = fw::DeployedPolicy;
+  std::unique_ptr<FloatModelNetwork> policy;
+  if (o.float_inference) policy = load_float_network(o, deployed_policy_name(), P::kInputSize, P::kOutputSize, false);
+  return std::make_unique<NetworkSimController<fw::DeployedPolicyController>>(o.robot, std::move(policy), nullptr);
+}
+
+std::unique_ptr<SimController> make_adaptive(const ControllerOptions& o) {
+  if (o.com_height_offset_m) {
+    throw std::invalid_argument(
+        "--com-height is for fixed-height controllers (policy); adaptive chooses its own CoM height");
+  }
+  using P = fw::DeployedPolicy;
+  using E = fw::DeployedEstimator;
+  std::unique_ptr<FloatModelNetwork> policy;
+  std::unique_ptr<FloatModelNetwork> estimator;
+  if (o.float_inference) {
+    policy = load_float_network(o, deployed_policy_name(), P::kInputSize, P::kOutputSize, false);
+    estimator = load_float_network(o, deployed_estimator_name(), E::kInputSize, E::kOutputSize, true);
+  }
+  return std::make_unique<NetworkSimController<fw::DeployedAdaptiveController>>(o.robot, std::move(policy),
+                                                                                 std::move(estimator));
+}
+
+#endif  // QUADFX_SIM_HAVE_NETWORKS
+
+}  // namespace
 
 const std::vector<ControllerEntry>& controller_registry() {
   static const std::vector<ControllerEntry> registry = [] {
@@ -24,6 +217,17 @@ const std::vector<ControllerEntry>& controller_registry() {
                  [](const ControllerOptions& o) -> std::unique_ptr<SimController> {
                    return std::make_unique<RobotOwningController<fw::ReferenceController>>(o.robot);
                  }});
+#endif
+#if QUADFX_SIM_HAVE_NETWORKS
+    const std::string models = QUADFX_DEPLOYED_TRAINED ? "trained" : "untrained example";
+    r.push_back({"policy",
+                 "learned policy at a fixed CoM height (--com-height H), " + models + " '" +
+                     deployed_policy_name() + "'; fixed point, --float for the float reference",
+                 make_policy});
+    r.push_back({"adaptive",
+                 "estimator LSTM -> decision table -> CoM height -> policy, " + models + " '" +
+                     deployed_estimator_name() + "' + '" + deployed_policy_name() + "'; --float as policy",
+                 make_adaptive});
 #endif
     r.push_back({"stand", "PD to the default pose (simulator test stand-in)",
                  [](const ControllerOptions& o) -> std::unique_ptr<SimController> {

@@ -26,3 +26,7 @@ target_link_libraries(test_sim_cli PRIVATE nlohmann_json::nlohmann_json GTest::g
 target_compile_definitions(test_sim_cli PRIVATE QUADFX_SIM_EXE="$<TARGET_FILE:quadfx-sim>")
 add_dependencies(test_sim_cli quadfx-sim)
 gtest_discover_tests(test_sim_cli PROPERTIES LABELS functional DISCOVERY_TIMEOUT 60)
+
+add_executable(test_sim_networks test_sim_networks.cpp)
+target_link_libraries(test_sim_networks PRIVATE quadfx_sim GTest::gtest_main)
+gtest_discover_tests(test_sim_networks PROPERTIES LABELS closedloop DISCOVERY_TIMEOUT 60)

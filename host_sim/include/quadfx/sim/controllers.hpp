@@ -24,12 +24,21 @@ struct ControllerOptions {
   std::optional<float> com_height_offset_m;  // --com-height: fixed CoM height offset
   bool float_inference = false;              // --float: float network instead of fixed point
   std::string weights_dir;                   // where learned controllers find their data
+                                             // (empty: default_weights_dir())
 };
 
 class SimController {
  public:
   virtual ~SimController() = default;
   virtual fw::Controller& get() noexcept = 0;
+  /// Learned controllers: the last policy observation (58) and action (12) the network saw
+  /// and produced; nullptr for the others. For tests and diagnostics.
+  virtual const float* policy_observation() const noexcept { return nullptr; }
+  virtual const float* policy_action() const noexcept { return nullptr; }
+  /// Adaptive: the last 49-float estimator input; nullptr for the others.
+  virtual const float* estimator_input() const noexcept { return nullptr; }
+  /// True when the controller runs float networks (--float), false for fixed point or none.
+  virtual bool float_inference() const noexcept { return false; }
 };
 
 template <class T>
@@ -76,5 +85,15 @@ std::unique_ptr<SimController> make_controller(const std::string& name, const Co
 std::string controller_names();
 /// True when the firmware's reference gait controller was available at build time.
 bool has_reference_controller() noexcept;
+/// True when the network controllers (`policy`, `adaptive`) are built (generated models exist).
+bool has_network_controllers() noexcept;
+/// True when `--float` can work in this build (codegen's FloatModel linked in).
+bool has_float_inference() noexcept;
+/// The repository's weights/ folder (compile definition QUADFX_SIM_WEIGHTS_DIR).
+std::string default_weights_dir();
+/// The safetensors/spec base names of the deployed networks: "policy"/"estimator" when the
+/// trained ones are generated, else "example_policy"/"example_estimator".
+std::string deployed_policy_name();
+std::string deployed_estimator_name();
 
 }  // namespace quadfx::sim

@@ -1,0 +1,265 @@
+// Closed loop: the network controllers (policy, adaptive) through the simulator's registry,
+// fixed point and --float. The shipped networks may be untrained examples, so nothing here
+// asserts walking: only that the loop runs, stays finite, honours --com-height, and that the
+// float reference and the fixed-point path agree on the actions within codegen's report.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "quadfx/sim/controllers.hpp"
+#include "quadfx/sim/run.hpp"
+#include "quadfx/sim/world.hpp"
+
+namespace quadfx::sim {
+namespace {
+
+constexpr int kDecimation = 4;  // fw::Rates::kDecimation: one policy step per 4 control steps
+
+bool finite(const fw::Actuation& a) {
+  for (int j = 0; j < fw::kNumJoints; ++j) {
+    const auto u = static_cast<std::size_t>(j);
+    for (float v : {a.q_des_rad[u], a.qd_des_rad_s[u], a.kp_nm_rad[u], a.kd_nm_s_rad[u], a.tau_ff_nm[u]}) {
+      if (!std::isfinite(v)) return false;
+    }
+  }
+  return true;
+}
+
+fw::Commands trot_commands() {
+  fw::Commands k;
+  k.gait = fw::Gait::Trot;
+  k.vx_mps = 0.5f;
+  k.freq_hz = 2.0f;
+  return k;
+}
+
+// Steps the controller `seconds` in a World; checks every actuation is finite.
+void run_finite(const std::string& name, const ControllerOptions& opts, double seconds) {
+  World world(WorldConfig{});
+  world.reset();
+  auto owned = make_controller(name, opts);
+  fw::Controller& c = owned->get();
+  c.reset();
+  fw::Commands k = trot_commands();
+  if (opts.com_height_offset_m) k.com_height_offset_m = *opts.com_height_offset_m;
+  fw::Actuation act{};
+  const int steps = static_cast<int>(seconds / 0.005);
+  int bad = 0;
+  for (int i = 0; i < steps; ++i) {
+    c.step(world.sensors(), k, act);
+    if (!finite(act)) ++bad;
+    world.apply(act);
+    world.step();
+    const fw::Telemetry& t = c.telemetry();
+    ASSERT_TRUE(std::isfinite(t.com_height_offset_m)) << name << " step " << i;
+    ASSERT_TRUE(std::isfinite(t.friction_estimate)) << name << " step " << i;
+  }
+  EXPECT_EQ(bad, 0) << name << ": non-finite actuation in " << bad << " of " << steps << " steps";
+}
+
+TEST(SimNetworks, RegistryListsPolicyAndAdaptive) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
+  const std::string names = controller_names();
+  EXPECT_NE(names.find("policy"), std::string::npos) << names;
+  EXPECT_NE(names.find("adaptive"), std::string::npos) << names;
+}
+
+TEST(SimNetworks, PolicyAndAdaptiveRunFiniteFixedPoint) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
+  ControllerOptions opts;
+  run_finite("adaptive", opts, 3.0);
+  opts.com_height_offset_m = -0.05f;
+  run_finite("policy", opts, 3.0);
+}
+
+TEST(SimNetworks, PolicyAndAdaptiveRunFiniteFloat) {
+  if (!has_network_controllers() || !has_float_inference()) GTEST_SKIP() << "--float not available in this build";
+  ControllerOptions opts;
+  opts.float_inference = true;
+  run_finite("adaptive", opts, 3.0);
+  opts.com_height_offset_m = -0.05f;
+  run_finite("policy", opts, 3.0);
+}
+
+TEST(SimNetworks, RunEpisodeRecordsTelemetry) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
+  RunConfig c;
+  c.controller = "adaptive";
+  c.commands = trot_commands();
+  c.seconds = 3.0;
+  c.stop_on_fall = false;
+  const RunResult r = run_episode(c);
+  ASSERT_FALSE(r.series.empty());
+  for (const TimeRecord& t : r.series) {
+    ASSERT_TRUE(std::isfinite(t.friction_estimate));
+    ASSERT_TRUE(std::isfinite(t.com_height_offset_m));
+    // AdaptiveConfig: mu clamped to 0..2, offset rate-limited to 0.2 m/s from 0.
+    EXPECT_GE(t.friction_estimate, 0.0f);
+    EXPECT_LE(t.friction_estimate, 2.0f);
+    EXPECT_LE(std::fabs(t.com_height_offset_m), 0.2 * t.t_s + 1e-4);
+  }
+  EXPECT_TRUE(std::isfinite(r.summary.com_height_change_m));
+}
+
+TEST(SimNetworks, PolicyHonoursComHeight) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
+  for (float h : {-0.08f, 0.0f, 0.05f}) {
+    RunConfig c;
+    c.controller = "policy";
+    c.commands = trot_commands();
+    c.controller_options.com_height_offset_m = h;
+    c.seconds = 2.5;
+    c.stop_on_fall = false;
+    const RunResult r = run_episode(c);
+    ASSERT_FALSE(r.series.empty());
+    for (const TimeRecord& t : r.series) ASSERT_FLOAT_EQ(t.com_height_offset_m, h) << "at " << t.t_s << " s";
+    EXPECT_NEAR(r.summary.com_height_change_m, h, 1e-6);
+  }
+}
+
+TEST(SimNetworks, AdaptiveRejectsFixedComHeight) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
+  ControllerOptions opts;
+  opts.com_height_offset_m = -0.05f;
+  EXPECT_THROW(make_controller("adaptive", opts), std::invalid_argument);
+}
+
+TEST(SimNetworks, FloatWithoutWeightFilesIsAClearError) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
+  ControllerOptions opts;
+  opts.float_inference = true;
+  opts.weights_dir = "/nonexistent/quadfx-weights";
+  for (const char* name : {"policy", "adaptive"}) {
+    try {
+      make_controller(name, opts);
+      ADD_FAILURE() << name << ": expected an error";
+    } catch (const std::exception& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("/nonexistent/quadfx-weights"), std::string::npos) << what;
+      EXPECT_NE(what.find(".spec.json"), std::string::npos) << what;
+    }
+  }
+}
+
+// Per-output max abs error of the generated model against float on the calibration set.
+std::vector<double> report_max_abs(const std::string& model) {
+  const std::string path = default_weights_dir() + "/generated/" + model + ".report.json";
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  return j.at("error").at("max_abs").get<std::vector<double>>();
+}
+
+// Fixed point drives the World; the float controller sees the same sensors in lockstep.
+// Over the first policy steps the actions must agree within codegen's reported error (the
+// observation contains the previous action, so a small margin covers that feedback).
+TEST(SimNetworks, FloatAndFixedPointActionsAgreeWithinReport) {
+  if (!has_network_controllers() || !has_float_inference()) GTEST_SKIP() << "--float not available in this build";
+  const std::vector<double> tol = report_max_abs(deployed_policy_name());
+  ASSERT_EQ(tol.size(), static_cast<std::size_t>(fw::kNumJoints));
+  constexpr double kMargin = 2.0;
+  constexpr int kPolicySteps = 25;
+
+  ControllerOptions fixed_opts;
+  fixed_opts.com_height_offset_m = 0.0f;
+  ControllerOptions float_opts = fixed_opts;
+  float_opts.float_inference = true;
+  auto fixed = make_controller("policy", fixed_opts);
+  auto flt = make_controller("policy", float_opts);
+  ASSERT_FALSE(fixed->float_inference());
+  ASSERT_TRUE(flt->float_inference());
+  ASSERT_NE(fixed->policy_action(), nullptr);
+  fixed->get().reset();
+  flt->get().reset();
+
+  World world(WorldConfig{});
+  world.reset();
+  const fw::Commands k = trot_commands();
+  fw::Actuation a_fixed{}, a_float{};
+  double worst_ratio = 0.0, worst_abs = 0.0;
+  for (int i = 0; i < kPolicySteps * kDecimation; ++i) {
+    const fw::Sensors s = world.sensors();
+    fixed->get().step(s, k, a_fixed);
+    flt->get().step(s, k, a_float);
+    if (i % kDecimation == 0) {
+      const float* af = fixed->policy_action();
+      const float* ar = flt->policy_action();
+      for (int j = 0; j < fw::kNumJoints; ++j) {
+        const auto u = static_cast<std::size_t>(j);
+        const double d = std::fabs(static_cast<double>(af[j]) - static_cast<double>(ar[j]));
+        worst_abs = std::max(worst_abs, d);
+        worst_ratio = std::max(worst_ratio, d / tol[u]);
+        EXPECT_LE(d, kMargin * tol[u]) << "policy step " << i / kDecimation << " joint " << j << ": fixed " << af[j]
+                                       << " float " << ar[j];
+      }
+    }
+    world.apply(a_fixed);
+    world.step();
+  }
+  RecordProperty("worst_abs_action_diff", std::to_string(worst_abs));
+  RecordProperty("worst_ratio_to_report", std::to_string(worst_ratio));
+  std::printf("fixed vs float policy actions over %d policy steps: worst |diff| %.3g, worst diff / report max_abs %.3g\n",
+              kPolicySteps, worst_abs, worst_ratio);
+}
+
+// Adaptive: the friction estimate (estimator LSTM, clamped 0..2) of the two paths in lockstep.
+// At the first policy step both estimators see the same input and must agree within the
+// report. Afterwards the inputs differ (the estimator input holds the previous policy action,
+// which differs by the policy's quantisation error) and the LSTM integrates that difference:
+// the figures are printed and bounded loosely (0.05, half the 0.1 estimate target).
+TEST(SimNetworks, AdaptiveFloatAndFixedPointEstimatesAgree) {
+  if (!has_network_controllers() || !has_float_inference()) GTEST_SKIP() << "--float not available in this build";
+  const std::vector<double> tol = report_max_abs(deployed_estimator_name());
+  ASSERT_EQ(tol.size(), 1u);
+  ControllerOptions fixed_opts;
+  ControllerOptions float_opts;
+  float_opts.float_inference = true;
+  auto fixed = make_controller("adaptive", fixed_opts);
+  auto flt = make_controller("adaptive", float_opts);
+  ASSERT_TRUE(flt->float_inference());
+  ASSERT_NE(fixed->estimator_input(), nullptr);
+  fixed->get().reset();
+  flt->get().reset();
+  World world(WorldConfig{});
+  world.reset();
+  const fw::Commands k = trot_commands();
+  fw::Actuation a_fixed{}, a_float{};
+  double worst = 0.0, worst_input = 0.0;
+  for (int i = 0; i < 25 * kDecimation; ++i) {
+    const fw::Sensors s = world.sensors();
+    fixed->get().step(s, k, a_fixed);
+    flt->get().step(s, k, a_float);
+    if (i % kDecimation == 0) {
+      double din = 0.0;
+      for (int j = 0; j < 49; ++j) {
+        din = std::max(din, std::fabs(static_cast<double>(fixed->estimator_input()[j]) -
+                                      static_cast<double>(flt->estimator_input()[j])));
+      }
+      worst_input = std::max(worst_input, din);
+      const double d = std::fabs(static_cast<double>(fixed->get().telemetry().friction_estimate) -
+                                 static_cast<double>(flt->get().telemetry().friction_estimate));
+      worst = std::max(worst, d);
+      if (i == 0) {
+        EXPECT_EQ(din, 0.0) << "first policy step: the two estimators must see the same input";
+        EXPECT_LE(d, tol[0] + 1e-6) << "first policy step";
+      }
+      EXPECT_LE(d, 0.05) << "policy step " << i / kDecimation << " (input diff " << din << ")";
+    }
+    world.apply(a_fixed);
+    world.step();
+  }
+  std::printf("fixed vs float friction estimate over 25 policy steps: worst |diff| %.3g (report max_abs %.3g), "
+              "worst estimator input diff %.3g\n",
+              worst, tol[0], worst_input);
+}
+
+}  // namespace
+}  // namespace quadfx::sim
