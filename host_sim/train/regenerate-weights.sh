@@ -10,8 +10,9 @@
 #                  the committed ones live in weights/)
 #   GENERATED_DIR  quadfx-codegen output (default RUN_DIR/generated; committed: weights/generated)
 #   --smoke        CI version: a few iterations and tiny rollouts, starts from scratch
-# Environment: QUADFX_POLICY_ITERATIONS (default 600), QUADFX_ENVS (default 256),
-#              QUADFX_CONTACT (tanh|binary, default tanh).
+# Environment: QUADFX_POLICY_ITERATIONS (default 1000), QUADFX_ALL_GAITS_AT (default 350:
+#              from this iteration on the curriculum is held at level 3, every gait, as in the
+#              committed run), QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
 
 smoke=0
@@ -37,17 +38,23 @@ if [[ $smoke == 1 ]]; then
   policy_args=(--iterations 2 --envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
   estimator_args=(--envs 4 --rounds 1 --seconds 4 --epochs 2 --seq-len 50)
 else
-  policy_args=(--iterations "${QUADFX_POLICY_ITERATIONS:-600}" --envs "${QUADFX_ENVS:-256}"
+  policy_args=(--iterations "${QUADFX_POLICY_ITERATIONS:-1000}" --envs "${QUADFX_ENVS:-256}"
                --init-std 0.3 --checkpoint-every 25)
+  stage1=(--iterations "${QUADFX_ALL_GAITS_AT:-350}" --envs "${QUADFX_ENVS:-256}" --init-std 0.3
+          --checkpoint-every 25 --no-export)
   estimator_args=()
 fi
 contact=${QUADFX_CONTACT:-tanh}
 mkdir -p "$run" "$weights" "$gen"
 start=$(date +%s)
 
-# 1. Policy (resumes from its checkpoint).
+# 1. Policy (resumes from its checkpoint): automatic curriculum, then every gait (level 3).
 resume=()
 [[ -f $run/policy/checkpoint.pt ]] && resume=(--resume)
+if [[ $smoke == 0 ]]; then
+  "$train" policy "${stage1[@]}" "${resume[@]}" --contact "$contact" --out "$run/policy"
+  resume=(--resume --level 3)
+fi
 "$train" policy "${policy_args[@]}" "${resume[@]}" --contact "$contact" --out "$run/policy" \
   --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 
