@@ -49,13 +49,18 @@ Vec3 LegKinematics::foot_position(int leg, const LegAngles& q) const noexcept {
 }
 
 Mat3 LegKinematics::jacobian(int leg, const LegAngles& q) const noexcept {
+  LegTrig t;
+  sin_cos(q.thigh_rad, t.s1, t.c1);
+  sin_cos(q.thigh_rad + q.calf_rad, t.s12, t.c12);
+  sin_cos(q.hip_rad, t.s0, t.c0);
+  return jacobian(leg, t);
+}
+
+Mat3 LegKinematics::jacobian(int leg, const LegTrig& t) const noexcept {
   const float l0 = leg_side(leg) * robot_->thigh_offset_y_m;
   const float l1 = robot_->thigh_length_m;
   const float l2 = robot_->calf_length_m;
-  float s1, c1, s12, c12, s0, c0;
-  sin_cos(q.thigh_rad, s1, c1);
-  sin_cos(q.thigh_rad + q.calf_rad, s12, c12);
-  sin_cos(q.hip_rad, s0, c0);
+  const float s1 = t.s1, c1 = t.c1, s12 = t.s12, c12 = t.c12, s0 = t.s0, c0 = t.c0;
   const float zs = -l1 * c1 - l2 * c12;
   // d(xs, zs)/dq1 and /dq2
   const float dxs1 = -l1 * c1 - l2 * c12, dxs2 = -l2 * c12;
@@ -105,6 +110,11 @@ void LegKinematics::foot_and_jacobian(int leg, const LegAngles& q, Vec3& p, Mat3
 }
 
 IkStatus LegKinematics::inverse(int leg, const Vec3& foot_base_m, LegAngles& q) const noexcept {
+  return solve(leg, foot_base_m, q, nullptr);
+}
+
+IkStatus LegKinematics::solve(int leg, const Vec3& foot_base_m, LegAngles& q,
+                              LegTrig* trig) const noexcept {
   const float l0 = robot_->thigh_offset_y_m;
   const float side = leg_side(leg);
   const float l1 = robot_->thigh_length_m;
@@ -138,11 +148,39 @@ IkStatus LegKinematics::inverse(int leg, const Vec3& foot_base_m, LegAngles& q) 
   q.hip_rad = q0;
   q.thigh_rad = wrap_pi(q1);
   q.calf_rad = q2;
+  if (trig != nullptr) {
+    // |(side l0, zs)| = |(p_y, p_z)| = sqrt(r2_yz); the knee triangle's sides as above.
+    const float inv0 = 1.0f / r2_yz;
+    trig->c0 = (v0y * p.y() + zs * p.z()) * inv0;
+    trig->s0 = (v0y * p.z() - zs * p.y()) * inv0;
+    const float inv1 = 1.0f / std::sqrt((bx * bx + by * by) * d2);
+    const float c1 = (bx * -zs + by * -xs) * inv1;
+    const float s1 = (bx * -xs - by * -zs) * inv1;
+    trig->c1 = c1;
+    trig->s1 = s1;
+    trig->s12 = s1 * c2 + c1 * s2;
+    trig->c12 = c1 * c2 - s1 * s2;
+  }
   const auto& lim = robot_->limits;
   const bool inside = q.hip_rad >= lim[0].q_min_rad && q.hip_rad <= lim[0].q_max_rad &&
                       q.thigh_rad >= lim[1].q_min_rad && q.thigh_rad <= lim[1].q_max_rad &&
                       q.calf_rad >= lim[2].q_min_rad && q.calf_rad <= lim[2].q_max_rad;
   return inside ? IkStatus::Ok : IkStatus::OutsideJointLimits;
+}
+
+IkStatus LegKinematics::inverse_clamped(int leg, const Vec3& foot_base_m, LegAngles& q,
+                                        LegTrig& trig, float max_reach_fraction) const noexcept {
+  LegAngles sol = q;
+  const IkStatus st = solve(leg, foot_base_m, sol, &trig);
+  if (st == IkStatus::Ok) {
+    q = sol;  // inside the limits: inverse_clamped() would return the same angles
+    return st;
+  }
+  const IkStatus first = inverse_clamped(leg, foot_base_m, q, max_reach_fraction);
+  sin_cos(q.thigh_rad, trig.s1, trig.c1);
+  sin_cos(q.thigh_rad + q.calf_rad, trig.s12, trig.c12);
+  sin_cos(q.hip_rad, trig.s0, trig.c0);
+  return first;
 }
 
 IkStatus LegKinematics::inverse_clamped(int leg, const Vec3& foot_base_m, LegAngles& q,

@@ -267,11 +267,12 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
     const auto k = static_cast<unsigned>(leg);
     target_base_[k] = r_des_t * target_yaw_[k];
     LegAngles a = LegKinematics::leg_angles(q_ref_, leg);
-    (void)kin_.inverse_clamped(leg, target_base_[k], a);
+    LegTrig trig;  // sin/cos of a, from the IK geometry when it needed no clamping
+    (void)kin_.inverse_clamped(leg, target_base_[k], a, trig);
     LegKinematics::set_leg_angles(q_ref_, leg, a);
     LegAngles qd{};
     if (gains_.velocity_feedforward) {
-      const Mat3 J = kin_.jacobian(leg, a);
+      const Mat3 J = kin_.jacobian(leg, trig);
       // Determinant (cofactor expansion, as inverse() computes it) and inverse in one go.
       Mat3 J_inv;
       float det = 0.0f;

@@ -41,6 +41,13 @@ struct LegAngles {
   float calf_rad = 0.0f;
 };
 
+/// sin/cos of a leg's hip, thigh and thigh + calf angles (what the Jacobian needs).
+struct LegTrig {
+  float s0 = 0.0f, c0 = 1.0f;    // hip
+  float s1 = 0.0f, c1 = 1.0f;    // thigh
+  float s12 = 0.0f, c12 = 1.0f;  // thigh + calf
+};
+
 class LegKinematics {
  public:
   explicit LegKinematics(const RobotDescription& robot) noexcept : robot_(&robot) {}
@@ -69,6 +76,15 @@ class LegKinematics {
   IkStatus inverse_clamped(int leg, const Vec3& foot_base_m, LegAngles& q,
                            float max_reach_fraction = 0.98f) const noexcept;
 
+  /// inverse_clamped() that also gives sin/cos of the result: from the IK geometry when the
+  /// target was solved inside the limits (no trig calls; equal to sin/cos of q within float
+  /// rounding), else from the clamped angles.
+  IkStatus inverse_clamped(int leg, const Vec3& foot_base_m, LegAngles& q, LegTrig& trig,
+                           float max_reach_fraction = 0.98f) const noexcept;
+
+  /// jacobian() from precomputed sin/cos.
+  Mat3 jacobian(int leg, const LegTrig& t) const noexcept;
+
   /// Angles of leg `leg` out of a joint vector and back.
   static LegAngles leg_angles(const JointVec& q, int leg) noexcept;
   static void set_leg_angles(JointVec& q, int leg, const LegAngles& a) noexcept;
@@ -76,6 +92,7 @@ class LegKinematics {
   const RobotDescription& robot() const noexcept { return *robot_; }
 
  private:
+  IkStatus solve(int leg, const Vec3& foot_base_m, LegAngles& q, LegTrig* trig) const noexcept;
   const RobotDescription* robot_;
 };
 
