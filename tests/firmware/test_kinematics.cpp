@@ -1,7 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include <cstdint>
+#include <cstring>
+
+#include "quadfx/fw/fastmath.hpp"
 #include "quadfx/fw/kinematics.hpp"
 
 namespace quadfx::fw {
@@ -127,6 +132,81 @@ TEST_F(KinematicsTest, JacobianMatchesFiniteDifferences) {
           EXPECT_NEAR(J(r, j), d(r), 2e-3f) << "leg " << leg << " row " << r << " col " << j;
         }
       }
+    }
+  }
+}
+
+// The core's sin_cos (one range reduction for both) stays within 1 ulp of libm where it is used
+// (joint angles, phases: |x| < 200) and gives NaN for NaN / inf like std::sin.
+TEST(FastMath, SinCosWithinOneUlpOfLibm) {
+  auto ulps = [](float a, float b) {
+    std::int32_t ia = 0, ib = 0;
+    std::memcpy(&ia, &a, sizeof ia);
+    std::memcpy(&ib, &b, sizeof ib);
+    return ia > ib ? ia - ib : ib - ia;
+  };
+  int worst = 0;
+  double worst_abs = 0.0;
+  for (float x = -20.0f; x < 20.0f; x += 3.7e-4f) {
+    float s = 0.0f, c = 0.0f;
+    sin_cos(x, s, c);
+    const float rs = std::sin(x), rc = std::cos(x);
+    worst_abs = std::fmax(worst_abs, std::fmax(std::fabs(s - rs), std::fabs(c - rc)));
+    if (std::fabs(rs) > 1e-3f && (s < 0.0f) == (rs < 0.0f)) worst = std::max(worst, ulps(s, rs));
+    if (std::fabs(rc) > 1e-3f && (c < 0.0f) == (rc < 0.0f)) worst = std::max(worst, ulps(c, rc));
+  }
+  EXPECT_LE(worst, 1);
+  EXPECT_LE(worst_abs, 1.2e-7);
+  float s = 0.0f, c = 0.0f;
+  sin_cos(std::nanf(""), s, c);
+  EXPECT_TRUE(std::isnan(s) && std::isnan(c));
+  sin_cos(INFINITY, s, c);
+  EXPECT_TRUE(std::isnan(s) && std::isnan(c));
+  sin_cos(1000.0f, s, c);  // falls back to libm
+  EXPECT_EQ(s, std::sin(1000.0f));
+  EXPECT_EQ(c, std::cos(1000.0f));
+}
+
+// inverse_clamped() with LegTrig: the same angles as without, and sin/cos (hence the Jacobian)
+// equal to those of the angles within float rounding, over the workspace and beyond it.
+TEST_F(KinematicsTest, IkTrigMatchesTheAnglesAndJacobian) {
+  float worst = 0.0f;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    for (float x = -0.3f; x <= 0.3f; x += 0.02f) {
+      for (float y = -0.1f; y <= 0.1f; y += 0.02f) {
+        for (float z = -0.45f; z <= -0.05f; z += 0.02f) {
+          const Vec3 t = kin.hip_position(leg) + Vec3(x, leg_side(leg) * kGo1.thigh_offset_y_m + y, z);
+          LegAngles a = LegKinematics::leg_angles(kGo1.default_q_rad, leg);
+          LegAngles b = a;
+          LegTrig trig;
+          EXPECT_EQ(kin.inverse_clamped(leg, t, a, trig), kin.inverse_clamped(leg, t, b));
+          ASSERT_EQ(a.hip_rad, b.hip_rad);
+          ASSERT_EQ(a.thigh_rad, b.thigh_rad);
+          ASSERT_EQ(a.calf_rad, b.calf_rad);
+          const Mat3 dJ = kin.jacobian(leg, trig) - kin.jacobian(leg, a);
+          worst = std::fmax(worst, dJ.cwiseAbs().maxCoeff());
+        }
+      }
+    }
+  }
+  EXPECT_LE(worst, 5e-7f);
+}
+
+// foot_and_jacobian() is foot_position() and jacobian() in one (same bits).
+TEST_F(KinematicsTest, FootAndJacobianTogetherAreTheSame) {
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    for (float q1 = -0.5f; q1 < 2.0f; q1 += 0.3f) {
+      const LegAngles q{0.2f * leg_side(leg), q1, -1.4f};
+      Vec3 p;
+      Mat3 J;
+      float c0 = 0.0f, s0 = 0.0f;
+      kin.foot_and_jacobian(leg, q, p, J, &c0, &s0);
+      EXPECT_EQ(p, kin.foot_position(leg, q));
+      EXPECT_EQ(J, kin.jacobian(leg, q));
+      float rs = 0.0f, rc = 0.0f;
+      sin_cos(q.hip_rad, rs, rc);
+      EXPECT_EQ(c0, rc);
+      EXPECT_EQ(s0, rs);
     }
   }
 }
