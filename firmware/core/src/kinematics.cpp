@@ -141,8 +141,9 @@ IkStatus LegKinematics::solve(int leg, const Vec3& foot_base_m, LegAngles& q,
   // Foot direction measured from straight down, positive towards -x.
   // q1 = alpha - beta, alpha = atan2(-xs, -zs), beta = atan2(l2 sin q2, l1 + l2 cos q2),
   // as one atan2 of the angle from (l1 + l2 cos q2, l2 sin q2) to (-zs, -xs).
-  float s2, c2;
-  sin_cos(q2, s2, c2);
+  // cos q2 = cos_knee, sin q2 = -sqrt(1 - cos_knee^2) (q2 = -acos in [-pi, 0]).
+  const float c2 = cos_knee;
+  const float s2 = -std::sqrt(std::fmax(0.0f, 1.0f - cos_knee * cos_knee));
   const float bx = l1 + l2 * c2, by = l2 * s2;
   const float q1 = std::atan2(bx * -xs - by * -zs, bx * -zs + by * -xs);
   q.hip_rad = q0;
