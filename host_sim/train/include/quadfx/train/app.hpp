@@ -38,9 +38,9 @@ struct EstimatorOptions {
   std::string out = "runs/estimator";
   int envs = 64;
   int rollout_seconds = 20;
-  int rollouts = 3;           // rounds of `envs` episodes each
+  int rollouts = 6;           // rounds of `envs` episodes each
   int hidden = 32;
-  int epochs = 60;
+  int epochs = 20;
   int seq_len = 100;          // truncated BPTT window, policy steps (2 s)
   int threads = 2;
   int torch_threads = 1;
