@@ -14,6 +14,8 @@ controller=adaptive
 if ! build/host/bin/quadfx-sim run --help 2>/dev/null | grep -q adaptive; then
   controller=reference  # until trained networks ship
 fi
-build/host/bin/quadfx-sim run --controller "${controller}" --gait trot --vx 1.5 --mu 0.25 \
-  --combine multiply --seconds 20 --seed 1 --out "${out}" --plot "$@"
+# The paper's low-friction case: ground mu 0.05 against a foot of 1.0, averaged as PhysX does
+# (effective 0.525), trot at 1.5 m/s.
+build/host/bin/quadfx-sim run --controller "${controller}" --gait trot --vx 1.5 --freq 3 \
+  --mu 0.05 --combine average --seconds 20 --seed 1 --out "${out}" --plot "$@"
 echo "demo: outputs in ${out}/"
