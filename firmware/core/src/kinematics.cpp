@@ -35,25 +35,31 @@ Vec3 LegKinematics::hip_position(int leg) const noexcept {
               0.0f);
 }
 
-Vec3 LegKinematics::foot_position(int leg, const LegAngles& q) const noexcept {
-  const float l0 = leg_side(leg) * robot_->thigh_offset_y_m;
-  const float l1 = robot_->thigh_length_m;
-  const float l2 = robot_->calf_length_m;
-  float s1, c1, s12, c12, s0, c0;
-  sin_cos(q.thigh_rad, s1, c1);
-  sin_cos(q.thigh_rad + q.calf_rad, s12, c12);
-  sin_cos(q.hip_rad, s0, c0);
-  const float xs = -l1 * s1 - l2 * s12;
-  const float zs = -l1 * c1 - l2 * c12;
-  return hip_position(leg) + Vec3(xs, l0 * c0 - zs * s0, l0 * s0 + zs * c0);
-}
-
-Mat3 LegKinematics::jacobian(int leg, const LegAngles& q) const noexcept {
+namespace {
+LegTrig leg_trig(const LegAngles& q) noexcept {
   LegTrig t;
   sin_cos(q.thigh_rad, t.s1, t.c1);
   sin_cos(q.thigh_rad + q.calf_rad, t.s12, t.c12);
   sin_cos(q.hip_rad, t.s0, t.c0);
-  return jacobian(leg, t);
+  return t;
+}
+}  // namespace
+
+Vec3 LegKinematics::foot_position(int leg, const LegAngles& q) const noexcept {
+  return foot_position(leg, leg_trig(q));
+}
+
+Vec3 LegKinematics::foot_position(int leg, const LegTrig& t) const noexcept {
+  const float l0 = leg_side(leg) * robot_->thigh_offset_y_m;
+  const float l1 = robot_->thigh_length_m;
+  const float l2 = robot_->calf_length_m;
+  const float xs = -l1 * t.s1 - l2 * t.s12;
+  const float zs = -l1 * t.c1 - l2 * t.c12;
+  return hip_position(leg) + Vec3(xs, l0 * t.c0 - zs * t.s0, l0 * t.s0 + zs * t.c0);
+}
+
+Mat3 LegKinematics::jacobian(int leg, const LegAngles& q) const noexcept {
+  return jacobian(leg, leg_trig(q));
 }
 
 Mat3 LegKinematics::jacobian(int leg, const LegTrig& t) const noexcept {
@@ -83,30 +89,12 @@ Mat3 LegKinematics::jacobian(int leg, const LegTrig& t) const noexcept {
 
 void LegKinematics::foot_and_jacobian(int leg, const LegAngles& q, Vec3& p, Mat3& J,
                                       float* c0_out, float* s0_out) const noexcept {
-  // Same expressions as foot_position() and jacobian() (bit-identical results).
-  const float l0 = leg_side(leg) * robot_->thigh_offset_y_m;
-  const float l1 = robot_->thigh_length_m;
-  const float l2 = robot_->calf_length_m;
-  float s1, c1, s12, c12, s0, c0;
-  sin_cos(q.thigh_rad, s1, c1);
-  sin_cos(q.thigh_rad + q.calf_rad, s12, c12);
-  sin_cos(q.hip_rad, s0, c0);
-  const float xs = -l1 * s1 - l2 * s12;
-  const float zs = -l1 * c1 - l2 * c12;
-  p = hip_position(leg) + Vec3(xs, l0 * c0 - zs * s0, l0 * s0 + zs * c0);
-  const float dxs1 = -l1 * c1 - l2 * c12, dxs2 = -l2 * c12;
-  const float dzs1 = l1 * s1 + l2 * s12, dzs2 = l2 * s12;
-  J(0, 0) = 0.0f;
-  J(1, 0) = -l0 * s0 - zs * c0;
-  J(2, 0) = l0 * c0 - zs * s0;
-  J(0, 1) = dxs1;
-  J(1, 1) = -dzs1 * s0;
-  J(2, 1) = dzs1 * c0;
-  J(0, 2) = dxs2;
-  J(1, 2) = -dzs2 * s0;
-  J(2, 2) = dzs2 * c0;
-  if (c0_out != nullptr) *c0_out = c0;
-  if (s0_out != nullptr) *s0_out = s0;
+  // One set of sin/cos for both (bit-identical to foot_position() and jacobian()).
+  const LegTrig t = leg_trig(q);
+  p = foot_position(leg, t);
+  J = jacobian(leg, t);
+  if (c0_out != nullptr) *c0_out = t.c0;
+  if (s0_out != nullptr) *s0_out = t.s0;
 }
 
 IkStatus LegKinematics::inverse(int leg, const Vec3& foot_base_m, LegAngles& q) const noexcept {

@@ -84,6 +84,8 @@ class LegKinematics {
 
   /// jacobian() from precomputed sin/cos.
   Mat3 jacobian(int leg, const LegTrig& t) const noexcept;
+  /// foot_position() from precomputed sin/cos.
+  Vec3 foot_position(int leg, const LegTrig& t) const noexcept;
 
   /// Angles of leg `leg` out of a joint vector and back.
   static LegAngles leg_angles(const JointVec& q, int leg) noexcept;
