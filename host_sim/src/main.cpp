@@ -32,26 +32,6 @@ double thread_cpu_s() {
 
 using quadfx::sim::FrictionSwitch;
 
-std::vector<float> split_floats(const std::string& text, const std::string& what, std::size_t n) {
-  std::vector<float> out;
-  std::size_t pos = 0;
-  while (pos <= text.size()) {
-    const std::size_t next = text.find(':', pos);
-    const std::string part = text.substr(pos, next == std::string::npos ? std::string::npos : next - pos);
-    try {
-      std::size_t used = 0;
-      out.push_back(std::stof(part, &used));
-      if (used != part.size()) throw std::invalid_argument(part);
-    } catch (const std::exception&) {
-      throw std::invalid_argument(what + " '" + text + "': '" + part + "' is not a number");
-    }
-    if (next == std::string::npos) break;
-    pos = next + 1;
-  }
-  if (out.size() != n) throw std::invalid_argument(what + " '" + text + "': expected " + std::to_string(n) + " numbers separated by ':'");
-  return out;
-}
-
 struct CommonOptions {
   std::string controller = "reference";
   std::string gait = "trot";
@@ -103,17 +83,18 @@ void finish_common(CommonOptions& o) {
     throw std::invalid_argument("unknown combine mode '" + o.combine + "' (known: average, multiply)");
   }
   for (const std::string& p : o.patches) {
-    const auto v = split_floats(p, "--patch", 3);
-    c.world.patches.push_back(FrictionPatch{v[0], v[1], v[2]});
+    const auto v = quadfx::sim::split_colon_numbers(p, "--patch", 3);
+    c.world.patches.push_back(
+        FrictionPatch{static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])});
   }
   for (const std::string& s : o.switches) {
-    const auto v = split_floats(s, "--switch", 2);
-    c.world.switches.push_back(FrictionSwitch{v[0], v[1]});
+    const auto v = quadfx::sim::split_colon_numbers(s, "--switch", 2);
+    c.world.switches.push_back(FrictionSwitch{static_cast<float>(v[0]), static_cast<float>(v[1])});
   }
   if (!o.motor_strength.empty()) {
-    const auto v = split_floats(o.motor_strength, "--motor-strength", 2);
-    c.world.randomisation.motor_strength_min = v[0];
-    c.world.randomisation.motor_strength_max = v[1];
+    const auto v = quadfx::sim::split_colon_numbers(o.motor_strength, "--motor-strength", 2);
+    c.world.randomisation.motor_strength_min = static_cast<float>(v[0]);
+    c.world.randomisation.motor_strength_max = static_cast<float>(v[1]);
   }
   if (o.com_height) {
     c.controller_options.com_height_offset_m = *o.com_height;

@@ -270,4 +270,25 @@ std::string timeseries_csv(const RunResult& r) {
   return out;
 }
 
+std::vector<double> split_colon_numbers(const std::string& text, const std::string& what, std::size_t n) {
+  std::vector<double> out;
+  std::size_t pos = 0;
+  for (;;) {
+    const std::size_t next = text.find(':', pos);
+    const std::string part = text.substr(pos, next == std::string::npos ? std::string::npos : next - pos);
+    try {
+      std::size_t used = 0;
+      out.push_back(std::stod(part, &used));
+      if (used != part.size()) throw std::invalid_argument(part);
+    } catch (const std::exception&) {
+      throw std::invalid_argument(what + " '" + text + "': '" + part + "' is not a number");
+    }
+    if (next == std::string::npos) break;
+    pos = next + 1;
+  }
+  if (out.size() != n)
+    throw std::invalid_argument(what + " '" + text + "': expected " + std::to_string(n) + " numbers separated by ':'");
+  return out;
+}
+
 }  // namespace quadfx::sim

@@ -19,31 +19,6 @@
 #include "quadfx/sim/friction.hpp"
 #include "quadfx/sim/run.hpp"
 
-namespace {
-
-std::vector<double> split_numbers(const std::string& text, const std::string& what, std::size_t n) {
-  std::vector<double> out;
-  std::size_t pos = 0;
-  for (;;) {
-    const std::size_t next = text.find(':', pos);
-    const std::string part = text.substr(pos, next == std::string::npos ? std::string::npos : next - pos);
-    try {
-      std::size_t used = 0;
-      out.push_back(std::stod(part, &used));
-      if (used != part.size()) throw std::invalid_argument(part);
-    } catch (const std::exception&) {
-      throw std::invalid_argument(what + " '" + text + "': '" + part + "' is not a number");
-    }
-    if (next == std::string::npos) break;
-    pos = next + 1;
-  }
-  if (out.size() != n)
-    throw std::invalid_argument(what + " '" + text + "': expected " + std::to_string(n) + " numbers separated by ':'");
-  return out;
-}
-
-}  // namespace
-
 int quadfx::hil::hil_main(int argc, char** argv) {
   CLI::App app{"quadfx-hil: host-in-the-loop, the firmware in QEMU (or the same loop on the host) against the Bullet simulator"};
   quadfx::hil::HilOptions o;
@@ -115,21 +90,21 @@ int quadfx::hil::hil_main(int argc, char** argv) {
     if (!quadfx::sim::parse_combine_mode(combine, c.world.combine))
       throw std::invalid_argument("unknown combine mode '" + combine + "' (known: average, multiply)");
     for (const std::string& p : patches) {
-      const auto v = split_numbers(p, "--patch", 3);
+      const auto v = quadfx::sim::split_colon_numbers(p, "--patch", 3);
       c.world.patches.push_back(quadfx::sim::FrictionPatch{static_cast<float>(v[0]), static_cast<float>(v[1]),
                                                            static_cast<float>(v[2])});
     }
     for (const std::string& s : switches) {
-      const auto v = split_numbers(s, "--switch", 2);
+      const auto v = quadfx::sim::split_colon_numbers(s, "--switch", 2);
       c.world.switches.push_back(quadfx::sim::FrictionSwitch{static_cast<float>(v[0]), static_cast<float>(v[1])});
     }
     if (!motor_strength.empty()) {
-      const auto v = split_numbers(motor_strength, "--motor-strength", 2);
+      const auto v = quadfx::sim::split_colon_numbers(motor_strength, "--motor-strength", 2);
       c.world.randomisation.motor_strength_min = static_cast<float>(v[0]);
       c.world.randomisation.motor_strength_max = static_cast<float>(v[1]);
     }
     if (!nan_burst.empty()) {
-      const auto v = split_numbers(nan_burst, "--nan-burst", 2);
+      const auto v = quadfx::sim::split_colon_numbers(nan_burst, "--nan-burst", 2);
       if (v[0] < 0.0 || v[1] <= 0.0) throw std::invalid_argument("--nan-burst '" + nan_burst + "': need T >= 0 and D > 0");
       o.faults.nan_burst_start_s = v[0];
       o.faults.nan_burst_duration_s = v[1];

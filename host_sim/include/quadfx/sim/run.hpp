@@ -73,4 +73,8 @@ void write_plots(const std::string& dir, const RunConfig& config, const RunResul
 const char* gait_name(fw::Gait gait) noexcept;
 bool parse_gait(const std::string& text, fw::Gait& out) noexcept;
 
+/// Parses a command-line value of exactly n numbers separated by ':' (e.g. --patch X0:X1:MU).
+/// Throws std::invalid_argument naming the option (`what`), the value and the bad part.
+std::vector<double> split_colon_numbers(const std::string& text, const std::string& what, std::size_t n);
+
 }  // namespace quadfx::sim
