@@ -57,7 +57,7 @@ if(QUADFX_CLANGXX AND QUADFX_CLANG_HAS_LIBFUZZER AND NOT QUADFX_SANITIZE)
             ${_link_src}/src/cobs.cpp ${_link_src}/src/protocol.cpp -o ${_fuzz_bin}
     DEPENDS fuzz_frame_decoder.cpp ${_link_src}/src/cobs.cpp ${_link_src}/src/protocol.cpp
             ${_link_src}/include/quadfx/link/protocol.hpp ${_link_src}/include/quadfx/link/cobs.hpp
-            ${_link_src}/include/quadfx/link/crc32.hpp
+            ${_link_src}/include/quadfx/link/crc32.hpp ${_link_src}/include/quadfx/link/words.hpp
     COMMENT "libFuzzer target quadfx_link_fuzz (${QUADFX_CLANGXX})" VERBATIM)
   add_custom_target(quadfx_link_fuzz ALL DEPENDS ${_fuzz_bin})
 

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "quadfx/link/crc32.hpp"
+#include "quadfx/link/words.hpp"
 
 namespace quadfx::link {
 
@@ -10,18 +11,21 @@ namespace {
 
 // ---- little-endian field writer / reader over a bounded buffer
 
+// The layouts are written and read through a moving pointer (post-increment stores and
+// loads); f32 arrays word by word. On little-endian targets a u32 / f32 is one unaligned
+// load or store (ARMv7-M and x86 allow them), elsewhere byte by byte.
 class Writer {
  public:
-  explicit Writer(std::uint8_t* buf) noexcept : buf_(buf) {}
-  void u8(std::uint8_t v) noexcept { buf_[n_++] = v; }
+  explicit Writer(std::uint8_t* buf) noexcept : begin_(buf), p_(buf) {}
+  void u8(std::uint8_t v) noexcept { *p_++ = v; }
   void u16(std::uint16_t v) noexcept {
     u8(static_cast<std::uint8_t>(v & 0xFFu));
     u8(static_cast<std::uint8_t>(v >> 8));
   }
   void u32(std::uint32_t v) noexcept {
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-    std::memcpy(buf_ + n_, &v, 4);  // the value's bytes are already in wire order
-    n_ += 4;
+    std::memcpy(p_, &v, 4);  // the value's bytes are already in wire order
+    p_ += 4;
 #else
     for (int i = 0; i < 4; ++i) u8(static_cast<std::uint8_t>((v >> (8 * i)) & 0xFFu));
 #endif
@@ -35,30 +39,29 @@ class Writer {
   void f32s(const std::array<float, N>& v) noexcept {
     for (float x : v) f32(x);
   }
-  std::size_t size() const noexcept { return n_; }
+  template <std::size_t N>
+  void u32s(const std::array<std::uint32_t, N>& v) noexcept {
+    for (std::uint32_t x : v) u32(x);
+  }
+  std::size_t size() const noexcept { return static_cast<std::size_t>(p_ - begin_); }
 
  private:
-  std::uint8_t* buf_;
-  std::size_t n_ = 0;
+  std::uint8_t* begin_;
+  std::uint8_t* p_;
 };
 
 class Reader {
  public:
-  explicit Reader(const std::uint8_t* buf) noexcept : buf_(buf) {}
-  std::uint8_t u8() noexcept { return buf_[n_++]; }
+  explicit Reader(const std::uint8_t* buf) noexcept : p_(buf) {}
+  std::uint8_t u8() noexcept { return *p_++; }
   std::uint16_t u16() noexcept {
     const std::uint16_t lo = u8();
     const std::uint16_t hi = u8();
     return static_cast<std::uint16_t>(lo | (hi << 8));
   }
   std::uint32_t u32() noexcept {
-    std::uint32_t v = 0;
-#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-    std::memcpy(&v, buf_ + n_, 4);
-    n_ += 4;
-#else
-    for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(u8()) << (8 * i);
-#endif
+    const std::uint32_t v = detail::load_le32(p_);
+    p_ += 4;
     return v;
   }
   float f32() noexcept {
@@ -71,17 +74,20 @@ class Reader {
   void f32s(std::array<float, N>& v) noexcept {
     for (float& x : v) x = f32();
   }
+  template <std::size_t N>
+  void u32s(std::array<std::uint32_t, N>& v) noexcept {
+    for (std::uint32_t& x : v) x = u32();
+  }
 
  private:
-  const std::uint8_t* buf_;
-  std::size_t n_ = 0;
+  const std::uint8_t* p_;
 };
 
 // Header + body (+ CRC) into a payload scratch, then COBS with both delimiters into `out`.
 template <typename WriteBody>
 std::size_t finish(FrameType type, std::uint16_t seq, std::size_t body_len, WriteBody&& write_body,
                    std::uint8_t* out, std::size_t capacity) noexcept {
-  std::uint8_t payload[kMaxPayloadSize];
+  alignas(4) std::uint8_t payload[kMaxPayloadSize];  // aligned: the CRC reads it in words
   Writer w(payload);
   w.u8(kProtocolVersion);
   w.u8(static_cast<std::uint8_t>(type));
@@ -160,7 +166,7 @@ std::size_t encode(const ActuationFrame& f, std::uint16_t seq, std::uint8_t* out
         w.f32s(f.actuation.kp_nm_rad);
         w.f32s(f.actuation.kd_nm_s_rad);
         w.f32s(f.actuation.tau_ff_nm);
-        for (std::uint32_t c : f.counters) w.u32(c);
+        w.u32s(f.counters);
       },
       out, capacity);
 }
@@ -176,7 +182,7 @@ std::size_t encode(const TelemetryFrame& f, std::uint16_t seq, std::uint8_t* out
         w.f32(f.telemetry.com_height_offset_m);
         w.f32(f.telemetry.friction_estimate);
         w.u32(f.telemetry.policy_steps);
-        for (std::uint32_t c : f.stages) w.u32(c);
+        w.u32s(f.stages);
         w.f32s(f.trace.action);
         w.u32(f.trace.observation_crc);
         w.u32(f.trace.estimator_input_crc);
@@ -229,7 +235,7 @@ bool decode_body(const std::uint8_t* body, std::size_t size, ActuationFrame& out
   r.f32s(out.actuation.kp_nm_rad);
   r.f32s(out.actuation.kd_nm_s_rad);
   r.f32s(out.actuation.tau_ff_nm);
-  for (std::uint32_t& c : out.counters) c = r.u32();
+  r.u32s(out.counters);
   return true;
 }
 
@@ -242,7 +248,7 @@ bool decode_body(const std::uint8_t* body, std::size_t size, TelemetryFrame& out
   out.telemetry.com_height_offset_m = r.f32();
   out.telemetry.friction_estimate = r.f32();
   out.telemetry.policy_steps = r.u32();
-  for (std::uint32_t& c : out.stages) c = r.u32();
+  r.u32s(out.stages);
   r.f32s(out.trace.action);
   out.trace.observation_crc = r.u32();
   out.trace.estimator_input_crc = r.u32();

@@ -9,6 +9,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+
+#include "quadfx/link/words.hpp"
 
 namespace quadfx::link {
 
@@ -70,15 +73,56 @@ class CobsStreamDecoder {
   /// Consumes bytes of `data` up to and including the first delimiter (or all of them); returns
   /// how many were consumed and, in `ev`, the event of the last one (None when no delimiter).
   /// Same result as push() byte by byte, with the state kept in registers.
+  ///
+  /// Inside a frame the output is the input shifted by one with each code byte replaced by
+  /// the zero it implies (a code after a full 0xFF block implies none). So while four input
+  /// bytes hold no delimiter and fit, they are copied with one load and one store, and the
+  /// code bytes among them (found by following the block lengths) become zeros in place.
+  /// The first code byte, the bytes next to a delimiter, a code after a 0xFF block and the
+  /// last bytes before Capacity go one at a time.
   std::size_t feed(const std::uint8_t* data, std::size_t n, Event& ev) noexcept {
     std::size_t size = size_;
-    std::uint8_t remaining = remaining_;
+    std::uint8_t remaining = remaining_;  // data bytes left in the block; then a code byte
     std::uint8_t code = code_;
     bool started = started_;
     bool overflow = overflow_;
     std::size_t i = 0;
     ev = Event::None;
     while (i < n) {
+      if (started && !overflow) {
+        // Input and output advance together here: one bound for both.
+        std::size_t words = (n - i) / 4;
+        if (words > (Capacity - size) / 4) words = (Capacity - size) / 4;
+        const std::uint8_t* src = data + i;
+        std::uint8_t* dst = buffer_ + size;  // beyond size: scratch until committed
+        std::size_t rem = remaining;         // natural width: no narrowing in the loop
+        unsigned c = code;
+        for (; words != 0; --words, src += 4, dst += 4) {
+          if (detail::zero_byte_mask(detail::load_le32(src)) != 0) break;  // a delimiter
+          std::memcpy(dst, src, 4);
+          if (rem >= 4) {
+            rem -= 4;
+            continue;
+          }
+          std::size_t k = rem;  // offset of the next code byte in this word
+          unsigned c_word = c;
+          while (k < 4 && c_word != 0xFFu) {
+            c_word = src[k];
+            dst[k] = 0x00u;
+            k += c_word;  // >= 1: no zero in the word
+          }
+          if (k < 4) break;  // a code after a 0xFF block: no zero, the bytes shift
+          c = c_word;
+          rem = k - 4;
+        }
+        // Commit the whole words (a word left by `break` is redone byte by byte).
+        const std::size_t done = static_cast<std::size_t>(src - (data + i));
+        i += done;
+        size += done;
+        remaining = static_cast<std::uint8_t>(rem);
+        code = static_cast<std::uint8_t>(c);
+      }
+      if (i >= n) break;
       const std::uint8_t byte = data[i++];
       if (byte == 0x00u) {
         size_ = size;
@@ -108,20 +152,6 @@ class CobsStreamDecoder {
         }
         buffer_[size++] = byte;
         --remaining;
-        // The rest of the block: a tight copy that stops at a delimiter.
-        std::size_t k = remaining;
-        if (k > n - i) k = n - i;
-        if (k > Capacity - size) k = Capacity - size;
-        const std::uint8_t* src = data + i;
-        std::uint8_t* dst = buffer_ + size;
-        std::size_t c = 0;
-        while (c < k && src[c] != 0x00u) {
-          dst[c] = src[c];
-          ++c;
-        }
-        i += c;
-        size += c;
-        remaining = static_cast<std::uint8_t>(remaining - c);
       }
     }
     size_ = size;
@@ -155,7 +185,7 @@ class CobsStreamDecoder {
     buffer_[size_++] = b;
   }
 
-  std::uint8_t buffer_[Capacity]{};
+  alignas(4) std::uint8_t buffer_[Capacity]{};  // aligned: the CRC reads it in words
   std::size_t size_ = 0;
   std::size_t frame_size_ = 0;
   std::uint8_t remaining_ = 0;

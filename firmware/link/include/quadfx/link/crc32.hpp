@@ -3,15 +3,20 @@
 //   width 32, poly 0x04C11DB7 (reflected 0xEDB88320), init 0xFFFFFFFF, refin/refout true,
 //   xorout 0xFFFFFFFF; check value of "123456789" is 0xCBF43926.
 //
-// Table driven, slicing by 4 (four 256-entry tables, 4 KiB of flash, built at compile time):
-// about 2.5 instructions per byte on a Cortex-M4 instead of about 6 with one table. CRC-32 keeps a
-// Hamming distance of 5 up to 2974 bits, longer than every quadfx frame, so any 1..4 bit
-// errors inside a frame are always detected.
+// Table driven, slicing by 4 (four 256-entry tables, 4 KiB of flash, built at compile time).
+// At run time the bytes before the first 4-byte boundary go one at a time, then whole aligned
+// words (one 32-bit load each instead of four byte loads and three ORs), eight bytes per loop
+// turn, then the tail: about 3.4 instructions per byte on a Cortex-M4 (6.3 with the
+// byte-assembled words, about 9 with one table). In constant evaluation (static_assert) the
+// same tables are used byte-assembled. CRC-32 keeps a Hamming distance of 5 up to 2974 bits,
+// longer than every quadfx frame, so any 1..4 bit errors inside a frame are always detected.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+
+#include "quadfx/link/words.hpp"
 
 namespace quadfx::link {
 
@@ -42,17 +47,67 @@ inline constexpr std::array<std::array<std::uint32_t, 256>, 4> kCrc32Slice = mak
 
 inline constexpr std::uint32_t kCrc32Init = 0xFFFFFFFFu;
 
-/// Feeds bytes into a running (not yet finalised) CRC register.
+namespace detail {
+/// One slicing-by-4 step: the register after four more bytes, `reg` already XORed with them
+/// (little-endian: the first byte in the low 8 bits).
+constexpr std::uint32_t crc32_slice4(std::uint32_t reg) noexcept {
+  const auto& t = kCrc32Slice;
+  return t[3][reg & 0xFFu] ^ t[2][(reg >> 8) & 0xFFu] ^ t[1][(reg >> 16) & 0xFFu] ^ t[0][reg >> 24];
+}
+
+constexpr std::uint32_t crc32_byte(std::uint32_t reg, std::uint8_t b) noexcept {
+  return kCrc32Slice[0][(reg ^ b) & 0xFFu] ^ (reg >> 8);
+}
+
+/// The four bytes at `p`, 4-byte aligned, as a little-endian word (one LDR).
+inline std::uint32_t load_aligned_le32(const std::uint8_t* p) noexcept {
+  return load_le32(static_cast<const std::uint8_t*>(__builtin_assume_aligned(p, 4)));
+}
+
+/// Run-time path: unaligned head byte by byte, aligned words, tail byte by byte.
+inline std::uint32_t crc32_update_words(std::uint32_t reg, const std::uint8_t* data,
+                                        std::size_t size) noexcept {
+  while (size != 0 && (reinterpret_cast<std::uintptr_t>(data) & 3u) != 0) {
+    reg = crc32_byte(reg, *data++);
+    --size;
+  }
+  // One base register per table: a lookup is then an extract and a load with a shifted index.
+  // (The tables are contiguous, and GCC folds the four bases into one base plus offsets,
+  // which costs Thumb-2 an extra ADD per byte; the empty asm hides that they are related.)
+  const std::uint32_t* t0 = kCrc32Slice[0].data();
+  const std::uint32_t* t1 = kCrc32Slice[1].data();
+  const std::uint32_t* t2 = kCrc32Slice[2].data();
+  const std::uint32_t* t3 = kCrc32Slice[3].data();
+  __asm__("" : "+r"(t1), "+r"(t2), "+r"(t3));
+  auto slice4 = [t0, t1, t2, t3](std::uint32_t r) noexcept {
+    return t3[r & 0xFFu] ^ t2[(r >> 8) & 0xFFu] ^ t1[(r >> 16) & 0xFFu] ^ t0[r >> 24];
+  };
+  for (; size >= 8; size -= 8, data += 8) {
+    reg = slice4(reg ^ load_aligned_le32(data));
+    reg = slice4(reg ^ load_aligned_le32(data + 4));
+  }
+  if (size >= 4) {
+    reg = slice4(reg ^ load_aligned_le32(data));
+    size -= 4;
+    data += 4;
+  }
+  for (; size != 0; --size) reg = crc32_byte(reg, *data++);
+  return reg;
+}
+}  // namespace detail
+
+/// Feeds bytes into a running (not yet finalised) CRC register. Any alignment and length.
 constexpr std::uint32_t crc32_update(std::uint32_t reg, const std::uint8_t* data,
                                      std::size_t size) noexcept {
-  const auto& t = detail::kCrc32Slice;
+  if (!__builtin_is_constant_evaluated()) return detail::crc32_update_words(reg, data, size);
   std::size_t i = 0;
   for (; i + 4 <= size; i += 4) {
-    reg ^= static_cast<std::uint32_t>(data[i]) | (static_cast<std::uint32_t>(data[i + 1]) << 8) |
-           (static_cast<std::uint32_t>(data[i + 2]) << 16) | (static_cast<std::uint32_t>(data[i + 3]) << 24);
-    reg = t[3][reg & 0xFFu] ^ t[2][(reg >> 8) & 0xFFu] ^ t[1][(reg >> 16) & 0xFFu] ^ t[0][reg >> 24];
+    reg = detail::crc32_slice4(
+        reg ^ (static_cast<std::uint32_t>(data[i]) | (static_cast<std::uint32_t>(data[i + 1]) << 8) |
+               (static_cast<std::uint32_t>(data[i + 2]) << 16) |
+               (static_cast<std::uint32_t>(data[i + 3]) << 24)));
   }
-  for (; i < size; ++i) reg = t[0][(reg ^ data[i]) & 0xFFu] ^ (reg >> 8);
+  for (; i < size; ++i) reg = detail::crc32_byte(reg, data[i]);
   return reg;
 }
 
