@@ -11,13 +11,14 @@ add_library(quadfx_sim STATIC
   src/metrics.cpp
   src/controllers.cpp
   src/run.cpp
-  src/plot.cpp)
+  src/plot.cpp
+  src/cli_options.cpp)
 add_library(quadfx::sim ALIAS quadfx_sim)
 target_include_directories(quadfx_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(quadfx_sim SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(quadfx_sim
   PUBLIC quadfx::fw_core nlohmann_json::nlohmann_json
-  PRIVATE ${BULLET_LIBRARIES} quadfx_warnings)
+  PRIVATE ${BULLET_LIBRARIES} CLI11::CLI11 quadfx_warnings)
 
 # Network controllers (src/controllers.cpp): `--float` runs codegen's FloatModel on the same
 # weights (host only); the default --weights folder is the source tree's weights/.

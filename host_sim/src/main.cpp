@@ -7,11 +7,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "quadfx/sim/cli_options.hpp"
 #include "quadfx/sim/controllers.hpp"
 #include "quadfx/sim/run.hpp"
 
@@ -21,8 +21,6 @@
 
 namespace {
 
-using quadfx::sim::FrictionPatch;
-
 // CPU time of the calling thread, s: on a shared machine this is the figure for "one core".
 double thread_cpu_s() {
   timespec ts{};
@@ -30,81 +28,38 @@ double thread_cpu_s() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-using quadfx::sim::FrictionSwitch;
-
+// The options of `run` and `bench`: the world and command options shared with quadfx-hil
+// (quadfx/sim/cli_options.hpp) and the simulator's own (--controller, --float, --dt, ...).
 struct CommonOptions {
   std::string controller = "reference";
-  std::string gait = "trot";
-  std::string combine = "average";
-  std::vector<std::string> patches, switches;
-  std::string motor_strength;
-  std::optional<float> com_height;
+  quadfx::sim::RunCliOptions shared;
   quadfx::sim::RunConfig cfg;
 };
 
+// The shared option groups with the simulator's own options between them, in the --help
+// order the tool has always had. The episode options (--seconds, --skip, --start-x,
+// --keep-going) belong to `run` alone: bench's --seconds means something else.
 void add_common(CLI::App& app, CommonOptions& o) {
+  namespace qs = quadfx::sim;
   auto& c = o.cfg;
-  app.add_option("--controller", o.controller, "controller: " + quadfx::sim::controller_names())->capture_default_str();
-  app.add_option("--gait", o.gait, "gait: pronk, trot, pace, bound")->capture_default_str();
-  app.add_option("--vx", c.commands.vx_mps, "forward velocity command, m/s (-3 .. 3)")->capture_default_str();
-  app.add_option("--vy", c.commands.vy_mps, "lateral velocity command, m/s (-1 .. 1)")->capture_default_str();
-  app.add_option("--wz", c.commands.wz_rad_s, "yaw-rate command, rad/s (-1 .. 1)")->capture_default_str();
-  app.add_option("--freq", c.commands.freq_hz, "gait frequency, Hz (1.5 .. 4)")->capture_default_str();
-  app.add_option("--duty", c.commands.duty, "stance fraction of the gait cycle")->capture_default_str();
-  app.add_option("--swing-height", c.commands.swing_height_m, "swing apex, m (0.03 .. 0.30)")->capture_default_str();
-  app.add_option("--com-height", o.com_height, "fixed CoM height offset, m (-0.45 .. 0.10)");
+  app.add_option("--controller", o.controller, "controller: " + qs::controller_names())->capture_default_str();
+  qs::add_run_options(app, c, o.shared, qs::kCommandOptions);
   app.add_flag("--float", c.controller_options.float_inference, "learned controllers: float inference instead of fixed point");
   app.add_option("--weights", c.controller_options.weights_dir, "learned controllers: weights folder");
-  app.add_option("--mu", c.world.mu, "ground friction coefficient (> 0), combined with the foot's 1.0")->capture_default_str();
-  app.add_option("--combine", o.combine, "friction combine mode: average (PhysX/Isaac Gym, the paper) or multiply (Coulomb mu)")->capture_default_str();
-  app.add_option("--patch", o.patches, "friction patch X0:X1:MU (world x range, m; repeatable)");
-  app.add_option("--switch", o.switches, "at time T the floor's mu becomes MU: T:MU (repeatable)");
-  app.add_option("--seed", c.world.seed, "random seed (noise, randomisation)")->capture_default_str();
+  qs::add_run_options(app, c, o.shared, qs::kFloorOptions);
   app.add_option("--dt", c.world.dt_s, "control period and physics step, s")->capture_default_str();
-  app.add_option("--substeps", c.world.substeps, "physics steps per control period")->capture_default_str();
-  app.add_option("--solver-iterations", c.world.solver_iterations, "Bullet constraint solver iterations")->capture_default_str();
+  qs::add_run_options(app, c, o.shared, qs::kPhysicsOptions);
   app.add_flag("!--no-joint-limits", c.world.joint_limits, "leave out the joint-limit constraints (faster; PD only)");
-  app.add_option("--gyro-noise", c.world.randomisation.gyro_noise_rad_s, "IMU angular-velocity noise std, rad/s")->capture_default_str();
-  app.add_option("--gravity-noise", c.world.randomisation.gravity_noise, "projected-gravity noise std")->capture_default_str();
-  app.add_option("--joint-noise", c.world.randomisation.joint_pos_noise_rad, "joint position noise std, rad")->capture_default_str();
-  app.add_option("--joint-vel-noise", c.world.randomisation.joint_vel_noise_rad_s, "joint velocity noise std, rad/s")->capture_default_str();
-  app.add_option("--latency", c.world.randomisation.latency_physics_steps, "actuation latency, physics steps")->capture_default_str();
-  app.add_option("--motor-strength", o.motor_strength, "motor strength range MIN:MAX (per joint, drawn per run)");
+  qs::add_run_options(app, c, o.shared, qs::kSensorActuatorOptions);
 }
 
-// Turns the parsed strings into the config; throws std::invalid_argument with the reason.
+// Turns the parsed options into the config; throws std::invalid_argument with the reason.
 void finish_common(CommonOptions& o) {
-  auto& c = o.cfg;
-  c.controller = o.controller;
-  if (!quadfx::sim::parse_gait(o.gait, c.commands.gait)) {
-    throw std::invalid_argument("unknown gait '" + o.gait + "' (known: pronk, trot, pace, bound)");
-  }
-  if (!quadfx::sim::parse_combine_mode(o.combine, c.world.combine)) {
-    throw std::invalid_argument("unknown combine mode '" + o.combine + "' (known: average, multiply)");
-  }
-  for (const std::string& p : o.patches) {
-    const auto v = quadfx::sim::split_colon_numbers(p, "--patch", 3);
-    c.world.patches.push_back(
-        FrictionPatch{static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])});
-  }
-  for (const std::string& s : o.switches) {
-    const auto v = quadfx::sim::split_colon_numbers(s, "--switch", 2);
-    c.world.switches.push_back(FrictionSwitch{static_cast<float>(v[0]), static_cast<float>(v[1])});
-  }
-  if (!o.motor_strength.empty()) {
-    const auto v = quadfx::sim::split_colon_numbers(o.motor_strength, "--motor-strength", 2);
-    c.world.randomisation.motor_strength_min = static_cast<float>(v[0]);
-    c.world.randomisation.motor_strength_max = static_cast<float>(v[1]);
-  }
-  if (o.com_height) {
-    c.controller_options.com_height_offset_m = *o.com_height;
-    c.commands.com_height_offset_m = *o.com_height;
-  }
-  const std::string problem = quadfx::sim::validate(c);
-  if (!problem.empty()) throw std::invalid_argument(problem);
+  o.cfg.controller = o.controller;
+  quadfx::sim::finish_run_options(o.shared, o.cfg);
   bool known = false;
-  for (const auto& e : quadfx::sim::controller_registry()) known = known || e.name == c.controller;
-  if (!known) quadfx::sim::make_controller(c.controller, c.controller_options);  // throws the reason
+  for (const auto& e : quadfx::sim::controller_registry()) known = known || e.name == o.cfg.controller;
+  if (!known) quadfx::sim::make_controller(o.cfg.controller, o.cfg.controller_options);  // throws the reason
 }
 
 int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json, int seeds) {
@@ -247,15 +202,13 @@ int main(int argc, char** argv) {
 
   CommonOptions run_opts;
   std::string out_dir;
-  bool plot = false, json = false, keep_going = false;
+  bool plot = false, json = false;
   int seeds = 1;
   CLI::App* run = app.add_subcommand("run", "run a controller in closed loop and report the metrics");
   add_common(*run, run_opts);
-  run->add_option("--seconds", run_opts.cfg.seconds, "simulated duration, s")->capture_default_str();
-  run->add_option("--skip", run_opts.cfg.metrics.skip_s, "seconds skipped before the metrics window")->capture_default_str();
-  run->add_option("--start-x", run_opts.cfg.reset.x_m, "initial base x, m (for patches)")->capture_default_str();
+  quadfx::sim::add_run_options(*run, run_opts.cfg, run_opts.shared, quadfx::sim::kEpisodeOptions);
   run->add_option("--seeds", seeds, "run seeds seed .. seed+N-1 and pool the metrics (slip over all stances)")->capture_default_str();
-  run->add_flag("--keep-going", keep_going, "keep simulating after a fall (default: stop at the first fall)");
+  quadfx::sim::add_run_options(*run, run_opts.cfg, run_opts.shared, quadfx::sim::kFallOptions);
   run->add_option("--out", out_dir, "output folder: timeseries.csv, summary.json (and PNGs with --plot)");
   run->add_flag("--plot", plot, "write com_height.png, speed.png, foot_slip.png, gait.png into --out (gnuplot)");
   run->add_flag("--json", json, "print the summary JSON on stdout instead of the table");
@@ -273,10 +226,7 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (*run) {
-      run_opts.cfg.stop_on_fall = !keep_going;
-      return cmd_run(run_opts, out_dir, plot, json, seeds);
-    }
+    if (*run) return cmd_run(run_opts, out_dir, plot, json, seeds);
     if (*bench) return cmd_bench(bench_opts, bench_seconds);
     if (*list) {
       for (const auto& e : quadfx::sim::controller_registry()) std::printf("%-12s %s\n", e.name.c_str(), e.description.c_str());

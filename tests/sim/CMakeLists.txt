@@ -25,6 +25,11 @@ add_executable(test_sim_cli test_cli.cpp)
 target_link_libraries(test_sim_cli PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(test_sim_cli PRIVATE QUADFX_SIM_EXE="$<TARGET_FILE:quadfx-sim>")
 add_dependencies(test_sim_cli quadfx-sim)
+# quadfx-hil shares the world options (quadfx/sim/cli_options.hpp): the tests compare the two.
+if(TARGET quadfx-hil)
+  target_compile_definitions(test_sim_cli PRIVATE QUADFX_HIL_EXE="$<TARGET_FILE:quadfx-hil>")
+  add_dependencies(test_sim_cli quadfx-hil)
+endif()
 gtest_discover_tests(test_sim_cli PROPERTIES LABELS functional DISCOVERY_TIMEOUT 60)
 
 add_executable(test_sim_networks test_sim_networks.cpp)

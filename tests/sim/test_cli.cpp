@@ -21,8 +21,8 @@ struct Outcome {
   std::string out;  // stdout and stderr
 };
 
-Outcome run(const std::string& args, bool with_stderr = true) {
-  const std::string cmd = std::string(QUADFX_SIM_EXE) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+Outcome run_exe(const std::string& exe, const std::string& args, bool with_stderr = true) {
+  const std::string cmd = exe + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
   Outcome o;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return o;
@@ -32,6 +32,8 @@ Outcome run(const std::string& args, bool with_stderr = true) {
   o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return o;
 }
+
+Outcome run(const std::string& args, bool with_stderr = true) { return run_exe(QUADFX_SIM_EXE, args, with_stderr); }
 
 std::filesystem::path temp_dir(const std::string& name) {
   const auto p = std::filesystem::temp_directory_path() / ("quadfx_sim_cli_" + name + "_" + std::to_string(::getpid()));
@@ -127,5 +129,68 @@ TEST(Cli, PlotWritesTheFourPngs) {
   }
   std::filesystem::remove_all(dir);
 }
+
+#if defined(QUADFX_HIL_EXE)
+// quadfx-sim run and quadfx-hil declare the world and command options once
+// (quadfx/sim/cli_options.hpp): the same help line in both, the same reason for a bad value.
+
+// The text after "<tool>: error: " up to the end of that line; empty when there is none.
+std::string error_reason(const std::string& out, const std::string& tool) {
+  const std::string tag = tool + ": error: ";
+  const std::size_t at = out.find(tag);
+  if (at == std::string::npos) return {};
+  const std::size_t from = at + tag.size();
+  return out.substr(from, out.find('\n', from) - from);
+}
+
+// The help line of an option ("  --mu FLOAT=1   ground friction ..."); empty when absent.
+std::string help_line(const std::string& help, const std::string& option) {
+  std::istringstream in(help);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("  " + option + " ", 0) == 0 || line == "  " + option) return line;
+  }
+  return {};
+}
+
+TEST(Cli, SimAndHilRejectBadOptionsWithTheSameMessage) {
+  for (const std::string bad : {"--patch 1:2", "--patch 1:x:0.5", "--patch 1:2:0.5:4", "--combine max",
+                                "--combine Average", "--switch 3", "--motor-strength 0.9", "--gait gallop",
+                                "--freq 5"}) {
+    const Outcome sim = run("run --controller stand --seconds 1 " + bad);
+    const Outcome hil = run_exe(QUADFX_HIL_EXE, "--board host --controller reference --seconds 1 " + bad);
+    EXPECT_EQ(sim.exit_code, 2) << bad << ": " << sim.out;
+    EXPECT_EQ(hil.exit_code, 2) << bad << ": " << hil.out;
+    const std::string reason = error_reason(sim.out, "quadfx-sim");
+    EXPECT_FALSE(reason.empty()) << bad << ": " << sim.out;
+    EXPECT_EQ(reason, error_reason(hil.out, "quadfx-hil")) << bad << ": " << hil.out;
+  }
+  EXPECT_EQ(error_reason(run("run --controller stand --combine max").out, "quadfx-sim"),
+            "unknown combine mode 'max' (known: average, multiply)");
+  EXPECT_EQ(error_reason(run("run --controller stand --patch 1:2").out, "quadfx-sim"),
+            "--patch '1:2': expected 3 numbers separated by ':'");
+}
+
+TEST(Cli, SimAndHilShareTheHelpOfTheWorldOptions) {
+  const Outcome sim = run("run --help");
+  const Outcome hil = run_exe(QUADFX_HIL_EXE, "--help");
+  ASSERT_EQ(sim.exit_code, 0);
+  ASSERT_EQ(hil.exit_code, 0);
+  for (const char* opt : {"--gait", "--vx", "--vy", "--wz", "--freq", "--duty", "--swing-height", "--com-height", "--mu",
+                          "--combine", "--patch", "--switch", "--seed", "--substeps", "--solver-iterations",
+                          "--gyro-noise", "--gravity-noise", "--joint-noise", "--joint-vel-noise", "--latency",
+                          "--motor-strength", "--seconds", "--skip", "--start-x", "--keep-going"}) {
+    const std::string line = help_line(sim.out, opt);
+    EXPECT_FALSE(line.empty()) << opt << " missing from quadfx-sim run --help";
+    EXPECT_EQ(line, help_line(hil.out, opt)) << opt;
+  }
+  // The simulator's own options stay its own.
+  for (const char* opt : {"--controller", "--float", "--weights", "--dt", "--no-joint-limits{false}", "--seeds", "--plot"}) {
+    EXPECT_FALSE(help_line(sim.out, opt).empty()) << opt;
+  }
+  for (const char* opt : {"--float", "--weights", "--dt", "--no-joint-limits{false}", "--seeds", "--plot"}) {
+    EXPECT_TRUE(help_line(hil.out, opt).empty()) << opt << " is not an option of quadfx-hil";
+  }
+}
+#endif
 
 }  // namespace

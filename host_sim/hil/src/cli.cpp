@@ -2,31 +2,33 @@
 // quadfx-hil: host-in-the-loop. Starts QEMU with the firmware ELF, connects its UART0 to the
 // Bullet simulator over a loopback socket, steps both in lock-step and prints the same
 // summary as `quadfx-sim run`, plus the link, safety, profiling and board-vs-host figures.
-// The same options as `quadfx-sim run` (the controller is the firmware's), plus the board,
-// the firmware and fault injection.
+// The same world, command and episode options as `quadfx-sim run`, from the one definition in
+// quadfx/sim/cli_options.hpp (the controller is the firmware's), plus the board, the firmware
+// and fault injection.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <optional>
+#include <memory>
 #include <stdexcept>
 #include <string>
-#include <vector>
 
 #include "quadfx/hil/cli.hpp"
 #include "quadfx/hil/hil.hpp"
-#include "quadfx/sim/friction.hpp"
+#include "quadfx/sim/cli_options.hpp"
 #include "quadfx/sim/run.hpp"
 
 int quadfx::hil::hil_main(int argc, char** argv) {
   CLI::App app{"quadfx-hil: host-in-the-loop, the firmware in QEMU (or the same loop on the host) against the Bullet simulator"};
-  quadfx::hil::HilOptions o;
+  // On the heap: with HilOptions on the stack GCC 12 -O3 reports a false -Wmaybe-uninitialized
+  // in its inlined constructor's unwinding path.
+  const auto owned = std::make_unique<quadfx::hil::HilOptions>();
+  quadfx::hil::HilOptions& o = *owned;
   auto& c = o.run;
-  std::string gait = "trot", combine = "average", out_dir, nan_burst, motor_strength;
-  std::vector<std::string> patches, switches;
-  std::optional<float> com_height;
-  bool json = false, keep_going = false, no_shadow = false;
+  quadfx::sim::RunCliOptions shared;
+  std::string out_dir, nan_burst;
+  bool json = false, no_shadow = false;
   bool require_upright = false, require_recovery = false, require_bit_identical = false, skip_missing = false;
 
   app.add_option("--board", o.board, "board: mps2-an386 (Cortex-M4F), mps2-an500 (Cortex-M7), host (the same loop, in process)")->capture_default_str();
@@ -43,31 +45,8 @@ int quadfx::hil::hil_main(int argc, char** argv) {
   app.add_option("--fault-seed", o.faults.seed, "fault injection random seed")->capture_default_str();
   app.add_option("--period-timeout", o.period_timeout_ms, "ms to wait for the board's answer to one period")->capture_default_str();
 
-  app.add_option("--gait", gait, "gait: pronk, trot, pace, bound")->capture_default_str();
-  app.add_option("--vx", c.commands.vx_mps, "forward velocity command, m/s (-3 .. 3)")->capture_default_str();
-  app.add_option("--vy", c.commands.vy_mps, "lateral velocity command, m/s (-1 .. 1)")->capture_default_str();
-  app.add_option("--wz", c.commands.wz_rad_s, "yaw-rate command, rad/s (-1 .. 1)")->capture_default_str();
-  app.add_option("--freq", c.commands.freq_hz, "gait frequency, Hz (1.5 .. 4)")->capture_default_str();
-  app.add_option("--duty", c.commands.duty, "stance fraction of the gait cycle")->capture_default_str();
-  app.add_option("--swing-height", c.commands.swing_height_m, "swing apex, m (0.03 .. 0.30)")->capture_default_str();
-  app.add_option("--com-height", com_height, "fixed CoM height offset, m (-0.45 .. 0.10)");
-  app.add_option("--mu", c.world.mu, "ground friction coefficient (> 0), combined with the foot's 1.0")->capture_default_str();
-  app.add_option("--combine", combine, "friction combine mode: average (PhysX/Isaac Gym, the paper) or multiply (Coulomb mu)")->capture_default_str();
-  app.add_option("--patch", patches, "friction patch X0:X1:MU (world x range, m; repeatable)");
-  app.add_option("--switch", switches, "at time T the floor's mu becomes MU: T:MU (repeatable)");
-  app.add_option("--seed", c.world.seed, "random seed (noise, randomisation)")->capture_default_str();
-  app.add_option("--substeps", c.world.substeps, "physics steps per control period")->capture_default_str();
-  app.add_option("--solver-iterations", c.world.solver_iterations, "Bullet constraint solver iterations")->capture_default_str();
-  app.add_option("--gyro-noise", c.world.randomisation.gyro_noise_rad_s, "IMU angular-velocity noise std, rad/s")->capture_default_str();
-  app.add_option("--gravity-noise", c.world.randomisation.gravity_noise, "projected-gravity noise std")->capture_default_str();
-  app.add_option("--joint-noise", c.world.randomisation.joint_pos_noise_rad, "joint position noise std, rad")->capture_default_str();
-  app.add_option("--joint-vel-noise", c.world.randomisation.joint_vel_noise_rad_s, "joint velocity noise std, rad/s")->capture_default_str();
-  app.add_option("--latency", c.world.randomisation.latency_physics_steps, "actuation latency, physics steps")->capture_default_str();
-  app.add_option("--motor-strength", motor_strength, "motor strength range MIN:MAX (per joint, drawn per run)");
-  app.add_option("--seconds", c.seconds, "simulated duration, s")->capture_default_str();
-  app.add_option("--skip", c.metrics.skip_s, "seconds skipped before the metrics window")->capture_default_str();
-  app.add_option("--start-x", c.reset.x_m, "initial base x, m (for patches)")->capture_default_str();
-  app.add_flag("--keep-going", keep_going, "keep simulating after a fall (default: stop at the first fall)");
+  // The world, command and episode options quadfx-sim run has too (quadfx/sim/cli_options.hpp).
+  quadfx::sim::add_run_options(app, c, shared);
   app.add_option("--out", out_dir, "output folder: timeseries.csv, summary.json");
   app.add_flag("--json", json, "print the summary JSON on stdout instead of the table");
   app.add_flag("--require-upright", require_upright, "exit 4 if the robot fell");
@@ -85,35 +64,13 @@ int quadfx::hil::hil_main(int argc, char** argv) {
   }
 
   try {
-    if (!quadfx::sim::parse_gait(gait, c.commands.gait))
-      throw std::invalid_argument("unknown gait '" + gait + "' (known: pronk, trot, pace, bound)");
-    if (!quadfx::sim::parse_combine_mode(combine, c.world.combine))
-      throw std::invalid_argument("unknown combine mode '" + combine + "' (known: average, multiply)");
-    for (const std::string& p : patches) {
-      const auto v = quadfx::sim::split_colon_numbers(p, "--patch", 3);
-      c.world.patches.push_back(quadfx::sim::FrictionPatch{static_cast<float>(v[0]), static_cast<float>(v[1]),
-                                                           static_cast<float>(v[2])});
-    }
-    for (const std::string& s : switches) {
-      const auto v = quadfx::sim::split_colon_numbers(s, "--switch", 2);
-      c.world.switches.push_back(quadfx::sim::FrictionSwitch{static_cast<float>(v[0]), static_cast<float>(v[1])});
-    }
-    if (!motor_strength.empty()) {
-      const auto v = quadfx::sim::split_colon_numbers(motor_strength, "--motor-strength", 2);
-      c.world.randomisation.motor_strength_min = static_cast<float>(v[0]);
-      c.world.randomisation.motor_strength_max = static_cast<float>(v[1]);
-    }
+    quadfx::sim::finish_run_options(shared, c);
     if (!nan_burst.empty()) {
       const auto v = quadfx::sim::split_colon_numbers(nan_burst, "--nan-burst", 2);
       if (v[0] < 0.0 || v[1] <= 0.0) throw std::invalid_argument("--nan-burst '" + nan_burst + "': need T >= 0 and D > 0");
       o.faults.nan_burst_start_s = v[0];
       o.faults.nan_burst_duration_s = v[1];
     }
-    if (com_height) {
-      c.controller_options.com_height_offset_m = *com_height;
-      c.commands.com_height_offset_m = *com_height;
-    }
-    c.stop_on_fall = !keep_going;
     c.record = !out_dir.empty();
     o.shadow = !no_shadow;
     if (!out_dir.empty()) std::filesystem::create_directories(out_dir);
