@@ -173,6 +173,7 @@ class NetworkSimController final : public SimController {
     }
   }
   bool float_inference() const noexcept override { return controller_.mode() == fw::InferenceMode::FloatReference; }
+  bool estimates_friction() const noexcept override { return std::is_same_v<C, fw::DeployedAdaptiveController>; }
 
  private:
   fw::RobotDescription robot_;

@@ -99,7 +99,8 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json, 
     summary["seeds"] = seeds;
     summary["speed_std_over_seeds_mps"] = pooled.speed_std_over_runs_mps;
     summary["per_seed"] = per_seed;
-    summary["pooled_over_seeds"] = "slip over all stances of all seeds; speed, agreement, CoM change: mean of seeds; "
+    summary["pooled_over_seeds"] = "slip over all stances of all seeds; speed, agreement, CoM change, friction estimate "
+                                   "(mean, last): mean of seeds; "
                                    "tracking errors: RMS over seeds; falls: total";
   }
   if (!out_dir.empty()) {

@@ -37,6 +37,7 @@ MetricSample make_sample(const GroundTruth& gt, const fw::Commands& cmd, const f
     s.desired_contact[i] = tel.desired_contact[i];
   }
   s.com_height_offset_m = tel.com_height_offset_m;
+  s.friction_estimate = tel.friction_estimate;
   return s;
 }
 
@@ -51,6 +52,8 @@ void MetricsAccumulator::add_window(Window& w, const MetricSample& s, const Metr
   w.wz_err2.add(ew * ew);
   w.com_offset.add(s.com_height_offset_m);
   w.height.add(s.base_height_m);
+  w.friction.add(s.friction_estimate);
+  w.friction_last = s.friction_estimate;
   for (std::size_t i = 0; i < static_cast<std::size_t>(fw::kNumLegs); ++i) {
     const bool measured = s.foot_normal_force_n[i] > cfg.contact_force_threshold_n;
     const bool desired = s.desired_contact[i] > cfg.desired_contact_threshold;
@@ -110,6 +113,8 @@ Summary MetricsAccumulator::summary() const noexcept {
   out.contact_agreement = w.pairs ? static_cast<double>(w.agree) / static_cast<double>(w.pairs) : 0.0;
   out.falls = falls_;
   out.first_fall_s = first_fall_s_;
+  out.friction_estimate_mean = w.friction.mean();
+  out.friction_estimate_last = w.friction_last;
   return out;
 }
 
@@ -120,7 +125,8 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
   out.runs = count;
   if (count <= 0) return out;
   RunningStat slip, path, speed;
-  double w_total = 0.0, speed_w = 0.0, com_w = 0.0, agree_w = 0.0, height_w = 0.0;
+  double w_total = 0.0, speed_w = 0.0, com_w = 0.0, agree_w = 0.0, height_w = 0.0, friction_w = 0.0,
+         friction_last_w = 0.0;
   double vx2 = 0.0, vy2 = 0.0, wz2 = 0.0;
   Summary& p = out.pooled;
   p.first_fall_s = -1.0;
@@ -135,6 +141,8 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
     com_w += w * s.com_height_change_m;
     agree_w += w * s.contact_agreement;
     height_w += w * s.base_height_mean_m;
+    friction_w += w * s.friction_estimate_mean;
+    friction_last_w += w * s.friction_estimate_last;
     vx2 += w * s.vx_error_rms_mps * s.vx_error_rms_mps;
     vy2 += w * s.vy_error_rms_mps * s.vy_error_rms_mps;
     wz2 += w * s.yaw_rate_error_rms_rad_s * s.yaw_rate_error_rms_rad_s;
@@ -146,6 +154,8 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
   p.com_height_change_m = com_w / w_total;
   p.contact_agreement = agree_w / w_total;
   p.base_height_mean_m = height_w / w_total;
+  p.friction_estimate_mean = friction_w / w_total;
+  p.friction_estimate_last = friction_last_w / w_total;
   p.vx_error_rms_mps = std::sqrt(vx2 / w_total);
   p.vy_error_rms_mps = std::sqrt(vy2 / w_total);
   p.yaw_rate_error_rms_rad_s = std::sqrt(wz2 / w_total);

@@ -75,6 +75,8 @@ RunResult run_episode(const RunConfig& config) {
   RunResult result;
   result.effective_mu_start = world.truth().effective_mu_under_base;
   result.nominal_height_m = config.world.robot.nominal_base_height_m;
+  result.float_inference = owned->float_inference();
+  result.estimates_friction = owned->estimates_friction();
   const double dt = std::round(static_cast<double>(config.world.dt_s) * 1e9) * 1e-9;
   const auto steps = static_cast<std::int64_t>(std::llround(config.seconds / dt));
   if (config.record) result.series.reserve(static_cast<std::size_t>(steps));
@@ -151,6 +153,18 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   j["base_height_mean_m"] = s.base_height_mean_m;
   j["nominal_base_height_m"] = r6(r.nominal_height_m);
   j["contact_agreement"] = s.contact_agreement;
+  j["float_inference"] = r.float_inference;
+  // The decision layer's figures (fw::Telemetry over the window); the CoM offset the adaptive
+  // controller commands is the one its decision layer chose, so its mean is com_height_change_m.
+  if (r.estimates_friction) {
+    j["friction_estimate_mean"] = s.friction_estimate_mean;
+    j["friction_estimate_last"] = s.friction_estimate_last;
+    j["decision_com_height_offset_m_mean"] = s.com_height_change_m;
+  } else {
+    j["friction_estimate_mean"] = nullptr;
+    j["friction_estimate_last"] = nullptr;
+    j["decision_com_height_offset_m_mean"] = nullptr;
+  }
   j["falls"] = s.falls;
   if (s.first_fall_s >= 0.0) {
     j["first_fall_s"] = s.first_fall_s;
@@ -191,6 +205,11 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
   const Summary& s = r.summary;
   char fall_note[64] = "";
   if (s.falls > 0) std::snprintf(fall_note, sizeof fall_note, " (first at %.3f s)", s.first_fall_s);
+  char estimate[128] = "none (the controller does not estimate it)";
+  if (r.estimates_friction) {
+    std::snprintf(estimate, sizeof estimate, "mean %.3f, last %.3f; decision layer CoM offset %.4f m mean",
+                  s.friction_estimate_mean, s.friction_estimate_last, s.com_height_change_m);
+  }
   char buf[4096];
   std::snprintf(
       buf, sizeof buf,
@@ -202,6 +221,8 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
       "  foot slip        %.3f +- %.3f cm per stance (%llu stances; path %.3f +- %.3f cm)\n"
       "  CoM height       change %.4f m commanded, base %.4f m mean (nominal %.3f)\n"
       "  contact agree    %.3f\n"
+      "  float inference  %s\n"
+      "  friction est     %s\n"
       "  falls            %d%s\n",
       c.controller.c_str(), gait_name(c.commands.gait), c.commands.vx_mps, c.commands.vy_mps, c.commands.wz_rad_s,
       c.commands.freq_hz, c.world.mu, to_string(c.world.combine), r.effective_mu_start,
@@ -210,7 +231,8 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
       s.evaluated_s, s.speed_mps, c.commands.vx_mps, s.vx_error_rms_mps, s.vy_error_rms_mps,
       s.yaw_rate_error_rms_rad_s, s.slip_cm_mean, s.slip_cm_std, static_cast<unsigned long long>(s.stances),
       s.slip_path_cm_mean, s.slip_path_cm_std, s.com_height_change_m, s.base_height_mean_m, r.nominal_height_m,
-      s.contact_agreement, s.falls, fall_note);
+      s.contact_agreement, r.float_inference ? "yes" : "no", estimate,
+      s.falls, fall_note);
   return buf;
 }
 

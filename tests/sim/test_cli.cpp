@@ -93,6 +93,12 @@ TEST(Cli, RunWritesCsvAndSummaryAndPrintsJson) {
   EXPECT_EQ(saved["combine"], "multiply");
   EXPECT_DOUBLE_EQ(saved["patches"][0]["effective_mu"].get<double>(), 0.2);
   EXPECT_EQ(saved["falls"], 0);
+  // The stand controller has no networks and no friction estimate.
+  EXPECT_EQ(saved["float_inference"], false);
+  for (const char* key : {"friction_estimate_mean", "friction_estimate_last", "decision_com_height_offset_m_mean"}) {
+    ASSERT_TRUE(saved.contains(key)) << key;
+    EXPECT_TRUE(saved[key].is_null()) << key;
+  }
   std::ifstream csv(dir / "timeseries.csv");
   std::string header;
   std::getline(csv, header);
@@ -168,6 +174,32 @@ TEST(Cli, SimAndHilRejectBadOptionsWithTheSameMessage) {
             "unknown combine mode 'max' (known: average, multiply)");
   EXPECT_EQ(error_reason(run("run --controller stand --patch 1:2").out, "quadfx-sim"),
             "--patch '1:2': expected 3 numbers separated by ':'");
+}
+
+// quadfx-hil prints the same summary: the inference mode and, for the adaptive firmware, the
+// friction estimate it sent in its Telemetry frames.
+TEST(Cli, HilSummaryCarriesTheDecisionLayer) {
+  const Outcome ref = run_exe(QUADFX_HIL_EXE, "--board host --controller reference --vx 0.5 --seconds 1 --json", false);
+  ASSERT_EQ(ref.exit_code, 0) << ref.out;
+  const auto jr = nlohmann::json::parse(ref.out);
+  EXPECT_EQ(jr["float_inference"], false);
+  EXPECT_TRUE(jr["friction_estimate_mean"].is_null());
+  EXPECT_TRUE(jr["decision_com_height_offset_m_mean"].is_null());
+  const Outcome table = run_exe(QUADFX_HIL_EXE, "--board host --controller reference --vx 0.5 --seconds 1");
+  EXPECT_NE(table.out.find("friction est     none"), std::string::npos) << table.out;
+
+  const Outcome ad = run_exe(QUADFX_HIL_EXE, "--board host --controller adaptive --vx 1.0 --freq 3 --seconds 3 --skip 1 "
+                                             "--keep-going --json");
+  if (ad.out.find("no networks") != std::string::npos) GTEST_SKIP() << "no adaptive controller in this build";
+  ASSERT_EQ(ad.exit_code, 0) << ad.out;
+  const auto ja = nlohmann::json::parse(ad.out);
+  EXPECT_EQ(ja["float_inference"], false);
+  ASSERT_TRUE(ja["friction_estimate_mean"].is_number()) << ad.out;
+  EXPECT_GE(ja["friction_estimate_mean"].get<double>(), 0.0);  // AdaptiveConfig clamps to 0 .. 2
+  EXPECT_LE(ja["friction_estimate_mean"].get<double>(), 2.0);
+  EXPECT_GE(ja["friction_estimate_last"].get<double>(), 0.0);
+  EXPECT_LE(ja["friction_estimate_last"].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(ja["decision_com_height_offset_m_mean"].get<double>(), ja["com_height_change_m"].get<double>());
 }
 
 TEST(Cli, SimAndHilShareTheHelpOfTheWorldOptions) {

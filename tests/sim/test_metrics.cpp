@@ -124,6 +124,29 @@ TEST(Metrics, SpeedSkipsTheFirstTwoSeconds) {
   EXPECT_NEAR(s.evaluated_s, (799 - 400) * kDt, 1e-9);  // samples with t > 2 s
 }
 
+TEST(Metrics, FrictionEstimateOverTheWindow) {
+  MetricsAccumulator m;  // skip 2 s
+  for (int k = 0; k < 800; ++k) {
+    MetricSample s = standing_sample(k * kDt);
+    // 0.9 while skipped; in the window a ramp from 0.2 (k = 401) to 0.598 (k = 799).
+    s.friction_estimate = k <= 400 ? 0.9f : 0.2f + 0.001f * static_cast<float>(k - 401);
+    m.add(s);
+  }
+  const Summary s = m.summary();
+  EXPECT_NEAR(s.friction_estimate_mean, (0.2 + 0.598) / 2.0, 1e-5);
+  EXPECT_NEAR(s.friction_estimate_last, 0.598, 1e-6);
+
+  // Pooled over runs: the mean of the runs, weighted by their evaluated time.
+  Summary other = s;
+  other.friction_estimate_mean = 1.0;
+  other.friction_estimate_last = 2.0;
+  other.evaluated_s = 3.0 * s.evaluated_s;
+  const Summary runs[2] = {s, other};
+  const PooledSummary p = pool_summaries(runs, 2);
+  EXPECT_NEAR(p.pooled.friction_estimate_mean, (s.friction_estimate_mean + 3.0) / 4.0, 1e-9);
+  EXPECT_NEAR(p.pooled.friction_estimate_last, (s.friction_estimate_last + 6.0) / 4.0, 1e-9);
+}
+
 TEST(Metrics, ShortRunFallsBackToEverySample) {
   MetricsAccumulator m;  // skip 2 s, run only 1 s
   for (int k = 0; k < 200; ++k) {

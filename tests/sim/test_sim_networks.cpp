@@ -41,6 +41,16 @@ fw::Commands trot_commands() {
   return k;
 }
 
+// A recorded episode of the controller trotting (trot_commands), not stopped by a fall.
+RunConfig trot_episode(const std::string& controller, double seconds) {
+  RunConfig c;
+  c.controller = controller;
+  c.commands = trot_commands();
+  c.seconds = seconds;
+  c.stop_on_fall = false;
+  return c;
+}
+
 // Steps the controller `seconds` in a World; checks every actuation is finite.
 void run_finite(const std::string& name, const ControllerOptions& opts, double seconds) {
   World world(WorldConfig{});
@@ -91,12 +101,7 @@ TEST(SimNetworks, PolicyAndAdaptiveRunFiniteFloat) {
 
 TEST(SimNetworks, RunEpisodeRecordsTelemetry) {
   if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
-  RunConfig c;
-  c.controller = "adaptive";
-  c.commands = trot_commands();
-  c.seconds = 3.0;
-  c.stop_on_fall = false;
-  const RunResult r = run_episode(c);
+  const RunResult r = run_episode(trot_episode("adaptive", 3.0));
   ASSERT_FALSE(r.series.empty());
   for (const TimeRecord& t : r.series) {
     ASSERT_TRUE(std::isfinite(t.friction_estimate));
@@ -107,6 +112,56 @@ TEST(SimNetworks, RunEpisodeRecordsTelemetry) {
     EXPECT_LE(std::fabs(t.com_height_offset_m), 0.2 * t.t_s + 1e-4);
   }
   EXPECT_TRUE(std::isfinite(r.summary.com_height_change_m));
+}
+
+// summary.json: the friction estimate and the decision layer's CoM offset over the metrics
+// window for adaptive (the time series' columns, summarised), null for policy; the inference
+// mode actually used.
+TEST(SimNetworks, SummaryCarriesTheDecisionLayerAndTheInferenceMode) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
+  RunConfig c = trot_episode("adaptive", 3.0);
+  c.metrics.skip_s = 1.0;
+  const RunResult r = run_episode(c);
+  EXPECT_TRUE(r.estimates_friction);
+  EXPECT_FALSE(r.float_inference);
+  double sum = 0.0, com = 0.0;
+  int n = 0;
+  float last = 0.0f;
+  for (const TimeRecord& t : r.series) {
+    if (t.t_s <= c.metrics.skip_s + 1e-9) continue;
+    sum += t.friction_estimate;
+    com += t.com_height_offset_m;
+    last = t.friction_estimate;
+    ++n;
+  }
+  ASSERT_GT(n, 0);
+  const nlohmann::json j = summary_json(c, r);
+  EXPECT_EQ(j["float_inference"], false);
+  ASSERT_TRUE(j["friction_estimate_mean"].is_number()) << j.dump(2);
+  EXPECT_NEAR(j["friction_estimate_mean"].get<double>(), sum / n, 1e-5);
+  EXPECT_NEAR(j["friction_estimate_last"].get<double>(), last, 1e-6);
+  EXPECT_NEAR(j["decision_com_height_offset_m_mean"].get<double>(), com / n, 1e-6);
+  const std::string table = format_summary_table(c, r);
+  EXPECT_NE(table.find("float inference  no"), std::string::npos) << table;
+  EXPECT_NE(table.find("friction est     mean "), std::string::npos) << table;
+
+  c.controller = "policy";
+  c.seconds = 1.0;
+  const RunResult p = run_episode(c);
+  EXPECT_FALSE(p.estimates_friction);
+  const nlohmann::json jp = summary_json(c, p);
+  EXPECT_TRUE(jp["friction_estimate_mean"].is_null());
+  EXPECT_TRUE(jp["friction_estimate_last"].is_null());
+  EXPECT_TRUE(jp["decision_com_height_offset_m_mean"].is_null());
+  EXPECT_NE(format_summary_table(c, p).find("friction est     none"), std::string::npos);
+
+  if (!has_float_inference()) return;
+  c.controller = "adaptive";
+  c.controller_options.float_inference = true;
+  const RunResult f = run_episode(c);
+  EXPECT_TRUE(f.float_inference);
+  EXPECT_EQ(summary_json(c, f)["float_inference"], true);
+  EXPECT_NE(format_summary_table(c, f).find("float inference  yes"), std::string::npos);
 }
 
 TEST(SimNetworks, PolicyHonoursComHeight) {

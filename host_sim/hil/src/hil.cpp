@@ -156,6 +156,10 @@ HilResult run_hil(const HilOptions& o) {
   sim::MetricsAccumulator metrics(mcfg);
   res.run.effective_mu_start = world.truth().effective_mu_under_base;
   res.run.nominal_height_m = o.run.world.robot.nominal_base_height_m;
+  // The firmware runs its networks in fixed point; its adaptive controller (quadfx-fw) estimates
+  // the friction and sends the estimate in its Telemetry frames, the reference one does not.
+  res.run.float_inference = false;
+  res.run.estimates_friction = o.controller == "adaptive";
 
   const double dt = static_cast<double>(o.run.world.dt_s);
   const auto steps = static_cast<std::int64_t>(std::llround(o.run.seconds / dt));

@@ -39,6 +39,9 @@ class SimController {
   virtual const float* estimator_input() const noexcept { return nullptr; }
   /// True when the controller runs float networks (--float), false for fixed point or none.
   virtual bool float_inference() const noexcept { return false; }
+  /// True when the controller estimates the friction (adaptive): fw::Telemetry's
+  /// friction_estimate means something; false for the others (it stays 0).
+  virtual bool estimates_friction() const noexcept { return false; }
 };
 
 template <class T>

@@ -15,6 +15,9 @@
 //   falls               number of times the base enters the fallen state: base height below
 //                       fall_height_m or |roll| or |pitch| above fall_angle_rad.
 //   tracking errors     RMS of (v - v_cmd) for vx and vy (yaw frame) and of (w_z - w_z_cmd).
+//   friction estimate   the decision layer's estimate (fw::Telemetry::friction_estimate), mean
+//                       over the window and its value at the window's last sample; 0 for
+//                       controllers without an estimator (RunResult says which).
 //
 // MetricsAccumulator takes one Sample per control step: no allocation, O(1) per sample.
 #pragma once
@@ -55,6 +58,7 @@ struct MetricSample {
   std::array<std::array<float, 2>, fw::kNumLegs> foot_contact_vel_xy_mps{};
   fw::LegVec desired_contact{};
   float com_height_offset_m = 0.0f;
+  float friction_estimate = 0.0f;  // fw::Telemetry::friction_estimate
 };
 
 /// Fills a sample from the simulator's truth and the controller's telemetry.
@@ -105,6 +109,8 @@ struct Summary {
   double contact_agreement = 0.0;
   int falls = 0;
   double first_fall_s = -1.0;  // < 0: never fell
+  double friction_estimate_mean = 0.0;  // over the window
+  double friction_estimate_last = 0.0;  // at the window's last sample
 };
 
 class MetricsAccumulator {
@@ -126,7 +132,8 @@ class MetricsAccumulator {
  private:
   struct Window {
     double seconds = 0.0;
-    RunningStat vx, vx_err2, vy_err2, wz_err2, com_offset, height;
+    RunningStat vx, vx_err2, vy_err2, wz_err2, com_offset, height, friction;
+    double friction_last = 0.0;
     std::uint64_t agree = 0, pairs = 0;
   };
   struct Stance {
@@ -146,8 +153,9 @@ class MetricsAccumulator {
 
 /// Pools the summaries of runs that differ only in their seed: slip mean +- std over all
 /// stances of all runs, tracking errors as the RMS over all runs, speed / CoM change /
-/// contact agreement / base height as the mean of the runs (speed_std_over_runs beside it),
-/// falls summed, first_fall_s the earliest. Runs are weighted by their evaluated time.
+/// contact agreement / base height / friction estimate (mean and last) as the mean of the runs
+/// (speed_std_over_runs beside it), falls summed, first_fall_s the earliest. Runs are weighted
+/// by their evaluated time.
 struct PooledSummary {
   Summary pooled{};
   double speed_std_over_runs_mps = 0.0;

@@ -51,6 +51,9 @@ struct RunResult {
   std::uint64_t physics_steps = 0;
   float effective_mu_start = 0.0f;  // effective coefficient under the robot at t = 0
   float nominal_height_m = 0.0f;    // robot description's nominal base height
+  bool float_inference = false;     // the controller ran float networks (--float)
+  bool estimates_friction = false;  // the controller has a friction estimate (adaptive):
+                                    // summary.friction_estimate_* are its figures
 };
 
 /// Validates the config (throws std::invalid_argument naming the problem) and runs it.
@@ -59,6 +62,10 @@ RunResult run_episode(const RunConfig& config);
 /// Problems with commands / duration, empty when fine.
 std::string validate(const RunConfig& config);
 
+/// The summary of a run. "float_inference" is whether float networks ran; for controllers
+/// that estimate the friction, "friction_estimate_mean" / "friction_estimate_last" (over the
+/// metrics window) and "decision_com_height_offset_m_mean" (the CoM height offset the decision
+/// layer chose, mean over the window) -- null for the others.
 nlohmann::json summary_json(const RunConfig& config, const RunResult& result);
 std::string format_summary_table(const RunConfig& config, const RunResult& result);
 
