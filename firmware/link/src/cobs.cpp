@@ -1,10 +1,47 @@
 #include "quadfx/link/cobs.hpp"
 
+#include <array>
 #include <cstring>
 
 #include "quadfx/link/words.hpp"
 
 namespace quadfx::link {
+
+namespace {
+
+/// What a word with zero bytes does to the output, by its pattern of zero bytes (bit k set:
+/// byte k is zero): `patch` holds, in every zero byte but the last, the code of the block
+/// that zero starts (the distance to the next zero); `first` is where the first zero is
+/// (it closes the current block), `last` where the last is (the new open block's code byte).
+struct ZeroPattern {
+  std::uint32_t patch;
+  std::uint8_t first;
+  std::uint8_t last;
+};
+
+constexpr std::array<ZeroPattern, 16> make_zero_patterns() noexcept {
+  std::array<ZeroPattern, 16> t{};
+  for (unsigned p = 1; p < 16; ++p) {
+    unsigned prev = 4;
+    for (unsigned k = 0; k < 4; ++k) {
+      if (!(p & (1u << k))) continue;
+      if (prev == 4) t[p].first = static_cast<std::uint8_t>(k);
+      else t[p].patch |= (k - prev) << (8 * prev);
+      prev = k;
+    }
+    t[p].last = static_cast<std::uint8_t>(prev);
+  }
+  return t;
+}
+constexpr std::array<ZeroPattern, 16> kZeroPatterns = make_zero_patterns();
+
+/// The 4-bit zero-byte pattern of a zero_byte_mask(): bits 7, 15, 23, 31 gathered into 0..3
+/// by one multiply (the shifted copies land on distinct bits, no carries).
+inline unsigned zero_pattern_index(std::uint32_t mask) noexcept {
+  return ((mask >> 7) * 0x10204080u) >> 28;
+}
+
+}  // namespace
 
 std::size_t cobs_encode(const std::uint8_t* in, std::size_t size, std::uint8_t* out,
                         std::size_t capacity) noexcept {
@@ -33,26 +70,34 @@ std::size_t cobs_encode(const std::uint8_t* in, std::size_t size, std::uint8_t* 
       const Index by_code = code + (0xFE - 4) - d;
       return by_code < n - 4 ? by_code : n - 4;
     };
-    Index last = word_limit(code_at);
-    while (i <= last) {
-      const std::uint32_t v = detail::load_le32(in + i);
-      std::memcpy(o + i, in + i, 4);  // the zero bytes are overwritten by codes later
-      if (v == 0u) {
-        out[code_at] = static_cast<std::uint8_t>(i + d - code_at);
-        const std::uint32_t ones = 0x01010101u;  // three empty blocks; the 4th code is open
-        std::memcpy(o + i, &ones, 4);
-        code_at = i + d + 3;
-        last = word_limit(code_at);
-      } else if (std::uint32_t m = detail::zero_byte_mask(v); m != 0u) {
-        do {
-          const Index at = i + d + static_cast<Index>(detail::lowest_byte_index(m));
-          out[code_at] = static_cast<std::uint8_t>(at - code_at);
-          code_at = at;
-          m &= m - 1u;
-        } while (m != 0u);
-        last = word_limit(code_at);
+    // Zeros move code_at up, which only raises this bound, so it is not recomputed in the
+    // loop (a stale bound hands over to the byte step early, at most once per ~250 bytes).
+    const Index last = word_limit(code_at);
+    if (i <= last) {
+      const std::uint8_t* p = in + i;
+      const std::uint8_t* const p_last = in + last;
+      std::uint8_t* q = o + i;
+      std::uint8_t* code_p = out + code_at;
+      for (; p <= p_last; p += 4, q += 4) {
+        const std::uint32_t v = detail::load_le32(p);
+        std::memcpy(q, p, 4);  // the zero bytes are overwritten by codes later
+        if (v == 0u) {
+          *code_p = static_cast<std::uint8_t>(q - code_p);
+          detail::store_le32(q, 0x01010101u);  // three empty blocks; the 4th code is open
+          code_p = q + 3;
+          continue;
+        }
+        std::uint32_t m = detail::zero_byte_mask(v);
+        if (m == 0u) continue;  // four data bytes
+        // Keeps GCC from computing the pattern lookup ahead of the branch, on every word.
+        __asm__ volatile("" : "+r"(m));
+        const ZeroPattern& z = kZeroPatterns[zero_pattern_index(m)];
+        detail::store_le32(q, v | z.patch);
+        *code_p = static_cast<std::uint8_t>(q + z.first - code_p);
+        code_p = q + z.last;
       }
-      i += 4;
+      i = p - in;
+      code_at = code_p - out;
     }
     w = i + d;
     if (i >= n) break;

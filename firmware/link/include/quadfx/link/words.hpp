@@ -29,9 +29,13 @@ constexpr std::uint32_t zero_byte_mask(std::uint32_t v) noexcept {
   return ~(((v & 0x7F7F7F7Fu) + 0x7F7F7F7Fu) | v) & 0x80808080u;
 }
 
-/// Index (0..3) of the lowest byte whose bit 7 is set in a non-zero zero_byte_mask().
-inline unsigned lowest_byte_index(std::uint32_t mask) noexcept {
-  return static_cast<unsigned>(__builtin_ctz(mask)) >> 3;
+/// Stores `v` at `p` (any alignment) in little-endian order.
+inline void store_le32(std::uint8_t* p, std::uint32_t v) noexcept {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  std::memcpy(p, &v, sizeof v);
+#else
+  for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
+#endif
 }
 
 }  // namespace quadfx::link::detail
