@@ -1,8 +1,15 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <vector>
 
 #include "quadfx/fw/contact.hpp"
+#include "quadfx/fw/fastmath.hpp"
 #include "quadfx/fw/gait.hpp"
 
 namespace quadfx::fw {
@@ -222,6 +229,158 @@ TEST(GaitClock, TransitionRateSlidesOffsetsTheShortWay) {
   c3.reset(0.0f, Gait::Pronk);
   c3.advance(2.0f, dt, Gait::Bound);
   EXPECT_FLOAT_EQ(c3.offsets()[2], 0.5f);
+}
+
+}  // namespace
+}  // namespace quadfx::fw
+
+// ---- the cheaper policy-tick maths (issue 5): same values as the libm formulas they replace
+
+namespace quadfx::fw {
+namespace {
+
+float reference_wrap01(float x) {  // wrap01 as it was, with libm's floor
+  if (!std::isfinite(x)) return 0.0f;
+  float r = x - std::floor(x);
+  if (r >= 1.0f) r = 0.0f;
+  if (r < 0.0f) r = 0.0f;
+  return r;
+}
+
+std::uint32_t bits_of(float x) {
+  std::uint32_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+TEST(GaitClock, Wrap01BitIdenticalToLibmFloor) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> small(-3.0f, 3.0f), wide(-2e7f, 2e7f);
+  std::vector<float> xs = {0.0f, -0.0f, 1.0f, -1.0f, 0.5f, -0.5f, 0.99999994f, -1e-9f, 1e-9f,
+                           8388607.5f, -8388607.5f, 8388608.0f, -8388609.0f, 3e9f, -3e9f,
+                           INFINITY, -INFINITY, NAN};
+  for (int i = 0; i < 200000; ++i) xs.push_back(i % 2 ? small(rng) : wide(rng));
+  for (float x : xs) ASSERT_EQ(bits_of(wrap01(x)), bits_of(reference_wrap01(x))) << x;
+}
+
+// GaitClock::advance as it was (every foot through the transition steps), for comparison.
+struct ReferenceClock {
+  float g = 0.0f;
+  LegVec offset{}, phi{};
+  void advance(float freq_hz, float dt_s, Gait gait, float rate) {
+    g = reference_wrap01(g + freq_hz * dt_s);
+    const GaitOffsets target = gait_offsets(gait);
+    const float max_step = rate * dt_s;
+    for (unsigned i = 0; i < 4; ++i) {
+      float d = reference_wrap01(target.cycle_fraction[i] - offset[i]);
+      if (d > 0.5f) d -= 1.0f;
+      if (d > max_step) d = max_step;
+      if (d < -max_step) d = -max_step;
+      offset[i] = reference_wrap01(offset[i] + d);
+      float rest = reference_wrap01(target.cycle_fraction[i] - offset[i]);
+      if (rest > 0.5f) rest -= 1.0f;
+      if (rest < 1e-6f && rest > -1e-6f) offset[i] = target.cycle_fraction[i];
+    }
+    for (unsigned i = 0; i < 4; ++i) phi[i] = reference_wrap01(g + offset[i]);
+  }
+};
+
+TEST(GaitClock, AdvanceBitIdenticalToEveryFootStepped) {
+  GaitClock a;
+  a.set_transition_rate(2.0f);
+  a.reset(0.3f, Gait::Trot);
+  ReferenceClock r;
+  r.g = a.global_phase();
+  r.offset = a.offsets();
+  const Gait seq[] = {Gait::Trot, Gait::Pace, Gait::Bound, Gait::Pronk, Gait::Trot, Gait::Pace};
+  for (Gait g : seq) {
+    for (int k = 0; k < 150; ++k) {
+      const float f = 1.5f + 0.01f * static_cast<float>(k % 7);
+      a.advance(f, 0.005f, g);
+      r.advance(f, 0.005f, g, 2.0f);
+      for (unsigned leg = 0; leg < 4; ++leg) {
+        ASSERT_EQ(bits_of(a.foot_phase()[leg]), bits_of(r.phi[leg])) << "leg " << leg << " step " << k;
+        ASSERT_EQ(bits_of(a.offsets()[leg]), bits_of(r.offset[leg]));
+      }
+    }
+    for (unsigned leg = 0; leg < 4; ++leg) EXPECT_EQ(a.offsets()[leg], gait_offsets(g).cycle_fraction[leg]);
+  }
+}
+
+TEST(ContactSchedule, LogisticWithinToleranceOfFloatTanhFormula) {
+  // The schedule as it was (float tanh) against the logistic form, and both against double.
+  for (float s : {0.01f, 0.05f, 0.082f, 0.2f}) {
+    const ContactSchedule th(ContactMode::Tanh, s);
+    auto T = [s](float x) {
+      const float u = x / s;
+      if (u >= 10.0f) return 1.0f;
+      if (u <= -10.0f) return 0.0f;
+      return 0.5f * (1.0f + std::tanh(u));
+    };
+    auto Td = [s](double x) { return 0.5 * (1.0 + std::tanh(x / s)); };
+    double worst_float = 0.0, worst_double = 0.0;
+    for (float d : {0.2f, 0.35f, 0.5f, 0.7f, 0.8f}) {
+      for (int i = 0; i < 20000; ++i) {
+        const float phi = static_cast<float>(i) / 20000.0f;
+        float c0 = T(phi) * (1.0f - T(phi - d)) + T(phi - 1.0f) * (1.0f - T(phi - 1.0f - d));
+        c0 = c0 < 0.0f ? 0.0f : (c0 > 1.0f ? 1.0f : c0);
+        const double cd = Td(phi) * (1 - Td(phi - d)) + Td(phi - 1.0) * (1 - Td(phi - 1.0 - d));
+        const float c = th(phi, d);
+        worst_float = std::max(worst_float, static_cast<double>(std::fabs(c - c0)));
+        worst_double = std::max(worst_double, std::fabs(static_cast<double>(c) - cd));
+        // The |x/s| >= 10 cut is kept: where every term is cut, the values are the exact
+        // 0 and 1 they were (inside, the float tanh formula rounds to 1 where the logistic
+        // gives 1 - 6e-8, within the tolerance below).
+        const bool all_cut = std::fabs(phi / s) >= 10.0f && std::fabs((phi - d) / s) >= 10.0f &&
+                             std::fabs((phi - 1.0f) / s) >= 10.0f && std::fabs((phi - 1.0f - d) / s) >= 10.0f;
+        if (all_cut) {
+          ASSERT_EQ(c, c0) << "phi " << phi;
+        }
+      }
+    }
+    EXPECT_LT(worst_float, 2.5e-7) << "s " << s;
+    EXPECT_LT(worst_double, 2e-7) << "s " << s;
+  }
+}
+
+TEST(FastMath, ExpWithinTwoUlpOfDouble) {
+  int worst = 0;
+  for (int i = -870000; i <= 870000; i += 7) {
+    const float x = static_cast<float>(i) * 1e-4f;
+    const float e = exp_f(x);
+    const float ref = static_cast<float>(std::exp(static_cast<double>(x)));
+    const int ulps = std::abs(static_cast<int>(bits_of(e)) - static_cast<int>(bits_of(ref)));
+    worst = std::max(worst, ulps);
+  }
+  EXPECT_LE(worst, 2);
+  EXPECT_EQ(exp_f(0.0f), 1.0f);
+  EXPECT_TRUE(std::isnan(exp_f(NAN)));
+  EXPECT_EQ(exp_f(-200.0f), 0.0f);      // libm fallback
+  EXPECT_TRUE(std::isinf(exp_f(200.0f)));
+}
+
+TEST(FastMath, SinTurnsWithinTwoUlpOfDoubleAndCloseToSinCos) {
+  int worst = 0;
+  float worst_vs_sin_cos = 0.0f;
+  for (int i = -300000; i <= 300000; ++i) {
+    const float t = static_cast<float>(i) * 1e-5f;  // phases in [-3, 3]
+    const float s = sin_turns(t);
+    const double ref = std::sin(6.283185307179586 * static_cast<double>(t));
+    if (std::fabs(ref) > 1e-3) {
+      const float rf = static_cast<float>(ref);
+      worst = std::max(worst, std::abs(static_cast<int>(bits_of(s)) - static_cast<int>(bits_of(rf))));
+    }
+    float sc, cc;
+    sin_cos(6.28318530717958647692f * t, sc, cc);
+    worst_vs_sin_cos = std::max(worst_vs_sin_cos, std::fabs(s - sc));
+  }
+  EXPECT_LE(worst, 2);
+  // sin_cos(2 pi t) carries the rounding of 2 pi t (half an ulp of up to 18.8 here).
+  EXPECT_LT(worst_vs_sin_cos, 2e-6f);
+  EXPECT_EQ(sin_turns(0.0f), 0.0f);
+  EXPECT_EQ(sin_turns(0.25f), 1.0f);
+  EXPECT_EQ(sin_turns(0.75f), -1.0f);
+  EXPECT_TRUE(std::isnan(sin_turns(NAN)));
 }
 
 }  // namespace

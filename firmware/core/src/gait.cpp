@@ -1,6 +1,7 @@
 #include "quadfx/fw/gait.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 
 namespace quadfx::fw {
@@ -27,9 +28,23 @@ bool parse_gait(const char* name, Gait* out) noexcept {
   return false;
 }
 
+namespace {
+
+/// std::floor for finite x, without the libm call (newlib's floorf is ~25 instructions and
+/// wrap01 runs ~13 times a policy tick). |x| >= 2^23 is integral already; below, truncation
+/// through int32 is exact and one step down fixes negative non-integers. +-0 are returned as
+/// they are (truncation would turn -0 into +0, floor keeps -0).
+float floor_finite(float x) noexcept {
+  if (!(std::fabs(x) < 8388608.0f) || x == 0.0f) return x;
+  const float t = static_cast<float>(static_cast<std::int32_t>(x));
+  return t > x ? t - 1.0f : t;
+}
+
+}  // namespace
+
 float wrap01(float x) noexcept {
   if (!std::isfinite(x)) return 0.0f;
-  float r = x - std::floor(x);
+  float r = x - floor_finite(x);
   // floor() of a value just below an integer can round r up to exactly 1.
   if (r >= 1.0f) r = 0.0f;
   if (r < 0.0f) r = 0.0f;
@@ -51,6 +66,9 @@ void GaitClock::advance(float freq_hz, float dt_s, Gait gait) noexcept {
   const GaitOffsets target = gait_offsets(gait);
   const float max_step = transition_rate_ * (dt_s > 0.0f ? dt_s : 0.0f);
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
+    // At the target already (every step but those of a transition): the steps below would
+    // leave it unchanged (d = 0, wrap01 of a value in [0, 1) is that value).
+    if (offset_[i] == target.cycle_fraction[i]) continue;
     // Signed shortest difference on the circle, in (-0.5, 0.5].
     float d = wrap01(target.cycle_fraction[i] - offset_[i]);
     if (d > 0.5f) d -= 1.0f;

@@ -8,13 +8,8 @@ namespace quadfx::fw {
 
 namespace {
 
-constexpr float kTwoPi = 6.28318530717958647692f;
-
-float phase_sin(float x) noexcept {
-  float s, c;
-  sin_cos(x, s, c);  // within 1 ulp of std::sin, the same bits on host and target
-  return s;
-}
+/// sin(2 pi phase), phase in cycles: fw::sin_turns (within 2 ulp, no libm).
+float phase_sin(float phase) noexcept { return sin_turns(phase); }
 
 void put_common_joint_blocks(const RobotDescription& robot, const Sensors& s,
                              const JointVec& last_action, float* q_out, float* qd_out,
@@ -46,7 +41,7 @@ void build_policy_observation(const RobotDescription& robot, const Sensors& s, c
   put_common_joint_blocks(robot, s, *ctx.last_action, obs + L::kJointPos, obs + L::kJointVel,
                           obs + L::kLastAction);
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
-    obs[L::kPhaseSin + i] = phase_sin(kTwoPi * (*ctx.foot_phase)[i]);
+    obs[L::kPhaseSin + i] = phase_sin((*ctx.foot_phase)[i]);
     obs[L::kDesiredContact + i] = (*ctx.desired_contact)[i];
   }
 }
@@ -65,7 +60,7 @@ void build_estimator_input(const RobotDescription& robot, const Sensors& s, cons
   in[L::kCommandVel + 1] = c.vy_mps;
   in[L::kCommandVel + 2] = c.wz_rad_s;
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
-    in[L::kPhaseSin + i] = phase_sin(kTwoPi * (*ctx.foot_phase)[i]);
+    in[L::kPhaseSin + i] = phase_sin((*ctx.foot_phase)[i]);
   }
 }
 
