@@ -4,13 +4,13 @@
 # policy continues from its checkpoint, finished stages are skipped.
 #
 # usage: regenerate-weights.sh [--smoke] BIN_DIR RUN_DIR [WEIGHTS_DIR [GENERATED_DIR]]
-#   BIN_DIR        folder with quadfx-train and quadfx-codegen (e.g. build/host/bin)
+#   BIN_DIR        folder with quadfx-train, quadfx-codegen and quadfx-sim (e.g. build/host/bin)
 #   RUN_DIR        checkpoints and logs (e.g. runs/regen; git-ignored under runs/)
 #   WEIGHTS_DIR    exported safetensors/specs/calibration sets (default RUN_DIR/weights;
 #                  the committed ones live in weights/)
 #   GENERATED_DIR  quadfx-codegen output (default RUN_DIR/generated; committed: weights/generated)
 #   --smoke        CI version: a few iterations and tiny rollouts, starts from scratch
-# Environment: QUADFX_POLICY_ITERATIONS (default 1000), QUADFX_ALL_GAITS_AT (default 350:
+# Environment: QUADFX_POLICY_ITERATIONS (default 2600, as the committed policy), QUADFX_ALL_GAITS_AT (default 350:
 #              from this iteration on the curriculum is held at level 3, every gait, as in the
 #              committed run), QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
@@ -38,7 +38,7 @@ if [[ $smoke == 1 ]]; then
   policy_args=(--iterations 2 --envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
   estimator_args=(--envs 4 --rounds 1 --seconds 4 --epochs 2 --seq-len 50)
 else
-  policy_args=(--iterations "${QUADFX_POLICY_ITERATIONS:-1000}" --envs "${QUADFX_ENVS:-256}"
+  policy_args=(--iterations "${QUADFX_POLICY_ITERATIONS:-2600}" --envs "${QUADFX_ENVS:-256}"
                --init-std 0.3 --checkpoint-every 25)
   stage1=(--iterations "${QUADFX_ALL_GAITS_AT:-350}" --envs "${QUADFX_ENVS:-256}" --init-std 0.3
           --checkpoint-every 25 --no-export)
@@ -71,8 +71,21 @@ if [[ ! -f $weights/estimator.safetensors || $run/policy/checkpoint.pt -nt $weig
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 fi
 
-# 3. Decision table (CoM height from friction estimate and speed).
-"$codegen" generate --out-dir "$gen" "$repo/weights/decision_table.json"
+# 3. Decision table (CoM height from friction estimate and speed), derived by a sweep of the new
+#    policy at fixed CoM heights (float inference of the exported weights: they are not compiled
+#    into quadfx-sim yet; fixed point differs from float by well under 1%).
+sim=$bin/quadfx-sim
+[[ -x $sim ]] || { echo "regenerate-weights: $sim not found (build the host preset's quadfx-sim)" >&2; exit 2; }
+if [[ $smoke == 1 ]]; then
+  sweep_args=(--mu 0.2,1.0 --speeds 0,1.0 --offsets=-0.05,0 --seeds 1 --seconds 2)
+else
+  sweep_args=()
+fi
+if [[ ! -f $weights/decision_table.json || $weights/policy.safetensors -nt $weights/decision_table.json ]]; then
+  /usr/bin/env python3 "$here/sweep_decision_table.py" "${sweep_args[@]}" --sim "$sim" --float --weights "$weights" \
+    --out "$weights/decision_table.json" --csv "$run/decision_sweep.csv"
+fi
+"$codegen" generate --out-dir "$gen" "$weights/decision_table.json"
 
 for f in policy.hpp policy.cpp estimator.hpp estimator.cpp; do
   [[ -s $gen/$f ]] || { echo "regenerate-weights: $gen/$f missing" >&2; exit 1; }

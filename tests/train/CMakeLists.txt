@@ -20,8 +20,9 @@ if(TARGET quadfx_train_env)
     DISCOVERY_TIMEOUT 60)
 endif()
 
-# CI smoke: a few PPO iterations, resume, a tiny estimator, export and codegen into the build tree.
-if(TARGET quadfx-train AND TARGET quadfx-codegen)
+# CI smoke: a few PPO iterations, resume, a tiny estimator, a tiny decision-table sweep, export and
+# codegen into the build tree.
+if(TARGET quadfx-train AND TARGET quadfx-codegen AND TARGET quadfx-sim)
   add_test(NAME train.smoke_regenerate
     COMMAND bash ${PROJECT_SOURCE_DIR}/host_sim/train/regenerate-weights.sh --smoke
             $<TARGET_FILE_DIR:quadfx-train> ${CMAKE_CURRENT_BINARY_DIR}/smoke)

@@ -124,17 +124,21 @@ void LocomotionEnv::sample_commands(Instance& e) {
   const CommandRanges& R = config_.ranges;
   auto U = [&](float a, float b) { return std::uniform_real_distribution<float>(a, b)(e.rng); };
   fw::Commands c;
-  c.vx_mps = U(L.vx_min, L.vx_max);
-  c.vy_mps = U(-L.vy_abs, L.vy_abs);
-  c.wz_rad_s = U(-L.wz_abs, L.wz_abs);
-  if (U(0.0f, 1.0f) < R.zero_command_prob) c.vx_mps = c.vy_mps = c.wz_rad_s = 0.0f;
   if (U(0.0f, 1.0f) < L.trot_prob) {
     c.gait = fw::Gait::Trot;
   } else {
     static constexpr fw::Gait others[3] = {fw::Gait::Pronk, fw::Gait::Pace, fw::Gait::Bound};
     c.gait = others[std::uniform_int_distribution<int>(0, 2)(e.rng)];
   }
-  c.freq_hz = U(L.freq_min, L.freq_max);
+  const bool trot = c.gait == fw::Gait::Trot;
+  const float vx_min = trot ? L.vx_min : std::max(L.vx_min, R.other_gait_vx_min);
+  const float vx_max = trot ? L.vx_max : std::min(L.vx_max, R.other_gait_vx_max);
+  c.vx_mps = U(vx_min, vx_max);
+  c.vy_mps = U(-L.vy_abs, L.vy_abs);
+  c.wz_rad_s = U(-L.wz_abs, L.wz_abs);
+  if (U(0.0f, 1.0f) < R.zero_command_prob) c.vx_mps = c.vy_mps = c.wz_rad_s = 0.0f;
+  const float f_min = trot ? L.freq_min : std::min(std::max(L.freq_min, R.other_gait_freq_min), L.freq_max);
+  c.freq_hz = U(f_min, L.freq_max);
   c.duty = 0.5f;
   c.com_height_offset_m = U(std::max(R.com_offset_min_m, L.com_offset_min_m), R.com_offset_max_m);
   c.swing_height_m = U(R.swing_min_m, R.swing_max_m);
@@ -150,7 +154,12 @@ void LocomotionEnv::sample_floor(Instance& e) {
   const bool multiply = U(0.0f, 1.0f) < 0.5f;
   const auto mode = multiply ? sim::CombineMode::Multiply : sim::CombineMode::Average;
   const float lo = multiply ? L.mu_eff_min : std::max(L.mu_eff_min, 0.525f);
-  const float mu_eff = U(lo, config_.ranges.mu_eff_max);
+  // Half the `multiply` floors come from the slippery end (up to low_mu_max): uniform over
+  // 0.05 .. 1.25 alone left one env in ten below 0.3, too few to learn the floors the decision
+  // layer exists for.
+  const bool slippery = multiply && U(0.0f, 1.0f) < config_.ranges.low_mu_prob;
+  const float hi = slippery ? std::max(lo, config_.ranges.low_mu_max) : config_.ranges.mu_eff_max;
+  const float mu_eff = U(lo, hi);
   e.floor_mode = mode;
   e.floor_mu = ground_mu_for_effective(mode, mu_eff);
 }

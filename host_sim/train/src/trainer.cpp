@@ -486,7 +486,7 @@ int run_estimator(const EstimatorOptions& o) {
     auto norm = [&](const torch::Tensor& x) { return ((x - in_mean) / in_std).clamp(-5.0, 5.0); };
 
     EstimatorNet net(w, o.hidden);
-    torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(3e-3));
+    torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(o.lr));
     const int chunks = steps / o.seq_len;
     auto zero_state = [&](int b) {
       return std::make_tuple(torch::zeros({1, b, o.hidden}), torch::zeros({1, b, o.hidden}));
@@ -505,6 +505,11 @@ int run_estimator(const EstimatorOptions& o) {
                             ((err * late).sum() / late.sum().clamp_min(1.0)).item<double>());
     };
     for (int epoch = 0; epoch < o.epochs; ++epoch) {
+      // Cosine decay from lr to lr / 10: the last epochs refine instead of jumping around.
+      const double progress = o.epochs > 1 ? static_cast<double>(epoch) / (o.epochs - 1) : 1.0;
+      const double lr_now = o.lr * (0.1 + 0.9 * 0.5 * (1.0 + std::cos(3.14159265358979 * progress)));
+      for (auto& group : opt.param_groups())
+        static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr_now);
       double loss_sum = 0;
       int n_loss = 0;
       for (const EstimatorData& d : rounds) {
@@ -527,8 +532,8 @@ int run_estimator(const EstimatorOptions& o) {
       }
       if (epoch % 5 == 4 || epoch == o.epochs - 1) {
         const auto [mae, mae_late] = evaluate(val);
-        std::printf("epoch %3d/%d | train mse %.5f | validation |mu_hat - mu| %.4f (after 2 s: %.4f)\n", epoch + 1,
-                    o.epochs, loss_sum / std::max(1, n_loss), mae, mae_late);
+        std::printf("epoch %3d/%d | lr %.1e | train mse %.5f | validation |mu_hat - mu| %.4f (after 2 s: %.4f)\n",
+                    epoch + 1, o.epochs, lr_now, loss_sum / std::max(1, n_loss), mae, mae_late);
         std::fflush(stdout);
       }
     }
@@ -537,7 +542,9 @@ int run_estimator(const EstimatorOptions& o) {
     // (mean estimate after 2 s) and a switch 1.0 -> 0.2 at 5 s (time to get within 0.1).
     {
       torch::NoGradGuard ng;
-      const std::vector<float> mus = {0.1f, 0.2f, 0.3f, 0.5f, 0.8f, 1.0f, 1.0f};
+      // Fixed floors, then two switching ones: 1.0 -> 0.2 and 0.2 -> 1.0 at 5 s.
+      const std::vector<float> mus = {0.1f, 0.2f, 0.3f, 0.5f, 0.8f, 1.0f, 1.0f, 0.2f};
+      constexpr int kSwitching = 2;
       const int ne = static_cast<int>(mus.size());
       LocomotionEnvConfig tc = ec;
       tc.num_envs = ne;
@@ -567,7 +574,10 @@ int run_estimator(const EstimatorOptions& o) {
         std::copy(a.data_ptr<float>(), a.data_ptr<float>() + act.size(), act.begin());
         te.step(act.data(), obs.data(), cobs.data(), rew.data(), d.data(), to.data());
         for (int i = 0; i < ne; ++i) falls += d[i] && !to[i];
-        if (t == t_switch) te.set_floor(ne - 1, sim::CombineMode::Multiply, 0.2f);
+        if (t == t_switch) {
+          te.set_floor(ne - 2, sim::CombineMode::Multiply, 0.2f);
+          te.set_floor(ne - 1, sim::CombineMode::Multiply, 1.0f);
+        }
       }
       auto st = zero_state(ne);
       auto [y, s2] = net->forward(norm(xs), st);
@@ -575,24 +585,29 @@ int run_estimator(const EstimatorOptions& o) {
       const auto mu_hat = (kMuOffset + kMuScale * y).contiguous();
       auto ma = mu_hat.accessor<float, 2>();
       std::printf("estimator check (trot 1.0 m/s, multiply, %d falls):\n", falls);
-      for (int i = 0; i + 1 < ne; ++i) {
+      for (int i = 0; i + kSwitching < ne; ++i) {
         double m = 0;
         for (int t = 2 * fw::Rates::kPolicyHz; t < T; ++t) m += ma[i][t];
         m /= (T - 2 * fw::Rates::kPolicyHz);
         std::printf("  mu %.2f: mean estimate after 2 s %.3f (error %+.3f)\n", mus[i], m, m - mus[i]);
       }
-      int settle = -1;
-      for (int t = t_switch + 1; t < T; ++t) {
-        bool ok = true;
-        for (int u = t; u < T; ++u) ok = ok && std::fabs(ma[ne - 1][u] - 0.2f) <= 0.1f;
-        if (ok) {
-          settle = t - t_switch;
-          break;
+      // Settled: from then on within 0.1 of a low floor (<= 0.3), or >= 0.5 on a high one (>= 0.8),
+      // the same acceptance as the fixed floors.
+      auto settle_time = [&](int i, float mu_after) {
+        auto ok_at = [&](int u) {
+          return mu_after <= 0.3f ? std::fabs(ma[i][u] - mu_after) <= 0.1f : ma[i][u] >= 0.5f;
+        };
+        for (int t = t_switch + 1; t < T; ++t) {
+          bool ok = true;
+          for (int u = t; u < T && ok; ++u) ok = ok_at(u);
+          if (ok) return std::to_string((t - t_switch) * 0.02).substr(0, 4) + " s";
         }
-      }
-      std::printf("  switch 1.0 -> 0.2 at 5 s: estimate before %.3f, settles within 0.1 after %s\n",
-                  ma[ne - 1][t_switch - 1],
-                  settle < 0 ? "never (within 5 s)" : (std::to_string(settle * 0.02) + " s").c_str());
+        return std::string("never (within 5 s)");
+      };
+      std::printf("  switch 1.0 -> 0.2 at 5 s: estimate before %.3f, settles (within 0.1) after %s\n",
+                  ma[ne - 2][t_switch - 1], settle_time(ne - 2, 0.2f).c_str());
+      std::printf("  switch 0.2 -> 1.0 at 5 s: estimate before %.3f, settles (>= 0.5) after %s\n",
+                  ma[ne - 1][t_switch - 1], settle_time(ne - 1, 1.0f).c_str());
     }
 
     // Export: nn.LSTM names under "lstm.", the head as "head.", input normalisation tensors.

@@ -38,9 +38,10 @@ struct EstimatorOptions {
   std::string out = "runs/estimator";
   int envs = 64;
   int rollout_seconds = 20;
-  int rollouts = 6;           // rounds of `envs` episodes each
+  int rollouts = 8;           // rounds of `envs` episodes each
   int hidden = 32;
-  int epochs = 20;
+  int epochs = 60;
+  double lr = 3e-3;           // Adam, cosine-decayed to lr / 10 over the epochs
   int seq_len = 100;          // truncated BPTT window, policy steps (2 s)
   int threads = 2;
   int torch_threads = 1;
@@ -51,7 +52,7 @@ struct EstimatorOptions {
   std::string name = "estimator";
   std::string contact = "tanh";
   bool resume = false;
-  int level = 1;              // command level of the rollouts (at most the policy's)
+  int level = 2;              // command level of the rollouts (at most the policy's; 2: trot only, 0..2 m/s)
 };
 
 struct EvalOptions {

@@ -50,9 +50,16 @@ struct CommandRanges {
   float com_offset_min_m = -0.10f, com_offset_max_m = 0.03f;
   float swing_min_m = 0.04f, swing_max_m = 0.12f;
   float mu_eff_max = 1.25f;
+  float low_mu_prob = 0.5f, low_mu_max = 0.5f;  // `multiply` floors drawn from [mu_min, low_mu_max]
   float added_mass_min_kg = -0.5f, added_mass_max_kg = 1.5f;
   float motor_strength_min = 0.9f, motor_strength_max = 1.1f;
   float zero_command_prob = 0.1f;
+  // Pronk, pace and bound: forward speed and lowest frequency capped at every level. The
+  // reference gait of these falls at 1.0 m/s on its own, so commands far beyond the 1.5 m/s the
+  // targets ask for only end episodes early (measured: 0.7 falls per 15 s episode at level 3
+  // with the trot range), and the residual never sees the speeds it has to learn.
+  float other_gait_vx_min = -0.3f, other_gait_vx_max = 1.8f;
+  float other_gait_freq_min = 2.0f;
 };
 
 struct LocomotionEnvConfig {

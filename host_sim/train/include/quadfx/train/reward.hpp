@@ -85,7 +85,10 @@ inline const char* reward_group_name(RewardGroup g) {
 struct RewardConfig {
   std::array<double, kNumRewardTerms> weight{};  // per policy step
   double sigma_vel = 0.25;         // (m/s)^2, walk-these-ways tracking_sigma
-  double sigma_yaw = 0.25;         // (rad/s)^2
+  // (rad/s)^2. Not 0.25 as for the velocity: with 0.25 a 0.11 rad/s yaw-rate error costs 5% of
+  // the term and the policy settled at 0.39 rad/s for a 0.5 command (the reference gait alone
+  // tracks 0.50); 0.05 makes the same error cost 21%.
+  double sigma_yaw = 0.05;
   double sigma_force = 100.0;      // N^2, walk-these-ways gait_force_sigma
   double sigma_foot_vel = 10.0;    // (m/s)^2, walk-these-ways gait_vel_sigma
   double contact_force_n = 1.0;    // measured contact: normal force above this (DESIGN.md)

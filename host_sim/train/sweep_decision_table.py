@@ -1,0 +1,175 @@
+#!/usr/bin/env python3
+"""Derives the decision layer's CoM-height table from a sweep in the simulator.
+
+For every (effective friction, forward speed) cell of the table the trained policy trots at a
+fixed CoM height offset (`quadfx-sim run --controller policy --com-height H`, `multiply` floor,
+several seeds pooled) for every offset of the band; the cell gets the offset with the lowest mean
+foot slip among those that never fell and kept at least --min-speed-ratio of the command. An
+offset away from the nominal height must beat the nominal one's slip by --min-gain, so noise
+does not move the CoM. Cells where every offset fell take the one with the fewest falls, then
+the fastest. The zero-speed column is the nominal height (nothing slips standing).
+
+Writes the table JSON (quadfx-codegen's decision-table spec) and a CSV of every run.
+
+    host_sim/train/sweep_decision_table.py --sim build/host/bin/quadfx-sim \\
+        --out weights/decision_table.json --csv host_sim/train/results/decision_sweep.csv
+
+Uses only the Python standard library; runs --jobs simulator processes at a time.
+"""
+import argparse
+import concurrent.futures as cf
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+
+def floats(text):
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got '{text}'")
+
+
+def gait_freq(speed):
+    """Gait frequency the sweep (and the demo) use at a speed: faster steps when faster."""
+    if speed <= 0.5:
+        return 2.0
+    if speed <= 1.0:
+        return 2.5
+    return 3.0
+
+
+def run_one(args, mu, speed, offset):
+    cmd = [args.sim, "run", "--controller", "policy", "--gait", "trot", "--vx", f"{speed:g}",
+           "--freq", f"{gait_freq(speed):g}", "--com-height", f"{offset:g}", "--mu", f"{mu:g}",
+           "--combine", "multiply", "--seconds", f"{args.seconds:g}", "--seeds", str(args.seeds),
+           "--seed", str(args.seed), "--json"]
+    if args.float:
+        cmd.append("--float")
+    if args.weights:
+        cmd += ["--weights", args.weights]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}): {proc.stderr.strip()}")
+    s = json.loads(proc.stdout)
+    return {"mu": mu, "speed": speed, "offset": offset, "falls": int(s["falls"]),
+            "speed_mps": float(s["speed_mps"]), "slip_cm": float(s["slip_cm_mean"])}
+
+
+def choose(rows, speed, args):
+    """The offset of one cell (rows: one per offset)."""
+    nominal = min(rows, key=lambda r: abs(r["offset"]))
+    ok = [r for r in rows if r["falls"] == 0 and r["speed_mps"] >= args.min_speed_ratio * speed]
+    if ok:
+        best = min(ok, key=lambda r: r["slip_cm"])
+        if nominal in ok and best["slip_cm"] > (1.0 - args.min_gain) * nominal["slip_cm"]:
+            return nominal, "nominal (no offset beats it by the minimum gain)"
+        return best, "lowest slip, no falls, speed kept"
+    best = min(rows, key=lambda r: (r["falls"], -r["speed_mps"]))
+    return best, "every offset fell or was slow: fewest falls, then fastest"
+
+
+def format_table_json(spec):
+    """The spec as JSON with one line per axis and per table row (diffs stay readable)."""
+    def nums(v):
+        return "[" + ", ".join(f"{x:g}" for x in v) + "]"
+    rows = ",\n    ".join(nums(r) for r in spec["com_height_offset_m"])
+    return ("{\n"
+            f'  "name": {json.dumps(spec["name"])},\n'
+            f'  "comment": {json.dumps(spec["comment"])},\n'
+            f'  "friction_axis": {nums(spec["friction_axis"])},\n'
+            f'  "speed_axis_mps": {nums(spec["speed_axis_mps"])},\n'
+            f'  "com_height_offset_m": [\n    {rows}\n  ]\n'
+            "}\n")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sim", default="build/host/bin/quadfx-sim", help="quadfx-sim executable")
+    ap.add_argument("--weights", help="weights folder for --float (default: the compiled-in networks)")
+    ap.add_argument("--float", action="store_true", help="float inference (e.g. weights not yet generated)")
+    ap.add_argument("--mu", type=floats, default=floats("0.05,0.1,0.2,0.3,0.5,1.0"),
+                    help="effective friction axis (multiply mode)")
+    ap.add_argument("--speeds", type=floats, default=floats("0,0.5,1.0,1.5,2.0"), help="speed axis, m/s")
+    ap.add_argument("--offsets", type=floats,
+                    default=floats("-0.10,-0.09,-0.08,-0.07,-0.06,-0.05,-0.04,-0.03,-0.02,-0.01,0,0.01,0.02,0.03"),
+                    help="CoM height offsets tried, m (the policy's trained band); write --offsets=-0.1,0 (a leading minus needs the =)")
+    ap.add_argument("--seeds", type=int, default=5, help="seeds pooled per run")
+    ap.add_argument("--seed", type=int, default=1, help="first seed")
+    ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per seed")
+    ap.add_argument("--min-speed-ratio", type=float, default=0.9, help="speed kept, fraction of the command")
+    ap.add_argument("--min-gain", type=float, default=0.05, help="slip reduction needed to leave the nominal height")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="simulator processes at a time")
+    ap.add_argument("--out", required=True, help="decision table JSON to write")
+    ap.add_argument("--csv", help="CSV of every run")
+    args = ap.parse_args()
+
+    if not (os.path.isfile(args.sim) and os.access(args.sim, os.X_OK)):
+        sys.exit(f"sweep_decision_table: {args.sim} is not an executable (build the host preset first)")
+    if sorted(args.mu) != args.mu or sorted(args.speeds) != args.speeds:
+        sys.exit("sweep_decision_table: --mu and --speeds must be increasing")
+    if args.seeds < 1 or args.jobs < 1:
+        sys.exit("sweep_decision_table: --seeds and --jobs must be at least 1")
+
+    moving = [v for v in args.speeds if v > 0]
+    jobs = [(mu, v, h) for mu in args.mu for v in moving for h in args.offsets]
+    results = []
+    with cf.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        futures = [pool.submit(run_one, args, *j) for j in jobs]
+        for k, fut in enumerate(cf.as_completed(futures), 1):
+            try:
+                results.append(fut.result())
+            except RuntimeError as e:
+                sys.exit(f"sweep_decision_table: {e}")
+            if k % 20 == 0 or k == len(jobs):
+                print(f"sweep: {k}/{len(jobs)} runs", file=sys.stderr, flush=True)
+
+    table = []
+    for mu in args.mu:
+        row = []
+        for v in args.speeds:
+            if v <= 0:
+                row.append(0.0)
+                continue
+            cell = [r for r in results if r["mu"] == mu and r["speed"] == v]
+            best, why = choose(cell, v, args)
+            nominal = min(cell, key=lambda r: abs(r["offset"]))
+            print(f"mu {mu:4.2f} v {v:3.1f}: offset {best['offset']:+.2f} m  slip {best['slip_cm']:.2f} cm "
+                  f"(nominal {nominal['slip_cm']:.2f}, falls {nominal['falls']})  speed {best['speed_mps']:.2f}  [{why}]")
+            row.append(round(best["offset"], 4))
+        table.append(row)
+
+    spec = {
+        "name": "decision_table",
+        "comment": ("CoM height offset from the friction estimate and the planar speed, derived by "
+                    "host_sim/train/sweep_decision_table.py: trot, multiply floors, "
+                    f"{args.seeds} seeds x {args.seconds:g} s per cell and offset; the offset with the "
+                    f"lowest foot slip among those without falls that kept {args.min_speed_ratio:g} of "
+                    f"the command (nominal unless {args.min_gain:g} better). Rows: friction_axis; "
+                    "columns: speed_axis_mps."),
+        "friction_axis": args.mu,
+        "speed_axis_mps": args.speeds,
+        "com_height_offset_m": table,
+    }
+    out_dir = os.path.dirname(os.path.abspath(args.out))
+    with tempfile.NamedTemporaryFile("w", dir=out_dir, delete=False, suffix=".tmp") as f:
+        f.write(format_table_json(spec))
+    os.replace(f.name, args.out)
+    print(f"wrote {args.out}", file=sys.stderr)
+    if args.csv:
+        results.sort(key=lambda r: (r["mu"], r["speed"], r["offset"]))
+        with tempfile.NamedTemporaryFile("w", dir=os.path.dirname(os.path.abspath(args.csv)), delete=False,
+                                         suffix=".tmp", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=["mu", "speed", "offset", "falls", "speed_mps", "slip_cm"])
+            w.writeheader()
+            w.writerows(results)
+        os.replace(f.name, args.csv)
+        print(f"wrote {args.csv}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
