@@ -30,7 +30,8 @@ bool clamp_to(float& x, float lo, float hi) noexcept {
 
 }  // namespace
 
-SensorCheck Supervisor::check_sensors(const fw::Sensors& s) const noexcept {
+/// The checks in the order they are specified: every value finite, then the ranges.
+SensorCheck Supervisor::check_sensors_in_order(const fw::Sensors& s) const noexcept {
   if (!all_finite(s.projected_gravity) || !all_finite(s.omega_body_rad_s) || !all_finite(s.q_rad) ||
       !all_finite(s.qd_rad_s))
     return SensorCheck::NotFinite;
@@ -48,6 +49,29 @@ SensorCheck Supervisor::check_sensors(const fw::Sensors& s) const noexcept {
       return SensorCheck::OutOfRange;
   }
   return SensorCheck::Ok;
+}
+
+SensorCheck Supervisor::check_sensors(const fw::Sensors& s) const noexcept {
+  // Fast path: the range checks alone, each written so that NaN fails it (!(x <= limit)).
+  // Every sensor value is in one of them and an infinity fails its range too, so passing all
+  // of them means finite and in range: Ok, without the separate finiteness pass. Anything
+  // else is rare and goes through the checks in their specified order, which decides
+  // between NotFinite and OutOfRange exactly as before.
+  const auto& g = s.projected_gravity;
+  const float norm = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  bool ok = std::fabs(norm - 1.0f) <= config_.gravity_norm_tolerance;  // NaN or inf in g: false
+  for (float w : s.omega_body_rad_s) ok &= std::fabs(w) <= config_.omega_max_rad_s;
+  for (unsigned k = 0; k < static_cast<unsigned>(fw::kJointsPerLeg); ++k) {  // leg-major: no j % 3
+    const fw::JointLimits& lim = robot_->limits[k];
+    const float q_lo = lim.q_min_rad - config_.q_margin_rad, q_hi = lim.q_max_rad + config_.q_margin_rad;
+    const float qd_max = config_.qd_limit_factor * lim.qd_max_rad_s;
+    for (unsigned j = k; j < static_cast<unsigned>(fw::kNumJoints); j += static_cast<unsigned>(fw::kJointsPerLeg)) {
+      const float q = s.q_rad[j];
+      ok &= q >= q_lo && q <= q_hi;
+      ok &= std::fabs(s.qd_rad_s[j]) <= qd_max;
+    }
+  }
+  return ok ? SensorCheck::Ok : check_sensors_in_order(s);
 }
 
 ClampCounts Supervisor::clamp_commands(fw::Commands& c, std::uint8_t gait_raw) const noexcept {
@@ -78,21 +102,25 @@ ClampCounts Supervisor::clamp_commands(fw::Commands& c, std::uint8_t gait_raw) c
 }
 
 ClampCounts Supervisor::clamp_actuation(const fw::Sensors& s, fw::Actuation& a) const noexcept {
+  // Every field of the actuation goes through a clamp; a NaN fails both of a clamp's
+  // comparisons and an infinity is beyond one of its bounds, so the non-finite values are
+  // caught on the clamps' own (rare) paths instead of in a separate pass over the 60 values.
+  // A non-finite value anywhere means damping for the whole actuation and no other counts,
+  // as if it had been found first (the clamps' partial results are overwritten).
   ClampCounts n;
-  if (!all_finite(a.q_des_rad) || !all_finite(a.qd_des_rad_s) || !all_finite(a.kp_nm_rad) ||
-      !all_finite(a.kd_nm_s_rad) || !all_finite(a.tau_ff_nm)) {
-    damping_actuation(s.q_rad, a);
-    n.replaced = 1;
-    return n;
-  }
-  for (int j = 0; j < fw::kNumJoints; ++j) {
-    const auto u = static_cast<unsigned>(j);
+  bool finite_all = true;
+  auto clamp = [&finite_all](float& x, float lo, float hi) noexcept {
+    if (x >= lo && x <= hi) return false;  // NaN: neither
+    finite_all &= finite(x);
+    return clamp_to(x, lo, hi);
+  };
+  for (unsigned u = 0; u < static_cast<unsigned>(fw::kNumJoints); ++u) {
     const fw::JointLimits& lim = robot_->limits[u % fw::kJointsPerLeg];
-    if (clamp_to(a.q_des_rad[u], lim.q_min_rad, lim.q_max_rad)) ++n.position;
-    bool clamped = clamp_to(a.kp_nm_rad[u], 0.0f, config_.kp_max_nm_rad);
-    clamped |= clamp_to(a.kd_nm_s_rad[u], 0.0f, config_.kd_max_nm_s_rad);
-    clamped |= clamp_to(a.qd_des_rad_s[u], -lim.qd_max_rad_s, lim.qd_max_rad_s);
-    clamped |= clamp_to(a.tau_ff_nm[u], -lim.tau_max_nm, lim.tau_max_nm);
+    if (clamp(a.q_des_rad[u], lim.q_min_rad, lim.q_max_rad)) ++n.position;
+    bool clamped = clamp(a.kp_nm_rad[u], 0.0f, config_.kp_max_nm_rad);
+    clamped |= clamp(a.kd_nm_s_rad[u], 0.0f, config_.kd_max_nm_s_rad);
+    clamped |= clamp(a.qd_des_rad_s[u], -lim.qd_max_rad_s, lim.qd_max_rad_s);
+    clamped |= clamp(a.tau_ff_nm[u], -lim.tau_max_nm, lim.tau_max_nm);
     // PD torque the motor would apply now; beyond the limit, move q_des so that it is exactly
     // at the limit (the motor driver clamps too, this keeps the command consistent).
     const float tau_damp = a.kd_nm_s_rad[u] * (a.qd_des_rad_s[u] - s.qd_rad_s[u]);
@@ -106,6 +134,11 @@ ClampCounts Supervisor::clamp_actuation(const fw::Sensors& s, fw::Actuation& a) 
       }
     }
     if (clamped) ++n.clamped;
+  }
+  if (!finite_all) {
+    damping_actuation(s.q_rad, a);
+    n = ClampCounts{};
+    n.replaced = 1;
   }
   return n;
 }

@@ -44,9 +44,14 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& commands,
 void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept {
   const float clip = config_.action_clip;
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
-    float a = action[j];
-    if (!std::isfinite(a)) a = 0.0f;
-    last_action_[j] = a < -clip ? -clip : (a > clip ? clip : a);
+    const float a = action[j];
+    // Inside the clip range (NaN fails both comparisons) the action is kept as it is; the
+    // rest, rare, is clipped, and a non-finite action counts as zero.
+    if (a >= -clip && a <= clip) {
+      last_action_[j] = a;
+    } else {
+      last_action_[j] = !std::isfinite(a) ? 0.0f : (a < -clip ? -clip : clip);
+    }
   }
   compose(out);
 }

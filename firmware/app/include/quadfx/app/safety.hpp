@@ -90,6 +90,7 @@ class Supervisor {
   const fw::RobotDescription& robot() const noexcept { return *robot_; }
 
  private:
+  SensorCheck check_sensors_in_order(const fw::Sensors& s) const noexcept;
   const fw::RobotDescription* robot_;
   SafetyConfig config_;
 };
