@@ -124,7 +124,8 @@ void LocomotionEnv::sample_commands(Instance& e) {
   const CommandRanges& R = config_.ranges;
   auto U = [&](float a, float b) { return std::uniform_real_distribution<float>(a, b)(e.rng); };
   fw::Commands c;
-  if (U(0.0f, 1.0f) < L.trot_prob) {
+  const float trot_prob = config_.trot_prob_override >= 0.0f ? config_.trot_prob_override : L.trot_prob;
+  if (U(0.0f, 1.0f) < trot_prob) {
     c.gait = fw::Gait::Trot;
   } else {
     static constexpr fw::Gait others[3] = {fw::Gait::Pronk, fw::Gait::Pace, fw::Gait::Bound};

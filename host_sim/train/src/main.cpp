@@ -79,6 +79,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 100.0))->capture_default_str();
   pol->add_option("--level", po.start_level, "curriculum level to start at (0..5; with --resume overrides the checkpoint's)")
       ->check(CLI::Range(0, 5));
+  pol->add_option("--trot-share", po.trot_share, "probability of trot at every level (default: the level's)")
+      ->check(CLI::Range(0.0, 1.0));
+  pol->add_flag("--hold-level", po.hold_level, "keep the curriculum at the start level (no promotion or demotion)");
   pol->add_option("--checkpoint-every", po.checkpoint_every, "iterations between checkpoints")
       ->check(CLI::Range(1, 100000))->capture_default_str();
   pol->add_flag("!--no-export", po.do_export, "skip the export after training");

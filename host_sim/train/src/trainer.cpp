@@ -127,6 +127,8 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.episode_s = o.episode_s;
   c.start_level = std::max(0, o.start_level);
   c.reward = RewardConfig::quadfx(o.tracking_scale);
+  c.curriculum = !o.hold_level;
+  c.trot_prob_override = o.trot_share;
   return c;
 }
 

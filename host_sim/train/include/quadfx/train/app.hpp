@@ -24,6 +24,8 @@ struct PolicyOptions {
   float learning_rate = 1e-3f;
   float episode_s = 15.0f;
   float tracking_scale = 10.0f;  // multiplies Table 3's two tracking weights (README)
+  float trot_share = -1.0f;      // probability of trot at every level (< 0: the level's own)
+  bool hold_level = false;       // no promotion or demotion: stay at the start level
   // Export after training (safetensors + spec + calibration + codegen).
   bool do_export = true;
   std::string export_dir;     // default <out>/export

@@ -73,6 +73,7 @@ struct LocomotionEnvConfig {
   CommandRanges ranges{};
   int start_level = 0;
   bool curriculum = true;
+  float trot_prob_override = -1.0f;  // >= 0: probability of trot at every level
   int min_iterations_per_level = 30;
   float promote_tracking = 0.65f;      // mean planar-velocity kernel to move up a level
   float promote_survival_steps = 300;  // and mean policy steps between falls (6 s)
