@@ -70,9 +70,10 @@ class CobsStreamDecoder {
     return Event::None;
   }
 
-  /// Consumes bytes of `data` up to and including the first delimiter (or all of them); returns
-  /// how many were consumed and, in `ev`, the event of the last one (None when no delimiter).
-  /// Same result as push() byte by byte, with the state kept in registers.
+  /// Consumes bytes of `data` up to and including the first delimiter that ends a non-empty
+  /// frame (or all of them); returns how many were consumed and, in `ev`, the event of the last
+  /// one (None when no such delimiter). Same frames and errors as push() byte by byte, with
+  /// the state kept in registers; empty frames (push(): Event::Empty) are skipped silently.
   ///
   /// Inside a frame the output is the input shifted by one with each code byte replaced by
   /// the zero it implies (a code after a full 0xFF block implies none). So while four input
@@ -125,6 +126,10 @@ class CobsStreamDecoder {
       if (i >= n) break;
       const std::uint8_t byte = data[i++];
       if (byte == 0x00u) {
+        if (!started) {  // an empty frame (idle line, back-to-back delimiters): nothing to report
+          frame_size_ = 0;
+          continue;
+        }
         size_ = size;
         remaining_ = remaining;
         code_ = code;
