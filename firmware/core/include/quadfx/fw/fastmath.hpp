@@ -19,6 +19,16 @@
 namespace quadfx::fw {
 
 namespace detail {
+/// 1.5 * 2^23: for |v| < 2^22, v + kRoundShift rounds v to the nearest integer n (ties to
+/// even) and holds n in its low mantissa bits; subtracting it again gives n exactly.
+inline constexpr float kRoundShift = 12582912.0f;
+/// n from such a sum (two's complement in the low 22 bits of the mantissa).
+inline int rounded_int(float shifted) noexcept {
+  std::uint32_t bits;
+  std::memcpy(&bits, &shifted, sizeof bits);
+  return static_cast<int>(bits - 0x4B400000u);  // the bits of kRoundShift
+}
+
 // newlib __kernel_sinf / __kernel_cosf coefficients, for |r| <= ~pi/4, z = r * r.
 inline float kernel_sin(float r, float z) noexcept {
   constexpr float S1 = -1.6666667163e-01f, S2 = 8.3333337680e-03f, S3 = -1.9841270114e-04f,
@@ -67,8 +77,9 @@ inline void sin_cos(float x, float& s, float& c) noexcept {
 inline float sin_turns(float t) noexcept {
   if (!(std::fabs(t) < 1048576.0f)) return std::sin(6.28318530717958647692f * t);
   const float t4 = 4.0f * t;  // exact
-  const float qf = static_cast<float>(static_cast<int>(t4 + (t4 >= 0.0f ? 0.5f : -0.5f)));
-  const int quadrant = static_cast<int>(qf) & 3;
+  const float shifted = t4 + detail::kRoundShift;
+  const float qf = shifted - detail::kRoundShift;  // nearest integer to 4t, exact
+  const int quadrant = detail::rounded_int(shifted) & 3;
   const float r = (t4 - qf) * 1.57079632679489661923f;  // t4 - qf exact, in [-1/2, 1/2]
   const float z = r * r;
   switch (quadrant) {
@@ -93,8 +104,10 @@ inline float exp_f(float x) noexcept {
   constexpr float kLog2e = 1.44269504088896341f;
   constexpr float kLn2Hi = 6.93145751953125e-01f;   // 0x3F317200
   constexpr float kLn2Lo = 1.42860682030941723e-06f; // ln 2 - kLn2Hi
-  const int k = static_cast<int>(x * kLog2e + (x >= 0.0f ? 0.5f : -0.5f));
-  const float kf = static_cast<float>(k);
+  // Round to nearest by adding 1.5 * 2^23: the sum's low mantissa bits are then k itself.
+  const float t = x * kLog2e + detail::kRoundShift;
+  const float kf = t - detail::kRoundShift;  // exact
+  const int k = detail::rounded_int(t);
   const float r = (x - kf * kLn2Hi) - kf * kLn2Lo;
   constexpr float c2 = 1.0f / 2.0f, c3 = 1.0f / 6.0f, c4 = 1.0f / 24.0f, c5 = 1.0f / 120.0f,
                   c6 = 1.0f / 720.0f, c7 = 1.0f / 5040.0f;
