@@ -13,12 +13,21 @@
 //   pd           action -> joint targets and gains (PolicyCore::apply)
 //   link_tx      encode the Actuation + Telemetry frames
 // and, as a cross-check, the whole AdaptiveController::step on the same inputs.
+//
+// The frames encoded in link_tx carry what a running board sends, not zeros: a real
+// ControlLoop, set up as quadfx-fw sets it up (board counter, network trace), runs the same
+// controller on the same sensor frames (four periods per policy tick, its own Sensor + Sync
+// stream), and the profile's Actuation frame takes that loop's header and status counters of
+// its policy period, the Telemetry frame its stage counts and network trace (COBS and CRC
+// costs depend on the bytes). That loop's controller is also the cross-check: its policy
+// period's controller stage count is AdaptiveController::step alone.
 // Counter: SysTick at 25 MHz; under -icount shift=N one tick is 40 / 2^N instructions.
 #include <cmath>
 #include <cstdint>
 
 #include "harness.hpp"
 #include "quadfx/app/board_controller.hpp"
+#include "quadfx/app/control_loop.hpp"
 #include "quadfx/app/safety.hpp"
 #include "quadfx/hal/board.hpp"
 #include "quadfx/link/protocol.hpp"
@@ -73,6 +82,8 @@ fw::Sensors sensors_at(int k) {
 }
 
 app::AdaptiveBoardController g_whole;
+// Frames out to a sink; the board counter (24 bits on the QEMU boards) as quadfx-fw counts.
+app::ControlLoop g_loop(g_whole, fw::kGo1, [](void*, const std::uint8_t*, std::size_t) {}, nullptr);
 fw::PolicyCore g_core(fw::kGo1);
 typename Traits::Estimator::State g_est_state{};
 app::Supervisor g_sup(fw::kGo1);
@@ -91,8 +102,11 @@ void run_profile() {
   ql::FrameDecoder dec;
   g_core.reset();
   g_est_state.reset();
-  g_whole.reset();
-  std::uint16_t seq = 0;
+  g_loop.set_counter(&hal::counter_now, 0x00FFFFFFu);
+  g_loop.set_network_trace(&app::network_trace<app::AdaptiveBoardController>, &g_whole);
+  g_loop.reset();  // also resets g_whole
+  std::uint16_t seq = 0, loop_seq = 0;
+  std::uint32_t loop_tick = 0;
   for (int k = 0; k < kTicks; ++k) {
     std::uint32_t c[kNum] = {};
     const fw::Sensors s_in = sensors_at(k);
@@ -150,7 +164,27 @@ void run_profile() {
     Traits::Policy::forward_float(obs, action);
     c[kPolicy] = since(t0);
 
-    ql::ActuationFrame af;
+    // The real loop on the same sensors, one policy tick = kDecimation periods (not measured
+    // here; its controller period is the cross-check). Keep its policy period's frames.
+    ql::ActuationFrame loop_af;
+    ql::TelemetryFrame loop_tf;
+    std::uint32_t whole = 0;
+    for (int p = 0; p < fw::Rates::kDecimation; ++p) {
+      ql::SensorFrame lf = sf;
+      lf.tick = ++loop_tick;
+      std::uint8_t lw[2 * ql::kMaxWireSize];
+      std::size_t ln = ql::encode(lf, loop_seq++, lw, sizeof lw);
+      ln += ql::encode(ql::SyncFrame{lf.tick, 0}, loop_seq++, lw + ln, sizeof lw - ln);
+      g_loop.receive(lw, ln);
+      if (g_loop.last_output().flags & ql::kActuationFlagPolicyTick) {
+        loop_af = g_loop.last_output();
+        loop_tf = g_loop.last_telemetry();
+        whole = loop_tf.stages[static_cast<std::size_t>(ql::Stage::Controller)];
+      }
+    }
+    QFX_CHECK(whole > 0);
+
+    ql::ActuationFrame af = loop_af;
     t0 = hal::counter_now();
     g_core.apply(action, af.actuation);
     c[kPd] = since(t0);
@@ -160,19 +194,12 @@ void run_profile() {
     c[kSafety] += since(t0);
 
     t0 = hal::counter_now();
-    ql::TelemetryFrame tf;
+    ql::TelemetryFrame tf = loop_tf;
     tf.telemetry = g_core.telemetry();
     std::size_t m = ql::encode(af, seq, wire, sizeof wire);
     m += ql::encode(tf, seq, wire + m, sizeof wire - m);
     c[kTx] = since(t0);
     QFX_CHECK(m > 0);
-
-    // The real controller on the same inputs: one policy tick (+ 3 held ticks, not summed).
-    fw::Actuation whole_out;
-    t0 = hal::counter_now();
-    g_whole.step(rx.sensors, cc, whole_out);
-    const std::uint32_t whole = since(t0);
-    for (int r = 0; r < fw::Rates::kDecimation - 1; ++r) g_whole.step(rx.sensors, cc, whole_out);
 
     for (int i = 0; i < kNum; ++i) {
       g_acc.sum[i] += c[i];
