@@ -35,6 +35,13 @@ const std::vector<CommandLevel>& command_curriculum() {
   return levels;
 }
 
+float com_cue_offset(float mu_eff) noexcept {
+  if (mu_eff <= 0.1f) return -0.08f;
+  if (mu_eff <= 0.3f) return -0.08f + 0.03f * (mu_eff - 0.1f) / 0.2f;
+  if (mu_eff <= 0.6f) return -0.05f + 0.05f * (mu_eff - 0.3f) / 0.3f;
+  return 0.0f;
+}
+
 struct LocomotionEnv::Instance {
   Instance(const sim::WorldConfig& wc, const fw::PolicyConfig& pc, std::uint64_t seed)
       : world(wc), core(fw::kGo1, pc), rng(seed) {}
@@ -141,7 +148,16 @@ void LocomotionEnv::sample_commands(Instance& e) {
   const float f_min = trot ? L.freq_min : std::min(std::max(L.freq_min, R.other_gait_freq_min), L.freq_max);
   c.freq_hz = U(f_min, L.freq_max);
   c.duty = 0.5f;
-  c.com_height_offset_m = U(std::max(R.com_offset_min_m, L.com_offset_min_m), R.com_offset_max_m);
+  const float com_lo = std::max(R.com_offset_min_m, L.com_offset_min_m);
+  if (R.com_cue_prob > 0.0f && U(0.0f, 1.0f) < R.com_cue_prob) {
+    const float mu_eff = e.floor_mode == sim::CombineMode::Multiply
+                             ? e.floor_mu * sim::kFootMaterialMu
+                             : 0.5f * (e.floor_mu + sim::kFootMaterialMu);
+    const float h = com_cue_offset(mu_eff) + U(-R.com_cue_noise_m, R.com_cue_noise_m);
+    c.com_height_offset_m = std::clamp(h, com_lo, R.com_offset_max_m);
+  } else {
+    c.com_height_offset_m = U(com_lo, R.com_offset_max_m);
+  }
   c.swing_height_m = U(R.swing_min_m, R.swing_max_m);
   c.pitch_rad = 0.0f;
   e.cmd = c;

@@ -81,6 +81,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 5));
   pol->add_option("--trot-share", po.trot_share, "probability of trot at every level (default: the level's)")
       ->check(CLI::Range(0.0, 1.0));
+  pol->add_option("--com-cue", po.com_cue,
+                  "probability that a command's CoM offset is the one for the env's friction (0: independent)")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   pol->add_flag("--hold-level", po.hold_level, "keep the curriculum at the start level (no promotion or demotion)");
   pol->add_option("--checkpoint-every", po.checkpoint_every, "iterations between checkpoints")
       ->check(CLI::Range(1, 100000))->capture_default_str();

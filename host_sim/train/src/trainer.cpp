@@ -129,6 +129,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.reward = RewardConfig::quadfx(o.tracking_scale);
   c.curriculum = !o.hold_level;
   c.trot_prob_override = o.trot_share;
+  c.ranges.com_cue_prob = o.com_cue;
   return c;
 }
 

@@ -26,6 +26,7 @@ struct PolicyOptions {
   float tracking_scale = 10.0f;  // multiplies Table 3's two tracking weights (README)
   float trot_share = -1.0f;      // probability of trot at every level (< 0: the level's own)
   bool hold_level = false;       // no promotion or demotion: stay at the start level
+  float com_cue = 0.0f;          // probability of the friction-matched CoM command (README)
   // Export after training (safetensors + spec + calibration + codegen).
   bool do_export = true;
   std::string export_dir;     // default <out>/export

@@ -42,6 +42,10 @@ struct CommandLevel {
   float com_offset_min_m;   // CoM height offset band of this level (within CommandRanges)
 };
 
+/// CoM offset of the training cue for an effective friction: -0.08 m at mu <= 0.1, -0.05 m at
+/// 0.3, 0 from 0.6 up, linear in between.
+float com_cue_offset(float mu_eff) noexcept;
+
 /// The curriculum (trot at low speed first, then wider speed, then every gait).
 const std::vector<CommandLevel>& command_curriculum();
 
@@ -51,6 +55,12 @@ struct CommandRanges {
   float swing_min_m = 0.04f, swing_max_m = 0.12f;
   float mu_eff_max = 1.25f;
   float low_mu_prob = 0.5f, low_mu_max = 0.5f;  // `multiply` floors drawn from [mu_min, low_mu_max]
+  // CoM-height cue: with this probability a command's CoM offset is the one the decision layer
+  // would choose for the env's true friction (com_cue_offset) plus +-com_cue_noise_m, instead
+  // of uniform over the band. The deployed system commands low CoM heights on slippery floors,
+  // so training sees the same joint distribution of command and floor. 0 = independent (paper).
+  float com_cue_prob = 0.0f;
+  float com_cue_noise_m = 0.01f;
   float added_mass_min_kg = -0.5f, added_mass_max_kg = 1.5f;
   float motor_strength_min = 0.9f, motor_strength_max = 1.1f;
   float zero_command_prob = 0.1f;
