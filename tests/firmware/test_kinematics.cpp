@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
+#include <random>
 
 #include <cstdint>
 #include <cstring>
@@ -165,6 +167,117 @@ TEST(FastMath, SinCosWithinOneUlpOfLibm) {
   sin_cos(1000.0f, s, c);  // falls back to libm
   EXPECT_EQ(s, std::sin(1000.0f));
   EXPECT_EQ(c, std::cos(1000.0f));
+}
+
+// Error of a float result in units of the float ulp at the exact (double) value.
+double ulp_error(float f, double exact) {
+  const double a = std::fabs(exact);
+  int e = 0;
+  std::frexp(a, &e);
+  const double ulp = a < FLT_MIN ? std::ldexp(1.0, -149) : std::ldexp(1.0, e - 24);
+  return std::fabs(static_cast<double>(f) - exact) / ulp;
+}
+
+// atan2_f against the double atan2 of the same float inputs: every direction on circles of
+// radius 1, 1e-30 (subnormal parts) and 3e38 (near overflow), random pairs over all
+// exponents, ratios around the reduction's switch (1/2) and the octant edges (1), zeros,
+// infinities and NaN. Within 2 ulp (libm's atan2f here: ~1.5).
+TEST(FastMath, Atan2WithinTwoUlp) {
+  double worst = 0.0;
+  float wy = 0.0f, wx = 0.0f;
+  auto check = [&](float y, float x) {
+    const double e = ulp_error(atan2_f(y, x), std::atan2(static_cast<double>(y), static_cast<double>(x)));
+    if (e > worst) {
+      worst = e;
+      wy = y;
+      wx = x;
+    }
+  };
+  constexpr int kDirections = 400000;
+  for (int i = 0; i < kDirections; ++i) {
+    const double a = -M_PI + 2.0 * M_PI * i / kDirections;
+    for (double radius : {1.0, 1e-30, 3e38}) {
+      check(static_cast<float>(radius * std::sin(a)), static_cast<float>(radius * std::cos(a)));
+    }
+  }
+  std::mt19937 gen(5);
+  std::uniform_real_distribution<float> mant(-1.0f, 1.0f);
+  std::uniform_int_distribution<int> expo(-149, 127);
+  for (int i = 0; i < 400000; ++i) {
+    check(std::ldexp(mant(gen), expo(gen)), std::ldexp(mant(gen), expo(gen)));
+    check(mant(gen), mant(gen));
+  }
+  for (float ratio : {0.5f, 1.0f}) {
+    float y = ratio;
+    for (int i = 0; i < 20000; ++i) y = std::nextafter(y, 0.0f);
+    for (int i = 0; i < 40000; ++i, y = std::nextafter(y, 2.0f)) {
+      check(y, 1.0f);
+      check(1.0f, -y);
+      check(-y, -1.0f);
+      check(-1.0f, y);
+    }
+  }
+  EXPECT_LE(worst, 2.0) << "at y " << wy << " x " << wx;
+  // Signed zeros and exact values as atan2.
+  EXPECT_EQ(atan2_f(0.0f, 1.0f), 0.0f);
+  EXPECT_FALSE(std::signbit(atan2_f(0.0f, 0.0f)));
+  EXPECT_TRUE(std::signbit(atan2_f(-0.0f, 0.0f)));
+  EXPECT_EQ(atan2_f(0.0f, -0.0f), std::atan2(0.0f, -0.0f));    // pi
+  EXPECT_EQ(atan2_f(-0.0f, -0.0f), std::atan2(-0.0f, -0.0f));  // -pi
+  EXPECT_EQ(atan2_f(0.0f, -1.0f), std::atan2(0.0f, -1.0f));
+  EXPECT_EQ(atan2_f(1.0f, 0.0f), std::atan2(1.0f, 0.0f));      // pi/2
+  EXPECT_EQ(atan2_f(-1e-40f, 0.0f), std::atan2(-1e-40f, 0.0f));
+  EXPECT_EQ(atan2_f(1.0f, 1.0f), std::atan2(1.0f, 1.0f));      // pi/4
+  EXPECT_EQ(atan2_f(FLT_MAX, FLT_MAX), std::atan2(FLT_MAX, FLT_MAX));
+  EXPECT_EQ(atan2_f(FLT_MAX, -FLT_MAX), std::atan2(FLT_MAX, -FLT_MAX));
+  EXPECT_EQ(atan2_f(1e-45f, 1e-45f), std::atan2(1e-45f, 1e-45f));
+  EXPECT_EQ(atan2_f(INFINITY, -INFINITY), std::atan2(INFINITY, -INFINITY));  // libm fallback
+  EXPECT_EQ(atan2_f(1.0f, INFINITY), 0.0f);
+  EXPECT_TRUE(std::isnan(atan2_f(NAN, 1.0f)));
+  EXPECT_TRUE(std::isnan(atan2_f(1.0f, NAN)));
+  EXPECT_TRUE(std::isnan(atan2_f(NAN, NAN)));
+}
+
+// acos_f against the double acos: a dense grid over [-1, 1], every float near +-1 and +-1/2
+// (the reduction's switch), powers of two down to the subnormals, and outside the domain.
+// Within 2 ulp (libm's acosf here: ~0.9).
+TEST(FastMath, AcosWithinTwoUlp) {
+  double worst = 0.0;
+  float wx = 0.0f;
+  auto check = [&](float x) {
+    const double e = ulp_error(acos_f(x), std::acos(static_cast<double>(x)));
+    if (e > worst) {
+      worst = e;
+      wx = x;
+    }
+  };
+  constexpr int kGrid = 2000000;
+  for (int i = 0; i <= kGrid; ++i) check(-1.0f + 2.0f * static_cast<float>(i) / kGrid);
+  float x = 1.0f;
+  for (int i = 0; i < 200000; ++i, x = std::nextafter(x, 0.0f)) {
+    check(x);
+    check(-x);
+  }
+  x = 0.5f;
+  for (int i = 0; i < 20000; ++i) x = std::nextafter(x, 0.0f);
+  for (int i = 0; i < 40000; ++i, x = std::nextafter(x, 1.0f)) {
+    check(x);
+    check(-x);
+  }
+  for (int k = 0; k <= 149; ++k) {
+    check(std::ldexp(1.0f, -k));
+    check(-std::ldexp(1.0f, -k));
+  }
+  EXPECT_LE(worst, 2.0) << "at x " << wx;
+  EXPECT_EQ(acos_f(1.0f), 0.0f);
+  EXPECT_EQ(acos_f(-1.0f), std::acos(-1.0f));  // pi as a float
+  EXPECT_EQ(acos_f(0.0f), std::acos(0.0f));    // pi/2 as a float
+  EXPECT_EQ(acos_f(-0.0f), std::acos(0.0f));
+  EXPECT_TRUE(std::isnan(acos_f(1.0000001f)));
+  EXPECT_TRUE(std::isnan(acos_f(-2.0f)));
+  EXPECT_TRUE(std::isnan(acos_f(1e30f)));
+  EXPECT_TRUE(std::isnan(acos_f(INFINITY)));
+  EXPECT_TRUE(std::isnan(acos_f(NAN)));
 }
 
 // inverse_clamped() with LegTrig: the same angles as without, and sin/cos (hence the Jacobian)

@@ -118,22 +118,25 @@ IkStatus LegKinematics::solve(int leg, const Vec3& foot_base_m, LegAngles& q,
   // q0 = wrap_pi(atan2(p_z, p_y) - atan2(zs, side l0)) with one atan2: the angle from
   // v = (side l0, zs) to u = (p_y, p_z) is atan2(v x u, v . u), already in (-pi, pi].
   const float v0y = side * l0;
-  const float q0 = std::atan2(v0y * p.z() - zs * p.y(), v0y * p.y() + zs * p.z());
+  const float q0 = atan2_f(v0y * p.z() - zs * p.y(), v0y * p.y() + zs * p.z());
   const float xs = p.x();
   const float d2 = xs * xs + zs * zs;
   const float reach = l1 + l2;
   const float inner = std::fabs(l1 - l2);
   if (d2 > reach * reach || d2 < inner * inner || d2 < 1e-12f) return IkStatus::OutOfReach;
   const float cos_knee = clampf((d2 - l1 * l1 - l2 * l2) / (2.0f * l1 * l2), -1.0f, 1.0f);
-  const float q2 = -std::acos(cos_knee);
+  const float q2 = -acos_f(cos_knee);
   // Foot direction measured from straight down, positive towards -x.
   // q1 = alpha - beta, alpha = atan2(-xs, -zs), beta = atan2(l2 sin q2, l1 + l2 cos q2),
   // as one atan2 of the angle from (l1 + l2 cos q2, l2 sin q2) to (-zs, -xs).
   // cos q2 = cos_knee, sin q2 = -sqrt(1 - cos_knee^2) (q2 = -acos in [-pi, 0]).
   const float c2 = cos_knee;
-  const float s2 = -std::sqrt(std::fmax(0.0f, 1.0f - cos_knee * cos_knee));
+  // max(0, 1 - c2^2) as a compare (std::fmax is a call into newlib on the targets); the same
+  // value, as c2 is finite here.
+  const float sin2_knee = 1.0f - cos_knee * cos_knee;
+  const float s2 = -std::sqrt(sin2_knee > 0.0f ? sin2_knee : 0.0f);
   const float bx = l1 + l2 * c2, by = l2 * s2;
-  const float q1 = std::atan2(bx * -xs - by * -zs, bx * -zs + by * -xs);
+  const float q1 = atan2_f(bx * -xs - by * -zs, bx * -zs + by * -xs);
   q.hip_rad = q0;
   q.thigh_rad = wrap_pi(q1);
   q.calf_rad = q2;
