@@ -127,8 +127,9 @@ inline constexpr float kPio4Hi = 7.853981853e-01f, kPio4Lo = -2.185569414e-08f;
 inline constexpr float kPio2Hi = 1.570796371e+00f, kPio2Lo = -4.371138829e-08f;
 inline constexpr float kPiHi = 3.141592741e+00f, kPiLo = -8.742277657e-08f;
 
-// Both kernels are minimax polynomials fitted for this file (Remez exchange on the relative
-// error, in double, then the coefficients rounded to float and the error re-checked):
+// Both kernels are minimax polynomials fitted for this file (firmware/core/tools/
+// fit_fastmath.py: Remez exchange on the relative error, in double, then the coefficients
+// rounded to float and the error re-checked):
 // atan(u) ~ u + u^3 P(u^2) for |u| <= 1/2, P of degree 5, relative error <= 4.4e-9;
 // asin(s) ~ s + s^3 Q(s^2) for |s| <= 1/2, Q of degree 5, relative error <= 1.1e-9
 // (0.07 and 0.02 ulp: the float rounding of the evaluation dominates).
