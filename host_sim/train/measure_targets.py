@@ -98,12 +98,12 @@ def main():
         "lateral": Scenario("trot lateral 0.3 m/s", pol + ["--gait", "trot", "--vy", "0.3"], T),
         "low_fixed": Scenario("mu 0.25, fixed height", pol + ["--gait", "trot", "--vx", "1.5", "--freq", "3", "--mu", "0.25"], T),
         "low_adaptive": Scenario("mu 0.25, adaptive", ada + ["--gait", "trot", "--vx", "1.5", "--freq", "3", "--mu", "0.25"], T),
-        "switch_down": Scenario("switch 1.0 -> 0.2 at 5 s", ada + ["--vx", "1.0", "--mu", "1.0", "--switch", "5:0.2"], 10.0),
-        "switch_up": Scenario("switch 0.2 -> 1.0 at 5 s", ada + ["--vx", "1.0", "--mu", "0.2", "--switch", "5:1.0"], 10.0),
+        "switch_down": Scenario("switch 1.0 -> 0.2 at 5 s", ada + ["--vx", "1.0", "--freq", "2.5", "--mu", "1.0", "--switch", "5:0.2"], 10.0),
+        "switch_up": Scenario("switch 0.2 -> 1.0 at 5 s", ada + ["--vx", "1.0", "--freq", "2.5", "--mu", "0.2", "--switch", "5:1.0"], 10.0),
     }
     est_mus = [0.1, 0.2, 0.3, 0.5, 0.8, 1.0]
     for mu in est_mus:
-        sc[f"est_{mu}"] = Scenario(f"estimate, mu {mu}", ada + ["--vx", "1.0", "--mu", f"{mu}"], T)
+        sc[f"est_{mu}"] = Scenario(f"estimate, mu {mu}", ada + ["--vx", "1.0", "--freq", "2.5", "--mu", f"{mu}"], T)
 
     with tempfile.TemporaryDirectory(prefix="quadfx-targets-") as tmp, cf.ThreadPoolExecutor(args.jobs) as pool:
         futs = {pool.submit(run, args.sim, s.args, 1 + k, s.seconds, tmp): s

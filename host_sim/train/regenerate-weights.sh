@@ -10,9 +10,9 @@
 #                  the committed ones live in weights/)
 #   GENERATED_DIR  quadfx-codegen output (default RUN_DIR/generated; committed: weights/generated)
 #   --smoke        CI version: a few iterations and tiny rollouts, starts from scratch
-# Environment: QUADFX_POLICY_ITERATIONS (default 2600, as the committed policy), QUADFX_ALL_GAITS_AT (default 350:
-#              from this iteration on the curriculum is held at level 3, every gait, as in the
-#              committed run), QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
+# Environment: QUADFX_POLICY_ITERATIONS (default 2350, as the committed policy),
+#              QUADFX_STAGE1/2/3 (350, 725, 1800: where the stages end, see step 1),
+#              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
 
 smoke=0
@@ -35,28 +35,35 @@ done
 
 if [[ $smoke == 1 ]]; then
   rm -rf "$run"
-  policy_args=(--iterations 2 --envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
   estimator_args=(--envs 4 --rounds 1 --seconds 4 --epochs 2 --seq-len 50)
 else
-  policy_args=(--iterations "${QUADFX_POLICY_ITERATIONS:-2600}" --envs "${QUADFX_ENVS:-256}"
-               --init-std 0.3 --checkpoint-every 25)
-  stage1=(--iterations "${QUADFX_ALL_GAITS_AT:-350}" --envs "${QUADFX_ENVS:-256}" --init-std 0.3
-          --checkpoint-every 25 --no-export)
   estimator_args=()
 fi
 contact=${QUADFX_CONTACT:-tanh}
 mkdir -p "$run" "$weights" "$gen"
 start=$(date +%s)
 
-# 1. Policy (resumes from its checkpoint): automatic curriculum, then every gait (level 3).
-resume=()
-[[ -f $run/policy/checkpoint.pt ]] && resume=(--resume)
+# 1. Policy, in the stages the committed policy went through (each resumes from the checkpoint;
+#    a stage the checkpoint is already past does nothing):
+#    automatic curriculum -> every gait at level 3 -> trot only with slippery floors (level 3
+#    held) -> the same with the friction-matched CoM cue, then export + codegen.
+policy_stage() {  # policy_stage UNTIL_ITERATION EXTRA_ARGS...
+  local until=$1; shift
+  local resume=()
+  [[ -f $run/policy/checkpoint.pt ]] && resume=(--resume)
+  "$train" policy "${common[@]}" --iterations "$until" "${resume[@]}" "$@" --contact "$contact" --out "$run/policy"
+}
 if [[ $smoke == 0 ]]; then
-  "$train" policy "${stage1[@]}" "${resume[@]}" --contact "$contact" --out "$run/policy"
-  resume=(--resume --level 3)
+  common=(--envs "${QUADFX_ENVS:-256}" --init-std 0.3 --checkpoint-every 25)
+  policy_stage "${QUADFX_STAGE1:-350}" --no-export
+  policy_stage "${QUADFX_STAGE2:-725}" --level 3 --no-export
+  policy_stage "${QUADFX_STAGE3:-1800}" --level 3 --hold-level --trot-share 1.0 --no-export
+  policy_stage "${QUADFX_POLICY_ITERATIONS:-2350}" --level 3 --hold-level --trot-share 1.0 --com-cue 0.5 \
+    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+else
+  common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
+  policy_stage 2 --com-cue 0.5 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 fi
-"$train" policy "${policy_args[@]}" "${resume[@]}" --contact "$contact" --out "$run/policy" \
-  --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 
 if [[ $smoke == 1 ]]; then
   # Resume check: one more iteration from the checkpoint.

@@ -41,9 +41,9 @@ struct EstimatorOptions {
   std::string out = "runs/estimator";
   int envs = 64;
   int rollout_seconds = 20;
-  int rollouts = 8;           // rounds of `envs` episodes each
+  int rollouts = 24;          // rounds of `envs` episodes each (8 overfitted: validation 0.185 against 0.16)
   int hidden = 32;
-  int epochs = 60;
+  int epochs = 40;
   double lr = 3e-3;           // Adam, cosine-decayed to lr / 10 over the epochs
   int seq_len = 100;          // truncated BPTT window, policy steps (2 s)
   int threads = 2;
