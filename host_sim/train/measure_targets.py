@@ -3,7 +3,8 @@
 
 Every figure comes from `quadfx-sim run` (the firmware's controllers with the compiled-in
 fixed-point networks, `--float` only for the float comparison), one process per seed, 20 s,
-the first 2 s skipped. Speeds, slip, falls and contact agreement come from summary.json; mean
+the first 2 s skipped, motor strength drawn per seed in 0.9 .. 1.1 (as in training; without
+any randomisation every seed would be the same run). Speeds, slip, falls and contact agreement come from summary.json; mean
 yaw rate, lateral speed, the friction estimate and its settling time after a floor switch from
 timeseries.csv of the same runs.
 
@@ -23,12 +24,15 @@ import sys
 import tempfile
 
 SKIP_S = 2.0
+# Motor strength drawn per run (each joint, as in training): without any randomisation quadfx-sim
+# is deterministic and every seed would be the same run.
+MOTOR_STRENGTH = "0.9:1.1"
 
 
 def run(sim, args, seed, seconds, tmp):
     out = os.path.join(tmp, f"run{abs(hash((tuple(args), seed)))}")
     cmd = [sim, "run", *args, "--seed", str(seed), "--seconds", f"{seconds:g}", "--skip", f"{SKIP_S:g}",
-           "--out", out, "--json"]
+           "--motor-strength", MOTOR_STRENGTH, "--out", out, "--json"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)}: exit {proc.returncode}: {proc.stderr.strip()}")

@@ -5,8 +5,9 @@ For every (effective friction, forward speed) cell of the table the trained poli
 fixed CoM height offset (`quadfx-sim run --controller policy --com-height H`, `multiply` floor,
 several seeds pooled) for every offset of the band; the cell gets the offset with the lowest mean
 foot slip among those that never fell and kept at least --min-speed-ratio of the command. An
-offset away from the nominal height must beat the nominal one's slip by --min-gain, so noise
-does not move the CoM. Cells where every offset fell take the one with the fewest falls, then
+offset away from the nominal height must beat the nominal one's slip by --min-gain (relative)
+and --min-gain-cm (absolute), so noise does not move the CoM. Seeds differ by the motor strength
+drawn per run (--motor-strength, as in training). Cells where every offset fell take the one with the fewest falls, then
 the fastest. The zero-speed column is the nominal height (nothing slips standing).
 
 Writes the table JSON (quadfx-codegen's decision-table spec) and a CSV of every run.
@@ -46,7 +47,7 @@ def run_one(args, mu, speed, offset):
     cmd = [args.sim, "run", "--controller", "policy", "--gait", "trot", "--vx", f"{speed:g}",
            "--freq", f"{gait_freq(speed):g}", "--com-height", f"{offset:g}", "--mu", f"{mu:g}",
            "--combine", "multiply", "--seconds", f"{args.seconds:g}", "--seeds", str(args.seeds),
-           "--seed", str(args.seed), "--json"]
+           "--seed", str(args.seed), "--motor-strength", args.motor_strength, "--json"]
     if args.float:
         cmd.append("--float")
     if args.weights:
@@ -65,7 +66,8 @@ def choose(rows, speed, args):
     ok = [r for r in rows if r["falls"] == 0 and r["speed_mps"] >= args.min_speed_ratio * speed]
     if ok:
         best = min(ok, key=lambda r: r["slip_cm"])
-        if nominal in ok and best["slip_cm"] > (1.0 - args.min_gain) * nominal["slip_cm"]:
+        gain = nominal["slip_cm"] - best["slip_cm"]
+        if nominal in ok and (gain < args.min_gain * nominal["slip_cm"] or gain < args.min_gain_cm):
             return nominal, "nominal (no offset beats it by the minimum gain)"
         return best, "lowest slip, no falls, speed kept"
     best = min(rows, key=lambda r: (r["falls"], -r["speed_mps"]))
@@ -102,7 +104,10 @@ def main():
     ap.add_argument("--seed", type=int, default=1, help="first seed")
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per seed")
     ap.add_argument("--min-speed-ratio", type=float, default=0.9, help="speed kept, fraction of the command")
-    ap.add_argument("--min-gain", type=float, default=0.05, help="slip reduction needed to leave the nominal height")
+    ap.add_argument("--min-gain", type=float, default=0.2, help="relative slip reduction needed to leave the nominal height")
+    ap.add_argument("--min-gain-cm", type=float, default=0.1, help="and absolute slip reduction, cm (noise on grippy floors)")
+    ap.add_argument("--motor-strength", default="0.9:1.1",
+                    help="motor strength range MIN:MAX drawn per seed (as in training; without it every seed is the same run)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="simulator processes at a time")
     ap.add_argument("--out", required=True, help="decision table JSON to write")
     ap.add_argument("--csv", help="CSV of every run")
@@ -149,7 +154,8 @@ def main():
                     "host_sim/train/sweep_decision_table.py: trot, multiply floors, "
                     f"{args.seeds} seeds x {args.seconds:g} s per cell and offset; the offset with the "
                     f"lowest foot slip among those without falls that kept {args.min_speed_ratio:g} of "
-                    f"the command (nominal unless {args.min_gain:g} better). Rows: friction_axis; "
+                    f"the command (nominal unless {args.min_gain:g} and {args.min_gain_cm:g} cm better); motor strength "
+                    f"{args.motor_strength} per seed. Rows: friction_axis; "
                     "columns: speed_axis_mps."),
         "friction_axis": args.mu,
         "speed_axis_mps": args.speeds,
