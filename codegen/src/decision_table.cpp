@@ -43,9 +43,10 @@ double DecisionTable::lookup(double friction, double speed_mps) const {
   double tf, ts;
   locate(friction_axis, friction, i, tf);
   locate(speed_axis_mps, speed_mps, j, ts);
-  const double a = offset_m[i][j] + (offset_m[i][j + 1] - offset_m[i][j]) * ts;
-  const double b = offset_m[i + 1][j] + (offset_m[i + 1][j + 1] - offset_m[i + 1][j]) * ts;
-  return a + (b - a) * tf;
+  // (1 - t) v0 + t v1: exactly v0 at t = 0 and v1 at t = 1 (also with FMA contraction).
+  const double a = (1.0 - ts) * offset_m[i][j] + ts * offset_m[i][j + 1];
+  const double b = (1.0 - ts) * offset_m[i + 1][j] + ts * offset_m[i + 1][j + 1];
+  return (1.0 - tf) * a + tf * b;
 }
 
 DecisionTable parse_decision_table_text(const std::string& text, const std::string& path) {
@@ -119,7 +120,7 @@ std::string emit_decision_table_header(const DecisionTable& t, const std::string
        "  if (!(x > axis[0])) { i = 0; t = 0.0f; return; }  // also catches NaN\n"
        "  if (x >= axis[N - 1]) { i = N - 2; t = 1.0f; return; }\n"
        "  i = 0;\n"
-       "  while (x > axis[i + 1]) ++i;\n"
+       "  while (i + 2 < N && x > axis[i + 1]) ++i;  // i + 2 < N: bounded for the compiler too\n"
        "  t = (x - axis[i]) / (axis[i + 1] - axis[i]);\n"
        "}\n"
        "}  // namespace detail\n\n"
@@ -130,9 +131,11 @@ std::string emit_decision_table_header(const DecisionTable& t, const std::string
        "  float tf = 0.0f, ts = 0.0f;\n"
        "  detail::locate(kFrictionAxis, friction, i, tf);\n"
        "  detail::locate(kSpeedAxisMps, speed_mps, j, ts);\n"
-       "  const float a = kComHeightOffsetM[i][j] + (kComHeightOffsetM[i][j + 1] - kComHeightOffsetM[i][j]) * ts;\n"
-       "  const float b = kComHeightOffsetM[i + 1][j] + (kComHeightOffsetM[i + 1][j + 1] - kComHeightOffsetM[i + 1][j]) * ts;\n"
-       "  return a + (b - a) * tf;\n"
+       "  // (1 - t) v0 + t v1: exactly the table's value on grid points (t is 0 or 1 there), also\n"
+       "  // when the compiler contracts to FMA (the Cortex-M targets); v0 + (v1 - v0) t is not.\n"
+       "  const float a = (1.0f - ts) * kComHeightOffsetM[i][j] + ts * kComHeightOffsetM[i][j + 1];\n"
+       "  const float b = (1.0f - ts) * kComHeightOffsetM[i + 1][j] + ts * kComHeightOffsetM[i + 1][j + 1];\n"
+       "  return (1.0f - tf) * a + tf * b;\n"
        "}\n\n";
   o += "}  // namespace quadfx::weights::" + t.name + "\n";
   return o;

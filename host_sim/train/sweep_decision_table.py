@@ -109,11 +109,13 @@ def main():
     ap.add_argument("--motor-strength", default="0.9:1.1",
                     help="motor strength range MIN:MAX drawn per seed (as in training; without it every seed is the same run)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="simulator processes at a time")
+    ap.add_argument("--from-csv", help="no simulation: choose the table from a previous sweep's CSV "
+                    "(reproduces a committed table from its runs)")
     ap.add_argument("--out", required=True, help="decision table JSON to write")
     ap.add_argument("--csv", help="CSV of every run")
     args = ap.parse_args()
 
-    if not (os.path.isfile(args.sim) and os.access(args.sim, os.X_OK)):
+    if not args.from_csv and not (os.path.isfile(args.sim) and os.access(args.sim, os.X_OK)):
         sys.exit(f"sweep_decision_table: {args.sim} is not an executable (build the host preset first)")
     if sorted(args.mu) != args.mu or sorted(args.speeds) != args.speeds:
         sys.exit("sweep_decision_table: --mu and --speeds must be increasing")
@@ -123,6 +125,21 @@ def main():
     moving = [v for v in args.speeds if v > 0]
     jobs = [(mu, v, h) for mu in args.mu for v in moving for h in args.offsets]
     results = []
+    if args.from_csv:
+        try:
+            with open(args.from_csv, newline="") as f:
+                rows = list(csv.DictReader(f))
+            results = [{"mu": float(r["mu"]), "speed": float(r["speed"]), "offset": float(r["offset"]),
+                        "falls": int(r["falls"]), "speed_mps": float(r["speed_mps"]), "slip_cm": float(r["slip_cm"])}
+                       for r in rows]
+        except (OSError, KeyError, ValueError) as e:
+            sys.exit(f"sweep_decision_table: {args.from_csv}: cannot read the sweep ({e})")
+        have = {(r["mu"], r["speed"], r["offset"]) for r in results}
+        missing = [j for j in jobs if j not in have]
+        if missing:
+            sys.exit(f"sweep_decision_table: {args.from_csv} lacks {len(missing)} runs, e.g. mu {missing[0][0]} "
+                     f"speed {missing[0][1]} offset {missing[0][2]}")
+        jobs = []
     with cf.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         futures = [pool.submit(run_one, args, *j) for j in jobs]
         for k, fut in enumerate(cf.as_completed(futures), 1):
@@ -166,7 +183,7 @@ def main():
         f.write(format_table_json(spec))
     os.replace(f.name, args.out)
     print(f"wrote {args.out}", file=sys.stderr)
-    if args.csv:
+    if args.csv and not args.from_csv:
         results.sort(key=lambda r: (r["mu"], r["speed"], r["offset"]))
         with tempfile.NamedTemporaryFile("w", dir=os.path.dirname(os.path.abspath(args.csv)), delete=False,
                                          suffix=".tmp", newline="") as f:

@@ -1,4 +1,5 @@
 // Decision table: parsing, bilinear lookup with clamping, and the committed generated header.
+#include <algorithm>
 #include <gtest/gtest.h>
 
 #include "decision_table.hpp"
@@ -39,26 +40,37 @@ TEST(DecisionTable, RejectsBadTablesNamingTheField) {
   EXPECT_NE(err(R"({"axis": []})").find("unknown field 'axis'"), std::string::npos);
 }
 
-TEST(DecisionTable, CommittedTableFollowsThePaperTrend) {
-  // Lower CoM on lower friction and at higher speed; never raised; within the Go1 range.
+TEST(DecisionTable, CommittedTableIsWithinTheTrainedBand) {
+  // The table is derived from a sweep (host_sim/train/sweep_decision_table.py; its
+  // reproduction from the sweep's CSV is the train.decision_table_from_sweep test), so no trend
+  // is assumed here: every entry is a CoM offset the policy was trained on, and standing still
+  // keeps the nominal height.
   for (int i = 0; i < dt::kNumFriction; ++i)
     for (int j = 0; j < dt::kNumSpeed; ++j) {
       const float v = dt::kComHeightOffsetM[i][j];
-      EXPECT_LE(v, 0.0f);
       EXPECT_GE(v, -0.10f);
-      if (j > 0) {
-        EXPECT_LE(v, dt::kComHeightOffsetM[i][j - 1]) << "higher speed must not raise the CoM";
+      EXPECT_LE(v, 0.03f);
+      if (dt::kSpeedAxisMps[j] == 0.0f) {
+        EXPECT_EQ(v, 0.0f) << "row " << i;
       }
-      if (i > 0) {
-        EXPECT_GE(v, dt::kComHeightOffsetM[i - 1][j]) << "higher friction must not lower the CoM";
-      }
+      EXPECT_EQ(dt::com_height_offset_m(dt::kFrictionAxis[i], dt::kSpeedAxisMps[j]), v) << i << "," << j;
     }
   static_assert(dt::com_height_offset_m(0.05f, 2.0f) == dt::kComHeightOffsetM[0][4], "lookup is constexpr and exact on grid points");
   EXPECT_FLOAT_EQ(dt::com_height_offset_m(1.0f, 0.0f), 0.0f);
   EXPECT_FLOAT_EQ(dt::com_height_offset_m(-1.0f, 100.0f), dt::kComHeightOffsetM[0][dt::kNumSpeed - 1]);
-  const float mid = dt::com_height_offset_m(0.125f, 1.75f);
-  EXPECT_LT(mid, dt::com_height_offset_m(1.0f, 1.75f));
-  EXPECT_GT(mid, dt::com_height_offset_m(0.05f, 2.0f));
+  // Between grid points the lookup is bilinear: within the four corners' range.
+  for (int i = 0; i + 1 < dt::kNumFriction; ++i)
+    for (int j = 0; j + 1 < dt::kNumSpeed; ++j) {
+      const float mu = 0.5f * (dt::kFrictionAxis[i] + dt::kFrictionAxis[i + 1]);
+      const float v = 0.5f * (dt::kSpeedAxisMps[j] + dt::kSpeedAxisMps[j + 1]);
+      const float c[4] = {dt::kComHeightOffsetM[i][j], dt::kComHeightOffsetM[i][j + 1],
+                          dt::kComHeightOffsetM[i + 1][j], dt::kComHeightOffsetM[i + 1][j + 1]};
+      const float h = dt::com_height_offset_m(mu, v);
+      EXPECT_GE(h, *std::min_element(c, c + 4) - 1e-7f);
+      EXPECT_LE(h, *std::max_element(c, c + 4) + 1e-7f);
+      const float mean = 0.25f * (c[0] + c[1] + c[2] + c[3]);
+      EXPECT_NEAR(h, mean, 1e-6f) << "cell centre is the corners' mean";
+    }
   // The generated lookup agrees with codegen's own (double) lookup of the JSON table.
   const auto t = qc::parse_decision_table(QUADFX_WEIGHTS_DIR "/decision_table.json");
   for (float mu : {0.0f, 0.05f, 0.1f, 0.3f, 0.77f, 1.0f, 1.4f})

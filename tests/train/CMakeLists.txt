@@ -28,3 +28,12 @@ if(TARGET quadfx-train AND TARGET quadfx-codegen AND TARGET quadfx-sim)
             $<TARGET_FILE_DIR:quadfx-train> ${CMAKE_CURRENT_BINARY_DIR}/smoke)
   set_tests_properties(train.smoke_regenerate PROPERTIES LABELS functional TIMEOUT 240)
 endif()
+
+# The committed decision table is what the sweep's rule picks from the committed sweep runs.
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(Python3_Interpreter_FOUND)
+  set(_sweep ${PROJECT_SOURCE_DIR}/host_sim/train/sweep_decision_table.py)
+  add_test(NAME train.decision_table_from_sweep
+    COMMAND sh -c "'${Python3_EXECUTABLE}' '${_sweep}' --from-csv '${PROJECT_SOURCE_DIR}/host_sim/train/results/decision_sweep.csv' --out '${CMAKE_CURRENT_BINARY_DIR}/decision_table_from_sweep.json' > /dev/null && cmp '${CMAKE_CURRENT_BINARY_DIR}/decision_table_from_sweep.json' '${PROJECT_SOURCE_DIR}/weights/decision_table.json'")
+  set_tests_properties(train.decision_table_from_sweep PROPERTIES LABELS unit)
+endif()

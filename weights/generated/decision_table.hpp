@@ -29,7 +29,7 @@ constexpr void locate(const float (&axis)[N], float x, int& i, float& t) noexcep
   if (!(x > axis[0])) { i = 0; t = 0.0f; return; }  // also catches NaN
   if (x >= axis[N - 1]) { i = N - 2; t = 1.0f; return; }
   i = 0;
-  while (x > axis[i + 1]) ++i;
+  while (i + 2 < N && x > axis[i + 1]) ++i;  // i + 2 < N: bounded for the compiler too
   t = (x - axis[i]) / (axis[i + 1] - axis[i]);
 }
 }  // namespace detail
@@ -41,9 +41,11 @@ constexpr float com_height_offset_m(float friction, float speed_mps) noexcept {
   float tf = 0.0f, ts = 0.0f;
   detail::locate(kFrictionAxis, friction, i, tf);
   detail::locate(kSpeedAxisMps, speed_mps, j, ts);
-  const float a = kComHeightOffsetM[i][j] + (kComHeightOffsetM[i][j + 1] - kComHeightOffsetM[i][j]) * ts;
-  const float b = kComHeightOffsetM[i + 1][j] + (kComHeightOffsetM[i + 1][j + 1] - kComHeightOffsetM[i + 1][j]) * ts;
-  return a + (b - a) * tf;
+  // (1 - t) v0 + t v1: exactly the table's value on grid points (t is 0 or 1 there), also
+  // when the compiler contracts to FMA (the Cortex-M targets); v0 + (v1 - v0) t is not.
+  const float a = (1.0f - ts) * kComHeightOffsetM[i][j] + ts * kComHeightOffsetM[i][j + 1];
+  const float b = (1.0f - ts) * kComHeightOffsetM[i + 1][j] + ts * kComHeightOffsetM[i + 1][j + 1];
+  return (1.0f - tf) * a + tf * b;
 }
 
 }  // namespace quadfx::weights::decision_table
