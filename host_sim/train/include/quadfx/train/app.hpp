@@ -45,6 +45,7 @@ struct EstimatorOptions {
   int hidden = 32;
   int epochs = 40;
   double lr = 3e-3;           // Adam, cosine-decayed to lr / 10 over the epochs
+  double low_mu_weight = 0.0; // extra loss weight of slippery samples (1 + w at mu 0, 1 from 0.5)
   int seq_len = 100;          // truncated BPTT window, policy steps (2 s)
   int threads = 2;
   int torch_threads = 1;
