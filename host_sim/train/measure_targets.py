@@ -19,9 +19,10 @@ import concurrent.futures as cf
 import csv
 import json
 import os
-import subprocess
 import sys
 import tempfile
+
+from simrun import require_executable, run_summary, write_atomic
 
 SKIP_S = 2.0
 # Motor strength drawn per run (each joint, as in training): without any randomisation quadfx-sim
@@ -29,14 +30,9 @@ SKIP_S = 2.0
 MOTOR_STRENGTH = "0.9:1.1"
 
 
-def run(sim, args, seed, seconds, tmp):
-    out = os.path.join(tmp, f"run{abs(hash((tuple(args), seed)))}")
-    cmd = [sim, "run", *args, "--seed", str(seed), "--seconds", f"{seconds:g}", "--skip", f"{SKIP_S:g}",
-           "--motor-strength", MOTOR_STRENGTH, "--out", out, "--json"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)}: exit {proc.returncode}: {proc.stderr.strip()}")
-    summary = json.loads(proc.stdout)
+def run(sim, args, seed, seconds, out):
+    summary = run_summary(sim, [*args, "--seed", str(seed), "--seconds", f"{seconds:g}", "--skip", f"{SKIP_S:g}",
+                                "--motor-strength", MOTOR_STRENGTH, "--out", out])
     with open(os.path.join(out, "timeseries.csv"), newline="") as f:
         rows = list(csv.DictReader(f))
     return summary, rows
@@ -84,8 +80,7 @@ def main():
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="simulator processes at a time")
     ap.add_argument("--json", help="also write the figures as JSON here")
     args = ap.parse_args()
-    if not (os.path.isfile(args.sim) and os.access(args.sim, os.X_OK)):
-        sys.exit(f"measure_targets: {args.sim} is not an executable (build the host preset first)")
+    require_executable(args.sim, "measure_targets")
     if args.seeds < 1:
         sys.exit("measure_targets: --seeds must be at least 1")
     T = args.seconds
@@ -110,8 +105,8 @@ def main():
         sc[f"est_{mu}"] = Scenario(f"estimate, mu {mu}", ada + ["--vx", "1.0", "--freq", "2.5", "--mu", f"{mu}"], T)
 
     with tempfile.TemporaryDirectory(prefix="quadfx-targets-") as tmp, cf.ThreadPoolExecutor(args.jobs) as pool:
-        futs = {pool.submit(run, args.sim, s.args, 1 + k, s.seconds, tmp): s
-                for s in sc.values() for k in range(args.seeds)}
+        futs = {pool.submit(run, args.sim, s.args, 1 + k, s.seconds, os.path.join(tmp, f"{key}-{1 + k}")): s
+                for key, s in sc.items() for k in range(args.seeds)}
         done = 0
         for fut in cf.as_completed(futs):
             try:
@@ -184,11 +179,7 @@ def main():
     print("|---|---|---|")
     print("\n".join(lines))
     if args.json:
-        with tempfile.NamedTemporaryFile("w", dir=os.path.dirname(os.path.abspath(args.json)), delete=False,
-                                         suffix=".tmp") as fo:
-            json.dump(figures, fo, indent=2)
-            fo.write("\n")
-        os.replace(fo.name, args.json)
+        write_atomic(args.json, lambda f: f.write(json.dumps(figures, indent=2) + "\n"))
 
 
 if __name__ == "__main__":

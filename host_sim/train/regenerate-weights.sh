@@ -29,15 +29,18 @@ here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 train=$bin/quadfx-train
 codegen=$bin/quadfx-codegen
-for exe in "$train" "$codegen"; do
+sim=$bin/quadfx-sim
+for exe in "$train" "$codegen" "$sim"; do
   [[ -x $exe ]] || { echo "regenerate-weights: $exe not found or not executable (build it first)" >&2; exit 2; }
 done
 
 if [[ $smoke == 1 ]]; then
   rm -rf "$run"
   estimator_args=(--envs 4 --rounds 1 --seconds 4 --epochs 2 --seq-len 50)
+  sweep_args=(--mu 0.2,1.0 --speeds 0,1.0 --offsets=-0.05,0 --seeds 1 --seconds 2)
 else
   estimator_args=()
+  sweep_args=()
 fi
 contact=${QUADFX_CONTACT:-tanh}
 mkdir -p "$run" "$weights" "$gen"
@@ -63,12 +66,8 @@ if [[ $smoke == 0 ]]; then
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
   policy_stage 2 --com-cue 0.5 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
-fi
-
-if [[ $smoke == 1 ]]; then
   # Resume check: one more iteration from the checkpoint.
-  "$train" policy --iterations 3 --envs 8 --steps 8 --calibration-samples 64 --resume \
-    --contact "$contact" --out "$run/policy" --no-export | tee "$run/resume.log"
+  policy_stage 3 --no-export | tee "$run/resume.log"
   grep -q "resumed .* at iteration 2" "$run/resume.log"
 fi
 
@@ -81,13 +80,6 @@ fi
 # 3. Decision table (CoM height from friction estimate and speed), derived by a sweep of the new
 #    policy at fixed CoM heights (float inference of the exported weights: they are not compiled
 #    into quadfx-sim yet; fixed point differs from float by well under 1%).
-sim=$bin/quadfx-sim
-[[ -x $sim ]] || { echo "regenerate-weights: $sim not found (build the host preset's quadfx-sim)" >&2; exit 2; }
-if [[ $smoke == 1 ]]; then
-  sweep_args=(--mu 0.2,1.0 --speeds 0,1.0 --offsets=-0.05,0 --seeds 1 --seconds 2)
-else
-  sweep_args=()
-fi
 if [[ ! -f $weights/decision_table.json || $weights/policy.safetensors -nt $weights/decision_table.json ]]; then
   /usr/bin/env python3 "$here/sweep_decision_table.py" "${sweep_args[@]}" --sim "$sim" --float --weights "$weights" \
     --out "$weights/decision_table.json" --csv "$run/decision_sweep.csv"

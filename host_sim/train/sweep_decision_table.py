@@ -22,9 +22,9 @@ import concurrent.futures as cf
 import csv
 import json
 import os
-import subprocess
 import sys
-import tempfile
+
+from simrun import require_executable, run_summary, write_atomic
 
 
 def floats(text):
@@ -44,18 +44,15 @@ def gait_freq(speed):
 
 
 def run_one(args, mu, speed, offset):
-    cmd = [args.sim, "run", "--controller", "policy", "--gait", "trot", "--vx", f"{speed:g}",
+    cmd = ["--controller", "policy", "--gait", "trot", "--vx", f"{speed:g}",
            "--freq", f"{gait_freq(speed):g}", "--com-height", f"{offset:g}", "--mu", f"{mu:g}",
            "--combine", "multiply", "--seconds", f"{args.seconds:g}", "--seeds", str(args.seeds),
-           "--seed", str(args.seed), "--motor-strength", args.motor_strength, "--json"]
+           "--seed", str(args.seed), "--motor-strength", args.motor_strength]
     if args.float:
         cmd.append("--float")
     if args.weights:
         cmd += ["--weights", args.weights]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}): {proc.stderr.strip()}")
-    s = json.loads(proc.stdout)
+    s = run_summary(args.sim, cmd)
     return {"mu": mu, "speed": speed, "offset": offset, "falls": int(s["falls"]),
             "speed_mps": float(s["speed_mps"]), "slip_cm": float(s["slip_cm_mean"])}
 
@@ -115,8 +112,8 @@ def main():
     ap.add_argument("--csv", help="CSV of every run")
     args = ap.parse_args()
 
-    if not args.from_csv and not (os.path.isfile(args.sim) and os.access(args.sim, os.X_OK)):
-        sys.exit(f"sweep_decision_table: {args.sim} is not an executable (build the host preset first)")
+    if not args.from_csv:
+        require_executable(args.sim, "sweep_decision_table")
     if sorted(args.mu) != args.mu or sorted(args.speeds) != args.speeds:
         sys.exit("sweep_decision_table: --mu and --speeds must be increasing")
     if args.seeds < 1 or args.jobs < 1:
@@ -178,19 +175,16 @@ def main():
         "speed_axis_mps": args.speeds,
         "com_height_offset_m": table,
     }
-    out_dir = os.path.dirname(os.path.abspath(args.out))
-    with tempfile.NamedTemporaryFile("w", dir=out_dir, delete=False, suffix=".tmp") as f:
-        f.write(format_table_json(spec))
-    os.replace(f.name, args.out)
+    write_atomic(args.out, lambda f: f.write(format_table_json(spec)))
     print(f"wrote {args.out}", file=sys.stderr)
     if args.csv and not args.from_csv:
         results.sort(key=lambda r: (r["mu"], r["speed"], r["offset"]))
-        with tempfile.NamedTemporaryFile("w", dir=os.path.dirname(os.path.abspath(args.csv)), delete=False,
-                                         suffix=".tmp", newline="") as f:
+
+        def write_csv(f):
             w = csv.DictWriter(f, fieldnames=["mu", "speed", "offset", "falls", "speed_mps", "slip_cm"])
             w.writeheader()
             w.writerows(results)
-        os.replace(f.name, args.csv)
+        write_atomic(args.csv, write_csv, newline="")
         print(f"wrote {args.csv}", file=sys.stderr)
 
 

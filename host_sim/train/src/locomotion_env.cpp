@@ -150,10 +150,8 @@ void LocomotionEnv::sample_commands(Instance& e) {
   c.duty = 0.5f;
   const float com_lo = std::max(R.com_offset_min_m, L.com_offset_min_m);
   if (R.com_cue_prob > 0.0f && U(0.0f, 1.0f) < R.com_cue_prob) {
-    const float mu_eff = e.floor_mode == sim::CombineMode::Multiply
-                             ? e.floor_mu * sim::kFootMaterialMu
-                             : 0.5f * (e.floor_mu + sim::kFootMaterialMu);
-    const float h = com_cue_offset(mu_eff) + U(-R.com_cue_noise_m, R.com_cue_noise_m);
+    const float h = com_cue_offset(sim::combine_mu(e.floor_mode, e.floor_mu)) +
+                    U(-R.com_cue_noise_m, R.com_cue_noise_m);
     c.com_height_offset_m = std::clamp(h, com_lo, R.com_offset_max_m);
   } else {
     c.com_height_offset_m = U(com_lo, R.com_offset_max_m);

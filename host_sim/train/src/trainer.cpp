@@ -520,12 +520,12 @@ int run_estimator(const EstimatorOptions& o) {
         const auto xn = norm(d.x);
         for (int c = 0; c < chunks; ++c) {
           const auto xs = xn.slice(1, c * o.seq_len, (c + 1) * o.seq_len);
-          const auto ys = (d.mu.slice(1, c * o.seq_len, (c + 1) * o.seq_len) - kMuOffset) / kMuScale;
+          const auto mus = d.mu.slice(1, c * o.seq_len, (c + 1) * o.seq_len);
+          const auto ys = (mus - kMuOffset) / kMuScale;
           const auto ms = d.mask.slice(1, c * o.seq_len, (c + 1) * o.seq_len);
           auto [y, st2] = net->forward(xs, st);
           // Slippery floors weigh more (1 + w at mu 0, 1 from mu 0.5 up): the decision layer acts
           // on them, and on grippy floors the friction is not observable anyway.
-          const auto mus = d.mu.slice(1, c * o.seq_len, (c + 1) * o.seq_len);
           const auto wts = ms * (1.0 + o.low_mu_weight * ((0.5 - mus) / 0.5).clamp(0.0, 1.0));
           const auto loss = ((y - ys).pow(2) * wts).sum() / wts.sum().clamp_min(1.0);
           opt.zero_grad();
