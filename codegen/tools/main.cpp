@@ -125,7 +125,7 @@ int main(int argc, char** argv) {
         ExampleOptions e;
         e.name = "example_estimator";
         e.kind = "lstm";
-        e.sizes = {49, 64, 1};
+        e.sizes = {64, 64, 1};  // fw::kEstimatorInputSize
         e.weight_bits = 16;
         e.seed = ex_seed ? ex_seed + 1 : 2;
         e.calib_samples = ex_samples ? ex_samples : 16;

@@ -79,6 +79,8 @@ def main():
     ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="simulator processes at a time")
     ap.add_argument("--json", help="also write the figures as JSON here")
+    ap.add_argument("--only", help="comma-separated scenario prefixes to run (e.g. est_,switch_,low_); "
+                    "rows whose scenarios were not run are left out")
     args = ap.parse_args()
     require_executable(args.sim, "measure_targets")
     if args.seeds < 1:
@@ -104,6 +106,12 @@ def main():
     for mu in est_mus:
         sc[f"est_{mu}"] = Scenario(f"estimate, mu {mu}", ada + ["--vx", "1.0", "--freq", "2.5", "--mu", f"{mu}"], T)
 
+    if args.only:
+        prefixes = [p for p in args.only.split(",") if p]
+        sc = {k: v for k, v in sc.items() if any(k.startswith(p) for p in prefixes)}
+        if not sc:
+            sys.exit(f"measure_targets: --only {args.only}: no scenario matches")
+
     with tempfile.TemporaryDirectory(prefix="quadfx-targets-") as tmp, cf.ThreadPoolExecutor(args.jobs) as pool:
         futs = {pool.submit(run, args.sim, s.args, 1 + k, s.seconds, os.path.join(tmp, f"{key}-{1 + k}")): s
                 for key, s in sc.items() for k in range(args.seeds)}
@@ -124,34 +132,49 @@ def main():
         lines.append(f"| {target} | {measured} | {'met' if ok else '**missed**'} |")
         figures[target] = {"measured": measured, "met": bool(ok)}
 
+    def have(*keys):
+        return all(k in sc for k in keys)
+
     for key, need in [("trot_1.5", 1.35), ("trot_2.0", 1.8)]:
+        if not have(key):
+            continue
         s = sc[key]
         row(f"{s.name}: speed >= {need}, no falls",
             f"{s.pooled('speed_mps'):.3f} m/s, falls {s.falls()}/{args.seeds}",
             s.pooled("speed_mps") >= need and s.falls() == 0)
     for key, need in [("bound_1.5", 1.2), ("pronk_1.5", 1.0), ("pace_1.5", 0.6)]:
+        if not have(key):
+            continue
         s = sc[key]
         agree = s.pooled("contact_agreement")
         row(f"{s.name}: speed >= {need}, no falls, agreement >= 0.90",
             f"{s.pooled('speed_mps'):.3f} m/s, falls {s.falls()}/{args.seeds}, agreement {agree:.3f}",
             s.pooled("speed_mps") >= need and s.falls() == 0 and agree >= 0.90)
-    s = sc["trot_1.5"]
-    row("trot 1.5 m/s contact agreement (tanh) >= 0.90", f"{s.pooled('contact_agreement'):.3f}",
-        s.pooled("contact_agreement") >= 0.90)
-    s = sc["yaw"]
-    wz = s.col("wz_rad_s")
-    row("yaw 0.5 rad/s tracked within 0.1", f"mean {wz:.3f} rad/s, falls {s.falls()}", abs(wz - 0.5) <= 0.1 and s.falls() == 0)
-    s = sc["lateral"]
-    vy = s.col("vy_mps")
-    row("lateral 0.3 m/s tracked within 0.1", f"mean {vy:.3f} m/s, falls {s.falls()}", abs(vy - 0.3) <= 0.1 and s.falls() == 0)
-    q, f = sc["trot_1.5"], sc["trot_1.5_float"]
-    dv = abs(q.pooled("speed_mps") - f.pooled("speed_mps")) / f.pooled("speed_mps")
-    ds = abs(q.pooled("slip_cm_mean") - f.pooled("slip_cm_mean")) / f.pooled("slip_cm_mean")
-    row("fixed point vs float (trot 1.5): speed and slip within 3%",
-        f"speed {q.pooled('speed_mps'):.4f} vs {f.pooled('speed_mps'):.4f} ({100 * dv:.2f}%), "
-        f"slip {q.pooled('slip_cm_mean'):.4f} vs {f.pooled('slip_cm_mean'):.4f} cm ({100 * ds:.2f}%)",
-        dv <= 0.03 and ds <= 0.03)
+    if have("trot_1.5"):
+        s = sc["trot_1.5"]
+        row("trot 1.5 m/s contact agreement (tanh) >= 0.90", f"{s.pooled('contact_agreement'):.3f}",
+            s.pooled("contact_agreement") >= 0.90)
+    if have("yaw"):
+        s = sc["yaw"]
+        wz = s.col("wz_rad_s")
+        row("yaw 0.5 rad/s tracked within 0.1", f"mean {wz:.3f} rad/s, falls {s.falls()}",
+            abs(wz - 0.5) <= 0.1 and s.falls() == 0)
+    if have("lateral"):
+        s = sc["lateral"]
+        vy = s.col("vy_mps")
+        row("lateral 0.3 m/s tracked within 0.1", f"mean {vy:.3f} m/s, falls {s.falls()}",
+            abs(vy - 0.3) <= 0.1 and s.falls() == 0)
+    if have("trot_1.5", "trot_1.5_float"):
+        q, f = sc["trot_1.5"], sc["trot_1.5_float"]
+        dv = abs(q.pooled("speed_mps") - f.pooled("speed_mps")) / f.pooled("speed_mps")
+        ds = abs(q.pooled("slip_cm_mean") - f.pooled("slip_cm_mean")) / f.pooled("slip_cm_mean")
+        row("fixed point vs float (trot 1.5): speed and slip within 3%",
+            f"speed {q.pooled('speed_mps'):.4f} vs {f.pooled('speed_mps'):.4f} ({100 * dv:.2f}%), "
+            f"slip {q.pooled('slip_cm_mean'):.4f} vs {f.pooled('slip_cm_mean'):.4f} cm ({100 * ds:.2f}%)",
+            dv <= 0.03 and ds <= 0.03)
     for mu in est_mus:
+        if not have(f"est_{mu}"):
+            continue
         s = sc[f"est_{mu}"]
         est = s.col("friction_estimate")
         if mu <= 0.3:
@@ -161,19 +184,22 @@ def main():
         else:
             row(f"estimate after 2 s, mu {mu} (no target)", f"{est:.3f} (falls {s.falls()})", True)
     for key, mu_after, ok in [("switch_down", 0.2, lambda e: abs(e - 0.2) <= 0.1), ("switch_up", 1.0, lambda e: e >= 0.5)]:
+        if not have(key):
+            continue
         s = sc[key]
         times = [settle_s(r, 5.0, ok) for _, r in s.runs]
         worst = None if any(t is None for t in times) else max(times)
         shown = ", ".join("never" if t is None else f"{t:.2f}" for t in sorted(times, key=lambda t: 99 if t is None else t))
         row(f"{s.name}: settles within 1.5 s", f"worst {'never' if worst is None else f'{worst:.2f} s'} ({shown})",
             worst is not None and worst <= 1.5)
-    a, b = sc["low_adaptive"], sc["low_fixed"]
-    sa, sb = a.pooled("slip_cm_mean"), b.pooled("slip_cm_mean")
-    gain = (sb - sa) / sb if sb > 0 else float("nan")
-    row("adaptive vs fixed, mu 0.25 trot 1.5: slip >= 10% lower, speed >= 1.35",
-        f"slip {sa:.3f} vs {sb:.3f} cm ({100 * gain:+.1f}% lower), speed {a.pooled('speed_mps'):.3f} vs "
-        f"{b.pooled('speed_mps'):.3f}, falls {a.falls()} vs {b.falls()}, CoM offset {a.col('com_height_offset_m'):+.3f} m",
-        gain >= 0.10 and a.pooled("speed_mps") >= 1.35 and a.falls() == 0)
+    if have("low_adaptive", "low_fixed"):
+        a, b = sc["low_adaptive"], sc["low_fixed"]
+        sa, sb = a.pooled("slip_cm_mean"), b.pooled("slip_cm_mean")
+        gain = (sb - sa) / sb if sb > 0 else float("nan")
+        row("adaptive vs fixed, mu 0.25 trot 1.5: slip >= 10% lower, speed >= 1.35",
+            f"slip {sa:.3f} vs {sb:.3f} cm ({100 * gain:+.1f}% lower), speed {a.pooled('speed_mps'):.3f} vs "
+            f"{b.pooled('speed_mps'):.3f}, falls {a.falls()} vs {b.falls()}, CoM offset {a.col('com_height_offset_m'):+.3f} m",
+            gain >= 0.10 and a.pooled("speed_mps") >= 1.35 and a.falls() == 0)
 
     print(f"| target ({args.seeds} seeds, {T:g} s, fixed point unless noted) | measured | |")
     print("|---|---|---|")

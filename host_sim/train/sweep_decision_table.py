@@ -59,6 +59,7 @@ def run_one(args, mu, speed, offset):
 
 def choose(rows, speed, args):
     """The offset of one cell (rows: one per offset)."""
+    rows = [r for r in rows if r["offset"] <= args.max_offset + 1e-9]
     nominal = min(rows, key=lambda r: abs(r["offset"]))
     ok = [r for r in rows if r["falls"] == 0 and r["speed_mps"] >= args.min_speed_ratio * speed]
     if ok:
@@ -100,6 +101,10 @@ def main():
     ap.add_argument("--seeds", type=int, default=5, help="seeds pooled per run")
     ap.add_argument("--seed", type=int, default=1, help="first seed")
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per seed")
+    ap.add_argument("--max-offset", type=float, default=0.0,
+                    help="highest offset the table may choose, m (default 0: the decision layer only lowers the "
+                    "CoM; above nominal the policy rolls, |omega_x| 1.7 against 0.5 rad/s at +0.03 m, which the slip "
+                    "metric does not see and which throws the estimator off)")
     ap.add_argument("--min-speed-ratio", type=float, default=0.9, help="speed kept, fraction of the command")
     ap.add_argument("--min-gain", type=float, default=0.2, help="relative slip reduction needed to leave the nominal height")
     ap.add_argument("--min-gain-cm", type=float, default=0.1, help="and absolute slip reduction, cm (noise on grippy floors)")
@@ -131,6 +136,9 @@ def main():
                        for r in rows]
         except (OSError, KeyError, ValueError) as e:
             sys.exit(f"sweep_decision_table: {args.from_csv}: cannot read the sweep ({e})")
+        # Only the runs of the requested grid (a table may use a subset of a sweep's offsets).
+        wanted = {(mu, v, h) for mu, v, h in jobs}
+        results = [r for r in results if (r["mu"], r["speed"], r["offset"]) in wanted]
         have = {(r["mu"], r["speed"], r["offset"]) for r in results}
         missing = [j for j in jobs if j not in have]
         if missing:
@@ -167,7 +175,7 @@ def main():
         "comment": ("CoM height offset from the friction estimate and the planar speed, derived by "
                     "host_sim/train/sweep_decision_table.py: trot, multiply floors, "
                     f"{args.seeds} seeds x {args.seconds:g} s per cell and offset; the offset with the "
-                    f"lowest foot slip among those without falls that kept {args.min_speed_ratio:g} of "
+                    f"lowest foot slip among those up to {args.max_offset:+g} m without falls that kept {args.min_speed_ratio:g} of "
                     f"the command (nominal unless {args.min_gain:g} and {args.min_gain_cm:g} cm better); motor strength "
                     f"{args.motor_strength} per seed. Rows: friction_axis; "
                     "columns: speed_axis_mps."),

@@ -100,6 +100,47 @@ TEST(StateEstimator, StanceLegKinematicsGiveBodyVelocity) {
   EXPECT_NEAR(est.estimate().v_yaw_mps.x(), v, 1e-3f);
 }
 
+// Joint rates with which foot `leg`, rolling without slipping, says the base moves forward at
+// v (level body, no rotation; the construction of StanceLegKinematicsGiveBodyVelocity).
+void set_foot_says(Sensors& s, int leg, float v) {
+  LegKinematics kin(kGo1);
+  const Vec3 a = kin.jacobian(leg, LegKinematics::leg_angles(s.q_rad, leg)).inverse() * Vec3(1.0f, 0.0f, 0.0f);
+  const float v_rel = -v / (1.0f - kGo1.foot_radius_m * (a.y() + a.z()));
+  const Vec3 qd = v_rel * a;
+  LegKinematics::set_leg_angles(s.qd_rad_s, leg, LegAngles{qd.x(), qd.y(), qd.z()});
+}
+
+TEST(StateEstimator, FootSpreadSeesAFootThatSlides) {
+  Sensors s;
+  s.q_rad = kGo1.default_q_rad;
+  const LegVec diag{1.0f, 0.0f, 0.0f, 1.0f};
+  StateEstimator est(kGo1, 0.05f);
+  // Both stance feet agree: no spread.
+  set_foot_says(s, 0, 0.5f);
+  set_foot_says(s, 3, 0.5f);
+  est.update(s, diag, 0.005f);
+  EXPECT_NEAR(est.estimate().foot_spread_mps, 0.0f, 2e-4f);
+  const float agree = est.estimate().foot_spread_mps;
+  // RR slides back: it says 0.7 m/s where FL says 0.5; each is 0.1 from the mean.
+  set_foot_says(s, 3, 0.7f);
+  est.update(s, diag, 0.005f);
+  const float slide = est.estimate().foot_spread_mps;
+  EXPECT_NEAR(slide, 0.1f, 1e-3f);
+  // Weights 1 and 1/4: mean 0.54, spread sqrt((0.04^2 + 0.25 * 0.16^2) / 1.25) = 0.08.
+  est.update(s, LegVec{1.0f, 0.0f, 0.0f, 0.25f}, 0.005f);
+  EXPECT_NEAR(est.estimate().foot_spread_mps, 0.08f, 1e-3f);
+  // The window mean covers the updates since the restart; flight updates do not count.
+  est.restart_window();
+  EXPECT_EQ(est.window_spread(), 0.0f);
+  set_foot_says(s, 3, 0.5f);
+  est.update(s, diag, 0.005f);
+  set_foot_says(s, 3, 0.7f);
+  est.update(s, diag, 0.005f);
+  est.update(s, LegVec{0.0f, 0.0f, 0.0f, 0.0f}, 0.005f);
+  EXPECT_EQ(est.estimate().foot_spread_mps, 0.0f);
+  EXPECT_NEAR(est.window_spread(), 0.5f * (agree + slide), 1e-6f);
+}
+
 class ObservationTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -132,7 +173,7 @@ class ObservationTest : public ::testing::Test {
 TEST_F(ObservationTest, PolicyLayoutIndices) {
   float obs[kPolicyObsSize + 1];
   obs[kPolicyObsSize] = 12345.0f;  // guard: nothing written past the end
-  build_policy_observation(kGo1, s, c, ObservationContext{&last_action, &phase, &contact}, obs);
+  build_policy_observation(kGo1, s, c, ObservationContext{&last_action, &phase, &contact, nullptr, nullptr}, obs);
   EXPECT_EQ(obs[kPolicyObsSize], 12345.0f);
   EXPECT_FLOAT_EQ(obs[0], 0.1f);
   EXPECT_FLOAT_EQ(obs[2], 0.3f);
@@ -162,7 +203,7 @@ TEST_F(ObservationTest, PolicyLayoutIndices) {
 TEST_F(ObservationTest, EstimatorLayoutIndices) {
   float in[kEstimatorInputSize + 1];
   in[kEstimatorInputSize] = 12345.0f;
-  build_estimator_input(kGo1, s, c, ObservationContext{&last_action, &phase, &contact}, in);
+  build_estimator_input(kGo1, s, c, ObservationContext{&last_action, &phase, &contact, nullptr, nullptr}, in);
   EXPECT_EQ(in[kEstimatorInputSize], 12345.0f);
   EXPECT_FLOAT_EQ(in[0], 0.1f);
   EXPECT_FLOAT_EQ(in[4], 2.0f);
@@ -176,6 +217,30 @@ TEST_F(ObservationTest, EstimatorLayoutIndices) {
   EXPECT_FLOAT_EQ(in[44], 0.25f);
   EXPECT_NEAR(in[46], 1.0f, 1e-6f);
   EXPECT_NEAR(in[48], -1.0f, 1e-6f);
+  // Without a state estimator the odometry block is zero ...
+  EXPECT_EQ(in[49], 0.0f);
+  EXPECT_EQ(in[50], 0.0f);
+  EXPECT_EQ(in[51], 0.0f);
+  for (int j = 0; j < kNumJoints; ++j) EXPECT_EQ(in[EstimatorInputLayout::kJointError + j], 0.0f);
+  // ... with one, its filtered velocity and window spread; with targets, q_des - q.
+  JointVec q_des{};
+  for (int j = 0; j < kNumJoints; ++j) q_des[j] = s.q_rad[j] + 0.02f * static_cast<float>(j) - 0.1f;
+  StateEstimator est(kGo1, 0.0f);  // no filter: v_yaw is the last raw value
+  Sensors st;
+  st.q_rad = kGo1.default_q_rad;
+  set_foot_says(st, 0, 0.4f);
+  set_foot_says(st, 3, 0.6f);
+  est.update(st, LegVec{1.0f, 0.0f, 0.0f, 1.0f}, 0.005f);
+  build_estimator_input(kGo1, s, c, ObservationContext{&last_action, &phase, &contact, &est, &q_des}, in);
+  EXPECT_FLOAT_EQ(in[EstimatorInputLayout::kOdometry], est.estimate().v_yaw_mps.x());
+  EXPECT_FLOAT_EQ(in[EstimatorInputLayout::kOdometry + 1], est.estimate().v_yaw_mps.y());
+  EXPECT_NEAR(in[EstimatorInputLayout::kOdometry], 0.5f, 1e-3f);
+  EXPECT_FLOAT_EQ(in[EstimatorInputLayout::kFootSpread], est.window_spread());
+  EXPECT_NEAR(in[EstimatorInputLayout::kFootSpread], 0.1f, 1e-3f);
+  for (int j = 0; j < kNumJoints; ++j) {
+    EXPECT_NEAR(in[EstimatorInputLayout::kJointError + j], 0.02f * static_cast<float>(j) - 0.1f, 1e-6f);
+  }
+  EXPECT_STREQ(estimator_input_name(EstimatorInputLayout::kJointError + 11), "q_err_RR_calf");
 }
 
 TEST(ObservationNames, UniqueAndInLayoutOrder) {
@@ -191,6 +256,7 @@ TEST(ObservationNames, UniqueAndInLayoutOrder) {
   EXPECT_EQ(names.size(), static_cast<size_t>(kEstimatorInputSize));
   EXPECT_STREQ(estimator_input_name(EstimatorInputLayout::kCommandVel), "cmd_vx");
   EXPECT_STREQ(estimator_input_name(EstimatorInputLayout::kPhaseSin), "phase_sin_FL");
+  EXPECT_STREQ(estimator_input_name(EstimatorInputLayout::kFootSpread), "foot_spread");
 }
 
 }  // namespace

@@ -62,6 +62,17 @@ void build_estimator_input(const RobotDescription& robot, const Sensors& s, cons
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
     in[L::kPhaseSin + i] = phase_sin((*ctx.foot_phase)[i]);
   }
+  if (ctx.state != nullptr) {
+    const Vec3& v = ctx.state->estimate().v_yaw_mps;
+    in[L::kOdometry + 0] = v.x();
+    in[L::kOdometry + 1] = v.y();
+    in[L::kFootSpread] = ctx.state->window_spread();
+  } else {
+    in[L::kOdometry + 0] = in[L::kOdometry + 1] = in[L::kFootSpread] = 0.0f;
+  }
+  for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
+    in[L::kJointError + j] = ctx.q_des != nullptr ? (*ctx.q_des)[j] - s.q_rad[j] : 0.0f;
+  }
 }
 
 namespace {
@@ -83,6 +94,8 @@ constexpr const char* kEstimatorNames[kEstimatorInputSize] = {
     QFX_JOINTS("q_"), QFX_JOINTS("qd_"), QFX_JOINTS("last_action_"),
     "cmd_vx", "cmd_vy", "cmd_wz",
     "phase_sin_FL", "phase_sin_FR", "phase_sin_RL", "phase_sin_RR",
+    "odometry_vx", "odometry_vy", "foot_spread",
+    QFX_JOINTS("q_err_"),
 };
 #undef QFX_JOINTS
 // clang-format on

@@ -20,7 +20,7 @@ void PolicyCore::reset() noexcept {
 void PolicyCore::estimator_input(const Sensors& sensors, const Commands& commands,
                                  float input[kEstimatorInputSize]) const noexcept {
   const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
-                               &reference_.desired_contact()};
+                               &reference_.desired_contact(), &reference_.state_estimator(), &q_des_};
   build_estimator_input(*robot_, sensors, commands, ctx, input);
 }
 
@@ -31,9 +31,12 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& commands,
   float dt = Rates::kPolicyDt - static_cast<float>(substeps_) * Rates::kControlDt;
   if (dt < Rates::kControlDt) dt = Rates::kControlDt;
   substeps_ = 0;
+  // The estimator input of the next policy step averages the foot spread from here on (it
+  // is built before prepare(): see estimator_input()).
+  reference_.restart_spread_window();
   reference_.update(sensors, commands, dt);
   const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
-                               &reference_.desired_contact()};
+                               &reference_.desired_contact(), nullptr, nullptr};
   build_policy_observation(*robot_, sensors, commands, ctx, obs);
   telemetry_.foot_phase = reference_.clock().foot_phase();
   telemetry_.desired_contact = reference_.desired_contact();

@@ -37,7 +37,7 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s) noexc
   g_b = gn > 1e-6f && std::isfinite(gn) ? Vec3(g_b / gn) : Vec3(0.0f, 0.0f, -1.0f);
   const Vec3 r_foot_g = foot_radius_m_ * g_b;
   Vec3 sum = Vec3::Zero();
-  float wsum = 0.0f;
+  float wsum = 0.0f, sq_xy = 0.0f;
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const float wi = w[static_cast<unsigned>(leg)];
     if (!(wi > 1e-3f)) continue;
@@ -56,13 +56,21 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s) noexc
     const Vec3 omega_foot = omega + Vec3(qd.hip_rad, 0.0f, 0.0f) +
                             (qd.thigh_rad + qd.calf_rad) * Vec3(0.0f, c0, s0);
     const Vec3 v_centre = -omega_foot.cross(r_foot_g);
-    sum += wi * (v_centre - (v_foot_rel + omega.cross(p)));
+    const Vec3 v_i = v_centre - (v_foot_rel + omega.cross(p));
+    sum += wi * v_i;
+    sq_xy += wi * (v_i.x() * v_i.x() + v_i.y() * v_i.y());
     wsum += wi;
   }
   est_.stance_weight = wsum;
+  est_.foot_spread_mps = 0.0f;
   if (wsum < 0.05f) return;  // flight: hold
-  const Vec3 v_yaw = r_yaw_ * (sum / wsum);
+  const Vec3 v_mean = sum / wsum;
+  const Vec3 v_yaw = r_yaw_ * v_mean;
   if (!std::isfinite(v_yaw.x()) || !std::isfinite(v_yaw.y()) || !std::isfinite(v_yaw.z())) return;
+  const float var = sq_xy / wsum - (v_mean.x() * v_mean.x() + v_mean.y() * v_mean.y());
+  est_.foot_spread_mps = var > 0.0f ? std::sqrt(var) : 0.0f;
+  spread_sum_ += est_.foot_spread_mps;
+  ++spread_updates_;
   est_.v_raw_yaw_mps = v_yaw;
   const float a = tau_s_ > 0.0f ? dt_s / (tau_s_ + dt_s) : 1.0f;
   est_.v_yaw_mps += a * (v_yaw - est_.v_yaw_mps);

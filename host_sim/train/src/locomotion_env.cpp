@@ -132,7 +132,8 @@ void LocomotionEnv::sample_commands(Instance& e) {
   auto U = [&](float a, float b) { return std::uniform_real_distribution<float>(a, b)(e.rng); };
   fw::Commands c;
   const float trot_prob = config_.trot_prob_override >= 0.0f ? config_.trot_prob_override : L.trot_prob;
-  if (U(0.0f, 1.0f) < trot_prob) {
+  const bool others_allowed = sim::combine_mu(e.floor_mode, e.floor_mu) >= R.other_gait_mu_min;
+  if (!others_allowed || U(0.0f, 1.0f) < trot_prob) {
     c.gait = fw::Gait::Trot;
   } else {
     static constexpr fw::Gait others[3] = {fw::Gait::Pronk, fw::Gait::Pace, fw::Gait::Bound};
@@ -376,6 +377,13 @@ void LocomotionEnv::step(const float* actions, float* obs, float* critic_obs, fl
     step_instance(*envs_[s], actions + s * act_dim(), obs + s * obs_dim(),
                   critic_obs + s * critic_obs_dim(), rewards[s], dones[s], time_outs[s]);
   });
+}
+
+void LocomotionEnv::anchor_weights(float* w) const {
+  for (int i = 0; i < config_.num_envs; ++i) {
+    const unsigned bit = 1u << static_cast<unsigned>(envs_[static_cast<size_t>(i)]->cmd.gait);
+    w[i] = (config_.anchor_gaits & bit) != 0 ? 1.0f : 0.0f;
+  }
 }
 
 LogItems LocomotionEnv::take_log() {

@@ -84,6 +84,26 @@ int main(int argc, char** argv) {
   pol->add_option("--com-cue", po.com_cue,
                   "probability that a command's CoM offset is the one for the env's friction (0: independent)")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  pol->add_option("--other-gaits-vx-max", po.other_gait_vx_max, "pronk, pace, bound: highest forward speed commanded, m/s")
+      ->check(CLI::Range(0.0, 3.0));
+  pol->add_option("--other-gaits-freq-min", po.other_gait_freq_min, "pronk, pace, bound: lowest gait frequency, Hz")
+      ->check(CLI::Range(1.5, 4.0));
+  pol->add_option("--other-gaits-mu-min", po.other_gait_mu_min,
+                  "pronk, pace, bound only on floors with at least this effective friction (else trot)")
+      ->check(CLI::Range(0.0, 1.25));
+  pol->add_option("--init-from", po.init_from,
+                  "start a new run from an exported policy (e.g. weights/policy.safetensors): actor, "
+                  "normaliser, std; fresh critic")
+      ->check(CLI::ExistingFile);
+  pol->add_option("--critic-warmup", po.critic_warmup, "iterations at the start of the run in which only the critic learns")
+      ->check(CLI::Range(0, 100000))->capture_default_str();
+  pol->add_option("--anchor", po.anchor, "exported policy to hold the actor close to on --anchor-gaits samples")
+      ->check(CLI::ExistingFile);
+  pol->add_option("--anchor-gaits", po.anchor_gaits, "comma-separated gaits whose samples are anchored")
+      ->capture_default_str();
+  pol->add_option("--anchor-weight", po.anchor_weight,
+                  "coefficient of the anchor term (KL to the anchor policy at its std; 0: off)")
+      ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
   pol->add_flag("--hold-level", po.hold_level, "keep the curriculum at the start level (no promotion or demotion)");
   pol->add_option("--checkpoint-every", po.checkpoint_every, "iterations between checkpoints")
       ->check(CLI::Range(1, 100000))->capture_default_str();
@@ -108,7 +128,8 @@ int main(int argc, char** argv) {
 
   EstimatorOptions eo;
   auto* est = app.add_subcommand("estimator", "train the LSTM friction estimator on rollouts of the policy, then export + codegen");
-  est->add_option("--policy", eo.policy_checkpoint, "policy checkpoint")->capture_default_str();
+  est->add_option("--policy", eo.policy_checkpoint, "policy checkpoint (checkpoint.pt) or export (policy.safetensors)")
+      ->capture_default_str();
   est->add_option("--out", eo.out, "run folder")->capture_default_str();
   est->add_option("--envs", eo.envs, "parallel robots per rollout round")->check(CLI::Range(1, 4096))->capture_default_str();
   est->add_option("--rounds", eo.rollouts, "rollout rounds for training (one more is kept for validation)")
@@ -148,7 +169,8 @@ int main(int argc, char** argv) {
 
   EvalOptions vo;
   auto* ev = app.add_subcommand("eval", "run a trained policy (float, deterministic) under fixed commands; print speed and falls");
-  ev->add_option("--policy", vo.policy_checkpoint, "policy checkpoint")->capture_default_str();
+  ev->add_option("--policy", vo.policy_checkpoint, "policy checkpoint (checkpoint.pt) or export (policy.safetensors)")
+      ->capture_default_str();
   ev->add_option("--envs", vo.envs, "robots (seeds)")->check(CLI::Range(1, 1024))->capture_default_str();
   ev->add_option("--seconds", vo.seconds, "duration, s")->check(CLI::Range(2.5, 600.0))->capture_default_str();
   ev->add_option("--vx", vo.vx, "m/s")->capture_default_str();

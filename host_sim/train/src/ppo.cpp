@@ -104,6 +104,16 @@ RolloutStorage::RolloutStorage(int t, int n, int obs_dim, int critic_obs_dim, in
   sigma = torch::zeros({t, n, act_dim});
   returns = torch::zeros({t, n});
   advantages = torch::zeros({t, n});
+  anchor_mu = torch::zeros({t, n, act_dim});
+  anchor_w = torch::zeros({t, n});
+  anchor_sigma = torch::ones({act_dim});
+}
+
+torch::Tensor AnchorPolicy::action_mean(const torch::Tensor& raw_obs) {
+  torch::NoGradGuard ng;
+  auto n = (raw_obs - obs_mean) / obs_std;
+  if (obs_clip > 0) n = n.clamp(-obs_clip, obs_clip);
+  return actor->forward(n);
 }
 
 void RolloutStorage::compute_returns(const torch::Tensor& last_values, float gamma, float lambda) {
@@ -152,7 +162,7 @@ torch::Tensor Ppo::norm_critic_obs(const torch::Tensor& obs, bool update) {
   return cfg_.obs_clip > 0 ? n.clamp(-cfg_.obs_clip, cfg_.obs_clip) : n;
 }
 
-UpdateStats Ppo::update(RolloutStorage& s) {
+UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
   const int64_t batch = static_cast<int64_t>(s.steps) * s.envs;
   const int64_t mb = batch / cfg_.minibatches;
   auto obs = s.obs.reshape({batch, -1});
@@ -164,6 +174,9 @@ UpdateStats Ppo::update(RolloutStorage& s) {
   auto adv = s.advantages.reshape({batch});
   auto old_mu = s.mu.reshape({batch, -1});
   auto old_sigma = s.sigma.reshape({batch, -1});
+  auto anchor_mu = s.anchor_mu.reshape({batch, -1});
+  auto anchor_w = s.anchor_w.reshape({batch});
+  const bool anchored = cfg_.anchor_coef > 0.0f && anchor_w.sum().item<double>() > 0.0;
 
   UpdateStats st;
   int n_updates = 0;
@@ -187,7 +200,7 @@ UpdateStats Ppo::update(RolloutStorage& s) {
                       .mean()
                       .item<double>();
       }
-      if (cfg_.desired_kl > 0) {
+      if (cfg_.desired_kl > 0 && !actor_frozen) {
         if (kl_mean > 2.0 * cfg_.desired_kl) {
           set_learning_rate(std::max<double>(cfg_.lr_min, lr_ / 1.5));
         } else if (kl_mean < 0.5 * cfg_.desired_kl && kl_mean > 0.0) {
@@ -206,7 +219,16 @@ UpdateStats Ppo::update(RolloutStorage& s) {
       const auto v_clipped = ov + (value - ov).clamp(-cfg_.clip, cfg_.clip);
       const auto value_loss = torch::max((value - ret).pow(2), (v_clipped - ret).pow(2)).mean();
 
-      const auto loss = surrogate_loss + cfg_.value_loss_coef * value_loss - cfg_.entropy_coef * entropy;
+      auto loss = actor_frozen ? cfg_.value_loss_coef * value_loss
+                               : surrogate_loss + cfg_.value_loss_coef * value_loss - cfg_.entropy_coef * entropy;
+      if (anchored && !actor_frozen) {
+        // KL(anchor || actor) at the anchor's std, on the anchored samples only.
+        const auto w = anchor_w.index_select(0, idx);
+        const auto d = (mu - anchor_mu.index_select(0, idx)) / s.anchor_sigma;
+        const auto anchor_loss = (w * (0.5 * d * d).sum(-1)).sum() / w.sum().clamp_min(1.0);
+        loss = loss + cfg_.anchor_coef * anchor_loss;
+        st.anchor_loss += anchor_loss.item<double>();
+      }
       optimizer_->zero_grad();
       loss.backward();
       torch::nn::utils::clip_grad_norm_(model_->parameters(), cfg_.max_grad_norm);
@@ -224,6 +246,7 @@ UpdateStats Ppo::update(RolloutStorage& s) {
     st.surrogate_loss /= n_updates;
     st.entropy /= n_updates;
     st.kl /= n_updates;
+    st.anchor_loss /= n_updates;
   }
   st.learning_rate = lr_;
   return st;
@@ -243,6 +266,7 @@ OnPolicyRunner::OnPolicyRunner(VecEnv& env, const PpoConfig& cfg, std::uint64_t 
   time_outs_.resize(n);
   ep_return_.assign(n, 0.0);
   ep_len_.assign(n, 0);
+  anchor_w_.assign(n, 0.0f);
 }
 
 torch::Tensor OnPolicyRunner::act_inference(const torch::Tensor& raw_obs) {
@@ -289,6 +313,12 @@ void OnPolicyRunner::learn(int until_iteration,
         storage_.log_probs[t].copy_(gaussian_log_prob(a, mu, sigma));
         storage_.mu[t].copy_(mu);
         storage_.sigma[t].copy_(sigma);
+        if (anchor_.defined()) {
+          if (t == 0) storage_.anchor_sigma = anchor_.action_std;
+          storage_.anchor_mu[t].copy_(anchor_.action_mean(obs_raw));
+          env_.anchor_weights(anchor_w_.data());
+          storage_.anchor_w[t].copy_(torch::from_blob(anchor_w_.data(), {n}));
+        }
 
         const auto a_c = a.contiguous();
         std::copy(a_c.data_ptr<float>(), a_c.data_ptr<float>() + act_buf.size(), act_buf.begin());
@@ -327,7 +357,7 @@ void OnPolicyRunner::learn(int until_iteration,
       storage_.compute_returns(last_v, gamma, ppo_.config().lambda);
     }
     const auto t1 = clock::now();
-    const auto stats = ppo_.update(storage_);
+    const auto stats = ppo_.update(storage_, iteration_ < actor_frozen_until_);
     const auto t2 = clock::now();
     total_steps_ += static_cast<std::int64_t>(n) * storage_.steps;
 

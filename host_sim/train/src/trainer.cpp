@@ -130,6 +130,21 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.curriculum = !o.hold_level;
   c.trot_prob_override = o.trot_share;
   c.ranges.com_cue_prob = o.com_cue;
+  if (o.other_gait_vx_max >= 0.0f) c.ranges.other_gait_vx_max = o.other_gait_vx_max;
+  if (o.other_gait_freq_min >= 0.0f) c.ranges.other_gait_freq_min = o.other_gait_freq_min;
+  if (o.other_gait_mu_min >= 0.0f) c.ranges.other_gait_mu_min = o.other_gait_mu_min;
+  c.anchor_gaits = 0;
+  if (o.anchor_weight > 0.0f) {
+    std::stringstream ss(o.anchor_gaits);
+    std::string name;
+    while (std::getline(ss, name, ',')) {
+      fw::Gait g;
+      if (!fw::parse_gait(name.c_str(), &g)) {
+        throw std::invalid_argument("--anchor-gaits: unknown gait '" + name + "' (pronk, trot, pace, bound)");
+      }
+      c.anchor_gaits |= 1u << static_cast<unsigned>(g);
+    }
+  }
   return c;
 }
 
@@ -141,14 +156,105 @@ PpoConfig ppo_config(const std::vector<int>& hidden, const PolicyOptions& o) {
   p.steps_per_env = o.steps_per_env;
   p.learning_rate = o.learning_rate;
   p.obs_clip = kObsClip;
+  p.anchor_coef = o.anchor_weight;
   return p;
 }
+
 
 json read_train_config(const fs::path& dir) {
   const fs::path p = dir / "train_config.json";
   if (!fs::exists(p)) return json::object();
   std::ifstream in(p);
   return json::parse(in);
+}
+
+// --- exported policies as a source of weights ----------------------------------------------
+// A policy can come from a checkpoint (checkpoint.pt, beside its train_config.json) or from an
+// export (policy.safetensors, as committed in weights/): the export holds the actor, its input
+// normalisation and action std, and its metadata the hidden sizes, contact schedule and the
+// iterations/samples it was trained for. The critic is not exported.
+
+bool is_export(const fs::path& p) { return p.extension() == ".safetensors"; }
+
+/// Hidden sizes and contact schedule of a policy file of either kind.
+void policy_shape(const fs::path& p, std::string& hidden, std::string& contact) {
+  if (is_export(p)) {
+    const cg::TensorFile f = cg::read_safetensors(p.string());
+    const auto h = f.metadata.find("hidden"), c = f.metadata.find("contact");
+    if (h == f.metadata.end() || !f.has("actor.0.weight") || !f.has("obs_normalizer.mean")) {
+      throw std::runtime_error(p.string() + ": not an exported quadfx policy (needs metadata 'hidden', tensors "
+                               "actor.*, obs_normalizer.*, action_std)");
+    }
+    hidden = h->second;
+    if (c != f.metadata.end()) contact = c->second;
+    return;
+  }
+  const json cfg = read_train_config(p.parent_path());
+  hidden = cfg.value("hidden", hidden);
+  contact = cfg.value("contact", contact);
+}
+
+torch::Tensor to_torch(const cg::Tensor& t, const std::vector<std::int64_t>& shape, const std::string& where) {
+  if (t.shape != shape) {
+    std::string want, got;
+    for (auto d : shape) want += (want.empty() ? "" : "x") + std::to_string(d);
+    for (auto d : t.shape) got += (got.empty() ? "" : "x") + std::to_string(d);
+    throw std::runtime_error(where + ": shape " + got + ", this network needs " + want);
+  }
+  std::vector<float> v(t.values.begin(), t.values.end());
+  return torch::from_blob(v.data(), {static_cast<std::int64_t>(v.size())}).clone().reshape(shape);
+}
+
+/// The actor, input normalisation and action std of an exported policy, as a frozen network.
+AnchorPolicy read_exported_actor(const fs::path& p, const std::vector<int>& hidden, int obs_dim, int act_dim) {
+  const cg::TensorFile f = cg::read_safetensors(p.string());
+  AnchorPolicy a;
+  a.actor = make_mlp(obs_dim, hidden, act_dim);
+  torch::NoGradGuard ng;
+  for (auto& item : a.actor->named_parameters()) {
+    const std::string name = "actor." + item.key();
+    item.value().copy_(to_torch(f.get(name), item.value().sizes().vec(), p.string() + ": " + name));
+  }
+  a.obs_mean = to_torch(f.get("obs_normalizer.mean"), {obs_dim}, p.string() + ": obs_normalizer.mean");
+  a.obs_std = to_torch(f.get("obs_normalizer.std"), {obs_dim}, p.string() + ": obs_normalizer.std");
+  a.action_std = to_torch(f.get("action_std"), {act_dim}, p.string() + ": action_std");
+  if (!(a.obs_std.min().item<float>() > 0.0f) || !(a.action_std.min().item<float>() > 0.0f)) {
+    throw std::runtime_error(p.string() + ": obs_normalizer.std and action_std must be positive");
+  }
+  a.obs_clip = kObsClip;
+  return a;
+}
+
+/// Loads a policy of either kind into `runner`. From an export: the actor, the observation
+/// normaliser (with the sample count it was trained on, so it moves slowly) and the action std;
+/// the critic and optimiser stay fresh, and the runner counts on from the export's iterations.
+void load_policy(OnPolicyRunner& runner, const fs::path& p) {
+  if (!is_export(p)) {
+    runner.load(p.string());
+    return;
+  }
+  auto& model = runner.ppo().model();
+  const int obs_dim = static_cast<int>(runner.ppo().obs_normalizer()->mean.size(0));
+  const int act_dim = static_cast<int>(model->log_std.size(0));
+  std::vector<int> hidden;
+  for (size_t i = 0; i + 1 < model->actor->size(); i += 2) {
+    hidden.push_back(static_cast<int>(model->actor->ptr<torch::nn::LinearImpl>(i)->weight.size(0)));
+  }
+  const AnchorPolicy a = read_exported_actor(p, hidden, obs_dim, act_dim);
+  torch::NoGradGuard ng;
+  auto dst = model->actor->parameters(), src = a.actor->parameters();
+  for (size_t i = 0; i < dst.size(); ++i) dst[i].copy_(src[i]);
+  model->log_std.copy_(a.action_std.log());
+  auto& norm = runner.ppo().obs_normalizer();
+  norm->mean.copy_(a.obs_mean);
+  norm->var.copy_(a.obs_std.pow(2));
+  const cg::TensorFile f = cg::read_safetensors(p.string());
+  auto meta = [&](const char* k) {
+    const auto it = f.metadata.find(k);
+    return it == f.metadata.end() ? 0LL : std::atoll(it->second.c_str());
+  };
+  norm->count.fill_(static_cast<double>(std::max(1LL, meta("samples"))));
+  runner.set_progress(static_cast<int>(meta("iterations")), meta("samples"));
 }
 
 /// Raw observations from deterministic rollouts of the policy (calibration set).
@@ -256,7 +362,30 @@ int run_policy(const PolicyOptions& o) {
         return 2;
       }
     }
+    if (o.resume && fs::exists(ckpt)) {
+      const json old = read_train_config(out);
+      if (old.contains("actor_frozen_until")) cfg["actor_frozen_until"] = old["actor_frozen_until"];
+    }
     write_json_atomic(out / "train_config.json", cfg);
+
+    for (const std::string* f : {&o.init_from, &o.anchor}) {
+      if (f->empty()) continue;
+      if (!is_export(*f) || !fs::exists(*f)) {
+        std::fprintf(stderr, "quadfx-train policy: %s: no exported policy (.safetensors) there\n", f->c_str());
+        return 2;
+      }
+      std::string h = o.hidden, c = o.contact;
+      policy_shape(*f, h, c);
+      if (h != join(hidden) || c != o.contact) {
+        std::fprintf(stderr, "quadfx-train policy: %s has hidden %s contact %s; this run: hidden %s contact %s\n",
+                     f->c_str(), h.c_str(), c.c_str(), join(hidden).c_str(), o.contact.c_str());
+        return 2;
+      }
+    }
+    if (o.anchor_weight > 0.0f && o.anchor.empty()) {
+      std::fprintf(stderr, "quadfx-train policy: --anchor-weight needs --anchor FILE.safetensors\n");
+      return 2;
+    }
 
     LocomotionEnv env(env_config(o));
     OnPolicyRunner runner(env, ppo_config(hidden, o), o.seed);
@@ -265,6 +394,26 @@ int run_policy(const PolicyOptions& o) {
       if (o.start_level >= 0) env.set_level(o.start_level);  // explicit --level wins over the checkpoint
       std::printf("resumed %s at iteration %d (%lld samples), level %d\n", ckpt.string().c_str(),
                   runner.iteration(), static_cast<long long>(runner.total_steps()), env.level());
+    } else if (!o.init_from.empty()) {
+      load_policy(runner, o.init_from);
+      std::printf("initialised the actor from %s (%d iterations, %lld samples); fresh critic, level %d\n",
+                  o.init_from.c_str(), runner.iteration(), static_cast<long long>(runner.total_steps()),
+                  env.level());
+    }
+    // The critic-only iterations follow the start of the run they were asked for (cfg on disk),
+    // so a resumed run does not repeat them.
+    if (o.critic_warmup > 0) {
+      json c = read_train_config(out);
+      if (!c.contains("actor_frozen_until")) {
+        c["actor_frozen_until"] = runner.iteration() + o.critic_warmup;
+        write_json_atomic(out / "train_config.json", c);
+      }
+      runner.freeze_actor_until(c["actor_frozen_until"].get<int>());
+    }
+    if (o.anchor_weight > 0.0f) {
+      runner.set_anchor(read_exported_actor(o.anchor, hidden, env.obs_dim(), env.act_dim()));
+      std::printf("anchor: %s on %s samples, weight %g\n", o.anchor.c_str(), o.anchor_gaits.c_str(),
+                  static_cast<double>(o.anchor_weight));
     }
     std::printf("quadfx-train policy: %d envs x %d steps, actor %s, contact %s, %d sim threads, %d torch threads\n",
                 o.envs, o.steps_per_env, join(hidden).c_str(), o.contact.c_str(), o.threads, o.torch_threads);
@@ -293,11 +442,11 @@ int run_policy(const PolicyOptions& o) {
               {"mean_step_reward", it.mean_step_reward}, {"kl", it.update.kl},
               {"learning_rate", it.update.learning_rate}, {"value_loss", it.update.value_loss},
               {"surrogate_loss", it.update.surrogate_loss}, {"entropy", it.update.entropy},
-              {"action_std", astd}};
+              {"action_std", astd}, {"anchor_loss", it.update.anchor_loss}};
           if (columns.empty()) {
             columns = {"iteration", "samples", "steps_per_s", "collect_s", "learn_s", "mean_return",
                        "mean_episode_len", "mean_step_reward", "kl", "learning_rate", "value_loss",
-                       "surrogate_loss", "entropy", "action_std"};
+                       "surrogate_loss", "entropy", "action_std", "anchor_loss"};
             for (const auto& kv : it.env_log) columns.push_back(kv.first);
             for (size_t c = 0; c < columns.size(); ++c) log << (c ? "," : "") << columns[c];
             log << "\n";
@@ -449,10 +598,9 @@ int run_estimator(const EstimatorOptions& o) {
       std::fprintf(stderr, "quadfx-train estimator: --hidden %d outside 1..64\n", o.hidden);
       return 2;
     }
-    const json pcfg = read_train_config(ckpt.parent_path());
     PolicyOptions po;
-    po.hidden = pcfg.value("hidden", po.hidden);
-    po.contact = pcfg.value("contact", o.contact);
+    po.contact = o.contact;
+    policy_shape(ckpt, po.hidden, po.contact);
     const std::vector<int> hidden = parse_hidden(po.hidden);
     const int steps = o.rollout_seconds * fw::Rates::kPolicyHz;
 
@@ -466,7 +614,10 @@ int run_estimator(const EstimatorOptions& o) {
     ec.curriculum = false;
     LocomotionEnv env(ec);
     OnPolicyRunner runner(env, ppo_config(hidden, po), o.seed);
-    runner.load(ckpt.string());  // also restores the curriculum level the policy reached
+    // A checkpoint also restores the curriculum level the policy reached; an export trained
+    // through every level (the committed weights) has none: the requested level is used.
+    if (is_export(ckpt)) env.set_level(static_cast<int>(command_curriculum().size()) - 1);
+    load_policy(runner, ckpt);
     env.set_level(std::min(env.level(), o.level));
     std::printf("quadfx-train estimator: policy %s (level %d), %d envs x %d rounds x %d steps\n",
                 ckpt.string().c_str(), env.level(), o.envs, o.rollouts, steps);
@@ -676,10 +827,8 @@ int run_eval(const EvalOptions& o) {
       std::fprintf(stderr, "quadfx-train eval: --combine '%s' is not average or multiply\n", o.combine.c_str());
       return 2;
     }
-    const json pcfg = read_train_config(ckpt.parent_path());
     PolicyOptions po;
-    po.hidden = pcfg.value("hidden", po.hidden);
-    po.contact = pcfg.value("contact", po.contact);
+    policy_shape(ckpt, po.hidden, po.contact);
     LocomotionEnvConfig ec;
     ec.num_envs = o.envs;
     ec.threads = o.threads;
@@ -692,7 +841,7 @@ int run_eval(const EvalOptions& o) {
     ec.ranges.motor_strength_min = ec.ranges.motor_strength_max = 1.0f;
     LocomotionEnv env(ec);
     OnPolicyRunner runner(env, ppo_config(parse_hidden(po.hidden), po), o.seed);
-    runner.load(ckpt.string());
+    load_policy(runner, ckpt);
     fw::Commands c;
     c.vx_mps = o.vx;
     c.vy_mps = o.vy;

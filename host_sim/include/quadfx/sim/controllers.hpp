@@ -35,7 +35,7 @@ class SimController {
   /// and produced; nullptr for the others. For tests and diagnostics.
   virtual const float* policy_observation() const noexcept { return nullptr; }
   virtual const float* policy_action() const noexcept { return nullptr; }
-  /// Adaptive: the last 49-float estimator input; nullptr for the others.
+  /// Adaptive: the last 64-float estimator input; nullptr for the others.
   virtual const float* estimator_input() const noexcept { return nullptr; }
   /// True when the controller runs float networks (--float), false for fixed point or none.
   virtual bool float_inference() const noexcept { return false; }

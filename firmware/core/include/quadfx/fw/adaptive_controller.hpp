@@ -1,7 +1,7 @@
 // AdaptiveController: the paper's two layers on the board.
 //
 // Decision layer, every policy step (50 Hz), before the policy:
-//   in      = PolicyCore::estimator_input(sensors, commands)  (49 floats, proprioception only)
+//   in      = PolicyCore::estimator_input(sensors, commands)  (64 floats, proprioception only)
 //   mu_raw  = Estimator(in)            (generated LSTM + head, state persists across steps)
 //   mu_est  = clamp(mu_raw, 0, 2)
 //   h_table = Table::lookup(mu_est, |v_cmd|)     (generated decision table, |v| = planar speed)
@@ -10,7 +10,7 @@
 //   estimate needs proprioceptive history before it means anything.
 // Execution layer: PolicyController's loop with commands.com_height_offset_m = h_com.
 //
-// Estimator: generated LSTM model type (Model::State, kInputSize 49, kOutputSize 1).
+// Estimator: generated LSTM model type (Model::State, kInputSize 64, kOutputSize 1).
 // Table: a type with `static float lookup(float mu, float speed_mps) noexcept`; for the
 // generated weights/generated/decision_table.hpp use GeneratedDecisionTable (deployed_models.hpp).
 #pragma once
@@ -35,7 +35,7 @@ class AdaptiveController final : public Controller {
                 "policy network input must be the 58-float observation (observation.hpp)");
   static_assert(Policy::kOutputSize == kActionSize, "policy network must output 12 actions");
   static_assert(Estimator::kInputSize == kEstimatorInputSize,
-                "estimator input must be the 49-float estimator input (observation.hpp)");
+                "estimator input must be the 64-float estimator input (observation.hpp)");
   static_assert(Estimator::kOutputSize == 1, "estimator must output one friction estimate");
 
  public:

@@ -10,17 +10,22 @@
 //   [14..25] q - q_default, rad                        [26..37] qd, rad/s
 //   [38..49] last action (clipped, unscaled)           [50..53] sin(2 pi phi_i), FL FR RL RR
 //   [54..57] desired contact C_i in [0, 1]
-// Estimator input (proprioception + commands + phase), kEstimatorInputSize = 49 floats:
+// Estimator input (proprioception + commands + phase), kEstimatorInputSize = 64 floats:
 //   [0..2] projected gravity  [3..5] omega  [6..17] q - q_default  [18..29] qd
 //   [30..41] last action  [42..44] commanded vx, vy, wz  [45..48] sin(2 pi phi_i)
+//   [49..50] leg-odometry velocity vx, vy (yaw-aligned, filtered; state_estimator.hpp), m/s
+//   [51]     foot spread, mean over the control ticks since the last policy step, m/s
+//   [52..63] q_des - q: position error of the applied joint targets, rad (the PD's share of
+//            the joint torques: how hard the legs push, which a slippery floor limits)
 #pragma once
 
+#include "quadfx/fw/state_estimator.hpp"
 #include "quadfx/fw/types.hpp"
 
 namespace quadfx::fw {
 
 inline constexpr int kPolicyObsSize = 58;
-inline constexpr int kEstimatorInputSize = 49;
+inline constexpr int kEstimatorInputSize = 64;
 inline constexpr int kActionSize = kNumJoints;
 
 /// Offsets of each block in the policy observation.
@@ -51,7 +56,10 @@ struct EstimatorInputLayout {
   static constexpr int kLastAction = 30;
   static constexpr int kCommandVel = 42;
   static constexpr int kPhaseSin = 45;
-  static constexpr int kSize = 49;
+  static constexpr int kOdometry = 49;
+  static constexpr int kFootSpread = 51;
+  static constexpr int kJointError = 52;
+  static constexpr int kSize = 64;
 };
 static_assert(EstimatorInputLayout::kSize == kEstimatorInputSize, "estimator input layout");
 
@@ -60,6 +68,10 @@ struct ObservationContext {
   const JointVec* last_action;      // clipped, unscaled
   const LegVec* foot_phase;         // phi_i in [0, 1)
   const LegVec* desired_contact;    // C_i in [0, 1] (unused by the estimator input)
+  /// Leg odometry (estimator input only; nullptr writes zeros there).
+  const StateEstimator* state;
+  /// Joint targets being applied (estimator input only; nullptr writes zeros).
+  const JointVec* q_des;
 };
 
 void build_policy_observation(const RobotDescription& robot, const Sensors& sensors,

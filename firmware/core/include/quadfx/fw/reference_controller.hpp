@@ -104,6 +104,9 @@ class ReferenceGait {
   /// Binary stance flags of the last update (phi < trajectory duty, step 5).
   const std::array<bool, kNumLegs>& in_stance() const noexcept { return stance_; }
   const StateEstimate& state() const noexcept { return estimator_.estimate(); }
+  const StateEstimator& state_estimator() const noexcept { return estimator_; }
+  /// Starts a new window of the state estimator's foot spread (StateEstimator::window_spread).
+  void restart_spread_window() noexcept { estimator_.restart_window(); }
   /// Velocity correction currently added to the command (integral term), m/s.
   Vec2f velocity_correction() const noexcept { return v_integral_; }
   /// Heading error the yaw correction works on, rad.

@@ -13,6 +13,13 @@
 // (Ry(pitch) Rx(roll) v_b) and low-pass filtered (first order, time constant tau_s). Without a
 // stance foot (flight phase) the estimate holds its last value. There is no accelerometer in
 // Sensors, so there is no inertial fusion; the filter is what smooths the stance switches.
+//
+// Foot spread: each stance foot gives its own v_b; while no foot slips they agree. The
+// spread is the weighted RMS distance (x, y, base frame) of the per-foot values from their
+// weighted mean, sqrt(sum w_i |v_i|^2 / sum w_i - |v_mean|^2): a proprioceptive slip signal
+// (a foot that slides moves the body by another velocity than the feet that hold) for the
+// friction estimator. Its mean over a window of updates (restart_window() .. window_spread())
+// covers the control ticks of one policy period.
 #pragma once
 
 #include "quadfx/fw/kinematics.hpp"
@@ -36,6 +43,7 @@ struct StateEstimate {
   Vec3 v_yaw_mps = Vec3::Zero();     // filtered base velocity, yaw-aligned frame
   Vec3 v_raw_yaw_mps = Vec3::Zero(); // unfiltered value of the last update
   float stance_weight = 0.0f;        // sum of the contact weights used in the last update
+  float foot_spread_mps = 0.0f;      // spread of the per-foot velocities, last update (0 in flight)
 };
 
 class StateEstimator {
@@ -47,6 +55,17 @@ class StateEstimator {
     est_ = StateEstimate{};
     r_yaw_ = Mat3::Identity();
     jac_valid_.fill(false);
+    restart_window();
+  }
+
+  /// Starts a new window for window_spread().
+  void restart_window() noexcept {
+    spread_sum_ = 0.0f;
+    spread_updates_ = 0;
+  }
+  /// Mean foot spread over the updates with stance feet since restart_window(); 0 if none.
+  float window_spread() const noexcept {
+    return spread_updates_ > 0 ? spread_sum_ / static_cast<float>(spread_updates_) : 0.0f;
   }
 
   /// contact_weight_i in [0, 1]: how much foot i is trusted to stand still (the desired
@@ -74,6 +93,8 @@ class StateEstimator {
   Mat3 r_yaw_ = Mat3::Identity();
   std::array<Mat3, kNumLegs> jac_{};
   std::array<bool, kNumLegs> jac_valid_{};
+  float spread_sum_ = 0.0f;
+  int spread_updates_ = 0;
 };
 
 }  // namespace quadfx::fw

@@ -27,6 +27,14 @@ struct PolicyOptions {
   float trot_share = -1.0f;      // probability of trot at every level (< 0: the level's own)
   bool hold_level = false;       // no promotion or demotion: stay at the start level
   float com_cue = 0.0f;          // probability of the friction-matched CoM command (README)
+  float other_gait_vx_max = -1.0f;    // < 0: CommandRanges' defaults
+  float other_gait_freq_min = -1.0f;
+  float other_gait_mu_min = -1.0f;
+  std::string init_from;         // exported policy (.safetensors) to start a new run from
+  int critic_warmup = 0;         // iterations of critic-only learning after --init-from
+  std::string anchor;            // exported policy the actor is held close to ...
+  std::string anchor_gaits = "trot";  // ... on the samples of these gaits ...
+  float anchor_weight = 0.0f;    // ... with this coefficient (0: no anchor)
   // Export after training (safetensors + spec + calibration + codegen).
   bool do_export = true;
   std::string export_dir;     // default <out>/export

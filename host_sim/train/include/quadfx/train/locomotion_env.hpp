@@ -70,6 +70,9 @@ struct CommandRanges {
   // with the trot range), and the residual never sees the speeds it has to learn.
   float other_gait_vx_min = -0.3f, other_gait_vx_max = 1.8f;
   float other_gait_freq_min = 2.0f;
+  // Below this effective friction only trot is commanded (the targets of the other gaits are
+  // on mu 1.0; the slippery floors are there for the decision layer, which trots). 0: any.
+  float other_gait_mu_min = 0.0f;
 };
 
 struct LocomotionEnvConfig {
@@ -84,6 +87,7 @@ struct LocomotionEnvConfig {
   int start_level = 0;
   bool curriculum = true;
   float trot_prob_override = -1.0f;  // >= 0: probability of trot at every level
+  unsigned anchor_gaits = 0;         // bit 1 << int(gait): that gait's samples are anchored
   int min_iterations_per_level = 30;
   float promote_tracking = 0.65f;      // mean planar-velocity kernel to move up a level
   float promote_survival_steps = 300;  // and mean policy steps between falls (6 s)
@@ -103,6 +107,7 @@ class LocomotionEnv final : public VecEnv {
   void step(const float* actions, float* obs, float* critic_obs, float* rewards,
             std::uint8_t* dones, std::uint8_t* time_outs) override;
   LogItems take_log() override;
+  void anchor_weights(float* w) const override;
   void on_iteration(int iteration) override;
   std::string save_state() const override;
   void load_state(const std::string& state) override;

@@ -39,6 +39,9 @@ struct PpoConfig {
   float lr_max = 1e-2f;
   bool normalize_obs = true;
   float obs_clip = 0.0f;      // clip normalised observations to +-obs_clip (0 = no clip)
+  // Anchor (see Ppo::set_anchor): loss += anchor_coef * mean over anchored samples of
+  // sum_j (mu_j - mu_anchor_j)^2 / (2 sigma_anchor_j^2), the KL to the anchor policy at equal std.
+  float anchor_coef = 0.0f;
 };
 
 /// Running mean / variance (parallel Welford merge of batch statistics).
@@ -83,10 +86,23 @@ struct RolloutStorage {
   int steps, envs, step = 0;
   torch::Tensor obs, critic_obs, actions, rewards, dones, values, log_probs, mu, sigma, returns,
       advantages;
+  torch::Tensor anchor_mu, anchor_w;  // [T x N x act], [T x N]: the anchor's action mean, weight
+  torch::Tensor anchor_sigma;         // [act]: the anchor's action std
 };
 
 struct UpdateStats {
   double value_loss = 0, surrogate_loss = 0, entropy = 0, kl = 0, learning_rate = 0;
+  double anchor_loss = 0;  // the KL-like anchor term before its coefficient (0 without anchor)
+};
+
+/// A frozen actor (an exported policy) the trained one is held close to on some samples.
+struct AnchorPolicy {
+  torch::nn::Sequential actor{nullptr};
+  torch::Tensor obs_mean, obs_std, action_std;  // its own input normalisation and noise
+  float obs_clip = 0.0f;
+  bool defined() const { return !actor.is_empty(); }
+  /// Action mean for raw observations [N x obs_dim].
+  torch::Tensor action_mean(const torch::Tensor& raw_obs);
 };
 
 /// PPO: owns the actor-critic, the optimiser and the normaliser.
@@ -104,8 +120,9 @@ class Ppo {
   /// Normalise observations, optionally folding them into the running statistics first.
   torch::Tensor norm_obs(const torch::Tensor& obs, bool update);
   torch::Tensor norm_critic_obs(const torch::Tensor& critic_obs, bool update);
-  /// One PPO update over a full storage (returns must be computed).
-  UpdateStats update(RolloutStorage& storage);
+  /// One PPO update over a full storage (returns must be computed). With actor_frozen only
+  /// the critic learns (value loss alone; the learning rate is not adapted).
+  UpdateStats update(RolloutStorage& storage, bool actor_frozen = false);
 
  private:
   PpoConfig cfg_;
@@ -147,6 +164,16 @@ class OnPolicyRunner {
   void load(const std::string& path);
   /// Deterministic action (mean) for raw observations [N x obs_dim].
   torch::Tensor act_inference(const torch::Tensor& raw_obs);
+  /// Start counting from an earlier run's figures (a run initialised from an exported policy).
+  void set_progress(int iteration, std::int64_t total_steps) {
+    iteration_ = iteration;
+    total_steps_ = total_steps;
+  }
+  /// Only the critic learns until this iteration (a fresh critic under a trained actor).
+  void freeze_actor_until(int iteration) { actor_frozen_until_ = iteration; }
+  /// Hold the actor near `anchor` on the samples the env weights (VecEnv::anchor_weights);
+  /// the strength is PpoConfig::anchor_coef.
+  void set_anchor(AnchorPolicy anchor) { anchor_ = std::move(anchor); }
 
  private:
   VecEnv& env_;
@@ -159,6 +186,9 @@ class OnPolicyRunner {
   std::vector<double> finished_returns_, finished_lens_;
   int iteration_ = 0;
   std::int64_t total_steps_ = 0;
+  int actor_frozen_until_ = 0;
+  AnchorPolicy anchor_;
+  std::vector<float> anchor_w_;
   bool started_ = false;
 };
 

@@ -31,6 +31,11 @@ class VecEnv {
   /// out) and time_out (episode ended by its length limit, for value bootstrapping).
   virtual void step(const float* actions, float* obs, float* critic_obs, float* rewards,
                     std::uint8_t* dones, std::uint8_t* time_outs) = 0;
+  /// Weight of each env's current sample in the anchor term of PPO (OnPolicyRunner::set_anchor),
+  /// e.g. 1 for the commands a fine-tuned policy must keep doing as before. Default: none.
+  virtual void anchor_weights(float* w) const {
+    for (int i = 0; i < num_envs(); ++i) w[i] = 0.0f;
+  }
   /// Figures gathered since the last call (mean per-step reward terms etc.), then cleared.
   virtual LogItems take_log() { return {}; }
   /// Called once per PPO iteration before the rollout (curriculum updates).
