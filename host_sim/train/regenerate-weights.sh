@@ -10,8 +10,9 @@
 #                  the committed ones live in weights/)
 #   GENERATED_DIR  quadfx-codegen output (default RUN_DIR/generated; committed: weights/generated)
 #   --smoke        CI version: a few iterations and tiny rollouts, starts from scratch
-# Environment: QUADFX_POLICY_ITERATIONS (default 2350, as the committed policy),
+# Environment: QUADFX_POLICY_ITERATIONS (default 2350: end of the trot stages),
 #              QUADFX_STAGE1/2/3 (350, 725, 1800: where the stages end, see step 1),
+#              QUADFX_GAIT_ITERATIONS (default 4500, as the committed policy: end of the gait stage),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
 
@@ -49,31 +50,44 @@ start=$(date +%s)
 # 1. Policy, in the stages the committed policy went through (each resumes from the checkpoint;
 #    a stage the checkpoint is already past does nothing):
 #    automatic curriculum -> every gait at level 3 -> trot only with slippery floors (level 3
-#    held) -> the same with the friction-matched CoM cue, then export + codegen.
-policy_stage() {  # policy_stage UNTIL_ITERATION EXTRA_ARGS...
-  local until=$1; shift
+#    held) -> the same with the friction-matched CoM cue, exported (the trot policy); then a
+#    new run from that export (fresh critic) that learns pronk, pace and bound at 3-4 Hz on
+#    floors of mu >= 0.5 while its trot is held to the trot policy's (anchor), then export +
+#    codegen.
+policy_stage() {  # policy_stage OUT_DIR UNTIL_ITERATION EXTRA_ARGS...
+  local out=$1 until=$2; shift 2
   local resume=()
-  [[ -f $run/policy/checkpoint.pt ]] && resume=(--resume)
-  "$train" policy "${common[@]}" --iterations "$until" "${resume[@]}" "$@" --contact "$contact" --out "$run/policy"
+  [[ -f $out/checkpoint.pt ]] && resume=(--resume)
+  "$train" policy "${common[@]}" --iterations "$until" "${resume[@]}" "$@" --contact "$contact" --out "$out"
 }
 if [[ $smoke == 0 ]]; then
   common=(--envs "${QUADFX_ENVS:-256}" --init-std 0.3 --checkpoint-every 25)
-  policy_stage "${QUADFX_STAGE1:-350}" --no-export
-  policy_stage "${QUADFX_STAGE2:-725}" --level 3 --no-export
-  policy_stage "${QUADFX_STAGE3:-1800}" --level 3 --hold-level --trot-share 1.0 --no-export
-  policy_stage "${QUADFX_POLICY_ITERATIONS:-2350}" --level 3 --hold-level --trot-share 1.0 --com-cue 0.5 \
-    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+  trot=$run/trot-policy
+  policy_stage "$run/policy" "${QUADFX_STAGE1:-350}" --no-export
+  policy_stage "$run/policy" "${QUADFX_STAGE2:-725}" --level 3 --no-export
+  policy_stage "$run/policy" "${QUADFX_STAGE3:-1800}" --level 3 --hold-level --trot-share 1.0 --no-export
+  policy_stage "$run/policy" "${QUADFX_POLICY_ITERATIONS:-2350}" --level 3 --hold-level --trot-share 1.0 --com-cue 0.5 \
+    --export-dir "$trot"
+  policy_stage "$run/gaits" "${QUADFX_GAIT_ITERATIONS:-4500}" --init-from "$trot/policy.safetensors" --critic-warmup 40 \
+    --anchor "$trot/policy.safetensors" --anchor-gaits trot --anchor-weight 1 --level 3 --hold-level \
+    --trot-share 0.15 --other-gaits-freq-min 3 --other-gaits-vx-max 1.6 --other-gaits-mu-min 0.5 --com-cue 0.5 \
+    --lr 2e-4 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
-  policy_stage 2 --com-cue 0.5 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+  trot=$run/trot-policy
+  policy_stage "$run/policy" 2 --com-cue 0.5 --export-dir "$trot"
   # Resume check: one more iteration from the checkpoint.
-  policy_stage 3 --no-export | tee "$run/resume.log"
+  policy_stage "$run/policy" 3 --no-export | tee "$run/resume.log"
   grep -q "resumed .* at iteration 2" "$run/resume.log"
+  policy_stage "$run/gaits" 5 --init-from "$trot/policy.safetensors" --critic-warmup 1 \
+    --anchor "$trot/policy.safetensors" --anchor-weight 1 --trot-share 0.15 --other-gaits-mu-min 0.5 \
+    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen" | tee "$run/gaits.log"
+  grep -q "initialised the actor from .* (2 iterations" "$run/gaits.log"
 fi
 
 # 2. Estimator (skipped when its export is newer than the policy checkpoint).
-if [[ ! -f $weights/estimator.safetensors || $run/policy/checkpoint.pt -nt $weights/estimator.safetensors ]]; then
-  "$train" estimator "${estimator_args[@]}" --policy "$run/policy/checkpoint.pt" --out "$run/estimator" \
+if [[ ! -f $weights/estimator.safetensors || $weights/policy.safetensors -nt $weights/estimator.safetensors ]]; then
+  "$train" estimator "${estimator_args[@]}" --policy "$weights/policy.safetensors" --out "$run/estimator" \
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 fi
 

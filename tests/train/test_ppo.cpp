@@ -146,6 +146,88 @@ TEST(Ppo, ResumeContinuesFromCheckpoint) {
   (void)a_lr;
 }
 
+namespace {
+torch::Tensor flat(const std::vector<torch::Tensor>& ps) {
+  std::vector<torch::Tensor> f;
+  for (const auto& p : ps) f.push_back(p.detach().flatten().clone());
+  return torch::cat(f);
+}
+
+// The point mass with every sample anchored.
+class AnchoredPointMass final : public qt::VecEnv {
+ public:
+  explicit AnchoredPointMass(int n, unsigned seed) : env_(n, seed) {}
+  int num_envs() const override { return env_.num_envs(); }
+  int obs_dim() const override { return env_.obs_dim(); }
+  int act_dim() const override { return env_.act_dim(); }
+  void reset_all(float* o, float* c) override { env_.reset_all(o, c); }
+  void step(const float* a, float* o, float* c, float* r, std::uint8_t* d, std::uint8_t* t) override {
+    env_.step(a, o, c, r, d, t);
+  }
+  void anchor_weights(float* w) const override {
+    for (int i = 0; i < num_envs(); ++i) w[i] = 1.0f;
+  }
+
+ private:
+  qt::test::PointMassEnv env_;
+};
+}  // namespace
+
+TEST(Ppo, CriticWarmupLeavesTheActorAlone) {
+  torch::set_num_threads(1);
+  qt::PpoConfig cfg;
+  cfg.actor_hidden = cfg.critic_hidden = {32, 32};
+  qt::test::PointMassEnv env(16, 3);
+  qt::OnPolicyRunner r(env, cfg, 5);
+  const auto actor0 = flat(r.ppo().model()->actor->parameters());
+  const auto std0 = r.ppo().model()->log_std.detach().clone();
+  const auto critic0 = flat(r.ppo().model()->critic->parameters());
+  r.freeze_actor_until(3);
+  r.learn(3, nullptr);
+  EXPECT_TRUE(torch::equal(flat(r.ppo().model()->actor->parameters()), actor0));
+  EXPECT_TRUE(torch::equal(r.ppo().model()->log_std.detach(), std0));
+  EXPECT_FALSE(torch::equal(flat(r.ppo().model()->critic->parameters()), critic0));
+  r.learn(4, nullptr);  // from here the actor learns
+  EXPECT_FALSE(torch::equal(flat(r.ppo().model()->actor->parameters()), actor0));
+}
+
+TEST(Ppo, AnchorHoldsTheActorNearTheAnchorPolicy) {
+  // Two runs from the same start, one with a strong anchor to the initial actor on every
+  // sample: after learning, its action means stay far closer to the anchor's.
+  torch::set_num_threads(1);
+  auto distance = [](float coef) {
+    qt::PpoConfig cfg;
+    cfg.actor_hidden = cfg.critic_hidden = {32, 32};
+    cfg.normalize_obs = false;  // the anchor then sees the very inputs the actor sees
+    cfg.anchor_coef = coef;
+    AnchoredPointMass env(32, 9);
+    qt::OnPolicyRunner r(env, cfg, 21);
+    qt::AnchorPolicy a;
+    a.actor = qt::make_mlp(env.obs_dim(), cfg.actor_hidden, env.act_dim());
+    {
+      torch::NoGradGuard ng;
+      auto dst = a.actor->parameters();
+      auto src = r.ppo().model()->actor->parameters();
+      for (size_t i = 0; i < dst.size(); ++i) dst[i].copy_(src[i]);
+      // The initial actor outputs ~0 (small last layer): give the anchor something to hold.
+      dst.back().fill_(0.5f);
+      src.back().fill_(0.5f);
+    }
+    a.obs_mean = torch::zeros({env.obs_dim()});
+    a.obs_std = torch::ones({env.obs_dim()});
+    a.action_std = torch::full({env.act_dim()}, 0.5f);
+    r.set_anchor(a);
+    r.learn(12, nullptr);
+    const auto obs = torch::randn({256, env.obs_dim()});
+    torch::NoGradGuard ng;
+    return (r.act_inference(obs) - a.action_mean(obs)).pow(2).mean().item<double>();
+  };
+  const double free = distance(0.0f), held = distance(20.0f);
+  std::printf("free %g held %g\n", free, held);
+  EXPECT_GT(free, 0.0);
+  EXPECT_LT(held, 0.25 * free) << "free " << free << " held " << held;
+}
+
 TEST(Ppo, CheckpointRoundTripRestoresEverything) {
   torch::set_num_threads(1);
   qt::PpoConfig cfg;

@@ -142,6 +142,10 @@ int main(int argc, char** argv) {
   est->add_option("--low-mu-weight", eo.low_mu_weight,
                   "extra loss weight of slippery samples: 1 + W at mu 0, falling to 1 at mu 0.5")
       ->check(CLI::Range(0.0, 100.0))->capture_default_str();
+  est->add_option("--low-mu-share", eo.low_mu_share, "share of the multiply rollout floors drawn from mu 0.05 .. 0.5")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  est->add_option("--switch-every", eo.switch_every_s, "mean time between floor switches in a rollout, s (exponential)")
+      ->check(CLI::Range(0.5, 1000.0))->capture_default_str();
   est->add_option("--seq-len", eo.seq_len, "truncated-BPTT window, policy steps")->check(CLI::Range(5, 5000))->capture_default_str();
   est->add_option("--threads", eo.threads, "simulation threads")->check(CLI::Range(1, 64))->capture_default_str();
   est->add_option("--torch-threads", eo.torch_threads, "LibTorch threads")->check(CLI::Range(1, 64))->capture_default_str();

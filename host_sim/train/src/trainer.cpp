@@ -529,33 +529,36 @@ TORCH_MODULE(EstimatorNet);
 constexpr double kMuOffset = 0.65, kMuScale = 0.6;  // mu = offset + scale * net
 
 struct EstimatorData {
-  torch::Tensor x;     // [E, T, 49] raw
+  torch::Tensor x;     // [E, T, kEstimatorInputSize] raw
   torch::Tensor mu;    // [E, T]
   torch::Tensor mask;  // [E, T] 1 where valid (before any fall)
 };
 
-EstimatorData collect_estimator_data(OnPolicyRunner& runner, LocomotionEnv& env, int steps, std::mt19937_64& rng) {
+/// Floors of the rollouts: effective mu 0.05 .. 1.25, 75 % `multiply`; `low_share` of those
+/// `multiply` floors from the slippery end (0.05 .. 0.5, where the decision layer acts), the
+/// rest uniform. Each env switches floor at random times, `switch_every_s` apart on average
+/// (exponential gaps).
+EstimatorData collect_estimator_data(OnPolicyRunner& runner, LocomotionEnv& env, int steps, std::mt19937_64& rng,
+                                     float low_share, float switch_every_s) {
   const int n = env.num_envs();
   const int w = fw::kEstimatorInputSize;
   std::vector<float> obs(static_cast<size_t>(n) * env.obs_dim()), cobs(static_cast<size_t>(n) * env.critic_obs_dim()),
       rew(n), act(static_cast<size_t>(n) * env.act_dim());
   std::vector<std::uint8_t> d(n), to(n);
   std::uniform_real_distribution<float> U(0.0f, 1.0f);
-  // Floors: effective mu 0.05..1.25, mostly `multiply`; each env switches floor 0-2 times.
   auto pick_floor = [&](int i) {
     const bool multiply = U(rng) < 0.75f;
     const auto mode = multiply ? sim::CombineMode::Multiply : sim::CombineMode::Average;
-    const float lo = multiply ? 0.05f : 0.525f;
-    const float mu_eff = lo + (1.25f - lo) * U(rng);
+    const bool slippery = multiply && U(rng) < low_share;
+    const float lo = multiply ? 0.05f : 0.525f, hi = slippery ? 0.5f : 1.25f;
+    const float mu_eff = lo + (hi - lo) * U(rng);
     env.set_floor(i, mode, LocomotionEnv::ground_mu_for_effective(mode, mu_eff));
   };
   for (int i = 0; i < n; ++i) pick_floor(i);
   env.reset_all(obs.data(), cobs.data());
-  std::vector<int> switch_at(static_cast<size_t>(2 * n));
-  for (int i = 0; i < n; ++i) {
-    switch_at[2 * i] = U(rng) < 0.7f ? static_cast<int>(steps * (0.25f + 0.3f * U(rng))) : -1;
-    switch_at[2 * i + 1] = U(rng) < 0.4f ? static_cast<int>(steps * (0.6f + 0.3f * U(rng))) : -1;
-  }
+  std::exponential_distribution<float> gap(1.0f / (switch_every_s * static_cast<float>(fw::Rates::kPolicyHz)));
+  std::vector<int> next_switch(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) next_switch[i] = 1 + static_cast<int>(gap(rng));
   auto x = torch::zeros({n, steps, w});
   auto mu = torch::zeros({n, steps});
   auto mask = torch::ones({n, steps});
@@ -576,7 +579,10 @@ EstimatorData collect_estimator_data(OnPolicyRunner& runner, LocomotionEnv& env,
     env.step(act.data(), obs.data(), cobs.data(), rew.data(), d.data(), to.data());
     for (int i = 0; i < n; ++i) {
       if (d[i]) dead[i] = true;  // the env was reset: the rest of its stream is another episode
-      if (switch_at[2 * i] == t || switch_at[2 * i + 1] == t) pick_floor(i);
+      if (t >= next_switch[i]) {
+        pick_floor(i);
+        next_switch[i] = t + 1 + static_cast<int>(gap(rng));
+      }
     }
   }
   return {x, mu, mask};
@@ -625,7 +631,8 @@ int run_estimator(const EstimatorOptions& o) {
     std::mt19937_64 rng(o.seed);
     std::vector<EstimatorData> rounds;
     const auto t0 = std::chrono::steady_clock::now();
-    for (int r = 0; r < o.rollouts + 1; ++r) rounds.push_back(collect_estimator_data(runner, env, steps, rng));
+    for (int r = 0; r < o.rollouts + 1; ++r) rounds.push_back(collect_estimator_data(runner, env, steps, rng, o.low_mu_share,
+                                                                            o.switch_every_s));
     const double collect_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EstimatorData val = rounds.back();
     rounds.pop_back();

@@ -54,6 +54,8 @@ struct EstimatorOptions {
   int epochs = 40;
   double lr = 3e-3;           // Adam, cosine-decayed to lr / 10 over the epochs
   double low_mu_weight = 0.0; // extra loss weight of slippery samples (1 + w at mu 0, 1 from 0.5)
+  float low_mu_share = 0.5f;  // share of the `multiply` rollout floors drawn from 0.05 .. 0.5
+  float switch_every_s = 6.0f;  // mean time between floor switches in a rollout, s
   int seq_len = 100;          // truncated BPTT window, policy steps (2 s)
   int threads = 2;
   int torch_threads = 1;
