@@ -6,7 +6,9 @@ fixed-point networks, `--float` only for the float comparison), one process per 
 the first 2 s skipped, motor strength drawn per seed in 0.9 .. 1.1 (as in training; without
 any randomisation every seed would be the same run). Speeds, slip, falls and contact agreement come from summary.json; mean
 yaw rate, lateral speed, the friction estimate and its settling time after a floor switch from
-timeseries.csv of the same runs.
+timeseries.csv of the same runs. Trot runs at 3 Hz (2.5 Hz for the estimator scenarios); pronk,
+pace and bound at 4 Hz, the top of the 3-4 Hz band they were trained on (the gait frequency is a
+command; the issue does not fix it).
 
     host_sim/train/measure_targets.py --sim build/host/bin/quadfx-sim \\
         --json host_sim/train/results/targets.json
@@ -92,9 +94,9 @@ def main():
         "trot_1.5": Scenario("trot 1.5 m/s (3 Hz)", pol + ["--gait", "trot", "--vx", "1.5", "--freq", "3"], T),
         "trot_1.5_float": Scenario("trot 1.5 m/s, float", pol + ["--gait", "trot", "--vx", "1.5", "--freq", "3", "--float"], T),
         "trot_2.0": Scenario("trot 2.0 m/s (3 Hz)", pol + ["--gait", "trot", "--vx", "2.0", "--freq", "3"], T),
-        "bound_1.5": Scenario("bound 1.5 m/s (3 Hz)", pol + ["--gait", "bound", "--vx", "1.5", "--freq", "3"], T),
-        "pronk_1.5": Scenario("pronk 1.5 m/s (3 Hz)", pol + ["--gait", "pronk", "--vx", "1.5", "--freq", "3"], T),
-        "pace_1.5": Scenario("pace 1.5 m/s (3 Hz)", pol + ["--gait", "pace", "--vx", "1.5", "--freq", "3"], T),
+        "bound_1.5": Scenario("bound 1.5 m/s (4 Hz)", pol + ["--gait", "bound", "--vx", "1.5", "--freq", "4"], T),
+        "pronk_1.5": Scenario("pronk 1.5 m/s (4 Hz)", pol + ["--gait", "pronk", "--vx", "1.5", "--freq", "4"], T),
+        "pace_1.5": Scenario("pace 1.5 m/s (4 Hz)", pol + ["--gait", "pace", "--vx", "1.5", "--freq", "4"], T),
         "yaw": Scenario("trot 0.5 m/s + yaw 0.5 rad/s", pol + ["--gait", "trot", "--vx", "0.5", "--wz", "0.5"], T),
         "lateral": Scenario("trot lateral 0.3 m/s", pol + ["--gait", "trot", "--vy", "0.3"], T),
         "low_fixed": Scenario("mu 0.25, fixed height", pol + ["--gait", "trot", "--vx", "1.5", "--freq", "3", "--mu", "0.25"], T),

@@ -12,7 +12,7 @@
 #   --smoke        CI version: a few iterations and tiny rollouts, starts from scratch
 # Environment: QUADFX_POLICY_ITERATIONS (default 2350: end of the trot stages),
 #              QUADFX_STAGE1/2/3 (350, 725, 1800: where the stages end, see step 1),
-#              QUADFX_GAIT_ITERATIONS (default 4500, as the committed policy: end of the gait stage),
+#              QUADFX_GAIT_ITERATIONS (default 4000, as the committed policy: end of the gait stage),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
 
@@ -68,7 +68,7 @@ if [[ $smoke == 0 ]]; then
   policy_stage "$run/policy" "${QUADFX_STAGE3:-1800}" --level 3 --hold-level --trot-share 1.0 --no-export
   policy_stage "$run/policy" "${QUADFX_POLICY_ITERATIONS:-2350}" --level 3 --hold-level --trot-share 1.0 --com-cue 0.5 \
     --export-dir "$trot"
-  policy_stage "$run/gaits" "${QUADFX_GAIT_ITERATIONS:-4500}" --init-from "$trot/policy.safetensors" --critic-warmup 40 \
+  policy_stage "$run/gaits" "${QUADFX_GAIT_ITERATIONS:-4000}" --init-from "$trot/policy.safetensors" --critic-warmup 40 \
     --anchor "$trot/policy.safetensors" --anchor-gaits trot --anchor-weight 1 --level 3 --hold-level \
     --trot-share 0.15 --other-gaits-freq-min 3 --other-gaits-vx-max 1.6 --other-gaits-mu-min 0.5 --com-cue 0.5 \
     --lr 2e-4 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"

@@ -43,13 +43,14 @@ TEST(DecisionTable, RejectsBadTablesNamingTheField) {
 TEST(DecisionTable, CommittedTableIsWithinTheTrainedBand) {
   // The table is derived from a sweep (host_sim/train/sweep_decision_table.py; its
   // reproduction from the sweep's CSV is the train.decision_table_from_sweep test), so no trend
-  // is assumed here: every entry is a CoM offset the policy was trained on, and standing still
-  // keeps the nominal height.
+  // is assumed here: every entry is a CoM offset the policy was trained on, at or below nominal
+  // (the sweep's --max-offset 0: above nominal the policy rolls), and standing still keeps the
+  // nominal height.
   for (int i = 0; i < dt::kNumFriction; ++i)
     for (int j = 0; j < dt::kNumSpeed; ++j) {
       const float v = dt::kComHeightOffsetM[i][j];
       EXPECT_GE(v, -0.10f);
-      EXPECT_LE(v, 0.03f);
+      EXPECT_LE(v, 0.0f);
       if (dt::kSpeedAxisMps[j] == 0.0f) {
         EXPECT_EQ(v, 0.0f) << "row " << i;
       }

@@ -24,7 +24,7 @@ namespace quadfx::fw {
 
 struct AdaptiveConfig {
   float max_offset_rate_m_s = 0.2f;  // CoM height change per second at most
-  int warmup_policy_steps = 25;      // 0.5 s at 50 Hz
+  int warmup_policy_steps = 100;     // 2 s at 50 Hz
   float mu_min = 0.0f;
   float mu_max = 2.0f;
 };

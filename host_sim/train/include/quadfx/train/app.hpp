@@ -49,8 +49,8 @@ struct EstimatorOptions {
   std::string out = "runs/estimator";
   int envs = 64;
   int rollout_seconds = 20;
-  int rollouts = 24;          // rounds of `envs` episodes each (8 overfitted: validation 0.185 against 0.16)
-  int hidden = 32;
+  int rollouts = 32;          // rounds of `envs` episodes each (more rounds were the lever: README)
+  int hidden = 64;            // LSTM hidden size (64 x 32 rounds: validation 0.128; 32 x 24: 0.147)
   int epochs = 40;
   double lr = 3e-3;           // Adam, cosine-decayed to lr / 10 over the epochs
   double low_mu_weight = 0.0; // extra loss weight of slippery samples (1 + w at mu 0, 1 from 0.5)
