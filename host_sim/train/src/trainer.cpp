@@ -160,7 +160,6 @@ PpoConfig ppo_config(const std::vector<int>& hidden, const PolicyOptions& o) {
   return p;
 }
 
-
 json read_train_config(const fs::path& dir) {
   const fs::path p = dir / "train_config.json";
   if (!fs::exists(p)) return json::object();
@@ -206,20 +205,20 @@ torch::Tensor to_torch(const cg::Tensor& t, const std::vector<std::int64_t>& sha
 }
 
 /// The actor, input normalisation and action std of an exported policy, as a frozen network.
-AnchorPolicy read_exported_actor(const fs::path& p, const std::vector<int>& hidden, int obs_dim, int act_dim) {
-  const cg::TensorFile f = cg::read_safetensors(p.string());
+AnchorPolicy exported_actor(const cg::TensorFile& f, const std::vector<int>& hidden, int obs_dim, int act_dim) {
+  const std::string& p = f.path;
   AnchorPolicy a;
   a.actor = make_mlp(obs_dim, hidden, act_dim);
   torch::NoGradGuard ng;
   for (auto& item : a.actor->named_parameters()) {
     const std::string name = "actor." + item.key();
-    item.value().copy_(to_torch(f.get(name), item.value().sizes().vec(), p.string() + ": " + name));
+    item.value().copy_(to_torch(f.get(name), item.value().sizes().vec(), p + ": " + name));
   }
-  a.obs_mean = to_torch(f.get("obs_normalizer.mean"), {obs_dim}, p.string() + ": obs_normalizer.mean");
-  a.obs_std = to_torch(f.get("obs_normalizer.std"), {obs_dim}, p.string() + ": obs_normalizer.std");
-  a.action_std = to_torch(f.get("action_std"), {act_dim}, p.string() + ": action_std");
+  a.obs_mean = to_torch(f.get("obs_normalizer.mean"), {obs_dim}, p + ": obs_normalizer.mean");
+  a.obs_std = to_torch(f.get("obs_normalizer.std"), {obs_dim}, p + ": obs_normalizer.std");
+  a.action_std = to_torch(f.get("action_std"), {act_dim}, p + ": action_std");
   if (!(a.obs_std.min().item<float>() > 0.0f) || !(a.action_std.min().item<float>() > 0.0f)) {
-    throw std::runtime_error(p.string() + ": obs_normalizer.std and action_std must be positive");
+    throw std::runtime_error(p + ": obs_normalizer.std and action_std must be positive");
   }
   a.obs_clip = kObsClip;
   return a;
@@ -240,7 +239,8 @@ void load_policy(OnPolicyRunner& runner, const fs::path& p) {
   for (size_t i = 0; i + 1 < model->actor->size(); i += 2) {
     hidden.push_back(static_cast<int>(model->actor->ptr<torch::nn::LinearImpl>(i)->weight.size(0)));
   }
-  const AnchorPolicy a = read_exported_actor(p, hidden, obs_dim, act_dim);
+  const cg::TensorFile f = cg::read_safetensors(p.string());
+  const AnchorPolicy a = exported_actor(f, hidden, obs_dim, act_dim);
   torch::NoGradGuard ng;
   auto dst = model->actor->parameters(), src = a.actor->parameters();
   for (size_t i = 0; i < dst.size(); ++i) dst[i].copy_(src[i]);
@@ -248,7 +248,6 @@ void load_policy(OnPolicyRunner& runner, const fs::path& p) {
   auto& norm = runner.ppo().obs_normalizer();
   norm->mean.copy_(a.obs_mean);
   norm->var.copy_(a.obs_std.pow(2));
-  const cg::TensorFile f = cg::read_safetensors(p.string());
   auto meta = [&](const char* k) {
     const auto it = f.metadata.find(k);
     return it == f.metadata.end() ? 0LL : std::atoll(it->second.c_str());
@@ -361,12 +360,8 @@ int run_policy(const PolicyOptions& o) {
                      out.string().c_str(), old.value("hidden", "?").c_str(), old.value("contact", "?").c_str());
         return 2;
       }
-    }
-    if (o.resume && fs::exists(ckpt)) {
-      const json old = read_train_config(out);
       if (old.contains("actor_frozen_until")) cfg["actor_frozen_until"] = old["actor_frozen_until"];
     }
-    write_json_atomic(out / "train_config.json", cfg);
 
     for (const std::string* f : {&o.init_from, &o.anchor}) {
       if (f->empty()) continue;
@@ -400,18 +395,15 @@ int run_policy(const PolicyOptions& o) {
                   o.init_from.c_str(), runner.iteration(), static_cast<long long>(runner.total_steps()),
                   env.level());
     }
-    // The critic-only iterations follow the start of the run they were asked for (cfg on disk),
-    // so a resumed run does not repeat them.
+    // The critic-only iterations follow the start of the run they were asked for (kept in
+    // train_config.json), so a resumed run does not repeat them.
     if (o.critic_warmup > 0) {
-      json c = read_train_config(out);
-      if (!c.contains("actor_frozen_until")) {
-        c["actor_frozen_until"] = runner.iteration() + o.critic_warmup;
-        write_json_atomic(out / "train_config.json", c);
-      }
-      runner.freeze_actor_until(c["actor_frozen_until"].get<int>());
+      if (!cfg.contains("actor_frozen_until")) cfg["actor_frozen_until"] = runner.iteration() + o.critic_warmup;
+      runner.freeze_actor_until(cfg["actor_frozen_until"].get<int>());
     }
+    write_json_atomic(out / "train_config.json", cfg);
     if (o.anchor_weight > 0.0f) {
-      runner.set_anchor(read_exported_actor(o.anchor, hidden, env.obs_dim(), env.act_dim()));
+      runner.set_anchor(exported_actor(cg::read_safetensors(o.anchor), hidden, env.obs_dim(), env.act_dim()));
       std::printf("anchor: %s on %s samples, weight %g\n", o.anchor.c_str(), o.anchor_gaits.c_str(),
                   static_cast<double>(o.anchor_weight));
     }
