@@ -114,3 +114,26 @@ TEST(LocomotionEnv, FallsTerminateAndReset) {
   // After the reset the robot stands again: gravity points down in the new observation.
   EXPECT_NEAR(r.obs[fw::PolicyObsLayout::kGravity + 2], -1.0f, 0.2f);
 }
+
+TEST(LocomotionEnv, AnchorWeightsSelectGaitsAndGrippyFloors) {
+  qt::LocomotionEnvConfig c = small(4);
+  c.anchor_gaits = 1u << static_cast<unsigned>(fw::Gait::Trot);
+  c.anchor_mu_min = 0.5f;
+  qt::LocomotionEnv env(c);
+  const fw::Gait gaits[4] = {fw::Gait::Trot, fw::Gait::Trot, fw::Gait::Bound, fw::Gait::Bound};
+  const float mus[4] = {1.0f, 0.2f, 1.0f, 0.2f};
+  for (int i = 0; i < 4; ++i) {
+    fw::Commands cmd;
+    cmd.gait = gaits[i];
+    env.set_fixed_commands(i, cmd);
+    env.set_floor(i, sim::CombineMode::Multiply, mus[i]);
+  }
+  Rollout r(env);
+  env.reset_all(r.obs.data(), r.cobs.data());
+  float w[4];
+  env.anchor_weights(w);
+  EXPECT_EQ(w[0], 1.0f);  // trot on a grippy floor: held to the anchor
+  EXPECT_EQ(w[1], 0.0f);  // trot on mu 0.2: free to learn
+  EXPECT_EQ(w[2], 0.0f);  // other gaits: never anchored here
+  EXPECT_EQ(w[3], 0.0f);
+}

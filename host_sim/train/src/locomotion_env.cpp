@@ -381,8 +381,11 @@ void LocomotionEnv::step(const float* actions, float* obs, float* critic_obs, fl
 
 void LocomotionEnv::anchor_weights(float* w) const {
   for (int i = 0; i < config_.num_envs; ++i) {
-    const unsigned bit = 1u << static_cast<unsigned>(envs_[static_cast<size_t>(i)]->cmd.gait);
-    w[i] = (config_.anchor_gaits & bit) != 0 ? 1.0f : 0.0f;
+    const Instance& e = *envs_[static_cast<size_t>(i)];
+    const unsigned bit = 1u << static_cast<unsigned>(e.cmd.gait);
+    const bool anchored = (config_.anchor_gaits & bit) != 0 &&
+                          sim::combine_mu(e.floor_mode, e.floor_mu) >= config_.anchor_mu_min;
+    w[i] = anchored ? 1.0f : 0.0f;
   }
 }
 

@@ -104,6 +104,12 @@ int main(int argc, char** argv) {
   pol->add_option("--anchor-weight", po.anchor_weight,
                   "coefficient of the anchor term (KL to the anchor policy at its std; 0: off)")
       ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
+  pol->add_option("--anchor-mu-min", po.anchor_mu_min,
+                  "anchor only the samples on floors of at least this effective friction (the rest learn freely)")
+      ->check(CLI::Range(0.0, 1.25))->capture_default_str();
+  pol->add_option("--low-mu-share", po.low_mu_share,
+                  "share of the `multiply` floors drawn from the slippery end (level minimum .. 0.5; default 0.5)")
+      ->check(CLI::Range(0.0, 1.0));
   pol->add_flag("--hold-level", po.hold_level, "keep the curriculum at the start level (no promotion or demotion)");
   pol->add_option("--checkpoint-every", po.checkpoint_every, "iterations between checkpoints")
       ->check(CLI::Range(1, 100000))->capture_default_str();
@@ -146,6 +152,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   est->add_option("--switch-every", eo.switch_every_s, "mean time between floor switches in a rollout, s (exponential)")
       ->check(CLI::Range(0.5, 1000.0))->capture_default_str();
+  est->add_option("--com-cue", eo.com_cue,
+                  "share of rollout commands whose CoM offset is the one for the floor's friction, as the "
+                  "decision layer would choose it (0: independent of the floor)")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  est->add_option("--smooth-weight", eo.smooth_weight,
+                  "loss weight of the squared change of the estimate between policy steps")
+      ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
   est->add_option("--seq-len", eo.seq_len, "truncated-BPTT window, policy steps")->check(CLI::Range(5, 5000))->capture_default_str();
   est->add_option("--threads", eo.threads, "simulation threads")->check(CLI::Range(1, 64))->capture_default_str();
   est->add_option("--torch-threads", eo.torch_threads, "LibTorch threads")->check(CLI::Range(1, 64))->capture_default_str();

@@ -133,7 +133,9 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   if (o.other_gait_vx_max >= 0.0f) c.ranges.other_gait_vx_max = o.other_gait_vx_max;
   if (o.other_gait_freq_min >= 0.0f) c.ranges.other_gait_freq_min = o.other_gait_freq_min;
   if (o.other_gait_mu_min >= 0.0f) c.ranges.other_gait_mu_min = o.other_gait_mu_min;
+  if (o.low_mu_share >= 0.0f) c.ranges.low_mu_prob = o.low_mu_share;
   c.anchor_gaits = 0;
+  c.anchor_mu_min = o.anchor_mu_min;
   if (o.anchor_weight > 0.0f) {
     std::stringstream ss(o.anchor_gaits);
     std::string name;
@@ -404,8 +406,8 @@ int run_policy(const PolicyOptions& o) {
     write_json_atomic(out / "train_config.json", cfg);
     if (o.anchor_weight > 0.0f) {
       runner.set_anchor(exported_actor(cg::read_safetensors(o.anchor), hidden, env.obs_dim(), env.act_dim()));
-      std::printf("anchor: %s on %s samples, weight %g\n", o.anchor.c_str(), o.anchor_gaits.c_str(),
-                  static_cast<double>(o.anchor_weight));
+      std::printf("anchor: %s on %s samples on floors of mu >= %g, weight %g\n", o.anchor.c_str(),
+                  o.anchor_gaits.c_str(), static_cast<double>(o.anchor_mu_min), static_cast<double>(o.anchor_weight));
     }
     std::printf("quadfx-train policy: %d envs x %d steps, actor %s, contact %s, %d sim threads, %d torch threads\n",
                 o.envs, o.steps_per_env, join(hidden).c_str(), o.contact.c_str(), o.threads, o.torch_threads);
@@ -610,6 +612,7 @@ int run_estimator(const EstimatorOptions& o) {
     ec.episode_s = static_cast<float>(o.rollout_seconds) + 5.0f;  // no time-outs inside a rollout
     ec.resample_s = 4.0f;
     ec.curriculum = false;
+    ec.ranges.com_cue_prob = o.com_cue;
     LocomotionEnv env(ec);
     OnPolicyRunner runner(env, ppo_config(hidden, po), o.seed);
     // A checkpoint also restores the curriculum level the policy reached; an export trained
@@ -677,7 +680,14 @@ int run_estimator(const EstimatorOptions& o) {
           // Slippery floors weigh more (1 + w at mu 0, 1 from mu 0.5 up): the decision layer acts
           // on them, and on grippy floors the friction is not observable anyway.
           const auto wts = ms * (1.0 + o.low_mu_weight * ((0.5 - mus) / 0.5).clamp(0.0, 1.0));
-          const auto loss = ((y - ys).pow(2) * wts).sum() / wts.sum().clamp_min(1.0);
+          auto loss = ((y - ys).pow(2) * wts).sum() / wts.sum().clamp_min(1.0);
+          if (o.smooth_weight > 0.0) {
+            // The estimate's step-to-step change, on pairs of valid samples: the gait cycle makes
+            // the input ripple, the friction under the robot does not.
+            const auto dy = y.slice(1, 1) - y.slice(1, 0, -1);
+            const auto mp = ms.slice(1, 1) * ms.slice(1, 0, -1);
+            loss = loss + o.smooth_weight * (dy.pow(2) * mp).sum() / mp.sum().clamp_min(1.0);
+          }
           opt.zero_grad();
           loss.backward();
           torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);

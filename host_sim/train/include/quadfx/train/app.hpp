@@ -34,7 +34,9 @@ struct PolicyOptions {
   int critic_warmup = 0;         // iterations of critic-only learning after --init-from
   std::string anchor;            // exported policy the actor is held close to ...
   std::string anchor_gaits = "trot";  // ... on the samples of these gaits ...
-  float anchor_weight = 0.0f;    // ... with this coefficient (0: no anchor)
+  float anchor_weight = 0.0f;    // ... with this coefficient (0: no anchor) ...
+  float anchor_mu_min = 0.0f;    // ... on floors of at least this effective friction
+  float low_mu_share = -1.0f;    // share of `multiply` floors from the slippery end (< 0: default)
   // Export after training (safetensors + spec + calibration + codegen).
   bool do_export = true;
   std::string export_dir;     // default <out>/export
@@ -56,6 +58,8 @@ struct EstimatorOptions {
   double low_mu_weight = 0.0; // extra loss weight of slippery samples (1 + w at mu 0, 1 from 0.5)
   float low_mu_share = 0.5f;  // share of the `multiply` rollout floors drawn from 0.05 .. 0.5
   float switch_every_s = 6.0f;  // mean time between floor switches in a rollout, s
+  float com_cue = 0.0f;       // share of rollout commands whose CoM offset follows the floor's friction
+  double smooth_weight = 0.0; // loss weight of (y_t - y_{t-1})^2: a floor's friction does not ripple
   int seq_len = 100;          // truncated BPTT window, policy steps (2 s)
   int threads = 2;
   int torch_threads = 1;

@@ -87,7 +87,8 @@ struct LocomotionEnvConfig {
   int start_level = 0;
   bool curriculum = true;
   float trot_prob_override = -1.0f;  // >= 0: probability of trot at every level
-  unsigned anchor_gaits = 0;         // bit 1 << int(gait): that gait's samples are anchored
+  unsigned anchor_gaits = 0;         // bit 1 << int(gait): that gait's samples are anchored ...
+  float anchor_mu_min = 0.0f;        // ... on floors of at least this effective friction
   int min_iterations_per_level = 30;
   float promote_tracking = 0.65f;      // mean planar-velocity kernel to move up a level
   float promote_survival_steps = 300;  // and mean policy steps between falls (6 s)
