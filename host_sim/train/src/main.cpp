@@ -77,6 +77,10 @@ int main(int argc, char** argv) {
   pol->add_option("--episode-s", po.episode_s, "episode length, s")->check(CLI::Range(1.0, 60.0))->capture_default_str();
   pol->add_option("--tracking-scale", po.tracking_scale, "factor on Table 3's tracking weights (1 = as printed)")
       ->check(CLI::Range(0.1, 100.0))->capture_default_str();
+  pol->add_option("--stance-vel-sigma", po.stance_vel_sigma,
+                  "(m/s)^2 of the stance-velocity penalty kernel 1 - exp(-|v_foot|^2 / sigma); smaller makes a foot "
+                  "that is still in the air (or sliding) when the schedule says stance cost more")
+      ->check(CLI::Range(0.01, 100.0))->capture_default_str();
   pol->add_option("--level", po.start_level, "curriculum level to start at (0..5; with --resume overrides the checkpoint's)")
       ->check(CLI::Range(0, 5));
   pol->add_option("--trot-share", po.trot_share, "probability of trot at every level (default: the level's)")

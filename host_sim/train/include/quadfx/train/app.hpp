@@ -24,6 +24,7 @@ struct PolicyOptions {
   float learning_rate = 1e-3f;
   float episode_s = 15.0f;
   float tracking_scale = 10.0f;  // multiplies Table 3's two tracking weights (README)
+  float stance_vel_sigma = 10.0f;  // (m/s)^2 of the stance-velocity kernel (walk-these-ways: 10)
   float trot_share = -1.0f;      // probability of trot at every level (< 0: the level's own)
   bool hold_level = false;       // no promotion or demotion: stay at the start level
   float com_cue = 0.0f;          // probability of the friction-matched CoM command (README)
