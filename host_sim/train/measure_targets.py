@@ -83,8 +83,13 @@ def main():
     ap.add_argument("--json", help="also write the figures as JSON here")
     ap.add_argument("--only", help="comma-separated scenario prefixes to run (e.g. est_,switch_,low_); "
                     "rows whose scenarios were not run are left out")
+    ap.add_argument("--weights", help="weights folder for the runs (with --float: the float networks there, e.g. a "
+                    "retrained estimator before codegen and rebuild)")
+    ap.add_argument("--float", action="store_true", help="every run in float instead of the generated fixed point")
     args = ap.parse_args()
     require_executable(args.sim, "measure_targets")
+    if args.weights and not os.path.isdir(args.weights):
+        sys.exit(f"measure_targets: --weights {args.weights}: not a folder")
     if args.seeds < 1:
         sys.exit("measure_targets: --seeds must be at least 1")
     T = args.seconds
@@ -107,6 +112,12 @@ def main():
     est_mus = [0.1, 0.2, 0.3, 0.5, 0.8, 1.0]
     for mu in est_mus:
         sc[f"est_{mu}"] = Scenario(f"estimate, mu {mu}", ada + ["--vx", "1.0", "--freq", "2.5", "--mu", f"{mu}"], T)
+
+    for s in sc.values():
+        if args.weights:
+            s.args = s.args + ["--weights", args.weights]
+        if args.float and "--float" not in s.args:
+            s.args = s.args + ["--float"]
 
     if args.only:
         prefixes = [p for p in args.only.split(",") if p]
