@@ -88,6 +88,8 @@ int main(int argc, char** argv) {
   pol->add_option("--com-cue", po.com_cue,
                   "probability that a command's CoM offset is the one for the env's friction (0: independent)")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  pol->add_option("--other-gaits-vx-min", po.other_gait_vx_min, "pronk, pace, bound: lowest forward speed commanded, m/s (default -0.3)")
+      ->check(CLI::Range(-1.0, 3.0));
   pol->add_option("--other-gaits-vx-max", po.other_gait_vx_max, "pronk, pace, bound: highest forward speed commanded, m/s")
       ->check(CLI::Range(0.0, 3.0));
   pol->add_option("--other-gaits-freq-min", po.other_gait_freq_min, "pronk, pace, bound: lowest gait frequency, Hz")

@@ -131,6 +131,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.curriculum = !o.hold_level;
   c.trot_prob_override = o.trot_share;
   c.ranges.com_cue_prob = o.com_cue;
+  if (o.other_gait_vx_min > -10.0f) c.ranges.other_gait_vx_min = o.other_gait_vx_min;
   if (o.other_gait_vx_max >= 0.0f) c.ranges.other_gait_vx_max = o.other_gait_vx_max;
   if (o.other_gait_freq_min >= 0.0f) c.ranges.other_gait_freq_min = o.other_gait_freq_min;
   if (o.other_gait_mu_min >= 0.0f) c.ranges.other_gait_mu_min = o.other_gait_mu_min;
@@ -377,6 +378,14 @@ int run_policy(const PolicyOptions& o) {
       if (h != join(hidden) || c != o.contact) {
         std::fprintf(stderr, "quadfx-train policy: %s has hidden %s contact %s; this run: hidden %s contact %s\n",
                      f->c_str(), h.c_str(), c.c_str(), join(hidden).c_str(), o.contact.c_str());
+        return 2;
+      }
+    }
+    {
+      const LocomotionEnvConfig ec = env_config(o);
+      if (ec.ranges.other_gait_vx_min > ec.ranges.other_gait_vx_max) {
+        std::fprintf(stderr, "quadfx-train policy: --other-gaits-vx-min %g is above --other-gaits-vx-max %g\n",
+                     static_cast<double>(ec.ranges.other_gait_vx_min), static_cast<double>(ec.ranges.other_gait_vx_max));
         return 2;
       }
     }
