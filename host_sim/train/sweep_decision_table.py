@@ -98,9 +98,10 @@ def main():
     ap.add_argument("--offsets", type=floats,
                     default=floats("-0.10,-0.09,-0.08,-0.07,-0.06,-0.05,-0.04,-0.03,-0.02,-0.01,0,0.01,0.02,0.03"),
                     help="CoM height offsets tried, m (the policy's trained band); write --offsets=-0.1,0 (a leading minus needs the =)")
-    ap.add_argument("--seeds", type=int, default=5, help="seeds pooled per run")
+    ap.add_argument("--seeds", type=int, default=16,
+                    help="seeds pooled per run (5 x 10 s gave tables that jumped between neighbouring cells)")
     ap.add_argument("--seed", type=int, default=1, help="first seed")
-    ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per seed")
+    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per seed")
     ap.add_argument("--max-offset", type=float, default=0.0,
                     help="highest offset the table may choose, m (default 0: the decision layer only lowers the "
                     "CoM; above nominal the policy rolls, |omega_x| 1.7 against 0.5 rad/s at +0.03 m, which the slip "
