@@ -158,10 +158,6 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   est->add_option("--switch-every", eo.switch_every_s, "mean time between floor switches in a rollout, s (exponential)")
       ->check(CLI::Range(0.5, 1000.0))->capture_default_str();
-  est->add_option("--com-cue", eo.com_cue,
-                  "share of rollout commands whose CoM offset is the one for the floor's friction, as the "
-                  "decision layer would choose it (0: independent of the floor)")
-      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   est->add_option("--smooth-weight", eo.smooth_weight,
                   "loss weight of the squared change of the estimate between policy steps")
       ->check(CLI::Range(0.0, 1000.0))->capture_default_str();

@@ -622,7 +622,10 @@ int run_estimator(const EstimatorOptions& o) {
     ec.episode_s = static_cast<float>(o.rollout_seconds) + 5.0f;  // no time-outs inside a rollout
     ec.resample_s = 4.0f;
     ec.curriculum = false;
-    ec.ranges.com_cue_prob = o.com_cue;
+    // The CoM commands stay independent of the floor (no CoM cue): the command is an estimator
+    // input, and rollouts whose CoM followed the friction taught the LSTM to read mu from it; in
+    // closed loop a low CoM then held the estimate low on a grippy floor (measured: two of five
+    // 0.2 -> 1.0 switches never settled).
     LocomotionEnv env(ec);
     OnPolicyRunner runner(env, ppo_config(hidden, po), o.seed);
     // A checkpoint also restores the curriculum level the policy reached; an export trained
