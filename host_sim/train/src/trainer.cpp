@@ -381,20 +381,18 @@ int run_policy(const PolicyOptions& o) {
         return 2;
       }
     }
-    {
-      const LocomotionEnvConfig ec = env_config(o);
-      if (ec.ranges.other_gait_vx_min > ec.ranges.other_gait_vx_max) {
-        std::fprintf(stderr, "quadfx-train policy: --other-gaits-vx-min %g is above --other-gaits-vx-max %g\n",
-                     static_cast<double>(ec.ranges.other_gait_vx_min), static_cast<double>(ec.ranges.other_gait_vx_max));
-        return 2;
-      }
+    const LocomotionEnvConfig ec = env_config(o);
+    if (ec.ranges.other_gait_vx_min > ec.ranges.other_gait_vx_max) {
+      std::fprintf(stderr, "quadfx-train policy: --other-gaits-vx-min %g is above --other-gaits-vx-max %g\n",
+                   static_cast<double>(ec.ranges.other_gait_vx_min), static_cast<double>(ec.ranges.other_gait_vx_max));
+      return 2;
     }
     if (o.anchor_weight > 0.0f && o.anchor.empty()) {
       std::fprintf(stderr, "quadfx-train policy: --anchor-weight needs --anchor FILE.safetensors\n");
       return 2;
     }
 
-    LocomotionEnv env(env_config(o));
+    LocomotionEnv env(ec);
     OnPolicyRunner runner(env, ppo_config(hidden, o), o.seed);
     if (o.resume && fs::exists(ckpt)) {
       runner.load(ckpt.string());
