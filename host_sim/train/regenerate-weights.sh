@@ -79,6 +79,12 @@ else
   # Resume check: one more iteration from the checkpoint.
   policy_stage "$run/policy" 3 --no-export | tee "$run/resume.log"
   grep -q "resumed .* at iteration 2" "$run/resume.log"
+  # A run from an export counts on from the export's iterations: fewer is an error, not a no-op.
+  if "$train" policy "${common[@]}" --iterations 1 --init-from "$trot/policy.safetensors" --no-export \
+      --out "$run/too-few" 2> "$run/too-few.err"; then
+    echo "regenerate-weights: --iterations 1 from a 2-iteration export did not fail" >&2; exit 1
+  fi
+  grep -q "already trained for 2 iterations" "$run/too-few.err"
   policy_stage "$run/gaits" 5 --init-from "$trot/policy.safetensors" --critic-warmup 1 \
     --anchor "$trot/policy.safetensors" --anchor-weight 1 --trot-share 0.15 --other-gaits-mu-min 0.5 \
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen" | tee "$run/gaits.log"

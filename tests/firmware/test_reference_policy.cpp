@@ -383,5 +383,27 @@ TEST(ReferenceGait, BinaryModeScheduleAndTrajectoryDutyOnlyStretchesTheStance) {
   }
 }
 
+TEST(ReferenceGait, LongerStanceFadesOutWithFrequency) {
+  const ReferenceGains gains;  // pace 0.7 up to 3 Hz, commanded duty from 4 Hz
+  EXPECT_FLOAT_EQ(trajectory_duty(gains, Gait::Pace, 0.5f, 2.0f), 0.7f);
+  EXPECT_FLOAT_EQ(trajectory_duty(gains, Gait::Pace, 0.5f, 3.0f), 0.7f);
+  EXPECT_NEAR(trajectory_duty(gains, Gait::Pace, 0.5f, 3.5f), 0.6f, 1e-6f);
+  EXPECT_FLOAT_EQ(trajectory_duty(gains, Gait::Pace, 0.5f, 4.0f), 0.5f);
+  EXPECT_FLOAT_EQ(trajectory_duty(gains, Gait::Trot, 0.5f, 2.0f), 0.5f);   // no longer stance
+  EXPECT_FLOAT_EQ(trajectory_duty(gains, Gait::Bound, 0.8f, 2.0f), 0.8f);  // never shorter
+  EXPECT_FLOAT_EQ(trajectory_duty(gains, Gait::Pronk, 0.5f, NAN), 0.7f);   // bad input: full
+
+  // The gait itself: at 4 Hz a pace foot lifts off where the schedule says.
+  ReferenceGait ref(kGo1, gains);
+  Commands c;
+  c.gait = Gait::Pace;
+  c.freq_hz = 4.0f;
+  for (int k = 0; k < 60; ++k) {
+    ref.update(standing(), c, 0.005f);
+    const float phi = ref.clock().foot_phase(0);
+    if (std::fabs(phi - 0.5f) > 0.02f) EXPECT_EQ(ref.in_stance()[0], phi < 0.5f) << "phi " << phi;
+  }
+}
+
 }  // namespace
 }  // namespace quadfx::fw

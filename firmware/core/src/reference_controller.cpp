@@ -38,6 +38,19 @@ Vec2f ReferenceGait::stance_point(int leg, Gait gait) const noexcept {
   return r;
 }
 
+float trajectory_duty(const ReferenceGains& gains, Gait gait, float duty, float freq_hz) noexcept {
+  const auto gi = static_cast<unsigned>(gait) < static_cast<unsigned>(kNumGaits) ? static_cast<unsigned>(gait) : 1u;
+  const float d = clampf(finite_or(duty, 0.5f), 0.05f, 0.95f);
+  const float longest = gains.min_trajectory_duty[gi] > d ? gains.min_trajectory_duty[gi] : d;
+  const float lo = gains.long_stance_full_hz;
+  const float hi = gains.long_stance_off_hz;
+  float w = 1.0f;  // share of the longer stance kept at this frequency
+  if (hi > lo) {
+    w = clampf((hi - finite_or(freq_hz, lo)) / (hi - lo), 0.0f, 1.0f);
+  }
+  return clampf(d + w * (longest - d), 0.05f, 0.95f);
+}
+
 void ReferenceGait::reset() noexcept {
   clock_.set_transition_rate(gains_.gait_transition_rate);
   const float depth_m = robot_->nominal_base_height_m - robot_->foot_radius_m;
@@ -97,9 +110,7 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
   const auto gi = static_cast<unsigned>(clock_.gait()) < static_cast<unsigned>(kNumGaits)
                       ? static_cast<unsigned>(clock_.gait())
                       : 1u;
-  const float d_traj = clampf(duty > gains_.min_trajectory_duty[gi] ? duty
-                                                                    : gains_.min_trajectory_duty[gi],
-                              0.05f, 0.95f);
+  const float d_traj = trajectory_duty(gains_, static_cast<Gait>(gi), duty, freq);
   LegVec trust{};
   if (d_traj == duty) {
     trust = contact_;  // same schedule (e.g. trot): no second evaluation
@@ -148,7 +159,7 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
   // robot over (trot at 2 Hz fails beyond ~1.1 m/s); the sweep is shortened instead and the
   // speed saturates at max_stride * f / d (the learned residual may go beyond).
   {
-    const float t_st = (duty > gains_.min_trajectory_duty[gi] ? duty : gains_.min_trajectory_duty[gi]) / freq;
+    const float t_st = d_traj / freq;
     const float stride = std::sqrt(vx * vx + vy * vy) * t_st;
     if (gains_.max_stride_m > 0.0f && stride > gains_.max_stride_m) {
       const float k = gains_.max_stride_m / stride;

@@ -401,6 +401,15 @@ int run_policy(const PolicyOptions& o) {
                   runner.iteration(), static_cast<long long>(runner.total_steps()), env.level());
     } else if (!o.init_from.empty()) {
       load_policy(runner, o.init_from);
+      // The run counts on from the export's iterations: a smaller --iterations would stop at once.
+      if (o.iterations <= runner.iteration()) {
+        std::fprintf(stderr,
+                     "quadfx-train policy: --iterations %d: %s was already trained for %d iterations and the "
+                     "run counts on from there; ask for --iterations %d to train %d more\n",
+                     o.iterations, o.init_from.c_str(), runner.iteration(), runner.iteration() + o.iterations,
+                     o.iterations);
+        return 2;
+      }
       std::printf("initialised the actor from %s (%d iterations, %lld samples); fresh critic, level %d\n",
                   o.init_from.c_str(), runner.iteration(), static_cast<long long>(runner.total_steps()),
                   env.level());

@@ -11,7 +11,8 @@
 //     yaw rate plus k_heading * (heading_cmd - heading_gyro); the stance sweep |v| T_stance is
 //     capped at max_stride (the speed then saturates instead of the robot tipping over);
 //  5. foot targets in the yaw-aligned frame (origin at the trunk, z up), trajectory duty
-//     d_traj = max(d, min_trajectory_duty[gait]), T_stance = d_traj / f:
+//     d_traj = d + w(f) (max(d, min_trajectory_duty[gait]) - d), w 1 up to 3 Hz falling
+//     linearly to 0 at 4 Hz (trajectory_duty()), T_stance = d_traj / f:
 //       height   z = -(nominal_base_height + com_height_offset - foot_radius)
 //       stance   (phi < d_traj): p = p_touchdown - v_hip * t_since_touchdown
 //                (the foot sweeps back at the velocity of its hip, v + wz x r)
@@ -74,8 +75,16 @@ struct ReferenceGains {
   /// Shortest stance fraction the foot trajectories use per gait (pronk, trot, pace, bound),
   /// whatever the commanded duty: position-controlled legs cannot carry pace (one side on the
   /// ground, no double support) at duty 0.5 and 2 Hz. The desired contact schedule (and so
-  /// the observation) keeps the commanded duty.
+  /// the observation) keeps the commanded duty. The longer stance fades out with frequency
+  /// (trajectory_duty below): full up to long_stance_full_hz, none from long_stance_off_hz.
+  /// At 4 Hz the short cycle carries the gait by itself and the longer stance only shortens
+  /// the swing (75 ms at 0.7). Measured, reference alone at 4 Hz, 1.5 m/s, mu 1.0 multiply,
+  /// 2 seeds x 10 s: with trajectory duty 0.7 pronk, bound and pace all fall (3.1-4.5 s); with
+  /// 0.5 none falls: bound 1.48 m/s, agreement 0.90; pace 1.51, 0.93; pronk 0.92, 0.81.
+  /// At 3 and 3.5 Hz no trajectory duty of 0.5, 0.6, 0.7 carries pronk and pace at 1.5 m/s.
   std::array<float, kNumGaits> min_trajectory_duty{{0.7f, 0.0f, 0.7f, 0.7f}};
+  float long_stance_full_hz = 3.0f;
+  float long_stance_off_hz = 4.0f;
   float gait_transition_rate = 2.0f;  // cycles/s the phase offsets slide at a gait switch (0: jump)
   float startup_s = 0.5f;           // swing height ramps up from 0 over this time after reset
   float max_stride_m = 0.32f;       // longest stance sweep |v| T_stance (0: no cap)
@@ -84,6 +93,9 @@ struct ReferenceGains {
   float contact_smoothness = kDefaultContactSmoothness;
   float estimator_tau_s = 0.05f;
 };
+
+/// Stance fraction of the foot trajectories for a commanded gait, duty and frequency (step 5).
+float trajectory_duty(const ReferenceGains& gains, Gait gait, float duty, float freq_hz) noexcept;
 
 class ReferenceGait {
  public:
