@@ -12,14 +12,15 @@
 #   --smoke        CI version: a few iterations and tiny rollouts, starts from scratch
 # Environment: QUADFX_POLICY_ITERATIONS (default 2350: end of the trot stages),
 #              QUADFX_STAGE1/2/3 (350, 725, 1800: where the stages end, see step 1),
-#              QUADFX_GAIT_ITERATIONS (default 4000, as the committed policy: end of the gait stage),
+#              QUADFX_GAIT_ITERATIONS (default 4000: end of the gait stage),
+#              QUADFX_DUTY_ITERATIONS (default 4800, as the committed policy: end of the 4 Hz stage),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
 
 smoke=0
 if [[ "${1:-}" == "--smoke" ]]; then smoke=1; shift; fi
 if [[ $# -lt 2 ]]; then
-  sed -n '2,16p' "$0" >&2
+  sed -n '2,17p' "$0" >&2
   exit 2
 fi
 bin=$1
@@ -52,8 +53,10 @@ start=$(date +%s)
 #    automatic curriculum -> every gait at level 3 -> trot only with slippery floors (level 3
 #    held) -> the same with the friction-matched CoM cue, exported (the trot policy); then a
 #    new run from that export (fresh critic) that learns pronk, pace and bound at 3-4 Hz on
-#    floors of mu >= 0.5 while its trot is held to the trot policy's (anchor), then export +
-#    codegen.
+#    floors of mu >= 0.5 while its trot is held to the trot policy's (anchor), exported (the
+#    gaits policy); then a third run from that export that re-learns pronk, pace and bound at
+#    3.5-4 Hz on the reference gait whose longer stance fades out by 4 Hz (reference_controller.hpp),
+#    trot held to the gaits policy's, then export + codegen.
 policy_stage() {  # policy_stage OUT_DIR UNTIL_ITERATION EXTRA_ARGS...
   local out=$1 until=$2; shift 2
   local resume=()
@@ -71,7 +74,11 @@ if [[ $smoke == 0 ]]; then
   policy_stage "$run/gaits" "${QUADFX_GAIT_ITERATIONS:-4000}" --init-from "$trot/policy.safetensors" --critic-warmup 40 \
     --anchor "$trot/policy.safetensors" --anchor-gaits trot --anchor-weight 1 --level 3 --hold-level \
     --trot-share 0.15 --other-gaits-freq-min 3 --other-gaits-vx-max 1.6 --other-gaits-mu-min 0.5 --com-cue 0.5 \
-    --lr 2e-4 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+    --lr 2e-4 --export-dir "$run/gaits-policy"
+  policy_stage "$run/duty" "${QUADFX_DUTY_ITERATIONS:-4800}" --init-from "$run/gaits-policy/policy.safetensors" \
+    --critic-warmup 30 --anchor "$run/gaits-policy/policy.safetensors" --anchor-gaits trot --anchor-weight 1 \
+    --level 3 --hold-level --trot-share 0.15 --other-gaits-freq-min 3.5 --other-gaits-vx-max 1.6 \
+    --other-gaits-mu-min 0.5 --com-cue 0.5 --lr 2e-4 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
   trot=$run/trot-policy
@@ -87,8 +94,12 @@ else
   grep -q "already trained for 2 iterations" "$run/too-few.err"
   policy_stage "$run/gaits" 5 --init-from "$trot/policy.safetensors" --critic-warmup 1 \
     --anchor "$trot/policy.safetensors" --anchor-weight 1 --trot-share 0.15 --other-gaits-mu-min 0.5 \
-    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen" | tee "$run/gaits.log"
+    --export-dir "$run/gaits-policy" | tee "$run/gaits.log"
   grep -q "initialised the actor from .* (2 iterations" "$run/gaits.log"
+  policy_stage "$run/duty" 7 --init-from "$run/gaits-policy/policy.safetensors" --critic-warmup 1 \
+    --anchor "$run/gaits-policy/policy.safetensors" --anchor-weight 1 --other-gaits-freq-min 3.5 \
+    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen" | tee "$run/duty.log"
+  grep -q "initialised the actor from .* (5 iterations" "$run/duty.log"
 fi
 
 # 2. Estimator (skipped when its export is newer than the policy checkpoint).
