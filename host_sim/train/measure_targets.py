@@ -20,6 +20,7 @@ import argparse
 import concurrent.futures as cf
 import csv
 import json
+import math
 import os
 import sys
 import tempfile
@@ -70,7 +71,9 @@ class Scenario:
         return sum(int(s["falls"]) for s, _ in self.runs)
 
     def col(self, col, t0=SKIP_S, t1=None):
-        return sum(mean_col(r, col, t0, t1) for _, r in self.runs) / len(self.runs)
+        """Mean over the runs that have samples in [t0, t1) (a run that fell earlier has none)."""
+        means = [m for m in (mean_col(r, col, t0, t1) for _, r in self.runs) if not math.isnan(m)]
+        return sum(means) / len(means) if means else float("nan")
 
 
 def main():
