@@ -193,10 +193,13 @@ def main():
             continue
         s = sc[f"est_{mu}"]
         est = s.col("friction_estimate")
+        # A fall ends a run: its estimate (averaged over the samples before it) does not count.
+        upright = s.falls() == 0
         if mu <= 0.3:
-            row(f"estimate after 2 s, mu {mu}: within 0.1", f"{est:.3f} (falls {s.falls()})", abs(est - mu) <= 0.1)
+            row(f"estimate after 2 s, mu {mu}: within 0.1", f"{est:.3f} (falls {s.falls()})",
+                upright and abs(est - mu) <= 0.1)
         elif mu >= 0.8:
-            row(f"estimate after 2 s, mu {mu}: >= 0.5", f"{est:.3f} (falls {s.falls()})", est >= 0.5)
+            row(f"estimate after 2 s, mu {mu}: >= 0.5", f"{est:.3f} (falls {s.falls()})", upright and est >= 0.5)
         else:
             row(f"estimate after 2 s, mu {mu} (no target)", f"{est:.3f} (falls {s.falls()})", True)
     for key, mu_after, ok in [("switch_down", 0.2, lambda e: abs(e - 0.2) <= 0.1), ("switch_up", 1.0, lambda e: e >= 0.5)]:
