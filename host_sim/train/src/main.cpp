@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
 
   PolicyOptions po;
   auto* pol = app.add_subcommand("policy", "train the locomotion policy with PPO, then export + codegen");
-  pol->add_option("--iterations", po.iterations, "train until this PPO iteration (counts across --resume)")
+  pol->add_option("--iterations", po.iterations, "train until this PPO iteration (counts across --resume, and on from an --init-from export's iterations)")
       ->check(CLI::Range(1, 1000000))->capture_default_str();
   pol->add_option("--envs", po.envs, "parallel simulated robots")->check(CLI::Range(1, 4096))->capture_default_str();
   pol->add_option("--steps", po.steps_per_env, "policy steps per env per iteration")
