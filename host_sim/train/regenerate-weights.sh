@@ -71,14 +71,14 @@ if [[ $smoke == 0 ]]; then
   policy_stage "$run/policy" "${QUADFX_STAGE3:-1800}" --level 3 --hold-level --trot-share 1.0 --no-export
   policy_stage "$run/policy" "${QUADFX_POLICY_ITERATIONS:-2350}" --level 3 --hold-level --trot-share 1.0 --com-cue 0.5 \
     --export-dir "$trot"
-  policy_stage "$run/gaits" "${QUADFX_GAIT_ITERATIONS:-4000}" --init-from "$trot/policy.safetensors" --critic-warmup 40 \
-    --anchor "$trot/policy.safetensors" --anchor-gaits trot --anchor-weight 1 --level 3 --hold-level \
-    --trot-share 0.15 --other-gaits-freq-min 3 --other-gaits-vx-max 1.6 --other-gaits-mu-min 0.5 --com-cue 0.5 \
-    --lr 2e-4 --export-dir "$run/gaits-policy"
-  policy_stage "$run/duty" "${QUADFX_DUTY_ITERATIONS:-4800}" --init-from "$run/gaits-policy/policy.safetensors" \
-    --critic-warmup 30 --anchor "$run/gaits-policy/policy.safetensors" --anchor-gaits trot --anchor-weight 1 \
-    --level 3 --hold-level --trot-share 0.15 --other-gaits-freq-min 3.5 --other-gaits-vx-max 1.6 \
-    --other-gaits-mu-min 0.5 --com-cue 0.5 --lr 2e-4 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+  # The two stages that learn pronk, pace and bound from an export, trot held to it.
+  gaits=(--anchor-gaits trot --anchor-weight 1 --level 3 --hold-level --trot-share 0.15 --other-gaits-vx-max 1.6
+         --other-gaits-mu-min 0.5 --com-cue 0.5 --lr 2e-4)
+  policy_stage "$run/gaits" "${QUADFX_GAIT_ITERATIONS:-4000}" "${gaits[@]}" --init-from "$trot/policy.safetensors" \
+    --anchor "$trot/policy.safetensors" --critic-warmup 40 --other-gaits-freq-min 3 --export-dir "$run/gaits-policy"
+  policy_stage "$run/duty" "${QUADFX_DUTY_ITERATIONS:-4800}" "${gaits[@]}" \
+    --init-from "$run/gaits-policy/policy.safetensors" --anchor "$run/gaits-policy/policy.safetensors" \
+    --critic-warmup 30 --other-gaits-freq-min 3.5 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
   trot=$run/trot-policy

@@ -110,7 +110,7 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
   const auto gi = static_cast<unsigned>(clock_.gait()) < static_cast<unsigned>(kNumGaits)
                       ? static_cast<unsigned>(clock_.gait())
                       : 1u;
-  const float d_traj = trajectory_duty(gains_, static_cast<Gait>(gi), duty, freq);
+  const float d_traj = trajectory_duty(gains_, clock_.gait(), duty, freq);
   LegVec trust{};
   if (d_traj == duty) {
     trust = contact_;  // same schedule (e.g. trot): no second evaluation
