@@ -70,9 +70,17 @@ Sensors standing() {
   return s;
 }
 
+// The fake policies echo the commanded velocity: these tests take it unshaped (the shaping has
+// its own test, PolicyCore.VelocityCommandIsRateLimitedForEverythingDownstream).
+PolicyConfig unshaped() {
+  PolicyConfig cfg;
+  cfg.command_accel_mps2 = 0.0f;
+  return cfg;
+}
+
 TEST(PolicyController, RunsThePolicyAt50HzAndHoldsTheActuation) {
   FakePolicy::calls = 0;
-  PolicyConfig held;
+  PolicyConfig held = unshaped();
   held.reference_at_control_rate = false;
   PolicyController<FakePolicy> ctl(kGo1, held);
   Commands c;
@@ -95,7 +103,7 @@ TEST(PolicyController, RunsThePolicyAt50HzAndHoldsTheActuation) {
 
 TEST(PolicyController, ReferenceAtControlRateMovesTargetsUnderTheHeldResidual) {
   FakePolicy::calls = 0;
-  PolicyController<FakePolicy> ctl;  // default: reference at the control rate
+  PolicyController<FakePolicy> ctl(kGo1, unshaped());  // default: reference at the control rate
   ASSERT_TRUE(ctl.core().config().reference_at_control_rate);
   Commands c;
   c.vx_mps = 0.4f;
@@ -111,7 +119,7 @@ TEST(PolicyController, ReferenceAtControlRateMovesTargetsUnderTheHeldResidual) {
 }
 
 TEST(PolicyController, FloatReferenceModeSelectableAtReset) {
-  PolicyController<FakePolicyWithReference> ctl;
+  PolicyController<FakePolicyWithReference> ctl(kGo1, unshaped());
   ASSERT_TRUE(ctl.float_reference_available());
   Commands c;
   c.vx_mps = 0.4f;
@@ -175,7 +183,7 @@ TEST(AdaptiveController, EstimatorStatePersistsAndDrivesTheComHeight) {
 
 TEST(AdaptiveController, EstimatorInputCarriesCommandsAndLastAction) {
   using Ctl = AdaptiveController<FakePolicy, FakeEstimator, FakeTable>;
-  Ctl ctl;
+  Ctl ctl(kGo1, unshaped());
   Commands c;
   c.vx_mps = 0.7f;
   c.wz_rad_s = -0.2f;

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 
 #include "quadfx/fw/policy_core.hpp"
@@ -211,7 +212,48 @@ TEST(PolicyCore, ZeroActionIsTheReferenceGait) {
   EXPECT_EQ(core.telemetry().policy_steps, 1u);
   // The observation carries the reference's phase and contact.
   EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kDesiredContact], core.reference().desired_contact()[0]);
+  // ... and the velocity command as shaped (first step from rest: one step of the rate limit).
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], core.config().command_accel_mps2 * Rates::kPolicyDt);
+}
+
+TEST(PolicyCore, VelocityCommandIsRateLimitedForEverythingDownstream) {
+  PolicyConfig cfg;
+  cfg.command_accel_mps2 = 1.0f;
+  PolicyCore core(kGo1, cfg);
+  float obs[kPolicyObsSize];
+  float est[kEstimatorInputSize];
+  Commands c;
+  c.vx_mps = 0.5f;
+  c.vy_mps = -0.1f;
+  const Sensors s = standing();
+  const float dv = cfg.command_accel_mps2 * Rates::kPolicyDt;  // 0.02 m/s per policy step
+  for (int k = 1; k <= 30; ++k) {
+    core.estimator_input(s, c, est);
+    // The estimator sees the command of the last prepare() (built before it, as in training).
+    EXPECT_NEAR(est[EstimatorInputLayout::kCommandVel], std::min(0.5f, dv * static_cast<float>(k - 1)), 1e-5f);
+    core.prepare(s, c, obs);
+    EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel], std::min(0.5f, dv * static_cast<float>(k)), 1e-5f) << k;
+    EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel + 1], std::max(-0.1f, -dv * static_cast<float>(k)), 1e-5f);
+    EXPECT_NEAR(core.shaped_velocity().x, obs[PolicyObsLayout::kCommandVel], 1e-6f);
+  }
+  // Other commands pass through unchanged.
+  c.wz_rad_s = 0.3f;
+  c.vx_mps = std::nanf("");  // non-finite: the shaped command stays where it was
+  core.prepare(s, c, obs);
   EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], 0.5f);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel + 2], 0.3f);
+  // Down again at the same rate, and reset starts from rest.
+  c.vx_mps = 0.0f;
+  core.prepare(s, c, obs);
+  EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel], 0.5f - dv, 1e-5f);
+  core.reset();
+  EXPECT_EQ(core.shaped_velocity().x, 0.0f);
+  // 0 turns the shaping off.
+  cfg.command_accel_mps2 = 0.0f;
+  PolicyCore raw(kGo1, cfg);
+  c.vx_mps = 1.5f;
+  raw.prepare(s, c, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], 1.5f);
 }
 
 TEST(PolicyCore, ResidualIsScaledClippedAndLimited) {
@@ -401,7 +443,9 @@ TEST(ReferenceGait, LongerStanceFadesOutWithFrequency) {
   for (int k = 0; k < 60; ++k) {
     ref.update(standing(), c, 0.005f);
     const float phi = ref.clock().foot_phase(0);
-    if (std::fabs(phi - 0.5f) > 0.02f) EXPECT_EQ(ref.in_stance()[0], phi < 0.5f) << "phi " << phi;
+    if (std::fabs(phi - 0.5f) > 0.02f) {
+      EXPECT_EQ(ref.in_stance()[0], phi < 0.5f) << "phi " << phi;
+    }
   }
 }
 

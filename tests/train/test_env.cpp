@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "quadfx/fw/observation.hpp"
+#include "quadfx/fw/policy_core.hpp"
 #include "quadfx/train/locomotion_env.hpp"
 
 namespace qt = quadfx::train;
@@ -64,10 +65,13 @@ TEST(LocomotionEnv, ZeroResidualIsTheReferenceGaitAndWalks) {
   }
   Rollout r(env);
   env.reset_all(r.obs.data(), r.cobs.data());
-  // The observation is the firmware's: commands sit where observation.hpp puts them.
+  // The observation is the firmware's: commands sit where observation.hpp puts them, the
+  // velocity shaped from rest as the firmware does (PolicyConfig::command_accel_mps2).
+  const float dv = fw::PolicyConfig{}.command_accel_mps2 * fw::Rates::kPolicyDt;
+  ASSERT_GT(dv, 0.0f);
   for (int i = 0; i < 4; ++i) {
     const float* o = r.obs.data() + i * fw::kPolicyObsSize;
-    EXPECT_FLOAT_EQ(o[fw::PolicyObsLayout::kCommandVel], 0.5f);
+    EXPECT_FLOAT_EQ(o[fw::PolicyObsLayout::kCommandVel], dv);
     EXPECT_FLOAT_EQ(o[fw::PolicyObsLayout::kFreq], 2.0f);
     EXPECT_NEAR(o[fw::PolicyObsLayout::kGravity + 2], -1.0f, 0.05f);
   }

@@ -14,18 +14,46 @@ void PolicyCore::reset() noexcept {
   last_action_.fill(0.0f);
   q_des_ = robot_->default_q_rad;
   substeps_ = 0;
+  shaped_v_ = Vec2f{0.0f, 0.0f};
   telemetry_ = Telemetry{};
+}
+
+Commands PolicyCore::shaped(const Commands& commands) const noexcept {
+  Commands c = commands;
+  if (config_.command_accel_mps2 > 0.0f) {
+    c.vx_mps = shaped_v_.x;
+    c.vy_mps = shaped_v_.y;
+  }
+  return c;
 }
 
 void PolicyCore::estimator_input(const Sensors& sensors, const Commands& commands,
                                  float input[kEstimatorInputSize]) const noexcept {
   const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
                                &reference_.desired_contact(), &reference_.state_estimator(), &q_des_};
-  build_estimator_input(*robot_, sensors, commands, ctx, input);
+  build_estimator_input(*robot_, sensors, shaped(commands), ctx, input);
 }
 
-void PolicyCore::prepare(const Sensors& sensors, const Commands& commands,
+void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
                          float obs[kPolicyObsSize]) noexcept {
+  // Velocity command shaping, once per policy period (NaN fails both comparisons of the
+  // clamp and leaves the shaped command where it was; the caller's Supervisor replaces it).
+  if (config_.command_accel_mps2 > 0.0f) {
+    const float dv = config_.command_accel_mps2 * Rates::kPolicyDt;
+    auto follow = [dv](float& v, float target) noexcept {
+      const float e = target - v;
+      if (e > dv) {
+        v += dv;
+      } else if (e < -dv) {
+        v -= dv;
+      } else if (e == e) {
+        v = target;
+      }
+    };
+    follow(shaped_v_.x, raw.vx_mps);
+    follow(shaped_v_.y, raw.vy_mps);
+  }
+  const Commands commands = shaped(raw);
   // One policy period in all: whatever control_step() already advanced, the rest here (so a
   // caller that never calls control_step() gets the 50 Hz behaviour whatever the flag says).
   float dt = Rates::kPolicyDt - static_cast<float>(substeps_) * Rates::kControlDt;
@@ -61,7 +89,7 @@ void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept
 
 void PolicyCore::control_step(const Sensors& sensors, const Commands& commands,
                               Actuation& out) noexcept {
-  reference_.update(sensors, commands, Rates::kControlDt);
+  reference_.update(sensors, shaped(commands), Rates::kControlDt);
   ++substeps_;
   telemetry_.foot_phase = reference_.clock().foot_phase();
   telemetry_.desired_contact = reference_.desired_contact();

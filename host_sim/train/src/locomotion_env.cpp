@@ -245,7 +245,7 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   const fw::LegVec C = e.core.reference().desired_contact();
 
   RewardTerms t;
-  double slip = 0, torque = 0, touchdown = 0, joint_limit = 0, collision = 0;
+  double slip = 0, torque = 0, touchdown = 0, joint_limit = 0, collision = 0, airborne = 0;
   bool fallen = false;
   const float yaw_cmd_stance = e.cmd.duty / std::max(e.cmd.freq_hz, 0.1f);
   const bool control_rate = e.core.config().reference_at_control_rate;
@@ -260,6 +260,7 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
     for (int f = 0; f < fw::kNumLegs; ++f) {
       const sim::FootTruth& ft = gt.feet[f];
       const bool contact = ft.normal_force_n > rc.contact_force_n;
+      if (!contact) airborne += C[f];
       if (contact) {
         slip += sq(ft.contact_vel_world_mps[0]) + sq(ft.contact_vel_world_mps[1]);
         if (!e.contact_prev[f] && e.air_steps[f] >= kMinAirSteps) {
@@ -310,6 +311,7 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   }
   t.raw[kRewSwingForce] = swing;
   t.raw[kRewStanceVel] = stance;
+  t.raw[kRewStanceAirborne] = airborne * inv;
   t.raw[kRewTouchdown] = touchdown;
   t.raw[kRewVerticalVel] = sq(v[2]);
   t.raw[kRewRollPitchRate] = sq(gt.base_omega_body_rad_s[0]) + sq(gt.base_omega_body_rad_s[1]);

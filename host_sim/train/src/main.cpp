@@ -81,6 +81,10 @@ int main(int argc, char** argv) {
                   "(m/s)^2 of the stance-velocity penalty kernel 1 - exp(-|v_foot|^2 / sigma); smaller makes a foot "
                   "that is still in the air (or sliding) when the schedule says stance cost more")
       ->check(CLI::Range(0.01, 100.0))->capture_default_str();
+  pol->add_option("--stance-airborne-weight", po.stance_airborne_weight,
+                  "penalty per policy step for a foot in the air while the schedule says stance, sum_f C_f "
+                  "[no contact] (not in Table 3; 0: off)")
+      ->check(CLI::Range(0.0, 10.0))->capture_default_str();
   pol->add_option("--level", po.start_level, "curriculum level to start at (0..5; with --resume overrides the checkpoint's)")
       ->check(CLI::Range(0, 5));
   pol->add_option("--trot-share", po.trot_share, "probability of trot at every level (default: the level's)")

@@ -128,6 +128,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.start_level = std::max(0, o.start_level);
   c.reward = RewardConfig::quadfx(o.tracking_scale);
   c.reward.sigma_foot_vel = o.stance_vel_sigma;
+  c.reward.weight[kRewStanceAirborne] = -static_cast<double>(o.stance_airborne_weight);
   c.curriculum = !o.hold_level;
   c.trot_prob_override = o.trot_share;
   c.ranges.com_cue_prob = o.com_cue;
@@ -356,7 +357,8 @@ int run_policy(const PolicyOptions& o) {
     }
     json cfg = {{"hidden", join(hidden)}, {"contact", o.contact}, {"seed", o.seed}, {"envs", o.envs},
                 {"steps_per_env", o.steps_per_env}, {"init_std", o.init_std}, {"episode_s", o.episode_s},
-                {"tracking_scale", o.tracking_scale}, {"stance_vel_sigma", o.stance_vel_sigma}};
+                {"tracking_scale", o.tracking_scale}, {"stance_vel_sigma", o.stance_vel_sigma},
+                {"stance_airborne_weight", o.stance_airborne_weight}};
     if (o.resume && fs::exists(ckpt)) {
       const json old = read_train_config(out);
       if (!old.empty() && (old.value("hidden", "") != cfg["hidden"] || old.value("contact", "") != o.contact)) {

@@ -3,8 +3,10 @@
 // Per policy step (Rates::kPolicyHz, dt = Rates::kPolicyDt):
 //   [estimator_input(s, c, in)]   -- optional, BEFORE prepare: phases and last action of the
 //                                    previous step, as the estimator was trained
-//   prepare(s, c, obs)            -- advances the gait clock and the reference gait by dt,
-//                                    contact schedule, builds the 58-float observation
+//   prepare(s, c, obs)            -- shapes the velocity command (rate limit
+//                                    command_accel_mps2), advances the gait clock and the
+//                                    reference gait by dt, contact schedule, builds the
+//                                    58-float observation
 //   action = network(obs)
 //   apply(action, out)            -- residual on the reference gait:
 //        a      = clip(action, -kActionClip, kActionClip)             (stored as last action)
@@ -38,6 +40,13 @@ struct PolicyConfig {
   /// controllers whether to call control_step(); the trainer must do the same as they do.
   /// Default true: a residual policy should start from a reference that walks on its own.
   bool reference_at_control_rate = true;
+  /// The planar velocity command (vx, vy) the policy, the reference gait and the estimator see
+  /// follows the caller's at most this fast, m/s^2 (0: passed through). A step from 0 to
+  /// 1.5 m/s on a mu 0.25 floor tips the robot over in 2 of 5 seeds (trot, 3 Hz, shipped
+  /// policy): the policy pushes for the full speed at once. Rate-limited at 1 m/s^2, none of
+  /// 20 seeds falls (host_sim/train/README.md). The reference gait's own foot-target ramp
+  /// (ReferenceGains::max_accel_mps2) comes on top.
+  float command_accel_mps2 = 1.0f;
 };
 
 class PolicyCore {
@@ -51,10 +60,12 @@ class PolicyCore {
   void reset() noexcept;
 
   /// Estimator input from the current state (call before prepare() in the same policy step).
+  /// Its velocity command is the shaped one of the last prepare() (see command_accel_mps2).
   void estimator_input(const Sensors& sensors, const Commands& commands,
                        float input[kEstimatorInputSize]) const noexcept;
 
-  /// Advance one policy step and build the observation.
+  /// Advance one policy step and build the observation. The velocity command is shaped first
+  /// (command_accel_mps2); everything downstream of this call sees the shaped one.
   void prepare(const Sensors& sensors, const Commands& commands,
                float obs[kPolicyObsSize]) noexcept;
 
@@ -71,6 +82,8 @@ class PolicyCore {
   const ReferenceGait& reference() const noexcept { return reference_; }
   const PolicyConfig& config() const noexcept { return config_; }
   const Telemetry& telemetry() const noexcept { return telemetry_; }
+  /// Planar velocity command after shaping (last prepare()), m/s.
+  Vec2f shaped_velocity() const noexcept { return shaped_v_; }
   /// Set by the adaptive controller (decision layer) for logging.
   void set_friction_estimate(float mu) noexcept { telemetry_.friction_estimate = mu; }
 
@@ -79,9 +92,12 @@ class PolicyCore {
   PolicyConfig config_;
   ReferenceGait reference_;
   void compose(Actuation& out) noexcept;
+  /// `commands` with the shaped planar velocity in place of the caller's.
+  Commands shaped(const Commands& commands) const noexcept;
 
   int substeps_ = 0;  // control_step() calls since the last prepare()
   JointVec last_action_{};
+  Vec2f shaped_v_{0.0f, 0.0f};  // rate-limited velocity command (command_accel_mps2)
   JointVec q_des_{};
   Telemetry telemetry_{};
 };

@@ -28,6 +28,7 @@ enum RewardTerm : int {
   kRewPitch,
   kRewSwingForce,
   kRewStanceVel,
+  kRewStanceAirborne,
   kRewTouchdown,
   kRewVerticalVel,
   kRewRollPitchRate,
@@ -59,6 +60,12 @@ inline constexpr std::array<RewardTermInfo, kNumRewardTerms> kRewardTerms{{
     {"body_pitch", RewardGroup::Tracking, -0.10},
     {"swing_force", RewardGroup::GaitExecution, -0.08},
     {"stance_velocity", RewardGroup::GaitExecution, -0.08},
+    // Not in Table 3 (weight 0 there): the share of the schedule's stance a foot spends in the
+    // air, sum_f C_f [F_f <= contact_force_n]. With walk-these-ways' kernels a loaded swing foot
+    // costs the full swing-force weight at ~10 N while a foot still in the air at stance costs
+    // 1 - exp(-|v|^2 / 10), ~0.2 at 1.5 m/s: the policy lands late and lifts off early
+    // (host_sim/train/README.md). quadfx-train policy --stance-airborne-weight sets it.
+    {"stance_airborne", RewardGroup::GaitExecution, 0.0},
     {"touchdown_deviation", RewardGroup::GaitExecution, -0.10},
     {"vertical_velocity", RewardGroup::Stability, -4e-4},
     {"roll_pitch_rate", RewardGroup::Stability, -2e-5},
