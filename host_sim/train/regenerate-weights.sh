@@ -13,14 +13,16 @@
 # Environment: QUADFX_POLICY_ITERATIONS (default 2350: end of the trot stages),
 #              QUADFX_STAGE1/2/3 (350, 725, 1800: where the stages end, see step 1),
 #              QUADFX_GAIT_ITERATIONS (default 4000: end of the gait stage),
-#              QUADFX_DUTY_ITERATIONS (default 4800, as the committed policy: end of the 4 Hz stage),
+#              QUADFX_DUTY_ITERATIONS (default 4800: end of the 4 Hz stage),
+#              QUADFX_TOUCHDOWN_ITERATIONS (default 6000, as the committed policy: end of the
+#              stance-airborne stage),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
 
 smoke=0
 if [[ "${1:-}" == "--smoke" ]]; then smoke=1; shift; fi
 if [[ $# -lt 2 ]]; then
-  sed -n '2,17p' "$0" >&2
+  sed -n '2,19p' "$0" >&2
   exit 2
 fi
 bin=$1
@@ -56,7 +58,9 @@ start=$(date +%s)
 #    floors of mu >= 0.5 while its trot is held to the trot policy's (anchor), exported (the
 #    gaits policy); then a third run from that export that re-learns pronk, pace and bound at
 #    3.5-4 Hz on the reference gait whose longer stance fades out by 4 Hz (reference_controller.hpp),
-#    trot held to the gaits policy's, then export + codegen.
+#    trot held to the gaits policy's, exported; then a fourth run from that export with the
+#    stance-airborne penalty (feet on the ground when the schedule says stance), trot held to
+#    the 4 Hz policy's, then export + codegen.
 policy_stage() {  # policy_stage OUT_DIR UNTIL_ITERATION EXTRA_ARGS...
   local out=$1 until=$2; shift 2
   local resume=()
@@ -78,7 +82,11 @@ if [[ $smoke == 0 ]]; then
     --anchor "$trot/policy.safetensors" --critic-warmup 40 --other-gaits-freq-min 3 --export-dir "$run/gaits-policy"
   policy_stage "$run/duty" "${QUADFX_DUTY_ITERATIONS:-4800}" "${gaits[@]}" \
     --init-from "$run/gaits-policy/policy.safetensors" --anchor "$run/gaits-policy/policy.safetensors" \
-    --critic-warmup 30 --other-gaits-freq-min 3.5 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+    --critic-warmup 30 --other-gaits-freq-min 3.5 --export-dir "$run/duty-policy"
+  policy_stage "$run/touchdown" "${QUADFX_TOUCHDOWN_ITERATIONS:-6000}" "${gaits[@]}" \
+    --init-from "$run/duty-policy/policy.safetensors" --anchor "$run/duty-policy/policy.safetensors" \
+    --critic-warmup 30 --other-gaits-freq-min 3.5 --stance-airborne-weight 0.1 \
+    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
   trot=$run/trot-policy
@@ -98,8 +106,19 @@ else
   grep -q "initialised the actor from .* (2 iterations" "$run/gaits.log"
   policy_stage "$run/duty" 7 --init-from "$run/gaits-policy/policy.safetensors" --critic-warmup 1 \
     --anchor "$run/gaits-policy/policy.safetensors" --anchor-weight 1 --other-gaits-freq-min 3.5 \
-    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen" | tee "$run/duty.log"
+    --export-dir "$run/duty-policy" | tee "$run/duty.log"
   grep -q "initialised the actor from .* (5 iterations" "$run/duty.log"
+  policy_stage "$run/touchdown" 8 --init-from "$run/duty-policy/policy.safetensors" --critic-warmup 1 \
+    --anchor "$run/duty-policy/policy.safetensors" --anchor-weight 1 --other-gaits-freq-min 3.5 \
+    --stance-airborne-weight 0.1 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen" \
+    | tee "$run/touchdown.log"
+  grep -q "initialised the actor from .* (7 iterations" "$run/touchdown.log"
+  # The stance-airborne term is weighted in by its option only (a weighted mean of 0 without it).
+  airborne() {  # airborne PROGRESS_CSV: the last row's weighted stance-airborne reward
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == "rew_stance_airborne") c = i } END { print $c }' "$1"
+  }
+  awk "BEGIN { exit !($(airborne "$run/touchdown/progress.csv") < 0 && $(airborne "$run/duty/progress.csv") == 0) }" || {
+    echo "regenerate-weights: --stance-airborne-weight did not weight the stance-airborne term" >&2; exit 1; }
 fi
 
 # 2. Estimator (skipped when its export is newer than the policy checkpoint).
