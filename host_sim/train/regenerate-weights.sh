@@ -14,15 +14,16 @@
 #              QUADFX_STAGE1/2/3 (350, 725, 1800: where the stages end, see step 1),
 #              QUADFX_GAIT_ITERATIONS (default 4000: end of the gait stage),
 #              QUADFX_DUTY_ITERATIONS (default 4800: end of the 4 Hz stage),
-#              QUADFX_TOUCHDOWN_ITERATIONS (default 6000, as the committed policy: end of the
-#              stance-airborne stage),
+#              QUADFX_TOUCHDOWN1 (default 6000: end of the stance-airborne stage at weight 0.1),
+#              QUADFX_TOUCHDOWN_ITERATIONS (default 6400, as the committed policy: end of the
+#              stance-airborne stage at weight 0.2),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
 
 smoke=0
 if [[ "${1:-}" == "--smoke" ]]; then smoke=1; shift; fi
 if [[ $# -lt 2 ]]; then
-  sed -n '2,19p' "$0" >&2
+  sed -n '2,21p' "$0" >&2
   exit 2
 fi
 bin=$1
@@ -59,8 +60,8 @@ start=$(date +%s)
 #    gaits policy); then a third run from that export that re-learns pronk, pace and bound at
 #    3.5-4 Hz on the reference gait whose longer stance fades out by 4 Hz (reference_controller.hpp),
 #    trot held to the gaits policy's, exported; then a fourth run from that export with the
-#    stance-airborne penalty (feet on the ground when the schedule says stance), trot held to
-#    the 4 Hz policy's, then export + codegen.
+#    stance-airborne penalty (feet on the ground when the schedule says stance; weight 0.1,
+#    then 0.2), trot held to the 4 Hz policy's, then export + codegen.
 policy_stage() {  # policy_stage OUT_DIR UNTIL_ITERATION EXTRA_ARGS...
   local out=$1 until=$2; shift 2
   local resume=()
@@ -83,9 +84,10 @@ if [[ $smoke == 0 ]]; then
   policy_stage "$run/duty" "${QUADFX_DUTY_ITERATIONS:-4800}" "${gaits[@]}" \
     --init-from "$run/gaits-policy/policy.safetensors" --anchor "$run/gaits-policy/policy.safetensors" \
     --critic-warmup 30 --other-gaits-freq-min 3.5 --export-dir "$run/duty-policy"
-  policy_stage "$run/touchdown" "${QUADFX_TOUCHDOWN_ITERATIONS:-6000}" "${gaits[@]}" \
-    --init-from "$run/duty-policy/policy.safetensors" --anchor "$run/duty-policy/policy.safetensors" \
-    --critic-warmup 30 --other-gaits-freq-min 3.5 --stance-airborne-weight 0.1 \
+  touchdown=("${gaits[@]}" --init-from "$run/duty-policy/policy.safetensors"
+             --anchor "$run/duty-policy/policy.safetensors" --critic-warmup 30 --other-gaits-freq-min 3.5)
+  policy_stage "$run/touchdown" "${QUADFX_TOUCHDOWN1:-6000}" "${touchdown[@]}" --stance-airborne-weight 0.1 --no-export
+  policy_stage "$run/touchdown" "${QUADFX_TOUCHDOWN_ITERATIONS:-6400}" "${touchdown[@]}" --stance-airborne-weight 0.2 \
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
@@ -108,11 +110,12 @@ else
     --anchor "$run/gaits-policy/policy.safetensors" --anchor-weight 1 --other-gaits-freq-min 3.5 \
     --export-dir "$run/duty-policy" | tee "$run/duty.log"
   grep -q "initialised the actor from .* (5 iterations" "$run/duty.log"
-  policy_stage "$run/touchdown" 8 --init-from "$run/duty-policy/policy.safetensors" --critic-warmup 1 \
-    --anchor "$run/duty-policy/policy.safetensors" --anchor-weight 1 --other-gaits-freq-min 3.5 \
-    --stance-airborne-weight 0.1 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen" \
-    | tee "$run/touchdown.log"
+  touchdown=(--init-from "$run/duty-policy/policy.safetensors" --critic-warmup 1
+             --anchor "$run/duty-policy/policy.safetensors" --anchor-weight 1 --other-gaits-freq-min 3.5)
+  policy_stage "$run/touchdown" 8 "${touchdown[@]}" --stance-airborne-weight 0.1 --no-export | tee "$run/touchdown.log"
   grep -q "initialised the actor from .* (7 iterations" "$run/touchdown.log"
+  policy_stage "$run/touchdown" 9 "${touchdown[@]}" --stance-airborne-weight 0.2 \
+    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
   # The stance-airborne term is weighted in by its option only (a weighted mean of 0 without it).
   airborne() {  # airborne PROGRESS_CSV: the last row's weighted stance-airborne reward
     awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == "rew_stance_airborne") c = i } END { print $c }' "$1"
