@@ -36,4 +36,11 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME train.decision_table_from_sweep
     COMMAND sh -c "'${Python3_EXECUTABLE}' '${_sweep}' --from-csv '${PROJECT_SOURCE_DIR}/host_sim/train/results/decision_sweep.csv' --out '${CMAKE_CURRENT_BINARY_DIR}/decision_table_from_sweep.json' > /dev/null && cmp '${CMAKE_CURRENT_BINARY_DIR}/decision_table_from_sweep.json' '${PROJECT_SOURCE_DIR}/weights/decision_table.json'")
   set_tests_properties(train.decision_table_from_sweep PROPERTIES LABELS unit)
+  if(TARGET quadfx-sim)
+    add_test(NAME train.contact_by_phase
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/contact_by_phase_test.sh $<TARGET_FILE:quadfx-sim>
+              ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/host_sim/train/contact_by_phase.py
+              ${CMAKE_CURRENT_BINARY_DIR}/contact_by_phase)
+    set_tests_properties(train.contact_by_phase PROPERTIES LABELS functional)
+  endif()
 endif()
