@@ -241,6 +241,9 @@ TEST(PolicyCore, VelocityCommandIsRateLimitedForEverythingDownstream) {
   c.vx_mps = std::nanf("");  // non-finite: the shaped command stays where it was
   core.prepare(s, c, obs);
   EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], 0.5f);
+  c.vx_mps = INFINITY;
+  core.prepare(s, c, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], 0.5f);
   EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel + 2], 0.3f);
   // Down again at the same rate, and reset starts from rest.
   c.vx_mps = 0.0f;

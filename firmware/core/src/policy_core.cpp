@@ -36,19 +36,14 @@ void PolicyCore::estimator_input(const Sensors& sensors, const Commands& command
 
 void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
                          float obs[kPolicyObsSize]) noexcept {
-  // Velocity command shaping, once per policy period (NaN fails both comparisons of the
-  // clamp and leaves the shaped command where it was; the caller's Supervisor replaces it).
+  // Velocity command shaping, once per policy period. A non-finite command leaves the shaped
+  // one where it was (on the board the Supervisor has already replaced it).
   if (config_.command_accel_mps2 > 0.0f) {
     const float dv = config_.command_accel_mps2 * Rates::kPolicyDt;
     auto follow = [dv](float& v, float target) noexcept {
+      if (!std::isfinite(target)) return;
       const float e = target - v;
-      if (e > dv) {
-        v += dv;
-      } else if (e < -dv) {
-        v -= dv;
-      } else if (e == e) {
-        v = target;
-      }
+      v = e > dv ? v + dv : (e < -dv ? v - dv : target);
     };
     follow(shaped_v_.x, raw.vx_mps);
     follow(shaped_v_.y, raw.vy_mps);
