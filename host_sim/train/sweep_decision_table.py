@@ -6,8 +6,10 @@ fixed CoM height offset (`quadfx-sim run --controller policy --com-height H`, `m
 several seeds pooled) for every offset of the band; the cell gets the offset with the lowest mean
 foot slip among those that never fell and kept at least --min-speed-ratio of the command. An
 offset away from the nominal height must beat the nominal one's slip by --min-gain (relative)
-and --min-gain-cm (absolute), so noise does not move the CoM. Seeds differ by the motor strength
-drawn per run (--motor-strength, as in training). Cells where every offset fell take the one with the fewest falls, then
+and --min-gain-cm (absolute), and significantly: the seeds are paired (seed k draws the same
+motor strengths at every offset), and the mean of the per-seed reductions must exceed --z of
+its standard errors, so noise does not move the CoM. Seeds differ by the motor strength drawn
+per run (--motor-strength, as in training). Cells where every offset fell take the one with the fewest falls, then
 the fastest. The zero-speed column is the nominal height (nothing slips standing).
 
 Writes the table JSON (quadfx-codegen's decision-table spec) and a CSV of every run.
@@ -21,6 +23,7 @@ import argparse
 import concurrent.futures as cf
 import csv
 import json
+import math
 import os
 import sys
 
@@ -53,8 +56,22 @@ def run_one(args, mu, speed, offset):
     if args.weights:
         cmd += ["--weights", args.weights]
     s = run_summary(args.sim, cmd)
+    per_seed = [float(p["slip_cm_mean"]) for p in s.get("per_seed", [])] or [float(s["slip_cm_mean"])]
+    # Rounded as the CSV stores them, so a table chosen --from-csv is the one chosen here.
     return {"mu": mu, "speed": speed, "offset": offset, "falls": int(s["falls"]),
-            "speed_mps": float(s["speed_mps"]), "slip_cm": float(s["slip_cm_mean"])}
+            "speed_mps": float(s["speed_mps"]), "slip_cm": float(s["slip_cm_mean"]),
+            "slip_cm_per_seed": [round(x, 6) for x in per_seed]}
+
+
+def paired_reduction(nominal, other):
+    """Mean and standard error of the per-seed slip reduction nominal - other (None: unpaired)."""
+    a, b = nominal["slip_cm_per_seed"], other["slip_cm_per_seed"]
+    if len(a) != len(b) or len(a) < 2:
+        return None
+    d = [x - y for x, y in zip(a, b)]
+    mean = sum(d) / len(d)
+    var = sum((x - mean) ** 2 for x in d) / (len(d) - 1)
+    return mean, math.sqrt(var / len(d))
 
 
 def choose(rows, speed, args):
@@ -65,8 +82,13 @@ def choose(rows, speed, args):
     if ok:
         best = min(ok, key=lambda r: r["slip_cm"])
         gain = nominal["slip_cm"] - best["slip_cm"]
-        if nominal in ok and (gain < args.min_gain * nominal["slip_cm"] or gain < args.min_gain_cm):
-            return nominal, "nominal (no offset beats it by the minimum gain)"
+        if nominal in ok and best is not nominal:
+            if gain < args.min_gain * nominal["slip_cm"] or gain < args.min_gain_cm:
+                return nominal, "nominal (no offset beats it by the minimum gain)"
+            paired = paired_reduction(nominal, best)
+            if paired is not None and paired[0] <= args.z * paired[1]:
+                return nominal, (f"nominal (the best offset's per-seed reduction {paired[0]:.2f} +- {paired[1]:.2f} cm "
+                                 f"is within {args.z:g} standard errors)")
         return best, "lowest slip, no falls, speed kept"
     best = min(rows, key=lambda r: (r["falls"], -r["speed_mps"]))
     return best, "every offset fell or was slow: fewest falls, then fastest"
@@ -92,7 +114,7 @@ def main():
     ap.add_argument("--sim", default="build/host/bin/quadfx-sim", help="quadfx-sim executable")
     ap.add_argument("--weights", help="weights folder for --float (default: the compiled-in networks)")
     ap.add_argument("--float", action="store_true", help="float inference (e.g. weights not yet generated)")
-    ap.add_argument("--mu", type=floats, default=floats("0.05,0.1,0.2,0.3,0.5,1.0"),
+    ap.add_argument("--mu", type=floats, default=floats("0.05,0.1,0.15,0.2,0.25,0.3,0.4,0.5,1.0"),
                     help="effective friction axis (multiply mode)")
     ap.add_argument("--speeds", type=floats, default=floats("0,0.5,1.0,1.5,2.0"), help="speed axis, m/s")
     ap.add_argument("--offsets", type=floats,
@@ -107,8 +129,10 @@ def main():
                     "CoM; above nominal the policy rolls, |omega_x| 1.7 against 0.5 rad/s at +0.03 m, which the slip "
                     "metric does not see and which throws the estimator off)")
     ap.add_argument("--min-speed-ratio", type=float, default=0.9, help="speed kept, fraction of the command")
-    ap.add_argument("--min-gain", type=float, default=0.2, help="relative slip reduction needed to leave the nominal height")
+    ap.add_argument("--min-gain", type=float, default=0.05, help="relative slip reduction needed to leave the nominal height")
     ap.add_argument("--min-gain-cm", type=float, default=0.1, help="and absolute slip reduction, cm (noise on grippy floors)")
+    ap.add_argument("--z", type=float, default=2.0,
+                    help="and the paired per-seed reduction must exceed this many standard errors")
     ap.add_argument("--motor-strength", default="0.9:1.1",
                     help="motor strength range MIN:MAX drawn per seed (as in training; without it every seed is the same run)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="simulator processes at a time")
@@ -133,7 +157,8 @@ def main():
             with open(args.from_csv, newline="") as f:
                 rows = list(csv.DictReader(f))
             results = [{"mu": float(r["mu"]), "speed": float(r["speed"]), "offset": float(r["offset"]),
-                        "falls": int(r["falls"]), "speed_mps": float(r["speed_mps"]), "slip_cm": float(r["slip_cm"])}
+                        "falls": int(r["falls"]), "speed_mps": float(r["speed_mps"]), "slip_cm": float(r["slip_cm"]),
+                        "slip_cm_per_seed": [float(x) for x in r["slip_cm_per_seed"].split(";")]}
                        for r in rows]
         except (OSError, KeyError, ValueError) as e:
             sys.exit(f"sweep_decision_table: {args.from_csv}: cannot read the sweep ({e})")
@@ -177,7 +202,8 @@ def main():
                     "host_sim/train/sweep_decision_table.py: trot, multiply floors, "
                     f"{args.seeds} seeds x {args.seconds:g} s per cell and offset; the offset with the "
                     f"lowest foot slip among those up to {args.max_offset:+g} m without falls that kept {args.min_speed_ratio:g} of "
-                    f"the command (nominal unless {args.min_gain:g} and {args.min_gain_cm:g} cm better); motor strength "
+                    f"the command (nominal unless {args.min_gain:g} and {args.min_gain_cm:g} cm better, and by {args.z:g} "
+                    "standard errors of the paired per-seed reduction); motor strength "
                     f"{args.motor_strength} per seed. Rows: friction_axis; "
                     "columns: speed_axis_mps."),
         "friction_axis": args.mu,
@@ -190,9 +216,11 @@ def main():
         results.sort(key=lambda r: (r["mu"], r["speed"], r["offset"]))
 
         def write_csv(f):
-            w = csv.DictWriter(f, fieldnames=["mu", "speed", "offset", "falls", "speed_mps", "slip_cm"])
+            w = csv.DictWriter(f, fieldnames=["mu", "speed", "offset", "falls", "speed_mps", "slip_cm",
+                                              "slip_cm_per_seed"])
             w.writeheader()
-            w.writerows(results)
+            w.writerows([{**r, "slip_cm_per_seed": ";".join(f"{x:.6f}" for x in r["slip_cm_per_seed"])}
+                         for r in results])
         write_atomic(args.csv, write_csv, newline="")
         print(f"wrote {args.csv}", file=sys.stderr)
 
