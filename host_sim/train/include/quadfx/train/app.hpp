@@ -61,7 +61,7 @@ struct EstimatorOptions {
   double low_mu_weight = 0.0; // extra loss weight of slippery samples (1 + w at mu 0, 1 from 0.5)
   float low_mu_share = 0.5f;  // share of the `multiply` rollout floors drawn from 0.05 .. 0.5
   float switch_every_s = 6.0f;  // mean time between floor switches in a rollout, s
-  double smooth_weight = 1.0; // loss weight of (y_t - y_{t-1})^2 (2 for the previous policy; 1 for this one: README)
+  double smooth_weight = 0.5; // loss weight of (y_t - y_{t-1})^2 (2, then 1 for earlier policies; 0.5 for this one: README)
   int seq_len = 100;          // truncated BPTT window, policy steps (2 s)
   int threads = 2;
   int torch_threads = 1;
