@@ -82,7 +82,7 @@ def choose(rows, speed, args):
     if ok:
         best = min(ok, key=lambda r: r["slip_cm"])
         gain = nominal["slip_cm"] - best["slip_cm"]
-        if nominal in ok and best is not nominal:
+        if nominal in ok:
             if gain < args.min_gain * nominal["slip_cm"] or gain < args.min_gain_cm:
                 return nominal, "nominal (no offset beats it by the minimum gain)"
             paired = paired_reduction(nominal, best)

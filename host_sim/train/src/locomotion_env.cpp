@@ -260,7 +260,6 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
     for (int f = 0; f < fw::kNumLegs; ++f) {
       const sim::FootTruth& ft = gt.feet[f];
       const bool contact = ft.normal_force_n > rc.contact_force_n;
-      if (!contact) airborne += C[f];
       if (contact) {
         slip += sq(ft.contact_vel_world_mps[0]) + sq(ft.contact_vel_world_mps[1]);
         if (!e.contact_prev[f] && e.air_steps[f] >= kMinAirSteps) {
@@ -276,6 +275,7 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
         e.air_steps[f] = 0;
       } else {
         ++e.air_steps[f];
+        airborne += C[f];
       }
       e.contact_prev[f] = contact;
     }
