@@ -138,8 +138,10 @@ template <class C>
 class NetworkSimController final : public SimController {
  public:
   NetworkSimController(const fw::RobotDescription& robot, std::unique_ptr<FloatModelNetwork> policy,
-                       std::unique_ptr<FloatModelNetwork> estimator)
-      : robot_(robot), policy_net_(std::move(policy)), estimator_net_(std::move(estimator)), controller_(robot_) {
+                       std::unique_ptr<FloatModelNetwork> estimator, const fw::PolicyConfig& config,
+                       const fw::AdaptiveConfig& adaptive = {})
+      : robot_(robot), policy_net_(std::move(policy)), estimator_net_(std::move(estimator)),
+        controller_(make_controller(robot_, config, adaptive)) {
     if (policy_net_ == nullptr) {
       controller_.reset(fw::InferenceMode::FixedPoint);
       return;
@@ -158,6 +160,15 @@ class NetworkSimController final : public SimController {
 
   fw::Controller& get() noexcept override { return controller_; }
   const float* policy_observation() const noexcept override { return controller_.observation(); }
+  static C make_controller(const fw::RobotDescription& robot, const fw::PolicyConfig& config,
+                           const fw::AdaptiveConfig& adaptive) {
+    if constexpr (std::is_same_v<C, fw::DeployedAdaptiveController>) {
+      return C(robot, config, adaptive);
+    } else {
+      (void)adaptive;
+      return C(robot, config);
+    }
+  }
   const float* policy_action() const noexcept override {
     if constexpr (std::is_same_v<C, fw::DeployedAdaptiveController>) {
       return nullptr;  // fw::AdaptiveController does not expose its action
@@ -182,11 +193,28 @@ class NetworkSimController final : public SimController {
   C controller_;
 };
 
+/// The firmware's PolicyConfig with --command-accel applied (throws on a bad value).
+fw::PolicyConfig policy_config(const ControllerOptions& o) {
+  fw::PolicyConfig c;
+  if (o.command_accel_mps2) {
+    if (!(*o.command_accel_mps2 >= 0.0f && *o.command_accel_mps2 <= 100.0f)) {
+      throw std::invalid_argument("--command-accel must be in 0 .. 100 m/s^2 (got " +
+                                  std::to_string(*o.command_accel_mps2) + ")");
+    }
+    c.command_accel_mps2 = *o.command_accel_mps2;
+  }
+  return c;
+}
+
 std::unique_ptr<SimController> make_policy(const ControllerOptions& o) {
+  if (o.estimate_filter_tau_s) {
+    throw std::invalid_argument("--estimate-tau is for the adaptive controller (policy has no estimator)");
+  }
   using P = fw::DeployedPolicy;
   std::unique_ptr<FloatModelNetwork> policy;
   if (o.float_inference) policy = load_float_network(o, deployed_policy_name(), P::kInputSize, P::kOutputSize, false);
-  return std::make_unique<NetworkSimController<fw::DeployedPolicyController>>(o.robot, std::move(policy), nullptr);
+  return std::make_unique<NetworkSimController<fw::DeployedPolicyController>>(o.robot, std::move(policy), nullptr,
+                                                                               policy_config(o));
 }
 
 std::unique_ptr<SimController> make_adaptive(const ControllerOptions& o) {
@@ -202,8 +230,17 @@ std::unique_ptr<SimController> make_adaptive(const ControllerOptions& o) {
     policy = load_float_network(o, deployed_policy_name(), P::kInputSize, P::kOutputSize, false);
     estimator = load_float_network(o, deployed_estimator_name(), E::kInputSize, E::kOutputSize, true);
   }
+  fw::AdaptiveConfig adaptive;
+  if (o.estimate_filter_tau_s) {
+    if (!(*o.estimate_filter_tau_s >= 0.0f && *o.estimate_filter_tau_s <= 10.0f)) {
+      throw std::invalid_argument("--estimate-tau must be in 0 .. 10 s (got " +
+                                  std::to_string(*o.estimate_filter_tau_s) + ")");
+    }
+    adaptive.estimate_filter_tau_s = *o.estimate_filter_tau_s;
+  }
   return std::make_unique<NetworkSimController<fw::DeployedAdaptiveController>>(o.robot, std::move(policy),
-                                                                                 std::move(estimator));
+                                                                                 std::move(estimator), policy_config(o),
+                                                                                 adaptive);
 }
 
 #endif  // QUADFX_SIM_HAVE_NETWORKS

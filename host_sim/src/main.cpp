@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "quadfx/fw/adaptive_controller.hpp"
 #include "quadfx/sim/cli_options.hpp"
 #include "quadfx/sim/controllers.hpp"
 #include "quadfx/sim/run.hpp"
@@ -46,6 +47,12 @@ void add_common(CLI::App& app, CommonOptions& o) {
   qs::add_run_options(app, c, o.shared, qs::kCommandOptions);
   app.add_flag("--float", c.controller_options.float_inference, "learned controllers: float inference instead of fixed point");
   app.add_option("--weights", c.controller_options.weights_dir, "learned controllers: weights folder");
+  app.add_option("--estimate-tau", c.controller_options.estimate_filter_tau_s,
+                 "adaptive: low-pass time constant of the friction estimate, s (0: the network's raw output; "
+                 "default: the firmware's, " + std::to_string(quadfx::fw::AdaptiveConfig{}.estimate_filter_tau_s).substr(0, 4) + ")");
+  app.add_option("--command-accel", c.controller_options.command_accel_mps2,
+                 "learned controllers: rate limit of the velocity command, m/s^2 (0: steps; default: the firmware's, " +
+                     std::to_string(quadfx::fw::PolicyConfig{}.command_accel_mps2).substr(0, 4) + ")");
   qs::add_run_options(app, c, o.shared, qs::kFloorOptions);
   app.add_option("--dt", c.world.dt_s, "control period and physics step, s")->capture_default_str();
   qs::add_run_options(app, c, o.shared, qs::kPhysicsOptions);

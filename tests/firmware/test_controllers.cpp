@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "quadfx/fw/adaptive_controller.hpp"
 #include "quadfx/fw/policy_controller.hpp"
@@ -43,6 +44,17 @@ struct FakeEstimator {
     ++s.steps;
     out[0] = 0.1f * static_cast<float>(s.steps);
   }
+};
+
+// Outputs whatever the test puts in `value` (a floor switch, a spike, a NaN).
+struct ScriptedEstimator {
+  static constexpr int kInputSize = kEstimatorInputSize;
+  static constexpr int kOutputSize = 1;
+  struct State {
+    void reset() noexcept {}
+  };
+  static inline float value = 0.0f;
+  static void forward_float(const float* /*raw*/, State& /*s*/, float* out) noexcept { out[0] = value; }
 };
 
 // Lower CoM on slippery floors: -0.1 m below mu 0.5, 0 above; speed ignored.
@@ -148,6 +160,7 @@ TEST(AdaptiveController, EstimatorStatePersistsAndDrivesTheComHeight) {
   AdaptiveConfig acfg;
   acfg.warmup_policy_steps = 2;
   acfg.max_offset_rate_m_s = 0.5f;  // 0.01 m per policy step
+  acfg.estimate_filter_tau_s = 0.0f;  // the raw estimate (the low-pass has its own test)
   Ctl ctl(kGo1, PolicyConfig{}, acfg);
   Commands c;
   c.vx_mps = 1.0f;
@@ -179,6 +192,67 @@ TEST(AdaptiveController, EstimatorStatePersistsAndDrivesTheComHeight) {
   ctl.step(standing(), c, out);
   EXPECT_NEAR(ctl.friction_estimate(), 0.1f, 1e-6f);
   EXPECT_EQ(ctl.com_height_offset_m(), 0.0f);
+}
+
+TEST(AdaptiveController, EstimateIsLowPassedBeforeTheTable) {
+  using Ctl = AdaptiveController<FakePolicy, ScriptedEstimator, FakeTable>;
+  AdaptiveConfig acfg;
+  acfg.warmup_policy_steps = 0;
+  acfg.estimate_filter_tau_s = 0.1f;
+  const float a = Rates::kPolicyDt / (0.1f + Rates::kPolicyDt);  // 1/6 per policy step
+  Ctl ctl(kGo1, PolicyConfig{}, acfg);
+  Commands c;
+  c.vx_mps = 1.0f;
+  Actuation out;
+  auto policy_step = [&] {
+    for (int k = 0; k < Rates::kDecimation; ++k) ctl.step(standing(), c, out);
+  };
+  // The first step after a reset takes the network's output (no lag from 0).
+  ScriptedEstimator::value = 1.0f;
+  policy_step();
+  EXPECT_FLOAT_EQ(ctl.friction_estimate(), 1.0f);
+  // A floor switch: the raw output jumps, the estimate follows exp(-t / tau).
+  ScriptedEstimator::value = 0.2f;
+  float expected = 1.0f;
+  for (int n = 1; n <= 10; ++n) {
+    policy_step();
+    expected += a * (0.2f - expected);
+    EXPECT_NEAR(ctl.friction_estimate(), expected, 1e-6f) << "step " << n;
+    // The table sees the filtered value: the CoM stays up until it is below the table's 0.5
+    // (the raw 0.2 would lower it from the first step).
+    if (expected >= 0.5f) {
+      EXPECT_EQ(ctl.com_height_offset_m(), 0.0f) << "step " << n;
+    }
+    EXPECT_FLOAT_EQ(ctl.friction_estimate_raw(), 0.2f);
+    EXPECT_FLOAT_EQ(ctl.telemetry().friction_estimate, ctl.friction_estimate());
+  }
+  EXPECT_LT(ctl.friction_estimate(), 0.2f + 0.8f * 0.17f);  // 10 steps (2 tau): (5/6)^10 = 0.16 of the step left
+  EXPECT_LT(ctl.com_height_offset_m(), 0.0f);  // at 0.33 the table lowers it
+  // A one-step spike of +0.6 moves the estimate by a sixth of it.
+  for (int n = 0; n < 60; ++n) policy_step();
+  ASSERT_NEAR(ctl.friction_estimate(), 0.2f, 1e-4f);
+  ScriptedEstimator::value = 0.8f;
+  policy_step();
+  EXPECT_NEAR(ctl.friction_estimate(), 0.2f + a * 0.6f, 1e-4f);
+  // A NaN output holds the last finite one, and the estimate goes on towards it.
+  ScriptedEstimator::value = std::numeric_limits<float>::quiet_NaN();
+  const float before = ctl.friction_estimate();
+  policy_step();
+  EXPECT_FLOAT_EQ(ctl.friction_estimate_raw(), 0.8f);
+  EXPECT_NEAR(ctl.friction_estimate(), before + a * (0.8f - before), 1e-6f);
+  // tau 0: the raw estimate.
+  acfg.estimate_filter_tau_s = 0.0f;
+  Ctl raw(kGo1, PolicyConfig{}, acfg);
+  ScriptedEstimator::value = 1.0f;
+  for (int k = 0; k < Rates::kDecimation; ++k) raw.step(standing(), c, out);
+  ScriptedEstimator::value = 0.2f;
+  for (int k = 0; k < Rates::kDecimation; ++k) raw.step(standing(), c, out);
+  EXPECT_FLOAT_EQ(raw.friction_estimate(), 0.2f);
+  // Reset: the next step takes the raw output again.
+  ctl.reset();
+  ScriptedEstimator::value = 0.5f;
+  policy_step();
+  EXPECT_FLOAT_EQ(ctl.friction_estimate(), 0.5f);
 }
 
 TEST(AdaptiveController, EstimatorInputCarriesCommandsAndLastAction) {

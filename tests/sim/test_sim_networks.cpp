@@ -8,12 +8,14 @@
 #include <cmath>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "quadfx/fw/adaptive_controller.hpp"
 #include "quadfx/sim/controllers.hpp"
 #include "quadfx/sim/run.hpp"
 #include "quadfx/sim/world.hpp"
@@ -184,6 +186,51 @@ TEST(SimNetworks, AdaptiveRejectsFixedComHeight) {
   if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
   ControllerOptions opts;
   opts.com_height_offset_m = -0.05f;
+  EXPECT_THROW(make_controller("adaptive", opts), std::invalid_argument);
+}
+
+// --command-accel and --estimate-tau reach the firmware's PolicyConfig and AdaptiveConfig.
+TEST(SimNetworks, CommandAccelAndEstimateTauReachTheFirmware) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
+  auto first_policy_step_vx = [](const ControllerOptions& opts, const std::string& name) {
+    World world(WorldConfig{});
+    world.reset();
+    auto owned = make_controller(name, opts);
+    fw::Controller& c = owned->get();
+    c.reset();
+    fw::Commands k = trot_commands();
+    k.vx_mps = 1.0f;
+    fw::Actuation a;
+    c.step(world.sensors(), k, a);
+    return owned->policy_observation()[fw::PolicyObsLayout::kCommandVel];
+  };
+  for (const char* name : {"policy", "adaptive"}) {
+    ControllerOptions opts;
+    EXPECT_FLOAT_EQ(first_policy_step_vx(opts, name), fw::PolicyConfig{}.command_accel_mps2 * fw::Rates::kPolicyDt)
+        << name;
+    opts.command_accel_mps2 = 2.0f;
+    EXPECT_FLOAT_EQ(first_policy_step_vx(opts, name), 2.0f * fw::Rates::kPolicyDt) << name;
+    opts.command_accel_mps2 = 0.0f;  // steps: the command as given
+    EXPECT_FLOAT_EQ(first_policy_step_vx(opts, name), 1.0f) << name;
+    opts.command_accel_mps2 = -1.0f;
+    EXPECT_THROW(make_controller(name, opts), std::invalid_argument) << name;
+  }
+  // tau 0: the telemetry's estimate is the network's raw output; the default low-pass differs.
+  auto estimates = [](std::optional<float> tau) {
+    RunConfig c = trot_episode("adaptive", 1.0);
+    c.controller_options.estimate_filter_tau_s = tau;
+    std::vector<float> mu;
+    for (const TimeRecord& t : run_episode(c).series) mu.push_back(t.friction_estimate);
+    return mu;
+  };
+  const std::vector<float> raw = estimates(0.0f), filtered = estimates(std::nullopt);
+  ASSERT_EQ(raw.size(), filtered.size());
+  EXPECT_NE(raw, filtered);
+  EXPECT_EQ(filtered, estimates(fw::AdaptiveConfig{}.estimate_filter_tau_s));
+  ControllerOptions opts;
+  opts.estimate_filter_tau_s = 0.2f;
+  EXPECT_THROW(make_controller("policy", opts), std::invalid_argument);  // no estimator there
+  opts.estimate_filter_tau_s = -0.1f;
   EXPECT_THROW(make_controller("adaptive", opts), std::invalid_argument);
 }
 

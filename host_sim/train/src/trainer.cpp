@@ -545,7 +545,12 @@ struct EstimatorData {
   torch::Tensor x;     // [E, T, kEstimatorInputSize] raw
   torch::Tensor mu;    // [E, T]
   torch::Tensor mask;  // [E, T] 1 where valid (before any fall)
+  torch::Tensor after_switch;  // [E, T] 1 within kSwitchWindowS of a floor switch (not the first floor)
 };
+
+/// The settling time the issue asks of the estimate after a switch of floor: the validation
+/// error over the samples this long after a switch is printed beside the others.
+constexpr double kSwitchWindowS = 1.5;
 
 /// Floors of the rollouts: effective mu 0.05 .. 1.25, 75 % `multiply`; `low_share` of those
 /// `multiply` floors from the slippery end (0.05 .. 0.5, where the decision layer acts), the
@@ -575,9 +580,13 @@ EstimatorData collect_estimator_data(OnPolicyRunner& runner, LocomotionEnv& env,
   auto x = torch::zeros({n, steps, w});
   auto mu = torch::zeros({n, steps});
   auto mask = torch::ones({n, steps});
+  auto after_switch = torch::zeros({n, steps});
   auto xa = x.accessor<float, 3>();
   auto ma = mu.accessor<float, 2>();
   auto ka = mask.accessor<float, 2>();
+  auto sa = after_switch.accessor<float, 2>();
+  const int window = static_cast<int>(kSwitchWindowS * fw::Rates::kPolicyHz);
+  std::vector<int> last_switch(static_cast<size_t>(n), -window - 1);
   std::vector<bool> dead(n, false);
   for (int t = 0; t < steps; ++t) {
     for (int i = 0; i < n; ++i) {
@@ -585,6 +594,7 @@ EstimatorData collect_estimator_data(OnPolicyRunner& runner, LocomotionEnv& env,
       for (int k = 0; k < w; ++k) xa[i][t][k] = in[k];
       ma[i][t] = env.effective_mu(i);
       if (dead[i]) ka[i][t] = 0.0f;
+      if (t - last_switch[i] <= window) sa[i][t] = 1.0f;
     }
     const auto o = torch::from_blob(obs.data(), {n, env.obs_dim()}).clone();
     const auto a = runner.act_inference(o).contiguous();
@@ -594,11 +604,12 @@ EstimatorData collect_estimator_data(OnPolicyRunner& runner, LocomotionEnv& env,
       if (d[i]) dead[i] = true;  // the env was reset: the rest of its stream is another episode
       if (t >= next_switch[i]) {
         pick_floor(i);
+        last_switch[i] = t + 1;  // sample t + 1 is the first on the new floor
         next_switch[i] = t + 1 + static_cast<int>(gap(rng));
       }
     }
   }
-  return {x, mu, mask};
+  return {x, mu, mask, after_switch};
 }
 
 }  // namespace
@@ -679,8 +690,10 @@ int run_estimator(const EstimatorOptions& o) {
       // after 2 s of each run
       const auto late = d.mask.clone();
       late.slice(1, 0, 2 * fw::Rates::kPolicyHz).zero_();
-      return std::make_pair((err.sum() / d.mask.sum()).item<double>(),
-                            ((err * late).sum() / late.sum().clamp_min(1.0)).item<double>());
+      const auto switched = d.mask * d.after_switch;
+      return std::make_tuple((err.sum() / d.mask.sum()).item<double>(),
+                             ((err * late).sum() / late.sum().clamp_min(1.0)).item<double>(),
+                             ((err * switched).sum() / switched.sum().clamp_min(1.0)).item<double>());
     };
     for (int epoch = 0; epoch < o.epochs; ++epoch) {
       // Cosine decay from lr to lr / 10: the last epochs refine instead of jumping around.
@@ -720,9 +733,10 @@ int run_estimator(const EstimatorOptions& o) {
         }
       }
       if (epoch % 5 == 4 || epoch == o.epochs - 1) {
-        const auto [mae, mae_late] = evaluate(val);
-        std::printf("epoch %3d/%d | lr %.1e | train mse %.5f | validation |mu_hat - mu| %.4f (after 2 s: %.4f)\n",
-                    epoch + 1, o.epochs, lr_now, loss_sum / std::max(1, n_loss), mae, mae_late);
+        const auto [mae, mae_late, mae_switch] = evaluate(val);
+        std::printf("epoch %3d/%d | lr %.1e | train loss %.5f | validation |mu_hat - mu| %.4f (after 2 s: %.4f, "
+                    "1.5 s after a switch: %.4f)\n",
+                    epoch + 1, o.epochs, lr_now, loss_sum / std::max(1, n_loss), mae, mae_late, mae_switch);
         std::fflush(stdout);
       }
     }

@@ -23,6 +23,10 @@ struct ControllerOptions {
   fw::RobotDescription robot = fw::kGo1;
   std::optional<float> com_height_offset_m;  // --com-height: fixed CoM height offset
   bool float_inference = false;              // --float: float network instead of fixed point
+  std::optional<float> estimate_filter_tau_s;  // --estimate-tau: adaptive's low-pass (unset:
+                                               // fw::AdaptiveConfig's default, the board's)
+  std::optional<float> command_accel_mps2;     // --command-accel: learned controllers' velocity
+                                               // command rate limit (unset: fw::PolicyConfig's)
   std::string weights_dir;                   // where learned controllers find their data
                                              // (empty: default_weights_dir())
 };

@@ -3,12 +3,18 @@
 // Decision layer, every policy step (50 Hz), before the policy:
 //   in      = PolicyCore::estimator_input(sensors, commands)  (64 floats, proprioception only)
 //   mu_raw  = Estimator(in)            (generated LSTM + head, state persists across steps)
-//   mu_est  = clamp(mu_raw, 0, 2)
+//   mu_c    = clamp(mu_raw, 0, 2)
+//   mu_est  = mu_est + a * (mu_c - mu_est),  a = dt / (tau + dt)   (first-order low-pass,
+//             tau = AdaptiveConfig::estimate_filter_tau_s; the first step after reset takes mu_c)
 //   h_table = Table::lookup(mu_est, |v_cmd|)     (generated decision table, |v| = planar speed)
 //   h_com   = h_com + clamp(h_table - h_com, +-kMaxOffsetRate * dt)   (rate limit, no jumps)
 //   during the first kWarmupSteps policy steps the LSTM runs but h_com stays at 0: the
 //   estimate needs proprioceptive history before it means anything.
 // Execution layer: PolicyController's loop with commands.com_height_offset_m = h_com.
+//
+// The low-pass: the LSTM's output ripples with the gait (single-step spikes of +-0.05 - 0.1 on a
+// steady floor) and one spike is enough to leave the 0.1 band after a floor switch;
+// 0.1 s (5 policy steps) removes them for ~0.1 s of lag (measured: host_sim/train/README.md).
 //
 // Estimator: generated LSTM model type (Model::State, kInputSize 64, kOutputSize 1).
 // Table: a type with `static float lookup(float mu, float speed_mps) noexcept`; for the
@@ -27,6 +33,7 @@ struct AdaptiveConfig {
   int warmup_policy_steps = 100;     // 2 s at 50 Hz
   float mu_min = 0.0f;
   float mu_max = 2.0f;
+  float estimate_filter_tau_s = 0.1f;  // low-pass time constant of the estimate (0: raw)
 };
 
 template <class Policy, class Estimator, class Table>
@@ -64,6 +71,7 @@ class AdaptiveController final : public Controller {
     core_.reset();
     steps_ = 0;
     policy_steps_ = 0;
+    mu_raw_ = 0.0f;
     mu_est_ = 0.0f;
     h_com_m_ = 0.0f;
     held_ = Actuation{};
@@ -86,7 +94,10 @@ class AdaptiveController final : public Controller {
 
   const Telemetry& telemetry() const noexcept override { return core_.telemetry(); }
   const PolicyCore& core() const noexcept { return core_; }
+  /// The decision layer's friction estimate (low-passed; what the table and the telemetry see).
   float friction_estimate() const noexcept { return mu_est_; }
+  /// The estimator network's last output, clamped to [mu_min, mu_max], before the low-pass.
+  float friction_estimate_raw() const noexcept { return mu_raw_; }
   float com_height_offset_m() const noexcept { return h_com_m_; }
   const float* estimator_input() const noexcept { return est_in_; }
   const float* observation() const noexcept { return obs_; }
@@ -97,14 +108,20 @@ class AdaptiveController final : public Controller {
     core_.estimator_input(sensors, commands, est_in_);
     float mu_raw[1] = {0.0f};
     estimator_.forward(est_in_, mu_raw);
-    float mu = std::isfinite(mu_raw[0]) ? mu_raw[0] : mu_est_;
+    float mu = std::isfinite(mu_raw[0]) ? mu_raw[0] : mu_raw_;  // a NaN holds the last output
     mu = mu < cfg_.mu_min ? cfg_.mu_min : (mu > cfg_.mu_max ? cfg_.mu_max : mu);
-    mu_est_ = mu;
+    mu_raw_ = mu;
+    const float tau = cfg_.estimate_filter_tau_s;
+    if (policy_steps_ == 0 || !(tau > 0.0f)) {
+      mu_est_ = mu;
+    } else {
+      mu_est_ += Rates::kPolicyDt / (tau + Rates::kPolicyDt) * (mu - mu_est_);
+    }
     const float speed = std::sqrt(commands.vx_mps * commands.vx_mps +
                                   commands.vy_mps * commands.vy_mps);
     float target = policy_steps_ < static_cast<std::uint32_t>(cfg_.warmup_policy_steps)
                        ? 0.0f
-                       : Table::lookup(mu, std::isfinite(speed) ? speed : 0.0f);
+                       : Table::lookup(mu_est_, std::isfinite(speed) ? speed : 0.0f);
     if (!std::isfinite(target)) target = h_com_m_;
     const float dmax = cfg_.max_offset_rate_m_s * Rates::kPolicyDt;
     float dh = target - h_com_m_;
@@ -127,6 +144,7 @@ class AdaptiveController final : public Controller {
   InferenceMode requested_mode_ = InferenceMode::FixedPoint;
   std::uint32_t steps_ = 0;
   std::uint32_t policy_steps_ = 0;
+  float mu_raw_ = 0.0f;
   float mu_est_ = 0.0f;
   float h_com_m_ = 0.0f;
   Actuation held_{};

@@ -44,9 +44,11 @@ struct PolicyConfig {
   /// follows the caller's at most this fast, m/s^2 (0: passed through). A step from 0 to
   /// 1.5 m/s on a mu 0.25 floor tips the robot over in 2 of 5 seeds (trot, 3 Hz, shipped
   /// policy): the policy pushes for the full speed at once. Rate-limited at 1 m/s^2, none of
-  /// 20 seeds falls (host_sim/train/README.md). The reference gait's own foot-target ramp
-  /// (ReferenceGains::max_accel_mps2) comes on top.
-  float command_accel_mps2 = 1.0f;
+  /// 20 seeds falls. 0.5 m/s^2 (0.05 g, a third of what mu 0.15 allows) because the start
+  /// on slippery floors still fell: trot 1.0 m/s, first 6 s, seeds 1-30, falls at 1 / 0.5 m/s^2
+  /// 9 / 2 on mu 0.15 and 5 / 1 on mu 0.2 (host_sim/train/README.md). The reference gait's own
+  /// foot-target ramp (ReferenceGains::max_accel_mps2) comes on top.
+  float command_accel_mps2 = 0.5f;
 };
 
 class PolicyCore {
