@@ -119,6 +119,30 @@ TEST(LocomotionEnv, FallsTerminateAndReset) {
   EXPECT_NEAR(r.obs[fw::PolicyObsLayout::kGravity + 2], -1.0f, 0.2f);
 }
 
+// The fall term (--fall-penalty): the same episodes with and without it differ in reward by
+// exactly the penalty on the step each robot falls, and nowhere else.
+TEST(LocomotionEnv, FallPenaltyIsPaidOnTheFallingStepOnly) {
+  qt::LocomotionEnvConfig with = small(2);
+  with.reward.weight[qt::kRewFall] = -5.0;
+  qt::LocomotionEnv a(small(2)), b(with);
+  Rollout ra(a), rb(b);
+  a.reset_all(ra.obs.data(), ra.cobs.data());
+  b.reset_all(rb.obs.data(), rb.cobs.data());
+  int falls = 0;
+  for (int t = 0; t < 400; ++t) {
+    for (size_t k = 0; k < ra.act.size(); ++k) ra.act[k] = rb.act[k] = ((t / 10 + k) % 2) ? 3.0f : -3.0f;
+    a.step(ra.act.data(), ra.obs.data(), ra.cobs.data(), ra.rew.data(), ra.done.data(), ra.to.data());
+    b.step(rb.act.data(), rb.obs.data(), rb.cobs.data(), rb.rew.data(), rb.done.data(), rb.to.data());
+    for (int i = 0; i < 2; ++i) {
+      ASSERT_EQ(ra.done[i], rb.done[i]) << "step " << t;
+      const bool fell = ra.done[i] && !ra.to[i];
+      falls += fell;
+      EXPECT_NEAR(rb.rew[i] - ra.rew[i], fell ? -5.0f : 0.0f, 1e-4f) << "step " << t << " env " << i;
+    }
+  }
+  EXPECT_GT(falls, 0);
+}
+
 TEST(LocomotionEnv, AnchorWeightsSelectGaitsAndGrippyFloors) {
   qt::LocomotionEnvConfig c = small(4);
   c.anchor_gaits = 1u << static_cast<unsigned>(fw::Gait::Trot);

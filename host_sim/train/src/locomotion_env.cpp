@@ -333,6 +333,7 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   t.raw[kRewJointAcc] = qdd2;
   t.raw[kRewActionRate] = e.step > 0 ? ar : 0.0;
   t.raw[kRewActionSmooth2] = e.step > 1 ? as2 : 0.0;
+  t.raw[kRewFall] = fallen ? 1.0 : 0.0;
   e.a_prev2 = e.a_prev1;
   e.a_prev1 = a;
   e.qd_prev = gt.qd_rad_s;

@@ -85,6 +85,9 @@ int main(int argc, char** argv) {
                   "penalty per policy step for a foot in the air while the schedule says stance, sum_f C_f "
                   "[no contact] (not in Table 3; 0: off)")
       ->check(CLI::Range(0.0, 10.0))->capture_default_str();
+  pol->add_option("--fall-penalty", po.fall_penalty,
+                  "reward -P on the policy step the robot falls, which ends the episode (not in Table 3; 0: off)")
+      ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
   pol->add_option("--level", po.start_level, "curriculum level to start at (0..5; with --resume overrides the checkpoint's)")
       ->check(CLI::Range(0, 5));
   pol->add_option("--trot-share", po.trot_share, "probability of trot at every level (default: the level's)")

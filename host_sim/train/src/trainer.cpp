@@ -129,6 +129,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.reward = RewardConfig::quadfx(o.tracking_scale);
   c.reward.sigma_foot_vel = o.stance_vel_sigma;
   c.reward.weight[kRewStanceAirborne] = -static_cast<double>(o.stance_airborne_weight);
+  c.reward.weight[kRewFall] = -static_cast<double>(o.fall_penalty);
   c.curriculum = !o.hold_level;
   c.trot_prob_override = o.trot_share;
   c.ranges.com_cue_prob = o.com_cue;
@@ -358,7 +359,7 @@ int run_policy(const PolicyOptions& o) {
     json cfg = {{"hidden", join(hidden)}, {"contact", o.contact}, {"seed", o.seed}, {"envs", o.envs},
                 {"steps_per_env", o.steps_per_env}, {"init_std", o.init_std}, {"episode_s", o.episode_s},
                 {"tracking_scale", o.tracking_scale}, {"stance_vel_sigma", o.stance_vel_sigma},
-                {"stance_airborne_weight", o.stance_airborne_weight}};
+                {"stance_airborne_weight", o.stance_airborne_weight}, {"fall_penalty", o.fall_penalty}};
     if (o.resume && fs::exists(ckpt)) {
       const json old = read_train_config(out);
       if (!old.empty() && (old.value("hidden", "") != cfg["hidden"] || old.value("contact", "") != o.contact)) {

@@ -26,6 +26,7 @@ struct PolicyOptions {
   float tracking_scale = 10.0f;  // multiplies Table 3's two tracking weights (README)
   float stance_vel_sigma = 10.0f;  // (m/s)^2 of the stance-velocity kernel (walk-these-ways: 10)
   float stance_airborne_weight = 0.0f;  // penalty per foot fully in the air at stance (not in Table 3)
+  float fall_penalty = 0.0f;            // reward -P on the step the robot falls (not in Table 3)
   float trot_share = -1.0f;      // probability of trot at every level (< 0: the level's own)
   bool hold_level = false;       // no promotion or demotion: stay at the start level
   float com_cue = 0.0f;          // probability of the friction-matched CoM command (README)

@@ -40,6 +40,7 @@ enum RewardTerm : int {
   kRewJointAcc,
   kRewActionRate,
   kRewActionSmooth2,
+  kRewFall,
   kNumRewardTerms
 };
 
@@ -77,6 +78,12 @@ inline constexpr std::array<RewardTermInfo, kNumRewardTerms> kRewardTerms{{
     {"joint_acceleration", RewardGroup::Constraints, -5e-9},
     {"action_rate", RewardGroup::Constraints, -2e-3},
     {"action_smoothness_2", RewardGroup::Constraints, -2e-3},
+    // Not in Table 3 (weight 0 there): 1 on the policy step the robot falls (the episode ends).
+    // The step reward is negative on average (tracking +0.18, the penalties about -0.2 per step
+    // for the shipped policy), so without it an episode that ends early costs less than one
+    // that walks on: on ice, where the tracking term pays little, falling is what PPO is paid
+    // for. quadfx-train policy --fall-penalty sets it.
+    {"fall", RewardGroup::Stability, 0.0},
 }};
 
 inline const char* reward_group_name(RewardGroup g) {
