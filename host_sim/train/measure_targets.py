@@ -81,6 +81,9 @@ def main():
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sim", default="build/host/bin/quadfx-sim", help="quadfx-sim executable")
     ap.add_argument("--seeds", type=int, default=5, help="seeds per scenario")
+    ap.add_argument("--first-seed", type=int, default=1,
+                    help="seeds --first-seed .. --first-seed + --seeds - 1 (the targets: 1; e.g. 11 with --seeds 100 "
+                    "for a held-out check of choices made on seeds 1 - 5)")
     ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="simulator processes at a time")
     ap.add_argument("--json", help="also write the figures as JSON here")
@@ -93,8 +96,8 @@ def main():
     require_executable(args.sim, "measure_targets")
     if args.weights and not os.path.isdir(args.weights):
         sys.exit(f"measure_targets: --weights {args.weights}: not a folder")
-    if args.seeds < 1:
-        sys.exit("measure_targets: --seeds must be at least 1")
+    if args.seeds < 1 or args.first_seed < 0:
+        sys.exit("measure_targets: --seeds must be at least 1 and --first-seed at least 0")
     T = args.seconds
     pol = ["--controller", "policy", "--combine", "multiply"]
     ada = ["--controller", "adaptive", "--combine", "multiply"]
@@ -129,8 +132,9 @@ def main():
             sys.exit(f"measure_targets: --only {args.only}: no scenario matches")
 
     with tempfile.TemporaryDirectory(prefix="quadfx-targets-") as tmp, cf.ThreadPoolExecutor(args.jobs) as pool:
-        futs = {pool.submit(run, args.sim, s.args, 1 + k, s.seconds, os.path.join(tmp, f"{key}-{1 + k}")): s
-                for key, s in sc.items() for k in range(args.seeds)}
+        seeds = range(args.first_seed, args.first_seed + args.seeds)
+        futs = {pool.submit(run, args.sim, s.args, seed, s.seconds, os.path.join(tmp, f"{key}-{seed}")): s
+                for key, s in sc.items() for seed in seeds}
         done = 0
         for fut in cf.as_completed(futs):
             try:
@@ -209,6 +213,9 @@ def main():
         times = [settle_s(r, 5.0, ok) for _, r in s.runs]
         worst = None if any(t is None for t in times) else max(times)
         shown = ", ".join("never" if t is None else f"{t:.2f}" for t in sorted(times, key=lambda t: 99 if t is None else t))
+        if len(times) > 10:
+            settled = sum(1 for t in times if t is not None and t <= 1.5)
+            shown = f"within 1.5 s in {settled} of {len(times)}, falls {s.falls()}"
         row(f"{s.name}: settles within 1.5 s", f"worst {'never' if worst is None else f'{worst:.2f} s'} ({shown})",
             worst is not None and worst <= 1.5)
     if have("low_adaptive", "low_fixed"):
@@ -220,7 +227,8 @@ def main():
             f"{b.pooled('speed_mps'):.3f}, falls {a.falls()} vs {b.falls()}, CoM offset {a.col('com_height_offset_m'):+.3f} m",
             gain >= 0.10 and a.pooled("speed_mps") >= 1.35 and a.falls() == 0)
 
-    print(f"| target ({args.seeds} seeds, {T:g} s, fixed point unless noted) | measured | |")
+    which = f"{args.seeds} seeds" if args.first_seed == 1 else f"seeds {args.first_seed} - {args.first_seed + args.seeds - 1}"
+    print(f"| target ({which}, {T:g} s, fixed point unless noted) | measured | |")
     print("|---|---|---|")
     print("\n".join(lines))
     if args.json:

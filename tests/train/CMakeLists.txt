@@ -42,5 +42,11 @@ if(Python3_Interpreter_FOUND)
               ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/host_sim/train/contact_by_phase.py
               ${CMAKE_CURRENT_BINARY_DIR}/contact_by_phase)
     set_tests_properties(train.contact_by_phase PROPERTIES LABELS functional)
+    # measure_targets.py on other seeds than the targets' (a held-out check): the header names them.
+    add_test(NAME train.measure_targets_first_seed
+      COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/host_sim/train/measure_targets.py
+              --sim $<TARGET_FILE:quadfx-sim> --only yaw --seeds 2 --first-seed 3 --seconds 3 --jobs 2)
+    set_tests_properties(train.measure_targets_first_seed PROPERTIES LABELS functional
+      PASS_REGULAR_EXPRESSION "target \\(seeds 3 - 4, 3 s[^\n]*\n[^\n]*\n\\| yaw 0.5 rad/s tracked within 0.1 \\| mean")
   endif()
 endif()
