@@ -193,16 +193,27 @@ class NetworkSimController final : public SimController {
   C controller_;
 };
 
+/// An optional numeric option's value (fallback when unset); outside lo .. hi it throws
+/// `rule` followed by the value given.
+float option_in_range(const std::optional<float>& v, float fallback, float lo, float hi, const char* rule) {
+  if (!v) return fallback;
+  if (!(*v >= lo && *v <= hi)) throw std::invalid_argument(std::string(rule) + " (got " + std::to_string(*v) + ")");
+  return *v;
+}
+
 /// The firmware's PolicyConfig with --command-accel applied (throws on a bad value).
 fw::PolicyConfig policy_config(const ControllerOptions& o) {
   fw::PolicyConfig c;
-  if (o.command_accel_mps2) {
-    if (!(*o.command_accel_mps2 >= 0.0f && *o.command_accel_mps2 <= 100.0f)) {
-      throw std::invalid_argument("--command-accel must be in 0 .. 100 m/s^2 (got " +
-                                  std::to_string(*o.command_accel_mps2) + ")");
-    }
-    c.command_accel_mps2 = *o.command_accel_mps2;
-  }
+  c.command_accel_mps2 = option_in_range(o.command_accel_mps2, c.command_accel_mps2, 0.0f, 100.0f,
+                                         "--command-accel must be in 0 .. 100 m/s^2");
+  return c;
+}
+
+/// The firmware's AdaptiveConfig with --estimate-tau applied (throws on a bad value).
+fw::AdaptiveConfig adaptive_config(const ControllerOptions& o) {
+  fw::AdaptiveConfig c;
+  c.estimate_filter_tau_s = option_in_range(o.estimate_filter_tau_s, c.estimate_filter_tau_s, 0.0f, 10.0f,
+                                            "--estimate-tau must be in 0 .. 10 s");
   return c;
 }
 
@@ -230,17 +241,9 @@ std::unique_ptr<SimController> make_adaptive(const ControllerOptions& o) {
     policy = load_float_network(o, deployed_policy_name(), P::kInputSize, P::kOutputSize, false);
     estimator = load_float_network(o, deployed_estimator_name(), E::kInputSize, E::kOutputSize, true);
   }
-  fw::AdaptiveConfig adaptive;
-  if (o.estimate_filter_tau_s) {
-    if (!(*o.estimate_filter_tau_s >= 0.0f && *o.estimate_filter_tau_s <= 10.0f)) {
-      throw std::invalid_argument("--estimate-tau must be in 0 .. 10 s (got " +
-                                  std::to_string(*o.estimate_filter_tau_s) + ")");
-    }
-    adaptive.estimate_filter_tau_s = *o.estimate_filter_tau_s;
-  }
   return std::make_unique<NetworkSimController<fw::DeployedAdaptiveController>>(o.robot, std::move(policy),
                                                                                  std::move(estimator), policy_config(o),
-                                                                                 adaptive);
+                                                                                 adaptive_config(o));
 }
 
 #endif  // QUADFX_SIM_HAVE_NETWORKS

@@ -49,7 +49,11 @@ class AdaptiveController final : public Controller {
   explicit AdaptiveController(const RobotDescription& robot = kGo1,
                               const PolicyConfig& config = PolicyConfig{},
                               const AdaptiveConfig& adaptive = AdaptiveConfig{}) noexcept
-      : core_(robot, config), cfg_(adaptive) {
+      : core_(robot, config),
+        cfg_(adaptive),
+        estimate_alpha_(adaptive.estimate_filter_tau_s > 0.0f
+                            ? Rates::kPolicyDt / (adaptive.estimate_filter_tau_s + Rates::kPolicyDt)
+                            : 1.0f) {
     reset();
   }
 
@@ -111,11 +115,10 @@ class AdaptiveController final : public Controller {
     float mu = std::isfinite(mu_raw[0]) ? mu_raw[0] : mu_raw_;  // a NaN holds the last output
     mu = mu < cfg_.mu_min ? cfg_.mu_min : (mu > cfg_.mu_max ? cfg_.mu_max : mu);
     mu_raw_ = mu;
-    const float tau = cfg_.estimate_filter_tau_s;
-    if (policy_steps_ == 0 || !(tau > 0.0f)) {
+    if (policy_steps_ == 0 || estimate_alpha_ >= 1.0f) {
       mu_est_ = mu;
     } else {
-      mu_est_ += Rates::kPolicyDt / (tau + Rates::kPolicyDt) * (mu - mu_est_);
+      mu_est_ += estimate_alpha_ * (mu - mu_est_);
     }
     const float speed = std::sqrt(commands.vx_mps * commands.vx_mps +
                                   commands.vy_mps * commands.vy_mps);
@@ -139,6 +142,7 @@ class AdaptiveController final : public Controller {
 
   PolicyCore core_;
   AdaptiveConfig cfg_;
+  float estimate_alpha_;  // dt / (tau + dt) of the estimate's low-pass; 1: no filter
   NetworkRunner<Policy> policy_{};
   NetworkRunner<Estimator> estimator_{};
   InferenceMode requested_mode_ = InferenceMode::FixedPoint;
