@@ -17,6 +17,7 @@
 #              QUADFX_TOUCHDOWN1 (default 6000: end of the stance-airborne stage at weight 0.1),
 #              QUADFX_TOUCHDOWN_ITERATIONS (default 6400, as the committed policy: end of the
 #              stance-airborne stage at weight 0.2),
+#              QUADFX_FALL_PENALTY (default 20: reward -P on a fall in the two slippery-trot stages),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
 
@@ -73,9 +74,10 @@ if [[ $smoke == 0 ]]; then
   trot=$run/trot-policy
   policy_stage "$run/policy" "${QUADFX_STAGE1:-350}" --no-export
   policy_stage "$run/policy" "${QUADFX_STAGE2:-725}" --level 3 --no-export
-  policy_stage "$run/policy" "${QUADFX_STAGE3:-1800}" --level 3 --hold-level --trot-share 1.0 --no-export
+  fall=(--fall-penalty "${QUADFX_FALL_PENALTY:-20}")
+  policy_stage "$run/policy" "${QUADFX_STAGE3:-1800}" --level 3 --hold-level --trot-share 1.0 "${fall[@]}" --no-export
   policy_stage "$run/policy" "${QUADFX_POLICY_ITERATIONS:-2350}" --level 3 --hold-level --trot-share 1.0 --com-cue 0.5 \
-    --export-dir "$trot"
+    "${fall[@]}" --export-dir "$trot"
   # The two stages that learn pronk, pace and bound from an export, trot held to it.
   gaits=(--anchor-gaits trot --anchor-weight 1 --level 3 --hold-level --trot-share 0.15 --other-gaits-vx-max 1.6
          --other-gaits-mu-min 0.5 --com-cue 0.5 --lr 2e-4)
