@@ -54,8 +54,8 @@ start=$(date +%s)
 
 # 1. Policy, in the stages the committed policy went through (each resumes from the checkpoint;
 #    a stage the checkpoint is already past does nothing):
-#    automatic curriculum -> every gait at level 3 -> trot only with slippery floors (level 3
-#    held) -> the same with the friction-matched CoM cue, exported (the trot policy); then a
+#    automatic curriculum -> every gait at level 3 -> trot only with slippery floors and a fall
+#    penalty (level 3 held) -> the same with the friction-matched CoM cue, exported (the trot policy); then a
 #    new run from that export (fresh critic) that learns pronk, pace and bound at 3-4 Hz on
 #    floors of mu >= 0.5 while its trot is held to the trot policy's (anchor), exported (the
 #    gaits policy); then a third run from that export that re-learns pronk, pace and bound at
