@@ -55,9 +55,10 @@ struct EstimatorOptions {
   std::string out = "runs/estimator";
   int envs = 64;
   int rollout_seconds = 20;
-  int rollouts = 32;          // rounds of `envs` episodes each (more rounds were the lever: README)
+  int rollouts = 64;          // rounds of `envs` episodes each (more rounds were the lever: README;
+                              // 64 x 60 epochs settled 199 of 200 held-out floor switches, 32 x 40: 179)
   int hidden = 64;            // LSTM hidden size (64 x 32 rounds: validation 0.128; 32 x 24: 0.147)
-  int epochs = 40;
+  int epochs = 60;
   double lr = 3e-3;           // Adam, cosine-decayed to lr / 10 over the epochs
   double low_mu_weight = 0.0; // extra loss weight of slippery samples (1 + w at mu 0, 1 from 0.5)
   float low_mu_share = 0.5f;  // share of the `multiply` rollout floors drawn from 0.05 .. 0.5
