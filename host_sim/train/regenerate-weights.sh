@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates every trained artefact: policy (PPO), estimator (LSTM), the decision table, and
 # the generated C++ of all three. Resumable: rerun the same command after an interruption; the
-# policy continues from its checkpoint, finished stages are skipped.
+# policy continues from its checkpoint, finished stages are skipped, and the estimator and the
+# table are made again only when the policy they were made from changed.
 #
 # usage: regenerate-weights.sh [--smoke] BIN_DIR RUN_DIR [WEIGHTS_DIR [GENERATED_DIR]]
 #   BIN_DIR        folder with quadfx-train, quadfx-codegen and quadfx-sim (e.g. build/host/bin)
@@ -24,7 +25,7 @@ set -euo pipefail
 smoke=0
 if [[ "${1:-}" == "--smoke" ]]; then smoke=1; shift; fi
 if [[ $# -lt 2 ]]; then
-  sed -n '2,21p' "$0" >&2
+  sed -n '2,22p' "$0" >&2
   exit 2
 fi
 bin=$1
@@ -126,18 +127,44 @@ else
     echo "regenerate-weights: --stance-airborne-weight did not weight the stance-airborne term" >&2; exit 1; }
 fi
 
-# 2. Estimator (skipped when its export is newer than the policy checkpoint).
-if [[ ! -f $weights/estimator.safetensors || $weights/policy.safetensors -nt $weights/estimator.safetensors ]]; then
+# Steps 2 and 3 depend on the policy only: each records the SHA-256 of the policy it was made
+# from and is skipped while that still matches. (Not file times: the last policy stage re-exports
+# its files on every run, so a rerun of a finished run would train the estimator and sweep again.)
+policy_sum=$(sha256sum "$weights/policy.safetensors" | cut -d' ' -f1)
+up_to_date() {  # up_to_date OUTPUT STAMP: OUTPUT exists and STAMP holds the policy's sum
+  [[ -f $1 && -f $2 && "$(cat "$2")" == "$policy_sum" ]]
+}
+
+# 2. Estimator.
+estimator_step() {
+  if up_to_date "$weights/estimator.safetensors" "$run/estimator.policy.sha256"; then
+    echo "regenerate-weights: estimator up to date (trained on this policy)"
+    return
+  fi
   "$train" estimator "${estimator_args[@]}" --policy "$weights/policy.safetensors" --out "$run/estimator" \
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
-fi
+  echo "$policy_sum" > "$run/estimator.policy.sha256"
+}
 
 # 3. Decision table (CoM height from friction estimate and speed), derived by a sweep of the new
 #    policy at fixed CoM heights (float inference of the exported weights: they are not compiled
 #    into quadfx-sim yet; fixed point differs from float by well under 1%).
-if [[ ! -f $weights/decision_table.json || $weights/policy.safetensors -nt $weights/decision_table.json ]]; then
+table_step() {
+  if up_to_date "$weights/decision_table.json" "$run/decision_table.policy.sha256"; then
+    echo "regenerate-weights: decision table up to date (swept on this policy)"
+    return
+  fi
   /usr/bin/env python3 "$here/sweep_decision_table.py" "${sweep_args[@]}" --sim "$sim" --float --weights "$weights" \
     --out "$weights/decision_table.json" --csv "$run/decision_sweep.csv"
+  echo "$policy_sum" > "$run/decision_table.policy.sha256"
+}
+
+estimator_step
+table_step
+if [[ $smoke == 1 ]]; then
+  # Resume check: with the policy unchanged, both steps are skipped.
+  [[ $(estimator_step) == *"up to date"* && $(table_step) == *"up to date"* ]] || {
+    echo "regenerate-weights: the estimator or table step reran on an unchanged policy" >&2; exit 1; }
 fi
 "$codegen" generate --out-dir "$gen" "$weights/decision_table.json"
 
