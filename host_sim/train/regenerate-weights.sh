@@ -70,12 +70,12 @@ policy_stage() {  # policy_stage OUT_DIR UNTIL_ITERATION EXTRA_ARGS...
   [[ -f $out/checkpoint.pt ]] && resume=(--resume)
   "$train" policy "${common[@]}" --iterations "$until" "${resume[@]}" "$@" --contact "$contact" --out "$out"
 }
+fall=(--fall-penalty "${QUADFX_FALL_PENALTY:-20}")
 if [[ $smoke == 0 ]]; then
   common=(--envs "${QUADFX_ENVS:-256}" --init-std 0.3 --checkpoint-every 25)
   trot=$run/trot-policy
   policy_stage "$run/policy" "${QUADFX_STAGE1:-350}" --no-export
   policy_stage "$run/policy" "${QUADFX_STAGE2:-725}" --level 3 --no-export
-  fall=(--fall-penalty "${QUADFX_FALL_PENALTY:-20}")
   policy_stage "$run/policy" "${QUADFX_STAGE3:-1800}" --level 3 --hold-level --trot-share 1.0 "${fall[@]}" --no-export
   policy_stage "$run/policy" "${QUADFX_POLICY_ITERATIONS:-2350}" --level 3 --hold-level --trot-share 1.0 --com-cue 0.5 \
     "${fall[@]}" --export-dir "$trot"
@@ -95,7 +95,7 @@ if [[ $smoke == 0 ]]; then
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
   trot=$run/trot-policy
-  policy_stage "$run/policy" 2 --com-cue 0.5 --export-dir "$trot"
+  policy_stage "$run/policy" 2 --com-cue 0.5 "${fall[@]}" --export-dir "$trot"
   # Resume check: one more iteration from the checkpoint.
   policy_stage "$run/policy" 3 --no-export | tee "$run/resume.log"
   grep -q "resumed .* at iteration 2" "$run/resume.log"
