@@ -2,7 +2,8 @@
 # Regenerates every trained artefact: policy (PPO), estimator (LSTM), the decision table, and
 # the generated C++ of all three. Resumable: rerun the same command after an interruption; the
 # policy continues from its checkpoint, finished stages are skipped, and the estimator and the
-# table are made again only when the policy they were made from changed.
+# table are made again only when the policy they were made from changed (to redo one anyway,
+# delete WEIGHTS_DIR/estimator.safetensors or WEIGHTS_DIR/decision_table.json).
 #
 # usage: regenerate-weights.sh [--smoke] BIN_DIR RUN_DIR [WEIGHTS_DIR [GENERATED_DIR]]
 #   BIN_DIR        folder with quadfx-train, quadfx-codegen and quadfx-sim (e.g. build/host/bin)
@@ -25,7 +26,7 @@ set -euo pipefail
 smoke=0
 if [[ "${1:-}" == "--smoke" ]]; then smoke=1; shift; fi
 if [[ $# -lt 2 ]]; then
-  sed -n '2,22p' "$0" >&2
+  sed -n '2,23p' "$0" >&2
   exit 2
 fi
 bin=$1
