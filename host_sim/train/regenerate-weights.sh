@@ -26,7 +26,7 @@ set -euo pipefail
 smoke=0
 if [[ "${1:-}" == "--smoke" ]]; then smoke=1; shift; fi
 if [[ $# -lt 2 ]]; then
-  sed -n '2,23p' "$0" >&2
+  sed -n '2,/^set -euo/{/^#/p}' "$0" >&2  # the header comment
   exit 2
 fi
 bin=$1
@@ -132,32 +132,31 @@ fi
 # from and is skipped while that still matches. (Not file times: the last policy stage re-exports
 # its files on every run, so a rerun of a finished run would train the estimator and sweep again.)
 policy_sum=$(sha256sum "$weights/policy.safetensors" | cut -d' ' -f1)
-up_to_date() {  # up_to_date OUTPUT STAMP: OUTPUT exists and STAMP holds the policy's sum
-  [[ -f $1 && -f $2 && "$(cat "$2")" == "$policy_sum" ]]
+from_policy() {  # from_policy WHAT OUTPUT STAMP COMMAND...: COMMAND makes OUTPUT unless STAMP holds the policy's sum
+  local what=$1 output=$2 stamp=$3
+  shift 3
+  if [[ -f $output && -f $stamp && "$(cat "$stamp")" == "$policy_sum" ]]; then
+    echo "regenerate-weights: $what up to date (made from this policy)"
+    return
+  fi
+  "$@"
+  echo "$policy_sum" > "$stamp"
 }
 
 # 2. Estimator.
 estimator_step() {
-  if up_to_date "$weights/estimator.safetensors" "$run/estimator.policy.sha256"; then
-    echo "regenerate-weights: estimator up to date (trained on this policy)"
-    return
-  fi
-  "$train" estimator "${estimator_args[@]}" --policy "$weights/policy.safetensors" --out "$run/estimator" \
+  from_policy estimator "$weights/estimator.safetensors" "$run/estimator.policy.sha256" \
+    "$train" estimator "${estimator_args[@]}" --policy "$weights/policy.safetensors" --out "$run/estimator" \
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
-  echo "$policy_sum" > "$run/estimator.policy.sha256"
 }
 
 # 3. Decision table (CoM height from friction estimate and speed), derived by a sweep of the new
 #    policy at fixed CoM heights (float inference of the exported weights: they are not compiled
 #    into quadfx-sim yet; fixed point differs from float by well under 1%).
 table_step() {
-  if up_to_date "$weights/decision_table.json" "$run/decision_table.policy.sha256"; then
-    echo "regenerate-weights: decision table up to date (swept on this policy)"
-    return
-  fi
-  /usr/bin/env python3 "$here/sweep_decision_table.py" "${sweep_args[@]}" --sim "$sim" --float --weights "$weights" \
+  from_policy "decision table" "$weights/decision_table.json" "$run/decision_table.policy.sha256" \
+    /usr/bin/env python3 "$here/sweep_decision_table.py" "${sweep_args[@]}" --sim "$sim" --float --weights "$weights" \
     --out "$weights/decision_table.json" --csv "$run/decision_sweep.csv"
-  echo "$policy_sum" > "$run/decision_table.policy.sha256"
 }
 
 estimator_step
