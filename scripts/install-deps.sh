@@ -10,6 +10,7 @@ packages=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
   qemu-system-arm
   gnuplot-nox python3-matplotlib python3-numpy
+  parallel
   clang libclang-rt-14-dev
 )
 if [[ "${1:-}" != "--no-torch" ]]; then
