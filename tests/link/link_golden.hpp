@@ -48,7 +48,7 @@ inline constexpr std::uint16_t kActuationSeq = 0x1234;
 // Pinned from the host build; the target test checks the same numbers.
 inline constexpr std::size_t kSensorWireSize = 169;
 inline constexpr std::uint32_t kSensorWireCrc = 0x0FB66436u;
-inline constexpr std::size_t kActuationWireSize = 339;
-inline constexpr std::uint32_t kActuationWireCrc = 0xD08F62B4u;
+inline constexpr std::size_t kActuationWireSize = 367;  // 27 status counters
+inline constexpr std::uint32_t kActuationWireCrc = 0x8CEE9A92u;
 
 }  // namespace quadfx::link::golden

@@ -111,9 +111,12 @@ class Host {
 };
 
 /// Two valid frames to leave boot / damping (hysteresis), so the tests can tell 1 from 2.
+/// Without the stance rung and the recovery blend: the watchdog's hold / damping alone.
 app::LoopConfig two_frame_recovery() {
   app::LoopConfig c;
   c.safety.valid_periods_to_run = 2;
+  c.safety.stance_max_periods = 0;
+  c.safety.recovery_blend_periods = 0;
   return c;
 }
 
@@ -293,8 +296,11 @@ TEST_F(ControlLoopTest, TorquesAndTargetsClamped) {
   ctrl.kp = 500.0f;
   valid(1);
   const auto b = wire.actuations().back().actuation;
+  EXPECT_FALSE(loop.supervisor().check_actuation(s, b));
   for (int j = 0; j < fw::kNumJoints; ++j) {
-    EXPECT_FLOAT_EQ(b.tau_ff_nm[j], fw::kGo1.limits[j % 3].tau_max_nm);
+    const float tau_max = fw::kGo1.limits[j % 3].tau_max_nm;
+    EXPECT_LE(b.tau_ff_nm[j], tau_max);
+    EXPECT_GT(b.tau_ff_nm[j], 0.999f * tau_max);  // the feed-forward alone uses the whole limit
     EXPECT_FLOAT_EQ(b.kp_nm_rad[j], loop.supervisor().config().kp_max_nm_rad);
   }
 }
@@ -443,7 +449,7 @@ TEST_F(ControlLoopTest, HoldRepeatsLastOutputWhenStepOnHoldOff) {
   EXPECT_EQ(c2.total_steps, steps);
 }
 
-TEST(ControlLoopDefaults, OneValidFrameRunsAndDampingIsKp0) {
+TEST(ControlLoopDefaults, OneValidFrameRunsAndTwoMissedHoldAStance) {
   FakeController c;
   Wire w;
   app::ControlLoop l(c, fw::kGo1, &Wire::tx, &w);
@@ -455,11 +461,14 @@ TEST(ControlLoopDefaults, OneValidFrameRunsAndDampingIsKp0) {
   EXPECT_EQ(l.mode(), SafetyMode::Run);
   h.period(l, 2, nullptr);
   h.period(l, 3, nullptr);
-  EXPECT_EQ(l.mode(), SafetyMode::Damping);
-  EXPECT_TRUE(is_damping(l.last_output().actuation, l.supervisor().config().damping_kd_nm_s_rad));
+  EXPECT_EQ(l.mode(), SafetyMode::Stance);
+  EXPECT_EQ(l.counter(StatusCounter::StanceEntries), 1u);
   h.period(l, 4, &s);
   EXPECT_EQ(l.mode(), SafetyMode::Run);
-  EXPECT_EQ(l.counter(StatusCounter::Recoveries), 1u);
+  EXPECT_EQ(l.counter(StatusCounter::StanceRecoveries), 1u);
+  EXPECT_EQ(l.counter(StatusCounter::Recoveries), 0u);
+  EXPECT_EQ(l.counter(StatusCounter::HoldPeriods), 1u);
+  EXPECT_EQ(l.counter(StatusCounter::StancePeriods), 1u);
 }
 
 TEST_F(ControlLoopTest, LateFrameKeepsWatchdogAliveButIsNotFresh) {

@@ -1,5 +1,7 @@
 #include "quadfx/app/control_loop.hpp"
 
+#include <cmath>
+
 namespace quadfx::app {
 
 using link::SafetyMode;
@@ -13,7 +15,7 @@ constexpr std::size_t stage(Stage s) noexcept { return static_cast<std::size_t>(
 ControlLoop::ControlLoop(fw::Controller& controller, const fw::RobotDescription& robot, TxFn tx,
                          void* tx_ctx, const LoopConfig& config) noexcept
     : controller_(&controller), supervisor_(robot, config.safety), tx_(tx), tx_ctx_(tx_ctx),
-      config_(config) {
+      config_(config), cos_fall_tilt_(std::cos(config.safety.fall_tilt_rad)) {
   reset();
 }
 
@@ -30,6 +32,9 @@ void ControlLoop::reset() noexcept {
   last_q_rad_ = supervisor_.robot().default_q_rad;
   last_policy_steps_ = controller_->telemetry().policy_steps;
   counters_ = link::StatusCounters{};
+  counters_[static_cast<std::size_t>(StatusCounter::SelfTestFailures)] = self_test_failures_;
+  stance_periods_ = 0;
+  recovery_left_ = 0;
   out_ = link::ActuationFrame{};
   supervisor_.damping_actuation(last_q_rad_, out_.actuation);
   telemetry_ = link::TelemetryFrame{};
@@ -108,16 +113,20 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
     late_valid = late && check == SensorCheck::Ok;
   }
 
-  // ---- watchdog / mode
+  // ---- watchdog / failsafe ladder: Run -> Hold -> Stance -> Damping (README)
   const SafetyConfig& cfg = supervisor_.config();
   if (valid) {
     missed_streak_ = 0;
     ++valid_streak_;
-    if (mode_ == SafetyMode::Boot || mode_ == SafetyMode::Damping) {
-      if (valid_streak_ >= cfg.valid_periods_to_run) {
+    if (mode_ == SafetyMode::Boot || mode_ == SafetyMode::Damping || mode_ == SafetyMode::Stance) {
+      if (valid_streak_ >= cfg.valid_periods_to_run && !(mode_ == SafetyMode::Boot && run_refused_)) {
         if (mode_ == SafetyMode::Damping) count(StatusCounter::Recoveries);
+        if (mode_ == SafetyMode::Stance) count(StatusCounter::StanceRecoveries);
         if (mode_ == SafetyMode::Boot || outage_periods_ >= cfg.reset_after_missed_periods)
           controller_->reset();
+        // From a failsafe output back to the controller's: blended over a few periods.
+        recovery_left_ = mode_ == SafetyMode::Boot ? 0 : cfg.recovery_blend_periods;
+        fallback_ = out_.actuation;
         mode_ = SafetyMode::Run;
       }
     } else {
@@ -134,25 +143,42 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
     ++missed_streak_;
     if (late_valid) {
       // A valid frame for an earlier period arrived during this one: the link is alive, its
-      // data one period old. It restarts the watchdog (hold, not damping) and is what a hold
-      // step runs on; it never ends damping (that needs a fresh frame).
+      // data one period old. It restarts the watchdog (hold, not a further rung) and is what a
+      // hold step runs on; it never ends stance or damping (that needs a fresh frame).
       missed_streak_ = 1;
       input_ = pending_;
       input_seq_ = pending_seq_;
       last_used_tick_ = pending_.tick;
       last_q_rad_ = pending_.sensors.q_rad;
     }
-    if (missed_streak_ == 1 && mode_ != SafetyMode::Damping) outage_periods_ = 0;
+    if (missed_streak_ == 1 && mode_ != SafetyMode::Damping && mode_ != SafetyMode::Stance) outage_periods_ = 0;
     ++outage_periods_;
+    const bool stance_ok = outage_periods_ <= cfg.stance_max_periods;
     if (mode_ == SafetyMode::Run || mode_ == SafetyMode::Hold) {
       if (missed_streak_ >= cfg.missed_periods_to_damping) {
-        mode_ = SafetyMode::Damping;
-        count(StatusCounter::DampingEntries);
+        const bool fall = falling(input_.sensors);
+        if (stance_ok && !fall) {
+          enter_stance();
+        } else {
+          mode_ = SafetyMode::Damping;
+          count(StatusCounter::DampingEntries);
+          if (fall && cfg.stance_max_periods > 0) count(StatusCounter::FallDampingEntries);
+        }
       } else {
         mode_ = SafetyMode::Hold;
       }
+    } else if (mode_ == SafetyMode::Stance) {
+      const bool fall = falling(input_.sensors);
+      if (!stance_ok || fall) {
+        mode_ = SafetyMode::Damping;
+        count(StatusCounter::DampingEntries);
+        if (fall) count(StatusCounter::FallDampingEntries);
+      }
     }
   }
+  if (mode_ == SafetyMode::Hold) count(StatusCounter::HoldPeriods);
+  if (mode_ == SafetyMode::Stance) count(StatusCounter::StancePeriods);
+  if (mode_ == SafetyMode::Damping) count(StatusCounter::DampingPeriods);
 
   out_.tick = tick;
   out_.mode = mode_;
@@ -173,6 +199,10 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
     std::uint32_t t1 = now();
     controller_->step(input_.sensors, cmd, out_.actuation);
     std::uint32_t t2 = now();
+    if (recovery_left_ > 0 && mode_ == SafetyMode::Run) {
+      blend_from_fallback();
+      --recovery_left_;
+    }
     const ClampCounts ac = supervisor_.clamp_actuation(input_.sensors, out_.actuation);
     count(StatusCounter::TorqueClamps, ac.clamped);
     count(StatusCounter::PositionClamps, ac.position);
@@ -197,8 +227,16 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
         stages[stage(Stage::Pd)] = pd;
       }
     }
+  } else if (mode_ == SafetyMode::Stance) {
+    ++stance_periods_;
+    stance_actuation(out_.actuation);
+    const ClampCounts ac = supervisor_.clamp_actuation(input_.sensors, out_.actuation);
+    count(StatusCounter::TorqueClamps, ac.clamped);
   } else if (mode_ == SafetyMode::Boot || mode_ == SafetyMode::Damping) {
     supervisor_.damping_actuation(last_q_rad_, out_.actuation);
+    // On the last valid state (Boot: none yet, the default frame: at rest).
+    const ClampCounts ac = supervisor_.clamp_actuation(input_.sensors, out_.actuation);
+    count(StatusCounter::TorqueClamps, ac.clamped);
   }
   // Hold without step_on_hold: out_.actuation keeps the previous period's command.
   stages[stage(Stage::Safety)] = t_safety;
@@ -208,6 +246,81 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
   telemetry_.telemetry = controller_->telemetry();
   telemetry_.stages = stages;
   transmit();
+}
+
+const fw::Actuation& ControlLoop::run_period(const fw::Sensors& sensors, const fw::Commands& commands,
+                                             std::uint32_t tick) noexcept {
+  // What on_frame() would keep of a Sensor frame carrying these values for this tick.
+  if (have_pending_) count(StatusCounter::LateSensorFrames);  // never run: superseded
+  pending_.tick = tick;
+  pending_.flags = 0;
+  pending_.sensors = sensors;
+  pending_.commands = commands;
+  pending_.gait_raw = static_cast<std::uint8_t>(commands.gait);
+  pending_seq_ = static_cast<std::uint16_t>(pending_seq_ + 1u);
+  have_pending_ = true;
+  run_period(tick, true);
+  return out_.actuation;
+}
+
+bool ControlLoop::falling(const fw::Sensors& s) const noexcept {
+  // Projected gravity is a unit vector (checked): -g_z is the cosine of the tilt.
+  const SafetyConfig& cfg = supervisor_.config();
+  return !(-s.projected_gravity[2] >= cos_fall_tilt_) || std::fabs(s.omega_body_rad_s[0]) > cfg.fall_rate_rad_s ||
+         std::fabs(s.omega_body_rad_s[1]) > cfg.fall_rate_rad_s;
+}
+
+void ControlLoop::enter_stance() noexcept {
+  mode_ = SafetyMode::Stance;
+  count(StatusCounter::StanceEntries);
+  stance_from_ = out_.actuation;  // the last command (Run or Hold), already within the limits
+  stance_contact_ = controller_->telemetry().desired_contact;
+  stance_periods_ = 0;
+}
+
+void ControlLoop::stance_actuation(fw::Actuation& a) const noexcept {
+  const SafetyConfig& cfg = supervisor_.config();
+  const float t = static_cast<float>(stance_periods_) * cfg.period_s;
+  const float g = cfg.stance_ramp_s > 0.0f && t < cfg.stance_ramp_s ? t / cfg.stance_ramp_s : 1.0f;
+  const float p = cfg.stance_blend_s > 0.0f && t < cfg.stance_blend_s ? t / cfg.stance_blend_s : 1.0f;
+  const fw::JointVec& pose = supervisor_.robot().default_q_rad;
+  for (unsigned u = 0; u < static_cast<unsigned>(fw::kNumJoints); ++u) {
+    const fw::Actuation& f = stance_from_;
+    // The posture of the gait phase the outage began in: a leg in stance keeps its target, a
+    // leg in swing is brought down to the standing pose.
+    const bool support = stance_contact_[u / fw::kJointsPerLeg] >= cfg.stance_contact_threshold;
+    const float q_to = support ? f.q_des_rad[u] : pose[u];
+    a.q_des_rad[u] = f.q_des_rad[u] + p * (q_to - f.q_des_rad[u]);
+    a.kp_nm_rad[u] = f.kp_nm_rad[u] + g * (cfg.stance_kp_nm_rad - f.kp_nm_rad[u]);
+    a.kd_nm_s_rad[u] = f.kd_nm_s_rad[u] + g * (cfg.stance_kd_nm_s_rad - f.kd_nm_s_rad[u]);
+    a.qd_des_rad_s[u] = (1.0f - g) * f.qd_des_rad_s[u];
+    a.tau_ff_nm[u] = (1.0f - g) * f.tau_ff_nm[u];
+  }
+}
+
+void ControlLoop::blend_from_fallback() noexcept {
+  // recovery_left_ = N .. 1: the controller's share 1/(N+1) .. N/(N+1).
+  const float w = 1.0f - static_cast<float>(recovery_left_) /
+                             static_cast<float>(supervisor_.config().recovery_blend_periods + 1);
+  auto mix = [w](fw::JointVec& to, const fw::JointVec& from) noexcept {
+    for (unsigned u = 0; u < static_cast<unsigned>(fw::kNumJoints); ++u) to[u] = from[u] + w * (to[u] - from[u]);
+  };
+  fw::Actuation& a = out_.actuation;
+  mix(a.q_des_rad, fallback_.q_des_rad);
+  mix(a.qd_des_rad_s, fallback_.qd_des_rad_s);
+  mix(a.kp_nm_rad, fallback_.kp_nm_rad);
+  mix(a.kd_nm_s_rad, fallback_.kd_nm_s_rad);
+  mix(a.tau_ff_nm, fallback_.tau_ff_nm);
+}
+
+void ControlLoop::refuse_run(std::uint32_t self_test_failures) noexcept {
+  run_refused_ = self_test_failures != 0;
+  self_test_failures_ = self_test_failures;
+  counters_[static_cast<std::size_t>(StatusCounter::SelfTestFailures)] = self_test_failures;
+  if (run_refused_) {
+    mode_ = SafetyMode::Boot;
+    supervisor_.damping_actuation(last_q_rad_, out_.actuation);
+  }
 }
 
 void ControlLoop::sync_link_counters() noexcept {
@@ -228,6 +341,10 @@ void ControlLoop::transmit() noexcept {
   counters_[static_cast<std::size_t>(StatusCounter::TypeErrors)] =
       decoder_.counters().type_errors + own_type_errors;
   out_.counters = counters_;
+  if (tx_ == nullptr) {  // in-process bridge: nobody to send frames to
+    tx_count_ = elapsed(t0, now());
+    return;
+  }
   std::uint8_t wire[link::kMaxWireSize];
   std::size_t n = link::encode(out_, tx_seq_++, wire, sizeof wire);
   if (tx_ && n) tx_(tx_ctx_, wire, n);

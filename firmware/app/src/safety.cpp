@@ -1,6 +1,7 @@
 #include "quadfx/app/safety.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace quadfx::app {
 
@@ -78,22 +79,22 @@ ClampCounts Supervisor::clamp_commands(fw::Commands& c, std::uint8_t gait_raw) c
   const CommandLimits& L = config_.commands;
   const fw::Commands defaults{};
   ClampCounts n;
-  auto field = [&n](float& x, float def, float lo, float hi) noexcept {
+  auto field = [&n](float& x, float def, const fw::CommandRange& r) noexcept {
     if (!finite(x)) {
       x = def;
       ++n.replaced;
-    } else if (clamp_to(x, lo, hi)) {
+    } else if (clamp_to(x, r.min, r.max)) {
       ++n.clamped;
     }
   };
-  field(c.vx_mps, defaults.vx_mps, L.vx_min_mps, L.vx_max_mps);
-  field(c.vy_mps, defaults.vy_mps, L.vy_min_mps, L.vy_max_mps);
-  field(c.wz_rad_s, defaults.wz_rad_s, L.wz_min_rad_s, L.wz_max_rad_s);
-  field(c.freq_hz, defaults.freq_hz, L.freq_min_hz, L.freq_max_hz);
-  field(c.duty, defaults.duty, L.duty_min, L.duty_max);
-  field(c.com_height_offset_m, defaults.com_height_offset_m, L.com_offset_min_m, L.com_offset_max_m);
-  field(c.swing_height_m, defaults.swing_height_m, L.swing_min_m, L.swing_max_m);
-  field(c.pitch_rad, defaults.pitch_rad, L.pitch_min_rad, L.pitch_max_rad);
+  field(c.vx_mps, defaults.vx_mps, L.vx_mps);
+  field(c.vy_mps, defaults.vy_mps, L.vy_mps);
+  field(c.wz_rad_s, defaults.wz_rad_s, L.wz_rad_s);
+  field(c.freq_hz, defaults.freq_hz, L.freq_hz);
+  field(c.duty, defaults.duty, L.duty);
+  field(c.com_height_offset_m, defaults.com_height_offset_m, L.com_height_offset_m);
+  field(c.swing_height_m, defaults.swing_height_m, L.swing_height_m);
+  field(c.pitch_rad, defaults.pitch_rad, L.pitch_rad);
   if (gait_raw >= fw::kNumGaits) {
     c.gait = defaults.gait;
     ++n.replaced;
@@ -101,13 +102,74 @@ ClampCounts Supervisor::clamp_commands(fw::Commands& c, std::uint8_t gait_raw) c
   return n;
 }
 
+namespace {
+
+/// Brings one joint's PD torque bound over the period within `limit` (see pd.hpp):
+///   1. the drift D = kp max(|qd|, |qd_des|) T takes at most half of the limit (kp lowered);
+///   2. tau_ff within the rest R = limit - D;
+///   3. |F + V| <= R: qd_des moved towards qd (inside the speed range), kd lowered if that is
+///      not enough (a measured speed beyond the range);
+///   4. |F + P| <= R and |F + P + V| <= R: q_des moved towards q (inside the joint range), kp
+///      lowered if that is not enough (a measured angle beyond the range).
+/// Each step keeps the earlier ones true, so the bound is max(|F+P+V|, |F+P|) + D <= limit up
+/// to rounding. Returns true when anything changed; `position` when q_des was moved.
+bool limit_joint_torque(float& q_des, float& qd_des, float& kp, float& kd, float& tau_ff, float q, float qd,
+                        const fw::JointLimits& lim, float limit, float period_s, bool& position) noexcept {
+  bool changed = false;
+  const float speed = fw::pd_max(std::fabs(qd), std::fabs(qd_des)) * period_s;
+  if (kp * speed > 0.5f * limit) {
+    kp = 0.5f * limit / speed;
+    changed = true;
+  }
+  const float rest = limit - kp * speed;
+  changed |= clamp_to(tau_ff, -rest, rest);
+  // 3. velocity part into [-rest - F, rest - F]
+  const float v_lo = -rest - tau_ff, v_hi = rest - tau_ff;
+  float v = kd * (qd_des - qd);
+  if (!(v >= v_lo && v <= v_hi)) {
+    changed = true;
+    const float target = v > v_hi ? v_hi : v_lo;
+    qd_des = qd + target / kd;  // kd > 0 here: v != 0
+    clamp_to(qd_des, -lim.qd_max_rad_s, lim.qd_max_rad_s);
+    v = kd * (qd_des - qd);
+    if (!(v >= v_lo && v <= v_hi)) {
+      // target / dv is below kd in exact arithmetic (v was beyond target); the min keeps
+      // rounding (dv of a few ulp) from raising the gain.
+      const float dv = qd_des - qd;
+      const float k = dv != 0.0f ? target / dv : 0.0f;
+      kd = k >= 0.0f && k < kd ? k : (k >= 0.0f ? kd : 0.0f);
+      v = kd * dv;
+    }
+  }
+  // 4. position part into [-rest - F, rest - F] and [-rest - F - V, rest - F - V]
+  const float p_lo = fw::pd_max(-rest - tau_ff, -rest - tau_ff - v);
+  const float p_hi = -fw::pd_max(-(rest - tau_ff), -(rest - tau_ff - v));
+  float p = kp * (q_des - q);
+  if (!(p >= p_lo && p <= p_hi)) {
+    changed = true;
+    const float target = p > p_hi ? p_hi : p_lo;
+    q_des = q + target / kp;  // kp > 0 here: p != 0
+    if (clamp_to(q_des, lim.q_min_rad, lim.q_max_rad)) position = true;
+    p = kp * (q_des - q);
+    if (!(p >= p_lo && p <= p_hi)) {
+      const float dq = q_des - q;
+      const float k = dq != 0.0f ? target / dq : 0.0f;
+      kp = k >= 0.0f && k < kp ? k : (k >= 0.0f ? kp : 0.0f);
+    }
+  }
+  return changed;
+}
+
+}  // namespace
+
 ClampCounts Supervisor::clamp_actuation(const fw::Sensors& s, fw::Actuation& a) const noexcept {
   // Every field of the actuation goes through a clamp; a NaN fails both of a clamp's
   // comparisons and an infinity is beyond one of its bounds, so the non-finite values are
   // caught on the clamps' own (rare) paths instead of in a separate pass over the 60 values.
   // A non-finite value anywhere means damping for the whole actuation and no other counts,
-  // as if it had been found first (the clamps' partial results are overwritten).
-  ClampCounts n;
+  // as if it had been found first (the clamps' partial results are overwritten); the damping
+  // output then goes through the torque limits like any other.
+  std::uint32_t clamped_joints = 0, position_joints = 0;  // bit per joint
   bool finite_all = true;
   auto clamp = [&finite_all](float& x, float lo, float hi) noexcept {
     if (x >= lo && x <= hi) return false;  // NaN: neither
@@ -116,31 +178,74 @@ ClampCounts Supervisor::clamp_actuation(const fw::Sensors& s, fw::Actuation& a) 
   };
   for (unsigned u = 0; u < static_cast<unsigned>(fw::kNumJoints); ++u) {
     const fw::JointLimits& lim = robot_->limits[u % fw::kJointsPerLeg];
-    if (clamp(a.q_des_rad[u], lim.q_min_rad, lim.q_max_rad)) ++n.position;
+    if (clamp(a.q_des_rad[u], lim.q_min_rad, lim.q_max_rad)) position_joints |= 1u << u;
     bool clamped = clamp(a.kp_nm_rad[u], 0.0f, config_.kp_max_nm_rad);
     clamped |= clamp(a.kd_nm_s_rad[u], 0.0f, config_.kd_max_nm_s_rad);
     clamped |= clamp(a.qd_des_rad_s[u], -lim.qd_max_rad_s, lim.qd_max_rad_s);
     clamped |= clamp(a.tau_ff_nm[u], -lim.tau_max_nm, lim.tau_max_nm);
-    // PD torque the motor would apply now; beyond the limit, move q_des so that it is exactly
-    // at the limit (the motor driver clamps too, this keeps the command consistent).
-    const float tau_damp = a.kd_nm_s_rad[u] * (a.qd_des_rad_s[u] - s.qd_rad_s[u]);
-    const float tau = a.kp_nm_rad[u] * (a.q_des_rad[u] - s.q_rad[u]) + tau_damp + a.tau_ff_nm[u];
-    if (std::fabs(tau) > lim.tau_max_nm) {
-      clamped = true;
-      if (a.kp_nm_rad[u] > 0.0f) {
-        const float target = tau > 0.0f ? lim.tau_max_nm : -lim.tau_max_nm;
-        a.q_des_rad[u] = s.q_rad[u] + (target - tau_damp - a.tau_ff_nm[u]) / a.kp_nm_rad[u];
-        if (clamp_to(a.q_des_rad[u], lim.q_min_rad, lim.q_max_rad)) ++n.position;
-      }
-    }
-    if (clamped) ++n.clamped;
+    if (clamped) clamped_joints |= 1u << u;
   }
+  if (!finite_all) damping_actuation(s.q_rad, a);
+  // The torque bound over the period, joint by joint (after a fault: of the damping output).
+  for (unsigned u = 0; u < static_cast<unsigned>(fw::kNumJoints); ++u) {
+    const fw::JointLimits& lim = robot_->limits[u % fw::kJointsPerLeg];
+    const float limit = lim.tau_max_nm * (1.0f - config_.torque_margin);
+    const float q = s.q_rad[u], qd = s.qd_rad_s[u];
+    if (!(finite(q) && finite(qd))) {
+      // No state to bound the PD torque on: no torque at all from this joint.
+      a.kp_nm_rad[u] = a.kd_nm_s_rad[u] = a.tau_ff_nm[u] = a.qd_des_rad_s[u] = 0.0f;
+      clamped_joints |= 1u << u;
+      continue;
+    }
+    // Fast path: the bound within the limit (the common case).
+    if (fw::pd_torque_bound_over_period(a, u, q, qd, config_.period_s) <= limit) continue;
+    bool position = false;
+    limit_joint_torque(a.q_des_rad[u], a.qd_des_rad_s[u], a.kp_nm_rad[u], a.kd_nm_s_rad[u], a.tau_ff_nm[u], q, qd,
+                       lim, limit, config_.period_s, position);
+    if (!(fw::pd_torque_bound_over_period(a, u, q, qd, config_.period_s) <= lim.tau_max_nm)) {
+      // Rounding beat the margin (never seen): no PD torque from this joint rather than too much.
+      a.kp_nm_rad[u] = a.kd_nm_s_rad[u] = a.tau_ff_nm[u] = 0.0f;
+    }
+    clamped_joints |= 1u << u;
+    if (position) position_joints |= 1u << u;
+  }
+  ClampCounts n;
   if (!finite_all) {
-    damping_actuation(s.q_rad, a);
-    n = ClampCounts{};
     n.replaced = 1;
+    return n;
+  }
+  for (unsigned u = 0; u < static_cast<unsigned>(fw::kNumJoints); ++u) {
+    n.clamped += (clamped_joints >> u) & 1u;
+    n.position += (position_joints >> u) & 1u;
   }
   return n;
+}
+
+LimitViolation Supervisor::check_actuation(const fw::Sensors& s, const fw::Actuation& a) const noexcept {
+  LimitViolation v;
+  for (unsigned u = 0; u < static_cast<unsigned>(fw::kNumJoints); ++u) {
+    const fw::JointLimits& lim = robot_->limits[u % fw::kJointsPerLeg];
+    const float q_des = a.q_des_rad[u], qd_des = a.qd_des_rad_s[u], kp = a.kp_nm_rad[u], kd = a.kd_nm_s_rad[u],
+                ff = a.tau_ff_nm[u];
+    LimitViolation j;
+    j.non_finite = !(finite(q_des) && finite(qd_des) && finite(kp) && finite(kd) && finite(ff));
+    j.target_out = !(q_des >= lim.q_min_rad && q_des <= lim.q_max_rad && std::fabs(qd_des) <= lim.qd_max_rad_s);
+    j.gain_out = !(kp >= 0.0f && kp <= config_.kp_max_nm_rad && kd >= 0.0f && kd <= config_.kd_max_nm_s_rad &&
+                   std::fabs(ff) <= lim.tau_max_nm);
+    const float q = s.q_rad[u], qd = s.qd_rad_s[u];
+    float bound = 0.0f;
+    if (finite(q) && finite(qd)) {
+      bound = fw::pd_torque_bound_over_period(a, u, q, qd, config_.period_s);
+    } else if (kp != 0.0f || kd != 0.0f || ff != 0.0f) {
+      bound = std::numeric_limits<float>::infinity();  // a torque on a joint with no state
+    }
+    if (!(bound <= lim.tau_max_nm)) j.torque_excess = std::isnan(bound) ? bound : bound - lim.tau_max_nm;
+    if (j.non_finite || j.target_out || j.gain_out || j.torque_excess != 0.0f) {
+      j.joint = static_cast<int>(u);
+      return j;
+    }
+  }
+  return v;
 }
 
 void Supervisor::damping_actuation(const fw::JointVec& q_rad, fw::Actuation& a) const noexcept {

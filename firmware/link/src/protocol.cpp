@@ -342,6 +342,13 @@ const char* status_counter_name(StatusCounter c) noexcept {
     case StatusCounter::PositionClamps: return "position_clamps";
     case StatusCounter::LateSensorFrames: return "late_sensor_frames";
     case StatusCounter::ControllerFaults: return "controller_faults";
+    case StatusCounter::HoldPeriods: return "hold_periods";
+    case StatusCounter::StanceEntries: return "stance_entries";
+    case StatusCounter::StancePeriods: return "stance_periods";
+    case StatusCounter::StanceRecoveries: return "stance_recoveries";
+    case StatusCounter::DampingPeriods: return "damping_periods";
+    case StatusCounter::FallDampingEntries: return "fall_damping_entries";
+    case StatusCounter::SelfTestFailures: return "self_test_failures";
     case StatusCounter::kCount: break;
   }
   return "?";
@@ -353,6 +360,7 @@ const char* safety_mode_name(SafetyMode m) noexcept {
     case SafetyMode::Run: return "run";
     case SafetyMode::Hold: return "hold";
     case SafetyMode::Damping: return "damping";
+    case SafetyMode::Stance: return "stance";
   }
   return "?";
 }

@@ -4,17 +4,23 @@
 //   bytes in -> FrameDecoder -> Sensor frame: kept as the period's input
 //                            -> Sync frame:   run_period(tick)   (lock-step host-in-the-loop)
 //   board timer -------------------------->   run_period(tick)   (free-running on a robot)
+//   simulator (in process, no framing) ---->   run_period(sensors, commands, tick)
 //
 //   run_period:  watchdog + sensor checks -> command clamps -> controller.step (it decimates:
 //                decision + execution layer every Rates::kDecimation-th period) -> actuation
 //                clamps -> Actuation frame out (+ Telemetry frame)
 //
-// Modes (link::SafetyMode): Boot until the first valid_periods_to_run valid frames; Run;
-// Hold for one period without a valid frame (the controller steps once more on the last valid
-// frame, or with step_on_hold false the last output is repeated); Damping after
-// missed_periods_to_damping such periods, until valid_periods_to_run valid frames in a row
-// (the controller is reset on the way back to Run after a long outage). Every event is counted in
-// link::StatusCounters, sent in every Actuation frame.
+// Modes (link::SafetyMode), the failsafe ladder: Boot until the first valid_periods_to_run
+// valid frames (for ever when the boot self-test failed: refuse_run); Run; Hold for one period
+// without a valid frame (the controller steps once more on the last valid frame, or with
+// step_on_hold false the last output is repeated); Stance after missed_periods_to_damping
+// such periods (a standing pose for the gait phase the outage began in, gains ramped, on the
+// last valid state) up to stance_max_periods missed periods; Damping beyond, or at once when
+// the last valid state shows the body falling; back to Run after valid_periods_to_run valid
+// frames in a row, the output blended from the failsafe one over recovery_blend_periods (the
+// controller is reset after a long outage). Every output goes through the supervisor's
+// actuation limits. Every event is counted in link::StatusCounters, sent in every Actuation
+// frame.
 //
 // In lock-step mode a Sensor frame counts for the period whose Sync carries the same tick; an
 // older frame is late (counted, not used). Without heap, exceptions or blocking.
@@ -77,16 +83,35 @@ class ControlLoop {
   /// One control period now. `lockstep`: only a sensor frame with this tick counts.
   void run_period(std::uint32_t tick, bool lockstep) noexcept;
 
+  /// The in-process bridge (the simulator, no framing): one control period on these sensors
+  /// and commands, as if a Sensor frame with them and a Sync frame with `tick` had arrived.
+  /// The same stages as the framed path (sensor checks, watchdog and modes, command clamps,
+  /// controller, actuation clamps, counters, telemetry); `tick` must increase from call to
+  /// call. Returns the period's actuation (last_output().actuation). With no TxFn nothing is
+  /// encoded.
+  const fw::Actuation& run_period(const fw::Sensors& sensors, const fw::Commands& commands,
+                                  std::uint32_t tick) noexcept;
+
   link::SafetyMode mode() const noexcept { return mode_; }
   const link::StatusCounters& counters() const noexcept { return counters_; }
   std::uint32_t counter(link::StatusCounter c) const noexcept {
     return counters_[static_cast<std::size_t>(c)];
   }
   const link::ActuationFrame& last_output() const noexcept { return out_; }
+  /// The state the last output was limited on: the last valid sensor frame (before any, the
+  /// default frame at rest). Supervisor::check_actuation(limited_state(), last_output()
+  /// .actuation) holds after every period.
+  const fw::Sensors& limited_state() const noexcept { return input_.sensors; }
   const link::TelemetryFrame& last_telemetry() const noexcept { return telemetry_; }
   const Supervisor& supervisor() const noexcept { return supervisor_; }
   /// A Sync frame with kSyncFlagStop arrived (the host ended the session).
   bool stop_requested() const noexcept { return stop_requested_; }
+
+  /// The boot self-test's result: with a non-zero count of failures the loop never leaves
+  /// Boot (damping output), whatever the frames say; the count is reported in the
+  /// SelfTestFailures counter (kept across reset()). 0: Run allowed.
+  void refuse_run(std::uint32_t self_test_failures) noexcept;
+  bool run_refused() const noexcept { return run_refused_; }
 
  private:
   void on_frame(const link::FrameView& frame) noexcept;
@@ -99,6 +124,10 @@ class ControlLoop {
   }
   void sync_link_counters() noexcept;
   void transmit() noexcept;
+  bool falling(const fw::Sensors& s) const noexcept;
+  void enter_stance() noexcept;
+  void stance_actuation(fw::Actuation& a) const noexcept;
+  void blend_from_fallback() noexcept;
 
   fw::Controller* controller_;
   Supervisor supervisor_;
@@ -127,6 +156,15 @@ class ControlLoop {
   int outage_periods_ = 0;  // missed periods of the current (or last) outage
   fw::JointVec last_q_rad_{};
   std::uint32_t last_policy_steps_ = 0;
+  float cos_fall_tilt_ = 0.0f;
+  // failsafe ladder
+  fw::Actuation stance_from_{};  // the command at stance entry
+  fw::LegVec stance_contact_{};  // the desired contact at stance entry
+  int stance_periods_ = 0;
+  fw::Actuation fallback_{};     // the last failsafe output, blended out on recovery
+  int recovery_left_ = 0;
+  bool run_refused_ = false;
+  std::uint32_t self_test_failures_ = 0;
 
   link::StatusCounters counters_{};
   link::ActuationFrame out_{};

@@ -5,35 +5,31 @@
 //                   or a NaN command is replaced by the default)
 //   controller.step
 //                -> clamp_actuation (non-finite output -> fault; q_des to the joint range;
-//                   gains to [0, max]; tau_ff and the PD torque predicted at the measured
-//                   state to the joint's torque limit, by moving q_des)
+//                   gains to [0, max]; the PD torque bound over the next period at the measured
+//                   state, quadfx/fw/pd.hpp, to the joint's torque limit: by moving qd_des
+//                   towards qd, then q_des towards q, lowering kd / kp only where a target
+//                   cannot move far enough)
 //
-// The watchdog (no valid sensor frame for two periods -> damping) lives in ControlLoop; the
-// damping output is damping_actuation(). Counts are per event: a clamped field, a clamped
+// The watchdog and the failsafe ladder (hold, stance, damping) live in ControlLoop; the
+// damping output is damping_actuation(). Every output of the loop goes through
+// clamp_actuation, so check_actuation() holds for it whatever the controller or the sensors say. Counts are per event: a clamped field, a clamped
 // joint, a rejected frame.
 #pragma once
 
 #include <cstdint>
 
+#include "quadfx/fw/command_limits.hpp"
+#include "quadfx/fw/pd.hpp"
 #include "quadfx/fw/robot.hpp"
 #include "quadfx/fw/types.hpp"
 
 namespace quadfx::app {
 
-/// Operator command ranges: the paper's Table 2, plus duty and pitch (not in the table).
-struct CommandLimits {
-  float vx_min_mps = -3.0f, vx_max_mps = 3.0f;
-  float vy_min_mps = -1.0f, vy_max_mps = 1.0f;
-  float wz_min_rad_s = -1.0f, wz_max_rad_s = 1.0f;
-  float freq_min_hz = 1.5f, freq_max_hz = 4.0f;
-  float duty_min = 0.2f, duty_max = 0.8f;
-  float com_offset_min_m = -0.45f, com_offset_max_m = 0.10f;
-  float swing_min_m = 0.03f, swing_max_m = 0.30f;
-  float pitch_min_rad = -0.4f, pitch_max_rad = 0.4f;
-};
+/// Operator command ranges: the one table in firmware/core (quadfx/fw/command_limits.hpp).
+using CommandLimits = fw::CommandTable;
 
 struct SafetyConfig {
-  CommandLimits commands{};
+  CommandLimits commands = fw::kCommandLimits;
   /// Sensor plausibility: a joint angle beyond its limit by more than this is a bad reading.
   float q_margin_rad = 0.35f;
   /// |qd| above this multiple of the joint's speed limit is a bad reading.
@@ -58,6 +54,45 @@ struct SafetyConfig {
   /// Leaving damping after at least this many missed periods resets the controller (gait
   /// clock, network state); a shorter outage resumes it where it paused.
   int reset_after_missed_periods = 50;
+
+  // ---- actuation limits (clamp_actuation): for every joint, the PD torque bound over one
+  // control period (fw::pd_torque_bound, quadfx/fw/pd.hpp) at the measured state stays within
+  // tau_max * (1 - torque_margin); q_des in the joint range, |qd_des| <= the speed limit,
+  // 0 <= kp <= kp_max, 0 <= kd <= kd_max, |tau_ff| <= tau_max.
+  float period_s = fw::Rates::kControlDt;
+  /// Relative margin below the torque limit that absorbs the rounding of the adjustment.
+  float torque_margin = 1e-4f;
+
+  // ---- failsafe ladder (ControlLoop): Hold -> Stance -> Damping, see firmware/app/README.md.
+  /// Missed periods (in all) up to which the board holds a stance; beyond: damping. 0: no
+  /// stance rung (damping right after hold, as a pure damping supervisor).
+  int stance_max_periods = 200;  // 1.0 s
+  /// Swing legs are brought to the standing pose over this time; stance legs keep their target.
+  float stance_blend_s = 0.15f;
+  /// Gains of the stance and the time over which they (and qd_des, tau_ff -> 0) are ramped
+  /// from the last command.
+  float stance_kp_nm_rad = 40.0f;
+  float stance_kd_nm_s_rad = 1.5f;
+  float stance_ramp_s = 0.10f;
+  /// A leg whose desired contact was at least this at the last step counts as in stance.
+  float stance_contact_threshold = 0.5f;
+  /// Falling: when the last valid frame shows more tilt than this, or a roll/pitch rate above
+  /// fall_rate_rad_s, an outage goes straight to damping (holding a pose does not help).
+  float fall_tilt_rad = 0.7f;
+  float fall_rate_rad_s = 6.0f;
+  /// Back in Run after stance or damping, the output is blended from the last failsafe output
+  /// to the controller's over this many periods (0: switch at once).
+  int recovery_blend_periods = 10;
+};
+
+/// One joint's excess over the actuation limits (all 0 when within them).
+struct LimitViolation {
+  int joint = -1;            // first violating joint, -1: none
+  float torque_excess = 0;   // pd_torque_bound - tau_max, Nm (> 0: over the limit)
+  bool non_finite = false;   // a NaN / infinity in the actuation
+  bool target_out = false;   // q_des outside the joint range or |qd_des| above the speed limit
+  bool gain_out = false;     // kp or kd outside [0, max], |tau_ff| above tau_max
+  explicit operator bool() const noexcept { return joint >= 0; }
 };
 
 enum class SensorCheck : std::uint8_t { Ok = 0, NotFinite, OutOfRange };
@@ -85,6 +120,10 @@ class Supervisor {
 
   /// kp 0, kd damping, q_des at `q_rad` (unused with kp 0), qd_des 0, tau_ff 0.
   void damping_actuation(const fw::JointVec& q_rad, fw::Actuation& a) const noexcept;
+
+  /// The invariant clamp_actuation establishes, checked independently: the first joint of `a`
+  /// outside the limits at the state `s` (for tests, the fuzz harness and the target tests).
+  LimitViolation check_actuation(const fw::Sensors& s, const fw::Actuation& a) const noexcept;
 
   const SafetyConfig& config() const noexcept { return config_; }
   const fw::RobotDescription& robot() const noexcept { return *robot_; }

@@ -75,10 +75,12 @@ enum SyncFlags : std::uint8_t {
 
 /// Safety supervisor mode reported in the actuation frame.
 enum class SafetyMode : std::uint8_t {
-  Boot = 0,     // no valid sensor frame yet: damping output
+  Boot = 0,     // no valid sensor frame yet (or the boot self-test failed): damping output
   Run = 1,      // controller output (clamped)
   Hold = 2,     // one period without a valid frame: controller on the last valid frame
-  Damping = 3,  // two or more periods without a valid frame: kp 0, kd damping, no torque
+  Damping = 3,  // outage beyond what the stance bridges, or falling: kp 0, kd damping, no torque
+  Stance = 4,   // two or more periods without a valid frame: a standing pose held on the last
+                // valid state (gains ramped, torques limited), up to stance_max_periods
 };
 
 enum ActuationFlags : std::uint8_t {
@@ -99,7 +101,7 @@ enum class StatusCounter : std::uint8_t {
   Steps,               // controller steps (fresh valid frames, and hold periods)
   MissedPeriods,       // periods without a fresh valid sensor frame
   DampingEntries,      // transitions into damping mode
-  Recoveries,          // transitions from damping (or boot) back to run
+  Recoveries,          // transitions from damping back to run
   SensorNanRejects,    // sensor frames rejected for a NaN or infinity
   SensorRangeRejects,  // sensor frames rejected for a value out of range
   CommandClamps,       // command fields clamped to the robot's ranges
@@ -108,6 +110,13 @@ enum class StatusCounter : std::uint8_t {
   PositionClamps,      // joint targets limited to the joint range
   LateSensorFrames,    // valid sensor frames superseded before use, or for an old tick
   ControllerFaults,    // controller outputs with a NaN/infinity (replaced by damping)
+  HoldPeriods,         // periods in hold (the first rung of the failsafe ladder)
+  StanceEntries,       // transitions into stance (second rung)
+  StancePeriods,       // periods in stance
+  StanceRecoveries,    // transitions from stance back to run
+  DampingPeriods,      // periods in damping (last rung; boot not included)
+  FallDampingEntries,  // damping entries straight from hold/stance because the body was falling
+  SelfTestFailures,    // boot self-test: golden network steps that did not match (Run refused)
   kCount
 };
 inline constexpr std::size_t kNumStatusCounters = static_cast<std::size_t>(StatusCounter::kCount);
