@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "quadfx/kernels/qformat.hpp"
@@ -59,6 +60,28 @@ TEST(QFormat, MakeRequantIsPrecise) {
   const Requant tiny = make_requant(std::ldexp(1.0, -40));  // below 2^-31: shift pinned at 31
   EXPECT_EQ(tiny.shift, 31);
   EXPECT_NEAR(requant_scale(tiny), std::ldexp(1.0, -40), 1e-20);
+}
+
+// Factors beyond the representable range: no endless normalisation loop on +inf or 1e308, no
+// shift by >= 64 on tiny factors (UB; x86 masked it to {1339694, 31}), clamping at 2^30.
+TEST(QFormat, MakeRequantOutOfRangeFactors) {
+  const Requant inf = make_requant(std::numeric_limits<double>::infinity());
+  EXPECT_EQ(inf.multiplier, 2147483647);
+  EXPECT_EQ(inf.shift, -30);
+  const Requant huge = make_requant(1e308);
+  EXPECT_EQ(huge.multiplier, 2147483647);
+  EXPECT_EQ(huge.shift, -30);
+  EXPECT_EQ(make_requant(std::ldexp(1.0, 30)).shift, -30);
+  for (double tiny : {1e-300, std::ldexp(1.0, -80), std::ldexp(1.0, -64), std::ldexp(0.99, -63),
+                      std::numeric_limits<double>::denorm_min()}) {
+    const Requant r = make_requant(tiny);
+    EXPECT_EQ(r.multiplier, 0) << tiny;
+    EXPECT_EQ(r.shift, 0) << tiny;
+  }
+  const Requant edge = make_requant(std::ldexp(1.0, -62));  // smallest non-zero: m = 1, s = 31
+  EXPECT_EQ(edge.multiplier, 1);
+  EXPECT_EQ(edge.shift, 31);
+  EXPECT_EQ(make_requant(std::ldexp(1.0, -63)).multiplier, 0);
 }
 
 // requantize against a 128-bit evaluation of the stated formula, random accumulators of all

@@ -171,9 +171,15 @@ inline double requant_scale(Requant r) noexcept {
 /// Offline helper (codegen, tests): (m, s) with m * 2^-(31+s) == real_scale to 31 bits.
 /// The multiplier is rounded to nearest (a rounded 2^31 is renormalised). Factors below 2^-31
 /// keep s = 31 and a multiplier below 2^30 (0 when the factor is below 2^-62); factors at or
-/// above 2^30 are clamped. real_scale <= 0 or NaN gives {0, 0}.
+/// above 2^30 (and +infinity) are clamped. real_scale <= 0 or NaN gives {0, 0}, and so does
+/// a factor below 2^-63 (every multiplier would shift out). The normalisation loops below run
+/// at most 64 times and every shift is below 32.
 inline Requant make_requant(double real_scale) noexcept {
   if (!(real_scale > 0.0)) return Requant{0, 0};
+  constexpr double kTwo30 = 1073741824.0;                  // 2^30
+  constexpr double kTwoM63 = 1.0 / 9223372036854775808.0;  // 2^-63
+  if (!(real_scale < kTwo30)) return Requant{2147483647, -30};
+  if (real_scale < kTwoM63) return Requant{0, 0};
   // real_scale = f * 2^e with f in [0.5, 1): m = round(f * 2^31), 31 + s = 31 - e -> s = -e.
   int e = 0;
   double f = real_scale;
