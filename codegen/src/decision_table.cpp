@@ -6,6 +6,7 @@
 
 #include "quadfx/codegen/emit_util.hpp"
 #include "quadfx/codegen/error.hpp"
+#include "quadfx/codegen/json_util.hpp"
 #include "quadfx/codegen/safetensors.hpp"
 
 namespace quadfx::codegen {
@@ -14,12 +15,18 @@ namespace {
 
 using nlohmann::json;
 
+// Axes (friction, m/s) and offsets (m) of a real table are small; anything beyond this is a
+// broken file (and would overflow the float interpolation or the float literals).
+constexpr double kMaxMagnitude = 1e6;
+
+bool in_range(const json& x) { return x.is_number() && std::fabs(x.get<double>()) <= kMaxMagnitude; }
+
 std::vector<double> read_axis(const json& j, const char* key, const std::string& path) {
   if (!j.contains(key) || !j[key].is_array() || j[key].size() < 2)
     fail(path, std::string("field '") + key + "' must be an array of at least 2 numbers");
   std::vector<double> axis;
   for (const auto& x : j[key]) {
-    if (!x.is_number() || !std::isfinite(x.get<double>())) fail(path, std::string("field '") + key + "' must hold finite numbers");
+    if (!in_range(x)) fail(path, std::string("field '") + key + "' must hold numbers within +-1e6, got " + x.dump());
     axis.push_back(x.get<double>());
   }
   for (std::size_t i = 1; i < axis.size(); ++i)
@@ -50,12 +57,7 @@ double DecisionTable::lookup(double friction, double speed_mps) const {
 }
 
 DecisionTable parse_decision_table_text(const std::string& text, const std::string& path) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    fail(path, std::string("not valid JSON: ") + e.what());
-  }
+  const json j = parse_json_text(text, path, "file");
   if (!j.is_object()) fail(path, "must be a JSON object");
   for (auto it = j.begin(); it != j.end(); ++it) {
     const auto& k = it.key();
@@ -67,6 +69,9 @@ DecisionTable parse_decision_table_text(const std::string& text, const std::stri
   if (j.contains("name")) {
     if (!j["name"].is_string()) fail(path, "field 'name' must be a string");
     t.name = j["name"].get<std::string>();
+    if (!is_cpp_identifier(t.name))
+      fail(path, "field 'name' = '" + comment_safe(t.name) +
+                     "' must be a C++ identifier (letters, digits, _; not a keyword, no '__'): it names the namespace and the file");
   }
   if (j.contains("comment")) {
     if (!j["comment"].is_string()) fail(path, "field 'comment' must be a string");
@@ -84,7 +89,8 @@ DecisionTable parse_decision_table_text(const std::string& text, const std::stri
                      std::to_string(t.speed_axis_mps.size()) + ")");
     std::vector<double> vals;
     for (const auto& x : row) {
-      if (!x.is_number() || !std::isfinite(x.get<double>())) fail(path, "field 'com_height_offset_m' row " + std::to_string(r) + " must hold finite numbers");
+      if (!in_range(x))
+        fail(path, "field 'com_height_offset_m' row " + std::to_string(r) + " must hold numbers within +-1e6, got " + x.dump());
       vals.push_back(x.get<double>());
     }
     t.offset_m.push_back(vals);
@@ -103,7 +109,7 @@ std::string emit_decision_table_header(const DecisionTable& t, const std::string
   std::string o = banner(std::vector<std::pair<std::string, std::string>>{{"decision table", input_digest}});
   o += "// CoM height offset (m) from (friction estimate, commanded planar speed in m/s): both inputs\n"
        "// are clamped to the axes, then interpolated bilinearly. No heap, no exceptions.\n";
-  if (!t.comment.empty()) o += "// Table note: " + t.comment + "\n";
+  if (!t.comment.empty()) o += "// Table note: " + comment_safe(t.comment) + "\n";
   o += "#pragma once\n\nnamespace quadfx::weights::" + t.name + " {\n\n";
   o += "inline constexpr int kNumFriction = " + std::to_string(nf) + ";\n";
   o += "inline constexpr int kNumSpeed = " + std::to_string(ns) + ";\n";

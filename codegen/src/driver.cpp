@@ -1,7 +1,12 @@
 #include "quadfx/codegen/driver.hpp"
 
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <unistd.h>
 #include <system_error>
 #include <sstream>
 
@@ -11,6 +16,7 @@
 #include "quadfx/codegen/error.hpp"
 #include "quadfx/codegen/report.hpp"
 #include "quadfx/codegen/safetensors.hpp"
+#include "quadfx/codegen/spec.hpp"
 
 namespace quadfx::codegen {
 
@@ -45,8 +51,16 @@ std::vector<OutputFile> generate_model_files(const std::string& spec_path, const
   const auto weights_bytes = read_file_bytes(weights_path);
   const TensorFile weights = parse_safetensors(weights_bytes, weights_path);
   const FloatModel fm(resolve_model(spec, weights));
+  if (options.strict && !fm.model().unused_tensors.empty()) {
+    std::string list;
+    for (const auto& n : fm.model().unused_tensors) list += (list.empty() ? "" : ", ") + n;
+    fail_tensor(weights_path, fm.model().unused_tensors.front(),
+                "not used by the spec " + spec_path + " (unused: " + list +
+                    "); add the layer to the spec, or pass --no-strict to generate without it");
+  }
   const auto calib_bytes = read_file_bytes(calib_path);
-  const Calibration calib = read_calibration(calib_path, spec.input_size);
+  const Calibration calib = calibration_from_tensor(parse_safetensors(calib_bytes, calib_path).get("inputs"), calib_path,
+                                                    spec.input_size, fm.has_lstm());
   const QuantModel q = quantize_model(fm, calib);
   const Evaluation ev = evaluate(fm, q, calib);
 
@@ -69,21 +83,80 @@ std::vector<OutputFile> generate_table_files(const std::string& table_path) {
   return {{t.name + ".hpp", emit_decision_table_header(t, digest_of(table_path, bytes))}};
 }
 
-std::vector<std::string> write_outputs(const std::string& dir, const std::vector<OutputFile>& files) {
-  std::vector<std::string> written;
-  if (!dir.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) fail(dir, "cannot create output folder: " + ec.message());
+std::vector<OutputFile> generate_files(const std::string& path, const std::string& kind, const GenerateOptions& options) {
+  InputKind k = InputKind::ModelSpec;
+  if (kind == "table") {
+    k = InputKind::DecisionTable;
+  } else if (kind != "spec") {
+    const auto bytes = read_file_bytes(path);
+    k = detect_input_kind(std::string(bytes.begin(), bytes.end()), path);
   }
-  for (const auto& f : files) {
-    const std::string path = join(dir, f.name);
-    std::string old;
-    if (read_existing(path, old) && old == f.content) continue;
-    write_file_atomic(path, f.content);
-    written.push_back(path);
+  return k == InputKind::ModelSpec ? generate_model_files(path, options) : generate_table_files(path);
+}
+
+void check_distinct_outputs(const std::vector<OutputJob>& jobs) {
+  std::map<std::string, std::string> owner;  // normalised output path -> input
+  for (const auto& job : jobs)
+    for (const auto& f : job.files) {
+      const std::string path = std::filesystem::absolute(join(job.dir, f.name)).lexically_normal().string();
+      const auto [it, fresh] = owner.emplace(path, job.input);
+      if (!fresh)
+        fail(job.input, "writes " + join(job.dir, f.name) + ", which " + it->second +
+                            " writes too (two inputs with the same name into one folder); rename one of them");
+    }
+}
+
+std::vector<std::string> write_all_outputs(const std::vector<OutputJob>& jobs) {
+  struct Pending {
+    std::string path, tmp;
+  };
+  std::vector<Pending> pending;
+  auto discard = [&pending] {
+    for (const auto& p : pending) std::remove(p.tmp.c_str());
+  };
+  try {
+    for (const auto& job : jobs) {
+      if (!job.dir.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(job.dir, ec);
+        if (ec) fail(job.dir, "cannot create output folder: " + ec.message());
+      }
+      for (const auto& f : job.files) {
+        const std::string path = join(job.dir, f.name);
+        std::error_code ec;
+        const auto st = std::filesystem::symlink_status(path, ec);
+        if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+          fail(path, "exists and is not a regular file; nothing was written");
+        std::string old;
+        if (read_existing(path, old) && old == f.content) continue;
+        const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+        pending.push_back({path, tmp});
+        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+        if (!out) fail(path, std::string("cannot create temporary file '") + tmp + "': " + std::strerror(errno) + "; nothing was written");
+        out.write(f.content.data(), static_cast<std::streamsize>(f.content.size()));
+        out.close();
+        if (!out) fail(path, "write error on temporary file '" + tmp + "'; nothing was written");
+      }
+    }
+  } catch (...) {
+    discard();
+    throw;
+  }
+  std::vector<std::string> written;
+  for (std::size_t i = 0; i < pending.size(); ++i) {
+    if (std::rename(pending[i].tmp.c_str(), pending[i].path.c_str()) != 0) {
+      const std::string why = std::strerror(errno);
+      for (std::size_t k = i; k < pending.size(); ++k) std::remove(pending[k].tmp.c_str());
+      fail(pending[i].path, "cannot rename temporary file into place: " + why +
+                                (written.empty() ? std::string("; nothing was written") : "; written before: " + written.front() + " ..."));
+    }
+    written.push_back(pending[i].path);
   }
   return written;
+}
+
+std::vector<std::string> write_outputs(const std::string& dir, const std::vector<OutputFile>& files) {
+  return write_all_outputs({OutputJob{"", dir, files}});
 }
 
 std::vector<std::string> check_outputs(const std::string& dir, const std::vector<OutputFile>& files) {

@@ -35,21 +35,29 @@ std::string requant_list(const std::vector<kern::Requant>& r) {
   return o;
 }
 
+// Names of LSTM layer k: "Lstm" / "kLstm" / "state.lstm" for a single layer (as before stacking
+// existed), "Lstm0", "Lstm1", ... for a stack.
+std::string lstm_name(const QuantModel& q, std::size_t k, const char* base) {
+  return q.lstm.size() == 1 ? std::string(base) : std::string(base) + std::to_string(k);
+}
+
 int scratch_values(const QuantModel& q) {
   int n = q.input_size;
-  if (q.lstm) n = std::max(n, q.lstm->hidden);
+  for (const auto& l : q.lstm) n = std::max(n, l.hidden);
   for (const auto& d : q.dense) n = std::max(n, d.out);
   return n;
 }
 
 std::size_t total_macs(const QuantModel& q) {
-  std::size_t n = q.lstm ? q.lstm->macs() : 0;
+  std::size_t n = 0;
+  for (const auto& l : q.lstm) n += l.macs();
   for (const auto& d : q.dense) n += d.macs();
   return n;
 }
 
 std::size_t total_weight_bytes(const QuantModel& q) {
-  std::size_t n = q.lstm ? q.lstm->weight_bytes() : 0;
+  std::size_t n = 0;
+  for (const auto& l : q.lstm) n += l.weight_bytes();
   for (const auto& d : q.dense) n += d.weight_bytes();
   return n;
 }
@@ -114,34 +122,43 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
   const std::string& name = q.name;
   std::string o = banner(inputs.digests);
   o += "//\n// Model '" + name + "': ";
-  if (q.lstm) o += "LSTM " + std::to_string(q.lstm->in) + " -> " + std::to_string(q.lstm->hidden);
+  for (std::size_t k = 0; k < q.lstm.size(); ++k)
+    o += std::string(k ? ", " : "") + "LSTM " + std::to_string(q.lstm[k].in) + " -> " + std::to_string(q.lstm[k].hidden);
   for (std::size_t i = 0; i < q.dense.size(); ++i)
-    o += std::string(i || q.lstm ? ", " : "") + "dense " + std::to_string(q.dense[i].in) + " -> " +
+    o += std::string(i || !q.lstm.empty() ? ", " : "") + "dense " + std::to_string(q.dense[i].in) + " -> " +
          std::to_string(q.dense[i].out) + " " + activation_name(q.dense[i].activation);
   o += ".\n// Fixed point: int16 activations (formats below), int8/int16 weights with per-output-channel\n"
        "// scales, exact integer accumulation, requantisation by (multiplier, shift); see the report\n"
        "// " + name + ".report.md for the formats, ranges and the error against float.\n";
   o += "#pragma once\n\n#include <cstddef>\n#include <cstdint>\n\n"
        "#include \"quadfx/kernels/activations.hpp\"\n#include \"quadfx/kernels/dense.hpp\"\n";
-  if (q.lstm) o += "#include \"quadfx/kernels/lstm.hpp\"\n";
+  if (!q.lstm.empty()) o += "#include \"quadfx/kernels/lstm.hpp\"\n";
   o += "#include \"quadfx/kernels/qformat.hpp\"\n\n";
   o += guard(name + ".hpp") + "\n";
   o += "namespace quadfx::weights::" + name + " {\n\nnamespace kern = ::quadfx::kern;\n\n";
   o += "// Layer types: sizes and weight types are template arguments, so the chain is checked below.\n";
-  if (q.lstm) {
-    const auto& l = *q.lstm;
-    o += "using Lstm = kern::Lstm<" + std::to_string(l.in) + ", " + std::to_string(l.hidden) + ", " + weight_type(l.w_ih.bits) +
-         ">;  // " + (l.prefix.empty() ? std::string("(no prefix)") : l.prefix) + ": x " + q_name(l.in_frac) + ", h Q0.15, c Q4.11\n";
+  for (std::size_t k = 0; k < q.lstm.size(); ++k) {
+    const auto& l = q.lstm[k];
+    o += "using " + lstm_name(q, k, "Lstm") + " = kern::Lstm<" + std::to_string(l.in) + ", " + std::to_string(l.hidden) + ", " +
+         weight_type(l.w_ih.bits) + ">;  // " + (l.prefix.empty() ? std::string("(no prefix)") : comment_safe(l.prefix)) +
+         (q.lstm.size() > 1 ? " layer " + std::to_string(l.layer) : std::string()) + ": x " + q_name(l.in_frac) +
+         ", h Q0.15, c Q4.11" + (l.has_bias ? "" : ", no bias") + "\n";
   }
   for (std::size_t i = 0; i < q.dense.size(); ++i) {
     const auto& d = q.dense[i];
     o += "using Layer" + std::to_string(i) + " = kern::Dense<" + std::to_string(d.in) + ", " + std::to_string(d.out) + ", " +
-         weight_type(d.w.bits) + ">;  // " + d.weight_name + ": " + q_name(d.in_frac) + " -> " + q_name(d.pre_frac) + ", " +
+         weight_type(d.w.bits) + ">;  // " + comment_safe(d.weight_name) + ": " + q_name(d.in_frac) + " -> " + q_name(d.pre_frac) + ", " +
          activation_name(d.activation) + " -> " + q_name(d.out_frac) + "\n";
   }
   o += "\n";
-  if (q.lstm && !q.dense.empty()) o += "static_assert(Lstm::kHidden == Layer0::kIn, \"LSTM hidden size does not chain into layer 0\");\n";
-  if (q.lstm) o += "static_assert(Lstm::kIn == " + std::to_string(q.input_size) + ", \"LSTM input size differs from the model input\");\n";
+  const std::string last_lstm = q.lstm.empty() ? "" : lstm_name(q, q.lstm.size() - 1, "Lstm");
+  if (!q.lstm.empty() && !q.dense.empty())
+    o += "static_assert(" + last_lstm + "::kHidden == Layer0::kIn, \"LSTM hidden size does not chain into layer 0\");\n";
+  for (std::size_t k = 1; k < q.lstm.size(); ++k)
+    o += "static_assert(Lstm" + std::to_string(k - 1) + "::kHidden == Lstm" + std::to_string(k) + "::kIn, \"LSTM layer " +
+         std::to_string(k - 1) + " -> " + std::to_string(k) + " sizes do not chain\");\n";
+  if (!q.lstm.empty())
+    o += "static_assert(" + lstm_name(q, 0, "Lstm") + "::kIn == " + std::to_string(q.input_size) + ", \"LSTM input size differs from the model input\");\n";
   else o += "static_assert(Layer0::kIn == " + std::to_string(q.input_size) + ", \"layer 0 input size differs from the model input\");\n";
   for (std::size_t i = 1; i < q.dense.size(); ++i)
     o += "static_assert(Layer" + std::to_string(i - 1) + "::kOut == Layer" + std::to_string(i) + "::kIn, \"layer " +
@@ -156,9 +173,16 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
   o += "  static constexpr std::size_t kMacs = " + std::to_string(total_macs(q)) + "u;            // multiply-accumulates per call\n";
   o += "  static constexpr std::size_t kWeightBytes = " + std::to_string(total_weight_bytes(q)) + "u;  // weights + bias + requant\n";
   o += "  static constexpr int kScratchValues = " + std::to_string(scratch_values(q)) + ";  // 2 x this many int16 on the stack\n";
-  if (q.lstm) {
+  if (!q.lstm.empty()) {
     o += "\n  /// Caller-owned recurrent state (h in Q0.15, c in Q4.11); persists across calls until reset().\n";
-    o += "  struct State {\n    Lstm::State lstm;\n    void reset() noexcept { lstm.reset(); }\n  };\n\n";
+    o += "  struct State {\n";
+    std::string resets;
+    for (std::size_t k = 0; k < q.lstm.size(); ++k) {
+      const std::string t = lstm_name(q, k, "Lstm"), v = lstm_name(q, k, "lstm");
+      o += "    " + t + "::State " + v + ";\n";
+      resets += " " + v + ".reset();";
+    }
+    o += "    void reset() noexcept {" + resets + " }\n  };\n\n";
     o += "  /// One time step on integers: in (kInputSize, InputQ, 4-byte aligned) -> out (kOutputSize,\n"
          "  /// OutputQ). Advances `state`.\n";
     o += "  static void forward(const kern::q15_t* in, State& state, kern::q15_t* out) noexcept;\n";
@@ -174,6 +198,10 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
   o += "  static void quantize_input(const float* raw, kern::q15_t* in) noexcept;\n";
   o += "  /// y = out * 2^-" + std::to_string(out_frac) + " * scale + offset.\n";
   o += "  static void dequantize_output(const kern::q15_t* out_q, float* out) noexcept;\n";
+  if (q.count_saturations)
+    o += "  /// int16 values at the rails (-32768 / 32767) in the last quantize_input + forward: inputs beyond\n"
+         "  /// InputQ, dense pre-activations, LSTM cell states. Out-of-distribution indicator (not thread-safe).\n"
+         "  static std::uint32_t saturations() noexcept;\n";
   o += "};\n\n";
   (void)m;
   o += "}  // namespace quadfx::weights::" + name + "\n";
@@ -196,21 +224,25 @@ std::string emit_model_source(const QuantModel& q, const ResolvedModel& m, const
     s += packing_asserts(type, prefix + "Weights", w);
     return s;
   };
-  if (q.lstm) {
-    const auto& l = *q.lstm;
-    o += "// LSTM " + (l.prefix.empty() ? std::string("weight_ih_l0") : l.prefix + ".weight_ih_l0") +
-         " [4H][In] packed; bias = bias_ih_l0 + bias_hh_l0 at the x accumulator scale.\n";
-    o += emit_matrix("Lstm::InputDense", "kLstmInput", l.w_ih, &l.bias, l.requant_ih);
-    o += "// LSTM weight_hh_l0 [4H][H] packed, no bias.\n";
-    o += emit_matrix("Lstm::RecurrentDense", "kLstmRecurrent", l.w_hh, nullptr, l.requant_hh);
-    o += "constexpr Lstm::Params kLstm{{kLstmInputWeights, kLstmInputBias, kLstmInputRequant},\n"
-         "                             {kLstmRecurrentWeights, nullptr, kLstmRecurrentRequant}};\n\n";
+  for (std::size_t k = 0; k < q.lstm.size(); ++k) {
+    const auto& l = q.lstm[k];
+    const std::string T = lstm_name(q, k, "Lstm"), P = lstm_name(q, k, "kLstm");
+    const std::string pre = comment_safe(l.prefix.empty() ? std::string() : l.prefix + "."), sfx = "_l" + std::to_string(l.layer);
+    o += "// LSTM " + pre + "weight_ih" + sfx + " [4H][In] packed; bias = " +
+         (l.has_bias ? "bias_ih" + sfx + " + bias_hh" + sfx : std::string("none (zeros)")) + " at the x accumulator scale.\n";
+    o += emit_matrix(T + "::InputDense", P + "Input", l.w_ih, &l.bias, l.requant_ih);
+    o += "// LSTM weight_hh" + sfx + " [4H][H] packed, no bias.\n";
+    o += emit_matrix(T + "::RecurrentDense", P + "Recurrent", l.w_hh, nullptr, l.requant_hh);
+    const std::string pad(20 + T.size() + P.size(), ' ');
+    o += "constexpr " + T + "::Params " + P + "{{" + P + "InputWeights, " + P + "InputBias, " + P + "InputRequant},\n" +
+         pad + "{" + P + "RecurrentWeights, nullptr, " + P + "RecurrentRequant}};\n\n";
   }
   for (std::size_t i = 0; i < q.dense.size(); ++i) {
     const auto& d = q.dense[i];
     const std::string L = "Layer" + std::to_string(i), P = "kLayer" + std::to_string(i);
-    o += "// " + d.weight_name + " [" + std::to_string(d.out) + "][" + std::to_string(d.in) + "], " + std::to_string(d.w.bits) +
-         "-bit, packed; " + d.bias_name + " at the accumulator scale.\n";
+    o += "// " + comment_safe(d.weight_name) + " [" + std::to_string(d.out) + "][" + std::to_string(d.in) + "], " +
+         std::to_string(d.w.bits) + "-bit, packed; " +
+         (d.bias_name.empty() ? std::string("no bias (zeros)") : comment_safe(d.bias_name) + " at the accumulator scale") + ".\n";
     o += emit_matrix(L, P, d.w, &d.bias, d.requant);
     o += "constexpr " + L + "::Params " + P + "{" + P + "Weights, " + P + "Bias, " + P + "Requant};\n\n";
   }
@@ -223,43 +255,54 @@ std::string emit_model_source(const QuantModel& q, const ResolvedModel& m, const
   o += "constexpr float kInputClip = " + float_literal(m.spec.input_clip) + ";  // 0: no clip\n";
   o += "constexpr float kOutputScale[Model::kOutputSize] = {" + float_list(out_scale) + "};  // 2^-F * scale\n";
   o += "constexpr float kOutputOffset[Model::kOutputSize] = {" + float_list(m.output_offset) + "};\n\n";
+  if (q.count_saturations) o += "std::uint32_t g_input_saturations = 0;  // last quantize_input\nstd::uint32_t g_net_saturations = 0;    // last forward\n\n";
   o += "}  // namespace\n\n";
 
   // forward
-  const bool lstm = q.lstm.has_value();
+  const bool lstm = !q.lstm.empty();
+  const bool count = q.count_saturations;
   o += lstm ? "void Model::forward(const kern::q15_t* in, State& state, kern::q15_t* out) noexcept {\n"
             : "void Model::forward(const kern::q15_t* in, kern::q15_t* out) noexcept {\n";
   o += "  alignas(8) kern::q15_t a[kScratchValues];\n  alignas(8) kern::q15_t b[kScratchValues];\n";
+  if (count) o += "  std::uint32_t rails = 0;\n";
+  const std::string rail = " == 32767 || ";
   std::string cur = "in";
-  int width = q.input_size;
-  if (lstm) {
-    o += "  Lstm::step(kLstm, in, state.lstm);\n";
-    cur = "state.lstm.h";
-    width = q.lstm->hidden;
+  for (std::size_t k = 0; k < q.lstm.size(); ++k) {
+    const std::string T = lstm_name(q, k, "Lstm"), P = lstm_name(q, k, "kLstm"), v = "state." + lstm_name(q, k, "lstm");
+    o += "  " + T + "::step(" + P + ", " + cur + ", " + v + ");\n";
+    if (count)
+      o += "  for (int i = 0; i < " + T + "::kHidden; ++i) rails += (" + v + ".c[i]" + rail + v + ".c[i] == -32768) ? 1u : 0u;\n";
+    cur = v + ".h";
   }
   for (std::size_t i = 0; i < q.dense.size(); ++i) {
     const auto& d = q.dense[i];
     const std::string dst = (i % 2 == 0) ? "a" : "b";
     o += "  Layer" + std::to_string(i) + "::forward(kLayer" + std::to_string(i) + ", " + cur + ", " + dst + ");\n";
+    if (count)
+      o += "  for (int i = 0; i < Layer" + std::to_string(i) + "::kOut; ++i) rails += (" + dst + "[i]" + rail + dst +
+           "[i] == -32768) ? 1u : 0u;\n";
     if (d.activation != Activation::None)
       o += "  kern::activate<" + std::string(act_enum(d.activation)) + ", " + std::to_string(d.pre_frac) + ">(" + dst + ", Layer" +
            std::to_string(i) + "::kOut);\n";
     cur = dst;
-    width = d.out;
   }
   o += "  for (int i = 0; i < kOutputSize; ++i) out[i] = " + cur + "[i];\n";
+  if (count) o += "  g_net_saturations = rails;\n";
   if (q.dense.empty()) o += "  (void)a;\n  (void)b;\n";
   else if (q.dense.size() == 1) o += "  (void)b;\n";
   o += "}\n\n";
-  (void)width;
 
-  o += "void Model::quantize_input(const float* raw, kern::q15_t* in) noexcept {\n"
-       "  for (int i = 0; i < kInputSize; ++i) {\n"
+  o += "void Model::quantize_input(const float* raw, kern::q15_t* in) noexcept {\n";
+  if (count) o += "  std::uint32_t rails = 0;\n";
+  o += "  for (int i = 0; i < kInputSize; ++i) {\n"
        "    float v = (raw[i] - kInputMean[i]) * kInputInvStd[i];\n"
        "    if (kInputClip > 0.0f) v = v < -kInputClip ? -kInputClip : (v > kInputClip ? kInputClip : v);\n"
-       "    in[i] = InputQ::from_float(v);\n"
-       "  }\n"
-       "}\n\n";
+       "    in[i] = InputQ::from_float(v);\n";
+  if (count) o += "    rails += (in[i] == 32767 || in[i] == -32768) ? 1u : 0u;\n";
+  o += "  }\n";
+  if (count) o += "  g_input_saturations = rails;\n";
+  o += "}\n\n";
+  if (count) o += "std::uint32_t Model::saturations() noexcept { return g_input_saturations + g_net_saturations; }\n\n";
   o += "void Model::dequantize_output(const kern::q15_t* out_q, float* out) noexcept {\n"
        "  for (int i = 0; i < kOutputSize; ++i) out[i] = static_cast<float>(out_q[i]) * kOutputScale[i] + kOutputOffset[i];\n"
        "}\n\n";

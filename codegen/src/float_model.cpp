@@ -22,9 +22,9 @@ double sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 
 FloatModel::State FloatModel::make_state() const {
   State s;
-  if (model_.lstm) {
-    s.h.assign(model_.lstm->hidden, 0.0);
-    s.c.assign(model_.lstm->hidden, 0.0);
+  for (const LstmWeights& l : model_.lstm) {
+    s.h.emplace_back(static_cast<std::size_t>(l.hidden), 0.0);
+    s.c.emplace_back(static_cast<std::size_t>(l.hidden), 0.0);
   }
   return s;
 }
@@ -45,31 +45,38 @@ void FloatModel::forward_normalised(const double* x, State* state, double* net_o
     trace->dense_pre.clear();
     trace->dense_out.clear();
   }
-  if (model_.lstm) {
-    const LstmWeights& l = *model_.lstm;
-    State local = make_state();
-    State& st = state ? *state : local;
-    if (st.h.size() != static_cast<std::size_t>(l.hidden)) st = make_state();
+  if (trace) {
+    trace->lstm_gates.clear();
+    trace->lstm_c.clear();
+    trace->lstm_h.clear();
+  }
+  State local;
+  State& st = state ? *state : local;
+  if (st.h.size() != model_.lstm.size()) st = make_state();
+  for (std::size_t k = 0; k < model_.lstm.size(); ++k) {
+    const LstmWeights& l = model_.lstm[k];
+    std::vector<double>& h = st.h[k];
+    std::vector<double>& c = st.c[k];
     const int H = l.hidden;
     std::vector<double> gates(4 * H);
     for (int r = 0; r < 4 * H; ++r) {
       double acc = l.b[r];
       for (int i = 0; i < l.in; ++i) acc += l.w_ih[static_cast<std::size_t>(r) * l.in + i] * cur[i];
-      for (int j = 0; j < H; ++j) acc += l.w_hh[static_cast<std::size_t>(r) * H + j] * st.h[j];
+      for (int j = 0; j < H; ++j) acc += l.w_hh[static_cast<std::size_t>(r) * H + j] * h[j];
       gates[r] = acc;
     }
     for (int j = 0; j < H; ++j) {
       const double ig = sigmoid(gates[j]), fg = sigmoid(gates[H + j]);
       const double gg = std::tanh(gates[2 * H + j]), og = sigmoid(gates[3 * H + j]);
-      st.c[j] = fg * st.c[j] + ig * gg;
-      st.h[j] = og * std::tanh(st.c[j]);
+      c[j] = fg * c[j] + ig * gg;
+      h[j] = og * std::tanh(c[j]);
     }
     if (trace) {
-      trace->lstm_gates = gates;
-      trace->lstm_c = st.c;
-      trace->lstm_h = st.h;
+      trace->lstm_gates.push_back(gates);
+      trace->lstm_c.push_back(c);
+      trace->lstm_h.push_back(h);
     }
-    cur = st.h;
+    cur = h;
   }
   for (const DenseWeights& d : model_.dense) {
     std::vector<double> pre(d.out), out(d.out);

@@ -44,9 +44,18 @@ std::int64_t exact_dot(const std::int32_t* w, const std::int16_t* x, int n) {
 std::int32_t quantize_bias(double b, double acc_scale, const std::string& tensor, int index, const std::string& file) {
   const double q = std::floor(b / acc_scale + 0.5);
   if (!(std::fabs(q) <= static_cast<double>(std::numeric_limits<std::int32_t>::max())))
-    fail_tensor(file, tensor, "element " + std::to_string(index) + " (" + std::to_string(b) +
-                                  ") does not fit int32 at the accumulator scale " + std::to_string(acc_scale));
+    fail_tensor(file, tensor, "element " + std::to_string(index) + " (" + num_text(b) +
+                                  ") does not fit int32 at the accumulator scale " + num_text(acc_scale));
   return static_cast<std::int32_t>(q);
+}
+
+// kern::make_requant clamps factors of 2^30 and above; a factor that large means the weights
+// are far outside what the activation formats can carry, so refuse it instead.
+kern::Requant checked_requant(double factor, const std::string& file, const std::string& tensor, int row) {
+  if (!(factor < std::ldexp(1.0, 30)))
+    fail_tensor(file, tensor, "row " + std::to_string(row) + ": requantisation factor " + num_text(factor) +
+                                  " is beyond the kernels' range (< 2^30): the weights are too large for int16 activations");
+  return kern::make_requant(factor);
 }
 
 }  // namespace
@@ -57,28 +66,37 @@ std::size_t Calibration::samples() const noexcept {
   return n;
 }
 
-Calibration read_calibration(const std::string& path, int expected_width) {
-  const TensorFile f = read_safetensors(path);
-  const Tensor& t = f.get("inputs");
+Calibration calibration_from_tensor(const Tensor& t, const std::string& path, int expected_width, bool recurrent) {
   Calibration c;
   c.path = path;
   std::int64_t S = 0, T = 0, W = 0;
-  if (t.shape.size() == 2) {
-    S = 1;
-    T = t.shape[0];
+  if (t.shape.size() == 2 && recurrent) {
+    fail_tensor(path, "inputs", "shape [" + std::to_string(t.shape[0]) + ", " + std::to_string(t.shape[1]) +
+                                    "]: a recurrent model needs sequences [sequences, steps, input] (the state is reset at "
+                                    "each sequence); write [1, N, input] if the rows are one sequence");
+  } else if (t.shape.size() == 2) {
+    S = t.shape[0];
+    T = 1;
     W = t.shape[1];
   } else if (t.shape.size() == 3) {
     S = t.shape[0];
     T = t.shape[1];
     W = t.shape[2];
   } else {
-    fail_tensor(path, "inputs", "shape must be [N, input] or [sequences, steps, input], got " + std::to_string(t.shape.size()) + " dimensions");
+    fail_tensor(path, "inputs", "shape must be [N, input] (MLP) or [sequences, steps, input], got " + std::to_string(t.shape.size()) + " dimensions");
   }
   if (W != expected_width)
     fail_tensor(path, "inputs", "calibration width " + std::to_string(W) + " does not match the model's input_size " +
                                     std::to_string(expected_width));
   if (S * T == 0) fail_tensor(path, "inputs", "holds no samples");
+  for (std::size_t i = 0; i < t.values.size(); ++i)
+    if (!(std::fabs(t.values[i]) <= static_cast<double>(std::numeric_limits<float>::max())))
+      fail_tensor(path, "inputs", "element " + std::to_string(i) + " (" + num_text(t.values[i]) + ") is beyond float range");
   c.width = static_cast<int>(W);
+  if (!recurrent) {  // independent rows: one "sequence" of one step each
+    S *= T;
+    T = 1;
+  }
   c.sequences.resize(static_cast<std::size_t>(S));
   for (std::int64_t s = 0; s < S; ++s)
     for (std::int64_t k = 0; k < T; ++k) {
@@ -86,6 +104,11 @@ Calibration read_calibration(const std::string& path, int expected_width) {
       c.sequences[static_cast<std::size_t>(s)].emplace_back(begin, begin + W);
     }
   return c;
+}
+
+Calibration read_calibration(const std::string& path, int expected_width, bool recurrent) {
+  const TensorFile f = read_safetensors(path);
+  return calibration_from_tensor(f.get("inputs"), path, expected_width, recurrent);
 }
 
 int choose_frac_bits(double absmax, double headroom) noexcept {
@@ -115,11 +138,16 @@ QuantMatrix quantize_matrix(const std::vector<double>& w, int rows, int cols, in
   m.q.resize(static_cast<std::size_t>(rows) * cols);
   m.scale.resize(rows);
   const double qmax = std::ldexp(1.0, bits - 1) - 1.0;
+  const double tiny = static_cast<double>(std::numeric_limits<float>::min());
   for (int r = 0; r < rows; ++r) {
     double amax = 0.0;
     for (int c = 0; c < cols; ++c) amax = std::max(amax, std::fabs(w[static_cast<std::size_t>(r) * cols + c]));
     m.absmax = std::max(m.absmax, amax);
-    const double s = amax > 0.0 ? amax / qmax : 1.0;
+    if (!(amax >= tiny)) {  // zero or subnormal row: amax / qmax could underflow to 0 (w / 0 = NaN)
+      m.scale[r] = 1.0;
+      continue;             // q stays 0
+    }
+    const double s = amax / qmax;
     m.scale[r] = s;
     for (int c = 0; c < cols; ++c) {
       const double q = std::floor(w[static_cast<std::size_t>(r) * cols + c] / s + 0.5);
@@ -147,10 +175,12 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
   q.name = m.spec.name;
   q.input_size = m.input_size();
   q.output_size = m.output_size();
+  q.count_saturations = m.spec.count_saturations;
   const double headroom = m.spec.headroom;
 
   // 1. Float ranges over the calibration set.
-  Range in_range, gate_range, c_range, h_range;
+  Range in_range;
+  std::vector<Range> gate_range(m.lstm.size()), c_range(m.lstm.size()), h_range(m.lstm.size());
   std::vector<Range> pre(m.dense.size()), post(m.dense.size());
   std::vector<double> x(m.input_size()), out(m.output_size());
   Trace tr;
@@ -160,9 +190,11 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
       fm.normalise(raw.data(), x.data());
       fm.forward_normalised(x.data(), &st, out.data(), &tr);
       for (double v : tr.input) in_range.add(v);
-      for (double v : tr.lstm_gates) gate_range.add(v);
-      for (double v : tr.lstm_c) c_range.add(v);
-      for (double v : tr.lstm_h) h_range.add(v);
+      for (std::size_t k = 0; k < m.lstm.size(); ++k) {
+        for (double v : tr.lstm_gates[k]) gate_range[k].add(v);
+        for (double v : tr.lstm_c[k]) c_range[k].add(v);
+        for (double v : tr.lstm_h[k]) h_range[k].add(v);
+      }
       for (std::size_t l = 0; l < m.dense.size(); ++l) {
         for (double v : tr.dense_pre[l]) pre[l].add(v);
         for (double v : tr.dense_out[l]) post[l].add(v);
@@ -175,26 +207,28 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
   q.input_frac = choose_frac_bits(in_bound, 1.0);
 
   int frac = q.input_frac;
-  if (m.lstm) {
-    const LstmWeights& l = *m.lstm;
+  for (std::size_t k = 0; k < m.lstm.size(); ++k) {
+    const LstmWeights& l = m.lstm[k];
     QuantLstm ql;
     ql.in = l.in;
     ql.hidden = l.hidden;
     ql.in_frac = frac;
     ql.prefix = l.prefix;
+    ql.layer = l.layer;
+    ql.has_bias = l.has_bias;
     ql.w_ih = quantize_matrix(l.w_ih, 4 * l.hidden, l.in, l.weight_bits);
     ql.w_hh = quantize_matrix(l.w_hh, 4 * l.hidden, l.hidden, l.weight_bits);
-    ql.gate_range = gate_range;
-    ql.c_range = c_range;
-    ql.h_range = h_range;
-    const std::string bias_name = l.prefix.empty() ? "bias_ih_l0" : l.prefix + ".bias_ih_l0";
+    ql.gate_range = gate_range[k];
+    ql.c_range = c_range[k];
+    ql.h_range = h_range[k];
+    const std::string bias_name = l.tensor("bias_ih") + " + bias_hh_l" + std::to_string(l.layer);
     for (int r = 0; r < 4 * l.hidden; ++r) {
       const double acc_x = std::ldexp(ql.w_ih.scale[r], -frac);
-      ql.bias.push_back(quantize_bias(l.b[r], acc_x, bias_name + " + bias_hh_l0", r, m.weights_path));
-      ql.requant_ih.push_back(kern::make_requant(acc_x / std::ldexp(1.0, -12)));
-      ql.requant_hh.push_back(kern::make_requant(std::ldexp(ql.w_hh.scale[r], -15) / std::ldexp(1.0, -12)));
+      ql.bias.push_back(quantize_bias(l.b[r], acc_x, bias_name, r, m.weights_path));
+      ql.requant_ih.push_back(checked_requant(acc_x / std::ldexp(1.0, -12), m.weights_path, l.tensor("weight_ih"), r));
+      ql.requant_hh.push_back(checked_requant(std::ldexp(ql.w_hh.scale[r], -15) / std::ldexp(1.0, -12), m.weights_path, l.tensor("weight_hh"), r));
     }
-    q.lstm = ql;
+    q.lstm.push_back(ql);
     frac = 15;  // h in Q0.15
   }
   for (std::size_t li = 0; li < m.dense.size(); ++li) {
@@ -215,7 +249,7 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
     for (int o = 0; o < d.out; ++o) {
       const double acc = std::ldexp(qd.w.scale[o], -frac);
       qd.bias.push_back(quantize_bias(d.b[o], acc, d.bias_name, o, m.weights_path));
-      qd.requant.push_back(kern::make_requant(acc / std::ldexp(1.0, -qd.pre_frac)));
+      qd.requant.push_back(checked_requant(acc / std::ldexp(1.0, -qd.pre_frac), m.weights_path, d.weight_name, o));
     }
     frac = qd.out_frac;
     q.dense.push_back(std::move(qd));
@@ -227,27 +261,31 @@ namespace {
 bool at_rail(std::int16_t v) noexcept { return v == 32767 || v == -32768; }
 }  // namespace
 
-IntRunner::IntRunner(const QuantModel& q) : q_(q), sat_((q.lstm ? 1u : 0u) + q.dense.size()) {
-  if (q.lstm) {
-    h_.assign(q.lstm->hidden, 0);
-    c_.assign(q.lstm->hidden, 0);
+IntRunner::IntRunner(const QuantModel& q) : q_(q), sat_(q.lstm.size() + q.dense.size()) {
+  for (const QuantLstm& l : q.lstm) {
+    h_.emplace_back(static_cast<std::size_t>(l.hidden), std::int16_t{0});
+    c_.emplace_back(static_cast<std::size_t>(l.hidden), std::int16_t{0});
   }
 }
 
 void IntRunner::reset() {
-  std::fill(h_.begin(), h_.end(), std::int16_t{0});
-  std::fill(c_.begin(), c_.end(), std::int16_t{0});
+  for (auto& v : h_) std::fill(v.begin(), v.end(), std::int16_t{0});
+  for (auto& v : c_) std::fill(v.begin(), v.end(), std::int16_t{0});
 }
 
 void IntRunner::forward(const std::int16_t* in, std::int16_t* out) {
   std::vector<std::int16_t> cur(in, in + q_.input_size);
-  if (q_.lstm) {
-    const QuantLstm& l = *q_.lstm;
+  last_sat_ = 0;
+  std::size_t stage = 0;
+  for (std::size_t k = 0; k < q_.lstm.size(); ++k, ++stage) {
+    const QuantLstm& l = q_.lstm[k];
+    std::vector<std::int16_t>& h = h_[k];
+    std::vector<std::int16_t>& c = c_[k];
     const int H = l.hidden;
     std::vector<std::int16_t> gx(4 * H), gh(4 * H);
     for (int r = 0; r < 4 * H; ++r) {
       gx[r] = kern::requantize(l.bias[r] + exact_dot(&l.w_ih.q[static_cast<std::size_t>(r) * l.in], cur.data(), l.in), l.requant_ih[r]);
-      gh[r] = kern::requantize(exact_dot(&l.w_hh.q[static_cast<std::size_t>(r) * H], h_.data(), H), l.requant_hh[r]);
+      gh[r] = kern::requantize(exact_dot(&l.w_hh.q[static_cast<std::size_t>(r) * H], h.data(), H), l.requant_hh[r]);
     }
     // The same operations, in the same order, as kern::Lstm::step.
     for (int j = 0; j < H; ++j) {
@@ -255,22 +293,23 @@ void IntRunner::forward(const std::int16_t* in, std::int16_t* out) {
       const std::int32_t fg = kern::sigmoid_q15(kern::add_sat16(gx[H + j], gh[H + j]));
       const std::int32_t gg = kern::tanh_q15(kern::add_sat16(gx[2 * H + j], gh[2 * H + j]));
       const std::int32_t og = kern::sigmoid_q15(kern::add_sat16(gx[3 * H + j], gh[3 * H + j]));
-      for (int g = 0; g < 4; ++g) sat_[0].saturated += at_rail(kern::add_sat16(gx[g * H + j], gh[g * H + j]));
-      sat_[0].total += 4;
-      const std::int64_t sum = std::int64_t{16} * (fg * static_cast<std::int32_t>(c_[j])) + static_cast<std::int64_t>(ig * gg);
+      for (int g = 0; g < 4; ++g) sat_[stage].saturated += at_rail(kern::add_sat16(gx[g * H + j], gh[g * H + j]));
+      sat_[stage].total += 4;
+      const std::int64_t sum = std::int64_t{16} * (fg * static_cast<std::int32_t>(c[j])) + static_cast<std::int64_t>(ig * gg);
       const q15_t c_new = kern::sat16(kern::rounding_rshift(sum, 19));
       const std::int32_t t = kern::tanh_q15(kern::shl_sat16(c_new, 1));
-      c_[j] = c_new;
-      h_[j] = static_cast<q15_t>(kern::rounding_rshift(og * t, 15));
+      c[j] = c_new;
+      h[j] = static_cast<q15_t>(kern::rounding_rshift(og * t, 15));
+      last_sat_ += at_rail(c_new);
     }
-    cur = h_;
+    cur = h;
   }
-  std::size_t stage = q_.lstm ? 1 : 0;
   for (const QuantDense& d : q_.dense) {
     std::vector<std::int16_t> nxt(d.out);
     for (int o = 0; o < d.out; ++o) {
       q15_t v = kern::requantize(d.bias[o] + exact_dot(&d.w.q[static_cast<std::size_t>(o) * d.in], cur.data(), d.in), d.requant[o]);
       sat_[stage].saturated += at_rail(v);
+      last_sat_ += at_rail(v);
       ++sat_[stage].total;
       switch (d.activation) {
         case Activation::Relu: v = kern::relu_q(v); break;
@@ -287,15 +326,18 @@ void IntRunner::forward(const std::int16_t* in, std::int16_t* out) {
   std::copy(cur.begin(), cur.end(), out);
 }
 
-void quantize_input(const ResolvedModel& m, int input_frac, const float* raw, std::int16_t* out) {
+std::uint32_t quantize_input(const ResolvedModel& m, int input_frac, const float* raw, std::int16_t* out) {
   const auto clip = static_cast<float>(m.spec.input_clip);
+  std::uint32_t rails = 0;
   for (int i = 0; i < m.input_size(); ++i) {
     const auto mean = static_cast<float>(m.input_mean[i]);
     const auto inv_std = static_cast<float>(1.0 / m.input_std[i]);
     float v = (raw[i] - mean) * inv_std;
     if (clip > 0.0f) v = v < -clip ? -clip : (v > clip ? clip : v);
     out[i] = kFromFloat[static_cast<std::size_t>(input_frac)](v);
+    rails += at_rail(out[i]);
   }
+  return rails;
 }
 
 void dequantize_output(const ResolvedModel& m, int output_frac, const std::int16_t* in, float* out) {

@@ -38,6 +38,8 @@ struct Row {
   std::string ranges;
 };
 
+std::string lstm_row_name(const QuantModel& q, std::size_t k) { return q.lstm.size() == 1 ? "lstm" : "lstm" + std::to_string(k); }
+
 std::string saturation_text(const Evaluation& e, std::size_t stage) {
   if (stage >= e.saturation.size() || e.saturation[stage].total == 0) return "-";
   const auto& s = e.saturation[stage];
@@ -66,7 +68,7 @@ Evaluation evaluate(const FloatModel& fm, const QuantModel& q, const Calibration
       for (int i = 0; i < q.input_size; ++i) raw_f[i] = static_cast<float>(raw[i]);
       std::vector<double> raw_d(raw_f.begin(), raw_f.end());
       fm.forward(raw_d.data(), &st, out_f.data());
-      quantize_input(m, q.input_frac, raw_f.data(), in_q.data());
+      const std::uint32_t in_rails = quantize_input(m, q.input_frac, raw_f.data(), in_q.data());
       runner.forward(in_q.data(), out_q.data());
       dequantize_output(m, q.output_frac(), out_q.data(), out_q_f.data());
       for (int o = 0; o < n_out; ++o) {
@@ -76,12 +78,13 @@ Evaluation evaluate(const FloatModel& fm, const QuantModel& q, const Calibration
         e.float_out[o].add(out_f[o]);
       }
       ++e.samples;
-      if (first && e.golden_raw.size() < golden_steps) {
+      if ((first || q.lstm.empty()) && e.golden_raw.size() < golden_steps) {
         e.golden_raw.push_back(raw_f);
         e.golden_in_q.push_back(in_q);
         e.golden_out_q.push_back(out_q);
         e.golden_out.push_back(out_q_f);
         e.golden_float.push_back(out_f);
+        e.golden_saturations.push_back(in_rails + runner.last_call_saturations());
       }
     }
     first = false;
@@ -95,17 +98,20 @@ namespace {
 
 std::vector<Row> rows_of(const QuantModel& q) {
   std::vector<Row> rows;
-  if (q.lstm) {
-    const auto& l = *q.lstm;
-    const std::string p = l.prefix.empty() ? "" : l.prefix + ".";
-    rows.push_back({"lstm", "LSTM " + std::to_string(l.in) + "->" + std::to_string(l.hidden),
-                    p + "weight_ih_l0, " + p + "weight_hh_l0, " + p + "bias_ih_l0 + " + p + "bias_hh_l0",
+  for (std::size_t k = 0; k < q.lstm.size(); ++k) {
+    const auto& l = q.lstm[k];
+    const std::string p = l.prefix.empty() ? "" : l.prefix + ".", sfx = "_l" + std::to_string(l.layer);
+    rows.push_back({lstm_row_name(q, k), "LSTM " + std::to_string(l.in) + "->" + std::to_string(l.hidden),
+                    p + "weight_ih" + sfx + ", " + p + "weight_hh" + sfx +
+                        (l.has_bias ? ", " + p + "bias_ih" + sfx + " + " + p + "bias_hh" + sfx : std::string(", no bias")),
                     "x " + q_name(l.in_frac) + ", gates Q3.12, h Q0.15, c Q4.11", "sigmoid/tanh", l.w_ih.bits, l.weight_bytes(), l.macs(),
-                    "gates " + range_text(l.gate_range) + ", c " + range_text(l.c_range) + ", h " + range_text(l.h_range)});
+                    "gates " + range_text(l.gate_range) + " (fmt +-8), c " + range_text(l.c_range) + " (fmt +-16), h " +
+                        range_text(l.h_range)});
   }
   for (std::size_t i = 0; i < q.dense.size(); ++i) {
     const auto& d = q.dense[i];
-    rows.push_back({"layer" + std::to_string(i), "dense " + std::to_string(d.in) + "->" + std::to_string(d.out), d.weight_name + ", " + d.bias_name,
+    rows.push_back({"layer" + std::to_string(i), "dense " + std::to_string(d.in) + "->" + std::to_string(d.out),
+                    d.weight_name + ", " + (d.bias_name.empty() ? std::string("no bias") : d.bias_name),
                     q_name(d.in_frac) + " -> " + q_name(d.pre_frac) + " -> " + q_name(d.out_frac), activation_name(d.activation), d.w.bits,
                     d.weight_bytes(), d.macs(),
                     "pre " + range_text(d.pre_range) + " (fmt " + format_range(d.pre_frac) + "), out " + range_text(d.out_range)});
@@ -124,12 +130,29 @@ std::string report_markdown(const QuantModel& q, const ResolvedModel& m, const E
     bytes += r.bytes;
     macs += r.macs;
   }
-  o += "- input: " + std::to_string(q.input_size) + " values, normalised then " + q_name(q.input_frac) + " (calibrated range " +
-       range_text(q.input_range) + (m.spec.input_clip > 0 ? ", clip +-" + fmt(m.spec.input_clip) : std::string()) + ")\n";
+  const double in_sat = std::ldexp(1.0, 15 - q.input_frac);
+  o += "- input: " + std::to_string(q.input_size) + " values, normalised then " + q_name(q.input_frac) + ", saturating at +-" +
+       fmt(in_sat) + " (calibrated range " + range_text(q.input_range) +
+       (m.spec.input_clip > 0 ? ", spec clip +-" + fmt(m.spec.input_clip) : std::string(", no clip")) + ")";
+  if (m.spec.input_clip > in_sat || !(m.spec.input_clip > 0))
+    o += ": normalised inputs beyond +-" + fmt(in_sat) + " saturate at the format's limit, " +
+         (m.spec.input_clip > 0 ? "before the clip" : std::string("there is no clip")) +
+         (m.spec.count_saturations ? " (counted by Model::saturations())" : " (set \"count_saturations\": true to count them at run time)");
+  o += "\n";
   o += "- output: " + std::to_string(q.output_size) + " values in " + q_name(q.output_frac()) + ", then y = out * scale + offset\n";
   o += "- headroom " + fmt(m.spec.headroom) + ", weights + bias + requant " + std::to_string(bytes) + " bytes, " + std::to_string(macs) +
        " MACs per call\n";
-  o += "- calibration: " + std::to_string(e.samples) + " samples in " + std::to_string(e.sequences) + " sequence(s)\n\n";
+  o += "- calibration: " + std::to_string(e.samples) + " steps in " + std::to_string(e.sequences) + " sequence(s)" +
+       (q.lstm.empty() ? " (independent rows)" : " (recurrent state reset at each sequence start)") + "\n";
+  std::string dt;
+  for (const auto& kv : m.dtypes) dt += (dt.empty() ? "" : ", ") + std::to_string(kv.second) + " x " + kv.first;
+  o += "- weights file dtypes: " + dt + " (converted exactly to double, then quantised)\n";
+  std::string unused;
+  for (const auto& n : m.unused_tensors) unused += (unused.empty() ? "" : ", ") + std::string("`") + n + "`";
+  std::string ignored;
+  for (const auto& n : m.ignored_tensors) ignored += (ignored.empty() ? "" : ", ") + std::string("`") + n + "`";
+  o += "- unused tensors of the weights file: " + (unused.empty() ? std::string("none") : unused) +
+       (ignored.empty() ? std::string() : "; ignored on purpose: " + ignored) + "\n\n";
   o += "## Layers\n\n| layer | kind | weight bits | weight bytes | MACs | formats (in -> pre -> out) | activation | calibrated float ranges | "
        "saturated int16 pre-activations | tensors |\n";
   o += "|---|---|---|---|---|---|---|---|---|---|\n";
@@ -165,20 +188,25 @@ std::string report_json(const QuantModel& q, const ResolvedModel& m, const Evalu
   j["input_format"] = q_name(q.input_frac);
   j["input_frac_bits"] = q.input_frac;
   j["input_range"] = range_json(q.input_range);
+  j["input_saturation"] = std::ldexp(1.0, 15 - q.input_frac);
+  if (m.spec.input_clip > 0) j["input_clip"] = m.spec.input_clip;
+  if (!m.unused_tensors.empty()) j["unused_tensors"] = m.unused_tensors;
+  if (!m.ignored_tensors.empty()) j["ignored_tensors"] = m.ignored_tensors;
   j["output_format"] = q_name(q.output_frac());
   j["output_frac_bits"] = q.output_frac();
   j["headroom"] = m.spec.headroom;
   ordered_json layers = ordered_json::array();
   std::size_t bytes = 0, macs = 0;
-  if (q.lstm) {
-    const auto& l = *q.lstm;
-    layers.push_back({{"name", "lstm"}, {"kind", "lstm"}, {"in", l.in}, {"hidden", l.hidden}, {"weight_bits", l.w_ih.bits},
+  for (std::size_t k = 0; k < q.lstm.size(); ++k) {
+    const auto& l = q.lstm[k];
+    layers.push_back({{"name", lstm_row_name(q, k)}, {"kind", "lstm"}, {"in", l.in}, {"hidden", l.hidden}, {"weight_bits", l.w_ih.bits},
                       {"weight_bytes", l.weight_bytes()}, {"macs", l.macs()}, {"input_format", q_name(l.in_frac)},
                       {"gate_format", "Q3.12"}, {"cell_format", "Q4.11"}, {"hidden_format", "Q0.15"},
                       {"weight_absmax", r6(std::max(l.w_ih.absmax, l.w_hh.absmax))}, {"gate_range", range_json(l.gate_range)},
                       {"c_range", range_json(l.c_range)}, {"h_range", range_json(l.h_range)},
-                      {"saturated", e.saturation.empty() ? 0 : e.saturation[0].saturated},
-                      {"saturation_samples", e.saturation.empty() ? 0 : e.saturation[0].total}});
+                      {"saturated", e.saturation[k].saturated}, {"saturation_samples", e.saturation[k].total}});
+    if (q.lstm.size() > 1) layers.back()["layer"] = l.layer;
+    if (!l.has_bias) layers.back()["bias"] = nullptr;
     bytes += l.weight_bytes();
     macs += l.macs();
   }
@@ -190,8 +218,9 @@ std::string report_json(const QuantModel& q, const ResolvedModel& m, const Evalu
                       {"pre_activation_format", q_name(d.pre_frac)}, {"output_format", q_name(d.out_frac)},
                       {"weight_absmax", r6(d.w.absmax)}, {"pre_activation_range", range_json(d.pre_range)},
                       {"output_range", range_json(d.out_range)},
-                      {"saturated", e.saturation[(q.lstm ? 1 : 0) + i].saturated},
-                      {"saturation_samples", e.saturation[(q.lstm ? 1 : 0) + i].total}});
+                      {"saturated", e.saturation[q.lstm.size() + i].saturated},
+                      {"saturation_samples", e.saturation[q.lstm.size() + i].total}});
+    if (d.bias_name.empty()) layers.back()["bias"] = nullptr;
     bytes += d.weight_bytes();
     macs += d.macs();
   }
@@ -226,12 +255,12 @@ std::string report_json(const QuantModel& q, const ResolvedModel& m, const Evalu
 std::string emit_golden_header(const QuantModel& q, const Evaluation& e, const EmitInputs& in) {
   std::string o = banner(in.digests);
   o += "// Golden vectors of model '" + q.name + "': the first " + std::to_string(e.golden_raw.size()) +
-       " steps of the first calibration sequence" + (q.lstm ? " (consecutive LSTM steps from reset)" : "") +
+       " steps of the first calibration sequence" + (!q.lstm.empty() ? " (consecutive LSTM steps from reset)" : "") +
        ".\n// kInputQ = Model::quantize_input(kRawInput), kOutputQ = Model::forward(kInputQ), as computed by\n"
        "// quadfx-codegen's integer runner; the compiled model must reproduce them bit for bit.\n";
   o += "#pragma once\n\n#include <cstdint>\n\nnamespace quadfx::weights::" + q.name + "::golden {\n\n";
   o += "inline constexpr int kSteps = " + std::to_string(e.golden_raw.size()) + ";\n";
-  o += std::string("inline constexpr bool kSequential = ") + (q.lstm ? "true" : "false") + ";\n";
+  o += std::string("inline constexpr bool kSequential = ") + (!q.lstm.empty() ? "true" : "false") + ";\n";
   o += "inline constexpr float kRawInput[kSteps][" + std::to_string(q.input_size) + "] = {\n";
   for (const auto& row : e.golden_raw) o += "    {" + float_list(std::vector<double>(row.begin(), row.end())) + "},\n";
   o += "};\n";
@@ -246,6 +275,11 @@ std::string emit_golden_header(const QuantModel& q, const Evaluation& e, const E
   };
   o += ints("kInputQ", e.golden_in_q, q.input_size);
   o += ints("kOutputQ", e.golden_out_q, q.output_size);
+  if (q.count_saturations) {
+    std::vector<long long> sat(e.golden_saturations.begin(), e.golden_saturations.end());
+    o += "/// Model::saturations() after forward_float(kRawInput[k]).\ninline constexpr std::uint32_t kSaturations[kSteps] = {\n" +
+         int_list(sat) + "\n};\n";
+  }
   o += "\n}  // namespace quadfx::weights::" + q.name + "::golden\n";
   return o;
 }

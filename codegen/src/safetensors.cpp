@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -21,11 +22,63 @@ using nlohmann::json;
 
 // A header larger than this is certainly not a weights file (the official library uses 100 MB).
 constexpr std::uint64_t kMaxHeaderBytes = 100u * 1024u * 1024u;
+// Any dimension beyond this is refused (sizes are int in the models; [0, 2^63] has no data but
+// would wrap to negative sizes).
+constexpr std::uint64_t kMaxDim = 0x7fffffffu;
 
 bool parse_dtype(const std::string& text, DType& out) {
   if (text == "F32") { out = DType::F32; return true; }
   if (text == "F64") { out = DType::F64; return true; }
+  if (text == "F16") { out = DType::F16; return true; }
+  if (text == "BF16") { out = DType::BF16; return true; }
   return false;
+}
+
+// IEEE binary16 -> double, exact (every half is a double): sign, 5-bit exponent, 10-bit fraction.
+double half_to_double(std::uint16_t h) {
+  const int sign = (h >> 15) & 1, exp = (h >> 10) & 0x1f, frac = h & 0x3ff;
+  double v;
+  if (exp == 0) v = std::ldexp(static_cast<double>(frac), -24);  // zero and subnormals
+  else if (exp == 31) v = frac ? std::numeric_limits<double>::quiet_NaN() : std::numeric_limits<double>::infinity();
+  else v = std::ldexp(static_cast<double>(frac | 0x400), exp - 25);
+  return sign ? -v : v;
+}
+
+// double -> binary16, round to nearest, ties to even (through the exact double arithmetic of
+// the scaled value); beyond the largest half (65504 + half an ulp) -> infinity.
+std::uint16_t double_to_half(double v) {
+  const std::uint16_t sign = std::signbit(v) ? 0x8000 : 0;
+  const double a = std::fabs(v);
+  if (std::isnan(v)) return 0x7e00;
+  if (!(a < 65520.0)) return sign | 0x7c00;
+  int e = 0;
+  std::frexp(a, &e);                       // a = f * 2^e, f in [0.5, 1)
+  const int exp = std::max(e - 1, -14);    // unbiased exponent, subnormals share -14
+  const double scaled = std::ldexp(a, 10 - exp);  // the 11-bit significand, as a real
+  double m = std::nearbyint(scaled);       // default rounding mode: to nearest, ties to even
+  int biased = exp + 15;
+  if (m >= 2048.0) { m /= 2.0; ++biased; }
+  if (m < 1024.0) biased = 0;              // subnormal (or zero)
+  const auto bits = static_cast<std::uint16_t>((biased << 10) | (static_cast<int>(m) & 0x3ff));
+  return sign | bits;
+}
+
+double bf16_to_double(std::uint16_t b) {
+  const std::uint32_t u = static_cast<std::uint32_t>(b) << 16;
+  float f;
+  std::memcpy(&f, &u, 4);
+  return static_cast<double>(f);
+}
+
+// double -> bfloat16: to float first (exact for the values a bfloat16 can hold), then round the
+// float to its top 16 bits, to nearest, ties to even.
+std::uint16_t double_to_bf16(double v) {
+  const float f = static_cast<float>(v);
+  std::uint32_t u;
+  std::memcpy(&u, &f, 4);
+  if (std::isnan(f)) return 0x7fc0;
+  u += 0x7fffu + ((u >> 16) & 1u);
+  return static_cast<std::uint16_t>(u >> 16);
 }
 
 std::uint64_t read_u64_le(const std::uint8_t* p) {
@@ -36,6 +89,10 @@ std::uint64_t read_u64_le(const std::uint8_t* p) {
 
 double load_value(const std::uint8_t* p, DType dtype) {
   // The file is little-endian; so are x86-64 and ARM hosts (checked below at compile time).
+  if (dtype == DType::F16 || dtype == DType::BF16) {
+    const auto u = static_cast<std::uint16_t>(p[0] | (p[1] << 8));
+    return dtype == DType::F16 ? half_to_double(u) : bf16_to_double(u);
+  }
   if (dtype == DType::F32) {
     float f;
     std::memcpy(&f, p, sizeof f);
@@ -60,8 +117,24 @@ struct Entry {
 
 }  // namespace
 
-const char* dtype_name(DType dtype) noexcept { return dtype == DType::F32 ? "F32" : "F64"; }
-std::size_t dtype_size(DType dtype) noexcept { return dtype == DType::F32 ? 4 : 8; }
+const char* dtype_name(DType dtype) noexcept {
+  switch (dtype) {
+    case DType::F32: return "F32";
+    case DType::F16: return "F16";
+    case DType::BF16: return "BF16";
+    case DType::F64: break;
+  }
+  return "F64";
+}
+std::size_t dtype_size(DType dtype) noexcept {
+  switch (dtype) {
+    case DType::F32: return 4;
+    case DType::F16:
+    case DType::BF16: return 2;
+    case DType::F64: break;
+  }
+  return 8;
+}
 
 std::int64_t Tensor::numel() const noexcept {
   std::int64_t n = 1;
@@ -80,6 +153,10 @@ const Tensor& TensorFile::get(const std::string& name) const {
 }
 
 std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::is_directory(st)) fail(path, "is a directory, not a file");
+  if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) fail(path, "is not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, std::string("cannot open: ") + std::strerror(errno));
   std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -122,7 +199,7 @@ TensorFile parse_safetensors(const std::vector<std::uint8_t>& bytes, const std::
   json header;
   try {
     header = json::parse(hbegin, hbegin + header_len);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number like 1e999
     fail(path, std::string("header is not valid JSON: ") + e.what());
   }
   if (!header.is_object()) fail(path, "header is JSON but not an object");
@@ -155,11 +232,13 @@ TensorFile parse_safetensors(const std::vector<std::uint8_t>& bytes, const std::
     Entry e;
     e.name = name;
     const std::string dt = v["dtype"].get<std::string>();
-    if (!parse_dtype(dt, e.dtype)) fail_tensor(path, name, "unsupported dtype '" + dt + "' (supported: F32, F64)");
+    if (!parse_dtype(dt, e.dtype)) fail_tensor(path, name, "unsupported dtype '" + dt + "' (supported: F16, BF16, F32, F64)");
     std::uint64_t numel = 1;
     for (const auto& d : v["shape"]) {
       if (!d.is_number_unsigned()) fail_tensor(path, name, "shape entries must be non-negative integers");
       const std::uint64_t dim = d.get<std::uint64_t>();
+      if (dim > kMaxDim)
+        fail_tensor(path, name, "shape dimension " + std::to_string(dim) + " exceeds " + std::to_string(kMaxDim));
       if (dim != 0 && numel > std::numeric_limits<std::uint64_t>::max() / 16 / dim)
         fail_tensor(path, name, "shape is too large");
       numel *= dim;
@@ -241,7 +320,11 @@ std::vector<std::uint8_t> serialize_safetensors(const std::map<std::string, Tens
   for (const auto& kv : tensors) {
     for (double v : kv.second.values) {
       std::uint8_t buf[8];
-      if (kv.second.dtype == DType::F32) {
+      if (kv.second.dtype == DType::F16 || kv.second.dtype == DType::BF16) {
+        const std::uint16_t u = kv.second.dtype == DType::F16 ? double_to_half(v) : double_to_bf16(v);
+        out.push_back(static_cast<std::uint8_t>(u & 0xffu));
+        out.push_back(static_cast<std::uint8_t>(u >> 8));
+      } else if (kv.second.dtype == DType::F32) {
         const float f = static_cast<float>(v);
         std::memcpy(buf, &f, 4);
         out.insert(out.end(), buf, buf + 4);

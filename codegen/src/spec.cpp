@@ -1,17 +1,23 @@
 #include "quadfx/codegen/spec.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "quadfx/codegen/emit_util.hpp"
 #include "quadfx/codegen/error.hpp"
+#include "quadfx/codegen/json_util.hpp"
 
 namespace quadfx::codegen {
 
 namespace {
 
 using nlohmann::json;
+
+constexpr double kFloatMax = static_cast<double>(std::numeric_limits<float>::max());
 
 std::string folder_of(const std::string& path) {
   const auto slash = path.find_last_of('/');
@@ -55,16 +61,16 @@ class Fields {
       return def;
     }
     if (!at(key).is_number_integer()) fail(file_, "field '" + path(key) + "' must be an integer");
-    const auto v = at(key).get<long long>();
-    if (v < lo || v > hi)
-      fail(file_, "field '" + path(key) + "' = " + std::to_string(v) + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return static_cast<int>(v);
+    const bool too_big = at(key).is_number_unsigned() && at(key).get<unsigned long long>() > static_cast<unsigned long long>(hi);
+    if (too_big || at(key).get<long long>() < lo || at(key).get<long long>() > hi)
+      fail(file_, "field '" + path(key) + "' = " + at(key).dump() + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return static_cast<int>(at(key).get<long long>());
   }
   double number(const char* key, double def) const {
     if (!has(key)) return def;
     if (!at(key).is_number()) fail(file_, "field '" + path(key) + "' must be a number");
     const double v = at(key).get<double>();
-    if (!std::isfinite(v)) fail(file_, "field '" + path(key) + "' must be finite");
+    if (!(std::fabs(v) <= kFloatMax)) fail(file_, "field '" + path(key) + "' = " + at(key).dump() + " is beyond float range");
     return v;
   }
   VectorSource vector(const char* key) const {
@@ -81,6 +87,7 @@ class Fields {
         if (!x.is_number()) fail(file_, "field '" + path(key) + "' must hold numbers only");
         v.values.push_back(x.get<double>());
       }
+      if (v.values.size() > (1u << 16)) fail(file_, "field '" + path(key) + "' has too many values");
     } else {
       fail(file_, "field '" + path(key) + "' must be a tensor name, a number or a non-empty array of numbers");
     }
@@ -109,28 +116,56 @@ Activation parse_activation(const std::string& file, const std::string& where, c
   fail(file, "field '" + where + "': unknown activation '" + text + "' (elu, tanh, relu, sigmoid, none)");
 }
 
-bool is_identifier(const std::string& s) {
-  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
-  for (char c : s)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
-  return true;
+
+// Reads the tensors a spec names: records every use (for the unused-tensor check and the
+// report's dtype line) and checks every value is a finite float (the generated code and its
+// constants are float/int16; a double beyond float range would become `inff` or an infinite
+// requantisation factor).
+class Loader {
+ public:
+  Loader(const TensorFile& file, ResolvedModel& m) : file_(file), m_(m) {}
+  const Tensor& get(const std::string& name) {
+    const Tensor& t = file_.get(name);
+    if (std::find(m_.used_tensors.begin(), m_.used_tensors.end(), name) == m_.used_tensors.end()) {
+      m_.used_tensors.push_back(name);
+      ++m_.dtypes[dtype_name(t.dtype)];
+      for (std::size_t i = 0; i < t.values.size(); ++i)
+        if (!(std::fabs(t.values[i]) <= kFloatMax))
+          fail_tensor(file_.path, name, "element " + std::to_string(i) + " (" + num_text(t.values[i]) +
+                                            ") is beyond float range (|v| <= 3.4e38): the generated code computes in float");
+    }
+    return t;
+  }
+  const std::string& path() const { return file_.path; }
+
+ private:
+  const TensorFile& file_;
+  ResolvedModel& m_;
+};
+
+std::string shape_text(const std::vector<std::int64_t>& shape) {
+  std::string o = "[";
+  for (std::size_t i = 0; i < shape.size(); ++i) o += (i ? ", " : "") + std::to_string(shape[i]);
+  return o + "]";
 }
 
-std::vector<double> resolve_vector(const VectorSource& src, const TensorFile& weights, std::size_t n, double identity,
+std::vector<double> resolve_vector(const VectorSource& src, Loader& weights, std::size_t n, double identity,
                                    const std::string& spec_path, const std::string& what) {
   if (!src.present()) return std::vector<double>(n, identity);
   std::vector<double> v;
   if (!src.tensor.empty()) {
     const Tensor& t = weights.get(src.tensor);
     if (t.shape.size() != 1 && !(t.shape.size() == 2 && t.shape[0] == 1))
-      fail_tensor(weights.path, src.tensor, what + " must be a vector, shape has " + std::to_string(t.shape.size()) + " dimensions");
+      fail_tensor(weights.path(), src.tensor, what + " must be a vector, shape has " + std::to_string(t.shape.size()) + " dimensions");
     v = t.values;
     if (v.size() == 1) v.assign(n, v[0]);
     if (v.size() != n)
-      fail_tensor(weights.path, src.tensor, what + " has " + std::to_string(v.size()) + " elements, the model needs " + std::to_string(n));
+      fail_tensor(weights.path(), src.tensor, what + " has " + std::to_string(v.size()) + " elements, the model needs " + std::to_string(n));
     return v;
   }
   v = src.values;
+  for (double x : v)
+    if (!(std::fabs(x) <= kFloatMax)) fail(spec_path, "field '" + what + "' holds " + num_text(x) + ", beyond float range");
   if (v.size() == 1) v.assign(n, v[0]);
   if (v.size() != n)
     fail(spec_path, "field '" + what + "' has " + std::to_string(v.size()) + " values, the model needs " + std::to_string(n));
@@ -155,28 +190,48 @@ std::string ModelSpec::calibration_path() const { return resolve_relative(path, 
 
 int ResolvedModel::output_size() const noexcept {
   if (!dense.empty()) return dense.back().out;
-  return lstm ? lstm->hidden : 0;
+  return lstm.empty() ? 0 : lstm.back().hidden;
+}
+
+InputKind detect_input_kind(const std::string& text, const std::string& path) {
+  const json j = parse_json_text(text, path, "file");
+  if (!j.is_object()) fail(path, "must be a JSON object (a model spec or a decision table)");
+  if (j.contains("com_height_offset_m")) return InputKind::DecisionTable;
+  if (j.contains("weights")) return InputKind::ModelSpec;
+  fail(path, "neither a model spec (field 'weights') nor a decision table (field 'com_height_offset_m'); "
+             "give --kind spec or --kind table to say which");
 }
 
 ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    fail(path, std::string("spec is not valid JSON: ") + e.what());
-  }
+  const json j = parse_json_text(text, path, "spec");
   ModelSpec s;
   s.path = path;
   Fields top(path, "", j);
-  top.allow({"name", "weights", "calibration", "input_size", "weight_bits", "headroom", "input", "lstm", "mlp", "output", "comment"});
+  top.allow({"name", "weights", "calibration", "input_size", "weight_bits", "headroom", "input", "lstm", "mlp", "output",
+             "comment", "count_saturations", "ignore_tensors"});
   s.name = top.str("name", true);
-  if (!is_identifier(s.name)) fail(path, "field 'name' = '" + s.name + "' must be a C++ identifier (letters, digits, _)");
+  if (!is_cpp_identifier(s.name))
+    fail(path, "field 'name' = '" + comment_safe(s.name) +
+                   "' must be a C++ identifier (letters, digits, _; not a keyword, no '__'): it names the namespace and the files");
   s.weights = top.str("weights", true);
   s.calibration = top.str("calibration", false);
   s.input_size = top.integer("input_size", true, 0, 1, 1 << 16);
   s.weight_bits = weight_bits_field(path, top, 16);
   s.headroom = top.number("headroom", 1.25);
   if (s.headroom < 1.0 || s.headroom > 64.0) fail(path, "field 'headroom' must be in [1, 64]");
+  if (top.has("count_saturations")) {
+    if (!top.at("count_saturations").is_boolean()) fail(path, "field 'count_saturations' must be true or false");
+    s.count_saturations = top.at("count_saturations").get<bool>();
+  }
+
+  if (top.has("ignore_tensors")) {
+    const json& ig = top.at("ignore_tensors");
+    if (!ig.is_array()) fail(path, "field 'ignore_tensors' must be an array of tensor names");
+    for (const auto& n : ig) {
+      if (!n.is_string() || n.get<std::string>().empty()) fail(path, "field 'ignore_tensors' must hold non-empty tensor names");
+      s.ignore_tensors.push_back(n.get<std::string>());
+    }
+  }
 
   if (top.has("input")) {
     Fields in(path, "input", top.at("input"));
@@ -188,11 +243,18 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
   }
   if (top.has("lstm")) {
     Fields l(path, "lstm", top.at("lstm"));
-    l.allow({"prefix", "hidden_size", "weight_bits"});
+    l.allow({"prefix", "hidden_size", "weight_bits", "num_layers", "bias"});
     LstmSpec ls;
     ls.prefix = l.str("prefix", false);
     ls.hidden_size = l.integer("hidden_size", false, 0, 1, 4096);
     ls.weight_bits = weight_bits_field(path, l, 0);
+    ls.num_layers = l.integer("num_layers", false, 1, 1, 16);
+    if (l.has("bias")) {
+      const json& b = l.at("bias");
+      if (b.is_null() || (b.is_boolean() && !b.get<bool>())) ls.has_bias = false;
+      else if (!(b.is_boolean() && b.get<bool>()))
+        fail(path, "field 'lstm.bias' must be null or false (no bias tensors) or true (bias_ih_l<k> + bias_hh_l<k>, the default)");
+    }
     s.lstm = ls;
   }
   if (top.has("mlp")) {
@@ -201,6 +263,7 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
     const std::string prefix = m.str("prefix", false);
     if (!m.has("layers") || !m.at("layers").is_array() || m.at("layers").empty())
       fail(path, "field 'mlp.layers' must be a non-empty array");
+    if (m.at("layers").size() > 64) fail(path, "field 'mlp.layers' has more than 64 layers");
     int i = 0;
     for (const auto& lj : m.at("layers")) {
       const std::string where = "mlp.layers[" + std::to_string(i++) + "]";
@@ -214,7 +277,15 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
         d.bias = base + ".bias";
       }
       d.weight = l.str("weight", d.weight.empty(), d.weight);
-      d.bias = l.str("bias", d.bias.empty(), d.bias);
+      if (l.has("bias") && l.at("bias").is_null()) {
+        d.has_bias = false;
+        d.bias.clear();
+      } else {
+        if (l.has("bias") && l.at("bias").is_string() && l.at("bias").get<std::string>().empty())
+          fail(path, "field '" + where + ".bias' is an empty tensor name (write \"bias\": null for a layer without bias)");
+        d.bias = l.str("bias", d.bias.empty(), d.bias);
+      }
+      if (d.weight.empty()) fail(path, "field '" + where + ".weight' is an empty tensor name");
       d.activation = parse_activation(path, where + ".activation", l.str("activation", false, "none"));
       d.weight_bits = weight_bits_field(path, l, 0);
       d.expect_out = l.integer("out", false, 0, 1, 1 << 16);
@@ -240,59 +311,83 @@ ResolvedModel resolve_model(const ModelSpec& spec, const TensorFile& weights) {
   ResolvedModel m;
   m.spec = spec;
   m.weights_path = weights.path;
+  Loader load(weights, m);
   const std::string& wp = weights.path;
   int width = spec.input_size;
 
   if (spec.lstm) {
     const LstmSpec& ls = *spec.lstm;
-    LstmWeights l;
-    l.prefix = ls.prefix;
-    l.weight_bits = ls.weight_bits ? ls.weight_bits : spec.weight_bits;
-    const std::string n_ih = ls.tensor("weight_ih_l0"), n_hh = ls.tensor("weight_hh_l0");
-    const std::string n_bih = ls.tensor("bias_ih_l0"), n_bhh = ls.tensor("bias_hh_l0");
-    const Tensor& w_ih = weights.get(n_ih);
-    if (w_ih.shape.size() != 2 || w_ih.shape[0] % 4 != 0 || w_ih.shape[0] == 0)
-      fail_tensor(wp, n_ih, "shape must be [4*hidden, input]");
-    const int hidden = static_cast<int>(w_ih.shape[0] / 4);
-    if (ls.hidden_size && ls.hidden_size != hidden)
-      fail_tensor(wp, n_ih, "shape [" + std::to_string(w_ih.shape[0]) + ", " + std::to_string(w_ih.shape[1]) +
-                                "] does not match the spec's lstm.hidden_size " + std::to_string(ls.hidden_size) +
-                                " (expected " + std::to_string(4 * ls.hidden_size) + " rows)");
-    if (w_ih.shape[1] != width)
-      fail_tensor(wp, n_ih, "has " + std::to_string(w_ih.shape[1]) + " input columns, the spec's input_size is " + std::to_string(width));
-    const Tensor& w_hh = weights.get(n_hh);
-    if (w_hh.shape != std::vector<std::int64_t>{4 * hidden, hidden})
-      fail_tensor(wp, n_hh, "shape must be [" + std::to_string(4 * hidden) + ", " + std::to_string(hidden) + "]");
-    const Tensor& b_ih = weights.get(n_bih);
-    const Tensor& b_hh = weights.get(n_bhh);
-    if (b_ih.shape != std::vector<std::int64_t>{4 * hidden}) fail_tensor(wp, n_bih, "shape must be [" + std::to_string(4 * hidden) + "]");
-    if (b_hh.shape != std::vector<std::int64_t>{4 * hidden}) fail_tensor(wp, n_bhh, "shape must be [" + std::to_string(4 * hidden) + "]");
-    l.in = width;
-    l.hidden = hidden;
-    l.w_ih = w_ih.values;
-    l.w_hh = w_hh.values;
-    l.b.resize(4 * hidden);
-    for (int i = 0; i < 4 * hidden; ++i) l.b[i] = b_ih.values[i] + b_hh.values[i];
-    m.lstm = l;
-    width = hidden;
+    for (int layer = 0; layer < ls.num_layers; ++layer) {
+      LstmWeights l;
+      l.prefix = ls.prefix;
+      l.layer = layer;
+      l.has_bias = ls.has_bias;
+      l.weight_bits = ls.weight_bits ? ls.weight_bits : spec.weight_bits;
+      const std::string n_ih = l.tensor("weight_ih"), n_hh = l.tensor("weight_hh");
+      const Tensor& w_ih = load.get(n_ih);
+      if (w_ih.shape.size() != 2 || w_ih.shape[0] % 4 != 0 || w_ih.shape[0] == 0 || w_ih.shape[1] == 0)
+        fail_tensor(wp, n_ih, "shape " + shape_text(w_ih.shape) + " must be [4*hidden, input] with both non-zero");
+      const int hidden = static_cast<int>(w_ih.shape[0] / 4);
+      if (hidden > 4096) fail_tensor(wp, n_ih, "hidden size " + std::to_string(hidden) + " exceeds 4096");
+      if (ls.hidden_size && ls.hidden_size != hidden)
+        fail_tensor(wp, n_ih, "shape " + shape_text(w_ih.shape) + " does not match the spec's lstm.hidden_size " +
+                                  std::to_string(ls.hidden_size) + " (expected " + std::to_string(4 * ls.hidden_size) + " rows)");
+      if (w_ih.shape[1] != width)
+        fail_tensor(wp, n_ih, "has " + std::to_string(w_ih.shape[1]) + " input columns, " +
+                                  (layer == 0 ? std::string("the spec's input_size is ") : "layer " + std::to_string(layer - 1) + " outputs ") +
+                                  std::to_string(width));
+      const Tensor& w_hh = load.get(n_hh);
+      if (w_hh.shape != std::vector<std::int64_t>{4 * hidden, hidden})
+        fail_tensor(wp, n_hh, "shape must be [" + std::to_string(4 * hidden) + ", " + std::to_string(hidden) + "]");
+      l.in = width;
+      l.hidden = hidden;
+      l.w_ih = w_ih.values;
+      l.w_hh = w_hh.values;
+      l.b.assign(static_cast<std::size_t>(4 * hidden), 0.0);
+      if (ls.has_bias) {
+        for (const std::string& n : {l.tensor("bias_ih"), l.tensor("bias_hh")}) {
+          const Tensor& b = load.get(n);
+          if (b.shape != std::vector<std::int64_t>{4 * hidden}) fail_tensor(wp, n, "shape must be [" + std::to_string(4 * hidden) + "]");
+          for (int i = 0; i < 4 * hidden; ++i) l.b[i] += b.values[i];
+        }
+      } else {
+        for (const std::string& n : {l.tensor("bias_ih"), l.tensor("bias_hh")})
+          if (weights.has(n))
+            fail_tensor(wp, n, "present but the spec says lstm.bias = null (remove the field to use the bias)");
+      }
+      m.lstm.push_back(l);
+      width = hidden;
+    }
+    LstmWeights probe;
+    probe.prefix = ls.prefix;
+    probe.layer = ls.num_layers;
+    if (weights.has(probe.tensor("weight_ih")))
+      fail_tensor(wp, probe.tensor("weight_ih"),
+                  "the file has more LSTM layers than the spec's lstm.num_layers = " + std::to_string(ls.num_layers) +
+                      " (set num_layers to the number of _l<k> layers)");
   }
   int li = 0;
   for (const DenseSpec& ds : spec.mlp) {
-    const Tensor& w = weights.get(ds.weight);
-    if (w.shape.size() != 2) fail_tensor(wp, ds.weight, "shape must be [out, in] (2-D)");
+    const Tensor& w = load.get(ds.weight);
+    if (w.shape.size() != 2) fail_tensor(wp, ds.weight, "shape " + shape_text(w.shape) + " must be [out, in] (2-D)");
+    if (w.shape[0] == 0 || w.shape[0] > (1 << 16))
+      fail_tensor(wp, ds.weight, "shape " + shape_text(w.shape) + ": a layer needs 1 to 65536 output rows");
     if (w.shape[1] != width)
-      fail_tensor(wp, ds.weight, "shape [" + std::to_string(w.shape[0]) + ", " + std::to_string(w.shape[1]) + "] does not chain: " +
+      fail_tensor(wp, ds.weight, "shape " + shape_text(w.shape) + " does not chain: " +
                                      (li == 0 && !spec.lstm ? std::string("the spec's input_size is ") : std::string("the previous stage outputs ")) +
                                      std::to_string(width));
     if (ds.expect_out && w.shape[0] != ds.expect_out)
       fail_tensor(wp, ds.weight, "has " + std::to_string(w.shape[0]) + " output rows, the spec says out = " + std::to_string(ds.expect_out));
-    const Tensor& b = weights.get(ds.bias);
-    if (b.shape != std::vector<std::int64_t>{w.shape[0]}) fail_tensor(wp, ds.bias, "shape must be [" + std::to_string(w.shape[0]) + "]");
     DenseWeights d;
     d.in = width;
     d.out = static_cast<int>(w.shape[0]);
     d.w = w.values;
-    d.b = b.values;
+    d.b.assign(static_cast<std::size_t>(d.out), 0.0);
+    if (ds.has_bias) {
+      const Tensor& b = load.get(ds.bias);
+      if (b.shape != std::vector<std::int64_t>{w.shape[0]}) fail_tensor(wp, ds.bias, "shape must be [" + std::to_string(w.shape[0]) + "]");
+      d.b = b.values;
+    }
     d.activation = ds.activation;
     d.weight_bits = ds.weight_bits ? ds.weight_bits : spec.weight_bits;
     d.weight_name = ds.weight;
@@ -301,15 +396,24 @@ ResolvedModel resolve_model(const ModelSpec& spec, const TensorFile& weights) {
     width = d.out;
     ++li;
   }
-  m.input_mean = resolve_vector(spec.input_mean, weights, spec.input_size, 0.0, spec.path, "input.mean");
-  m.input_std = resolve_vector(spec.input_std, weights, spec.input_size, 1.0, spec.path, "input.std");
+  m.input_mean = resolve_vector(spec.input_mean, load, spec.input_size, 0.0, spec.path, "input.mean");
+  m.input_std = resolve_vector(spec.input_std, load, spec.input_size, 1.0, spec.path, "input.std");
   for (std::size_t i = 0; i < m.input_std.size(); ++i)
-    if (!(m.input_std[i] > 0.0))
+    if (!(m.input_std[i] > 0.0) || !(1.0 / m.input_std[i] <= kFloatMax))
       fail(spec.input_std.tensor.empty() ? spec.path : wp,
            (spec.input_std.tensor.empty() ? std::string("field 'input.std'") : "tensor '" + spec.input_std.tensor + "'") +
-               ": element " + std::to_string(i) + " must be > 0");
-  m.output_scale = resolve_vector(spec.output_scale, weights, m.output_size(), 1.0, spec.path, "output.scale");
-  m.output_offset = resolve_vector(spec.output_offset, weights, m.output_size(), 0.0, spec.path, "output.offset");
+               ": element " + std::to_string(i) + " = " + num_text(m.input_std[i]) + " must be > 0 with 1/std within float range");
+  m.output_scale = resolve_vector(spec.output_scale, load, m.output_size(), 1.0, spec.path, "output.scale");
+  m.output_offset = resolve_vector(spec.output_offset, load, m.output_size(), 0.0, spec.path, "output.offset");
+  for (const auto& n : spec.ignore_tensors)
+    if (!weights.has(n)) fail(spec.path, "field 'ignore_tensors' names '" + n + "', which " + wp + " does not have");
+  auto listed = [](const std::vector<std::string>& v, const std::string& n) { return std::find(v.begin(), v.end(), n) != v.end(); };
+  for (const auto& kv : weights.tensors) {
+    const std::string& n = kv.first;
+    if (listed(m.used_tensors, n)) continue;
+    const bool noise = n == "std" || n == "action_std" || n == "log_std";
+    (listed(spec.ignore_tensors, n) || noise ? m.ignored_tensors : m.unused_tensors).push_back(n);
+  }
   return m;
 }
 

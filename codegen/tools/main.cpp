@@ -4,6 +4,7 @@
 //   quadfx-codegen example --out-dir weights
 // See codegen/README.md.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -16,10 +17,6 @@
 namespace {
 
 using namespace quadfx::codegen;
-
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 
 std::string folder_of(const std::string& path) {
   const auto slash = path.find_last_of('/');
@@ -53,12 +50,17 @@ int main(int argc, char** argv) {
 
   auto* gen = app.add_subcommand("generate", "Generate (or with --check verify) code for model specs and decision tables");
   std::vector<std::string> inputs;
-  std::string out_dir, weights, calibration;
-  bool check = false;
+  std::string out_dir, weights, calibration, kind = "auto";
+  bool check = false, strict = true;
   gen->add_option("inputs", inputs,
-                  "Model specs (*.spec.json) and decision tables (any other *.json, e.g. weights/decision_table.json)")
+                  "Model specs and decision tables (JSON; the kind is read from the content, see --kind)")
       ->required()
       ->check(CLI::ExistingFile);
+  gen->add_option("--kind", kind, "auto (from the content: a decision table has 'com_height_offset_m', a spec 'weights'), spec or table")
+      ->check(CLI::IsMember({"auto", "spec", "table"}))
+      ->capture_default_str();
+  gen->add_flag("--strict,!--no-strict", strict,
+                "A tensor of the weights file the spec does not use is an error (default); --no-strict lists it in the report only");
   gen->add_option("-o,--out-dir", out_dir, "Output folder (default: 'generated' beside each input)");
   gen->add_option("--weights", weights, "Weights file overriding the spec's 'weights' (one spec only)");
   gen->add_option("--calibration", calibration, "Calibration set overriding the spec's 'calibration' (one spec only)");
@@ -82,34 +84,31 @@ int main(int argc, char** argv) {
 
   try {
     if (*gen) {
-      std::size_t specs = 0;
-      for (const auto& f : inputs) specs += ends_with(f, ".spec.json");
-      if ((!weights.empty() || !calibration.empty()) && specs != 1)
-        throw Error("--weights/--calibration apply to exactly one model spec, got " + std::to_string(specs));
+      if ((!weights.empty() || !calibration.empty()) && inputs.size() != 1)
+        throw Error("--weights/--calibration apply to exactly one model spec, got " + std::to_string(inputs.size()) + " inputs");
       // Generate everything first: a failure leaves every output untouched.
-      std::vector<std::pair<std::string, std::vector<OutputFile>>> jobs;
+      std::vector<OutputJob> jobs;
       for (const auto& f : inputs) {
         const std::string dir = out_dir.empty() ? folder_of(f) + "/generated" : out_dir;
-        if (ends_with(f, ".spec.json")) jobs.emplace_back(dir, generate_model_files(f, GenerateOptions{weights, calibration}));
-        else jobs.emplace_back(dir, generate_table_files(f));
+        jobs.push_back({f, dir, generate_files(f, kind, GenerateOptions{weights, calibration, strict})});
       }
+      check_distinct_outputs(jobs);
       if (check) {
         std::vector<std::string> problems;
-        for (const auto& [dir, files] : jobs)
-          for (auto& p : check_outputs(dir, files)) problems.push_back(std::move(p));
+        for (const auto& job : jobs)
+          for (auto& p : check_outputs(job.dir, job.files)) problems.push_back(std::move(p));
         for (const auto& p : problems) std::fprintf(stderr, "quadfx-codegen: check failed: %s\n", p.c_str());
         if (!problems.empty()) return 2;
         std::printf("quadfx-codegen: %zu input(s) checked, generated files up to date\n", inputs.size());
         return 0;
       }
-      for (const auto& [dir, files] : jobs) {
-        const auto written = write_outputs(dir, files);
-        for (const auto& f : files) {
-          bool w = false;
-          for (const auto& p : written) w = w || ends_with(p, "/" + f.name) || p == f.name;
-          std::printf("%s %s/%s\n", w ? "wrote    " : "unchanged", dir.c_str(), f.name.c_str());
+      const auto written = write_all_outputs(jobs);
+      for (const auto& job : jobs)
+        for (const auto& f : job.files) {
+          const std::string path = job.dir.empty() ? f.name : (job.dir.back() == '/' ? job.dir + f.name : job.dir + "/" + f.name);
+          const bool w = std::find(written.begin(), written.end(), path) != written.end();
+          std::printf("%s %s\n", w ? "wrote    " : "unchanged", path.c_str());
         }
-      }
       return 0;
     }
     if (*ex) {

@@ -75,8 +75,10 @@ class Malformed : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   // Runs the tool and checks the contract; returns the message for case-specific checks.
-  std::string expect_rejected(const fs::path& bad_file, const std::string& tensor, const std::string& what) {
-    const ToolRun r = run_codegen("generate -o '" + out_.string() + "' '" + spec_.string() + "'", dir_ / "log.txt");
+  std::string expect_rejected(const fs::path& bad_file, const std::string& tensor, const std::string& what,
+                              const std::string& inputs = "") {
+    const ToolRun r = run_codegen("generate -o '" + out_.string() + "' " + (inputs.empty() ? "'" + spec_.string() + "'" : inputs),
+                                  dir_ / "log.txt");
     EXPECT_NE(r.status, 0) << r.output;
     EXPECT_NE(r.output.find(bad_file.string()), std::string::npos) << "message names the file: " << r.output;
     if (!tensor.empty()) {
@@ -89,6 +91,31 @@ class Malformed : public ::testing::Test {
   }
 
   std::map<std::string, qc::Tensor> weights() { return qc::read_safetensors(weights_.string()).tensors; }
+
+  // Generates into out_ and returns the tool's output; the run must succeed.
+  std::string expect_generated(const std::string& inputs = "") {
+    const ToolRun r = run_codegen("generate -o '" + out_.string() + "' " + (inputs.empty() ? "'" + spec_.string() + "'" : inputs),
+                                  dir_ / "log.txt");
+    EXPECT_EQ(r.status, 0) << r.output;
+    before_ = snapshot(out_);  // the new state a later failing run must leave untouched
+    return r.output;
+  }
+  // Replaces the first occurrence of `from` in the spec.
+  void edit_spec(const std::string& from, const std::string& to) {
+    std::string s = slurp(spec_);
+    const auto pos = s.find(from);
+    ASSERT_NE(pos, std::string::npos) << from;
+    s.replace(pos, from.size(), to);
+    spit(spec_, s);
+  }
+  // A safetensors file with a hand-written header and `data` bytes.
+  static std::string raw_safetensors(const std::string& header, const std::string& data) {
+    std::string h = header;
+    while (h.size() % 8) h.push_back(' ');
+    std::string out;
+    for (int i = 0; i < 8; ++i) out.push_back(static_cast<char>((h.size() >> (8 * i)) & 0xff));
+    return out + h + data;
+  }
 
   fs::path dir_, out_, weights_, calib_, spec_;
   std::map<std::string, std::string> before_;
@@ -216,4 +243,199 @@ TEST_F(Malformed, OneBadSpecAmongGoodOnesWritesNothing) {
                             dir_ / "log.txt");
   EXPECT_NE(r.status, 0);
   EXPECT_EQ(snapshot(out_), before_) << "the good model must not be written either";
+}
+
+// ---- hostile inputs found by fuzzing: each fails at its root with one message ----
+
+TEST_F(Malformed, F64WeightBeyondFloatRangeIsRefusedNotAHang) {
+  auto w = weights();
+  w["actor.0.weight"].dtype = qc::DType::F64;
+  w["actor.0.weight"].values[0] = 1e308;  // made make_requant loop forever on an infinite factor
+  qc::write_safetensors(weights_.string(), w);
+  expect_rejected(weights_, "actor.0.weight", "element 0 (1e+308) is beyond float range (|v| <= 3.4e38)");
+}
+
+TEST_F(Malformed, WeightsTooLargeForTheFormatsAreRefusedNotClamped) {
+  auto w = weights();
+  w["actor.0.weight"].values[0] = 1e30;  // a float, but the requantisation factor exceeds 2^30
+  qc::write_safetensors(weights_.string(), w);
+  expect_rejected(weights_, "actor.0.weight", "row 0: requantisation factor");
+}
+
+TEST_F(Malformed, EmptyLayerIsRefusedNotACrash) {
+  auto w = weights();
+  w["actor.0.weight"].shape = {0, 5};  // SIGSEGV in packing_asserts before
+  w["actor.0.weight"].values.clear();
+  w["actor.0.bias"].shape = {0};
+  w["actor.0.bias"].values.clear();
+  qc::write_safetensors(weights_.string(), w);
+  expect_rejected(weights_, "actor.0.weight", "shape [0, 5]: a layer needs 1 to 65536 output rows");
+}
+
+TEST_F(Malformed, MeanBeyondFloatRangeIsRefusedNotInff) {
+  auto w = weights();
+  w["obs_mean"].dtype = qc::DType::F64;
+  w["obs_mean"].values[2] = -1e39;
+  qc::write_safetensors(weights_.string(), w);
+  expect_rejected(weights_, "obs_mean", "element 2 (-1e+39) is beyond float range");
+}
+
+TEST_F(Malformed, StdWhoseInverseOverflowsFloatIsRefused) {
+  auto w = weights();
+  w["obs_std"].dtype = qc::DType::F64;
+  w["obs_std"].values[1] = 1e-39;
+  qc::write_safetensors(weights_.string(), w);
+  expect_rejected(weights_, "obs_std", "element 1 = 1e-39 must be > 0 with 1/std within float range");
+}
+
+TEST_F(Malformed, OutputScaleBeyondFloatRangeIsRefused) {
+  edit_spec("\"scale\": 1.0", "\"scale\": 1e39");
+  expect_rejected(spec_, "", "field 'output.scale' holds 1e+39, beyond float range");
+}
+
+TEST_F(Malformed, CalibrationBeyondFloatRangeIsRefused) {
+  qc::Tensor x;
+  x.dtype = qc::DType::F64;
+  x.shape = {2, 5};
+  x.values.assign(10, 0.5);
+  x.values[7] = 4e38;
+  qc::write_safetensors(calib_.string(), {{"inputs", x}});
+  expect_rejected(calib_, "inputs", "element 7 (4e+38) is beyond float range");
+}
+
+TEST_F(Malformed, JsonNumberOverflowNamesTheFile) {
+  const std::string good_spec = slurp(spec_);
+  edit_spec("\"headroom\": 1.25", "\"headroom\": 1e999");  // nlohmann out_of_range escaped bare before
+  expect_rejected(spec_, "", "not valid JSON: [json.exception.out_of_range.406] number overflow parsing '1e999'");
+  spit(spec_, good_spec);
+  const fs::path table = dir_ / "t.json";
+  spit(table, R"({"name": "t", "friction_axis": [0, 1e999], "speed_axis_mps": [0, 1], "com_height_offset_m": [[0, 0], [0, 0]]})");
+  expect_rejected(table, "", "not valid JSON", "'" + table.string() + "'");
+  spit(weights_, raw_safetensors(R"({"a": {"dtype": "F32", "shape": [1e999], "data_offsets": [0, 4]}})", "abcd"));
+  expect_rejected(weights_, "", "header is not valid JSON");
+}
+
+TEST_F(Malformed, DirectoryAsWeightsPath) {
+  fs::create_directories(dir_ / "wdir");
+  edit_spec("\"m.safetensors\"", "\"wdir\"");
+  expect_rejected(dir_ / "wdir", "", "is a directory, not a file");
+}
+
+TEST_F(Malformed, AbsurdShapeIsRefused) {
+  spit(weights_, raw_safetensors(R"({"a": {"dtype": "F32", "shape": [0, 9223372036854775808], "data_offsets": [0, 0]}})", ""));
+  expect_rejected(weights_, "a", "shape dimension 9223372036854775808 exceeds 2147483647");
+  edit_spec("\"input_size\": 5", "\"input_size\": 18446744073709551615");
+  expect_rejected(spec_, "", "field 'input_size' = 18446744073709551615 out of range [1, 65536]");
+}
+
+TEST_F(Malformed, TableNameEscapingTheOutputFolderIsRefused) {
+  const fs::path table = dir_ / "t.json";
+  const std::string body = R"(, "friction_axis": [0, 1], "speed_axis_mps": [0, 1], "com_height_offset_m": [[0, 0], [0, -0.1]]})";
+  spit(table, R"({"name": "../escaped_table")" + body);
+  expect_rejected(table, "", "field 'name' = '../escaped_table' must be a C++ identifier", "'" + table.string() + "'");
+  EXPECT_FALSE(fs::exists(dir_ / "escaped_table.hpp"));
+  spit(table, R"({"name": "")" + body);
+  expect_rejected(table, "", "field 'name' = '' must be a C++ identifier", "'" + table.string() + "'");
+  spit(table, R"({"name": "namespace")" + body);
+  expect_rejected(table, "", "must be a C++ identifier", "'" + table.string() + "'");
+}
+
+TEST_F(Malformed, SpecNameMustBeAnIdentifier) {
+  edit_spec("\"name\": \"m\"", "\"name\": \"a__b\"");
+  expect_rejected(spec_, "", "field 'name' = 'a__b' must be a C++ identifier");
+}
+
+TEST_F(Malformed, NewlinesInCommentsAndTensorNamesCannotInjectCode) {
+  const fs::path table = dir_ / "t.json";
+  spit(table, R"({"name": "t", "comment": "note\n#error injected", "friction_axis": [0, 1], "speed_axis_mps": [0, 1],)"
+              R"( "com_height_offset_m": [[0, 0], [0, -0.1]]})");
+  auto w = weights();
+  const std::string evil = "actor.0.weight\n#error injected\\";
+  w[evil] = w["actor.0.weight"];
+  w.erase("actor.0.weight");
+  qc::write_safetensors(weights_.string(), w);
+  edit_spec("\"index\": 0", "\"weight\": \"actor.0.weight\\n#error injected\\\\\", \"bias\": \"actor.0.bias\"");
+  expect_generated("'" + spec_.string() + "' '" + table.string() + "'");
+  for (const char* f : {"t.hpp", "m.hpp", "m.cpp", "m.golden.hpp"}) {
+    const std::string text = slurp(out_ / f);
+    EXPECT_EQ(text.find("\n#error injected"), std::string::npos) << f;
+    EXPECT_EQ(text.find("\\\n"), std::string::npos) << f << ": a comment ending in a backslash continues onto the next line";
+  }
+  EXPECT_NE(slurp(out_ / "t.hpp").find("// Table note: note\\x0a#error injected"), std::string::npos);
+  EXPECT_NE(slurp(out_ / "m.cpp").find("actor.0.weight\\x0a#error injected\\x5c"), std::string::npos);
+}
+
+TEST_F(Malformed, FailedLaterWriteLeavesNoPartialOutput) {
+  fs::create_directories(out_ / "m.report.json");  // the 4th output cannot be replaced
+  before_ = snapshot(out_);
+  expect_rejected(out_ / "m.report.json", "", "exists and is not a regular file; nothing was written");
+  for (const auto& e : fs::directory_iterator(out_)) EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+TEST_F(Malformed, SubnormalWeightRowIsQuantisedAsZerosNotNaN) {
+  auto w = weights();
+  auto& t = w["actor.0.weight"];
+  t.dtype = qc::DType::F64;
+  for (int c = 0; c < 5; ++c) t.values[static_cast<std::size_t>(2 * 5 + c)] = (c % 2 ? -1 : 1) * 1e-310;
+  qc::write_safetensors(weights_.string(), w);
+  expect_generated();
+  EXPECT_NE(slurp(out_ / "m.report.md").find("Worst output"), std::string::npos);
+}
+
+TEST_F(Malformed, TwoSpecsWithTheSameNameAreRefused) {
+  fs::create_directories(dir_ / "other");
+  for (const char* f : {"m.safetensors", "m.calib.safetensors", "m.spec.json"}) fs::copy_file(dir_ / f, dir_ / "other" / f);
+  expect_rejected(dir_ / "other" / "m.spec.json", "", "two inputs with the same name into one folder",
+                  "'" + spec_.string() + "' '" + (dir_ / "other" / "m.spec.json").string() + "'");
+}
+
+// ---- what a PyTorch user's files look like ----
+
+TEST_F(Malformed, UnusedTensorIsAnErrorUnderStrict) {
+  auto w = weights();
+  w["actor.4.weight"] = w["actor.2.weight"];  // a layer the spec leaves out
+  qc::write_safetensors(weights_.string(), w);
+  expect_rejected(weights_, "actor.4.weight", "not used by the spec " + spec_.string() +
+                                                   " (unused: actor.4.weight); add the layer to the spec, or pass --no-strict");
+  const std::string log = expect_generated("--no-strict '" + spec_.string() + "'");
+  EXPECT_NE(slurp(out_ / "m.report.md").find("unused tensors of the weights file: `actor.4.weight`"), std::string::npos);
+  edit_spec("\"input_size\"", "\"ignore_tensors\": [\"actor.4.weight\"], \"input_size\"");
+  expect_generated();
+  EXPECT_NE(slurp(out_ / "m.report.md").find("ignored on purpose: `actor.4.weight`"), std::string::npos);
+}
+
+TEST_F(Malformed, KindIsReadFromTheContentNotTheName) {
+  const fs::path renamed = dir_ / "policy_model.json";  // not *.spec.json
+  fs::copy_file(spec_, renamed);
+  expect_generated("'" + renamed.string() + "'");
+  EXPECT_TRUE(fs::exists(out_ / "m.report.json"));
+  const fs::path table = dir_ / "table.spec.json";  // a table named like a spec
+  spit(table, R"({"name": "t", "friction_axis": [0, 1], "speed_axis_mps": [0, 1], "com_height_offset_m": [[0, 0], [0, -0.1]]})");
+  expect_generated("'" + table.string() + "'");
+  EXPECT_TRUE(fs::exists(out_ / "t.hpp"));
+  const fs::path neither = dir_ / "x.json";
+  spit(neither, R"({"name": "x"})");
+  expect_rejected(neither, "", "neither a model spec (field 'weights') nor a decision table", "'" + neither.string() + "'");
+  expect_rejected(neither, "", "missing field 'weights'", "--kind spec '" + neither.string() + "'");
+}
+
+TEST_F(Malformed, BiasNullMeansNoBiasAndAnEmptyNameIsRefused) {
+  edit_spec("\"index\": 2", "\"index\": 2, \"bias\": null");
+  expect_rejected(weights_, "actor.2.bias", "not used by the spec");  // the file still has it
+  auto w = weights();
+  w.erase("actor.2.bias");
+  qc::write_safetensors(weights_.string(), w);
+  expect_generated();
+  EXPECT_NE(slurp(out_ / "m.cpp").find("no bias (zeros)"), std::string::npos);
+  edit_spec("\"bias\": null", "\"bias\": \"\"");
+  expect_rejected(spec_, "", "write \"bias\": null for a layer without bias");
+}
+
+TEST_F(Malformed, HalfPrecisionWeightsAreReadAndReported) {
+  auto w = weights();
+  for (auto& kv : w) kv.second.dtype = kv.first.find("weight") != std::string::npos ? qc::DType::BF16 : qc::DType::F16;
+  qc::write_safetensors(weights_.string(), w);
+  expect_generated();
+  EXPECT_NE(slurp(out_ / "m.report.md").find("weights file dtypes: 2 x BF16, 4 x F16 (converted exactly"), std::string::npos)
+      << slurp(out_ / "m.report.md");
 }

@@ -109,7 +109,7 @@ qc::ResolvedModel random_model(std::uint64_t seed, int in, int lstm_hidden, cons
     for (int i = 0; i < 4 * lstm_hidden * in; ++i) l.w_ih.push_back(rng.uniform(-0.8, 0.8));
     for (int i = 0; i < 4 * lstm_hidden * lstm_hidden; ++i) l.w_hh.push_back(rng.uniform(-0.8, 0.8));
     for (int i = 0; i < 4 * lstm_hidden; ++i) l.b.push_back(rng.uniform(-0.5, 0.5));
-    m.lstm = l;
+    m.lstm.push_back(l);
     width = lstm_hidden;
   }
   for (std::size_t k = 0; k < outs.size(); ++k) {
@@ -236,10 +236,10 @@ void lstm_runner_matches_kernels(int bits) {
   qc::FloatModel fm(m);
   const auto calib = random_calibration(6, 6, 4, 20);
   const auto q = qc::quantize_model(fm, calib);
-  ASSERT_TRUE(q.lstm.has_value());
+  ASSERT_EQ(q.lstm.size(), 1u);
   using L = kern::Lstm<6, 5, W>;
-  const auto pin = pack<6, 20, W>(q.lstm->w_ih, &q.lstm->bias, q.lstm->requant_ih);
-  const auto prec = pack<5, 20, W>(q.lstm->w_hh, nullptr, q.lstm->requant_hh);
+  const auto pin = pack<6, 20, W>(q.lstm[0].w_ih, &q.lstm[0].bias, q.lstm[0].requant_ih);
+  const auto prec = pack<5, 20, W>(q.lstm[0].w_hh, nullptr, q.lstm[0].requant_hh);
   const auto phead = pack<5, 3, W>(q.dense[0].w, &q.dense[0].bias, q.dense[0].requant);
   const typename L::Params lp{params<6, 20, W>(pin), params<5, 20, W>(prec)};
   typename L::State st;

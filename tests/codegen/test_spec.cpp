@@ -112,10 +112,10 @@ TEST(Spec, ResolvesAnLstmWithEmptyPrefixAndSumsTheBiases) {
   w.tensors["bias_ih_l0"] = filled({12}, 0.25);
   w.tensors["bias_hh_l0"] = filled({12}, 0.5);
   const auto m = qc::resolve_model(s, w);
-  ASSERT_TRUE(m.lstm.has_value());
-  EXPECT_EQ(m.lstm->hidden, 3);
+  ASSERT_EQ(m.lstm.size(), 1u);
+  EXPECT_EQ(m.lstm[0].hidden, 3);
   EXPECT_EQ(m.output_size(), 3);
-  EXPECT_DOUBLE_EQ(m.lstm->b[7], 0.75);
+  EXPECT_DOUBLE_EQ(m.lstm[0].b[7], 0.75);
   w.tensors["weight_hh_l0"] = filled({12, 4}, 0.1);
   EXPECT_THROW(qc::resolve_model(s, w), qc::Error);
 }

@@ -16,20 +16,20 @@ namespace quadfx::codegen {
 /// Values seen inside the network during one forward call (for calibration).
 struct Trace {
   std::vector<double> input;                  // normalised input
-  std::vector<double> lstm_gates;             // 4H pre-activations (i, f, g, o)
-  std::vector<double> lstm_c, lstm_h;         // new cell and hidden state
+  std::vector<std::vector<double>> lstm_gates;    // per LSTM layer: 4H pre-activations (i, f, g, o)
+  std::vector<std::vector<double>> lstm_c, lstm_h;  // per LSTM layer: new cell and hidden state
   std::vector<std::vector<double>> dense_pre; // per dense layer: W x + b
   std::vector<std::vector<double>> dense_out; // per dense layer: activation(W x + b)
 };
 
 class FloatModel {
  public:
-  /// Caller-owned LSTM state (empty vectors for a model without LSTM).
+  /// Caller-owned LSTM state, one h and c per stacked layer (empty for a model without LSTM).
   struct State {
-    std::vector<double> h, c;
+    std::vector<std::vector<double>> h, c;
     void reset() {
-      std::fill(h.begin(), h.end(), 0.0);
-      std::fill(c.begin(), c.end(), 0.0);
+      for (auto& v : h) std::fill(v.begin(), v.end(), 0.0);
+      for (auto& v : c) std::fill(v.begin(), v.end(), 0.0);
     }
   };
 
@@ -38,7 +38,7 @@ class FloatModel {
   const ResolvedModel& model() const noexcept { return model_; }
   int input_size() const noexcept { return model_.input_size(); }
   int output_size() const noexcept { return model_.output_size(); }
-  bool has_lstm() const noexcept { return model_.lstm.has_value(); }
+  bool has_lstm() const noexcept { return !model_.lstm.empty(); }
   State make_state() const;
 
   /// x[i] = clip((raw[i] - mean[i]) / std[i], -clip, clip).

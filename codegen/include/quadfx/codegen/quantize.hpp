@@ -33,9 +33,12 @@ struct Calibration {
   std::size_t samples() const noexcept;
 };
 
-/// Reads tensor "inputs": [N, width] (rows; for an LSTM model one sequence of N steps) or
-/// [S, T, width] (S sequences of T steps; the LSTM state is reset at each sequence start).
-Calibration read_calibration(const std::string& path, int expected_width);
+/// Reads tensor "inputs": [N, width] rows for an MLP, [S, T, width] (S sequences of T steps;
+/// the LSTM state is reset at each sequence start) for a recurrent model, which refuses
+/// [N, width]. An MLP takes [S, T, width] as S x T independent rows. Every value must be a
+/// finite float.
+Calibration read_calibration(const std::string& path, int expected_width, bool recurrent);
+Calibration calibration_from_tensor(const Tensor& t, const std::string& path, int expected_width, bool recurrent);
 
 /// Smallest-error fraction bits for values with max |v| = absmax and the given headroom.
 int choose_frac_bits(double absmax, double headroom) noexcept;
@@ -47,7 +50,9 @@ struct Range {
   double absmax() const noexcept;
 };
 
-/// Per-output-channel symmetric quantisation of a row-major [rows][cols] matrix.
+/// Per-output-channel symmetric quantisation of a row-major [rows][cols] matrix. A row whose
+/// max |w| is below FLT_MIN (all zero, or subnormal: its scale would underflow) is quantised
+/// as zeros with scale 1.
 struct QuantMatrix {
   int rows = 0, cols = 0, bits = 16;
   std::vector<std::int32_t> q;      // row-major, in [-(2^(bits-1)-1), 2^(bits-1)-1]
@@ -78,6 +83,8 @@ struct QuantLstm {
   std::vector<kern::Requant> requant_hh;  // h accumulator -> Q3.12 gate
   Range gate_range, c_range, h_range;
   std::string prefix;
+  int layer = 0;                          // index in the stack
+  bool has_bias = true;
   std::size_t weight_bytes() const noexcept;
   std::size_t macs() const noexcept { return static_cast<std::size_t>(4) * hidden * (in + hidden); }
 };
@@ -87,8 +94,9 @@ struct QuantModel {
   int input_size = 0, output_size = 0;
   int input_frac = 0;
   Range input_range;
-  std::optional<QuantLstm> lstm;
+  std::vector<QuantLstm> lstm;            // stacked LSTM layers (empty: none)
   std::vector<QuantDense> dense;
+  bool count_saturations = false;
   int output_frac() const noexcept;
 };
 
@@ -104,21 +112,26 @@ class IntRunner {
   /// in: input_size int16 in Q(15-input_frac); out: output_size int16 in Q(15-output_frac).
   void forward(const std::int16_t* in, std::int16_t* out);
 
-  /// Saturation counts since construction: per stage (LSTM first if present, then each dense
+  /// Saturation counts since construction: per stage (each LSTM layer, then each dense
   /// layer), how many int16 pre-activations hit -32768 or 32767, out of how many.
   struct Saturation {
     std::size_t saturated = 0, total = 0;
   };
   const std::vector<Saturation>& saturation() const noexcept { return sat_; }
+  /// What the generated Model::forward counts for saturations() in the last call: dense
+  /// pre-activations and LSTM cell states at the int16 rails.
+  std::uint32_t last_call_saturations() const noexcept { return last_sat_; }
 
  private:
   const QuantModel& q_;
-  std::vector<std::int16_t> h_, c_;
+  std::vector<std::vector<std::int16_t>> h_, c_;
   std::vector<Saturation> sat_;
+  std::uint32_t last_sat_ = 0;
 };
 
-/// The float wrapper's input step, in float as the generated code does it.
-void quantize_input(const ResolvedModel& m, int input_frac, const float* raw, std::int16_t* out);
+/// The float wrapper's input step, in float as the generated code does it. Returns how many
+/// inputs hit the int16 rails (what the generated quantize_input counts).
+std::uint32_t quantize_input(const ResolvedModel& m, int input_frac, const float* raw, std::int16_t* out);
 /// The float wrapper's output step.
 void dequantize_output(const ResolvedModel& m, int output_frac, const std::int16_t* in, float* out);
 

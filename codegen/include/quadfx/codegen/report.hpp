@@ -21,6 +21,7 @@ struct Evaluation {
   std::vector<std::vector<std::int16_t>> golden_in_q, golden_out_q;
   std::vector<std::vector<float>> golden_out;      // float wrapper output (fixed point)
   std::vector<std::vector<double>> golden_float;   // float model output
+  std::vector<std::uint32_t> golden_saturations;   // Model::saturations() after each golden step
 };
 
 /// Runs float model and integer network over every calibration sequence (state reset at

@@ -5,7 +5,7 @@
 // relative to the start of the data buffer) plus an optional "__metadata__" string map.
 //
 // The reader is strict: N must fit in the file, the header must be a JSON object, every
-// tensor must have a supported dtype (F32, F64), a shape whose element count times the dtype
+// tensor must have a supported dtype (F16, BF16, F32, F64), a shape whose element count times the dtype
 // size equals end - begin, offsets inside the buffer, and the tensors must tile the buffer
 // without overlap or holes. Values are widened to double and must be finite. Every error
 // names the file and, where there is one, the tensor.
@@ -21,7 +21,9 @@
 
 namespace quadfx::codegen {
 
-enum class DType { F32, F64 };
+/// Floating-point dtypes read (and written). F16 (IEEE binary16) and BF16 (bfloat16) are
+/// converted exactly to double on read; on write, values are rounded to nearest, ties to even.
+enum class DType { F32, F64, F16, BF16 };
 
 const char* dtype_name(DType dtype) noexcept;
 std::size_t dtype_size(DType dtype) noexcept;

@@ -4,10 +4,11 @@
 //   policy    = MLP                      (input -> dense ... dense -> output)
 //   estimator = LSTM + linear head       (input -> LSTM h -> dense -> output)
 // Tensor names follow PyTorch: nn.Sequential "<prefix>.<i>.weight/.bias", nn.LSTM
-// "<prefix>.weight_ih_l0" [4H, I], "weight_hh_l0" [4H, H], "bias_ih_l0", "bias_hh_l0" [4H]
-// (gate order i, f, g, o). The format is documented with examples in codegen/README.md.
+// "<prefix>.weight_ih_l<k>" [4H, I], "weight_hh_l<k>" [4H, H], "bias_ih_l<k>", "bias_hh_l<k>" [4H]
+// (gate order i, f, g, o; k = 0 .. num_layers - 1). The format is documented with examples in codegen/README.md.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,7 +29,8 @@ struct VectorSource {
 
 struct DenseSpec {
   std::string weight;            // tensor [out, in]
-  std::string bias;              // tensor [out]
+  std::string bias;              // tensor [out]; empty when has_bias is false
+  bool has_bias = true;          // false: "bias": null in the spec (nn.Linear(bias=False))
   Activation activation = Activation::None;
   int weight_bits = 0;           // 0: the model's weight_bits
   int expect_out = 0;            // 0: any; else the weight's rows must match
@@ -38,6 +40,8 @@ struct LstmSpec {
   std::string prefix;            // "" or e.g. "lstm" (names become "lstm.weight_ih_l0")
   int hidden_size = 0;           // 0: from the tensors; else must match
   int weight_bits = 0;           // 0: the model's weight_bits
+  int num_layers = 1;            // stacked layers: tensors "_l0", "_l1", ... (nn.LSTM(num_layers=N))
+  bool has_bias = true;          // false: "bias": null (nn.LSTM(bias=False)), no bias_ih/bias_hh tensors
   std::string tensor(const std::string& base) const { return prefix.empty() ? base : prefix + "." + base; }
 };
 
@@ -54,11 +58,18 @@ struct ModelSpec {
   std::optional<LstmSpec> lstm;
   std::vector<DenseSpec> mlp;
   VectorSource output_scale, output_offset;
+  bool count_saturations = false;  // generated Model::saturations() (spec field "count_saturations")
+  std::vector<std::string> ignore_tensors;  // tensors of the file the spec leaves out on purpose
 
   /// Paths resolved against the spec's folder.
   std::string weights_path() const;
   std::string calibration_path() const;
 };
+
+/// Kind of a JSON input of `generate`, read from its content: a decision table has the field
+/// "com_height_offset_m", a model spec has "weights". Error naming the file otherwise.
+enum class InputKind { ModelSpec, DecisionTable };
+InputKind detect_input_kind(const std::string& text, const std::string& path);
 
 /// Parses a spec file; Error naming the file and the field on any problem.
 ModelSpec parse_spec(const std::string& path);
@@ -67,29 +78,39 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path);
 struct DenseWeights {
   int in = 0, out = 0;
   std::vector<double> w;          // [out][in] row-major
-  std::vector<double> b;          // [out]
+  std::vector<double> b;          // [out] (zeros without a bias)
   Activation activation = Activation::None;
   int weight_bits = 16;
-  std::string weight_name, bias_name;
+  std::string weight_name, bias_name;  // bias_name "" without a bias
 };
 
 struct LstmWeights {
   int in = 0, hidden = 0;
   std::vector<double> w_ih;       // [4H][in]
   std::vector<double> w_hh;       // [4H][H]
-  std::vector<double> b;          // [4H] = bias_ih + bias_hh
+  std::vector<double> b;          // [4H] = bias_ih + bias_hh (zeros without bias)
   int weight_bits = 16;
   std::string prefix;
+  int layer = 0;                  // index in the stack (tensor suffix _l<layer>)
+  bool has_bias = true;
+  std::string tensor(const std::string& base) const {  // "lstm.weight_ih_l1" for base "weight_ih"
+    return (prefix.empty() ? "" : prefix + ".") + base + "_l" + std::to_string(layer);
+  }
 };
 
 /// A spec with its tensors loaded, shapes checked and chained.
 struct ResolvedModel {
   ModelSpec spec;
   std::string weights_path;
-  std::optional<LstmWeights> lstm;
+  std::vector<LstmWeights> lstm;                 // stacked LSTM layers (empty: no LSTM stage)
   std::vector<DenseWeights> dense;
   std::vector<double> input_mean, input_std;     // size input_size (identity: 0 / 1)
   std::vector<double> output_scale, output_offset;  // size output_size (identity: 1 / 0)
+  std::vector<std::string> used_tensors;         // every tensor of the file the model reads
+  std::vector<std::string> unused_tensors;       // tensors of the file the spec neither uses nor ignores
+  std::vector<std::string> ignored_tensors;      // unused on purpose: spec's ignore_tensors, or training-only
+                                                 // action noise (std, action_std, log_std)
+  std::map<std::string, int> dtypes;             // dtype -> number of used tensors stored in it
 
   int input_size() const noexcept { return spec.input_size; }
   int output_size() const noexcept;
