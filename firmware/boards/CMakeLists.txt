@@ -11,6 +11,7 @@ if(CMAKE_CROSSCOMPILING)
     ${CMAKE_CURRENT_SOURCE_DIR}/common/common.cpp
     ${_board_dir}/board.cpp)
   target_include_directories(quadfx_board PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+  target_compile_definitions(quadfx_board PRIVATE QUADFX_BOARD_NAME="${QUADFX_BOARD}")
   set(QUADFX_BOARD_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/common/mps2.ld
       CACHE INTERNAL "Linker script of the QEMU MPS2 boards")
 else()

@@ -3,7 +3,11 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
+#include <sstream>
 #include <stdexcept>
+
+#include "quadfx/fw/command_limits.hpp"
 
 #include "quadfx/sim/friction.hpp"
 
@@ -46,7 +50,9 @@ void add_run_options(CLI::App& app, RunConfig& config, RunCliOptions& o, unsigne
   }
   if (groups & kEpisodeOptions) {
     app.add_option("--seconds", config.seconds, "simulated duration, s")->capture_default_str();
-    app.add_option("--skip", config.metrics.skip_s, "seconds skipped before the metrics window")->capture_default_str();
+    o.skip_option =
+        app.add_option("--skip", config.metrics.skip_s, "seconds skipped before the metrics window (< --seconds)")
+            ->capture_default_str();
     app.add_option("--start-x", config.reset.x_m, "initial base x, m (for patches)")->capture_default_str();
   }
   if (groups & kFallOptions) {
@@ -54,9 +60,69 @@ void add_run_options(CLI::App& app, RunConfig& config, RunCliOptions& o, unsigne
   }
 }
 
+void check_option(const std::string& option, double value, double lo, double hi, bool lo_open, const std::string& what,
+                  const std::string& unit) {
+  const bool ok = std::isfinite(value) && (lo_open ? value > lo : value >= lo) && value <= hi;
+  if (ok) return;
+  std::ostringstream range;
+  range << (what.empty() ? "it" : what) << " must be ";
+  if (lo_open) range << "> " << lo << " and at most " << hi;
+  else range << "in " << lo << " .. " << hi;
+  if (!unit.empty()) range << " " << unit;
+  std::ostringstream m;
+  m << option << " " << value << ": ";
+  if (!std::isfinite(value)) m << "not a finite number (" << range.str() << ")";
+  else m << range.str();
+  throw std::invalid_argument(m.str());
+}
+
+namespace {
+
+/// The world's friction coefficients: positive, and no more than a rubber-on-rubber 10.
+constexpr double kMaxMu = 10.0;
+
+/// Every numeric option of the shared set, by its name: finite, in range, consistent.
+void check_run_options(const RunCliOptions& o, const RunConfig& c) {
+  const fw::Commands& k = c.commands;
+  const fw::CommandTable& L = fw::kCommandLimits;
+  const auto table = [](const char* option, float x, const fw::CommandRange& r, const char* what, const char* unit) {
+    check_option(option, x, r.min, r.max, false, what, unit);
+  };
+  table("--vx", k.vx_mps, L.vx_mps, "vx", "m/s");
+  table("--vy", k.vy_mps, L.vy_mps, "vy", "m/s");
+  table("--wz", k.wz_rad_s, L.wz_rad_s, "wz", "rad/s");
+  table("--freq", k.freq_hz, L.freq_hz, "gait frequency", "Hz");
+  table("--duty", k.duty, L.duty, "duty", "");
+  table("--swing-height", k.swing_height_m, L.swing_height_m, "swing height", "m");
+  if (o.com_height) table("--com-height", *o.com_height, L.com_height_offset_m, "CoM height offset", "m");
+  const WorldConfig& w = c.world;
+  check_option("--mu", w.mu, 0.0, kMaxMu, true, "mu");
+  check_option("--substeps", w.substeps, 1, 64, false, "substeps");
+  check_option("--solver-iterations", w.solver_iterations, 1, 1000, false, "solver iterations");
+  const Randomisation& r = w.randomisation;
+  check_option("--gyro-noise", r.gyro_noise_rad_s, 0.0, 10.0, false, "the noise std", "rad/s");
+  check_option("--gravity-noise", r.gravity_noise, 0.0, 1.0, false, "the noise std");
+  check_option("--joint-noise", r.joint_pos_noise_rad, 0.0, 1.0, false, "the noise std", "rad");
+  check_option("--joint-vel-noise", r.joint_vel_noise_rad_s, 0.0, 100.0, false, "the noise std", "rad/s");
+  check_option("--latency", r.latency_physics_steps, 0, Randomisation::kMaxLatencySteps, false, "latency",
+               "physics steps");
+  check_option("--seconds", c.seconds, 0.0, 3600.0, true, "duration", "s");
+  check_option("--skip", c.metrics.skip_s, 0.0, 3600.0, false, "evaluation skip", "s");
+  if (o.skip_option && o.skip_option->count() > 0 && !(c.metrics.skip_s < c.seconds)) {
+    std::ostringstream m;
+    m << "--skip " << c.metrics.skip_s << ": must be shorter than --seconds " << c.seconds
+      << " (the metrics window would be empty)";
+    throw std::invalid_argument(m.str());
+  }
+  check_option("--start-x", c.reset.x_m, -1000.0, 1000.0, false, "start x", "m");
+}
+
+}  // namespace
+
 void finish_run_options(const RunCliOptions& o, RunConfig& config) {
   fw::Commands& k = config.commands;
   WorldConfig& w = config.world;
+  check_run_options(o, config);
   if (!parse_gait(o.gait, k.gait)) {
     throw std::invalid_argument("unknown gait '" + o.gait + "' (known: pronk, trot, pace, bound)");
   }
@@ -65,14 +131,21 @@ void finish_run_options(const RunCliOptions& o, RunConfig& config) {
   }
   for (const std::string& p : o.patches) {
     const auto v = split_colon_numbers(p, "--patch", 3);
+    check_option("--patch " + p + ": X0", v[0], -1000.0, 1000.0, false, "X0", "m");
+    check_option("--patch " + p + ": X1", v[1], v[0], 1000.0, true, "X1", "m");
+    check_option("--patch " + p + ": MU", v[2], 0.0, kMaxMu, true, "mu");
     w.patches.push_back(FrictionPatch{static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])});
   }
   for (const std::string& s : o.switches) {
     const auto v = split_colon_numbers(s, "--switch", 2);
+    check_option("--switch " + s + ": T", v[0], 0.0, 3600.0, false, "T", "s");
+    check_option("--switch " + s + ": MU", v[1], 0.0, kMaxMu, true, "mu");
     w.switches.push_back(FrictionSwitch{static_cast<float>(v[0]), static_cast<float>(v[1])});
   }
   if (!o.motor_strength.empty()) {
     const auto v = split_colon_numbers(o.motor_strength, "--motor-strength", 2);
+    check_option("--motor-strength " + o.motor_strength + ": MIN", v[0], 0.0, 10.0, true, "MIN");
+    check_option("--motor-strength " + o.motor_strength + ": MAX", v[1], v[0], 10.0, false, "MAX");
     w.randomisation.motor_strength_min = static_cast<float>(v[0]);
     w.randomisation.motor_strength_max = static_cast<float>(v[1]);
   }

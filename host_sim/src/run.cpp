@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "quadfx/fw/command_limits.hpp"
+
 namespace quadfx::sim {
 
 const char* gait_name(fw::Gait gait) noexcept {
@@ -35,19 +37,23 @@ std::string validate(const RunConfig& c) {
   const std::string world = validate(c.world);
   if (!world.empty()) err << world << "; ";
   if (!(c.seconds > 0.0) || c.seconds > 3600.0) err << "duration must be in (0, 3600] s (got " << c.seconds << "); ";
+  // The board's command table (quadfx/fw/command_limits.hpp): the same ranges it clamps to.
   const fw::Commands& k = c.commands;
-  if (!(k.freq_hz >= 1.5f && k.freq_hz <= 4.0f)) err << "gait frequency must be in 1.5 .. 4 Hz (got " << k.freq_hz << "); ";
-  if (!(k.duty > 0.0f && k.duty < 1.0f)) err << "duty must be in (0, 1) (got " << k.duty << "); ";
-  if (!(std::fabs(k.vx_mps) <= 3.0f)) err << "vx must be in -3 .. 3 m/s (got " << k.vx_mps << "); ";
-  if (!(std::fabs(k.vy_mps) <= 1.0f)) err << "vy must be in -1 .. 1 m/s (got " << k.vy_mps << "); ";
-  if (!(std::fabs(k.wz_rad_s) <= 1.0f)) err << "wz must be in -1 .. 1 rad/s (got " << k.wz_rad_s << "); ";
-  if (!(k.com_height_offset_m >= -0.45f && k.com_height_offset_m <= 0.10f)) {
-    err << "CoM height offset must be in -0.45 .. 0.10 m (got " << k.com_height_offset_m << "); ";
-  }
-  if (!(k.swing_height_m >= 0.03f && k.swing_height_m <= 0.30f)) {
-    err << "swing height must be in 0.03 .. 0.30 m (got " << k.swing_height_m << "); ";
-  }
-  if (!(c.metrics.skip_s >= 0.0)) err << "evaluation skip must be >= 0 s; ";
+  const fw::CommandTable& L = fw::kCommandLimits;
+  const auto range = [&err](const char* what, const char* unit, float x, const fw::CommandRange& r) {
+    if (!r.contains(x)) err << what << " must be in " << r.min << " .. " << r.max << unit << " (got " << x << "); ";
+  };
+  range("gait frequency", " Hz", k.freq_hz, L.freq_hz);
+  range("duty", "", k.duty, L.duty);
+  range("vx", " m/s", k.vx_mps, L.vx_mps);
+  range("vy", " m/s", k.vy_mps, L.vy_mps);
+  range("wz", " rad/s", k.wz_rad_s, L.wz_rad_s);
+  range("CoM height offset", " m", k.com_height_offset_m, L.com_height_offset_m);
+  if (c.controller_options.com_height_offset_m)
+    range("CoM height offset", " m", *c.controller_options.com_height_offset_m, L.com_height_offset_m);
+  range("swing height", " m", k.swing_height_m, L.swing_height_m);
+  range("pitch", " rad", k.pitch_rad, L.pitch_rad);
+  if (!(c.metrics.skip_s >= 0.0 && std::isfinite(c.metrics.skip_s))) err << "evaluation skip must be >= 0 s; ";
   std::string s = err.str();
   if (s.size() >= 2) s.resize(s.size() - 2);
   return s;

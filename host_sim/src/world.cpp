@@ -2,6 +2,7 @@
 #include "quadfx/sim/world.hpp"
 
 #include "bullet_ground.hpp"
+#include "quadfx/fw/pd.hpp"
 
 #include <btBulletDynamicsCommon.h>
 
@@ -362,14 +363,8 @@ void World::Impl::physics_step() noexcept {
     const fw::JointLimits& lim = r.limits[ju % fw::kJointsPerLeg];
     const float q = static_cast<float>(body->getJointPos(j));
     const float qd = static_cast<float>(body->getJointVel(j));
-    float tau = strength[ju] * (a.kp_nm_rad[ju] * (a.q_des_rad[ju] - q) +
-                                a.kd_nm_s_rad[ju] * (a.qd_des_rad_s[ju] - qd) + a.tau_ff_nm[ju]);
-    // Torque-speed envelope: driving torque vanishes linearly at the speed limit.
-    if (tau * qd > 0.0f) {
-      const float avail = lim.tau_max_nm * std::max(0.0f, 1.0f - std::fabs(qd) / lim.qd_max_rad_s);
-      tau = std::clamp(tau, -avail, avail);
-    }
-    tau = std::clamp(tau, -lim.tau_max_nm, lim.tau_max_nm);
+    // The PD law and the torque-speed envelope of quadfx/fw/pd.hpp (the supervisor's too).
+    const float tau = fw::motor_torque(strength[ju] * fw::pd_torque(a, static_cast<unsigned>(j), q, qd), qd, lim);
     truth.tau_nm[ju] = tau;
     body->addJointTorque(j, tau);
   }

@@ -77,6 +77,30 @@ add_executable(quadfx_app_tests test_control_loop.cpp test_supervisor_limits.cpp
 target_link_libraries(quadfx_app_tests PRIVATE quadfx::app GTest::gtest_main quadfx_warnings)
 gtest_discover_tests(quadfx_app_tests PROPERTIES LABELS unit)
 
+# Bad option values: refused with exit status 2 and a message naming the option (the regex
+# matches the message and the status the shell appends).
+function(quadfx_expect_refused name regex)
+  add_test(NAME ${name} COMMAND sh -c "\"$0\" \"$@\" >/dev/null; echo exit=$?" ${ARGN})
+  set_tests_properties(${name} PROPERTIES LABELS unit TIMEOUT 60 PASS_REGULAR_EXPRESSION "${regex}.*exit=2")
+endfunction()
+if(TARGET quadfx-sim)
+  set(_sim $<TARGET_FILE:quadfx-sim> run --controller stand --seconds 1)
+  quadfx_expect_refused(cli.sim_refuses_mu_inf "--mu inf: not a finite number" ${_sim} --mu inf)
+  quadfx_expect_refused(cli.sim_refuses_patch_inf "--patch 0:inf:0.5: X1 inf: not a finite number" ${_sim} --patch 0:inf:0.5)
+  quadfx_expect_refused(cli.sim_refuses_joint_noise_nan "--joint-noise nan: not a finite number" ${_sim} --joint-noise nan)
+  quadfx_expect_refused(cli.sim_refuses_skip_beyond_seconds "--skip 5: must be shorter than --seconds 1" ${_sim} --skip 5)
+  quadfx_expect_refused(cli.sim_refuses_duty_beyond_table "--duty 0.95: duty must be in 0.2 .. 0.8" ${_sim} --duty 0.95)
+endif()
+if(TARGET quadfx-hil)
+  set(_hil_host $<TARGET_FILE:quadfx-hil> --board host --controller reference --seconds 2)
+  quadfx_expect_refused(cli.hil_refuses_nan_burst_nan "--nan-burst 1:nan: D nan: not a finite number" ${_hil_host} --nan-burst 1:nan)
+  quadfx_expect_refused(cli.hil_refuses_drop_beyond_1 "--drop 1.5: a probability must be in 0 .. 1" ${_hil_host} --drop 1.5)
+  quadfx_expect_refused(cli.hil_refuses_a_non_elf_firmware "is not an ELF file"
+    $<TARGET_FILE:quadfx-hil> --board mps2-an386 --firmware ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt --seconds 1)
+  quadfx_expect_refused(cli.hil_refuses_a_host_binary_as_firmware "is not a 32-bit little-endian ARM ELF"
+    $<TARGET_FILE:quadfx-hil> --board mps2-an386 --firmware $<TARGET_FILE:quadfx-hil> --seconds 1)
+endif()
+
 # Host-in-the-loop runs (quadfx-hil). The host board needs no emulator; the QEMU boards use the
 # firmware ELFs of the cortex-m4 / cortex-m7 presets (build/cortex-m*/bin) and are skipped
 # (exit 77) until those exist: scripts/test.sh builds every preset before running tests.

@@ -1,11 +1,14 @@
 // On-board test of the link and the control loop (QEMU, label target): the golden frames
 // encode to the same bytes as on the host, decoding and every-bit-flip rejection work on the
-// target, and the loop's watchdog / damping / recovery behave as in the host unit tests.
+// target, the loop's failsafe ladder (hold, stance, damping, recovery) behaves as in the host
+// unit tests, and the supervisor's actuation limits hold on the same random and adversarial
+// cases as the host property test (limit_cases.hpp).
 #include <cmath>
 #include <cstdint>
 #include <limits>
 
 #include "harness.hpp"
+#include "limit_cases.hpp"
 #include "link_golden.hpp"
 #include "quadfx/app/control_loop.hpp"
 #include "quadfx/fw/reference_controller.hpp"
@@ -24,8 +27,15 @@ void tx(void*, const std::uint8_t* d, std::size_t n) {
   for (std::size_t i = 0; i < n && g_tx_size < sizeof g_tx; ++i) g_tx[g_tx_size++] = d[i];
 }
 
+/// A short stance rung, so the whole ladder fits in the transmit buffer.
+app::LoopConfig short_ladder() {
+  app::LoopConfig c;
+  c.safety.stance_max_periods = 6;
+  return c;
+}
+
 fw::ReferenceController g_controller;
-app::ControlLoop g_loop(g_controller, fw::kGo1, &tx, nullptr);
+app::ControlLoop g_loop(g_controller, fw::kGo1, &tx, nullptr, short_ladder());
 std::uint16_t g_seq = 0;
 
 void period(std::uint32_t tick, const fw::Sensors* s) {
@@ -93,16 +103,23 @@ QFX_TEST(loop_watchdog_damping_and_recovery) {
   period(++tick, nullptr);
   QFX_CHECK(g_loop.mode() == ql::SafetyMode::Hold);
   period(++tick, nullptr);
-  QFX_CHECK(g_loop.mode() == ql::SafetyMode::Damping);
+  QFX_CHECK(g_loop.mode() == ql::SafetyMode::Stance);
+  period(++tick, &s);  // a short outage: back from the stance
+  QFX_CHECK(g_loop.mode() == ql::SafetyMode::Run);
   fw::Sensors bad = s;
   bad.qd_rad_s[4] = std::numeric_limits<float>::quiet_NaN();
   for (int i = 0; i < 5; ++i) period(++tick, &bad);
+  QFX_CHECK(g_loop.mode() == ql::SafetyMode::Stance);
+  for (int i = 0; i < 5; ++i) period(++tick, &bad);  // beyond the stance: damping
   QFX_CHECK(g_loop.mode() == ql::SafetyMode::Damping);
   for (int i = 0; i < 2; ++i) period(++tick, &s);
   QFX_CHECK(g_loop.mode() == ql::SafetyMode::Run);
+  QFX_CHECK_EQ(g_loop.counter(ql::StatusCounter::StanceEntries), 2);
+  QFX_CHECK_EQ(g_loop.counter(ql::StatusCounter::StanceRecoveries), 1);
   QFX_CHECK_EQ(g_loop.counter(ql::StatusCounter::DampingEntries), 1);
   QFX_CHECK_EQ(g_loop.counter(ql::StatusCounter::Recoveries), 1);
-  QFX_CHECK_EQ(g_loop.counter(ql::StatusCounter::SensorNanRejects), 5);
+  QFX_CHECK_EQ(g_loop.counter(ql::StatusCounter::SensorNanRejects), 10);
+  QFX_CHECK(!g_loop.supervisor().check_actuation(g_loop.limited_state(), g_loop.last_output().actuation));
   QFX_CHECK_EQ(g_loop.counter(ql::StatusCounter::Periods), tick);
   // Every period answered with an actuation and a telemetry frame.
   ql::FrameDecoder d;
@@ -114,6 +131,53 @@ QFX_TEST(loop_watchdog_damping_and_recovery) {
   }
   QFX_CHECK_EQ(act, static_cast<int>(tick));
   QFX_CHECK_EQ(tel, static_cast<int>(tick));
+}
+
+// The host's property test on the board (same generator, same cases; the float code of the
+// clamps compiles to other instructions here: FMA contraction, the FPU's own rounding).
+QFX_TEST(supervisor_limits_hold_for_random_and_adversarial_outputs) {
+  const app::Supervisor sup(fw::kGo1);
+  quadfx::testing::XorShift r;
+  int violations = 0, limited = 0;
+  for (int k = 0; k < 20000; ++k) {
+    fw::Sensors s;
+    fw::Actuation a;
+    quadfx::testing::make_case(r, fw::kGo1, k % 8 != 0, s, a);
+    const app::ClampCounts n = sup.clamp_actuation(s, a);
+    limited += n.clamped > 0;
+    if (sup.check_actuation(s, a)) {
+      if (violations < 3) quadfx::hal::log_printf("  case %d violates the limits\n", k);
+      ++violations;
+    }
+  }
+  QFX_CHECK_EQ(violations, 0);
+  QFX_CHECK(limited > 10000);
+}
+
+QFX_TEST(the_two_outputs_that_once_broke_the_torque_limit) {
+  const app::Supervisor sup(fw::kGo1);
+  fw::Sensors s;
+  s.q_rad = fw::kGo1.default_q_rad;
+  fw::Actuation a;
+  sup.damping_actuation(s.q_rad, a);
+  for (unsigned j = 0; j < 12; ++j) {  // kp 0, kd 10, qd_des -30: -301 Nm before
+    a.kp_nm_rad[j] = 0.0f;
+    a.kd_nm_s_rad[j] = 10.0f;
+    a.qd_des_rad_s[j] = -30.0f;
+  }
+  sup.clamp_actuation(s, a);
+  QFX_CHECK(!sup.check_actuation(s, a));
+  for (unsigned j = 0; j < 12; ++j) {  // q_des pinned at the joint limit, the joint beyond it
+    const fw::JointLimits& lim = fw::kGo1.limits[j % 3];
+    s.q_rad[j] = lim.q_min_rad - 0.34f;
+    s.qd_rad_s[j] = -2.9f * lim.qd_max_rad_s;
+    a.q_des_rad[j] = lim.q_min_rad;
+    a.kp_nm_rad[j] = 100.0f;
+    a.kd_nm_s_rad[j] = 10.0f;
+    a.qd_des_rad_s[j] = 0.0f;
+  }
+  sup.clamp_actuation(s, a);
+  QFX_CHECK(!sup.check_actuation(s, a));
 }
 
 int main() { return qfx_test::run_all("link"); }

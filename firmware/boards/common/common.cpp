@@ -4,6 +4,14 @@
 #include "quadfx/hal/board.hpp"
 #include "semihost.hpp"
 
+// The board this image was built for, recorded in the image (kept by the linker script) so
+// that quadfx-hil can refuse an image for another board before starting QEMU.
+#ifndef QUADFX_BOARD_NAME
+#error "QUADFX_BOARD_NAME: set by firmware/boards/CMakeLists.txt"
+#endif
+extern "C" __attribute__((section(".quadfx.board"), used)) const char quadfx_board_record[] =
+    "quadfx-board=" QUADFX_BOARD_NAME;
+
 namespace quadfx::hal {
 
 void log_write(const char* s) noexcept { board::semihost_call(board::kSysWrite0, s); }

@@ -29,6 +29,7 @@ SECTIONS
   .rodata : ALIGN(8)
   {
     *(.rodata .rodata.*)
+    KEEP(*(.quadfx.board))   /* "quadfx-board=<board>": read by quadfx-hil */
   } > FLASH
 
   .ARM.extab : { *(.ARM.extab* .gnu.linkonce.armextab.*) } > FLASH

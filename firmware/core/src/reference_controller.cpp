@@ -3,6 +3,7 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "quadfx/fw/command_limits.hpp"
 #include "quadfx/fw/fastmath.hpp"
 
 namespace quadfx::fw {
@@ -83,14 +84,18 @@ void ReferenceGait::reset() noexcept {
 
 void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) noexcept {
   // Sanitise commands: the controller never fails, whatever it is told.
-  const float freq = clampf(finite_or(c_in.freq_hz, 2.0f), 0.5f, 6.0f);
-  const float duty = clampf(finite_or(c_in.duty, 0.5f), 0.05f, 0.95f);  // of the schedule
-  const float vx_target = clampf(finite_or(c_in.vx_mps, 0.0f), -3.0f, 3.0f);
-  const float vy_target = clampf(finite_or(c_in.vy_mps, 0.0f), -1.5f, 1.5f);
-  const float wz_cmd = clampf(finite_or(c_in.wz_rad_s, 0.0f), -2.0f, 2.0f);
-  const float h_off = clampf(finite_or(c_in.com_height_offset_m, 0.0f), -0.15f, 0.05f);
-  float h_swing = clampf(finite_or(c_in.swing_height_m, 0.08f), 0.0f, 0.30f);
-  const float pitch_cmd = clampf(finite_or(c_in.pitch_rad, 0.0f), -0.5f, 0.5f);
+  // To the one command table (quadfx/fw/command_limits.hpp), non-finite -> the default.
+  const CommandTable& L = kCommandLimits;
+  const Commands def{};
+  const float freq = L.freq_hz.clamp(finite_or(c_in.freq_hz, def.freq_hz));
+  const float duty = L.duty.clamp(finite_or(c_in.duty, def.duty));  // of the schedule
+  const float vx_target = L.vx_mps.clamp(finite_or(c_in.vx_mps, def.vx_mps));
+  const float vy_target = L.vy_mps.clamp(finite_or(c_in.vy_mps, def.vy_mps));
+  const float wz_cmd = L.wz_rad_s.clamp(finite_or(c_in.wz_rad_s, def.wz_rad_s));
+  // The table's CoM range is the operator's; the stance the IK reaches is narrower.
+  const float h_off = clampf(L.com_height_offset_m.clamp(finite_or(c_in.com_height_offset_m, 0.0f)), -0.15f, 0.05f);
+  float h_swing = L.swing_height_m.clamp(finite_or(c_in.swing_height_m, def.swing_height_m));
+  const float pitch_cmd = L.pitch_rad.clamp(finite_or(c_in.pitch_rad, def.pitch_rad));
   const float dt = clampf(finite_or(dt_s, 0.0f), 0.0f, 0.1f);
 
   // 1-2: clock and schedule.

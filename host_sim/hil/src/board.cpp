@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -29,6 +30,33 @@ namespace quadfx::hil {
 namespace {
 
 std::string errno_text(const std::string& what) { return what + ": " + std::strerror(errno); }
+
+}  // namespace
+
+void check_firmware_image(const std::string& path, const std::string& machine) {
+  std::ifstream f(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const auto u8 = [&bytes](std::size_t i) { return static_cast<unsigned char>(bytes[i]); };
+  if (!f.good() && !f.eof()) throw std::runtime_error("firmware '" + path + "': cannot be read");
+  if (bytes.size() < 52 || bytes.compare(0, 4, "\x7f" "ELF") != 0)
+    throw std::runtime_error("firmware '" + path + "' is not an ELF file");
+  const unsigned machine_id = u8(18) | (u8(19) << 8);  // e_machine, little-endian
+  if (u8(4) != 1 || u8(5) != 1 || machine_id != 40u)
+    throw std::runtime_error("firmware '" + path + "' is not a 32-bit little-endian ARM ELF (e_machine " +
+                             std::to_string(machine_id) + ", class " + std::to_string(u8(4)) + "): not a board image");
+  const std::string tag = "quadfx-board=";
+  const std::size_t at = bytes.find(tag);
+  if (at == std::string::npos)
+    throw std::runtime_error("firmware '" + path + "' records no board (no '" + tag +
+                             "' in the image): rebuild it with the cross presets");
+  const std::size_t end = bytes.find('\0', at);
+  const std::string built_for = bytes.substr(at + tag.size(), end == std::string::npos ? std::string::npos : end - at - tag.size());
+  if (built_for != machine)
+    throw std::runtime_error("firmware '" + path + "' was built for " + built_for + ", not for --board " + machine +
+                             " (the cortex-m4 preset builds mps2-an386 images, cortex-m7 mps2-an500)");
+}
+
+namespace {
 
 class Fd {
  public:
@@ -55,6 +83,7 @@ class QemuBoard final : public Board {
                                "' not found (build the cross preset, e.g. cmake --build --preset cortex-m4, "
                                "or pass --firmware)");
     }
+    check_firmware_image(o.firmware_elf, o.machine);
     // Listening socket on loopback, ephemeral port.
     listen_.reset(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0));
     if (listen_.get() < 0) throw std::runtime_error(errno_text("socket"));
@@ -154,7 +183,7 @@ class QemuBoard final : public Board {
       const ssize_t n = ::send(conn_.get(), data, size, MSG_NOSIGNAL);
       if (n < 0) {
         if (errno == EINTR) continue;
-        throw std::runtime_error(errno_text("board link send"));
+        throw std::runtime_error(errno_text("board link send") + exit_text() + "; QEMU's output:\n" + log());
       }
       data += n;
       size -= static_cast<std::size_t>(n);
@@ -170,8 +199,8 @@ class QemuBoard final : public Board {
       throw std::runtime_error(errno_text("board link poll"));
     }
     const ssize_t n = ::recv(conn_.get(), out, capacity, 0);
-    if (n == 0) throw std::runtime_error("the board closed its UART link (QEMU exited?):\n" + log());
-    if (n < 0) throw std::runtime_error(errno_text("board link recv"));
+    if (n == 0) throw std::runtime_error("the board closed its UART link (QEMU exited?)" + exit_text() + ":\n" + log());
+    if (n < 0) throw std::runtime_error(errno_text("board link recv") + exit_text() + "; QEMU's output:\n" + log());
     return static_cast<std::size_t>(n);
   }
 
@@ -202,6 +231,22 @@ class QemuBoard final : public Board {
   std::string name() const override { return options_.machine + " (QEMU, " + options_.firmware_elf + ")"; }
 
  private:
+  /// ", QEMU exited with status N" once QEMU is gone (waits up to a second for it).
+  std::string exit_text() {
+    if (pid_ <= 0) return {};
+    int status = 0;
+    for (int i = 0; i < 50; ++i) {
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        if (WIFEXITED(status)) return ", QEMU exited with status " + std::to_string(WEXITSTATUS(status));
+        if (WIFSIGNALED(status)) return ", QEMU killed by signal " + std::to_string(WTERMSIG(status));
+        return ", QEMU ended";
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return {};
+  }
+
   QemuOptions options_;
   Fd listen_, conn_;
   pid_t pid_ = -1;

@@ -14,6 +14,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "quadfx/hil/board.hpp"
 #include "quadfx/hil/cli.hpp"
 #include "quadfx/hil/hil.hpp"
 #include "quadfx/sim/cli_options.hpp"
@@ -65,11 +66,27 @@ int quadfx::hil::hil_main(int argc, char** argv) {
 
   try {
     quadfx::sim::finish_run_options(shared, c);
+    using quadfx::sim::check_option;
+    check_option("--drop", o.faults.p_drop, 0.0, 1.0, false, "a probability");
+    check_option("--corrupt", o.faults.p_corrupt, 0.0, 1.0, false, "a probability");
+    check_option("--delay", o.faults.p_delay, 0.0, 1.0, false, "a probability");
+    if (o.faults.p_drop + o.faults.p_corrupt + o.faults.p_delay > 1.0)
+      throw std::invalid_argument("--drop + --corrupt + --delay add up to more than 1");
+    check_option("--icount", o.icount_shift, -1, 10, false, "the shift");
+    check_option("--period-timeout", o.period_timeout_ms, 0, 3600000, true, "the timeout", "ms");
     if (!nan_burst.empty()) {
       const auto v = quadfx::sim::split_colon_numbers(nan_burst, "--nan-burst", 2);
-      if (v[0] < 0.0 || v[1] <= 0.0) throw std::invalid_argument("--nan-burst '" + nan_burst + "': need T >= 0 and D > 0");
+      check_option("--nan-burst " + nan_burst + ": T", v[0], 0.0, c.seconds, false, "the start", "s (within --seconds)");
+      check_option("--nan-burst " + nan_burst + ": D", v[1], 0.0, 3600.0, true, "the duration", "s");
       o.faults.nan_burst_start_s = v[0];
       o.faults.nan_burst_duration_s = v[1];
+    }
+    // The image before QEMU starts: an ARM ELF built for this board.
+    if (o.board != "host") {
+      const std::string elf =
+          o.firmware_elf.empty() ? quadfx::hil::default_firmware_path(o.board, o.controller) : o.firmware_elf;
+      if ((o.board == "mps2-an386" || o.board == "mps2-an500") && std::filesystem::exists(elf))
+        quadfx::hil::check_firmware_image(elf, o.board);
     }
     c.record = !out_dir.empty();
     o.shadow = !no_shadow;

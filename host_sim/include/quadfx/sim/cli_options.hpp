@@ -23,6 +23,7 @@
 
 namespace CLI {
 class App;
+class Option;
 }  // namespace CLI
 
 namespace quadfx::sim {
@@ -37,7 +38,14 @@ struct RunCliOptions {
   std::string motor_strength;           // --motor-strength MIN:MAX (empty: the config's range)
   std::optional<float> com_height;      // --com-height H (unset: the controller's own)
   bool keep_going = false;              // --keep-going
+  const CLI::Option* skip_option = nullptr;  // --skip, to tell a given value from the default
 };
+
+/// Throws std::invalid_argument naming `option` unless value is finite and in [lo, hi]
+/// ((lo, hi] with lo_open): "--mu inf: not a finite number (mu must be > 0 and at most 10)".
+/// `what` and `unit` word the range. For the tools' own numeric options too.
+void check_option(const std::string& option, double value, double lo, double hi, bool lo_open = false,
+                  const std::string& what = "", const std::string& unit = "");
 
 /// Groups of the shared options, in the order add_run_options adds them.
 enum RunOptionGroup : unsigned {
@@ -56,8 +64,9 @@ enum RunOptionGroup : unsigned {
 /// into options. config and options must outlive the parse.
 void add_run_options(CLI::App& app, RunConfig& config, RunCliOptions& options, unsigned groups = kAllRunOptions);
 
-/// After the parse: gait, combine mode, patches, switches, motor strength, CoM height and
-/// --keep-going into config, then validate(config). Throws std::invalid_argument with the
+/// After the parse: every numeric option checked by name (finite, in range, --skip below
+/// --seconds when given), then gait, combine mode, patches, switches, motor strength, CoM
+/// height and --keep-going into config, then validate(config). Throws std::invalid_argument with the
 /// reason (the same text from both tools).
 void finish_run_options(const RunCliOptions& options, RunConfig& config);
 

@@ -41,6 +41,10 @@ struct QemuOptions {
   int connect_timeout_ms = 20000;
 };
 
+/// Throws std::runtime_error unless `path` is a 32-bit ARM ELF that records (in its
+/// "quadfx-board=<board>" string, firmware/boards/common/common.cpp) the board `machine`.
+void check_firmware_image(const std::string& path, const std::string& machine);
+
 std::unique_ptr<Board> make_qemu_board(const QemuOptions& options);
 /// controller: "adaptive" (the networks, when this build has them) or "reference".
 std::unique_ptr<Board> make_host_board(const std::string& controller);
