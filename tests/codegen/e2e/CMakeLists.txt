@@ -6,15 +6,16 @@ set(E2E_GEN ${CMAKE_CURRENT_BINARY_DIR}/generated)
 add_executable(quadfx-e2e-export export_torch.cpp)
 target_link_libraries(quadfx-e2e-export PRIVATE quadfx::codegen ${TORCH_LIBRARIES})
 
-set(E2E_MODELS e2e_mlp_i8 e2e_mlp_i16 e2e_lstm_i16 e2e_lstm_i8)
+set(E2E_MODELS e2e_mlp_i8 e2e_mlp_i16 e2e_lstm_i16 e2e_lstm_i8 e2e_lstm2_i16 e2e_lstm2_i8 e2e_nobias_i16 e2e_nobias_i8
+               e2e_policy_bf16_i16 e2e_policy_bf16_i8)
 set(E2E_EXPORTS)
 foreach(m IN LISTS E2E_MODELS)
   list(APPEND E2E_EXPORTS ${E2E_DIR}/${m}.spec.json)
 endforeach()
 add_custom_command(OUTPUT ${E2E_EXPORTS}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${E2E_DIR}
-  COMMAND quadfx-e2e-export ${E2E_DIR}
-  DEPENDS quadfx-e2e-export
+  COMMAND quadfx-e2e-export ${E2E_DIR} ${PROJECT_SOURCE_DIR}/weights/policy.safetensors
+  DEPENDS quadfx-e2e-export ${PROJECT_SOURCE_DIR}/weights/policy.safetensors
   COMMENT "LibTorch: exporting the end-to-end networks"
   VERBATIM)
 

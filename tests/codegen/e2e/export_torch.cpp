@@ -4,6 +4,11 @@
 // then generates C++ from the files and test_e2e.cpp compares that C++ with LibTorch.
 //   MLP  70-512-256-128-12, ELU, nn.Sequential "actor.<i>" (specs e2e_mlp_i8, e2e_mlp_i16)
 //   LSTM 45 -> 64, nn.LSTM with no prefix, output h       (specs e2e_lstm_i16, e2e_lstm_i8)
+//   LSTM 45 -> 64 -> 64, nn.LSTM(num_layers=2) "lstm", output h, saturation counter
+//                                                           (specs e2e_lstm2_i16, e2e_lstm2_i8)
+//   MLP 58-256-128-12 ELU, nn.Linear(bias=false) throughout (specs e2e_nobias_i16, e2e_nobias_i8)
+//   the shipped policy (weights/policy.safetensors) cast to bfloat16 by LibTorch and saved as
+//   BF16                                                   (specs e2e_policy_bf16_i16, _i8)
 #include <torch/torch.h>
 
 #include <cstdio>
@@ -18,10 +23,10 @@ using nlohmann::json;
 
 namespace {
 
-qc::Tensor to_tensor(const torch::Tensor& t) {
-  const auto c = t.detach().to(torch::kFloat32).contiguous();
+qc::Tensor to_tensor(const torch::Tensor& t, qc::DType dtype = qc::DType::F32) {
+  const auto c = t.detach().to(torch::kFloat32).contiguous();  // exact for bfloat16 tensors
   qc::Tensor out;
-  out.dtype = qc::DType::F32;
+  out.dtype = dtype;
   for (auto d : c.sizes()) out.shape.push_back(d);
   const float* p = c.data_ptr<float>();
   out.values.assign(p, p + c.numel());
@@ -36,8 +41,8 @@ void write_spec(const std::string& path, const json& j) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s OUT_DIR\n", argv[0]);
+  if (argc != 3) {
+    std::fprintf(stderr, "usage: %s OUT_DIR SHIPPED_POLICY.safetensors\n", argv[0]);
     return 1;
   }
   const std::string dir = argv[1];
@@ -92,6 +97,91 @@ int main(int argc, char** argv) {
                 {"input_size", 45},
                 {"weight_bits", bits},
                 {"lstm", {{"prefix", ""}, {"hidden_size", 64}}}});
+  }
+  // ---- stacked LSTM 45 -> 64 -> 64 ----
+  torch::nn::LSTM lstm2(torch::nn::LSTMOptions(45, 64).num_layers(2));
+  std::map<std::string, qc::Tensor> lstm2_weights;
+  for (const auto& p : lstm2->named_parameters()) lstm2_weights["lstm." + p.key()] = to_tensor(p.value());
+  auto run2 = [&](const torch::Tensor& s) { return std::get<0>(lstm2->forward(s.transpose(0, 1))).transpose(0, 1).contiguous(); };
+  qc::write_safetensors(dir + "/e2e_lstm2.safetensors", lstm2_weights, {{"format", "pt"}});
+  qc::write_safetensors(dir + "/e2e_lstm2.calib.safetensors", {{"inputs", to_tensor(seqs)}});
+  qc::write_safetensors(dir + "/e2e_lstm2.torch.safetensors",
+                        {{"calib_outputs", to_tensor(run2(seqs))}, {"heldout_inputs", to_tensor(held_seqs)}, {"heldout_outputs", to_tensor(run2(held_seqs))}});
+  for (int bits : {8, 16}) {
+    write_spec(dir + "/e2e_lstm2_i" + std::to_string(bits) + ".spec.json",
+               {{"name", "e2e_lstm2_i" + std::to_string(bits)},
+                {"weights", "e2e_lstm2.safetensors"},
+                {"calibration", "e2e_lstm2.calib.safetensors"},
+                {"input_size", 45},
+                {"weight_bits", bits},
+                {"count_saturations", true},
+                {"lstm", {{"prefix", "lstm"}, {"hidden_size", 64}, {"num_layers", 2}}}});
+  }
+
+  // ---- MLP without biases 58-256-128-12 ----
+  torch::nn::Sequential nobias(torch::nn::Linear(torch::nn::LinearOptions(58, 256).bias(false)), torch::nn::ELU(),
+                               torch::nn::Linear(torch::nn::LinearOptions(256, 128).bias(false)), torch::nn::ELU(),
+                               torch::nn::Linear(torch::nn::LinearOptions(128, 12).bias(false)));
+  std::map<std::string, qc::Tensor> nobias_weights;
+  for (const auto& p : nobias->named_parameters()) nobias_weights["actor." + p.key()] = to_tensor(p.value());
+  const auto nb_calib = torch::randn({256, 58});
+  const auto nb_held = torch::randn({64, 58});
+  qc::write_safetensors(dir + "/e2e_nobias.safetensors", nobias_weights, {{"format", "pt"}});
+  qc::write_safetensors(dir + "/e2e_nobias.calib.safetensors", {{"inputs", to_tensor(nb_calib)}});
+  qc::write_safetensors(dir + "/e2e_nobias.torch.safetensors", {{"calib_outputs", to_tensor(nobias->forward(nb_calib))},
+                                                               {"heldout_inputs", to_tensor(nb_held)},
+                                                               {"heldout_outputs", to_tensor(nobias->forward(nb_held))}});
+  for (int bits : {8, 16}) {
+    json layers = json::array();
+    for (int i = 0; i < 3; ++i) layers.push_back({{"index", 2 * i}, {"bias", nullptr}, {"activation", i < 2 ? "elu" : "none"}});
+    write_spec(dir + "/e2e_nobias_i" + std::to_string(bits) + ".spec.json",
+               {{"name", "e2e_nobias_i" + std::to_string(bits)},
+                {"weights", "e2e_nobias.safetensors"},
+                {"calibration", "e2e_nobias.calib.safetensors"},
+                {"input_size", 58},
+                {"weight_bits", bits},
+                {"mlp", {{"prefix", "actor"}, {"layers", layers}}}});
+  }
+
+  // ---- the shipped policy in bfloat16 ----
+  const auto shipped = qc::read_safetensors(argv[2]);
+  auto from = [&](const std::string& n) {
+    const auto& t = shipped.get(n);
+    std::vector<float> v(t.values.begin(), t.values.end());
+    return torch::from_blob(v.data(), t.shape, torch::kFloat32).clone();
+  };
+  std::map<std::string, qc::Tensor> bf_weights;
+  std::map<std::string, torch::Tensor> bf;  // the bfloat16 tensors, widened back to float32
+  for (const auto& kv : shipped.tensors) {
+    bf[kv.first] = from(kv.first).to(torch::kBFloat16).to(torch::kFloat32);
+    bf_weights[kv.first] = to_tensor(bf[kv.first], qc::DType::BF16);
+  }
+  auto policy = [&](const torch::Tensor& raw) {
+    auto x = ((raw - bf["obs_normalizer.mean"]) / bf["obs_normalizer.std"]).clamp(-5.0, 5.0);
+    for (int i = 0; i < 4; ++i) {
+      x = torch::nn::functional::linear(x, bf["actor." + std::to_string(2 * i) + ".weight"], bf["actor." + std::to_string(2 * i) + ".bias"]);
+      if (i < 3) x = torch::elu(x);
+    }
+    return x;
+  };
+  const auto pol_calib = from("obs_normalizer.mean") + torch::randn({256, 58}) * from("obs_normalizer.std");
+  const auto pol_held = from("obs_normalizer.mean") + torch::randn({64, 58}) * from("obs_normalizer.std");
+  qc::write_safetensors(dir + "/e2e_policy_bf16.safetensors", bf_weights, {{"format", "pt"}});
+  qc::write_safetensors(dir + "/e2e_policy_bf16.calib.safetensors", {{"inputs", to_tensor(pol_calib)}});
+  qc::write_safetensors(dir + "/e2e_policy_bf16.torch.safetensors", {{"calib_outputs", to_tensor(policy(pol_calib))},
+                                                                    {"heldout_inputs", to_tensor(pol_held)},
+                                                                    {"heldout_outputs", to_tensor(policy(pol_held))}});
+  for (int bits : {8, 16}) {
+    json layers = json::array();
+    for (int i = 0; i < 4; ++i) layers.push_back({{"index", 2 * i}, {"activation", i < 3 ? "elu" : "none"}});
+    write_spec(dir + "/e2e_policy_bf16_i" + std::to_string(bits) + ".spec.json",
+               {{"name", "e2e_policy_bf16_i" + std::to_string(bits)},
+                {"weights", "e2e_policy_bf16.safetensors"},
+                {"calibration", "e2e_policy_bf16.calib.safetensors"},
+                {"input_size", 58},
+                {"weight_bits", bits},
+                {"input", {{"mean", "obs_normalizer.mean"}, {"std", "obs_normalizer.std"}, {"clip", 5.0}}},
+                {"mlp", {{"prefix", "actor"}, {"layers", layers}}}});
   }
   std::printf("wrote e2e models to %s\n", dir.c_str());
   return 0;
