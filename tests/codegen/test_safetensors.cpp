@@ -179,3 +179,46 @@ TEST(Safetensors, RandomCorruptionEitherParsesOrFailsCleanly) {
   EXPECT_GT(rejected, 0);
   EXPECT_GT(parsed, 0) << "mutations inside the data buffer keep the file valid";
 }
+
+// F16 and BF16 as PyTorch writes them: read exactly, written rounded to nearest, ties to even.
+TEST(Safetensors, HalfAndBfloat16RoundTripExactly) {
+  const std::vector<double> in = {1.0, -2.5, 65504.0, std::ldexp(1.0, -14), std::ldexp(1.0, -24), 0.1,
+                                  1.0 + std::ldexp(1.0, -11), 1.0 + 3 * std::ldexp(1.0, -11), -0.0, 3e-8};
+  const std::vector<double> f16 = {1.0, -2.5, 65504.0, std::ldexp(1.0, -14), std::ldexp(1.0, -24), 0.0999755859375,
+                                   1.0, 1.0 + std::ldexp(1.0, -9), -0.0, std::ldexp(1.0, -24)};  // 3e-8 is above the midpoint 2^-25
+  const std::vector<double> bf16 = {1.0, -2.5, 65536.0, std::ldexp(1.0, -14), std::ldexp(1.0, -24), 0.10009765625,
+                                    1.0, 1.0, -0.0, 3.003515303134918e-08};
+  for (auto dt : {qc::DType::F16, qc::DType::BF16}) {
+    qc::Tensor t;
+    t.dtype = dt;
+    t.shape = {static_cast<std::int64_t>(in.size())};
+    t.values = in;
+    const auto bytes = qc::serialize_safetensors({{"x", t}});
+    const auto back = qc::parse_safetensors(bytes, "h.safetensors").get("x");
+    EXPECT_EQ(back.dtype, dt);
+    const auto& want = dt == qc::DType::F16 ? f16 : bf16;
+    for (std::size_t i = 0; i < in.size(); ++i) EXPECT_EQ(back.values[i], want[i]) << qc::dtype_name(dt) << " " << in[i];
+    EXPECT_EQ(bytes.size() % 2, 0u);
+  }
+  // Every finite half reads and writes back to the same bits.
+  qc::Tensor all;
+  all.dtype = qc::DType::F16;
+  std::vector<std::uint8_t> raw;
+  for (std::uint32_t h = 0; h < 65536; ++h)
+    if (((h >> 10) & 0x1f) != 0x1f) {
+      raw.push_back(static_cast<std::uint8_t>(h & 0xff));
+      raw.push_back(static_cast<std::uint8_t>(h >> 8));
+    }
+  const std::string header = "{\"x\":{\"dtype\":\"F16\",\"shape\":[" + std::to_string(raw.size() / 2) + "],\"data_offsets\":[0," +
+                             std::to_string(raw.size()) + "]}}";
+  std::vector<std::uint8_t> file(8, 0);
+  std::string h = header;
+  while (h.size() % 8) h.push_back(' ');
+  for (int i = 0; i < 8; ++i) file[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>((h.size() >> (8 * i)) & 0xff);
+  file.insert(file.end(), h.begin(), h.end());
+  file.insert(file.end(), raw.begin(), raw.end());
+  const auto parsed = qc::parse_safetensors(file, "all.safetensors").get("x");
+  const auto again = qc::serialize_safetensors({{"x", parsed}});
+  ASSERT_GE(again.size(), raw.size());
+  EXPECT_TRUE(std::equal(raw.begin(), raw.end(), again.end() - static_cast<std::ptrdiff_t>(raw.size())));
+}

@@ -5,6 +5,7 @@
 
 #include "quadfx/codegen/error.hpp"
 #include "quadfx/codegen/float_model.hpp"
+#include "quadfx/codegen/quantize.hpp"
 #include "quadfx/codegen/spec.hpp"
 
 namespace qc = quadfx::codegen;
@@ -137,4 +138,71 @@ TEST(Spec, RejectsBadSpecsNamingTheField) {
   EXPECT_NE(spec_error(R"({"name": "a", "weights": "w", "input_size": 3, "mlp": {"layers": [{"activation": "elu"}]}})")
                 .find("mlp.layers[0].weight"),
             std::string::npos);
+}
+
+TEST(Spec, StackedLstmReadsEveryLayerAndRefusesLeftOverLayers) {
+  const char* text = R"({"name": "est", "weights": "w", "input_size": 2, "lstm": {"prefix": "lstm", "num_layers": 2}})";
+  const auto s = qc::parse_spec_text(text, "e.spec.json");
+  qc::TensorFile w;
+  w.path = "w";
+  for (int k = 0; k < 3; ++k) {
+    const std::string sfx = "_l" + std::to_string(k);
+    w.tensors["lstm.weight_ih" + sfx] = filled({12, k == 0 ? 2 : 3}, 0.1);
+    w.tensors["lstm.weight_hh" + sfx] = filled({12, 3}, 0.1);
+    w.tensors["lstm.bias_ih" + sfx] = filled({12}, 0.25);
+    w.tensors["lstm.bias_hh" + sfx] = filled({12}, 0.5);
+  }
+  try {  // the file has 3 layers, the spec 2: not silently a smaller model
+    qc::resolve_model(s, w);
+    FAIL();
+  } catch (const qc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("w: tensor 'lstm.weight_ih_l2': the file has more LSTM layers than the spec's lstm.num_layers = 2"),
+              std::string::npos)
+        << e.what();
+  }
+  for (const char* n : {"lstm.weight_ih_l2", "lstm.weight_hh_l2", "lstm.bias_ih_l2", "lstm.bias_hh_l2"}) w.tensors.erase(n);
+  const auto m = qc::resolve_model(s, w);
+  ASSERT_EQ(m.lstm.size(), 2u);
+  EXPECT_EQ(m.lstm[1].in, 3);
+  EXPECT_EQ(m.lstm[1].layer, 1);
+  EXPECT_TRUE(m.unused_tensors.empty());
+  EXPECT_EQ(m.used_tensors.size(), 8u);
+  EXPECT_EQ(m.dtypes.at("F32"), 8);
+}
+
+TEST(Spec, LstmWithoutBias) {
+  const auto s = qc::parse_spec_text(R"({"name": "e", "weights": "w", "input_size": 2, "lstm": {"bias": null}})", "e.spec.json");
+  qc::TensorFile w;
+  w.path = "w";
+  w.tensors["weight_ih_l0"] = filled({12, 2}, 0.1);
+  w.tensors["weight_hh_l0"] = filled({12, 3}, 0.1);
+  const auto m = qc::resolve_model(s, w);
+  EXPECT_FALSE(m.lstm[0].has_bias);
+  EXPECT_EQ(m.lstm[0].b, std::vector<double>(12, 0.0));
+  w.tensors["bias_ih_l0"] = filled({12}, 0.25);
+  EXPECT_THROW(qc::resolve_model(s, w), qc::Error);  // a bias the spec says is absent
+  EXPECT_NE(spec_error(R"({"name": "e", "weights": "w", "input_size": 2, "lstm": {"bias": "b"}})").find("'lstm.bias' must be null or false"),
+            std::string::npos);
+}
+
+TEST(Spec, RecurrentCalibrationMustBeSequences) {
+  qc::Tensor rows = filled({10, 4}, 0.5);
+  try {
+    qc::calibration_from_tensor(rows, "c.safetensors", 4, true);
+    FAIL();
+  } catch (const qc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("c.safetensors: tensor 'inputs': shape [10, 4]: a recurrent model needs sequences"), std::string::npos)
+        << e.what();
+  }
+  const auto mlp = qc::calibration_from_tensor(filled({3, 5, 4}, 0.5), "c", 4, false);
+  EXPECT_EQ(mlp.sequences.size(), 15u);  // independent rows for an MLP
+  const auto rnn = qc::calibration_from_tensor(filled({3, 5, 4}, 0.5), "c", 4, true);
+  EXPECT_EQ(rnn.sequences.size(), 3u);
+  EXPECT_EQ(rnn.samples(), 15u);
+}
+
+TEST(Spec, InputKindFromTheContent) {
+  EXPECT_EQ(qc::detect_input_kind(R"({"weights": "w"})", "a.json"), qc::InputKind::ModelSpec);
+  EXPECT_EQ(qc::detect_input_kind(R"({"com_height_offset_m": []})", "a.spec.json"), qc::InputKind::DecisionTable);
+  EXPECT_THROW(qc::detect_input_kind("[1]", "a.json"), qc::Error);
 }
