@@ -49,6 +49,15 @@ std::vector<OutputFile> generate_model_files(const std::string& spec_path, const
   const std::string calib_path = options.calibration.empty() ? spec.calibration_path() : options.calibration;
   if (calib_path.empty()) fail(spec_path, "no calibration set: give field 'calibration' or --calibration");
   const auto weights_bytes = read_file_bytes(weights_path);
+  const auto calib_bytes = read_file_bytes(calib_path);
+  return generate_model_files_from_bytes(spec_path, spec_bytes, weights_path, weights_bytes, calib_path, calib_bytes, options);
+}
+
+std::vector<OutputFile> generate_model_files_from_bytes(const std::string& spec_path, const std::vector<std::uint8_t>& spec_bytes,
+                                                        const std::string& weights_path, const std::vector<std::uint8_t>& weights_bytes,
+                                                        const std::string& calib_path, const std::vector<std::uint8_t>& calib_bytes,
+                                                        const GenerateOptions& options) {
+  const ModelSpec spec = parse_spec_text(std::string(spec_bytes.begin(), spec_bytes.end()), spec_path);
   const TensorFile weights = parse_safetensors(weights_bytes, weights_path);
   const FloatModel fm(resolve_model(spec, weights));
   if (options.strict && !fm.model().unused_tensors.empty()) {
@@ -58,7 +67,6 @@ std::vector<OutputFile> generate_model_files(const std::string& spec_path, const
                 "not used by the spec " + spec_path + " (unused: " + list +
                     "); add the layer to the spec, or pass --no-strict to generate without it");
   }
-  const auto calib_bytes = read_file_bytes(calib_path);
   const Calibration calib = calibration_from_tensor(parse_safetensors(calib_bytes, calib_path).get("inputs"), calib_path,
                                                     spec.input_size, fm.has_lstm());
   const QuantModel q = quantize_model(fm, calib);

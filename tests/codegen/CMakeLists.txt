@@ -59,3 +59,48 @@ endif()
 if(benchmark_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
+
+# libFuzzer targets for the codegen readers and the whole pipeline (tests/fuzz/codegen), built
+# with clang outside the main compiler, ASan + UBSan; QUADFX_CLANGXX / QUADFX_CLANG_HAS_LIBFUZZER
+# come from tests/link. In ctest each runs QUADFX_CODEGEN_FUZZ_SECONDS from its committed seeds
+# (copied into the build folder, which collects the new inputs). Longer campaigns, by hand:
+#   build/<preset>/bin/quadfx_codegen_fuzz_<target> -max_total_time=600 -timeout=10 <corpus dir>
+# tests/link (processed after this folder) finds clang and probes libFuzzer: the targets are
+# defined when the tests folder is complete.
+set(QUADFX_CODEGEN_FUZZ_SECONDS 15 CACHE STRING "Seconds per codegen fuzz target in ctest")
+function(quadfx_codegen_fuzzers)
+  set(_bin ${PROJECT_BINARY_DIR}/tests/codegen)
+  if(QUADFX_CLANGXX AND QUADFX_CLANG_HAS_LIBFUZZER AND NOT QUADFX_SANITIZE)
+    set(_fz ${PROJECT_SOURCE_DIR}/tests/fuzz/codegen)
+    file(GLOB _cg_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/codegen/src/*.cpp)
+    file(GLOB _cg_headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/codegen/include/quadfx/codegen/*.hpp
+         ${PROJECT_SOURCE_DIR}/kernels/include/quadfx/kernels/*.hpp)
+    set(_fz_objs)
+    foreach(src IN LISTS _cg_sources)
+      get_filename_component(stem ${src} NAME_WE)
+      set(obj ${_bin}/fuzz_obj/${stem}.o)
+      add_custom_command(OUTPUT ${obj}
+        COMMAND ${CMAKE_COMMAND} -E make_directory ${_bin}/fuzz_obj
+        COMMAND ${QUADFX_CLANGXX} -std=c++17 -O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                -I${PROJECT_SOURCE_DIR}/codegen/include -I${PROJECT_SOURCE_DIR}/kernels/include -c ${src} -o ${obj}
+        DEPENDS ${src} ${_cg_headers} VERBATIM)
+      list(APPEND _fz_objs ${obj})
+    endforeach()
+    foreach(t safetensors spec decision_table pipeline)
+      set(bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/quadfx_codegen_fuzz_${t})
+      add_custom_command(OUTPUT ${bin}
+        COMMAND ${QUADFX_CLANGXX} -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
+                -I${PROJECT_SOURCE_DIR}/codegen/include -I${PROJECT_SOURCE_DIR}/kernels/include
+                ${_fz}/fuzz_${t}.cpp ${_fz_objs} -o ${bin}
+        DEPENDS ${_fz}/fuzz_${t}.cpp ${_fz}/fuzz_common.hpp ${_fz_objs} ${_cg_headers}
+        COMMENT "libFuzzer target quadfx_codegen_fuzz_${t} (${QUADFX_CLANGXX})" VERBATIM)
+      add_custom_target(quadfx_codegen_fuzz_${t} ALL DEPENDS ${bin})
+      set(work ${_bin}/fuzz_corpus/${t})
+      add_test(NAME codegen.fuzz_${t}
+        COMMAND sh -c "mkdir -p '${work}' && cp '${_fz}/corpus/${t}/'* '${work}/' && '${bin}' -seed=1 -max_total_time=${QUADFX_CODEGEN_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=1536 -max_len=4096 -artifact_prefix='${work}/../${t}-' '${work}'")
+      set_tests_properties(codegen.fuzz_${t} PROPERTIES LABELS unit TIMEOUT 120)
+    endforeach()
+    quadfx_note_component("codegen fuzzers" "built" "(${QUADFX_CLANGXX}, ${QUADFX_CODEGEN_FUZZ_SECONDS} s each in ctest)")
+  endif()
+endfunction()
+cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR}/tests CALL quadfx_codegen_fuzzers)

@@ -3,6 +3,7 @@
 // is written through a temp file + rename, and only when its bytes change.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,12 @@ std::vector<std::string> write_all_outputs(const std::vector<OutputJob>& jobs);
 
 /// <name>.hpp, <name>.cpp, <name>.report.md, <name>.report.json, <name>.golden.hpp for one spec.
 std::vector<OutputFile> generate_model_files(const std::string& spec_path, const GenerateOptions& options = {});
+/// The same from bytes already read (the fuzz target drives this): paths only name the files in
+/// messages and digests.
+std::vector<OutputFile> generate_model_files_from_bytes(const std::string& spec_path, const std::vector<std::uint8_t>& spec_bytes,
+                                                        const std::string& weights_path, const std::vector<std::uint8_t>& weights_bytes,
+                                                        const std::string& calib_path, const std::vector<std::uint8_t>& calib_bytes,
+                                                        const GenerateOptions& options = {});
 /// <name>.hpp for a decision table JSON.
 std::vector<OutputFile> generate_table_files(const std::string& table_path);
 

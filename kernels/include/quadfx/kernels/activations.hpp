@@ -117,7 +117,7 @@ constexpr q15_t elu_q(q15_t x) noexcept {
   static_assert(FracBits >= 0 && FracBits <= 15, "ELU fraction bits in [0, 15]");
   if (x > 0) return x;
   const std::int32_t u = -static_cast<std::int32_t>(x);  // [0, 32768], units 2^-F
-  std::int32_t y;                                           // Q0.15, in [-32768, 0]
+  std::int32_t y = 0;                                       // Q0.15, in [-32768, 0]
   if constexpr (FracBits >= 6) {
     constexpr int fb = FracBits - 6;
     y = detail::interp(detail::kExpm1Table, u >> fb, u & ((std::int32_t{1} << fb) - 1), fb);
