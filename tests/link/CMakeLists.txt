@@ -69,6 +69,32 @@ if(QUADFX_CLANGXX AND QUADFX_CLANG_HAS_LIBFUZZER AND NOT QUADFX_SANITIZE)
             sh -c "mkdir -p '${_corpus}' && '$<TARGET_FILE:quadfx_link_fuzz_corpus>' '${_corpus}' && '${_fuzz_bin}' -seed=1 -runs=${QUADFX_FUZZ_RUNS} -max_len=1024 '${_corpus}'")
   set_tests_properties(link.fuzz_decoder PROPERTIES LABELS unit)
   quadfx_note_component("link fuzzer" "built" "(${QUADFX_CLANGXX}, ${QUADFX_FUZZ_RUNS} runs in ctest)")
+
+  # Fuzz target for the control loop and the supervisor: scripted CRC-valid frames, the
+  # actuation limits asserted after every period (fuzz_control_loop.cpp). Bounded in ctest
+  # by time (QUADFX_LOOP_FUZZ_SECONDS); by hand, e.g. 10 M inputs:
+  #   build/<preset>/bin/quadfx_loop_fuzz -seed=1 -runs=10000000 -max_len=512 <corpus dir>
+  set(QUADFX_LOOP_FUZZ_SECONDS 20 CACHE STRING "Seconds of the bounded control-loop fuzz run in ctest")
+  set(_loop_fuzz_bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/quadfx_loop_fuzz)
+  set(_app_src ${PROJECT_SOURCE_DIR}/firmware/app)
+  set(_core_src ${PROJECT_SOURCE_DIR}/firmware/core)
+  set(_loop_fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_control_loop.cpp ${_app_src}/src/safety.cpp
+      ${_app_src}/src/control_loop.cpp ${_link_src}/src/cobs.cpp ${_link_src}/src/protocol.cpp ${_core_src}/src/robot.cpp)
+  file(GLOB _loop_fuzz_headers ${_app_src}/include/quadfx/app/*.hpp ${_link_src}/include/quadfx/link/*.hpp
+       ${_core_src}/include/quadfx/fw/pd.hpp ${_core_src}/include/quadfx/fw/command_limits.hpp
+       ${_core_src}/include/quadfx/fw/types.hpp ${_core_src}/include/quadfx/fw/robot.hpp)
+  add_custom_command(OUTPUT ${_loop_fuzz_bin}
+    COMMAND ${QUADFX_CLANGXX} -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined
+            -fno-sanitize-recover=undefined
+            -I${_app_src}/include -I${_link_src}/include -I${_core_src}/include
+            ${_loop_fuzz_sources} -o ${_loop_fuzz_bin}
+    DEPENDS ${_loop_fuzz_sources} ${_loop_fuzz_headers}
+    COMMENT "libFuzzer target quadfx_loop_fuzz (${QUADFX_CLANGXX})" VERBATIM)
+  add_custom_target(quadfx_loop_fuzz ALL DEPENDS ${_loop_fuzz_bin})
+  set(_loop_corpus ${CMAKE_CURRENT_BINARY_DIR}/loop_fuzz_corpus)
+  add_test(NAME link.fuzz_control_loop
+    COMMAND sh -c "mkdir -p '${_loop_corpus}' && '${_loop_fuzz_bin}' -seed=1 -max_total_time=${QUADFX_LOOP_FUZZ_SECONDS} -max_len=512 '${_loop_corpus}'")
+  set_tests_properties(link.fuzz_control_loop PROPERTIES LABELS unit TIMEOUT 300)
 else()
   quadfx_note_component("link fuzzer" "NOT built" "(needs clang++ with libFuzzer: clang-14 libclang-rt-14-dev; off under sanitizer presets)")
 endif()

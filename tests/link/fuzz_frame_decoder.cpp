@@ -35,7 +35,8 @@ void check_round_trip(const ql::FrameView& v) {
       const bool gait_normalised =
           v.type == ql::FrameType::Sensor && v.body[137] >= quadfx::fw::kNumGaits;
       // SafetyMode is normalised the same way for out-of-range mode bytes.
-      const bool mode_normalised = v.type == ql::FrameType::Actuation && v.body[6] > 3;
+      const bool mode_normalised =
+          v.type == ql::FrameType::Actuation && v.body[6] > static_cast<std::uint8_t>(ql::SafetyMode::Stance);
       if (!gait_normalised && !mode_normalised &&
           std::memcmp(w.body, v.body, v.body_size) != 0)
         std::abort();

@@ -375,3 +375,21 @@ TEST_F(Ladder, EveryOutputWithinLimitsWhateverTheControllerAndSensorsSay) {
   EXPECT_GT(loop.counter(StatusCounter::StanceEntries), 100u);
   EXPECT_GT(loop.counter(StatusCounter::ControllerFaults), 1000u);
 }
+
+TEST(LadderLink, StanceModeCrossesTheLink) {
+  ql::ActuationFrame f;
+  f.mode = SafetyMode::Stance;
+  std::uint8_t w[ql::kMaxWireSize];
+  const std::size_t n = ql::encode(f, 1, w, sizeof w);
+  ql::FrameDecoder d;
+  int frames = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (d.push(w[i]) != ql::FrameDecoder::Result::Frame) continue;
+    ql::ActuationFrame g;
+    ASSERT_TRUE(ql::decode_body(d.frame().body, d.frame().body_size, g));
+    EXPECT_EQ(g.mode, SafetyMode::Stance);
+    ++frames;
+  }
+  EXPECT_EQ(frames, 1);
+  EXPECT_STREQ(ql::safety_mode_name(SafetyMode::Stance), "stance");
+}

@@ -282,15 +282,17 @@ void ControlLoop::stance_actuation(fw::Actuation& a) const noexcept {
   const SafetyConfig& cfg = supervisor_.config();
   const float t = static_cast<float>(stance_periods_) * cfg.period_s;
   const float g = cfg.stance_ramp_s > 0.0f && t < cfg.stance_ramp_s ? t / cfg.stance_ramp_s : 1.0f;
-  const float p = cfg.stance_blend_s > 0.0f && t < cfg.stance_blend_s ? t / cfg.stance_blend_s : 1.0f;
+  const float p_swing = cfg.stance_blend_s > 0.0f && t < cfg.stance_blend_s ? t / cfg.stance_blend_s : 1.0f;
+  const float p_support =
+      cfg.stance_support_blend_s > 0.0f && t < cfg.stance_support_blend_s ? t / cfg.stance_support_blend_s : 1.0f;
   const fw::JointVec& pose = supervisor_.robot().default_q_rad;
   for (unsigned u = 0; u < static_cast<unsigned>(fw::kNumJoints); ++u) {
     const fw::Actuation& f = stance_from_;
-    // The posture of the gait phase the outage began in: a leg in stance keeps its target, a
-    // leg in swing is brought down to the standing pose.
+    // From the posture of the gait phase the outage began in: a leg in swing is brought down
+    // to the standing pose first, a leg in stance follows slowly (it carries the body).
     const bool support = stance_contact_[u / fw::kJointsPerLeg] >= cfg.stance_contact_threshold;
-    const float q_to = support ? f.q_des_rad[u] : pose[u];
-    a.q_des_rad[u] = f.q_des_rad[u] + p * (q_to - f.q_des_rad[u]);
+    const float p = support ? p_support : p_swing;
+    a.q_des_rad[u] = f.q_des_rad[u] + p * (pose[u] - f.q_des_rad[u]);
     a.kp_nm_rad[u] = f.kp_nm_rad[u] + g * (cfg.stance_kp_nm_rad - f.kp_nm_rad[u]);
     a.kd_nm_s_rad[u] = f.kd_nm_s_rad[u] + g * (cfg.stance_kd_nm_s_rad - f.kd_nm_s_rad[u]);
     a.qd_des_rad_s[u] = (1.0f - g) * f.qd_des_rad_s[u];

@@ -227,7 +227,7 @@ bool decode_body(const std::uint8_t* body, std::size_t size, ActuationFrame& out
   out.tick = r.u32();
   out.sensor_seq = r.u16();
   const std::uint8_t mode = r.u8();
-  out.mode = mode <= static_cast<std::uint8_t>(SafetyMode::Damping) ? static_cast<SafetyMode>(mode)
+  out.mode = mode <= static_cast<std::uint8_t>(SafetyMode::Stance) ? static_cast<SafetyMode>(mode)
                                                                      : SafetyMode::Damping;
   out.flags = r.u8();
   r.f32s(out.actuation.q_des_rad);

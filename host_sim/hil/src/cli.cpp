@@ -51,7 +51,8 @@ int quadfx::hil::hil_main(int argc, char** argv) {
   app.add_option("--out", out_dir, "output folder: timeseries.csv, summary.json");
   app.add_flag("--json", json, "print the summary JSON on stdout instead of the table");
   app.add_flag("--require-upright", require_upright, "exit 4 if the robot fell");
-  app.add_flag("--require-recovery", require_recovery, "exit 4 unless the board entered damping and came back to run");
+  app.add_flag("--require-recovery", require_recovery,
+               "exit 4 unless the board entered a failsafe rung (stance or damping) and came back to run");
   app.add_flag("--require-bit-identical", require_bit_identical,
                "exit 4 unless the network outputs equal the host loop's bit for bit whenever their inputs do");
   app.add_flag("--skip-missing-firmware", skip_missing, "exit 77 (CTest: skipped) when the firmware ELF does not exist");
@@ -120,9 +121,10 @@ int quadfx::hil::hil_main(int argc, char** argv) {
       std::fprintf(stderr, "quadfx-hil: check failed: the robot fell\n");
       status = 4;
     }
-    if (require_recovery && (r.damping_periods == 0 || !r.recovered_after_damping)) {
+    if (require_recovery && (r.damping_periods + r.stance_periods == 0 || !r.recovered_after_failsafe)) {
       std::fprintf(stderr, "quadfx-hil: check failed: %s\n",
-                   r.damping_periods == 0 ? "the board never entered damping" : "the board did not recover from damping");
+                   r.damping_periods + r.stance_periods == 0 ? "the board never entered stance or damping"
+                                                             : "the board did not come back to run from its failsafe");
       status = 4;
     }
     if (require_bit_identical) {

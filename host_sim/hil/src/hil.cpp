@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "quadfx/fw/pd.hpp"
 #include "quadfx/hil/board.hpp"
 #include "quadfx/sim/metrics.hpp"
 #include "quadfx/sim/world.hpp"
@@ -175,7 +176,7 @@ HilResult run_hil(const HilOptions& o) {
   std::vector<std::uint8_t> wire;
   link::ActuationFrame act, sact;
   link::TelemetryFrame tel, stel;
-  bool was_damping = false;
+  bool was_damping = false, was_failsafe = false;
 
   const auto t_start = std::chrono::steady_clock::now();
   for (std::int64_t k = 0; k < steps; ++k) {
@@ -242,6 +243,22 @@ HilResult run_hil(const HilOptions& o) {
       res.recovered_after_damping = true;
     }
     if (act.mode == link::SafetyMode::Hold) ++res.hold_periods;
+    if (act.mode == link::SafetyMode::Stance) ++res.stance_periods;
+    if (act.mode == link::SafetyMode::Stance || act.mode == link::SafetyMode::Damping) {
+      was_failsafe = true;
+      res.recovered_after_failsafe = false;
+    } else if (act.mode == link::SafetyMode::Run && was_failsafe) {
+      res.recovered_after_failsafe = true;
+    }
+    {  // the torque the actuation asks of the motors at the true joint state
+      const sim::GroundTruth& now = world.truth();
+      for (unsigned j = 0; j < static_cast<unsigned>(fw::kNumJoints); ++j) {
+        const float tau_max = o.run.world.robot.limits[j % fw::kJointsPerLeg].tau_max_nm;
+        const double ratio = std::fabs(fw::pd_torque(act.actuation, j, now.q_rad[j], now.qd_rad_s[j])) / tau_max;
+        res.max_torque_bound_ratio = std::max(res.max_torque_bound_ratio, ratio);
+        if (ratio > 1.0) ++res.over_limit_joint_periods;
+      }
+    }
     const bool policy_tick = (act.flags & link::kActuationFlagPolicyTick) != 0;
     StageStats& st = res.stages;
     for (std::size_t i = 0; i < link::kNumStages; ++i) {
@@ -365,6 +382,10 @@ nlohmann::json hil_json(const HilOptions& o, const HilResult& r) {
   h["damping_periods"] = r.damping_periods;
   h["hold_periods"] = r.hold_periods;
   h["recovered_after_damping"] = r.recovered_after_damping;
+  h["stance_periods"] = r.stance_periods;
+  h["recovered_after_failsafe"] = r.recovered_after_failsafe;
+  h["max_pd_torque_ratio_true_state"] = r.max_torque_bound_ratio;
+  h["over_limit_joint_periods_true_state"] = r.over_limit_joint_periods;
   h["board_exit_status"] = r.board_exit_status;
   h["stack_high_water_bytes"] = r.stack_high_water_bytes;
   h["wall_s"] = r.wall_s;
@@ -441,6 +462,18 @@ std::string format_hil_report(const HilOptions& o, const HilResult& r) {
                 c(ql_counter::Recoveries), c(ql_counter::SensorNanRejects), c(ql_counter::SensorRangeRejects),
                 c(ql_counter::TorqueClamps), c(ql_counter::PositionClamps),
                 r.damping_periods ? (r.recovered_after_damping ? ", recovered" : ", NOT recovered") : "");
+  out << buf;
+  std::snprintf(buf, sizeof buf,
+                "  failsafe ladder  hold %llu periods; stance %llu entries (%llu periods), %llu recoveries; damping "
+                "%llu entries (%llu periods, %llu falling), %llu recoveries%s; self-test failures %llu\n"
+                "  PD torque        at the true joint state: max %.3f of the limit, %llu joint-periods above it\n",
+                c(ql_counter::HoldPeriods), c(ql_counter::StanceEntries), c(ql_counter::StancePeriods),
+                c(ql_counter::StanceRecoveries), c(ql_counter::DampingEntries), c(ql_counter::DampingPeriods),
+                c(ql_counter::FallDampingEntries), c(ql_counter::Recoveries),
+                r.stance_periods + r.damping_periods ? (r.recovered_after_failsafe ? ", back in run" : ", NOT back in run")
+                                                     : "",
+                c(ql_counter::SelfTestFailures), r.max_torque_bound_ratio,
+                static_cast<unsigned long long>(r.over_limit_joint_periods));
   out << buf;
   if (o.board != "host") {
     const double k = 40.0 / std::ldexp(1.0, o.icount_shift);

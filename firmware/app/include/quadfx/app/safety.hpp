@@ -67,12 +67,14 @@ struct SafetyConfig {
   /// Missed periods (in all) up to which the board holds a stance; beyond: damping. 0: no
   /// stance rung (damping right after hold, as a pure damping supervisor).
   int stance_max_periods = 200;  // 1.0 s
-  /// Swing legs are brought to the standing pose over this time; stance legs keep their target.
+  /// Swing legs are brought to the standing pose over stance_blend_s; the legs in stance keep
+  /// their target and follow over stance_support_blend_s (slower: they carry the body).
   float stance_blend_s = 0.15f;
+  float stance_support_blend_s = 0.4f;
   /// Gains of the stance and the time over which they (and qd_des, tau_ff -> 0) are ramped
   /// from the last command.
   float stance_kp_nm_rad = 40.0f;
-  float stance_kd_nm_s_rad = 1.5f;
+  float stance_kd_nm_s_rad = 3.0f;
   float stance_ramp_s = 0.10f;
   /// A leg whose desired contact was at least this at the last step counts as in stance.
   float stance_contact_threshold = 0.5f;
@@ -82,7 +84,7 @@ struct SafetyConfig {
   float fall_rate_rad_s = 6.0f;
   /// Back in Run after stance or damping, the output is blended from the last failsafe output
   /// to the controller's over this many periods (0: switch at once).
-  int recovery_blend_periods = 10;
+  int recovery_blend_periods = 40;
 };
 
 /// One joint's excess over the actuation limits (all 0 when within them).

@@ -91,6 +91,14 @@ struct HilResult {
   std::uint64_t hold_periods = 0;
   double last_damping_s = -1.0;  // time of the last period in damping
   bool recovered_after_damping = false;  // Run again after the last damping period
+  std::uint64_t stance_periods = 0;
+  bool recovered_after_failsafe = false;  // Run again after the last stance or damping period
+  /// The PD torque of each actuation (quadfx/fw/pd.hpp) at the world's true joint state at the
+  /// start of its period: the largest ratio to the joint's limit, and the joint-periods above
+  /// the limit (the motor saturates there). During a sensor outage the board limits on its
+  /// last valid state, so these show what the failsafe output asks of the real joints.
+  double max_torque_bound_ratio = 0.0;
+  std::uint64_t over_limit_joint_periods = 0;
   int board_exit_status = -1;
   long stack_high_water_bytes = -1;  // parsed from the board log
   std::string board_name;
