@@ -42,6 +42,11 @@ if(NOT CMAKE_CROSSCOMPILING)
 endif()
 
 find_program(QUADFX_QEMU_SYSTEM_ARM qemu-system-arm)
+# The target tests run in QEMU: without it a cross build would silently have none.
+if(NOT QUADFX_QEMU_SYSTEM_ARM)
+  message(FATAL_ERROR "qemu-system-arm not found: the target tests of this cross build run in it "
+                      "(scripts/install-deps.sh installs qemu-system-arm; or pass -DQUADFX_QEMU_SYSTEM_ARM=<path>)")
+endif()
 find_program(QUADFX_ARM_SIZE arm-none-eabi-size)
 find_program(QUADFX_ARM_NM arm-none-eabi-nm)
 find_program(QUADFX_ARM_OBJCOPY arm-none-eabi-objcopy)
@@ -96,10 +101,6 @@ function(quadfx_add_target_test name)
   endif()
   if(NOT ARG_TEST_NAME)
     set(ARG_TEST_NAME ${name})
-  endif()
-  if(NOT QUADFX_QEMU_SYSTEM_ARM)
-    message(WARNING "qemu-system-arm not found: target test ${ARG_TEST_NAME} not registered")
-    return()
   endif()
   add_test(NAME ${ARG_TEST_NAME}
     COMMAND ${QUADFX_QEMU_SYSTEM_ARM} -M ${QUADFX_BOARD} -nographic

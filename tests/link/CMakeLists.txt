@@ -125,6 +125,11 @@ if(TARGET quadfx-hil)
     $<TARGET_FILE:quadfx-hil> --board mps2-an386 --firmware ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt --seconds 1)
   quadfx_expect_refused(cli.hil_refuses_a_host_binary_as_firmware "is not a 32-bit little-endian ARM ELF"
     $<TARGET_FILE:quadfx-hil> --board mps2-an386 --firmware $<TARGET_FILE:quadfx-hil> --seconds 1)
+  # An M4 image on the M7 board (skipped until the cortex-m4 preset has built it).
+  quadfx_expect_refused(cli.hil_refuses_an_image_for_another_board "was built for mps2-an386, not for --board mps2-an500"
+    $<TARGET_FILE:quadfx-hil> --board mps2-an500 --controller reference
+    --firmware ${PROJECT_SOURCE_DIR}/build/cortex-m4/bin/quadfx-fw-reference.elf --seconds 1)
+  set_tests_properties(cli.hil_refuses_an_image_for_another_board PROPERTIES SKIP_REGULAR_EXPRESSION "not found")
 endif()
 
 # Host-in-the-loop runs (quadfx-hil). The host board needs no emulator; the QEMU boards use the

@@ -36,6 +36,9 @@
 #define QUADFX_PROFILE_ICOUNT_SHIFT 2
 #endif
 
+extern "C" std::uint32_t __stack_bottom__[];
+extern "C" std::uint32_t __stack_top__[];
+
 namespace ql = quadfx::link;
 namespace fw = quadfx::fw;
 namespace app = quadfx::app;
@@ -53,6 +56,26 @@ struct AdaptiveTraits<fw::AdaptiveController<P, E, T>> {
   using Table = T;
 };
 using Traits = AdaptiveTraits<app::AdaptiveBoardController>;
+
+// Instruction budgets of a policy tick (QEMU -icount) and of the stack the profile uses.
+constexpr double kBudgetTick = 163300.0;
+constexpr double kBudgetEstimator = 64100.0;
+constexpr double kBudgetPolicy = 79400.0;
+constexpr std::uint32_t kBudgetStackBytes = 6450u;
+
+constexpr std::uint32_t kStackPaint = 0x5AC35AC3u;
+
+/// Paints the free stack below the caller's frame (as quadfx-fw does at start).
+__attribute__((noinline)) void paint_stack() {
+  std::uint32_t* sp;
+  __asm__ volatile("mov %0, sp" : "=r"(sp));
+  for (std::uint32_t* p = __stack_bottom__; p < sp - 64; ++p) *p = kStackPaint;
+}
+std::uint32_t stack_high_water_bytes() {
+  const std::uint32_t* p = __stack_bottom__;
+  while (p < __stack_top__ && *p == kStackPaint) ++p;
+  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top__) - reinterpret_cast<std::uintptr_t>(p));
+}
 
 enum Stage { kRx, kSafety, kEstInput, kEstimator, kDecision, kObservation, kPolicy, kPd, kTx, kNum };
 const char* const kNames[kNum] = {"link_rx", "safety", "est_input", "estimator", "decision",
@@ -212,7 +235,25 @@ void run_profile() {
 
 }  // namespace
 
+// The boot self-test of quadfx-fw passes on the board, and it catches a wrong golden step.
+QFX_TEST(boot_self_test_matches_the_golden_vectors) {
+  const app::SelfTestResult r = app::board_self_test();
+  QFX_CHECK(r.policy_steps > 0 && r.estimator_steps > 0);
+  QFX_CHECK_EQ(r.failures(), 0);
+#if QUADFX_DEPLOYED_TRAINED
+  namespace pg = ::quadfx::weights::policy::golden;
+#else
+  namespace pg = ::quadfx::weights::example_policy::golden;
+#endif
+  static std::int16_t wrong[pg::kSteps][Traits::Policy::kOutputSize];
+  for (int s = 0; s < pg::kSteps; ++s)
+    for (int i = 0; i < Traits::Policy::kOutputSize; ++i) wrong[s][i] = pg::kOutputQ[s][i];
+  wrong[3][5] = static_cast<std::int16_t>(wrong[3][5] ^ 1);
+  QFX_CHECK_EQ((app::golden_mismatches<Traits::Policy>(pg::kRawInput, pg::kInputQ, wrong)), 1);
+}
+
 QFX_TEST(per_stage_instruction_counts_policy_tick) {
+  paint_stack();
   run_profile();
   double total = 0.0, nets = 0.0;
   hal::log_printf("quadfx-profile on %s (%s), -icount shift %d: instructions per policy tick, mean / max over %d ticks\n",
@@ -236,6 +277,20 @@ QFX_TEST(per_stage_instruction_counts_policy_tick) {
   // The split pieces are the controller's own calls: their sum must be close to the whole.
   const double split = total - (g_acc.sum[kRx] + g_acc.sum[kSafety] + g_acc.sum[kTx]) / kTicks * kInstrPerTick;
   QFX_CHECK(split > 0.8 * whole && split < 1.2 * whole);
+  // Budgets: about 10 % above the figures measured on both boards (firmware/app/README.md);
+  // -icount makes the counts deterministic, so a change that costs more fails here.
+  const double est = g_acc.sum[kEstimator] / kTicks * kInstrPerTick;
+  const double pol = g_acc.sum[kPolicy] / kTicks * kInstrPerTick;
+  const std::uint32_t stack = stack_high_water_bytes();
+  hal::log_printf("  budgets: tick %.0f of %.0f, estimator %.0f of %.0f, policy %.0f of %.0f, "
+                  "stack %u of %u bytes high-water\n",
+                  total, kBudgetTick, est, kBudgetEstimator, pol, kBudgetPolicy, static_cast<unsigned>(stack),
+                  static_cast<unsigned>(kBudgetStackBytes));
+  QFX_CHECK(total <= kBudgetTick);
+  QFX_CHECK(est <= kBudgetEstimator);
+  QFX_CHECK(pol <= kBudgetPolicy);
+  QFX_CHECK(stack <= kBudgetStackBytes);
+  QFX_CHECK(stack > 256);  // the paint reached the profile's frames
 }
 #else
 QFX_TEST(no_networks_in_this_build) { hal::log_printf("quadfx-profile: no generated networks, nothing to profile\n"); }

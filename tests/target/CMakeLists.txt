@@ -17,6 +17,10 @@ quadfx_add_firmware(quadfx-target-canary-fail SOURCES canary_fail.cpp)
 quadfx_add_target_test(quadfx-target-canary-fail TEST_NAME target.harness_reports_failure TIMEOUT 60)
 set_tests_properties(target.harness_reports_failure PROPERTIES WILL_FAIL TRUE)
 
+quadfx_add_firmware(quadfx-target-canary-overflow SOURCES canary_overflow.cpp)
+quadfx_add_target_test(quadfx-target-canary-overflow TEST_NAME target.harness_fails_unregistered TIMEOUT 60)
+set_tests_properties(target.harness_fails_unregistered PROPERTIES WILL_FAIL TRUE)
+
 quadfx_add_firmware(quadfx-target-canary-fault SOURCES canary_fault.cpp)
 if(QUADFX_QEMU_SYSTEM_ARM)
   add_test(NAME target.fault_handler_reports

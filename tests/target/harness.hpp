@@ -1,4 +1,5 @@
-// Tiny on-board test harness: no heap, static registration, one fixed summary line
+// Tiny on-board test harness: no heap, static registration (a test past kMaxTests fails the
+// run instead of vanishing), one fixed summary line
 //   "quadfx-target-test: <N> passed, <M> failed"
 // and exit status 0 / 1 (QEMU's exit code, which CTest reads). Also runs on the host board.
 #pragma once
@@ -16,6 +17,7 @@ struct Registry {
   const char* names[kMaxTests];
   TestFn fns[kMaxTests];
   int count;
+  int dropped;  // tests that found the registry full: the run fails
   int current_failures;
   int total_checks;
 };
@@ -32,6 +34,8 @@ struct Register {
       r.names[r.count] = name;
       r.fns[r.count] = fn;
       ++r.count;
+    } else {
+      ++r.dropped;  // reported and failed by run_all
     }
   }
 };
@@ -74,6 +78,11 @@ inline int run_all(const char* suite) noexcept {
       ++failed;
       quadfx::hal::log_printf("[ FAIL ] %s (%d failed checks)\n", r.names[i], r.current_failures);
     }
+  }
+  if (r.dropped > 0) {
+    quadfx::hal::log_printf("[ FAIL ] %d tests not registered: more than Registry::kMaxTests = %d\n", r.dropped,
+                            Registry::kMaxTests);
+    failed += r.dropped;
   }
   quadfx::hal::log_printf("quadfx-target-test: %d passed, %d failed (%d checks)\n", passed, failed,
                           r.total_checks);

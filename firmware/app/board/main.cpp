@@ -15,6 +15,12 @@
 #include "quadfx/fw/robot.hpp"
 #include "quadfx/hal/board.hpp"
 
+// quadfx-fw runs the trained networks or nothing: without them the build stops here instead of
+// falling back to the example networks or the reference gait (quadfx-fw-reference is that).
+#if !defined(QUADFX_FW_REFERENCE) && !(QUADFX_HAVE_ADAPTIVE && QUADFX_DEPLOYED_TRAINED)
+#error "quadfx-fw: the trained networks are missing (weights/generated/policy.hpp, estimator.hpp, decision_table.hpp): regenerate them (scripts/regenerate-weights.sh, quadfx-codegen) or build quadfx-fw-reference"
+#endif
+
 extern "C" std::uint32_t __stack_bottom__[];
 extern "C" std::uint32_t __stack_top__[];
 
@@ -70,6 +76,15 @@ int main() {
   hal::log_printf("quadfx-fw: board %s, controller %s, link protocol v%u, UART0 lock-step\n",
                   hal::board_name(), app::kBoardControllerName,
                   static_cast<unsigned>(ql::kProtocolVersion));
+  // Boot self-test: the networks against their golden vectors; no Run on a mismatch.
+  const app::SelfTestResult st = app::board_self_test();
+  g_loop.refuse_run(st.failures());
+  hal::log_printf("quadfx-fw: self-test policy %lu/%lu, estimator %lu/%lu golden steps match%s\n",
+                  static_cast<unsigned long>(st.policy_steps - st.policy_mismatches),
+                  static_cast<unsigned long>(st.policy_steps),
+                  static_cast<unsigned long>(st.estimator_steps - st.estimator_mismatches),
+                  static_cast<unsigned long>(st.estimator_steps),
+                  st.failures() ? ": MISMATCH, Run refused (damping output)" : "");
   g_uart0.enable_rx_irq(quadfx::drivers::kMps2Uart0RxIrq);
   std::uint8_t rx[256];
   while (!g_loop.stop_requested()) {

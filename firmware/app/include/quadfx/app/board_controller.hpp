@@ -2,7 +2,8 @@
 // host-in-the-loop (so the two can be compared bit for bit given the same frames).
 //
 //   AdaptiveBoardController: fw::DeployedAdaptiveController (quadfx/fw/deployed_models.hpp:
-//     the trained networks, or the seeded examples until they land), when networks exist.
+//     the trained networks; the seeded examples stand in for the host tests only: quadfx-fw
+//     does not build without the trained ones), when networks exist.
 //   ReferenceBoardController: the reference gait alone (no network).
 //
 // The firmware ELF quadfx-fw runs the adaptive controller (the reference one without
@@ -19,6 +20,16 @@
 #include "quadfx/link/protocol.hpp"
 
 #include "quadfx/fw/deployed_models.hpp"
+
+#include "quadfx/app/self_test.hpp"
+
+#if QUADFX_DEPLOYED_AVAILABLE && QUADFX_DEPLOYED_TRAINED
+#include "estimator.golden.hpp"
+#include "policy.golden.hpp"
+#elif QUADFX_DEPLOYED_AVAILABLE
+#include "example_estimator.golden.hpp"
+#include "example_policy.golden.hpp"
+#endif
 
 #if QUADFX_DEPLOYED_AVAILABLE && QUADFX_DEPLOYED_HAVE_TABLE
 #define QUADFX_HAVE_ADAPTIVE 1
@@ -43,6 +54,26 @@ inline constexpr const char* kBoardControllerName = kAdaptiveControllerName;
 using BoardController = ReferenceBoardController;
 inline constexpr const char* kBoardControllerName = kReferenceControllerName;
 #endif
+
+/// The boot self-test of the board's networks (self_test.hpp); all zero without networks.
+inline SelfTestResult board_self_test() noexcept {
+  SelfTestResult r;
+#if QUADFX_HAVE_ADAPTIVE && !defined(QUADFX_FW_REFERENCE)
+#if QUADFX_DEPLOYED_TRAINED
+  namespace pg = ::quadfx::weights::policy::golden;
+  namespace eg = ::quadfx::weights::estimator::golden;
+#else
+  namespace pg = ::quadfx::weights::example_policy::golden;
+  namespace eg = ::quadfx::weights::example_estimator::golden;
+#endif
+  r.policy_steps = pg::kSteps;
+  r.policy_mismatches = golden_mismatches<fw::DeployedPolicy>(pg::kRawInput, pg::kInputQ, pg::kOutputQ);
+  r.estimator_steps = eg::kSteps;
+  r.estimator_mismatches =
+      golden_mismatches_recurrent<fw::DeployedEstimator>(eg::kRawInput, eg::kInputQ, eg::kOutputQ);
+#endif
+  return r;
+}
 
 /// NetworkTraceFn for a controller of type C (ctx: the controller).
 template <class C>
