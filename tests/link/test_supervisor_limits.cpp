@@ -315,7 +315,7 @@ TEST_F(Ladder, FallingBodyGoesStraightToDamping) {
   EXPECT_EQ(loop.counter(StatusCounter::FallDampingEntries), 1u);
   EXPECT_EQ(loop.counter(StatusCounter::StanceEntries), 0u);
   fw::Sensors spinning = s;
-  spinning.omega_body_rad_s = {0.0f, -8.0f, 0.0f};
+  spinning.omega_body_rad_s = {0.0f, -20.0f, 0.0f};
   run(3, &spinning);
   run(2, nullptr);
   EXPECT_EQ(loop.counter(StatusCounter::FallDampingEntries), 2u);
@@ -392,4 +392,15 @@ TEST(LadderLink, StanceModeCrossesTheLink) {
   }
   EXPECT_EQ(frames, 1);
   EXPECT_STREQ(ql::safety_mode_name(SafetyMode::Stance), "stance");
+}
+
+TEST_F(Ladder, ShortStanceBlendsBackOverItsOwnLength) {
+  run(5, &s);
+  run(3, nullptr);  // hold + two stance periods
+  ASSERT_EQ(loop.mode(), SafetyMode::Stance);
+  run(3, &s);  // the outage lasted 3 periods: 3 blended periods (controller share 1/4 .. 3/4)
+  EXPECT_NE(loop.last_output().actuation.kp_nm_rad[0], 20.0f);
+  period(&s);  // then the controller's output alone
+  EXPECT_EQ(loop.last_output().actuation.kp_nm_rad[0], 20.0f);
+  EXPECT_EQ(loop.last_output().actuation.tau_ff_nm[0], 1.0f);
 }

@@ -124,8 +124,12 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
         if (mode_ == SafetyMode::Stance) count(StatusCounter::StanceRecoveries);
         if (mode_ == SafetyMode::Boot || outage_periods_ >= cfg.reset_after_missed_periods)
           controller_->reset();
-        // From a failsafe output back to the controller's: blended over a few periods.
-        recovery_left_ = mode_ == SafetyMode::Boot ? 0 : cfg.recovery_blend_periods;
+        // From a failsafe output back to the controller's: blended over as many periods as
+        // the outage lasted, at most recovery_blend_periods (a two-period stance barely moved
+        // away from the controller's command; frequent short outages must not keep the
+        // output tied to a stale one).
+        recovery_total_ = outage_periods_ < cfg.recovery_blend_periods ? outage_periods_ : cfg.recovery_blend_periods;
+        recovery_left_ = mode_ == SafetyMode::Boot ? 0 : recovery_total_;
         fallback_ = out_.actuation;
         mode_ = SafetyMode::Run;
       }
@@ -301,9 +305,8 @@ void ControlLoop::stance_actuation(fw::Actuation& a) const noexcept {
 }
 
 void ControlLoop::blend_from_fallback() noexcept {
-  // recovery_left_ = N .. 1: the controller's share 1/(N+1) .. N/(N+1).
-  const float w = 1.0f - static_cast<float>(recovery_left_) /
-                             static_cast<float>(supervisor_.config().recovery_blend_periods + 1);
+  // recovery_left_ = N .. 1 (N = recovery_total_): the controller's share 1/(N+1) .. N/(N+1).
+  const float w = 1.0f - static_cast<float>(recovery_left_) / static_cast<float>(recovery_total_ + 1);
   auto mix = [w](fw::JointVec& to, const fw::JointVec& from) noexcept {
     for (unsigned u = 0; u < static_cast<unsigned>(fw::kNumJoints); ++u) to[u] = from[u] + w * (to[u] - from[u]);
   };

@@ -163,6 +163,7 @@ class ControlLoop {
   int stance_periods_ = 0;
   fw::Actuation fallback_{};     // the last failsafe output, blended out on recovery
   int recovery_left_ = 0;
+  int recovery_total_ = 0;
   bool run_refused_ = false;
   std::uint32_t self_test_failures_ = 0;
 

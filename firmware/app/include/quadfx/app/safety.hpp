@@ -81,9 +81,10 @@ struct SafetyConfig {
   /// Falling: when the last valid frame shows more tilt than this, or a roll/pitch rate above
   /// fall_rate_rad_s, an outage goes straight to damping (holding a pose does not help).
   float fall_tilt_rad = 0.7f;
-  float fall_rate_rad_s = 6.0f;
+  float fall_rate_rad_s = 15.0f;
   /// Back in Run after stance or damping, the output is blended from the last failsafe output
-  /// to the controller's over this many periods (0: switch at once).
+  /// to the controller's over as many periods as the outage lasted, at most this many (0:
+  /// switch at once).
   int recovery_blend_periods = 40;
 };
 
