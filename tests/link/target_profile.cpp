@@ -36,9 +36,6 @@
 #define QUADFX_PROFILE_ICOUNT_SHIFT 2
 #endif
 
-extern "C" std::uint32_t __stack_bottom__[];
-extern "C" std::uint32_t __stack_top__[];
-
 namespace ql = quadfx::link;
 namespace fw = quadfx::fw;
 namespace app = quadfx::app;
@@ -62,20 +59,6 @@ constexpr double kBudgetTick = 163300.0;
 constexpr double kBudgetEstimator = 64100.0;
 constexpr double kBudgetPolicy = 79400.0;
 constexpr std::uint32_t kBudgetStackBytes = 6450u;
-
-constexpr std::uint32_t kStackPaint = 0x5AC35AC3u;
-
-/// Paints the free stack below the caller's frame (as quadfx-fw does at start).
-__attribute__((noinline)) void paint_stack() {
-  std::uint32_t* sp;
-  __asm__ volatile("mov %0, sp" : "=r"(sp));
-  for (std::uint32_t* p = __stack_bottom__; p < sp - 64; ++p) *p = kStackPaint;
-}
-std::uint32_t stack_high_water_bytes() {
-  const std::uint32_t* p = __stack_bottom__;
-  while (p < __stack_top__ && *p == kStackPaint) ++p;
-  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top__) - reinterpret_cast<std::uintptr_t>(p));
-}
 
 enum Stage { kRx, kSafety, kEstInput, kEstimator, kDecision, kObservation, kPolicy, kPd, kTx, kNum };
 const char* const kNames[kNum] = {"link_rx", "safety", "est_input", "estimator", "decision",
@@ -253,7 +236,7 @@ QFX_TEST(boot_self_test_matches_the_golden_vectors) {
 }
 
 QFX_TEST(per_stage_instruction_counts_policy_tick) {
-  paint_stack();
+  hal::stack_paint();
   run_profile();
   double total = 0.0, nets = 0.0;
   hal::log_printf("quadfx-profile on %s (%s), -icount shift %d: instructions per policy tick, mean / max over %d ticks\n",
@@ -281,7 +264,7 @@ QFX_TEST(per_stage_instruction_counts_policy_tick) {
   // -icount makes the counts deterministic, so a change that costs more fails here.
   const double est = g_acc.sum[kEstimator] / kTicks * kInstrPerTick;
   const double pol = g_acc.sum[kPolicy] / kTicks * kInstrPerTick;
-  const std::uint32_t stack = stack_high_water_bytes();
+  const std::uint32_t stack = hal::stack_high_water_bytes();
   hal::log_printf("  budgets: tick %.0f of %.0f, estimator %.0f of %.0f, policy %.0f of %.0f, "
                   "stack %u of %u bytes high-water\n",
                   total, kBudgetTick, est, kBudgetEstimator, pol, kBudgetPolicy, static_cast<unsigned>(stack),

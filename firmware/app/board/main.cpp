@@ -21,9 +21,6 @@
 #error "quadfx-fw: the trained networks are missing (weights/generated/policy.hpp, estimator.hpp, decision_table.hpp): regenerate them (scripts/regenerate-weights.sh, quadfx-codegen) or build quadfx-fw-reference"
 #endif
 
-extern "C" std::uint32_t __stack_bottom__[];
-extern "C" std::uint32_t __stack_top__[];
-
 namespace {
 
 namespace app = quadfx::app;
@@ -33,7 +30,6 @@ namespace ql = quadfx::link;
 using quadfx::drivers::CmsdkUart;
 
 constexpr std::uint32_t kBaud = 1562500u;  // BAUDDIV 16 at 25 MHz (QEMU does not time bytes)
-constexpr std::uint32_t kStackPaint = 0x5AC35AC3u;
 
 CmsdkUart g_uart0(quadfx::drivers::kMps2Uart0Base);
 app::BoardController g_controller;
@@ -50,26 +46,13 @@ std::uint32_t counter32() {
   return high | now;
 }
 
-__attribute__((noinline)) void paint_stack() {
-  std::uint32_t* sp;
-  __asm__ volatile("mov %0, sp" : "=r"(sp));
-  for (std::uint32_t* p = __stack_bottom__; p < sp - 32; ++p) *p = kStackPaint;
-}
-
-std::uint32_t stack_high_water_bytes() {
-  const std::uint32_t* p = __stack_bottom__;
-  while (p < __stack_top__ && *p == kStackPaint) ++p;
-  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top__) -
-                                    reinterpret_cast<std::uintptr_t>(p));
-}
-
 }  // namespace
 
 // Every external interrupt lands here (boards/common/startup.cpp); only UART0 RX is enabled.
 extern "C" void quadfx_irq_handler() { g_uart0.on_rx_irq(); }
 
 int main() {
-  paint_stack();
+  hal::stack_paint();
   g_uart0.init(quadfx::drivers::kMps2PclkHz, kBaud);
   g_loop.set_counter(&counter32);
   g_loop.set_network_trace(&app::network_trace<app::BoardController>, &g_controller);
@@ -104,8 +87,7 @@ int main() {
                   static_cast<unsigned long>(g_uart0.rx_overruns()),
                   static_cast<unsigned long>(g_uart0.ring_overflows()));
   hal::log_printf("quadfx-fw: stack_high_water_bytes=%lu of %lu\n",
-                  static_cast<unsigned long>(stack_high_water_bytes()),
-                  static_cast<unsigned long>(reinterpret_cast<std::uintptr_t>(__stack_top__) -
-                                             reinterpret_cast<std::uintptr_t>(__stack_bottom__)));
+                  static_cast<unsigned long>(hal::stack_high_water_bytes()),
+                  static_cast<unsigned long>(hal::stack_size_bytes()));
   hal::exit(0);
 }

@@ -12,6 +12,9 @@
 extern "C" __attribute__((section(".quadfx.board"), used)) const char quadfx_board_record[] =
     "quadfx-board=" QUADFX_BOARD_NAME;
 
+extern "C" std::uint32_t __stack_bottom__[];  // mps2.ld
+extern "C" std::uint32_t __stack_top__[];
+
 namespace quadfx::hal {
 
 void log_write(const char* s) noexcept { board::semihost_call(board::kSysWrite0, s); }
@@ -44,6 +47,28 @@ std::uint32_t counter_now() noexcept { return 0x00FFFFFFu - (syst_cvr() & 0x00FF
 
 std::uint32_t counter_elapsed(std::uint32_t start, std::uint32_t end) noexcept {
   return (end - start) & 0x00FFFFFFu;
+}
+
+namespace {
+constexpr std::uint32_t kStackPaint = 0x5AC35AC3u;
+}  // namespace
+
+__attribute__((noinline)) void stack_paint() noexcept {
+  std::uint32_t* sp;
+  __asm__ volatile("mov %0, sp" : "=r"(sp));
+  for (std::uint32_t* p = __stack_bottom__; p < sp - 32; ++p) *p = kStackPaint;
+}
+
+std::uint32_t stack_high_water_bytes() noexcept {
+  const std::uint32_t* p = __stack_bottom__;
+  while (p < __stack_top__ && *p == kStackPaint) ++p;
+  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top__) -
+                                    reinterpret_cast<std::uintptr_t>(p));
+}
+
+std::uint32_t stack_size_bytes() noexcept {
+  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top__) -
+                                    reinterpret_cast<std::uintptr_t>(__stack_bottom__));
 }
 
 }  // namespace quadfx::hal

@@ -24,4 +24,8 @@ std::uint32_t counter_now() noexcept {
 }
 std::uint32_t counter_elapsed(std::uint32_t start, std::uint32_t end) noexcept { return end - start; }
 
+void stack_paint() noexcept {}
+std::uint32_t stack_high_water_bytes() noexcept { return 0; }
+std::uint32_t stack_size_bytes() noexcept { return 0; }
+
 }  // namespace quadfx::hal

@@ -44,6 +44,13 @@ int vformat(char* buf, int n, const char* fmt, std::va_list ap) noexcept;
 std::uint32_t counter_now() noexcept;
 /// Ticks from start to end, wrap-safe for intervals shorter than one wrap.
 std::uint32_t counter_elapsed(std::uint32_t start, std::uint32_t end) noexcept;
+
+/// Stack use: stack_paint() fills the free stack below the caller with a pattern (call it
+/// first in main); stack_high_water_bytes() is then the deepest use since, measured from the
+/// top of the stack. The host board has no painted stack: 0.
+void stack_paint() noexcept;
+std::uint32_t stack_high_water_bytes() noexcept;
+std::uint32_t stack_size_bytes() noexcept;
 /// Nanoseconds of (virtual) time per tick: 40 on the QEMU boards.
 inline constexpr std::uint32_t kCounterNsPerTick = 40;
 
