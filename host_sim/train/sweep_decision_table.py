@@ -17,17 +17,18 @@ Writes the table JSON (quadfx-codegen's decision-table spec) and a CSV of every 
     host_sim/train/sweep_decision_table.py --sim build/host/bin/quadfx-sim \\
         --out weights/decision_table.json --csv host_sim/train/results/decision_sweep.csv
 
-Uses only the Python standard library; runs --jobs simulator processes at a time.
+Uses only the Python standard library; the runs go through `quadfx-sim sweep` (one row per
+seed, --jobs threads, resumable with --rows).
 """
 import argparse
-import concurrent.futures as cf
 import csv
 import json
 import math
 import os
 import sys
+import tempfile
 
-from simrun import require_executable, run_summary, write_atomic
+from simrun import require_executable, sweep, write_atomic
 
 
 def floats(text):
@@ -37,30 +38,39 @@ def floats(text):
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got '{text}'")
 
 
-def gait_freq(speed):
-    """Gait frequency the sweep (and the demo) use at a speed: faster steps when faster."""
-    if speed <= 0.5:
-        return 2.0
-    if speed <= 1.0:
-        return 2.5
-    return 3.0
+def sweep_grid(args, speeds):
+    """The sweep's grid: trot at every (friction, moving speed, offset), one cell per seed. The
+    gait frequency is the sweep's "auto" (trot: 2 Hz up to 0.5 m/s, 2.5 up to 1.0, else 3)."""
+    controller = "policy"
+    if args.float or args.weights:
+        controller = {"name": "policy", "float": True}
+        if args.weights:
+            controller["weights"] = args.weights
+    return {"controller": controller, "gait": "trot", "vx": speeds, "freq": "auto", "com_height": args.offsets,
+            "mu": args.mu, "combine": "multiply", "seed": f"{args.seed}-{args.seed + args.seeds - 1}",
+            "seconds": args.seconds, "args": ["--motor-strength", args.motor_strength]}
 
 
-def run_one(args, mu, speed, offset):
-    cmd = ["--controller", "policy", "--gait", "trot", "--vx", f"{speed:g}",
-           "--freq", f"{gait_freq(speed):g}", "--com-height", f"{offset:g}", "--mu", f"{mu:g}",
-           "--combine", "multiply", "--seconds", f"{args.seconds:g}", "--seeds", str(args.seeds),
-           "--seed", str(args.seed), "--motor-strength", args.motor_strength]
-    if args.float:
-        cmd.append("--float")
-    if args.weights:
-        cmd += ["--weights", args.weights]
-    s = run_summary(args.sim, cmd)
-    per_seed = [float(p["slip_cm_mean"]) for p in s.get("per_seed", [])] or [float(s["slip_cm_mean"])]
-    # Rounded as the CSV stores them, so a table chosen --from-csv is the one chosen here.
-    return {"mu": mu, "speed": speed, "offset": offset, "falls": int(s["falls"]),
-            "speed_mps": float(s["speed_mps"]), "slip_cm": float(s["slip_cm_mean"]),
-            "slip_cm_per_seed": [round(x, 6) for x in per_seed]}
+def pool_cells(summaries, jobs):
+    """One result per (mu, speed, offset) of the grid from the sweep's per-seed rows, pooled as
+    `quadfx-sim run --seeds` pools them: slip over all stances of all seeds, speed the mean of the
+    seeds, falls the total; the per-seed slips in seed order (paired across offsets)."""
+    cells = {}
+    for s in summaries:
+        key = (round(s["ground_mu"], 6), round(s["commands"]["vx_mps"], 6), round(s["commands"]["com_height_offset_m"], 6))
+        cells.setdefault(key, []).append(s)
+    out = []
+    for mu, v, h in jobs:
+        runs = sorted(cells.get((round(mu, 6), round(v, 6), round(h, 6)), []), key=lambda s: s["seed"])
+        if not runs:
+            raise RuntimeError(f"the sweep has no rows for mu {mu} speed {v} offset {h}")
+        stances = sum(int(s["stances"]) for s in runs)
+        slip = sum(s["slip_cm_mean"] * s["stances"] for s in runs) / stances if stances else 0.0
+        # Rounded as the CSV stores them, so a table chosen --from-csv is the one chosen here.
+        out.append({"mu": mu, "speed": v, "offset": h, "falls": sum(int(s["falls"]) for s in runs),
+                    "speed_mps": sum(s["speed_mps"] for s in runs) / len(runs), "slip_cm": slip,
+                    "slip_cm_per_seed": [round(float(s["slip_cm_mean"]), 6) for s in runs]})
+    return out
 
 
 def paired_reduction(nominal, other):
@@ -135,7 +145,8 @@ def main():
                     help="and the paired per-seed reduction must exceed this many standard errors")
     ap.add_argument("--motor-strength", default="0.9:1.1",
                     help="motor strength range MIN:MAX drawn per seed (as in training; without it every seed is the same run)")
-    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="simulator processes at a time")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at a time (the sweep's threads)")
+    ap.add_argument("--rows", help="the sweep's rows file (JSON lines), kept and resumed from (default: a temporary file)")
     ap.add_argument("--from-csv", help="no simulation: choose the table from a previous sweep's CSV "
                     "(reproduces a committed table from its runs)")
     ap.add_argument("--out", required=True, help="decision table JSON to write")
@@ -171,15 +182,13 @@ def main():
             sys.exit(f"sweep_decision_table: {args.from_csv} lacks {len(missing)} runs, e.g. mu {missing[0][0]} "
                      f"speed {missing[0][1]} offset {missing[0][2]}")
         jobs = []
-    with cf.ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        futures = [pool.submit(run_one, args, *j) for j in jobs]
-        for k, fut in enumerate(cf.as_completed(futures), 1):
+    if jobs:
+        with tempfile.TemporaryDirectory(prefix="quadfx-decision-") as tmp:
+            rows = args.rows or os.path.join(tmp, "rows.jsonl")
             try:
-                results.append(fut.result())
+                results = pool_cells(sweep(args.sim, sweep_grid(args, moving), rows, args.jobs), jobs)
             except RuntimeError as e:
                 sys.exit(f"sweep_decision_table: {e}")
-            if k % 20 == 0 or k == len(jobs):
-                print(f"sweep: {k}/{len(jobs)} runs", file=sys.stderr, flush=True)
 
     table = []
     for mu in args.mu:
