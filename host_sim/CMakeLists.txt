@@ -23,7 +23,7 @@ target_link_libraries(quadfx_sim
 # Network controllers (src/controllers.cpp): `--float` runs codegen's FloatModel on the same
 # weights (host only); the default --weights folder is the source tree's weights/.
 if(TARGET quadfx_codegen_lib)
-  target_link_libraries(quadfx_sim PRIVATE quadfx::codegen)
+  target_link_libraries(quadfx_sim PRIVATE quadfx::modelio)
   target_compile_definitions(quadfx_sim PRIVATE QUADFX_SIM_HAVE_FLOAT_MODEL=1)
 endif()
 target_compile_definitions(quadfx_sim PRIVATE QUADFX_SIM_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")

@@ -405,14 +405,24 @@ ResolvedModel resolve_model(const ModelSpec& spec, const TensorFile& weights) {
                ": element " + std::to_string(i) + " = " + num_text(m.input_std[i]) + " must be > 0 with 1/std within float range");
   m.output_scale = resolve_vector(spec.output_scale, load, m.output_size(), 1.0, spec.path, "output.scale");
   m.output_offset = resolve_vector(spec.output_offset, load, m.output_size(), 0.0, spec.path, "output.offset");
-  for (const auto& n : spec.ignore_tensors)
-    if (!weights.has(n)) fail(spec.path, "field 'ignore_tensors' names '" + n + "', which " + wp + " does not have");
-  auto listed = [](const std::vector<std::string>& v, const std::string& n) { return std::find(v.begin(), v.end(), n) != v.end(); };
+  // An ignore_tensors entry is a tensor name, or "<prefix>.*" for every tensor under a prefix
+  // (e.g. "critic.*" of an actor-critic checkpoint); each must match something.
+  auto matches = [](const std::string& pattern, const std::string& n) {
+    if (pattern.size() >= 2 && pattern.compare(pattern.size() - 2, 2, ".*") == 0)
+      return n.compare(0, pattern.size() - 1, pattern, 0, pattern.size() - 1) == 0;
+    return pattern == n;
+  };
+  for (const auto& p : spec.ignore_tensors) {
+    bool any = false;
+    for (const auto& kv : weights.tensors) any = any || matches(p, kv.first);
+    if (!any) fail(spec.path, "field 'ignore_tensors' names '" + p + "', which matches no tensor of " + wp);
+  }
   for (const auto& kv : weights.tensors) {
     const std::string& n = kv.first;
-    if (listed(m.used_tensors, n)) continue;
-    const bool noise = n == "std" || n == "action_std" || n == "log_std";
-    (listed(spec.ignore_tensors, n) || noise ? m.ignored_tensors : m.unused_tensors).push_back(n);
+    if (std::find(m.used_tensors.begin(), m.used_tensors.end(), n) != m.used_tensors.end()) continue;
+    bool ignored = n == "std" || n == "action_std" || n == "log_std";  // training-only action noise
+    for (const auto& p : spec.ignore_tensors) ignored = ignored || matches(p, n);
+    (ignored ? m.ignored_tensors : m.unused_tensors).push_back(n);
   }
   return m;
 }

@@ -29,7 +29,7 @@ target_link_libraries(quadfx_train_env PUBLIC quadfx_sim PRIVATE quadfx_warnings
 
 find_package(Threads REQUIRED)
 add_executable(quadfx-train src/main.cpp src/trainer.cpp)
-target_link_libraries(quadfx-train PRIVATE quadfx_train_ppo quadfx_train_env quadfx_codegen_lib CLI11::CLI11
+target_link_libraries(quadfx-train PRIVATE quadfx_train_ppo quadfx_train_env quadfx_modelio CLI11::CLI11
   nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(quadfx-train PRIVATE
   QUADFX_TRAIN_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot_rewards.py")

@@ -399,9 +399,11 @@ TEST_F(Malformed, UnusedTensorIsAnErrorUnderStrict) {
                                                    " (unused: actor.4.weight); add the layer to the spec, or pass --no-strict");
   const std::string log = expect_generated("--no-strict '" + spec_.string() + "'");
   EXPECT_NE(slurp(out_ / "m.report.md").find("unused tensors of the weights file: `actor.4.weight`"), std::string::npos);
-  edit_spec("\"input_size\"", "\"ignore_tensors\": [\"actor.4.weight\"], \"input_size\"");
+  edit_spec("\"input_size\"", "\"ignore_tensors\": [\"actor.4.*\"], \"input_size\"");
   expect_generated();
   EXPECT_NE(slurp(out_ / "m.report.md").find("ignored on purpose: `actor.4.weight`"), std::string::npos);
+  edit_spec("\"actor.4.*\"", "\"critic.*\"");
+  expect_rejected(spec_, "", "field 'ignore_tensors' names 'critic.*', which matches no tensor of");
 }
 
 TEST_F(Malformed, KindIsReadFromTheContentNotTheName) {
