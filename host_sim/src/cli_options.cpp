@@ -97,6 +97,7 @@ void check_run_options(const RunCliOptions& o, const RunConfig& c) {
   if (o.com_height) table("--com-height", *o.com_height, L.com_height_offset_m, "CoM height offset", "m");
   const WorldConfig& w = c.world;
   check_option("--mu", w.mu, 0.0, kMaxMu, true, "mu");
+  check_option("--dt", w.dt_s, 0.0, static_cast<double>(0.05f), true, "the control period", "s");  // quadfx-sim only
   check_option("--substeps", w.substeps, 1, 64, false, "substeps");
   check_option("--solver-iterations", w.solver_iterations, 1, 1000, false, "solver iterations");
   const Randomisation& r = w.randomisation;
