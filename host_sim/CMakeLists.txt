@@ -11,22 +11,23 @@ add_library(quadfx_sim STATIC
   src/metrics.cpp
   src/controllers.cpp
   src/run.cpp
+  src/episode.cpp
   src/plot.cpp
   src/cli_options.cpp)
 add_library(quadfx::sim ALIAS quadfx_sim)
 target_include_directories(quadfx_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(quadfx_sim SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(quadfx_sim
-  PUBLIC quadfx::fw_core nlohmann_json::nlohmann_json
+  PUBLIC quadfx::fw_core quadfx::app nlohmann_json::nlohmann_json
   PRIVATE ${BULLET_LIBRARIES} CLI11::CLI11 quadfx_warnings)
 
 # Network controllers (src/controllers.cpp): `--float` runs codegen's FloatModel on the same
-# weights (host only); the default --weights folder is the source tree's weights/.
+# weights (host only); the default --weights folder is found from the executable (no source
+# path is compiled in).
 if(TARGET quadfx_codegen_lib)
   target_link_libraries(quadfx_sim PRIVATE quadfx::modelio)
   target_compile_definitions(quadfx_sim PRIVATE QUADFX_SIM_HAVE_FLOAT_MODEL=1)
 endif()
-target_compile_definitions(quadfx_sim PRIVATE QUADFX_SIM_WEIGHTS_DIR="${PROJECT_SOURCE_DIR}/weights")
 
 # The firmware core is built without RTTI (no typeinfo in its vtables), so UBSan's vptr check
 # cannot work on fw::Controller objects: it fails to link (missing typeinfo) or reports false

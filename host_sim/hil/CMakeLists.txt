@@ -5,7 +5,6 @@ add_library(quadfx_hil STATIC src/board.cpp src/hil.cpp src/cli.cpp)
 add_library(quadfx::hil ALIAS quadfx_hil)
 target_include_directories(quadfx_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(quadfx_hil PUBLIC quadfx::sim quadfx::app quadfx::link PRIVATE CLI11::CLI11 quadfx_warnings)
-target_compile_definitions(quadfx_hil PRIVATE QUADFX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(quadfx-hil src/main.cpp)
 target_link_libraries(quadfx-hil PRIVATE quadfx_hil quadfx_warnings)

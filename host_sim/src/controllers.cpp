@@ -1,6 +1,7 @@
 // The simulator's controller registry. Add new controllers here (one entry each).
 #include "quadfx/sim/controllers.hpp"
 
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 #include <type_traits>
@@ -10,7 +11,11 @@
 #if __has_include("quadfx/fw/deployed_models.hpp")
 #include "quadfx/fw/deployed_models.hpp"
 #endif
-#if defined(QUADFX_DEPLOYED_AVAILABLE) && QUADFX_DEPLOYED_AVAILABLE
+// The network controllers run the trained networks only: with the example networks alone
+// (weights/generated/example_*.hpp, kept for the tests of the code generator and the loop)
+// `policy` and `adaptive` are an error that says so, never a silent stand-in.
+#if defined(QUADFX_DEPLOYED_AVAILABLE) && QUADFX_DEPLOYED_AVAILABLE && defined(QUADFX_DEPLOYED_TRAINED) && \
+    QUADFX_DEPLOYED_TRAINED
 #define QUADFX_SIM_HAVE_NETWORKS 1
 #else
 #define QUADFX_SIM_HAVE_NETWORKS 0
@@ -22,10 +27,6 @@
 #define QUADFX_SIM_FLOAT 1
 #else
 #define QUADFX_SIM_FLOAT 0
-#endif
-
-#ifndef QUADFX_SIM_WEIGHTS_DIR
-#define QUADFX_SIM_WEIGHTS_DIR "weights"
 #endif
 
 #if __has_include("quadfx/fw/reference_controller.hpp")
@@ -40,22 +41,37 @@ namespace quadfx::sim {
 bool has_reference_controller() noexcept { return QUADFX_SIM_HAVE_REFERENCE != 0; }
 bool has_network_controllers() noexcept { return QUADFX_SIM_HAVE_NETWORKS != 0; }
 bool has_float_inference() noexcept { return QUADFX_SIM_FLOAT != 0; }
-std::string default_weights_dir() { return QUADFX_SIM_WEIGHTS_DIR; }
 
-std::string deployed_policy_name() {
-#if defined(QUADFX_DEPLOYED_TRAINED) && QUADFX_DEPLOYED_TRAINED
-  return "policy";
-#else
-  return "example_policy";
-#endif
+std::string executable_dir() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string() : exe.parent_path().string();
 }
-std::string deployed_estimator_name() {
-#if defined(QUADFX_DEPLOYED_TRAINED) && QUADFX_DEPLOYED_TRAINED
-  return "estimator";
-#else
-  return "example_estimator";
-#endif
+
+std::string find_near_executable(const std::vector<std::string>& relative_paths) {
+  const std::string start = executable_dir();
+  if (start.empty()) return {};
+  std::error_code ec;
+  for (std::filesystem::path dir(start);; dir = dir.parent_path()) {
+    for (const std::string& rel : relative_paths) {
+      const std::filesystem::path p = dir / rel;
+      if (std::filesystem::exists(p, ec)) return p.string();
+    }
+    if (dir == dir.parent_path()) break;
+  }
+  return {};
 }
+
+std::string default_weights_dir() {
+  // A build tree (build/<preset>/bin/quadfx-sim: the source tree's weights/ three levels up)
+  // or an installed one (<prefix>/bin/quadfx-sim, <prefix>/share/quadfx/weights).
+  const std::string marker = deployed_policy_name() + ".spec.json";
+  const std::string found = find_near_executable({"weights/" + marker, "share/quadfx/weights/" + marker});
+  return found.empty() ? std::string() : std::filesystem::path(found).parent_path().string();
+}
+
+std::string deployed_policy_name() { return "policy"; }
+std::string deployed_estimator_name() { return "estimator"; }
 
 namespace {
 
@@ -85,8 +101,13 @@ class FloatModelNetwork final : public fw::FloatNetwork {
 };
 #endif
 
-std::string resolve_weights_dir(const ControllerOptions& o) {
+std::string resolve_weights_dir(const ControllerOptions& o, const std::string& name) {
   std::string dir = o.weights_dir.empty() ? default_weights_dir() : o.weights_dir;
+  if (dir.empty()) {
+    throw std::runtime_error("--float needs the float weights of '" + name + "': no weights/ folder with " + name +
+                             ".spec.json found beside " + (executable_dir().empty() ? "the executable" : executable_dir()) +
+                             " or its parent folders (set --weights DIR)");
+  }
   while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
   return dir;
 }
@@ -98,7 +119,7 @@ bool readable(const std::string& path) { return std::ifstream(path, std::ios::bi
 std::unique_ptr<FloatModelNetwork> load_float_network(const ControllerOptions& o, const std::string& name,
                                                       int input_size, int output_size, bool recurrent) {
 #if QUADFX_SIM_FLOAT
-  const std::string dir = resolve_weights_dir(o);
+  const std::string dir = resolve_weights_dir(o, name);
   const std::string spec = dir + "/" + name + ".spec.json";
   const std::string weights = dir + "/" + name + ".safetensors";
   for (const std::string& f : {spec, weights}) {
@@ -260,14 +281,13 @@ const std::vector<ControllerEntry>& controller_registry() {
                  }});
 #endif
 #if QUADFX_SIM_HAVE_NETWORKS
-    const std::string models = QUADFX_DEPLOYED_TRAINED ? "trained" : "untrained example";
     r.push_back({"policy",
-                 "learned policy at a fixed CoM height (--com-height H), " + models + " '" +
-                     deployed_policy_name() + "'; fixed point, --float for the float reference",
+                 "learned policy at a fixed CoM height (--com-height H), trained '" + deployed_policy_name() +
+                     "'; fixed point, --float for the float reference",
                  make_policy});
     r.push_back({"adaptive",
-                 "estimator LSTM -> decision table -> CoM height -> policy, " + models + " '" +
-                     deployed_estimator_name() + "' + '" + deployed_policy_name() + "'; --float as policy",
+                 "estimator LSTM -> decision table -> CoM height -> policy, trained '" + deployed_estimator_name() +
+                     "' + '" + deployed_policy_name() + "'; --float as policy",
                  make_adaptive});
 #endif
     r.push_back({"stand", "PD to the default pose (simulator test stand-in)",
@@ -295,6 +315,12 @@ std::unique_ptr<SimController> make_controller(const std::string& name, const Co
   std::string why = "unknown controller '" + name + "' (known: " + controller_names() + ")";
   if (name == "reference" && !has_reference_controller()) {
     why += "; the reference controller was not built (firmware/core has no reference_controller.hpp yet)";
+  }
+  if ((name == "policy" || name == "adaptive") && !has_network_controllers()) {
+    why += "; '" + name + "' needs the trained networks (weights/generated/policy.hpp and estimator.hpp, written by "
+           "host_sim/train/regenerate-weights.sh), and this build has " +
+           std::string(QUADFX_DEPLOYED_AVAILABLE ? "only the example networks, which never stand in for them"
+                                                 : "no generated networks");
   }
   throw std::invalid_argument(why);
 }

@@ -14,6 +14,7 @@
 #include "quadfx/fw/adaptive_controller.hpp"
 #include "quadfx/sim/cli_options.hpp"
 #include "quadfx/sim/controllers.hpp"
+#include "quadfx/sim/loop_bridge.hpp"
 #include "quadfx/sim/run.hpp"
 
 #if defined(QUADFX_SIM_HAVE_HIL)
@@ -163,16 +164,14 @@ int cmd_bench(CommonOptions& o, double seconds) {
     quadfx::sim::World world(wc);
     world.reset(o.cfg.reset);
     auto owned = quadfx::sim::make_controller(o.cfg.controller, o.cfg.controller_options);
-    quadfx::fw::Controller& ctl = owned->get();
-    ctl.reset();
-    quadfx::fw::Actuation act{};
+    quadfx::sim::LoopBridge ctl(owned->get(), o.cfg.controller_options.robot);  // the board's loop
     const auto steps = static_cast<long>(seconds / static_cast<double>(wc.dt_s));
     double t_phys = 0.0, t_ctl = 0.0, cpu_phys = 0.0;
     int falls = 0;
     using clock = std::chrono::steady_clock;
     for (long k = 0; k < steps; ++k) {
       const auto a = clock::now();
-      ctl.step(world.sensors(), o.cfg.commands, act);
+      const quadfx::fw::Actuation& act = ctl.step(world.sensors(), o.cfg.commands);
       const auto b = clock::now();
       const double cpu0 = thread_cpu_s();
       world.apply(act);

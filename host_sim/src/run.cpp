@@ -1,6 +1,5 @@
 #include "quadfx/sim/run.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -59,71 +58,7 @@ std::string validate(const RunConfig& c) {
   return s;
 }
 
-RunResult run_episode(const RunConfig& config) {
-  const std::string problem = validate(config);
-  if (!problem.empty()) throw std::invalid_argument(problem);
-
-  World world(config.world);
-  world.reset(config.reset);
-  std::unique_ptr<SimController> owned = make_controller(config.controller, config.controller_options);
-  fw::Controller& controller = owned->get();
-  controller.reset();
-
-  fw::Commands commands = config.commands;
-  if (config.controller_options.com_height_offset_m) {
-    commands.com_height_offset_m = *config.controller_options.com_height_offset_m;
-  }
-  MetricsConfig mcfg = config.metrics;
-  mcfg.fall_height_m = config.world.fall_height_m;
-  mcfg.fall_angle_rad = config.world.fall_angle_rad;
-  MetricsAccumulator metrics(mcfg);
-
-  RunResult result;
-  result.effective_mu_start = world.truth().effective_mu_under_base;
-  result.nominal_height_m = config.world.robot.nominal_base_height_m;
-  result.float_inference = owned->float_inference();
-  result.estimates_friction = owned->estimates_friction();
-  const double dt = std::round(static_cast<double>(config.world.dt_s) * 1e9) * 1e-9;
-  const auto steps = static_cast<std::int64_t>(std::llround(config.seconds / dt));
-  if (config.record) result.series.reserve(static_cast<std::size_t>(steps));
-
-  fw::Actuation actuation{};
-  const auto t0 = std::chrono::steady_clock::now();
-  for (std::int64_t k = 0; k < steps; ++k) {
-    controller.step(world.sensors(), commands, actuation);
-    world.apply(actuation);
-    world.step();
-    const GroundTruth& gt = world.truth();
-    const fw::Telemetry& tel = controller.telemetry();
-    metrics.add(make_sample(gt, commands, tel, dt));
-    if (config.record) {
-      TimeRecord r;
-      r.t_s = gt.time_s;
-      r.base_pos_m = gt.base_pos_world_m;
-      r.rpy_rad = gt.rpy_rad;
-      r.vel_yaw_mps = gt.base_lin_vel_yaw_mps;
-      r.wz_rad_s = gt.base_omega_world_rad_s[2];
-      r.com_height_offset_m = tel.com_height_offset_m;
-      r.effective_mu = gt.effective_mu_under_base;
-      r.friction_estimate = tel.friction_estimate;
-      r.collisions = gt.num_collisions;
-      for (int i = 0; i < fw::kNumLegs; ++i) {
-        const auto iu = static_cast<std::size_t>(i);
-        r.foot_phase[iu] = tel.foot_phase[iu];
-        r.desired_contact[iu] = tel.desired_contact[iu];
-        r.normal_force_n[iu] = gt.feet[iu].normal_force_n;
-        r.stance_slip_cm[iu] = static_cast<float>(metrics.stance_slip_cm(i));
-      }
-      result.series.push_back(r);
-    }
-    if (config.stop_on_fall && metrics.fallen()) break;
-  }
-  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  result.simulated_s = world.time_s();
-  result.physics_steps = world.physics_steps();
-  result.summary = metrics.summary();
-  return result;
-}
+// run_episode, EpisodeRecorder: episode.cpp.
 
 namespace {
 // Floats as the decimal a person typed (0.08, not 0.07999999821186066).

@@ -35,3 +35,17 @@ gtest_discover_tests(test_sim_cli PROPERTIES LABELS functional DISCOVERY_TIMEOUT
 add_executable(test_sim_networks test_sim_networks.cpp)
 target_link_libraries(test_sim_networks PRIVATE quadfx_sim GTest::gtest_main)
 gtest_discover_tests(test_sim_networks PROPERTIES LABELS closedloop DISCOVERY_TIMEOUT 60)
+
+# One loop, two bridges: the in-process bridge against the framed loop, run_episode through it.
+add_executable(test_sim_loop test_sim_loop.cpp)
+target_link_libraries(test_sim_loop PRIVATE quadfx_sim GTest::gtest_main)
+if(TARGET quadfx_hil)
+  target_link_libraries(test_sim_loop PRIVATE quadfx_hil)
+  target_compile_definitions(test_sim_loop PRIVATE QUADFX_TEST_HAVE_HIL=1)
+endif()
+gtest_discover_tests(test_sim_loop PROPERTIES LABELS closedloop DISCOVERY_TIMEOUT 60)
+
+# The headline claims of the shipped networks, closed loop through the board's loop.
+add_executable(test_sim_claims test_sim_claims.cpp)
+target_link_libraries(test_sim_claims PRIVATE quadfx_sim GTest::gtest_main)
+gtest_discover_tests(test_sim_claims PROPERTIES LABELS closedloop DISCOVERY_TIMEOUT 60)

@@ -1,7 +1,7 @@
 // Closed loop: the network controllers (policy, adaptive) through the simulator's registry,
-// fixed point and --float. The shipped networks may be untrained examples, so nothing here
-// asserts walking: only that the loop runs, stays finite, honours --com-height, and that the
-// float reference and the fixed-point path agree on the actions within codegen's report.
+// fixed point and --float: the loop runs, stays finite, honours --com-height, and the float
+// reference and the fixed-point path agree on the actions within codegen's report. What the
+// trained networks achieve (speed, falls, slip, settling) is asserted in test_sim_claims.cpp.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -14,6 +14,11 @@ add_test(NAME train.PpoLearning.LearnsToReachTarget
 set_tests_properties(train.PpoLearning.LearnsToReachTarget PROPERTIES LABELS functional TIMEOUT 120)
 
 if(TARGET quadfx_train_env)
+  # The reward's terms against hand computations (no LibTorch, no simulation).
+  add_executable(quadfx_test_train_reward test_reward.cpp)
+  target_link_libraries(quadfx_test_train_reward PRIVATE quadfx_train_env GTest::gtest_main)
+  gtest_discover_tests(quadfx_test_train_reward TEST_PREFIX "train." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
   add_executable(quadfx_test_train_env test_env.cpp)
   target_link_libraries(quadfx_test_train_env PRIVATE quadfx_train_env GTest::gtest_main)
   gtest_discover_tests(quadfx_test_train_env TEST_PREFIX "train." PROPERTIES LABELS functional

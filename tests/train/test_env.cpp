@@ -165,3 +165,59 @@ TEST(LocomotionEnv, AnchorWeightsSelectGaitsAndGrippyFloors) {
   EXPECT_EQ(w[2], 0.0f);  // other gaits: never anchored here
   EXPECT_EQ(w[3], 0.0f);
 }
+
+// The env runs the board's loop: every control period is a ControlLoop period with a
+// controller step, one policy step per Rates::kDecimation periods (the learner's action at the
+// network call), and the supervisor's clamps act on what the learner asks for.
+TEST(LocomotionEnv, RunsTheBoardsControlLoop) {
+  qt::LocomotionEnvConfig c = small(2);
+  c.stagger_episodes = false;
+  qt::LocomotionEnv env(c);
+  Rollout r(env);
+  env.reset_all(r.obs.data(), r.cobs.data());
+  using SC = quadfx::link::StatusCounter;
+  int steps = 0;
+  for (; steps < 20; ++steps) {
+    env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
+    ASSERT_FALSE(r.done[0] || r.done[1]) << "step " << steps;
+  }
+  for (int i = 0; i < 2; ++i) {
+    const auto& loop = env.control_loop(i);
+    EXPECT_EQ(loop.counter(SC::Periods), 4u * steps) << i;
+    EXPECT_EQ(loop.counter(SC::Steps), 4u * steps) << i;
+    EXPECT_EQ(loop.last_telemetry().telemetry.policy_steps, static_cast<std::uint32_t>(steps)) << i;
+    EXPECT_EQ(loop.mode(), quadfx::link::SafetyMode::Run) << i;
+  }
+  // Saturated actions ask for more torque than the joints have: the supervisor limits it.
+  for (int t = 0; t < 10; ++t) {
+    for (size_t k = 0; k < r.act.size(); ++k) r.act[k] = (k % 2) ? 3.0f : -3.0f;
+    env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
+  }
+  EXPECT_GT(env.control_loop(0).counter(SC::TorqueClamps) + env.control_loop(1).counter(SC::TorqueClamps), 0u);
+}
+
+// Evaluation metrics: the simulator's (metrics.hpp), over each env's first episode.
+TEST(LocomotionEnv, MetricsAreTheSimulatorsOverTheFirstEpisode) {
+  qt::LocomotionEnvConfig c = small(2);
+  c.stagger_episodes = false;
+  qt::LocomotionEnv env(c);
+  fw::Commands cmd;
+  cmd.vx_mps = 0.5f;
+  for (int i = 0; i < 2; ++i) {
+    env.set_fixed_commands(i, cmd);
+    env.set_floor(i, sim::CombineMode::Multiply, 1.0f);
+  }
+  sim::MetricsConfig m;
+  m.skip_s = 1.0;
+  env.enable_metrics(m);
+  Rollout r(env);
+  env.reset_all(r.obs.data(), r.cobs.data());
+  for (int t = 0; t < 150; ++t) env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
+  for (int i = 0; i < 2; ++i) {
+    const sim::Summary s = env.metrics_summary(i);
+    EXPECT_NEAR(s.evaluated_s, 2.0, 0.01) << i;  // 3 s of control periods, the first second skipped
+    EXPECT_GT(s.speed_mps, 0.2) << i;
+    EXPECT_GT(s.stances, 0u) << i;
+    EXPECT_EQ(s.falls, 0) << i;
+  }
+}

@@ -15,12 +15,8 @@
 
 #include "quadfx/fw/pd.hpp"
 #include "quadfx/hil/board.hpp"
-#include "quadfx/sim/metrics.hpp"
+#include "quadfx/sim/run.hpp"
 #include "quadfx/sim/world.hpp"
-
-#ifndef QUADFX_SOURCE_DIR
-#define QUADFX_SOURCE_DIR "."
-#endif
 
 namespace quadfx::hil {
 
@@ -104,11 +100,16 @@ long parse_stack(const std::string& log) {
 }  // namespace
 
 std::string default_firmware_path(const std::string& board, const std::string& controller) {
-  const std::string root = QUADFX_SOURCE_DIR;
   const std::string elf = controller == "reference" ? "quadfx-fw-reference.elf" : "quadfx-fw.elf";
-  if (board == "mps2-an386") return root + "/build/cortex-m4/bin/" + elf;
-  if (board == "mps2-an500") return root + "/build/cortex-m7/bin/" + elf;
-  return {};
+  const char* preset = board == "mps2-an386" ? "cortex-m4" : board == "mps2-an500" ? "cortex-m7" : nullptr;
+  if (preset == nullptr) return {};
+  // The cross preset's build beside this one (build/<host dir>/bin/quadfx-sim ->
+  // build/<preset>/bin/<elf>), found from the executable: no source path is compiled in.
+  const std::string rel = std::string(preset) + "/bin/" + elf;
+  const std::string found = sim::find_near_executable({rel, "build/" + rel});
+  if (!found.empty()) return found;
+  const std::string exe = sim::executable_dir();
+  return (exe.empty() ? std::string(".") : exe) + "/../../" + rel;  // named in the not-found error
 }
 
 HilResult run_hil(const HilOptions& o) {
@@ -148,23 +149,14 @@ HilResult run_hil(const HilOptions& o) {
 
   sim::World world(o.run.world);
   world.reset(o.run.reset);
-  fw::Commands commands = o.run.commands;
-  if (o.run.controller_options.com_height_offset_m)
-    commands.com_height_offset_m = *o.run.controller_options.com_height_offset_m;
-  sim::MetricsConfig mcfg = o.run.metrics;
-  mcfg.fall_height_m = o.run.world.fall_height_m;
-  mcfg.fall_angle_rad = o.run.world.fall_angle_rad;
-  sim::MetricsAccumulator metrics(mcfg);
-  res.run.effective_mu_start = world.truth().effective_mu_under_base;
-  res.run.nominal_height_m = o.run.world.robot.nominal_base_height_m;
+  const fw::Commands commands = sim::episode_commands(o.run);
   // The firmware runs its networks in fixed point; its adaptive controller (quadfx-fw) estimates
   // the friction and sends the estimate in its Telemetry frames, the reference one does not.
   res.run.float_inference = false;
   res.run.estimates_friction = o.controller == "adaptive";
-
+  sim::EpisodeRecorder recorder(o.run, world, res.run);  // the same recording as quadfx-sim run
   const double dt = static_cast<double>(o.run.world.dt_s);
-  const auto steps = static_cast<std::int64_t>(std::llround(o.run.seconds / dt));
-  if (o.run.record) res.run.series.reserve(static_cast<std::size_t>(steps));
+  const std::int64_t steps = sim::episode_periods(o.run);
 
   std::mt19937_64 rng(fc.seed);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
@@ -325,31 +317,11 @@ HilResult run_hil(const HilOptions& o) {
     // ---- physics and metrics, exactly as quadfx-sim run
     world.apply(act.actuation);
     world.step();
-    const sim::GroundTruth& gt = world.truth();
-    metrics.add(sim::make_sample(gt, commands, tel.telemetry, dt));
-    if (o.run.record) {
-      sim::TimeRecord r;
-      r.t_s = gt.time_s;
-      r.base_pos_m = gt.base_pos_world_m;
-      r.rpy_rad = gt.rpy_rad;
-      r.vel_yaw_mps = gt.base_lin_vel_yaw_mps;
-      r.wz_rad_s = gt.base_omega_world_rad_s[2];
-      r.com_height_offset_m = tel.telemetry.com_height_offset_m;
-      r.effective_mu = gt.effective_mu_under_base;
-      r.friction_estimate = tel.telemetry.friction_estimate;
-      r.collisions = gt.num_collisions;
-      for (int i = 0; i < fw::kNumLegs; ++i) {
-        const auto iu = static_cast<std::size_t>(i);
-        r.foot_phase[iu] = tel.telemetry.foot_phase[iu];
-        r.desired_contact[iu] = tel.telemetry.desired_contact[iu];
-        r.normal_force_n[iu] = gt.feet[iu].normal_force_n;
-        r.stance_slip_cm[iu] = static_cast<float>(metrics.stance_slip_cm(i));
-      }
-      res.run.series.push_back(r);
-    }
-    if (o.run.stop_on_fall && metrics.fallen()) break;
+    recorder.add(world.truth(), commands, tel.telemetry);
+    if (recorder.should_stop()) break;
   }
   res.board_counters = act.counters;
+  res.run.supervisor_counters = act.counters;
 
   // ---- end of session: the board prints its report and exits
   const std::size_t n = link::encode(link::SyncFrame{static_cast<std::uint32_t>(res.periods + 1), link::kSyncFlagStop},
@@ -360,10 +332,7 @@ HilResult run_hil(const HilOptions& o) {
   res.stack_high_water_bytes = parse_stack(res.board_log);
 
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  res.run.wall_s = res.wall_s;
-  res.run.simulated_s = world.time_s();
-  res.run.physics_steps = world.physics_steps();
-  res.run.summary = metrics.summary();
+  recorder.finish(world, res.wall_s);
   StageStats& st = res.stages;
   for (std::size_t i = 0; i < link::kNumStages; ++i) {
     if (st.policy_periods) st.mean_policy[i] /= static_cast<double>(st.policy_periods);

@@ -1,22 +1,53 @@
 #include "quadfx/train/locomotion_env.hpp"
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
 
+#include "quadfx/app/control_loop.hpp"
 #include "quadfx/fw/foothold.hpp"
-#include "quadfx/fw/policy_core.hpp"
+#include "quadfx/fw/policy_controller.hpp"
+#include "quadfx/train/reward_terms.hpp"
 
 namespace quadfx::train {
 
 namespace {
 
-constexpr int kDecimation = fw::Rates::kDecimation;
 constexpr int kMinAirSteps = 4;  // control steps out of contact before a new touchdown counts
 
 float sq(float x) { return x * x; }
+
+/// The generated network's place in the board's PolicyController, answered by the learner:
+/// forward() keeps the observation the controller built and returns the learner's action.
+class LearnerSeam final : public fw::FloatNetwork {
+ public:
+  void reset_state() noexcept override {}
+  void forward(const float* obs, float* out) noexcept override {
+    std::copy(obs, obs + fw::kPolicyObsSize, obs_);
+    std::copy(action_, action_ + fw::kActionSize, out);
+    ++calls_;
+  }
+  void set_action(const float* a) noexcept { std::copy(a, a + fw::kActionSize, action_); }
+  const float* observation() const noexcept { return obs_; }
+  std::uint64_t calls() const noexcept { return calls_; }
+
+ private:
+  float obs_[fw::kPolicyObsSize]{};
+  float action_[fw::kActionSize]{};
+  std::uint64_t calls_ = 0;
+};
+
+/// The model type of the trainer's PolicyController: its network is the seam (the controller
+/// runs in InferenceMode::FloatReference); the fixed-point path is never taken.
+struct LearnerModel {
+  static constexpr int kInputSize = fw::kPolicyObsSize;
+  static constexpr int kOutputSize = fw::kActionSize;
+  static void forward_float(const float*, float* out) noexcept { std::fill(out, out + kOutputSize, 0.0f); }
+};
+using LearnerController = fw::PolicyController<LearnerModel>;
 
 }  // namespace
 
@@ -42,14 +73,26 @@ float com_cue_offset(float mu_eff) noexcept {
   return 0.0f;
 }
 
+// One robot: the World, and the board's control loop (supervisor + PolicyController with the
+// learner at its network call) fed in process, as quadfx-sim feeds it.
 struct LocomotionEnv::Instance {
   Instance(const sim::WorldConfig& wc, const fw::PolicyConfig& pc, std::uint64_t seed)
-      : world(wc), core(fw::kGo1, pc), rng(seed) {}
+      : world(wc), ctrl(fw::kGo1, pc), saved_ctrl(fw::kGo1, pc), rng(seed) {
+    ctrl.set_float_reference(&seam);
+    if (ctrl.reset(fw::InferenceMode::FloatReference) != fw::InferenceMode::FloatReference) {
+      throw std::logic_error("LocomotionEnv: the controller did not take the learner's network");
+    }
+    loop.emplace(ctrl, fw::kGo1, nullptr, nullptr, app::LoopConfig{});
+  }
+  Instance(const Instance&) = delete;
+  Instance& operator=(const Instance&) = delete;
   sim::World world;
-  fw::PolicyCore core;
+  LearnerSeam seam;
+  LearnerController ctrl, saved_ctrl;  // saved_*: the state before a look-ahead period
+  std::optional<app::ControlLoop> loop, saved_loop;
+  std::uint32_t tick = 0;  // control periods since the loop's reset
   std::mt19937_64 rng;
   fw::Commands cmd{};
-  fw::Actuation act{};
   fw::JointVec a_prev1{}, a_prev2{};
   std::array<bool, fw::kNumLegs> contact_prev{};
   std::array<int, fw::kNumLegs> air_steps{};
@@ -64,9 +107,11 @@ struct LocomotionEnv::Instance {
   fw::JointVec qd_prev{};    // joint velocities at the previous policy step
   float obs[fw::kPolicyObsSize]{};
   float est_in[fw::kEstimatorInputSize]{};
+  std::optional<sim::MetricsAccumulator> metrics;  // enable_metrics(): the first episode's
+  bool metrics_open = false;                       // until that episode ends
   // Log accumulators (weighted term sums, steps, episodes, falls, raw tracking kernel).
   std::array<double, kNumRewardTerms> term_sum{};
-  double steps_logged = 0, episodes = 0, falls = 0, track_raw = 0;
+  double steps_logged = 0, episodes = 0, falls = 0, track_raw = 0, loop_ends = 0;
   double cur_steps = 0, cur_episodes = 0, cur_falls = 0, cur_track = 0;  // curriculum window
 };
 
@@ -190,7 +235,8 @@ void LocomotionEnv::reset_instance(Instance& e) {
   e.world.set_combine(e.floor_mode);  // reset() restores the config's floor
   e.world.set_mu(e.floor_mu);
   e.qd_prev = e.world.truth().qd_rad_s;
-  e.core.reset();
+  e.loop->reset();  // Boot; the controller is reset on the way to Run
+  e.tick = 0;
   sample_commands(e);
   e.a_prev1.fill(0.0f);
   e.a_prev2.fill(0.0f);
@@ -199,8 +245,26 @@ void LocomotionEnv::reset_instance(Instance& e) {
   e.step = 0;
   e.max_steps = static_cast<int>(std::lround(config_.episode_s * fw::Rates::kPolicyHz));
   e.next_resample = static_cast<int>(std::lround(config_.resample_s * fw::Rates::kPolicyHz));
-  e.core.estimator_input(e.world.sensors(), e.cmd, e.est_in);
-  e.core.prepare(e.world.sensors(), e.cmd, e.obs);
+  if (!look_ahead(e)) throw std::logic_error("LocomotionEnv: the control loop did not start on a fresh robot");
+}
+
+bool LocomotionEnv::look_ahead(Instance& e) {
+  e.saved_ctrl = e.ctrl;
+  e.saved_loop.emplace(*e.loop);
+  const std::uint64_t calls = e.seam.calls();
+  const fw::Sensors sensors = e.world.sensors();
+  e.loop->run_period(sensors, e.cmd, e.tick + 1);
+  const bool policy_period = e.seam.calls() != calls;
+  e.ctrl = e.saved_ctrl;
+  e.loop.emplace(*e.saved_loop);
+  if (!policy_period) return false;
+  std::copy(e.seam.observation(), e.seam.observation() + fw::kPolicyObsSize, e.obs);
+  // The estimator's input as the board's AdaptiveController builds it, just before the
+  // observation of the same period, from the commands after the supervisor's clamps.
+  fw::Commands c = e.cmd;
+  e.loop->supervisor().clamp_commands(c, static_cast<std::uint8_t>(c.gait));
+  e.ctrl.core().estimator_input(sensors, c, e.est_in);
+  return true;
 }
 
 void LocomotionEnv::write_obs(Instance& e, float* obs, float* critic_obs) {
@@ -231,118 +295,105 @@ void LocomotionEnv::reset_all(float* obs, float* critic_obs) {
     Instance& e = *envs_[static_cast<size_t>(i)];
     reset_instance(e);
     // Stagger episode ends so resets do not come in waves.
-    e.step = std::uniform_int_distribution<int>(0, e.max_steps - 1)(e.rng);
+    if (config_.stagger_episodes) e.step = std::uniform_int_distribution<int>(0, e.max_steps - 1)(e.rng);
+    if (e.metrics) {
+      e.metrics->reset();
+      e.metrics_open = true;
+    }
     write_obs(e, obs + static_cast<size_t>(i) * obs_dim(),
               critic_obs + static_cast<size_t>(i) * critic_obs_dim());
   });
+}
+
+void LocomotionEnv::measure_period(Instance& e, StepRecord& rec) {
+  const fw::RobotDescription& robot = fw::kGo1;
+  const sim::GroundTruth& gt = e.world.truth();
+  const float cy = std::cos(gt.rpy_rad[2]), sy = std::sin(gt.rpy_rad[2]);
+  const float stance_time = e.cmd.duty / std::max(e.cmd.freq_hz, 0.1f);
+  ++rec.periods;
+  for (int f = 0; f < fw::kNumLegs; ++f) {
+    const sim::FootTruth& ft = gt.feet[f];
+    const bool contact = ft.normal_force_n > config_.reward.contact_force_n;
+    if (contact) {
+      rec.slip_sq += sq(ft.contact_vel_world_mps[0]) + sq(ft.contact_vel_world_mps[1]);
+      if (!e.contact_prev[f] && e.air_steps[f] >= kMinAirSteps) {
+        // Single touchdown: distance from the commanded Raibert foothold (foothold.hpp,
+        // no feedback term), both in the yaw-aligned frame of the base.
+        const float dx = ft.pos_world_m[0] - gt.base_pos_world_m[0];
+        const float dy = ft.pos_world_m[1] - gt.base_pos_world_m[1];
+        const float fx = cy * dx + sy * dy, fy = -sy * dx + cy * dy;
+        const fw::FootholdCommand fc{e.cmd.vx_mps, e.cmd.vy_mps, e.cmd.wz_rad_s, stance_time};
+        const fw::Vec2f p = fw::commanded_foothold(robot, f, fc);
+        rec.touchdown_m += std::hypot(fx - p.x, fy - p.y);
+      }
+      e.air_steps[f] = 0;
+    } else {
+      ++e.air_steps[f];
+      rec.airborne += rec.desired_contact[static_cast<size_t>(f)];
+    }
+    e.contact_prev[f] = contact;
+  }
+  for (int j = 0; j < fw::kNumJoints; ++j) {
+    const auto& lim = robot.limits[static_cast<size_t>(j % fw::kJointsPerLeg)];
+    rec.torque_sq += sq(gt.tau_nm[j] / lim.tau_max_nm);
+    const float mid = 0.5f * (lim.q_min_rad + lim.q_max_rad);
+    const float half = 0.5f * (lim.q_max_rad - lim.q_min_rad) * 0.95f;  // soft limits
+    if (std::fabs(gt.q_rad[j] - mid) > half) rec.joint_limit += 1.0;
+  }
+  for (int f = 0; f < fw::kNumLegs; ++f) {
+    rec.collisions += (gt.thigh_collision[f] ? 1.0 : 0.0) + (gt.calf_collision[f] ? 1.0 : 0.0);
+  }
+  rec.fallen = rec.fallen || gt.fallen;
+  if (e.metrics_open) e.metrics->add(sim::make_sample(gt, e.cmd, e.loop->last_telemetry().telemetry, fw::Rates::kControlDt));
 }
 
 void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, float* critic_obs,
                                   float& reward, std::uint8_t& done, std::uint8_t& time_out) {
   const fw::RobotDescription& robot = fw::kGo1;
   const RewardConfig& rc = config_.reward;
-  e.core.apply(action, e.act);
-  const fw::LegVec C = e.core.reference().desired_contact();
+  StepRecord rec;
+  rec.commands = e.cmd;
+  rec.nominal_base_height_m = robot.nominal_base_height_m;
+  rec.policy_step = e.step;
 
-  RewardTerms t;
-  double slip = 0, torque = 0, touchdown = 0, joint_limit = 0, collision = 0, airborne = 0;
-  bool fallen = false;
-  const float yaw_cmd_stance = e.cmd.duty / std::max(e.cmd.freq_hz, 0.1f);
-  const bool control_rate = e.core.config().reference_at_control_rate;
-  for (int k = 0; k < kDecimation; ++k) {
-    // As the firmware controllers do: with reference_at_control_rate the reference gait also
-    // advances on the control steps between policy steps, under the held residual.
-    if (k > 0 && control_rate) e.core.control_step(e.world.sensors(), e.cmd, e.act);
-    e.world.apply(e.act);
+  // The board's periods: the first one runs the policy (the learner's action at the network
+  // call: look_ahead() found it is a policy period), the others the held residual.
+  e.seam.set_action(action);
+  const std::uint64_t calls = e.seam.calls();
+  for (int k = 0; k < fw::Rates::kDecimation; ++k) {
+    const fw::Actuation& act = e.loop->run_period(e.world.sensors(), e.cmd, ++e.tick);
+    if (k == 0) rec.desired_contact = e.ctrl.core().reference().desired_contact();
+    e.world.apply(act);
     e.world.step();
-    const sim::GroundTruth& gt = e.world.truth();
-    const float cy = std::cos(gt.rpy_rad[2]), sy = std::sin(gt.rpy_rad[2]);
-    for (int f = 0; f < fw::kNumLegs; ++f) {
-      const sim::FootTruth& ft = gt.feet[f];
-      const bool contact = ft.normal_force_n > rc.contact_force_n;
-      if (contact) {
-        slip += sq(ft.contact_vel_world_mps[0]) + sq(ft.contact_vel_world_mps[1]);
-        if (!e.contact_prev[f] && e.air_steps[f] >= kMinAirSteps) {
-          // Single touchdown: distance from the commanded Raibert foothold (foothold.hpp,
-          // no feedback term), both in the yaw-aligned frame of the base.
-          const float dx = ft.pos_world_m[0] - gt.base_pos_world_m[0];
-          const float dy = ft.pos_world_m[1] - gt.base_pos_world_m[1];
-          const float fx = cy * dx + sy * dy, fy = -sy * dx + cy * dy;
-          const fw::FootholdCommand fc{e.cmd.vx_mps, e.cmd.vy_mps, e.cmd.wz_rad_s, yaw_cmd_stance};
-          const fw::Vec2f p = fw::commanded_foothold(robot, f, fc);
-          touchdown += std::hypot(fx - p.x, fy - p.y);
-        }
-        e.air_steps[f] = 0;
-      } else {
-        ++e.air_steps[f];
-        airborne += C[f];
-      }
-      e.contact_prev[f] = contact;
-    }
-    for (int j = 0; j < fw::kNumJoints; ++j) {
-      const auto& lim = robot.limits[static_cast<size_t>(j % fw::kJointsPerLeg)];
-      torque += sq(gt.tau_nm[j] / lim.tau_max_nm);
-      const float mid = 0.5f * (lim.q_min_rad + lim.q_max_rad);
-      const float half = 0.5f * (lim.q_max_rad - lim.q_min_rad) * 0.95f;  // soft limits
-      if (std::fabs(gt.q_rad[j] - mid) > half) joint_limit += 1.0;
-    }
-    for (int f = 0; f < fw::kNumLegs; ++f) {
-      collision += (gt.thigh_collision[f] ? 1.0 : 0.0) + (gt.calf_collision[f] ? 1.0 : 0.0);
-    }
-    fallen = fallen || gt.fallen;
+    measure_period(e, rec);
   }
-  const double inv = 1.0 / kDecimation;
+  // The learner's action went in once; otherwise the supervisor did not run the controller
+  // as planned (a rejected sensor frame, a failsafe mode): the episode ends there.
+  bool loop_ok = e.seam.calls() == calls + 1;
+
   const sim::GroundTruth& gt = e.world.truth();
-  const auto& v = gt.base_lin_vel_yaw_mps;
-  t.raw[kRewPlanarVel] = std::exp(-(sq(v[0] - e.cmd.vx_mps) + sq(v[1] - e.cmd.vy_mps)) / rc.sigma_vel);
-  t.raw[kRewYawRate] = std::exp(-sq(gt.base_omega_yaw_rad_s[2] - e.cmd.wz_rad_s) / rc.sigma_yaw);
-  const float h_cmd = robot.nominal_base_height_m + e.cmd.com_height_offset_m;
-  t.raw[kRewComHeight] = sq(gt.base_pos_world_m[2] - h_cmd);
-  t.raw[kRewPitch] = sq(gt.rpy_rad[1] - e.cmd.pitch_rad);
-  double swing = 0, stance = 0;
-  for (int f = 0; f < fw::kNumLegs; ++f) {
-    const sim::FootTruth& ft = gt.feet[f];
-    const double f2 = sq(ft.normal_force_n) + sq(ft.friction_force_world_n[0]) +
-                      sq(ft.friction_force_world_n[1]) + sq(ft.friction_force_world_n[2]);
-    const double v2 = sq(ft.contact_vel_world_mps[0]) + sq(ft.contact_vel_world_mps[1]) +
-                      sq(ft.contact_vel_world_mps[2]);
-    swing += (1.0 - C[f]) * (1.0 - std::exp(-f2 / rc.sigma_force));
-    stance += C[f] * (1.0 - std::exp(-v2 / rc.sigma_foot_vel));
+  rec.base_vel_yaw_mps = gt.base_lin_vel_yaw_mps;
+  rec.yaw_rate_rad_s = gt.base_omega_yaw_rad_s[2];
+  rec.base_omega_body_rad_s = gt.base_omega_body_rad_s;
+  rec.base_height_m = gt.base_pos_world_m[2];
+  rec.pitch_rad = gt.rpy_rad[1];
+  for (std::size_t f = 0; f < static_cast<std::size_t>(fw::kNumLegs); ++f) {
+    rec.foot_normal_force_n[f] = gt.feet[f].normal_force_n;
+    rec.foot_friction_force_n[f] = gt.feet[f].friction_force_world_n;
+    rec.foot_contact_vel_mps[f] = gt.feet[f].contact_vel_world_mps;
   }
-  t.raw[kRewSwingForce] = swing;
-  t.raw[kRewStanceVel] = stance;
-  t.raw[kRewStanceAirborne] = airborne * inv;
-  t.raw[kRewTouchdown] = touchdown;
-  t.raw[kRewVerticalVel] = sq(v[2]);
-  t.raw[kRewRollPitchRate] = sq(gt.base_omega_body_rad_s[0]) + sq(gt.base_omega_body_rad_s[1]);
-  t.raw[kRewFootSlip] = slip * inv;
-  t.raw[kRewCollision] = collision * inv;
-  t.raw[kRewJointLimit] = joint_limit * inv;
-  t.raw[kRewTorque] = torque * inv;
-  double qd2 = 0, qdd2 = 0, ar = 0, as2 = 0;
-  const fw::JointVec& a = e.core.last_action();
-  for (int j = 0; j < fw::kNumJoints; ++j) {
-    const auto& lim = robot.limits[static_cast<size_t>(j % fw::kJointsPerLeg)];
-    qd2 += sq(gt.qd_rad_s[j] / lim.qd_max_rad_s);
-    // legged_gym / walk-these-ways: acceleration over the policy step, (qd - qd_prev) / 0.02 s
-    qdd2 += sq((gt.qd_rad_s[j] - e.qd_prev[j]) / fw::Rates::kPolicyDt);
-    ar += sq(e.a_prev1[j] - a[j]);
-    as2 += sq(e.a_prev2[j] - 2.0f * e.a_prev1[j] + a[j]);
-  }
-  t.raw[kRewJointVel] = qd2;
-  t.raw[kRewJointAcc] = qdd2;
-  t.raw[kRewActionRate] = e.step > 0 ? ar : 0.0;
-  t.raw[kRewActionSmooth2] = e.step > 1 ? as2 : 0.0;
-  t.raw[kRewFall] = fallen ? 1.0 : 0.0;
+  rec.qd_rad_s = gt.qd_rad_s;
+  rec.qd_prev_rad_s = e.qd_prev;
+  rec.action = e.ctrl.core().last_action();
+  rec.action_prev1 = e.a_prev1;
+  rec.action_prev2 = e.a_prev2;
+  const StepReward sr = reward_terms(rec, rc, robot);
+  const RewardTerms& t = sr.terms;
   e.a_prev2 = e.a_prev1;
-  e.a_prev1 = a;
+  e.a_prev1 = rec.action;
   e.qd_prev = gt.qd_rad_s;
 
-  bool bad = false;
-  for (double x : t.raw) bad = bad || !std::isfinite(x);
-  if (bad) t.raw.fill(0.0);
-  double r = t.total(rc);
-  reward = static_cast<float>(r);
+  reward = static_cast<float>(t.total(rc));
   for (int k = 0; k < kNumRewardTerms; ++k) e.term_sum[k] += rc.weight[k] * t.raw[k];
   e.steps_logged += 1;
   e.track_raw += t.raw[kRewPlanarVel];
@@ -350,8 +401,16 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   e.cur_track += t.raw[kRewPlanarVel];
 
   ++e.step;
-  const bool terminated = fallen || bad;
-  const bool timed_out = !terminated && e.step >= e.max_steps;
+  bool terminated = rec.fallen || !sr.finite || !loop_ok;
+  bool timed_out = !terminated && e.step >= e.max_steps;
+  if (!terminated && !timed_out) {
+    if (e.step >= e.next_resample) {
+      sample_commands(e);
+      e.next_resample += static_cast<int>(std::lround(config_.resample_s * fw::Rates::kPolicyHz));
+    }
+    loop_ok = look_ahead(e);  // the next observation, from the next period's network call
+    terminated = !loop_ok;
+  }
   done = (terminated || timed_out) ? 1 : 0;
   time_out = timed_out ? 1 : 0;
   if (done) {
@@ -360,15 +419,10 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
     if (terminated) {
       e.falls += 1;
       e.cur_falls += 1;
+      if (!loop_ok) e.loop_ends += 1;
     }
+    e.metrics_open = false;
     reset_instance(e);
-  } else {
-    if (e.step >= e.next_resample) {
-      sample_commands(e);
-      e.next_resample += static_cast<int>(std::lround(config_.resample_s * fw::Rates::kPolicyHz));
-    }
-    e.core.estimator_input(e.world.sensors(), e.cmd, e.est_in);
-    e.core.prepare(e.world.sensors(), e.cmd, e.obs);
   }
   write_obs(e, obs, critic_obs);
 }
@@ -394,7 +448,7 @@ void LocomotionEnv::anchor_weights(float* w) const {
 
 LogItems LocomotionEnv::take_log() {
   std::array<double, kNumRewardTerms> sum{};
-  double steps = 0, episodes = 0, falls = 0, track = 0;
+  double steps = 0, episodes = 0, falls = 0, track = 0, loop_ends = 0;
   for (auto& p : envs_) {
     Instance& e = *p;
     for (int k = 0; k < kNumRewardTerms; ++k) sum[k] += e.term_sum[k];
@@ -402,8 +456,9 @@ LogItems LocomotionEnv::take_log() {
     episodes += e.episodes;
     falls += e.falls;
     track += e.track_raw;
+    loop_ends += e.loop_ends;
     e.term_sum.fill(0.0);
-    e.steps_logged = e.episodes = e.falls = e.track_raw = 0;
+    e.steps_logged = e.episodes = e.falls = e.track_raw = e.loop_ends = 0;
   }
   LogItems out;
   if (steps <= 0) return out;
@@ -423,6 +478,7 @@ LogItems LocomotionEnv::take_log() {
   out.emplace_back("fall_rate", episodes > 0 ? falls / episodes : 0.0);
   out.emplace_back("survival_steps", steps / std::max(1.0, falls));  // policy steps per fall
   out.emplace_back("level", level_);
+  out.emplace_back("loop_ends", loop_ends);  // episodes the supervisor ended (not a fall)
   return out;
 }
 
@@ -505,5 +561,17 @@ const sim::GroundTruth& LocomotionEnv::truth(int i) const {
 }
 
 const fw::Commands& LocomotionEnv::commands(int i) const { return envs_[static_cast<size_t>(i)]->cmd; }
+
+void LocomotionEnv::enable_metrics(const sim::MetricsConfig& config) {
+  for (auto& e : envs_) e->metrics.emplace(config);
+}
+
+const app::ControlLoop& LocomotionEnv::control_loop(int i) const { return *envs_[static_cast<size_t>(i)]->loop; }
+
+sim::Summary LocomotionEnv::metrics_summary(int i) const {
+  const Instance& e = *envs_[static_cast<size_t>(i)];
+  if (!e.metrics) throw std::logic_error("LocomotionEnv::metrics_summary: enable_metrics() was not called");
+  return e.metrics->summary();
+}
 
 }  // namespace quadfx::train

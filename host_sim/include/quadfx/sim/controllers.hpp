@@ -27,7 +27,7 @@ struct ControllerOptions {
                                                // fw::AdaptiveConfig's default, the board's)
   std::optional<float> command_accel_mps2;     // --command-accel: learned controllers' velocity
                                                // command rate limit (unset: fw::PolicyConfig's)
-  std::string weights_dir;                   // where learned controllers find their data
+  std::string weights_dir;                   // where --float finds the safetensors and specs
                                              // (empty: default_weights_dir())
 };
 
@@ -92,14 +92,21 @@ std::unique_ptr<SimController> make_controller(const std::string& name, const Co
 std::string controller_names();
 /// True when the firmware's reference gait controller was available at build time.
 bool has_reference_controller() noexcept;
-/// True when the network controllers (`policy`, `adaptive`) are built (generated models exist).
+/// True when the network controllers (`policy`, `adaptive`) are built: the trained networks
+/// are generated (weights/generated/policy.hpp, estimator.hpp). The example networks never
+/// stand in for them: without the trained ones, make_controller("policy") says what is missing.
 bool has_network_controllers() noexcept;
 /// True when `--float` can work in this build (codegen's FloatModel linked in).
 bool has_float_inference() noexcept;
-/// The repository's weights/ folder (compile definition QUADFX_SIM_WEIGHTS_DIR).
+/// The folder of the running executable (from /proc/self/exe), empty when unknown.
+std::string executable_dir();
+/// The first of `relative_paths` that exists under the executable's folder or one of its
+/// parents, nearest first; empty when none does. No source path is compiled in.
+std::string find_near_executable(const std::vector<std::string>& relative_paths);
+/// The weights/ folder found from the executable (a build tree's source weights/, or an
+/// installed <prefix>/share/quadfx/weights), empty when none: --weights DIR then.
 std::string default_weights_dir();
-/// The safetensors/spec base names of the deployed networks: "policy"/"estimator" when the
-/// trained ones are generated, else "example_policy"/"example_estimator".
+/// The safetensors/spec base names of the deployed networks ("policy", "estimator").
 std::string deployed_policy_name();
 std::string deployed_estimator_name();
 

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "quadfx/fw/types.hpp"
+#include "quadfx/link/protocol.hpp"
 #include "quadfx/sim/controllers.hpp"
 #include "quadfx/sim/metrics.hpp"
 #include "quadfx/sim/world.hpp"
@@ -54,10 +55,39 @@ struct RunResult {
   bool float_inference = false;     // the controller ran float networks (--float)
   bool estimates_friction = false;  // the controller has a friction estimate (adaptive):
                                     // summary.friction_estimate_* are its figures
+  link::StatusCounters supervisor_counters{};  // the control loop's (board's) counters at the end
 };
 
-/// Validates the config (throws std::invalid_argument naming the problem) and runs it.
+/// Validates the config (throws std::invalid_argument naming the problem) and runs it: the
+/// controller through the board's control loop and supervisor (LoopBridge, loop_bridge.hpp).
 RunResult run_episode(const RunConfig& config);
+
+/// The commands an episode runs under: config.commands with --com-height applied.
+fw::Commands episode_commands(const RunConfig& config);
+/// Control periods in config.seconds.
+std::int64_t episode_periods(const RunConfig& config);
+
+/// Metrics and (config.record) the time series of one episode, one add() per control period:
+/// what quadfx-sim run and the HIL bridge record, written once.
+class EpisodeRecorder {
+ public:
+  /// Fills result's start fields (effective mu under the base at t = 0, nominal base height)
+  /// from the freshly reset world. `config` and `result` must outlive the recorder.
+  EpisodeRecorder(const RunConfig& config, const World& world, RunResult& result);
+  /// After World::step(): the truth, the commands the period ran under and the controller's
+  /// telemetry of that period.
+  void add(const GroundTruth& truth, const fw::Commands& commands, const fw::Telemetry& telemetry);
+  /// The episode should end here (stop_on_fall and the robot has fallen).
+  bool should_stop() const noexcept { return config_->stop_on_fall && metrics_.fallen(); }
+  /// Summary, simulated time, physics steps and wall time into the result.
+  void finish(const World& world, double wall_s);
+
+ private:
+  const RunConfig* config_;
+  RunResult* result_;
+  MetricsAccumulator metrics_;
+  double dt_s_;
+};
 
 /// Problems with commands / duration, empty when fine.
 std::string validate(const RunConfig& config);

@@ -111,7 +111,8 @@ struct HilResult {
 HilResult run_hil(const HilOptions& options);
 
 /// build/cortex-m4/bin/quadfx-fw.elf for mps2-an386, build/cortex-m7/... for mps2-an500
-/// (quadfx-fw-reference.elf for the reference controller).
+/// (quadfx-fw-reference.elf for the reference controller), found from the executable's folder
+/// upwards (the cross build beside this one); the nearest guess when none exists.
 std::string default_firmware_path(const std::string& board, const std::string& controller);
 
 nlohmann::json hil_json(const HilOptions& options, const HilResult& result);

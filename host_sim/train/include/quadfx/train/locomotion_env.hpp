@@ -1,13 +1,21 @@
-// N Bullet worlds, each with the firmware's PolicyCore, as one VecEnv for PPO.
+// N Bullet worlds, each with the board's control loop, as one VecEnv for PPO.
 //
-// One policy step (50 Hz) of one environment, in the firmware's own order:
-//   obs    = PolicyCore::prepare(sensors, commands)      (written at the end of the previous step)
+// Each environment runs what the board runs: app::ControlLoop (sensor checks, watchdog,
+// command clamps, actuation clamps) around fw::PolicyController, fed in process as quadfx-sim
+// feeds it, with the learner at the one seam where the board calls the generated network
+// (the controller's network call, answered by the action PPO chose). One policy step (50 Hz):
 //   action = policy(obs)                                  (PPO, outside)
-//   PolicyCore::apply(action, actuation)                  (residual over the reference gait)
-//   4 x { world.apply(actuation); world.step(); }         (200 Hz control, held actuation)
-//   reward (Table 3, reward.hpp), termination, command resampling, reset if done
-//   est_in = PolicyCore::estimator_input(...); obs = PolicyCore::prepare(...)
-// The observation builder and the residual are never re-implemented here.
+//   4 x { actuation = ControlLoop::run_period(sensors, commands, tick)
+//                      (1st: observation -> network call = action -> residual; others: the
+//                       held residual on the reference gait, PolicyController's decimation)
+//         world.apply(actuation); world.step(); measure }  (200 Hz)
+//   reward = sum_k w_k term_k(step record)               (reward_terms.hpp, reward.hpp)
+//   termination, command resampling, reset if done
+//   obs, est_in: the next policy period run as far as the network call and undone
+//                (look_ahead: the observation the controller builds there, and the estimator
+//                input the board's AdaptiveController would build before it)
+// The observation builder, the residual, the decimation and the supervisor are never
+// re-implemented here.
 //
 // Environments are stepped on `threads` std::threads, each owning a contiguous slice.
 #pragma once
@@ -19,11 +27,14 @@
 #include <string>
 #include <vector>
 
+#include "quadfx/app/control_loop.hpp"
 #include "quadfx/fw/contact.hpp"
 #include "quadfx/fw/observation.hpp"
 #include "quadfx/fw/types.hpp"
+#include "quadfx/sim/metrics.hpp"
 #include "quadfx/sim/world.hpp"
 #include "quadfx/train/reward.hpp"
+#include "quadfx/train/reward_terms.hpp"
 #include "quadfx/train/vec_env.hpp"
 
 namespace quadfx::train {
@@ -93,6 +104,7 @@ struct LocomotionEnvConfig {
   float promote_tracking = 0.65f;      // mean planar-velocity kernel to move up a level
   float promote_survival_steps = 300;  // and mean policy steps between falls (6 s)
   float demote_survival_steps = 100;   // down a level below this (2 s between falls)
+  bool stagger_episodes = true;  // reset_all() starts each env at a random point of its episode
 };
 
 class LocomotionEnv final : public VecEnv {
@@ -127,6 +139,12 @@ class LocomotionEnv final : public VecEnv {
   void set_fixed_commands(int i, const fw::Commands& c);
   const sim::GroundTruth& truth(int i) const;
   const fw::Commands& commands(int i) const;
+  /// Evaluation: from the next reset_all(), each env's first episode is measured with the
+  /// simulator's metrics (metrics.hpp, every control period, as quadfx-sim run measures).
+  void enable_metrics(const sim::MetricsConfig& config);
+  sim::Summary metrics_summary(int i) const;
+  /// The board's control loop env i runs (its supervisor's counters since the last reset).
+  const app::ControlLoop& control_loop(int i) const;
 
   /// Parse "0.05..1.25"-style mu from an effective coefficient and mode.
   static float ground_mu_for_effective(sim::CombineMode mode, float mu_eff);
@@ -138,6 +156,12 @@ class LocomotionEnv final : public VecEnv {
   void sample_floor(Instance& e);
   void step_instance(Instance& e, const float* action, float* obs, float* critic_obs,
                      float& reward, std::uint8_t& done, std::uint8_t& time_out);
+  /// Runs the next control period as far as the network call and back (controller and loop
+  /// restored): the observation the controller builds there is the learner's next input.
+  /// False when that period would not run the policy (the supervisor holds the controller).
+  bool look_ahead(Instance& e);
+  /// One control period's measurements into the step record (and the metrics, if enabled).
+  void measure_period(Instance& e, StepRecord& rec);
   void write_obs(Instance& e, float* obs, float* critic_obs);
   template <class F>
   void parallel_for(F&& f);
