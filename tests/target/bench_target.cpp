@@ -95,14 +95,14 @@ DenseBench<std::int8_t, 256, 128> g_d8;
 
 using Lstm16 = Lstm<45, 64, std::int16_t>;
 using Lstm8 = Lstm<45, 64, std::int8_t>;
-template <typename WeightT>
+template <typename WeightT, int In = 45>
 struct LstmBench {
-  using L = Lstm<45, 64, WeightT>;
+  using L = Lstm<In, 64, WeightT>;
   alignas(8) WeightT wih[L::InputDense::kPackedWeights];
   alignas(8) WeightT whh[L::RecurrentDense::kPackedWeights];
   std::int32_t bias[256];
   Requant rq_ih[256], rq_hh[256];
-  alignas(8) q15_t x[45];
+  alignas(8) q15_t x[In];
   typename L::State state;
   void init() noexcept {
     for (auto& w : wih) w = static_cast<WeightT>(static_cast<std::int32_t>(next_u32() >> 24) - 128);
@@ -121,6 +121,9 @@ struct LstmBench {
 };
 LstmBench<std::int16_t> g_l16;
 LstmBench<std::int8_t> g_l8;
+// Second layer of a stacked LSTM 45 -> 64 -> 64 (nn.LSTM(num_layers=2)): its input is layer 0's h.
+LstmBench<std::int16_t, 64> g_l16b;
+LstmBench<std::int8_t, 64> g_l8b;
 
 float g_lf_wih[256 * 45], g_lf_whh[256 * 64], g_lf_b[256], g_lf_x[45];
 LstmF<45, 64>::State g_lf_state;
@@ -171,6 +174,21 @@ void bench_lstm(B& b, const char* name) {
                           instr, instr / L::kMacs, static_cast<int>(L::kMacs));
 }
 
+template <typename B0, typename B1>
+void bench_stacked_lstm(B0& b0, B1& b1, const char* name) {
+  using L0 = typename B0::L;
+  using L1 = typename B1::L;
+  const auto p0 = b0.params();
+  const auto p1 = b1.params();
+  const double instr = instructions_per_call([&] {
+    L0::step(p0, b0.x, b0.state);
+    L1::step(p1, b0.state.h, b1.state);
+  });
+  const double macs = static_cast<double>(L0::kMacs + L1::kMacs);
+  quadfx::hal::log_printf("BENCH stacked lstm 45->64->64 %s: step %.0f instr = %.3f instr/MAC (%d MACs)\n", name, instr,
+                          instr / macs, static_cast<int>(macs));
+}
+
 QFX_TEST(bench) {
   g_shift = detect_icount_shift();
   quadfx::hal::log_printf("kernels path: %s, icount shift %d (detected), %d reps per figure\n",
@@ -183,6 +201,10 @@ QFX_TEST(bench) {
   g_l8.init();
   bench_lstm(g_l16, "int16 weights");
   bench_lstm(g_l8, "int8 weights");
+  g_l16b.init();
+  g_l8b.init();
+  bench_stacked_lstm(g_l16, g_l16b, "int16 weights");
+  bench_stacked_lstm(g_l8, g_l8b, "int8 weights");
   for (auto& w : g_lf_wih) w = static_cast<float>(static_cast<std::int32_t>(next_u32() >> 16) - 32768) * 4e-6f;
   for (auto& w : g_lf_whh) w = static_cast<float>(static_cast<std::int32_t>(next_u32() >> 16) - 32768) * 4e-6f;
   for (auto& v : g_lf_x) v = static_cast<float>(static_cast<std::int32_t>(next_u32() >> 16) - 32768) * 3e-5f;
