@@ -80,7 +80,7 @@ inline constexpr std::array<RewardTermInfo, kNumRewardTerms> kRewardTerms{{
     {"action_smoothness_2", RewardGroup::Constraints, -2e-3},
     // Not in Table 3 (weight 0 there): 1 on the policy step the robot falls (the episode ends).
     // The step reward is negative on average (tracking +0.18, the penalties about -0.2 per step
-    // for the session-7 policy, trained without it), so without it an episode that ends early costs less than one
+    // for a policy trained without it), so without it an episode that ends early costs less than one
     // that walks on: on ice, where the tracking term pays little, falling is what PPO is paid
     // for. quadfx-train policy --fall-penalty sets it (regenerate-weights.sh: 20 in the
     // slippery-trot stages).
