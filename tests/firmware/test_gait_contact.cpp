@@ -234,7 +234,7 @@ TEST(GaitClock, TransitionRateSlidesOffsetsTheShortWay) {
 }  // namespace
 }  // namespace quadfx::fw
 
-// ---- the cheaper policy-tick maths (issue 5): same values as the libm formulas they replace
+// ---- the cheaper policy-tick maths: same values as the libm formulas they replace
 
 namespace quadfx::fw {
 namespace {
