@@ -162,8 +162,7 @@ if(TARGET quadfx-hil)
       set_tests_properties(hil.${board}.trot_faults hil.${board}.networks_bit_identical PROPERTIES
         LABELS target TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
     endforeach()
-    # The shipped networks bound at 1.5 m/s and 4 Hz on the board, bit-identical to the host
-    # (the session-4 policy, same command in quadfx-sim, fell at 0.62 s).
+    # The shipped networks bound at 1.5 m/s and 4 Hz on the board, bit-identical to the host.
     add_test(NAME hil.mps2-an386.bound_1.5
       COMMAND ${_hil} --board mps2-an386 --controller adaptive --firmware ${QUADFX_HIL_FW_DIR_M4}/quadfx-fw.elf
               --gait bound --vx 1.5 --freq 4 --seconds 5 --require-upright --require-bit-identical
