@@ -1,5 +1,6 @@
 // quadfx-profile: per-stage instruction counts of one control tick on the board (QEMU -icount),
-// the profiling build of issue 5. Prints figures; checks only that the stages add up.
+// the profiling build. Prints figures; checks that the stages add up and that the tick, the two
+// networks and the stack stay within their budgets (below).
 //
 // Stages of a policy tick, in the order the firmware runs them (AdaptiveController's policy
 // step, split with the public PolicyCore / generated model calls it is made of):
