@@ -493,7 +493,7 @@ TEST_F(ControlLoopTest, LateFrameKeepsWatchdogAliveButIsNotFresh) {
   EXPECT_EQ(loop.mode(), SafetyMode::Damping);
 }
 
-// ---- the supervisor's single-pass checks (issue 5) against the checks in their original form:
+// ---- the supervisor's single-pass checks against the same checks written plainly:
 // every value finite first, then the ranges; the actuation's finiteness before any clamp.
 
 namespace {
