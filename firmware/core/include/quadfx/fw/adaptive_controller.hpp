@@ -13,7 +13,7 @@
 // Execution layer: PolicyController's loop with commands.com_height_offset_m = h_com.
 //
 // The low-pass: the LSTM's output ripples with the gait (single-step spikes of +-0.05 - 0.1 on a
-// steady floor) and one spike is enough to leave the 0.1 band after a floor switch;
+// steady floor) and one spike is enough to leave the target's 0.1 band after a floor switch;
 // 0.1 s (5 policy steps) removes them for ~0.1 s of lag (measured: host_sim/train/README.md).
 //
 // Estimator: generated LSTM model type (Model::State, kInputSize 64, kOutputSize 1).
