@@ -79,7 +79,7 @@ struct StateOf<M, std::void_t<typename M::State>> {
   using type = typename M::State;
 };
 
-// rel_bound: max error against LibTorch relative to the output range (the targets:
+// rel_bound: max error against LibTorch relative to the output range (the targets:
 // 1e-3 with int16 weights, 1e-2 with int8).
 template <typename M, bool kRecurrent>
 void check_model(const std::string& name, const std::string& family, double rel_bound = -1.0) {
