@@ -316,7 +316,7 @@ TEST(SimNetworks, FloatAndFixedPointActionsAgreeWithinReport) {
 // At the first policy step both estimators see the same input and must agree within the
 // report. Afterwards the inputs differ (the estimator input holds the previous policy action,
 // which differs by the policy's quantisation error) and the LSTM integrates that difference:
-// the figures are printed and bounded loosely (0.05, half the 0.1 estimate target).
+// the figures are printed and bounded loosely (0.05, half the 0.1 estimate target).
 TEST(SimNetworks, AdaptiveFloatAndFixedPointEstimatesAgree) {
   if (!has_network_controllers() || !has_float_inference()) GTEST_SKIP() << "--float not available in this build";
   const std::vector<double> tol = report_max_abs(deployed_estimator_name());
