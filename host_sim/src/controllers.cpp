@@ -1,9 +1,12 @@
 // The simulator's controller registry. Add new controllers here (one entry each).
 #include "quadfx/sim/controllers.hpp"
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+
+#include <nlohmann/json.hpp>
 #include <type_traits>
 
 #include "quadfx/sim/stand_controller.hpp"
@@ -75,6 +78,17 @@ std::string deployed_estimator_name() { return "estimator"; }
 
 namespace {
 
+std::string resolve_weights_dir(const ControllerOptions& o, const std::string& name) {
+  std::string dir = o.weights_dir.empty() ? default_weights_dir() : o.weights_dir;
+  if (dir.empty()) {
+    throw std::runtime_error("--float needs the float weights of '" + name + "': no weights/ folder with " + name +
+                             ".spec.json found beside " + (executable_dir().empty() ? "the executable" : executable_dir()) +
+                             " or its parent folders (set --weights DIR)");
+  }
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  return dir;
+}
+
 #if QUADFX_SIM_HAVE_NETWORKS
 
 #if QUADFX_SIM_FLOAT
@@ -100,17 +114,6 @@ class FloatModelNetwork final : public fw::FloatNetwork {
   void forward(const float*, float*) noexcept override {}
 };
 #endif
-
-std::string resolve_weights_dir(const ControllerOptions& o, const std::string& name) {
-  std::string dir = o.weights_dir.empty() ? default_weights_dir() : o.weights_dir;
-  if (dir.empty()) {
-    throw std::runtime_error("--float needs the float weights of '" + name + "': no weights/ folder with " + name +
-                             ".spec.json found beside " + (executable_dir().empty() ? "the executable" : executable_dir()) +
-                             " or its parent folders (set --weights DIR)");
-  }
-  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
-  return dir;
-}
 
 bool readable(const std::string& path) { return std::ifstream(path, std::ios::binary).good(); }
 
@@ -222,9 +225,11 @@ float option_in_range(const std::optional<float>& v, float fallback, float lo, f
   return *v;
 }
 
-/// The firmware's PolicyConfig with --command-accel applied (throws on a bad value).
-fw::PolicyConfig policy_config(const ControllerOptions& o) {
+/// The firmware's PolicyConfig with --command-accel and the contact schedule applied (throws
+/// on a bad value or a schedule the policy was not trained on).
+fw::PolicyConfig policy_config(const char* controller, const ControllerOptions& o) {
   fw::PolicyConfig c;
+  c.reference.contact_mode = *contact_schedule(controller, o);
   c.command_accel_mps2 = option_in_range(o.command_accel_mps2, c.command_accel_mps2, 0.0f, 100.0f,
                                          "--command-accel must be in 0 .. 100 m/s^2");
   return c;
@@ -246,7 +251,7 @@ std::unique_ptr<SimController> make_policy(const ControllerOptions& o) {
   std::unique_ptr<FloatModelNetwork> policy;
   if (o.float_inference) policy = load_float_network(o, deployed_policy_name(), P::kInputSize, P::kOutputSize, false);
   return std::make_unique<NetworkSimController<fw::DeployedPolicyController>>(o.robot, std::move(policy), nullptr,
-                                                                               policy_config(o));
+                                                                               policy_config("policy", o));
 }
 
 std::unique_ptr<SimController> make_adaptive(const ControllerOptions& o) {
@@ -263,7 +268,7 @@ std::unique_ptr<SimController> make_adaptive(const ControllerOptions& o) {
     estimator = load_float_network(o, deployed_estimator_name(), E::kInputSize, E::kOutputSize, true);
   }
   return std::make_unique<NetworkSimController<fw::DeployedAdaptiveController>>(o.robot, std::move(policy),
-                                                                                 std::move(estimator), policy_config(o),
+                                                                                 std::move(estimator), policy_config("adaptive", o),
                                                                                  adaptive_config(o));
 }
 
@@ -277,7 +282,9 @@ const std::vector<ControllerEntry>& controller_registry() {
 #if QUADFX_SIM_HAVE_REFERENCE
     r.push_back({"reference", "model-based reference gait controller (firmware/core)",
                  [](const ControllerOptions& o) -> std::unique_ptr<SimController> {
-                   return std::make_unique<RobotOwningController<fw::ReferenceController>>(o.robot);
+                   fw::ReferenceGains gains;
+                   gains.contact_mode = *contact_schedule("reference", o);
+                   return std::make_unique<RobotOwningController<fw::ReferenceController>>(o.robot, gains);
                  }});
 #endif
 #if QUADFX_SIM_HAVE_NETWORKS
@@ -292,6 +299,7 @@ const std::vector<ControllerEntry>& controller_registry() {
 #endif
     r.push_back({"stand", "PD to the default pose (simulator test stand-in)",
                  [](const ControllerOptions& o) -> std::unique_ptr<SimController> {
+                   contact_schedule("stand", o);  // refuses --contact
                    return std::make_unique<OwnedController<StandController>>(o.robot);
                  }});
     return r;
@@ -306,6 +314,51 @@ std::string controller_names() {
     names += e.name;
   }
   return names;
+}
+
+std::string trained_contact_schedule(const std::string& weights_dir) {
+  std::string dir = weights_dir;
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  const std::string path = dir + "/" + deployed_policy_name() + ".safetensors";
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  unsigned char len[8] = {};
+  if (!in.read(reinterpret_cast<char*>(len), 8)) throw std::runtime_error(path + ": not a safetensors file (no header length)");
+  std::uint64_t n = 0;
+  for (int i = 7; i >= 0; --i) n = (n << 8) | len[i];
+  if (n == 0 || n > (std::uint64_t{1} << 26)) throw std::runtime_error(path + ": not a safetensors file (header length " + std::to_string(n) + ")");
+  std::string header(static_cast<std::size_t>(n), '\0');
+  if (!in.read(header.data(), static_cast<std::streamsize>(n))) throw std::runtime_error(path + ": truncated safetensors header");
+  const nlohmann::json h = nlohmann::json::parse(header, nullptr, false);
+  if (h.is_discarded() || !h.is_object()) throw std::runtime_error(path + ": the safetensors header is not a JSON object");
+  const auto meta = h.find("__metadata__");
+  if (meta == h.end() || !meta->is_object()) return "";
+  const auto contact = meta->find("contact");
+  return contact != meta->end() && contact->is_string() ? contact->get<std::string>() : "";
+}
+
+std::optional<fw::ContactMode> contact_schedule(const std::string& controller, const ControllerOptions& o) {
+  if (controller == "stand") {
+    if (o.contact) throw std::invalid_argument("--contact: controller 'stand' has no contact schedule (reference, policy and adaptive have one)");
+    return std::nullopt;
+  }
+  if (controller != "policy" && controller != "adaptive") return o.contact.value_or(fw::ContactMode::Tanh);
+  // The compiled-in fixed-point network was generated from the build's weights/; --float runs --weights.
+  const std::string dir = o.float_inference ? resolve_weights_dir(o, deployed_policy_name()) : default_weights_dir();
+  const std::string trained = dir.empty() ? std::string() : trained_contact_schedule(dir);
+  if (trained.empty()) return o.contact.value_or(fw::ContactMode::Tanh);  // e.g. the untrained example
+  fw::ContactMode mode = fw::ContactMode::Tanh;
+  const std::string file = dir + "/" + deployed_policy_name() + ".safetensors";
+  if (!fw::parse_contact_mode(trained.c_str(), &mode)) {
+    throw std::invalid_argument(file + ": metadata contact '" + trained + "' is neither tanh nor binary");
+  }
+  if (o.contact && *o.contact != mode) {
+    throw std::invalid_argument(std::string("--contact ") + fw::contact_mode_name(*o.contact) + ": the " + controller +
+                                " controller's policy (" + file + ") was trained on the " + trained + " schedule; run it with --contact " +
+                                trained + ", or a policy trained on " + fw::contact_mode_name(*o.contact) +
+                                " (--float --weights DIR)");
+  }
+  return mode;
 }
 
 std::unique_ptr<SimController> make_controller(const std::string& name, const ControllerOptions& options) {

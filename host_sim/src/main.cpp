@@ -9,6 +9,8 @@
 #include <iostream>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <tuple>
 #include <vector>
 
 #include "quadfx/fw/adaptive_controller.hpp"
@@ -16,6 +18,11 @@
 #include "quadfx/sim/controllers.hpp"
 #include "quadfx/sim/loop_bridge.hpp"
 #include "quadfx/sim/run.hpp"
+#include "sweep.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <unistd.h>
 
 #if defined(QUADFX_SIM_HAVE_HIL)
 #include "quadfx/hil/cli.hpp"
@@ -34,6 +41,7 @@ double thread_cpu_s() {
 // (quadfx/sim/cli_options.hpp) and the simulator's own (--controller, --float, --dt, ...).
 struct CommonOptions {
   std::string controller = "reference";
+  std::string contact;  // --contact (empty: the controller's default)
   quadfx::sim::RunCliOptions shared;
   quadfx::sim::RunConfig cfg;
 };
@@ -48,6 +56,10 @@ void add_common(CLI::App& app, CommonOptions& o) {
   qs::add_run_options(app, c, o.shared, qs::kCommandOptions);
   app.add_flag("--float", c.controller_options.float_inference, "learned controllers: float inference instead of fixed point");
   app.add_option("--weights", c.controller_options.weights_dir, "learned controllers: weights folder");
+  app.add_option("--contact", o.contact,
+                 "desired contact schedule: tanh or binary (default: a policy's trained one, from its safetensors "
+                 "metadata; tanh for reference); a policy trained on the other is refused")
+      ->check(CLI::IsMember({"tanh", "binary"}));
   app.add_option("--estimate-tau", c.controller_options.estimate_filter_tau_s,
                  "adaptive: low-pass time constant of the friction estimate, s (0: the network's raw output; "
                  "default: the firmware's, " + std::to_string(quadfx::fw::AdaptiveConfig{}.estimate_filter_tau_s).substr(0, 4) + ")");
@@ -65,9 +77,162 @@ void add_common(CLI::App& app, CommonOptions& o) {
 void finish_common(CommonOptions& o) {
   o.cfg.controller = o.controller;
   quadfx::sim::finish_run_options(o.shared, o.cfg);
+  if (!o.contact.empty()) {
+    quadfx::fw::ContactMode mode{};
+    quadfx::fw::parse_contact_mode(o.contact.c_str(), &mode);  // CLI::IsMember checked the name
+    o.cfg.controller_options.contact = mode;
+  }
+  quadfx::sim::contact_schedule(o.cfg.controller, o.cfg.controller_options);  // throws a mismatch
   bool known = false;
   for (const auto& e : quadfx::sim::controller_registry()) known = known || e.name == o.cfg.controller;
   if (!known) quadfx::sim::make_controller(o.cfg.controller, o.cfg.controller_options);  // throws the reason
+}
+
+// The contact schedule the run's controller uses, for summaries ("tanh", "binary"; null: none).
+nlohmann::json contact_field(const CommonOptions& o) {
+  const auto mode = quadfx::sim::contact_schedule(o.cfg.controller, o.cfg.controller_options);
+  return mode ? nlohmann::json(quadfx::fw::contact_mode_name(*mode)) : nlohmann::json(nullptr);
+}
+
+// A sweep cell (sweep.hpp) is the argument list of one `run` with one seed and no outputs:
+// these options, parsed exactly as `run` parses them.
+void parse_cell(const std::vector<std::string>& args, CommonOptions& o) {
+  CLI::App app{"quadfx-sim sweep cell"};
+  add_common(app, o);
+  quadfx::sim::add_run_options(app, o.cfg, o.shared, quadfx::sim::kEpisodeOptions);
+  quadfx::sim::add_run_options(app, o.cfg, o.shared, quadfx::sim::kFallOptions);
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
+  try {
+    app.parse(reversed);
+  } catch (const CLI::ParseError& e) {
+    throw std::invalid_argument(e.what());
+  }
+  finish_common(o);
+}
+
+// One sweep row: the summary without the wall-clock fields (the same bytes wherever the cell
+// ran), with the contact schedule and the weights folder, and the command that makes it.
+nlohmann::json make_row(const std::vector<std::string>& args, const CommonOptions& o, const quadfx::sim::RunResult& r) {
+  namespace sw = quadfx::sim::sweep;
+  nlohmann::json s = quadfx::sim::summary_json(o.cfg, r);
+  s.erase("wall_s");
+  s.erase("real_time_factor");
+  s["contact"] = contact_field(o);
+  const std::string& w = o.cfg.controller_options.weights_dir;
+  s["weights"] = w.empty() ? nlohmann::json(nullptr) : nlohmann::json(w);
+  std::string id;
+  for (const std::string& a : args) id += (id.empty() ? "" : " ") + a;
+  return {{"cell", id}, {"command", sw::command_line(sw::self_exe(), args)}, {"summary", s}};
+}
+
+nlohmann::json run_cell(const std::vector<std::string>& args) {
+  CommonOptions o;
+  parse_cell(args, o);
+  o.cfg.record = false;
+  return make_row(args, o, quadfx::sim::run_episode(o.cfg));
+}
+
+// `run ... --row`: the cell's row on one line (what a job of `sweep --emit-jobs` prints).
+int cmd_run_row(CommonOptions& o, const std::vector<std::string>& args, bool other_outputs, int seeds) {
+  if (other_outputs || seeds != 1) throw std::invalid_argument("--row prints one row: no --seeds, --out, --plot or --json");
+  finish_common(o);
+  o.cfg.record = false;
+  const nlohmann::json row = make_row(args, o, quadfx::sim::run_episode(o.cfg));
+  std::cout << row.dump() << "\n";
+  return 0;
+}
+
+// The grid of `sweep` from its axis flags (instead of a file): one grid object (sweep.hpp).
+struct GridFlags {
+  std::vector<std::string> gait, vx, freq, mu, combine, controller, com_height, contact, seed, args;
+  double seconds = 20.0, skip = 2.0;
+  bool any() const {
+    return !(gait.empty() && vx.empty() && freq.empty() && mu.empty() && combine.empty() && controller.empty() &&
+             com_height.empty() && contact.empty() && seed.empty() && args.empty());
+  }
+};
+
+nlohmann::json grid_from_flags(const GridFlags& g) {
+  nlohmann::json grid = {{"seconds", g.seconds}, {"skip", g.skip}};
+  auto numbers = [&](const char* key, const char* flag, const std::vector<std::string>& v, bool allow_text) {
+    if (v.empty()) return;
+    nlohmann::json list = nlohmann::json::array();
+    for (const std::string& t : v) {
+      char* end = nullptr;
+      const double x = std::strtod(t.c_str(), &end);
+      if (end != t.c_str() && *end == '\0') {
+        list.push_back(x);
+      } else if (allow_text) {
+        list.push_back(t);
+      } else {
+        throw std::invalid_argument(std::string(flag) + ": '" + t + "' is not a number");
+      }
+    }
+    grid[key] = list;
+  };
+  auto words = [&](const char* key, const std::vector<std::string>& v) {
+    if (!v.empty()) grid[key] = v;
+  };
+  words("gait", g.gait);
+  numbers("vx", "--vx", g.vx, false);
+  numbers("freq", "--freq", g.freq, true);  // or "auto"
+  numbers("mu", "--mu", g.mu, false);
+  words("combine", g.combine);
+  words("controller", g.controller);
+  numbers("com_height", "--com-height", g.com_height, false);
+  words("contact", g.contact);
+  if (!g.seed.empty()) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const std::string& t : g.seed) {
+      if (t.find('-') != std::string::npos) {
+        list.push_back(t);
+      } else {
+        char* end = nullptr;
+        const unsigned long long v = std::strtoull(t.c_str(), &end, 10);
+        if (end == t.c_str() || *end != '\0') throw std::invalid_argument("--seed: '" + t + "' is not a seed or A-B");
+        list.push_back(v);
+      }
+    }
+    grid["seed"] = list;
+  }
+  words("args", g.args);
+  return grid;
+}
+
+int cmd_sweep(const std::string& grid_file, const GridFlags& flags, const std::string& out, int jobs,
+              const std::string& emit_dir, const std::string& sim_path, bool quiet) {
+  namespace sw = quadfx::sim::sweep;
+  if (!grid_file.empty() && flags.any()) throw std::invalid_argument("give a grid file or axis flags, not both");
+  if (grid_file.empty() && !flags.any()) throw std::invalid_argument("give a grid file (GRID) or axis flags (--gait, --vx, ...)");
+  const sw::Expansion grid = grid_file.empty() ? sw::expand(grid_from_flags(flags), "the sweep flags") : sw::expand_file(grid_file);
+  const sw::CellChecker check = [](const std::vector<std::string>& args) {
+    CommonOptions o;
+    parse_cell(args, o);
+  };
+  if (!emit_dir.empty()) {
+    sw::emit_jobs(grid, emit_dir, sim_path.empty() ? sw::self_exe() : sim_path, out, check);
+    return 0;
+  }
+  if (out.empty()) throw std::invalid_argument("--out ROWS.jsonl is needed (or --emit-jobs DIR)");
+  sw::SweepOptions so;
+  so.out = out;
+  so.jobs = jobs;
+  so.quiet = quiet;
+  const int failed = sw::run_local(grid, so, check, run_cell);
+  return failed == 0 ? 0 : 3;
+}
+
+// `quadfx-sim report ...`: the report generator (host_sim/report/report.py) with this
+// executable for the runs it makes itself.
+int report_main(int argc, char** argv) {
+  std::vector<std::string> words{"/usr/bin/python3", QUADFX_SIM_REPORT_SCRIPT, "--sim", quadfx::sim::sweep::self_exe()};
+  for (int i = 1; i < argc; ++i) words.emplace_back(argv[i]);
+  std::vector<char*> cargv;
+  for (std::string& w : words) cargv.push_back(w.data());
+  cargv.push_back(nullptr);
+  execv(cargv[0], cargv.data());
+  std::fprintf(stderr, "quadfx-sim report: cannot run %s %s: %s\n", words[0].c_str(), words[1].c_str(), std::strerror(errno));
+  return 2;
 }
 
 int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json, int seeds) {
@@ -111,6 +276,7 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json, 
                                    "(mean, last): mean of seeds; "
                                    "tracking errors: RMS over seeds; falls: total";
   }
+  summary["contact"] = contact_field(o);
   if (!out_dir.empty()) {
     quadfx::sim::write_file_atomic(out_dir + "/timeseries.csv", quadfx::sim::timeseries_csv(r));
     quadfx::sim::write_file_atomic(out_dir + "/summary.json", summary.dump(2) + "\n");
@@ -204,6 +370,7 @@ int main(int argc, char** argv) {
   // The HIL bridge owns its options (the same as run's, plus the board's).
   if (argc >= 2 && std::string(argv[1]) == "hil") return quadfx::hil::hil_main(argc - 1, argv + 1);
 #endif
+  if (argc >= 2 && std::string(argv[1]) == "report") return report_main(argc - 1, argv + 1);
   CLI::App app{"quadfx-sim: Bullet simulator of the quadfx Go1-class robot (closed-loop runs, metrics, benchmark)"};
   app.require_subcommand(1);
 
@@ -226,6 +393,35 @@ int main(int argc, char** argv) {
   add_common(*bench, bench_opts);
   bench->add_option("--seconds", bench_seconds, "simulated seconds per variant")->capture_default_str()->check(CLI::PositiveNumber);
 
+  bool row = false;
+  run->add_flag("--row", row, "print the run's sweep row (one JSON line: cell, command, summary) instead of the table");
+
+  std::string grid_file, sweep_out, emit_dir, sim_path;
+  int sweep_jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  bool sweep_quiet = false;
+  GridFlags gf;
+  CLI::App* sweep = app.add_subcommand("sweep", "run a grid of `run` cells on the local cores (resumable), or write "
+                                                "job lists for GNU parallel / Slurm (--emit-jobs)");
+  sweep->add_option("GRID", grid_file, "grid file (JSON; host_sim/src/sweep.hpp), or the axis flags below");
+  sweep->add_option("--out", sweep_out, "rows file (JSON lines), appended to; cells already in it are skipped");
+  sweep->add_option("--jobs", sweep_jobs, "runs at a time (threads)")->capture_default_str()->check(CLI::PositiveNumber);
+  sweep->add_option("--emit-jobs", emit_dir, "write DIR/jobs.txt (one command per cell not in --out) and DIR/sweep.sbatch "
+                                             "instead of running");
+  sweep->add_option("--sim-path", sim_path, "with --emit-jobs: the quadfx-sim path the commands use (default: this one)");
+  sweep->add_flag("--quiet", sweep_quiet, "no progress lines");
+  for (auto [flag, list, help] : std::initializer_list<std::tuple<const char*, std::vector<std::string>*, const char*>>{
+           {"--gait", &gf.gait, "gaits, comma-separated"}, {"--vx", &gf.vx, "speeds, m/s"},
+           {"--freq", &gf.freq, "gait frequencies, Hz, or auto"}, {"--mu", &gf.mu, "ground coefficients"},
+           {"--combine", &gf.combine, "combine modes"}, {"--controller", &gf.controller, "controllers"},
+           {"--com-height", &gf.com_height, "fixed CoM height offsets, m (write --com-height=-0.04,0)"},
+           {"--contact", &gf.contact, "contact schedules"}, {"--seed", &gf.seed, "seeds, or ranges A-B"},
+           {"--args", &gf.args, "extra run arguments for every cell (write --args=--motor-strength,0.9:1.1)"}}) {
+    sweep->add_option(flag, *list, help)->delimiter(',');
+  }
+  sweep->add_option("--seconds", gf.seconds, "with axis flags: simulated seconds per cell")->capture_default_str();
+  sweep->add_option("--skip", gf.skip, "with axis flags: seconds before the metrics window")->capture_default_str();
+  app.add_subcommand("report", "merge sweep rows and write the paper's tables and figures (quadfx-sim report --help)");
+
   CLI::App* list = app.add_subcommand("controllers", "list the controllers this build knows");
 #if defined(QUADFX_SIM_HAVE_HIL)
   app.add_subcommand("hil", "host-in-the-loop: firmware in QEMU against this simulator (quadfx-sim hil --help)");
@@ -233,8 +429,16 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
+    if (*run && row) {
+      std::vector<std::string> args;  // the cell: run's arguments as given, without --row
+      for (int i = 2; i < argc; ++i) {
+        if (std::string(argv[i]) != "--row") args.emplace_back(argv[i]);
+      }
+      return cmd_run_row(run_opts, args, !out_dir.empty() || plot || json, seeds);
+    }
     if (*run) return cmd_run(run_opts, out_dir, plot, json, seeds);
     if (*bench) return cmd_bench(bench_opts, bench_seconds);
+    if (*sweep) return cmd_sweep(grid_file, gf, sweep_out, sweep_jobs, emit_dir, sim_path, sweep_quiet);
     if (*list) {
       for (const auto& e : quadfx::sim::controller_registry()) std::printf("%-12s %s\n", e.name.c_str(), e.description.c_str());
       return 0;

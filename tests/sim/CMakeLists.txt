@@ -49,3 +49,6 @@ gtest_discover_tests(test_sim_loop PROPERTIES LABELS closedloop DISCOVERY_TIMEOU
 add_executable(test_sim_claims test_sim_claims.cpp)
 target_link_libraries(test_sim_claims PRIVATE quadfx_sim GTest::gtest_main)
 gtest_discover_tests(test_sim_claims PROPERTIES LABELS closedloop DISCOVERY_TIMEOUT 60)
+
+# quadfx-sim sweep and report (sweep_tests.cmake).
+include(${CMAKE_CURRENT_SOURCE_DIR}/sweep_tests.cmake)

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "quadfx/fw/contact.hpp"
 #include "quadfx/fw/robot.hpp"
 #include "quadfx/fw/types.hpp"
 
@@ -29,6 +30,8 @@ struct ControllerOptions {
                                                // command rate limit (unset: fw::PolicyConfig's)
   std::string weights_dir;                   // where --float finds the safetensors and specs
                                              // (empty: default_weights_dir())
+  std::optional<fw::ContactMode> contact;    // --contact: desired contact schedule (unset:
+                                             // the policy's trained one; tanh for reference)
 };
 
 class SimController {
@@ -106,6 +109,17 @@ std::string find_near_executable(const std::vector<std::string>& relative_paths)
 /// The weights/ folder found from the executable (a build tree's source weights/, or an
 /// installed <prefix>/share/quadfx/weights), empty when none: --weights DIR then.
 std::string default_weights_dir();
+/// The contact schedule `controller` runs with these options: --contact, else the one the
+/// policy was trained on (its safetensors metadata "contact", in the folder of the weights
+/// that run: the build's weights/ for the compiled-in fixed point, --weights with --float),
+/// else tanh; nullopt for a controller without a schedule (stand). Throws
+/// std::invalid_argument when --contact contradicts the policy's training or the controller
+/// has no schedule.
+std::optional<fw::ContactMode> contact_schedule(const std::string& controller, const ControllerOptions& options);
+/// The "contact" metadata of weights_dir/<deployed policy>.safetensors ("" when the file or
+/// the field is missing). Throws std::runtime_error when the file exists but is not safetensors.
+std::string trained_contact_schedule(const std::string& weights_dir);
+
 /// The safetensors/spec base names of the deployed networks ("policy", "estimator").
 std::string deployed_policy_name();
 std::string deployed_estimator_name();
