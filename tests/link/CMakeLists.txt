@@ -95,6 +95,10 @@ if(QUADFX_CLANGXX AND QUADFX_CLANG_HAS_LIBFUZZER AND NOT QUADFX_SANITIZE)
   add_test(NAME link.fuzz_control_loop
     COMMAND sh -c "mkdir -p '${_loop_corpus}' && '${_loop_fuzz_bin}' -seed=1 -max_total_time=${QUADFX_LOOP_FUZZ_SECONDS} -max_len=512 '${_loop_corpus}'")
   set_tests_properties(link.fuzz_control_loop PROPERTIES LABELS unit TIMEOUT 300)
+  # Inputs the long campaigns stopped on, replayed (each must run clean).
+  file(GLOB _loop_fuzz_regressions ${CMAKE_CURRENT_SOURCE_DIR}/loop_fuzz_regressions/*)
+  add_test(NAME link.fuzz_control_loop_regressions COMMAND ${_loop_fuzz_bin} ${_loop_fuzz_regressions})
+  set_tests_properties(link.fuzz_control_loop_regressions PROPERTIES LABELS unit TIMEOUT 60)
 else()
   quadfx_note_component("link fuzzer" "NOT built" "(needs clang++ with libFuzzer: clang-14 libclang-rt-14-dev; off under sanitizer presets)")
 endif()

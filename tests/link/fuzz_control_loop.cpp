@@ -17,7 +17,8 @@
 //   - Supervisor::check_actuation(limited_state(), actuation) holds: the PD torque bound over
 //     the next period within each joint's torque limit, targets and gains within theirs;
 //   - the mode is one of the five, the periods counter counts every period;
-//   - a rejected (NaN or out of range) sensor frame is never what the actuation was limited on.
+//   - a rejected (NaN or out of range) sensor frame is never what the actuation was limited on
+//     (after Boot: before the first valid frame the state is the default frame at rest).
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -107,7 +108,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (v) fail("actuation outside the limits");
     if (static_cast<std::uint8_t>(loop.mode()) > static_cast<std::uint8_t>(ql::SafetyMode::Stance)) fail("mode");
     if (loop.counter(ql::StatusCounter::Periods) != expected_periods) fail("periods counter");
-    if (rejected_last && std::memcmp(&last_rejected, &loop.limited_state(), sizeof last_rejected) == 0 &&
+    // (In Boot the state is the default frame at rest, which a frame can repeat byte for byte.)
+    if (rejected_last && loop.mode() != ql::SafetyMode::Boot &&
+        std::memcmp(&last_rejected, &loop.limited_state(), sizeof last_rejected) == 0 &&
         sup.check_sensors(last_rejected) != app::SensorCheck::Ok)
       fail("limited on a rejected frame");
   };
