@@ -4,13 +4,13 @@
 //
 // Motor strength is drawn per seed in 0.9 .. 1.1 (as measure_targets.py does), so seeds differ.
 // Spread measured through this path (quadfx-sim run ... --motor-strength 0.9:1.1):
-//   speed     policy, trot 1.5 m/s 3 Hz, 10 s, seeds 1-10: 1.569 .. 1.603 m/s, no falls
-//             (20 s, seeds 1-10: 1.588 .. 1.623)
+//   speed     policy, trot 1.5 m/s 3 Hz, 10 s, seeds 1-5: 1.586 .. 1.604 m/s, no falls
+//             (20 s, seeds 1-10: 1.590 .. 1.623)
 //   slip      trot 1.5 m/s 3 Hz on mu 0.25 (multiply), 12 s, 10 seeds pooled, adaptive / fixed
-//             height: seeds 1-10 1.525 / 2.219 cm (ratio 0.687), seeds 11-20 2.473 / 3.273
-//             (0.756), seeds 21-30 1.252 / 1.874 (0.668); CoM offset -0.063 .. -0.065 m
+//             height: seeds 1-10 1.623 / 2.491 cm (ratio 0.652); with the supervisor's earlier
+//             torque clamp: seeds 1-10 0.687, 11-20 0.756, 21-30 0.668; CoM offset -0.062 m
 //   settling  adaptive, trot 1.0 m/s 2.5 Hz, floor switch at 5 s, seeds 1-5: 1.0 -> 0.2 within
-//             0.1 after 0.50 .. 0.96 s; 0.2 -> 1.0 above 0.5 after 0.22 .. 0.52 s
+//             0.1 after 0.46 .. 0.96 s; 0.2 -> 1.0 above 0.5 after 0.20 .. 0.56 s
 // The bounds are the claims' own targets (README): speed >= 1.35 becomes 1.50 .. 1.70 here
 // (the measured spread with 0.07 on each side), slip at least 10 % lower (ratio <= 0.90; the
 // worst seed set measured 0.756), settling within 1.5 s (worst measured 0.96 s).
