@@ -232,6 +232,8 @@ fw::PolicyConfig policy_config(const char* controller, const ControllerOptions& 
   c.reference.contact_mode = *contact_schedule(controller, o);
   c.command_accel_mps2 = option_in_range(o.command_accel_mps2, c.command_accel_mps2, 0.0f, 100.0f,
                                          "--command-accel must be in 0 .. 100 m/s^2");
+  c.heading_gain = option_in_range(o.heading_gain, c.heading_gain, 0.0f, 10.0f,
+                                   "--heading-gain must be in 0 .. 10 (rad/s)/rad");
   return c;
 }
 

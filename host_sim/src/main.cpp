@@ -66,6 +66,10 @@ void add_common(CLI::App& app, CommonOptions& o) {
   app.add_option("--command-accel", c.controller_options.command_accel_mps2,
                  "learned controllers: rate limit of the velocity command, m/s^2 (0: steps; default: the firmware's, " +
                      std::to_string(quadfx::fw::PolicyConfig{}.command_accel_mps2).substr(0, 4) + ")");
+  app.add_option("--heading-gain", c.controller_options.heading_gain,
+                 "learned controllers: heading hold, (rad/s) of yaw-rate command per rad of heading error against the "
+                 "integrated yaw-rate command (0: off; default: the firmware's, " +
+                     std::to_string(quadfx::fw::PolicyConfig{}.heading_gain).substr(0, 4) + ")");
   qs::add_run_options(app, c, o.shared, qs::kFloorOptions);
   app.add_option("--dt", c.world.dt_s, "control period and physics step, s")->capture_default_str();
   qs::add_run_options(app, c, o.shared, qs::kPhysicsOptions);
@@ -235,10 +239,22 @@ int report_main(int argc, char** argv) {
   return 2;
 }
 
-int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json, int seeds) {
+// True when runs with different seeds differ (the seed draws motor strength and sensor noise).
+bool randomised(const quadfx::sim::Randomisation& r) {
+  return r.motor_strength_max > r.motor_strength_min || r.gyro_noise_rad_s > 0.0f || r.gravity_noise > 0.0f ||
+         r.joint_pos_noise_rad > 0.0f || r.joint_vel_noise_rad_s > 0.0f;
+}
+
+int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, const quadfx::sim::PlotOptions& plot_options,
+            bool json, int seeds) {
   finish_common(o);
   if (plot && out_dir.empty()) throw std::invalid_argument("--plot needs --out DIR");
   if (seeds < 1 || seeds > 1000) throw std::invalid_argument("--seeds must be 1 .. 1000 (got " + std::to_string(seeds) + ")");
+  if (seeds > 1 && !randomised(o.cfg.world.randomisation)) {
+    std::cerr << "quadfx-sim run: --seeds " << seeds << " without randomisation: the " << seeds
+              << " runs are identical (the simulator is deterministic); add --motor-strength MIN:MAX or sensor noise "
+                 "(--gyro-noise ...) to make them differ\n";
+  }
   if (!out_dir.empty()) std::filesystem::create_directories(out_dir);
   o.cfg.record = !out_dir.empty();
   // The first seed is the one written as a time series and plotted.
@@ -250,7 +266,11 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json, 
     auto note = [&](std::uint64_t seed, const quadfx::sim::Summary& s) {
       per_seed.push_back({{"seed", seed}, {"speed_mps", s.speed_mps}, {"slip_cm_mean", s.slip_cm_mean},
                           {"slip_cm_std", s.slip_cm_std}, {"stances", s.stances}, {"falls", s.falls},
-                          {"contact_agreement", s.contact_agreement}});
+                          {"contact_agreement", s.contact_agreement}, {"progress_pct", s.progress_pct},
+                          {"lateral_drift_m", s.lateral_drift_m}, {"heading_drift_deg", s.heading_drift_deg},
+                          {"yaw_rate_error_rms_rad_s", s.yaw_rate_error_rms_rad_s},
+                          {"base_height_mean_m", s.base_height_mean_m},
+                          {"friction_estimate_mean", s.friction_estimate_mean}});
     };
     note(o.cfg.world.seed, r.summary);
     quadfx::sim::RunConfig other = o.cfg;
@@ -271,16 +291,21 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json, 
     summary = quadfx::sim::summary_json(o.cfg, r);
     summary["seeds"] = seeds;
     summary["speed_std_over_seeds_mps"] = pooled.speed_std_over_runs_mps;
+    summary["heading_drift_abs_max_deg"] = pooled.heading_drift_abs_max_deg;
+    summary["lateral_drift_abs_max_m"] = pooled.lateral_drift_abs_max_m;
+    summary["progress_pct_min"] = pooled.progress_pct_min;
+    summary["seeds_identical"] = !randomised(o.cfg.world.randomisation);
     summary["per_seed"] = per_seed;
     summary["pooled_over_seeds"] = "slip over all stances of all seeds; speed, agreement, CoM change, friction estimate "
                                    "(mean, last): mean of seeds; "
-                                   "tracking errors: RMS over seeds; falls: total";
+                                   "tracking errors: RMS over seeds; progress, drift, base height: mean of seeds "
+                                   "(heading drift: mean of |drift|, worst beside it); falls: total";
   }
   summary["contact"] = contact_field(o);
   if (!out_dir.empty()) {
     quadfx::sim::write_file_atomic(out_dir + "/timeseries.csv", quadfx::sim::timeseries_csv(r));
     quadfx::sim::write_file_atomic(out_dir + "/summary.json", summary.dump(2) + "\n");
-    if (plot) quadfx::sim::write_plots(out_dir, o.cfg, r);
+    if (plot) quadfx::sim::write_plots(out_dir, o.cfg, r, plot_options);
   }
   if (json) {
     std::cout << summary.dump(2) << "\n";
@@ -289,11 +314,14 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, bool json, 
     if (seeds > 1) {
       std::cout << "  seeds            " << seeds << " (" << o.cfg.world.seed << " .. " << o.cfg.world.seed + static_cast<std::uint64_t>(seeds - 1)
                 << "), pooled; speed std over seeds " << summary["speed_std_over_seeds_mps"].get<double>()
-                << " m/s; time series and plots of seed " << o.cfg.world.seed << "\n";
+                << " m/s; worst seed: heading drift " << summary["heading_drift_abs_max_deg"].get<double>()
+                << " deg, lateral drift " << summary["lateral_drift_abs_max_m"].get<double>() << " m, progress "
+                << summary["progress_pct_min"].get<double>() << "%; time series and plots of seed " << o.cfg.world.seed
+                << (summary["seeds_identical"].get<bool>() ? " (the runs are identical: no randomisation)" : "") << "\n";
     }
     if (!out_dir.empty()) {
       std::cout << "  wrote            " << out_dir << "/timeseries.csv, summary.json"
-                << (plot ? ", com_height.png, speed.png, foot_slip.png, gait.png" : "") << "\n";
+                << (plot ? ", com_height.png, speed.png, foot_slip.png, friction.png, heading.png, gait.png" : "") << "\n";
     }
   }
   return 0;
@@ -384,7 +412,12 @@ int main(int argc, char** argv) {
   run->add_option("--seeds", seeds, "run seeds seed .. seed+N-1 and pool the metrics (slip over all stances)")->capture_default_str();
   quadfx::sim::add_run_options(*run, run_opts.cfg, run_opts.shared, quadfx::sim::kFallOptions);
   run->add_option("--out", out_dir, "output folder: timeseries.csv, summary.json (and PNGs with --plot)");
-  run->add_flag("--plot", plot, "write com_height.png, speed.png, foot_slip.png, gait.png into --out (gnuplot)");
+  run->add_flag("--plot", plot,
+                "write com_height.png, speed.png, foot_slip.png, friction.png, heading.png, gait.png into --out (gnuplot)");
+  std::string gait_window;
+  run->add_option("--gait-window", gait_window,
+                  "T0:T1: the gait diagram's window, s (default: 2 s around the first floor switch or patch, else the "
+                  "2 s after --skip)");
   run->add_flag("--json", json, "print the summary JSON on stdout instead of the table");
 
   CommonOptions bench_opts;
@@ -434,9 +467,25 @@ int main(int argc, char** argv) {
       for (int i = 2; i < argc; ++i) {
         if (std::string(argv[i]) != "--row") args.emplace_back(argv[i]);
       }
-      return cmd_run_row(run_opts, args, !out_dir.empty() || plot || json, seeds);
+      return cmd_run_row(run_opts, args, !out_dir.empty() || plot || json || !gait_window.empty(), seeds);
     }
-    if (*run) return cmd_run(run_opts, out_dir, plot, json, seeds);
+    if (*run) {
+      quadfx::sim::PlotOptions plot_options;
+      if (!gait_window.empty()) {
+        const auto w = quadfx::sim::split_colon_numbers(gait_window, "--gait-window", 2);
+        if (!(w[0] >= 0.0 && w[1] > w[0] && std::isfinite(w[1]))) {
+          throw std::invalid_argument("--gait-window '" + gait_window + "': needs 0 <= T0 < T1, finite");
+        }
+        if (!plot) throw std::invalid_argument("--gait-window needs --plot");
+        if (w[0] >= run_opts.cfg.seconds) {
+          throw std::invalid_argument("--gait-window '" + gait_window + "': starts at or after the end of the run (--seconds " +
+                                      std::to_string(run_opts.cfg.seconds) + ")");
+        }
+        plot_options.gait_t0_s = w[0];
+        plot_options.gait_t1_s = w[1];
+      }
+      return cmd_run(run_opts, out_dir, plot, plot_options, json, seeds);
+    }
     if (*bench) return cmd_bench(bench_opts, bench_seconds);
     if (*sweep) return cmd_sweep(grid_file, gf, sweep_out, sweep_jobs, emit_dir, sim_path, sweep_quiet);
     if (*list) {

@@ -1,5 +1,7 @@
 #include "quadfx/sim/metrics.hpp"
 
+#include <algorithm>
+
 #include "quadfx/sim/world.hpp"
 
 namespace quadfx::sim {
@@ -25,6 +27,8 @@ MetricSample make_sample(const GroundTruth& gt, const fw::Commands& cmd, const f
   s.vx_mps = gt.base_lin_vel_yaw_mps[0];
   s.vy_mps = gt.base_lin_vel_yaw_mps[1];
   s.wz_rad_s = gt.base_omega_world_rad_s[2];
+  s.vel_world_xy_mps = {gt.base_lin_vel_world_mps[0], gt.base_lin_vel_world_mps[1]};
+  s.yaw_rad = gt.rpy_rad[2];
   s.vx_cmd_mps = cmd.vx_mps;
   s.vy_cmd_mps = cmd.vy_mps;
   s.wz_cmd_rad_s = cmd.wz_rad_s;
@@ -54,6 +58,32 @@ void MetricsAccumulator::add_window(Window& w, const MetricSample& s, const Metr
   w.height.add(s.base_height_m);
   w.friction.add(s.friction_estimate);
   w.friction_last = s.friction_estimate;
+  // Heading: unwrapped yaw; the commanded frame starts at the measured heading and turns at
+  // the commanded rate. Progress and drift: the world velocity on that frame's commanded
+  // direction and across it.
+  // The window's first sample is the heading reference: both the measured and the commanded
+  // turn count from there.
+  const bool first = !w.started;
+  if (first) {
+    w.started = true;
+    w.yaw_start = s.yaw_rad;
+    w.yaw_last = s.yaw_rad;
+  }
+  constexpr double kPi = 3.14159265358979323846;
+  double dyaw = static_cast<double>(s.yaw_rad) - w.yaw_last;
+  dyaw -= 2.0 * kPi * std::floor((dyaw + kPi) / (2.0 * kPi));
+  w.yaw_unwrapped += dyaw;
+  w.yaw_last = s.yaw_rad;
+  if (!first) w.yaw_cmd_turn += static_cast<double>(s.wz_cmd_rad_s) * s.dt_s;
+  const double v_cmd = std::hypot(static_cast<double>(s.vx_cmd_mps), static_cast<double>(s.vy_cmd_mps));
+  if (v_cmd > 1e-6) {
+    const double dir = w.yaw_start + w.yaw_cmd_turn + std::atan2(static_cast<double>(s.vy_cmd_mps), static_cast<double>(s.vx_cmd_mps));
+    const double ux = std::cos(dir), uy = std::sin(dir);
+    const double vx = s.vel_world_xy_mps[0], vy = s.vel_world_xy_mps[1];
+    w.progress += (vx * ux + vy * uy) * s.dt_s;
+    w.lateral += (-vx * uy + vy * ux) * s.dt_s;
+    w.cmd_distance += v_cmd * s.dt_s;
+  }
   for (std::size_t i = 0; i < static_cast<std::size_t>(fw::kNumLegs); ++i) {
     const bool measured = s.foot_normal_force_n[i] > cfg.contact_force_threshold_n;
     const bool desired = s.desired_contact[i] > cfg.desired_contact_threshold;
@@ -110,6 +140,15 @@ Summary MetricsAccumulator::summary() const noexcept {
   out.stances = slip_cm_.count();
   out.com_height_change_m = w.com_offset.mean();
   out.base_height_mean_m = w.height.mean();
+  out.base_height_commanded_m = static_cast<double>(cfg_.nominal_base_height_m) + w.com_offset.mean();
+  out.base_height_error_m = out.base_height_mean_m - out.base_height_commanded_m;
+  out.progress_m = w.progress;
+  out.commanded_distance_m = w.cmd_distance;
+  out.progress_pct = w.cmd_distance > 1e-9 ? 100.0 * w.progress / w.cmd_distance : 0.0;
+  out.lateral_drift_m = w.lateral;
+  constexpr double kDeg = 57.29577951308232;
+  out.heading_drift_deg = kDeg * (w.yaw_unwrapped - w.yaw_cmd_turn);
+  out.heading_drift_abs_deg = std::fabs(out.heading_drift_deg);
   out.contact_agreement = w.pairs ? static_cast<double>(w.agree) / static_cast<double>(w.pairs) : 0.0;
   out.falls = falls_;
   out.first_fall_s = first_fall_s_;
@@ -128,6 +167,7 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
   double w_total = 0.0, speed_w = 0.0, com_w = 0.0, agree_w = 0.0, height_w = 0.0, friction_w = 0.0,
          friction_last_w = 0.0;
   double vx2 = 0.0, vy2 = 0.0, wz2 = 0.0;
+  double hcmd_w = 0.0, prog_w = 0.0, dist_w = 0.0, pct_w = 0.0, lat_w = 0.0, head_w = 0.0, head_abs_w = 0.0;
   Summary& p = out.pooled;
   p.first_fall_s = -1.0;
   for (int i = 0; i < count; ++i) {
@@ -146,6 +186,16 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
     vx2 += w * s.vx_error_rms_mps * s.vx_error_rms_mps;
     vy2 += w * s.vy_error_rms_mps * s.vy_error_rms_mps;
     wz2 += w * s.yaw_rate_error_rms_rad_s * s.yaw_rate_error_rms_rad_s;
+    hcmd_w += w * s.base_height_commanded_m;
+    prog_w += w * s.progress_m;
+    dist_w += w * s.commanded_distance_m;
+    pct_w += w * s.progress_pct;
+    lat_w += w * s.lateral_drift_m;
+    head_w += w * s.heading_drift_deg;
+    head_abs_w += w * s.heading_drift_abs_deg;
+    out.heading_drift_abs_max_deg = std::max(out.heading_drift_abs_max_deg, s.heading_drift_abs_deg);
+    out.lateral_drift_abs_max_m = std::max(out.lateral_drift_abs_max_m, std::fabs(s.lateral_drift_m));
+    out.progress_pct_min = i == 0 ? s.progress_pct : std::min(out.progress_pct_min, s.progress_pct);
     p.evaluated_s += s.evaluated_s;
     p.falls += s.falls;
     if (s.first_fall_s >= 0.0 && (p.first_fall_s < 0.0 || s.first_fall_s < p.first_fall_s)) p.first_fall_s = s.first_fall_s;
@@ -154,6 +204,14 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
   p.com_height_change_m = com_w / w_total;
   p.contact_agreement = agree_w / w_total;
   p.base_height_mean_m = height_w / w_total;
+  p.base_height_commanded_m = hcmd_w / w_total;
+  p.base_height_error_m = p.base_height_mean_m - p.base_height_commanded_m;
+  p.progress_m = prog_w / w_total;
+  p.commanded_distance_m = dist_w / w_total;
+  p.progress_pct = pct_w / w_total;
+  p.lateral_drift_m = lat_w / w_total;
+  p.heading_drift_deg = head_w / w_total;
+  p.heading_drift_abs_deg = head_abs_w / w_total;
   p.friction_estimate_mean = friction_w / w_total;
   p.friction_estimate_last = friction_last_w / w_total;
   p.vx_error_rms_mps = std::sqrt(vx2 / w_total);

@@ -92,6 +92,14 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   j["stances"] = s.stances;
   j["com_height_change_m"] = s.com_height_change_m;
   j["base_height_mean_m"] = s.base_height_mean_m;
+  j["base_height_commanded_m"] = s.base_height_commanded_m;
+  j["base_height_error_m"] = s.base_height_error_m;
+  j["progress_m"] = s.progress_m;
+  j["commanded_distance_m"] = s.commanded_distance_m;
+  j["progress_pct"] = s.commanded_distance_m > 0.0 ? nlohmann::json(s.progress_pct) : nlohmann::json(nullptr);
+  j["lateral_drift_m"] = s.lateral_drift_m;
+  j["heading_drift_deg"] = s.heading_drift_deg;
+  j["heading_drift_abs_deg"] = s.heading_drift_abs_deg;
   j["nominal_base_height_m"] = r6(r.nominal_height_m);
   j["contact_agreement"] = s.contact_agreement;
   j["float_inference"] = r.float_inference;
@@ -159,8 +167,9 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
       "  simulated        %.2f s (%llu physics steps, %.1fx real time), evaluated %.2f s\n"
       "  speed            %.3f m/s (commanded %.3f)\n"
       "  tracking rms     vx %.3f m/s, vy %.3f m/s, yaw rate %.3f rad/s\n"
+      "  world frame      progress %.2f m of %.2f m commanded (%.1f%%), lateral drift %.2f m, heading drift %.1f deg\n"
       "  foot slip        %.3f +- %.3f cm per stance (%llu stances; path %.3f +- %.3f cm)\n"
-      "  CoM height       change %.4f m commanded, base %.4f m mean (nominal %.3f)\n"
+      "  CoM height       change %.4f m commanded, base %.4f m mean against %.4f m commanded (error %+.4f; nominal %.3f)\n"
       "  contact agree    %.3f\n"
       "  float inference  %s\n"
       "  friction est     %s\n"
@@ -170,8 +179,10 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
       c.world.patches.empty() && c.world.switches.empty() ? "" : " at start (patches/switches below in summary.json)",
       r.simulated_s, static_cast<unsigned long long>(r.physics_steps), r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0,
       s.evaluated_s, s.speed_mps, c.commands.vx_mps, s.vx_error_rms_mps, s.vy_error_rms_mps,
-      s.yaw_rate_error_rms_rad_s, s.slip_cm_mean, s.slip_cm_std, static_cast<unsigned long long>(s.stances),
-      s.slip_path_cm_mean, s.slip_path_cm_std, s.com_height_change_m, s.base_height_mean_m, r.nominal_height_m,
+      s.yaw_rate_error_rms_rad_s, s.progress_m, s.commanded_distance_m, s.progress_pct, s.lateral_drift_m,
+      s.heading_drift_deg, s.slip_cm_mean, s.slip_cm_std, static_cast<unsigned long long>(s.stances),
+      s.slip_path_cm_mean, s.slip_path_cm_std, s.com_height_change_m, s.base_height_mean_m,
+      s.base_height_commanded_m, s.base_height_error_m, r.nominal_height_m,
       s.contact_agreement, r.float_inference ? "yes" : "no", estimate,
       s.falls, fall_note);
   return buf;

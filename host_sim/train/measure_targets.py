@@ -1,20 +1,39 @@
 #!/usr/bin/env python3
-"""Measures the training issue's targets through the firmware loop and prints the table.
+"""Measures the controller's targets through the firmware loop, prints the table, and exits 1
+when any target is missed.
 
 Every figure comes from `quadfx-sim run` (the firmware's controllers with the compiled-in
-fixed-point networks, `--float` only for the float comparison), one process per seed, 20 s,
-the first 2 s skipped, motor strength drawn per seed in 0.9 .. 1.1 (as in training; without
-any randomisation every seed would be the same run). Speeds, slip, falls and contact agreement come from summary.json; mean
-yaw rate, lateral speed, the friction estimate and its settling time after a floor switch from
-timeseries.csv of the same runs. Trot runs at 3 Hz (2.5 Hz for the estimator scenarios); pronk,
-pace and bound at 4 Hz, the top of the 3-4 Hz band they were trained on (the gait frequency is a
-command; the issue does not fix it).
+fixed-point networks; `--float` only for the float comparison), one process per seed, 20 s,
+the first 2 s skipped, motor strength drawn per seed in 0.9 .. 1.1 (as in training; without any
+randomisation every seed would be the same run), `multiply` friction (mu is the Coulomb
+coefficient) unless a row says otherwise. Trot runs at 3 Hz (2.5 Hz for the estimator rows).
 
-    host_sim/train/measure_targets.py --sim build/host/bin/quadfx-sim \\
-        --json host_sim/train/results/targets.json
+Groups of targets (`--only` takes scenario-key prefixes, e.g. `com_,head_`):
+  com_    CoM height: offsets -0.10 .. +0.03 m, trot 0.5 / 1.0 / 1.5 m/s on mu 1.0 and 0.3: the mean
+          base height moves by the offset (against the same speed and floor at offset 0) within
+          1.5 cm, no falls
+  head_   trot 1.5 m/s, zero yaw command, mu 0.1 and 0.2: heading drift <= 10 deg in every run,
+          yaw-rate error <= 0.15 rad/s RMS, world-frame progress >= 85 % of the commanded distance
+          in every run, no falls
+  gait_   pace, bound, pronk at 1.0 and 1.5 m/s and 2.5 / 3 / 4 Hz on mu 1.0: no falls, speed >=
+          80 % of the command, contact agreement >= 0.90; trot agreement >= 0.90 at 2 / 3 / 4 Hz
+  speed_  trot 3 Hz: 0.3 m/s within 0.1, -1.0 m/s within 0.15, 2.5 m/s at least 2.3
+  track_  trot 1.5 / 2.0 m/s at least 1.35 / 1.8 with no falls; yaw 0.5 rad/s and lateral 0.3 m/s
+          within 0.1; fixed point against float within 3 %
+  ada_    adaptive against the same policy at fixed nominal height, trot 1.5 and 2.0 m/s on mu
+          0.1 / 0.2 / 0.3: the base drops by at least 80 % of the offset the table chose, slip at
+          least 20 % lower, speed at least 95 % of the fixed-height run; on mu 1.0 neither slip nor
+          speed worse than fixed height by more than 3 %
+  est_    estimator, trot 1.0 m/s: |estimate - mu| <= 0.1 for mu 0.1 - 0.6, >= 0.75 for mu 0.8 / 1.0;
+          the same within 0.15 with --latency 2 (estl_) and with sensor noise (estn_)
+  switch_ floor switches 1.0 -> 0.2 and 0.2 -> 1.0 at 5 s: the estimate settles within 1.5 s
 
-Exit status 0 whether or not targets are met (the table says which); 2 on a usage or run error.
-Uses only the Python standard library.
+    host_sim/train/measure_targets.py --sim build/host/bin/quadfx-sim --json targets.json
+    host_sim/train/measure_targets.py --first-seed 101 --seeds 100     # held-out seeds
+
+Seeds 1 - 10 are the targets' seeds; choices in the training recipe are made on seeds 11 - 100;
+seeds from 101 on are held out. Exit status: 0 all targets met, 1 a target missed, 2 a usage or
+run error. Uses only the Python standard library.
 """
 import argparse
 import concurrent.futures as cf
@@ -28,30 +47,34 @@ import tempfile
 from simrun import require_executable, run_summary, write_atomic
 
 SKIP_S = 2.0
-# Motor strength drawn per run (each joint, as in training): without any randomisation quadfx-sim
-# is deterministic and every seed would be the same run.
 MOTOR_STRENGTH = "0.9:1.1"
+# Sensor noise of the est_ rows with noise (std; quadfx-sim's --gyro-noise etc.).
+NOISE = ["--gyro-noise", "0.05", "--gravity-noise", "0.02", "--joint-noise", "0.005", "--joint-vel-noise", "0.3"]
+COM_OFFSETS = [-0.10, -0.06, -0.03, 0.0, 0.03]
+COM_SPEEDS = [0.5, 1.0, 1.5]
+EST_MUS = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0]
 
 
 def run(sim, args, seed, seconds, out):
+    """One seed: the summary, and the time series when `out` is given."""
+    extra = ["--out", out] if out else []
     summary = run_summary(sim, [*args, "--seed", str(seed), "--seconds", f"{seconds:g}", "--skip", f"{SKIP_S:g}",
-                                "--motor-strength", MOTOR_STRENGTH, "--out", out])
-    with open(os.path.join(out, "timeseries.csv"), newline="") as f:
-        rows = list(csv.DictReader(f))
+                                "--motor-strength", MOTOR_STRENGTH, *extra])
+    rows = None
+    if out:
+        with open(os.path.join(out, "timeseries.csv"), newline="") as f:
+            rows = list(csv.DictReader(f))
     return summary, rows
-
-
-def mean_col(rows, col, t0=SKIP_S, t1=None):
-    vals = [float(r[col]) for r in rows if float(r["t_s"]) >= t0 and (t1 is None or float(r["t_s"]) < t1)]
-    return sum(vals) / len(vals) if vals else float("nan")
 
 
 def settle_s(rows, t_switch, ok):
     """Seconds after t_switch from which ok(estimate) holds to the end (None: never)."""
-    after = [(float(r["t_s"]), float(r["friction_estimate"])) for r in rows if float(r["t_s"]) > t_switch]
     settled_at = None
-    for t, est in after:
-        if ok(est):
+    for r in rows:
+        t = float(r["t_s"])
+        if t <= t_switch:
+            continue
+        if ok(float(r["friction_estimate"])):
             if settled_at is None:
                 settled_at = t
         else:
@@ -60,179 +83,273 @@ def settle_s(rows, t_switch, ok):
 
 
 class Scenario:
-    def __init__(self, name, args, seconds=20.0):
-        self.name, self.args, self.seconds = name, args, seconds
-        self.runs = []  # (summary, rows) per seed
+    def __init__(self, args, seconds, series=False):
+        self.args, self.seconds, self.series = args, seconds, series
+        self.runs = []  # (seed, summary, rows)
 
-    def pooled(self, key):
-        return sum(s[key] for s, _ in self.runs) / len(self.runs)
+    def mean(self, key):
+        return sum(s[key] for _, s, _ in self.runs) / len(self.runs)
+
+    def mean_of(self, fn):
+        return sum(fn(s) for _, s, _ in self.runs) / len(self.runs)
+
+    def worst(self, key, fn=max):
+        return fn(s[key] for _, s, _ in self.runs)
 
     def falls(self):
-        return sum(int(s["falls"]) for s, _ in self.runs)
+        return sum(int(s["falls"]) for _, s, _ in self.runs)
 
-    def col(self, col, t0=SKIP_S, t1=None):
-        """Mean over the runs that have samples in [t0, t1) (a run that fell earlier has none)."""
-        means = [m for m in (mean_col(r, col, t0, t1) for _, r in self.runs) if not math.isnan(m)]
-        return sum(means) / len(means) if means else float("nan")
+    def rms(self, key):
+        return math.sqrt(sum(s[key] ** 2 for _, s, _ in self.runs) / len(self.runs))
+
+
+def scenarios(T):
+    pol = ["--controller", "policy", "--combine", "multiply", "--gait", "trot"]
+    ada = ["--controller", "adaptive", "--combine", "multiply", "--gait", "trot"]
+    sc = {}
+    for mu in (1.0, 0.3):
+        for v in COM_SPEEDS:
+            for h in COM_OFFSETS:
+                sc[f"com_{mu}_{v}_{h:+.2f}"] = Scenario(
+                    pol + ["--vx", f"{v}", "--freq", "3", "--mu", f"{mu}", "--com-height", f"{h}"], T)
+    for mu in (0.1, 0.2):
+        sc[f"head_{mu}"] = Scenario(pol + ["--vx", "1.5", "--freq", "3", "--mu", f"{mu}"], T)
+    for g in ("pace", "bound", "pronk"):
+        for v in (1.0, 1.5):
+            for f in (2.5, 3.0, 4.0):
+                sc[f"gait_{g}_{v}_{f}"] = Scenario(
+                    ["--controller", "policy", "--combine", "multiply", "--gait", g, "--vx", f"{v}", "--freq", f"{f}"], T)
+    for f in (2.0, 3.0, 4.0):
+        sc[f"gait_trot_1.0_{f}"] = Scenario(pol + ["--vx", "1.0", "--freq", f"{f}"], T)
+    for v in (0.3, -1.0, 2.5):
+        sc[f"speed_{v}"] = Scenario(pol + ["--vx", f"{v}", "--freq", "3"], T)
+    sc["track_trot_1.5"] = Scenario(pol + ["--vx", "1.5", "--freq", "3"], T)
+    sc["track_trot_1.5_float"] = Scenario(pol + ["--vx", "1.5", "--freq", "3", "--float"], T)
+    sc["track_trot_2.0"] = Scenario(pol + ["--vx", "2.0", "--freq", "3"], T)
+    sc["track_yaw"] = Scenario(pol + ["--vx", "0.5", "--wz", "0.5"], T)
+    sc["track_lateral"] = Scenario(pol + ["--vy", "0.3"], T)
+    for v in (1.5, 2.0):
+        for mu in (0.1, 0.2, 0.3, 1.0):
+            common = ["--vx", f"{v}", "--freq", "3", "--mu", f"{mu}"]
+            sc[f"ada_{v}_{mu}_fixed"] = Scenario(pol + common, T)
+            sc[f"ada_{v}_{mu}_adaptive"] = Scenario(ada + common, T)
+    for mu in EST_MUS:
+        common = ada + ["--vx", "1.0", "--freq", "2.5", "--mu", f"{mu}"]
+        sc[f"est_{mu}"] = Scenario(common, T)
+        sc[f"estl_{mu}"] = Scenario(common + ["--latency", "2"], T)
+        sc[f"estn_{mu}"] = Scenario(common + NOISE, T)
+    sw = ada + ["--vx", "1.0", "--freq", "2.5"]
+    sc["switch_down"] = Scenario(sw + ["--mu", "1.0", "--switch", "5:0.2"], 10.0, series=True)
+    sc["switch_up"] = Scenario(sw + ["--mu", "0.2", "--switch", "5:1.0"], 10.0, series=True)
+    return sc
+
+
+def evaluate(sc, n_seeds):
+    """The table rows: (group, target, measured, met), for the scenarios that ran."""
+    rows = []
+
+    def row(group, target, measured, ok):
+        rows.append((group, target, measured, bool(ok)))
+
+    def have(*keys):
+        return all(k in sc for k in keys)
+
+    for mu in (1.0, 0.3):
+        for v in COM_SPEEDS:
+            base = f"com_{mu}_{v}_{0.0:+.2f}"
+            if not have(base):
+                continue
+            h0 = sc[base].mean("base_height_mean_m")
+            for h in COM_OFFSETS:
+                key = f"com_{mu}_{v}_{h:+.2f}"
+                if h == 0.0 or not have(key):
+                    continue
+                s = sc[key]
+                moved = s.mean("base_height_mean_m") - h0
+                falls = s.falls() + sc[base].falls()
+                row("com", f"CoM {h:+.2f} m, trot {v} m/s, mu {mu}: base moves by the offset within 1.5 cm, no falls",
+                    f"moved {100 * moved:+.1f} cm (falls {falls})", abs(moved - h) <= 0.015 and falls == 0)
+    for mu in (0.1, 0.2):
+        key = f"head_{mu}"
+        if not have(key):
+            continue
+        s = sc[key]
+        drift = s.worst("heading_drift_abs_deg")
+        yaw = s.rms("yaw_rate_error_rms_rad_s")
+        prog = min((x["progress_pct"] if x["progress_pct"] is not None else 0.0) for _, x, _ in s.runs)
+        row("head", f"heading, trot 1.5 m/s mu {mu}: drift <= 10 deg, yaw-rate error <= 0.15 rad/s, progress >= 85 %",
+            f"drift worst {drift:.1f} deg (mean {s.mean('heading_drift_abs_deg'):.1f}), yaw error {yaw:.3f}, "
+            f"progress worst {prog:.1f} %, lateral worst {max(abs(x['lateral_drift_m']) for _, x, _ in s.runs):.2f} m, "
+            f"falls {s.falls()}",
+            drift <= 10.0 and yaw <= 0.15 and prog >= 85.0 and s.falls() == 0)
+    for g in ("pace", "bound", "pronk"):
+        for v in (1.0, 1.5):
+            for f in (2.5, 3.0, 4.0):
+                key = f"gait_{g}_{v}_{f}"
+                if not have(key):
+                    continue
+                s = sc[key]
+                speed, agree = s.mean("speed_mps"), s.mean("contact_agreement")
+                row("gait", f"{g} {v} m/s {f:g} Hz: no falls, speed >= {0.8 * v:.2f}, agreement >= 0.90",
+                    f"{speed:.3f} m/s, agreement {agree:.3f}, falls {s.falls()}",
+                    s.falls() == 0 and speed >= 0.8 * v and agree >= 0.90)
+    for f in (2.0, 3.0, 4.0):
+        key = f"gait_trot_1.0_{f}"
+        if have(key):
+            s = sc[key]
+            agree = s.mean("contact_agreement")
+            row("gait", f"trot 1.0 m/s {f:g} Hz: agreement >= 0.90", f"{agree:.3f}, falls {s.falls()}",
+                agree >= 0.90 and s.falls() == 0)
+    for v, ok, what in [(0.3, lambda x: abs(x - 0.3) <= 0.1, "within 0.1"),
+                        (-1.0, lambda x: abs(x + 1.0) <= 0.15, "within 0.15"), (2.5, lambda x: x >= 2.3, ">= 2.3")]:
+        key = f"speed_{v}"
+        if have(key):
+            s = sc[key]
+            speed = s.mean("speed_mps")
+            row("speed", f"trot {v} m/s: {what}, no falls", f"{speed:.3f} m/s, falls {s.falls()}",
+                ok(speed) and s.falls() == 0)
+    for key, need in [("track_trot_1.5", 1.35), ("track_trot_2.0", 1.8)]:
+        if have(key):
+            s = sc[key]
+            row("track", f"trot {key[-3:]} m/s: speed >= {need}, no falls", f"{s.mean('speed_mps'):.3f} m/s, falls {s.falls()}",
+                s.mean("speed_mps") >= need and s.falls() == 0)
+    if have("track_yaw"):
+        s = sc["track_yaw"]
+        # mean yaw rate = command + heading drift over the window
+        wz = 0.5 + s.mean_of(lambda x: math.radians(x["heading_drift_deg"]) / x["evaluated_s"])
+        row("track", "yaw 0.5 rad/s: mean rate within 0.1, no falls", f"{wz:.3f} rad/s, falls {s.falls()}",
+            abs(wz - 0.5) <= 0.1 and s.falls() == 0)
+    if have("track_lateral"):
+        s = sc["track_lateral"]
+        # mean speed along the commanded (lateral) direction, world frame
+        vy = s.mean_of(lambda x: x["progress_m"] / x["evaluated_s"])
+        row("track", "lateral 0.3 m/s: mean within 0.1, no falls", f"{vy:.3f} m/s, falls {s.falls()}",
+            abs(vy - 0.3) <= 0.1 and s.falls() == 0)
+    if have("track_trot_1.5", "track_trot_1.5_float"):
+        q, f = sc["track_trot_1.5"], sc["track_trot_1.5_float"]
+        dv = abs(q.mean("speed_mps") - f.mean("speed_mps")) / f.mean("speed_mps")
+        ds = abs(q.mean("slip_cm_mean") - f.mean("slip_cm_mean")) / f.mean("slip_cm_mean")
+        row("track", "fixed point vs float (trot 1.5): speed and slip within 3 %",
+            f"speed {100 * dv:.2f} %, slip {100 * ds:.2f} %", dv <= 0.03 and ds <= 0.03)
+    for v in (1.5, 2.0):
+        for mu in (0.1, 0.2, 0.3, 1.0):
+            a_key, f_key = f"ada_{v}_{mu}_adaptive", f"ada_{v}_{mu}_fixed"
+            if not have(a_key, f_key):
+                continue
+            a, b = sc[a_key], sc[f_key]
+            sa, sb = a.mean("slip_cm_mean"), b.mean("slip_cm_mean")
+            va, vb = a.mean("speed_mps"), b.mean("speed_mps")
+            chosen = -a.mean("com_height_change_m")
+            drop = b.mean("base_height_mean_m") - a.mean("base_height_mean_m")
+            gain = (sb - sa) / sb if sb > 0 else float("nan")
+            measured = (f"slip {sa:.2f} vs {sb:.2f} cm ({100 * gain:+.1f} % lower), speed {va:.3f} vs {vb:.3f}, "
+                        f"table offset {-chosen:+.3f} m, base {-drop:+.3f} m, falls {a.falls()} / {b.falls()}")
+            falls_ok = a.falls() == 0 and b.falls() == 0
+            if mu < 1.0:
+                row("ada", f"adaptive vs fixed, trot {v} m/s mu {mu}: base drops >= 80 % of the table's offset, "
+                    "slip >= 20 % lower, speed >= 95 %", measured,
+                    falls_ok and chosen > 0.0 and drop >= 0.8 * chosen and gain >= 0.20 and va >= 0.95 * vb)
+            else:
+                row("ada", f"adaptive vs fixed, trot {v} m/s mu {mu}: slip and speed within 3 % of fixed", measured,
+                    falls_ok and sa <= 1.03 * sb and va >= 0.97 * vb)
+    for prefix, tol, what in [("est", 0.10, ""), ("estl", 0.15, ", --latency 2"), ("estn", 0.15, ", sensor noise")]:
+        for mu in EST_MUS:
+            key = f"{prefix}_{mu}"
+            if not have(key):
+                continue
+            s = sc[key]
+            est = s.mean("friction_estimate_mean")
+            spread = (s.worst("friction_estimate_mean", min), s.worst("friction_estimate_mean", max))
+            upright = s.falls() == 0
+            measured = f"{est:.3f} (seeds {spread[0]:.2f} - {spread[1]:.2f}, falls {s.falls()})"
+            if mu <= 0.6:
+                row("est", f"estimate, mu {mu}{what}: within {tol:g}", measured, upright and abs(est - mu) <= tol)
+            else:
+                need = 0.75 - (tol - 0.10)
+                row("est", f"estimate, mu {mu}{what}: >= {need:g}", measured, upright and est >= need)
+    for key, name, ok in [("switch_down", "switch 1.0 -> 0.2", lambda e: abs(e - 0.2) <= 0.1),
+                          ("switch_up", "switch 0.2 -> 1.0", lambda e: e >= 0.75)]:
+        if not have(key):
+            continue
+        s = sc[key]
+        times = [settle_s(r, 5.0, ok) for _, _, r in s.runs]
+        settled = sum(1 for t in times if t is not None and t <= 1.5)
+        worst = None if any(t is None for t in times) else max(times)
+        row("switch", f"{name} at 5 s: settles within 1.5 s",
+            f"{settled} of {len(times)} within 1.5 s, worst {'never' if worst is None else f'{worst:.2f} s'}, "
+            f"falls {s.falls()}", worst is not None and worst <= 1.5 and s.falls() == 0)
+    return rows
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+                                 epilog=__doc__.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sim", default="build/host/bin/quadfx-sim", help="quadfx-sim executable")
-    ap.add_argument("--seeds", type=int, default=5, help="seeds per scenario")
-    ap.add_argument("--first-seed", type=int, default=1,
-                    help="seeds --first-seed .. --first-seed + --seeds - 1 (the targets: 1; e.g. 11 with --seeds 100 "
-                    "for a held-out check of choices made on seeds 1 - 5)")
-    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run")
+    ap.add_argument("--seeds", type=int, default=10, help="seeds per scenario (default 10)")
+    ap.add_argument("--first-seed", type=int, default=1, help="seeds --first-seed .. --first-seed + --seeds - 1 "
+                    "(targets: 1; recipe choices: 11 - 100; held out: 101 on)")
+    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run (switch rows: 10)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="simulator processes at a time")
-    ap.add_argument("--json", help="also write the figures as JSON here")
-    ap.add_argument("--only", help="comma-separated scenario prefixes to run (e.g. est_,switch_,low_); "
-                    "rows whose scenarios were not run are left out")
-    ap.add_argument("--weights", help="weights folder for the runs (with --float: the float networks there, e.g. a "
-                    "retrained estimator before codegen and rebuild)")
+    ap.add_argument("--json", help="also write the rows as JSON here")
+    ap.add_argument("--only", help="comma-separated scenario-key prefixes (com_, head_, gait_, speed_, track_, ada_, "
+                    "est, switch_); rows whose scenarios did not run are left out")
+    ap.add_argument("--weights", help="weights folder for the runs (with --float: the float networks there)")
     ap.add_argument("--float", action="store_true", help="every run in float instead of the generated fixed point")
     args = ap.parse_args()
     require_executable(args.sim, "measure_targets")
     if args.weights and not os.path.isdir(args.weights):
-        sys.exit(f"measure_targets: --weights {args.weights}: not a folder")
-    if args.seeds < 1 or args.first_seed < 0:
-        sys.exit("measure_targets: --seeds must be at least 1 and --first-seed at least 0")
-    T = args.seconds
-    pol = ["--controller", "policy", "--combine", "multiply"]
-    ada = ["--controller", "adaptive", "--combine", "multiply"]
-    sc = {
-        "trot_1.5": Scenario("trot 1.5 m/s (3 Hz)", pol + ["--gait", "trot", "--vx", "1.5", "--freq", "3"], T),
-        "trot_1.5_float": Scenario("trot 1.5 m/s, float", pol + ["--gait", "trot", "--vx", "1.5", "--freq", "3", "--float"], T),
-        "trot_2.0": Scenario("trot 2.0 m/s (3 Hz)", pol + ["--gait", "trot", "--vx", "2.0", "--freq", "3"], T),
-        "bound_1.5": Scenario("bound 1.5 m/s (4 Hz)", pol + ["--gait", "bound", "--vx", "1.5", "--freq", "4"], T),
-        "pronk_1.5": Scenario("pronk 1.5 m/s (4 Hz)", pol + ["--gait", "pronk", "--vx", "1.5", "--freq", "4"], T),
-        "pace_1.5": Scenario("pace 1.5 m/s (4 Hz)", pol + ["--gait", "pace", "--vx", "1.5", "--freq", "4"], T),
-        "yaw": Scenario("trot 0.5 m/s + yaw 0.5 rad/s", pol + ["--gait", "trot", "--vx", "0.5", "--wz", "0.5"], T),
-        "lateral": Scenario("trot lateral 0.3 m/s", pol + ["--gait", "trot", "--vy", "0.3"], T),
-        "low_fixed": Scenario("mu 0.25, fixed height", pol + ["--gait", "trot", "--vx", "1.5", "--freq", "3", "--mu", "0.25"], T),
-        "low_adaptive": Scenario("mu 0.25, adaptive", ada + ["--gait", "trot", "--vx", "1.5", "--freq", "3", "--mu", "0.25"], T),
-        "switch_down": Scenario("switch 1.0 -> 0.2 at 5 s", ada + ["--vx", "1.0", "--freq", "2.5", "--mu", "1.0", "--switch", "5:0.2"], 10.0),
-        "switch_up": Scenario("switch 0.2 -> 1.0 at 5 s", ada + ["--vx", "1.0", "--freq", "2.5", "--mu", "0.2", "--switch", "5:1.0"], 10.0),
-    }
-    est_mus = [0.1, 0.2, 0.3, 0.5, 0.8, 1.0]
-    for mu in est_mus:
-        sc[f"est_{mu}"] = Scenario(f"estimate, mu {mu}", ada + ["--vx", "1.0", "--freq", "2.5", "--mu", f"{mu}"], T)
-
+        print(f"measure_targets: --weights {args.weights}: not a folder", file=sys.stderr)
+        sys.exit(2)
+    if args.seeds < 1 or args.first_seed < 0 or not (args.seconds > SKIP_S) or args.jobs < 1:
+        print("measure_targets: --seeds and --jobs must be at least 1, --first-seed at least 0, --seconds above 2",
+              file=sys.stderr)
+        sys.exit(2)
+    sc = scenarios(args.seconds)
     for s in sc.values():
         if args.weights:
             s.args = s.args + ["--weights", args.weights]
         if args.float and "--float" not in s.args:
             s.args = s.args + ["--float"]
-
     if args.only:
         prefixes = [p for p in args.only.split(",") if p]
         sc = {k: v for k, v in sc.items() if any(k.startswith(p) for p in prefixes)}
         if not sc:
-            sys.exit(f"measure_targets: --only {args.only}: no scenario matches")
+            print(f"measure_targets: --only {args.only}: no scenario matches", file=sys.stderr)
+            sys.exit(2)
 
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
     with tempfile.TemporaryDirectory(prefix="quadfx-targets-") as tmp, cf.ThreadPoolExecutor(args.jobs) as pool:
-        seeds = range(args.first_seed, args.first_seed + args.seeds)
-        futs = {pool.submit(run, args.sim, s.args, seed, s.seconds, os.path.join(tmp, f"{key}-{seed}")): s
-                for key, s in sc.items() for seed in seeds}
+        futs = {}
+        for key, s in sc.items():
+            for seed in seeds:
+                out = os.path.join(tmp, f"{key}-{seed}") if s.series else None
+                futs[pool.submit(run, args.sim, s.args, seed, min(s.seconds, args.seconds), out)] = (s, seed)
         done = 0
         for fut in cf.as_completed(futs):
+            s, seed = futs[fut]
             try:
-                futs[fut].runs.append(fut.result())
+                summary, rows = fut.result()
             except RuntimeError as e:
-                sys.exit(f"measure_targets: {e}")
+                print(f"measure_targets: {e}", file=sys.stderr)
+                sys.exit(2)
+            s.runs.append((seed, summary, rows))
             done += 1
-            if done % 10 == 0 or done == len(futs):
+            if done % 20 == 0 or done == len(futs):
                 print(f"measure_targets: {done}/{len(futs)} runs", file=sys.stderr, flush=True)
 
-    lines = []
-    figures = {}
-
-    def row(target, measured, ok):
-        lines.append(f"| {target} | {measured} | {'met' if ok else '**missed**'} |")
-        figures[target] = {"measured": measured, "met": bool(ok)}
-
-    def have(*keys):
-        return all(k in sc for k in keys)
-
-    for key, need in [("trot_1.5", 1.35), ("trot_2.0", 1.8)]:
-        if not have(key):
-            continue
-        s = sc[key]
-        row(f"{s.name}: speed >= {need}, no falls",
-            f"{s.pooled('speed_mps'):.3f} m/s, falls {s.falls()}/{args.seeds}",
-            s.pooled("speed_mps") >= need and s.falls() == 0)
-    for key, need in [("bound_1.5", 1.2), ("pronk_1.5", 1.0), ("pace_1.5", 0.6)]:
-        if not have(key):
-            continue
-        s = sc[key]
-        agree = s.pooled("contact_agreement")
-        row(f"{s.name}: speed >= {need}, no falls, agreement >= 0.90",
-            f"{s.pooled('speed_mps'):.3f} m/s, falls {s.falls()}/{args.seeds}, agreement {agree:.3f}",
-            s.pooled("speed_mps") >= need and s.falls() == 0 and agree >= 0.90)
-    if have("trot_1.5"):
-        s = sc["trot_1.5"]
-        row("trot 1.5 m/s contact agreement (tanh) >= 0.90", f"{s.pooled('contact_agreement'):.3f}",
-            s.pooled("contact_agreement") >= 0.90)
-    if have("yaw"):
-        s = sc["yaw"]
-        wz = s.col("wz_rad_s")
-        row("yaw 0.5 rad/s tracked within 0.1", f"mean {wz:.3f} rad/s, falls {s.falls()}",
-            abs(wz - 0.5) <= 0.1 and s.falls() == 0)
-    if have("lateral"):
-        s = sc["lateral"]
-        vy = s.col("vy_mps")
-        row("lateral 0.3 m/s tracked within 0.1", f"mean {vy:.3f} m/s, falls {s.falls()}",
-            abs(vy - 0.3) <= 0.1 and s.falls() == 0)
-    if have("trot_1.5", "trot_1.5_float"):
-        q, f = sc["trot_1.5"], sc["trot_1.5_float"]
-        dv = abs(q.pooled("speed_mps") - f.pooled("speed_mps")) / f.pooled("speed_mps")
-        ds = abs(q.pooled("slip_cm_mean") - f.pooled("slip_cm_mean")) / f.pooled("slip_cm_mean")
-        row("fixed point vs float (trot 1.5): speed and slip within 3%",
-            f"speed {q.pooled('speed_mps'):.4f} vs {f.pooled('speed_mps'):.4f} ({100 * dv:.2f}%), "
-            f"slip {q.pooled('slip_cm_mean'):.4f} vs {f.pooled('slip_cm_mean'):.4f} cm ({100 * ds:.2f}%)",
-            dv <= 0.03 and ds <= 0.03)
-    for mu in est_mus:
-        if not have(f"est_{mu}"):
-            continue
-        s = sc[f"est_{mu}"]
-        est = s.col("friction_estimate")
-        # A fall ends a run: its estimate (averaged over the samples before it) does not count.
-        upright = s.falls() == 0
-        if mu <= 0.3:
-            row(f"estimate after 2 s, mu {mu}: within 0.1", f"{est:.3f} (falls {s.falls()})",
-                upright and abs(est - mu) <= 0.1)
-        elif mu >= 0.8:
-            row(f"estimate after 2 s, mu {mu}: >= 0.5", f"{est:.3f} (falls {s.falls()})", upright and est >= 0.5)
-        else:
-            row(f"estimate after 2 s, mu {mu} (no target)", f"{est:.3f} (falls {s.falls()})", True)
-    for key, mu_after, ok in [("switch_down", 0.2, lambda e: abs(e - 0.2) <= 0.1), ("switch_up", 1.0, lambda e: e >= 0.5)]:
-        if not have(key):
-            continue
-        s = sc[key]
-        times = [settle_s(r, 5.0, ok) for _, r in s.runs]
-        worst = None if any(t is None for t in times) else max(times)
-        shown = ", ".join("never" if t is None else f"{t:.2f}" for t in sorted(times, key=lambda t: 99 if t is None else t))
-        if len(times) > 10:
-            settled = sum(1 for t in times if t is not None and t <= 1.5)
-            shown = f"within 1.5 s in {settled} of {len(times)}, falls {s.falls()}"
-        row(f"{s.name}: settles within 1.5 s", f"worst {'never' if worst is None else f'{worst:.2f} s'} ({shown})",
-            worst is not None and worst <= 1.5)
-    if have("low_adaptive", "low_fixed"):
-        a, b = sc["low_adaptive"], sc["low_fixed"]
-        sa, sb = a.pooled("slip_cm_mean"), b.pooled("slip_cm_mean")
-        gain = (sb - sa) / sb if sb > 0 else float("nan")
-        row("adaptive vs fixed, mu 0.25 trot 1.5: slip >= 10% lower, speed >= 1.35",
-            f"slip {sa:.3f} vs {sb:.3f} cm ({100 * gain:+.1f}% lower), speed {a.pooled('speed_mps'):.3f} vs "
-            f"{b.pooled('speed_mps'):.3f}, falls {a.falls()} vs {b.falls()}, CoM offset {a.col('com_height_offset_m'):+.3f} m",
-            gain >= 0.10 and a.pooled("speed_mps") >= 1.35 and a.falls() == 0)
-
-    which = f"{args.seeds} seeds" if args.first_seed == 1 else f"seeds {args.first_seed} - {args.first_seed + args.seeds - 1}"
-    print(f"| target ({which}, {T:g} s, fixed point unless noted) | measured | |")
+    rows = evaluate(sc, args.seeds)
+    which = (f"seeds {args.first_seed} - {args.first_seed + args.seeds - 1}")
+    print(f"| target ({which}, {args.seconds:g} s, fixed point unless noted) | measured | |")
     print("|---|---|---|")
-    print("\n".join(lines))
+    for _, target, measured, ok in rows:
+        print(f"| {target} | {measured} | {'met' if ok else '**missed**'} |")
+    missed = [r for r in rows if not r[3]]
+    print(f"\nmeasure_targets: {len(rows) - len(missed)} of {len(rows)} targets met ({which})")
     if args.json:
-        write_atomic(args.json, lambda f: f.write(json.dumps(figures, indent=2) + "\n"))
+        data = {"seeds": list(seeds), "seconds": args.seconds,
+                "rows": [{"group": g, "target": t, "measured": m, "met": ok} for g, t, m, ok in rows]}
+        write_atomic(args.json, lambda f: f.write(json.dumps(data, indent=2) + "\n"))
+    sys.exit(1 if missed else 0)
 
 
 if __name__ == "__main__":

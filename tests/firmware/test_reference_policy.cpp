@@ -219,6 +219,7 @@ TEST(PolicyCore, ZeroActionIsTheReferenceGait) {
 TEST(PolicyCore, VelocityCommandIsRateLimitedForEverythingDownstream) {
   PolicyConfig cfg;
   cfg.command_accel_mps2 = 1.0f;
+  cfg.heading_gain = 0.0f;  // the yaw rate passes through (HeadingHold* below)
   PolicyCore core(kGo1, cfg);
   float obs[kPolicyObsSize];
   float est[kEstimatorInputSize];
@@ -257,6 +258,70 @@ TEST(PolicyCore, VelocityCommandIsRateLimitedForEverythingDownstream) {
   c.vx_mps = 1.5f;
   raw.prepare(s, c, obs);
   EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], 1.5f);
+}
+
+// Sensors of a level base turning at `wz` rad/s about the world vertical.
+Sensors turning(float wz) {
+  Sensors s = standing();
+  s.omega_body_rad_s = {0.0f, 0.0f, wz};
+  return s;
+}
+
+TEST(PolicyCore, HeadingHoldTurnsTheYawCommandAgainstTheHeadingError) {
+  PolicyConfig cfg;
+  cfg.heading_gain = 1.0f;
+  cfg.heading_error_max_rad = 0.5f;
+  cfg.heading_wz_max_rad_s = 1.0f;
+  PolicyCore core(kGo1, cfg);
+  float obs[kPolicyObsSize];
+  Commands c;  // wz 0: hold the heading
+  // The base yaws at 0.2 rad/s: after k policy steps the heading error is -0.2 * 0.02 k rad and
+  // the command the policy sees is gain times that, until the error is held at -0.5 rad.
+  for (int k = 1; k <= 200; ++k) {
+    core.prepare(turning(0.2f), c, obs);
+    const float e = std::max(-0.5f, -0.2f * Rates::kPolicyDt * static_cast<float>(k));
+    EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel + 2], e, 1e-4f) << k;
+    EXPECT_NEAR(core.held_yaw_rate(), e, 1e-4f);
+  }
+  // A commanded turn that the base follows is no error: the command passes through.
+  PolicyCore follow(kGo1, cfg);
+  c.wz_rad_s = 0.5f;
+  for (int k = 1; k <= 50; ++k) follow.prepare(turning(0.5f), c, obs);
+  EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel + 2], 0.5f, 1e-5f);
+  // Clipped to the command range; reset clears the error.
+  PolicyCore stuck(kGo1, cfg);
+  c.wz_rad_s = 0.9f;
+  for (int k = 1; k <= 50; ++k) stuck.prepare(turning(0.0f), c, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel + 2], 1.0f);
+  stuck.reset();
+  stuck.prepare(turning(0.9f), c, obs);
+  EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel + 2], 0.9f, 1e-5f);
+}
+
+TEST(PolicyCore, HeadingHoldReadsTheYawRateAboutTheWorldVertical) {
+  // Base pitched nose-down by 90 degrees, g_b = (1, 0, 0): the world vertical is body -x, so
+  // omega_x = -0.3 is a yaw rate of +0.3 and omega_z turns about a horizontal axis.
+  PolicyConfig cfg;
+  cfg.heading_gain = 2.0f;
+  PolicyCore core(kGo1, cfg);
+  float obs[kPolicyObsSize];
+  Sensors s = standing();
+  s.projected_gravity = {1.0f, 0.0f, 0.0f};
+  s.omega_body_rad_s = {-0.3f, 0.0f, 0.7f};  // the z rate is about a horizontal axis now
+  Commands c;
+  core.prepare(s, c, obs);
+  EXPECT_NEAR(core.held_yaw_rate(), 2.0f * (-0.3f * Rates::kPolicyDt), 1e-5f);
+}
+
+TEST(PolicyCore, HeadingHoldOffPassesTheYawRateThrough) {
+  PolicyConfig cfg;
+  cfg.heading_gain = 0.0f;
+  PolicyCore core(kGo1, cfg);
+  float obs[kPolicyObsSize];
+  Commands c;
+  c.wz_rad_s = 0.25f;
+  for (int k = 0; k < 20; ++k) core.prepare(turning(0.0f), c, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel + 2], 0.25f);
 }
 
 TEST(PolicyCore, ResidualIsScaledClippedAndLimited) {

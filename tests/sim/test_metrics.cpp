@@ -1,6 +1,8 @@
 // Metrics on synthetic trajectories with known answers.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "quadfx/sim/metrics.hpp"
 
 namespace quadfx::sim {
@@ -224,6 +226,81 @@ TEST(Metrics, PoolingSeedsEqualsOneAccumulatorOverAllStances) {
   EXPECT_NEAR(p.pooled.speed_mps, (0.4 * runs[0].evaluated_s + 0.6 * runs[1].evaluated_s) /
                                       (runs[0].evaluated_s + runs[1].evaluated_s), 1e-9);
   EXPECT_NEAR(p.speed_std_over_runs_mps, 0.1, 1e-9);
+}
+
+
+// World-frame progress and heading: a robot commanded straight ahead at 1 m/s that instead
+// walks at 1 m/s along a heading that turns at 0.1 rad/s for 10 s.
+TEST(Metrics, ProgressAndHeadingDriftOfATurningRobot) {
+  MetricsAccumulator m(no_skip());
+  const double w = 0.1;
+  const int n = 2000;  // 10 s
+  for (int k = 1; k <= n; ++k) {
+    const double t = k * kDt;
+    MetricSample s = standing_sample(t);
+    s.vx_cmd_mps = 1.0f;
+    const double yaw = 0.3 + w * t;  // starts at 0.3 rad: the commanded path starts there too
+    s.yaw_rad = static_cast<float>(std::remainder(yaw, 2.0 * 3.14159265358979323846));
+    s.vel_world_xy_mps = {static_cast<float>(std::cos(yaw)), static_cast<float>(std::sin(yaw))};
+    s.wz_rad_s = static_cast<float>(w);
+    m.add(s);
+  }
+  const Summary s = m.summary();
+  // Path along yaw0 + w t against the commanded yaw0 (the first sample's heading): over the
+  // n samples, progress = sin(w T) / w and lateral = (1 - cos(w T)) / w with T = n dt (a
+  // Riemann sum: within dt of it); the heading turned by w (n - 1) dt after the first sample.
+  const double T = n * kDt;
+  EXPECT_NEAR(s.commanded_distance_m, T, 1e-6);
+  EXPECT_NEAR(s.progress_m, std::sin(w * T) / w, 3e-3);
+  EXPECT_NEAR(s.lateral_drift_m, (1.0 - std::cos(w * T)) / w, 3e-3);
+  EXPECT_NEAR(s.progress_pct, 100.0 * s.progress_m / s.commanded_distance_m, 1e-9);
+  EXPECT_NEAR(s.heading_drift_deg, w * (n - 1) * kDt * 180.0 / 3.14159265358979323846, 0.01);
+  EXPECT_NEAR(s.heading_drift_abs_deg, s.heading_drift_deg, 1e-12);
+}
+
+// A commanded turn is not drift: yaw rate 0.5 commanded and done, across the +-pi wrap.
+TEST(Metrics, CommandedTurnIsNotHeadingDrift) {
+  MetricsAccumulator m(no_skip());
+  for (int k = 1; k <= 4000; ++k) {  // 20 s at 0.5 rad/s: 10 rad, wraps round more than once
+    const double t = k * kDt;
+    MetricSample s = standing_sample(t);
+    s.wz_cmd_rad_s = 0.5f;
+    s.yaw_rad = static_cast<float>(std::remainder(0.5 * t, 2.0 * 3.14159265358979323846));
+    m.add(s);
+  }
+  EXPECT_NEAR(m.summary().heading_drift_deg, 0.0, 0.05);
+  EXPECT_EQ(m.summary().commanded_distance_m, 0.0);
+  EXPECT_EQ(m.summary().progress_pct, 0.0);
+}
+
+TEST(Metrics, BaseHeightAgainstTheCommandedHeight) {
+  MetricsConfig c = no_skip();
+  c.nominal_base_height_m = 0.30f;
+  MetricsAccumulator m(c);
+  for (int k = 1; k <= 100; ++k) {
+    MetricSample s = standing_sample(k * kDt);  // base at 0.3 m
+    s.com_height_offset_m = -0.05f;             // asked for 0.25 m
+    m.add(s);
+  }
+  EXPECT_NEAR(m.summary().base_height_commanded_m, 0.25, 1e-6);
+  EXPECT_NEAR(m.summary().base_height_error_m, 0.05, 1e-6);
+}
+
+TEST(Metrics, PooledDriftIsTheMeanOfMagnitudesWithTheWorstBeside) {
+  Summary a, b;
+  a.evaluated_s = b.evaluated_s = 10.0;
+  a.heading_drift_deg = 4.0;
+  a.heading_drift_abs_deg = 4.0;
+  b.heading_drift_deg = -8.0;
+  b.heading_drift_abs_deg = 8.0;
+  a.progress_pct = 90.0;
+  b.progress_pct = 70.0;
+  const Summary runs[] = {a, b};
+  const PooledSummary p = pool_summaries(runs, 2);
+  EXPECT_NEAR(p.pooled.heading_drift_abs_deg, 6.0, 1e-12);
+  EXPECT_NEAR(p.pooled.heading_drift_deg, -2.0, 1e-12);
+  EXPECT_NEAR(p.heading_drift_abs_max_deg, 8.0, 1e-12);
+  EXPECT_NEAR(p.progress_pct_min, 70.0, 1e-12);
 }
 
 }  // namespace

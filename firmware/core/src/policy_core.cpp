@@ -15,6 +15,8 @@ void PolicyCore::reset() noexcept {
   q_des_ = robot_->default_q_rad;
   substeps_ = 0;
   shaped_v_ = Vec2f{0.0f, 0.0f};
+  heading_error_ = 0.0f;
+  held_wz_ = 0.0f;
   telemetry_ = Telemetry{};
 }
 
@@ -24,6 +26,7 @@ Commands PolicyCore::shaped(const Commands& commands) const noexcept {
     c.vx_mps = shaped_v_.x;
     c.vy_mps = shaped_v_.y;
   }
+  if (config_.heading_gain > 0.0f) c.wz_rad_s = held_wz_;
   return c;
 }
 
@@ -47,6 +50,24 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
     };
     follow(shaped_v_.x, raw.vx_mps);
     follow(shaped_v_.y, raw.vy_mps);
+  }
+  if (config_.heading_gain > 0.0f) {
+    // Heading error: the commanded yaw rate integrated against the measured one (world z in
+    // the base frame is -g for the unit projected gravity g).
+    const auto& g = sensors.projected_gravity;
+    const auto& w = sensors.omega_body_rad_s;
+    const float g_norm = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    const float yaw_rate = g_norm > 0.5f ? -(w[0] * g[0] + w[1] * g[1] + w[2] * g[2]) / g_norm : w[2];
+    const float wz_cmd = std::isfinite(raw.wz_rad_s) ? raw.wz_rad_s : 0.0f;
+    if (std::isfinite(yaw_rate)) {
+      const float lim = config_.heading_error_max_rad;
+      float e = heading_error_ + (wz_cmd - yaw_rate) * Rates::kPolicyDt;
+      e = e > lim ? lim : (e < -lim ? -lim : e);
+      heading_error_ = e;
+    }
+    const float wmax = config_.heading_wz_max_rad_s;
+    float wz = wz_cmd + config_.heading_gain * heading_error_;
+    held_wz_ = wz > wmax ? wmax : (wz < -wmax ? -wmax : wz);
   }
   const Commands commands = shaped(raw);
   // One policy period in all: whatever control_step() already advanced, the rest here (so a

@@ -134,6 +134,8 @@ int run_estimator(const EstimatorOptions& o) {
     ec.episode_s = static_cast<float>(o.rollout_seconds) + 5.0f;  // no time-outs inside a rollout
     ec.resample_s = 4.0f;
     ec.curriculum = false;
+    ec.ranges.latency_max_steps = o.latency_max_steps;
+    ec.ranges.sensor_noise_prob = o.noise_prob;
     // The CoM commands stay independent of the floor (no CoM cue): the command is an estimator
     // input, and rollouts whose CoM followed the friction taught the LSTM to read mu from it; in
     // closed loop a low CoM then held the estimate low on a grippy floor (measured: two of five

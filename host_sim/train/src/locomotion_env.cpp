@@ -131,6 +131,16 @@ LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
     wc.robot.trunk.mass_kg += dm;  // the controller keeps the nominal kGo1
     wc.randomisation.motor_strength_min = config_.ranges.motor_strength_min;
     wc.randomisation.motor_strength_max = config_.ranges.motor_strength_max;
+    const CommandRanges& R = config_.ranges;
+    if (R.latency_max_steps > 0) {
+      wc.randomisation.latency_physics_steps = std::uniform_int_distribution<int>(0, R.latency_max_steps)(rng_);
+    }
+    if (R.sensor_noise_prob > 0.0f && std::uniform_real_distribution<float>(0.0f, 1.0f)(rng_) < R.sensor_noise_prob) {
+      wc.randomisation.gyro_noise_rad_s = R.gyro_noise_rad_s;
+      wc.randomisation.gravity_noise = R.gravity_noise;
+      wc.randomisation.joint_pos_noise_rad = R.joint_pos_noise_rad;
+      wc.randomisation.joint_vel_noise_rad_s = R.joint_vel_noise_rad_s;
+    }
     wc.seed = config_.seed * 1000003ULL + static_cast<std::uint64_t>(i);
     const std::string err = sim::validate(wc);
     if (!err.empty()) throw std::invalid_argument("LocomotionEnv: world config: " + err);

@@ -88,6 +88,10 @@ int main(int argc, char** argv) {
   pol->add_option("--fall-penalty", po.fall_penalty,
                   "reward -P on the policy step the robot falls, which ends the episode (not in Table 3; 0: off)")
       ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
+  pol->add_option("--reward-weight", po.reward_weights,
+                  "NAME=W: set a reward term's weight per policy step, signed (penalties negative), e.g. "
+                  "com_height=-20; repeatable. Names as in progress.csv without rew_ (reward.hpp)")
+      ->take_all();
   pol->add_option("--level", po.start_level, "curriculum level to start at (0..5; with --resume overrides the checkpoint's)")
       ->check(CLI::Range(0, 5));
   pol->add_option("--trot-share", po.trot_share, "probability of trot at every level (default: the level's)")
@@ -176,6 +180,13 @@ int main(int argc, char** argv) {
   est->add_option("--codegen-out", eo.codegen_out, "run quadfx-codegen into this folder");
   est->add_option("--codegen", eo.codegen_exe, "path of quadfx-codegen");
   est->add_option("--name", eo.name, "model name")->capture_default_str();
+  est->add_option("--latency-max", eo.latency_max_steps,
+                  "rollout envs: actuation latency drawn uniform in 0 .. N physics steps per env (as quadfx-sim --latency)")
+      ->check(CLI::Range(0, 16))->capture_default_str();
+  est->add_option("--noise-prob", eo.noise_prob,
+                  "share of rollout envs whose sensors carry noise (gyro 0.05 rad/s, gravity 0.02, joints 0.005 rad, "
+                  "0.3 rad/s std)")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   est->add_option("--level", eo.level, "command curriculum level of the rollouts (at most the policy's)")
       ->check(CLI::Range(0, 5))->capture_default_str();
 

@@ -96,6 +96,34 @@ std::string fmt_eta(double s) {
   return buf;
 }
 
+/// "NAME=W" -> c.weight[NAME] = W; an unknown name or a non-finite weight is an error that
+/// lists the names.
+void apply_reward_weight(const std::string& item, RewardConfig& c) {
+  const std::size_t eq = item.find('=');
+  std::string names;
+  for (const RewardTermInfo& t : kRewardTerms) names += std::string(names.empty() ? "" : ", ") + t.name;
+  if (eq == std::string::npos) {
+    throw std::invalid_argument("--reward-weight '" + item + "': expected NAME=W (names: " + names + ")");
+  }
+  const std::string name = item.substr(0, eq), value = item.substr(eq + 1);
+  double w = 0.0;
+  std::size_t used = 0;
+  try {
+    w = std::stod(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != value.size() || !std::isfinite(w) || std::fabs(w) > 1e4) {
+    throw std::invalid_argument("--reward-weight '" + item + "': '" + value + "' is not a finite number within +-1e4");
+  }
+  for (int k = 0; k < kNumRewardTerms; ++k) {
+    if (name == kRewardTerms[static_cast<std::size_t>(k)].name) {
+      c.weight[static_cast<std::size_t>(k)] = w;
+      return;
+    }
+  }
+  throw std::invalid_argument("--reward-weight '" + item + "': unknown term '" + name + "' (names: " + names + ")");
+}
 
 LocomotionEnvConfig env_config(const PolicyOptions& o) {
   LocomotionEnvConfig c;
@@ -109,6 +137,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.reward.sigma_foot_vel = o.stance_vel_sigma;
   c.reward.weight[kRewStanceAirborne] = -static_cast<double>(o.stance_airborne_weight);
   c.reward.weight[kRewFall] = -static_cast<double>(o.fall_penalty);
+  for (const std::string& item : o.reward_weights) apply_reward_weight(item, c.reward);
   c.curriculum = !o.hold_level;
   c.trot_prob_override = o.trot_share;
   c.ranges.com_cue_prob = o.com_cue;

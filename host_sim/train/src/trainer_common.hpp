@@ -29,6 +29,9 @@ inline constexpr float kObsClip = 5.0f;  // normalised observations clipped to +
 std::vector<int> parse_hidden(const std::string& text);
 std::string join(const std::vector<int>& v);
 fw::ContactMode parse_contact(const std::string& s);
+/// "NAME=W" -> c.weight[NAME] = W; an unknown name or a non-finite weight is an error that
+/// lists the names.
+void apply_reward_weight(const std::string& item, RewardConfig& c);
 LocomotionEnvConfig env_config(const PolicyOptions& o);
 PpoConfig ppo_config(const std::vector<int>& hidden, const PolicyOptions& o);
 

@@ -28,6 +28,8 @@ struct ControllerOptions {
                                                // fw::AdaptiveConfig's default, the board's)
   std::optional<float> command_accel_mps2;     // --command-accel: learned controllers' velocity
                                                // command rate limit (unset: fw::PolicyConfig's)
+  std::optional<float> heading_gain;           // --heading-gain: learned controllers' heading hold
+                                               // (0: off; unset: fw::PolicyConfig's)
   std::string weights_dir;                   // where --float finds the safetensors and specs
                                              // (empty: default_weights_dir())
   std::optional<fw::ContactMode> contact;    // --contact: desired contact schedule (unset:

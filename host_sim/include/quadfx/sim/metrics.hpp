@@ -15,6 +15,16 @@
 //   falls               number of times the base enters the fallen state: base height below
 //                       fall_height_m or |roll| or |pitch| above fall_angle_rad.
 //   tracking errors     RMS of (v - v_cmd) for vx and vy (yaw frame) and of (w_z - w_z_cmd).
+//   CoM height          base_height_mean_m against base_height_commanded_m (nominal + the CoM
+//                       offset the controller commanded, mean over the window): a command the
+//                       body does not follow shows as base_height_error_m.
+//   progress, drift     in the world frame over the window: the commanded path starts at the
+//                       base's heading at the window's start and turns at the commanded yaw
+//                       rate; progress_m is the base's displacement along it (integral of
+//                       v_world . d_cmd dt), lateral_drift_m across it, commanded_distance_m
+//                       the integral of |v_cmd|; heading_drift_deg the unwrapped yaw change
+//                       minus the commanded one. Speed in the heading frame hides a robot that
+//                       spins on ice; these do not.
 //   friction estimate   the decision layer's estimate (fw::Telemetry::friction_estimate), mean
 //                       over the window and its value at the window's last sample; 0 for
 //                       controllers without an estimator (RunResult says which).
@@ -39,6 +49,7 @@ struct MetricsConfig {
   float desired_contact_threshold = 0.5f;
   float fall_height_m = 0.12f;
   float fall_angle_rad = 1.0f;
+  float nominal_base_height_m = fw::kGo1.nominal_base_height_m;  // CoM offset 0
 };
 
 /// What the metrics read at one control step.
@@ -48,6 +59,8 @@ struct MetricSample {
   float vx_mps = 0.0f;   // base velocity, yaw-aligned frame
   float vy_mps = 0.0f;
   float wz_rad_s = 0.0f;
+  std::array<float, 2> vel_world_xy_mps{};  // base velocity, world frame
+  float yaw_rad = 0.0f;
   float vx_cmd_mps = 0.0f;
   float vy_cmd_mps = 0.0f;
   float wz_cmd_rad_s = 0.0f;
@@ -106,6 +119,14 @@ struct Summary {
   std::uint64_t stances = 0;
   double com_height_change_m = 0.0;
   double base_height_mean_m = 0.0;
+  double base_height_commanded_m = 0.0;  // nominal + commanded CoM offset, mean over the window
+  double base_height_error_m = 0.0;      // base_height_mean_m - base_height_commanded_m
+  double progress_m = 0.0;               // world-frame displacement along the commanded path
+  double commanded_distance_m = 0.0;     // integral of |v_cmd| over the window
+  double progress_pct = 0.0;             // 100 progress / commanded distance (0 when nothing was commanded)
+  double lateral_drift_m = 0.0;          // world-frame displacement across the commanded path
+  double heading_drift_deg = 0.0;        // unwrapped yaw change minus the commanded one (signed)
+  double heading_drift_abs_deg = 0.0;    // |heading_drift_deg| (pooled: mean over runs)
   double contact_agreement = 0.0;
   int falls = 0;
   double first_fall_s = -1.0;  // < 0: never fell
@@ -134,6 +155,10 @@ class MetricsAccumulator {
     double seconds = 0.0;
     RunningStat vx, vx_err2, vy_err2, wz_err2, com_offset, height, friction;
     double friction_last = 0.0;
+    bool started = false;
+    double yaw_start = 0.0, yaw_last = 0.0, yaw_unwrapped = 0.0;  // unwrapped: change since the start
+    double yaw_cmd_turn = 0.0;  // commanded heading change since the start
+    double progress = 0.0, lateral = 0.0, cmd_distance = 0.0;
     std::uint64_t agree = 0, pairs = 0;
   };
   struct Stance {
@@ -154,11 +179,15 @@ class MetricsAccumulator {
 /// Pools the summaries of runs that differ only in their seed: slip mean +- std over all
 /// stances of all runs, tracking errors as the RMS over all runs, speed / CoM change /
 /// contact agreement / base height / friction estimate (mean and last) as the mean of the runs
-/// (speed_std_over_runs beside it), falls summed, first_fall_s the earliest. Runs are weighted
+/// (speed_std_over_runs beside it), progress / drift / base height as the mean of the runs
+/// (heading drift: mean of |drift|; the worst run beside it), falls summed, first_fall_s the earliest. Runs are weighted
 /// by their evaluated time.
 struct PooledSummary {
   Summary pooled{};
   double speed_std_over_runs_mps = 0.0;
+  double heading_drift_abs_max_deg = 0.0;  // worst run
+  double lateral_drift_abs_max_m = 0.0;
+  double progress_pct_min = 0.0;           // worst run
   int runs = 0;
 };
 PooledSummary pool_summaries(const Summary* summaries, int count) noexcept;

@@ -105,7 +105,19 @@ std::string timeseries_csv(const RunResult& result);
 
 /// Writes DIR/com_height.png, speed.png, foot_slip.png, gait.png with gnuplot from
 /// DIR/timeseries.csv. Throws std::runtime_error when gnuplot is missing or fails.
-void write_plots(const std::string& dir, const RunConfig& config, const RunResult& result);
+/// What --plot draws beyond the defaults. gait_t0 < gait_t1: the gait diagram's window (s);
+/// otherwise 2 s around the first floor change (switch or patch entered), or the 2 s after the
+/// skipped start when the floor never changes.
+struct PlotOptions {
+  double gait_t0_s = -1.0;
+  double gait_t1_s = -1.0;
+};
+
+/// PNGs of a recorded run into dir: com_height, speed, foot_slip, friction, heading, gait.
+/// Throws std::runtime_error (gnuplot missing or failing) or std::invalid_argument (a gait
+/// window outside the run).
+void write_plots(const std::string& dir, const RunConfig& config, const RunResult& result,
+                 const PlotOptions& options = PlotOptions{});
 
 const char* gait_name(fw::Gait gait) noexcept;
 bool parse_gait(const std::string& text, fw::Gait& out) noexcept;

@@ -49,6 +49,18 @@ struct PolicyConfig {
   /// 9 / 2 on mu 0.15 and 5 / 1 on mu 0.2 (host_sim/train/README.md). The reference gait's own
   /// foot-target ramp (ReferenceGains::max_accel_mps2) comes on top.
   float command_accel_mps2 = 0.5f;
+  /// Heading hold (legged_gym's heading command, on a yaw-rate command): the yaw-rate command
+  /// the policy and the reference gait see is wz + heading_gain * (psi_ref - psi), where psi_ref
+  /// integrates the caller's wz and psi the IMU's yaw rate (-omega . g, world z in the base
+  /// frame), once per policy step; clipped to +-heading_wz_max_rad_s. psi_ref is held within
+  /// +-heading_error_max_rad of psi, so a robot that was spun round is not wound back a full turn.
+  /// 0: off (the caller's yaw rate passes through), the default: the shipped policy was trained
+  /// without it, and with it on (gain 1 or 2, trot 1.5 m/s, 3 seeds x 20 s) the heading drift
+  /// was no smaller on mu 0.1 / 0.2 / 1.0 (the policy does not follow yaw-rate commands of
+  /// 0.1 rad/s closely enough to close the loop); a policy must learn with it.
+  float heading_gain = 0.0f;            // (rad/s) per rad
+  float heading_error_max_rad = 0.5f;
+  float heading_wz_max_rad_s = 1.0f;
 };
 
 class PolicyCore {
@@ -67,7 +79,8 @@ class PolicyCore {
                        float input[kEstimatorInputSize]) const noexcept;
 
   /// Advance one policy step and build the observation. The velocity command is shaped first
-  /// (command_accel_mps2); everything downstream of this call sees the shaped one.
+  /// (command_accel_mps2) and the yaw rate goes through the heading hold (heading_gain);
+  /// everything downstream of this call sees the shaped command.
   void prepare(const Sensors& sensors, const Commands& commands,
                float obs[kPolicyObsSize]) noexcept;
 
@@ -86,6 +99,8 @@ class PolicyCore {
   const Telemetry& telemetry() const noexcept { return telemetry_; }
   /// Planar velocity command after shaping (last prepare()), m/s.
   Vec2f shaped_velocity() const noexcept { return shaped_v_; }
+  /// Yaw-rate command after the heading hold (last prepare()), rad/s.
+  float held_yaw_rate() const noexcept { return held_wz_; }
   /// Set by the adaptive controller (decision layer) for logging.
   void set_friction_estimate(float mu) noexcept { telemetry_.friction_estimate = mu; }
 
@@ -100,6 +115,8 @@ class PolicyCore {
   int substeps_ = 0;  // control_step() calls since the last prepare()
   JointVec last_action_{};
   Vec2f shaped_v_{0.0f, 0.0f};  // rate-limited velocity command (command_accel_mps2)
+  float heading_error_ = 0.0f;  // psi_ref - psi (heading hold), rad
+  float held_wz_ = 0.0f;        // yaw-rate command after the heading hold
   JointVec q_des_{};
   Telemetry telemetry_{};
 };

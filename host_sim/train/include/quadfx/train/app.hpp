@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace quadfx::train {
 
@@ -27,6 +28,7 @@ struct PolicyOptions {
   float stance_vel_sigma = 10.0f;  // (m/s)^2 of the stance-velocity kernel (walk-these-ways: 10)
   float stance_airborne_weight = 0.0f;  // penalty per foot fully in the air at stance (not in Table 3)
   float fall_penalty = 0.0f;            // reward -P on the step the robot falls (not in Table 3)
+  std::vector<std::string> reward_weights;  // "NAME=W": per-step weight of a reward term (reward.hpp names)
   float trot_share = -1.0f;      // probability of trot at every level (< 0: the level's own)
   bool hold_level = false;       // no promotion or demotion: stay at the start level
   float com_cue = 0.0f;          // probability of the friction-matched CoM command (README)
@@ -75,6 +77,8 @@ struct EstimatorOptions {
   std::string contact = "tanh";
   bool resume = false;
   int level = 2;              // command level of the rollouts (at most the policy's; 2: trot only, 0..2 m/s)
+  int latency_max_steps = 2;  // rollout envs: actuation latency uniform in 0 .. this many physics steps
+  float noise_prob = 0.5f;    // share of rollout envs with sensor noise (levels: CommandRanges)
 };
 
 struct EvalOptions {

@@ -74,6 +74,12 @@ struct CommandRanges {
   float com_cue_noise_m = 0.01f;
   float added_mass_min_kg = -0.5f, added_mass_max_kg = 1.5f;
   float motor_strength_min = 0.9f, motor_strength_max = 1.1f;
+  // Sensors and actuation, drawn per env when the env is made: actuation latency uniform in
+  // 0 .. latency_max_steps physics steps; with probability sensor_noise_prob the env's sensors
+  // carry the noise of `noise` (std per channel, as quadfx-sim's --gyro-noise etc.), else none.
+  int latency_max_steps = 0;
+  float sensor_noise_prob = 0.0f;
+  float gyro_noise_rad_s = 0.05f, gravity_noise = 0.02f, joint_pos_noise_rad = 0.005f, joint_vel_noise_rad_s = 0.3f;
   float zero_command_prob = 0.1f;
   // Pronk, pace and bound: forward speed and lowest frequency capped at every level. The
   // reference gait of these falls at 1.0 m/s on its own, so commands far beyond the 1.5 m/s the
