@@ -11,8 +11,9 @@ cmake --build --preset host
 
 out=${QUADFX_DEMO_OUT:-out/demo}
 controller=adaptive
-if ! build/host/bin/quadfx-sim run --help 2>/dev/null | grep -q adaptive; then
-  controller=reference  # until trained networks ship
+if ! build/host/bin/quadfx-sim controllers 2>/dev/null | grep -q '^adaptive'; then
+  echo "demo: this quadfx-sim has no adaptive controller (trained networks missing from weights/generated?)" >&2
+  exit 1
 fi
 # The paper's low-friction case: ground mu 0.05 against a foot of 1.0, averaged as PhysX does
 # (effective 0.525), trot at 1.5 m/s.
