@@ -38,7 +38,6 @@ find_package(Threads REQUIRED)
 add_executable(quadfx-sim src/main.cpp src/sweep.cpp)
 target_link_libraries(quadfx-sim PRIVATE quadfx_sim CLI11::CLI11 Threads::Threads quadfx_warnings)
 # `quadfx-sim report` runs the report generator from the source tree.
-target_compile_definitions(quadfx-sim PRIVATE QUADFX_SIM_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/report/report.py")
 quadfx_note_component("host_sim" "built" "(quadfx_sim library, quadfx-sim)")
 
 foreach(part train hil)

@@ -229,7 +229,16 @@ int cmd_sweep(const std::string& grid_file, const GridFlags& flags, const std::s
 // `quadfx-sim report ...`: the report generator (host_sim/report/report.py) with this
 // executable for the runs it makes itself.
 int report_main(int argc, char** argv) {
-  std::vector<std::string> words{"/usr/bin/python3", QUADFX_SIM_REPORT_SCRIPT, "--sim", quadfx::sim::sweep::self_exe()};
+  // Found beside the executable (a build tree's source folders, or <prefix>/share/quadfx), not
+  // by a source path compiled in.
+  const std::string script =
+      quadfx::sim::find_near_executable({"host_sim/report/report.py", "share/quadfx/report/report.py"});
+  if (script.empty()) {
+    std::fprintf(stderr, "quadfx-sim report: host_sim/report/report.py not found beside %s or its parent folders\n",
+                 quadfx::sim::sweep::self_exe().c_str());
+    return 2;
+  }
+  std::vector<std::string> words{"/usr/bin/python3", script, "--sim", quadfx::sim::sweep::self_exe()};
   for (int i = 1; i < argc; ++i) words.emplace_back(argv[i]);
   std::vector<char*> cargv;
   for (std::string& w : words) cargv.push_back(w.data());

@@ -52,3 +52,14 @@ gtest_discover_tests(test_sim_claims PROPERTIES LABELS closedloop DISCOVERY_TIME
 
 # quadfx-sim sweep and report (sweep_tests.cmake).
 include(${CMAKE_CURRENT_SOURCE_DIR}/sweep_tests.cmake)
+
+# The tools find their data (weights, report script, plot script) beside the executable: no
+# source path is compiled in, so a copied or installed build works.
+foreach(_tool quadfx-sim quadfx-train quadfx-codegen)
+  if(TARGET ${_tool})
+    add_test(NAME sim.no_source_path_in_${_tool}
+      COMMAND sh -c "if strings \"$0\" | grep -qF \"$1\"; then echo \"$0 holds the source path $1\"; exit 1; fi"
+              $<TARGET_FILE:${_tool}> ${PROJECT_SOURCE_DIR})
+    set_tests_properties(sim.no_source_path_in_${_tool} PROPERTIES LABELS unit)
+  endif()
+endforeach()

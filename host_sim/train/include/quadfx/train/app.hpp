@@ -1,4 +1,4 @@
-// quadfx-train sub-commands (implemented in the LibTorch translation unit trainer.cpp; this
+// quadfx-train sub-commands (implemented in the LibTorch translation units policy.cpp, estimator.cpp, eval.cpp; this
 // header stays free of LibTorch so the command line compiles quickly).
 #pragma once
 
