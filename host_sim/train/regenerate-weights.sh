@@ -45,7 +45,7 @@ done
 if [[ $smoke == 1 ]]; then
   rm -rf "$run"
   estimator_args=(--envs 4 --rounds 1 --seconds 4 --epochs 2 --seq-len 50)
-  sweep_args=(--mu 0.2,1.0 --speeds 0,1.0 --offsets=-0.05,0 --seeds 1 --seconds 2)
+  sweep_args=(--mu 0.2,1.0 --speeds 0,1.0 --offsets=-0.05,0 --seeds 1 --seconds 3)
 else
   estimator_args=()
   sweep_args=()

@@ -1,6 +1,7 @@
 // Shared by the codegen fuzz targets: what every generated file must satisfy, whatever the input.
 #pragma once
 
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -20,11 +21,24 @@ inline void check_generated(const std::vector<codegen::OutputFile>& files) {
       std::fprintf(stderr, "bad output name '%s'\n", f.name.c_str());
       std::abort();
     }
-    for (const char* bad : {"inff", "nanf", "\n#error injected"})
-      if (f.content.find(bad) != std::string::npos) {
-        std::fprintf(stderr, "%s contains '%s'\n", f.name.c_str(), bad);
-        std::abort();
+    // A non-finite literal is the token `inff` / `nanf`; inside a longer identifier (a table
+    // named decisionanfn_table) it is a name, not a literal.
+    auto ident = [](char ch) { return std::isalnum(static_cast<unsigned char>(ch)) != 0 || ch == '_'; };
+    for (const char* bad : {"inff", "nanf"}) {
+      const std::string token(bad);
+      for (std::size_t at = f.content.find(token); at != std::string::npos; at = f.content.find(token, at + 1)) {
+        const bool before = at > 0 && ident(f.content[at - 1]);
+        const bool after = at + token.size() < f.content.size() && ident(f.content[at + token.size()]);
+        if (!before && !after) {
+          std::fprintf(stderr, "%s contains the literal '%s'\n", f.name.c_str(), bad);
+          std::abort();
+        }
       }
+    }
+    if (f.content.find("\n#error injected") != std::string::npos) {
+      std::fprintf(stderr, "%s contains an injected #error line\n", f.name.c_str());
+      std::abort();
+    }
     const bool code = f.name.size() > 4 && (f.name.compare(f.name.size() - 4, 4, ".hpp") == 0 ||
                                              f.name.compare(f.name.size() - 4, 4, ".cpp") == 0);
     std::size_t pos = 0;  // every '#' directive line of C++ is one the emitter writes
