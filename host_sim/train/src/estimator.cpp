@@ -40,7 +40,7 @@ struct EstimatorData {
   torch::Tensor after_switch;  // [E, T] 1 within kSwitchWindowS of a floor switch (not the first floor)
 };
 
-/// The settling time the issue asks of the estimate after a switch of floor: the validation
+/// The settling time the estimator targets ask of the estimate after a switch of floor: the validation
 /// error over the samples this long after a switch is printed beside the others.
 constexpr double kSwitchWindowS = 1.5;
 
@@ -235,7 +235,7 @@ int run_estimator(const EstimatorOptions& o) {
       }
     }
 
-    // Check against the issue's estimator targets: trot 1.0 m/s, `multiply`, fixed floors
+    // Check against the estimator targets (measure_targets.py): trot 1.0 m/s, `multiply`, fixed floors
     // (mean estimate after 2 s) and a switch 1.0 -> 0.2 at 5 s (time to get within 0.1).
     {
       torch::NoGradGuard ng;
