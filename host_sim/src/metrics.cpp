@@ -159,16 +159,26 @@ Summary MetricsAccumulator::summary() const noexcept {
 
 
 
+namespace {
+// Figures pooled as the mean of the runs, weighted by their evaluated time.
+constexpr double Summary::*kTimeWeighted[] = {
+    &Summary::speed_mps,          &Summary::com_height_change_m,     &Summary::contact_agreement,
+    &Summary::base_height_mean_m, &Summary::base_height_commanded_m, &Summary::progress_m,
+    &Summary::commanded_distance_m, &Summary::progress_pct,          &Summary::lateral_drift_m,
+    &Summary::heading_drift_deg,  &Summary::heading_drift_abs_deg,   &Summary::friction_estimate_mean,
+    &Summary::friction_estimate_last};
+// RMS figures, pooled as the root of the time-weighted mean of their squares.
+constexpr double Summary::*kTimeWeightedRms[] = {&Summary::vx_error_rms_mps, &Summary::vy_error_rms_mps,
+                                                 &Summary::yaw_rate_error_rms_rad_s};
+}  // namespace
+
 PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
   PooledSummary out;
   out.runs = count;
   if (count <= 0) return out;
   RunningStat slip, path, speed;
-  double w_total = 0.0, speed_w = 0.0, com_w = 0.0, agree_w = 0.0, height_w = 0.0, friction_w = 0.0,
-         friction_last_w = 0.0;
-  double vx2 = 0.0, vy2 = 0.0, wz2 = 0.0;
-  double hcmd_w = 0.0, prog_w = 0.0, dist_w = 0.0, pct_w = 0.0, lat_w = 0.0, head_w = 0.0, head_abs_w = 0.0;
-  Summary& p = out.pooled;
+  double w_total = 0.0;
+  Summary& p = out.pooled;  // the weighted sums are kept in p's own fields until the division
   p.first_fall_s = -1.0;
   for (int i = 0; i < count; ++i) {
     const Summary& s = runs[i];
@@ -177,22 +187,8 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
     speed.add(s.speed_mps);
     const double w = s.evaluated_s > 0.0 ? s.evaluated_s : 1.0;
     w_total += w;
-    speed_w += w * s.speed_mps;
-    com_w += w * s.com_height_change_m;
-    agree_w += w * s.contact_agreement;
-    height_w += w * s.base_height_mean_m;
-    friction_w += w * s.friction_estimate_mean;
-    friction_last_w += w * s.friction_estimate_last;
-    vx2 += w * s.vx_error_rms_mps * s.vx_error_rms_mps;
-    vy2 += w * s.vy_error_rms_mps * s.vy_error_rms_mps;
-    wz2 += w * s.yaw_rate_error_rms_rad_s * s.yaw_rate_error_rms_rad_s;
-    hcmd_w += w * s.base_height_commanded_m;
-    prog_w += w * s.progress_m;
-    dist_w += w * s.commanded_distance_m;
-    pct_w += w * s.progress_pct;
-    lat_w += w * s.lateral_drift_m;
-    head_w += w * s.heading_drift_deg;
-    head_abs_w += w * s.heading_drift_abs_deg;
+    for (double Summary::*f : kTimeWeighted) p.*f += w * (s.*f);
+    for (double Summary::*f : kTimeWeightedRms) p.*f += w * (s.*f) * (s.*f);
     out.heading_drift_abs_max_deg = std::max(out.heading_drift_abs_max_deg, s.heading_drift_abs_deg);
     out.lateral_drift_abs_max_m = std::max(out.lateral_drift_abs_max_m, std::fabs(s.lateral_drift_m));
     out.progress_pct_min = i == 0 ? s.progress_pct : std::min(out.progress_pct_min, s.progress_pct);
@@ -200,23 +196,9 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
     p.falls += s.falls;
     if (s.first_fall_s >= 0.0 && (p.first_fall_s < 0.0 || s.first_fall_s < p.first_fall_s)) p.first_fall_s = s.first_fall_s;
   }
-  p.speed_mps = speed_w / w_total;
-  p.com_height_change_m = com_w / w_total;
-  p.contact_agreement = agree_w / w_total;
-  p.base_height_mean_m = height_w / w_total;
-  p.base_height_commanded_m = hcmd_w / w_total;
+  for (double Summary::*f : kTimeWeighted) p.*f /= w_total;
+  for (double Summary::*f : kTimeWeightedRms) p.*f = std::sqrt(p.*f / w_total);
   p.base_height_error_m = p.base_height_mean_m - p.base_height_commanded_m;
-  p.progress_m = prog_w / w_total;
-  p.commanded_distance_m = dist_w / w_total;
-  p.progress_pct = pct_w / w_total;
-  p.lateral_drift_m = lat_w / w_total;
-  p.heading_drift_deg = head_w / w_total;
-  p.heading_drift_abs_deg = head_abs_w / w_total;
-  p.friction_estimate_mean = friction_w / w_total;
-  p.friction_estimate_last = friction_last_w / w_total;
-  p.vx_error_rms_mps = std::sqrt(vx2 / w_total);
-  p.vy_error_rms_mps = std::sqrt(vy2 / w_total);
-  p.yaw_rate_error_rms_rad_s = std::sqrt(wz2 / w_total);
   p.slip_cm_mean = slip.mean();
   p.slip_cm_std = slip.stddev();
   p.slip_path_cm_mean = path.mean();
