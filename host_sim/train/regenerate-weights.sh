@@ -17,8 +17,12 @@
 #              QUADFX_GAIT_ITERATIONS (default 4000: end of the gait stage),
 #              QUADFX_DUTY_ITERATIONS (default 4800: end of the 4 Hz stage),
 #              QUADFX_TOUCHDOWN1 (default 6000: end of the stance-airborne stage at weight 0.1),
-#              QUADFX_TOUCHDOWN_ITERATIONS (default 6400, as the committed policy: end of the
-#              stance-airborne stage at weight 0.2),
+#              QUADFX_TOUCHDOWN_ITERATIONS (default 6400: end of the stance-airborne stage at
+#              weight 0.2),
+#              QUADFX_COM1 (default 6700: end of the CoM stage at com_height weight -20),
+#              QUADFX_COM_ITERATIONS (default 6894: end of the CoM stage at weight -50),
+#              QUADFX_FINAL_ITERATIONS (default 12000, as the committed policy: end of the
+#              all-gaits stage that follows every command),
 #              QUADFX_FALL_PENALTY (default 20: reward -P on a fall in the two slippery-trot stages),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
@@ -92,6 +96,19 @@ if [[ $smoke == 0 ]]; then
              --anchor "$run/duty-policy/policy.safetensors" --critic-warmup 30 --other-gaits-freq-min 3.5)
   policy_stage "$run/touchdown" "${QUADFX_TOUCHDOWN1:-6000}" "${touchdown[@]}" --stance-airborne-weight 0.1 --no-export
   policy_stage "$run/touchdown" "${QUADFX_TOUCHDOWN_ITERATIONS:-6400}" "${touchdown[@]}" --stance-airborne-weight 0.2 \
+    --export-dir "$run/touchdown-policy"
+  # The CoM stage: Table 3's com_height weight (-0.08) is worth -0.0002 per step next to the
+  # +0.14 of velocity tracking, so the body ignored the command; at -20, then -50, it follows.
+  # Trot only, CoM offsets independent of the floor (--com-cue 0), every floor of level 4.
+  com=(--level 4 --hold-level --trot-share 1.0 --com-cue 0 "${fall[@]}" --stance-airborne-weight 0.2 --lr 2e-4)
+  policy_stage "$run/com" "${QUADFX_COM1:-6700}" "${com[@]}" --reward-weight com_height=-20 \
+    --init-from "$run/touchdown-policy/policy.safetensors" --critic-warmup 20 --no-export
+  policy_stage "$run/com" "${QUADFX_COM_ITERATIONS:-6894}" "${com[@]}" --reward-weight com_height=-50 --no-export
+  # The final stage, same run: every gait again (trot 40 %), pronk/pace/bound at 2.5 - 4 Hz up to
+  # 1.7 m/s on floors of mu >= 0.5, yaw-rate tracking weighted x3 (heading on slippery floors).
+  policy_stage "$run/com" "${QUADFX_FINAL_ITERATIONS:-12000}" --level 4 --hold-level --trot-share 0.4 --com-cue 0 \
+    --other-gaits-vx-max 1.7 --other-gaits-mu-min 0.5 --other-gaits-freq-min 2.5 "${fall[@]}" \
+    --stance-airborne-weight 0.2 --lr 2e-4 --reward-weight com_height=-50 --reward-weight yaw_rate=0.3 \
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
@@ -119,7 +136,11 @@ else
   policy_stage "$run/touchdown" 8 "${touchdown[@]}" --stance-airborne-weight 0.1 --no-export | tee "$run/touchdown.log"
   grep -q "initialised the actor from .* (7 iterations" "$run/touchdown.log"
   policy_stage "$run/touchdown" 9 "${touchdown[@]}" --stance-airborne-weight 0.2 \
-    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+    --export-dir "$run/touchdown-policy"
+  policy_stage "$run/com" 10 --init-from "$run/touchdown-policy/policy.safetensors" --critic-warmup 1 --trot-share 1.0 \
+    --com-cue 0 --reward-weight com_height=-50 --no-export
+  policy_stage "$run/com" 11 --trot-share 0.4 --other-gaits-freq-min 2.5 --reward-weight com_height=-50 \
+    --reward-weight yaw_rate=0.3 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
   # The stance-airborne term is weighted in by its option only (a weighted mean of 0 without it).
   airborne() {  # airborne PROGRESS_CSV: the last row's weighted stance-airborne reward
     awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == "rew_stance_airborne") c = i } END { print $c }' "$1"

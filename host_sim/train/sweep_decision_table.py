@@ -12,10 +12,21 @@ its standard errors, so noise does not move the CoM. Seeds differ by the motor s
 per run (--motor-strength, as in training). Cells where every offset fell take the one with the fewest falls, then
 the fastest. The zero-speed column is the nominal height (nothing slips standing).
 
+The table is then given the decision layer's shape: the body is at least as low on a more
+slippery floor and at a higher speed (non-increasing along the speed axis, non-decreasing along
+the friction axis), by an isotonic fit of the chosen offsets (alternating pool-adjacent-violators
+passes along rows and columns, rounded to the offsets tried); the cells the fit moved are
+printed. The per-cell choice alone is noisy (a cell can pick -0.07 m between two nominal ones).
+Every run's measured mean base height is in the CSV beside its commanded offset, and the printed
+choice gives the drop the body really made.
+
+`--check TABLE` verifies a table's shape without running anything (exit 1 on a violation).
+
 Writes the table JSON (quadfx-codegen's decision-table spec) and a CSV of every run.
 
     host_sim/train/sweep_decision_table.py --sim build/host/bin/quadfx-sim \\
         --out weights/decision_table.json --csv host_sim/train/results/decision_sweep.csv
+    host_sim/train/sweep_decision_table.py --check weights/decision_table.json
 
 Uses only the Python standard library; the runs go through `quadfx-sim sweep` (one row per
 seed, --jobs threads, resumable with --rows).
@@ -69,6 +80,7 @@ def pool_cells(summaries, jobs):
         # Rounded as the CSV stores them, so a table chosen --from-csv is the one chosen here.
         out.append({"mu": mu, "speed": v, "offset": h, "falls": sum(int(s["falls"]) for s in runs),
                     "speed_mps": sum(s["speed_mps"] for s in runs) / len(runs), "slip_cm": slip,
+                    "base_height_m": round(sum(s["base_height_mean_m"] for s in runs) / len(runs), 6),
                     "slip_cm_per_seed": [round(float(s["slip_cm_mean"]), 6) for s in runs]})
     return out
 
@@ -102,6 +114,69 @@ def choose(rows, speed, args):
         return best, "lowest slip, no falls, speed kept"
     best = min(rows, key=lambda r: (r["falls"], -r["speed_mps"]))
     return best, "every offset fell or was slow: fewest falls, then fastest"
+
+
+def isotonic(values, increasing):
+    """Least-squares monotone fit of a sequence (pool adjacent violators)."""
+    blocks = []  # [mean, count]
+    for v in (values if increasing else [-x for x in values]):
+        blocks.append([v, 1])
+        while len(blocks) > 1 and blocks[-2][0] > blocks[-1][0]:
+            m2, n2 = blocks.pop()
+            m1, n1 = blocks.pop()
+            blocks.append([(m1 * n1 + m2 * n2) / (n1 + n2), n1 + n2])
+    out = [m for m, n in blocks for _ in range(n)]
+    return out if increasing else [-x for x in out]
+
+
+def shape_violations(table, tol=1e-9):
+    """Cells that break the decision layer's shape: (row, col, what)."""
+    bad = []
+    for i, row in enumerate(table):
+        if row and abs(row[0]) > tol:
+            bad.append((i, 0, f"offset {row[0]:+g} m at the zero-speed column (must be 0)"))
+        for j in range(1, len(row)):
+            if row[j] > row[j - 1] + tol:
+                bad.append((i, j, f"offset {row[j]:+g} m above the slower cell's {row[j - 1]:+g} m"))
+    for i in range(1, len(table)):
+        for j, x in enumerate(table[i]):
+            if x < table[i - 1][j] - tol:
+                bad.append((i, j, f"offset {x:+g} m below the more slippery cell's {table[i - 1][j]:+g} m"))
+    return bad
+
+
+def give_shape(table, offsets):
+    """The table made monotone (lower on slipperier floors and at higher speeds) by alternating
+    isotonic passes over the moving columns, each value then rounded to the nearest offset tried
+    (rounding to a sorted grid keeps the order). Column 0 (standing) stays nominal."""
+    fit = [list(map(float, row)) for row in table]
+    grid = sorted(offsets)
+    for _ in range(200):
+        for i, row in enumerate(fit):
+            fit[i][1:] = isotonic(row[1:], increasing=False)
+        for j in range(1, len(fit[0])):
+            col = isotonic([row[j] for row in fit], increasing=True)
+            for i, x in enumerate(col):
+                fit[i][j] = x
+        if not shape_violations(fit, tol=1e-7):
+            break
+    return [[row[0]] + [min(grid, key=lambda g: (abs(g - x), g)) for x in row[1:]] for row in fit]
+
+
+def check_table(path):
+    """--check: the table's shape, exit status 1 on a violation."""
+    try:
+        with open(path) as f:
+            spec = json.load(f)
+        table, mu, speeds = spec["com_height_offset_m"], spec["friction_axis"], spec["speed_axis_mps"]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        sys.exit(f"sweep_decision_table: {path}: cannot read the table ({e})")
+    bad = shape_violations(table)
+    for i, j, what in bad:
+        print(f"{path}: mu {mu[i]:g}, speed {speeds[j]:g} m/s: {what}", file=sys.stderr)
+    if bad:
+        sys.exit(1)
+    print(f"{path}: shape ok ({len(mu)} x {len(speeds)}: lower on slipperier floors and at higher speeds)")
 
 
 def format_table_json(spec):
@@ -149,9 +224,15 @@ def main():
     ap.add_argument("--rows", help="the sweep's rows file (JSON lines), kept and resumed from (default: a temporary file)")
     ap.add_argument("--from-csv", help="no simulation: choose the table from a previous sweep's CSV "
                     "(reproduces a committed table from its runs)")
-    ap.add_argument("--out", required=True, help="decision table JSON to write")
+    ap.add_argument("--check", metavar="TABLE", help="only verify TABLE's shape (exit 1 on a violation)")
+    ap.add_argument("--out", help="decision table JSON to write (required unless --check)")
     ap.add_argument("--csv", help="CSV of every run")
     args = ap.parse_args()
+    if args.check:
+        check_table(args.check)
+        return
+    if not args.out:
+        ap.error("--out is required (or --check TABLE)")
 
     if not args.from_csv:
         require_executable(args.sim, "sweep_decision_table")
@@ -169,6 +250,7 @@ def main():
                 rows = list(csv.DictReader(f))
             results = [{"mu": float(r["mu"]), "speed": float(r["speed"]), "offset": float(r["offset"]),
                         "falls": int(r["falls"]), "speed_mps": float(r["speed_mps"]), "slip_cm": float(r["slip_cm"]),
+                        "base_height_m": float(r["base_height_m"]) if r.get("base_height_m") else None,
                         "slip_cm_per_seed": [float(x) for x in r["slip_cm_per_seed"].split(";")]}
                        for r in rows]
         except (OSError, KeyError, ValueError) as e:
@@ -200,10 +282,19 @@ def main():
             cell = [r for r in results if r["mu"] == mu and r["speed"] == v]
             best, why = choose(cell, v, args)
             nominal = min(cell, key=lambda r: abs(r["offset"]))
-            print(f"mu {mu:4.2f} v {v:3.1f}: offset {best['offset']:+.2f} m  slip {best['slip_cm']:.2f} cm "
+            drop = ""
+            if best["base_height_m"] is not None and nominal["base_height_m"] is not None:
+                drop = f"  body {100 * (best['base_height_m'] - nominal['base_height_m']):+.1f} cm"
+            print(f"mu {mu:4.2f} v {v:3.1f}: offset {best['offset']:+.2f} m{drop}  slip {best['slip_cm']:.2f} cm "
                   f"(nominal {nominal['slip_cm']:.2f}, falls {nominal['falls']})  speed {best['speed_mps']:.2f}  [{why}]")
             row.append(round(best["offset"], 4))
         table.append(row)
+    shaped = give_shape(table, [h for h in args.offsets if h <= args.max_offset + 1e-9])
+    for i, mu in enumerate(args.mu):
+        for j, v in enumerate(args.speeds):
+            if shaped[i][j] != table[i][j]:
+                print(f"shape: mu {mu:4.2f} v {v:3.1f}: {table[i][j]:+.2f} -> {shaped[i][j]:+.2f} m", file=sys.stderr)
+    table = [[round(x, 4) for x in row] for row in shaped]
 
     spec = {
         "name": "decision_table",
@@ -212,7 +303,8 @@ def main():
                     f"{args.seeds} seeds x {args.seconds:g} s per cell and offset; the offset with the "
                     f"lowest foot slip among those up to {args.max_offset:+g} m without falls that kept {args.min_speed_ratio:g} of "
                     f"the command (nominal unless {args.min_gain:g} and {args.min_gain_cm:g} cm better, and by {args.z:g} "
-                    "standard errors of the paired per-seed reduction); motor strength "
+                    "standard errors of the paired per-seed reduction), then made monotone (lower on slipperier "
+                    "floors and at higher speeds) by an isotonic fit; motor strength "
                     f"{args.motor_strength} per seed. Rows: friction_axis; "
                     "columns: speed_axis_mps."),
         "friction_axis": args.mu,
@@ -226,7 +318,7 @@ def main():
 
         def write_csv(f):
             w = csv.DictWriter(f, fieldnames=["mu", "speed", "offset", "falls", "speed_mps", "slip_cm",
-                                              "slip_cm_per_seed"])
+                                              "base_height_m", "slip_cm_per_seed"])
             w.writeheader()
             w.writerows([{**r, "slip_cm_per_seed": ";".join(f"{x:.6f}" for x in r["slip_cm_per_seed"])}
                          for r in results])

@@ -41,6 +41,15 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME train.decision_table_from_sweep
     COMMAND sh -c "'${Python3_EXECUTABLE}' '${_sweep}' --from-csv '${PROJECT_SOURCE_DIR}/host_sim/train/results/decision_sweep.csv' --out '${CMAKE_CURRENT_BINARY_DIR}/decision_table_from_sweep.json' > /dev/null && cmp '${CMAKE_CURRENT_BINARY_DIR}/decision_table_from_sweep.json' '${PROJECT_SOURCE_DIR}/weights/decision_table.json'")
   set_tests_properties(train.decision_table_from_sweep PROPERTIES LABELS unit)
+  # Its shape: lower on slipperier floors and at higher speeds, nominal standing; and the check
+  # itself refuses a table that breaks it.
+  add_test(NAME train.decision_table_shape
+    COMMAND ${Python3_EXECUTABLE} ${_sweep} --check ${PROJECT_SOURCE_DIR}/weights/decision_table.json)
+  set_tests_properties(train.decision_table_shape PROPERTIES LABELS unit)
+  add_test(NAME train.decision_table_shape_refuses
+    COMMAND sh -c "printf '%s' '{\"friction_axis\": [0.1, 1], \"speed_axis_mps\": [0, 1], \"com_height_offset_m\": [[0, 0], [0, -0.05]]}' > bad_table.json; '${Python3_EXECUTABLE}' '${_sweep}' --check bad_table.json 2> err.txt; test $? -eq 1 && grep -q 'below the more slippery' err.txt"
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(train.decision_table_shape_refuses PROPERTIES LABELS unit)
   if(TARGET quadfx-sim)
     add_test(NAME train.contact_by_phase
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/contact_by_phase_test.sh $<TARGET_FILE:quadfx-sim>
