@@ -14,7 +14,7 @@ packages=(
   clang libclang-rt-14-dev
 )
 if [[ "${1:-}" != "--no-torch" ]]; then
-  packages+=(libtorch-dev libopenblas0-pthread)
+  packages+=(libtorch-dev libopenblas0-pthread python3-torch)  # python3-torch: codegen/import (for /usr/bin/python3)
 fi
 
 missing=()

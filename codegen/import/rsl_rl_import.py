@@ -1,0 +1,564 @@
+#!/usr/bin/env python3
+"""Import an rsl_rl / legged_gym checkpoint for quadfx-codegen.
+
+Reads a torch.save'd runner checkpoint (model_1500.pt) and writes, into --out-dir:
+
+  <name>.safetensors        the actor's Linear layers under their PyTorch names
+                            (actor.0.weight, actor.0.bias, ...) and, when the checkpoint has an
+                            observation normaliser, obs_normalizer.mean / obs_normalizer.std
+                            (std = the normaliser's _std + --norm-eps, what it divides by)
+  <name>.calib.safetensors  'inputs' [N, obs]: raw observations, from --observations or, without
+                            them, sampled from the normaliser's mean and std
+  <name>.spec.json          the model spec that `quadfx-codegen generate` reads
+
+Checkpoint layouts read (the runner's dict; see codegen/README.md):
+  model_state_dict          legged_gym and rsl_rl 1.x - 3.x: actor.<i>.weight/.bias (an
+                            nn.Sequential of Linear + activation), critic.*, std or log_std;
+                            rsl_rl 3.x keeps actor_obs_normalizer._mean/_var/_std/count in it,
+                            rsl_rl 2.x keeps the normaliser as obs_norm_state_dict beside it
+  actor_state_dict          rsl_rl 4.x and later: mlp.<i>.weight/.bias, obs_normalizer.*,
+                            distribution.std_param or distribution.log_std_param
+The activation is not stored in a checkpoint: give it with --activation (default elu, rsl_rl's).
+
+Stdlib + PyTorch only (Debian: apt-get install python3-torch, then run with /usr/bin/python3).
+Any input it cannot import exactly is refused with one line naming the file and the key, exit 1;
+outputs are written to temporary files and renamed into place only when all three are complete.
+"""
+
+import argparse
+import ast
+import io
+import json
+import os
+import re
+import struct
+import sys
+
+PROG = "rsl_rl_import.py"
+ACTIVATIONS = ("elu", "relu", "tanh", "sigmoid")
+DEFAULT_NORM_EPS = 1e-2  # rsl_rl EmpiricalNormalization's default eps: forward = (x - _mean) / (_std + eps)
+
+
+class Refusal(Exception):
+    """A refusal: printed as one line 'rsl_rl_import.py: error: <message>', exit 1."""
+
+
+def fail(message):
+    raise Refusal(message)
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(
+        prog=PROG,
+        description="Turn an rsl_rl / legged_gym checkpoint (model_<iter>.pt) into the safetensors weights, "
+        "model spec and calibration set that `quadfx-codegen generate` reads.",
+        epilog="Example: %(prog)s logs/run/model_1500.pt --name policy -o out && "
+        "quadfx-codegen generate -o out/generated out/policy.spec.json  (see codegen/README.md)",
+    )
+    p.add_argument("checkpoint", help="torch.save'd runner checkpoint (.pt)")
+    p.add_argument("-o", "--out-dir", help="folder for the three outputs (default: the checkpoint's folder)")
+    p.add_argument("--name", help="model name, a C++ identifier (default: the checkpoint's file stem, e.g. model_1500)")
+    p.add_argument("--activation", default="elu", choices=ACTIVATIONS,
+                   help="hidden-layer activation the actor was trained with (not stored in the checkpoint; default: %(default)s)")
+    p.add_argument("--observations", metavar="FILE",
+                   help="recorded raw (un-normalised) observations for the calibration set: a .npy array or a "
+                   "torch.save'd tensor, shape [N, obs] or [S, T, obs] (the kind is read from the content)")
+    p.add_argument("--max-rows", type=int, default=4096,
+                   help="use at most this many observation rows, evenly spaced (default: %(default)s)")
+    p.add_argument("--samples", type=int, default=1024,
+                   help="without --observations: rows sampled from the normaliser's N(mean, std) (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="seed of that sampling (default: %(default)s)")
+    p.add_argument("--norm-eps", type=float, default=DEFAULT_NORM_EPS,
+                   help="the normaliser's eps, added to its std (not stored in the checkpoint; default: %(default)s)")
+    p.add_argument("--clip", type=float, default=0.0,
+                   help="clip normalised inputs to +-CLIP in the generated model (default 0: no clip, as rsl_rl)")
+    p.add_argument("--weight-bits", type=int, default=16, choices=(8, 16), help="weight bits (default: %(default)s)")
+    p.add_argument("--headroom", type=float, default=1.25, help="activation headroom over the calibrated range (default: %(default)s)")
+    p.add_argument("--ignore-unknown", action="store_true",
+                   help="import the actor even if the state dict holds tensors this importer does not know (listed on stderr)")
+    p.add_argument("--trust-pickle", action="store_true",
+                   help="let torch.load import any class the file names (running code stored in it); by default only "
+                   "tensors and plain containers are read: for files you trust that hold more")
+    a = p.parse_args(argv)
+    if a.max_rows < 1:
+        p.error("--max-rows must be at least 1")
+    if a.samples < 1:
+        p.error("--samples must be at least 1")
+    if not (a.norm_eps >= 0.0 and a.norm_eps < 1e30):
+        p.error("--norm-eps must be a finite number >= 0")
+    if not (a.clip >= 0.0 and a.clip < 1e30):
+        p.error("--clip must be a finite number >= 0")
+    if not (1.0 <= a.headroom <= 64.0):
+        p.error("--headroom must be in 1..64")
+    return a
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading
+
+
+class NotPlainData(Exception):
+    pass
+
+
+def restricted_pickle(torch):
+    """The pickle module with an Unpickler that rebuilds tensors and plain containers only: a
+    global outside the list below (the classes and rebuild functions torch.load(weights_only=True)
+    trusts) is refused instead of imported, so loading a checkpoint runs no code stored in it.
+    Torch 1.13's own weights_only reader refuses float values too (optimizer_state_dict has them)."""
+    import collections
+    import pickle
+    import types
+
+    allowed = {("collections", "OrderedDict"): collections.OrderedDict,
+               ("torch.nn.parameter", "Parameter"): torch.nn.Parameter,
+               ("torch", "Size"): torch.Size,
+               ("torch", "Tensor"): torch.Tensor,
+               ("torch.serialization", "_get_layout"): torch.serialization._get_layout}
+    for fn in ("_rebuild_tensor", "_rebuild_tensor_v2", "_rebuild_parameter"):
+        allowed[("torch._utils", fn)] = getattr(torch._utils, fn)
+    for dt in ("float16", "bfloat16", "float32", "float64", "int8", "int16", "int32", "int64", "uint8", "bool"):
+        allowed[("torch", dt)] = getattr(torch, dt)
+    for st in torch._storage_classes:
+        allowed[(st.__module__, st.__name__)] = st
+
+    class Unpickler(pickle.Unpickler):
+        def find_class(self, module, name):
+            obj = allowed.get((module, name))
+            if obj is None:
+                raise NotPlainData(f"it holds a '{module}.{name}', not only tensors and plain containers")
+            return obj
+
+    mod = types.ModuleType("restricted_pickle")
+    mod.__dict__.update({k: getattr(pickle, k) for k in dir(pickle) if not k.startswith("__")})
+    mod.Unpickler = Unpickler
+    mod.load = lambda f, **kw: Unpickler(f, **kw).load()
+    mod.loads = lambda data, **kw: Unpickler(io.BytesIO(data), **kw).load()
+    return mod
+
+
+def torch_load(torch, path, what, trust):
+    if not os.path.isfile(path):
+        fail(f"{path}: {what} not found or not a regular file")
+    try:
+        if trust:
+            return torch.load(path, map_location="cpu", weights_only=False)
+        # torch 1.13's torch.load(weights_only=False) ignores its pickle_module argument and uses
+        # torch.serialization's global 'pickle': both are set for the call.
+        restricted, saved = restricted_pickle(torch), torch.serialization.pickle
+        torch.serialization.pickle = restricted
+        try:
+            return torch.load(path, map_location="cpu", pickle_module=restricted, weights_only=False)
+        finally:
+            torch.serialization.pickle = saved
+    except NotPlainData as e:
+        fail(f"{path}: refused: {e} (--trust-pickle loads it anyway, running any code stored in the file)")
+    except Exception as e:  # torch.load raises many kinds; report the first line of any
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        fail(f"{path}: cannot be read as a {what} by torch.load: {type(e).__name__}: {first}")
+
+
+def is_tensor(torch, v):
+    return isinstance(v, torch.Tensor)
+
+
+def check_float_tensor(torch, path, where, key, t):
+    if not is_tensor(torch, t):
+        fail(f"{path}: {where}['{key}'] is a {type(t).__name__}, not a tensor")
+    if t.dtype not in (torch.float16, torch.bfloat16, torch.float32, torch.float64):
+        fail(f"{path}: {where}['{key}'] has dtype {t.dtype}; the weights must be float16, bfloat16, float32 or float64")
+    if t.numel() == 0:
+        fail(f"{path}: {where}['{key}'] is empty (shape {list(t.shape)})")
+    if not bool(torch.isfinite(t).all()):
+        fail(f"{path}: {where}['{key}'] holds NaN or infinite values")
+
+
+LINEAR_KEY = re.compile(r"^(\d+)\.(weight|bias)$")
+
+
+class Layout:
+    """Where one checkpoint layout keeps the actor, its normaliser and the action noise."""
+
+    def __init__(self, where, actor_prefix, norm_prefix, noise_keys, recurrent_prefixes, known_prefixes, known_keys):
+        self.where = where
+        self.actor_prefix = actor_prefix
+        self.norm_prefix = norm_prefix
+        self.noise_keys = noise_keys
+        self.recurrent_prefixes = recurrent_prefixes
+        self.known_prefixes = known_prefixes
+        self.known_keys = known_keys
+
+
+LAYOUT_MODEL = Layout("model_state_dict", "actor", "actor_obs_normalizer.", ("std", "log_std"),
+                      ("memory_a.", "memory_c."), ("critic.", "critic_obs_normalizer."), ())
+LAYOUT_ACTOR = Layout("actor_state_dict", "mlp", "obs_normalizer.",
+                      ("distribution.std_param", "distribution.log_std_param"), ("rnn.", "memory."), (), ())
+NORM_BUFFERS = ("_mean", "_var", "_std", "count")
+
+
+def find_state_dict(torch, path, ckpt):
+    if not isinstance(ckpt, dict):
+        fail(f"{path}: not an rsl_rl checkpoint: torch.load gives a {type(ckpt).__name__}, not the runner's dict "
+             "with 'model_state_dict'")
+    for layout in (LAYOUT_MODEL, LAYOUT_ACTOR):
+        if layout.where in ckpt:
+            sd = ckpt[layout.where]
+            if not isinstance(sd, dict) or not all(isinstance(k, str) for k in sd):
+                fail(f"{path}: '{layout.where}' is a {type(sd).__name__}, not a state dict (names -> tensors)")
+            return layout, sd
+    keys = ", ".join(repr(k) for k in list(ckpt)[:8]) or "none"
+    fail(f"{path}: no 'model_state_dict' (nor rsl_rl 4's 'actor_state_dict'): not an rsl_rl / legged_gym "
+         f"checkpoint (its top-level keys: {keys})")
+
+
+def read_actor(torch, path, layout, sd, ignore_unknown):
+    """Returns (layers, noise_key, norm_sd, unknown): layers = [(index, weight, bias or None)]."""
+    where = layout.where
+    for key in sorted(sd):
+        for rp in layout.recurrent_prefixes:
+            if key.startswith(rp):
+                fail(f"{path}: {where}['{key}']: a recurrent actor (rsl_rl ActorCriticRecurrent) is not supported by "
+                     "this importer; only the MLP ActorCritic is")
+    pre = layout.actor_prefix + "."
+    weights, biases, unknown, norm = {}, {}, [], {}
+    for key in sorted(sd):
+        if key.startswith(pre):
+            m = LINEAR_KEY.match(key[len(pre):])
+            if not m:
+                fail(f"{path}: {where}['{key}'] is not a Linear layer's weight or bias: the actor must be an "
+                     f"nn.Sequential of Linear layers and activations ({pre}<i>.weight, {pre}<i>.bias)")
+            (weights if m.group(2) == "weight" else biases)[int(m.group(1))] = key
+        elif key.startswith(layout.norm_prefix):
+            buf = key[len(layout.norm_prefix):]
+            if buf not in NORM_BUFFERS:
+                fail(f"{path}: {where}['{key}'] is not an EmpiricalNormalization buffer ({', '.join(NORM_BUFFERS)})")
+            norm[buf] = sd[key]
+        elif key in layout.noise_keys or key in layout.known_keys or key.startswith(layout.known_prefixes):
+            pass
+        else:
+            unknown.append(key)
+    if unknown and not ignore_unknown:
+        fail(f"{path}: {where}['{unknown[0]}'] is not part of an rsl_rl ActorCritic ({len(unknown)} unknown tensor(s)); "
+             "--ignore-unknown imports the actor anyway")
+    if not weights:
+        fail(f"{path}: {where} has no '{pre}0.weight': no actor MLP found")
+    for idx, key in sorted(biases.items()):
+        if idx not in weights:
+            fail(f"{path}: {where}['{key}'] has no matching '{pre}{idx}.weight'")
+    indices = sorted(weights)
+    expected = list(range(0, 2 * len(indices), 2))
+    if indices != expected:
+        bad = next(i for i, e in zip(indices, expected) if i != e)
+        fail(f"{path}: {where}['{weights[bad]}']: actor layer indices {', '.join(map(str, indices))} are not "
+             f"0, 2, 4, ... (Linear layers with one activation between each): cannot tell the network's order")
+    layers = []
+    prev_out, prev_key = None, None
+    for idx in indices:
+        wkey = weights[idx]
+        w = sd[wkey]
+        check_float_tensor(torch, path, where, wkey, w)
+        if w.dim() != 2:
+            fail(f"{path}: {where}['{wkey}'] has shape {list(w.shape)}; a Linear weight is [out, in]")
+        if prev_out is not None and w.shape[1] != prev_out:
+            fail(f"{path}: {where}['{wkey}'] has shape {list(w.shape)} but '{prev_key}' gives {prev_out} outputs: "
+                 "shape mismatch")
+        b = None
+        if idx in biases:
+            bkey = biases[idx]
+            b = sd[bkey]
+            check_float_tensor(torch, path, where, bkey, b)
+            if list(b.shape) != [w.shape[0]]:
+                fail(f"{path}: {where}['{bkey}'] has shape {list(b.shape)} but '{wkey}' has {w.shape[0]} outputs: "
+                     "shape mismatch")
+        layers.append((idx, wkey, w, biases.get(idx), b))
+        prev_out, prev_key = int(w.shape[0]), wkey
+    noise = [k for k in layout.noise_keys if k in sd]
+    if not noise:
+        fail(f"{path}: {where} has no {' or '.join(repr(k) for k in layout.noise_keys)}: the action noise is missing, "
+             "so the actor's output may hold its std too (state-dependent std), which this importer does not support")
+    for k in noise:
+        t = sd[k]
+        if not is_tensor(torch, t) or t.numel() != prev_out:
+            n = t.numel() if is_tensor(torch, t) else type(t).__name__
+            fail(f"{path}: {where}['{k}'] has {n} values but the actor gives {prev_out} outputs: shape mismatch "
+                 "(state-dependent std or another actor head?)")
+    return layers, noise[0], norm, unknown
+
+
+def read_normaliser(torch, path, where, buffers, obs):
+    """(mean, std-of-data) float tensors [obs], or None when the checkpoint has no normaliser."""
+    if not buffers:
+        return None
+    if "_mean" not in buffers or ("_std" not in buffers and "_var" not in buffers):
+        have = ", ".join(sorted(buffers))
+        fail(f"{path}: {where}: observation normaliser incomplete (has {have}; needs _mean and _std or _var)")
+    mean = buffers["_mean"]
+    check_float_tensor(torch, path, where, "_mean", mean)
+    key = "_std" if "_std" in buffers else "_var"
+    spread = buffers[key]
+    check_float_tensor(torch, path, where, key, spread)
+    for k, t in (("_mean", mean), (key, spread)):
+        if t.numel() != obs or t.dim() > 2 or (t.dim() == 2 and t.shape[0] != 1):
+            fail(f"{path}: {where}['{k}'] has shape {list(t.shape)} but the actor takes {obs} inputs: shape mismatch")
+    if bool((spread < 0).any()):
+        fail(f"{path}: {where}['{key}'] has negative values")
+    mean = mean.reshape(-1)
+    std = spread.reshape(-1) if key == "_std" else spread.reshape(-1).sqrt()
+    return mean, std
+
+
+NPY_MAGIC = b"\x93NUMPY"
+NPY_DTYPES = {"<f2": "float16", "<f4": "float32", "<f8": "float64"}
+
+
+def read_npy(torch, path, data):
+    """A .npy array (format versions 1-3, little-endian float16/32/64, C order) as a tensor."""
+    if len(data) < 10:
+        fail(f"{path}: truncated .npy header")
+    major = data[6]
+    if major == 1:
+        hlen, start = struct.unpack("<H", data[8:10])[0], 10
+    elif major in (2, 3):
+        if len(data) < 12:
+            fail(f"{path}: truncated .npy header")
+        hlen, start = struct.unpack("<I", data[8:12])[0], 12
+    else:
+        fail(f"{path}: .npy format version {major} is not supported (1, 2 or 3)")
+    if start + hlen > len(data):
+        fail(f"{path}: .npy header runs past the end of the file")
+    try:
+        header = ast.literal_eval(data[start:start + hlen].decode("latin1" if major < 3 else "utf8"))
+        descr, fortran, shape = header["descr"], header["fortran_order"], tuple(header["shape"])
+    except Exception:
+        fail(f"{path}: .npy header is not a dict with descr, fortran_order and shape")
+    dtype = NPY_DTYPES.get(descr) if isinstance(descr, str) else None
+    if dtype is None:
+        fail(f"{path}: .npy dtype {descr!r} is not supported (little-endian float16, float32 or float64: '<f2', '<f4', '<f8')")
+    if fortran:
+        fail(f"{path}: .npy array is in Fortran order; save it C-contiguous (numpy.ascontiguousarray)")
+    if not all(isinstance(d, int) and d >= 0 for d in shape):
+        fail(f"{path}: .npy shape {shape} is not a tuple of sizes")
+    count = 1
+    for d in shape:
+        count *= d
+    tdtype = getattr(torch, dtype)
+    size = torch.tensor([], dtype=tdtype).element_size()
+    body = data[start + hlen:]
+    if len(body) != count * size:
+        fail(f"{path}: .npy data holds {len(body)} bytes, shape {list(shape)} x {size} needs {count * size}")
+    if count == 0:
+        return torch.zeros(shape, dtype=tdtype)
+    return torch.frombuffer(bytearray(body), dtype=tdtype).reshape(shape).clone()
+
+
+def read_observations(torch, path, obs, max_rows, trust):
+    if not os.path.isfile(path):
+        fail(f"{path}: observations file not found or not a regular file")
+    with open(path, "rb") as f:
+        head = f.read(len(NPY_MAGIC))
+    if head == NPY_MAGIC:
+        with open(path, "rb") as f:
+            t = read_npy(torch, path, f.read())
+    else:
+        t = torch_load(torch, path, "observations file (.npy or torch.save'd tensor)", trust)
+        if isinstance(t, dict) and len(t) == 1:
+            t = next(iter(t.values()))
+        if not is_tensor(torch, t):
+            fail(f"{path}: observations must be a .npy array or a torch.save'd tensor (or a dict of one tensor); "
+                 f"torch.load gives a {type(t).__name__}")
+    if t.dtype not in (torch.float16, torch.bfloat16, torch.float32, torch.float64):
+        fail(f"{path}: observations have dtype {t.dtype}; need float16, bfloat16, float32 or float64")
+    if t.dim() not in (2, 3) or t.shape[-1] != obs:
+        fail(f"{path}: observations have shape {list(t.shape)}; need [N, {obs}] or [S, T, {obs}] (the actor takes {obs} inputs)")
+    rows = t.reshape(-1, obs)
+    if rows.shape[0] == 0:
+        fail(f"{path}: observations hold no rows (shape {list(t.shape)})")
+    finite = torch.isfinite(rows).all(dim=1)
+    if not bool(finite.all()):
+        bad = int((~finite).nonzero()[0, 0])
+        fail(f"{path}: observation row {bad} holds NaN or infinite values")
+    n = rows.shape[0]
+    if n > max_rows:  # evenly spaced, first row kept: deterministic
+        idx = torch.tensor([(i * n) // max_rows for i in range(max_rows)], dtype=torch.long)
+        rows = rows.index_select(0, idx)
+    rows = rows.to(torch.float32)
+    if not bool(torch.isfinite(rows).all()):
+        fail(f"{path}: observations exceed float32 range")
+    return rows, n
+
+
+# ---------------------------------------------------------------------------------------------
+# Writing
+
+
+def safetensors_bytes(torch, tensors, metadata):
+    """tensors: {name: tensor}; laid out in name order, header padded with spaces to 8 bytes."""
+    if sys.byteorder != "little":
+        fail("safetensors is little-endian; this importer writes it on little-endian hosts only")
+    codes = {torch.float16: "F16", torch.bfloat16: "BF16", torch.float32: "F32", torch.float64: "F64"}
+    header, blobs, offset = {}, [], 0
+    if metadata:
+        header["__metadata__"] = metadata
+    for name in sorted(tensors):
+        t = tensors[name].detach().cpu().contiguous()
+        raw = t.reshape(-1).view(torch.uint8).numpy().tobytes() if t.numel() else b""
+        header[name] = {"dtype": codes[t.dtype], "shape": list(t.shape), "data_offsets": [offset, offset + len(raw)]}
+        blobs.append(raw)
+        offset += len(raw)
+    text = json.dumps(header, sort_keys=True, separators=(",", ":")).encode("utf8")
+    text += b" " * (-len(text) % 8)
+    return struct.pack("<Q", len(text)) + text + b"".join(blobs)
+
+
+def write_all(out_dir, files):
+    """files: [(name, bytes)]. Every file goes to a temporary beside its destination first; they are
+    renamed into place only when all are written."""
+    temps = []
+    try:
+        for name, data in files:
+            dest = os.path.join(out_dir, name)
+            if os.path.isdir(dest):
+                fail(f"{dest}: is a directory; cannot write an output there")
+            tmp = os.path.join(out_dir, f".{name}.tmp{os.getpid()}")
+            temps.append((tmp, dest))
+            with open(tmp, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+        for tmp, dest in temps:
+            os.replace(tmp, dest)
+        temps = []
+    except OSError as e:
+        fail(f"{e.filename or out_dir}: cannot write: {e.strerror}")
+    finally:
+        for tmp, _ in temps:
+            try:
+                os.remove(tmp)
+            except OSError:
+                pass
+
+
+IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def main(argv):
+    a = parse_args(argv)
+    try:
+        import torch
+    except ImportError:
+        fail(f"PyTorch is not installed for {sys.executable} (Debian: apt-get install python3-torch, "
+             "then run this script with /usr/bin/python3)")
+    path = a.checkpoint
+    name = a.name if a.name is not None else os.path.splitext(os.path.basename(path))[0]
+    if not IDENT.match(name) or "__" in name:
+        fail(f"--name '{name}': must be a C++ identifier (letters, digits, '_', no '__', not starting with a digit)"
+             + ("" if a.name is not None else f"; the default comes from {path}'s file name"))
+    out_dir = a.out_dir if a.out_dir is not None else (os.path.dirname(path) or ".")
+    if not os.path.isdir(out_dir):
+        fail(f"{out_dir}: --out-dir is not an existing folder")
+
+    ckpt = torch_load(torch, path, "checkpoint", a.trust_pickle)
+    layout, sd = find_state_dict(torch, path, ckpt)
+    layers, noise_key, norm_buffers, unknown = read_actor(torch, path, layout, sd, a.ignore_unknown)
+    obs = int(layers[0][2].shape[1])
+    actions = int(layers[-1][2].shape[0])
+
+    norm_where = layout.where
+    if layout is LAYOUT_MODEL and "obs_norm_state_dict" in ckpt:  # rsl_rl 2.x: the runner's normaliser
+        if norm_buffers:
+            fail(f"{path}: two observation normalisers (model_state_dict['actor_obs_normalizer.*'] and "
+                 "obs_norm_state_dict): cannot tell which the actor used")
+        nsd = ckpt["obs_norm_state_dict"]
+        if not isinstance(nsd, dict):
+            fail(f"{path}: 'obs_norm_state_dict' is a {type(nsd).__name__}, not a state dict")
+        bad = [k for k in nsd if k not in NORM_BUFFERS]
+        if bad:
+            fail(f"{path}: obs_norm_state_dict['{bad[0]}'] is not an EmpiricalNormalization buffer ({', '.join(NORM_BUFFERS)})")
+        norm_buffers, norm_where = dict(nsd), "obs_norm_state_dict"
+    norm = read_normaliser(torch, path, norm_where, norm_buffers, obs)
+
+    if a.observations is not None:
+        calib, recorded = read_observations(torch, a.observations, obs, a.max_rows, a.trust_pickle)
+        calib_note = f"{calib.shape[0]} of {recorded} recorded observation rows from {os.path.basename(a.observations)}"
+    elif norm is not None:
+        gen = torch.Generator().manual_seed(a.seed)
+        mean64, std64 = norm[0].to(torch.float64), norm[1].to(torch.float64)
+        z = torch.randn((a.samples, obs), generator=gen, dtype=torch.float64)
+        calib = (mean64 + z * std64).to(torch.float32)
+        calib_note = f"{a.samples} rows sampled from the normaliser's N(mean, std), seed {a.seed}"
+    else:
+        fail(f"{path}: no observation normaliser in the checkpoint and no --observations FILE: the calibration set "
+             f"needs recorded raw observations ([N, {obs}] .npy or torch.save'd tensor)")
+
+    tensors = {}
+    for _, wkey, w, bkey, b in layers:
+        tensors[wkey] = w
+        if b is not None:
+            tensors[bkey] = b
+    spec_input = {}
+    if norm is not None:
+        mean_t = norm_buffers["_mean"].reshape(-1)
+        # What EmpiricalNormalization divides by, computed in the buffer's dtype as it does.
+        std_t = (norm_buffers["_std"].reshape(-1) if "_std" in norm_buffers else norm[1].to(norm_buffers["_var"].dtype)) + a.norm_eps
+        if not bool(torch.isfinite(std_t).all()) or bool((std_t <= 0).any()):
+            fail(f"{path}: {norm_where}: the normaliser's std + --norm-eps ({a.norm_eps}) is zero somewhere: "
+                 "give --norm-eps > 0 (rsl_rl's default is 0.01)")
+        tensors["obs_normalizer.mean"] = mean_t
+        tensors["obs_normalizer.std"] = std_t
+        spec_input = {"mean": "obs_normalizer.mean", "std": "obs_normalizer.std"}
+    if a.clip > 0.0:
+        spec_input["clip"] = a.clip
+
+    mlp_layers = []
+    for k, (idx, _, w, bkey, _) in enumerate(layers):
+        entry = {"index": idx, "activation": a.activation if k + 1 < len(layers) else "none", "out": int(w.shape[0])}
+        if bkey is None:
+            entry["bias"] = None
+        mlp_layers.append(entry)
+    source = os.path.basename(path)
+    it = ckpt.get("iter")
+    sizes = "-".join([str(obs)] + [str(int(l[2].shape[0])) for l in layers])
+    spec = {
+        "name": name,
+        "weights": f"{name}.safetensors",
+        "calibration": f"{name}.calib.safetensors",
+        "input_size": obs,
+        "weight_bits": a.weight_bits,
+        "headroom": a.headroom,
+        "mlp": {"prefix": layout.actor_prefix, "layers": mlp_layers},
+        "comment": (f"imported by {PROG} from {source} ({layout.where}"
+                    + (f", iter {it}" if isinstance(it, int) else "")
+                    + f"): actor {sizes} {a.activation}"
+                    + (f", normaliser from {norm_where} with eps {a.norm_eps}" if norm is not None else ", no normaliser")
+                    + f"; calibration: {calib_note}"),
+    }
+    if spec_input:
+        spec["input"] = spec_input
+    meta = {"source": source, "format": f"rsl_rl {layout.where}", "activation": a.activation}
+    if isinstance(it, int):
+        meta["iter"] = str(it)
+    files = [
+        (f"{name}.safetensors", safetensors_bytes(torch, tensors, meta)),
+        (f"{name}.calib.safetensors", safetensors_bytes(torch, {"inputs": calib}, {"source": calib_note})),
+        (f"{name}.spec.json", (json.dumps(spec, indent=2, sort_keys=True) + "\n").encode("utf8")),
+    ]
+    write_all(out_dir, files)
+    print(f"{PROG}: {source}: actor {sizes} ({a.activation}, {layout.where}"
+          + (f", normaliser {norm_where}" if norm is not None else ", no normaliser")
+          + f") -> {os.path.join(out_dir, name)}.spec.json, .safetensors, .calib.safetensors ({calib_note})")
+    if unknown:
+        print(f"{PROG}: not imported (--ignore-unknown): {', '.join(unknown)}", file=sys.stderr)
+    return 0
+
+
+def run(argv):
+    """main() with a refusal printed as one line: 1; argparse errors exit 2, --help 0."""
+    try:
+        return main(argv)
+    except Refusal as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(run(sys.argv[1:]))
