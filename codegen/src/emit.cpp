@@ -35,10 +35,17 @@ std::string requant_list(const std::vector<kern::Requant>& r) {
   return o;
 }
 
-// Names of LSTM layer k: "Lstm" / "kLstm" / "state.lstm" for a single layer (as before stacking
-// existed), "Lstm0", "Lstm1", ... for a stack.
-std::string lstm_name(const QuantModel& q, std::size_t k, const char* base) {
+// Names of recurrent layer k: its type ("Lstm" / "Gru"), its Params constant ("kLstm" / "kGru")
+// and its member of Model::State ("lstm" / "gru"); numbered "Lstm0", "Lstm1", ... in a stack.
+enum class Name { Type, Params, State };
+std::string rnn_name(const QuantModel& q, std::size_t k, Name n) {
+  const bool gru = q.lstm[k].cell == Cell::Gru;
+  const char* base = n == Name::Type ? (gru ? "Gru" : "Lstm") : n == Name::Params ? (gru ? "kGru" : "kLstm") : cell_name(q.lstm[k].cell);
   return q.lstm.size() == 1 ? std::string(base) : std::string(base) + std::to_string(k);
+}
+
+bool has_cell(const QuantModel& q, Cell c) {
+  return std::any_of(q.lstm.begin(), q.lstm.end(), [c](const QuantLstm& l) { return l.cell == c; });
 }
 
 int scratch_values(const QuantModel& q) {
@@ -123,7 +130,7 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
   std::string o = banner(inputs.digests);
   o += "//\n// Model '" + name + "': ";
   for (std::size_t k = 0; k < q.lstm.size(); ++k)
-    o += std::string(k ? ", " : "") + "LSTM " + std::to_string(q.lstm[k].in) + " -> " + std::to_string(q.lstm[k].hidden);
+    o += std::string(k ? ", " : "") + cell_title(q.lstm[k].cell) + " " + std::to_string(q.lstm[k].in) + " -> " + std::to_string(q.lstm[k].hidden);
   for (std::size_t i = 0; i < q.dense.size(); ++i)
     o += std::string(i || !q.lstm.empty() ? ", " : "") + "dense " + std::to_string(q.dense[i].in) + " -> " +
          std::to_string(q.dense[i].out) + " " + activation_name(q.dense[i].activation);
@@ -132,17 +139,18 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
        "// " + name + ".report.md for the formats, ranges and the error against float.\n";
   o += "#pragma once\n\n#include <cstddef>\n#include <cstdint>\n\n"
        "#include \"quadfx/kernels/activations.hpp\"\n#include \"quadfx/kernels/dense.hpp\"\n";
-  if (!q.lstm.empty()) o += "#include \"quadfx/kernels/lstm.hpp\"\n";
+  if (has_cell(q, Cell::Gru)) o += "#include \"quadfx/kernels/gru.hpp\"\n";
+  if (has_cell(q, Cell::Lstm)) o += "#include \"quadfx/kernels/lstm.hpp\"\n";
   o += "#include \"quadfx/kernels/qformat.hpp\"\n\n";
   o += guard(name + ".hpp") + "\n";
   o += "namespace quadfx::weights::" + name + " {\n\nnamespace kern = ::quadfx::kern;\n\n";
   o += "// Layer types: sizes and weight types are template arguments, so the chain is checked below.\n";
   for (std::size_t k = 0; k < q.lstm.size(); ++k) {
     const auto& l = q.lstm[k];
-    o += "using " + lstm_name(q, k, "Lstm") + " = kern::Lstm<" + std::to_string(l.in) + ", " + std::to_string(l.hidden) + ", " +
+    o += "using " + rnn_name(q, k, Name::Type) + " = kern::" + (l.cell == Cell::Gru ? "Gru<" : "Lstm<") + std::to_string(l.in) + ", " + std::to_string(l.hidden) + ", " +
          weight_type(l.w_ih.bits) + ">;  // " + (l.prefix.empty() ? std::string("(no prefix)") : comment_safe(l.prefix)) +
          (q.lstm.size() > 1 ? " layer " + std::to_string(l.layer) : std::string()) + ": x " + q_name(l.in_frac) +
-         ", h Q0.15, c Q4.11" + (l.has_bias ? "" : ", no bias") + "\n";
+         (l.cell == Cell::Gru ? ", h Q0.15" : ", h Q0.15, c Q4.11") + (l.has_bias ? "" : ", no bias") + "\n";
   }
   for (std::size_t i = 0; i < q.dense.size(); ++i) {
     const auto& d = q.dense[i];
@@ -151,14 +159,16 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
          activation_name(d.activation) + " -> " + q_name(d.out_frac) + "\n";
   }
   o += "\n";
-  const std::string last_lstm = q.lstm.empty() ? "" : lstm_name(q, q.lstm.size() - 1, "Lstm");
+  const std::string title = q.lstm.empty() ? "" : cell_title(q.lstm[0].cell);
   if (!q.lstm.empty() && !q.dense.empty())
-    o += "static_assert(" + last_lstm + "::kHidden == Layer0::kIn, \"LSTM hidden size does not chain into layer 0\");\n";
+    o += "static_assert(" + rnn_name(q, q.lstm.size() - 1, Name::Type) + "::kHidden == Layer0::kIn, \"" + title +
+         " hidden size does not chain into layer 0\");\n";
   for (std::size_t k = 1; k < q.lstm.size(); ++k)
-    o += "static_assert(Lstm" + std::to_string(k - 1) + "::kHidden == Lstm" + std::to_string(k) + "::kIn, \"LSTM layer " +
-         std::to_string(k - 1) + " -> " + std::to_string(k) + " sizes do not chain\");\n";
+    o += "static_assert(" + rnn_name(q, k - 1, Name::Type) + "::kHidden == " + rnn_name(q, k, Name::Type) + "::kIn, \"" + title +
+         " layer " + std::to_string(k - 1) + " -> " + std::to_string(k) + " sizes do not chain\");\n";
   if (!q.lstm.empty())
-    o += "static_assert(" + lstm_name(q, 0, "Lstm") + "::kIn == " + std::to_string(q.input_size) + ", \"LSTM input size differs from the model input\");\n";
+    o += "static_assert(" + rnn_name(q, 0, Name::Type) + "::kIn == " + std::to_string(q.input_size) + ", \"" + title +
+         " input size differs from the model input\");\n";
   else o += "static_assert(Layer0::kIn == " + std::to_string(q.input_size) + ", \"layer 0 input size differs from the model input\");\n";
   for (std::size_t i = 1; i < q.dense.size(); ++i)
     o += "static_assert(Layer" + std::to_string(i - 1) + "::kOut == Layer" + std::to_string(i) + "::kIn, \"layer " +
@@ -174,11 +184,12 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
   o += "  static constexpr std::size_t kWeightBytes = " + std::to_string(total_weight_bytes(q)) + "u;  // weights + bias + requant\n";
   o += "  static constexpr int kScratchValues = " + std::to_string(scratch_values(q)) + ";  // 2 x this many int16 on the stack\n";
   if (!q.lstm.empty()) {
-    o += "\n  /// Caller-owned recurrent state (h in Q0.15, c in Q4.11); persists across calls until reset().\n";
+    o += std::string("\n  /// Caller-owned recurrent state (h in Q0.15") + (has_cell(q, Cell::Lstm) ? ", c in Q4.11" : "") +
+         "); persists across calls until reset().\n";
     o += "  struct State {\n";
     std::string resets;
     for (std::size_t k = 0; k < q.lstm.size(); ++k) {
-      const std::string t = lstm_name(q, k, "Lstm"), v = lstm_name(q, k, "lstm");
+      const std::string t = rnn_name(q, k, Name::Type), v = rnn_name(q, k, Name::State);
       o += "    " + t + "::State " + v + ";\n";
       resets += " " + v + ".reset();";
     }
@@ -200,7 +211,8 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
   o += "  static void dequantize_output(const kern::q15_t* out_q, float* out) noexcept;\n";
   if (q.count_saturations)
     o += "  /// int16 values at the rails (-32768 / 32767) in the last quantize_input + forward: inputs beyond\n"
-         "  /// InputQ, dense pre-activations, LSTM cell states. Out-of-distribution indicator (not thread-safe).\n"
+         "  /// InputQ, dense pre-activations, LSTM cell states, GRU hidden states. Out-of-distribution\n"
+         "  /// indicator (not thread-safe).\n"
          "  static std::uint32_t saturations() noexcept;\n";
   o += "};\n\n";
   (void)m;
@@ -226,16 +238,22 @@ std::string emit_model_source(const QuantModel& q, const ResolvedModel& m, const
   };
   for (std::size_t k = 0; k < q.lstm.size(); ++k) {
     const auto& l = q.lstm[k];
-    const std::string T = lstm_name(q, k, "Lstm"), P = lstm_name(q, k, "kLstm");
+    const std::string T = rnn_name(q, k, Name::Type), P = rnn_name(q, k, Name::Params), title = cell_title(l.cell);
     const std::string pre = comment_safe(l.prefix.empty() ? std::string() : l.prefix + "."), sfx = "_l" + std::to_string(l.layer);
-    o += "// LSTM " + pre + "weight_ih" + sfx + " [4H][In] packed; bias = " +
-         (l.has_bias ? "bias_ih" + sfx + " + bias_hh" + sfx : std::string("none (zeros)")) + " at the x accumulator scale.\n";
+    const std::string rows = l.cell == Cell::Gru ? "[3H]" : "[4H]";
+    const bool gru = l.cell == Cell::Gru;
+    o += "// " + title + " " + pre + "weight_ih" + sfx + " " + rows + "[In] packed; bias = " +
+         (!l.has_bias ? std::string("none (zeros)")
+                      : gru ? "bias_ih" + sfx + " + bias_hh" + sfx + " (rows r, z), bias_ih" + sfx + " (rows n)" : "bias_ih" + sfx + " + bias_hh" + sfx) +
+         " at the x accumulator scale.\n";
     o += emit_matrix(T + "::InputDense", P + "Input", l.w_ih, &l.bias, l.requant_ih);
-    o += "// LSTM weight_hh" + sfx + " [4H][H] packed, no bias.\n";
-    o += emit_matrix(T + "::RecurrentDense", P + "Recurrent", l.w_hh, nullptr, l.requant_hh);
+    o += "// " + title + " weight_hh" + sfx + " " + rows + "[H] packed, " +
+         (gru ? std::string(l.has_bias ? "bias = bias_hh" + sfx + " on rows n (r, z: 0)" : "bias zeros") + " at the h accumulator scale.\n"
+              : std::string("no bias.\n"));
+    o += emit_matrix(T + "::RecurrentDense", P + "Recurrent", l.w_hh, gru ? &l.bias_hh : nullptr, l.requant_hh);
     const std::string pad(20 + T.size() + P.size(), ' ');
-    o += "constexpr " + T + "::Params " + P + "{{" + P + "InputWeights, " + P + "InputBias, " + P + "InputRequant},\n" +
-         pad + "{" + P + "RecurrentWeights, nullptr, " + P + "RecurrentRequant}};\n\n";
+    o += "constexpr " + T + "::Params " + P + "{{" + P + "InputWeights, " + P + "InputBias, " + P + "InputRequant},\n" + pad + "{" + P +
+         "RecurrentWeights, " + (gru ? P + "RecurrentBias" : std::string("nullptr")) + ", " + P + "RecurrentRequant}};\n\n";
   }
   for (std::size_t i = 0; i < q.dense.size(); ++i) {
     const auto& d = q.dense[i];
@@ -268,10 +286,10 @@ std::string emit_model_source(const QuantModel& q, const ResolvedModel& m, const
   const std::string rail = " == 32767 || ";
   std::string cur = "in";
   for (std::size_t k = 0; k < q.lstm.size(); ++k) {
-    const std::string T = lstm_name(q, k, "Lstm"), P = lstm_name(q, k, "kLstm"), v = "state." + lstm_name(q, k, "lstm");
+    const std::string T = rnn_name(q, k, Name::Type), P = rnn_name(q, k, Name::Params), v = "state." + rnn_name(q, k, Name::State);
     o += "  " + T + "::step(" + P + ", " + cur + ", " + v + ");\n";
-    if (count)
-      o += "  for (int i = 0; i < " + T + "::kHidden; ++i) rails += (" + v + ".c[i]" + rail + v + ".c[i] == -32768) ? 1u : 0u;\n";
+    const std::string counted = v + (q.lstm[k].cell == Cell::Gru ? ".h[i]" : ".c[i]");  // LSTM c, GRU h at the rails
+    if (count) o += "  for (int i = 0; i < " + T + "::kHidden; ++i) rails += (" + counted + rail + counted + " == -32768) ? 1u : 0u;\n";
     cur = v + ".h";
   }
   for (std::size_t i = 0; i < q.dense.size(); ++i) {

@@ -91,22 +91,28 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
       for (int i = 0; i < in; ++i)
         x.values[static_cast<std::size_t>(n) * in + i] = mean.values[i] + stdev.values[i] * rng.normal();
     calib["inputs"] = x;
-  } else if (o.kind == "lstm") {
-    if (o.sizes.size() != 3) throw Error("example '" + o.name + "': an lstm example takes sizes input,hidden,head_output (0: no head)");
+  } else if (o.kind == "lstm" || o.kind == "gru") {
+    if (o.sizes.size() != 3)
+      throw Error("example '" + o.name + "': an " + o.kind + " example takes sizes input,hidden,head_output (0: no head)");
     const int in = o.sizes[0], hidden = o.sizes[1], head = o.sizes[2];
-    if (in <= 0 || hidden <= 0 || head < 0) throw Error("example '" + o.name + "': lstm input and hidden sizes must be positive");
+    if (in <= 0 || hidden <= 0 || head < 0) throw Error("example '" + o.name + "': " + o.kind + " input and hidden sizes must be positive");
+    if (o.layers < 1 || o.layers > 16) throw Error("example '" + o.name + "': layers must be in [1, 16]");
     spec["comment"] = "seeded example estimator (random weights, seed " + std::to_string(o.seed) + "), not a trained network";
     spec["input_size"] = in;
     const double k = 1.0 / std::sqrt(static_cast<double>(hidden));
-    Tensor w_ih = make({4 * hidden, in}), w_hh = make({4 * hidden, hidden}), b_ih = make({4 * hidden}), b_hh = make({4 * hidden});
-    fill_uniform(w_ih, k, rng);
-    fill_uniform(w_hh, k, rng);
-    fill_uniform(b_ih, k, rng);
-    fill_uniform(b_hh, k, rng);
-    weights["lstm.weight_ih_l0"] = w_ih;
-    weights["lstm.weight_hh_l0"] = w_hh;
-    weights["lstm.bias_ih_l0"] = b_ih;
-    weights["lstm.bias_hh_l0"] = b_hh;
+    const int rows = (o.kind == "lstm" ? 4 : 3) * hidden;
+    for (int layer = 0; layer < o.layers; ++layer) {  // nn.LSTM / nn.GRU(num_layers) names and init
+      Tensor w_ih = make({rows, layer == 0 ? in : hidden}), w_hh = make({rows, hidden}), b_ih = make({rows}), b_hh = make({rows});
+      fill_uniform(w_ih, k, rng);
+      fill_uniform(w_hh, k, rng);
+      fill_uniform(b_ih, k, rng);
+      fill_uniform(b_hh, k, rng);
+      const std::string sfx = "_l" + std::to_string(layer);
+      weights[o.kind + ".weight_ih" + sfx] = w_ih;
+      weights[o.kind + ".weight_hh" + sfx] = w_hh;
+      weights[o.kind + ".bias_ih" + sfx] = b_ih;
+      weights[o.kind + ".bias_hh" + sfx] = b_hh;
+    }
     if (head > 0) {
       Tensor hw = make({head, hidden}), hb = make({head});
       fill_uniform(hw, k, rng);
@@ -115,7 +121,8 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
       weights["head.bias"] = hb;
     }
     spec["input"] = {{"mean", 0.0}, {"std", 1.0}, {"clip", 5.0}};
-    spec["lstm"] = {{"prefix", "lstm"}, {"hidden_size", hidden}};
+    spec[o.kind] = {{"prefix", o.kind}, {"hidden_size", hidden}};
+    if (o.layers > 1) spec[o.kind]["num_layers"] = o.layers;
     if (head > 0) {
       spec["mlp"] = {{"layers", json::array({{{"weight", "head.weight"}, {"bias", "head.bias"}, {"activation", "none"}}})}};
       // A friction-like output: mu = 0.5 + 0.5 * net.
@@ -137,7 +144,7 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
     }
     calib["inputs"] = x;
   } else {
-    throw Error("example '" + o.name + "': unknown kind '" + o.kind + "' (mlp, lstm)");
+    throw Error("example '" + o.name + "': unknown kind '" + o.kind + "' (mlp, lstm, gru)");
   }
   const std::string d = dir.empty() ? std::string(".") : dir;
   std::error_code ec;

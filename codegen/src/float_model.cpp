@@ -24,7 +24,7 @@ FloatModel::State FloatModel::make_state() const {
   State s;
   for (const LstmWeights& l : model_.lstm) {
     s.h.emplace_back(static_cast<std::size_t>(l.hidden), 0.0);
-    s.c.emplace_back(static_cast<std::size_t>(l.hidden), 0.0);
+    s.c.emplace_back(static_cast<std::size_t>(l.cell == Cell::Lstm ? l.hidden : 0), 0.0);  // a GRU has no cell state
   }
   return s;
 }
@@ -58,18 +58,35 @@ void FloatModel::forward_normalised(const double* x, State* state, double* net_o
     std::vector<double>& h = st.h[k];
     std::vector<double>& c = st.c[k];
     const int H = l.hidden;
-    std::vector<double> gates(4 * H);
-    for (int r = 0; r < 4 * H; ++r) {
+    std::vector<double> gates(static_cast<std::size_t>(l.gate_rows())), gh;
+    for (int r = 0; r < l.gate_rows(); ++r) {
       double acc = l.b[r];
       for (int i = 0; i < l.in; ++i) acc += l.w_ih[static_cast<std::size_t>(r) * l.in + i] * cur[i];
-      for (int j = 0; j < H; ++j) acc += l.w_hh[static_cast<std::size_t>(r) * H + j] * h[j];
+      if (l.cell == Cell::Gru) {  // the recurrent side stays apart: n multiplies it by r
+        double acc_h = l.b_hh[r];
+        for (int j = 0; j < H; ++j) acc_h += l.w_hh[static_cast<std::size_t>(r) * H + j] * h[j];
+        gh.push_back(acc_h);
+      } else {
+        for (int j = 0; j < H; ++j) acc += l.w_hh[static_cast<std::size_t>(r) * H + j] * h[j];
+      }
       gates[r] = acc;
     }
-    for (int j = 0; j < H; ++j) {
-      const double ig = sigmoid(gates[j]), fg = sigmoid(gates[H + j]);
-      const double gg = std::tanh(gates[2 * H + j]), og = sigmoid(gates[3 * H + j]);
-      c[j] = fg * c[j] + ig * gg;
-      h[j] = og * std::tanh(c[j]);
+    if (l.cell == Cell::Gru) {
+      // gates: r, z and n pre-activations (n's = W_in x + b_in + r * (W_hn h + b_hn))
+      for (int j = 0; j < H; ++j) {
+        gates[j] += gh[j];
+        gates[H + j] += gh[H + j];
+        const double rg = sigmoid(gates[j]), zg = sigmoid(gates[H + j]);
+        gates[2 * H + j] += rg * gh[2 * H + j];
+        h[j] = (1.0 - zg) * std::tanh(gates[2 * H + j]) + zg * h[j];
+      }
+    } else {
+      for (int j = 0; j < H; ++j) {
+        const double ig = sigmoid(gates[j]), fg = sigmoid(gates[H + j]);
+        const double gg = std::tanh(gates[2 * H + j]), og = sigmoid(gates[3 * H + j]);
+        c[j] = fg * c[j] + ig * gg;
+        h[j] = og * std::tanh(c[j]);
+      }
     }
     if (trace) {
       trace->lstm_gates.push_back(gates);

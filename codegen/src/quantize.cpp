@@ -8,6 +8,7 @@
 
 #include "quadfx/codegen/error.hpp"
 #include "quadfx/kernels/activations.hpp"
+#include "quadfx/kernels/gru.hpp"
 
 namespace quadfx::codegen {
 
@@ -160,13 +161,13 @@ QuantMatrix quantize_matrix(const std::vector<double>& w, int rows, int cols, in
 std::size_t QuantDense::weight_bytes() const noexcept {
   return static_cast<std::size_t>(in) * out * (w.bits / 8) + static_cast<std::size_t>(out) * (4 + 8);
 }
-std::size_t QuantLstm::weight_bytes() const noexcept {
-  return static_cast<std::size_t>(4) * hidden * (in + hidden) * (w_ih.bits / 8) + static_cast<std::size_t>(4) * hidden * (4 + 8 + 8);
+std::size_t QuantLstm::weight_bytes() const noexcept {  // weights, int32 bias(es), two requants per gate row
+  return macs() * static_cast<std::size_t>(w_ih.bits / 8) + static_cast<std::size_t>(gate_rows()) * (4 + 8 + 8) + bias_hh.size() * 4;
 }
 
 int QuantModel::output_frac() const noexcept {
   if (!dense.empty()) return dense.back().out_frac;
-  return 15;  // LSTM h
+  return 15;  // recurrent h
 }
 
 QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
@@ -210,23 +211,29 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
   for (std::size_t k = 0; k < m.lstm.size(); ++k) {
     const LstmWeights& l = m.lstm[k];
     QuantLstm ql;
+    ql.cell = l.cell;
     ql.in = l.in;
     ql.hidden = l.hidden;
     ql.in_frac = frac;
     ql.prefix = l.prefix;
     ql.layer = l.layer;
     ql.has_bias = l.has_bias;
-    ql.w_ih = quantize_matrix(l.w_ih, 4 * l.hidden, l.in, l.weight_bits);
-    ql.w_hh = quantize_matrix(l.w_hh, 4 * l.hidden, l.hidden, l.weight_bits);
+    const int rows = l.gate_rows();
+    ql.w_ih = quantize_matrix(l.w_ih, rows, l.in, l.weight_bits);
+    ql.w_hh = quantize_matrix(l.w_hh, rows, l.hidden, l.weight_bits);
     ql.gate_range = gate_range[k];
     ql.c_range = c_range[k];
     ql.h_range = h_range[k];
-    const std::string bias_name = l.tensor("bias_ih") + " + bias_hh_l" + std::to_string(l.layer);
-    for (int r = 0; r < 4 * l.hidden; ++r) {
+    const std::string sfx = "_l" + std::to_string(l.layer);
+    const std::string bias_name = l.cell == Cell::Gru ? l.tensor("bias_ih") + " (+ bias_hh" + sfx + " rows r, z)"
+                                                      : l.tensor("bias_ih") + " + bias_hh" + sfx;
+    for (int r = 0; r < rows; ++r) {
       const double acc_x = std::ldexp(ql.w_ih.scale[r], -frac);
+      const double acc_h = std::ldexp(ql.w_hh.scale[r], -15);
       ql.bias.push_back(quantize_bias(l.b[r], acc_x, bias_name, r, m.weights_path));
+      if (l.cell == Cell::Gru) ql.bias_hh.push_back(quantize_bias(l.b_hh[r], acc_h, l.tensor("bias_hh"), r, m.weights_path));
       ql.requant_ih.push_back(checked_requant(acc_x / std::ldexp(1.0, -12), m.weights_path, l.tensor("weight_ih"), r));
-      ql.requant_hh.push_back(checked_requant(std::ldexp(ql.w_hh.scale[r], -15) / std::ldexp(1.0, -12), m.weights_path, l.tensor("weight_hh"), r));
+      ql.requant_hh.push_back(checked_requant(acc_h / std::ldexp(1.0, -12), m.weights_path, l.tensor("weight_hh"), r));
     }
     q.lstm.push_back(ql);
     frac = 15;  // h in Q0.15
@@ -264,7 +271,7 @@ bool at_rail(std::int16_t v) noexcept { return v == 32767 || v == -32768; }
 IntRunner::IntRunner(const QuantModel& q) : q_(q), sat_(q.lstm.size() + q.dense.size()) {
   for (const QuantLstm& l : q.lstm) {
     h_.emplace_back(static_cast<std::size_t>(l.hidden), std::int16_t{0});
-    c_.emplace_back(static_cast<std::size_t>(l.hidden), std::int16_t{0});
+    c_.emplace_back(static_cast<std::size_t>(l.cell == Cell::Lstm ? l.hidden : 0), std::int16_t{0});
   }
 }
 
@@ -282,10 +289,25 @@ void IntRunner::forward(const std::int16_t* in, std::int16_t* out) {
     std::vector<std::int16_t>& h = h_[k];
     std::vector<std::int16_t>& c = c_[k];
     const int H = l.hidden;
-    std::vector<std::int16_t> gx(4 * H), gh(4 * H);
-    for (int r = 0; r < 4 * H; ++r) {
+    std::vector<std::int16_t> gx(static_cast<std::size_t>(l.gate_rows())), gh(gx.size());
+    for (int r = 0; r < l.gate_rows(); ++r) {
       gx[r] = kern::requantize(l.bias[r] + exact_dot(&l.w_ih.q[static_cast<std::size_t>(r) * l.in], cur.data(), l.in), l.requant_ih[r]);
-      gh[r] = kern::requantize(exact_dot(&l.w_hh.q[static_cast<std::size_t>(r) * H], h.data(), H), l.requant_hh[r]);
+      const std::int64_t bias_h = l.bias_hh.empty() ? 0 : l.bias_hh[r];
+      gh[r] = kern::requantize(bias_h + exact_dot(&l.w_hh.q[static_cast<std::size_t>(r) * H], h.data(), H), l.requant_hh[r]);
+    }
+    if (l.cell == Cell::Gru) {
+      // The same operations, in the same order, as kern::Gru::step.
+      for (int j = 0; j < H; ++j) {
+        const q15_t r_pre = kern::add_sat16(gx[j], gh[j]), z_pre = kern::add_sat16(gx[H + j], gh[H + j]);
+        const std::int32_t rg = kern::sigmoid_q15(r_pre), zg = kern::sigmoid_q15(z_pre);
+        const q15_t n_pre = kern::gru_n_preactivation(gx[2 * H + j], gh[2 * H + j], rg);
+        h[j] = kern::gru_blend(zg, kern::tanh_q15(n_pre), h[j]);
+        sat_[stage].saturated += at_rail(r_pre) + at_rail(z_pre) + at_rail(n_pre);
+        sat_[stage].total += 3;
+        last_sat_ += at_rail(h[j]);
+      }
+      cur = h;
+      continue;
     }
     // The same operations, in the same order, as kern::Lstm::step.
     for (int j = 0; j < H; ++j) {

@@ -38,7 +38,10 @@ struct Row {
   std::string ranges;
 };
 
-std::string lstm_row_name(const QuantModel& q, std::size_t k) { return q.lstm.size() == 1 ? "lstm" : "lstm" + std::to_string(k); }
+std::string lstm_row_name(const QuantModel& q, std::size_t k) {
+  const std::string base = cell_name(q.lstm[k].cell);
+  return q.lstm.size() == 1 ? base : base + std::to_string(k);
+}
 
 std::string saturation_text(const Evaluation& e, std::size_t stage) {
   if (stage >= e.saturation.size() || e.saturation[stage].total == 0) return "-";
@@ -101,12 +104,14 @@ std::vector<Row> rows_of(const QuantModel& q) {
   for (std::size_t k = 0; k < q.lstm.size(); ++k) {
     const auto& l = q.lstm[k];
     const std::string p = l.prefix.empty() ? "" : l.prefix + ".", sfx = "_l" + std::to_string(l.layer);
-    rows.push_back({lstm_row_name(q, k), "LSTM " + std::to_string(l.in) + "->" + std::to_string(l.hidden),
+    const bool gru = l.cell == Cell::Gru;
+    rows.push_back({lstm_row_name(q, k), cell_title(l.cell) + (" " + std::to_string(l.in)) + "->" + std::to_string(l.hidden),
                     p + "weight_ih" + sfx + ", " + p + "weight_hh" + sfx +
                         (l.has_bias ? ", " + p + "bias_ih" + sfx + " + " + p + "bias_hh" + sfx : std::string(", no bias")),
-                    "x " + q_name(l.in_frac) + ", gates Q3.12, h Q0.15, c Q4.11", "sigmoid/tanh", l.w_ih.bits, l.weight_bytes(), l.macs(),
-                    "gates " + range_text(l.gate_range) + " (fmt +-8), c " + range_text(l.c_range) + " (fmt +-16), h " +
-                        range_text(l.h_range)});
+                    "x " + q_name(l.in_frac) + (gru ? ", gates Q3.12, h Q0.15" : ", gates Q3.12, h Q0.15, c Q4.11"), "sigmoid/tanh",
+                    l.w_ih.bits, l.weight_bytes(), l.macs(),
+                    "gates " + range_text(l.gate_range) + " (fmt +-8), " + (gru ? std::string() : "c " + range_text(l.c_range) + " (fmt +-16), ") +
+                        "h " + range_text(l.h_range)});
   }
   for (std::size_t i = 0; i < q.dense.size(); ++i) {
     const auto& d = q.dense[i];
@@ -160,7 +165,9 @@ std::string report_markdown(const QuantModel& q, const ResolvedModel& m, const E
   for (const auto& r : rows_of(q))
     o += "| " + r.layer + " | " + r.kind + " | " + std::to_string(r.bits) + " | " + std::to_string(r.bytes) + " | " + std::to_string(r.macs) +
          " | " + r.formats + " | " + r.act + " | " + r.ranges + " | " + saturation_text(e, stage++) + " | " + r.tensors + " |\n";
-  o += "\nSaturation counts the calibration-set pre-activations (LSTM: gate sums) that hit the int16\n"
+  const bool gru = !q.lstm.empty() && q.lstm[0].cell == Cell::Gru;
+  o += std::string("\nSaturation counts the calibration-set pre-activations (") + (gru ? "GRU: r, z and n pre-activations" : "LSTM: gate sums") +
+       ") that hit the int16\n"
        "rails; before tanh/sigmoid (Q3.12, +-8) that is harmless, elsewhere raise `headroom`.\n";
   o += "\n## Fixed point vs float over the calibration set\n\n";
   o += "Fixed point = the generated float wrapper (normalise, quantise, integer kernels, dequantise,\nscale); float = the float model "
@@ -199,13 +206,17 @@ std::string report_json(const QuantModel& q, const ResolvedModel& m, const Evalu
   std::size_t bytes = 0, macs = 0;
   for (std::size_t k = 0; k < q.lstm.size(); ++k) {
     const auto& l = q.lstm[k];
-    layers.push_back({{"name", lstm_row_name(q, k)}, {"kind", "lstm"}, {"in", l.in}, {"hidden", l.hidden}, {"weight_bits", l.w_ih.bits},
+    layers.push_back({{"name", lstm_row_name(q, k)}, {"kind", cell_name(l.cell)}, {"in", l.in}, {"hidden", l.hidden}, {"weight_bits", l.w_ih.bits},
                       {"weight_bytes", l.weight_bytes()}, {"macs", l.macs()}, {"input_format", q_name(l.in_frac)},
                       {"gate_format", "Q3.12"}, {"cell_format", "Q4.11"}, {"hidden_format", "Q0.15"},
                       {"weight_absmax", r6(std::max(l.w_ih.absmax, l.w_hh.absmax))}, {"gate_range", range_json(l.gate_range)},
                       {"c_range", range_json(l.c_range)}, {"h_range", range_json(l.h_range)},
                       {"saturated", e.saturation[k].saturated}, {"saturation_samples", e.saturation[k].total}});
     if (q.lstm.size() > 1) layers.back()["layer"] = l.layer;
+    if (l.cell == Cell::Gru) {  // no cell state
+      layers.back().erase("cell_format");
+      layers.back().erase("c_range");
+    }
     if (!l.has_bias) layers.back()["bias"] = nullptr;
     bytes += l.weight_bytes();
     macs += l.macs();
@@ -255,7 +266,8 @@ std::string report_json(const QuantModel& q, const ResolvedModel& m, const Evalu
 std::string emit_golden_header(const QuantModel& q, const Evaluation& e, const EmitInputs& in) {
   std::string o = banner(in.digests);
   o += "// Golden vectors of model '" + q.name + "': the first " + std::to_string(e.golden_raw.size()) +
-       " steps of the first calibration sequence" + (!q.lstm.empty() ? " (consecutive LSTM steps from reset)" : "") +
+       " steps of the first calibration sequence" +
+       (!q.lstm.empty() ? std::string(" (consecutive ") + cell_title(q.lstm[0].cell) + " steps from reset)" : std::string()) +
        ".\n// kInputQ = Model::quantize_input(kRawInput), kOutputQ = Model::forward(kInputQ), as computed by\n"
        "// quadfx-codegen's integer runner; the compiled model must reproduce them bit for bit.\n";
   o += "#pragma once\n\n#include <cstdint>\n\nnamespace quadfx::weights::" + q.name + "::golden {\n\n";

@@ -116,6 +116,24 @@ Activation parse_activation(const std::string& file, const std::string& where, c
   fail(file, "field '" + where + "': unknown activation '" + text + "' (elu, tanh, relu, sigmoid, none)");
 }
 
+// "lstm": {...} or "gru": {...}: the same fields for either cell.
+LstmSpec parse_recurrent(const std::string& path, const Fields& top, Cell cell) {
+  Fields l(path, cell_name(cell), top.at(cell_name(cell)));
+  l.allow({"prefix", "hidden_size", "weight_bits", "num_layers", "bias"});
+  LstmSpec ls;
+  ls.cell = cell;
+  ls.prefix = l.str("prefix", false);
+  ls.hidden_size = l.integer("hidden_size", false, 0, 1, 4096);
+  ls.weight_bits = weight_bits_field(path, l, 0);
+  ls.num_layers = l.integer("num_layers", false, 1, 1, 16);
+  if (l.has("bias")) {
+    const json& b = l.at("bias");
+    if (b.is_null() || (b.is_boolean() && !b.get<bool>())) ls.has_bias = false;
+    else if (!(b.is_boolean() && b.get<bool>()))
+      fail(path, "field '" + l.path("bias") + "' must be null or false (no bias tensors) or true (bias_ih_l<k> + bias_hh_l<k>, the default)");
+  }
+  return ls;
+}
 
 // Reads the tensors a spec names: records every use (for the unused-tensor check and the
 // report's dtype line) and checks every value is a finite float (the generated code and its
@@ -185,6 +203,9 @@ const char* activation_name(Activation a) noexcept {
   return "none";
 }
 
+const char* cell_name(Cell c) noexcept { return c == Cell::Gru ? "gru" : "lstm"; }
+const char* cell_title(Cell c) noexcept { return c == Cell::Gru ? "GRU" : "LSTM"; }
+
 std::string ModelSpec::weights_path() const { return resolve_relative(path, weights); }
 std::string ModelSpec::calibration_path() const { return resolve_relative(path, calibration); }
 
@@ -207,7 +228,7 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
   ModelSpec s;
   s.path = path;
   Fields top(path, "", j);
-  top.allow({"name", "weights", "calibration", "input_size", "weight_bits", "headroom", "input", "lstm", "mlp", "output",
+  top.allow({"name", "weights", "calibration", "input_size", "weight_bits", "headroom", "input", "lstm", "gru", "mlp", "output",
              "comment", "count_saturations", "ignore_tensors"});
   s.name = top.str("name", true);
   if (!is_cpp_identifier(s.name))
@@ -241,22 +262,9 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
     s.input_clip = in.number("clip", 0.0);
     if (s.input_clip < 0.0) fail(path, "field 'input.clip' must be >= 0 (0 = no clip)");
   }
-  if (top.has("lstm")) {
-    Fields l(path, "lstm", top.at("lstm"));
-    l.allow({"prefix", "hidden_size", "weight_bits", "num_layers", "bias"});
-    LstmSpec ls;
-    ls.prefix = l.str("prefix", false);
-    ls.hidden_size = l.integer("hidden_size", false, 0, 1, 4096);
-    ls.weight_bits = weight_bits_field(path, l, 0);
-    ls.num_layers = l.integer("num_layers", false, 1, 1, 16);
-    if (l.has("bias")) {
-      const json& b = l.at("bias");
-      if (b.is_null() || (b.is_boolean() && !b.get<bool>())) ls.has_bias = false;
-      else if (!(b.is_boolean() && b.get<bool>()))
-        fail(path, "field 'lstm.bias' must be null or false (no bias tensors) or true (bias_ih_l<k> + bias_hh_l<k>, the default)");
-    }
-    s.lstm = ls;
-  }
+  if (top.has("lstm") && top.has("gru")) fail(path, "fields 'lstm' and 'gru' both given: a model has one recurrent stage");
+  for (const Cell cell : {Cell::Lstm, Cell::Gru})
+    if (top.has(cell_name(cell))) s.lstm = parse_recurrent(path, top, cell);
   if (top.has("mlp")) {
     Fields m(path, "mlp", top.at("mlp"));
     m.allow({"prefix", "layers"});
@@ -292,7 +300,7 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
       s.mlp.push_back(d);
     }
   }
-  if (!s.lstm && s.mlp.empty()) fail(path, "a model needs an 'lstm' stage, an 'mlp' stage or both");
+  if (!s.lstm && s.mlp.empty()) fail(path, "a model needs an 'lstm' stage, an 'mlp' stage or both (or 'gru' for 'lstm')");
   if (top.has("output")) {
     Fields o(path, "output", top.at("output"));
     o.allow({"scale", "offset"});
@@ -317,43 +325,50 @@ ResolvedModel resolve_model(const ModelSpec& spec, const TensorFile& weights) {
 
   if (spec.lstm) {
     const LstmSpec& ls = *spec.lstm;
+    const int G = cell_gates(ls.cell);
+    const std::string title = cell_title(ls.cell);
     for (int layer = 0; layer < ls.num_layers; ++layer) {
       LstmWeights l;
+      l.cell = ls.cell;
       l.prefix = ls.prefix;
       l.layer = layer;
       l.has_bias = ls.has_bias;
       l.weight_bits = ls.weight_bits ? ls.weight_bits : spec.weight_bits;
       const std::string n_ih = l.tensor("weight_ih"), n_hh = l.tensor("weight_hh");
       const Tensor& w_ih = load.get(n_ih);
-      if (w_ih.shape.size() != 2 || w_ih.shape[0] % 4 != 0 || w_ih.shape[0] == 0 || w_ih.shape[1] == 0)
-        fail_tensor(wp, n_ih, "shape " + shape_text(w_ih.shape) + " must be [4*hidden, input] with both non-zero");
-      const int hidden = static_cast<int>(w_ih.shape[0] / 4);
+      if (w_ih.shape.size() != 2 || w_ih.shape[0] % G != 0 || w_ih.shape[0] == 0 || w_ih.shape[1] == 0)
+        fail_tensor(wp, n_ih, "shape " + shape_text(w_ih.shape) + " must be [" + std::to_string(G) + "*hidden, input] with both non-zero (" +
+                                  title + ")");
+      const int hidden = static_cast<int>(w_ih.shape[0] / G);
       if (hidden > 4096) fail_tensor(wp, n_ih, "hidden size " + std::to_string(hidden) + " exceeds 4096");
       if (ls.hidden_size && ls.hidden_size != hidden)
-        fail_tensor(wp, n_ih, "shape " + shape_text(w_ih.shape) + " does not match the spec's lstm.hidden_size " +
-                                  std::to_string(ls.hidden_size) + " (expected " + std::to_string(4 * ls.hidden_size) + " rows)");
+        fail_tensor(wp, n_ih, "shape " + shape_text(w_ih.shape) + " does not match the spec's " + cell_name(ls.cell) + ".hidden_size " +
+                                  std::to_string(ls.hidden_size) + " (expected " + std::to_string(G * ls.hidden_size) + " rows)");
       if (w_ih.shape[1] != width)
         fail_tensor(wp, n_ih, "has " + std::to_string(w_ih.shape[1]) + " input columns, " +
                                   (layer == 0 ? std::string("the spec's input_size is ") : "layer " + std::to_string(layer - 1) + " outputs ") +
                                   std::to_string(width));
       const Tensor& w_hh = load.get(n_hh);
-      if (w_hh.shape != std::vector<std::int64_t>{4 * hidden, hidden})
-        fail_tensor(wp, n_hh, "shape must be [" + std::to_string(4 * hidden) + ", " + std::to_string(hidden) + "]");
+      if (w_hh.shape != std::vector<std::int64_t>{G * hidden, hidden})
+        fail_tensor(wp, n_hh, "shape must be [" + std::to_string(G * hidden) + ", " + std::to_string(hidden) + "]");
       l.in = width;
       l.hidden = hidden;
       l.w_ih = w_ih.values;
       l.w_hh = w_hh.values;
-      l.b.assign(static_cast<std::size_t>(4 * hidden), 0.0);
+      l.b.assign(static_cast<std::size_t>(G * hidden), 0.0);
+      if (ls.cell == Cell::Gru) l.b_hh.assign(static_cast<std::size_t>(G * hidden), 0.0);
       if (ls.has_bias) {
         for (const std::string& n : {l.tensor("bias_ih"), l.tensor("bias_hh")}) {
           const Tensor& b = load.get(n);
-          if (b.shape != std::vector<std::int64_t>{4 * hidden}) fail_tensor(wp, n, "shape must be [" + std::to_string(4 * hidden) + "]");
-          for (int i = 0; i < 4 * hidden; ++i) l.b[i] += b.values[i];
+          if (b.shape != std::vector<std::int64_t>{G * hidden}) fail_tensor(wp, n, "shape must be [" + std::to_string(G * hidden) + "]");
+          // GRU: b_hn stays on the recurrent side (n = tanh(W_in x + b_in + r * (W_hn h + b_hn))).
+          const bool recurrent_side = ls.cell == Cell::Gru && n == l.tensor("bias_hh");
+          for (int i = 0; i < G * hidden; ++i) (recurrent_side && i >= 2 * hidden ? l.b_hh : l.b)[i] += b.values[i];
         }
       } else {
         for (const std::string& n : {l.tensor("bias_ih"), l.tensor("bias_hh")})
           if (weights.has(n))
-            fail_tensor(wp, n, "present but the spec says lstm.bias = null (remove the field to use the bias)");
+            fail_tensor(wp, n, "present but the spec says " + std::string(cell_name(ls.cell)) + ".bias = null (remove the field to use the bias)");
       }
       m.lstm.push_back(l);
       width = hidden;
@@ -363,8 +378,8 @@ ResolvedModel resolve_model(const ModelSpec& spec, const TensorFile& weights) {
     probe.layer = ls.num_layers;
     if (weights.has(probe.tensor("weight_ih")))
       fail_tensor(wp, probe.tensor("weight_ih"),
-                  "the file has more LSTM layers than the spec's lstm.num_layers = " + std::to_string(ls.num_layers) +
-                      " (set num_layers to the number of _l<k> layers)");
+                  "the file has more " + title + " layers than the spec's " + cell_name(ls.cell) + ".num_layers = " +
+                      std::to_string(ls.num_layers) + " (set num_layers to the number of _l<k> layers)");
   }
   int li = 0;
   for (const DenseSpec& ds : spec.mlp) {

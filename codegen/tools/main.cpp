@@ -68,17 +68,18 @@ int main(int argc, char** argv) {
 
   auto* ex = app.add_subcommand("example", "Write seeded example models (weights, calibration set, spec) for the pipeline");
   std::string ex_dir = "weights", ex_name, ex_kind, ex_sizes, ex_act = "elu";
-  int ex_bits = 16, ex_samples = 0, ex_steps = 50;
+  int ex_bits = 16, ex_samples = 0, ex_steps = 50, ex_layers = 1;
   std::uint64_t ex_seed = 0;
   ex->add_option("-o,--out-dir", ex_dir, "Folder for <name>.safetensors, <name>.calib.safetensors, <name>.spec.json")->capture_default_str();
   ex->add_option("--name", ex_name, "Model name (default: write the two standard examples, example_policy and example_estimator)");
-  ex->add_option("--kind", ex_kind, "mlp or lstm")->check(CLI::IsMember({"mlp", "lstm"}));
-  ex->add_option("--sizes", ex_sizes, "mlp: input,hidden...,output (e.g. 70,512,256,128,12); lstm: input,hidden,head_output (0: LSTM only)");
+  ex->add_option("--kind", ex_kind, "mlp, lstm or gru")->check(CLI::IsMember({"mlp", "lstm", "gru"}));
+  ex->add_option("--sizes", ex_sizes, "mlp: input,hidden...,output (e.g. 70,512,256,128,12); lstm/gru: input,hidden,head_output (0: no head)");
+  ex->add_option("--layers", ex_layers, "Stacked layers (lstm/gru num_layers)")->check(CLI::Range(1, 16))->capture_default_str();
   ex->add_option("--activation", ex_act, "Hidden activation of an mlp")->check(CLI::IsMember({"elu", "tanh", "relu", "sigmoid"}))->capture_default_str();
   ex->add_option("--weight-bits", ex_bits, "8 or 16")->check(CLI::IsMember({8, 16}))->capture_default_str();
   ex->add_option("--seed", ex_seed, "Random seed (default 1 for the policy, 2 for the estimator)");
-  ex->add_option("--samples", ex_samples, "Calibration rows (mlp, default 256) or sequences (lstm, default 16)");
-  ex->add_option("--steps", ex_steps, "Steps per calibration sequence (lstm)")->capture_default_str();
+  ex->add_option("--samples", ex_samples, "Calibration rows (mlp, default 256) or sequences (lstm/gru, default 16)");
+  ex->add_option("--steps", ex_steps, "Steps per calibration sequence (lstm/gru)")->capture_default_str();
 
   CLI11_PARSE(app, argc, argv);
 
@@ -139,7 +140,8 @@ int main(int argc, char** argv) {
         o.activation = ex_act;
         o.weight_bits = ex_bits;
         o.seed = ex_seed ? ex_seed : 1;
-        o.calib_samples = ex_samples ? ex_samples : (ex_kind == "lstm" ? 16 : 256);
+        o.calib_samples = ex_samples ? ex_samples : (ex_kind == "mlp" ? 256 : 16);
+        o.layers = ex_layers;
         o.calib_steps = ex_steps;
         todo = {o};
       }

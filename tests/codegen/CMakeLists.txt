@@ -3,8 +3,11 @@ if(CMAKE_CROSSCOMPILING)
   # On the board: the committed generated models against their golden vectors (label target).
   include(QuadfxTarget OPTIONAL)
   if(COMMAND quadfx_add_firmware AND TARGET quadfx::hal)
-    quadfx_add_firmware(quadfx-target-generated SOURCES target_generated.cpp LIBS quadfx::weights)
-    target_include_directories(quadfx-target-generated PRIVATE ${PROJECT_SOURCE_DIR}/tests/target)
+    # + the test models (GRU int16 / int8, 2-layer LSTM) committed under models/generated.
+    file(GLOB QUADFX_CODEGEN_TEST_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/generated/*.cpp)
+    quadfx_add_firmware(quadfx-target-generated SOURCES target_generated.cpp ${QUADFX_CODEGEN_TEST_MODEL_SOURCES} LIBS quadfx::weights)
+    target_include_directories(quadfx-target-generated PRIVATE ${PROJECT_SOURCE_DIR}/tests/target
+                               ${CMAKE_CURRENT_SOURCE_DIR}/models/generated)
     target_compile_definitions(quadfx-target-generated PRIVATE QUADFX_ICOUNT_SHIFT=0)
     quadfx_add_target_test(quadfx-target-generated TEST_NAME target.generated_models TIMEOUT 300 ICOUNT_SHIFT 0)
   endif()
@@ -34,15 +37,24 @@ target_compile_definitions(quadfx-test-codegen-malformed PRIVATE
 add_dependencies(quadfx-test-codegen-malformed quadfx-codegen)
 gtest_discover_tests(quadfx-test-codegen-malformed TEST_PREFIX "codegen." PROPERTIES LABELS functional)
 
-# The committed generated models against the golden vectors in their reports.
+# The committed generated models against the golden vectors in their reports, and the test
+# models of tests/codegen/models (seeded GRU int16 / int8 and 2-layer LSTM, written by
+# `quadfx-codegen example`, generated into models/generated, compiled for host and target).
+file(GLOB QUADFX_CODEGEN_TEST_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/generated/*.cpp)
+add_library(quadfx_codegen_test_models STATIC ${QUADFX_CODEGEN_TEST_MODEL_SOURCES})
+target_include_directories(quadfx_codegen_test_models PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/models/generated)
+target_link_libraries(quadfx_codegen_test_models PUBLIC quadfx::kernels PRIVATE quadfx_embedded_flags)
 add_executable(quadfx-test-generated-models test_generated.cpp)
-target_link_libraries(quadfx-test-generated-models PRIVATE quadfx::weights nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(quadfx-test-generated-models PRIVATE quadfx::weights quadfx_codegen_test_models nlohmann_json::nlohmann_json
+                      GTest::gtest_main)
 target_compile_definitions(quadfx-test-generated-models PRIVATE QUADFX_WEIGHTS_DIR="${QUADFX_WEIGHTS_DIR}")
 gtest_discover_tests(quadfx-test-generated-models TEST_PREFIX "codegen." PROPERTIES LABELS functional)
 
-# --check for every committed model spec and the decision table: generated files up to date.
+# --check for every committed model spec (weights/ and models/ here) and the decision table:
+# generated files up to date.
 file(GLOB QUADFX_COMMITTED_SPECS CONFIGURE_DEPENDS ${QUADFX_WEIGHTS_DIR}/*.spec.json)
-foreach(spec IN LISTS QUADFX_COMMITTED_SPECS)
+file(GLOB QUADFX_CODEGEN_TEST_SPECS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/*.spec.json)
+foreach(spec IN LISTS QUADFX_COMMITTED_SPECS QUADFX_CODEGEN_TEST_SPECS)
   get_filename_component(spec_name ${spec} NAME)
   string(REPLACE ".spec.json" "" model ${spec_name})
   add_test(NAME codegen.check.${model} COMMAND quadfx-codegen generate --check ${spec})

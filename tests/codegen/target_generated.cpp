@@ -1,14 +1,22 @@
 // On the board (QEMU): the committed generated models reproduce, bit for bit, the golden
-// integers quadfx-codegen computed on the host (weights/generated/<name>.golden.hpp), the LSTM
-// state persists until reset(), the decision table is exact on its grid; and the instructions
-// per inference are printed (figures only: -icount, see tests/target/bench_target.cpp).
+// integers quadfx-codegen computed on the host (weights/generated/<name>.golden.hpp and the test
+// models' tests/codegen/models/generated: GRU int16, GRU int8 + head, 2-layer LSTM), the
+// recurrent state persists until reset(), the decision table is exact on its grid; and the
+// instructions per inference are printed (figures only: -icount, see tests/target/bench_target.cpp).
 #include <cstdint>
 
 #include "decision_table.hpp"
 #include "example_estimator.golden.hpp"
 #include "example_estimator.hpp"
+#include "example_gru.golden.hpp"
+#include "example_gru.hpp"
+#include "example_gru_i8.golden.hpp"
+#include "example_gru_i8.hpp"
+#include "example_lstm2.golden.hpp"
+#include "example_lstm2.hpp"
 #include "example_policy.golden.hpp"
 #include "example_policy.hpp"
+#include "golden_sequence.hpp"
 #include "harness.hpp"
 #include "quadfx/hal/board.hpp"
 
@@ -76,6 +84,49 @@ QFX_TEST(example_estimator_golden_sequence_and_state) {
   QFX_CHECK_EQ(y[0], first);  // reset() restores the step-0 result
   quadfx::hal::log_printf("  example_estimator step: %.0f instructions, %u MACs, %.2f instructions/MAC\n", n,
                           static_cast<unsigned>(M::kMacs), n / static_cast<double>(M::kMacs));
+}
+
+namespace {
+
+// Golden sequence + state checks (golden_sequence.hpp, as the host test runs them), then the
+// instructions of one step from reset.
+template <typename M, int Steps, int In, int Out>
+void check_recurrent_model(const char* name, const float (&raw)[Steps][In], const std::int16_t (&in_q)[Steps][In],
+                           const std::int16_t (&out_q)[Steps][Out]) noexcept {
+  static typename M::State state;
+  const auto r = quadfx::codegen_test::run_golden_sequence<M>(raw, in_q, out_q, state);
+  QFX_CHECK_EQ(r.input_mismatches, 0);
+  QFX_CHECK_EQ(r.output_mismatches, 0);
+  QFX_CHECK_EQ(r.first_bad_step, -1);
+  QFX_CHECK(r.state_persists);
+  QFX_CHECK(r.reset_restores);
+  alignas(8) q15_t x[M::kInputSize];
+  q15_t y[M::kOutputSize];
+  M::quantize_input(raw[0], x);
+  state.reset();
+  const double n = instructions([&] { M::forward(x, state, y); });
+  quadfx::hal::log_printf("  %s step: %d golden steps bit-exact, %.0f instructions, %u MACs, %.2f instructions/MAC\n", name,
+                          r.output_mismatches == 0 && r.input_mismatches == 0 ? Steps : 0, n, static_cast<unsigned>(M::kMacs),
+                          n / static_cast<double>(M::kMacs));
+}
+
+}  // namespace
+
+QFX_TEST(example_gru_golden_sequence_and_state) {
+  namespace g = quadfx::weights::example_gru::golden;
+  check_recurrent_model<quadfx::weights::example_gru::Model>("example_gru (GRU 45->64, int16)", g::kRawInput, g::kInputQ, g::kOutputQ);
+}
+
+QFX_TEST(example_gru_i8_golden_sequence_and_state) {
+  namespace g = quadfx::weights::example_gru_i8::golden;
+  check_recurrent_model<quadfx::weights::example_gru_i8::Model>("example_gru_i8 (GRU 45->64 int8 + dense 64->1)", g::kRawInput,
+                                                                g::kInputQ, g::kOutputQ);
+}
+
+QFX_TEST(example_lstm2_golden_sequence_and_state) {
+  namespace g = quadfx::weights::example_lstm2::golden;
+  check_recurrent_model<quadfx::weights::example_lstm2::Model>("example_lstm2 (LSTM 45->64->64, int16)", g::kRawInput, g::kInputQ,
+                                                               g::kOutputQ);
 }
 
 QFX_TEST(decision_table_exact_on_grid) {

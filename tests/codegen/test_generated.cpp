@@ -7,7 +7,14 @@
 #include <nlohmann/json.hpp>
 
 #include "example_estimator.hpp"
+#include "example_gru.golden.hpp"
+#include "example_gru.hpp"
+#include "example_gru_i8.golden.hpp"
+#include "example_gru_i8.hpp"
+#include "example_lstm2.golden.hpp"
+#include "example_lstm2.hpp"
 #include "example_policy.hpp"
+#include "golden_sequence.hpp"
 
 namespace {
 
@@ -75,3 +82,23 @@ TEST(GeneratedModels, EstimatorReproducesGoldenSequenceAndKeepsState) {
   M::forward(x0, st, y);
   EXPECT_EQ(y[0], first_out[0]);
 }
+
+// The test models of tests/codegen/models (seeded GRU int16 / int8 + head, 2-layer LSTM): the
+// golden sequence from reset, state persistence and reset(), as target.generated_models runs it.
+#define QFX_GOLDEN_SEQUENCE_TEST(test, ns)                                                                   \
+  TEST(GeneratedModels, test) {                                                                              \
+    namespace g = quadfx::weights::ns::golden;                                                               \
+    using M = quadfx::weights::ns::Model;                                                                    \
+    static_assert(g::kSequential, "recurrent golden steps are consecutive from reset");                     \
+    M::State state;                                                                                          \
+    const auto r = quadfx::codegen_test::run_golden_sequence<M>(g::kRawInput, g::kInputQ, g::kOutputQ, state); \
+    EXPECT_GE(r.steps, 4);                                                                                   \
+    EXPECT_EQ(r.input_mismatches, 0) << "first bad step " << r.first_bad_step;                              \
+    EXPECT_EQ(r.output_mismatches, 0) << "first bad step " << r.first_bad_step;                             \
+    EXPECT_TRUE(r.state_persists);                                                                           \
+    EXPECT_TRUE(r.reset_restores);                                                                           \
+  }
+QFX_GOLDEN_SEQUENCE_TEST(GruInt16ReproducesGoldenSequenceAndKeepsState, example_gru)
+QFX_GOLDEN_SEQUENCE_TEST(GruInt8WithHeadReproducesGoldenSequenceAndKeepsState, example_gru_i8)
+QFX_GOLDEN_SEQUENCE_TEST(StackedLstmReproducesGoldenSequenceAndKeepsState, example_lstm2)
+#undef QFX_GOLDEN_SEQUENCE_TEST

@@ -3,13 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "quadfx/codegen/emit.hpp"
 #include "quadfx/codegen/example.hpp"
 #include "quadfx/codegen/quantize.hpp"
 #include "quadfx/kernels/activations.hpp"
 #include "quadfx/kernels/dense.hpp"
+#include "quadfx/kernels/gru.hpp"
 #include "quadfx/kernels/lstm.hpp"
+#include "quadfx/kernels/reference.hpp"
 
 namespace qc = quadfx::codegen;
 namespace kern = quadfx::kern;
@@ -91,9 +94,10 @@ TEST(Packing, CodegenPacksExactlyAsTheKernels) {
 
 namespace {
 
-// A small random model: optional LSTM then dense layers with the given activations.
+// A small random model: optional recurrent stage (`layers` LSTM or GRU cells) then dense layers
+// with the given activations.
 qc::ResolvedModel random_model(std::uint64_t seed, int in, int lstm_hidden, const std::vector<int>& outs,
-                               const std::vector<qc::Activation>& acts, int bits) {
+                               const std::vector<qc::Activation>& acts, int bits, qc::Cell cell = qc::Cell::Lstm, int layers = 1) {
   qc::SeededRng rng(seed);
   qc::ResolvedModel m;
   m.spec.name = "t";
@@ -101,14 +105,19 @@ qc::ResolvedModel random_model(std::uint64_t seed, int in, int lstm_hidden, cons
   m.spec.weight_bits = bits;
   m.spec.input_clip = 4.0;
   int width = in;
-  if (lstm_hidden > 0) {
+  for (int k = 0; k < layers && lstm_hidden > 0; ++k) {
     qc::LstmWeights l;
-    l.in = in;
+    l.cell = cell;
+    l.layer = k;
+    l.in = width;
     l.hidden = lstm_hidden;
     l.weight_bits = bits;
-    for (int i = 0; i < 4 * lstm_hidden * in; ++i) l.w_ih.push_back(rng.uniform(-0.8, 0.8));
-    for (int i = 0; i < 4 * lstm_hidden * lstm_hidden; ++i) l.w_hh.push_back(rng.uniform(-0.8, 0.8));
-    for (int i = 0; i < 4 * lstm_hidden; ++i) l.b.push_back(rng.uniform(-0.5, 0.5));
+    const int rows = l.gate_rows();
+    for (int i = 0; i < rows * width; ++i) l.w_ih.push_back(rng.uniform(-0.8, 0.8));
+    for (int i = 0; i < rows * lstm_hidden; ++i) l.w_hh.push_back(rng.uniform(-0.8, 0.8));
+    for (int i = 0; i < rows; ++i) l.b.push_back(rng.uniform(-0.5, 0.5));
+    if (cell == qc::Cell::Gru)  // b_hn on the n rows, zeros on r and z (as resolve_model splits bias_hh)
+      for (int i = 0; i < rows; ++i) l.b_hh.push_back(i >= 2 * lstm_hidden ? rng.uniform(-0.5, 0.5) : 0.0);
     m.lstm.push_back(l);
     width = lstm_hidden;
   }
@@ -264,6 +273,100 @@ void lstm_runner_matches_kernels(int bits) {
 
 TEST(IntRunner, LstmIsBitExactWithTheKernelsAcrossStepsInt8) { lstm_runner_matches_kernels<std::int8_t>(8); }
 TEST(IntRunner, LstmIsBitExactWithTheKernelsAcrossStepsInt16) { lstm_runner_matches_kernels<std::int16_t>(16); }
+
+// Two stacked GRU cells 6 -> 5 -> 5 and a dense head: codegen's runner against kern::Gru, every
+// step and across a reset, with the weights as codegen quantised and packed them.
+template <typename W>
+void gru_runner_matches_kernels(int bits) {
+  const auto m = random_model(31 + bits, 6, 5, {3}, {qc::Activation::None}, bits, qc::Cell::Gru, 2);
+  qc::FloatModel fm(m);
+  const auto calib = random_calibration(7, 6, 4, 20);
+  const auto q = qc::quantize_model(fm, calib);
+  ASSERT_EQ(q.lstm.size(), 2u);
+  ASSERT_EQ(q.lstm[0].bias_hh.size(), 15u);
+  EXPECT_EQ(q.lstm[0].macs(), 15u * (6 + 5));
+  using G0 = kern::Gru<6, 5, W>;
+  using G1 = kern::Gru<5, 5, W>;
+  const auto in0 = pack<6, 15, W>(q.lstm[0].w_ih, &q.lstm[0].bias, q.lstm[0].requant_ih);
+  const auto rec0 = pack<5, 15, W>(q.lstm[0].w_hh, &q.lstm[0].bias_hh, q.lstm[0].requant_hh);
+  const auto in1 = pack<5, 15, W>(q.lstm[1].w_ih, &q.lstm[1].bias, q.lstm[1].requant_ih);
+  const auto rec1 = pack<5, 15, W>(q.lstm[1].w_hh, &q.lstm[1].bias_hh, q.lstm[1].requant_hh);
+  const auto phead = pack<5, 3, W>(q.dense[0].w, &q.dense[0].bias, q.dense[0].requant);
+  const typename G0::Params p0{params<6, 15, W>(in0), params<5, 15, W>(rec0)};
+  const typename G1::Params p1{params<5, 15, W>(in1), params<5, 15, W>(rec1)};
+  typename G0::State s0;
+  typename G1::State s1;
+  s0.reset();
+  s1.reset();
+  qc::IntRunner runner(q);
+  qc::SeededRng rng(8);
+  int moved = 0;
+  for (int t = 0; t < 300; ++t) {
+    if (t == 150) {
+      s0.reset();
+      s1.reset();
+      runner.reset();
+    }
+    alignas(8) kern::q15_t x[8];
+    for (int i = 0; i < 6; ++i) x[i] = static_cast<kern::q15_t>(std::floor(rng.uniform(-20000.0, 20000.0)));
+    const kern::q15_t before = s1.h[0];
+    G0::step(p0, x, s0);
+    G1::step(p1, s0.h, s1);
+    moved += s1.h[0] != before;
+    alignas(8) kern::q15_t y[4];
+    kern::Dense<5, 3, W>::forward(params<5, 3, W>(phead), s1.h, y);
+    kern::q15_t got[3];
+    runner.forward(x, got);
+    for (int o = 0; o < 3; ++o) ASSERT_EQ(got[o], y[o]) << "step " << t << " output " << o;
+  }
+  EXPECT_GT(moved, 250) << "the state must evolve for the comparison to mean something";
+}
+
+TEST(IntRunner, StackedGruIsBitExactWithTheKernelsAcrossStepsInt8) { gru_runner_matches_kernels<std::int8_t>(8); }
+TEST(IntRunner, StackedGruIsBitExactWithTheKernelsAcrossStepsInt16) { gru_runner_matches_kernels<std::int16_t>(16); }
+
+// The GRU kernel (tables, Q3.12 gates) against GruF (float, libm) on the same float weights:
+// the kernel's fixed point tracks the reference over a sequence, its gates included.
+TEST(Quantize, GruFixedPointTracksTheFloatReferencePerGate) {
+  constexpr int kIn = 6, kH = 5;
+  const auto m = random_model(41, kIn, kH, {}, {}, 16, qc::Cell::Gru, 1);
+  qc::FloatModel fm(m);
+  const auto calib = random_calibration(9, kIn, 2, 40);
+  const auto q = qc::quantize_model(fm, calib);
+  using G = kern::Gru<kIn, kH, std::int16_t>;
+  const auto in = pack<kIn, 3 * kH, std::int16_t>(q.lstm[0].w_ih, &q.lstm[0].bias, q.lstm[0].requant_ih);
+  const auto rec = pack<kH, 3 * kH, std::int16_t>(q.lstm[0].w_hh, &q.lstm[0].bias_hh, q.lstm[0].requant_hh);
+  const G::Params p{params<kIn, 3 * kH, std::int16_t>(in), params<kH, 3 * kH, std::int16_t>(rec)};
+  // GruF takes PyTorch's tensors: bias_ih and bias_hh rebuilt from the model's split (b_hh = 0 on r, z).
+  const auto& l = m.lstm[0];
+  std::vector<float> w_ih(l.w_ih.begin(), l.w_ih.end()), w_hh(l.w_hh.begin(), l.w_hh.end());
+  std::vector<float> b_ih(l.b.begin(), l.b.end()), b_hh(l.b_hh.begin(), l.b_hh.end());
+  const kern::GruF<kIn, kH>::Params pf{w_ih.data(), w_hh.data(), b_ih.data(), b_hh.data()};
+  G::State s;
+  kern::GruF<kIn, kH>::State sf;
+  s.reset();
+  sf.reset();
+  G::Gates g;
+  kern::GruF<kIn, kH>::Gates gf;
+  float worst_h = 0.0f, worst_gate = 0.0f;
+  for (const auto& row : calib.sequences[0]) {
+    std::vector<float> raw(row.begin(), row.end()), xf(kIn);
+    alignas(8) kern::q15_t x[8];
+    qc::quantize_input(m, q.input_frac, raw.data(), x);
+    for (int i = 0; i < kIn; ++i) xf[i] = static_cast<float>(x[i]) * std::ldexp(1.0f, -q.input_frac);  // the same input
+    G::step(p, x, s, &g);
+    kern::GruF<kIn, kH>::step(pf, xf.data(), sf, &gf);
+    for (int j = 0; j < kH; ++j) {
+      worst_h = std::max(worst_h, std::fabs(kern::Q0_15::to_float(s.h[j]) - sf.h[j]));
+      worst_gate = std::max({worst_gate, std::fabs(kern::Q0_15::to_float(g.r[j]) - gf.r[j]),
+                             std::fabs(kern::Q0_15::to_float(g.z[j]) - gf.z[j]), std::fabs(kern::Q0_15::to_float(g.n[j]) - gf.n[j])});
+    }
+  }
+  std::printf("kern::Gru int16 vs GruF over 40 steps: max |h| diff %.2e, max gate diff %.2e\n", worst_h, worst_gate);
+  EXPECT_LT(worst_h, 2e-3);
+  EXPECT_LT(worst_gate, 2e-3);
+  EXPECT_GT(worst_h, 0.0) << "fixed point is not float: a zero difference means the comparison is vacuous";
+}
 
 TEST(Quantize, CalibratedFixedPointTracksTheFloatModel) {
   using qc::Activation;

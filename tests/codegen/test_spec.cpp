@@ -28,6 +28,15 @@ std::string spec_error(const std::string& text) {
   return "";
 }
 
+std::string resolve_error(const qc::ModelSpec& s, const qc::TensorFile& w) {
+  try {
+    qc::resolve_model(s, w);
+  } catch (const qc::Error& e) {
+    return e.what();
+  }
+  return "resolved without an error";
+}
+
 const char* kMlp = R"({
   "name": "pol", "weights": "pol.safetensors", "calibration": "calib/pol.calib.safetensors",
   "input_size": 3, "weight_bits": 8, "headroom": 1.5,
@@ -170,19 +179,24 @@ TEST(Spec, StackedLstmReadsEveryLayerAndRefusesLeftOverLayers) {
   EXPECT_EQ(m.dtypes.at("F32"), 8);
 }
 
-TEST(Spec, LstmWithoutBias) {
-  const auto s = qc::parse_spec_text(R"({"name": "e", "weights": "w", "input_size": 2, "lstm": {"bias": null}})", "e.spec.json");
-  qc::TensorFile w;
-  w.path = "w";
-  w.tensors["weight_ih_l0"] = filled({12, 2}, 0.1);
-  w.tensors["weight_hh_l0"] = filled({12, 3}, 0.1);
-  const auto m = qc::resolve_model(s, w);
-  EXPECT_FALSE(m.lstm[0].has_bias);
-  EXPECT_EQ(m.lstm[0].b, std::vector<double>(12, 0.0));
-  w.tensors["bias_ih_l0"] = filled({12}, 0.25);
-  EXPECT_THROW(qc::resolve_model(s, w), qc::Error);  // a bias the spec says is absent
-  EXPECT_NE(spec_error(R"({"name": "e", "weights": "w", "input_size": 2, "lstm": {"bias": "b"}})").find("'lstm.bias' must be null or false"),
-            std::string::npos);
+TEST(Spec, RecurrentLayersWithoutBias) {
+  for (const auto& [cell, gates] : {std::pair<std::string, int>{"lstm", 4}, std::pair<std::string, int>{"gru", 3}}) {
+    const auto s = qc::parse_spec_text(R"({"name": "e", "weights": "w", "input_size": 2, ")" + cell + R"(": {"bias": null}})", "e.spec.json");
+    qc::TensorFile w;
+    w.path = "w";
+    w.tensors["weight_ih_l0"] = filled({3 * gates, 2}, 0.1);
+    w.tensors["weight_hh_l0"] = filled({3 * gates, 3}, 0.1);
+    const auto m = qc::resolve_model(s, w);
+    EXPECT_FALSE(m.lstm[0].has_bias);
+    EXPECT_EQ(m.lstm[0].b, std::vector<double>(3 * gates, 0.0));
+    EXPECT_EQ(m.lstm[0].b_hh, std::vector<double>(cell == "gru" ? 9 : 0, 0.0)) << cell;
+    w.tensors["bias_hh_l0"] = filled({3 * gates}, 0.25);  // a bias the spec says is absent
+    EXPECT_NE(resolve_error(s, w).find("tensor 'bias_hh_l0': present but the spec says " + cell + ".bias = null"), std::string::npos)
+        << resolve_error(s, w);
+    EXPECT_NE(spec_error(R"({"name": "e", "weights": "w", "input_size": 2, ")" + cell + R"(": {"bias": "b"}})")
+                  .find("'" + cell + ".bias' must be null or false"),
+              std::string::npos);
+  }
 }
 
 TEST(Spec, RecurrentCalibrationMustBeSequences) {
@@ -205,4 +219,57 @@ TEST(Spec, InputKindFromTheContent) {
   EXPECT_EQ(qc::detect_input_kind(R"({"weights": "w"})", "a.json"), qc::InputKind::ModelSpec);
   EXPECT_EQ(qc::detect_input_kind(R"({"com_height_offset_m": []})", "a.spec.json"), qc::InputKind::DecisionTable);
   EXPECT_THROW(qc::detect_input_kind("[1]", "a.json"), qc::Error);
+}
+
+TEST(Spec, GruKeepsBhnOnTheRecurrentSideAndStacks) {
+  const auto s = qc::parse_spec_text(R"({"name": "g", "weights": "w", "input_size": 2, "gru": {"prefix": "gru", "num_layers": 2}})",
+                                     "g.spec.json");
+  ASSERT_TRUE(s.lstm.has_value());
+  EXPECT_EQ(s.lstm->cell, qc::Cell::Gru);
+  qc::TensorFile w;
+  w.path = "w";
+  for (int k = 0; k < 2; ++k) {
+    const std::string sfx = "_l" + std::to_string(k);
+    w.tensors["gru.weight_ih" + sfx] = filled({9, k == 0 ? 2 : 3}, 0.1);  // 3H rows, H = 3
+    w.tensors["gru.weight_hh" + sfx] = filled({9, 3}, 0.1);
+    w.tensors["gru.bias_ih" + sfx] = filled({9}, 0.25);
+    w.tensors["gru.bias_hh" + sfx] = filled({9}, 0.5);
+  }
+  const auto m = qc::resolve_model(s, w);
+  ASSERT_EQ(m.lstm.size(), 2u);
+  EXPECT_EQ(m.lstm[0].cell, qc::Cell::Gru);
+  EXPECT_EQ(m.lstm[0].hidden, 3);
+  EXPECT_EQ(m.lstm[1].in, 3);
+  EXPECT_EQ(m.output_size(), 3);
+  // r, z rows (0..5): b_ih + b_hh folded on the input side; n rows (6..8): b_in there, b_hn apart.
+  EXPECT_DOUBLE_EQ(m.lstm[0].b[0], 0.75);
+  EXPECT_DOUBLE_EQ(m.lstm[0].b[5], 0.75);
+  EXPECT_DOUBLE_EQ(m.lstm[0].b[6], 0.25);
+  EXPECT_EQ(m.lstm[0].b_hh, (std::vector<double>{0, 0, 0, 0, 0, 0, 0.5, 0.5, 0.5}));
+  EXPECT_TRUE(m.unused_tensors.empty());
+  // An LSTM-shaped tensor (4H rows) read as a GRU with hidden_size 3 is refused by name.
+  const auto s3 = qc::parse_spec_text(R"({"name": "g", "weights": "w", "input_size": 2, "gru": {"prefix": "gru", "hidden_size": 4, "num_layers": 2}})",
+                                      "g.spec.json");
+  EXPECT_NE(resolve_error(s3, w).find(
+                "w: tensor 'gru.weight_ih_l0': shape [9, 2] does not match the spec's gru.hidden_size 4 (expected 12 rows)"),
+            std::string::npos)
+      << resolve_error(s3, w);
+  const auto s1 = qc::parse_spec_text(R"({"name": "g", "weights": "w", "input_size": 2, "gru": {"prefix": "gru"}})", "g.spec.json");
+  // layer _l1 left out of the spec:
+  EXPECT_NE(resolve_error(s1, w).find(
+                "tensor 'gru.weight_ih_l1': the file has more GRU layers than the spec's gru.num_layers = 1"),
+            std::string::npos)
+      << resolve_error(s1, w);
+  w.tensors["gru.weight_ih_l0"] = filled({8, 2}, 0.1);  // not a multiple of 3
+  EXPECT_NE(resolve_error(s, w).find(
+                "shape [8, 2] must be [3*hidden, input]"),
+            std::string::npos)
+      << resolve_error(s, w);
+}
+
+TEST(Spec, OneRecurrentStageWithTheGruFields) {
+  EXPECT_NE(spec_error(R"({"name": "g", "weights": "w", "input_size": 2, "gru": {}, "lstm": {}})").find("fields 'lstm' and 'gru' both given"),
+            std::string::npos);
+  EXPECT_NE(spec_error(R"({"name": "g", "weights": "w", "input_size": 2, "gru": {"cells": 2}})").find("unknown field 'gru.cells'"),
+            std::string::npos);
 }

@@ -11,12 +11,13 @@ namespace quadfx::codegen {
 
 struct ExampleOptions {
   std::string name = "example_policy";
-  std::string kind = "mlp";          // "mlp" (nn.Sequential "actor") or "lstm" (nn.LSTM + "head" Linear)
-  std::vector<int> sizes;            // mlp: input, hidden..., output; lstm: input, hidden, head output
+  std::string kind = "mlp";          // "mlp" (nn.Sequential "actor"), "lstm" (nn.LSTM "lstm" + "head" Linear) or "gru" (nn.GRU "gru" + head)
+  std::vector<int> sizes;            // mlp: input, hidden..., output; lstm/gru: input, hidden, head output (0: none)
+  int layers = 1;                    // lstm/gru: stacked layers (num_layers)
   std::string activation = "elu";    // hidden activation of an mlp
   int weight_bits = 16;
   std::uint64_t seed = 1;
-  int calib_samples = 256;           // mlp: rows; lstm: sequences of calib_steps
+  int calib_samples = 256;           // mlp: rows; lstm/gru: sequences of calib_steps
   int calib_steps = 50;
 };
 

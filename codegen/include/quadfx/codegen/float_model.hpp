@@ -16,15 +16,16 @@ namespace quadfx::codegen {
 /// Values seen inside the network during one forward call (for calibration).
 struct Trace {
   std::vector<double> input;                  // normalised input
-  std::vector<std::vector<double>> lstm_gates;    // per LSTM layer: 4H pre-activations (i, f, g, o)
-  std::vector<std::vector<double>> lstm_c, lstm_h;  // per LSTM layer: new cell and hidden state
+  std::vector<std::vector<double>> lstm_gates;    // per recurrent layer: gate pre-activations (LSTM i, f, g, o; GRU r, z, n)
+  std::vector<std::vector<double>> lstm_c, lstm_h;  // per recurrent layer: new cell (empty for a GRU) and hidden state
   std::vector<std::vector<double>> dense_pre; // per dense layer: W x + b
   std::vector<std::vector<double>> dense_out; // per dense layer: activation(W x + b)
 };
 
 class FloatModel {
  public:
-  /// Caller-owned LSTM state, one h and c per stacked layer (empty for a model without LSTM).
+  /// Caller-owned recurrent state, one h and c per stacked layer (c empty for a GRU; no layers
+  /// for an MLP).
   struct State {
     std::vector<std::vector<double>> h, c;
     void reset() {
@@ -38,13 +39,13 @@ class FloatModel {
   const ResolvedModel& model() const noexcept { return model_; }
   int input_size() const noexcept { return model_.input_size(); }
   int output_size() const noexcept { return model_.output_size(); }
-  bool has_lstm() const noexcept { return !model_.lstm.empty(); }
+  bool has_lstm() const noexcept { return !model_.lstm.empty(); }  // a recurrent stage (LSTM or GRU)
   State make_state() const;
 
   /// x[i] = clip((raw[i] - mean[i]) / std[i], -clip, clip).
   void normalise(const double* raw, double* x) const;
   /// Normalised input -> network output (before output scaling). `state` may be null for an
-  /// MLP; an LSTM model advances it by one step. `trace` (optional) records inner values.
+  /// MLP; a recurrent model advances it by one step. `trace` (optional) records inner values.
   void forward_normalised(const double* x, State* state, double* net_out, Trace* trace = nullptr) const;
   /// Raw input -> scaled output: normalise, network, y = net * scale + offset.
   void forward(const double* raw, State* state, double* out) const;

@@ -11,6 +11,8 @@
 //   Output format: F_pre (none/relu/elu) or Q0.15 (tanh/sigmoid).
 // - LSTM: the kernels' fixed formats (see lstm.hpp): x in F_in, h in Q0.15, c in Q4.11, gate
 //   pre-activations in Q3.12; weights per gate row as above.
+// - GRU: the same formats without c (gru.hpp); b_hn is a bias of the recurrent projection, at
+//   the h accumulator's scale.
 // "Fraction bits" F is chosen so that headroom x max |v| < 2^(15-F): F = 15 - ceil(log2(.)),
 // clamped to [0, 15].
 #pragma once
@@ -74,11 +76,14 @@ struct QuantDense {
   std::size_t macs() const noexcept { return static_cast<std::size_t>(in) * out; }
 };
 
+/// One recurrent layer (LSTM or GRU cell), G = cell_gates(cell) gates of H rows.
 struct QuantLstm {
+  Cell cell = Cell::Lstm;
   int in = 0, hidden = 0;
   int in_frac = 0;                        // format of x
-  QuantMatrix w_ih, w_hh;                 // [4H][in], [4H][H]
-  std::vector<std::int32_t> bias;         // [4H] at the scale of the x accumulator
+  QuantMatrix w_ih, w_hh;                 // [G*H][in], [G*H][H]
+  std::vector<std::int32_t> bias;         // [G*H] at the scale of the x accumulator
+  std::vector<std::int32_t> bias_hh;      // GRU: [3H] at the scale of the h accumulator (b_hn); LSTM: empty
   std::vector<kern::Requant> requant_ih;  // x accumulator -> Q3.12 gate
   std::vector<kern::Requant> requant_hh;  // h accumulator -> Q3.12 gate
   Range gate_range, c_range, h_range;
@@ -86,7 +91,8 @@ struct QuantLstm {
   int layer = 0;                          // index in the stack
   bool has_bias = true;
   std::size_t weight_bytes() const noexcept;
-  std::size_t macs() const noexcept { return static_cast<std::size_t>(4) * hidden * (in + hidden); }
+  int gate_rows() const noexcept { return cell_gates(cell) * hidden; }
+  std::size_t macs() const noexcept { return static_cast<std::size_t>(gate_rows()) * (in + hidden); }
 };
 
 struct QuantModel {
@@ -94,7 +100,7 @@ struct QuantModel {
   int input_size = 0, output_size = 0;
   int input_frac = 0;
   Range input_range;
-  std::vector<QuantLstm> lstm;            // stacked LSTM layers (empty: none)
+  std::vector<QuantLstm> lstm;            // stacked recurrent layers, LSTM or GRU (empty: none)
   std::vector<QuantDense> dense;
   bool count_saturations = false;
   int output_frac() const noexcept;
@@ -112,14 +118,14 @@ class IntRunner {
   /// in: input_size int16 in Q(15-input_frac); out: output_size int16 in Q(15-output_frac).
   void forward(const std::int16_t* in, std::int16_t* out);
 
-  /// Saturation counts since construction: per stage (each LSTM layer, then each dense
+  /// Saturation counts since construction: per stage (each recurrent layer, then each dense
   /// layer), how many int16 pre-activations hit -32768 or 32767, out of how many.
   struct Saturation {
     std::size_t saturated = 0, total = 0;
   };
   const std::vector<Saturation>& saturation() const noexcept { return sat_; }
   /// What the generated Model::forward counts for saturations() in the last call: dense
-  /// pre-activations and LSTM cell states at the int16 rails.
+  /// pre-activations, LSTM cell states and GRU hidden states at the int16 rails.
   std::uint32_t last_call_saturations() const noexcept { return last_sat_; }
 
  private:

@@ -1,11 +1,13 @@
 // Model spec (JSON) and the model it resolves to once its weights are loaded.
 //
-// A model is an optional LSTM stage followed by an optional MLP stage (at least one):
+// A model is an optional recurrent stage (stacked LSTM or GRU layers) followed by an optional MLP
+// stage (at least one):
 //   policy    = MLP                      (input -> dense ... dense -> output)
 //   estimator = LSTM + linear head       (input -> LSTM h -> dense -> output)
 // Tensor names follow PyTorch: nn.Sequential "<prefix>.<i>.weight/.bias", nn.LSTM
 // "<prefix>.weight_ih_l<k>" [4H, I], "weight_hh_l<k>" [4H, H], "bias_ih_l<k>", "bias_hh_l<k>" [4H]
-// (gate order i, f, g, o; k = 0 .. num_layers - 1). The format is documented with examples in codegen/README.md.
+// (gate order i, f, g, o; k = 0 .. num_layers - 1), nn.GRU the same names with 3H rows (gate
+// order r, z, n). The format is documented with examples in codegen/README.md.
 #pragma once
 
 #include <map>
@@ -36,12 +38,20 @@ struct DenseSpec {
   int expect_out = 0;            // 0: any; else the weight's rows must match
 };
 
+/// Cell of the recurrent stage: spec key "lstm" or "gru".
+enum class Cell { Lstm, Gru };
+const char* cell_name(Cell c) noexcept;      // "lstm" / "gru" (spec key, report kind)
+const char* cell_title(Cell c) noexcept;     // "LSTM" / "GRU"
+constexpr int cell_gates(Cell c) noexcept { return c == Cell::Lstm ? 4 : 3; }
+
+/// The recurrent stage of a spec ("lstm": {...} or "gru": {...}; same fields).
 struct LstmSpec {
+  Cell cell = Cell::Lstm;
   std::string prefix;            // "" or e.g. "lstm" (names become "lstm.weight_ih_l0")
   int hidden_size = 0;           // 0: from the tensors; else must match
   int weight_bits = 0;           // 0: the model's weight_bits
-  int num_layers = 1;            // stacked layers: tensors "_l0", "_l1", ... (nn.LSTM(num_layers=N))
-  bool has_bias = true;          // false: "bias": null (nn.LSTM(bias=False)), no bias_ih/bias_hh tensors
+  int num_layers = 1;            // stacked layers: tensors "_l0", "_l1", ... (nn.LSTM/GRU(num_layers=N))
+  bool has_bias = true;          // false: "bias": null (bias=False), no bias_ih/bias_hh tensors
   std::string tensor(const std::string& base) const { return prefix.empty() ? base : prefix + "." + base; }
 };
 
@@ -55,7 +65,7 @@ struct ModelSpec {
   double headroom = 1.25;        // activation format covers headroom x calibrated max |x|
   VectorSource input_mean, input_std;
   double input_clip = 0.0;       // 0: no clip; else normalised input clipped to +-clip
-  std::optional<LstmSpec> lstm;
+  std::optional<LstmSpec> lstm;  // the recurrent stage (LSTM or GRU cells, see LstmSpec::cell)
   std::vector<DenseSpec> mlp;
   VectorSource output_scale, output_offset;
   bool count_saturations = false;  // generated Model::saturations() (spec field "count_saturations")
@@ -84,15 +94,19 @@ struct DenseWeights {
   std::string weight_name, bias_name;  // bias_name "" without a bias
 };
 
+/// One recurrent layer (LSTM or GRU cell); G = cell_gates(cell) gates of H rows each.
 struct LstmWeights {
+  Cell cell = Cell::Lstm;
   int in = 0, hidden = 0;
-  std::vector<double> w_ih;       // [4H][in]
-  std::vector<double> w_hh;       // [4H][H]
-  std::vector<double> b;          // [4H] = bias_ih + bias_hh (zeros without bias)
+  std::vector<double> w_ih;       // [G*H][in]
+  std::vector<double> w_hh;       // [G*H][H]
+  std::vector<double> b;          // [G*H] input-side bias: bias_ih + bias_hh (GRU n rows: bias_ih only); zeros without bias
+  std::vector<double> b_hh;       // GRU: [3H] recurrent-side bias, b_hn on the n rows, zeros on r, z; LSTM: empty
   int weight_bits = 16;
   std::string prefix;
   int layer = 0;                  // index in the stack (tensor suffix _l<layer>)
   bool has_bias = true;
+  int gate_rows() const noexcept { return cell_gates(cell) * hidden; }
   std::string tensor(const std::string& base) const {  // "lstm.weight_ih_l1" for base "weight_ih"
     return (prefix.empty() ? "" : prefix + ".") + base + "_l" + std::to_string(layer);
   }
@@ -102,7 +116,7 @@ struct LstmWeights {
 struct ResolvedModel {
   ModelSpec spec;
   std::string weights_path;
-  std::vector<LstmWeights> lstm;                 // stacked LSTM layers (empty: no LSTM stage)
+  std::vector<LstmWeights> lstm;                 // stacked recurrent layers, LSTM or GRU (empty: none)
   std::vector<DenseWeights> dense;
   std::vector<double> input_mean, input_std;     // size input_size (identity: 0 / 1)
   std::vector<double> output_scale, output_offset;  // size output_size (identity: 1 / 0)

@@ -10,7 +10,7 @@
 //     c  (State::c)         Q4.11 ([-16, 16))    h  (State::h)                  Q0.15
 // Integer maths of step():
 //     gx[k] = Dense<In, 4H>(W_ih, bias = b_ih + b_hh folded offline, requant -> Q3.12)(x)
-//     gh[k] = Dense<H, 4H>(W_hh, bias none, requant -> Q3.12)(h)
+//     gh[k] = Dense<H, 4H>(W_hh, bias none, requant -> Q3.12)(h)     (recurrent.hpp)
 //     pre[k] = sat16(gx[k] + gh[k])
 //     c'[j]  = sat16(rounding_rshift(16 * f*c + i*g, 19))            (Q0.15*Q4.11*16, Q0.15*Q0.15)
 //     h'[j]  = rounding_rshift(o * tanh_q15(sat16(2 * c'[j])), 15)   (c' to Q3.12 for tanh)
@@ -23,25 +23,15 @@
 #include <cstdint>
 
 #include "quadfx/kernels/activations.hpp"
-#include "quadfx/kernels/dense.hpp"
 #include "quadfx/kernels/qformat.hpp"
+#include "quadfx/kernels/recurrent.hpp"
 
 namespace quadfx::kern {
 
 template <int In, int Hidden, typename WeightT, typename Maths = TableMaths>
-struct Lstm {
-  static constexpr int kIn = In;
-  static constexpr int kHidden = Hidden;
-  static constexpr int kGates = 4 * Hidden;
-  using InputDense = Dense<In, 4 * Hidden, WeightT>;       // W_ih: [4H][In]
-  using RecurrentDense = Dense<Hidden, 4 * Hidden, WeightT>;  // W_hh: [4H][H]
-  static constexpr std::size_t kScratchBytes = 2u * 4u * Hidden * sizeof(q15_t);
-  static constexpr std::size_t kMacs = InputDense::kMacs + RecurrentDense::kMacs;
-
-  struct Params {
-    typename InputDense::Params input;          // packed W_ih, folded bias, requant -> Q3.12
-    typename RecurrentDense::Params recurrent;  // packed W_hh, bias nullptr, requant -> Q3.12
-  };
+struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
+  using Base = GateProjections<In, Hidden, 4, WeightT>;
+  using typename Base::Params;  // {input: W_ih, folded bias; recurrent: W_hh, bias nullptr}
 
   struct alignas(8) State {
     q15_t h[Hidden];  // Q0.15
@@ -61,15 +51,11 @@ struct Lstm {
 
   /// One time step: reads x (In values, 4-byte aligned) and state, updates state in place.
   static void step(const Params& p, const q15_t* x, State& s, Gates* gates = nullptr) noexcept {
-    alignas(8) q15_t gx[kGates];
-    alignas(8) q15_t gh[kGates];
-    InputDense::forward(p.input, x, gx);
-    RecurrentDense::forward(p.recurrent, s.h, gh);
-    for (int j = 0; j < Hidden; ++j) {
-      const std::int32_t ig = Maths::sigmoid(add_sat16(gx[j], gh[j]));
-      const std::int32_t fg = Maths::sigmoid(add_sat16(gx[Hidden + j], gh[Hidden + j]));
-      const std::int32_t gg = Maths::tanh(add_sat16(gx[2 * Hidden + j], gh[2 * Hidden + j]));
-      const std::int32_t og = Maths::sigmoid(add_sat16(gx[3 * Hidden + j], gh[3 * Hidden + j]));
+    Base::for_each_unit(p, x, s.h, [&](int j, const q15_t* gx, const q15_t* gh) noexcept {
+      const std::int32_t ig = Maths::sigmoid(add_sat16(gx[0], gh[0]));
+      const std::int32_t fg = Maths::sigmoid(add_sat16(gx[Hidden], gh[Hidden]));
+      const std::int32_t gg = Maths::tanh(add_sat16(gx[2 * Hidden], gh[2 * Hidden]));
+      const std::int32_t og = Maths::sigmoid(add_sat16(gx[3 * Hidden], gh[3 * Hidden]));
       const std::int64_t sum = std::int64_t{16} * (fg * static_cast<std::int32_t>(s.c[j])) +
                                static_cast<std::int64_t>(ig * gg);
       const q15_t c_new = sat16(rounding_rshift(sum, 19));
@@ -82,7 +68,7 @@ struct Lstm {
         gates->g[j] = static_cast<q15_t>(gg);
         gates->o[j] = static_cast<q15_t>(og);
       }
-    }
+    });
   }
 };
 

@@ -7,6 +7,9 @@
 //   elu_f, tanh_f, sigmoid_f, relu_f; activate_f<Act>(x, n) in place.
 //   LstmF<In, H>     nn.LSTM one layer, weight_ih [4H][In], weight_hh [4H][H], bias_ih [4H],
 //                    bias_hh [4H], gate order i, f, g, o; caller-owned State with reset().
+//   GruF<In, H>      nn.GRU one layer, weight_ih [3H][In], weight_hh [3H][H], bias_ih [3H],
+//                    bias_hh [3H], gate order r, z, n; n = tanh(W_in x + b_in + r (W_hn h + b_hn)),
+//                    h' = (1 - z) n + z h; caller-owned State with reset().
 //   FloatMaths       maths provider for the integer kernels: libm on the dequantised input,
 //                    rounded half up to Q0.15 (isolates table error in tests).
 #pragma once
@@ -96,6 +99,51 @@ struct LstmF {
         gates->f[j] = fg;
         gates->g[j] = gg;
         gates->o[j] = og;
+      }
+    }
+  }
+};
+
+template <int In, int Hidden>
+struct GruF {
+  static constexpr int kIn = In;
+  static constexpr int kHidden = Hidden;
+  struct Params {
+    const float* weight_ih;  // [3H][In]
+    const float* weight_hh;  // [3H][H]
+    const float* bias_ih;    // [3H] or nullptr
+    const float* bias_hh;    // [3H] or nullptr
+  };
+  struct State {
+    float h[Hidden];
+    void reset() noexcept {
+      for (int j = 0; j < Hidden; ++j) h[j] = 0.0f;
+    }
+  };
+  struct Gates {
+    float r[Hidden], z[Hidden], n[Hidden];
+  };
+  static void step(const Params& p, const float* x, State& s, Gates* gates = nullptr) noexcept {
+    double gx[3 * Hidden], gh[3 * Hidden];
+    for (int k = 0; k < 3 * Hidden; ++k) {
+      double ax = p.bias_ih != nullptr ? static_cast<double>(p.bias_ih[k]) : 0.0;
+      double ah = p.bias_hh != nullptr ? static_cast<double>(p.bias_hh[k]) : 0.0;
+      const float* wi = p.weight_ih + static_cast<long>(k) * In;
+      for (int i = 0; i < In; ++i) ax += static_cast<double>(wi[i]) * x[i];
+      const float* wh = p.weight_hh + static_cast<long>(k) * Hidden;
+      for (int j = 0; j < Hidden; ++j) ah += static_cast<double>(wh[j]) * s.h[j];
+      gx[k] = ax;
+      gh[k] = ah;
+    }
+    for (int j = 0; j < Hidden; ++j) {
+      const float rg = sigmoid_f(static_cast<float>(gx[j] + gh[j]));
+      const float zg = sigmoid_f(static_cast<float>(gx[Hidden + j] + gh[Hidden + j]));
+      const float ng = tanh_f(static_cast<float>(gx[2 * Hidden + j] + rg * gh[2 * Hidden + j]));
+      s.h[j] = (1.0f - zg) * ng + zg * s.h[j];
+      if (gates != nullptr) {
+        gates->r[j] = rg;
+        gates->z[j] = zg;
+        gates->n[j] = ng;
       }
     }
   }
