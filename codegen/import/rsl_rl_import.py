@@ -441,6 +441,11 @@ def write_all(out_dir, files):
 IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
+def printable(text):
+    """A file name as it may appear in the spec's comment and the metadata: one line of ASCII."""
+    return re.sub(r"[^\x20-\x7e]", "?", text)
+
+
 def main(argv):
     a = parse_args(argv)
     try:
@@ -479,7 +484,7 @@ def main(argv):
 
     if a.observations is not None:
         calib, recorded = read_observations(torch, a.observations, obs, a.max_rows, a.trust_pickle)
-        calib_note = f"{calib.shape[0]} of {recorded} recorded observation rows from {os.path.basename(a.observations)}"
+        calib_note = f"{calib.shape[0]} of {recorded} recorded observation rows from {printable(os.path.basename(a.observations))}"
     elif norm is not None:
         gen = torch.Generator().manual_seed(a.seed)
         mean64, std64 = norm[0].to(torch.float64), norm[1].to(torch.float64)
@@ -515,7 +520,7 @@ def main(argv):
         if bkey is None:
             entry["bias"] = None
         mlp_layers.append(entry)
-    source = os.path.basename(path)
+    source = printable(os.path.basename(path))
     it = ckpt.get("iter")
     sizes = "-".join([str(obs)] + [str(int(l[2].shape[0])) for l in layers])
     spec = {

@@ -178,7 +178,8 @@ def main():
     a = ap.parse_args()
     stage("torch imported")
     torch.manual_seed(7)
-    work = a.work
+    work = os.path.abspath(a.work)
+    a.include = os.path.abspath(a.include)
     shutil.rmtree(work, ignore_errors=True)
     ckpt_dir, out_dir, gen_dir = (os.path.join(work, d) for d in ("checkpoints", "models", "generated"))
     for d in (ckpt_dir, out_dir, gen_dir):
@@ -404,6 +405,10 @@ def refusals(a, importer, work, ckpt_dir):
     expect("non-Linear actor tensor", [odd, "--observations", obs_file], "['actor.1.running_mean'] is not a Linear", odd)
     unk = with_sd("unk.pt", lambda sd: sd.update({"estimator.0.weight": torch.zeros(4, 4)}))
     expect("unknown tensor", [unk, "--observations", obs_file], "['estimator.0.weight'] is not part of an rsl_rl ActorCritic", unk)
+    two = ckpt("two_norms.pt", dict(base, model_state_dict=dict(ac.state_dict(), **{"actor_obs_normalizer._mean": torch.zeros(1, OBS),
+                                                                                 "actor_obs_normalizer._std": torch.ones(1, OBS)}),
+                                    obs_norm_state_dict={"_mean": torch.zeros(1, OBS), "_std": torch.ones(1, OBS)}))
+    expect("two normalisers", [two], "two observation normalisers", two)
     norm_bad = ckpt("norm_bad.pt", dict(base, obs_norm_state_dict={"_mean": torch.zeros(1, 45), "_std": torch.ones(1, 45)}))
     expect("normaliser size mismatch", [norm_bad], "obs_norm_state_dict['_mean'] has shape [1, 45] but the actor takes 48", norm_bad)
     plain = ckpt("plain.pt", base)
@@ -426,6 +431,16 @@ def refusals(a, importer, work, ckpt_dir):
     expect("not a checkpoint", [notpt, "--observations", obs_file], "cannot be read as a checkpoint by torch.load", notpt)
     rc, err = run_inprocess(importer, [plain, "--observations", obs_file, "--name", "bad-name", "-o", out])
     check(rc == 1 and "--name 'bad-name': must be a C++ identifier" in err, f"bad --name: {rc} {err!r}")
+    # --ignore-unknown imports the actor anyway; a file name with a newline stays on one line.
+    odd_name = os.path.join(ckpt_dir, "obs\nline.npy")
+    shutil.copy(obs_file, odd_name)
+    ok_dir = os.path.join(work, "ignored")
+    os.makedirs(ok_dir)
+    rc, err = run_inprocess(importer, [unk, "--ignore-unknown", "--observations", odd_name, "--name", "u", "-o", ok_dir])
+    check(rc == 0 and "not imported (--ignore-unknown): estimator.0.weight" in err, f"--ignore-unknown: {rc} {err!r}")
+    if rc == 0:
+        comment = json.load(open(os.path.join(ok_dir, "u.spec.json")))["comment"]
+        check("\n" not in comment and "obs?line.npy" in comment, f"spec comment: {comment!r}")
     # A destination that is a folder: nothing renamed, no temporary left.
     os.makedirs(os.path.join(out, "d.spec.json"))
     before = snapshot(out)
