@@ -14,6 +14,7 @@ Reads a torch.save'd runner checkpoint (model_1500.pt) and writes, into --out-di
 Checkpoint layouts read (the runner's dict; see codegen/README.md):
   model_state_dict          legged_gym and rsl_rl 1.x - 3.x: actor.<i>.weight/.bias (an
                             nn.Sequential of Linear + activation), critic.*, std or log_std;
+                            ActorCriticRecurrent's LSTM memory_a.rnn.* before the actor;
                             rsl_rl 3.x keeps actor_obs_normalizer._mean/_var/_std/count in it,
                             rsl_rl 2.x keeps the normaliser as obs_norm_state_dict beside it
   actor_state_dict          rsl_rl 4.x and later: mlp.<i>.weight/.bias, obs_normalizer.*,
@@ -36,6 +37,7 @@ import sys
 
 PROG = "rsl_rl_import.py"
 ACTIVATIONS = ("elu", "relu", "tanh", "sigmoid")
+SEQUENCE_STEPS = 64  # steps per sampled calibration sequence of a recurrent actor
 DEFAULT_NORM_EPS = 1e-2  # rsl_rl EmpiricalNormalization's default eps: forward = (x - _mean) / (_std + eps)
 
 
@@ -62,11 +64,14 @@ def parse_args(argv):
                    help="hidden-layer activation the actor was trained with (not stored in the checkpoint; default: %(default)s)")
     p.add_argument("--observations", metavar="FILE",
                    help="recorded raw (un-normalised) observations for the calibration set: a .npy array or a "
-                   "torch.save'd tensor, shape [N, obs] or [S, T, obs] (the kind is read from the content)")
+                   "torch.save'd tensor, shape [N, obs] or [S, T, obs] (a recurrent actor: [S, T, obs] sequences; the kind "
+                   "is read from the content)")
     p.add_argument("--max-rows", type=int, default=4096,
-                   help="use at most this many observation rows, evenly spaced (default: %(default)s)")
+                   help="use at most this many observation rows, evenly spaced (whole sequences for a recurrent actor; "
+                   "default: %(default)s)")
     p.add_argument("--samples", type=int, default=1024,
-                   help="without --observations: rows sampled from the normaliser's N(mean, std) (default: %(default)s)")
+                   help="without --observations: rows sampled from the normaliser's N(mean, std), for a recurrent actor "
+                   f"in sequences of {SEQUENCE_STEPS} (default: %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="seed of that sampling (default: %(default)s)")
     p.add_argument("--norm-eps", type=float, default=DEFAULT_NORM_EPS,
                    help="the normaliser's eps, added to its std (not stored in the checkpoint; default: %(default)s)")
@@ -179,20 +184,21 @@ LINEAR_KEY = re.compile(r"^(\d+)\.(weight|bias)$")
 class Layout:
     """Where one checkpoint layout keeps the actor, its normaliser and the action noise."""
 
-    def __init__(self, where, actor_prefix, norm_prefix, noise_keys, recurrent_prefixes, known_prefixes, known_keys):
+    def __init__(self, where, actor_prefix, norm_prefix, noise_keys, memory_prefix, refused_prefixes, known_prefixes):
         self.where = where
         self.actor_prefix = actor_prefix
         self.norm_prefix = norm_prefix
         self.noise_keys = noise_keys
-        self.recurrent_prefixes = recurrent_prefixes
-        self.known_prefixes = known_prefixes
-        self.known_keys = known_keys
+        self.memory_prefix = memory_prefix        # the recurrent actor's nn.LSTM (None: not read)
+        self.refused_prefixes = refused_prefixes  # recurrent parts this importer cannot read
+        self.known_prefixes = known_prefixes      # the critic's: not imported
 
 
+# rsl_rl <= 3: ActorCritic, or ActorCriticRecurrent with memory_a.rnn (nn.LSTM / nn.GRU) before the actor.
 LAYOUT_MODEL = Layout("model_state_dict", "actor", "actor_obs_normalizer.", ("std", "log_std"),
-                      ("memory_a.", "memory_c."), ("critic.", "critic_obs_normalizer."), ())
+                      "memory_a.rnn.", ("memory_a.",), ("critic.", "critic_obs_normalizer.", "memory_c."))
 LAYOUT_ACTOR = Layout("actor_state_dict", "mlp", "obs_normalizer.",
-                      ("distribution.std_param", "distribution.log_std_param"), ("rnn.", "memory."), (), ())
+                      ("distribution.std_param", "distribution.log_std_param"), None, ("rnn.", "memory."), ())
 NORM_BUFFERS = ("_mean", "_var", "_std", "count")
 
 
@@ -211,17 +217,68 @@ def find_state_dict(torch, path, ckpt):
          f"checkpoint (its top-level keys: {keys})")
 
 
+RNN_KEY = re.compile(r"^(weight_ih|weight_hh|bias_ih|bias_hh)_l(\d+)$")
+
+
+def read_memory(torch, path, where, prefix, keys, sd):
+    """The recurrent actor's nn.LSTM: {prefix, hidden, num_layers, bias, inputs, tensors}."""
+    found = {}
+    for key in keys:
+        m = RNN_KEY.match(key[len(prefix):])
+        if not m:
+            fail(f"{path}: {where}['{key}'] is not an nn.LSTM tensor (weight_ih_l<k>, weight_hh_l<k>, bias_ih_l<k>, bias_hh_l<k>)")
+        found[(m.group(1), int(m.group(2)))] = key
+    n = 1 + max(k for _, k in found)
+    for kind in ("weight_ih", "weight_hh"):
+        for k in range(n):
+            if (kind, k) not in found:
+                fail(f"{path}: {where} has no '{prefix}{kind}_l{k}' but has layer {n - 1}: the stacked layers are incomplete")
+    w_hh0 = sd[found[("weight_hh", 0)]]
+    check_float_tensor(torch, path, where, found[("weight_hh", 0)], w_hh0)
+    if w_hh0.dim() != 2:
+        fail(f"{path}: {where}['{found[('weight_hh', 0)]}'] has shape {list(w_hh0.shape)}; it is [gates x hidden, hidden]")
+    hidden = int(w_hh0.shape[1])
+    if w_hh0.shape[0] == 3 * hidden:
+        fail(f"{path}: {where}['{found[('weight_hh', 0)]}'] has shape {list(w_hh0.shape)}: a GRU memory (rnn_type 'gru') "
+             "is not supported by this importer; an LSTM is")
+    has_bias = [("bias_ih", k) in found or ("bias_hh", k) in found for k in range(n)]
+    if any(has_bias) and not all(("bias_ih", k) in found and ("bias_hh", k) in found for k in range(n)):
+        fail(f"{path}: {where}: '{prefix}bias_ih_l<k>' / 'bias_hh_l<k>' are present for some layers only")
+    inputs = None
+    for (kind, k), key in sorted(found.items(), key=lambda kv: (kv[0][1], kv[0][0])):
+        t = sd[key]
+        check_float_tensor(torch, path, where, key, t)
+        if kind == "weight_ih" and k == 0:
+            if t.dim() != 2:
+                fail(f"{path}: {where}['{key}'] has shape {list(t.shape)}; it is [4 x hidden, inputs]")
+            inputs = int(t.shape[1])
+            want = [4 * hidden, inputs]
+        elif kind.startswith("weight"):
+            want = [4 * hidden, hidden]
+        else:
+            want = [4 * hidden]
+        if list(t.shape) != want:
+            fail(f"{path}: {where}['{key}'] has shape {list(t.shape)}, an LSTM with hidden size {hidden} "
+                 f"('{found[('weight_hh', 0)]}') needs {want}: shape mismatch")
+    return {"prefix": prefix[:-1], "hidden": hidden, "num_layers": n, "bias": all(has_bias), "inputs": inputs,
+            "tensors": {key: sd[key] for key in found.values()}}
+
+
 def read_actor(torch, path, layout, sd, ignore_unknown):
-    """Returns (layers, noise_key, norm_sd, unknown): layers = [(index, weight, bias or None)]."""
+    """Returns (layers, memory or None, noise_key, normaliser buffers, unknown keys);
+    layers = [(index, weight key, weight, bias key or None, bias or None)]."""
     where = layout.where
+    memory_keys = [k for k in sorted(sd) if layout.memory_prefix and k.startswith(layout.memory_prefix)]
     for key in sorted(sd):
-        for rp in layout.recurrent_prefixes:
-            if key.startswith(rp):
-                fail(f"{path}: {where}['{key}']: a recurrent actor (rsl_rl ActorCriticRecurrent) is not supported by "
-                     "this importer; only the MLP ActorCritic is")
+        if key.startswith(layout.refused_prefixes) and key not in memory_keys:
+            fail(f"{path}: {where}['{key}']: this recurrent actor is not supported by this importer (an rsl_rl "
+                 "ActorCritic, or an ActorCriticRecurrent with an LSTM memory_a.rnn, is)")
+    memory = read_memory(torch, path, where, layout.memory_prefix, memory_keys, sd) if memory_keys else None
     pre = layout.actor_prefix + "."
     weights, biases, unknown, norm = {}, {}, [], {}
     for key in sorted(sd):
+        if key in memory_keys:
+            continue
         if key.startswith(pre):
             m = LINEAR_KEY.match(key[len(pre):])
             if not m:
@@ -233,7 +290,7 @@ def read_actor(torch, path, layout, sd, ignore_unknown):
             if buf not in NORM_BUFFERS:
                 fail(f"{path}: {where}['{key}'] is not an EmpiricalNormalization buffer ({', '.join(NORM_BUFFERS)})")
             norm[buf] = sd[key]
-        elif key in layout.noise_keys or key in layout.known_keys or key.startswith(layout.known_prefixes):
+        elif key in layout.noise_keys or key.startswith(layout.known_prefixes):
             pass
         else:
             unknown.append(key)
@@ -252,7 +309,7 @@ def read_actor(torch, path, layout, sd, ignore_unknown):
         fail(f"{path}: {where}['{weights[bad]}']: actor layer indices {', '.join(map(str, indices))} are not "
              f"0, 2, 4, ... (Linear layers with one activation between each): cannot tell the network's order")
     layers = []
-    prev_out, prev_key = None, None
+    prev_out, prev_key = (memory["hidden"], layout.memory_prefix + "weight_hh_l0") if memory else (None, None)
     for idx in indices:
         wkey = weights[idx]
         w = sd[wkey]
@@ -282,7 +339,7 @@ def read_actor(torch, path, layout, sd, ignore_unknown):
             n = t.numel() if is_tensor(torch, t) else type(t).__name__
             fail(f"{path}: {where}['{k}'] has {n} values but the actor gives {prev_out} outputs: shape mismatch "
                  "(state-dependent std or another actor head?)")
-    return layers, noise[0], norm, unknown
+    return layers, memory, noise[0], norm, unknown
 
 
 def read_normaliser(torch, path, where, buffers, obs):
@@ -351,7 +408,9 @@ def read_npy(torch, path, data):
     return torch.frombuffer(bytearray(body), dtype=tdtype).reshape(shape).clone()
 
 
-def read_observations(torch, path, obs, max_rows, trust):
+def read_observations(torch, path, obs, max_rows, trust, recurrent):
+    """[N, obs] rows for an MLP actor; [S, T, obs] sequences for a recurrent one. At most max_rows
+    rows (whole sequences), evenly spaced. Returns (tensor, rows recorded)."""
     if not os.path.isfile(path):
         fail(f"{path}: observations file not found or not a regular file")
     with open(path, "rb") as f:
@@ -370,6 +429,9 @@ def read_observations(torch, path, obs, max_rows, trust):
         fail(f"{path}: observations have dtype {t.dtype}; need float16, bfloat16, float32 or float64")
     if t.dim() not in (2, 3) or t.shape[-1] != obs:
         fail(f"{path}: observations have shape {list(t.shape)}; need [N, {obs}] or [S, T, {obs}] (the actor takes {obs} inputs)")
+    if recurrent and t.dim() != 3:
+        fail(f"{path}: observations have shape {list(t.shape)}; a recurrent actor needs sequences [S, T, {obs}] "
+             f"(recorded episodes; [1, N, {obs}] if the rows are one sequence)")
     rows = t.reshape(-1, obs)
     if rows.shape[0] == 0:
         fail(f"{path}: observations hold no rows (shape {list(t.shape)})")
@@ -378,13 +440,20 @@ def read_observations(torch, path, obs, max_rows, trust):
         bad = int((~finite).nonzero()[0, 0])
         fail(f"{path}: observation row {bad} holds NaN or infinite values")
     n = rows.shape[0]
-    if n > max_rows:  # evenly spaced, first row kept: deterministic
-        idx = torch.tensor([(i * n) // max_rows for i in range(max_rows)], dtype=torch.long)
-        rows = rows.index_select(0, idx)
-    rows = rows.to(torch.float32)
-    if not bool(torch.isfinite(rows).all()):
+    if recurrent:
+        seqs = t[:, :max_rows]  # whole sequences, evenly spaced, first kept: deterministic
+        keep = max(1, min(seqs.shape[0], max_rows // seqs.shape[1]))
+        idx = torch.tensor([(i * seqs.shape[0]) // keep for i in range(keep)], dtype=torch.long)
+        out = seqs.index_select(0, idx)
+    else:
+        out = rows
+        if n > max_rows:  # evenly spaced, first row kept: deterministic
+            idx = torch.tensor([(i * n) // max_rows for i in range(max_rows)], dtype=torch.long)
+            out = rows.index_select(0, idx)
+    out = out.to(torch.float32).contiguous()
+    if not bool(torch.isfinite(out).all()):
         fail(f"{path}: observations exceed float32 range")
-    return rows, n
+    return out, n
 
 
 # ---------------------------------------------------------------------------------------------
@@ -464,9 +533,8 @@ def main(argv):
 
     ckpt = torch_load(torch, path, "checkpoint", a.trust_pickle)
     layout, sd = find_state_dict(torch, path, ckpt)
-    layers, noise_key, norm_buffers, unknown = read_actor(torch, path, layout, sd, a.ignore_unknown)
-    obs = int(layers[0][2].shape[1])
-    actions = int(layers[-1][2].shape[0])
+    layers, memory, noise_key, norm_buffers, unknown = read_actor(torch, path, layout, sd, a.ignore_unknown)
+    obs = memory["inputs"] if memory else int(layers[0][2].shape[1])
 
     norm_where = layout.where
     if layout is LAYOUT_MODEL and "obs_norm_state_dict" in ckpt:  # rsl_rl 2.x: the runner's normaliser
@@ -483,19 +551,23 @@ def main(argv):
     norm = read_normaliser(torch, path, norm_where, norm_buffers, obs)
 
     if a.observations is not None:
-        calib, recorded = read_observations(torch, a.observations, obs, a.max_rows, a.trust_pickle)
-        calib_note = f"{calib.shape[0]} of {recorded} recorded observation rows from {printable(os.path.basename(a.observations))}"
+        calib, recorded = read_observations(torch, a.observations, obs, a.max_rows, a.trust_pickle, memory is not None)
+        shape = f"{calib.shape[0]} x {calib.shape[1]} steps" if memory else f"{calib.shape[0]}"
+        calib_note = f"{shape} of {recorded} recorded observation rows from {printable(os.path.basename(a.observations))}"
     elif norm is not None:
         gen = torch.Generator().manual_seed(a.seed)
         mean64, std64 = norm[0].to(torch.float64), norm[1].to(torch.float64)
-        z = torch.randn((a.samples, obs), generator=gen, dtype=torch.float64)
+        # A recurrent actor gets sequences of SEQUENCE_STEPS independent samples.
+        shape = (max(1, a.samples // SEQUENCE_STEPS), min(a.samples, SEQUENCE_STEPS)) if memory else (a.samples,)
+        z = torch.randn(shape + (obs,), generator=gen, dtype=torch.float64)
         calib = (mean64 + z * std64).to(torch.float32)
-        calib_note = f"{a.samples} rows sampled from the normaliser's N(mean, std), seed {a.seed}"
+        calib_note = (f"{' x '.join(map(str, shape))} rows sampled from the normaliser's N(mean, std), seed {a.seed}"
+                      + (" (sequences of independent steps)" if memory else ""))
     else:
         fail(f"{path}: no observation normaliser in the checkpoint and no --observations FILE: the calibration set "
              f"needs recorded raw observations ([N, {obs}] .npy or torch.save'd tensor)")
 
-    tensors = {}
+    tensors = dict(memory["tensors"]) if memory else {}
     for _, wkey, w, bkey, b in layers:
         tensors[wkey] = w
         if b is not None:
@@ -522,7 +594,8 @@ def main(argv):
         mlp_layers.append(entry)
     source = printable(os.path.basename(path))
     it = ckpt.get("iter")
-    sizes = "-".join([str(obs)] + [str(int(l[2].shape[0])) for l in layers])
+    sizes = "-".join([str(obs)] + ([f"lstm{memory['hidden']}" + (f"x{memory['num_layers']}" if memory["num_layers"] > 1 else "")]
+                                    if memory else []) + [str(int(l[2].shape[0])) for l in layers])
     spec = {
         "name": name,
         "weights": f"{name}.safetensors",
@@ -539,6 +612,10 @@ def main(argv):
     }
     if spec_input:
         spec["input"] = spec_input
+    if memory:
+        spec["lstm"] = {"prefix": memory["prefix"], "hidden_size": memory["hidden"], "num_layers": memory["num_layers"]}
+        if not memory["bias"]:
+            spec["lstm"]["bias"] = False
     meta = {"source": source, "format": f"rsl_rl {layout.where}", "activation": a.activation}
     if isinstance(it, int):
         meta["iter"] = str(it)

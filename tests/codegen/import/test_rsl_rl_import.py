@@ -104,6 +104,28 @@ class ActorCritic(nn.Module):
             self.std = nn.Parameter(torch.ones(ACT))
 
 
+class Memory(nn.Module):
+    def __init__(self, inputs, hidden):
+        super().__init__()
+        self.rnn = nn.LSTM(inputs, hidden)
+
+
+class ActorCriticRecurrent(ActorCritic):
+    """rsl_rl <= 3 names: memory_a.rnn (nn.LSTM) feeds the actor, memory_c.rnn the critic."""
+
+    def __init__(self, hidden=64):
+        super().__init__(nn.ELU, inner_normaliser=True)
+        self.actor = mlp(hidden, (128, 64), ACT, nn.ELU)
+        self.critic = mlp(hidden, (128, 64), 1, nn.ELU)
+        self.memory_a = Memory(OBS, hidden)
+        self.memory_c = Memory(OBS, hidden)
+
+    def reference(self, episodes):
+        """[S, T, obs] -> [S * T, actions], the state zero at each episode start."""
+        h, _ = self.memory_a.rnn(self.actor_obs_normalizer(episodes).transpose(0, 1))  # [T, S, hidden]
+        return self.actor(h.transpose(0, 1)).reshape(-1, ACT)
+
+
 class MlpModel(nn.Module):
     """rsl_rl >= 4 actor: obs_normalizer, mlp, distribution.std_param."""
 
@@ -135,6 +157,15 @@ class Observations:
 
     def draw(self, n):
         return self.mean + self.scale * torch.randn(n, OBS, generator=self.g)
+
+    def episodes(self, s, t, rho=0.9):
+        """[s, t, obs]: each dimension an AR(1) process in time with the same marginals."""
+        z = torch.randn(s, OBS, generator=self.g)
+        steps = []
+        for _ in range(t):
+            steps.append(self.mean + self.scale * z)
+            z = rho * z + (1 - rho * rho) ** 0.5 * torch.randn(s, OBS, generator=self.g)
+        return torch.stack(steps, dim=1)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -197,7 +228,7 @@ def main():
     numpy.save(os.path.join(ckpt_dir, "lg_obs.npy"), rec.numpy())
     cases.append(("lg_elu_i16", [os.path.join(ckpt_dir, "model_1500.pt"), "--name", "lg_elu_i16", "-o", out_dir,
                                  "--observations", os.path.join(ckpt_dir, "lg_obs.npy"), "--max-rows", "256"],
-                  lambda x, ac=ac: ac.actor(x), lg_obs.draw(2000), 16))
+                  lambda x, ac=ac: ac.actor(x), lg_obs.draw(2000), 16, 0))
 
     # rsl_rl 2: the runner's normaliser beside the model; calibration sampled from it
     ac2 = ActorCritic(nn.ELU)
@@ -212,7 +243,7 @@ def main():
                 "obs_norm_state_dict": norm2.state_dict(), "critic_obs_norm_state_dict": cnorm2.state_dict()},
                os.path.join(ckpt_dir, "model_800.pt"))
     cases.append(("rsl2_elu_i16", [os.path.join(ckpt_dir, "model_800.pt"), "--name", "rsl2_elu_i16", "-o", out_dir],
-                  lambda x, ac=ac2, n=norm2: ac.actor(n(x)), obs2.draw(2000), 16))
+                  lambda x, ac=ac2, n=norm2: ac.actor(n(x)), obs2.draw(2000), 16, 0))
 
     # rsl_rl 3: normaliser inside model_state_dict, log_std; observations as a torch.save'd tensor
     ac3 = ActorCritic(nn.Tanh, log_std=True, inner_normaliser=True)
@@ -227,7 +258,7 @@ def main():
     cases.append(("rsl3_tanh_i8", [os.path.join(ckpt_dir, "model_300.pt"), "--name", "rsl3_tanh_i8", "-o", out_dir,
                                    "--activation", "tanh", "--weight-bits", "8",
                                    "--observations", os.path.join(ckpt_dir, "obs3.pt")],
-                  lambda x, ac=ac3: ac.actor(ac.actor_obs_normalizer(x)), obs3.draw(2000), 8))
+                  lambda x, ac=ac3: ac.actor(ac.actor_obs_normalizer(x)), obs3.draw(2000), 8, 0))
 
     # rsl_rl 5: actor_state_dict / critic_state_dict
     actor5, critic5 = MlpModel(nn.ReLU), mlp(OBS, HIDDEN, 1, nn.ReLU)
@@ -239,13 +270,26 @@ def main():
                os.path.join(ckpt_dir, "model_5000.pt"))
     cases.append(("rsl5_relu_i16", [os.path.join(ckpt_dir, "model_5000.pt"), "--name", "rsl5_relu_i16", "-o", out_dir,
                                     "--activation", "relu"],
-                  lambda x, m=actor5: m.mlp(m.obs_normalizer(x)), obs5.draw(2000), 16))
+                  lambda x, m=actor5: m.mlp(m.obs_normalizer(x)), obs5.draw(2000), 16, 0))
+
+    # rsl_rl 3 ActorCriticRecurrent: normaliser, memory_a.rnn (LSTM 48 -> 64), actor 64-128-64-12;
+    # recorded episodes [S, T, obs] (correlated in time) as a torch.save'd tensor
+    acr = ActorCriticRecurrent()
+    obsr = Observations(17, 3.0)
+    for _ in range(20):
+        acr.actor_obs_normalizer.update(obsr.draw(256))
+    torch.save({"model_state_dict": acr.state_dict(), "optimizer_state_dict": optimizer_state(list(acr.parameters())),
+                "iter": 2000, "infos": None}, os.path.join(ckpt_dir, "model_2000.pt"))
+    torch.save(obsr.episodes(16, 64), os.path.join(ckpt_dir, "episodes.pt"))
+    cases.append(("rsl3_lstm_i16", [os.path.join(ckpt_dir, "model_2000.pt"), "--name", "rsl3_lstm_i16", "-o", out_dir,
+                                    "--observations", os.path.join(ckpt_dir, "episodes.pt")],
+                  acr.reference, obsr.episodes(8, 50), 16, 50))
 
     stage("checkpoints saved")
     # ---- import: the first through the real command line, the others in process (same run())
     first = cases[0]
     cli = subprocess.Popen([sys.executable, a.importer] + first[1], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    for name, argv, _, _, _ in cases[1:]:
+    for name, argv, *_ in cases[1:]:
         rc, err = run_inprocess(importer, argv)
         check(rc == 0, f"{name}: import returned {rc}: {err.strip()}")
     err = cli.communicate()[1]
@@ -281,17 +325,26 @@ def main():
         return finish()
     harness = os.path.join(work, "harness.cpp")
     with open(harness, "w") as f:
-        f.write("#include <cstdio>\n#include <cstring>\n#include <vector>\n")
+        f.write("#include <cstdio>\n#include <cstring>\n")
         for c in cases:
             f.write(f'#include "{c[0]}.hpp"\n')
         f.write("""
-template <typename M> static int run(const char* in_path, const char* out_path) {
+template <typename M, bool kRecurrent> struct State { struct type {}; };
+template <typename M> struct State<M, true> { using type = typename M::State; };
+// Raw float rows in, outputs out; a recurrent model's state is reset every `steps` rows.
+template <typename M, bool kRecurrent> static int run(const char* in_path, const char* out_path, long steps) {
   std::FILE* in = std::fopen(in_path, "rb");
   std::FILE* out = std::fopen(out_path, "wb");
   if (!in || !out) return 1;
   float x[M::kInputSize], y[M::kOutputSize];
-  while (std::fread(x, sizeof x, 1, in) == 1) {
-    M::forward_float(x, y);
+  [[maybe_unused]] typename State<M, kRecurrent>::type state{};
+  for (long row = 0; std::fread(x, sizeof x, 1, in) == 1; ++row) {
+    if constexpr (kRecurrent) {
+      if (row % steps == 0) state.reset();
+      M::forward_float(x, state, y);
+    } else {
+      M::forward_float(x, y);
+    }
     std::fwrite(y, sizeof y, 1, out);
   }
   std::fclose(in);
@@ -302,7 +355,8 @@ int main(int argc, char** argv) {
     int rc = 1;
 """)
         for c in cases:
-            f.write(f'    if (!std::strcmp(argv[i], "{c[0]}")) rc = run<quadfx::weights::{c[0]}::Model>(argv[i + 1], argv[i + 2]);\n')
+            f.write(f'    if (!std::strcmp(argv[i], "{c[0]}")) rc = run<quadfx::weights::{c[0]}::Model, {"true" if c[5] else "false"}>'
+                    f'(argv[i + 1], argv[i + 2], {c[5] or 1});\n')
         f.write("    if (rc) return rc;\n  }\n  return 0;\n}\n")
     exe = os.path.join(work, "harness")
     # Two compiler processes (as a -j2 build), each a share of the sources, objects into work/.
@@ -323,7 +377,7 @@ int main(int argc, char** argv) {
     if not check(p.returncode == 0, f"linking the generated models failed:\n{p.stderr}"):
         return finish()
     harness_args = []
-    for name, _, _, held, _ in cases:
+    for name, _, _, held, *_ in cases:
         held.to(torch.float32).numpy().tofile(os.path.join(work, name + ".in.bin"))
         harness_args += [name, os.path.join(work, name + ".in.bin"), os.path.join(work, name + ".out.bin")]
     p = subprocess.run([exe] + harness_args, capture_output=True, text=True)
@@ -333,13 +387,14 @@ int main(int argc, char** argv) {
     stage("compiled and run")
     # ---- generated vs PyTorch on held-out observations
     with torch.no_grad():
-        for name, _, ref_fn, held, bits in cases:
+        for name, _, ref_fn, held, bits, steps in cases:
             y_gen = torch.from_numpy(numpy.fromfile(os.path.join(work, name + ".out.bin"), dtype=numpy.float32)).reshape(-1, ACT)
             y_ref = ref_fn(held.to(torch.float32)).to(torch.float64)
             span = float((y_ref.max(0).values - y_ref.min(0).values).max())
             err = float((y_gen.to(torch.float64) - y_ref).abs().max())
             bound = 1e-3 if bits == 16 else 1e-2
-            print(f"{name}: held-out {held.shape[0]} rows, max |generated - PyTorch| {err:.3e} = {err / span:.2e} "
+            rows = f"{held.shape[0]} x {held.shape[1]} steps" if steps else f"{held.shape[0]} rows"
+            print(f"{name}: held-out {rows}, max |generated - PyTorch| {err:.3e} = {err / span:.2e} "
                   f"of the output range {span:.3g} (bound {bound:g})")
             check(y_gen.shape == y_ref.shape, f"{name}: harness gave {tuple(y_gen.shape)} outputs")
             check(err / span <= bound, f"{name}: error {err / span:.2e} of the output range exceeds {bound:g}")
@@ -388,8 +443,22 @@ def refusals(a, importer, work, ckpt_dir):
     gap = with_sd("gap.pt", lambda sd: (sd.pop("actor.4.weight"), sd.pop("actor.4.bias")))
     expect("non-contiguous actor indices", [gap, "--observations", obs_file],
            "['actor.6.weight']: actor layer indices 0, 2, 6 are not 0, 2, 4", gap)
-    rnn = with_sd("rnn.pt", lambda sd: sd.update({"memory_a.rnn.weight_ih_l0": torch.zeros(1024, OBS)}))
-    expect("recurrent actor", [rnn, "--observations", obs_file], "['memory_a.rnn.weight_ih_l0']: a recurrent actor", rnn)
+    gru = with_sd("gru.pt", lambda sd: sd.update({"memory_a.rnn.weight_ih_l0": torch.zeros(192, OBS), "memory_a.rnn.weight_hh_l0":
+                                                  torch.zeros(192, 64), "memory_a.rnn.bias_ih_l0": torch.zeros(192),
+                                                  "memory_a.rnn.bias_hh_l0": torch.zeros(192)}))
+    expect("GRU memory", [gru, "--observations", obs_file], "['memory_a.rnn.weight_hh_l0'] has shape [192, 64]: a GRU memory", gru)
+    lstm_part = with_sd("lstm_part.pt", lambda sd: sd.update({"memory_a.rnn.weight_ih_l0": torch.zeros(256, OBS)}))
+    expect("LSTM without weight_hh", [lstm_part, "--observations", obs_file], "has no 'memory_a.rnn.weight_hh_l0'", lstm_part)
+    lstm_ac = with_sd("lstm_ac.pt", lambda sd: sd.update({"memory_a.rnn.weight_ih_l0": torch.zeros(256, OBS),
+                                                          "memory_a.rnn.weight_hh_l0": torch.zeros(256, 64)}))
+    expect("LSTM / actor mismatch", [lstm_ac, "--observations", obs_file],
+           "['actor.0.weight'] has shape [256, 48] but 'memory_a.rnn.weight_hh_l0' gives 64 outputs", lstm_ac)
+    rnn5 = ckpt("rnn5.pt", {"actor_state_dict": {"rnn.rnn.weight_ih_l0": torch.zeros(256, OBS)}, "iter": 1})
+    expect("rsl_rl 4+ recurrent actor", [rnn5, "--observations", obs_file],
+           "actor_state_dict['rnn.rnn.weight_ih_l0']: this recurrent actor is not supported", rnn5)
+    recurrent = os.path.join(ckpt_dir, "model_2000.pt")
+    rows = os.path.join(ckpt_dir, "obs3.pt")
+    expect("recurrent actor, rows", [recurrent, "--observations", rows], "a recurrent actor needs sequences [S, T, 48]", rows)
     shape = with_sd("shape.pt", lambda sd: sd.update({"actor.2.weight": torch.zeros(128, 255)}))
     expect("layer shape mismatch", [shape, "--observations", obs_file],
            "['actor.2.weight'] has shape [128, 255] but 'actor.0.weight' gives 256 outputs: shape mismatch", shape)
