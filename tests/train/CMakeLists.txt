@@ -32,6 +32,10 @@ if(TARGET quadfx-train AND TARGET quadfx-codegen AND TARGET quadfx-sim)
     COMMAND bash ${PROJECT_SOURCE_DIR}/host_sim/train/regenerate-weights.sh --smoke
             $<TARGET_FILE_DIR:quadfx-train> ${CMAKE_CURRENT_BINARY_DIR}/smoke)
   set_tests_properties(train.smoke_regenerate PROPERTIES LABELS functional TIMEOUT 240)
+  # Bad command lines: exit 2 with a message naming the option, nothing written.
+  add_test(NAME train.cli_errors
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors_test.sh $<TARGET_FILE:quadfx-train> ${CMAKE_CURRENT_BINARY_DIR}/cli_errors)
+  set_tests_properties(train.cli_errors PROPERTIES LABELS unit TIMEOUT 60)
 endif()
 
 # The committed decision table is what the sweep's rule picks from the committed sweep runs.

@@ -2,13 +2,17 @@
 // estimator), exports them (safetensors + model spec + calibration set) and runs quadfx-codegen.
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "quadfx/train/app.hpp"
 #include "quadfx/train/locomotion_env.hpp"
+#include "trainer_common.hpp"
 
 namespace {
 
@@ -47,6 +51,48 @@ int probe(int envs, int steps, float std_dev, int level, int threads, unsigned s
   return 0;
 }
 
+// A number within [lo, hi]: CLI::Range lets NaN through (every comparison with it is false).
+CLI::Validator range(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !std::isfinite(v)) return "'" + text + "' is not a finite number";
+        if (v < lo || v > hi) return "Value " + text + " not in range " + CLI::detail::to_string(lo) + " to " + CLI::detail::to_string(hi);
+        return {};
+      },
+      "[" + CLI::detail::to_string(lo) + " - " + CLI::detail::to_string(hi) + "]");
+}
+
+// Any finite number (commands without a fixed band).
+const CLI::Validator kFinite = range(-1e9, 1e9);
+
+// --hidden: comma-separated layer sizes, as parse_hidden reads them.
+const CLI::Validator kHiddenList(
+    [](std::string& text) -> std::string {
+      try {
+        quadfx::train::parse_hidden(text);
+      } catch (const std::exception& e) {
+        const std::string what = e.what(), prefix = "--hidden: ";
+        return what.compare(0, prefix.size(), prefix) == 0 ? what.substr(prefix.size()) : what;
+      }
+      return {};
+    },
+    "SIZES");
+
+// --reward-weight NAME=W, as apply_reward_weight reads it.
+const CLI::Validator kRewardWeight(
+    [](std::string& text) -> std::string {
+      try {
+        quadfx::train::RewardConfig c;
+        quadfx::train::apply_reward_weight(text, c);
+      } catch (const std::exception& e) {
+        return e.what();
+      }
+      return {};
+    },
+    "NAME=W");
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -57,85 +103,86 @@ int main(int argc, char** argv) {
   PolicyOptions po;
   auto* pol = app.add_subcommand("policy", "train the locomotion policy with PPO, then export + codegen");
   pol->add_option("--iterations", po.iterations, "train until this PPO iteration (counts across --resume, and on from an --init-from export's iterations)")
-      ->check(CLI::Range(1, 1000000))->capture_default_str();
-  pol->add_option("--envs", po.envs, "parallel simulated robots")->check(CLI::Range(1, 4096))->capture_default_str();
+      ->check(range(1, 1000000))->capture_default_str();
+  pol->add_option("--envs", po.envs, "parallel simulated robots")->check(range(1, 4096))->capture_default_str();
   pol->add_option("--steps", po.steps_per_env, "policy steps per env per iteration")
-      ->check(CLI::Range(2, 1000))->capture_default_str();
+      ->check(range(2, 1000))->capture_default_str();
   pol->add_option("--out", po.out, "run folder: checkpoint.pt, progress.csv, reward_curves.png, export/")
       ->capture_default_str();
   pol->add_flag("--resume", po.resume, "continue from <out>/checkpoint.pt");
   pol->add_option("--contact", po.contact, "contact schedule of the gait terms: tanh or binary")
       ->check(CLI::IsMember({"tanh", "binary"}))->capture_default_str();
   pol->add_option("--seed", po.seed, "random seed")->capture_default_str();
-  pol->add_option("--threads", po.threads, "simulation threads")->check(CLI::Range(1, 64))->capture_default_str();
-  pol->add_option("--torch-threads", po.torch_threads, "LibTorch threads")->check(CLI::Range(1, 64))->capture_default_str();
-  pol->add_option("--hidden", po.hidden, "actor/critic hidden layers, comma separated")->capture_default_str();
+  pol->add_option("--threads", po.threads, "simulation threads")->check(range(1, 64))->capture_default_str();
+  pol->add_option("--torch-threads", po.torch_threads, "LibTorch threads")->check(range(1, 64))->capture_default_str();
+  pol->add_option("--hidden", po.hidden, "actor/critic hidden layers, comma separated")->check(kHiddenList)->capture_default_str();
   pol->add_option("--init-std", po.init_std, "initial action noise std (units of action)")
-      ->check(CLI::Range(0.01, 5.0))->capture_default_str();
+      ->check(range(0.01, 5.0))->capture_default_str();
   pol->add_option("--lr", po.learning_rate, "initial learning rate (adaptive on KL)")
-      ->check(CLI::Range(1e-5, 1e-2))->capture_default_str();
-  pol->add_option("--episode-s", po.episode_s, "episode length, s")->check(CLI::Range(1.0, 60.0))->capture_default_str();
+      ->check(range(1e-5, 1e-2))->capture_default_str();
+  pol->add_option("--episode-s", po.episode_s, "episode length, s")->check(range(1.0, 60.0))->capture_default_str();
   pol->add_option("--tracking-scale", po.tracking_scale, "factor on Table 3's tracking weights (1 = as printed)")
-      ->check(CLI::Range(0.1, 100.0))->capture_default_str();
+      ->check(range(0.1, 100.0))->capture_default_str();
   pol->add_option("--stance-vel-sigma", po.stance_vel_sigma,
                   "(m/s)^2 of the stance-velocity penalty kernel 1 - exp(-|v_foot|^2 / sigma); smaller makes a foot "
                   "that is still in the air (or sliding) when the schedule says stance cost more")
-      ->check(CLI::Range(0.01, 100.0))->capture_default_str();
+      ->check(range(0.01, 100.0))->capture_default_str();
   pol->add_option("--stance-airborne-weight", po.stance_airborne_weight,
                   "penalty per policy step for a foot in the air while the schedule says stance, sum_f C_f "
                   "[no contact] (not in Table 3; 0: off)")
-      ->check(CLI::Range(0.0, 10.0))->capture_default_str();
+      ->check(range(0.0, 10.0))->capture_default_str();
   pol->add_option("--fall-penalty", po.fall_penalty,
                   "reward -P on the policy step the robot falls, which ends the episode (not in Table 3; 0: off)")
-      ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
+      ->check(range(0.0, 1000.0))->capture_default_str();
   pol->add_option("--reward-weight", po.reward_weights,
                   "NAME=W: set a reward term's weight per policy step, signed (penalties negative), e.g. "
                   "com_height=-20; repeatable. Names as in progress.csv without rew_ (reward.hpp)")
+      ->check(kRewardWeight)
       ->take_all();
   pol->add_option("--level", po.start_level, "curriculum level to start at (0..5; with --resume overrides the checkpoint's)")
-      ->check(CLI::Range(0, 5));
+      ->check(range(0, 5));
   pol->add_option("--trot-share", po.trot_share, "probability of trot at every level (default: the level's)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(range(0.0, 1.0));
   pol->add_option("--com-cue", po.com_cue,
                   "probability that a command's CoM offset is the one for the env's friction (0: independent)")
-      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+      ->check(range(0.0, 1.0))->capture_default_str();
   pol->add_option("--other-gaits-vx-min", po.other_gait_vx_min, "pronk, pace, bound: lowest forward speed commanded, m/s (default -0.3)")
-      ->check(CLI::Range(-1.0, 3.0));
+      ->check(range(-1.0, 3.0));
   pol->add_option("--other-gaits-vx-max", po.other_gait_vx_max, "pronk, pace, bound: highest forward speed commanded, m/s")
-      ->check(CLI::Range(0.0, 3.0));
+      ->check(range(0.0, 3.0));
   pol->add_option("--other-gaits-freq-min", po.other_gait_freq_min, "pronk, pace, bound: lowest gait frequency, Hz")
-      ->check(CLI::Range(1.5, 4.0));
+      ->check(range(1.5, 4.0));
   pol->add_option("--other-gaits-mu-min", po.other_gait_mu_min,
                   "pronk, pace, bound only on floors with at least this effective friction (else trot)")
-      ->check(CLI::Range(0.0, 1.25));
+      ->check(range(0.0, 1.25));
   pol->add_option("--init-from", po.init_from,
                   "start a new run from an exported policy (e.g. weights/policy.safetensors): actor, "
                   "normaliser, std; fresh critic")
       ->check(CLI::ExistingFile);
   pol->add_option("--critic-warmup", po.critic_warmup, "iterations at the start of the run in which only the critic learns")
-      ->check(CLI::Range(0, 100000))->capture_default_str();
+      ->check(range(0, 100000))->capture_default_str();
   pol->add_option("--anchor", po.anchor, "exported policy to hold the actor close to on --anchor-gaits samples")
       ->check(CLI::ExistingFile);
   pol->add_option("--anchor-gaits", po.anchor_gaits, "comma-separated gaits whose samples are anchored")
       ->capture_default_str();
   pol->add_option("--anchor-weight", po.anchor_weight,
                   "coefficient of the anchor term (KL to the anchor policy at its std; 0: off)")
-      ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
+      ->check(range(0.0, 1000.0))->capture_default_str();
   pol->add_option("--anchor-mu-min", po.anchor_mu_min,
                   "anchor only the samples on floors of at least this effective friction (the rest learn freely)")
-      ->check(CLI::Range(0.0, 1.25))->capture_default_str();
+      ->check(range(0.0, 1.25))->capture_default_str();
   pol->add_option("--low-mu-share", po.low_mu_share,
                   "share of the `multiply` floors drawn from the slippery end (level minimum .. 0.5; default 0.5)")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(range(0.0, 1.0));
   pol->add_flag("--hold-level", po.hold_level, "keep the curriculum at the start level (no promotion or demotion)");
   pol->add_option("--checkpoint-every", po.checkpoint_every, "iterations between checkpoints")
-      ->check(CLI::Range(1, 100000))->capture_default_str();
+      ->check(range(1, 100000))->capture_default_str();
   pol->add_flag("!--no-export", po.do_export, "skip the export after training");
   pol->add_option("--export-dir", po.export_dir, "where the safetensors/spec/calibration go (default <out>/export)");
   pol->add_option("--codegen-out", po.codegen_out, "run quadfx-codegen into this folder (e.g. weights/generated)");
   pol->add_option("--codegen", po.codegen_exe, "path of quadfx-codegen (default: beside quadfx-train)");
   pol->add_option("--calibration-samples", po.calibration_samples, "observations in the calibration set")
-      ->check(CLI::Range(16, 1000000))->capture_default_str();
+      ->check(range(16, 1000000))->capture_default_str();
   pol->add_option("--name", po.name, "model name (C++ identifier, file stem)")->capture_default_str();
 
   PolicyOptions xo;
@@ -145,7 +192,7 @@ int main(int argc, char** argv) {
   exp->add_option("--codegen-out", xo.codegen_out, "run quadfx-codegen into this folder");
   exp->add_option("--codegen", xo.codegen_exe, "path of quadfx-codegen");
   exp->add_option("--calibration-samples", xo.calibration_samples, "observations in the calibration set")
-      ->check(CLI::Range(16, 1000000))->capture_default_str();
+      ->check(range(16, 1000000))->capture_default_str();
   exp->add_option("--name", xo.name, "model name")->capture_default_str();
   exp->add_option("--seed", xo.seed, "seed of the calibration rollouts")->capture_default_str();
 
@@ -154,27 +201,27 @@ int main(int argc, char** argv) {
   est->add_option("--policy", eo.policy_checkpoint, "policy checkpoint (checkpoint.pt) or export (policy.safetensors)")
       ->capture_default_str();
   est->add_option("--out", eo.out, "run folder")->capture_default_str();
-  est->add_option("--envs", eo.envs, "parallel robots per rollout round")->check(CLI::Range(1, 4096))->capture_default_str();
+  est->add_option("--envs", eo.envs, "parallel robots per rollout round")->check(range(1, 4096))->capture_default_str();
   est->add_option("--rounds", eo.rollouts, "rollout rounds for training (one more is kept for validation)")
-      ->check(CLI::Range(1, 100))->capture_default_str();
-  est->add_option("--seconds", eo.rollout_seconds, "length of each rollout, s")->check(CLI::Range(4, 120))->capture_default_str();
-  est->add_option("--hidden", eo.hidden, "LSTM hidden size (<= 64)")->check(CLI::Range(1, 64))->capture_default_str();
-  est->add_option("--epochs", eo.epochs, "training epochs")->check(CLI::Range(1, 10000))->capture_default_str();
+      ->check(range(1, 100))->capture_default_str();
+  est->add_option("--seconds", eo.rollout_seconds, "length of each rollout, s")->check(range(4, 120))->capture_default_str();
+  est->add_option("--hidden", eo.hidden, "LSTM hidden size (<= 64)")->check(range(1, 64))->capture_default_str();
+  est->add_option("--epochs", eo.epochs, "training epochs")->check(range(1, 10000))->capture_default_str();
   est->add_option("--lr", eo.lr, "Adam learning rate (cosine-decayed to a tenth over the epochs)")
-      ->check(CLI::Range(1e-6, 1.0))->capture_default_str();
+      ->check(range(1e-6, 1.0))->capture_default_str();
   est->add_option("--low-mu-weight", eo.low_mu_weight,
                   "extra loss weight of slippery samples: 1 + W at mu 0, falling to 1 at mu 0.5")
-      ->check(CLI::Range(0.0, 100.0))->capture_default_str();
+      ->check(range(0.0, 100.0))->capture_default_str();
   est->add_option("--low-mu-share", eo.low_mu_share, "share of the multiply rollout floors drawn from mu 0.05 .. 0.5")
-      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+      ->check(range(0.0, 1.0))->capture_default_str();
   est->add_option("--switch-every", eo.switch_every_s, "mean time between floor switches in a rollout, s (exponential)")
-      ->check(CLI::Range(0.5, 1000.0))->capture_default_str();
+      ->check(range(0.5, 1000.0))->capture_default_str();
   est->add_option("--smooth-weight", eo.smooth_weight,
                   "loss weight of the squared change of the estimate between policy steps")
-      ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
-  est->add_option("--seq-len", eo.seq_len, "truncated-BPTT window, policy steps")->check(CLI::Range(5, 5000))->capture_default_str();
-  est->add_option("--threads", eo.threads, "simulation threads")->check(CLI::Range(1, 64))->capture_default_str();
-  est->add_option("--torch-threads", eo.torch_threads, "LibTorch threads")->check(CLI::Range(1, 64))->capture_default_str();
+      ->check(range(0.0, 1000.0))->capture_default_str();
+  est->add_option("--seq-len", eo.seq_len, "truncated-BPTT window, policy steps")->check(range(5, 5000))->capture_default_str();
+  est->add_option("--threads", eo.threads, "simulation threads")->check(range(1, 64))->capture_default_str();
+  est->add_option("--torch-threads", eo.torch_threads, "LibTorch threads")->check(range(1, 64))->capture_default_str();
   est->add_option("--seed", eo.seed, "random seed")->capture_default_str();
   est->add_option("--export-dir", eo.export_dir, "output folder (default <out>/export)");
   est->add_option("--codegen-out", eo.codegen_out, "run quadfx-codegen into this folder");
@@ -182,47 +229,53 @@ int main(int argc, char** argv) {
   est->add_option("--name", eo.name, "model name")->capture_default_str();
   est->add_option("--latency-max", eo.latency_max_steps,
                   "rollout envs: actuation latency drawn uniform in 0 .. N physics steps per env (as quadfx-sim --latency)")
-      ->check(CLI::Range(0, 16))->capture_default_str();
+      ->check(range(0, 16))->capture_default_str();
   est->add_option("--noise-prob", eo.noise_prob,
                   "share of rollout envs whose sensors carry noise (gyro 0.05 rad/s, gravity 0.02, joints 0.005 rad, "
                   "0.3 rad/s std)")
-      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+      ->check(range(0.0, 1.0))->capture_default_str();
   est->add_option("--level", eo.level, "command curriculum level of the rollouts (at most the policy's)")
-      ->check(CLI::Range(0, 5))->capture_default_str();
+      ->check(range(0, 5))->capture_default_str();
 
   int pr_envs = 64, pr_steps = 500, pr_level = 0, pr_threads = 2;
   float pr_std = 0.0f;
   unsigned pr_seed = 1;
   float pr_vx = -100.0f, pr_mu = 0.0f;
   auto* prb = app.add_subcommand("probe", "run the env with Gaussian actions and print mean reward terms");
-  prb->add_option("--envs", pr_envs)->check(CLI::Range(1, 4096))->capture_default_str();
-  prb->add_option("--steps", pr_steps, "policy steps")->check(CLI::Range(1, 100000))->capture_default_str();
-  prb->add_option("--std", pr_std, "action noise std (0: zero residual = reference gait)")->capture_default_str();
-  prb->add_option("--level", pr_level, "curriculum level")->check(CLI::Range(0, 5))->capture_default_str();
-  prb->add_option("--threads", pr_threads)->check(CLI::Range(1, 64))->capture_default_str();
+  prb->add_option("--envs", pr_envs)->check(range(1, 4096))->capture_default_str();
+  prb->add_option("--steps", pr_steps, "policy steps")->check(range(1, 100000))->capture_default_str();
+  prb->add_option("--std", pr_std, "action noise std (0: zero residual = reference gait)")->check(kFinite)->capture_default_str();
+  prb->add_option("--level", pr_level, "curriculum level")->check(range(0, 5))->capture_default_str();
+  prb->add_option("--threads", pr_threads)->check(range(1, 64))->capture_default_str();
   prb->add_option("--seed", pr_seed)->capture_default_str();
-  prb->add_option("--vx", pr_vx, "fixed command: trot 2 Hz at this vx (default: sampled)");
-  prb->add_option("--mu", pr_mu, "fixed floor, multiply mode (default: sampled)");
+  prb->add_option("--vx", pr_vx, "fixed command: trot 2 Hz at this vx (default: sampled)")->check(kFinite);
+  prb->add_option("--mu", pr_mu, "fixed floor, multiply mode (default: sampled)")->check(kFinite);
 
   EvalOptions vo;
   auto* ev = app.add_subcommand("eval", "run a trained policy (float, deterministic) under fixed commands; print speed and falls");
   ev->add_option("--policy", vo.policy_checkpoint, "policy checkpoint (checkpoint.pt) or export (policy.safetensors)")
       ->capture_default_str();
-  ev->add_option("--envs", vo.envs, "robots (seeds)")->check(CLI::Range(1, 1024))->capture_default_str();
-  ev->add_option("--seconds", vo.seconds, "duration, s")->check(CLI::Range(2.5, 600.0))->capture_default_str();
-  ev->add_option("--vx", vo.vx, "m/s")->capture_default_str();
-  ev->add_option("--vy", vo.vy, "m/s")->capture_default_str();
-  ev->add_option("--wz", vo.wz, "rad/s")->capture_default_str();
-  ev->add_option("--freq", vo.freq, "gait frequency, Hz")->check(CLI::Range(1.5, 4.0))->capture_default_str();
-  ev->add_option("--com", vo.com, "CoM height offset, m")->check(CLI::Range(-0.15, 0.05))->capture_default_str();
-  ev->add_option("--swing", vo.swing, "swing height, m")->check(CLI::Range(0.02, 0.2))->capture_default_str();
+  ev->add_option("--envs", vo.envs, "robots (seeds)")->check(range(1, 1024))->capture_default_str();
+  ev->add_option("--seconds", vo.seconds, "duration, s")->check(range(2.5, 600.0))->capture_default_str();
+  ev->add_option("--vx", vo.vx, "m/s")->check(kFinite)->capture_default_str();
+  ev->add_option("--vy", vo.vy, "m/s")->check(kFinite)->capture_default_str();
+  ev->add_option("--wz", vo.wz, "rad/s")->check(kFinite)->capture_default_str();
+  ev->add_option("--freq", vo.freq, "gait frequency, Hz")->check(range(1.5, 4.0))->capture_default_str();
+  ev->add_option("--com", vo.com, "CoM height offset, m")->check(range(-0.15, 0.05))->capture_default_str();
+  ev->add_option("--swing", vo.swing, "swing height, m")->check(range(0.02, 0.2))->capture_default_str();
   ev->add_option("--gait", vo.gait, "pronk, trot, pace, bound")->capture_default_str();
   ev->add_option("--mu", vo.mu, "ground coefficient")->check(CLI::PositiveNumber)->capture_default_str();
   ev->add_option("--combine", vo.combine, "average or multiply")->capture_default_str();
-  ev->add_option("--threads", vo.threads)->check(CLI::Range(1, 64))->capture_default_str();
+  ev->add_option("--threads", vo.threads)->check(range(1, 64))->capture_default_str();
   ev->add_option("--seed", vo.seed)->capture_default_str();
 
-  CLI11_PARSE(app, argc, argv);
+  // Exit status: 0 done (or --help), 2 a bad command line, 1 the run failed.
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
   if (ev->parsed()) return run_eval(vo);
   if (prb->parsed()) return probe(pr_envs, pr_steps, pr_std, pr_level, pr_threads, pr_seed, pr_vx, pr_mu);
   if (pol->parsed()) return run_policy(po);

@@ -99,13 +99,18 @@ int run_policy(const PolicyOptions& o) {
     torch::set_num_threads(std::max(1, o.torch_threads));
     const std::vector<int> hidden = parse_hidden(o.hidden);
     const fs::path out(o.out);
-    fs::create_directories(out);
     const fs::path ckpt = out / "checkpoint.pt", csv = out / "progress.csv", png = out / "reward_curves.png";
+    if (o.resume && !fs::exists(ckpt)) {
+      std::fprintf(stderr, "quadfx-train: --resume: no %s to continue (drop --resume to start a new run)\n",
+                   ckpt.string().c_str());
+      return 2;
+    }
     if (!o.resume && fs::exists(ckpt)) {
       std::fprintf(stderr, "quadfx-train: %s exists: pass --resume to continue it or choose another --out\n",
                    ckpt.string().c_str());
       return 2;
     }
+    fs::create_directories(out);
     json cfg = {{"hidden", join(hidden)}, {"contact", o.contact}, {"seed", o.seed}, {"envs", o.envs},
                 {"steps_per_env", o.steps_per_env}, {"init_std", o.init_std}, {"episode_s", o.episode_s},
                 {"tracking_scale", o.tracking_scale}, {"stance_vel_sigma", o.stance_vel_sigma},

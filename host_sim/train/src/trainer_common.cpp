@@ -22,9 +22,16 @@ std::vector<int> parse_hidden(const std::string& text) {
   std::string item;
   while (std::getline(ss, item, ',')) {
     if (item.empty()) continue;
-    const int v = std::stoi(item);
+    std::size_t used = 0;
+    long v = 0;
+    try {
+      v = std::stol(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size()) throw std::invalid_argument("--hidden: '" + item + "' is not a layer size (integer)");
     if (v <= 0 || v > 4096) throw std::invalid_argument("--hidden: layer size " + item + " out of range 1..4096");
-    out.push_back(v);
+    out.push_back(static_cast<int>(v));
   }
   if (out.empty()) throw std::invalid_argument("--hidden: no layer sizes in '" + text + "'");
   return out;
