@@ -23,6 +23,8 @@ wt=$work/tree
 mkdir -p "$work"
 if [[ ! -d $wt ]]; then
   git -C "$repo" worktree add --detach "$wt" HEAD >/dev/null
+else  # a kept WORKDIR: move its tree to the repository's HEAD
+  git -C "$wt" checkout -q --detach "$(git -C "$repo" rev-parse HEAD)"
 fi
 cleanup() {
   if [[ $keep == 0 ]]; then

@@ -73,6 +73,8 @@ struct Acc {
   std::uint32_t max[kNum] = {};
   double whole_sum = 0;
   std::uint32_t whole_max = 0;
+  double loop_sum = 0;  // the board loop's own policy period, ControlLoop::run_period start to end
+  std::uint32_t loop_max = 0;
 };
 
 fw::Sensors sensors_at(int k) {
@@ -175,7 +177,7 @@ void run_profile() {
     // here; its controller period is the cross-check). Keep its policy period's frames.
     ql::ActuationFrame loop_af;
     ql::TelemetryFrame loop_tf;
-    std::uint32_t whole = 0;
+    std::uint32_t whole = 0, loop_total = 0;
     for (int p = 0; p < fw::Rates::kDecimation; ++p) {
       ql::SensorFrame lf = sf;
       lf.tick = ++loop_tick;
@@ -187,6 +189,7 @@ void run_profile() {
         loop_af = g_loop.last_output();
         loop_tf = g_loop.last_telemetry();
         whole = loop_tf.stages[static_cast<std::size_t>(ql::Stage::Controller)];
+        loop_total = loop_tf.stages[static_cast<std::size_t>(ql::Stage::Total)];
       }
     }
     QFX_CHECK(whole > 0);
@@ -214,6 +217,8 @@ void run_profile() {
     }
     g_acc.whole_sum += whole;
     if (whole > g_acc.whole_max) g_acc.whole_max = whole;
+    g_acc.loop_sum += loop_total;
+    if (loop_total > g_acc.loop_max) g_acc.loop_max = loop_total;
   }
 }
 
@@ -252,6 +257,9 @@ QFX_TEST(per_stage_instruction_counts_policy_tick) {
   hal::log_printf("  %-12s %9.0f\n", "tick total", total);
   hal::log_printf("  %-12s %9.0f (AdaptiveController::step alone, policy tick; max %.0f)\n", "controller", whole,
                   g_acc.whole_max * kInstrPerTick);
+  const double loop = g_acc.loop_sum / kTicks * kInstrPerTick;
+  hal::log_printf("  %-12s %9.0f (ControlLoop::run_period of the policy period, the board's path; max %.0f)\n",
+                  "loop period", loop, g_acc.loop_max * kInstrPerTick);
   hal::log_printf("  network kernels (estimator + policy) %.0f = %.1f%% of the tick; everything else %.0f = %.1f%%\n",
                   nets, 100.0 * nets / total, total - nets, 100.0 * (total - nets) / total);
   hal::log_printf("  policy models: %u + %u MACs, %u + %u weight bytes\n",
@@ -266,11 +274,12 @@ QFX_TEST(per_stage_instruction_counts_policy_tick) {
   const double est = g_acc.sum[kEstimator] / kTicks * kInstrPerTick;
   const double pol = g_acc.sum[kPolicy] / kTicks * kInstrPerTick;
   const std::uint32_t stack = hal::stack_high_water_bytes();
-  hal::log_printf("  budgets: tick %.0f of %.0f, estimator %.0f of %.0f, policy %.0f of %.0f, "
+  hal::log_printf("  budgets: tick %.0f (loop period %.0f) of %.0f, estimator %.0f of %.0f, policy %.0f of %.0f, "
                   "stack %u of %u bytes high-water\n",
-                  total, kBudgetTick, est, kBudgetEstimator, pol, kBudgetPolicy, static_cast<unsigned>(stack),
+                  total, loop, kBudgetTick, est, kBudgetEstimator, pol, kBudgetPolicy, static_cast<unsigned>(stack),
                   static_cast<unsigned>(kBudgetStackBytes));
   QFX_CHECK(total <= kBudgetTick);
+  QFX_CHECK(loop > 0.5 * total && loop <= kBudgetTick);  // the board's own loop, not only the split
   QFX_CHECK(est <= kBudgetEstimator);
   QFX_CHECK(pol <= kBudgetPolicy);
   QFX_CHECK(stack <= kBudgetStackBytes);
