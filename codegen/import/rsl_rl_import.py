@@ -3,12 +3,13 @@
 
 Reads a torch.save'd runner checkpoint (model_1500.pt) and writes, into --out-dir:
 
-  <name>.safetensors        the actor's Linear layers under their PyTorch names
-                            (actor.0.weight, actor.0.bias, ...) and, when the checkpoint has an
-                            observation normaliser, obs_normalizer.mean / obs_normalizer.std
-                            (std = the normaliser's _std + --norm-eps, what it divides by)
-  <name>.calib.safetensors  'inputs' [N, obs]: raw observations, from --observations or, without
-                            them, sampled from the normaliser's mean and std
+  <name>.safetensors        the actor's tensors under their PyTorch names (actor.0.weight,
+                            actor.0.bias, ...; a recurrent actor's memory_a.rnn.weight_ih_l0, ...)
+                            and, when the checkpoint has an observation normaliser,
+                            obs_normalizer.mean / obs_normalizer.std (std = the normaliser's
+                            _std + --norm-eps, what it divides by)
+  <name>.calib.safetensors  'inputs' [N, obs] (a recurrent actor: [S, T, obs]): raw observations,
+                            from --observations or, without them, sampled from the normaliser
   <name>.spec.json          the model spec that `quadfx-codegen generate` reads
 
 Checkpoint layouts read (the runner's dict; see codegen/README.md):
@@ -515,6 +516,26 @@ def printable(text):
     return re.sub(r"[^\x20-\x7e]", "?", text)
 
 
+def calibration_set(torch, a, path, obs, memory, norm):
+    """(inputs, description): recorded observations if given, else samples of the normaliser."""
+    if a.observations is not None:
+        calib, recorded = read_observations(torch, a.observations, obs, a.max_rows, a.trust_pickle, memory is not None)
+        shape = f"{calib.shape[0]} x {calib.shape[1]} steps" if memory else f"{calib.shape[0]}"
+        return calib, f"{shape} of {recorded} recorded observation rows from {printable(os.path.basename(a.observations))}"
+    if norm is None:
+        want = f"[S, T, {obs}] episodes" if memory else f"[N, {obs}]"
+        fail(f"{path}: no observation normaliser in the checkpoint and no --observations FILE: the calibration set "
+             f"needs recorded raw observations ({want}, .npy or torch.save'd tensor)")
+    gen = torch.Generator().manual_seed(a.seed)
+    mean64, std64 = norm[0].to(torch.float64), norm[1].to(torch.float64)
+    # A recurrent actor gets sequences of SEQUENCE_STEPS independent samples.
+    shape = (max(1, a.samples // SEQUENCE_STEPS), min(a.samples, SEQUENCE_STEPS)) if memory else (a.samples,)
+    z = torch.randn(shape + (obs,), generator=gen, dtype=torch.float64)
+    calib = (mean64 + z * std64).to(torch.float32)
+    return calib, (f"{' x '.join(map(str, shape))} rows sampled from the normaliser's N(mean, std), seed {a.seed}"
+                   + (" (sequences of independent steps)" if memory else ""))
+
+
 def main(argv):
     a = parse_args(argv)
     try:
@@ -533,7 +554,7 @@ def main(argv):
 
     ckpt = torch_load(torch, path, "checkpoint", a.trust_pickle)
     layout, sd = find_state_dict(torch, path, ckpt)
-    layers, memory, noise_key, norm_buffers, unknown = read_actor(torch, path, layout, sd, a.ignore_unknown)
+    layers, memory, _noise, norm_buffers, unknown = read_actor(torch, path, layout, sd, a.ignore_unknown)
     obs = memory["inputs"] if memory else int(layers[0][2].shape[1])
 
     norm_where = layout.where
@@ -550,22 +571,7 @@ def main(argv):
         norm_buffers, norm_where = dict(nsd), "obs_norm_state_dict"
     norm = read_normaliser(torch, path, norm_where, norm_buffers, obs)
 
-    if a.observations is not None:
-        calib, recorded = read_observations(torch, a.observations, obs, a.max_rows, a.trust_pickle, memory is not None)
-        shape = f"{calib.shape[0]} x {calib.shape[1]} steps" if memory else f"{calib.shape[0]}"
-        calib_note = f"{shape} of {recorded} recorded observation rows from {printable(os.path.basename(a.observations))}"
-    elif norm is not None:
-        gen = torch.Generator().manual_seed(a.seed)
-        mean64, std64 = norm[0].to(torch.float64), norm[1].to(torch.float64)
-        # A recurrent actor gets sequences of SEQUENCE_STEPS independent samples.
-        shape = (max(1, a.samples // SEQUENCE_STEPS), min(a.samples, SEQUENCE_STEPS)) if memory else (a.samples,)
-        z = torch.randn(shape + (obs,), generator=gen, dtype=torch.float64)
-        calib = (mean64 + z * std64).to(torch.float32)
-        calib_note = (f"{' x '.join(map(str, shape))} rows sampled from the normaliser's N(mean, std), seed {a.seed}"
-                      + (" (sequences of independent steps)" if memory else ""))
-    else:
-        fail(f"{path}: no observation normaliser in the checkpoint and no --observations FILE: the calibration set "
-             f"needs recorded raw observations ([N, {obs}] .npy or torch.save'd tensor)")
+    calib, calib_note = calibration_set(torch, a, path, obs, memory, norm)
 
     tensors = dict(memory["tensors"]) if memory else {}
     for _, wkey, w, bkey, b in layers:
