@@ -1,8 +1,9 @@
 # codegen/import/rsl_rl_import.py end to end: PyTorch writes rsl_rl / legged_gym checkpoints in
 # the test, the importer and quadfx-codegen turn them into C++, the host compiler builds it, and
-# the outputs are compared with PyTorch's actor on held-out observations (~20 s). Debian's
-# python3-torch is installed for /usr/bin/python3, which is preferred over a python3 on PATH
-# (QUADFX_TORCH_PYTHON overrides). Without PyTorch the test exits 77 and ctest reports it skipped.
+# the outputs are compared with PyTorch's actor on held-out observations. Measured 23 s with the
+# two cores at load average 5, 306 s at 8.6 (importing PyTorch alone took 64 s): TIMEOUT 600.
+# Debian's python3-torch is installed for /usr/bin/python3, which is preferred over a python3 on
+# PATH (QUADFX_TORCH_PYTHON overrides). Without PyTorch the test exits 77: ctest reports it skipped.
 find_program(QUADFX_TORCH_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 find_program(QUADFX_TORCH_PYTHON NAMES python3)
 if(NOT QUADFX_TORCH_PYTHON)
@@ -16,4 +17,4 @@ add_test(NAME codegen.import_rsl_rl
           --cxx ${CMAKE_CXX_COMPILER}
           --include ${PROJECT_SOURCE_DIR}/kernels/include
           --work ${CMAKE_CURRENT_BINARY_DIR}/work)
-set_tests_properties(codegen.import_rsl_rl PROPERTIES LABELS functional SKIP_RETURN_CODE 77 TIMEOUT 180)
+set_tests_properties(codegen.import_rsl_rl PROPERTIES LABELS functional SKIP_RETURN_CODE 77 TIMEOUT 600)
