@@ -2,7 +2,7 @@
 """CTest codegen.import_rsl_rl: codegen/import/rsl_rl_import.py on checkpoints that real PyTorch
 writes here, the way rsl_rl's and legged_gym's runners save them, through `quadfx-codegen
 generate`, the generated C++ compiled and run on held-out observations against PyTorch's actor
-(act_inference: normaliser, then the actor MLP).
+(act_inference: normaliser, the LSTM of a recurrent actor, then the actor MLP).
 
   legged_gym   model_state_dict, std, no normaliser; recorded observations [S, T, 48] as .npy;
                48-256-128-64-12 ELU, int16 weights
@@ -11,9 +11,12 @@ generate`, the generated C++ compiled and run on held-out observations against P
   rsl_rl 3     actor_obs_normalizer.* inside model_state_dict, log_std; observations as a
                torch.save'd tensor; tanh, int8 weights
   rsl_rl 5     actor_state_dict (mlp.*, obs_normalizer.*, distribution.std_param); ReLU, int16
+  recurrent    rsl_rl 3 ActorCriticRecurrent: normaliser, memory_a.rnn LSTM 48 -> 64, actor
+               64-128-64-12 ELU; recorded episodes [16, 64, 48]; int16; held out: 8 episodes x
+               50 steps, the state reset at each
 
 Bound: max |generated - PyTorch| <= 1e-3 (int16) / 1e-2 (int8) of the widest output's range.
-Then every refusal (missing model_state_dict, non-contiguous indices, recurrent actor, shape
+Then every refusal (missing model_state_dict, non-contiguous indices, GRU memory, shape
 mismatches, no calibration source, pickled code, ...) exits 1 with its one-line message and
 leaves the output folder as it was. Exit 77 (ctest SKIP_RETURN_CODE) when the interpreter has
 no PyTorch (Debian: python3-torch, for /usr/bin/python3).
@@ -189,8 +192,21 @@ def run_inprocess(importer, argv):
 
 
 def snapshot(folder):
-    return {n: open(os.path.join(folder, n), "rb").read() if os.path.isfile(os.path.join(folder, n)) else "dir"
-            for n in sorted(os.listdir(folder))}
+    """{name: bytes, or 'dir'} of a folder's entries."""
+    out = {}
+    for n in sorted(os.listdir(folder)):
+        p = os.path.join(folder, n)
+        if os.path.isfile(p):
+            with open(p, "rb") as f:
+                out[n] = f.read()
+        else:
+            out[n] = "dir"
+    return out
+
+
+def read_json(path):
+    with open(path) as f:
+        return json.load(f)
 
 
 def read_safetensors_header(path):
@@ -310,11 +326,11 @@ def main():
           "lg_elu_i16 calibration: 512 recorded rows with --max-rows 256 should give [256, 48]")
     check(read_safetensors_header(os.path.join(out_dir, "rsl2_elu_i16.calib.safetensors"))["inputs"]["shape"] == [1024, OBS],
           "rsl2_elu_i16 calibration: 1024 rows sampled from the normaliser")
-    spec2 = json.load(open(os.path.join(out_dir, "rsl2_elu_i16.spec.json")))
+    spec2 = read_json(os.path.join(out_dir, "rsl2_elu_i16.spec.json"))
     check(spec2["input"] == {"mean": "obs_normalizer.mean", "std": "obs_normalizer.std"}, f"rsl2 spec input: {spec2.get('input')}")
     check([l["activation"] for l in spec2["mlp"]["layers"]] == ["elu", "elu", "elu", "none"] and
           [l["index"] for l in spec2["mlp"]["layers"]] == [0, 2, 4, 6], f"rsl2 spec layers: {spec2['mlp']['layers']}")
-    spec5 = json.load(open(os.path.join(out_dir, "rsl5_relu_i16.spec.json")))
+    spec5 = read_json(os.path.join(out_dir, "rsl5_relu_i16.spec.json"))
     check(spec5["mlp"]["prefix"] == "mlp" and spec5["weight_bits"] == 16, "rsl5 spec: prefix mlp, 16 bits")
 
     stage("imported")
@@ -508,7 +524,7 @@ def refusals(a, importer, work, ckpt_dir):
     rc, err = run_inprocess(importer, [unk, "--ignore-unknown", "--observations", odd_name, "--name", "u", "-o", ok_dir])
     check(rc == 0 and "not imported (--ignore-unknown): estimator.0.weight" in err, f"--ignore-unknown: {rc} {err!r}")
     if rc == 0:
-        comment = json.load(open(os.path.join(ok_dir, "u.spec.json")))["comment"]
+        comment = read_json(os.path.join(ok_dir, "u.spec.json"))["comment"]
         check("\n" not in comment and "obs?line.npy" in comment, f"spec comment: {comment!r}")
     # A destination that is a folder: nothing renamed, no temporary left.
     os.makedirs(os.path.join(out, "d.spec.json"))
