@@ -21,8 +21,9 @@
 #              weight 0.2),
 #              QUADFX_COM1 (default 6700: end of the CoM stage at com_height weight -20),
 #              QUADFX_COM_ITERATIONS (default 6894: end of the CoM stage at weight -50),
-#              QUADFX_FINAL_ITERATIONS (default 12000, as the committed policy: end of the
-#              all-gaits stage that follows every command),
+#              QUADFX_FINAL1, QUADFX_FINAL2, QUADFX_FINAL3 (7400, 7700, 8125: where the all-gaits
+#              stage raises the velocity and CoM weights, then rewards the shaped command), QUADFX_FINAL_ITERATIONS (default 12000, as the committed
+#              policy: end of the all-gaits stage that follows every command),
 #              QUADFX_FALL_PENALTY (default 20: reward -P on a fall in the two slippery-trot stages),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
@@ -77,7 +78,7 @@ policy_stage() {  # policy_stage OUT_DIR UNTIL_ITERATION EXTRA_ARGS...
 }
 fall=(--fall-penalty "${QUADFX_FALL_PENALTY:-20}")
 if [[ $smoke == 0 ]]; then
-  common=(--envs "${QUADFX_ENVS:-256}" --init-std 0.3 --checkpoint-every 25)
+  common=(--envs "${QUADFX_ENVS:-256}" --init-std 0.3 --checkpoint-every 25 --velocity-target commanded)
   trot=$run/trot-policy
   policy_stage "$run/policy" "${QUADFX_STAGE1:-350}" --no-export
   policy_stage "$run/policy" "${QUADFX_STAGE2:-725}" --level 3 --no-export
@@ -105,10 +106,22 @@ if [[ $smoke == 0 ]]; then
     --init-from "$run/touchdown-policy/policy.safetensors" --critic-warmup 20 --no-export
   policy_stage "$run/com" "${QUADFX_COM_ITERATIONS:-6894}" "${com[@]}" --reward-weight com_height=-50 --no-export
   # The final stage, same run: every gait again (trot 40 %), pronk/pace/bound at 2.5 - 4 Hz up to
-  # 1.7 m/s on floors of mu >= 0.5, yaw-rate tracking weighted x3 (heading on slippery floors).
-  policy_stage "$run/com" "${QUADFX_FINAL_ITERATIONS:-12000}" --level 4 --hold-level --trot-share 0.4 --com-cue 0 \
-    --other-gaits-vx-max 1.7 --other-gaits-mu-min 0.5 --other-gaits-freq-min 2.5 "${fall[@]}" \
-    --stance-airborne-weight 0.2 --lr 2e-4 --reward-weight com_height=-50 --reward-weight yaw_rate=0.3 \
+  # 1.7 m/s on floors of mu >= 0.5, yaw-rate tracking weighted x3 (0.3: heading on slippery
+  # floors). At planar velocity 0.2 that yaw weight bought a lower yaw-rate error with speed
+  # (trot 1.0 m/s commanded ran 1.46), so the velocity weight goes to 0.5, then 0.8, with the CoM
+  # term raised alongside (-120, -160) to keep its share.
+  final=(--level 4 --hold-level --trot-share 0.4 --com-cue 0 --other-gaits-vx-max 1.7 --other-gaits-mu-min 0.5
+         --other-gaits-freq-min 2.5 "${fall[@]}" --stance-airborne-weight 0.2 --lr 2e-4 --reward-weight yaw_rate=0.3)
+  policy_stage "$run/com" "${QUADFX_FINAL1:-7400}" "${final[@]}" --reward-weight com_height=-50 --no-export
+  policy_stage "$run/com" "${QUADFX_FINAL2:-7700}" "${final[@]}" --reward-weight com_height=-120 \
+    --reward-weight planar_velocity=0.5 --no-export
+  policy_stage "$run/com" "${QUADFX_FINAL3:-8125}" "${final[@]}" --reward-weight com_height=-160 \
+    --reward-weight planar_velocity=0.8 --no-export
+  # The stages so far rewarded velocity against the caller's command; from here against the
+  # command as PolicyCore shapes it (0.5 m/s^2), which the policy sees: the ramp after each
+  # resample had paid for running ahead (trot 1.0 m/s ran 1.3).
+  policy_stage "$run/com" "${QUADFX_FINAL_ITERATIONS:-12000}" "${final[@]}" --reward-weight com_height=-160 \
+    --reward-weight planar_velocity=0.8 --velocity-target shaped \
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)

@@ -221,3 +221,35 @@ TEST(LocomotionEnv, MetricsAreTheSimulatorsOverTheFirstEpisode) {
     EXPECT_EQ(s.falls, 0) << i;
   }
 }
+
+// The planar-velocity reward is against the command as PolicyCore shapes it (what the policy
+// sees), unless reward_shaped_velocity is off: in the first 0.4 s after a 2 m/s command from
+// rest the shaped command is still below 0.2 m/s, so the robot standing near it is tracking it.
+TEST(LocomotionEnv, VelocityRewardTargetsTheShapedCommand) {
+  auto planar_kernel = [](bool shaped) {
+    qt::LocomotionEnvConfig c = small(2);
+    c.reward_shaped_velocity = shaped;
+    c.stagger_episodes = false;
+    qt::LocomotionEnv env(c);
+    fw::Commands cmd;
+    cmd.vx_mps = 2.0f;
+    cmd.freq_hz = 2.0f;
+    for (int i = 0; i < 2; ++i) {
+      env.set_fixed_commands(i, cmd);
+      env.set_floor(i, sim::CombineMode::Multiply, 1.0f);
+    }
+    Rollout r(env);
+    env.reset_all(r.obs.data(), r.cobs.data());
+    env.take_log();
+    for (int t = 0; t < 20; ++t) env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
+    for (const auto& kv : env.take_log()) {
+      if (kv.first == "tracking_kernel") return kv.second;
+    }
+    return -1.0;
+  };
+  const double shaped = planar_kernel(true), commanded = planar_kernel(false);
+  std::printf("planar-velocity kernel over the first 0.4 s of a 2 m/s command: shaped %.3f, commanded %.3f\n", shaped,
+              commanded);
+  EXPECT_GT(shaped, 0.8);      // |v - v_shaped| < 0.2 m/s
+  EXPECT_LT(commanded, 0.01);  // exp(-(2 - v)^2 / 0.25) with v < 0.3
+}

@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "quadfx/fw/observation.hpp"
+#include "quadfx/fw/policy_core.hpp"
 #include "trainer_common.hpp"
 
 namespace quadfx::train {
@@ -136,6 +137,7 @@ int run_estimator(const EstimatorOptions& o) {
     ec.curriculum = false;
     ec.ranges.latency_max_steps = o.latency_max_steps;
     ec.ranges.sensor_noise_prob = o.noise_prob;
+    ec.heading_gain = fw::PolicyConfig{}.heading_gain;  // as the board runs the policy
     // The CoM commands stay independent of the floor (no CoM cue): the command is an estimator
     // input, and rollouts whose CoM followed the friction taught the LSTM to read mu from it; in
     // closed loop a low CoM then held the estimate low on a grippy floor (measured: two of five

@@ -122,6 +122,7 @@ LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
   level_ = std::clamp(level_, 0, static_cast<int>(command_curriculum().size()) - 1);
   fw::PolicyConfig pc;  // the firmware's defaults (gains, scale, clip, reference rate)
   pc.reference.contact_mode = config_.contact;
+  pc.heading_gain = config_.heading_gain;
   std::uniform_real_distribution<float> mass(config_.ranges.added_mass_min_kg,
                                              config_.ranges.added_mass_max_kg);
   envs_.reserve(static_cast<size_t>(config_.num_envs));
@@ -381,6 +382,11 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   // as planned (a rejected sensor frame, a failsafe mode): the episode ends there.
   bool loop_ok = e.seam.calls() == calls + 1;
 
+  if (config_.reward_shaped_velocity && e.ctrl.core().config().command_accel_mps2 > 0.0f) {
+    const fw::Vec2f v = e.ctrl.core().shaped_velocity();
+    rec.commands.vx_mps = v.x;
+    rec.commands.vy_mps = v.y;
+  }
   const sim::GroundTruth& gt = e.world.truth();
   rec.base_vel_yaw_mps = gt.base_lin_vel_yaw_mps;
   rec.yaw_rate_rad_s = gt.base_omega_yaw_rad_s[2];

@@ -131,6 +131,12 @@ int main(int argc, char** argv) {
                   "penalty per policy step for a foot in the air while the schedule says stance, sum_f C_f "
                   "[no contact] (not in Table 3; 0: off)")
       ->check(range(0.0, 10.0))->capture_default_str();
+  pol->add_option("--velocity-target", po.velocity_target,
+                  "planar-velocity reward against the command as the controller shapes it (0.5 m/s^2 ramp) or as "
+                  "commanded (the last one given counts)")
+      ->check(CLI::IsMember({"shaped", "commanded"}))
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast)
+      ->capture_default_str();
   pol->add_option("--fall-penalty", po.fall_penalty,
                   "reward -P on the policy step the robot falls, which ends the episode (not in Table 3; 0: off)")
       ->check(range(0.0, 1000.0))->capture_default_str();

@@ -115,6 +115,7 @@ int run_policy(const PolicyOptions& o) {
                 {"steps_per_env", o.steps_per_env}, {"init_std", o.init_std}, {"episode_s", o.episode_s},
                 {"tracking_scale", o.tracking_scale}, {"stance_vel_sigma", o.stance_vel_sigma},
                 {"stance_airborne_weight", o.stance_airborne_weight}, {"fall_penalty", o.fall_penalty},
+                {"velocity_target", o.velocity_target},
                 {"reward_weights", o.reward_weights}};
     if (o.resume && fs::exists(ckpt)) {
       const json old = read_train_config(out);

@@ -144,6 +144,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.reward.sigma_foot_vel = o.stance_vel_sigma;
   c.reward.weight[kRewStanceAirborne] = -static_cast<double>(o.stance_airborne_weight);
   c.reward.weight[kRewFall] = -static_cast<double>(o.fall_penalty);
+  c.reward_shaped_velocity = o.velocity_target == "shaped";
   for (const std::string& item : o.reward_weights) apply_reward_weight(item, c.reward);
   c.curriculum = !o.hold_level;
   c.trot_prob_override = o.trot_share;

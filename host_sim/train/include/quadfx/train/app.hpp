@@ -28,6 +28,7 @@ struct PolicyOptions {
   float stance_vel_sigma = 10.0f;  // (m/s)^2 of the stance-velocity kernel (walk-these-ways: 10)
   float stance_airborne_weight = 0.0f;  // penalty per foot fully in the air at stance (not in Table 3)
   float fall_penalty = 0.0f;            // reward -P on the step the robot falls (not in Table 3)
+  std::string velocity_target = "shaped";  // velocity reward against: shaped | commanded (LocomotionEnvConfig)
   std::vector<std::string> reward_weights;  // "NAME=W": per-step weight of a reward term (reward.hpp names)
   float trot_share = -1.0f;      // probability of trot at every level (< 0: the level's own)
   bool hold_level = false;       // no promotion or demotion: stay at the start level

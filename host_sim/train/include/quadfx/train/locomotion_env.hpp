@@ -111,6 +111,16 @@ struct LocomotionEnvConfig {
   float promote_survival_steps = 300;  // and mean policy steps between falls (6 s)
   float demote_survival_steps = 100;   // down a level below this (2 s between falls)
   bool stagger_episodes = true;  // reset_all() starts each env at a random point of its episode
+  /// The controller's heading hold (PolicyConfig::heading_gain). 0 for PPO: the yaw-rate reward
+  /// is against the caller's command, which the hold would change under the policy; the
+  /// estimator's rollouts run the firmware's default, as the board does.
+  float heading_gain = 0.0f;
+  /// The planar-velocity reward's target: true, the command as PolicyCore shaped it
+  /// (PolicyConfig::command_accel_mps2), which the policy, the reference gait and the estimator
+  /// see; false, the caller's command. Against the caller's, the 0.5 m/s^2 ramp after each
+  /// resample (half of a 5 s command window for a typical change) paid for running ahead of the
+  /// command the policy sees, mostly forwards: trot at 1.0 m/s ran 1.3 - 1.46.
+  bool reward_shaped_velocity = true;
 };
 
 class LocomotionEnv final : public VecEnv {
