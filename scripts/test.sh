@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds every preset CI covers, and runs all their tests.
-#   scripts/test.sh              host + cortex-m4 + cortex-m7 (the full suite; CI runs this)
+#   scripts/test.sh              host + host-asan + cortex-m4 + cortex-m7 (the full suite; CI runs this)
 #   scripts/test.sh host         one preset only
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 
 presets=("$@")
-if ((${#presets[@]} == 0)); then presets=(host cortex-m4 cortex-m7); fi
+if ((${#presets[@]} == 0)); then presets=(host host-asan cortex-m4 cortex-m7); fi
 
 for preset in "${presets[@]}"; do
   echo "=== ${preset}: configure + build"
