@@ -6,6 +6,9 @@
 //   LSTM 45 -> 64, nn.LSTM with no prefix, output h       (specs e2e_lstm_i16, e2e_lstm_i8)
 //   LSTM 45 -> 64 -> 64, nn.LSTM(num_layers=2) "lstm", output h, saturation counter
 //                                                           (specs e2e_lstm2_i16, e2e_lstm2_i8)
+//   GRU 45 -> 64, nn.GRU with no prefix, output h         (specs e2e_gru_i16, e2e_gru_i8)
+//   GRU 45 -> 64 -> 64, nn.GRU(num_layers=2) "gru"         (spec e2e_gru2_i16)
+//   LibTorch's GRU gates step by step on one sequence      (e2e_gru.gates, e2e_gru2.gates)
 //   MLP 58-256-128-12 ELU, nn.Linear(bias=false) throughout (specs e2e_nobias_i16, e2e_nobias_i8)
 //   the shipped policy (weights/policy.safetensors) cast to bfloat16 by LibTorch and saved as
 //   BF16                                                   (specs e2e_policy_bf16_i16, _i8)
@@ -31,6 +34,20 @@ qc::Tensor to_tensor(const torch::Tensor& t, qc::DType dtype = qc::DType::F32) {
   const float* p = c.data_ptr<float>();
   out.values.assign(p, p + c.numel());
   return out;
+}
+
+// A recurrent module's tensors (PyTorch names under `prefix`), the calibration sequences
+// [S, T, I] and LibTorch's outputs ([T, B, I] in nn.LSTM / nn.GRU) on them and on held-out ones.
+template <typename Rnn>
+void export_recurrent(const std::string& dir, const std::string& family, Rnn& rnn, const std::string& prefix,
+                      const torch::Tensor& seqs, const torch::Tensor& held_seqs) {
+  std::map<std::string, qc::Tensor> weights;
+  for (const auto& p : rnn->named_parameters()) weights[prefix + p.key()] = to_tensor(p.value());
+  auto run = [&](const torch::Tensor& s) { return std::get<0>(rnn->forward(s.transpose(0, 1))).transpose(0, 1).contiguous(); };
+  qc::write_safetensors(dir + "/" + family + ".safetensors", weights, {{"format", "pt"}});
+  qc::write_safetensors(dir + "/" + family + ".calib.safetensors", {{"inputs", to_tensor(seqs)}});
+  qc::write_safetensors(dir + "/" + family + ".torch.safetensors",
+                        {{"calib_outputs", to_tensor(run(seqs))}, {"heldout_inputs", to_tensor(held_seqs)}, {"heldout_outputs", to_tensor(run(held_seqs))}});
 }
 
 void write_spec(const std::string& path, const json& j) {
@@ -79,16 +96,10 @@ int main(int argc, char** argv) {
 
   // ---- LSTM 45 -> 64 ----
   torch::nn::LSTM lstm(torch::nn::LSTMOptions(45, 64));
-  std::map<std::string, qc::Tensor> lstm_weights;
-  for (const auto& p : lstm->named_parameters()) lstm_weights[p.key()] = to_tensor(p.value());
   // Sequences [S, T, I]; nn.LSTM takes [T, B, I].
   auto seqs = torch::randn({8, 40, 45}) * 0.8;
   auto held_seqs = torch::randn({4, 40, 45}) * 0.8;
-  auto run = [&](const torch::Tensor& s) { return std::get<0>(lstm->forward(s.transpose(0, 1))).transpose(0, 1).contiguous(); };
-  qc::write_safetensors(dir + "/e2e_lstm.safetensors", lstm_weights, {{"format", "pt"}});
-  qc::write_safetensors(dir + "/e2e_lstm.calib.safetensors", {{"inputs", to_tensor(seqs)}});
-  qc::write_safetensors(dir + "/e2e_lstm.torch.safetensors",
-                        {{"calib_outputs", to_tensor(run(seqs))}, {"heldout_inputs", to_tensor(held_seqs)}, {"heldout_outputs", to_tensor(run(held_seqs))}});
+  export_recurrent(dir, "e2e_lstm", lstm, "", seqs, held_seqs);
   for (int bits : {8, 16}) {
     write_spec(dir + "/e2e_lstm_i" + std::to_string(bits) + ".spec.json",
                {{"name", "e2e_lstm_i" + std::to_string(bits)},
@@ -100,13 +111,7 @@ int main(int argc, char** argv) {
   }
   // ---- stacked LSTM 45 -> 64 -> 64 ----
   torch::nn::LSTM lstm2(torch::nn::LSTMOptions(45, 64).num_layers(2));
-  std::map<std::string, qc::Tensor> lstm2_weights;
-  for (const auto& p : lstm2->named_parameters()) lstm2_weights["lstm." + p.key()] = to_tensor(p.value());
-  auto run2 = [&](const torch::Tensor& s) { return std::get<0>(lstm2->forward(s.transpose(0, 1))).transpose(0, 1).contiguous(); };
-  qc::write_safetensors(dir + "/e2e_lstm2.safetensors", lstm2_weights, {{"format", "pt"}});
-  qc::write_safetensors(dir + "/e2e_lstm2.calib.safetensors", {{"inputs", to_tensor(seqs)}});
-  qc::write_safetensors(dir + "/e2e_lstm2.torch.safetensors",
-                        {{"calib_outputs", to_tensor(run2(seqs))}, {"heldout_inputs", to_tensor(held_seqs)}, {"heldout_outputs", to_tensor(run2(held_seqs))}});
+  export_recurrent(dir, "e2e_lstm2", lstm2, "lstm.", seqs, held_seqs);
   for (int bits : {8, 16}) {
     write_spec(dir + "/e2e_lstm2_i" + std::to_string(bits) + ".spec.json",
                {{"name", "e2e_lstm2_i" + std::to_string(bits)},
@@ -117,6 +122,61 @@ int main(int argc, char** argv) {
                 {"count_saturations", true},
                 {"lstm", {{"prefix", "lstm"}, {"hidden_size", 64}, {"num_layers", 2}}}});
   }
+
+  // ---- GRU 45 -> 64 ----
+  torch::nn::GRU gru(torch::nn::GRUOptions(45, 64));
+  export_recurrent(dir, "e2e_gru", gru, "", seqs, held_seqs);
+  for (int bits : {8, 16}) {
+    write_spec(dir + "/e2e_gru_i" + std::to_string(bits) + ".spec.json",
+               {{"name", "e2e_gru_i" + std::to_string(bits)},
+                {"weights", "e2e_gru.safetensors"},
+                {"calibration", "e2e_gru.calib.safetensors"},
+                {"input_size", 45},
+                {"weight_bits", bits},
+                {"count_saturations", true},
+                {"gru", {{"prefix", ""}, {"hidden_size", 64}}}});
+  }
+
+  // ---- stacked GRU 45 -> 64 -> 64 ----
+  torch::nn::GRU gru2(torch::nn::GRUOptions(45, 64).num_layers(2));
+  export_recurrent(dir, "e2e_gru2", gru2, "gru.", seqs, held_seqs);
+  write_spec(dir + "/e2e_gru2_i16.spec.json", {{"name", "e2e_gru2_i16"},
+                                               {"weights", "e2e_gru2.safetensors"},
+                                               {"calibration", "e2e_gru2.calib.safetensors"},
+                                               {"input_size", 45},
+                                               {"weight_bits", 16},
+                                               {"gru", {{"prefix", "gru"}, {"hidden_size", 64}, {"num_layers", 2}}}});
+  // Gate by gate on the first held-out sequence, from LibTorch's ops (r, z, n; n_pre = W_in x +
+  // b_in + r (W_hn h + b_hn)), every layer on LibTorch's own previous h; plus nn.GRU's output.
+  auto gate_trace = [&](torch::nn::GRU g, const std::string& file) {
+    auto p = g->named_parameters();
+    const auto x = held_seqs[0];  // [T, 45]
+    const int layers = static_cast<int>(g->options.num_layers());
+    std::map<std::string, std::vector<torch::Tensor>> rows;
+    std::vector<torch::Tensor> h(static_cast<std::size_t>(layers), torch::zeros({64}));
+    for (int t = 0; t < x.size(0); ++t) {
+      torch::Tensor in = x[t];
+      for (int k = 0; k < layers; ++k) {
+        const std::string sfx = "_l" + std::to_string(k);
+        const auto gx = (torch::matmul(p["weight_ih" + sfx], in) + p["bias_ih" + sfx]).chunk(3);
+        const auto gh = (torch::matmul(p["weight_hh" + sfx], h[k]) + p["bias_hh" + sfx]).chunk(3);
+        const auto r_pre = gx[0] + gh[0], z_pre = gx[1] + gh[1];
+        const auto r = torch::sigmoid(r_pre), z = torch::sigmoid(z_pre);
+        const auto n_pre = gx[2] + r * gh[2];
+        const auto n = torch::tanh(n_pre);
+        h[k] = (1 - z) * n + z * h[k];
+        for (const auto& [name, v] : std::map<std::string, torch::Tensor>{
+                 {"r", r}, {"z", z}, {"n", n}, {"r_pre", r_pre}, {"z_pre", z_pre}, {"n_pre", n_pre}, {"h", h[k]}})
+          rows[name + sfx].push_back(v);
+        in = h[k];
+      }
+    }
+    std::map<std::string, qc::Tensor> out{{"inputs", to_tensor(x)}, {"output", to_tensor(std::get<0>(g->forward(x.unsqueeze(1))).squeeze(1))}};
+    for (const auto& [name, v] : rows) out[name] = to_tensor(torch::stack(v));
+    qc::write_safetensors(file, out);
+  };
+  gate_trace(gru, dir + "/e2e_gru.gates.safetensors");
+  gate_trace(gru2, dir + "/e2e_gru2.gates.safetensors");
 
   // ---- MLP without biases 58-256-128-12 ----
   torch::nn::Sequential nobias(torch::nn::Linear(torch::nn::LinearOptions(58, 256).bias(false)), torch::nn::ELU(),

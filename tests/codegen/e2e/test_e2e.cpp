@@ -8,6 +8,9 @@
 #include <type_traits>
 #include <nlohmann/json.hpp>
 
+#include "e2e_gru2_i16.hpp"
+#include "e2e_gru_i16.hpp"
+#include "e2e_gru_i8.hpp"
 #include "e2e_lstm_i16.hpp"
 #include "e2e_lstm_i8.hpp"
 #include "e2e_mlp_i16.hpp"
@@ -21,6 +24,7 @@
 #include "quadfx/codegen/quantize.hpp"
 #include "quadfx/codegen/float_model.hpp"
 #include "quadfx/codegen/safetensors.hpp"
+#include "quadfx/kernels/reference.hpp"
 
 namespace qc = quadfx::codegen;
 
@@ -139,6 +143,9 @@ TEST(EndToEnd, StackedLstm45x64x64Int16) {
   check_model<quadfx::weights::e2e_lstm2_i16::Model, true>("e2e_lstm2_i16", "e2e_lstm2", 2.5e-3);
 }
 TEST(EndToEnd, StackedLstm45x64x64Int8) { check_model<quadfx::weights::e2e_lstm2_i8::Model, true>("e2e_lstm2_i8", "e2e_lstm2"); }
+TEST(EndToEnd, Gru45x64Int16) { check_model<quadfx::weights::e2e_gru_i16::Model, true>("e2e_gru_i16", "e2e_gru"); }
+TEST(EndToEnd, Gru45x64Int8) { check_model<quadfx::weights::e2e_gru_i8::Model, true>("e2e_gru_i8", "e2e_gru"); }
+TEST(EndToEnd, StackedGru45x64x64Int16) { check_model<quadfx::weights::e2e_gru2_i16::Model, true>("e2e_gru2_i16", "e2e_gru2"); }
 TEST(EndToEnd, BiasFreeMlpInt16) { check_model<quadfx::weights::e2e_nobias_i16::Model, false>("e2e_nobias_i16", "e2e_nobias"); }
 TEST(EndToEnd, BiasFreeMlpInt8) { check_model<quadfx::weights::e2e_nobias_i8::Model, false>("e2e_nobias_i8", "e2e_nobias"); }
 TEST(EndToEnd, ShippedPolicyInBf16Int16) {
@@ -149,16 +156,17 @@ TEST(EndToEnd, ShippedPolicyInBf16Int8) {
 }
 
 // Model::saturations() counts exactly what codegen's integer runner counts (inputs at the rails,
-// LSTM cell states at the rails), on the calibration sequences and on inputs 50x too large.
-TEST(EndToEnd, SaturationCounterMatchesTheIntegerRunner) {
-  using M = quadfx::weights::e2e_lstm2_i16::Model;
-  const auto fm = qc::load_float_model(dir() + "/e2e_lstm2_i16.spec.json");
-  const auto calib = qc::read_calibration(dir() + "/e2e_lstm2.calib.safetensors", 45, true);
+// LSTM cell states / GRU hidden states at the rails), on the calibration sequences and on inputs
+// 50x too large.
+template <typename M>
+void check_saturation_counter(const std::string& name, const std::string& family) {
+  const auto fm = qc::load_float_model(dir() + "/" + name + ".spec.json");
+  const auto calib = qc::read_calibration(dir() + "/" + family + ".calib.safetensors", M::kInputSize, true);
   const auto q = qc::quantize_model(fm, calib);
-  std::uint32_t total_small = 0, total_big = 0;
+  std::uint32_t total_small = 0, total_big = 0, net_big = 0;
   for (double gain : {1.0, 50.0}) {
     for (const auto& seq : calib.sequences) {
-      M::State state;
+      typename M::State state;
       state.reset();
       qc::IntRunner runner(q);
       for (const auto& row : seq) {
@@ -166,17 +174,100 @@ TEST(EndToEnd, SaturationCounterMatchesTheIntegerRunner) {
         for (auto& v : raw) v = static_cast<float>(v * gain);
         float y[M::kOutputSize];
         M::forward_float(raw.data(), state, y);
-        std::vector<std::int16_t> xq(45), yq(M::kOutputSize);
+        std::vector<std::int16_t> xq(M::kInputSize), yq(M::kOutputSize);
         const std::uint32_t in_rails = qc::quantize_input(fm.model(), q.input_frac, raw.data(), xq.data());
         runner.forward(xq.data(), yq.data());
         ASSERT_EQ(M::saturations(), in_rails + runner.last_call_saturations());
         (gain > 1.0 ? total_big : total_small) += M::saturations();
+        if (gain > 1.0) net_big += runner.last_call_saturations();
       }
     }
   }
-  std::printf("saturations over the calibration set: %u; with inputs x50: %u\n", total_small, total_big);
+  std::printf("%s saturations over the calibration set: %u; with inputs x50: %u (%u in the network)\n", name.c_str(), total_small,
+              total_big, net_big);
   EXPECT_GT(total_big, total_small + 1000u);
 }
+
+TEST(EndToEnd, SaturationCounterMatchesTheIntegerRunner) {
+  check_saturation_counter<quadfx::weights::e2e_lstm2_i16::Model>("e2e_lstm2_i16", "e2e_lstm2");
+}
+TEST(EndToEnd, GruSaturationCounterMatchesTheIntegerRunner) {
+  check_saturation_counter<quadfx::weights::e2e_gru_i16::Model>("e2e_gru_i16", "e2e_gru");
+}
+
+namespace {
+
+std::vector<float> floats(const qc::Tensor& t) { return std::vector<float>(t.values.begin(), t.values.end()); }
+
+// |a[offset + j] - row t of b| over the row.
+template <typename V>
+double row_diff(const V& a, std::size_t offset, const qc::Tensor& b, std::size_t t) {
+  const std::size_t w = static_cast<std::size_t>(b.shape.back());
+  double m = 0.0;
+  for (std::size_t j = 0; j < w; ++j) m = std::max(m, std::fabs(static_cast<double>(a[offset + j]) - b.values[t * w + j]));
+  return m;
+}
+
+// codegen's float model gate by gate against LibTorch's (e2e_<family>.gates.safetensors: the
+// exporter's r, z, n pre-activations of every layer from LibTorch's ops, and nn.GRU's output).
+void check_float_model_gates(const std::string& spec, const std::string& family, int layers) {
+  const auto fm = qc::load_float_model(dir() + "/" + spec + ".spec.json");
+  const auto ref = qc::read_safetensors(dir() + "/" + family + ".gates.safetensors");
+  const qc::Tensor& x = ref.get("inputs");
+  auto state = fm.make_state();
+  qc::Trace tr;
+  double worst_pre = 0.0, worst_h = 0.0;
+  for (std::size_t t = 0; t < static_cast<std::size_t>(x.shape[0]); ++t) {
+    std::vector<double> y(64);
+    fm.forward_normalised(&x.values[t * 45], &state, y.data(), &tr);
+    for (int k = 0; k < layers; ++k) {
+      const std::string sfx = "_l" + std::to_string(k);
+      const auto& pre = tr.lstm_gates[static_cast<std::size_t>(k)];
+      worst_pre = std::max({worst_pre, row_diff(pre, 0, ref.get("r_pre" + sfx), t), row_diff(pre, 64, ref.get("z_pre" + sfx), t),
+                            row_diff(pre, 128, ref.get("n_pre" + sfx), t)});
+      worst_h = std::max(worst_h, row_diff(tr.lstm_h[static_cast<std::size_t>(k)], 0, ref.get("h" + sfx), t));
+    }
+    worst_h = std::max(worst_h, row_diff(y, 0, ref.get("output"), t));
+  }
+  std::printf("%s float model vs LibTorch over %lld steps, %d layer(s): max gate pre-activation diff %.2e, max |h| diff %.2e\n",
+              spec.c_str(), static_cast<long long>(x.shape[0]), layers, worst_pre, worst_h);
+  EXPECT_LT(worst_pre, kTorchTolerance);
+  EXPECT_LT(worst_h, kTorchTolerance);
+}
+
+}  // namespace
+
+// kern::GruF (the kernels' float reference) on nn.GRU's tensors: r, z, n and h at every step
+// against LibTorch's, and reset() repeating LibTorch's first step.
+TEST(EndToEnd, GruFloatReferenceMatchesLibTorchPerGate) {
+  const auto w = qc::read_safetensors(dir() + "/e2e_gru.safetensors");
+  const auto ref = qc::read_safetensors(dir() + "/e2e_gru.gates.safetensors");
+  const auto w_ih = floats(w.get("weight_ih_l0")), w_hh = floats(w.get("weight_hh_l0"));
+  const auto b_ih = floats(w.get("bias_ih_l0")), b_hh = floats(w.get("bias_hh_l0"));
+  const auto x = floats(ref.get("inputs"));
+  using G = quadfx::kern::GruF<45, 64>;
+  const G::Params p{w_ih.data(), w_hh.data(), b_ih.data(), b_hh.data()};
+  G::State s;
+  G::Gates g;
+  s.reset();
+  double worst_gate = 0.0, worst_h = 0.0;
+  const std::size_t steps = x.size() / 45;
+  for (std::size_t t = 0; t < steps; ++t) {
+    G::step(p, &x[t * 45], s, &g);
+    worst_gate = std::max({worst_gate, row_diff(g.r, 0, ref.get("r_l0"), t), row_diff(g.z, 0, ref.get("z_l0"), t),
+                           row_diff(g.n, 0, ref.get("n_l0"), t)});
+    worst_h = std::max(worst_h, row_diff(s.h, 0, ref.get("output"), t));
+  }
+  std::printf("GruF vs torch::nn::GRU over %zu steps: max gate (r, z, n) diff %.2e, max |h| diff %.2e\n", steps, worst_gate, worst_h);
+  EXPECT_LT(worst_gate, kTorchTolerance);
+  EXPECT_LT(worst_h, kTorchTolerance);
+  s.reset();
+  G::step(p, &x[0], s);
+  EXPECT_LT(row_diff(s.h, 0, ref.get("output"), 0), kTorchTolerance);
+}
+
+TEST(EndToEnd, GruFloatModelMatchesLibTorchPerGate) { check_float_model_gates("e2e_gru_i16", "e2e_gru", 1); }
+TEST(EndToEnd, StackedGruFloatModelMatchesLibTorchPerGate) { check_float_model_gates("e2e_gru2_i16", "e2e_gru2", 2); }
 
 TEST(EndToEnd, ReportedErrorsAreSmall) {
   // Sanity on the reports themselves: int16 weights are at least as accurate as int8.

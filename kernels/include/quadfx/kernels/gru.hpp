@@ -57,17 +57,20 @@ struct Gru : GateProjections<In, Hidden, 3, WeightT> {
 
   /// One time step: reads x (In values, 4-byte aligned) and state, updates state in place.
   static void step(const Params& p, const q15_t* x, State& s, Gates* gates = nullptr) noexcept {
-    Base::for_each_unit(p, x, s.h, [&](int j, const q15_t* gx, const q15_t* gh) noexcept {
-      const std::int32_t rg = Maths::sigmoid(add_sat16(gx[0], gh[0]));
-      const std::int32_t zg = Maths::sigmoid(add_sat16(gx[Hidden], gh[Hidden]));
-      const std::int32_t ng = Maths::tanh(gru_n_preactivation(gx[2 * Hidden], gh[2 * Hidden], rg));
+    alignas(8) q15_t gx[Base::kGates];
+    alignas(8) q15_t gh[Base::kGates];
+    Base::project(p, x, s.h, gx, gh);
+    for (int j = 0; j < Hidden; ++j) {
+      const std::int32_t rg = Maths::sigmoid(add_sat16(gx[j], gh[j]));
+      const std::int32_t zg = Maths::sigmoid(add_sat16(gx[Hidden + j], gh[Hidden + j]));
+      const std::int32_t ng = Maths::tanh(gru_n_preactivation(gx[2 * Hidden + j], gh[2 * Hidden + j], rg));
       s.h[j] = gru_blend(zg, ng, s.h[j]);
       if (gates != nullptr) {
         gates->r[j] = static_cast<q15_t>(rg);
         gates->z[j] = static_cast<q15_t>(zg);
         gates->n[j] = static_cast<q15_t>(ng);
       }
-    });
+    }
   }
 };
 

@@ -51,11 +51,14 @@ struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
 
   /// One time step: reads x (In values, 4-byte aligned) and state, updates state in place.
   static void step(const Params& p, const q15_t* x, State& s, Gates* gates = nullptr) noexcept {
-    Base::for_each_unit(p, x, s.h, [&](int j, const q15_t* gx, const q15_t* gh) noexcept {
-      const std::int32_t ig = Maths::sigmoid(add_sat16(gx[0], gh[0]));
-      const std::int32_t fg = Maths::sigmoid(add_sat16(gx[Hidden], gh[Hidden]));
-      const std::int32_t gg = Maths::tanh(add_sat16(gx[2 * Hidden], gh[2 * Hidden]));
-      const std::int32_t og = Maths::sigmoid(add_sat16(gx[3 * Hidden], gh[3 * Hidden]));
+    alignas(8) q15_t gx[Base::kGates];
+    alignas(8) q15_t gh[Base::kGates];
+    Base::project(p, x, s.h, gx, gh);
+    for (int j = 0; j < Hidden; ++j) {
+      const std::int32_t ig = Maths::sigmoid(add_sat16(gx[j], gh[j]));
+      const std::int32_t fg = Maths::sigmoid(add_sat16(gx[Hidden + j], gh[Hidden + j]));
+      const std::int32_t gg = Maths::tanh(add_sat16(gx[2 * Hidden + j], gh[2 * Hidden + j]));
+      const std::int32_t og = Maths::sigmoid(add_sat16(gx[3 * Hidden + j], gh[3 * Hidden + j]));
       const std::int64_t sum = std::int64_t{16} * (fg * static_cast<std::int32_t>(s.c[j])) +
                                static_cast<std::int64_t>(ig * gg);
       const q15_t c_new = sat16(rounding_rshift(sum, 19));
@@ -68,7 +71,7 @@ struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
         gates->g[j] = static_cast<q15_t>(gg);
         gates->o[j] = static_cast<q15_t>(og);
       }
-    });
+    }
   }
 };
 

@@ -40,17 +40,6 @@ struct GateProjections {
     InputDense::forward(p.input, x, gx);
     RecurrentDense::forward(p.recurrent, h, gh);
   }
-
-  /// One step's shared part: projects x and h, then calls unit(j, gx + j, gh + j) for every
-  /// hidden unit j in order (gate g of unit j is gx[g * Hidden], gh[g * Hidden] there). `unit`
-  /// may overwrite h[j]: the projections have read h before the first call.
-  template <typename Unit>
-  static void for_each_unit(const Params& p, const q15_t* x, const q15_t* h, Unit&& unit) noexcept {
-    alignas(8) q15_t gx[kGates];
-    alignas(8) q15_t gh[kGates];
-    project(p, x, h, gx, gh);
-    for (int j = 0; j < Hidden; ++j) unit(j, gx + j, gh + j);
-  }
 };
 
 }  // namespace quadfx::kern
