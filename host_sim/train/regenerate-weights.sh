@@ -22,8 +22,9 @@
 #              QUADFX_COM1 (default 6700: end of the CoM stage at com_height weight -20),
 #              QUADFX_COM_ITERATIONS (default 6894: end of the CoM stage at weight -50),
 #              QUADFX_FINAL1, QUADFX_FINAL2, QUADFX_FINAL3 (7400, 7700, 8125: where the all-gaits
-#              stage raises the velocity and CoM weights, then rewards the shaped command), QUADFX_FINAL_ITERATIONS (default 12000, as the committed
-#              policy: end of the all-gaits stage that follows every command),
+#              stage raises the velocity and CoM weights, then rewards the shaped command),
+#              QUADFX_FINAL_ITERATIONS (default 9225, as the committed policy: end of the
+#              all-gaits stage),
 #              QUADFX_FALL_PENALTY (default 20: reward -P on a fall in the two slippery-trot stages),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
@@ -120,7 +121,7 @@ if [[ $smoke == 0 ]]; then
   # The stages so far rewarded velocity against the caller's command; from here against the
   # command as PolicyCore shapes it (0.5 m/s^2), which the policy sees: the ramp after each
   # resample had paid for running ahead (trot 1.0 m/s ran 1.3).
-  policy_stage "$run/com" "${QUADFX_FINAL_ITERATIONS:-12000}" "${final[@]}" --reward-weight com_height=-160 \
+  policy_stage "$run/com" "${QUADFX_FINAL_ITERATIONS:-9225}" "${final[@]}" --reward-weight com_height=-160 \
     --reward-weight planar_velocity=0.8 --velocity-target shaped \
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 else

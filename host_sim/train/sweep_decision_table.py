@@ -12,11 +12,13 @@ its standard errors, so noise does not move the CoM. Seeds differ by the motor s
 per run (--motor-strength, as in training). Cells where every offset fell take the one with the fewest falls, then
 the fastest. The zero-speed column is the nominal height (nothing slips standing).
 
-The table is then given the decision layer's shape: the body is at least as low on a more
-slippery floor and at a higher speed (non-increasing along the speed axis, non-decreasing along
-the friction axis), by an isotonic fit of the chosen offsets (alternating pool-adjacent-violators
-passes along rows and columns, rounded to the offsets tried); the cells the fit moved are
-printed. The per-cell choice alone is noisy (a cell can pick -0.07 m between two nominal ones).
+The table is then given the decision layer's shape: at every speed the body is at least as low
+on a more slippery floor (non-decreasing along the friction axis), by an isotonic fit of each
+column's offsets (pool adjacent violators, rounded to the offsets tried); the cells the fit
+moved are printed. The per-cell choice alone is noisy (a cell can pick -0.07 m between two
+nominal ones). Along the speed axis no shape is imposed: where lowering the body lowers slip is
+measured (with a policy that follows the CoM command it does at 0.5 m/s on mu <= 0.25 and not
+at 1.0 - 2.0 m/s).
 Every run's measured mean base height is in the CSV beside its commanded offset, and the printed
 choice gives the drop the body really made.
 
@@ -135,9 +137,6 @@ def shape_violations(table, tol=1e-9):
     for i, row in enumerate(table):
         if row and abs(row[0]) > tol:
             bad.append((i, 0, f"offset {row[0]:+g} m at the zero-speed column (must be 0)"))
-        for j in range(1, len(row)):
-            if row[j] > row[j - 1] + tol:
-                bad.append((i, j, f"offset {row[j]:+g} m above the slower cell's {row[j - 1]:+g} m"))
     for i in range(1, len(table)):
         for j, x in enumerate(table[i]):
             if x < table[i - 1][j] - tol:
@@ -146,20 +145,15 @@ def shape_violations(table, tol=1e-9):
 
 
 def give_shape(table, offsets):
-    """The table made monotone (lower on slipperier floors and at higher speeds) by alternating
-    isotonic passes over the moving columns, each value then rounded to the nearest offset tried
-    (rounding to a sorted grid keeps the order). Column 0 (standing) stays nominal."""
+    """Each moving column made monotone in friction (lower on slipperier floors) by an isotonic
+    fit, each value then rounded to the nearest offset tried (rounding to a sorted grid keeps
+    the order). Column 0 (standing) stays nominal."""
     fit = [list(map(float, row)) for row in table]
     grid = sorted(offsets)
-    for _ in range(200):
-        for i, row in enumerate(fit):
-            fit[i][1:] = isotonic(row[1:], increasing=False)
-        for j in range(1, len(fit[0])):
-            col = isotonic([row[j] for row in fit], increasing=True)
-            for i, x in enumerate(col):
-                fit[i][j] = x
-        if not shape_violations(fit, tol=1e-7):
-            break
+    for j in range(1, len(fit[0])):
+        col = isotonic([row[j] for row in fit], increasing=True)
+        for i, x in enumerate(col):
+            fit[i][j] = x
     return [[row[0]] + [min(grid, key=lambda g: (abs(g - x), g)) for x in row[1:]] for row in fit]
 
 
@@ -176,7 +170,7 @@ def check_table(path):
         print(f"{path}: mu {mu[i]:g}, speed {speeds[j]:g} m/s: {what}", file=sys.stderr)
     if bad:
         sys.exit(1)
-    print(f"{path}: shape ok ({len(mu)} x {len(speeds)}: lower on slipperier floors and at higher speeds)")
+    print(f"{path}: shape ok ({len(mu)} x {len(speeds)}: at least as low on slipperier floors, nominal standing)")
 
 
 def format_table_json(spec):
@@ -303,8 +297,8 @@ def main():
                     f"{args.seeds} seeds x {args.seconds:g} s per cell and offset; the offset with the "
                     f"lowest foot slip among those up to {args.max_offset:+g} m without falls that kept {args.min_speed_ratio:g} of "
                     f"the command (nominal unless {args.min_gain:g} and {args.min_gain_cm:g} cm better, and by {args.z:g} "
-                    "standard errors of the paired per-seed reduction), then made monotone (lower on slipperier "
-                    "floors and at higher speeds) by an isotonic fit; motor strength "
+                    "standard errors of the paired per-seed reduction), then made monotone in friction (at least as "
+                    "low on slipperier floors) by an isotonic fit per speed; motor strength "
                     f"{args.motor_strength} per seed. Rows: friction_axis; "
                     "columns: speed_axis_mps."),
         "friction_axis": args.mu,
