@@ -23,8 +23,8 @@
 #              QUADFX_COM_ITERATIONS (default 6894: end of the CoM stage at weight -50),
 #              QUADFX_FINAL1, QUADFX_FINAL2, QUADFX_FINAL3 (7400, 7700, 8125: where the all-gaits
 #              stage raises the velocity and CoM weights, then rewards the shaped command),
-#              QUADFX_FINAL_ITERATIONS (default 9225, as the committed policy: end of the
-#              all-gaits stage),
+#              QUADFX_FINAL_ITERATIONS (default 9225: end of the all-gaits stage; the committed
+#              policy is the touchdown stage's, 6,400),
 #              QUADFX_FALL_PENALTY (default 20: reward -P on a fall in the two slippery-trot stages),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
