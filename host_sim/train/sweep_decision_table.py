@@ -118,17 +118,16 @@ def choose(rows, speed, args):
     return best, "every offset fell or was slow: fewest falls, then fastest"
 
 
-def isotonic(values, increasing):
-    """Least-squares monotone fit of a sequence (pool adjacent violators)."""
+def isotonic(values):
+    """Least-squares non-decreasing fit of a sequence (pool adjacent violators)."""
     blocks = []  # [mean, count]
-    for v in (values if increasing else [-x for x in values]):
+    for v in values:
         blocks.append([v, 1])
         while len(blocks) > 1 and blocks[-2][0] > blocks[-1][0]:
             m2, n2 = blocks.pop()
             m1, n1 = blocks.pop()
             blocks.append([(m1 * n1 + m2 * n2) / (n1 + n2), n1 + n2])
-    out = [m for m, n in blocks for _ in range(n)]
-    return out if increasing else [-x for x in out]
+    return [m for m, n in blocks for _ in range(n)]
 
 
 def shape_violations(table, tol=1e-9):
@@ -151,7 +150,7 @@ def give_shape(table, offsets):
     fit = [list(map(float, row)) for row in table]
     grid = sorted(offsets)
     for j in range(1, len(fit[0])):
-        col = isotonic([row[j] for row in fit], increasing=True)
+        col = isotonic([row[j] for row in fit])
         for i, x in enumerate(col):
             fit[i][j] = x
     return [[row[0]] + [min(grid, key=lambda g: (abs(g - x), g)) for x in row[1:]] for row in fit]

@@ -67,31 +67,34 @@ CLI::Validator range(double lo, double hi) {
 // Any finite number (commands without a fixed band).
 const CLI::Validator kFinite = range(-1e9, 1e9);
 
+// A validator that runs the reader the run itself uses (`read` throws on bad text) and reports
+// its message without the leading "<option>: " (CLI11 puts the option's name in front).
+template <typename Read>
+CLI::Validator reader_check(Read read, const std::string& option, const std::string& description) {
+  return CLI::Validator(
+      [read, option](std::string& text) -> std::string {
+        try {
+          read(text);
+        } catch (const std::exception& e) {
+          const std::string what = e.what(), prefix = option + ": ";
+          return what.compare(0, prefix.size(), prefix) == 0 ? what.substr(prefix.size()) : what;
+        }
+        return {};
+      },
+      description);
+}
+
 // --hidden: comma-separated layer sizes, as parse_hidden reads them.
-const CLI::Validator kHiddenList(
-    [](std::string& text) -> std::string {
-      try {
-        quadfx::train::parse_hidden(text);
-      } catch (const std::exception& e) {
-        const std::string what = e.what(), prefix = "--hidden: ";
-        return what.compare(0, prefix.size(), prefix) == 0 ? what.substr(prefix.size()) : what;
-      }
-      return {};
-    },
-    "SIZES");
+const CLI::Validator kHiddenList =
+    reader_check([](const std::string& t) { quadfx::train::parse_hidden(t); }, "--hidden", "SIZES");
 
 // --reward-weight NAME=W, as apply_reward_weight reads it.
-const CLI::Validator kRewardWeight(
-    [](std::string& text) -> std::string {
-      try {
-        quadfx::train::RewardConfig c;
-        quadfx::train::apply_reward_weight(text, c);
-      } catch (const std::exception& e) {
-        return e.what();
-      }
-      return {};
+const CLI::Validator kRewardWeight = reader_check(
+    [](const std::string& t) {
+      quadfx::train::RewardConfig c;
+      quadfx::train::apply_reward_weight(t, c);
     },
-    "NAME=W");
+    "--reward-weight", "NAME=W");
 
 }  // namespace
 
