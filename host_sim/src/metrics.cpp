@@ -45,6 +45,30 @@ MetricSample make_sample(const GroundTruth& gt, const fw::Commands& cmd, const f
   return s;
 }
 
+void PathTracker::add(double yaw_rad, double dx_m, double dy_m, double vx_cmd_mps, double vy_cmd_mps,
+                      double wz_cmd_rad_s, double dt_s) noexcept {
+  const bool first = !started_;
+  if (first) {
+    started_ = true;
+    yaw_start_ = yaw_rad;
+    yaw_last_ = yaw_rad;
+  }
+  constexpr double kPi = 3.14159265358979323846;
+  double dyaw = yaw_rad - yaw_last_;
+  dyaw -= 2.0 * kPi * std::floor((dyaw + kPi) / (2.0 * kPi));
+  yaw_unwrapped_ += dyaw;
+  yaw_last_ = yaw_rad;
+  if (!first) yaw_cmd_turn_ += wz_cmd_rad_s * dt_s;
+  const double v_cmd = std::hypot(vx_cmd_mps, vy_cmd_mps);
+  if (v_cmd > 1e-6) {
+    const double dir = yaw_start_ + yaw_cmd_turn_ + std::atan2(vy_cmd_mps, vx_cmd_mps);
+    const double ux = std::cos(dir), uy = std::sin(dir);
+    progress_ += dx_m * ux + dy_m * uy;
+    lateral_ += -dx_m * uy + dy_m * ux;
+    cmd_distance_ += v_cmd * dt_s;
+  }
+}
+
 void MetricsAccumulator::add_window(Window& w, const MetricSample& s, const MetricsConfig& cfg) noexcept {
   w.seconds += s.dt_s;
   w.vx.add(s.vx_mps);
@@ -58,32 +82,8 @@ void MetricsAccumulator::add_window(Window& w, const MetricSample& s, const Metr
   w.height.add(s.base_height_m);
   w.friction.add(s.friction_estimate);
   w.friction_last = s.friction_estimate;
-  // Heading: unwrapped yaw; the commanded frame starts at the measured heading and turns at
-  // the commanded rate. Progress and drift: the world velocity on that frame's commanded
-  // direction and across it.
-  // The window's first sample is the heading reference: both the measured and the commanded
-  // turn count from there.
-  const bool first = !w.started;
-  if (first) {
-    w.started = true;
-    w.yaw_start = s.yaw_rad;
-    w.yaw_last = s.yaw_rad;
-  }
-  constexpr double kPi = 3.14159265358979323846;
-  double dyaw = static_cast<double>(s.yaw_rad) - w.yaw_last;
-  dyaw -= 2.0 * kPi * std::floor((dyaw + kPi) / (2.0 * kPi));
-  w.yaw_unwrapped += dyaw;
-  w.yaw_last = s.yaw_rad;
-  if (!first) w.yaw_cmd_turn += static_cast<double>(s.wz_cmd_rad_s) * s.dt_s;
-  const double v_cmd = std::hypot(static_cast<double>(s.vx_cmd_mps), static_cast<double>(s.vy_cmd_mps));
-  if (v_cmd > 1e-6) {
-    const double dir = w.yaw_start + w.yaw_cmd_turn + std::atan2(static_cast<double>(s.vy_cmd_mps), static_cast<double>(s.vx_cmd_mps));
-    const double ux = std::cos(dir), uy = std::sin(dir);
-    const double vx = s.vel_world_xy_mps[0], vy = s.vel_world_xy_mps[1];
-    w.progress += (vx * ux + vy * uy) * s.dt_s;
-    w.lateral += (-vx * uy + vy * ux) * s.dt_s;
-    w.cmd_distance += v_cmd * s.dt_s;
-  }
+  w.path.add(s.yaw_rad, s.vel_world_xy_mps[0] * s.dt_s, s.vel_world_xy_mps[1] * s.dt_s, s.vx_cmd_mps,
+             s.vy_cmd_mps, s.wz_cmd_rad_s, s.dt_s);
   for (std::size_t i = 0; i < static_cast<std::size_t>(fw::kNumLegs); ++i) {
     const bool measured = s.foot_normal_force_n[i] > cfg.contact_force_threshold_n;
     const bool desired = s.desired_contact[i] > cfg.desired_contact_threshold;
@@ -142,12 +142,12 @@ Summary MetricsAccumulator::summary() const noexcept {
   out.base_height_mean_m = w.height.mean();
   out.base_height_commanded_m = static_cast<double>(cfg_.nominal_base_height_m) + w.com_offset.mean();
   out.base_height_error_m = out.base_height_mean_m - out.base_height_commanded_m;
-  out.progress_m = w.progress;
-  out.commanded_distance_m = w.cmd_distance;
-  out.progress_pct = w.cmd_distance > 1e-9 ? 100.0 * w.progress / w.cmd_distance : 0.0;
-  out.lateral_drift_m = w.lateral;
+  out.progress_m = w.path.progress_m();
+  out.commanded_distance_m = w.path.commanded_distance_m();
+  out.progress_pct = out.commanded_distance_m > 1e-9 ? 100.0 * out.progress_m / out.commanded_distance_m : 0.0;
+  out.lateral_drift_m = w.path.lateral_m();
   constexpr double kDeg = 57.29577951308232;
-  out.heading_drift_deg = kDeg * (w.yaw_unwrapped - w.yaw_cmd_turn);
+  out.heading_drift_deg = kDeg * w.path.heading_drift_rad();
   out.heading_drift_abs_deg = std::fabs(out.heading_drift_deg);
   out.contact_agreement = w.pairs ? static_cast<double>(w.agree) / static_cast<double>(w.pairs) : 0.0;
   out.falls = falls_;

@@ -65,30 +65,18 @@ std::vector<FloorEvent> floor_events(const RunConfig& c, const RunResult& r) {
 std::string drift_series(const RunConfig& c, const RunResult& r) {
   std::string out;
   if (r.series.empty()) return out;
-  const double vx = c.commands.vx_mps, vy = c.commands.vy_mps, wz = c.commands.wz_rad_s;
-  const double along = std::atan2(vy, vx);
-  const bool moving = std::hypot(vx, vy) > 1e-6;
-  constexpr double kPi = 3.14159265358979323846;
   const TimeRecord& first = r.series.front();
-  double yaw_prev = first.rpy_rad[2], yaw_unwrapped = 0.0, progress = 0.0, lateral = 0.0;
-  double x_prev = first.base_pos_m[0], y_prev = first.base_pos_m[1];
+  PathTracker path;
+  double x_prev = first.base_pos_m[0], y_prev = first.base_pos_m[1], t_prev = first.t_s;
   char buf[128];
   for (const TimeRecord& t : r.series) {
-    double d = t.rpy_rad[2] - yaw_prev;
-    d -= 2.0 * kPi * std::floor((d + kPi) / (2.0 * kPi));
-    yaw_unwrapped += d;
-    yaw_prev = t.rpy_rad[2];
-    const double turn = wz * (t.t_s - first.t_s);
-    if (moving) {
-      const double dir = first.rpy_rad[2] + turn + along;
-      const double dx = t.base_pos_m[0] - x_prev, dy = t.base_pos_m[1] - y_prev;
-      progress += dx * std::cos(dir) + dy * std::sin(dir);
-      lateral += -dx * std::sin(dir) + dy * std::cos(dir);
-    }
+    path.add(t.rpy_rad[2], t.base_pos_m[0] - x_prev, t.base_pos_m[1] - y_prev, c.commands.vx_mps, c.commands.vy_mps,
+             c.commands.wz_rad_s, t.t_s - t_prev);
     x_prev = t.base_pos_m[0];
     y_prev = t.base_pos_m[1];
-    std::snprintf(buf, sizeof buf, "%.4f,%.4f,%.4f,%.4f\n", t.t_s, (yaw_unwrapped - turn) * 180.0 / kPi, progress,
-                  lateral);
+    t_prev = t.t_s;
+    std::snprintf(buf, sizeof buf, "%.4f,%.4f,%.4f,%.4f\n", t.t_s, path.heading_drift_rad() * 57.29577951308232,
+                  path.progress_m(), path.lateral_m());
     out += buf;
   }
   return out;

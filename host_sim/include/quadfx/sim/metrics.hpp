@@ -106,6 +106,27 @@ class RunningStat {
   double m2_ = 0.0;
 };
 
+/// Heading and path against the commanded frame, one step at a time: the frame starts at the
+/// first step's measured heading and turns at the commanded yaw rate; progress and lateral drift
+/// are the base's displacement along the commanded direction of travel and across it.
+/// `dx_m, dy_m` is the world-frame displacement the step stands for (velocity x dt, or the
+/// change of position between two records).
+class PathTracker {
+ public:
+  void add(double yaw_rad, double dx_m, double dy_m, double vx_cmd_mps, double vy_cmd_mps, double wz_cmd_rad_s,
+           double dt_s) noexcept;
+  double heading_drift_rad() const noexcept { return yaw_unwrapped_ - yaw_cmd_turn_; }
+  double progress_m() const noexcept { return progress_; }
+  double lateral_m() const noexcept { return lateral_; }
+  double commanded_distance_m() const noexcept { return cmd_distance_; }
+
+ private:
+  bool started_ = false;
+  double yaw_start_ = 0.0, yaw_last_ = 0.0, yaw_unwrapped_ = 0.0;  // unwrapped: change since the start
+  double yaw_cmd_turn_ = 0.0;  // commanded heading change since the start
+  double progress_ = 0.0, lateral_ = 0.0, cmd_distance_ = 0.0;
+};
+
 struct Summary {
   double evaluated_s = 0.0;  // length of the evaluation window actually used
   double speed_mps = 0.0;
@@ -155,10 +176,7 @@ class MetricsAccumulator {
     double seconds = 0.0;
     RunningStat vx, vx_err2, vy_err2, wz_err2, com_offset, height, friction;
     double friction_last = 0.0;
-    bool started = false;
-    double yaw_start = 0.0, yaw_last = 0.0, yaw_unwrapped = 0.0;  // unwrapped: change since the start
-    double yaw_cmd_turn = 0.0;  // commanded heading change since the start
-    double progress = 0.0, lateral = 0.0, cmd_distance = 0.0;
+    PathTracker path;
     std::uint64_t agree = 0, pairs = 0;
   };
   struct Stance {
