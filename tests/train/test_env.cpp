@@ -253,3 +253,31 @@ TEST(LocomotionEnv, VelocityRewardTargetsTheShapedCommand) {
   EXPECT_GT(shaped, 0.8);      // |v - v_shaped| < 0.2 m/s
   EXPECT_LT(commanded, 0.01);  // exp(-(2 - v)^2 / 0.25) with v < 0.3
 }
+
+// --straight-share: the share of commands drawn without lateral speed and yaw rate; forward
+// speeds still drawn over the level's range. Off, the stream of commands is the earlier one.
+TEST(LocomotionEnv, StraightShareDrawsStraightLineCommands) {
+  auto straight_count = [](float prob, int* moving) {
+    qt::LocomotionEnvConfig c = small(64, 11);
+    c.start_level = 4;
+    c.ranges.straight_prob = prob;
+    qt::LocomotionEnv env(c);
+    Rollout r(env);
+    env.reset_all(r.obs.data(), r.cobs.data());
+    int straight = 0;
+    *moving = 0;
+    for (int i = 0; i < env.num_envs(); ++i) {
+      const fw::Commands& cmd = env.commands(i);
+      if (cmd.vy_mps == 0.0f && cmd.wz_rad_s == 0.0f) ++straight;
+      if (cmd.vx_mps != 0.0f) ++*moving;
+    }
+    return straight;
+  };
+  int moving_all = 0, moving_none = 0;
+  const int all = straight_count(1.0f, &moving_all);
+  const int none = straight_count(0.0f, &moving_none);
+  EXPECT_EQ(all, 64);
+  EXPECT_GE(moving_all, 48);  // only the zero-command share (0.1) stands still
+  EXPECT_LE(none, 16);        // without it: only zero commands are straight
+  EXPECT_GE(moving_none, 48);
+}

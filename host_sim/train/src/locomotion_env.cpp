@@ -201,6 +201,7 @@ void LocomotionEnv::sample_commands(Instance& e) {
   c.vx_mps = U(vx_min, vx_max);
   c.vy_mps = U(-L.vy_abs, L.vy_abs);
   c.wz_rad_s = U(-L.wz_abs, L.wz_abs);
+  if (R.straight_prob > 0.0f && U(0.0f, 1.0f) < R.straight_prob) c.vy_mps = c.wz_rad_s = 0.0f;
   if (U(0.0f, 1.0f) < R.zero_command_prob) c.vx_mps = c.vy_mps = c.wz_rad_s = 0.0f;
   const float f_min = trot ? L.freq_min : std::min(std::max(L.freq_min, R.other_gait_freq_min), L.freq_max);
   c.freq_hz = U(f_min, L.freq_max);

@@ -164,6 +164,9 @@ int main(int argc, char** argv) {
   pol->add_option("--other-gaits-mu-min", po.other_gait_mu_min,
                   "pronk, pace, bound only on floors with at least this effective friction (else trot)")
       ->check(range(0.0, 1.25));
+  pol->add_option("--straight-share", po.straight_share,
+                  "share of commands with no lateral speed and no yaw rate (forward speed kept)")
+      ->check(range(0.0, 1.0))->capture_default_str();
   pol->add_option("--init-from", po.init_from,
                   "start a new run from an exported policy (e.g. weights/policy.safetensors): actor, "
                   "normaliser, std; fresh critic")

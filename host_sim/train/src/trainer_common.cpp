@@ -154,6 +154,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   if (o.other_gait_freq_min >= 0.0f) c.ranges.other_gait_freq_min = o.other_gait_freq_min;
   if (o.other_gait_mu_min >= 0.0f) c.ranges.other_gait_mu_min = o.other_gait_mu_min;
   if (o.low_mu_share >= 0.0f) c.ranges.low_mu_prob = o.low_mu_share;
+  c.ranges.straight_prob = o.straight_share;
   c.anchor_gaits = 0;
   c.anchor_mu_min = o.anchor_mu_min;
   if (o.anchor_weight > 0.0f) {

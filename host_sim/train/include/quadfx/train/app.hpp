@@ -44,6 +44,7 @@ struct PolicyOptions {
   float anchor_weight = 0.0f;    // ... with this coefficient (0: no anchor) ...
   float anchor_mu_min = 0.0f;    // ... on floors of at least this effective friction
   float low_mu_share = -1.0f;    // share of `multiply` floors from the slippery end (< 0: default)
+  float straight_share = 0.0f;   // share of commands with no lateral speed and no yaw rate
   // Export after training (safetensors + spec + calibration + codegen).
   bool do_export = true;
   std::string export_dir;     // default <out>/export

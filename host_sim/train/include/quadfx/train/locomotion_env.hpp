@@ -81,6 +81,10 @@ struct CommandRanges {
   float sensor_noise_prob = 0.0f;
   float gyro_noise_rad_s = 0.05f, gravity_noise = 0.02f, joint_pos_noise_rad = 0.005f, joint_vel_noise_rad_s = 0.3f;
   float zero_command_prob = 0.1f;
+  // Straight-line commands: with this probability a command keeps its forward speed and has no
+  // lateral speed and no yaw rate (zero yaw is where heading drift shows; uniform draws rarely
+  // come near it). 0: no extra draw, the command stream of earlier runs is unchanged.
+  float straight_prob = 0.0f;
   // Pronk, pace and bound: forward speed and lowest frequency capped at every level. The
   // reference gait of these falls at 1.0 m/s on its own, so commands far beyond the 1.5 m/s the
   // targets ask for only end episodes early (measured: 0.7 falls per 15 s episode at level 3
