@@ -147,10 +147,16 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
   o += "// Layer types: sizes and weight types are template arguments, so the chain is checked below.\n";
   for (std::size_t k = 0; k < q.lstm.size(); ++k) {
     const auto& l = q.lstm[k];
+    // The kernels' default formats (Q3.12 gates, Q4.11 c) stay implicit; other LSTM formats
+    // are the type's last template arguments.
+    const bool formats = l.gate_frac != 12 || l.cell_frac != 11;
     o += "using " + rnn_name(q, k, Name::Type) + " = kern::" + (l.cell == Cell::Gru ? "Gru<" : "Lstm<") + std::to_string(l.in) + ", " + std::to_string(l.hidden) + ", " +
-         weight_type(l.w_ih.bits) + ">;  // " + (l.prefix.empty() ? std::string("(no prefix)") : comment_safe(l.prefix)) +
+         weight_type(l.w_ih.bits) +
+         (formats ? ", kern::TableMaths, " + std::to_string(l.gate_frac) + ", " + std::to_string(l.cell_frac) : std::string()) + ">;  // " +
+         (l.prefix.empty() ? std::string("(no prefix)") : comment_safe(l.prefix)) +
          (q.lstm.size() > 1 ? " layer " + std::to_string(l.layer) : std::string()) + ": x " + q_name(l.in_frac) +
-         (l.cell == Cell::Gru ? ", h Q0.15" : ", h Q0.15, c Q4.11") + (l.has_bias ? "" : ", no bias") + "\n";
+         (formats ? ", gates " + q_name(l.gate_frac) : std::string()) +
+         (l.cell == Cell::Gru ? ", h Q0.15" : ", h Q0.15, c " + q_name(l.cell_frac)) + (l.has_bias ? "" : ", no bias") + "\n";
   }
   for (std::size_t i = 0; i < q.dense.size(); ++i) {
     const auto& d = q.dense[i];
@@ -184,8 +190,15 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
   o += "  static constexpr std::size_t kWeightBytes = " + std::to_string(total_weight_bytes(q)) + "u;  // weights + bias + requant\n";
   o += "  static constexpr int kScratchValues = " + std::to_string(scratch_values(q)) + ";  // 2 x this many int16 on the stack\n";
   if (!q.lstm.empty()) {
-    o += std::string("\n  /// Caller-owned recurrent state (h in Q0.15") + (has_cell(q, Cell::Lstm) ? ", c in Q4.11" : "") +
-         "); persists across calls until reset().\n";
+    std::string cells;  // the LSTM layers' c formats, named per layer where they differ
+    bool cells_differ = false;
+    for (std::size_t k = 0; k < q.lstm.size(); ++k)
+      if (q.lstm[k].cell == Cell::Lstm) {
+        cells += (cells.empty() ? "" : ", ") + q_name(q.lstm[k].cell_frac) + " in " + rnn_name(q, k, Name::State);
+        cells_differ = cells_differ || q.lstm[k].cell_frac != q.lstm[0].cell_frac;
+      }
+    if (!cells.empty()) cells = ", c " + (cells_differ ? cells : "in " + q_name(q.lstm[0].cell_frac));
+    o += "\n  /// Caller-owned recurrent state (h in Q0.15" + cells + "); persists across calls until reset().\n";
     o += "  struct State {\n";
     std::string resets;
     for (std::size_t k = 0; k < q.lstm.size(); ++k) {

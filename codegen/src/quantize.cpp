@@ -33,8 +33,19 @@ template <std::size_t... I>
 constexpr auto elu_table(std::index_sequence<I...>) {
   return std::array<q15_t (*)(q15_t) noexcept, sizeof...(I)>{&elu_frac<static_cast<int>(I)>...};
 }
+// tanh / sigmoid on inputs with 12 + I fraction bits (LSTM gate and cell formats).
+template <std::size_t... I>
+constexpr auto tanh_from_table(std::index_sequence<I...>) {
+  return std::array<q15_t (*)(q15_t) noexcept, sizeof...(I)>{&kern::tanh_q15_from<12 + static_cast<int>(I)>...};
+}
+template <std::size_t... I>
+constexpr auto sigmoid_from_table(std::index_sequence<I...>) {
+  return std::array<q15_t (*)(q15_t) noexcept, sizeof...(I)>{&kern::sigmoid_q15_from<12 + static_cast<int>(I)>...};
+}
 constexpr auto kFromFloat = from_float_table(std::make_index_sequence<16>{});
 constexpr auto kElu = elu_table(std::make_index_sequence<16>{});
+constexpr auto kTanhFrom = tanh_from_table(std::make_index_sequence<4>{});
+constexpr auto kSigmoidFrom = sigmoid_from_table(std::make_index_sequence<4>{});
 
 std::int64_t exact_dot(const std::int32_t* w, const std::int16_t* x, int n) {
   std::int64_t acc = 0;
@@ -57,6 +68,31 @@ kern::Requant checked_requant(double factor, const std::string& file, const std:
     fail_tensor(file, tensor, "row " + std::to_string(row) + ": requantisation factor " + num_text(factor) +
                                   " is beyond the kernels' range (< 2^30): the weights are too large for int16 activations");
   return kern::make_requant(factor);
+}
+
+// The float projections of one LSTM step apart, as the kernel requantises and saturates each
+// before their sum: W_ih x + b (b = b_ih + b_hh) and W_hh h (h of the previous step).
+void add_projection_ranges(const LstmWeights& l, const std::vector<double>& x, const std::vector<double>& h, Range& gx, Range& gh) {
+  for (int r = 0; r < l.gate_rows(); ++r) {
+    double ax = l.b[r], ah = 0.0;
+    for (int i = 0; i < l.in; ++i) ax += l.w_ih[static_cast<std::size_t>(r) * l.in + i] * x[i];
+    for (int j = 0; j < l.hidden; ++j) ah += l.w_hh[static_cast<std::size_t>(r) * l.hidden + j] * h[j];
+    gx.add(ax);
+    gh.add(ah);
+  }
+}
+
+// Gate and cell formats of a recurrent layer. A GRU, a single LSTM and the first layer of a
+// stack keep the kernels' defaults (Q3.12, Q4.11). Later LSTM layers read the previous layer's
+// h and their gates and cell states come out small (PyTorch's initialisation: gates within
+// +-0.5, c within +-0.4, h within +-0.2 in a 45 -> 64 -> 64 stack), where Q3.12 and Q4.11
+// rounding dominated the error; they get formats from headroom x the calibrated maxima
+// instead, never coarser than the defaults (beyond +-8 the gates saturate anyway).
+void choose_cell_formats(QuantLstm& ql, std::size_t stack_index, double headroom) {
+  if (ql.cell != Cell::Lstm || stack_index == 0) return;
+  const double gates = std::max({ql.gate_range.absmax(), ql.gx_range.absmax(), ql.gh_range.absmax()});
+  ql.gate_frac = std::max(12, choose_frac_bits(gates, headroom));
+  ql.cell_frac = std::max(11, choose_frac_bits(ql.c_range.absmax(), headroom));
 }
 
 }  // namespace
@@ -182,6 +218,7 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
   // 1. Float ranges over the calibration set.
   Range in_range;
   std::vector<Range> gate_range(m.lstm.size()), c_range(m.lstm.size()), h_range(m.lstm.size());
+  std::vector<Range> gx_range(m.lstm.size()), gh_range(m.lstm.size());
   std::vector<Range> pre(m.dense.size()), post(m.dense.size());
   std::vector<double> x(m.input_size()), out(m.output_size());
   Trace tr;
@@ -189,9 +226,12 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
     FloatModel::State st = fm.make_state();
     for (const auto& raw : seq) {
       fm.normalise(raw.data(), x.data());
+      const FloatModel::State before = st;  // h of the previous step
       fm.forward_normalised(x.data(), &st, out.data(), &tr);
       for (double v : tr.input) in_range.add(v);
       for (std::size_t k = 0; k < m.lstm.size(); ++k) {
+        if (k > 0 && m.lstm[k].cell == Cell::Lstm)  // what choose_cell_formats reads
+          add_projection_ranges(m.lstm[k], tr.lstm_h[k - 1], before.h[k], gx_range[k], gh_range[k]);
         for (double v : tr.lstm_gates[k]) gate_range[k].add(v);
         for (double v : tr.lstm_c[k]) c_range[k].add(v);
         for (double v : tr.lstm_h[k]) h_range[k].add(v);
@@ -224,6 +264,9 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
     ql.gate_range = gate_range[k];
     ql.c_range = c_range[k];
     ql.h_range = h_range[k];
+    ql.gx_range = gx_range[k];
+    ql.gh_range = gh_range[k];
+    choose_cell_formats(ql, k, headroom);
     const std::string sfx = "_l" + std::to_string(l.layer);
     const std::string bias_name = l.cell == Cell::Gru ? l.tensor("bias_ih") + " (+ bias_hh" + sfx + " rows r, z)"
                                                       : l.tensor("bias_ih") + " + bias_hh" + sfx;
@@ -232,8 +275,8 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
       const double acc_h = std::ldexp(ql.w_hh.scale[r], -15);
       ql.bias.push_back(quantize_bias(l.b[r], acc_x, bias_name, r, m.weights_path));
       if (l.cell == Cell::Gru) ql.bias_hh.push_back(quantize_bias(l.b_hh[r], acc_h, l.tensor("bias_hh"), r, m.weights_path));
-      ql.requant_ih.push_back(checked_requant(acc_x / std::ldexp(1.0, -12), m.weights_path, l.tensor("weight_ih"), r));
-      ql.requant_hh.push_back(checked_requant(acc_h / std::ldexp(1.0, -12), m.weights_path, l.tensor("weight_hh"), r));
+      ql.requant_ih.push_back(checked_requant(acc_x / std::ldexp(1.0, -ql.gate_frac), m.weights_path, l.tensor("weight_ih"), r));
+      ql.requant_hh.push_back(checked_requant(acc_h / std::ldexp(1.0, -ql.gate_frac), m.weights_path, l.tensor("weight_hh"), r));
     }
     q.lstm.push_back(ql);
     frac = 15;  // h in Q0.15
@@ -309,17 +352,20 @@ void IntRunner::forward(const std::int16_t* in, std::int16_t* out) {
       cur = h;
       continue;
     }
-    // The same operations, in the same order, as kern::Lstm::step.
+    // The same operations, in the same order, as kern::Lstm<..., gate_frac, cell_frac>::step.
+    const auto gate_sigmoid = kSigmoidFrom[static_cast<std::size_t>(l.gate_frac - 12)];
+    const auto gate_tanh = kTanhFrom[static_cast<std::size_t>(l.gate_frac - 12)];
+    const int cf = l.cell_frac;
     for (int j = 0; j < H; ++j) {
-      const std::int32_t ig = kern::sigmoid_q15(kern::add_sat16(gx[j], gh[j]));
-      const std::int32_t fg = kern::sigmoid_q15(kern::add_sat16(gx[H + j], gh[H + j]));
-      const std::int32_t gg = kern::tanh_q15(kern::add_sat16(gx[2 * H + j], gh[2 * H + j]));
-      const std::int32_t og = kern::sigmoid_q15(kern::add_sat16(gx[3 * H + j], gh[3 * H + j]));
+      const std::int32_t ig = gate_sigmoid(kern::add_sat16(gx[j], gh[j]));
+      const std::int32_t fg = gate_sigmoid(kern::add_sat16(gx[H + j], gh[H + j]));
+      const std::int32_t gg = gate_tanh(kern::add_sat16(gx[2 * H + j], gh[2 * H + j]));
+      const std::int32_t og = gate_sigmoid(kern::add_sat16(gx[3 * H + j], gh[3 * H + j]));
       for (int g = 0; g < 4; ++g) sat_[stage].saturated += at_rail(kern::add_sat16(gx[g * H + j], gh[g * H + j]));
       sat_[stage].total += 4;
-      const std::int64_t sum = std::int64_t{16} * (fg * static_cast<std::int32_t>(c[j])) + static_cast<std::int64_t>(ig * gg);
-      const q15_t c_new = kern::sat16(kern::rounding_rshift(sum, 19));
-      const std::int32_t t = kern::tanh_q15(kern::shl_sat16(c_new, 1));
+      const std::int64_t sum = (std::int64_t{1} << (15 - cf)) * (fg * static_cast<std::int32_t>(c[j])) + static_cast<std::int64_t>(ig * gg);
+      const q15_t c_new = kern::sat16(kern::rounding_rshift(sum, 30 - cf));
+      const std::int32_t t = cf >= 12 ? kTanhFrom[static_cast<std::size_t>(cf - 12)](c_new) : kern::tanh_q15(kern::shl_sat16(c_new, 12 - cf));
       c[j] = c_new;
       h[j] = static_cast<q15_t>(kern::rounding_rshift(og * t, 15));
       last_sat_ += at_rail(c_new);

@@ -1,5 +1,6 @@
 #include "quadfx/codegen/report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -108,9 +109,10 @@ std::vector<Row> rows_of(const QuantModel& q) {
     rows.push_back({lstm_row_name(q, k), cell_title(l.cell) + (" " + std::to_string(l.in)) + "->" + std::to_string(l.hidden),
                     p + "weight_ih" + sfx + ", " + p + "weight_hh" + sfx +
                         (l.has_bias ? ", " + p + "bias_ih" + sfx + " + " + p + "bias_hh" + sfx : std::string(", no bias")),
-                    "x " + q_name(l.in_frac) + (gru ? ", gates Q3.12, h Q0.15" : ", gates Q3.12, h Q0.15, c Q4.11"), "sigmoid/tanh",
-                    l.w_ih.bits, l.weight_bytes(), l.macs(),
-                    "gates " + range_text(l.gate_range) + " (fmt +-8), " + (gru ? std::string() : "c " + range_text(l.c_range) + " (fmt +-16), ") +
+                    "x " + q_name(l.in_frac) + ", gates " + q_name(l.gate_frac) + ", h Q0.15" + (gru ? std::string() : ", c " + q_name(l.cell_frac)),
+                    "sigmoid/tanh", l.w_ih.bits, l.weight_bytes(), l.macs(),
+                    "gates " + range_text(l.gate_range) + " (fmt " + format_range(l.gate_frac) + "), " +
+                        (gru ? std::string() : "c " + range_text(l.c_range) + " (fmt " + format_range(l.cell_frac) + "), ") +
                         "h " + range_text(l.h_range)});
   }
   for (std::size_t i = 0; i < q.dense.size(); ++i) {
@@ -169,6 +171,9 @@ std::string report_markdown(const QuantModel& q, const ResolvedModel& m, const E
   o += std::string("\nSaturation counts the calibration-set pre-activations (") + (gru ? "GRU: r, z and n pre-activations" : "LSTM: gate sums") +
        ") that hit the int16\n"
        "rails; before tanh/sigmoid (Q3.12, +-8) that is harmless, elsewhere raise `headroom`.\n";
+  if (std::any_of(q.lstm.begin(), q.lstm.end(), [](const QuantLstm& l) { return l.gate_frac > 12; }))
+    o += "An LSTM layer whose gates are narrower than Q3.12 (`fmt` above, from its calibrated range) saturates them\n"
+         "before the activations' own limits: there, too, saturation means raise `headroom`.\n";
   o += "\n## Fixed point vs float over the calibration set\n\n";
   o += "Fixed point = the generated float wrapper (normalise, quantise, integer kernels, dequantise,\nscale); float = the float model "
        "(double) on the same weights. Units of the scaled output.\n\n";
@@ -208,7 +213,7 @@ std::string report_json(const QuantModel& q, const ResolvedModel& m, const Evalu
     const auto& l = q.lstm[k];
     layers.push_back({{"name", lstm_row_name(q, k)}, {"kind", cell_name(l.cell)}, {"in", l.in}, {"hidden", l.hidden}, {"weight_bits", l.w_ih.bits},
                       {"weight_bytes", l.weight_bytes()}, {"macs", l.macs()}, {"input_format", q_name(l.in_frac)},
-                      {"gate_format", "Q3.12"}, {"cell_format", "Q4.11"}, {"hidden_format", "Q0.15"},
+                      {"gate_format", q_name(l.gate_frac)}, {"cell_format", q_name(l.cell_frac)}, {"hidden_format", "Q0.15"},
                       {"weight_absmax", r6(std::max(l.w_ih.absmax, l.w_hh.absmax))}, {"gate_range", range_json(l.gate_range)},
                       {"c_range", range_json(l.c_range)}, {"h_range", range_json(l.h_range)},
                       {"saturated", e.saturation[k].saturated}, {"saturation_samples", e.saturation[k].total}});

@@ -2,6 +2,7 @@
 // report's integer runner against the kernels it stands for (bit-exact).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -274,32 +275,25 @@ void lstm_runner_matches_kernels(int bits) {
 TEST(IntRunner, LstmIsBitExactWithTheKernelsAcrossStepsInt8) { lstm_runner_matches_kernels<std::int8_t>(8); }
 TEST(IntRunner, LstmIsBitExactWithTheKernelsAcrossStepsInt16) { lstm_runner_matches_kernels<std::int16_t>(16); }
 
-// Two stacked GRU cells 6 -> 5 -> 5 and a dense head: codegen's runner against kern::Gru, every
-// step and across a reset, with the weights as codegen quantised and packed them.
-template <typename W>
-void gru_runner_matches_kernels(int bits) {
-  const auto m = random_model(31 + bits, 6, 5, {3}, {qc::Activation::None}, bits, qc::Cell::Gru, 2);
-  qc::FloatModel fm(m);
-  const auto calib = random_calibration(7, 6, 4, 20);
-  const auto q = qc::quantize_model(fm, calib);
-  ASSERT_EQ(q.lstm.size(), 2u);
-  ASSERT_EQ(q.lstm[0].bias_hh.size(), 15u);
-  EXPECT_EQ(q.lstm[0].macs(), 15u * (6 + 5));
-  using G0 = kern::Gru<6, 5, W>;
-  using G1 = kern::Gru<5, 5, W>;
-  const auto in0 = pack<6, 15, W>(q.lstm[0].w_ih, &q.lstm[0].bias, q.lstm[0].requant_ih);
-  const auto rec0 = pack<5, 15, W>(q.lstm[0].w_hh, &q.lstm[0].bias_hh, q.lstm[0].requant_hh);
-  const auto in1 = pack<5, 15, W>(q.lstm[1].w_ih, &q.lstm[1].bias, q.lstm[1].requant_ih);
-  const auto rec1 = pack<5, 15, W>(q.lstm[1].w_hh, &q.lstm[1].bias_hh, q.lstm[1].requant_hh);
+// Two stacked recurrent cells 6 -> 5 -> 5 (kernel types C0, C1) and a dense head 5 -> 3:
+// codegen's runner against the kernels, every step and across a reset, with the weights as
+// codegen quantised and packed them (a GRU's b_hn on the recurrent side, none for an LSTM).
+template <typename C0, typename C1, typename W>
+void stacked_runner_matches_kernels(const qc::QuantModel& q, std::uint64_t seed) {
+  constexpr int R = C0::kGates;
+  const auto in0 = pack<6, R, W>(q.lstm[0].w_ih, &q.lstm[0].bias, q.lstm[0].requant_ih);
+  const auto rec0 = pack<5, R, W>(q.lstm[0].w_hh, &q.lstm[0].bias_hh, q.lstm[0].requant_hh);
+  const auto in1 = pack<5, R, W>(q.lstm[1].w_ih, &q.lstm[1].bias, q.lstm[1].requant_ih);
+  const auto rec1 = pack<5, R, W>(q.lstm[1].w_hh, &q.lstm[1].bias_hh, q.lstm[1].requant_hh);
   const auto phead = pack<5, 3, W>(q.dense[0].w, &q.dense[0].bias, q.dense[0].requant);
-  const typename G0::Params p0{params<6, 15, W>(in0), params<5, 15, W>(rec0)};
-  const typename G1::Params p1{params<5, 15, W>(in1), params<5, 15, W>(rec1)};
-  typename G0::State s0;
-  typename G1::State s1;
+  const typename C0::Params p0{params<6, R, W>(in0), params<5, R, W>(rec0)};
+  const typename C1::Params p1{params<5, R, W>(in1), params<5, R, W>(rec1)};
+  typename C0::State s0;
+  typename C1::State s1;
   s0.reset();
   s1.reset();
   qc::IntRunner runner(q);
-  qc::SeededRng rng(8);
+  qc::SeededRng rng(seed);
   int moved = 0;
   for (int t = 0; t < 300; ++t) {
     if (t == 150) {
@@ -310,8 +304,8 @@ void gru_runner_matches_kernels(int bits) {
     alignas(8) kern::q15_t x[8];
     for (int i = 0; i < 6; ++i) x[i] = static_cast<kern::q15_t>(std::floor(rng.uniform(-20000.0, 20000.0)));
     const kern::q15_t before = s1.h[0];
-    G0::step(p0, x, s0);
-    G1::step(p1, s0.h, s1);
+    C0::step(p0, x, s0);
+    C1::step(p1, s0.h, s1);
     moved += s1.h[0] != before;
     alignas(8) kern::q15_t y[4];
     kern::Dense<5, 3, W>::forward(params<5, 3, W>(phead), s1.h, y);
@@ -320,6 +314,68 @@ void gru_runner_matches_kernels(int bits) {
     for (int o = 0; o < 3; ++o) ASSERT_EQ(got[o], y[o]) << "step " << t << " output " << o;
   }
   EXPECT_GT(moved, 250) << "the state must evolve for the comparison to mean something";
+}
+
+// Layer 1 of a stacked LSTM with small weights (as PyTorch initialises a stack): layer 0 keeps
+// Q3.12 gates / Q4.11 c, layer 1 gets narrower formats from its calibrated ranges, and the
+// runner matches kern::Lstm<..., G, C>. The formats are template arguments of the kernel: pick
+// the instantiation codegen's choice names.
+template <typename W, int G, int C = 11>
+void stacked_lstm_cell_format(const qc::QuantModel& q) {
+  if constexpr (C <= 15) {
+    if (q.lstm[1].cell_frac == C)
+      return stacked_runner_matches_kernels<kern::Lstm<6, 5, W>, kern::Lstm<5, 5, W, kern::TableMaths, G, C>, W>(q, 9);
+    stacked_lstm_cell_format<W, G, C + 1>(q);
+  } else {
+    FAIL() << "cell format F = " << q.lstm[1].cell_frac << " outside 11..15";
+  }
+}
+template <typename W, int G = 12>
+void stacked_lstm_gate_format(const qc::QuantModel& q) {
+  if constexpr (G <= 15) {
+    if (q.lstm[1].gate_frac == G) return stacked_lstm_cell_format<W, G>(q);
+    stacked_lstm_gate_format<W, G + 1>(q);
+  } else {
+    FAIL() << "gate format F = " << q.lstm[1].gate_frac << " outside 12..15";
+  }
+}
+
+template <typename W>
+void stacked_lstm_runner_matches_kernels(int bits) {
+  auto m = random_model(41 + bits, 6, 5, {3}, {qc::Activation::None}, bits, qc::Cell::Lstm, 2);
+  for (auto* w : {&m.lstm[1].w_ih, &m.lstm[1].w_hh, &m.lstm[1].b})
+    for (double& v : *w) v *= 0.2;
+  qc::FloatModel fm(m);
+  const auto calib = random_calibration(8, 6, 4, 20);
+  const auto q = qc::quantize_model(fm, calib);
+  ASSERT_EQ(q.lstm.size(), 2u);
+  EXPECT_EQ(q.lstm[0].gate_frac, 12) << "layer 0 keeps the kernels' default formats";
+  EXPECT_EQ(q.lstm[0].cell_frac, 11);
+  // Layer 1's formats cover headroom x its calibrated maxima (gate sums and both projections).
+  const double gates = std::max({q.lstm[1].gate_range.absmax(), q.lstm[1].gx_range.absmax(), q.lstm[1].gh_range.absmax()});
+  EXPECT_EQ(q.lstm[1].gate_frac, std::max(12, qc::choose_frac_bits(gates, m.spec.headroom)));
+  EXPECT_EQ(q.lstm[1].cell_frac, std::max(11, qc::choose_frac_bits(q.lstm[1].c_range.absmax(), m.spec.headroom)));
+  EXPECT_GT(q.lstm[1].gate_frac, 12) << "small weights: the test must exercise a narrower gate format";
+  EXPECT_GT(q.lstm[1].cell_frac, 11);
+  std::printf("stacked LSTM int%d: layer 1 gates Q%d.%d (max %.3f), c Q%d.%d (max %.3f)\n", bits, 15 - q.lstm[1].gate_frac,
+              q.lstm[1].gate_frac, gates, 15 - q.lstm[1].cell_frac, q.lstm[1].cell_frac, q.lstm[1].c_range.absmax());
+  stacked_lstm_gate_format<W>(q);
+}
+
+TEST(IntRunner, StackedLstmWithCalibratedFormatsIsBitExactWithTheKernelsInt8) { stacked_lstm_runner_matches_kernels<std::int8_t>(8); }
+TEST(IntRunner, StackedLstmWithCalibratedFormatsIsBitExactWithTheKernelsInt16) { stacked_lstm_runner_matches_kernels<std::int16_t>(16); }
+
+template <typename W>
+void gru_runner_matches_kernels(int bits) {
+  const auto m = random_model(31 + bits, 6, 5, {3}, {qc::Activation::None}, bits, qc::Cell::Gru, 2);
+  qc::FloatModel fm(m);
+  const auto calib = random_calibration(7, 6, 4, 20);
+  const auto q = qc::quantize_model(fm, calib);
+  ASSERT_EQ(q.lstm.size(), 2u);
+  ASSERT_EQ(q.lstm[0].bias_hh.size(), 15u);
+  EXPECT_EQ(q.lstm[0].macs(), 15u * (6 + 5));
+  EXPECT_EQ(q.lstm[1].gate_frac, 12) << "GRU layers keep Q3.12";
+  stacked_runner_matches_kernels<kern::Gru<6, 5, W>, kern::Gru<5, 5, W>, W>(q, 8);
 }
 
 TEST(IntRunner, StackedGruIsBitExactWithTheKernelsAcrossStepsInt8) { gru_runner_matches_kernels<std::int8_t>(8); }

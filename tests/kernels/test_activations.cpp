@@ -27,6 +27,12 @@ q15_t sigmoid_fn(q15_t x) { return sigmoid_q15(x); }
 template <int F>
 q15_t elu_fn(q15_t x) { return elu_q<F>(x); }
 template <int F>
+q15_t tanh_from_fn(q15_t x) { return tanh_q15_from<F>(x); }
+template <int F>
+q15_t sigmoid_from_fn(q15_t x) { return sigmoid_q15_from<F>(x); }
+template <int F>
+q15_t tanh_via_q3_12(q15_t x) { return tanh_q15(convert_q<F, 12>(x)); }  // rounding the input first
+template <int F>
 double elu_err() { return max_err_lsb(elu_d, elu_fn<F>, std::ldexp(1.0, -F), std::ldexp(1.0, -F)); }
 }  // namespace
 
@@ -41,6 +47,24 @@ TEST(Activations, SigmoidWithinOneLsb) {
   const double e = max_err_lsb(sigmoid_d, sigmoid_fn, 1.0 / 4096, 1.0 / 32768);
   std::printf("sigmoid_q15 max error %.3f LSB of Q0.15\n", e);
   EXPECT_LE(e, 1.0);
+}
+
+// Inputs in Q2.13 .. Q0.15 (LSTM gates and cell states of narrow formats): the same tables,
+// interpolated on the input's own fraction bits, keep the Q3.12 bounds against the exact
+// function of the exact input; rounding the input to Q3.12 first would not.
+TEST(Activations, FinerInputFormatsKeepTheBounds) {
+  const double t13 = max_err_lsb(tanh_d, tanh_from_fn<13>, 1.0 / 8192, 1.0 / 32768);
+  const double t14 = max_err_lsb(tanh_d, tanh_from_fn<14>, 1.0 / 16384, 1.0 / 32768);
+  const double t15 = max_err_lsb(tanh_d, tanh_from_fn<15>, 1.0 / 32768, 1.0 / 32768);
+  const double s13 = max_err_lsb(sigmoid_d, sigmoid_from_fn<13>, 1.0 / 8192, 1.0 / 32768);
+  const double s14 = max_err_lsb(sigmoid_d, sigmoid_from_fn<14>, 1.0 / 16384, 1.0 / 32768);
+  const double s15 = max_err_lsb(sigmoid_d, sigmoid_from_fn<15>, 1.0 / 32768, 1.0 / 32768);
+  const double rounded = max_err_lsb(tanh_d, tanh_via_q3_12<15>, 1.0 / 32768, 1.0 / 32768);
+  std::printf("tanh_q15_from<13/14/15> %.3f %.3f %.3f, sigmoid_q15_from %.3f %.3f %.3f LSB of Q0.15; "
+              "tanh of Q0.15 rounded to Q3.12 %.3f\n", t13, t14, t15, s13, s14, s15, rounded);
+  for (double e : {t13, t14, t15}) EXPECT_LE(e, 2.0);
+  for (double e : {s13, s14, s15}) EXPECT_LE(e, 1.0);
+  EXPECT_GT(rounded, 3.0);
 }
 
 TEST(Activations, EluWithinStatedBound) {

@@ -21,14 +21,14 @@ using L8 = Lstm<kIn, kH, std::int8_t>;
 using LF = LstmF<kIn, kH>;
 
 // Float LSTM weights (PyTorch layout) and their quantisation as codegen would do it:
-// x in Q3.12, h in Q0.15, gate pre-activations in Q3.12.
+// x in Q3.12, h in Q0.15, gate pre-activations in Q3.12 (or the LSB sizes given).
 template <typename WeightT>
 struct QuantLstm {
   using L = Lstm<kIn, kH, WeightT>;
   std::vector<float> w_ih, w_hh, b_ih, b_hh;
   quadfx_test::QuantDense<kIn, 4 * kH, WeightT> ih;
   quadfx_test::QuantDense<kH, 4 * kH, WeightT> hh;
-  explicit QuantLstm(std::uint32_t seed) {
+  explicit QuantLstm(std::uint32_t seed, double x_lsb = 1.0 / 4096, double gate_lsb = 1.0 / 4096) {
     std::mt19937 rng(seed);
     const float k = 1.0f / std::sqrt(static_cast<float>(kH));  // PyTorch's init range
     quadfx_test::fill_uniform(w_ih, 4 * kH * kIn, -k, k, rng);
@@ -38,10 +38,10 @@ struct QuantLstm {
     ih.w = w_ih;
     ih.b.resize(4 * kH);
     for (int i = 0; i < 4 * kH; ++i) ih.b[i] = b_ih[i] + b_hh[i];  // folded offline
-    ih.quantize(1.0 / 4096, 1.0 / 4096);
+    ih.quantize(x_lsb, gate_lsb);
     hh.w = w_hh;
     hh.b.assign(4 * kH, 0.0f);
-    hh.quantize(1.0 / 32768, 1.0 / 4096);
+    hh.quantize(1.0 / 32768, gate_lsb);
   }
   typename L::Params params() const {
     return {{ih.packed.data(), ih.bq.data(), ih.rq.data()}, {hh.packed.data(), nullptr, hh.rq.data()}};
@@ -170,4 +170,59 @@ TEST(Lstm, FloatMathsProviderIsolatesTableError) {
     for (int j = 0; j < kH; ++j) max_diff = std::max(max_diff, std::abs(a.h[j] - b.h[j]));
   }
   EXPECT_LE(max_diff, 40);  // a few LSB per step, accumulated through the recurrence
+}
+
+namespace {
+
+// h error of Lstm<kIn, kH, int16, TableMaths, G, C> against LstmF over 40 steps, inputs like a
+// first layer's h (|x| <= 0.4 in Q0.15), weights as PyTorch initialises them: the regime of the
+// later layers of a stack (gates within about +-1, c within about +-1).
+template <int G, int C>
+double small_regime_h_error(double* gate_max) {
+  using L = Lstm<kIn, kH, std::int16_t, TableMaths, G, C>;
+  static_assert(L::kGateFrac == G && L::kCellFrac == C, "formats are the type's");
+  QuantLstm<std::int16_t> q(11, 1.0 / 32768, std::ldexp(1.0, -G));
+  const typename L::Params p{q.params().input, q.params().recurrent};
+  const auto fp = q.fparams();
+  std::mt19937 rng(12);
+  typename L::State s;
+  LF::State sf;
+  typename L::Gates g;
+  LF::Gates gf;
+  s.reset();
+  sf.reset();
+  double eh = 0.0;
+  alignas(8) q15_t x[kIn];
+  float xf[kIn];
+  for (int t = 0; t < 40; ++t) {
+    for (int i = 0; i < kIn; ++i) {
+      x[i] = Q0_15::from_float(std::uniform_real_distribution<float>(-0.4f, 0.4f)(rng));
+      xf[i] = Q0_15::to_float(x[i]);
+    }
+    L::step(p, x, s, &g);
+    LF::step(fp, xf, sf, &gf);
+    for (int j = 0; j < kH; ++j) {
+      eh = std::max(eh, std::fabs(static_cast<double>(Q0_15::to_float(s.h[j])) - sf.h[j]));
+      // the float gate pre-activations, through the inverse of sigmoid / tanh
+      auto logit = [](double v) { return std::fabs(std::log(v / (1.0 - v))); };
+      *gate_max = std::max({*gate_max, logit(gf.i[j]), logit(gf.f[j]), logit(gf.o[j]), std::fabs(std::atanh(static_cast<double>(gf.g[j])))});
+    }
+  }
+  return eh;
+}
+
+}  // namespace
+
+// Gates in Q1.14 and c in Q1.14 (what codegen gives a later layer of a stack whose calibrated
+// gates and c stay within +-2 / headroom): the same kernel, the tables read on the finer
+// inputs, tracks the float reference at least twice as closely as Q3.12 / Q4.11.
+TEST(Lstm, NarrowGateAndCellFormatsTrackTheFloatReferenceCloser) {
+  double gate_max = 0.0;
+  const double e_default = small_regime_h_error<12, 11>(&gate_max);
+  const double e_narrow = small_regime_h_error<14, 14>(&gate_max);
+  std::printf("LSTM 45->64 int16, small gates (max |pre| %.2f): max |h| err Q3.12/Q4.11 %.2e, Q1.14/Q1.14 %.2e\n", gate_max,
+              e_default, e_narrow);
+  ASSERT_LT(gate_max, 2.0) << "the narrow formats must cover the gates for the comparison to hold";
+  EXPECT_LT(e_narrow, 0.5 * e_default);
+  EXPECT_LT(e_narrow, 1.5e-4);
 }

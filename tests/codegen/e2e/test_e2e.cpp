@@ -136,11 +136,12 @@ TEST(EndToEnd, Mlp70x512x256x128x12Int16) { check_model<quadfx::weights::e2e_mlp
 TEST(EndToEnd, Lstm45x64Int16) { check_model<quadfx::weights::e2e_lstm_i16::Model, true>("e2e_lstm_i16", "e2e_lstm"); }
 TEST(EndToEnd, Lstm45x64Int8) { check_model<quadfx::weights::e2e_lstm_i8::Model, true>("e2e_lstm_i8", "e2e_lstm"); }
 
-// The second layer's h spans only ~0.2 here (PyTorch's default init), and the Q3.12 gate
-// pre-activations bound the absolute error near 3e-4 as for one layer: 1.5e-3 / 1.8e-3 of the
-// range measured, so the 1e-3 target is missed for this case; the bound pins the measured figure.
+// The second layer's gates (+-0.5), c (+-0.4) and h (+-0.2, the output range) are small here
+// (PyTorch's default init). With the kernels' default Q3.12 gates and Q4.11 c its absolute error
+// stayed near one layer's (3e-4), 1.5e-3 / 1.8e-3 of the output range; codegen gives layers k >= 1
+// formats from their calibrated ranges (here Q0.15 gates and c), which this 1e-3 bound checks.
 TEST(EndToEnd, StackedLstm45x64x64Int16) {
-  check_model<quadfx::weights::e2e_lstm2_i16::Model, true>("e2e_lstm2_i16", "e2e_lstm2", 2.5e-3);
+  check_model<quadfx::weights::e2e_lstm2_i16::Model, true>("e2e_lstm2_i16", "e2e_lstm2");
 }
 TEST(EndToEnd, StackedLstm45x64x64Int8) { check_model<quadfx::weights::e2e_lstm2_i8::Model, true>("e2e_lstm2_i8", "e2e_lstm2"); }
 TEST(EndToEnd, Gru45x64Int16) { check_model<quadfx::weights::e2e_gru_i16::Model, true>("e2e_gru_i16", "e2e_gru"); }

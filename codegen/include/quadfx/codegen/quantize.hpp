@@ -9,8 +9,12 @@
 //   pre-activation format F_pre from the calibrated max |W x + b| x headroom, forced to Q3.12
 //   before tanh/sigmoid (the tables' input); requant[o] = make_requant(2^-F_in s_w[o] / 2^-F_pre).
 //   Output format: F_pre (none/relu/elu) or Q0.15 (tanh/sigmoid).
-// - LSTM: the kernels' fixed formats (see lstm.hpp): x in F_in, h in Q0.15, c in Q4.11, gate
-//   pre-activations in Q3.12; weights per gate row as above.
+// - LSTM: the kernels' formats (see lstm.hpp): x in F_in, h in Q0.15; a single LSTM and the
+//   first layer of a stack keep the default gate pre-activations Q3.12 and c Q4.11; layers
+//   k >= 1 of a stack take the gate format from headroom x the calibrated max of |W_ih x + b|,
+//   |W_hh h| and their sum (F in [12, 15]) and the cell format from headroom x max |c|
+//   (F in [11, 15]): their gates and cell states are small, and Q3.12 / Q4.11 rounding
+//   dominated their error. Weights per gate row as above.
 // - GRU: the same formats without c (gru.hpp); b_hn is a bias of the recurrent projection, at
 //   the h accumulator's scale.
 // "Fraction bits" F is chosen so that headroom x max |v| < 2^(15-F): F = 15 - ceil(log2(.)),
@@ -84,9 +88,12 @@ struct QuantLstm {
   QuantMatrix w_ih, w_hh;                 // [G*H][in], [G*H][H]
   std::vector<std::int32_t> bias;         // [G*H] at the scale of the x accumulator
   std::vector<std::int32_t> bias_hh;      // GRU: [3H] at the scale of the h accumulator (b_hn); LSTM: empty
-  std::vector<kern::Requant> requant_ih;  // x accumulator -> Q3.12 gate
-  std::vector<kern::Requant> requant_hh;  // h accumulator -> Q3.12 gate
+  std::vector<kern::Requant> requant_ih;  // x accumulator -> gate format
+  std::vector<kern::Requant> requant_hh;  // h accumulator -> gate format
+  int gate_frac = 12;                     // gate projections and pre-activations in Q(15-F).F (GRU: 12)
+  int cell_frac = 11;                     // LSTM c in Q(15-F).F
   Range gate_range, c_range, h_range;
+  Range gx_range, gh_range;               // LSTM: the float projections W_ih x + b and W_hh h apart
   std::string prefix;
   int layer = 0;                          // index in the stack
   bool has_bias = true;

@@ -3,6 +3,9 @@
 // Formats (explicit in every name):
 //   tanh_q15(x)      x in Q3.12 ([-8, 8)), result in Q0.15. Odd symmetry, table on [0, 8].
 //   sigmoid_q15(x)   x in Q3.12, result in Q0.15 (sigmoid(-x) = 1 - sigmoid(x)).
+//   tanh_q15_from<F>(x), sigmoid_q15_from<F>(x)   x in Q(15-F).F for F in [12, 15] (inside the
+//                    tables' [-8, 8]), result in Q0.15: the same tables interpolated on the
+//                    input's F - 6 fraction bits below the 1/64 step; F = 12 is tanh_q15 / sigmoid_q15.
 //   elu_q<F>(x)      x and result in Q(15-F).F (alpha = 1): x for x > 0, exp(x) - 1 otherwise;
 //                    table of exp(t) - 1 on [-16, 0].
 //   relu_q(x)        any format, max(x, 0).
@@ -17,6 +20,9 @@
 //   tanh_q15 <= 2 LSB of Q0.15 (6.1e-5), sigmoid_q15 <= 1 LSB (3.1e-5);
 //   elu_q<F> <= 1 LSB of the output format for F <= 12, <= 3 LSB for F in 13..15.
 //   (measured: tanh 1.52, sigmoid 0.98, ELU F=12 0.69, F=15 1.60 LSB)
+//   tanh_q15_from<F> / sigmoid_q15_from<F> for F = 13..15 keep the tanh / sigmoid bounds
+//   (measured: tanh 1.52 / 1.53 / 1.53, sigmoid 1.00 / 1.00 / 0.98 LSB; rounding a Q0.15 input to
+//   Q3.12 first and calling tanh_q15 would give 5.1 LSB)
 // (Interpolation error bound h^2/8 * max|f''|: tanh 0.77 LSB, sigmoid 0.1 LSB, expm1 1 LSB of
 // Q0.15, plus two roundings of 0.5 LSB.)
 #pragma once
@@ -97,19 +103,37 @@ constexpr std::int32_t interp(const Table<N>& t, std::int32_t i, std::int32_t f,
 
 }  // namespace detail
 
-/// tanh: Q3.12 in, Q0.15 out.
-constexpr q15_t tanh_q15(q15_t x_q3_12) noexcept {
-  const std::int32_t a = x_q3_12 < 0 ? -static_cast<std::int32_t>(x_q3_12) : x_q3_12;
-  const std::int32_t y = detail::interp(detail::kTanhTable, a >> 6, a & 63, 6);
-  return static_cast<q15_t>(x_q3_12 < 0 ? -y : y);
+namespace detail {
+/// |x| in Q(15-F).F on a table of step 1/64: index |x| >> (F - 6), interpolated on the rest.
+template <int InFrac, int N>
+constexpr std::int32_t interp_abs(const Table<N>& t, std::int32_t a) noexcept {
+  static_assert(InFrac >= 12 && InFrac <= 15, "tanh/sigmoid inputs in Q3.12 .. Q0.15 (the tables cover [-8, 8])");
+  constexpr int fb = InFrac - 6;
+  return interp(t, a >> fb, a & ((std::int32_t{1} << fb) - 1), fb);
+}
+}  // namespace detail
+
+/// tanh: Q(15-F).F in (F in [12, 15]), Q0.15 out.
+template <int InFrac>
+constexpr q15_t tanh_q15_from(q15_t x) noexcept {
+  const std::int32_t a = x < 0 ? -static_cast<std::int32_t>(x) : x;
+  const std::int32_t y = detail::interp_abs<InFrac>(detail::kTanhTable, a);
+  return static_cast<q15_t>(x < 0 ? -y : y);
 }
 
-/// sigmoid: Q3.12 in, Q0.15 out (saturates at 32767 for x >= ~7.6).
-constexpr q15_t sigmoid_q15(q15_t x_q3_12) noexcept {
-  const std::int32_t a = x_q3_12 < 0 ? -static_cast<std::int32_t>(x_q3_12) : x_q3_12;
-  const std::int32_t y = detail::interp(detail::kSigmoidTable, a >> 6, a & 63, 6);
-  return static_cast<q15_t>(x_q3_12 < 0 ? 32768 - y : y);
+/// sigmoid: Q(15-F).F in (F in [12, 15]), Q0.15 out (saturates at 32767 for x >= ~7.6).
+template <int InFrac>
+constexpr q15_t sigmoid_q15_from(q15_t x) noexcept {
+  const std::int32_t a = x < 0 ? -static_cast<std::int32_t>(x) : x;
+  const std::int32_t y = detail::interp_abs<InFrac>(detail::kSigmoidTable, a);
+  return static_cast<q15_t>(x < 0 ? 32768 - y : y);
 }
+
+/// tanh: Q3.12 in, Q0.15 out.
+constexpr q15_t tanh_q15(q15_t x_q3_12) noexcept { return tanh_q15_from<12>(x_q3_12); }
+
+/// sigmoid: Q3.12 in, Q0.15 out (saturates at 32767 for x >= ~7.6).
+constexpr q15_t sigmoid_q15(q15_t x_q3_12) noexcept { return sigmoid_q15_from<12>(x_q3_12); }
 
 /// ELU (alpha = 1) on Q(15-F).F, result in the same format.
 template <int FracBits>
@@ -134,6 +158,10 @@ constexpr q15_t relu_q(q15_t x) noexcept { return x > 0 ? x : q15_t{0}; }
 struct TableMaths {
   static constexpr q15_t tanh(q15_t x_q3_12) noexcept { return tanh_q15(x_q3_12); }
   static constexpr q15_t sigmoid(q15_t x_q3_12) noexcept { return sigmoid_q15(x_q3_12); }
+  template <int InFrac>  // input in Q(15-InFrac).InFrac, InFrac in [12, 15]
+  static constexpr q15_t tanh_from(q15_t x) noexcept { return tanh_q15_from<InFrac>(x); }
+  template <int InFrac>
+  static constexpr q15_t sigmoid_from(q15_t x) noexcept { return sigmoid_q15_from<InFrac>(x); }
   template <int FracBits>
   static constexpr q15_t elu(q15_t x) noexcept { return elu_q<FracBits>(x); }
 };

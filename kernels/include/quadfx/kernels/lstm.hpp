@@ -4,18 +4,27 @@
 // i, f, g, o (rows [0,H), [H,2H), [2H,3H), [3H,4H)):
 //     i = sigmoid(.), f = sigmoid(.), g = tanh(.), o = sigmoid(.)
 //     c' = f * c + i * g,   h' = o * tanh(c')
-// Fixed-point formats:
+// Fixed-point formats (G = GateFrac, C = CellFrac template arguments; defaults G = 12, C = 11):
 //     x        any Q format chosen by codegen (the input requant absorbs its scale)
-//     gate pre-activations  Q3.12 ([-8, 8))      i, f, g, o (after activation)  Q0.15
-//     c  (State::c)         Q4.11 ([-16, 16))    h  (State::h)                  Q0.15
+//     gate pre-activations  Q(15-G).G: Q3.12 ([-8, 8)) by default, up to Q0.15 ([-1, 1))
+//     i, f, g, o (after activation)  Q0.15
+//     c  (State::c)         Q(15-C).C: Q4.11 ([-16, 16)) by default, C in [0, 15]
+//     h  (State::h)         Q0.15
+// Codegen keeps the defaults for a single LSTM and the first layer of a stack and gives the
+// later layers of a stack, whose gates and cell states are small, G and C from their
+// calibrated ranges.
 // Integer maths of step():
-//     gx[k] = Dense<In, 4H>(W_ih, bias = b_ih + b_hh folded offline, requant -> Q3.12)(x)
-//     gh[k] = Dense<H, 4H>(W_hh, bias none, requant -> Q3.12)(h)     (recurrent.hpp)
-//     pre[k] = sat16(gx[k] + gh[k])
-//     c'[j]  = sat16(rounding_rshift(16 * f*c + i*g, 19))            (Q0.15*Q4.11*16, Q0.15*Q0.15)
-//     h'[j]  = rounding_rshift(o * tanh_q15(sat16(2 * c'[j])), 15)   (c' to Q3.12 for tanh)
+//     gx[k] = Dense<In, 4H>(W_ih, bias = b_ih + b_hh folded offline, requant -> Q(15-G).G)(x)
+//     gh[k] = Dense<H, 4H>(W_hh, bias none, requant -> Q(15-G).G)(h)     (recurrent.hpp)
+//     pre[k] = sat16(gx[k] + gh[k]); i, f, o = sigmoid_q15_from<G>(pre), g = tanh_q15_from<G>(pre)
+//     c'[j]  = sat16(rounding_rshift(2^(15-C) * f*c + i*g, 30 - C))  (Q0.15*Q(15-C).C, Q0.15*Q0.15)
+//              (C = 11: rounding_rshift(16 * f*c + i*g, 19))
+//     h'[j]  = rounding_rshift(o * tanh(c'[j]), 15), tanh on c' in Q3.12 (sat16(2^(12-C) c') for
+//              C < 12; C = 11: sat16(2 c')) or on c' as it is (tanh_q15_from<C> for C >= 12)
 // Both requants are per gate row (4H each); the two int16 partial results are each
-// saturated to Q3.12 before the add (a pre-activation beyond +-8 saturates the gate anyway).
+// saturated to the gate format before the add (with Q3.12, a pre-activation beyond +-8
+// saturates the gate anyway; codegen chooses a narrower G only when the calibrated
+// projections fit it with headroom).
 // Scratch: 2 * 4H int16 on the stack (kScratchBytes). The state is never touched except by
 // step() and reset(): it persists across calls until the caller resets it.
 #pragma once
@@ -28,14 +37,18 @@
 
 namespace quadfx::kern {
 
-template <int In, int Hidden, typename WeightT, typename Maths = TableMaths>
+template <int In, int Hidden, typename WeightT, typename Maths = TableMaths, int GateFrac = 12, int CellFrac = 11>
 struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
+  static_assert(GateFrac >= 12 && GateFrac <= 15, "LSTM gate pre-activations in Q3.12 .. Q0.15 (the tables' inputs)");
+  static_assert(CellFrac >= 0 && CellFrac <= 15, "LSTM cell state format Q15.0 .. Q0.15");
   using Base = GateProjections<In, Hidden, 4, WeightT>;
   using typename Base::Params;  // {input: W_ih, folded bias; recurrent: W_hh, bias nullptr}
+  static constexpr int kGateFrac = GateFrac;
+  static constexpr int kCellFrac = CellFrac;
 
   struct alignas(8) State {
     q15_t h[Hidden];  // Q0.15
-    q15_t c[Hidden];  // Q4.11
+    q15_t c[Hidden];  // Q(15-CellFrac).CellFrac (Q4.11 by default)
     void reset() noexcept {
       for (int j = 0; j < Hidden; ++j) {
         h[j] = 0;
@@ -49,20 +62,26 @@ struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
     q15_t i[Hidden], f[Hidden], g[Hidden], o[Hidden];
   };
 
+  /// tanh of a cell value: the table on Q3.12 (c shifted up, saturating) or on c itself.
+  static constexpr q15_t cell_tanh(q15_t c) noexcept {
+    if constexpr (CellFrac >= 12) return Maths::template tanh_from<CellFrac>(c);
+    else return Maths::tanh(shl_sat16(c, 12 - CellFrac));
+  }
+
   /// One time step: reads x (In values, 4-byte aligned) and state, updates state in place.
   static void step(const Params& p, const q15_t* x, State& s, Gates* gates = nullptr) noexcept {
     alignas(8) q15_t gx[Base::kGates];
     alignas(8) q15_t gh[Base::kGates];
     Base::project(p, x, s.h, gx, gh);
     for (int j = 0; j < Hidden; ++j) {
-      const std::int32_t ig = Maths::sigmoid(add_sat16(gx[j], gh[j]));
-      const std::int32_t fg = Maths::sigmoid(add_sat16(gx[Hidden + j], gh[Hidden + j]));
-      const std::int32_t gg = Maths::tanh(add_sat16(gx[2 * Hidden + j], gh[2 * Hidden + j]));
-      const std::int32_t og = Maths::sigmoid(add_sat16(gx[3 * Hidden + j], gh[3 * Hidden + j]));
-      const std::int64_t sum = std::int64_t{16} * (fg * static_cast<std::int32_t>(s.c[j])) +
+      const std::int32_t ig = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[j], gh[j]));
+      const std::int32_t fg = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[Hidden + j], gh[Hidden + j]));
+      const std::int32_t gg = Maths::template tanh_from<GateFrac>(add_sat16(gx[2 * Hidden + j], gh[2 * Hidden + j]));
+      const std::int32_t og = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[3 * Hidden + j], gh[3 * Hidden + j]));
+      const std::int64_t sum = (std::int64_t{1} << (15 - CellFrac)) * (fg * static_cast<std::int32_t>(s.c[j])) +
                                static_cast<std::int64_t>(ig * gg);
-      const q15_t c_new = sat16(rounding_rshift(sum, 19));
-      const std::int32_t t = Maths::tanh(shl_sat16(c_new, 1));
+      const q15_t c_new = sat16(rounding_rshift(sum, 30 - CellFrac));
+      const std::int32_t t = cell_tanh(c_new);
       s.c[j] = c_new;
       s.h[j] = static_cast<q15_t>(rounding_rshift(og * t, 15));
       if (gates != nullptr) {

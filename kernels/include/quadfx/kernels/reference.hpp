@@ -157,6 +157,14 @@ struct FloatMaths {
   static q15_t sigmoid(q15_t x_q3_12) noexcept {
     return detail::to_q15_round(1.0 / (1.0 + std::exp(-static_cast<double>(x_q3_12) / 4096.0)));
   }
+  template <int InFrac>
+  static q15_t tanh_from(q15_t x) noexcept {
+    return detail::to_q15_round(std::tanh(std::ldexp(static_cast<double>(x), -InFrac)));
+  }
+  template <int InFrac>
+  static q15_t sigmoid_from(q15_t x) noexcept {
+    return detail::to_q15_round(1.0 / (1.0 + std::exp(-std::ldexp(static_cast<double>(x), -InFrac))));
+  }
   template <int FracBits>
   static q15_t elu(q15_t x) noexcept {
     if (x > 0) return x;

@@ -29,7 +29,7 @@ namespace kern = ::quadfx::kern;
 
 // Layer types: sizes and weight types are template arguments, so the chain is checked below.
 using Lstm0 = kern::Lstm<45, 64, std::int16_t>;  // lstm layer 0: x Q1.14, h Q0.15, c Q4.11
-using Lstm1 = kern::Lstm<64, 64, std::int16_t>;  // lstm layer 1: x Q0.15, h Q0.15, c Q4.11
+using Lstm1 = kern::Lstm<64, 64, std::int16_t, kern::TableMaths, 15, 15>;  // lstm layer 1: x Q0.15, gates Q0.15, h Q0.15, c Q0.15
 
 static_assert(Lstm0::kHidden == Lstm1::kIn, "LSTM layer 0 -> 1 sizes do not chain");
 static_assert(Lstm0::kIn == 45, "LSTM input size differs from the model input");
@@ -43,7 +43,7 @@ struct Model {
   static constexpr std::size_t kWeightBytes = 131584u;  // weights + bias + requant
   static constexpr int kScratchValues = 64;  // 2 x this many int16 on the stack
 
-  /// Caller-owned recurrent state (h in Q0.15, c in Q4.11); persists across calls until reset().
+  /// Caller-owned recurrent state (h in Q0.15, c Q4.11 in lstm0, Q0.15 in lstm1); persists across calls until reset().
   struct State {
     Lstm0::State lstm0;
     Lstm1::State lstm1;
