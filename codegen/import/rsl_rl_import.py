@@ -4,7 +4,8 @@
 Reads a torch.save'd runner checkpoint (model_1500.pt) and writes, into --out-dir:
 
   <name>.safetensors        the actor's tensors under their PyTorch names (actor.0.weight,
-                            actor.0.bias, ...; a recurrent actor's memory_a.rnn.weight_ih_l0, ...)
+                            actor.0.bias, ...; a recurrent actor's memory_a.rnn.weight_ih_l0, ...,
+                            an nn.LSTM's or an nn.GRU's)
                             and, when the checkpoint has an observation normaliser,
                             obs_normalizer.mean / obs_normalizer.std (std = the normaliser's
                             _std + --norm-eps, what it divides by)
@@ -15,7 +16,8 @@ Reads a torch.save'd runner checkpoint (model_1500.pt) and writes, into --out-di
 Checkpoint layouts read (the runner's dict; see codegen/README.md):
   model_state_dict          legged_gym and rsl_rl 1.x - 3.x: actor.<i>.weight/.bias (an
                             nn.Sequential of Linear + activation), critic.*, std or log_std;
-                            ActorCriticRecurrent's LSTM memory_a.rnn.* before the actor;
+                            ActorCriticRecurrent's memory_a.rnn.* before the actor (an
+                            nn.LSTM or, rnn_type 'gru', an nn.GRU; any num_layers);
                             rsl_rl 3.x keeps actor_obs_normalizer._mean/_var/_std/count in it,
                             rsl_rl 2.x keeps the normaliser as obs_norm_state_dict beside it
   actor_state_dict          rsl_rl 4.x and later: mlp.<i>.weight/.bias, obs_normalizer.*,
@@ -190,7 +192,7 @@ class Layout:
         self.actor_prefix = actor_prefix
         self.norm_prefix = norm_prefix
         self.noise_keys = noise_keys
-        self.memory_prefix = memory_prefix        # the recurrent actor's nn.LSTM (None: not read)
+        self.memory_prefix = memory_prefix        # the recurrent actor's nn.LSTM / nn.GRU (None: not read)
         self.refused_prefixes = refused_prefixes  # recurrent parts this importer cannot read
         self.known_prefixes = known_prefixes      # the critic's: not imported
 
@@ -221,13 +223,20 @@ def find_state_dict(torch, path, ckpt):
 RNN_KEY = re.compile(r"^(weight_ih|weight_hh|bias_ih|bias_hh)_l(\d+)$")
 
 
+# Gate rows per hidden unit of each memory kind (PyTorch's layouts: LSTM i, f, g, o; GRU r, z, n)
+# and its spec key.
+RNN_GATES = {4: "lstm", 3: "gru"}
+
+
 def read_memory(torch, path, where, prefix, keys, sd):
-    """The recurrent actor's nn.LSTM: {prefix, hidden, num_layers, bias, inputs, tensors}."""
+    """The recurrent actor's nn.LSTM or nn.GRU (rsl_rl's rnn_type 'lstm' / 'gru'; the same tensor
+    names, told apart by weight_hh_l0's rows: 4 x hidden or 3 x hidden):
+    {cell, prefix, hidden, num_layers, bias, inputs, tensors}."""
     found = {}
     for key in keys:
         m = RNN_KEY.match(key[len(prefix):])
         if not m:
-            fail(f"{path}: {where}['{key}'] is not an nn.LSTM tensor (weight_ih_l<k>, weight_hh_l<k>, bias_ih_l<k>, bias_hh_l<k>)")
+            fail(f"{path}: {where}['{key}'] is not an nn.LSTM / nn.GRU tensor (weight_ih_l<k>, weight_hh_l<k>, bias_ih_l<k>, bias_hh_l<k>)")
         found[(m.group(1), int(m.group(2)))] = key
     n = 1 + max(k for _, k in found)
     for kind in ("weight_ih", "weight_hh"):
@@ -239,9 +248,11 @@ def read_memory(torch, path, where, prefix, keys, sd):
     if w_hh0.dim() != 2:
         fail(f"{path}: {where}['{found[('weight_hh', 0)]}'] has shape {list(w_hh0.shape)}; it is [gates x hidden, hidden]")
     hidden = int(w_hh0.shape[1])
-    if w_hh0.shape[0] == 3 * hidden:
-        fail(f"{path}: {where}['{found[('weight_hh', 0)]}'] has shape {list(w_hh0.shape)}: a GRU memory (rnn_type 'gru') "
-             "is not supported by this importer; an LSTM is")
+    gates = int(w_hh0.shape[0]) // hidden if w_hh0.shape[0] % hidden == 0 else 0
+    if gates not in RNN_GATES:
+        fail(f"{path}: {where}['{found[('weight_hh', 0)]}'] has shape {list(w_hh0.shape)}: neither an LSTM's "
+             f"[4 x hidden, hidden] nor a GRU's [3 x hidden, hidden]")
+    cell = RNN_GATES[gates]
     has_bias = [("bias_ih", k) in found or ("bias_hh", k) in found for k in range(n)]
     if any(has_bias) and not all(("bias_ih", k) in found and ("bias_hh", k) in found for k in range(n)):
         fail(f"{path}: {where}: '{prefix}bias_ih_l<k>' / 'bias_hh_l<k>' are present for some layers only")
@@ -251,17 +262,17 @@ def read_memory(torch, path, where, prefix, keys, sd):
         check_float_tensor(torch, path, where, key, t)
         if kind == "weight_ih" and k == 0:
             if t.dim() != 2:
-                fail(f"{path}: {where}['{key}'] has shape {list(t.shape)}; it is [4 x hidden, inputs]")
+                fail(f"{path}: {where}['{key}'] has shape {list(t.shape)}; it is [{gates} x hidden, inputs]")
             inputs = int(t.shape[1])
-            want = [4 * hidden, inputs]
+            want = [gates * hidden, inputs]
         elif kind.startswith("weight"):
-            want = [4 * hidden, hidden]
+            want = [gates * hidden, hidden]
         else:
-            want = [4 * hidden]
+            want = [gates * hidden]
         if list(t.shape) != want:
-            fail(f"{path}: {where}['{key}'] has shape {list(t.shape)}, an LSTM with hidden size {hidden} "
+            fail(f"{path}: {where}['{key}'] has shape {list(t.shape)}, {'an LSTM' if cell == 'lstm' else 'a GRU'} with hidden size {hidden} "
                  f"('{found[('weight_hh', 0)]}') needs {want}: shape mismatch")
-    return {"prefix": prefix[:-1], "hidden": hidden, "num_layers": n, "bias": all(has_bias), "inputs": inputs,
+    return {"cell": cell, "prefix": prefix[:-1], "hidden": hidden, "num_layers": n, "bias": all(has_bias), "inputs": inputs,
             "tensors": {key: sd[key] for key in found.values()}}
 
 
@@ -273,7 +284,7 @@ def read_actor(torch, path, layout, sd, ignore_unknown):
     for key in sorted(sd):
         if key.startswith(layout.refused_prefixes) and key not in memory_keys:
             fail(f"{path}: {where}['{key}']: this recurrent actor is not supported by this importer (an rsl_rl "
-                 "ActorCritic, or an ActorCriticRecurrent with an LSTM memory_a.rnn, is)")
+                 "ActorCritic, or an ActorCriticRecurrent with an LSTM or GRU memory_a.rnn, is)")
     memory = read_memory(torch, path, where, layout.memory_prefix, memory_keys, sd) if memory_keys else None
     pre = layout.actor_prefix + "."
     weights, biases, unknown, norm = {}, {}, [], {}
@@ -600,7 +611,7 @@ def main(argv):
         mlp_layers.append(entry)
     source = printable(os.path.basename(path))
     it = ckpt.get("iter")
-    sizes = "-".join([str(obs)] + ([f"lstm{memory['hidden']}" + (f"x{memory['num_layers']}" if memory["num_layers"] > 1 else "")]
+    sizes = "-".join([str(obs)] + ([f"{memory['cell']}{memory['hidden']}" + (f"x{memory['num_layers']}" if memory["num_layers"] > 1 else "")]
                                     if memory else []) + [str(int(l[2].shape[0])) for l in layers])
     spec = {
         "name": name,
@@ -619,9 +630,10 @@ def main(argv):
     if spec_input:
         spec["input"] = spec_input
     if memory:
-        spec["lstm"] = {"prefix": memory["prefix"], "hidden_size": memory["hidden"], "num_layers": memory["num_layers"]}
+        cell = memory["cell"]  # spec key "lstm" or "gru"
+        spec[cell] = {"prefix": memory["prefix"], "hidden_size": memory["hidden"], "num_layers": memory["num_layers"]}
         if not memory["bias"]:
-            spec["lstm"]["bias"] = False
+            spec[cell]["bias"] = False
     meta = {"source": source, "format": f"rsl_rl {layout.where}", "activation": a.activation}
     if isinstance(it, int):
         meta["iter"] = str(it)

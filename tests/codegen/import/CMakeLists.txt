@@ -1,7 +1,7 @@
 # codegen/import/rsl_rl_import.py end to end: PyTorch writes rsl_rl / legged_gym checkpoints in
 # the test, the importer and quadfx-codegen turn them into C++, the host compiler builds it, and
-# the outputs are compared with PyTorch's actor on held-out observations. 12 s of CPU; 368 s wall
-# measured under nice -n 10 with both cores saturated by other jobs: TIMEOUT 600.
+# the outputs are compared with PyTorch's actor on held-out observations. 12 s of CPU; 247 s wall
+# measured under nice -n 10 with both cores busy with other jobs (load 5-6): TIMEOUT 600.
 # Debian's python3-torch is installed for /usr/bin/python3, which is preferred over a python3 on
 # PATH (QUADFX_TORCH_PYTHON overrides). Without PyTorch the test exits 77: ctest reports it skipped.
 find_program(QUADFX_TORCH_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

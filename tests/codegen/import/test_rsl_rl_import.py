@@ -14,10 +14,12 @@ generate`, the generated C++ compiled and run on held-out observations against P
   recurrent    rsl_rl 3 ActorCriticRecurrent: normaliser, memory_a.rnn LSTM 48 -> 64, actor
                64-128-64-12 ELU; recorded episodes [16, 64, 48]; int16; held out: 8 episodes x
                50 steps, the state reset at each
+  GRU          the same with rnn_type 'gru', num_layers 2: memory_a.rnn GRU 48 -> 64 -> 64;
+               recorded episodes; int16; held out as above
 
 Bound: max |generated - PyTorch| <= 1e-3 (int16) / 1e-2 (int8) of the widest output's range.
-Then every refusal (missing model_state_dict, non-contiguous indices, GRU memory, shape
-mismatches, no calibration source, pickled code, ...) exits 1 with its one-line message and
+Then every refusal (missing model_state_dict, non-contiguous indices, a memory neither LSTM nor
+GRU, shape mismatches, no calibration source, pickled code, ...) exits 1 with its one-line message and
 leaves the output folder as it was. Exit 77 (ctest SKIP_RETURN_CODE) when the interpreter has
 no PyTorch (Debian: python3-torch, for /usr/bin/python3).
 """
@@ -108,20 +110,21 @@ class ActorCritic(nn.Module):
 
 
 class Memory(nn.Module):
-    def __init__(self, inputs, hidden):
+    def __init__(self, inputs, hidden, rnn_type, layers):
         super().__init__()
-        self.rnn = nn.LSTM(inputs, hidden)
+        self.rnn = (nn.GRU if rnn_type == "gru" else nn.LSTM)(inputs, hidden, num_layers=layers)
 
 
 class ActorCriticRecurrent(ActorCritic):
-    """rsl_rl <= 3 names: memory_a.rnn (nn.LSTM) feeds the actor, memory_c.rnn the critic."""
+    """rsl_rl <= 3 names: memory_a.rnn (nn.LSTM, or nn.GRU for rnn_type 'gru') feeds the actor,
+    memory_c.rnn the critic."""
 
-    def __init__(self, hidden=64):
+    def __init__(self, hidden=64, rnn_type="lstm", layers=1):
         super().__init__(nn.ELU, inner_normaliser=True)
         self.actor = mlp(hidden, (128, 64), ACT, nn.ELU)
         self.critic = mlp(hidden, (128, 64), 1, nn.ELU)
-        self.memory_a = Memory(OBS, hidden)
-        self.memory_c = Memory(OBS, hidden)
+        self.memory_a = Memory(OBS, hidden, rnn_type, layers)
+        self.memory_c = Memory(OBS, hidden, rnn_type, layers)
 
     def reference(self, episodes):
         """[S, T, obs] -> [S * T, actions], the state zero at each episode start."""
@@ -288,18 +291,21 @@ def main():
                                     "--activation", "relu"],
                   lambda x, m=actor5: m.mlp(m.obs_normalizer(x)), obs5.draw(2000), 16, 0))
 
-    # rsl_rl 3 ActorCriticRecurrent: normaliser, memory_a.rnn (LSTM 48 -> 64), actor 64-128-64-12;
-    # recorded episodes [S, T, obs] (correlated in time) as a torch.save'd tensor
-    acr = ActorCriticRecurrent()
-    obsr = Observations(17, 3.0)
-    for _ in range(20):
-        acr.actor_obs_normalizer.update(obsr.draw(256))
-    torch.save({"model_state_dict": acr.state_dict(), "optimizer_state_dict": optimizer_state(list(acr.parameters())),
-                "iter": 2000, "infos": None}, os.path.join(ckpt_dir, "model_2000.pt"))
-    torch.save(obsr.episodes(16, 64), os.path.join(ckpt_dir, "episodes.pt"))
-    cases.append(("rsl3_lstm_i16", [os.path.join(ckpt_dir, "model_2000.pt"), "--name", "rsl3_lstm_i16", "-o", out_dir,
-                                    "--observations", os.path.join(ckpt_dir, "episodes.pt")],
-                  acr.reference, obsr.episodes(8, 50), 16, 50))
+    # rsl_rl 3 ActorCriticRecurrent: normaliser, memory_a.rnn, actor 64-128-64-12; recorded
+    # episodes [S, T, obs] (correlated in time) as a torch.save'd tensor. An LSTM 48 -> 64, and
+    # rnn_type 'gru' with num_layers 2: an nn.GRU 48 -> 64 -> 64.
+    for name, rnn_type, layers, seed, it in (("rsl3_lstm_i16", "lstm", 1, 17, 2000), ("rsl3_gru_i16", "gru", 2, 19, 2500)):
+        acr = ActorCriticRecurrent(rnn_type=rnn_type, layers=layers)
+        obsr = Observations(seed, 3.0)
+        for _ in range(20):
+            acr.actor_obs_normalizer.update(obsr.draw(256))
+        model = os.path.join(ckpt_dir, f"model_{it}.pt")
+        torch.save({"model_state_dict": acr.state_dict(), "optimizer_state_dict": optimizer_state(list(acr.parameters())),
+                    "iter": it, "infos": None}, model)
+        episodes = os.path.join(ckpt_dir, f"{rnn_type}_episodes.pt")
+        torch.save(obsr.episodes(16, 64), episodes)
+        cases.append((name, [model, "--name", name, "-o", out_dir, "--observations", episodes],
+                      acr.reference, obsr.episodes(8, 50), 16, 50))
 
     stage("checkpoints saved")
     # ---- import: the first through the real command line, the others in process (same run())
@@ -332,6 +338,13 @@ def main():
           [l["index"] for l in spec2["mlp"]["layers"]] == [0, 2, 4, 6], f"rsl2 spec layers: {spec2['mlp']['layers']}")
     spec5 = read_json(os.path.join(out_dir, "rsl5_relu_i16.spec.json"))
     check(spec5["mlp"]["prefix"] == "mlp" and spec5["weight_bits"] == 16, "rsl5 spec: prefix mlp, 16 bits")
+    specg = read_json(os.path.join(out_dir, "rsl3_gru_i16.spec.json"))
+    check(specg.get("gru") == {"prefix": "memory_a.rnn", "hidden_size": 64, "num_layers": 2} and "lstm" not in specg,
+          f"GRU spec: {specg.get('gru')}, lstm {specg.get('lstm')}")
+    hg = read_safetensors_header(os.path.join(out_dir, "rsl3_gru_i16.safetensors"))
+    check(sorted(k for k in hg if k.startswith("memory_a.")) ==
+          sorted(f"memory_a.rnn.{t}_l{k}" for t in ("weight_ih", "weight_hh", "bias_ih", "bias_hh") for k in (0, 1)) and
+          hg["memory_a.rnn.weight_hh_l1"]["shape"] == [192, 64], "GRU memory tensors under their nn.GRU names")
 
     stage("imported")
     # ---- generate, then compile every model with one harness (in the background)
@@ -459,10 +472,17 @@ def refusals(a, importer, work, ckpt_dir):
     gap = with_sd("gap.pt", lambda sd: (sd.pop("actor.4.weight"), sd.pop("actor.4.bias")))
     expect("non-contiguous actor indices", [gap, "--observations", obs_file],
            "['actor.6.weight']: actor layer indices 0, 2, 6 are not 0, 2, 4", gap)
-    gru = with_sd("gru.pt", lambda sd: sd.update({"memory_a.rnn.weight_ih_l0": torch.zeros(192, OBS), "memory_a.rnn.weight_hh_l0":
-                                                  torch.zeros(192, 64), "memory_a.rnn.bias_ih_l0": torch.zeros(192),
-                                                  "memory_a.rnn.bias_hh_l0": torch.zeros(192)}))
-    expect("GRU memory", [gru, "--observations", obs_file], "['memory_a.rnn.weight_hh_l0'] has shape [192, 64]: a GRU memory", gru)
+    rnn5h = with_sd("rnn5h.pt", lambda sd: sd.update({"memory_a.rnn.weight_ih_l0": torch.zeros(320, OBS),
+                                                      "memory_a.rnn.weight_hh_l0": torch.zeros(320, 64)}))
+    expect("memory neither LSTM nor GRU", [rnn5h, "--observations", obs_file],
+           "['memory_a.rnn.weight_hh_l0'] has shape [320, 64]: neither an LSTM's [4 x hidden, hidden] nor a GRU's", rnn5h)
+    gru_bad = with_sd("gru_bad.pt", lambda sd: sd.update({"memory_a.rnn.weight_ih_l0": torch.zeros(192, OBS),
+                                                          "memory_a.rnn.weight_hh_l0": torch.zeros(192, 64),
+                                                          "memory_a.rnn.weight_ih_l1": torch.zeros(256, 64),
+                                                          "memory_a.rnn.weight_hh_l1": torch.zeros(192, 64)}))
+    expect("GRU layer mis-shaped", [gru_bad, "--observations", obs_file],
+           "['memory_a.rnn.weight_ih_l1'] has shape [256, 64], a GRU with hidden size 64 ('memory_a.rnn.weight_hh_l0') "
+           "needs [192, 64]: shape mismatch", gru_bad)
     lstm_part = with_sd("lstm_part.pt", lambda sd: sd.update({"memory_a.rnn.weight_ih_l0": torch.zeros(256, OBS)}))
     expect("LSTM without weight_hh", [lstm_part, "--observations", obs_file], "has no 'memory_a.rnn.weight_hh_l0'", lstm_part)
     lstm_ac = with_sd("lstm_ac.pt", lambda sd: sd.update({"memory_a.rnn.weight_ih_l0": torch.zeros(256, OBS),
