@@ -618,13 +618,13 @@ def main():
     figs = []
     # Figure 4: the shipped training run's reward curves (committed by regenerate-weights.sh).
     results_dir = os.path.join(args.repo, "host_sim", "train", "results")
-    for run in ["policy", "gaits", "duty", "touchdown"]:
+    for run in ["policy", "gaits", "duty", "touchdown", "com"]:
         src = os.path.join(results_dir, f"reward_curves_{run}.png")
         if os.path.isfile(src):
             shutil.copyfile(src, os.path.join(args.out, f"fig4_reward_curves_{run}.png"))
             figs.append(f"![Figure 4, {run} stage](fig4_reward_curves_{run}.png)")
     fig_text = ["## Figure 4: reward curves of the shipped training run\n\n"
-                "The stages of `host_sim/train/regenerate-weights.sh` (policy, gaits, duty, touchdown), drawn by "
+                "The runs of `host_sim/train/regenerate-weights.sh` (policy, gaits, duty, touchdown, com), drawn by "
                 "`host_sim/train/plot_rewards.py` from each stage's progress.csv (training has no friction combine "
                 "mode of its own: its floors are `multiply`).\n\n" + "\n".join(figs) + "\n"]
 

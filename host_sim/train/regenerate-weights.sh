@@ -23,8 +23,8 @@
 #              QUADFX_COM_ITERATIONS (default 6894: end of the CoM stage at weight -50),
 #              QUADFX_FINAL1, QUADFX_FINAL2, QUADFX_FINAL3 (7400, 7700, 8125: where the all-gaits
 #              stage raises the velocity and CoM weights, then rewards the shaped command),
-#              QUADFX_FINAL_ITERATIONS (default 9225: end of the all-gaits stage; the committed
-#              policy is the touchdown stage's, 6,400),
+#              QUADFX_FINAL_ITERATIONS (default 9225: end of the all-gaits stage, the committed
+#              policy),
 #              QUADFX_FALL_PENALTY (default 20: reward -P on a fall in the two slippery-trot stages),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
@@ -70,7 +70,9 @@ start=$(date +%s)
 #    3.5-4 Hz on the reference gait whose longer stance fades out by 4 Hz (reference_controller.hpp),
 #    trot held to the gaits policy's, exported; then a fourth run from that export with the
 #    stance-airborne penalty (feet on the ground when the schedule says stance; weight 0.1,
-#    then 0.2), trot held to the 4 Hz policy's, then export + codegen.
+#    then 0.2), trot held to the 4 Hz policy's, exported; then a fifth run from that export that
+#    makes the body follow the CoM command (trot), then brings every gait back at 2.5 - 4 Hz with
+#    heavier velocity and yaw-rate tracking, then export + codegen.
 policy_stage() {  # policy_stage OUT_DIR UNTIL_ITERATION EXTRA_ARGS...
   local out=$1 until=$2; shift 2
   local resume=()
