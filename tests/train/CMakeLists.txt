@@ -61,10 +61,11 @@ if(Python3_Interpreter_FOUND)
               ${CMAKE_CURRENT_BINARY_DIR}/contact_by_phase)
     set_tests_properties(train.contact_by_phase PROPERTIES LABELS functional)
     # measure_targets.py exits 0 only when every target it ran is met, 1 on a miss. A met row
-    # (yaw tracking, seeds 3 - 4, 4 s) and a row that cannot be met (trot 2.5 m/s measured over
-    # 2 - 3 s: the 0.5 m/s^2 command shaping has reached 1.5 m/s by then) check both exits.
+    # (lateral tracking, seeds 3 - 4, 4 s: 0.292 m/s for 0.3) and a row that cannot be met (trot
+    # 2.5 m/s measured over 2 - 3 s: the 0.5 m/s^2 command shaping has reached 1.5 m/s by then)
+    # check both exits.
     set(_targets ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/host_sim/train/measure_targets.py --sim $<TARGET_FILE:quadfx-sim> --jobs 2)
-    add_test(NAME train.measure_targets_met COMMAND ${_targets} --only track_yaw --seeds 2 --first-seed 3 --seconds 4)
+    add_test(NAME train.measure_targets_met COMMAND ${_targets} --only track_lateral --seeds 2 --first-seed 3 --seconds 4)
     set_tests_properties(train.measure_targets_met PROPERTIES LABELS functional)
     add_test(NAME train.measure_targets_miss_exits_1
       COMMAND sh -c "\"$0\" \"$@\"; test $? -eq 1" ${_targets} --only speed_2.5 --seeds 1 --seconds 3)
