@@ -570,9 +570,14 @@ def verdict_com(R):
                          f"{clear} ({word}; " + "; ".join(detail[:6]) + ("; ..." if len(detail) > 6 else "") + ")")
     heights = [t7_runs(R, 1.5, 1.0, "multiply", w) for w in (0, 1, 2)]
     if all(heights):
-        parts.append("the body follows the command only partly: base height on mu 1.0 at 1.5 m/s "
+        # The body follows when it moves by at least 80 % of each lower offset (the adaptive
+        # target's criterion); otherwise the table tests a slippery-floor cue, not a lower body.
+        follows = all(heights[0].height - h.height >= 0.8 * -c for h, c in zip(heights[1:], FIXED_LOW))
+        parts.append(("the body follows the command (at least 80 % of each offset)" if follows else
+                      "the body follows the command only partly (less than 80 % of an offset)")
+                     + ": base height on mu 1.0 at 1.5 m/s "
                      + ", ".join(f"{h.height:.4f} m at {c:+.2f}" for h, c in zip(heights, [0.0, *FIXED_LOW]))
-                     + " (the claim needs a policy that lowers its body)")
+                     + ("" if follows else " (the claim needs a policy that lowers its body)"))
     return "Claim 2 (lowering the CoM on low friction lowers foot slip at speed): " + (
         "; ".join(parts) if parts else "no Table 7 rows") + "."
 
