@@ -149,7 +149,7 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
     const auto& l = q.lstm[k];
     // The kernels' default formats (Q3.12 gates, Q4.11 c) stay implicit; other LSTM formats
     // are the type's last template arguments.
-    const bool formats = l.gate_frac != 12 || l.cell_frac != 11;
+    const bool formats = l.gate_frac != kern::kLstmDefaultGateFrac || l.cell_frac != kern::kLstmDefaultCellFrac;
     o += "using " + rnn_name(q, k, Name::Type) + " = kern::" + (l.cell == Cell::Gru ? "Gru<" : "Lstm<") + std::to_string(l.in) + ", " + std::to_string(l.hidden) + ", " +
          weight_type(l.w_ih.bits) +
          (formats ? ", kern::TableMaths, " + std::to_string(l.gate_frac) + ", " + std::to_string(l.cell_frac) : std::string()) + ">;  // " +

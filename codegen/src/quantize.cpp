@@ -91,8 +91,8 @@ void add_projection_ranges(const LstmWeights& l, const std::vector<double>& x, c
 void choose_cell_formats(QuantLstm& ql, std::size_t stack_index, double headroom) {
   if (ql.cell != Cell::Lstm || stack_index == 0) return;
   const double gates = std::max({ql.gate_range.absmax(), ql.gx_range.absmax(), ql.gh_range.absmax()});
-  ql.gate_frac = std::max(12, choose_frac_bits(gates, headroom));
-  ql.cell_frac = std::max(11, choose_frac_bits(ql.c_range.absmax(), headroom));
+  ql.gate_frac = std::max(kern::kLstmDefaultGateFrac, choose_frac_bits(gates, headroom));
+  ql.cell_frac = std::max(kern::kLstmDefaultCellFrac, choose_frac_bits(ql.c_range.absmax(), headroom));
 }
 
 }  // namespace
@@ -222,16 +222,21 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
   std::vector<Range> pre(m.dense.size()), post(m.dense.size());
   std::vector<double> x(m.input_size()), out(m.output_size());
   Trace tr;
+  // LSTM layers k >= 1 of a stack also need the float projections apart, which read the h of
+  // the previous step (choose_cell_formats); it is kept only when there is such a layer.
+  bool stacked_lstm = false;
+  for (std::size_t k = 1; k < m.lstm.size(); ++k) stacked_lstm = stacked_lstm || m.lstm[k].cell == Cell::Lstm;
+  std::vector<std::vector<double>> h_before;  // reused across steps
   for (const auto& seq : calib.sequences) {
     FloatModel::State st = fm.make_state();
     for (const auto& raw : seq) {
       fm.normalise(raw.data(), x.data());
-      const FloatModel::State before = st;  // h of the previous step
+      if (stacked_lstm) h_before = st.h;
       fm.forward_normalised(x.data(), &st, out.data(), &tr);
       for (double v : tr.input) in_range.add(v);
       for (std::size_t k = 0; k < m.lstm.size(); ++k) {
-        if (k > 0 && m.lstm[k].cell == Cell::Lstm)  // what choose_cell_formats reads
-          add_projection_ranges(m.lstm[k], tr.lstm_h[k - 1], before.h[k], gx_range[k], gh_range[k]);
+        if (k > 0 && m.lstm[k].cell == Cell::Lstm)
+          add_projection_ranges(m.lstm[k], tr.lstm_h[k - 1], h_before[k], gx_range[k], gh_range[k]);
         for (double v : tr.lstm_gates[k]) gate_range[k].add(v);
         for (double v : tr.lstm_c[k]) c_range[k].add(v);
         for (double v : tr.lstm_h[k]) h_range[k].add(v);

@@ -146,8 +146,7 @@ Summary MetricsAccumulator::summary() const noexcept {
   out.commanded_distance_m = w.path.commanded_distance_m();
   out.progress_pct = out.commanded_distance_m > 1e-9 ? 100.0 * out.progress_m / out.commanded_distance_m : 0.0;
   out.lateral_drift_m = w.path.lateral_m();
-  constexpr double kDeg = 57.29577951308232;
-  out.heading_drift_deg = kDeg * w.path.heading_drift_rad();
+  out.heading_drift_deg = w.path.heading_drift_deg();
   out.heading_drift_abs_deg = std::fabs(out.heading_drift_deg);
   out.contact_agreement = w.pairs ? static_cast<double>(w.agree) / static_cast<double>(w.pairs) : 0.0;
   out.falls = falls_;

@@ -75,7 +75,7 @@ std::string drift_series(const RunConfig& c, const RunResult& r) {
     x_prev = t.base_pos_m[0];
     y_prev = t.base_pos_m[1];
     t_prev = t.t_s;
-    std::snprintf(buf, sizeof buf, "%.4f,%.4f,%.4f,%.4f\n", t.t_s, path.heading_drift_rad() * 57.29577951308232,
+    std::snprintf(buf, sizeof buf, "%.4f,%.4f,%.4f,%.4f\n", t.t_s, path.heading_drift_deg(),
                   path.progress_m(), path.lateral_m());
     out += buf;
   }

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "quadfx/codegen/float_model.hpp"
+#include "quadfx/kernels/lstm.hpp"
 #include "quadfx/kernels/qformat.hpp"
 
 namespace quadfx::codegen {
@@ -90,8 +91,8 @@ struct QuantLstm {
   std::vector<std::int32_t> bias_hh;      // GRU: [3H] at the scale of the h accumulator (b_hn); LSTM: empty
   std::vector<kern::Requant> requant_ih;  // x accumulator -> gate format
   std::vector<kern::Requant> requant_hh;  // h accumulator -> gate format
-  int gate_frac = 12;                     // gate projections and pre-activations in Q(15-F).F (GRU: 12)
-  int cell_frac = 11;                     // LSTM c in Q(15-F).F
+  int gate_frac = kern::kLstmDefaultGateFrac;  // gate projections and pre-activations in Q(15-F).F (GRU: Q3.12)
+  int cell_frac = kern::kLstmDefaultCellFrac;  // LSTM c in Q(15-F).F
   Range gate_range, c_range, h_range;
   Range gx_range, gh_range;               // LSTM: the float projections W_ih x + b and W_hh h apart
   std::string prefix;

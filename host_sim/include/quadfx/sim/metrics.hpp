@@ -115,7 +115,8 @@ class PathTracker {
  public:
   void add(double yaw_rad, double dx_m, double dy_m, double vx_cmd_mps, double vy_cmd_mps, double wz_cmd_rad_s,
            double dt_s) noexcept;
-  double heading_drift_rad() const noexcept { return yaw_unwrapped_ - yaw_cmd_turn_; }
+  /// Unwrapped yaw change minus the commanded one, deg (signed).
+  double heading_drift_deg() const noexcept { return 57.29577951308232 * (yaw_unwrapped_ - yaw_cmd_turn_); }
   double progress_m() const noexcept { return progress_; }
   double lateral_m() const noexcept { return lateral_; }
   double commanded_distance_m() const noexcept { return cmd_distance_; }

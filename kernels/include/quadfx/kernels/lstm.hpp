@@ -37,7 +37,12 @@
 
 namespace quadfx::kern {
 
-template <int In, int Hidden, typename WeightT, typename Maths = TableMaths, int GateFrac = 12, int CellFrac = 11>
+/// The default formats: gate pre-activations Q3.12 (the tables' input), cell state Q4.11.
+inline constexpr int kLstmDefaultGateFrac = 12;
+inline constexpr int kLstmDefaultCellFrac = 11;
+
+template <int In, int Hidden, typename WeightT, typename Maths = TableMaths, int GateFrac = kLstmDefaultGateFrac,
+          int CellFrac = kLstmDefaultCellFrac>
 struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
   static_assert(GateFrac >= 12 && GateFrac <= 15, "LSTM gate pre-activations in Q3.12 .. Q0.15 (the tables' inputs)");
   static_assert(CellFrac >= 0 && CellFrac <= 15, "LSTM cell state format Q15.0 .. Q0.15");

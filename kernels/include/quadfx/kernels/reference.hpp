@@ -151,12 +151,8 @@ struct GruF {
 
 /// Maths provider computing with libm and rounding half up to Q0.15 / the tensor's format.
 struct FloatMaths {
-  static q15_t tanh(q15_t x_q3_12) noexcept {
-    return detail::to_q15_round(std::tanh(static_cast<double>(x_q3_12) / 4096.0));
-  }
-  static q15_t sigmoid(q15_t x_q3_12) noexcept {
-    return detail::to_q15_round(1.0 / (1.0 + std::exp(-static_cast<double>(x_q3_12) / 4096.0)));
-  }
+  static q15_t tanh(q15_t x_q3_12) noexcept { return tanh_from<12>(x_q3_12); }
+  static q15_t sigmoid(q15_t x_q3_12) noexcept { return sigmoid_from<12>(x_q3_12); }
   template <int InFrac>
   static q15_t tanh_from(q15_t x) noexcept {
     return detail::to_q15_round(std::tanh(std::ldexp(static_cast<double>(x), -InFrac)));
