@@ -3,10 +3,10 @@
 #include <cmath>
 #include <filesystem>
 #include <system_error>
-#include <nlohmann/json.hpp>
 
 #include "quadfx/codegen/error.hpp"
 #include "quadfx/codegen/safetensors.hpp"
+#include "quadfx/codegen/spec.hpp"
 
 namespace quadfx::codegen {
 
@@ -27,8 +27,6 @@ double SeededRng::normal() noexcept {
 
 namespace {
 
-using nlohmann::json;
-
 Tensor make(std::vector<std::int64_t> shape) {
   Tensor t;
   t.dtype = DType::F32;
@@ -42,27 +40,25 @@ void fill_uniform(Tensor& t, double bound, SeededRng& rng) {
   for (auto& v : t.values) v = rng.uniform(-bound, bound);
 }
 
-void write_json(const std::string& path, const json& j) { write_file_atomic(path, j.dump(2) + "\n"); }
-
 }  // namespace
 
 void write_example(const ExampleOptions& o, const std::string& dir) {
   SeededRng rng(o.seed);
   std::map<std::string, Tensor> weights;
   std::map<std::string, Tensor> calib;
-  json spec;
-  spec["name"] = o.name;
-  spec["weights"] = o.name + ".safetensors";
-  spec["calibration"] = o.name + ".calib.safetensors";
-  spec["weight_bits"] = o.weight_bits;
-  spec["headroom"] = 1.25;
+  ModelSpec spec;
+  spec.name = o.name;
+  spec.weights = o.name + ".safetensors";
+  spec.calibration = o.name + ".calib.safetensors";
+  spec.weight_bits = o.weight_bits;
+  spec.headroom = 1.25;
   if (o.kind == "mlp") {
     if (o.sizes.size() < 2) throw Error("example '" + o.name + "': an mlp needs at least input and output sizes");
     for (int v : o.sizes)
       if (v <= 0) throw Error("example '" + o.name + "': mlp sizes must be positive");
     const int in = o.sizes.front();
-    spec["comment"] = "seeded example policy (random weights, seed " + std::to_string(o.seed) + "), not a trained network";
-    spec["input_size"] = in;
+    spec.comment = "seeded example policy (random weights, seed " + std::to_string(o.seed) + "), not a trained network";
+    spec.input_size = in;
     // Observation statistics as a running-mean/std normaliser would export them.
     Tensor mean = make({in}), stdev = make({in});
     for (int i = 0; i < in; ++i) {
@@ -71,8 +67,10 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
     }
     weights["obs_mean"] = mean;
     weights["obs_std"] = stdev;
-    spec["input"] = {{"mean", "obs_mean"}, {"std", "obs_std"}, {"clip", 5.0}};
-    json layers = json::array();
+    spec.input_mean.tensor = "obs_mean";
+    spec.input_std.tensor = "obs_std";
+    spec.input_clip = 5.0;
+    spec.mlp_prefix = "actor";
     for (std::size_t l = 0; l + 1 < o.sizes.size(); ++l) {
       const int fi = o.sizes[l], fo = o.sizes[l + 1];
       const std::string base = "actor." + std::to_string(2 * l);
@@ -82,10 +80,17 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
       weights[base + ".weight"] = w;
       weights[base + ".bias"] = b;
       const bool last = l + 2 == o.sizes.size();
-      layers.push_back({{"index", 2 * l}, {"activation", last ? "none" : o.activation}});
+      DenseSpec d;
+      d.index = static_cast<int>(2 * l);
+      d.weight = base + ".weight";
+      d.bias = base + ".bias";
+      const auto act = activation_from_name(o.activation);
+      if (!act) throw Error("example '" + o.name + "': unknown activation '" + o.activation + "' (elu, tanh, relu, sigmoid, none)");
+      d.activation = last ? Activation::None : *act;
+      spec.mlp.push_back(d);
     }
-    spec["mlp"] = {{"prefix", "actor"}, {"layers", layers}};
-    spec["output"] = {{"scale", 1.0}, {"offset", 0.0}};
+    spec.output_scale.values = {1.0};
+    spec.output_offset.values = {0.0};
     Tensor x = make({o.calib_samples, in});
     for (int n = 0; n < o.calib_samples; ++n)
       for (int i = 0; i < in; ++i)
@@ -97,8 +102,8 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
     const int in = o.sizes[0], hidden = o.sizes[1], head = o.sizes[2];
     if (in <= 0 || hidden <= 0 || head < 0) throw Error("example '" + o.name + "': " + o.kind + " input and hidden sizes must be positive");
     if (o.layers < 1 || o.layers > 16) throw Error("example '" + o.name + "': layers must be in [1, 16]");
-    spec["comment"] = "seeded example estimator (random weights, seed " + std::to_string(o.seed) + "), not a trained network";
-    spec["input_size"] = in;
+    spec.comment = "seeded example estimator (random weights, seed " + std::to_string(o.seed) + "), not a trained network";
+    spec.input_size = in;
     const double k = 1.0 / std::sqrt(static_cast<double>(hidden));
     const int rows = (o.kind == "lstm" ? 4 : 3) * hidden;
     for (int layer = 0; layer < o.layers; ++layer) {  // nn.LSTM / nn.GRU(num_layers) names and init
@@ -120,13 +125,23 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
       weights["head.weight"] = hw;
       weights["head.bias"] = hb;
     }
-    spec["input"] = {{"mean", 0.0}, {"std", 1.0}, {"clip", 5.0}};
-    spec[o.kind] = {{"prefix", o.kind}, {"hidden_size", hidden}};
-    if (o.layers > 1) spec[o.kind]["num_layers"] = o.layers;
+    spec.input_mean.values = {0.0};
+    spec.input_std.values = {1.0};
+    spec.input_clip = 5.0;
+    LstmSpec rec;
+    rec.cell = o.kind == "lstm" ? Cell::Lstm : Cell::Gru;
+    rec.prefix = o.kind;
+    rec.hidden_size = hidden;
+    rec.num_layers = o.layers;
+    spec.lstm = rec;
     if (head > 0) {
-      spec["mlp"] = {{"layers", json::array({{{"weight", "head.weight"}, {"bias", "head.bias"}, {"activation", "none"}}})}};
+      DenseSpec d;
+      d.weight = "head.weight";
+      d.bias = "head.bias";
+      spec.mlp.push_back(d);
       // A friction-like output: mu = 0.5 + 0.5 * net.
-      spec["output"] = {{"scale", 0.5}, {"offset", 0.5}};
+      spec.output_scale.values = {0.5};
+      spec.output_offset.values = {0.5};
     }
     // Sequences of smooth proprioceptive-like signals: per-feature sinusoids plus noise.
     Tensor x = make({o.calib_samples, o.calib_steps, in});
@@ -153,7 +168,7 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
   const std::map<std::string, std::string> meta{{"generator", "quadfx-codegen example"}, {"seed", std::to_string(o.seed)}};
   write_safetensors(d + "/" + o.name + ".safetensors", weights, meta);
   write_safetensors(d + "/" + o.name + ".calib.safetensors", calib, meta);
-  write_json(d + "/" + o.name + ".spec.json", spec);
+  write_spec(d + "/" + o.name + ".spec.json", spec);
 }
 
 }  // namespace quadfx::codegen

@@ -108,11 +108,7 @@ int weight_bits_field(const std::string& file, const Fields& f, int def) {
 }
 
 Activation parse_activation(const std::string& file, const std::string& where, const std::string& text) {
-  if (text == "none" || text == "linear" || text == "identity") return Activation::None;
-  if (text == "elu") return Activation::Elu;
-  if (text == "tanh") return Activation::Tanh;
-  if (text == "relu") return Activation::Relu;
-  if (text == "sigmoid") return Activation::Sigmoid;
+  if (const auto a = activation_from_name(text)) return *a;
   fail(file, "field '" + where + "': unknown activation '" + text + "' (elu, tanh, relu, sigmoid, none)");
 }
 
@@ -192,6 +188,15 @@ std::vector<double> resolve_vector(const VectorSource& src, Loader& weights, std
 
 }  // namespace
 
+std::optional<Activation> activation_from_name(const std::string& text) noexcept {
+  if (text == "none" || text == "linear" || text == "identity") return Activation::None;
+  if (text == "elu") return Activation::Elu;
+  if (text == "tanh") return Activation::Tanh;
+  if (text == "relu") return Activation::Relu;
+  if (text == "sigmoid") return Activation::Sigmoid;
+  return std::nullopt;
+}
+
 const char* activation_name(Activation a) noexcept {
   switch (a) {
     case Activation::Elu: return "elu";
@@ -231,6 +236,7 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
   top.allow({"name", "weights", "calibration", "input_size", "weight_bits", "headroom", "input", "lstm", "gru", "mlp", "output",
              "comment", "count_saturations", "ignore_tensors"});
   s.name = top.str("name", true);
+  s.comment = top.str("comment", false);
   if (!is_cpp_identifier(s.name))
     fail(path, "field 'name' = '" + comment_safe(s.name) +
                    "' must be a C++ identifier (letters, digits, _; not a keyword, no '__'): it names the namespace and the files");
@@ -269,6 +275,7 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
     Fields m(path, "mlp", top.at("mlp"));
     m.allow({"prefix", "layers"});
     const std::string prefix = m.str("prefix", false);
+    s.mlp_prefix = prefix;
     if (!m.has("layers") || !m.at("layers").is_array() || m.at("layers").empty())
       fail(path, "field 'mlp.layers' must be a non-empty array");
     if (m.at("layers").size() > 64) fail(path, "field 'mlp.layers' has more than 64 layers");
@@ -281,6 +288,7 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
       if (l.has("index")) {
         const int idx = l.integer("index", true, 0, 0, 1 << 20);
         const std::string base = (prefix.empty() ? "" : prefix + ".") + std::to_string(idx);
+        d.index = idx;
         d.weight = base + ".weight";
         d.bias = base + ".bias";
       }
@@ -308,6 +316,82 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
     s.output_offset = o.vector("offset");
   }
   return s;
+}
+
+namespace {
+
+json vector_json(const VectorSource& v) {
+  if (!v.tensor.empty()) return v.tensor;
+  if (v.values.size() == 1) return v.values.front();
+  return v.values;
+}
+
+}  // namespace
+
+std::string spec_text(const ModelSpec& s) {
+  json j;
+  j["name"] = s.name;
+  if (!s.comment.empty()) j["comment"] = s.comment;
+  j["weights"] = s.weights;
+  if (!s.calibration.empty()) j["calibration"] = s.calibration;
+  j["input_size"] = s.input_size;
+  j["weight_bits"] = s.weight_bits;
+  j["headroom"] = s.headroom;
+  if (s.count_saturations) j["count_saturations"] = true;
+  if (!s.ignore_tensors.empty()) j["ignore_tensors"] = s.ignore_tensors;
+  if (s.input_mean.present() || s.input_std.present() || s.input_clip > 0.0) {
+    json in = json::object();
+    if (s.input_mean.present()) in["mean"] = vector_json(s.input_mean);
+    if (s.input_std.present()) in["std"] = vector_json(s.input_std);
+    if (s.input_clip > 0.0) in["clip"] = s.input_clip;
+    j["input"] = in;
+  }
+  if (s.lstm) {
+    const LstmSpec& l = *s.lstm;
+    json r = json::object();
+    if (!l.prefix.empty()) r["prefix"] = l.prefix;
+    if (l.hidden_size > 0) r["hidden_size"] = l.hidden_size;
+    if (l.num_layers != 1) r["num_layers"] = l.num_layers;
+    if (l.weight_bits != 0) r["weight_bits"] = l.weight_bits;
+    if (!l.has_bias) r["bias"] = nullptr;
+    j[cell_name(l.cell)] = r;
+  }
+  if (!s.mlp.empty()) {
+    json layers = json::array();
+    for (const DenseSpec& d : s.mlp) {
+      json l;
+      const std::string base = (s.mlp_prefix.empty() ? "" : s.mlp_prefix + ".") + std::to_string(d.index);
+      if (d.index >= 0) {
+        l["index"] = d.index;
+        if (d.weight != base + ".weight") l["weight"] = d.weight;
+      } else {
+        l["weight"] = d.weight;
+      }
+      if (!d.has_bias) l["bias"] = nullptr;
+      else if (d.index < 0 || d.bias != base + ".bias") l["bias"] = d.bias;
+      l["activation"] = activation_name(d.activation);
+      if (d.weight_bits != 0) l["weight_bits"] = d.weight_bits;
+      if (d.expect_out != 0) l["out"] = d.expect_out;
+      layers.push_back(l);
+    }
+    j["mlp"] = {{"layers", layers}};
+    if (!s.mlp_prefix.empty()) j["mlp"]["prefix"] = s.mlp_prefix;
+  }
+  if (s.output_scale.present() || s.output_offset.present()) {
+    json o = json::object();
+    if (s.output_scale.present()) o["scale"] = vector_json(s.output_scale);
+    if (s.output_offset.present()) o["offset"] = vector_json(s.output_offset);
+    j["output"] = o;
+  }
+  std::string text = j.dump(2) + "\n";
+  parse_spec_text(text, s.path.empty() ? s.name + ".spec.json" : s.path);  // refuses what codegen would refuse
+  return text;
+}
+
+void write_spec(const std::string& path, const ModelSpec& spec) {
+  ModelSpec s = spec;
+  s.path = path;
+  write_file_atomic(path, spec_text(s));
 }
 
 ModelSpec parse_spec(const std::string& path) {

@@ -273,3 +273,76 @@ TEST(Spec, OneRecurrentStageWithTheGruFields) {
   EXPECT_NE(spec_error(R"({"name": "g", "weights": "w", "input_size": 2, "gru": {"cells": 2}})").find("unknown field 'gru.cells'"),
             std::string::npos);
 }
+
+// ------------------------------------------------------------------------------ spec writer
+namespace {
+
+std::string file_text(const std::string& path) {
+  const auto bytes = qc::read_file_bytes(path);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+}  // namespace
+
+// The committed specs were written by the trainer and `quadfx-codegen example` through
+// write_spec: reading one and writing it again gives the file byte for byte.
+TEST(SpecWriter, CommittedSpecsRoundTripByteForByte) {
+  int n = 0;
+  for (const char* name : {"policy", "estimator", "example_policy", "example_estimator"}) {
+    const std::string path = std::string(QUADFX_WEIGHTS_DIR) + "/" + name + ".spec.json";
+    EXPECT_EQ(qc::spec_text(qc::parse_spec(path)), file_text(path)) << path;
+    ++n;
+  }
+  EXPECT_EQ(n, 4);
+}
+
+TEST(SpecWriter, EveryFieldSurvivesTheRoundTrip) {
+  const char* text = R"({
+    "name": "m", "comment": "two layers", "weights": "m.safetensors", "input_size": 4,
+    "weight_bits": 8, "headroom": 2.0, "count_saturations": true, "ignore_tensors": ["extra"],
+    "input": {"mean": [0.5, 1, 2, 3], "std": "s", "clip": 3},
+    "gru": {"prefix": "rnn", "hidden_size": 8, "num_layers": 2, "weight_bits": 16, "bias": null},
+    "mlp": {"prefix": "head", "layers": [
+      {"index": 0, "activation": "relu", "bias": null},
+      {"index": 2, "weight": "other.weight", "activation": "sigmoid", "out": 1},
+      {"weight": "last.weight", "bias": "last.bias", "activation": "none", "weight_bits": 16}]},
+    "output": {"scale": 0.25}
+  })";
+  const qc::ModelSpec a = qc::parse_spec_text(text, "m.spec.json");
+  const std::string written = qc::spec_text(a);
+  const qc::ModelSpec b = qc::parse_spec_text(written, "m.spec.json");
+  EXPECT_EQ(qc::spec_text(b), written);
+  EXPECT_EQ(b.comment, "two layers");
+  EXPECT_TRUE(b.count_saturations);
+  EXPECT_EQ(b.ignore_tensors, std::vector<std::string>{"extra"});
+  EXPECT_EQ(b.input_mean.values, (std::vector<double>{0.5, 1, 2, 3}));
+  EXPECT_EQ(b.input_std.tensor, "s");
+  EXPECT_EQ(b.input_clip, 3.0);
+  ASSERT_TRUE(b.lstm);
+  EXPECT_EQ(b.lstm->cell, qc::Cell::Gru);
+  EXPECT_EQ(b.lstm->num_layers, 2);
+  EXPECT_EQ(b.lstm->hidden_size, 8);
+  EXPECT_EQ(b.lstm->weight_bits, 16);
+  EXPECT_FALSE(b.lstm->has_bias);
+  ASSERT_EQ(b.mlp.size(), 3u);
+  EXPECT_FALSE(b.mlp[0].has_bias);
+  EXPECT_EQ(b.mlp[0].weight, "head.0.weight");
+  EXPECT_EQ(b.mlp[1].weight, "other.weight");
+  EXPECT_EQ(b.mlp[1].bias, "head.2.bias");
+  EXPECT_EQ(b.mlp[1].activation, qc::Activation::Sigmoid);
+  EXPECT_EQ(b.mlp[1].expect_out, 1);
+  EXPECT_EQ(b.mlp[2].index, -1);
+  EXPECT_EQ(b.mlp[2].bias, "last.bias");
+  EXPECT_EQ(b.mlp[2].weight_bits, 16);
+  EXPECT_EQ(b.output_scale.values, std::vector<double>{0.25});
+  EXPECT_FALSE(b.output_offset.present());
+}
+
+TEST(SpecWriter, RefusesASpecCodegenWouldRefuse) {
+  qc::ModelSpec s = qc::parse_spec_text(kMlp, "m.spec.json");
+  s.name = "not an identifier";
+  EXPECT_THROW(qc::spec_text(s), qc::Error);
+  s = qc::parse_spec_text(kMlp, "m.spec.json");
+  s.mlp.clear();
+  EXPECT_THROW(qc::spec_text(s), qc::Error);
+}

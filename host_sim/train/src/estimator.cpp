@@ -9,6 +9,7 @@
 #include <random>
 #include <tuple>
 
+#include "quadfx/codegen/spec.hpp"
 #include "quadfx/fw/observation.hpp"
 #include "quadfx/fw/policy_core.hpp"
 #include "trainer_common.hpp"
@@ -325,21 +326,28 @@ int run_estimator(const EstimatorOptions& o) {
     const int cal_seqs = std::min(16, o.envs), cal_len = std::min(steps, 200);
     cg::write_safetensors((dir / cname).string(),
                           {{"inputs", to_cg(val.x.slice(0, 0, cal_seqs).slice(1, 0, cal_len))}}, meta);
-    json spec;
-    spec["name"] = o.name;
-    spec["comment"] = "LSTM friction estimator (effective coefficient from proprioception), trained "
-                      "supervised on rollouts of the policy over randomised and switching floors";
-    spec["weights"] = wname;
-    spec["calibration"] = cname;
-    spec["input_size"] = w;
-    spec["weight_bits"] = 16;
-    spec["headroom"] = 1.25;
-    spec["input"] = {{"mean", "input_mean"}, {"std", "input_std"}, {"clip", 5.0}};
-    spec["lstm"] = {{"prefix", "lstm"}, {"hidden_size", o.hidden}};
-    spec["mlp"] = {{"layers", json::array({{{"weight", "head.weight"}, {"bias", "head.bias"}, {"activation", "none"}}})}};
-    spec["output"] = {{"scale", kMuScale}, {"offset", kMuOffset}};
+    cg::ModelSpec spec;
+    spec.name = o.name;
+    spec.comment = "LSTM friction estimator (effective coefficient from proprioception), trained "
+                   "supervised on rollouts of the policy over randomised and switching floors";
+    spec.weights = wname;
+    spec.calibration = cname;
+    spec.input_size = w;
+    spec.input_mean.tensor = "input_mean";
+    spec.input_std.tensor = "input_std";
+    spec.input_clip = 5.0;
+    cg::LstmSpec rec;
+    rec.prefix = "lstm";
+    rec.hidden_size = o.hidden;
+    spec.lstm = rec;
+    cg::DenseSpec head;
+    head.weight = "head.weight";
+    head.bias = "head.bias";
+    spec.mlp.push_back(head);
+    spec.output_scale.values = {kMuScale};
+    spec.output_offset.values = {kMuOffset};
     const fs::path spec_path = dir / (o.name + ".spec.json");
-    write_json_atomic(spec_path, spec);
+    cg::write_spec(spec_path.string(), spec);
     std::printf("exported %s, %s, %s\n", (dir / wname).string().c_str(), (dir / cname).string().c_str(),
                 spec_path.string().c_str());
     return run_codegen(codegen_exe(o.codegen_exe), spec_path, o.codegen_out);

@@ -6,6 +6,7 @@
 #include <map>
 #include <sstream>
 
+#include "quadfx/codegen/spec.hpp"
 #include "quadfx/fw/observation.hpp"
 #include "trainer_common.hpp"
 
@@ -67,25 +68,28 @@ int export_policy(OnPolicyRunner& runner, const PolicyOptions& o, const std::vec
   const auto calib = collect_calibration(runner, cal_env, o.calibration_samples);
   cg::write_safetensors((dir / cname).string(), {{"inputs", to_cg(calib)}}, meta);
 
-  json layers = json::array();
-  for (size_t l = 0; l <= hidden.size(); ++l) {
-    layers.push_back({{"index", 2 * l}, {"activation", l < hidden.size() ? "elu" : "none"}});
+  cg::ModelSpec spec;
+  spec.name = o.name;
+  spec.comment = "locomotion policy (PPO, residual over the reference gait, contact " + o.contact + "), " +
+                 std::to_string(runner.iteration()) + " iterations, " + std::to_string(runner.total_steps()) +
+                 " samples; output = action before PolicyCore::apply (clip 3, scale 0.25 rad there)";
+  spec.weights = wname;
+  spec.calibration = cname;
+  spec.input_size = fw::kPolicyObsSize;
+  spec.input_mean.tensor = "obs_normalizer.mean";
+  spec.input_std.tensor = "obs_normalizer.std";
+  spec.input_clip = kObsClip;
+  spec.mlp_prefix = "actor";
+  for (size_t l = 0; l <= hidden.size(); ++l) {  // nn.Sequential: Linear at 0, 2, 4, ..., ELU between
+    cg::DenseSpec d;
+    d.index = static_cast<int>(2 * l);
+    d.weight = "actor." + std::to_string(2 * l) + ".weight";
+    d.bias = "actor." + std::to_string(2 * l) + ".bias";
+    d.activation = l < hidden.size() ? cg::Activation::Elu : cg::Activation::None;
+    spec.mlp.push_back(d);
   }
-  json spec;
-  spec["name"] = o.name;
-  spec["comment"] = "locomotion policy (PPO, residual over the reference gait, contact " + o.contact +
-                    "), " + std::to_string(runner.iteration()) + " iterations, " +
-                    std::to_string(runner.total_steps()) + " samples; output = action before "
-                    "PolicyCore::apply (clip 3, scale 0.25 rad there)";
-  spec["weights"] = wname;
-  spec["calibration"] = cname;
-  spec["input_size"] = fw::kPolicyObsSize;
-  spec["weight_bits"] = 16;
-  spec["headroom"] = 1.25;
-  spec["input"] = {{"mean", "obs_normalizer.mean"}, {"std", "obs_normalizer.std"}, {"clip", kObsClip}};
-  spec["mlp"] = {{"prefix", "actor"}, {"layers", layers}};
   const fs::path spec_path = dir / (o.name + ".spec.json");
-  write_json_atomic(spec_path, spec);
+  cg::write_spec(spec_path.string(), spec);
   std::printf("exported %s, %s, %s\n", (dir / wname).string().c_str(), (dir / cname).string().c_str(),
               spec_path.string().c_str());
   return run_codegen(codegen_exe(o.codegen_exe), spec_path, o.codegen_out);

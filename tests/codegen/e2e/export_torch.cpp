@@ -7,7 +7,7 @@
 //   LSTM 45 -> 64 -> 64, nn.LSTM(num_layers=2) "lstm", output h, saturation counter
 //                                                           (specs e2e_lstm2_i16, e2e_lstm2_i8)
 //   GRU 45 -> 64, nn.GRU with no prefix, output h         (specs e2e_gru_i16, e2e_gru_i8)
-//   GRU 45 -> 64 -> 64, nn.GRU(num_layers=2) "gru"         (spec e2e_gru2_i16)
+//   GRU 45 -> 64 -> 64, nn.GRU(num_layers=2) "gru"         (specs e2e_gru2_i16, e2e_gru2_i8)
 //   LibTorch's GRU gates step by step on one sequence      (e2e_gru.gates, e2e_gru2.gates)
 //   MLP 58-256-128-12 ELU, nn.Linear(bias=false) throughout (specs e2e_nobias_i16, e2e_nobias_i8)
 //   the shipped policy (weights/policy.safetensors) cast to bfloat16 by LibTorch and saved as
@@ -140,12 +140,15 @@ int main(int argc, char** argv) {
   // ---- stacked GRU 45 -> 64 -> 64 ----
   torch::nn::GRU gru2(torch::nn::GRUOptions(45, 64).num_layers(2));
   export_recurrent(dir, "e2e_gru2", gru2, "gru.", seqs, held_seqs);
-  write_spec(dir + "/e2e_gru2_i16.spec.json", {{"name", "e2e_gru2_i16"},
-                                               {"weights", "e2e_gru2.safetensors"},
-                                               {"calibration", "e2e_gru2.calib.safetensors"},
-                                               {"input_size", 45},
-                                               {"weight_bits", 16},
-                                               {"gru", {{"prefix", "gru"}, {"hidden_size", 64}, {"num_layers", 2}}}});
+  for (int bits : {8, 16}) {
+    write_spec(dir + "/e2e_gru2_i" + std::to_string(bits) + ".spec.json",
+               {{"name", "e2e_gru2_i" + std::to_string(bits)},
+                {"weights", "e2e_gru2.safetensors"},
+                {"calibration", "e2e_gru2.calib.safetensors"},
+                {"input_size", 45},
+                {"weight_bits", bits},
+                {"gru", {{"prefix", "gru"}, {"hidden_size", 64}, {"num_layers", 2}}}});
+  }
   // Gate by gate on the first held-out sequence, from LibTorch's ops (r, z, n; n_pre = W_in x +
   // b_in + r (W_hn h + b_hn)), every layer on LibTorch's own previous h; plus nn.GRU's output.
   auto gate_trace = [&](torch::nn::GRU g, const std::string& file) {

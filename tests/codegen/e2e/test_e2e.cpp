@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "e2e_gru2_i16.hpp"
+#include "e2e_gru2_i8.hpp"
 #include "e2e_gru_i16.hpp"
 #include "e2e_gru_i8.hpp"
 #include "e2e_lstm_i16.hpp"
@@ -147,6 +148,7 @@ TEST(EndToEnd, StackedLstm45x64x64Int8) { check_model<quadfx::weights::e2e_lstm2
 TEST(EndToEnd, Gru45x64Int16) { check_model<quadfx::weights::e2e_gru_i16::Model, true>("e2e_gru_i16", "e2e_gru"); }
 TEST(EndToEnd, Gru45x64Int8) { check_model<quadfx::weights::e2e_gru_i8::Model, true>("e2e_gru_i8", "e2e_gru"); }
 TEST(EndToEnd, StackedGru45x64x64Int16) { check_model<quadfx::weights::e2e_gru2_i16::Model, true>("e2e_gru2_i16", "e2e_gru2"); }
+TEST(EndToEnd, StackedGru45x64x64Int8) { check_model<quadfx::weights::e2e_gru2_i8::Model, true>("e2e_gru2_i8", "e2e_gru2"); }
 TEST(EndToEnd, BiasFreeMlpInt16) { check_model<quadfx::weights::e2e_nobias_i16::Model, false>("e2e_nobias_i16", "e2e_nobias"); }
 TEST(EndToEnd, BiasFreeMlpInt8) { check_model<quadfx::weights::e2e_nobias_i8::Model, false>("e2e_nobias_i8", "e2e_nobias"); }
 TEST(EndToEnd, ShippedPolicyInBf16Int16) {

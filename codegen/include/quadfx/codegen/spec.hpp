@@ -21,6 +21,8 @@ namespace quadfx::codegen {
 
 enum class Activation { None, Elu, Tanh, Relu, Sigmoid };
 const char* activation_name(Activation a) noexcept;
+/// "elu", "tanh", "relu", "sigmoid", "none" (also "linear", "identity"); nullopt otherwise.
+std::optional<Activation> activation_from_name(const std::string& text) noexcept;
 
 /// A vector given as a tensor name in the weights file, inline numbers, or one number.
 struct VectorSource {
@@ -30,6 +32,7 @@ struct VectorSource {
 };
 
 struct DenseSpec {
+  int index = -1;                // >= 0: named by position, "<mlp prefix>.<index>.weight/.bias" (nn.Sequential)
   std::string weight;            // tensor [out, in]
   std::string bias;              // tensor [out]; empty when has_bias is false
   bool has_bias = true;          // false: "bias": null in the spec (nn.Linear(bias=False))
@@ -58,6 +61,7 @@ struct LstmSpec {
 struct ModelSpec {
   std::string path;              // the spec file (for messages and relative paths)
   std::string name;              // C++ identifier: namespace quadfx::weights::<name>
+  std::string comment;           // free text, carried into the generated files' banner
   std::string weights;           // safetensors path, relative to the spec's folder
   std::string calibration;       // safetensors path, relative to the spec's folder
   int input_size = 0;
@@ -66,6 +70,7 @@ struct ModelSpec {
   VectorSource input_mean, input_std;
   double input_clip = 0.0;       // 0: no clip; else normalised input clipped to +-clip
   std::optional<LstmSpec> lstm;  // the recurrent stage (LSTM or GRU cells, see LstmSpec::cell)
+  std::string mlp_prefix;        // "mlp.prefix": what "index" layers are named under
   std::vector<DenseSpec> mlp;
   VectorSource output_scale, output_offset;
   bool count_saturations = false;  // generated Model::saturations() (spec field "count_saturations")
@@ -84,6 +89,13 @@ InputKind detect_input_kind(const std::string& text, const std::string& path);
 /// Parses a spec file; Error naming the file and the field on any problem.
 ModelSpec parse_spec(const std::string& path);
 ModelSpec parse_spec_text(const std::string& text, const std::string& path);
+
+/// The spec file's text for `spec` (2-space JSON, keys sorted, trailing newline): the one writer
+/// of specs (trainer exports, `quadfx-codegen example`). parse_spec_text(spec_text(s)) gives s
+/// back; Error when the result would not parse (so no writer emits a spec codegen refuses).
+std::string spec_text(const ModelSpec& spec);
+/// spec_text(spec) written to `path` through a temp file + rename.
+void write_spec(const std::string& path, const ModelSpec& spec);
 
 struct DenseWeights {
   int in = 0, out = 0;
