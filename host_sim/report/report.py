@@ -19,6 +19,7 @@ import math
 import os
 import shutil
 import subprocess
+import statistics
 import sys
 import tempfile
 
@@ -61,11 +62,13 @@ FIXED_LOW = (-0.05, -0.10)  # the two lower fixed heights: the paper's -0.2 / -0
 T5_SPEEDS = (1.5, 2.0)
 T7_SPEEDS, T7_MUS = (1.5, 2.0), (1.0, 0.2, 0.05)
 LOW_MUS = (0.1, 0.2, 0.3)
-# Policies of Table 5, per schedule: the weights folders (relative to the repository). The
-# shipped policy (weights/) is tanh seed 1; the others are trained with the same recipe
-# (regenerate-weights.sh, QUADFX_CONTACT=tanh|binary, seed N) into weights/contact/<schedule>/seed<N>.
-POLICY_SEEDS = {"tanh": ["weights", "weights/contact/tanh/seed2"],
+# Policies of Table 5, per schedule: the weights folders (relative to the repository), trained
+# with one recipe and budget for both schedules (host_sim/report/train-contact-policies.sh:
+# regenerate-weights.sh's first two stages, 725 iterations, seeds 1 and 2). The shipped policy
+# (weights/, tanh, 9,225 iterations of the full recipe) has a row of its own, outside the verdict.
+POLICY_SEEDS = {"tanh": ["weights/contact/tanh/seed1", "weights/contact/tanh/seed2"],
                 "binary": ["weights/contact/binary/seed1", "weights/contact/binary/seed2"]}
+SHIPPED_POLICY = "weights"
 MIN_SPEED_RATIO = 0.95
 
 
@@ -226,24 +229,26 @@ def table5(R, mode, repo, verdict):
             if a:
                 verdict.setdefault(("reference", mode), {})[(gait, v, sched)] = a
         rows.append(["reference gait (no learning)", gait] + cells)
-    for sched in ["tanh", "binary"]:
-        for folder in POLICY_SEEDS[sched]:
-            label = f"policy, {sched} schedule, {folder}"
-            if not policy_state(repo, folder):
-                rows.append([label, "all", "not trained yet", "", "", ""])
-                continue
-            for gait in GAITS:
-                cells = []
-                for i, (v, s2) in enumerate([(1.5, "binary"), (1.5, "tanh"), (2.0, "binary"), (2.0, "tanh")]):
-                    if s2 != sched:
-                        cells.append("")
-                        continue
-                    a = agg(R.select("policy", gait, v, 1.0, mode, weights=folder))
-                    cells.append(f"{pm(a.agree, a.agree_sd) if a else 'no rows'} ({PAPER_T5[gait][i]:.4f})" +
-                                 (f", {a.falls} falls" if a and a.falls else ""))
-                    if a:
-                        verdict.setdefault(("policy", mode), {}).setdefault((gait, v, sched), []).append(a.agree)
-                rows.append([label, gait] + cells)
+    policies = [("tanh", SHIPPED_POLICY, False)] + [(sched, folder, True) for sched in ["tanh", "binary"]
+                                                   for folder in POLICY_SEEDS[sched]]
+    for sched, folder, compared in policies:
+        label = (f"policy, {sched} schedule, {folder}" if compared else
+                 f"shipped policy ({sched} schedule, full recipe), {folder}")
+        if not policy_state(repo, folder):
+            rows.append([label, "all", "not trained yet", "", "", ""])
+            continue
+        for gait in GAITS:
+            cells = []
+            for i, (v, s2) in enumerate([(1.5, "binary"), (1.5, "tanh"), (2.0, "binary"), (2.0, "tanh")]):
+                if s2 != sched:
+                    cells.append("")
+                    continue
+                a = agg(R.select("policy", gait, v, 1.0, mode, weights=folder))
+                cells.append(f"{pm(a.agree, a.agree_sd) if a else 'no rows'} ({PAPER_T5[gait][i]:.4f})" +
+                             (f", {a.falls} falls" if a and a.falls else ""))
+                if a and compared:
+                    verdict.setdefault(("policy", mode), {}).setdefault((gait, v, sched), []).append(a.agree)
+            rows.append([label, gait] + cells)
     return table(head, rows)
 
 
@@ -295,6 +300,27 @@ def table7(R, mode, mus, paper=True):
             for which in ["adaptive", 0, 1, 2]:
                 a = t7_runs(R, v, mu, mode, which)
                 rows.append([t7_label(which), v, mu] + row_cells(a, PAPER_T7.get((v, mu, which)) if paper else None))
+    return table(head, rows)
+
+
+def headline(R):
+    """Table 7 in both combine modes, one line per speed x friction x mode: the README's headline."""
+    head = ["v, m/s", "mu", "combine", "adaptive: slip cm, speed m/s (CoM offset m)", "fixed 0",
+            f"fixed {FIXED_LOW[0]:+.2f}", f"fixed {FIXED_LOW[1]:+.2f}", "paper slip cm: adaptive / 0 / -0.2 / -0.4"]
+    rows = []
+    for v in T7_SPEEDS:
+        for mu in T7_MUS:
+            for mode in MODES:
+                cells = []
+                for which in ["adaptive", 0, 1, 2]:
+                    a = t7_runs(R, v, mu, mode, which)
+                    if a is None:
+                        cells.append("no rows")
+                        continue
+                    c = f"{a.slip:.2f}, {a.speed:.2f}" + (f" ({a.com:+.3f})" if which == "adaptive" else "")
+                    cells.append(c + (f", {a.falls} falls" if a.falls else ""))
+                paper = " / ".join(f"{PAPER_T7[(v, mu, w)][1]:.3f}" for w in ["adaptive", 0, 1, 2])
+                rows.append([f"{v:g}", f"{mu:g}", mode] + cells + [paper])
     return table(head, rows)
 
 
@@ -533,14 +559,24 @@ def verdict_contact(v5):
             parts.append("learned policies: no binary-schedule policy is trained yet, so the claim cannot be "
                          "judged for policies")
         else:
-            wins, total = 0, 0
+            # Per cell: each schedule's training seeds (each the mean over its simulation seeds).
+            better, clear, reverse, total, lines = 0, 0, 0, 0, []
             for gait in GAITS:
                 for v in T5_SPEEDS:
                     t, b = pol.get((gait, v, "tanh"), []), pol.get((gait, v, "binary"), [])
                     if t and b:
                         total += 1
-                        wins += min(t) > max(b)
-            parts.append(f"learned policies: every tanh seed above every binary seed in {wins} of {total} cells")
+                        better += statistics.fmean(t) > statistics.fmean(b)
+                        clear += min(t) > max(b)
+                        reverse += min(b) > max(t)
+                        span = lambda xs: f"{statistics.fmean(xs):.3f} ({min(xs):.3f} - {max(xs):.3f})"  # noqa: E731
+                        lines.append(f"{gait} {v:g}: {span(t)} vs {span(b)}")
+            if total:
+                word = "holds" if clear == total else "holds partly" if clear else "does not hold"
+                parts.append(f"learned policies (tanh vs binary, one recipe and budget, mean and range over "
+                             f"{min(len(x) for x in pol.values())} training seeds): tanh agrees better on average in "
+                             f"{better} of {total} cells, every tanh seed above every binary seed in {clear}, every "
+                             f"binary seed above every tanh seed in {reverse} ({word}; " + "; ".join(lines) + ")")
     return "Claim 1 (tanh tracks the desired contact sequence better than binary, every gait): " + (
         "; ".join(parts) if parts else "no Table 5 rows") + "."
 
@@ -586,7 +622,11 @@ def verdict_com(R):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("results", nargs="+", help="rows files or folders")
-    ap.add_argument("-o", "--out", required=True, help="report folder")
+    ap.add_argument("-o", "--out", help="report folder (required unless --headline)")
+    ap.add_argument("--headline", action="store_true",
+                    help="print the headline table (Table 7, both combine modes) and stop")
+    ap.add_argument("--check", metavar="FILE",
+                    help="with --headline: exit 1 unless FILE (a README) holds the table verbatim")
     ap.add_argument("--sim", help="quadfx-sim (given by `quadfx-sim report`)")
     ap.add_argument("--no-series", action="store_true", help="leave out Figures 5 and 6 (they run the simulator)")
     ap.add_argument("--codegen", help="quadfx-codegen: emit the derived decision tables' headers into OUT/generated/")
@@ -597,6 +637,19 @@ def main():
     if not rows:
         fail("no rows in " + ", ".join(args.results))
     R = Rows(rows, args.repo)
+    if args.headline:
+        text = headline(R)
+        if args.check:
+            with open(args.check) as fh:
+                if text not in fh.read():
+                    print(text, end="")
+                    fail(f"{args.check} does not hold the headline table above (made from {', '.join(args.results)})")
+            print(f"quadfx-sim report: {args.check} holds the headline table")
+        else:
+            print(text, end="")
+        return
+    if not args.out:
+        fail("-o/--out is required (the report folder)")
     os.makedirs(args.out, exist_ok=True)
     md, v5 = [], {}
     sections = []
@@ -683,10 +736,12 @@ def main():
             f"Made by `quadfx-sim report` from {len(rows)} rows ({nfiles} files"
             + (f"; {conflicts} cells had two different rows, the first kept" if conflicts else "") + "). "
             "Every figure is labelled with its friction combine mode: `average` is the paper's setting (PhysX's "
-            "default, (mu_ground + 1.0) / 2, never below 0.5), `multiply` the Coulomb coefficient. Policies of the "
-            "binary schedule live in `weights/contact/binary/seed<N>/` (and further tanh seeds in "
-            "`weights/contact/tanh/seed<N>/`; the shipped `weights/` is tanh seed 1); their rows say "
-            "\"not trained yet\" until those folders hold a policy.safetensors.", ""]
+            "default, (mu_ground + 1.0) / 2, never below 0.5), `multiply` the Coulomb coefficient. Table 5's "
+            "policies live in `weights/contact/<schedule>/seed<N>/`: one recipe and budget for both schedules "
+            "(`host_sim/report/train-contact-policies.sh`: the first two stages of the shipped recipe, 725 "
+            "iterations, 4.5 M samples, training seeds 1 and 2); a row says \"not trained yet\" until its folder "
+            "holds a policy.safetensors. The shipped policy (`weights/`, tanh, 9,225 iterations) is shown beside "
+            "them and left out of the verdict.", ""]
     md = head + sections + derived_text + fig_text
     path = os.path.join(args.out, "README.md")
     with open(path + ".tmp", "w") as fh:

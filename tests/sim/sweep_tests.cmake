@@ -13,3 +13,10 @@ if(TARGET quadfx-sim)
                    $<TARGET_FILE_DIR:quadfx-sim> ${CMAKE_CURRENT_BINARY_DIR}/report_ci)
   set_tests_properties(sim.report_ci PROPERTIES LABELS functional TIMEOUT 300)
 endif()
+# The README's headline table (Table 7, both combine modes) is the one the committed rows give.
+if(TARGET quadfx-sim AND EXISTS ${PROJECT_SOURCE_DIR}/report/rows.jsonl.gz)
+  add_test(NAME sim.report_headline_in_readme
+           COMMAND quadfx-sim report ${PROJECT_SOURCE_DIR}/report/rows.jsonl.gz --headline
+                   --check ${PROJECT_SOURCE_DIR}/README.md)
+  set_tests_properties(sim.report_headline_in_readme PROPERTIES LABELS unit TIMEOUT 60)
+endif()
