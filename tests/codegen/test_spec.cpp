@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "quadfx/codegen/error.hpp"
 #include "quadfx/codegen/float_model.hpp"
@@ -288,12 +289,13 @@ std::string file_text(const std::string& path) {
 // write_spec: reading one and writing it again gives the file byte for byte.
 TEST(SpecWriter, CommittedSpecsRoundTripByteForByte) {
   int n = 0;
-  for (const char* name : {"policy", "estimator", "example_policy", "example_estimator"}) {
-    const std::string path = std::string(QUADFX_WEIGHTS_DIR) + "/" + name + ".spec.json";
+  for (const auto& e : std::filesystem::recursive_directory_iterator(QUADFX_WEIGHTS_DIR)) {
+    const std::string path = e.path().string();
+    if (path.size() < 10 || path.compare(path.size() - 10, 10, ".spec.json") != 0) continue;
     EXPECT_EQ(qc::spec_text(qc::parse_spec(path)), file_text(path)) << path;
     ++n;
   }
-  EXPECT_EQ(n, 4);
+  EXPECT_GE(n, 8);  // policy, estimator, the two examples, Table 5's four policies
 }
 
 TEST(SpecWriter, EveryFieldSurvivesTheRoundTrip) {
