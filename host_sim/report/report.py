@@ -534,6 +534,10 @@ def fig6(sim, tmp, mode, out):
 
 
 # -------------------------------------------------------------------------------------- verdicts
+def mean_range(xs):
+    return f"{statistics.fmean(xs):.3f} ({min(xs):.3f} - {max(xs):.3f})"
+
+
 def verdict_contact(v5):
     parts = []
     for mode in ["average"]:  # mu 1.0: the modes are the same floor
@@ -569,8 +573,7 @@ def verdict_contact(v5):
                         better += statistics.fmean(t) > statistics.fmean(b)
                         clear += min(t) > max(b)
                         reverse += min(b) > max(t)
-                        span = lambda xs: f"{statistics.fmean(xs):.3f} ({min(xs):.3f} - {max(xs):.3f})"  # noqa: E731
-                        lines.append(f"{gait} {v:g}: {span(t)} vs {span(b)}")
+                        lines.append(f"{gait} {v:g}: {mean_range(t)} vs {mean_range(b)}")
             if total:
                 word = "holds" if clear == total else "holds partly" if clear else "does not hold"
                 parts.append(f"learned policies (tanh vs binary, one recipe and budget, mean and range over "
@@ -636,6 +639,8 @@ def main():
     rows, nfiles, conflicts = load_rows(args.results)
     if not rows:
         fail("no rows in " + ", ".join(args.results))
+    if args.check and not args.headline:
+        fail("--check goes with --headline (it checks a README's headline table)")
     R = Rows(rows, args.repo)
     if args.headline:
         text = headline(R)
