@@ -71,6 +71,9 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
     spec.input_std.tensor = "obs_std";
     spec.input_clip = 5.0;
     spec.mlp_prefix = "actor";
+    const auto hidden_activation = activation_from_name(o.activation);
+    if (!hidden_activation)
+      throw Error("example '" + o.name + "': unknown activation '" + o.activation + "' (elu, tanh, relu, sigmoid, none)");
     for (std::size_t l = 0; l + 1 < o.sizes.size(); ++l) {
       const int fi = o.sizes[l], fo = o.sizes[l + 1];
       const std::string base = "actor." + std::to_string(2 * l);
@@ -84,9 +87,7 @@ void write_example(const ExampleOptions& o, const std::string& dir) {
       d.index = static_cast<int>(2 * l);
       d.weight = base + ".weight";
       d.bias = base + ".bias";
-      const auto act = activation_from_name(o.activation);
-      if (!act) throw Error("example '" + o.name + "': unknown activation '" + o.activation + "' (elu, tanh, relu, sigmoid, none)");
-      d.activation = last ? Activation::None : *act;
+      d.activation = last ? Activation::None : *hidden_activation;
       spec.mlp.push_back(d);
     }
     spec.output_scale.values = {1.0};

@@ -24,6 +24,11 @@ std::string folder_of(const std::string& path) {
   return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
 }
 
+// The tensor base name of an "index" layer: "<mlp prefix>.<index>" (nn.Sequential), read and written.
+std::string indexed_layer_base(const std::string& prefix, int index) {
+  return (prefix.empty() ? "" : prefix + ".") + std::to_string(index);
+}
+
 std::string resolve_relative(const std::string& spec_path, const std::string& rel) {
   if (rel.empty() || rel[0] == '/') return rel;
   return folder_of(spec_path) + rel;
@@ -287,7 +292,7 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
       DenseSpec d;
       if (l.has("index")) {
         const int idx = l.integer("index", true, 0, 0, 1 << 20);
-        const std::string base = (prefix.empty() ? "" : prefix + ".") + std::to_string(idx);
+        const std::string base = indexed_layer_base(prefix, idx);
         d.index = idx;
         d.weight = base + ".weight";
         d.bias = base + ".bias";
@@ -360,15 +365,16 @@ std::string spec_text(const ModelSpec& s) {
     json layers = json::array();
     for (const DenseSpec& d : s.mlp) {
       json l;
-      const std::string base = (s.mlp_prefix.empty() ? "" : s.mlp_prefix + ".") + std::to_string(d.index);
-      if (d.index >= 0) {
+      if (d.index >= 0) {  // names written only where they differ from the index's
+        const std::string base = indexed_layer_base(s.mlp_prefix, d.index);
         l["index"] = d.index;
         if (d.weight != base + ".weight") l["weight"] = d.weight;
+        if (d.has_bias && d.bias != base + ".bias") l["bias"] = d.bias;
       } else {
         l["weight"] = d.weight;
+        if (d.has_bias) l["bias"] = d.bias;
       }
       if (!d.has_bias) l["bias"] = nullptr;
-      else if (d.index < 0 || d.bias != base + ".bias") l["bias"] = d.bias;
       l["activation"] = activation_name(d.activation);
       if (d.weight_bits != 0) l["weight_bits"] = d.weight_bits;
       if (d.expect_out != 0) l["out"] = d.expect_out;

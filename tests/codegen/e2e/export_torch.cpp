@@ -55,6 +55,18 @@ void write_spec(const std::string& path, const json& j) {
   qc::write_file_atomic(path, text);
 }
 
+// DIR/<family>_i<bits>.spec.json: model <family>_i<bits> on <family>.safetensors and
+// <family>.calib.safetensors, with `fields` (the model's stages) besides.
+void write_family_spec(const std::string& dir, const std::string& family, int bits, int input_size, json fields) {
+  const std::string name = family + "_i" + std::to_string(bits);
+  fields["name"] = name;
+  fields["weights"] = family + ".safetensors";
+  fields["calibration"] = family + ".calib.safetensors";
+  fields["input_size"] = input_size;
+  fields["weight_bits"] = bits;
+  write_spec(dir + "/" + name + ".spec.json", fields);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -83,15 +95,10 @@ int main(int argc, char** argv) {
   for (int bits : {8, 16}) {
     json layers = json::array();
     for (int i = 0; i < 4; ++i) layers.push_back({{"index", 2 * i}, {"activation", i < 3 ? "elu" : "none"}});
-    write_spec(dir + "/e2e_mlp_i" + std::to_string(bits) + ".spec.json",
-               {{"name", "e2e_mlp_i" + std::to_string(bits)},
-                {"weights", "e2e_mlp.safetensors"},
-                {"calibration", "e2e_mlp.calib.safetensors"},
-                {"input_size", 70},
-                {"weight_bits", bits},
-                {"input", {{"mean", mean}, {"std", stdev}}},
-                {"mlp", {{"prefix", "actor"}, {"layers", layers}}},
-                {"output", {{"scale", out_scale}}}});
+    write_family_spec(dir, "e2e_mlp", bits, 70,
+                      {{"input", {{"mean", mean}, {"std", stdev}}},
+                       {"mlp", {{"prefix", "actor"}, {"layers", layers}}},
+                       {"output", {{"scale", out_scale}}}});
   }
 
   // ---- LSTM 45 -> 64 ----
@@ -101,53 +108,28 @@ int main(int argc, char** argv) {
   auto held_seqs = torch::randn({4, 40, 45}) * 0.8;
   export_recurrent(dir, "e2e_lstm", lstm, "", seqs, held_seqs);
   for (int bits : {8, 16}) {
-    write_spec(dir + "/e2e_lstm_i" + std::to_string(bits) + ".spec.json",
-               {{"name", "e2e_lstm_i" + std::to_string(bits)},
-                {"weights", "e2e_lstm.safetensors"},
-                {"calibration", "e2e_lstm.calib.safetensors"},
-                {"input_size", 45},
-                {"weight_bits", bits},
-                {"lstm", {{"prefix", ""}, {"hidden_size", 64}}}});
+    write_family_spec(dir, "e2e_lstm", bits, 45, {{"lstm", {{"prefix", ""}, {"hidden_size", 64}}}});
   }
   // ---- stacked LSTM 45 -> 64 -> 64 ----
   torch::nn::LSTM lstm2(torch::nn::LSTMOptions(45, 64).num_layers(2));
   export_recurrent(dir, "e2e_lstm2", lstm2, "lstm.", seqs, held_seqs);
   for (int bits : {8, 16}) {
-    write_spec(dir + "/e2e_lstm2_i" + std::to_string(bits) + ".spec.json",
-               {{"name", "e2e_lstm2_i" + std::to_string(bits)},
-                {"weights", "e2e_lstm2.safetensors"},
-                {"calibration", "e2e_lstm2.calib.safetensors"},
-                {"input_size", 45},
-                {"weight_bits", bits},
-                {"count_saturations", true},
-                {"lstm", {{"prefix", "lstm"}, {"hidden_size", 64}, {"num_layers", 2}}}});
+    write_family_spec(dir, "e2e_lstm2", bits, 45,
+                      {{"count_saturations", true}, {"lstm", {{"prefix", "lstm"}, {"hidden_size", 64}, {"num_layers", 2}}}});
   }
 
   // ---- GRU 45 -> 64 ----
   torch::nn::GRU gru(torch::nn::GRUOptions(45, 64));
   export_recurrent(dir, "e2e_gru", gru, "", seqs, held_seqs);
   for (int bits : {8, 16}) {
-    write_spec(dir + "/e2e_gru_i" + std::to_string(bits) + ".spec.json",
-               {{"name", "e2e_gru_i" + std::to_string(bits)},
-                {"weights", "e2e_gru.safetensors"},
-                {"calibration", "e2e_gru.calib.safetensors"},
-                {"input_size", 45},
-                {"weight_bits", bits},
-                {"count_saturations", true},
-                {"gru", {{"prefix", ""}, {"hidden_size", 64}}}});
+    write_family_spec(dir, "e2e_gru", bits, 45, {{"count_saturations", true}, {"gru", {{"prefix", ""}, {"hidden_size", 64}}}});
   }
 
   // ---- stacked GRU 45 -> 64 -> 64 ----
   torch::nn::GRU gru2(torch::nn::GRUOptions(45, 64).num_layers(2));
   export_recurrent(dir, "e2e_gru2", gru2, "gru.", seqs, held_seqs);
   for (int bits : {8, 16}) {
-    write_spec(dir + "/e2e_gru2_i" + std::to_string(bits) + ".spec.json",
-               {{"name", "e2e_gru2_i" + std::to_string(bits)},
-                {"weights", "e2e_gru2.safetensors"},
-                {"calibration", "e2e_gru2.calib.safetensors"},
-                {"input_size", 45},
-                {"weight_bits", bits},
-                {"gru", {{"prefix", "gru"}, {"hidden_size", 64}, {"num_layers", 2}}}});
+    write_family_spec(dir, "e2e_gru2", bits, 45, {{"gru", {{"prefix", "gru"}, {"hidden_size", 64}, {"num_layers", 2}}}});
   }
   // Gate by gate on the first held-out sequence, from LibTorch's ops (r, z, n; n_pre = W_in x +
   // b_in + r (W_hn h + b_hn)), every layer on LibTorch's own previous h; plus nn.GRU's output.
@@ -197,13 +179,7 @@ int main(int argc, char** argv) {
   for (int bits : {8, 16}) {
     json layers = json::array();
     for (int i = 0; i < 3; ++i) layers.push_back({{"index", 2 * i}, {"bias", nullptr}, {"activation", i < 2 ? "elu" : "none"}});
-    write_spec(dir + "/e2e_nobias_i" + std::to_string(bits) + ".spec.json",
-               {{"name", "e2e_nobias_i" + std::to_string(bits)},
-                {"weights", "e2e_nobias.safetensors"},
-                {"calibration", "e2e_nobias.calib.safetensors"},
-                {"input_size", 58},
-                {"weight_bits", bits},
-                {"mlp", {{"prefix", "actor"}, {"layers", layers}}}});
+    write_family_spec(dir, "e2e_nobias", bits, 58, {{"mlp", {{"prefix", "actor"}, {"layers", layers}}}});
   }
 
   // ---- the shipped policy in bfloat16 ----
@@ -237,14 +213,9 @@ int main(int argc, char** argv) {
   for (int bits : {8, 16}) {
     json layers = json::array();
     for (int i = 0; i < 4; ++i) layers.push_back({{"index", 2 * i}, {"activation", i < 3 ? "elu" : "none"}});
-    write_spec(dir + "/e2e_policy_bf16_i" + std::to_string(bits) + ".spec.json",
-               {{"name", "e2e_policy_bf16_i" + std::to_string(bits)},
-                {"weights", "e2e_policy_bf16.safetensors"},
-                {"calibration", "e2e_policy_bf16.calib.safetensors"},
-                {"input_size", 58},
-                {"weight_bits", bits},
-                {"input", {{"mean", "obs_normalizer.mean"}, {"std", "obs_normalizer.std"}, {"clip", 5.0}}},
-                {"mlp", {{"prefix", "actor"}, {"layers", layers}}}});
+    write_family_spec(dir, "e2e_policy_bf16", bits, 58,
+                      {{"input", {{"mean", "obs_normalizer.mean"}, {"std", "obs_normalizer.std"}, {"clip", 5.0}}},
+                       {"mlp", {{"prefix", "actor"}, {"layers", layers}}}});
   }
   std::printf("wrote e2e models to %s\n", dir.c_str());
   return 0;
