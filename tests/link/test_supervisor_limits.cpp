@@ -404,3 +404,29 @@ TEST_F(Ladder, ShortStanceBlendsBackOverItsOwnLength) {
   EXPECT_EQ(loop.last_output().actuation.kp_nm_rad[0], 20.0f);
   EXPECT_EQ(loop.last_output().actuation.tau_ff_nm[0], 1.0f);
 }
+
+TEST_F(Ladder, StanceIsLimitedOnTheJointsAtRestNotOnTheirLastVelocity) {
+  // The last valid frame caught the legs mid-swing, the knees at 25 rad/s. The stance brings
+  // the joints to rest (qd_des -> 0, kd 3): limited on that stale speed, the clamp would move
+  // every knee's qd_des back towards 25 rad/s and hold it there for the whole outage.
+  const app::SafetyConfig& cfg = loop.supervisor().config();
+  fw::Sensors swinging = s;
+  for (unsigned leg = 0; leg < 4; ++leg) swinging.qd_rad_s[3 * leg + 2] = 25.0f;
+  run(5, &swinging);
+  EXPECT_EQ(loop.limited_state().qd_rad_s[2], 25.0f);  // Run: the frame as measured
+  run(2 + static_cast<int>(cfg.stance_ramp_s / cfg.period_s) + 2, nullptr);
+  ASSERT_EQ(loop.mode(), SafetyMode::Stance);
+  const fw::Actuation& a = loop.last_output().actuation;
+  for (unsigned j = 0; j < 12; ++j) {
+    EXPECT_EQ(loop.limited_state().q_rad[j], swinging.q_rad[j]) << j;
+    EXPECT_EQ(loop.limited_state().qd_rad_s[j], 0.0f) << j;
+    EXPECT_EQ(a.qd_des_rad_s[j], 0.0f) << j;
+    EXPECT_FLOAT_EQ(a.kd_nm_s_rad[j], cfg.stance_kd_nm_s_rad) << j;
+  }
+  run(cfg.stance_max_periods, nullptr);  // damping, limited on the same state
+  ASSERT_EQ(loop.mode(), SafetyMode::Damping);
+  EXPECT_EQ(loop.limited_state().qd_rad_s[2], 0.0f);
+  period(&swinging);
+  EXPECT_EQ(loop.mode(), SafetyMode::Run);
+  EXPECT_EQ(loop.limited_state().qd_rad_s[2], 25.0f);
+}

@@ -37,6 +37,7 @@ void ControlLoop::reset() noexcept {
   recovery_left_ = 0;
   out_ = link::ActuationFrame{};
   supervisor_.damping_actuation(last_q_rad_, out_.actuation);
+  limited_ = input_.sensors;
   telemetry_ = link::TelemetryFrame{};
   rx_count_ = 0;
   tx_count_ = 0;
@@ -207,7 +208,8 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
       blend_from_fallback();
       --recovery_left_;
     }
-    const ClampCounts ac = supervisor_.clamp_actuation(input_.sensors, out_.actuation);
+    limited_ = input_.sensors;
+    const ClampCounts ac = supervisor_.clamp_actuation(limited_, out_.actuation);
     count(StatusCounter::TorqueClamps, ac.clamped);
     count(StatusCounter::PositionClamps, ac.position);
     count(StatusCounter::ControllerFaults, ac.replaced);
@@ -234,12 +236,14 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
   } else if (mode_ == SafetyMode::Stance) {
     ++stance_periods_;
     stance_actuation(out_.actuation);
-    const ClampCounts ac = supervisor_.clamp_actuation(input_.sensors, out_.actuation);
+    hold_state(valid);
+    const ClampCounts ac = supervisor_.clamp_actuation(limited_, out_.actuation);
     count(StatusCounter::TorqueClamps, ac.clamped);
   } else if (mode_ == SafetyMode::Boot || mode_ == SafetyMode::Damping) {
     supervisor_.damping_actuation(last_q_rad_, out_.actuation);
-    // On the last valid state (Boot: none yet, the default frame: at rest).
-    const ClampCounts ac = supervisor_.clamp_actuation(input_.sensors, out_.actuation);
+    // Boot: on the default frame (at rest) until a valid frame arrives.
+    hold_state(valid);
+    const ClampCounts ac = supervisor_.clamp_actuation(limited_, out_.actuation);
     count(StatusCounter::TorqueClamps, ac.clamped);
   }
   // Hold without step_on_hold: out_.actuation keeps the previous period's command.
@@ -272,6 +276,18 @@ bool ControlLoop::falling(const fw::Sensors& s) const noexcept {
   const SafetyConfig& cfg = supervisor_.config();
   return !(-s.projected_gravity[2] >= cos_fall_tilt_) || std::fabs(s.omega_body_rad_s[0]) > cfg.fall_rate_rad_s ||
          std::fabs(s.omega_body_rad_s[1]) > cfg.fall_rate_rad_s;
+}
+
+void ControlLoop::hold_state(bool fresh) noexcept {
+  // Without a valid frame for this period the joint positions are the last valid ones and the
+  // velocities are those the failsafe command brings the joints to: rest (qd_des ramps to 0).
+  // The last valid velocities are up to stance_max_periods old; limiting on them made the
+  // clamp move qd_des towards them (its first remedy, safety.cpp), so a stance commanded a
+  // swing leg's stale speed for the rest of the outage (firmware/app/README.md, "Failsafe
+  // ladder").
+  limited_ = input_.sensors;
+  if (fresh) return;
+  for (float& qd : limited_.qd_rad_s) qd = 0.0f;
 }
 
 void ControlLoop::enter_stance() noexcept {

@@ -98,10 +98,12 @@ class ControlLoop {
     return counters_[static_cast<std::size_t>(c)];
   }
   const link::ActuationFrame& last_output() const noexcept { return out_; }
-  /// The state the last output was limited on: the last valid sensor frame (before any, the
-  /// default frame at rest). Supervisor::check_actuation(limited_state(), last_output()
-  /// .actuation) holds after every period.
-  const fw::Sensors& limited_state() const noexcept { return input_.sensors; }
+  /// The state the last output was limited on: in Run and Hold the frame the controller
+  /// stepped on; in Stance and Damping without a valid frame for the period, the last valid
+  /// joint positions at rest (qd = 0: what the failsafe command brings the joints to); before
+  /// any valid frame, the default frame at rest. Supervisor::check_actuation(limited_state(),
+  /// last_output().actuation) holds after every period.
+  const fw::Sensors& limited_state() const noexcept { return limited_; }
   const link::TelemetryFrame& last_telemetry() const noexcept { return telemetry_; }
   const Supervisor& supervisor() const noexcept { return supervisor_; }
   /// A Sync frame with kSyncFlagStop arrived (the host ended the session).
@@ -125,6 +127,7 @@ class ControlLoop {
   void sync_link_counters() noexcept;
   void transmit() noexcept;
   bool falling(const fw::Sensors& s) const noexcept;
+  void hold_state(bool fresh) noexcept;
   void enter_stance() noexcept;
   void stance_actuation(fw::Actuation& a) const noexcept;
   void blend_from_fallback() noexcept;
@@ -144,6 +147,7 @@ class ControlLoop {
   link::FrameDecoder decoder_{};
   link::SensorFrame pending_{};
   link::SensorFrame input_{};  // the last valid frame (used again in Hold)
+  fw::Sensors limited_{};      // the state the last output was limited on (limited_state())
   std::uint16_t input_seq_ = 0;
   std::uint16_t pending_seq_ = 0;
   bool have_pending_ = false;
