@@ -146,6 +146,19 @@ if(TARGET quadfx-hil)
     COMMAND ${_hil} --board host --controller reference --vx 1.0 --seconds 5 ${_faults}
             --require-upright --require-recovery)
   set_tests_properties(hil.host.trot_faults PROPERTIES LABELS closedloop TIMEOUT 120)
+  # The failsafe ladder's figures (firmware/app/README.md): the adaptive controller upright
+  # through sensor blackouts of 0.2 s and 0.5 s starting at 8 + 0.13 k s, fault seeds k = 1..10,
+  # on the host loop (the boards give the same runs).
+  set(_k 0)
+  foreach(start 8.13 8.26 8.39 8.52 8.65 8.78 8.91 9.04 9.17 9.3)
+    math(EXPR _k "${_k} + 1")
+    foreach(dur 0.2 0.5)
+      add_test(NAME hil.host.adaptive_blackout_${dur}s_seed${_k}
+        COMMAND ${_hil} --board host --controller adaptive --vx 1.0 --freq 2.5 --seconds 20 --keep-going
+                --nan-burst ${start}:${dur} --fault-seed ${_k} --require-upright --require-recovery)
+      set_tests_properties(hil.host.adaptive_blackout_${dur}s_seed${_k} PROPERTIES LABELS closedloop TIMEOUT 120)
+    endforeach()
+  endforeach()
   set(QUADFX_HIL_FW_DIR_M4 ${PROJECT_SOURCE_DIR}/build/cortex-m4/bin CACHE PATH
       "Where the HIL tests find quadfx-fw*.elf for mps2-an386 (the cortex-m4 preset's bin)")
   set(QUADFX_HIL_FW_DIR_M7 ${PROJECT_SOURCE_DIR}/build/cortex-m7/bin CACHE PATH

@@ -236,13 +236,13 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
   } else if (mode_ == SafetyMode::Stance) {
     ++stance_periods_;
     stance_actuation(out_.actuation);
-    hold_state(valid);
+    set_limited_state(valid);
     const ClampCounts ac = supervisor_.clamp_actuation(limited_, out_.actuation);
     count(StatusCounter::TorqueClamps, ac.clamped);
   } else if (mode_ == SafetyMode::Boot || mode_ == SafetyMode::Damping) {
     supervisor_.damping_actuation(last_q_rad_, out_.actuation);
     // Boot: on the default frame (at rest) until a valid frame arrives.
-    hold_state(valid);
+    set_limited_state(valid);
     const ClampCounts ac = supervisor_.clamp_actuation(limited_, out_.actuation);
     count(StatusCounter::TorqueClamps, ac.clamped);
   }
@@ -278,7 +278,7 @@ bool ControlLoop::falling(const fw::Sensors& s) const noexcept {
          std::fabs(s.omega_body_rad_s[1]) > cfg.fall_rate_rad_s;
 }
 
-void ControlLoop::hold_state(bool fresh) noexcept {
+void ControlLoop::set_limited_state(bool fresh) noexcept {
   // Without a valid frame for this period the joint positions are the last valid ones and the
   // velocities are those the failsafe command brings the joints to: rest (qd_des ramps to 0).
   // The last valid velocities are up to stance_max_periods old; limiting on them made the
