@@ -37,7 +37,7 @@ void ControlLoop::reset() noexcept {
   recovery_left_ = 0;
   out_ = link::ActuationFrame{};
   supervisor_.damping_actuation(last_q_rad_, out_.actuation);
-  limited_ = input_.sensors;
+  set_limited_state(true);
   telemetry_ = link::TelemetryFrame{};
   rx_count_ = 0;
   tx_count_ = 0;
@@ -208,7 +208,7 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
       blend_from_fallback();
       --recovery_left_;
     }
-    limited_ = input_.sensors;
+    set_limited_state(true);  // the frame the controller stepped on
     const ClampCounts ac = supervisor_.clamp_actuation(limited_, out_.actuation);
     count(StatusCounter::TorqueClamps, ac.clamped);
     count(StatusCounter::PositionClamps, ac.position);
@@ -241,7 +241,7 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
     count(StatusCounter::TorqueClamps, ac.clamped);
   } else if (mode_ == SafetyMode::Boot || mode_ == SafetyMode::Damping) {
     supervisor_.damping_actuation(last_q_rad_, out_.actuation);
-    // Boot: on the default frame (at rest) until a valid frame arrives.
+    // Without a valid frame: the joints at rest (Boot before any frame: the default frame).
     set_limited_state(valid);
     const ClampCounts ac = supervisor_.clamp_actuation(limited_, out_.actuation);
     count(StatusCounter::TorqueClamps, ac.clamped);
@@ -278,15 +278,17 @@ bool ControlLoop::falling(const fw::Sensors& s) const noexcept {
          std::fabs(s.omega_body_rad_s[1]) > cfg.fall_rate_rad_s;
 }
 
-void ControlLoop::set_limited_state(bool fresh) noexcept {
-  // Without a valid frame for this period the joint positions are the last valid ones and the
-  // velocities are those the failsafe command brings the joints to: rest (qd_des ramps to 0).
+void ControlLoop::set_limited_state(bool measured) noexcept {
+  // `measured`: the last valid frame as it is (Run, Hold, a failsafe period with a valid frame).
+  // Otherwise there is no valid frame for this period: the joint positions are the last valid
+  // ones and the velocities those the failsafe command brings the joints to, rest (qd_des
+  // ramps to 0).
   // The last valid velocities are up to stance_max_periods old; limiting on them made the
   // clamp move qd_des towards them (its first remedy, safety.cpp), so a stance commanded a
   // swing leg's stale speed for the rest of the outage (firmware/app/README.md, "Failsafe
   // ladder").
   limited_ = input_.sensors;
-  if (fresh) return;
+  if (measured) return;
   for (float& qd : limited_.qd_rad_s) qd = 0.0f;
 }
 

@@ -127,7 +127,7 @@ class ControlLoop {
   void sync_link_counters() noexcept;
   void transmit() noexcept;
   bool falling(const fw::Sensors& s) const noexcept;
-  void set_limited_state(bool fresh) noexcept;
+  void set_limited_state(bool measured) noexcept;
   void enter_stance() noexcept;
   void stance_actuation(fw::Actuation& a) const noexcept;
   void blend_from_fallback() noexcept;
