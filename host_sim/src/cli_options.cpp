@@ -13,27 +13,45 @@
 
 namespace quadfx::sim {
 
+namespace {
+/// An option's text must hold a value: CLI11 reads "" as 0 for a number.
+const CLI::Validator kNonEmpty(
+    [](std::string& text) { return text.find_first_not_of(" \t") == std::string::npos ? std::string("empty value") : std::string(); },
+    "", "non-empty");
+/// --seed: an unsigned number (CLI11 would wrap -1 to 2^64 - 1).
+const CLI::Validator kUnsignedText(
+    [](std::string& text) {
+      return text.empty() || text.find_first_not_of("0123456789") != std::string::npos
+                 ? std::string("not a non-negative integer: '" + text + "'")
+                 : std::string();
+    },
+    "", "unsigned");
+}  // namespace
+
 void add_run_options(CLI::App& app, RunConfig& config, RunCliOptions& o, unsigned groups) {
   fw::Commands& k = config.commands;
   WorldConfig& w = config.world;
   if (groups & kCommandOptions) {
     app.add_option("--gait", o.gait, "gait: pronk, trot, pace, bound")->capture_default_str();
-    app.add_option("--vx", k.vx_mps, "forward velocity command, m/s (-3 .. 3)")->capture_default_str();
-    app.add_option("--vy", k.vy_mps, "lateral velocity command, m/s (-1 .. 1)")->capture_default_str();
-    app.add_option("--wz", k.wz_rad_s, "yaw-rate command, rad/s (-1 .. 1)")->capture_default_str();
-    app.add_option("--freq", k.freq_hz, "gait frequency, Hz (1.5 .. 4)")->capture_default_str();
-    app.add_option("--duty", k.duty, "stance fraction of the gait cycle")->capture_default_str();
-    app.add_option("--swing-height", k.swing_height_m, "swing apex, m (0.03 .. 0.30)")->capture_default_str();
-    app.add_option("--com-height", o.com_height, "fixed CoM height offset, m (-0.45 .. 0.10)");
+    app.add_option("--vx", k.vx_mps, "forward velocity command, m/s (-3 .. 3)")->check(kNonEmpty)->capture_default_str();
+    app.add_option("--vy", k.vy_mps, "lateral velocity command, m/s (-1 .. 1)")->check(kNonEmpty)->capture_default_str();
+    app.add_option("--wz", k.wz_rad_s, "yaw-rate command, rad/s (-1 .. 1)")->check(kNonEmpty)->capture_default_str();
+    app.add_option("--freq", k.freq_hz, "gait frequency, Hz (1.5 .. 4)")->check(kNonEmpty)->capture_default_str();
+    app.add_option("--duty", k.duty, "stance fraction of the gait cycle")->check(kNonEmpty)->capture_default_str();
+    app.add_option("--swing-height", k.swing_height_m, "swing apex, m (0.03 .. 0.30)")->check(kNonEmpty)->capture_default_str();
+    app.add_option("--com-height", o.com_height,
+                   "fixed CoM height offset, m (-0.12 .. 0.05: what the body reaches; learned controllers were "
+                   "trained on -0.10 .. 0.03)")
+        ->check(kNonEmpty);
   }
   if (groups & kFloorOptions) {
-    app.add_option("--mu", w.mu, "ground friction coefficient (> 0), combined with the foot's 1.0")->capture_default_str();
+    app.add_option("--mu", w.mu, "ground friction coefficient (> 0), combined with the foot's 1.0")->check(kNonEmpty)->capture_default_str();
     app.add_option("--combine", o.combine,
                    "friction combine mode: average (PhysX/Isaac Gym, the paper) or multiply (Coulomb mu)")
         ->capture_default_str();
     app.add_option("--patch", o.patches, "friction patch X0:X1:MU (world x range, m; repeatable)");
     app.add_option("--switch", o.switches, "at time T the floor's mu becomes MU: T:MU (repeatable)");
-    app.add_option("--seed", w.seed, "random seed (noise, randomisation)")->capture_default_str();
+    app.add_option("--seed", w.seed, "random seed (noise, randomisation)")->check(kUnsignedText)->capture_default_str();
   }
   if (groups & kPhysicsOptions) {
     app.add_option("--substeps", w.substeps, "physics steps per control period")->capture_default_str();
@@ -49,11 +67,12 @@ void add_run_options(CLI::App& app, RunConfig& config, RunCliOptions& o, unsigne
     app.add_option("--motor-strength", o.motor_strength, "motor strength range MIN:MAX (per joint, drawn per run)");
   }
   if (groups & kEpisodeOptions) {
-    app.add_option("--seconds", config.seconds, "simulated duration, s")->capture_default_str();
+    app.add_option("--seconds", config.seconds, "simulated duration, s")->check(kNonEmpty)->capture_default_str();
     o.skip_option =
         app.add_option("--skip", config.metrics.skip_s, "seconds skipped before the metrics window (< --seconds)")
+            ->check(kNonEmpty)
             ->capture_default_str();
-    app.add_option("--start-x", config.reset.x_m, "initial base x, m (for patches)")->capture_default_str();
+    app.add_option("--start-x", config.reset.x_m, "initial base x, m (for patches)")->check(kNonEmpty)->capture_default_str();
   }
   if (groups & kFallOptions) {
     app.add_flag("--keep-going", o.keep_going, "keep simulating after a fall (default: stop at the first fall)");
@@ -94,7 +113,11 @@ void check_run_options(const RunCliOptions& o, const RunConfig& c) {
   table("--freq", k.freq_hz, L.freq_hz, "gait frequency", "Hz");
   table("--duty", k.duty, L.duty, "duty", "");
   table("--swing-height", k.swing_height_m, L.swing_height_m, "swing height", "m");
-  if (o.com_height) table("--com-height", *o.com_height, L.com_height_offset_m, "CoM height offset", "m");
+  // The firmware accepts Table 2's -0.45 .. +0.10 m; the Go1-class body stands at 0.30 m and
+  // reaches about 0.18 .. 0.35 m (below -0.12 the thighs meet the calves; at +0.05 the knees are
+  // straight), so an offset outside that is refused rather than silently missed.
+  if (o.com_height) check_option("--com-height", *o.com_height, kReachableComOffsetMin, kReachableComOffsetMax, false,
+                                 "the CoM height offset the body can reach", "m");
   const WorldConfig& w = c.world;
   check_option("--mu", w.mu, 0.0, kMaxMu, true, "mu");
   check_option("--dt", w.dt_s, 0.0, static_cast<double>(0.05f), true, "the control period", "s");  // quadfx-sim only
@@ -141,6 +164,12 @@ void finish_run_options(const RunCliOptions& o, RunConfig& config) {
     const auto v = split_colon_numbers(s, "--switch", 2);
     check_option("--switch " + s + ": T", v[0], 0.0, 3600.0, false, "T", "s");
     check_option("--switch " + s + ": MU", v[1], 0.0, kMaxMu, true, "mu");
+    if (!(v[0] < config.seconds)) {
+      std::ostringstream m;
+      m << "--switch " << s << ": T " << v[0] << " s is not before the end of the run (--seconds " << config.seconds
+        << "): the switch would never happen";
+      throw std::invalid_argument(m.str());
+    }
     w.switches.push_back(FrictionSwitch{static_cast<float>(v[0]), static_cast<float>(v[1])});
   }
   if (!o.motor_strength.empty()) {

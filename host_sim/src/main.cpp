@@ -313,11 +313,11 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, const quadf
   summary["contact"] = contact_field(o);
   if (!out_dir.empty()) {
     quadfx::sim::write_file_atomic(out_dir + "/timeseries.csv", quadfx::sim::timeseries_csv(r));
-    quadfx::sim::write_file_atomic(out_dir + "/summary.json", summary.dump(2) + "\n");
+    quadfx::sim::write_file_atomic(out_dir + "/summary.json", quadfx::sim::summary_text(summary));
     if (plot) quadfx::sim::write_plots(out_dir, o.cfg, r, plot_options);
   }
   if (json) {
-    std::cout << summary.dump(2) << "\n";
+    std::cout << quadfx::sim::summary_text(summary);
   } else {
     std::cout << quadfx::sim::format_summary_table(o.cfg, r);
     if (seeds > 1) {
@@ -469,7 +469,13 @@ int main(int argc, char** argv) {
   app.add_subcommand("hil", "host-in-the-loop: firmware in QEMU against this simulator (quadfx-sim hil --help)");
 #endif
 
-  CLI11_PARSE(app, argc, argv);
+  // Exit status of a bad command line: 2, naming the option (CLI11's own codes are 100+).
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
   try {
     if (*run && row) {
       std::vector<std::string> args;  // the cell: run's arguments as given, without --row

@@ -117,6 +117,32 @@ void MetricsAccumulator::add(const MetricSample& s) noexcept {
     }
   }
 
+  for (std::size_t i = 0; i < static_cast<std::size_t>(fw::kNumLegs); ++i) {
+    TouchdownClock& c = touchdown_[i];
+    const bool contact = s.foot_normal_force_n[i] > cfg_.contact_force_threshold_n;
+    const bool desired = s.desired_contact[i] > cfg_.desired_contact_threshold;
+    if (desired && !c.desired_prev) {  // the schedule's touchdown
+      if (c.measured_s >= 0.0 && s.t_s - c.measured_s <= kTouchdownEarlyS) {
+        add_touchdown_lag(c.measured_s - s.t_s, in_window);  // landed early
+        c.scheduled_s = -1.0;
+      } else {
+        c.scheduled_s = s.t_s;
+      }
+      c.measured_s = -1.0;
+    }
+    if (contact && !c.contact_prev && c.air_s >= kTouchdownMinAirS) {  // a measured touchdown
+      if (c.scheduled_s >= 0.0) {
+        add_touchdown_lag(s.t_s - c.scheduled_s, in_window);
+        c.scheduled_s = -1.0;
+      } else {
+        c.measured_s = s.t_s;
+      }
+    }
+    c.air_s = contact ? 0.0 : c.air_s + s.dt_s;
+    c.desired_prev = desired;
+    c.contact_prev = contact;
+  }
+
   const bool fallen = is_fallen(s.base_height_m, s.roll_rad, s.pitch_rad, cfg_);
   if (fallen && !fallen_) {
     ++falls_;
@@ -125,9 +151,18 @@ void MetricsAccumulator::add(const MetricSample& s) noexcept {
   fallen_ = fallen;
 }
 
+void MetricsAccumulator::add_touchdown_lag(double lag_s, bool in_window) noexcept {
+  if (!in_window) return;
+  const double ms = 1000.0 * lag_s;
+  touchdown_lag_ms_.add(ms);
+  const int bin = static_cast<int>(std::floor(ms)) - kLagBinMin;
+  ++lag_hist_[static_cast<std::size_t>(std::clamp(bin, 0, kLagBins - 1))];
+}
+
 Summary MetricsAccumulator::summary() const noexcept {
   const Window& w = window_.vx.count() > 0 ? window_ : all_;
   Summary out;
+  out.window_reached = window_.vx.count() > 0;
   out.evaluated_s = w.seconds;
   out.speed_mps = w.vx.mean();
   out.vx_error_rms_mps = std::sqrt(w.vx_err2.mean());
@@ -149,6 +184,19 @@ Summary MetricsAccumulator::summary() const noexcept {
   out.heading_drift_deg = w.path.heading_drift_deg();
   out.heading_drift_abs_deg = std::fabs(out.heading_drift_deg);
   out.contact_agreement = w.pairs ? static_cast<double>(w.agree) / static_cast<double>(w.pairs) : 0.0;
+  out.touchdowns = touchdown_lag_ms_.count();
+  out.touchdown_lag_mean_ms = touchdown_lag_ms_.mean();
+  if (out.touchdowns > 0) {  // the upper edge of the bin that holds the 95th percentile
+    const auto need = static_cast<std::uint64_t>(std::ceil(0.95 * static_cast<double>(out.touchdowns)));
+    std::uint64_t seen = 0;
+    for (int b = 0; b < kLagBins; ++b) {
+      seen += lag_hist_[static_cast<std::size_t>(b)];
+      if (seen >= need) {
+        out.touchdown_lag_p95_ms = static_cast<double>(b + kLagBinMin + 1);
+        break;
+      }
+    }
+  }
   out.falls = falls_;
   out.first_fall_s = first_fall_s_;
   out.friction_estimate_mean = w.friction.mean();
@@ -165,7 +213,7 @@ constexpr double Summary::*kTimeWeighted[] = {
     &Summary::base_height_mean_m, &Summary::base_height_commanded_m, &Summary::progress_m,
     &Summary::commanded_distance_m, &Summary::progress_pct,          &Summary::lateral_drift_m,
     &Summary::heading_drift_deg,  &Summary::heading_drift_abs_deg,   &Summary::friction_estimate_mean,
-    &Summary::friction_estimate_last};
+    &Summary::friction_estimate_last, &Summary::touchdown_lag_mean_ms};
 // RMS figures, pooled as the root of the time-weighted mean of their squares.
 constexpr double Summary::*kTimeWeightedRms[] = {&Summary::vx_error_rms_mps, &Summary::vy_error_rms_mps,
                                                  &Summary::yaw_rate_error_rms_rad_s};
@@ -192,6 +240,9 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
     out.lateral_drift_abs_max_m = std::max(out.lateral_drift_abs_max_m, std::fabs(s.lateral_drift_m));
     out.progress_pct_min = i == 0 ? s.progress_pct : std::min(out.progress_pct_min, s.progress_pct);
     p.evaluated_s += s.evaluated_s;
+    p.window_reached = p.window_reached && s.window_reached;
+    p.touchdowns += s.touchdowns;
+    p.touchdown_lag_p95_ms = i == 0 ? s.touchdown_lag_p95_ms : std::max(p.touchdown_lag_p95_ms, s.touchdown_lag_p95_ms);
     p.falls += s.falls;
     if (s.first_fall_s >= 0.0 && (p.first_fall_s < 0.0 || s.first_fall_s < p.first_fall_s)) p.first_fall_s = s.first_fall_s;
   }

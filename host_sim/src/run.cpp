@@ -81,6 +81,8 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
                    {"duty", r6(c.commands.duty)},
                    {"com_height_offset_m", r6(c.controller_options.com_height_offset_m.value_or(c.commands.com_height_offset_m))},
                    {"swing_height_m", r6(c.commands.swing_height_m)}};
+  // speed_mps: the mean forward velocity in the base's heading (yaw-aligned) frame; a robot that
+  // turns away keeps it while its world-frame progress falls (progress_pct, heading_drift_deg).
   j["speed_mps"] = s.speed_mps;
   j["vx_error_rms_mps"] = s.vx_error_rms_mps;
   j["vy_error_rms_mps"] = s.vy_error_rms_mps;
@@ -102,6 +104,9 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   j["heading_drift_abs_deg"] = s.heading_drift_abs_deg;
   j["nominal_base_height_m"] = r6(r.nominal_height_m);
   j["contact_agreement"] = s.contact_agreement;
+  j["touchdown_lag_mean_ms"] = s.touchdowns > 0 ? nlohmann::json(s.touchdown_lag_mean_ms) : nlohmann::json(nullptr);
+  j["touchdown_lag_p95_ms"] = s.touchdowns > 0 ? nlohmann::json(s.touchdown_lag_p95_ms) : nlohmann::json(nullptr);
+  j["touchdowns"] = s.touchdowns;
   j["float_inference"] = r.float_inference;
   // The decision layer's figures (fw::Telemetry over the window); the CoM offset the adaptive
   // controller commands is the one its decision layer chose, so its mean is com_height_change_m.
@@ -147,7 +152,24 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   j["physics_steps"] = r.physics_steps;
   j["wall_s"] = r.wall_s;
   j["real_time_factor"] = r.wall_s > 0.0 ? r.simulated_s / r.wall_s : 0.0;
+  // A run that ended (a fall, or --seconds) before the evaluation window opened has no window:
+  // its figures are the whole run's start-up transient, and the table says "no metrics".
+  j["evaluation_window_reached"] = s.window_reached;
   return j;
+}
+
+std::string summary_text(const nlohmann::json& summary) {
+  static const char* const kLead[] = {"progress_pct",   "heading_drift_deg",    "lateral_drift_m",
+                                      "progress_m",     "commanded_distance_m", "heading_drift_abs_deg",
+                                      "evaluation_window_reached", "falls"};
+  nlohmann::ordered_json out = nlohmann::ordered_json::object();
+  for (const char* k : kLead) {
+    if (summary.contains(k)) out[k] = summary[k];
+  }
+  for (auto it = summary.begin(); it != summary.end(); ++it) {
+    if (!out.contains(it.key())) out[it.key()] = it.value();
+  }
+  return out.dump(2) + "\n";
 }
 
 std::string format_summary_table(const RunConfig& c, const RunResult& r) {
@@ -159,31 +181,49 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
     std::snprintf(estimate, sizeof estimate, "mean %.3f, last %.3f; decision layer CoM offset %.4f m mean",
                   s.friction_estimate_mean, s.friction_estimate_last, s.com_height_change_m);
   }
+  char header[512];
+  std::snprintf(header, sizeof header,
+                "quadfx-sim run: controller %s, gait %s, vx %.2f vy %.2f wz %.2f, f %.2f Hz\n"
+                "  floor            ground mu %.3f, combine %s, effective mu %.3f%s\n"
+                "  simulated        %.2f s (%llu physics steps, %.1fx real time), evaluated %.2f s\n",
+                c.controller.c_str(), gait_name(c.commands.gait), c.commands.vx_mps, c.commands.vy_mps,
+                c.commands.wz_rad_s, c.commands.freq_hz, c.world.mu, to_string(c.world.combine), r.effective_mu_start,
+                c.world.patches.empty() && c.world.switches.empty() ? "" : " at start (patches/switches below in summary.json)",
+                r.simulated_s, static_cast<unsigned long long>(r.physics_steps),
+                r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0, s.evaluated_s);
+  if (!s.window_reached) {
+    char buf[1024];
+    std::snprintf(buf, sizeof buf,
+                  "%s  no metrics       the run ended at %.2f s, before the evaluation window opened at %.2f s "
+                  "(--skip)\n  falls            %d%s\n",
+                  header, r.simulated_s, c.metrics.skip_s, s.falls, fall_note);
+    return buf;
+  }
+  char touchdown[128] = "no touchdowns in the window";
+  if (s.touchdowns > 0) {
+    std::snprintf(touchdown, sizeof touchdown, "mean %.1f ms, 95th percentile %.0f ms after the schedule's (%llu)",
+                  s.touchdown_lag_mean_ms, s.touchdown_lag_p95_ms, static_cast<unsigned long long>(s.touchdowns));
+  }
   char buf[4096];
   std::snprintf(
       buf, sizeof buf,
-      "quadfx-sim run: controller %s, gait %s, vx %.2f vy %.2f wz %.2f, f %.2f Hz\n"
-      "  floor            ground mu %.3f, combine %s, effective mu %.3f%s\n"
-      "  simulated        %.2f s (%llu physics steps, %.1fx real time), evaluated %.2f s\n"
-      "  speed            %.3f m/s (commanded %.3f)\n"
+      "%s"
+      "  world frame      progress %.2f m of %.2f m commanded (%.1f%%), heading drift %.1f deg, lateral drift %.2f m\n"
+      "  speed            %.3f m/s along the base's heading (commanded %.3f)\n"
       "  tracking rms     vx %.3f m/s, vy %.3f m/s, yaw rate %.3f rad/s\n"
-      "  world frame      progress %.2f m of %.2f m commanded (%.1f%%), lateral drift %.2f m, heading drift %.1f deg\n"
       "  foot slip        %.3f +- %.3f cm per stance (%llu stances; path %.3f +- %.3f cm)\n"
       "  CoM height       change %.4f m commanded, base %.4f m mean against %.4f m commanded (error %+.4f; nominal %.3f)\n"
       "  contact agree    %.3f\n"
+      "  touchdown lag    %s\n"
       "  float inference  %s\n"
       "  friction est     %s\n"
       "  falls            %d%s\n",
-      c.controller.c_str(), gait_name(c.commands.gait), c.commands.vx_mps, c.commands.vy_mps, c.commands.wz_rad_s,
-      c.commands.freq_hz, c.world.mu, to_string(c.world.combine), r.effective_mu_start,
-      c.world.patches.empty() && c.world.switches.empty() ? "" : " at start (patches/switches below in summary.json)",
-      r.simulated_s, static_cast<unsigned long long>(r.physics_steps), r.wall_s > 0 ? r.simulated_s / r.wall_s : 0.0,
-      s.evaluated_s, s.speed_mps, c.commands.vx_mps, s.vx_error_rms_mps, s.vy_error_rms_mps,
-      s.yaw_rate_error_rms_rad_s, s.progress_m, s.commanded_distance_m, s.progress_pct, s.lateral_drift_m,
-      s.heading_drift_deg, s.slip_cm_mean, s.slip_cm_std, static_cast<unsigned long long>(s.stances),
+      header, s.progress_m, s.commanded_distance_m, s.progress_pct, s.heading_drift_deg, s.lateral_drift_m,
+      s.speed_mps, c.commands.vx_mps, s.vx_error_rms_mps, s.vy_error_rms_mps, s.yaw_rate_error_rms_rad_s,
+      s.slip_cm_mean, s.slip_cm_std, static_cast<unsigned long long>(s.stances),
       s.slip_path_cm_mean, s.slip_path_cm_std, s.com_height_change_m, s.base_height_mean_m,
       s.base_height_commanded_m, s.base_height_error_m, r.nominal_height_m,
-      s.contact_agreement, r.float_inference ? "yes" : "no", estimate,
+      s.contact_agreement, touchdown, r.float_inference ? "yes" : "no", estimate,
       s.falls, fall_note);
   return buf;
 }

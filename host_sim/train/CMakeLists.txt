@@ -23,14 +23,14 @@ endif()
 quadfx_note_component("trainer" "built" "(quadfx-train)")
 
 # The environment side is free of LibTorch (fast to compile, testable without it).
-add_library(quadfx_train_env STATIC src/locomotion_env.cpp src/reward.cpp)
+add_library(quadfx_train_env STATIC src/locomotion_env.cpp src/reward.cpp src/mirror.cpp)
 target_include_directories(quadfx_train_env PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(quadfx_train_env PUBLIC quadfx_sim PRIVATE quadfx_warnings)
 
 find_package(Threads REQUIRED)
 # One LibTorch translation unit per sub-command, and what they share.
 add_executable(quadfx-train src/main.cpp src/trainer_common.cpp src/policy.cpp src/estimator.cpp src/eval.cpp)
-target_link_libraries(quadfx-train PRIVATE quadfx_train_ppo quadfx_train_env quadfx_modelio CLI11::CLI11
+target_link_libraries(quadfx-train PRIVATE quadfx_train_ppo quadfx_train_env quadfx_modelio CLI11::CLI11 ${CMAKE_DL_LIBS}
   nlohmann_json::nlohmann_json Threads::Threads)
 # plot_rewards.py is found from the executable (no source path is compiled in).
 if(TARGET quadfx-codegen)

@@ -12,21 +12,31 @@ Groups of targets (`--only` takes scenario-key prefixes, e.g. `com_,head_`):
   com_    CoM height: offsets -0.10 .. +0.03 m, trot 0.5 / 1.0 / 1.5 m/s on mu 1.0 and 0.3: the mean
           base height moves by the offset (against the same speed and floor at offset 0) within
           1.5 cm, no falls
-  head_   trot 1.5 m/s, zero yaw command, mu 0.1 and 0.2: heading drift <= 10 deg in every run,
-          yaw-rate error <= 0.15 rad/s RMS, world-frame progress >= 85 % of the commanded distance
-          in every run, no falls
-  gait_   pace, bound, pronk at 1.0 and 1.5 m/s and 2.5 / 3 / 4 Hz on mu 1.0: no falls, speed >=
-          80 % of the command, contact agreement >= 0.90; trot agreement >= 0.90 at 2 / 3 / 4 Hz
-  speed_  trot 3 Hz: 0.3 m/s within 0.1, -1.0 m/s within 0.15, 2.5 m/s at least 2.3
-  track_  trot 1.5 / 2.0 m/s at least 1.35 / 1.8 with no falls; yaw 0.5 rad/s and lateral 0.3 m/s
-          within 0.1; fixed point against float within 3 %
+  head_   zero yaw command, world frame: trot 0.5 / 1.0 / 1.5 / 2.0 and -1.0 m/s on mu 0.1 / 0.2 /
+          0.3 / 1.0: heading drift <= 5 deg on mu >= 0.3 and <= 10 deg on mu 0.1 - 0.2, lateral
+          drift <= 0.5 m (1.0 m on mu <= 0.2), progress 90 - 110 % of the commanded distance, in
+          every run, no falls; the same (10 deg, 0.5 m) for pace, bound and pronk from the gait_
+          runs; speed: trot 1.0 / 1.5 / 2.0 within 7 %, -1.0 within 0.15 (mu 1.0 runs)
+  gait_   pace, bound, pronk at 1.0 and 1.5 m/s and 2.5 / 3 / 4 Hz on mu 1.0, trot 1.0 m/s at 2 / 3 /
+          4 Hz: no falls, speed >= 80 % of the command, contact agreement >= 0.90 (trot 0.93),
+          touchdown lag (measured touchdown after the schedule's) mean <= 10 ms and 95th
+          percentile <= 25 ms
+  yaw_    trot 1.0 m/s with +-0.2 / +-0.4 / +-0.8 rad/s on mu 1.0 and 0.3: mean yaw rate within 15 %
+          (mu 1.0) / 25 % (mu 0.3) of the command, +w and -w within 10 % of each other in
+          magnitude; zero command (head_ runs at 1.0 m/s): mean yaw rate within 0.01 rad/s
+  speed_  trot 3 Hz: 0.3 m/s within 0.1, 2.5 m/s at least 2.3
+  track_  trot 1.5 / 2.0 m/s at least 1.35 / 1.8 with no falls; lateral 0.3 m/s within 0.1; fixed
+          point against float within 3 %
   ada_    adaptive against the same policy at fixed nominal height, trot 1.5 and 2.0 m/s on mu
           0.1 / 0.2 / 0.3: the base drops by at least 80 % of the offset the table chose, slip at
           least 20 % lower, speed at least 95 % of the fixed-height run; on mu 1.0 neither slip nor
           speed worse than fixed height by more than 3 %
-  est_    estimator, trot 1.0 m/s: |estimate - mu| <= 0.1 for mu 0.1 - 0.6, >= 0.75 for mu 0.8 / 1.0;
-          the same within 0.15 with --latency 2 (estl_) and with sensor noise (estn_)
-  switch_ floor switches 1.0 -> 0.2 and 0.2 -> 1.0 at 5 s: the estimate settles within 1.5 s
+  est_    estimator, trot 1.0 m/s: mean estimate after 4 s within 0.1 of mu 0.1 - 1.0 and every
+          seed within 0.15; the same within 0.15 with --latency 2 (estl_) and with sensor noise
+          (estn_)
+  switch_ floor switches both ways (1.0 <-> 0.2, 0.9 <-> 0.15, 0.5 <-> 0.1) at 5.013 s, not a
+          multiple of the policy period: the estimate settles (within 0.1 of the new floor, 0.15
+          above 0.7) within 1.5 s in every seed
 
     host_sim/train/measure_targets.py --sim build/host/bin/quadfx-sim --json targets.json
     host_sim/train/measure_targets.py --first-seed 101 --seeds 100     # held-out seeds
@@ -47,18 +57,24 @@ import tempfile
 from simrun import require_executable, run_summary, write_atomic
 
 SKIP_S = 2.0
+EST_SKIP_S = 4.0  # the estimator rows: the mean after 4 s
 MOTOR_STRENGTH = "0.9:1.1"
 # Sensor noise of the est_ rows with noise (std; quadfx-sim's --gyro-noise etc.).
 NOISE = ["--gyro-noise", "0.05", "--gravity-noise", "0.02", "--joint-noise", "0.005", "--joint-vel-noise", "0.3"]
 COM_OFFSETS = [-0.10, -0.06, -0.03, 0.0, 0.03]
 COM_SPEEDS = [0.5, 1.0, 1.5]
 EST_MUS = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0]
+HEAD_SPEEDS = [0.5, 1.0, 1.5, 2.0, -1.0]
+HEAD_MUS = [0.1, 0.2, 0.3, 1.0]
+YAW_RATES = [0.2, 0.4, 0.8]
+SWITCH_T = 5.013  # s: not a multiple of the 20 ms policy period
+SWITCHES = [(1.0, 0.2), (0.2, 1.0), (0.9, 0.15), (0.15, 0.9), (0.5, 0.1), (0.1, 0.5)]
 
 
-def run(sim, args, seed, seconds, out):
+def run(sim, args, seed, seconds, out, skip=SKIP_S):
     """One seed: the summary, and the time series when `out` is given."""
     extra = ["--out", out] if out else []
-    summary = run_summary(sim, [*args, "--seed", str(seed), "--seconds", f"{seconds:g}", "--skip", f"{SKIP_S:g}",
+    summary = run_summary(sim, [*args, "--seed", str(seed), "--seconds", f"{seconds:g}", "--skip", f"{skip:g}",
                                 "--motor-strength", MOTOR_STRENGTH, *extra])
     rows = None
     if out:
@@ -83,8 +99,8 @@ def settle_s(rows, t_switch, ok):
 
 
 class Scenario:
-    def __init__(self, args, seconds, series=False):
-        self.args, self.seconds, self.series = args, seconds, series
+    def __init__(self, args, seconds, series=False, skip=SKIP_S):
+        self.args, self.seconds, self.series, self.skip = args, seconds, series, skip
         self.runs = []  # (seed, summary, rows)
 
     def mean(self, key):
@@ -112,8 +128,14 @@ def scenarios(T):
             for h in COM_OFFSETS:
                 sc[f"com_{mu}_{v}_{h:+.2f}"] = Scenario(
                     pol + ["--vx", f"{v}", "--freq", "3", "--mu", f"{mu}", "--com-height", f"{h}"], T)
-    for mu in (0.1, 0.2):
-        sc[f"head_{mu}"] = Scenario(pol + ["--vx", "1.5", "--freq", "3", "--mu", f"{mu}"], T)
+    for mu in HEAD_MUS:
+        for v in HEAD_SPEEDS:
+            sc[f"head_{mu}_{v}"] = Scenario(pol + ["--vx", f"{v}", "--freq", "3", "--mu", f"{mu}"], T)
+    for mu in (1.0, 0.3):
+        for w in YAW_RATES:
+            for sign in (1, -1):
+                sc[f"yaw_{mu}_{sign * w:+.1f}"] = Scenario(
+                    pol + ["--vx", "1.0", "--freq", "3", "--mu", f"{mu}", "--wz", f"{sign * w}"], T)
     for g in ("pace", "bound", "pronk"):
         for v in (1.0, 1.5):
             for f in (2.5, 3.0, 4.0):
@@ -121,12 +143,11 @@ def scenarios(T):
                     ["--controller", "policy", "--combine", "multiply", "--gait", g, "--vx", f"{v}", "--freq", f"{f}"], T)
     for f in (2.0, 3.0, 4.0):
         sc[f"gait_trot_1.0_{f}"] = Scenario(pol + ["--vx", "1.0", "--freq", f"{f}"], T)
-    for v in (0.3, -1.0, 2.5):
+    for v in (0.3, 2.5):
         sc[f"speed_{v}"] = Scenario(pol + ["--vx", f"{v}", "--freq", "3"], T)
     sc["track_trot_1.5"] = Scenario(pol + ["--vx", "1.5", "--freq", "3"], T)
     sc["track_trot_1.5_float"] = Scenario(pol + ["--vx", "1.5", "--freq", "3", "--float"], T)
     sc["track_trot_2.0"] = Scenario(pol + ["--vx", "2.0", "--freq", "3"], T)
-    sc["track_yaw"] = Scenario(pol + ["--vx", "0.5", "--wz", "0.5"], T)
     sc["track_lateral"] = Scenario(pol + ["--vy", "0.3"], T)
     for v in (1.5, 2.0):
         for mu in (0.1, 0.2, 0.3, 1.0):
@@ -135,12 +156,12 @@ def scenarios(T):
             sc[f"ada_{v}_{mu}_adaptive"] = Scenario(ada + common, T)
     for mu in EST_MUS:
         common = ada + ["--vx", "1.0", "--freq", "2.5", "--mu", f"{mu}"]
-        sc[f"est_{mu}"] = Scenario(common, T)
-        sc[f"estl_{mu}"] = Scenario(common + ["--latency", "2"], T)
-        sc[f"estn_{mu}"] = Scenario(common + NOISE, T)
+        sc[f"est_{mu}"] = Scenario(common, T, skip=EST_SKIP_S)
+        sc[f"estl_{mu}"] = Scenario(common + ["--latency", "2"], T, skip=EST_SKIP_S)
+        sc[f"estn_{mu}"] = Scenario(common + NOISE, T, skip=EST_SKIP_S)
     sw = ada + ["--vx", "1.0", "--freq", "2.5"]
-    sc["switch_down"] = Scenario(sw + ["--mu", "1.0", "--switch", "5:0.2"], 10.0, series=True)
-    sc["switch_up"] = Scenario(sw + ["--mu", "0.2", "--switch", "5:1.0"], 10.0, series=True)
+    for a, b in SWITCHES:
+        sc[f"switch_{a}_{b}"] = Scenario(sw + ["--mu", f"{a}", "--switch", f"{SWITCH_T}:{b}"], 10.0, series=True)
     return sc
 
 
@@ -169,19 +190,61 @@ def evaluate(sc, n_seeds):
                 falls = s.falls() + sc[base].falls()
                 row("com", f"CoM {h:+.2f} m, trot {v} m/s, mu {mu}: base moves by the offset within 1.5 cm, no falls",
                     f"moved {100 * moved:+.1f} cm (falls {falls})", abs(moved - h) <= 0.015 and falls == 0)
-    for mu in (0.1, 0.2):
-        key = f"head_{mu}"
-        if not have(key):
-            continue
-        s = sc[key]
+    def heading_row(name, s, drift_max, lateral_max):
         drift = s.worst("heading_drift_abs_deg")
-        yaw = s.rms("yaw_rate_error_rms_rad_s")
-        prog = min((x["progress_pct"] if x["progress_pct"] is not None else 0.0) for _, x, _ in s.runs)
-        row("head", f"heading, trot 1.5 m/s mu {mu}: drift <= 10 deg, yaw-rate error <= 0.15 rad/s, progress >= 85 %",
-            f"drift worst {drift:.1f} deg (mean {s.mean('heading_drift_abs_deg'):.1f}), yaw error {yaw:.3f}, "
-            f"progress worst {prog:.1f} %, lateral worst {max(abs(x['lateral_drift_m']) for _, x, _ in s.runs):.2f} m, "
-            f"falls {s.falls()}",
-            drift <= 10.0 and yaw <= 0.15 and prog >= 85.0 and s.falls() == 0)
+        lateral = max(abs(x["lateral_drift_m"]) for _, x, _ in s.runs)
+        progress = [x["progress_pct"] if x["progress_pct"] is not None else 0.0 for _, x, _ in s.runs]
+        row("head", f"heading, {name}: drift <= {drift_max:g} deg, lateral <= {lateral_max:g} m, progress 90 - 110 %",
+            f"drift worst {drift:.1f} deg (mean {s.mean('heading_drift_abs_deg'):.1f}), lateral worst {lateral:.2f} m, "
+            f"progress {min(progress):.1f} - {max(progress):.1f} %, falls {s.falls()}",
+            drift <= drift_max and lateral <= lateral_max and min(progress) >= 90.0 and max(progress) <= 110.0
+            and s.falls() == 0)
+
+    for mu in HEAD_MUS:
+        for v in HEAD_SPEEDS:
+            key = f"head_{mu}_{v}"
+            if have(key):
+                heading_row(f"trot {v} m/s mu {mu}", sc[key], 5.0 if mu >= 0.3 else 10.0, 0.5 if mu > 0.2 else 1.0)
+    for g in ("pace", "bound", "pronk"):
+        for v in (1.0, 1.5):
+            for f in (2.5, 3.0, 4.0):
+                key = f"gait_{g}_{v}_{f}"
+                if have(key):
+                    heading_row(f"{g} {v} m/s {f:g} Hz mu 1.0", sc[key], 10.0, 0.5)
+    for v in (1.0, 1.5, 2.0, -1.0):
+        key = f"head_1.0_{v}"
+        if have(key):
+            s = sc[key]
+            speed = s.mean("speed_mps")
+            ok = abs(speed - v) <= 0.15 if v < 0 else abs(speed - v) <= 0.07 * v
+            row("speed", f"trot {v} m/s mu 1.0: speed (heading frame) within {'0.15' if v < 0 else '7 %'}, no falls",
+                f"{speed:.3f} m/s (seeds {s.worst('speed_mps', min):.3f} - {s.worst('speed_mps'):.3f}), falls {s.falls()}",
+                ok and s.falls() == 0)
+
+    def mean_yaw_rate(s, wz):
+        # the commanded rate plus the heading drift over the window
+        return wz + s.mean_of(lambda x: math.radians(x["heading_drift_deg"]) / x["evaluated_s"])
+
+    for mu in (1.0, 0.3):
+        tol = 0.15 if mu >= 1.0 else 0.25
+        for w in YAW_RATES:
+            pos, neg = f"yaw_{mu}_{w:+.1f}", f"yaw_{mu}_{-w:+.1f}"
+            if not have(pos, neg):
+                continue
+            wp, wn = mean_yaw_rate(sc[pos], w), mean_yaw_rate(sc[neg], -w)
+            falls = sc[pos].falls() + sc[neg].falls()
+            row("yaw", f"yaw +-{w} rad/s, trot 1.0 m/s mu {mu}: within {100 * tol:.0f} % both signs, |+w| and |-w| "
+                "within 10 %", f"{wp:+.3f} / {wn:+.3f} rad/s, falls {falls}",
+                abs(wp - w) <= tol * w and abs(wn + w) <= tol * w and abs(abs(wp) - abs(wn)) <= 0.1 * max(abs(wp), abs(wn))
+                and falls == 0)
+        key = f"head_{mu}_1.0"
+        if have(key):
+            w0 = mean_yaw_rate(sc[key], 0.0)
+            row("yaw", f"yaw 0 rad/s, trot 1.0 m/s mu {mu}: mean yaw rate within 0.01 rad/s", f"{w0:+.4f} rad/s",
+                abs(w0) <= 0.01)
+    def touchdown(s):
+        return s.mean("touchdown_lag_mean_ms"), s.worst("touchdown_lag_p95_ms")
+
     for g in ("pace", "bound", "pronk"):
         for v in (1.0, 1.5):
             for f in (2.5, 3.0, 4.0):
@@ -190,18 +253,21 @@ def evaluate(sc, n_seeds):
                     continue
                 s = sc[key]
                 speed, agree = s.mean("speed_mps"), s.mean("contact_agreement")
-                row("gait", f"{g} {v} m/s {f:g} Hz: no falls, speed >= {0.8 * v:.2f}, agreement >= 0.90",
-                    f"{speed:.3f} m/s, agreement {agree:.3f}, falls {s.falls()}",
-                    s.falls() == 0 and speed >= 0.8 * v and agree >= 0.90)
+                lag, p95 = touchdown(s)
+                row("gait", f"{g} {v} m/s {f:g} Hz: no falls, speed >= {0.8 * v:.2f}, agreement >= 0.90, touchdown lag "
+                    "mean <= 10 ms, p95 <= 25 ms",
+                    f"{speed:.3f} m/s, agreement {agree:.3f}, lag {lag:.1f} ms (p95 worst {p95:.0f}), falls {s.falls()}",
+                    s.falls() == 0 and speed >= 0.8 * v and agree >= 0.90 and lag <= 10.0 and p95 <= 25.0)
     for f in (2.0, 3.0, 4.0):
         key = f"gait_trot_1.0_{f}"
         if have(key):
             s = sc[key]
             agree = s.mean("contact_agreement")
-            row("gait", f"trot 1.0 m/s {f:g} Hz: agreement >= 0.90", f"{agree:.3f}, falls {s.falls()}",
-                agree >= 0.90 and s.falls() == 0)
-    for v, ok, what in [(0.3, lambda x: abs(x - 0.3) <= 0.1, "within 0.1"),
-                        (-1.0, lambda x: abs(x + 1.0) <= 0.15, "within 0.15"), (2.5, lambda x: x >= 2.3, ">= 2.3")]:
+            lag, p95 = touchdown(s)
+            row("gait", f"trot 1.0 m/s {f:g} Hz: agreement >= 0.93, touchdown lag mean <= 10 ms, p95 <= 25 ms",
+                f"agreement {agree:.3f}, lag {lag:.1f} ms (p95 worst {p95:.0f}), falls {s.falls()}",
+                agree >= 0.93 and lag <= 10.0 and p95 <= 25.0 and s.falls() == 0)
+    for v, ok, what in [(0.3, lambda x: abs(x - 0.3) <= 0.1, "within 0.1"), (2.5, lambda x: x >= 2.3, ">= 2.3")]:
         key = f"speed_{v}"
         if have(key):
             s = sc[key]
@@ -213,12 +279,6 @@ def evaluate(sc, n_seeds):
             s = sc[key]
             row("track", f"trot {key[-3:]} m/s: speed >= {need}, no falls", f"{s.mean('speed_mps'):.3f} m/s, falls {s.falls()}",
                 s.mean("speed_mps") >= need and s.falls() == 0)
-    if have("track_yaw"):
-        s = sc["track_yaw"]
-        # mean yaw rate = command + heading drift over the window
-        wz = 0.5 + s.mean_of(lambda x: math.radians(x["heading_drift_deg"]) / x["evaluated_s"])
-        row("track", "yaw 0.5 rad/s: mean rate within 0.1, no falls", f"{wz:.3f} rad/s, falls {s.falls()}",
-            abs(wz - 0.5) <= 0.1 and s.falls() == 0)
     if have("track_lateral"):
         s = sc["track_lateral"]
         # mean speed along the commanded (lateral) direction, world frame
@@ -259,23 +319,22 @@ def evaluate(sc, n_seeds):
                 continue
             s = sc[key]
             est = s.mean("friction_estimate_mean")
-            spread = (s.worst("friction_estimate_mean", min), s.worst("friction_estimate_mean", max))
+            lo, hi = s.worst("friction_estimate_mean", min), s.worst("friction_estimate_mean", max)
             upright = s.falls() == 0
-            measured = f"{est:.3f} (seeds {spread[0]:.2f} - {spread[1]:.2f}, falls {s.falls()})"
-            if mu <= 0.6:
-                row("est", f"estimate, mu {mu}{what}: within {tol:g}", measured, upright and abs(est - mu) <= tol)
-            else:
-                need = 0.75 - (tol - 0.10)
-                row("est", f"estimate, mu {mu}{what}: >= {need:g}", measured, upright and est >= need)
-    for key, name, ok in [("switch_down", "switch 1.0 -> 0.2", lambda e: abs(e - 0.2) <= 0.1),
-                          ("switch_up", "switch 0.2 -> 1.0", lambda e: e >= 0.75)]:
+            seed_tol = tol + 0.05
+            row("est", f"estimate after 4 s, mu {mu}{what}: mean within {tol:g}, every seed within {seed_tol:g}",
+                f"{est:.3f} (seeds {lo:.2f} - {hi:.2f}, falls {s.falls()})",
+                upright and abs(est - mu) <= tol and max(abs(lo - mu), abs(hi - mu)) <= seed_tol)
+    for a, b in SWITCHES:
+        key = f"switch_{a}_{b}"
         if not have(key):
             continue
         s = sc[key]
-        times = [settle_s(r, 5.0, ok) for _, _, r in s.runs]
+        band = 0.15 if b > 0.7 else 0.1
+        times = [settle_s(r, SWITCH_T, lambda e: abs(e - b) <= band) for _, _, r in s.runs]
         settled = sum(1 for t in times if t is not None and t <= 1.5)
         worst = None if any(t is None for t in times) else max(times)
-        row("switch", f"{name} at 5 s: settles within 1.5 s",
+        row("switch", f"switch {a} -> {b} at {SWITCH_T:g} s: within {band:g} of {b} from 1.5 s on, every seed",
             f"{settled} of {len(times)} within 1.5 s, worst {'never' if worst is None else f'{worst:.2f} s'}, "
             f"falls {s.falls()}", worst is not None and worst <= 1.5 and s.falls() == 0)
     return rows
@@ -291,8 +350,8 @@ def main():
     ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per run (switch rows: 10)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="simulator processes at a time")
     ap.add_argument("--json", help="also write the rows as JSON here")
-    ap.add_argument("--only", help="comma-separated scenario-key prefixes (com_, head_, gait_, speed_, track_, ada_, "
-                    "est, switch_); rows whose scenarios did not run are left out")
+    ap.add_argument("--only", help="comma-separated scenario-key prefixes (com_, head_, gait_, yaw_, speed_, track_, "
+                    "ada_, est, switch_); rows whose scenarios did not run are left out")
     ap.add_argument("--weights", help="weights folder for the runs (with --float: the float networks there)")
     ap.add_argument("--float", action="store_true", help="every run in float instead of the generated fixed point")
     args = ap.parse_args()
@@ -300,8 +359,9 @@ def main():
     if args.weights and not os.path.isdir(args.weights):
         print(f"measure_targets: --weights {args.weights}: not a folder", file=sys.stderr)
         sys.exit(2)
-    if args.seeds < 1 or args.first_seed < 0 or not (args.seconds > SKIP_S) or args.jobs < 1:
-        print("measure_targets: --seeds and --jobs must be at least 1, --first-seed at least 0, --seconds above 2",
+    if args.seeds < 1 or args.first_seed < 0 or not (args.seconds > EST_SKIP_S) or args.jobs < 1:
+        print(f"measure_targets: --seeds and --jobs must be at least 1, --first-seed at least 0, --seconds above "
+              f"{EST_SKIP_S:g}",
               file=sys.stderr)
         sys.exit(2)
     sc = scenarios(args.seconds)
@@ -323,7 +383,7 @@ def main():
         for key, s in sc.items():
             for seed in seeds:
                 out = os.path.join(tmp, f"{key}-{seed}") if s.series else None
-                futs[pool.submit(run, args.sim, s.args, seed, min(s.seconds, args.seconds), out)] = (s, seed)
+                futs[pool.submit(run, args.sim, s.args, seed, min(s.seconds, args.seconds), out, s.skip)] = (s, seed)
         done = 0
         for fut in cf.as_completed(futs):
             s, seed = futs[fut]

@@ -23,8 +23,9 @@
 #              QUADFX_COM_ITERATIONS (default 6894: end of the CoM stage at weight -50),
 #              QUADFX_FINAL1, QUADFX_FINAL2, QUADFX_FINAL3 (7400, 7700, 8125: where the all-gaits
 #              stage raises the velocity and CoM weights, then rewards the shaped command),
-#              QUADFX_FINAL_ITERATIONS (default 9225: end of the all-gaits stage, the committed
-#              policy),
+#              QUADFX_FINAL_ITERATIONS (default 9225: end of the all-gaits stage),
+#              QUADFX_HEADING_ITERATIONS (default 10725: end of the heading stage, the committed
+#              policy), QUADFX_HEADING_GAIN (default 1.0: the heading hold it trains with),
 #              QUADFX_FALL_PENALTY (default 20: reward -P on a fall in the two slippery-trot stages),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
@@ -124,7 +125,19 @@ if [[ $smoke == 0 ]]; then
   # command as PolicyCore shapes it (0.5 m/s^2), which the policy sees: the ramp after each
   # resample had paid for running ahead (trot 1.0 m/s ran 1.3).
   policy_stage "$run/com" "${QUADFX_FINAL_ITERATIONS:-9225}" "${final[@]}" --reward-weight com_height=-160 \
-    --reward-weight planar_velocity=0.8 --velocity-target shaped \
+    --reward-weight planar_velocity=0.8 --velocity-target shaped --export-dir "$run/com-policy"
+  # The heading stage, a new run from the all-gaits policy: the controller's heading hold in the
+  # loop (the yaw-rate command the policy sees and is paid to follow comes from the heading
+  # error, gain 1 /s) with a reward on the hold's heading error itself, a sharper velocity
+  # kernel, straight-line commands on 40 % of draws, and the left-right mirror loss (the robot
+  # and its gaits are symmetric; the policy before it turned left under a zero command and hardly
+  # right under a negative one). The entropy bonus is cut to 0.002: at 0.01 the action noise grew
+  # from 0.52 to 0.64 in 300 iterations and falls with it.
+  heading=("${final[@]}" --reward-weight com_height=-160 --reward-weight planar_velocity=0.8 --velocity-target shaped
+           --heading-gain "${QUADFX_HEADING_GAIN:-1.0}" --reward-weight heading=0.5 --vel-sigma 0.1 --straight-share 0.4
+           --mirror-weight 1.0 --entropy-coef 0.002)
+  policy_stage "$run/heading" "${QUADFX_HEADING_ITERATIONS:-10725}" "${heading[@]}" \
+    --init-from "$run/com-policy/policy.safetensors" --critic-warmup 30 \
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
@@ -156,7 +169,7 @@ else
   policy_stage "$run/com" 10 --init-from "$run/touchdown-policy/policy.safetensors" --critic-warmup 1 --trot-share 1.0 \
     --com-cue 0 --reward-weight com_height=-50 --no-export
   policy_stage "$run/com" 11 --trot-share 0.4 --other-gaits-freq-min 2.5 --reward-weight com_height=-50 \
-    --reward-weight yaw_rate=0.3 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+    --reward-weight yaw_rate=0.3 --heading-gain 1.0 --reward-weight heading=0.5 --mirror-weight 1.0 --entropy-coef 0.002 --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
   # The stance-airborne term is weighted in by its option only (a weighted mean of 0 without it).
   airborne() {  # airborne PROGRESS_CSV: the last row's weighted stance-airborne reward
     awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == "rew_stance_airborne") c = i } END { print $c }' "$1"

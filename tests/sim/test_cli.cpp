@@ -66,6 +66,49 @@ TEST(Cli, RejectsBadValuesNamingThem) {
   expect_error("--plot", "--plot needs --out");
 }
 
+// Values CLI11 would have taken silently: "" as 0, -1 wrapped to 2^64 - 1, a switch after the
+// run's end, a CoM offset the body cannot reach. Each exits 2 naming the option.
+TEST(Cli, RefusesValuesThatWouldBeTakenSilently) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"--vx ''", "--vx: empty value"},
+      {"--com-height ''", "--com-height: empty value"},
+      {"--seed -1", "--seed: not a non-negative integer: '-1'"},
+      {"--switch 1:0.2", "--switch 1:0.2: T 1 s is not before the end of the run (--seconds 1)"},
+      {"--switch 5:0.2", "the switch would never happen"},
+      {"--com-height -0.45", "--com-height -0.45: the CoM height offset the body can reach must be in -0.12 .. 0.05 m"},
+      {"--com-height 0.08", "--com-height 0.08"},
+  };
+  for (const auto& [args, message] : cases) {
+    const Outcome o = run(std::string("run --controller stand --seconds 1 ") + args);
+    EXPECT_EQ(o.exit_code, 2) << args << ": " << o.out;
+    EXPECT_NE(o.out.find(message), std::string::npos) << args << " printed: " << o.out;
+  }
+  EXPECT_EQ(run("run --controller stand --seconds 1 --com-height -0.12 --switch 0.5:0.2").exit_code, 0);
+}
+
+// A run that ends before the evaluation window opens (here: 1 s against the default 2 s skip)
+// says so: evaluation_window_reached false in the JSON, "no metrics" instead of the figures in
+// the table; with the window reached, the world-frame figures lead summary.json.
+TEST(Cli, RunThatNeverReachesTheWindowSaysSo) {
+  const Outcome j = run("run --controller reference --vx 0.5 --seconds 1 --json", false);
+  ASSERT_EQ(j.exit_code, 0) << j.out;
+  const auto s = nlohmann::json::parse(j.out);
+  EXPECT_EQ(s["evaluation_window_reached"], false);
+  EXPECT_EQ(s["falls"], 0);
+  const Outcome t = run("run --controller reference --vx 0.5 --seconds 1");
+  EXPECT_NE(t.out.find("no metrics       the run ended at 1.00 s, before the evaluation window opened at 2.00 s"),
+            std::string::npos) << t.out;
+  EXPECT_EQ(t.out.find("foot slip"), std::string::npos) << t.out;
+
+  const Outcome ok = run("run --controller reference --vx 0.5 --seconds 3 --json", false);
+  ASSERT_EQ(ok.exit_code, 0) << ok.out;
+  EXPECT_EQ(ok.out.find("{\n  \"progress_pct\": "), 0u) << ok.out.substr(0, 200);
+  const auto so = nlohmann::json::parse(ok.out);
+  EXPECT_EQ(so["evaluation_window_reached"], true);
+  EXPECT_TRUE(so["speed_mps"].is_number());
+  EXPECT_TRUE(so["touchdown_lag_mean_ms"].is_number());
+}
+
 TEST(Cli, HelpListsTheOptions) {
   const Outcome o = run("run --help");
   EXPECT_EQ(o.exit_code, 0);
@@ -179,13 +222,13 @@ TEST(Cli, SimAndHilRejectBadOptionsWithTheSameMessage) {
 // quadfx-hil prints the same summary: the inference mode and, for the adaptive firmware, the
 // friction estimate it sent in its Telemetry frames.
 TEST(Cli, HilSummaryCarriesTheDecisionLayer) {
-  const Outcome ref = run_exe(QUADFX_HIL_EXE, "--board host --controller reference --vx 0.5 --seconds 1 --json", false);
+  const Outcome ref = run_exe(QUADFX_HIL_EXE, "--board host --controller reference --vx 0.5 --seconds 1 --skip 0.5 --json", false);
   ASSERT_EQ(ref.exit_code, 0) << ref.out;
   const auto jr = nlohmann::json::parse(ref.out);
   EXPECT_EQ(jr["float_inference"], false);
   EXPECT_TRUE(jr["friction_estimate_mean"].is_null());
   EXPECT_TRUE(jr["decision_com_height_offset_m_mean"].is_null());
-  const Outcome table = run_exe(QUADFX_HIL_EXE, "--board host --controller reference --vx 0.5 --seconds 1");
+  const Outcome table = run_exe(QUADFX_HIL_EXE, "--board host --controller reference --vx 0.5 --seconds 1 --skip 0.5");
   EXPECT_NE(table.out.find("friction est     none"), std::string::npos) << table.out;
 
   const Outcome ad = run_exe(QUADFX_HIL_EXE, "--board host --controller adaptive --vx 1.0 --freq 3 --seconds 3 --skip 1 "

@@ -19,7 +19,7 @@ if(TARGET quadfx_train_env)
   target_link_libraries(quadfx_test_train_reward PRIVATE quadfx_train_env GTest::gtest_main)
   gtest_discover_tests(quadfx_test_train_reward TEST_PREFIX "train." PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
-  add_executable(quadfx_test_train_env test_env.cpp)
+  add_executable(quadfx_test_train_env test_env.cpp test_mirror.cpp)
   target_link_libraries(quadfx_test_train_env PRIVATE quadfx_train_env GTest::gtest_main)
   gtest_discover_tests(quadfx_test_train_env TEST_PREFIX "train." PROPERTIES LABELS functional
     DISCOVERY_TIMEOUT 60)

@@ -35,7 +35,7 @@ TEST(Reward, StillRecordHasOnlyTheTrackingKernels) {
   const StepReward s = reward_terms(r, RewardConfig::quadfx(), robot());
   ASSERT_TRUE(s.finite);
   for (int k = 0; k < kNumRewardTerms; ++k) {
-    const double want = (k == kRewPlanarVel || k == kRewYawRate) ? 1.0 : 0.0;
+    const double want = (k == kRewPlanarVel || k == kRewYawRate || k == kRewHeading) ? 1.0 : 0.0;
     EXPECT_DOUBLE_EQ(s.terms.raw[static_cast<std::size_t>(k)], want) << kRewardTerms[static_cast<std::size_t>(k)].name;
   }
 }
@@ -60,6 +60,17 @@ TEST(Reward, YawRateKernel) {
   c.sigma_yaw = 0.05;
   EXPECT_NEAR(reward::yaw_rate(r, c, robot()), std::exp(-0.01 / 0.05), 1e-6);
   EXPECT_NEAR(via_table(r, kRewYawRate, c), 0.818731, 1e-6);
+}
+
+TEST(Reward, HeadingKernelOnTheHoldsError) {
+  StepRecord r = still_record();
+  r.heading_error_rad = -0.1f;  // 0.1 rad off, sigma 0.01 rad^2: exp(-1)
+  r.yaw_rate_rad_s = 0.3f;      // the instantaneous rate plays no part
+  RewardConfig c;
+  c.sigma_heading = 0.01;
+  EXPECT_NEAR(reward::heading(r, c, robot()), std::exp(-1.0), 1e-6);
+  EXPECT_NEAR(via_table(r, kRewHeading, c), 0.367879, 1e-6);
+  EXPECT_EQ(RewardConfig::quadfx().weight[kRewHeading], 0.0);  // not in Table 3: off unless asked for
 }
 
 TEST(Reward, ComHeightAgainstTheCommandedHeight) {

@@ -56,7 +56,13 @@ int quadfx::hil::hil_main(int argc, char** argv) {
   app.add_flag("--require-bit-identical", require_bit_identical,
                "exit 4 unless the network outputs equal the host loop's bit for bit whenever their inputs do");
   app.add_flag("--skip-missing-firmware", skip_missing, "exit 77 (CTest: skipped) when the firmware ELF does not exist");
-  CLI11_PARSE(app, argc, argv);
+  // Exit status of a bad command line: 2, naming the option (CLI11's own codes are 100+).
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
   if (skip_missing && o.board != "host") {
     const std::string elf = o.firmware_elf.empty() ? quadfx::hil::default_firmware_path(o.board, o.controller) : o.firmware_elf;
     if (!std::filesystem::exists(elf)) {

@@ -110,7 +110,7 @@ EstimatorData collect_estimator_data(OnPolicyRunner& runner, LocomotionEnv& env,
 
 int run_estimator(const EstimatorOptions& o) {
   try {
-    torch::set_num_threads(std::max(1, o.torch_threads));
+    set_compute_threads(o.torch_threads);
     torch::manual_seed(o.seed);
     const fs::path ckpt(o.policy_checkpoint);
     if (!fs::exists(ckpt)) {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "quadfx/fw/gait.hpp"
+#include "quadfx/fw/policy_core.hpp"
 #include "quadfx/sim/metrics.hpp"
 #include "trainer_common.hpp"
 
@@ -12,7 +13,7 @@ namespace quadfx::train {
 
 int run_eval(const EvalOptions& o) {
   try {
-    torch::set_num_threads(1);
+    set_compute_threads(1);
     const fs::path ckpt(o.policy_checkpoint);
     if (!fs::exists(ckpt)) {
       std::fprintf(stderr, "quadfx-train eval: policy checkpoint %s not found\n", ckpt.string().c_str());
@@ -39,7 +40,14 @@ int run_eval(const EvalOptions& o) {
     ec.resample_s = 1e6f;
     ec.curriculum = false;
     ec.ranges.added_mass_min_kg = ec.ranges.added_mass_max_kg = 0.0f;
-    ec.ranges.motor_strength_min = ec.ranges.motor_strength_max = 1.0f;
+    if (o.motor_strength_min > o.motor_strength_max) {
+      std::fprintf(stderr, "quadfx-train eval: --motor-strength-min %g is above --motor-strength-max %g\n",
+                   static_cast<double>(o.motor_strength_min), static_cast<double>(o.motor_strength_max));
+      return 2;
+    }
+    ec.ranges.motor_strength_min = o.motor_strength_min;
+    ec.ranges.motor_strength_max = o.motor_strength_max;
+    ec.heading_gain = o.heading_gain >= 0.0f ? o.heading_gain : fw::PolicyConfig{}.heading_gain;
     ec.stagger_episodes = false;  // every robot's episode starts at t = 0 and outlasts the run
     LocomotionEnv env(ec);
     OnPolicyRunner runner(env, ppo_config(parse_hidden(po.hidden), po), o.seed);
@@ -79,10 +87,12 @@ int run_eval(const EvalOptions& o) {
     const sim::Summary& s = p.pooled;
     std::printf("eval %s %s vx %.2f vy %.2f wz %.2f f %.1f mu %.2f (%s), %d robots x %.0f s (first 2 s skipped): "
                 "speed %.3f m/s (std over robots %.3f), tracking rms vx %.3f vy %.3f wz %.3f, slip %.3f +- %.3f cm, "
-                "falls %d\n",
+                "falls %d; world frame: progress %.1f %%, heading drift %.1f deg (mean |.| %.1f), lateral drift %.2f m, "
+                "contact agreement %.3f\n",
                 ckpt.string().c_str(), o.gait.c_str(), o.vx, o.vy, o.wz, o.freq, o.mu, o.combine.c_str(), n, o.seconds,
                 s.speed_mps, p.speed_std_over_runs_mps, s.vx_error_rms_mps, s.vy_error_rms_mps,
-                s.yaw_rate_error_rms_rad_s, s.slip_cm_mean, s.slip_cm_std, s.falls);
+                s.yaw_rate_error_rms_rad_s, s.slip_cm_mean, s.slip_cm_std, s.falls, s.progress_pct,
+                s.heading_drift_deg, s.heading_drift_abs_deg, s.lateral_drift_m, s.contact_agreement);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "quadfx-train eval: %s\n", e.what());

@@ -1,6 +1,7 @@
 #include "quadfx/train/locomotion_env.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <optional>
 #include <cmath>
 #include <sstream>
@@ -113,6 +114,9 @@ struct LocomotionEnv::Instance {
   std::array<double, kNumRewardTerms> term_sum{};
   double steps_logged = 0, episodes = 0, falls = 0, track_raw = 0, loop_ends = 0;
   double cur_steps = 0, cur_episodes = 0, cur_falls = 0, cur_track = 0;  // curriculum window
+  // Thread time of the step's parts since the last take_log(), s: Bullet (apply + step), the
+  // board's loop (run_period and the look-ahead), measurement + reward + bookkeeping, resets.
+  double physics_s = 0, controller_s = 0, reward_s = 0, reset_s = 0;
 };
 
 LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
@@ -361,6 +365,10 @@ void LocomotionEnv::measure_period(Instance& e, StepRecord& rec) {
 
 void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, float* critic_obs,
                                   float& reward, std::uint8_t& done, std::uint8_t& time_out) {
+  using clock = std::chrono::steady_clock;
+  auto seconds_since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
+  const auto t_start = clock::now();
+  double physics = 0.0, controller = 0.0, reset = 0.0;
   const fw::RobotDescription& robot = fw::kGo1;
   const RewardConfig& rc = config_.reward;
   StepRecord rec;
@@ -373,10 +381,14 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   e.seam.set_action(action);
   const std::uint64_t calls = e.seam.calls();
   for (int k = 0; k < fw::Rates::kDecimation; ++k) {
+    auto t = clock::now();
     const fw::Actuation& act = e.loop->run_period(e.world.sensors(), e.cmd, ++e.tick);
     if (k == 0) rec.desired_contact = e.ctrl.core().reference().desired_contact();
+    controller += seconds_since(t);
+    t = clock::now();
     e.world.apply(act);
     e.world.step();
+    physics += seconds_since(t);
     measure_period(e, rec);
   }
   // The learner's action went in once; otherwise the supervisor did not run the controller
@@ -388,6 +400,10 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
     rec.commands.vx_mps = v.x;
     rec.commands.vy_mps = v.y;
   }
+  // With the heading hold on, the yaw rate the policy sees (and is paid to follow) is the
+  // hold's, derived from the heading error each policy step (legged_gym's heading command).
+  if (e.ctrl.core().config().heading_gain > 0.0f) rec.commands.wz_rad_s = e.ctrl.core().held_yaw_rate();
+  rec.heading_error_rad = e.ctrl.core().heading_error_rad();
   const sim::GroundTruth& gt = e.world.truth();
   rec.base_vel_yaw_mps = gt.base_lin_vel_yaw_mps;
   rec.yaw_rate_rad_s = gt.base_omega_yaw_rad_s[2];
@@ -425,7 +441,9 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
       sample_commands(e);
       e.next_resample += static_cast<int>(std::lround(config_.resample_s * fw::Rates::kPolicyHz));
     }
+    const auto t_look = clock::now();
     loop_ok = look_ahead(e);  // the next observation, from the next period's network call
+    controller += seconds_since(t_look);
     terminated = !loop_ok;
   }
   done = (terminated || timed_out) ? 1 : 0;
@@ -439,9 +457,15 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
       if (!loop_ok) e.loop_ends += 1;
     }
     e.metrics_open = false;
+    const auto t_reset = clock::now();
     reset_instance(e);
+    reset = seconds_since(t_reset);
+    e.reset_s += reset;
   }
   write_obs(e, obs, critic_obs);
+  e.physics_s += physics;
+  e.controller_s += controller;
+  e.reward_s += seconds_since(t_start) - physics - controller - reset;
 }
 
 void LocomotionEnv::step(const float* actions, float* obs, float* critic_obs, float* rewards,
@@ -466,8 +490,14 @@ void LocomotionEnv::anchor_weights(float* w) const {
 LogItems LocomotionEnv::take_log() {
   std::array<double, kNumRewardTerms> sum{};
   double steps = 0, episodes = 0, falls = 0, track = 0, loop_ends = 0;
+  double physics = 0, controller = 0, reward_time = 0, reset = 0;
   for (auto& p : envs_) {
     Instance& e = *p;
+    physics += e.physics_s;
+    controller += e.controller_s;
+    reward_time += e.reward_s;
+    reset += e.reset_s;
+    e.physics_s = e.controller_s = e.reward_s = e.reset_s = 0;
     for (int k = 0; k < kNumRewardTerms; ++k) sum[k] += e.term_sum[k];
     steps += e.steps_logged;
     episodes += e.episodes;
@@ -496,6 +526,12 @@ LogItems LocomotionEnv::take_log() {
   out.emplace_back("survival_steps", steps / std::max(1.0, falls));  // policy steps per fall
   out.emplace_back("level", level_);
   out.emplace_back("loop_ends", loop_ends);  // episodes the supervisor ended (not a fall)
+  // Thread seconds of the environment steps since the last call, summed over the envs (on T
+  // threads the wall share is about this / T).
+  out.emplace_back("cpu_physics_s", physics);
+  out.emplace_back("cpu_controller_s", controller);
+  out.emplace_back("cpu_reward_s", reward_time);
+  out.emplace_back("cpu_reset_s", reset);
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "quadfx/fw/policy_core.hpp"
 #include "quadfx/train/app.hpp"
 #include "quadfx/train/locomotion_env.hpp"
 #include "trainer_common.hpp"
@@ -167,6 +168,20 @@ int main(int argc, char** argv) {
   pol->add_option("--straight-share", po.straight_share,
                   "share of commands with no lateral speed and no yaw rate (forward speed kept)")
       ->check(range(0.0, 1.0))->capture_default_str();
+  pol->add_option("--heading-gain", po.heading_gain,
+                  "heading hold in the loop, (rad/s) per rad: the yaw-rate command the policy sees and is "
+                  "rewarded against comes from the heading error (0: the caller's yaw rate)")
+      ->check(range(0.0, 5.0))->capture_default_str();
+  pol->add_option("--vel-sigma", po.vel_sigma, "(m/s)^2 of the planar-velocity tracking kernel exp(-|e|^2/sigma)")
+      ->check(range(1e-3, 10.0))->capture_default_str();
+  pol->add_option("--yaw-sigma", po.yaw_sigma, "(rad/s)^2 of the yaw-rate tracking kernel exp(-e^2/sigma)")
+      ->check(range(1e-4, 1.0))->capture_default_str();
+  pol->add_option("--mirror-weight", po.mirror_weight,
+                  "coefficient of the left-right mirror loss on the actor (0: off)")
+      ->check(range(0.0, 100.0))->capture_default_str();
+  pol->add_option("--entropy-coef", po.entropy_coef,
+                  "PPO entropy bonus per action dimension (it raises the action noise while the policy gradient is weak)")
+      ->check(range(0.0, 1.0))->capture_default_str();
   pol->add_option("--init-from", po.init_from,
                   "start a new run from an exported policy (e.g. weights/policy.safetensors): actor, "
                   "normaliser, std; fresh critic")
@@ -280,6 +295,13 @@ int main(int argc, char** argv) {
   ev->add_option("--combine", vo.combine, "average or multiply")->capture_default_str();
   ev->add_option("--threads", vo.threads)->check(range(1, 64))->capture_default_str();
   ev->add_option("--seed", vo.seed)->capture_default_str();
+  ev->add_option("--heading-gain", vo.heading_gain,
+                 "the controller's heading hold, (rad/s) per rad (0: off; default: the firmware's, " +
+                     std::to_string(quadfx::fw::PolicyConfig{}.heading_gain).substr(0, 4) + ")")
+      ->check(range(0.0, 5.0));
+  ev->add_option("--motor-strength-min", vo.motor_strength_min, "motor strength drawn per joint from [min, max]")
+      ->check(range(0.5, 1.5))->capture_default_str();
+  ev->add_option("--motor-strength-max", vo.motor_strength_max)->check(range(0.5, 1.5))->capture_default_str();
 
   // Exit status: 0 done (or --help), 2 a bad command line, 1 the run failed.
   try {

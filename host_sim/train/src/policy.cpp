@@ -100,7 +100,7 @@ int export_policy(OnPolicyRunner& runner, const PolicyOptions& o, const std::vec
 // -------------------------------------------------------------------------------------------
 int run_policy(const PolicyOptions& o) {
   try {
-    torch::set_num_threads(std::max(1, o.torch_threads));
+    set_compute_threads(o.torch_threads);
     const std::vector<int> hidden = parse_hidden(o.hidden);
     const fs::path out(o.out);
     const fs::path ckpt = out / "checkpoint.pt", csv = out / "progress.csv", png = out / "reward_curves.png";
@@ -119,7 +119,8 @@ int run_policy(const PolicyOptions& o) {
                 {"steps_per_env", o.steps_per_env}, {"init_std", o.init_std}, {"episode_s", o.episode_s},
                 {"tracking_scale", o.tracking_scale}, {"stance_vel_sigma", o.stance_vel_sigma},
                 {"stance_airborne_weight", o.stance_airborne_weight}, {"fall_penalty", o.fall_penalty},
-                {"velocity_target", o.velocity_target},
+                {"velocity_target", o.velocity_target}, {"heading_gain", o.heading_gain},
+                {"yaw_sigma", o.yaw_sigma}, {"vel_sigma", o.vel_sigma}, {"entropy_coef", o.entropy_coef}, {"mirror_weight", o.mirror_weight},
                 {"reward_weights", o.reward_weights}};
     if (o.resume && fs::exists(ckpt)) {
       const json old = read_train_config(out);
@@ -149,6 +150,11 @@ int run_policy(const PolicyOptions& o) {
     if (ec.ranges.other_gait_vx_min > ec.ranges.other_gait_vx_max) {
       std::fprintf(stderr, "quadfx-train policy: --other-gaits-vx-min %g is above --other-gaits-vx-max %g\n",
                    static_cast<double>(ec.ranges.other_gait_vx_min), static_cast<double>(ec.ranges.other_gait_vx_max));
+      return 2;
+    }
+    if (ec.reward.weight[kRewHeading] != 0.0 && ec.heading_gain <= 0.0f) {
+      std::fprintf(stderr, "quadfx-train policy: --reward-weight heading needs --heading-gain > 0 (without the hold "
+                           "there is no heading error: the term would pay its full weight on every step)\n");
       return 2;
     }
     if (o.anchor_weight > 0.0f && o.anchor.empty()) {
@@ -217,11 +223,15 @@ int run_policy(const PolicyOptions& o) {
               {"mean_step_reward", it.mean_step_reward}, {"kl", it.update.kl},
               {"learning_rate", it.update.learning_rate}, {"value_loss", it.update.value_loss},
               {"surrogate_loss", it.update.surrogate_loss}, {"entropy", it.update.entropy},
-              {"action_std", astd}, {"anchor_loss", it.update.anchor_loss}};
+              {"action_std", astd}, {"anchor_loss", it.update.anchor_loss},
+              {"mirror_loss", it.update.mirror_loss}, {"policy_s", it.policy_s},
+              {"forward_s", it.update.forward_s}, {"backward_s", it.update.backward_s},
+              {"optimizer_s", it.update.optimizer_s}, {"kl_s", it.update.kl_s}};
           if (columns.empty()) {
             columns = {"iteration", "samples", "steps_per_s", "collect_s", "learn_s", "mean_return",
                        "mean_episode_len", "mean_step_reward", "kl", "learning_rate", "value_loss",
-                       "surrogate_loss", "entropy", "action_std", "anchor_loss"};
+                       "surrogate_loss", "entropy", "action_std", "anchor_loss", "mirror_loss", "policy_s",
+                       "forward_s", "backward_s", "optimizer_s", "kl_s"};
             for (const auto& kv : it.env_log) columns.push_back(kv.first);
             for (size_t c = 0; c < columns.size(); ++c) log << (c ? "," : "") << columns[c];
             log << "\n";
@@ -259,7 +269,7 @@ int run_policy(const PolicyOptions& o) {
 
 int export_policy_only(const PolicyOptions& o) {
   try {
-    torch::set_num_threads(std::max(1, o.torch_threads));
+    set_compute_threads(o.torch_threads);
     const fs::path out(o.out), ckpt = out / "checkpoint.pt";
     if (!fs::exists(ckpt)) {
       std::fprintf(stderr, "quadfx-train export: no checkpoint at %s\n", ckpt.string().c_str());

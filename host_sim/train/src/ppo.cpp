@@ -139,6 +139,34 @@ Ppo::Ppo(int obs_dim, int critic_obs_dim, int act_dim, const PpoConfig& cfg)
       lr_(cfg.learning_rate) {
   optimizer_ = std::make_unique<torch::optim::Adam>(model_->parameters(),
                                                     torch::optim::AdamOptions(cfg.learning_rate));
+  if (cfg.mirror_coef > 0.0f) {
+    if (static_cast<int>(cfg.mirror_obs_source.size()) != obs_dim ||
+        static_cast<int>(cfg.mirror_obs_sign.size()) != obs_dim ||
+        static_cast<int>(cfg.mirror_act_source.size()) != act_dim ||
+        static_cast<int>(cfg.mirror_act_sign.size()) != act_dim) {
+      throw std::invalid_argument("Ppo: mirror_coef > 0 needs observation and action mirror maps of the model's sizes");
+    }
+    auto longs = [](const std::vector<std::int64_t>& v) { return torch::tensor(v, torch::kLong); };
+    auto floats = [](const std::vector<float>& v) { return torch::tensor(v, torch::kFloat); };
+    mirror_obs_src_ = longs(cfg.mirror_obs_source);
+    mirror_obs_sign_ = floats(cfg.mirror_obs_sign);
+    mirror_act_src_ = longs(cfg.mirror_act_source);
+    mirror_act_sign_ = floats(cfg.mirror_act_sign);
+  }
+}
+
+torch::Tensor Ppo::mirror_loss(const torch::Tensor& norm_obs, const torch::Tensor& mu) {
+  // Back to raw units (the normaliser is affine), mirror, normalise again: the maps are defined
+  // on physical quantities, the statistics need not be symmetric.
+  torch::Tensor mirrored;
+  {
+    torch::NoGradGuard ng;
+    const auto raw = cfg_.normalize_obs ? norm_obs * obs_norm_->stddev() + obs_norm_->mean : norm_obs;
+    mirrored = norm_obs_stats(raw.index_select(1, mirror_obs_src_) * mirror_obs_sign_);
+  }
+  const auto mu_of_mirror = model_->action_mean(mirrored);
+  const auto mirror_of_mu = mu.index_select(1, mirror_act_src_) * mirror_act_sign_;
+  return (mu_of_mirror - mirror_of_mu).pow(2).sum(-1).mean();
 }
 
 void Ppo::set_learning_rate(double lr) {
@@ -155,6 +183,12 @@ torch::Tensor Ppo::norm_obs(const torch::Tensor& obs, bool update) {
   return cfg_.obs_clip > 0 ? n.clamp(-cfg_.obs_clip, cfg_.obs_clip) : n;
 }
 
+torch::Tensor Ppo::norm_obs_stats(const torch::Tensor& obs) const {
+  if (!cfg_.normalize_obs) return obs;
+  auto n = obs_norm_->normalize(obs);
+  return cfg_.obs_clip > 0 ? n.clamp(-cfg_.obs_clip, cfg_.obs_clip) : n;
+}
+
 torch::Tensor Ppo::norm_critic_obs(const torch::Tensor& obs, bool update) {
   if (!cfg_.normalize_obs) return obs;
   if (update) critic_norm_->update(obs);
@@ -163,6 +197,8 @@ torch::Tensor Ppo::norm_critic_obs(const torch::Tensor& obs, bool update) {
 }
 
 UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
+  using clock = std::chrono::steady_clock;
+  auto seconds_since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
   const int64_t batch = static_cast<int64_t>(s.steps) * s.envs;
   const int64_t mb = batch / cfg_.minibatches;
   auto obs = s.obs.reshape({batch, -1});
@@ -177,12 +213,14 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
   auto anchor_mu = s.anchor_mu.reshape({batch, -1});
   auto anchor_w = s.anchor_w.reshape({batch});
   const bool anchored = cfg_.anchor_coef > 0.0f && anchor_w.sum().item<double>() > 0.0;
+  const bool mirrored = cfg_.mirror_coef > 0.0f && !actor_frozen;
 
   UpdateStats st;
   int n_updates = 0;
   for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
     const auto perm = torch::randperm(batch, torch::kLong);
     for (int m = 0; m < cfg_.minibatches; ++m) {
+      auto t = clock::now();
       const auto idx = perm.slice(0, m * mb, (m + 1) * mb);
       const auto o = obs.index_select(0, idx);
       const auto co = cobs.index_select(0, idx);
@@ -192,7 +230,9 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
       const auto logp = gaussian_log_prob(a, mu, sigma);
       const auto value = model_->value(co).squeeze(-1);
       const auto entropy = gaussian_entropy(sigma).mean();
+      st.forward_s += seconds_since(t);
 
+      t = clock::now();
       double kl_mean = 0.0;
       {
         torch::NoGradGuard ng;
@@ -207,7 +247,9 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
           set_learning_rate(std::min<double>(cfg_.lr_max, lr_ * 1.5));
         }
       }
+      st.kl_s += seconds_since(t);
 
+      t = clock::now();
       const auto adv_b = adv.index_select(0, idx);
       const auto ratio = torch::exp(logp - old_logp.index_select(0, idx));
       const auto surr = -adv_b * ratio;
@@ -229,10 +271,21 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
         loss = loss + cfg_.anchor_coef * anchor_loss;
         st.anchor_loss += anchor_loss.item<double>();
       }
+      if (mirrored) {
+        const auto ml = mirror_loss(o, mu);
+        loss = loss + cfg_.mirror_coef * ml;
+        st.mirror_loss += ml.item<double>();
+      }
+      st.forward_s += seconds_since(t);
+
+      t = clock::now();
       optimizer_->zero_grad();
       loss.backward();
+      st.backward_s += seconds_since(t);
+      t = clock::now();
       torch::nn::utils::clip_grad_norm_(model_->parameters(), cfg_.max_grad_norm);
       optimizer_->step();
+      st.optimizer_s += seconds_since(t);
 
       st.value_loss += value_loss.item<double>();
       st.surrogate_loss += surrogate_loss.item<double>();
@@ -247,6 +300,7 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
     st.entropy /= n_updates;
     st.kl /= n_updates;
     st.anchor_loss /= n_updates;
+    st.mirror_loss /= n_updates;
   }
   st.learning_rate = lr_;
   return st;
@@ -295,9 +349,11 @@ void OnPolicyRunner::learn(int until_iteration,
     env_.on_iteration(iteration_);
     storage_.clear();
     double reward_sum = 0.0;
+    double policy_s = 0.0;
     {
       torch::NoGradGuard ng;
       for (int t = 0; t < storage_.steps; ++t) {
+        const auto tp = clock::now();
         const auto obs_raw = torch::from_blob(obs_.data(), {n, od}).clone();
         const auto cobs_raw = torch::from_blob(critic_obs_.data(), {n, cd}).clone();
         const auto o = ppo_.norm_obs(obs_raw, true);
@@ -322,6 +378,7 @@ void OnPolicyRunner::learn(int until_iteration,
 
         const auto a_c = a.contiguous();
         std::copy(a_c.data_ptr<float>(), a_c.data_ptr<float>() + act_buf.size(), act_buf.begin());
+        policy_s += std::chrono::duration<double>(clock::now() - tp).count();
         env_.step(act_buf.data(), obs_.data(), critic_obs_.data(), rewards_.data(), dones_.data(),
                   time_outs_.data());
 
@@ -366,6 +423,7 @@ void OnPolicyRunner::learn(int until_iteration,
     info.total_iterations = until_iteration;
     info.collect_s = std::chrono::duration<double>(t1 - t0).count();
     info.learn_s = std::chrono::duration<double>(t2 - t1).count();
+    info.policy_s = policy_s;
     info.steps_per_s = static_cast<double>(n) * storage_.steps / (info.collect_s + info.learn_s);
     for (double x : ret_window) info.mean_return += x;
     for (double x : len_window) info.mean_episode_len += x;

@@ -29,6 +29,10 @@ double yaw_rate(const StepRecord& r, const RewardConfig& c, const fw::RobotDescr
   return std::exp(-sq(r.yaw_rate_rad_s - r.commands.wz_rad_s) / c.sigma_yaw);
 }
 
+double heading(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription&) {
+  return std::exp(-sq(r.heading_error_rad) / c.sigma_heading);
+}
+
 double com_height(const StepRecord& r, const RewardConfig&, const fw::RobotDescription&) {
   const float h_cmd = r.nominal_base_height_m + r.commands.com_height_offset_m;
   return sq(r.base_height_m - h_cmd);
@@ -130,7 +134,7 @@ const std::array<RewardTermFn, kNumRewardTerms> kRewardTermFns{{
     reward::swing_force,         reward::stance_velocity, reward::stance_airborne, reward::touchdown_deviation,
     reward::vertical_velocity,   reward::roll_pitch_rate, reward::foot_slip,       reward::collision,
     reward::joint_limit,         reward::joint_torque,   reward::joint_velocity,  reward::joint_acceleration,
-    reward::action_rate,         reward::action_smoothness_2, reward::fall,
+    reward::action_rate,         reward::action_smoothness_2, reward::fall,    reward::heading,
 }};
 
 StepReward reward_terms(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot) {

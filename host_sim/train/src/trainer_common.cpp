@@ -2,6 +2,7 @@
 // configs). LibTorch translation unit.
 #include "trainer_common.hpp"
 
+#include <dlfcn.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -13,6 +14,7 @@
 
 #include "quadfx/fw/gait.hpp"
 #include "quadfx/sim/controllers.hpp"
+#include "quadfx/train/mirror.hpp"
 
 namespace quadfx::train {
 
@@ -41,6 +43,14 @@ std::string join(const std::vector<int>& v) {
   std::string s;
   for (size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + std::to_string(v[i]);
   return s;
+}
+
+void set_compute_threads(int n) {
+  n = std::max(1, n);
+  torch::set_num_threads(n);
+  // Looked up at run time: LibTorch links the system BLAS, which may or may not be OpenBLAS.
+  using SetThreads = void (*)(int);
+  if (void* f = dlsym(RTLD_DEFAULT, "openblas_set_num_threads")) reinterpret_cast<SetThreads>(f)(n);
 }
 
 std::string codegen_exe(const std::string& given) {
@@ -155,6 +165,9 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   if (o.other_gait_mu_min >= 0.0f) c.ranges.other_gait_mu_min = o.other_gait_mu_min;
   if (o.low_mu_share >= 0.0f) c.ranges.low_mu_prob = o.low_mu_share;
   c.ranges.straight_prob = o.straight_share;
+  c.heading_gain = o.heading_gain;
+  c.reward.sigma_yaw = o.yaw_sigma;
+  c.reward.sigma_vel = o.vel_sigma;
   c.anchor_gaits = 0;
   c.anchor_mu_min = o.anchor_mu_min;
   if (o.anchor_weight > 0.0f) {
@@ -180,6 +193,16 @@ PpoConfig ppo_config(const std::vector<int>& hidden, const PolicyOptions& o) {
   p.learning_rate = o.learning_rate;
   p.obs_clip = kObsClip;
   p.anchor_coef = o.anchor_weight;
+  p.mirror_coef = o.mirror_weight;
+  p.entropy_coef = o.entropy_coef;
+  if (o.mirror_weight > 0.0f) {
+    const auto& mo = mirror_observation();
+    const auto& ma = mirror_action();
+    p.mirror_obs_source.assign(mo.source.begin(), mo.source.end());
+    p.mirror_obs_sign.assign(mo.sign.begin(), mo.sign.end());
+    p.mirror_act_source.assign(ma.source.begin(), ma.source.end());
+    p.mirror_act_sign.assign(ma.sign.begin(), ma.sign.end());
+  }
   return p;
 }
 

@@ -35,6 +35,12 @@ void apply_reward_weight(const std::string& item, RewardConfig& c);
 LocomotionEnvConfig env_config(const PolicyOptions& o);
 PpoConfig ppo_config(const std::vector<int>& hidden, const PolicyOptions& o);
 
+/// LibTorch's intra-op threads and, when LibTorch's BLAS is OpenBLAS, OpenBLAS's own threads:
+/// both to n. OpenBLAS starts one thread per core and spins them between calls; beside the
+/// simulation threads (and any other load) that made its GEMMs several times slower than on one
+/// thread (1536 x 256 x 128: 14 against 42 GFLOP/s, host_sim/train/README.md).
+void set_compute_threads(int n);
+
 // ---- files and tools
 /// --codegen, else quadfx-codegen beside this executable.
 std::string codegen_exe(const std::string& given);

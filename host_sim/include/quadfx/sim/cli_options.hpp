@@ -30,6 +30,10 @@ namespace quadfx::sim {
 
 /// The shared options that are not plain RunConfig fields: kept as parsed, turned into the
 /// config by finish_run_options.
+/// CoM height offsets the body reaches (m against the 0.30 m stance); --com-height outside is
+/// refused. The learned controllers were trained on -0.10 .. +0.03 m.
+inline constexpr double kReachableComOffsetMin = -0.12, kReachableComOffsetMax = 0.05;
+
 struct RunCliOptions {
   std::string gait = "trot";            // --gait
   std::string combine = "average";      // --combine

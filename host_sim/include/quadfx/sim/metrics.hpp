@@ -25,6 +25,12 @@
 //                       the integral of |v_cmd|; heading_drift_deg the unwrapped yaw change
 //                       minus the commanded one. Speed in the heading frame hides a robot that
 //                       spins on ice; these do not.
+//   touchdown lag       per foot, the time from the schedule's touchdown (desired contact rising
+//                       through desired_contact_threshold) to the measured one (normal force
+//                       rising through contact_force_threshold_n after at least
+//                       kTouchdownMinAirS in the air), ms; negative when the foot lands early
+//                       (a measured touchdown within kTouchdownEarlyS before the schedule's).
+//                       Mean and 95th percentile (1 ms bins) over the touchdowns in the window.
 //   friction estimate   the decision layer's estimate (fw::Telemetry::friction_estimate), mean
 //                       over the window and its value at the window's last sample; 0 for
 //                       controllers without an estimator (RunResult says which).
@@ -130,6 +136,7 @@ class PathTracker {
 
 struct Summary {
   double evaluated_s = 0.0;  // length of the evaluation window actually used
+  bool window_reached = true;  // false: no sample after skip_s (the figures are the whole run's)
   double speed_mps = 0.0;
   double vx_error_rms_mps = 0.0;
   double vy_error_rms_mps = 0.0;
@@ -150,6 +157,9 @@ struct Summary {
   double heading_drift_deg = 0.0;        // unwrapped yaw change minus the commanded one (signed)
   double heading_drift_abs_deg = 0.0;    // |heading_drift_deg| (pooled: mean over runs)
   double contact_agreement = 0.0;
+  double touchdown_lag_mean_ms = 0.0;  // measured touchdown after the schedule's (negative: early)
+  double touchdown_lag_p95_ms = 0.0;
+  std::uint64_t touchdowns = 0;        // paired touchdowns in the window
   int falls = 0;
   double first_fall_s = -1.0;  // < 0: never fell
   double friction_estimate_mean = 0.0;  // over the window
@@ -180,6 +190,17 @@ class MetricsAccumulator {
     PathTracker path;
     std::uint64_t agree = 0, pairs = 0;
   };
+  /// Touchdown timing of one foot against the schedule's (see "touchdown lag" above).
+  struct TouchdownClock {
+    bool desired_prev = true, contact_prev = true;
+    double air_s = 0.0;               // time in the air so far
+    double scheduled_s = -1.0;        // unpaired scheduled touchdown (< 0: none)
+    double measured_s = -1.0;         // unpaired measured touchdown (< 0: none)
+  };
+  static constexpr double kTouchdownMinAirS = 0.02;
+  static constexpr double kTouchdownEarlyS = 0.1;
+  static constexpr int kLagBinMin = -100, kLagBins = 400;  // 1 ms bins from -100 ms to +300 ms
+  void add_touchdown_lag(double lag_s, bool in_window) noexcept;
   struct Stance {
     bool active = false;
     bool counts = false;  // started inside the window
@@ -189,6 +210,9 @@ class MetricsAccumulator {
   MetricsConfig cfg_;
   Window all_{}, window_{};
   std::array<Stance, fw::kNumLegs> stance_{};
+  std::array<TouchdownClock, fw::kNumLegs> touchdown_{};
+  RunningStat touchdown_lag_ms_;
+  std::array<std::uint32_t, kLagBins> lag_hist_{};
   RunningStat slip_cm_, slip_path_cm_;
   int falls_ = 0;
   bool fallen_ = false;
@@ -199,7 +223,8 @@ class MetricsAccumulator {
 /// stances of all runs, tracking errors as the RMS over all runs, speed / CoM change /
 /// contact agreement / base height / friction estimate (mean and last) as the mean of the runs
 /// (speed_std_over_runs beside it), progress / drift / base height as the mean of the runs
-/// (heading drift: mean of |drift|; the worst run beside it), falls summed, first_fall_s the earliest. Runs are weighted
+/// (heading drift: mean of |drift|; the worst run beside it), touchdown lag as the mean of the
+/// runs with the worst run's 95th percentile, falls summed, first_fall_s the earliest. Runs are weighted
 /// by their evaluated time.
 struct PooledSummary {
   Summary pooled{};

@@ -97,6 +97,9 @@ std::string validate(const RunConfig& config);
 /// metrics window) and "decision_com_height_offset_m_mean" (the CoM height offset the decision
 /// layer chose, mean over the window) -- null for the others.
 nlohmann::json summary_json(const RunConfig& config, const RunResult& result);
+/// A summary as summary.json holds it: the world-frame figures a person checks first
+/// (progress, heading drift, lateral drift), then every other key in name order; indented.
+std::string summary_text(const nlohmann::json& summary);
 std::string format_summary_table(const RunConfig& config, const RunResult& result);
 
 /// Writes text to path atomically (temporary file in the same folder, then rename).

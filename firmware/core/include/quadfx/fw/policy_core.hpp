@@ -54,10 +54,8 @@ struct PolicyConfig {
   /// integrates the caller's wz and psi the IMU's yaw rate (-omega . g, world z in the base
   /// frame), once per policy step; clipped to +-heading_wz_max_rad_s. psi_ref is held within
   /// +-heading_error_max_rad of psi, so a robot that was spun round is not wound back a full turn.
-  /// 0: off (the caller's yaw rate passes through), the default: the shipped policy was trained
-  /// without it, and with it on (gain 1 or 2, trot 1.5 m/s, 3 seeds x 20 s) the heading drift
-  /// was no smaller on mu 0.1 / 0.2 / 1.0 (the policy does not follow yaw-rate commands of
-  /// 0.1 rad/s closely enough to close the loop); a policy must learn with it.
+  /// 0: off (the caller's yaw rate passes through), as the shipped policy was trained; the
+  /// heading stage of host_sim/train/regenerate-weights.sh trains with it at 1 (/s).
   float heading_gain = 0.0f;            // (rad/s) per rad
   float heading_error_max_rad = 0.5f;
   float heading_wz_max_rad_s = 1.0f;
@@ -101,6 +99,8 @@ class PolicyCore {
   Vec2f shaped_velocity() const noexcept { return shaped_v_; }
   /// Yaw-rate command after the heading hold (last prepare()), rad/s.
   float held_yaw_rate() const noexcept { return held_wz_; }
+  /// The heading hold's error psi_ref - psi after the last prepare(), rad (0 with the hold off).
+  float heading_error_rad() const noexcept { return heading_error_; }
   /// Set by the adaptive controller (decision layer) for logging.
   void set_friction_estimate(float mu) noexcept { telemetry_.friction_estimate = mu; }
 

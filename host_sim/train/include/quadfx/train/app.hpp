@@ -45,6 +45,11 @@ struct PolicyOptions {
   float anchor_mu_min = 0.0f;    // ... on floors of at least this effective friction
   float low_mu_share = -1.0f;    // share of `multiply` floors from the slippery end (< 0: default)
   float straight_share = 0.0f;   // share of commands with no lateral speed and no yaw rate
+  float heading_gain = 0.0f;     // the controller's heading hold in the loop (PolicyConfig::heading_gain)
+  float vel_sigma = 0.25f;       // (m/s)^2 of the planar-velocity tracking kernel (RewardConfig::sigma_vel)
+  float yaw_sigma = 0.05f;       // (rad/s)^2 of the yaw-rate tracking kernel (RewardConfig::sigma_yaw)
+  float mirror_weight = 0.0f;    // coefficient of the left-right mirror loss (PpoConfig::mirror_coef)
+  float entropy_coef = 0.01f;    // PPO's entropy bonus (PpoConfig::entropy_coef)
   // Export after training (safetensors + spec + calibration + codegen).
   bool do_export = true;
   std::string export_dir;     // default <out>/export
@@ -93,6 +98,8 @@ struct EvalOptions {
   std::string combine = "multiply";
   int threads = 2;
   std::uint64_t seed = 1;
+  float heading_gain = -1.0f;  // the controller's heading hold (< 0: PolicyConfig's default, the board's)
+  float motor_strength_min = 1.0f, motor_strength_max = 1.0f;  // per joint per robot
 };
 
 /// Each returns the process exit code; errors are printed, naming what was wrong.

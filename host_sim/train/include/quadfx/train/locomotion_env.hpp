@@ -115,9 +115,10 @@ struct LocomotionEnvConfig {
   float promote_survival_steps = 300;  // and mean policy steps between falls (6 s)
   float demote_survival_steps = 100;   // down a level below this (2 s between falls)
   bool stagger_episodes = true;  // reset_all() starts each env at a random point of its episode
-  /// The controller's heading hold (PolicyConfig::heading_gain). 0 for PPO: the yaw-rate reward
-  /// is against the caller's command, which the hold would change under the policy; the
-  /// estimator's rollouts run the firmware's default, as the board does.
+  /// The controller's heading hold (PolicyConfig::heading_gain). With it on, the yaw-rate
+  /// command the policy sees comes from the heading error each policy step, and the yaw-rate
+  /// reward is against that command (legged_gym's heading command); 0: the caller's yaw rate,
+  /// passed through and rewarded. The estimator's rollouts run the firmware's default.
   float heading_gain = 0.0f;
   /// The planar-velocity reward's target: true, the command as PolicyCore shaped it
   /// (PolicyConfig::command_accel_mps2), which the policy, the reference gait and the estimator

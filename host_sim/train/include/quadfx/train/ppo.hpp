@@ -42,6 +42,13 @@ struct PpoConfig {
   // Anchor (see Ppo::set_anchor): loss += anchor_coef * mean over anchored samples of
   // sum_j (mu_j - mu_anchor_j)^2 / (2 sigma_anchor_j^2), the KL to the anchor policy at equal std.
   float anchor_coef = 0.0f;
+  // Mirror loss (left-right symmetry, rsl_rl's symmetry loss): loss += mirror_coef * mean over
+  // the minibatch of sum_j (mu(M_o o)_j - (M_a mu(o))_j)^2, where M_o / M_a are the signed
+  // permutations of the observation and the action (out[i] = sign[i] * in[source[i]]) applied
+  // to the raw observation before normalisation. Empty maps or 0: off.
+  float mirror_coef = 0.0f;
+  std::vector<std::int64_t> mirror_obs_source, mirror_act_source;
+  std::vector<float> mirror_obs_sign, mirror_act_sign;
 };
 
 /// Running mean / variance (parallel Welford merge of batch statistics).
@@ -93,6 +100,10 @@ struct RolloutStorage {
 struct UpdateStats {
   double value_loss = 0, surrogate_loss = 0, entropy = 0, kl = 0, learning_rate = 0;
   double anchor_loss = 0;  // the KL-like anchor term before its coefficient (0 without anchor)
+  double mirror_loss = 0;  // the mirror term before its coefficient (0 without it)
+  // Wall time of the update's parts, s: forward passes and losses, backward, gradient clip +
+  // Adam step, and the KL / adaptive learning rate bookkeeping (batch gathering included in forward).
+  double forward_s = 0, backward_s = 0, optimizer_s = 0, kl_s = 0;
 };
 
 /// A frozen actor (an exported policy) the trained one is held close to on some samples.
@@ -119,10 +130,14 @@ class Ppo {
 
   /// Normalise observations, optionally folding them into the running statistics first.
   torch::Tensor norm_obs(const torch::Tensor& obs, bool update);
+  /// norm_obs(obs, false): the current statistics, clipped as the policy sees them.
+  torch::Tensor norm_obs_stats(const torch::Tensor& obs) const;
   torch::Tensor norm_critic_obs(const torch::Tensor& critic_obs, bool update);
   /// One PPO update over a full storage (returns must be computed). With actor_frozen only
   /// the critic learns (value loss alone; the learning rate is not adapted).
   UpdateStats update(RolloutStorage& storage, bool actor_frozen = false);
+  /// The mirror term for normalised observations [B x obs] and their action means [B x act].
+  torch::Tensor mirror_loss(const torch::Tensor& norm_obs, const torch::Tensor& mu);
 
  private:
   PpoConfig cfg_;
@@ -131,6 +146,7 @@ class Ppo {
   RunningNormalizer critic_norm_;
   std::unique_ptr<torch::optim::Adam> optimizer_;
   double lr_;
+  torch::Tensor mirror_obs_src_, mirror_obs_sign_, mirror_act_src_, mirror_act_sign_;
 };
 
 /// Progress of one iteration, handed to the runner's callback.
@@ -139,6 +155,7 @@ struct IterationInfo {
   int total_iterations = 0; // last iteration + 1 of this run
   double steps_per_s = 0;   // environment steps per wall second, whole iteration
   double collect_s = 0, learn_s = 0;
+  double policy_s = 0;  // of collect_s: the actor/critic forward passes and storage writes
   double mean_return = 0;   // mean undiscounted return of episodes finished so far (window)
   double mean_episode_len = 0;
   double mean_step_reward = 0;

@@ -41,6 +41,7 @@ enum RewardTerm : int {
   kRewActionRate,
   kRewActionSmooth2,
   kRewFall,
+  kRewHeading,
   kNumRewardTerms
 };
 
@@ -85,6 +86,13 @@ inline constexpr std::array<RewardTermInfo, kNumRewardTerms> kRewardTerms{{
     // for. quadfx-train policy --fall-penalty sets it (regenerate-weights.sh: 20 in the
     // slippery-trot stages).
     {"fall", RewardGroup::Stability, 0.0},
+    // Not in Table 3 (weight 0 there): exp(-e_psi^2 / sigma_heading), e_psi the heading hold's
+    // error (PolicyCore: the commanded yaw rate integrated against the gyro's, the board's own
+    // estimate). The yaw-rate kernel reads the instantaneous rate, which a trot swings by
+    // +-0.3 - 0.5 rad/s about its mean every step, so a small steady bias (2 deg/s) is nearly
+    // free there; the heading error integrates it away from the swing. quadfx-train policy
+    // --reward-weight heading=W (with --heading-gain) sets it.
+    {"heading", RewardGroup::Tracking, 0.0},
 }};
 
 inline const char* reward_group_name(RewardGroup g) {
@@ -104,6 +112,7 @@ struct RewardConfig {
   // the term and the policy settled at 0.39 rad/s for a 0.5 command (the reference gait alone
   // tracks 0.50); 0.05 makes the same error cost 21%.
   double sigma_yaw = 0.05;
+  double sigma_heading = 0.01;     // rad^2: a 0.1 rad (5.7 deg) heading error keeps exp(-1) of the term
   double sigma_force = 100.0;      // N^2, walk-these-ways gait_force_sigma
   double sigma_foot_vel = 10.0;    // (m/s)^2, walk-these-ways gait_vel_sigma
   double contact_force_n = 1.0;    // measured contact: normal force above this (DESIGN.md)

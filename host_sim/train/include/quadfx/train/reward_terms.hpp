@@ -38,6 +38,7 @@ struct StepRecord {
   // ---- at the end of the step
   Vec3f base_vel_yaw_mps{};        // base velocity, yaw-aligned frame
   float yaw_rate_rad_s = 0.0f;     // about the vertical
+  float heading_error_rad = 0.0f;  // the heading hold's psi_ref - psi (0 with the hold off)
   Vec3f base_omega_body_rad_s{};   // body frame (roll, pitch, yaw rates)
   float base_height_m = 0.0f;
   float pitch_rad = 0.0f;
@@ -57,6 +58,7 @@ using RewardTermFn = double (*)(const StepRecord& r, const RewardConfig& c, cons
 namespace reward {
 double planar_velocity(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double yaw_rate(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
+double heading(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double com_height(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double body_pitch(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double swing_force(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
