@@ -24,8 +24,9 @@
 #              QUADFX_FINAL1, QUADFX_FINAL2, QUADFX_FINAL3 (7400, 7700, 8125: where the all-gaits
 #              stage raises the velocity and CoM weights, then rewards the shaped command),
 #              QUADFX_FINAL_ITERATIONS (default 9225: end of the all-gaits stage),
+#              QUADFX_HEADING1 (default 9925: end of the heading stage's part with the hold on),
 #              QUADFX_HEADING_ITERATIONS (default 10725: end of the heading stage, the committed
-#              policy), QUADFX_HEADING_GAIN (default 1.0: the heading hold it trains with),
+#              policy),
 #              QUADFX_FALL_PENALTY (default 20: reward -P on a fall in the two slippery-trot stages),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
 set -euo pipefail
@@ -126,18 +127,20 @@ if [[ $smoke == 0 ]]; then
   # resample had paid for running ahead (trot 1.0 m/s ran 1.3).
   policy_stage "$run/com" "${QUADFX_FINAL_ITERATIONS:-9225}" "${final[@]}" --reward-weight com_height=-160 \
     --reward-weight planar_velocity=0.8 --velocity-target shaped --export-dir "$run/com-policy"
-  # The heading stage, a new run from the all-gaits policy: the controller's heading hold in the
-  # loop (the yaw-rate command the policy sees and is paid to follow comes from the heading
-  # error, gain 1 /s) with a reward on the hold's heading error itself, a sharper velocity
+  # The heading stage, a new run from the all-gaits policy: a reward on the heading error the
+  # controller keeps (the commanded yaw rate integrated against the gyro's), a sharper velocity
   # kernel, straight-line commands on 40 % of draws, and the left-right mirror loss (the robot
   # and its gaits are symmetric; the policy before it turned left under a zero command and hardly
   # right under a negative one). The entropy bonus is cut to 0.002: at 0.01 the action noise grew
-  # from 0.52 to 0.64 in 300 iterations and falls with it.
+  # from 0.52 to 0.64 in 300 iterations and falls with it. Its first 700 iterations ran with
+  # PolicyCore's heading hold in the loop (--heading-gain 1); the rest without it, as the board
+  # runs the policy: on top of the reference gait's own heading term the hold integrates the
+  # error twice and spun the robot on mu 0.2 (docs/decisions).
   heading=("${final[@]}" --reward-weight com_height=-160 --reward-weight planar_velocity=0.8 --velocity-target shaped
-           --heading-gain "${QUADFX_HEADING_GAIN:-1.0}" --reward-weight heading=0.5 --vel-sigma 0.1 --straight-share 0.4
-           --mirror-weight 1.0 --entropy-coef 0.002)
+           --reward-weight heading=0.5 --vel-sigma 0.1 --straight-share 0.4 --mirror-weight 1.0 --entropy-coef 0.002
+           --init-from "$run/com-policy/policy.safetensors" --critic-warmup 30)
+  policy_stage "$run/heading" "${QUADFX_HEADING1:-9925}" "${heading[@]}" --heading-gain 1.0 --no-export
   policy_stage "$run/heading" "${QUADFX_HEADING_ITERATIONS:-10725}" "${heading[@]}" \
-    --init-from "$run/com-policy/policy.safetensors" --critic-warmup 30 \
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)

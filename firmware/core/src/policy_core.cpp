@@ -51,9 +51,10 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
     follow(shaped_v_.x, raw.vx_mps);
     follow(shaped_v_.y, raw.vy_mps);
   }
-  if (config_.heading_gain > 0.0f) {
+  {
     // Heading error: the commanded yaw rate integrated against the measured one (world z in
-    // the base frame is -g for the unit projected gravity g).
+    // the base frame is -g for the unit projected gravity g). Kept with the hold off too (the
+    // trainer's heading reward reads it); it changes the command only with heading_gain > 0.
     const auto& g = sensors.projected_gravity;
     const auto& w = sensors.omega_body_rad_s;
     const float g_norm = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
@@ -65,9 +66,11 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
       e = e > lim ? lim : (e < -lim ? -lim : e);
       heading_error_ = e;
     }
-    const float wmax = config_.heading_wz_max_rad_s;
-    float wz = wz_cmd + config_.heading_gain * heading_error_;
-    held_wz_ = wz > wmax ? wmax : (wz < -wmax ? -wmax : wz);
+    if (config_.heading_gain > 0.0f) {
+      const float wmax = config_.heading_wz_max_rad_s;
+      float wz = wz_cmd + config_.heading_gain * heading_error_;
+      held_wz_ = wz > wmax ? wmax : (wz < -wmax ? -wmax : wz);
+    }
   }
   const Commands commands = shaped(raw);
   // One policy period in all: whatever control_step() already advanced, the rest here (so a

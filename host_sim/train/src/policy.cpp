@@ -152,11 +152,6 @@ int run_policy(const PolicyOptions& o) {
                    static_cast<double>(ec.ranges.other_gait_vx_min), static_cast<double>(ec.ranges.other_gait_vx_max));
       return 2;
     }
-    if (ec.reward.weight[kRewHeading] != 0.0 && ec.heading_gain <= 0.0f) {
-      std::fprintf(stderr, "quadfx-train policy: --reward-weight heading needs --heading-gain > 0 (without the hold "
-                           "there is no heading error: the term would pay its full weight on every step)\n");
-      return 2;
-    }
     if (o.anchor_weight > 0.0f && o.anchor.empty()) {
       std::fprintf(stderr, "quadfx-train policy: --anchor-weight needs --anchor FILE.safetensors\n");
       return 2;

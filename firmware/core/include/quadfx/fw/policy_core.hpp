@@ -99,7 +99,9 @@ class PolicyCore {
   Vec2f shaped_velocity() const noexcept { return shaped_v_; }
   /// Yaw-rate command after the heading hold (last prepare()), rad/s.
   float held_yaw_rate() const noexcept { return held_wz_; }
-  /// The heading hold's error psi_ref - psi after the last prepare(), rad (0 with the hold off).
+  /// psi_ref - psi after the last prepare(), rad: the caller's yaw rate integrated against the
+  /// gyro's, held within +-heading_error_max_rad; kept with the hold off too (it then changes
+  /// nothing downstream).
   float heading_error_rad() const noexcept { return heading_error_; }
   /// Set by the adaptive controller (decision layer) for logging.
   void set_friction_estimate(float mu) noexcept { telemetry_.friction_estimate = mu; }

@@ -86,12 +86,12 @@ inline constexpr std::array<RewardTermInfo, kNumRewardTerms> kRewardTerms{{
     // for. quadfx-train policy --fall-penalty sets it (regenerate-weights.sh: 20 in the
     // slippery-trot stages).
     {"fall", RewardGroup::Stability, 0.0},
-    // Not in Table 3 (weight 0 there): exp(-e_psi^2 / sigma_heading), e_psi the heading hold's
-    // error (PolicyCore: the commanded yaw rate integrated against the gyro's, the board's own
+    // Not in Table 3 (weight 0 there): exp(-e_psi^2 / sigma_heading), e_psi the heading error
+    // PolicyCore keeps (the commanded yaw rate integrated against the gyro's, the board's own
     // estimate). The yaw-rate kernel reads the instantaneous rate, which a trot swings by
     // +-0.3 - 0.5 rad/s about its mean every step, so a small steady bias (2 deg/s) is nearly
     // free there; the heading error integrates it away from the swing. quadfx-train policy
-    // --reward-weight heading=W (with --heading-gain) sets it.
+    // --reward-weight heading=W sets it.
     {"heading", RewardGroup::Tracking, 0.0},
 }};
 
