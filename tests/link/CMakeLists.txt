@@ -22,7 +22,7 @@ if(NOT GTest_FOUND)
 endif()
 include(GoogleTest)
 
-add_executable(quadfx_link_tests test_link_protocol.cpp)
+add_executable(quadfx_link_tests test_link_protocol.cpp test_wire_bytes.cpp)
 target_link_libraries(quadfx_link_tests PRIVATE quadfx::link quadfx::fw_core GTest::gtest_main quadfx_warnings)
 gtest_discover_tests(quadfx_link_tests PROPERTIES LABELS unit)
 
