@@ -9,11 +9,134 @@ namespace quadfx::link {
 
 namespace {
 
-// ---- little-endian field writer / reader over a bounded buffer
+// ---- the frame layouts, declared once
+//
+// Each frame type's body is the list of its fields in wire order, in Layout<Frame>::fields.
+// encode() walks that list with a Writer, decode_body() with a Reader, and a Sizer checks at
+// compile time that it adds up to the body size protocol.hpp states. A field is one of
+//   v.u8(x)  v.u16(x)  v.u32(x)  v.f32(x)   one little-endian value
+//   v.f32s(a)  v.u32s(a)                    a std::array, element by element
+//   v.enum_u8(e, last, fallback)            an enum as one byte; decoding a byte above `last`
+//                                           gives `fallback`
+//   v.enum_u8(e, last, fallback, raw)       the same, and decoding keeps the received byte in raw
+// `F` is the frame type, const when encoding.
+template <typename Frame>
+struct Layout;
 
-// The layouts are written and read through a moving pointer (post-increment stores and
-// loads); f32 arrays word by word. On little-endian targets a u32 / f32 is one unaligned
-// load or store (ARMv7-M and x86 allow them), elsewhere byte by byte.
+template <>
+struct Layout<SensorFrame> {
+  static constexpr FrameType kType = FrameType::Sensor;
+  static constexpr std::size_t kBodySize = kSensorBodySize;
+  template <typename V, typename F>
+  static constexpr void fields(V& v, F& f) noexcept {
+    v.u32(f.tick);
+    v.u8(f.flags);
+    v.f32s(f.sensors.projected_gravity);
+    v.f32s(f.sensors.omega_body_rad_s);
+    v.f32s(f.sensors.q_rad);
+    v.f32s(f.sensors.qd_rad_s);
+    v.f32(f.commands.vx_mps);
+    v.f32(f.commands.vy_mps);
+    v.f32(f.commands.wz_rad_s);
+    v.enum_u8(f.commands.gait, fw::Gait::Bound, fw::Gait::Trot, f.gait_raw);
+    v.f32(f.commands.freq_hz);
+    v.f32(f.commands.duty);
+    v.f32(f.commands.com_height_offset_m);
+    v.f32(f.commands.swing_height_m);
+    v.f32(f.commands.pitch_rad);
+  }
+};
+
+template <>
+struct Layout<SyncFrame> {
+  static constexpr FrameType kType = FrameType::Sync;
+  static constexpr std::size_t kBodySize = kSyncBodySize;
+  template <typename V, typename F>
+  static constexpr void fields(V& v, F& f) noexcept {
+    v.u32(f.tick);
+    v.u8(f.flags);
+  }
+};
+
+template <>
+struct Layout<ActuationFrame> {
+  static constexpr FrameType kType = FrameType::Actuation;
+  static constexpr std::size_t kBodySize = kActuationBodySize;
+  template <typename V, typename F>
+  static constexpr void fields(V& v, F& f) noexcept {
+    v.u32(f.tick);
+    v.u16(f.sensor_seq);
+    v.enum_u8(f.mode, SafetyMode::Stance, SafetyMode::Damping);
+    v.u8(f.flags);
+    v.f32s(f.actuation.q_des_rad);
+    v.f32s(f.actuation.qd_des_rad_s);
+    v.f32s(f.actuation.kp_nm_rad);
+    v.f32s(f.actuation.kd_nm_s_rad);
+    v.f32s(f.actuation.tau_ff_nm);
+    v.u32s(f.counters);
+  }
+};
+
+template <>
+struct Layout<TelemetryFrame> {
+  static constexpr FrameType kType = FrameType::Telemetry;
+  static constexpr std::size_t kBodySize = kTelemetryBodySize;
+  template <typename V, typename F>
+  static constexpr void fields(V& v, F& f) noexcept {
+    v.u32(f.tick);
+    v.f32s(f.telemetry.foot_phase);
+    v.f32s(f.telemetry.desired_contact);
+    v.f32(f.telemetry.com_height_offset_m);
+    v.f32(f.telemetry.friction_estimate);
+    v.u32(f.telemetry.policy_steps);
+    v.u32s(f.stages);
+    v.f32s(f.trace.action);
+    v.u32(f.trace.observation_crc);
+    v.u32(f.trace.estimator_input_crc);
+  }
+};
+
+// ---- the three walks of a layout: size, write, read
+
+class Sizer {
+ public:
+  template <typename T>
+  constexpr void u8(const T&) noexcept { bytes_ += 1; }
+  template <typename T>
+  constexpr void u16(const T&) noexcept { bytes_ += 2; }
+  template <typename T>
+  constexpr void u32(const T&) noexcept { bytes_ += 4; }
+  template <typename T>
+  constexpr void f32(const T&) noexcept { bytes_ += 4; }
+  template <typename T, std::size_t N>
+  constexpr void f32s(const std::array<T, N>&) noexcept { bytes_ += 4 * N; }
+  template <typename T, std::size_t N>
+  constexpr void u32s(const std::array<T, N>&) noexcept { bytes_ += 4 * N; }
+  template <typename E>
+  constexpr void enum_u8(const E&, E, E) noexcept { bytes_ += 1; }
+  template <typename E>
+  constexpr void enum_u8(const E&, E, E, const std::uint8_t&) noexcept { bytes_ += 1; }
+  constexpr std::size_t bytes() const noexcept { return bytes_; }
+
+ private:
+  std::size_t bytes_ = 0;
+};
+
+template <typename Frame>
+constexpr std::size_t layout_bytes() noexcept {
+  Sizer s;
+  const Frame f{};
+  Layout<Frame>::fields(s, f);
+  return s.bytes();
+}
+static_assert(layout_bytes<SensorFrame>() == kSensorBodySize, "Sensor layout and kSensorBodySize differ");
+static_assert(layout_bytes<SyncFrame>() == kSyncBodySize, "Sync layout and kSyncBodySize differ");
+static_assert(layout_bytes<ActuationFrame>() == kActuationBodySize, "Actuation layout and kActuationBodySize differ");
+static_assert(layout_bytes<TelemetryFrame>() == kTelemetryBodySize, "Telemetry layout and kTelemetryBodySize differ");
+
+// Little-endian writer over a buffer the caller sized (a moving pointer, post-increment
+// stores; f32 arrays word by word). On little-endian targets a u32 / f32 is one unaligned
+// store (ARMv7-M and x86 allow them), elsewhere byte by byte.
 class Writer {
  public:
   explicit Writer(std::uint8_t* buf) noexcept : begin_(buf), p_(buf) {}
@@ -23,12 +146,8 @@ class Writer {
     u8(static_cast<std::uint8_t>(v >> 8));
   }
   void u32(std::uint32_t v) noexcept {
-#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-    std::memcpy(p_, &v, 4);  // the value's bytes are already in wire order
+    detail::store_le32(p_, v);
     p_ += 4;
-#else
-    for (int i = 0; i < 4; ++i) u8(static_cast<std::uint8_t>((v >> (8 * i)) & 0xFFu));
-#endif
   }
   void f32(float v) noexcept {
     std::uint32_t bits = 0;
@@ -43,6 +162,14 @@ class Writer {
   void u32s(const std::array<std::uint32_t, N>& v) noexcept {
     for (std::uint32_t x : v) u32(x);
   }
+  template <typename E>
+  void enum_u8(E v, E /*last*/, E /*fallback*/) noexcept {
+    u8(static_cast<std::uint8_t>(v));
+  }
+  template <typename E>
+  void enum_u8(E v, E /*last*/, E /*fallback*/, std::uint8_t /*raw: the value is sent*/) noexcept {
+    u8(static_cast<std::uint8_t>(v));
+  }
   std::size_t size() const noexcept { return static_cast<std::size_t>(p_ - begin_); }
 
  private:
@@ -50,33 +177,41 @@ class Writer {
   std::uint8_t* p_;
 };
 
+// Little-endian reader over a body whose length decode_body() checked.
 class Reader {
  public:
   explicit Reader(const std::uint8_t* buf) noexcept : p_(buf) {}
-  std::uint8_t u8() noexcept { return *p_++; }
-  std::uint16_t u16() noexcept {
-    const std::uint16_t lo = u8();
-    const std::uint16_t hi = u8();
-    return static_cast<std::uint16_t>(lo | (hi << 8));
+  void u8(std::uint8_t& v) noexcept { v = *p_++; }
+  void u16(std::uint16_t& v) noexcept {
+    v = static_cast<std::uint16_t>(p_[0] | (p_[1] << 8));
+    p_ += 2;
   }
-  std::uint32_t u32() noexcept {
-    const std::uint32_t v = detail::load_le32(p_);
+  void u32(std::uint32_t& v) noexcept {
+    v = detail::load_le32(p_);
     p_ += 4;
-    return v;
   }
-  float f32() noexcept {
-    const std::uint32_t bits = u32();
-    float v = 0.0f;
+  void f32(float& v) noexcept {
+    std::uint32_t bits = 0;
+    u32(bits);
     std::memcpy(&v, &bits, sizeof v);
-    return v;
   }
   template <std::size_t N>
   void f32s(std::array<float, N>& v) noexcept {
-    for (float& x : v) x = f32();
+    for (float& x : v) f32(x);
   }
   template <std::size_t N>
   void u32s(std::array<std::uint32_t, N>& v) noexcept {
-    for (std::uint32_t& x : v) x = u32();
+    for (std::uint32_t& x : v) u32(x);
+  }
+  template <typename E>
+  void enum_u8(E& v, E last, E fallback) noexcept {
+    std::uint8_t raw = 0;
+    enum_u8(v, last, fallback, raw);
+  }
+  template <typename E>
+  void enum_u8(E& v, E last, E fallback, std::uint8_t& raw) noexcept {
+    u8(raw);
+    v = raw <= static_cast<std::uint8_t>(last) ? static_cast<E>(raw) : fallback;
   }
 
  private:
@@ -84,16 +219,14 @@ class Reader {
 };
 
 // Header + body (+ CRC) into a payload scratch, then COBS with both delimiters into `out`.
-template <typename WriteBody>
-std::size_t finish(FrameType type, std::uint16_t seq, std::size_t body_len, WriteBody&& write_body,
-                   std::uint8_t* out, std::size_t capacity) noexcept {
+template <typename Frame>
+std::size_t encode_frame(const Frame& f, std::uint16_t seq, std::uint8_t* out, std::size_t capacity) noexcept {
   alignas(4) std::uint8_t payload[kMaxPayloadSize];  // aligned: the CRC reads it in words
   Writer w(payload);
   w.u8(kProtocolVersion);
-  w.u8(static_cast<std::uint8_t>(type));
+  w.u8(static_cast<std::uint8_t>(Layout<Frame>::kType));
   w.u16(seq);
-  write_body(w);
-  if (w.size() != kHeaderSize + body_len) return 0;  // layout bug: caught by the unit tests
+  Layout<Frame>::fields(w, f);
   w.u32(crc32(payload, w.size()));
   const std::size_t payload_len = w.size();
   if (capacity < cobs_max_encoded_size(payload_len) + 2) return 0;
@@ -102,6 +235,14 @@ std::size_t finish(FrameType type, std::uint16_t seq, std::size_t body_len, Writ
   if (n == 0) return 0;
   out[n + 1] = 0x00u;
   return n + 2;
+}
+
+template <typename Frame>
+bool decode_frame(const std::uint8_t* body, std::size_t size, Frame& out) noexcept {
+  if (size != Layout<Frame>::kBodySize) return false;
+  Reader r(body);
+  Layout<Frame>::fields(r, out);
+  return true;
 }
 
 }  // namespace
@@ -116,143 +257,30 @@ std::size_t body_size(FrameType type) noexcept {
   return 0;
 }
 
-std::size_t encode(const SensorFrame& f, std::uint16_t seq, std::uint8_t* out,
-                   std::size_t capacity) noexcept {
-  return finish(
-      FrameType::Sensor, seq, kSensorBodySize,
-      [&f](Writer& w) {
-        w.u32(f.tick);
-        w.u8(f.flags);
-        w.f32s(f.sensors.projected_gravity);
-        w.f32s(f.sensors.omega_body_rad_s);
-        w.f32s(f.sensors.q_rad);
-        w.f32s(f.sensors.qd_rad_s);
-        const fw::Commands& c = f.commands;
-        w.f32(c.vx_mps);
-        w.f32(c.vy_mps);
-        w.f32(c.wz_rad_s);
-        w.u8(static_cast<std::uint8_t>(c.gait));
-        w.f32(c.freq_hz);
-        w.f32(c.duty);
-        w.f32(c.com_height_offset_m);
-        w.f32(c.swing_height_m);
-        w.f32(c.pitch_rad);
-      },
-      out, capacity);
+std::size_t encode(const SensorFrame& f, std::uint16_t seq, std::uint8_t* out, std::size_t capacity) noexcept {
+  return encode_frame(f, seq, out, capacity);
 }
-
-std::size_t encode(const SyncFrame& f, std::uint16_t seq, std::uint8_t* out,
-                   std::size_t capacity) noexcept {
-  return finish(
-      FrameType::Sync, seq, kSyncBodySize,
-      [&f](Writer& w) {
-        w.u32(f.tick);
-        w.u8(f.flags);
-      },
-      out, capacity);
+std::size_t encode(const SyncFrame& f, std::uint16_t seq, std::uint8_t* out, std::size_t capacity) noexcept {
+  return encode_frame(f, seq, out, capacity);
 }
-
-std::size_t encode(const ActuationFrame& f, std::uint16_t seq, std::uint8_t* out,
-                   std::size_t capacity) noexcept {
-  return finish(
-      FrameType::Actuation, seq, kActuationBodySize,
-      [&f](Writer& w) {
-        w.u32(f.tick);
-        w.u16(f.sensor_seq);
-        w.u8(static_cast<std::uint8_t>(f.mode));
-        w.u8(f.flags);
-        w.f32s(f.actuation.q_des_rad);
-        w.f32s(f.actuation.qd_des_rad_s);
-        w.f32s(f.actuation.kp_nm_rad);
-        w.f32s(f.actuation.kd_nm_s_rad);
-        w.f32s(f.actuation.tau_ff_nm);
-        w.u32s(f.counters);
-      },
-      out, capacity);
+std::size_t encode(const ActuationFrame& f, std::uint16_t seq, std::uint8_t* out, std::size_t capacity) noexcept {
+  return encode_frame(f, seq, out, capacity);
 }
-
-std::size_t encode(const TelemetryFrame& f, std::uint16_t seq, std::uint8_t* out,
-                   std::size_t capacity) noexcept {
-  return finish(
-      FrameType::Telemetry, seq, kTelemetryBodySize,
-      [&f](Writer& w) {
-        w.u32(f.tick);
-        w.f32s(f.telemetry.foot_phase);
-        w.f32s(f.telemetry.desired_contact);
-        w.f32(f.telemetry.com_height_offset_m);
-        w.f32(f.telemetry.friction_estimate);
-        w.u32(f.telemetry.policy_steps);
-        w.u32s(f.stages);
-        w.f32s(f.trace.action);
-        w.u32(f.trace.observation_crc);
-        w.u32(f.trace.estimator_input_crc);
-      },
-      out, capacity);
+std::size_t encode(const TelemetryFrame& f, std::uint16_t seq, std::uint8_t* out, std::size_t capacity) noexcept {
+  return encode_frame(f, seq, out, capacity);
 }
 
 bool decode_body(const std::uint8_t* body, std::size_t size, SensorFrame& out) noexcept {
-  if (size != kSensorBodySize) return false;
-  Reader r(body);
-  out.tick = r.u32();
-  out.flags = r.u8();
-  r.f32s(out.sensors.projected_gravity);
-  r.f32s(out.sensors.omega_body_rad_s);
-  r.f32s(out.sensors.q_rad);
-  r.f32s(out.sensors.qd_rad_s);
-  fw::Commands& c = out.commands;
-  c.vx_mps = r.f32();
-  c.vy_mps = r.f32();
-  c.wz_rad_s = r.f32();
-  out.gait_raw = r.u8();
-  c.gait = out.gait_raw < fw::kNumGaits ? static_cast<fw::Gait>(out.gait_raw) : fw::Gait::Trot;
-  c.freq_hz = r.f32();
-  c.duty = r.f32();
-  c.com_height_offset_m = r.f32();
-  c.swing_height_m = r.f32();
-  c.pitch_rad = r.f32();
-  return true;
+  return decode_frame(body, size, out);
 }
-
 bool decode_body(const std::uint8_t* body, std::size_t size, SyncFrame& out) noexcept {
-  if (size != kSyncBodySize) return false;
-  Reader r(body);
-  out.tick = r.u32();
-  out.flags = r.u8();
-  return true;
+  return decode_frame(body, size, out);
 }
-
 bool decode_body(const std::uint8_t* body, std::size_t size, ActuationFrame& out) noexcept {
-  if (size != kActuationBodySize) return false;
-  Reader r(body);
-  out.tick = r.u32();
-  out.sensor_seq = r.u16();
-  const std::uint8_t mode = r.u8();
-  out.mode = mode <= static_cast<std::uint8_t>(SafetyMode::Stance) ? static_cast<SafetyMode>(mode)
-                                                                     : SafetyMode::Damping;
-  out.flags = r.u8();
-  r.f32s(out.actuation.q_des_rad);
-  r.f32s(out.actuation.qd_des_rad_s);
-  r.f32s(out.actuation.kp_nm_rad);
-  r.f32s(out.actuation.kd_nm_s_rad);
-  r.f32s(out.actuation.tau_ff_nm);
-  r.u32s(out.counters);
-  return true;
+  return decode_frame(body, size, out);
 }
-
 bool decode_body(const std::uint8_t* body, std::size_t size, TelemetryFrame& out) noexcept {
-  if (size != kTelemetryBodySize) return false;
-  Reader r(body);
-  out.tick = r.u32();
-  r.f32s(out.telemetry.foot_phase);
-  r.f32s(out.telemetry.desired_contact);
-  out.telemetry.com_height_offset_m = r.f32();
-  out.telemetry.friction_estimate = r.f32();
-  out.telemetry.policy_steps = r.u32();
-  r.u32s(out.stages);
-  r.f32s(out.trace.action);
-  out.trace.observation_crc = r.u32();
-  out.trace.estimator_input_crc = r.u32();
-  return true;
+  return decode_frame(body, size, out);
 }
 
 // ---- streaming decoder

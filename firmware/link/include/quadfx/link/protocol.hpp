@@ -12,8 +12,11 @@
 //     crc     u32 CRC-32 (crc32.hpp) of header and body
 //
 // Every multi-byte field is little-endian; f32 is the IEEE-754 binary32 bit pattern (NaN and
-// infinities travel unchanged, so the receiver can reject them). Layouts are written and read
-// field by field (no struct memcpy, so padding and host endianness never reach the wire).
+// infinities travel unchanged, so the receiver can reject them). Each type's fields are
+// declared once, in wire order, in the layout tables of protocol.cpp (Layout<Frame>); encode
+// and decode both walk that table field by field (no struct memcpy, so padding and host
+// endianness never reach the wire), and the body sizes below are checked against it when it
+// compiles.
 // The leading 0x00 ends any garbage in front of the frame, so a receiver resynchronises on
 // the very next frame after noise; empty frames between two delimiters are ignored.
 //
