@@ -3,22 +3,11 @@
 
 For every (effective friction, forward speed) cell of the table the trained policy trots at a
 fixed CoM height offset (`quadfx-sim run --controller policy --com-height H`, `multiply` floor,
-several seeds pooled) for every offset of the band; the cell gets the offset with the lowest mean
-foot slip among those that never fell and kept at least --min-speed-ratio of the command. An
-offset away from the nominal height must beat the nominal one's slip by --min-gain (relative)
-and --min-gain-cm (absolute), and significantly: the seeds are paired (seed k draws the same
-motor strengths at every offset), and the mean of the per-seed reductions must exceed --z of
-its standard errors, so noise does not move the CoM. Seeds differ by the motor strength drawn
-per run (--motor-strength, as in training). Cells where every offset fell take the one with the fewest falls, then
-the fastest. The zero-speed column is the nominal height (nothing slips standing).
-
-The table is then given the decision layer's shape: at every speed the body is at least as low
-on a more slippery floor (non-decreasing along the friction axis), by an isotonic fit of each
-column's offsets (pool adjacent violators, rounded to the offsets tried); the cells the fit
-moved are printed. The per-cell choice alone is noisy (a cell can pick -0.07 m between two
-nominal ones). Along the speed axis no shape is imposed: where lowering the body lowers slip is
-measured (with a policy that follows the CoM command it does at 0.5 m/s on mu <= 0.25 and not
-at 1.0 - 2.0 m/s).
+several seeds pooled) for every offset of the band. Seeds differ by the motor strength drawn
+per run (--motor-strength, as in training) and are paired across offsets. The rule that picks
+each cell's offset from those runs (minimum gain, paired significance test, isotonic fit along
+the friction axis) is `decision_rule.py`, the one the report uses too; its thresholds are the
+options below. The cells the fit moved are printed.
 Every run's measured mean base height is in the CSV beside its commanded offset, and the printed
 choice gives the drop the body really made.
 
@@ -36,12 +25,14 @@ seed, --jobs threads, resumable with --rows).
 import argparse
 import csv
 import json
-import math
 import os
 import sys
 import tempfile
 
+from decision_rule import Rule, derive, format_table_json, pool_cells, shape_violations
 from simrun import require_executable, sweep, write_atomic
+
+DEFAULT_RULE = Rule()
 
 
 def floats(text):
@@ -64,98 +55,6 @@ def sweep_grid(args, speeds):
             "seconds": args.seconds, "args": ["--motor-strength", args.motor_strength]}
 
 
-def pool_cells(summaries, jobs):
-    """One result per (mu, speed, offset) of the grid from the sweep's per-seed rows, pooled as
-    `quadfx-sim run --seeds` pools them: slip over all stances of all seeds, speed the mean of the
-    seeds, falls the total; the per-seed slips in seed order (paired across offsets)."""
-    cells = {}
-    for s in summaries:
-        key = (round(s["ground_mu"], 6), round(s["commands"]["vx_mps"], 6), round(s["commands"]["com_height_offset_m"], 6))
-        cells.setdefault(key, []).append(s)
-    out = []
-    for mu, v, h in jobs:
-        runs = sorted(cells.get((round(mu, 6), round(v, 6), round(h, 6)), []), key=lambda s: s["seed"])
-        if not runs:
-            raise RuntimeError(f"the sweep has no rows for mu {mu} speed {v} offset {h}")
-        stances = sum(int(s["stances"]) for s in runs)
-        slip = sum(s["slip_cm_mean"] * s["stances"] for s in runs) / stances if stances else 0.0
-        # Rounded as the CSV stores them, so a table chosen --from-csv is the one chosen here.
-        out.append({"mu": mu, "speed": v, "offset": h, "falls": sum(int(s["falls"]) for s in runs),
-                    "speed_mps": sum(s["speed_mps"] for s in runs) / len(runs), "slip_cm": slip,
-                    "base_height_m": round(sum(s["base_height_mean_m"] for s in runs) / len(runs), 6),
-                    "slip_cm_per_seed": [round(float(s["slip_cm_mean"]), 6) for s in runs]})
-    return out
-
-
-def paired_reduction(nominal, other):
-    """Mean and standard error of the per-seed slip reduction nominal - other (None: unpaired)."""
-    a, b = nominal["slip_cm_per_seed"], other["slip_cm_per_seed"]
-    if len(a) != len(b) or len(a) < 2:
-        return None
-    d = [x - y for x, y in zip(a, b)]
-    mean = sum(d) / len(d)
-    var = sum((x - mean) ** 2 for x in d) / (len(d) - 1)
-    return mean, math.sqrt(var / len(d))
-
-
-def choose(rows, speed, args):
-    """The offset of one cell (rows: one per offset)."""
-    rows = [r for r in rows if r["offset"] <= args.max_offset + 1e-9]
-    nominal = min(rows, key=lambda r: abs(r["offset"]))
-    ok = [r for r in rows if r["falls"] == 0 and r["speed_mps"] >= args.min_speed_ratio * speed]
-    if ok:
-        best = min(ok, key=lambda r: r["slip_cm"])
-        gain = nominal["slip_cm"] - best["slip_cm"]
-        if nominal in ok:
-            if gain < args.min_gain * nominal["slip_cm"] or gain < args.min_gain_cm:
-                return nominal, "nominal (no offset beats it by the minimum gain)"
-            paired = paired_reduction(nominal, best)
-            if paired is not None and paired[0] <= args.z * paired[1]:
-                return nominal, (f"nominal (the best offset's per-seed reduction {paired[0]:.2f} +- {paired[1]:.2f} cm "
-                                 f"is within {args.z:g} standard errors)")
-        return best, "lowest slip, no falls, speed kept"
-    best = min(rows, key=lambda r: (r["falls"], -r["speed_mps"]))
-    return best, "every offset fell or was slow: fewest falls, then fastest"
-
-
-def isotonic(values):
-    """Least-squares non-decreasing fit of a sequence (pool adjacent violators)."""
-    blocks = []  # [mean, count]
-    for v in values:
-        blocks.append([v, 1])
-        while len(blocks) > 1 and blocks[-2][0] > blocks[-1][0]:
-            m2, n2 = blocks.pop()
-            m1, n1 = blocks.pop()
-            blocks.append([(m1 * n1 + m2 * n2) / (n1 + n2), n1 + n2])
-    return [m for m, n in blocks for _ in range(n)]
-
-
-def shape_violations(table, tol=1e-9):
-    """Cells that break the decision layer's shape: (row, col, what)."""
-    bad = []
-    for i, row in enumerate(table):
-        if row and abs(row[0]) > tol:
-            bad.append((i, 0, f"offset {row[0]:+g} m at the zero-speed column (must be 0)"))
-    for i in range(1, len(table)):
-        for j, x in enumerate(table[i]):
-            if x < table[i - 1][j] - tol:
-                bad.append((i, j, f"offset {x:+g} m below the more slippery cell's {table[i - 1][j]:+g} m"))
-    return bad
-
-
-def give_shape(table, offsets):
-    """Each moving column made monotone in friction (lower on slipperier floors) by an isotonic
-    fit, each value then rounded to the nearest offset tried (rounding to a sorted grid keeps
-    the order). Column 0 (standing) stays nominal."""
-    fit = [list(map(float, row)) for row in table]
-    grid = sorted(offsets)
-    for j in range(1, len(fit[0])):
-        col = isotonic([row[j] for row in fit])
-        for i, x in enumerate(col):
-            fit[i][j] = x
-    return [[row[0]] + [min(grid, key=lambda g: (abs(g - x), g)) for x in row[1:]] for row in fit]
-
-
 def check_table(path):
     """--check: the table's shape, exit status 1 on a violation."""
     try:
@@ -170,20 +69,6 @@ def check_table(path):
     if bad:
         sys.exit(1)
     print(f"{path}: shape ok ({len(mu)} x {len(speeds)}: at least as low on slipperier floors, nominal standing)")
-
-
-def format_table_json(spec):
-    """The spec as JSON with one line per axis and per table row (diffs stay readable)."""
-    def nums(v):
-        return "[" + ", ".join(f"{x:g}" for x in v) + "]"
-    rows = ",\n    ".join(nums(r) for r in spec["com_height_offset_m"])
-    return ("{\n"
-            f'  "name": {json.dumps(spec["name"])},\n'
-            f'  "comment": {json.dumps(spec["comment"])},\n'
-            f'  "friction_axis": {nums(spec["friction_axis"])},\n'
-            f'  "speed_axis_mps": {nums(spec["speed_axis_mps"])},\n'
-            f'  "com_height_offset_m": [\n    {rows}\n  ]\n'
-            "}\n")
 
 
 def main():
@@ -202,14 +87,14 @@ def main():
                     help="seeds pooled per run (5 x 10 s gave tables that jumped between neighbouring cells)")
     ap.add_argument("--seed", type=int, default=1, help="first seed")
     ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per seed")
-    ap.add_argument("--max-offset", type=float, default=0.0,
+    ap.add_argument("--max-offset", type=float, default=DEFAULT_RULE.max_offset,
                     help="highest offset the table may choose, m (default 0: the decision layer only lowers the "
                     "CoM; above nominal the policy rolls, |omega_x| 1.7 against 0.5 rad/s at +0.03 m, which the slip "
                     "metric does not see and which throws the estimator off)")
-    ap.add_argument("--min-speed-ratio", type=float, default=0.9, help="speed kept, fraction of the command")
-    ap.add_argument("--min-gain", type=float, default=0.05, help="relative slip reduction needed to leave the nominal height")
-    ap.add_argument("--min-gain-cm", type=float, default=0.1, help="and absolute slip reduction, cm (noise on grippy floors)")
-    ap.add_argument("--z", type=float, default=2.0,
+    ap.add_argument("--min-speed-ratio", type=float, default=DEFAULT_RULE.min_speed_ratio, help="speed kept, fraction of the command")
+    ap.add_argument("--min-gain", type=float, default=DEFAULT_RULE.min_gain, help="relative slip reduction needed to leave the nominal height")
+    ap.add_argument("--min-gain-cm", type=float, default=DEFAULT_RULE.min_gain_cm, help="and absolute slip reduction, cm (noise on grippy floors)")
+    ap.add_argument("--z", type=float, default=DEFAULT_RULE.z,
                     help="and the paired per-seed reduction must exceed this many standard errors")
     ap.add_argument("--motor-strength", default="0.9:1.1",
                     help="motor strength range MIN:MAX drawn per seed (as in training; without it every seed is the same run)")
@@ -265,39 +150,23 @@ def main():
             except RuntimeError as e:
                 sys.exit(f"sweep_decision_table: {e}")
 
-    table = []
-    for mu in args.mu:
-        row = []
-        for v in args.speeds:
-            if v <= 0:
-                row.append(0.0)
-                continue
-            cell = [r for r in results if r["mu"] == mu and r["speed"] == v]
-            best, why = choose(cell, v, args)
-            nominal = min(cell, key=lambda r: abs(r["offset"]))
-            drop = ""
-            if best["base_height_m"] is not None and nominal["base_height_m"] is not None:
-                drop = f"  body {100 * (best['base_height_m'] - nominal['base_height_m']):+.1f} cm"
-            print(f"mu {mu:4.2f} v {v:3.1f}: offset {best['offset']:+.2f} m{drop}  slip {best['slip_cm']:.2f} cm "
-                  f"(nominal {nominal['slip_cm']:.2f}, falls {nominal['falls']})  speed {best['speed_mps']:.2f}  [{why}]")
-            row.append(round(best["offset"], 4))
-        table.append(row)
-    shaped = give_shape(table, [h for h in args.offsets if h <= args.max_offset + 1e-9])
-    for i, mu in enumerate(args.mu):
-        for j, v in enumerate(args.speeds):
-            if shaped[i][j] != table[i][j]:
-                print(f"shape: mu {mu:4.2f} v {v:3.1f}: {table[i][j]:+.2f} -> {shaped[i][j]:+.2f} m", file=sys.stderr)
-    table = [[round(x, 4) for x in row] for row in shaped]
+    rule = Rule(max_offset=args.max_offset, min_speed_ratio=args.min_speed_ratio, min_gain=args.min_gain,
+                min_gain_cm=args.min_gain_cm, z=args.z)
+    table, choices, moves = derive(results, args.mu, args.speeds, args.offsets, rule)
+    for mu, v, best, nominal, why in choices:
+        drop = ""
+        if best["base_height_m"] is not None and nominal["base_height_m"] is not None:
+            drop = f"  body {100 * (best['base_height_m'] - nominal['base_height_m']):+.1f} cm"
+        print(f"mu {mu:4.2f} v {v:3.1f}: offset {best['offset']:+.2f} m{drop}  slip {best['slip_cm']:.2f} cm "
+              f"(nominal {nominal['slip_cm']:.2f}, falls {nominal['falls']})  speed {best['speed_mps']:.2f}  [{why}]")
+    for mu, v, before, after in moves:
+        print(f"shape: mu {mu:4.2f} v {v:3.1f}: {before:+.2f} -> {after:+.2f} m", file=sys.stderr)
 
     spec = {
         "name": "decision_table",
         "comment": ("CoM height offset from the friction estimate and the planar speed, derived by "
                     "host_sim/train/sweep_decision_table.py: trot, multiply floors, "
-                    f"{args.seeds} seeds x {args.seconds:g} s per cell and offset; the offset with the "
-                    f"lowest foot slip among those up to {args.max_offset:+g} m without falls that kept {args.min_speed_ratio:g} of "
-                    f"the command (nominal unless {args.min_gain:g} and {args.min_gain_cm:g} cm better, and by {args.z:g} "
-                    "standard errors of the paired per-seed reduction), then made monotone in friction (at least as "
-                    "low on slipperier floors) by an isotonic fit per speed; motor strength "
+                    f"{args.seeds} seeds x {args.seconds:g} s per cell and offset; {rule.describe()}; motor strength "
                     f"{args.motor_strength} per seed. Rows: friction_axis; "
                     "columns: speed_axis_mps."),
         "friction_axis": args.mu,
