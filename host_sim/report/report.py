@@ -125,8 +125,9 @@ def main():
                 f"`decision_table_{mode}.json`: offsets {', '.join(f'{h:+g}' for h in d[4])} m tried.")
         if shipped:
             cmp_md, same, both = compare_tables(spec, shipped)
-            text += (f" Derived offset per cell, the shipped `weights/decision_table.json` (multiply floors, "
-                     f"host_sim/train/sweep_decision_table.py's rule) in brackets: {same} of {both} shared cells agree.\n\n" + cmp_md)
+            text += (f" Derived offset per cell by the rule of the shipped table (`host_sim/train/decision_rule.py`); "
+                     "in brackets the shipped `weights/decision_table.json`, the same rule on its own sweep (multiply "
+                     f"floors; its `comment` gives the sweep): {same} of {both} shared cells agree.\n\n" + cmp_md)
         if d[1]:
             text += "\n" + "\n".join(f"- {n}" for n in d[1]) + "\n"
         if args.codegen:

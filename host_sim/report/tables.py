@@ -2,10 +2,9 @@
 headline, the derived decision table beside the shipped one."""
 import math
 
+from decision_rule import Rule, derive, pool_cells
 from rows import (FIXED_LOW, GAITS, MODES, POLICY_SEEDS, SHIPPED_POLICY, T7_MUS, T7_SPEEDS, agg, fig7_axes,
                   policy_state, t7_label, t7_runs)
-
-MIN_SPEED_RATIO = 0.95
 
 # The paper's figures (Zhang et al. 2025, Tables 5 - 7).
 PAPER_T5 = {  # gait: (1.5 binary, 1.5 tanh, 2.0 binary, 2.0 tanh)
@@ -141,50 +140,35 @@ def headline(R):
     return table(head, rows)
 
 
-def derive_table(R, mode):
-    """Per friction x speed cell: the offset with the least pooled slip among those without falls
-    that kept >= 95 % of the command; going up in friction the offset may not drop below the one
-    chosen for the lower friction when a candidate allows it (monotonic where the data allow).
-    No candidate: the fewest falls, then the fastest."""
+def derive_table(R, mode, rule=None):
+    """The decision table of one combine mode from the Figure 7 grid (the policy trotting at
+    fixed offsets), by decision_rule's rule with its default thresholds (the shipped table's).
+    Returns (spec, notes, slip at the nominal offset, slip at the chosen offset, offsets), or
+    None when the grid is missing or incomplete."""
+    rule = rule or Rule()
     mus, vs, hs = fig7_axes(R, mode)
     if len(mus) < 2 or len(hs) < 2:
         return None
-    table_rows, notes, slip_nom, slip_best = [], [], {}, {}
-    prev = {v: None for v in vs}
-    for mu in mus:
-        row = []
-        for v in vs:
-            cands = {h: agg(R.select("policy", "trot", v, mu, mode, com=h)) for h in hs}
-            cands = {h: a for h, a in cands.items() if a}
-            if not cands:
-                row.append(0.0)
-                continue
-            ok = {h: a for h, a in cands.items() if a.falls == 0 and a.speed >= MIN_SPEED_RATIO * v}
-            mono = {h: a for h, a in ok.items() if prev[v] is None or h >= prev[v] - 1e-9}
-            if mono:
-                h = min(mono, key=lambda k: (mono[k].slip, -k))
-            elif ok:
-                h = min(ok, key=lambda k: (ok[k].slip, -k))
-                notes.append(f"mu {mu:g}, {v:g} m/s: {h:+.2f} m is below the {prev[v]:+.2f} m of the lower friction "
-                             "(no candidate at or above it): not monotonic here")
-            else:
-                h = min(cands, key=lambda k: (cands[k].falls, -cands[k].speed, -k))
-                notes.append(f"mu {mu:g}, {v:g} m/s: no offset keeps {MIN_SPEED_RATIO:.0%} of the command without falls: "
-                             f"{h:+.2f} m (fewest falls, then fastest)")
-            prev[v] = h
-            row.append(round(h, 4))
-            nominal = min(cands, key=abs)
-            slip_nom[(mu, v)] = cands[nominal].slip
-            slip_best[(mu, v)] = cands[h].slip
-        table_rows.append(row)
+    jobs = [(mu, v, h) for mu in mus for v in vs for h in hs]
+    try:
+        results = pool_cells([s for mu, v, h in jobs for s in R.select("policy", "trot", v, mu, mode, com=h)], jobs)
+    except RuntimeError:
+        return None
     # The decision table's speed axis starts at standstill (nominal height).
-    speeds = [0.0] + vs if vs and vs[0] > 0 else vs
-    grid = [[0.0] + r if vs and vs[0] > 0 else r for r in table_rows]
+    speeds = [0.0] + vs if vs[0] > 0 else vs
+    grid, choices, moves = derive(results, mus, speeds, hs, rule)
+    notes = [f"mu {mu:g}, {v:g} m/s: {best['offset']:+.2f} m ({why})" for mu, v, best, _, why in choices
+             if why.startswith("every offset")]
+    notes += [f"mu {mu:g}, {v:g} m/s: {before:+.2f} -> {after:+.2f} m by the isotonic fit in friction"
+              for mu, v, before, after in moves]
+    by_cell = {(r["mu"], r["speed"], r["offset"]): r for r in results}
+    slip_nom = {(mu, v): nominal["slip_cm"] for mu, v, _, nominal, _ in choices}
+    slip_best = {(mu, v): by_cell[(mu, v, min(hs, key=lambda h: abs(h - grid[i][speeds.index(v)])))]["slip_cm"]
+                 for i, mu in enumerate(mus) for v in vs}
     spec = {"name": "decision_table",
             "comment": (f"CoM height offset from the friction estimate and the planar speed, derived by quadfx-sim report "
-                        f"from the Figure 7 grid ({mode} floors, policy trotting at fixed offsets {', '.join(f'{h:+g}' for h in hs)} m): "
-                        f"per cell the offset with the least foot slip (pooled over seeds) among those without falls that "
-                        f"kept {MIN_SPEED_RATIO:g} of the command, monotonic in friction where a candidate allows. "
+                        f"from the Figure 7 grid ({mode} floors, policy trotting at fixed offsets {', '.join(f'{h:+g}' for h in hs)} m, "
+                        f"host_sim/train/decision_rule.py): per cell {rule.describe()}. "
                         "Rows: friction_axis; columns: speed_axis_mps."),
             "friction_axis": mus, "speed_axis_mps": speeds, "com_height_offset_m": grid}
     return spec, notes, slip_nom, slip_best, hs

@@ -45,6 +45,10 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME train.decision_table_from_sweep
     COMMAND sh -c "'${Python3_EXECUTABLE}' '${_sweep}' --from-csv '${PROJECT_SOURCE_DIR}/host_sim/train/results/decision_sweep.csv' --out '${CMAKE_CURRENT_BINARY_DIR}/decision_table_from_sweep.json' > /dev/null && cmp '${CMAKE_CURRENT_BINARY_DIR}/decision_table_from_sweep.json' '${PROJECT_SOURCE_DIR}/weights/decision_table.json'")
   set_tests_properties(train.decision_table_from_sweep PROPERTIES LABELS unit)
+  # The rule on synthetic runs, and the report deriving its tables with the same rule.
+  add_test(NAME train.decision_rule
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_decision_rule.py ${PROJECT_SOURCE_DIR})
+  set_tests_properties(train.decision_rule PROPERTIES LABELS unit)
   # Its shape: lower on slipperier floors and at higher speeds, nominal standing; and the check
   # itself refuses a table that breaks it.
   add_test(NAME train.decision_table_shape
