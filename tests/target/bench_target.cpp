@@ -132,8 +132,9 @@ float g_bf[128];
 float g_xf[256];
 float g_yf[128];
 
-// Baselines for the method: a plain C int16 x int16 loop (DESIGN.md measured 5.0 instr/MAC
-// for this at -O3) and a plain float32 loop on the single-precision FPU.
+// Baselines for the method: a plain C int16 x int16 loop at -O3 (about 5 instructions per MAC:
+// two loads, a multiply-accumulate, increment, compare, branch) and a plain float32 loop on
+// the single-precision FPU.
 __attribute__((noinline)) void plain_c_dense_q15(const std::int16_t* w, const q15_t* x, q15_t* y) noexcept {
   for (int o = 0; o < 128; ++o) {
     std::int32_t acc = 0;

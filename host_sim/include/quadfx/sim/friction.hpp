@@ -1,7 +1,7 @@
 // Ground friction model: combine modes, patches of floor with their own coefficient.
 //
 // Bullet computes one coefficient per contact from the two touching materials. quadfx offers
-// two rules (DESIGN.md):
+// two rules (why both: docs/design.md, "Friction"):
 //   average  : mu_eff = (mu_ground + mu_foot) / 2   (PhysX / Isaac Gym default; the paper)
 //   multiply : mu_eff =  mu_ground * mu_foot        (Bullet default; with a foot of 1.0 the
 //                                                    ground's mu is the Coulomb coefficient)

@@ -1,4 +1,4 @@
-// Metrics, defined once (DESIGN.md "Metrics") and used by quadfx-sim, the trainer and the
+// Metrics, defined once (here) and used by quadfx-sim, the trainer and the
 // experiment tools.
 //
 //   speed               mean forward base velocity (yaw-aligned frame) over the evaluation

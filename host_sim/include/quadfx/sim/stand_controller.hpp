@@ -1,7 +1,7 @@
 // A minimal controller for the simulator's own tests: PD to the default pose, all feet in
 // desired contact. Not a firmware controller; the reference gait controller lives in
-// firmware/core. Gains Kp 40 Nm/rad, Kd 1 Nm s/rad (DESIGN.md: Kp 20 / Kd 0.5 sags ~3 cm in
-// Bullet, Kp 40 / Kd 1 holds the default pose).
+// firmware/core. Gains Kp 40 Nm/rad, Kd 1 Nm s/rad: the base holds the nominal height within
+// 1 cm for 10 s (tests/sim/test_standing.cpp).
 #pragma once
 
 #include "quadfx/fw/robot.hpp"

@@ -1,5 +1,5 @@
 // The control loop of the board, the same source on the host (tests, HIL reference) and on
-// the Cortex-M boards (firmware/drivers/board_main.cpp):
+// the Cortex-M boards (firmware/app/board/main.cpp):
 //
 //   bytes in -> FrameDecoder -> Sensor frame: kept as the period's input
 //                            -> Sync frame:   run_period(tick)   (lock-step host-in-the-loop)

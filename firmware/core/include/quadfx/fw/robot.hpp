@@ -2,7 +2,7 @@
 //
 // The simulator builds its btMultiBody from this struct and the firmware's kinematics,
 // controllers and safety limits read it; no other file may hard-code a mass, a length or a
-// limit. Figures are the public Go1 ones (walk-these-ways go1.urdf, see DESIGN.md).
+// limit. Figures are the public Go1 ones (walk-these-ways go1.urdf).
 //
 // Frames: base frame x forward, y left, z up. Legs in the order FL, FR, RL, RR; joints per
 // leg in the order hip (abduction, about +x), thigh (about +y), calf (about +y). With all

@@ -106,7 +106,7 @@ struct RewardConfig {
   double sigma_yaw = 0.05;
   double sigma_force = 100.0;      // N^2, walk-these-ways gait_force_sigma
   double sigma_foot_vel = 10.0;    // (m/s)^2, walk-these-ways gait_vel_sigma
-  double contact_force_n = 1.0;    // measured contact: normal force above this (DESIGN.md)
+  double contact_force_n = 1.0;    // measured contact: normal force above this (as the metrics, quadfx/sim/metrics.hpp)
 
   /// Table 3 weights as printed.
   static RewardConfig paper() {
