@@ -78,6 +78,13 @@ class Rows:
         w = os.path.realpath(w)
         return os.path.relpath(w, self.repo) if w.startswith(self.repo + os.sep) or w == self.repo else w
 
+    def same_weights(self, s, folder):
+        """True when the row ran the weights `folder` (relative to the repository). A row made in
+        another checkout names the folder by that checkout's absolute path: it matches by the
+        folder's path from the root (.../weights/contact/tanh/seed1 is weights/contact/tanh/seed1)."""
+        w = self.weights(s)
+        return w == folder or (os.path.isabs(w) and w.endswith(os.sep + folder))
+
     def select(self, controller, gait="trot", vx=None, mu=None, combine=None, com=None, contact=None, weights=None):
         out = []
         for s in self.rows:
@@ -93,11 +100,13 @@ class Rows:
                 continue
             if contact is not None and s.get("contact") != contact:
                 continue
-            if weights is not None and self.weights(s) != weights:
+            if weights is not None and not self.same_weights(s, weights):
                 continue
             if weights is None and controller != "reference" and s.get("weights"):
                 continue  # the compiled-in networks unless a folder is asked for
             out.append(s)
+        if weights is not None and any(not os.path.isabs(self.weights(s)) for s in out):
+            out = [s for s in out if not os.path.isabs(self.weights(s))]  # this checkout's runs first
         # A cell in two grids with different durations: the longest runs only.
         longest = max((s["seconds"] for s in out), default=0)
         return [s for s in out if s["seconds"] == longest]
