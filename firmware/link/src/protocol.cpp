@@ -160,6 +160,9 @@ class Writer {
   }
   template <std::size_t N>
   void u32s(const std::array<std::uint32_t, N>& v) noexcept {
+    // Unrolled: otherwise GCC turns the status counters' loop into a call of the library's
+    // memcpy, 60 instructions more per actuation frame on the M4 (target.profile_stages).
+#pragma GCC unroll 32
     for (std::uint32_t x : v) u32(x);
   }
   template <typename E>
@@ -177,7 +180,9 @@ class Writer {
   std::uint8_t* p_;
 };
 
-// Little-endian reader over a body whose length decode_body() checked.
+// Little-endian reader over a body whose length decode_body() checked. Values are returned
+// from one load each (next_u32 / next_f32): assigning them keeps the array loops free of the
+// source / destination overlap checks GCC adds when a helper writes through a reference.
 class Reader {
  public:
   explicit Reader(const std::uint8_t* buf) noexcept : p_(buf) {}
@@ -186,22 +191,15 @@ class Reader {
     v = static_cast<std::uint16_t>(p_[0] | (p_[1] << 8));
     p_ += 2;
   }
-  void u32(std::uint32_t& v) noexcept {
-    v = detail::load_le32(p_);
-    p_ += 4;
-  }
-  void f32(float& v) noexcept {
-    std::uint32_t bits = 0;
-    u32(bits);
-    std::memcpy(&v, &bits, sizeof v);
-  }
+  void u32(std::uint32_t& v) noexcept { v = next_u32(); }
+  void f32(float& v) noexcept { v = next_f32(); }
   template <std::size_t N>
   void f32s(std::array<float, N>& v) noexcept {
-    for (float& x : v) f32(x);
+    for (float& x : v) x = next_f32();
   }
   template <std::size_t N>
   void u32s(std::array<std::uint32_t, N>& v) noexcept {
-    for (std::uint32_t& x : v) u32(x);
+    for (std::uint32_t& x : v) x = next_u32();
   }
   template <typename E>
   void enum_u8(E& v, E last, E fallback) noexcept {
@@ -215,6 +213,17 @@ class Reader {
   }
 
  private:
+  std::uint32_t next_u32() noexcept {
+    const std::uint32_t v = detail::load_le32(p_);
+    p_ += 4;
+    return v;
+  }
+  float next_f32() noexcept {
+    const std::uint32_t bits = next_u32();
+    float v = 0.0f;
+    std::memcpy(&v, &bits, sizeof v);
+    return v;
+  }
   const std::uint8_t* p_;
 };
 
@@ -227,8 +236,11 @@ std::size_t encode_frame(const Frame& f, std::uint16_t seq, std::uint8_t* out, s
   w.u8(static_cast<std::uint8_t>(Layout<Frame>::kType));
   w.u16(seq);
   Layout<Frame>::fields(w, f);
-  w.u32(crc32(payload, w.size()));
-  const std::size_t payload_len = w.size();
+  // The layout's size is checked at compile time (layout_bytes): a constant length lets the
+  // compiler specialise the CRC and COBS loops, as it cannot prove w.size() constant.
+  constexpr std::size_t covered = kHeaderSize + Layout<Frame>::kBodySize;
+  w.u32(crc32(payload, covered));
+  constexpr std::size_t payload_len = covered + kCrcSize;
   if (capacity < cobs_max_encoded_size(payload_len) + 2) return 0;
   out[0] = 0x00u;
   const std::size_t n = cobs_encode(payload, payload_len, out + 1, capacity - 2);
