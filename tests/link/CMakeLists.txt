@@ -53,6 +53,7 @@ if(QUADFX_CLANGXX AND QUADFX_CLANG_HAS_LIBFUZZER AND NOT QUADFX_SANITIZE)
     COMMAND ${QUADFX_CLANGXX} -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined
             -fno-sanitize-recover=undefined
             -I${_link_src}/include -I${PROJECT_SOURCE_DIR}/firmware/core/include
+            -I${PROJECT_SOURCE_DIR}/firmware/app/include
             ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_frame_decoder.cpp
             ${_link_src}/src/cobs.cpp ${_link_src}/src/protocol.cpp -o ${_fuzz_bin}
     DEPENDS fuzz_frame_decoder.cpp ${_link_src}/src/cobs.cpp ${_link_src}/src/protocol.cpp
@@ -79,6 +80,7 @@ if(QUADFX_CLANGXX AND QUADFX_CLANG_HAS_LIBFUZZER AND NOT QUADFX_SANITIZE)
   set(_app_src ${PROJECT_SOURCE_DIR}/firmware/app)
   set(_core_src ${PROJECT_SOURCE_DIR}/firmware/core)
   set(_loop_fuzz_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_control_loop.cpp ${_app_src}/src/safety.cpp
+      ${_app_src}/src/failsafe_ladder.cpp ${_app_src}/src/frame_intake.cpp
       ${_app_src}/src/control_loop.cpp ${_link_src}/src/cobs.cpp ${_link_src}/src/protocol.cpp ${_core_src}/src/robot.cpp)
   file(GLOB _loop_fuzz_headers ${_app_src}/include/quadfx/app/*.hpp ${_link_src}/include/quadfx/link/*.hpp
        ${_core_src}/include/quadfx/fw/pd.hpp ${_core_src}/include/quadfx/fw/command_limits.hpp
@@ -103,7 +105,7 @@ else()
   quadfx_note_component("link fuzzer" "NOT built" "(needs clang++ with libFuzzer: clang-14 libclang-rt-14-dev; off under sanitizer presets)")
 endif()
 
-add_executable(quadfx_app_tests test_control_loop.cpp test_supervisor_limits.cpp)
+add_executable(quadfx_app_tests test_control_loop.cpp test_supervisor_limits.cpp test_loop_parts.cpp)
 target_link_libraries(quadfx_app_tests PRIVATE quadfx::app GTest::gtest_main quadfx_warnings)
 gtest_discover_tests(quadfx_app_tests PROPERTIES LABELS unit)
 

@@ -1,10 +1,7 @@
 #include "quadfx/app/control_loop.hpp"
 
-#include <cmath>
-
 namespace quadfx::app {
 
-using link::SafetyMode;
 using link::Stage;
 using link::StatusCounter;
 
@@ -14,25 +11,20 @@ constexpr std::size_t stage(Stage s) noexcept { return static_cast<std::size_t>(
 
 ControlLoop::ControlLoop(fw::Controller& controller, const fw::RobotDescription& robot, TxFn tx,
                          void* tx_ctx, const LoopConfig& config) noexcept
-    : controller_(&controller), supervisor_(robot, config.safety), tx_(tx), tx_ctx_(tx_ctx),
-      config_(config), cos_fall_tilt_(std::cos(config.safety.fall_tilt_rad)) {
+    : controller_(&controller), supervisor_(robot, config.safety), ladder_(config.safety), tx_(tx),
+      tx_ctx_(tx_ctx), config_(config) {
   reset();
 }
 
 void ControlLoop::reset() noexcept {
   controller_->reset();
-  decoder_.reset();
-  have_pending_ = false;
-  have_used_ = false;
-  last_used_tick_ = 0;
-  mode_ = SafetyMode::Boot;
-  missed_streak_ = 0;
-  valid_streak_ = 0;
-  outage_periods_ = 0;
+  intake_.reset();
+  ladder_.reset();
   last_q_rad_ = supervisor_.robot().default_q_rad;
   last_policy_steps_ = controller_->telemetry().policy_steps;
   counters_ = link::StatusCounters{};
   counters_[static_cast<std::size_t>(StatusCounter::SelfTestFailures)] = self_test_failures_;
+  late_in_period_ = 0;
   stance_periods_ = 0;
   recovery_left_ = 0;
   out_ = link::ActuationFrame{};
@@ -42,157 +34,85 @@ void ControlLoop::reset() noexcept {
   rx_count_ = 0;
   tx_count_ = 0;
   tx_seq_ = 0;
-  type_errors_own_ = 0;
   stop_requested_ = false;
 }
 
 void ControlLoop::receive(const std::uint8_t* data, std::size_t size) noexcept {
   std::uint32_t t0 = now();
-  while (size > 0) {
-    link::FrameDecoder::Result r;
-    const std::size_t used = decoder_.feed(data, size, r);
-    data += used;
-    size -= used;
-    if (r != link::FrameDecoder::Result::Frame) continue;
-    const link::FrameView& f = decoder_.frame();
-    if (f.type == link::FrameType::Sync) {
-      link::SyncFrame sync;
-      link::decode_body(f.body, f.body_size, sync);
-      rx_count_ += elapsed(t0, now());
-      if (sync.flags & link::kSyncFlagStop) {
-        stop_requested_ = true;
-        return;  // the rest of the input is after the end of the session
-      }
-      run_period(sync.tick, true);
-      t0 = now();
-    } else {
-      on_frame(f);
+  link::SyncFrame sync;
+  while (intake_.feed(data, size, sync) == FrameIntake::Fed::Sync) {
+    rx_count_.fetch_add(elapsed(t0, now()), std::memory_order_relaxed);
+    if (sync.flags & link::kSyncFlagStop) {
+      stop_requested_.store(true, std::memory_order_release);
+      return;  // the rest of the input is after the end of the session
     }
+    run_period(sync.tick, true);
+    t0 = now();
   }
-  rx_count_ += elapsed(t0, now());
+  rx_count_.fetch_add(elapsed(t0, now()), std::memory_order_relaxed);
 }
 
-void ControlLoop::on_frame(const link::FrameView& f) noexcept {
-  if (f.type != link::FrameType::Sensor) {
-    ++type_errors_own_;  // a board-to-host frame sent to the board
-    return;
+void ControlLoop::receive_async(const std::uint8_t* data, std::size_t size) noexcept {
+  const std::uint32_t t0 = now();
+  link::SyncFrame sync;
+  while (intake_.feed(data, size, sync) == FrameIntake::Fed::Sync) {
+    if (sync.flags & link::kSyncFlagStop) stop_requested_.store(true, std::memory_order_release);
   }
-  link::SensorFrame s;
-  link::decode_body(f.body, f.body_size, s);
-  if (have_used_ && static_cast<std::int32_t>(s.tick - last_used_tick_) <= 0) {
-    count(StatusCounter::LateSensorFrames);  // a period already run with a newer frame
-    return;
-  }
-  if (have_pending_) count(StatusCounter::LateSensorFrames);  // superseded before use
-  pending_ = s;
-  pending_seq_ = f.seq;
-  have_pending_ = true;
+  rx_count_.fetch_add(elapsed(t0, now()), std::memory_order_relaxed);
 }
 
 void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
   const std::uint32_t t_start = now();
   count(StatusCounter::Periods);
   link::StageCounts stages{};
-  stages[stage(Stage::LinkRx)] = rx_count_;
+  stages[stage(Stage::LinkRx)] = rx_count_.exchange(0, std::memory_order_relaxed);
   stages[stage(Stage::LinkTx)] = tx_count_;
-  rx_count_ = 0;
 
-  // ---- which input this period has
+  // ---- frame intake: the newest frame handed over since the last period
+  const PendingFrame* pending = intake_.take();
   bool fresh = false, late = false;
-  if (have_pending_) {
-    fresh = !lockstep || pending_.tick == tick;
+  if (pending) {
+    fresh = !lockstep || pending->frame.tick == tick;
     late = !fresh;
-    if (late) count(StatusCounter::LateSensorFrames);
-    have_pending_ = false;
+    if (late) ++late_in_period_;
   }
   bool valid = false, late_valid = false;
-  if (fresh || late) {
-    const SensorCheck check = supervisor_.check_sensors(pending_.sensors);
+  if (pending) {
+    const SensorCheck check = supervisor_.check_sensors(pending->frame.sensors);
     if (check == SensorCheck::NotFinite) count(StatusCounter::SensorNanRejects);
     if (check == SensorCheck::OutOfRange) count(StatusCounter::SensorRangeRejects);
     valid = fresh && check == SensorCheck::Ok;
     late_valid = late && check == SensorCheck::Ok;
   }
-
-  // ---- watchdog / failsafe ladder: Run -> Hold -> Stance -> Damping (README)
-  const SafetyConfig& cfg = supervisor_.config();
-  if (valid) {
-    missed_streak_ = 0;
-    ++valid_streak_;
-    if (mode_ == SafetyMode::Boot || mode_ == SafetyMode::Damping || mode_ == SafetyMode::Stance) {
-      if (valid_streak_ >= cfg.valid_periods_to_run && !(mode_ == SafetyMode::Boot && run_refused_)) {
-        if (mode_ == SafetyMode::Damping) count(StatusCounter::Recoveries);
-        if (mode_ == SafetyMode::Stance) count(StatusCounter::StanceRecoveries);
-        if (mode_ == SafetyMode::Boot || outage_periods_ >= cfg.reset_after_missed_periods)
-          controller_->reset();
-        // From a failsafe output back to the controller's: blended over as many periods as
-        // the outage lasted, at most recovery_blend_periods (a two-period stance barely moved
-        // away from the controller's command; frequent short outages must not keep the
-        // output tied to a stale one).
-        recovery_total_ = outage_periods_ < cfg.recovery_blend_periods ? outage_periods_ : cfg.recovery_blend_periods;
-        recovery_left_ = mode_ == SafetyMode::Boot ? 0 : recovery_total_;
-        fallback_ = out_.actuation;
-        mode_ = SafetyMode::Run;
-      }
-    } else {
-      mode_ = SafetyMode::Run;
-    }
-    have_used_ = true;
-    last_used_tick_ = pending_.tick;
-    last_q_rad_ = pending_.sensors.q_rad;
-    input_ = pending_;
-    input_seq_ = pending_seq_;
-  } else {
-    count(StatusCounter::MissedPeriods);
-    valid_streak_ = 0;
-    ++missed_streak_;
-    if (late_valid) {
-      // A valid frame for an earlier period arrived during this one: the link is alive, its
-      // data one period old. It restarts the watchdog (hold, not a further rung) and is what a
-      // hold step runs on; it never ends stance or damping (that needs a fresh frame).
-      missed_streak_ = 1;
-      input_ = pending_;
-      input_seq_ = pending_seq_;
-      last_used_tick_ = pending_.tick;
-      last_q_rad_ = pending_.sensors.q_rad;
-    }
-    if (missed_streak_ == 1 && mode_ != SafetyMode::Damping && mode_ != SafetyMode::Stance) outage_periods_ = 0;
-    ++outage_periods_;
-    const bool stance_ok = outage_periods_ <= cfg.stance_max_periods;
-    if (mode_ == SafetyMode::Run || mode_ == SafetyMode::Hold) {
-      if (missed_streak_ >= cfg.missed_periods_to_damping) {
-        const bool fall = falling(input_.sensors);
-        if (stance_ok && !fall) {
-          enter_stance();
-        } else {
-          mode_ = SafetyMode::Damping;
-          count(StatusCounter::DampingEntries);
-          if (fall && cfg.stance_max_periods > 0) count(StatusCounter::FallDampingEntries);
-        }
-      } else {
-        mode_ = SafetyMode::Hold;
-      }
-    } else if (mode_ == SafetyMode::Stance) {
-      const bool fall = falling(input_.sensors);
-      if (!stance_ok || fall) {
-        mode_ = SafetyMode::Damping;
-        count(StatusCounter::DampingEntries);
-        if (fall) count(StatusCounter::FallDampingEntries);
-      }
-    }
+  // A valid frame (fresh, or for an earlier period: the link is alive, its data one period
+  // old) is the last valid state: what Hold steps on and what the ladder checks for a fall.
+  if (valid || late_valid) {
+    input_ = pending->frame;
+    input_seq_ = pending->seq;
+    last_q_rad_ = input_.sensors.q_rad;
+    intake_.mark_used(input_.tick);
   }
-  if (mode_ == SafetyMode::Hold) count(StatusCounter::HoldPeriods);
-  if (mode_ == SafetyMode::Stance) count(StatusCounter::StancePeriods);
-  if (mode_ == SafetyMode::Damping) count(StatusCounter::DampingPeriods);
+
+  // ---- failsafe ladder: Run -> Hold -> Stance -> Damping (failsafe_ladder.hpp)
+  const SafetyConfig& cfg = supervisor_.config();
+  const LadderStep rung = ladder_.step(valid, late_valid, input_.sensors);
+  const SafetyMode mode = rung.mode;
+  if (rung.back_to_run) {
+    if (rung.reset_controller) controller_->reset();
+    recovery_total_ = rung.blend_periods;
+    recovery_left_ = rung.blend_periods;
+    fallback_ = out_.actuation;
+  }
+  if (rung.entered_stance) enter_stance();
 
   out_.tick = tick;
-  out_.mode = mode_;
+  out_.mode = mode;
   out_.flags = valid ? link::kActuationFlagFresh : 0;
   std::uint32_t t_safety = elapsed(t_start, now());
 
   // Run: the fresh frame. Hold: the last valid frame again (one period old), so the gait
   // clock keeps time through a single lost frame.
-  if (mode_ == SafetyMode::Run || (mode_ == SafetyMode::Hold && cfg.step_on_hold)) {
+  if (mode == SafetyMode::Run || (mode == SafetyMode::Hold && cfg.step_on_hold)) {
     fw::Commands cmd = input_.commands;
     std::uint32_t t0 = now();
     const ClampCounts cc = supervisor_.clamp_commands(cmd, input_.gait_raw);
@@ -204,7 +124,7 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
     std::uint32_t t1 = now();
     controller_->step(input_.sensors, cmd, out_.actuation);
     std::uint32_t t2 = now();
-    if (recovery_left_ > 0 && mode_ == SafetyMode::Run) {
+    if (recovery_left_ > 0 && mode == SafetyMode::Run) {
       blend_from_fallback();
       --recovery_left_;
     }
@@ -233,13 +153,13 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
         stages[stage(Stage::Pd)] = pd;
       }
     }
-  } else if (mode_ == SafetyMode::Stance) {
+  } else if (mode == SafetyMode::Stance) {
     ++stance_periods_;
     stance_actuation(out_.actuation);
     set_limited_state(valid);
     const ClampCounts ac = supervisor_.clamp_actuation(limited_, out_.actuation);
     count(StatusCounter::TorqueClamps, ac.clamped);
-  } else if (mode_ == SafetyMode::Boot || mode_ == SafetyMode::Damping) {
+  } else if (mode == SafetyMode::Boot || mode == SafetyMode::Damping) {
     supervisor_.damping_actuation(last_q_rad_, out_.actuation);
     // Without a valid frame: the joints at rest (Boot before any frame: the default frame).
     set_limited_state(valid);
@@ -258,24 +178,16 @@ void ControlLoop::run_period(std::uint32_t tick, bool lockstep) noexcept {
 
 const fw::Actuation& ControlLoop::run_period(const fw::Sensors& sensors, const fw::Commands& commands,
                                              std::uint32_t tick) noexcept {
-  // What on_frame() would keep of a Sensor frame carrying these values for this tick.
-  if (have_pending_) count(StatusCounter::LateSensorFrames);  // never run: superseded
-  pending_.tick = tick;
-  pending_.flags = 0;
-  pending_.sensors = sensors;
-  pending_.commands = commands;
-  pending_.gait_raw = static_cast<std::uint8_t>(commands.gait);
-  pending_seq_ = static_cast<std::uint16_t>(pending_seq_ + 1u);
-  have_pending_ = true;
+  // What the intake would keep of a Sensor frame carrying these values for this tick.
+  link::SensorFrame frame;
+  frame.tick = tick;
+  frame.flags = 0;
+  frame.sensors = sensors;
+  frame.commands = commands;
+  frame.gait_raw = static_cast<std::uint8_t>(commands.gait);
+  intake_.offer(frame);
   run_period(tick, true);
   return out_.actuation;
-}
-
-bool ControlLoop::falling(const fw::Sensors& s) const noexcept {
-  // Projected gravity is a unit vector (checked): -g_z is the cosine of the tilt.
-  const SafetyConfig& cfg = supervisor_.config();
-  return !(-s.projected_gravity[2] >= cos_fall_tilt_) || std::fabs(s.omega_body_rad_s[0]) > cfg.fall_rate_rad_s ||
-         std::fabs(s.omega_body_rad_s[1]) > cfg.fall_rate_rad_s;
 }
 
 void ControlLoop::set_limited_state(bool measured) noexcept {
@@ -293,8 +205,6 @@ void ControlLoop::set_limited_state(bool measured) noexcept {
 }
 
 void ControlLoop::enter_stance() noexcept {
-  mode_ = SafetyMode::Stance;
-  count(StatusCounter::StanceEntries);
   stance_from_ = out_.actuation;  // the last command (Run or Hold), already within the limits
   stance_contact_ = controller_->telemetry().desired_contact;
   stance_periods_ = 0;
@@ -337,32 +247,40 @@ void ControlLoop::blend_from_fallback() noexcept {
 }
 
 void ControlLoop::refuse_run(std::uint32_t self_test_failures) noexcept {
-  run_refused_ = self_test_failures != 0;
+  const bool refused = self_test_failures != 0;
+  ladder_.refuse_run(refused);
   self_test_failures_ = self_test_failures;
   counters_[static_cast<std::size_t>(StatusCounter::SelfTestFailures)] = self_test_failures;
-  if (run_refused_) {
-    mode_ = SafetyMode::Boot;
-    supervisor_.damping_actuation(last_q_rad_, out_.actuation);
-  }
+  if (refused) supervisor_.damping_actuation(last_q_rad_, out_.actuation);
 }
 
-void ControlLoop::sync_link_counters() noexcept {
-  const link::DecoderCounters& d = decoder_.counters();
-  counters_[static_cast<std::size_t>(StatusCounter::FramesOk)] = d.frames_ok;
-  counters_[static_cast<std::size_t>(StatusCounter::CrcErrors)] = d.crc_errors;
-  counters_[static_cast<std::size_t>(StatusCounter::FramingErrors)] = d.framing_errors;
-  counters_[static_cast<std::size_t>(StatusCounter::VersionErrors)] = d.version_errors;
-  counters_[static_cast<std::size_t>(StatusCounter::SeqGaps)] = d.seq_gaps;
-  counters_[static_cast<std::size_t>(StatusCounter::SeqStale)] = d.seq_stale;
-  // TypeErrors collects the decoder's and the loop's own (wrong direction) ones.
+void ControlLoop::sync_counters() const noexcept {
+  auto set = [this](StatusCounter c, std::uint32_t v) noexcept { counters_[static_cast<std::size_t>(c)] = v; };
+  const link::DecoderCounters& d = intake_.decoder().counters();
+  set(StatusCounter::FramesOk, d.frames_ok);
+  set(StatusCounter::CrcErrors, d.crc_errors);
+  set(StatusCounter::FramingErrors, d.framing_errors);
+  set(StatusCounter::VersionErrors, d.version_errors);
+  set(StatusCounter::SeqGaps, d.seq_gaps);
+  set(StatusCounter::SeqStale, d.seq_stale);
+  // The decoder's (unknown type, wrong length) and the intake's (a type the board never receives).
+  set(StatusCounter::TypeErrors, d.type_errors + intake_.type_errors());
+  set(StatusCounter::LateSensorFrames, late_in_period_ + intake_.late_frames());
+  const LadderCounts& l = ladder_.counts();
+  set(StatusCounter::MissedPeriods, l.missed_periods);
+  set(StatusCounter::HoldPeriods, l.hold_periods);
+  set(StatusCounter::StanceEntries, l.stance_entries);
+  set(StatusCounter::StancePeriods, l.stance_periods);
+  set(StatusCounter::StanceRecoveries, l.stance_recoveries);
+  set(StatusCounter::DampingEntries, l.damping_entries);
+  set(StatusCounter::DampingPeriods, l.damping_periods);
+  set(StatusCounter::FallDampingEntries, l.fall_damping_entries);
+  set(StatusCounter::Recoveries, l.recoveries);
 }
 
 void ControlLoop::transmit() noexcept {
   const std::uint32_t t0 = now();
-  const std::uint32_t own_type_errors = type_errors_own_;
-  sync_link_counters();
-  counters_[static_cast<std::size_t>(StatusCounter::TypeErrors)] =
-      decoder_.counters().type_errors + own_type_errors;
+  sync_counters();
   out_.counters = counters_;
   if (tx_ == nullptr) {  // in-process bridge: nobody to send frames to
     tx_count_ = elapsed(t0, now());

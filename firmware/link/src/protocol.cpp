@@ -227,7 +227,7 @@ bool decode_body(const std::uint8_t* body, std::size_t size, ActuationFrame& out
   out.tick = r.u32();
   out.sensor_seq = r.u16();
   const std::uint8_t mode = r.u8();
-  out.mode = mode <= static_cast<std::uint8_t>(SafetyMode::Stance) ? static_cast<SafetyMode>(mode)
+  out.mode = mode <= static_cast<std::uint8_t>(app::kLastSafetyMode) ? static_cast<SafetyMode>(mode)
                                                                      : SafetyMode::Damping;
   out.flags = r.u8();
   r.f32s(out.actuation.q_des_rad);
@@ -350,17 +350,6 @@ const char* status_counter_name(StatusCounter c) noexcept {
     case StatusCounter::FallDampingEntries: return "fall_damping_entries";
     case StatusCounter::SelfTestFailures: return "self_test_failures";
     case StatusCounter::kCount: break;
-  }
-  return "?";
-}
-
-const char* safety_mode_name(SafetyMode m) noexcept {
-  switch (m) {
-    case SafetyMode::Boot: return "boot";
-    case SafetyMode::Run: return "run";
-    case SafetyMode::Hold: return "hold";
-    case SafetyMode::Damping: return "damping";
-    case SafetyMode::Stance: return "stance";
   }
   return "?";
 }

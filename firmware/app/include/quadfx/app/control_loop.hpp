@@ -1,35 +1,43 @@
 // The control loop of the board, the same source on the host (tests, HIL reference) and on
-// the Cortex-M boards (firmware/drivers/board_main.cpp):
+// the Cortex-M boards (firmware/app/board/main.cpp, firmware/boards/stm32f405/main.cpp):
 //
-//   bytes in -> FrameDecoder -> Sensor frame: kept as the period's input
-//                            -> Sync frame:   run_period(tick)   (lock-step host-in-the-loop)
-//   board timer -------------------------->   run_period(tick)   (free-running on a robot)
-//   simulator (in process, no framing) ---->   run_period(sensors, commands, tick)
+//   bytes in -> FrameIntake (frame_intake.hpp): decode, refuse late frames, hand the newest
+//               Sensor frame over to the next period (lock free)
+//            -> Sync frame: run_period(tick, true)   (lock-step host-in-the-loop: receive())
+//   board timer ------------> run_period(tick, false)  (free-running: FreeRunningClock)
+//   simulator (in process, no framing) ------> run_period(sensors, commands, tick)
 //
-//   run_period:  watchdog + sensor checks -> command clamps -> controller.step (it decimates:
-//                decision + execution layer every Rates::kDecimation-th period) -> actuation
-//                clamps -> Actuation frame out (+ Telemetry frame)
+//   run_period (the orchestrator): the period's frame from the intake -> sensor checks
+//     (Supervisor) -> FailsafeLadder::step (failsafe_ladder.hpp: Run, Hold, Stance, Damping,
+//     Boot) -> by rung: command clamps + controller.step (it decimates: decision + execution
+//     layer every Rates::kDecimation-th period), the stance output, or damping -> actuation
+//     clamps -> Actuation frame out (+ Telemetry frame)
 //
-// Modes (link::SafetyMode), the failsafe ladder: Boot until the first valid_periods_to_run
-// valid frames (for ever when the boot self-test failed: refuse_run); Run; Hold for one period
-// without a valid frame (the controller steps once more on the last valid frame, or with
-// step_on_hold false the last output is repeated); Stance after missed_periods_to_damping
-// such periods (a standing pose for the gait phase the outage began in, gains ramped, on the
-// last valid state) up to stance_max_periods missed periods; Damping beyond, or at once when
-// the last valid state shows the body falling; back to Run after valid_periods_to_run valid
-// frames in a row, the output blended from the failsafe one over recovery_blend_periods (the
-// controller is reset after a long outage). Every output goes through the supervisor's
-// actuation limits. Every event is counted in link::StatusCounters, sent in every Actuation
-// frame.
+// Every output goes through the supervisor's actuation limits. Every event is counted in
+// link::StatusCounters, sent in every Actuation frame. In lock-step mode a Sensor frame counts
+// for the period whose Sync carries the same tick; an older frame is late (counted, not used).
+// Without heap, exceptions or blocking.
 //
-// In lock-step mode a Sensor frame counts for the period whose Sync carries the same tick; an
-// older frame is late (counted, not used). Without heap, exceptions or blocking.
+// Contexts (which call may run where; firmware/app/README.md, "Contexts"):
+//   producer (UART receive interrupt, or the thread reading the UART): receive_async()
+//   period   (timer interrupt, a low-priority interrupt, or the thread): run_period(tick, false)
+//   thread, with both quiet: the constructor, reset(), refuse_run(), set_*(), receive() (it
+//            runs periods itself: lock-step only), run_period(sensors, commands, tick), and
+//            the accessors (counters(), mode(), last_output(), ...)
+// The producer and the period may preempt each other anywhere: the frame hand-over is lock
+// free (FrameIntake), the producer's counters are single words. TxFn is called in the period's
+// context: on a board with a free-running period it must not block (TxRing, tx_ring.hpp: the
+// thread sends what the period queued). The CounterFn must be callable from both contexts.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 
+#include "quadfx/app/failsafe_ladder.hpp"
+#include "quadfx/app/frame_intake.hpp"
 #include "quadfx/app/safety.hpp"
+#include "quadfx/app/safety_mode.hpp"
+#include "quadfx/app/shared_word.hpp"
 #include "quadfx/fw/types.hpp"
 #include "quadfx/link/protocol.hpp"
 
@@ -77,8 +85,13 @@ class ControlLoop {
   /// Back to Boot: counters, decoder, controller and sequence numbers reset.
   void reset() noexcept;
 
-  /// Feeds received bytes; runs a period for each Sync frame in them.
+  /// Lock-step: feeds received bytes; runs a period for each Sync frame in them (thread).
   void receive(const std::uint8_t* data, std::size_t size) noexcept;
+
+  /// Free-running, producer context (the UART receive interrupt): feeds received bytes; the
+  /// newest Sensor frame is kept for the next run_period(tick, false). Sync frames run no
+  /// period; one with kSyncFlagStop sets stop_requested().
+  void receive_async(const std::uint8_t* data, std::size_t size) noexcept;
 
   /// One control period now. `lockstep`: only a sensor frame with this tick counts.
   void run_period(std::uint32_t tick, bool lockstep) noexcept;
@@ -92,10 +105,14 @@ class ControlLoop {
   const fw::Actuation& run_period(const fw::Sensors& sensors, const fw::Commands& commands,
                                   std::uint32_t tick) noexcept;
 
-  link::SafetyMode mode() const noexcept { return mode_; }
-  const link::StatusCounters& counters() const noexcept { return counters_; }
+  SafetyMode mode() const noexcept { return ladder_.mode(); }
+  /// Every counter as of now (thread context).
+  const link::StatusCounters& counters() const noexcept {
+    sync_counters();
+    return counters_;
+  }
   std::uint32_t counter(link::StatusCounter c) const noexcept {
-    return counters_[static_cast<std::size_t>(c)];
+    return counters()[static_cast<std::size_t>(c)];
   }
   const link::ActuationFrame& last_output() const noexcept { return out_; }
   /// The state the last output was limited on: in Run and Hold the frame the controller
@@ -106,17 +123,17 @@ class ControlLoop {
   const fw::Sensors& limited_state() const noexcept { return limited_; }
   const link::TelemetryFrame& last_telemetry() const noexcept { return telemetry_; }
   const Supervisor& supervisor() const noexcept { return supervisor_; }
+  const FailsafeLadder& ladder() const noexcept { return ladder_; }
   /// A Sync frame with kSyncFlagStop arrived (the host ended the session).
-  bool stop_requested() const noexcept { return stop_requested_; }
+  bool stop_requested() const noexcept { return stop_requested_.load(std::memory_order_acquire); }
 
   /// The boot self-test's result: with a non-zero count of failures the loop never leaves
   /// Boot (damping output), whatever the frames say; the count is reported in the
   /// SelfTestFailures counter (kept across reset()). 0: Run allowed.
   void refuse_run(std::uint32_t self_test_failures) noexcept;
-  bool run_refused() const noexcept { return run_refused_; }
+  bool run_refused() const noexcept { return ladder_.run_refused(); }
 
  private:
-  void on_frame(const link::FrameView& frame) noexcept;
   void count(link::StatusCounter c, std::uint32_t n = 1) noexcept {
     counters_[static_cast<std::size_t>(c)] += n;
   }
@@ -124,9 +141,9 @@ class ControlLoop {
   std::uint32_t elapsed(std::uint32_t t0, std::uint32_t t1) const noexcept {
     return (t1 - t0) & counter_mask_;
   }
-  void sync_link_counters() noexcept;
+  /// The counters kept by the intake, the decoder and the ladder, into counters_.
+  void sync_counters() const noexcept;
   void transmit() noexcept;
-  bool falling(const fw::Sensors& s) const noexcept;
   void set_limited_state(bool measured) noexcept;
   void enter_stance() noexcept;
   void stance_actuation(fw::Actuation& a) const noexcept;
@@ -134,6 +151,8 @@ class ControlLoop {
 
   fw::Controller* controller_;
   Supervisor supervisor_;
+  FailsafeLadder ladder_;
+  FrameIntake intake_{};
   TxFn tx_;
   void* tx_ctx_;
   LoopConfig config_;
@@ -144,41 +163,29 @@ class ControlLoop {
   NetworkTraceFn trace_fn_ = nullptr;
   void* trace_ctx_ = nullptr;
 
-  link::FrameDecoder decoder_{};
-  link::SensorFrame pending_{};
   link::SensorFrame input_{};  // the last valid frame (used again in Hold)
   fw::Sensors limited_{};      // the state the last output was limited on (limited_state())
   std::uint16_t input_seq_ = 0;
-  std::uint16_t pending_seq_ = 0;
-  bool have_pending_ = false;
-  bool have_used_ = false;
-  std::uint32_t last_used_tick_ = 0;
 
-  link::SafetyMode mode_ = link::SafetyMode::Boot;
-  int missed_streak_ = 0;
-  int valid_streak_ = 0;
-  int outage_periods_ = 0;  // missed periods of the current (or last) outage
   fw::JointVec last_q_rad_{};
   std::uint32_t last_policy_steps_ = 0;
-  float cos_fall_tilt_ = 0.0f;
-  // failsafe ladder
+  // failsafe outputs
   fw::Actuation stance_from_{};  // the command at stance entry
   fw::LegVec stance_contact_{};  // the desired contact at stance entry
   int stance_periods_ = 0;
   fw::Actuation fallback_{};     // the last failsafe output, blended out on recovery
   int recovery_left_ = 0;
   int recovery_total_ = 0;
-  bool run_refused_ = false;
   std::uint32_t self_test_failures_ = 0;
 
-  link::StatusCounters counters_{};
+  mutable link::StatusCounters counters_{};  // the period's own; the rest by sync_counters()
+  std::uint32_t late_in_period_ = 0;         // LateSensorFrames counted by the period
   link::ActuationFrame out_{};
   link::TelemetryFrame telemetry_{};
-  std::uint32_t rx_count_ = 0;  // counter units spent decoding since the last period
+  SharedWord<std::uint32_t> rx_count_{0};  // counter units spent decoding since the last period
   std::uint32_t tx_count_ = 0;  // counter units of the previous period's transmit
   std::uint16_t tx_seq_ = 0;
-  std::uint32_t type_errors_own_ = 0;
-  bool stop_requested_ = false;
+  SharedWord<bool> stop_requested_{false};
 };
 
 }  // namespace quadfx::app

@@ -54,6 +54,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "quadfx/app/safety_mode.hpp"
 #include "quadfx/fw/types.hpp"
 #include "quadfx/link/cobs.hpp"
 
@@ -73,15 +74,10 @@ enum SyncFlags : std::uint8_t {
   kSyncFlagStop = 1u << 0,  // end of the session: no period; the board prints its report, exits
 };
 
-/// Safety supervisor mode reported in the actuation frame.
-enum class SafetyMode : std::uint8_t {
-  Boot = 0,     // no valid sensor frame yet (or the boot self-test failed): damping output
-  Run = 1,      // controller output (clamped)
-  Hold = 2,     // one period without a valid frame: controller on the last valid frame
-  Damping = 3,  // outage beyond what the stance bridges, or falling: kp 0, kd damping, no torque
-  Stance = 4,   // two or more periods without a valid frame: a standing pose held on the last
-                // valid state (gains ramped, torques limited), up to stance_max_periods
-};
+/// The failsafe rung the board is in, carried in the actuation frame: the ladder's state
+/// (quadfx/app/safety_mode.hpp, app::FailsafeLadder), one byte on the wire.
+using SafetyMode = app::SafetyMode;
+using app::safety_mode_name;
 
 enum ActuationFlags : std::uint8_t {
   kActuationFlagFresh = 1u << 0,        // a valid sensor frame was used this period
@@ -124,7 +120,6 @@ using StatusCounters = std::array<std::uint32_t, kNumStatusCounters>;
 
 /// Short, stable names of the counters (for logs and summaries).
 const char* status_counter_name(StatusCounter c) noexcept;
-const char* safety_mode_name(SafetyMode m) noexcept;
 
 /// Stages of one control period whose cost the board measures.
 enum class Stage : std::uint8_t {
