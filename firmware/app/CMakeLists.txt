@@ -6,15 +6,20 @@ target_include_directories(quadfx_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_link_libraries(quadfx_app PUBLIC quadfx::link quadfx::fw_core
   PRIVATE quadfx_embedded_flags quadfx_warnings)
 
-# The board firmware ELF: the loop over the CMSDK UART0 (cross builds with a board).
+# The board firmware ELF: the loop over the board's UART (cross builds with a board): the
+# MPS2 boards' CMSDK UART0 (board/main.cpp), or a board folder's own main.cpp.
 if(CMAKE_CROSSCOMPILING AND TARGET quadfx::drivers AND QUADFX_BOARD_LINKER_SCRIPT)
   include(QuadfxTarget)
-  quadfx_add_firmware(quadfx-fw SOURCES board/main.cpp LIBS quadfx::app quadfx::drivers
+  set(_fw_main board/main.cpp)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/firmware/boards/${QUADFX_BOARD_DIR}/main.cpp)
+    set(_fw_main ${PROJECT_SOURCE_DIR}/firmware/boards/${QUADFX_BOARD_DIR}/main.cpp)
+  endif()
+  quadfx_add_firmware(quadfx-fw SOURCES ${_fw_main} LIBS quadfx::app quadfx::drivers
     STACK_SIZE 16384)
   target_link_libraries(quadfx-fw PRIVATE quadfx_warnings)
   target_link_options(quadfx-fw PRIVATE -Wl,--print-memory-usage)
   # The same firmware with the reference gait alone (no network): a walking baseline for HIL.
-  quadfx_add_firmware(quadfx-fw-reference SOURCES board/main.cpp LIBS quadfx::app quadfx::drivers
+  quadfx_add_firmware(quadfx-fw-reference SOURCES ${_fw_main} LIBS quadfx::app quadfx::drivers
     STACK_SIZE 16384)
   target_compile_definitions(quadfx-fw-reference PRIVATE QUADFX_FW_REFERENCE=1)
   target_link_libraries(quadfx-fw-reference PRIVATE quadfx_warnings)

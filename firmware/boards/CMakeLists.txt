@@ -1,19 +1,27 @@
 # Board support: startup, linker script, semihosting log/exit, SysTick counter (QEMU MPS2
 # boards when cross compiling), or the host stand-in. Target: quadfx::hal (= quadfx_board).
 if(CMAKE_CROSSCOMPILING)
-  set(_board_dir ${CMAKE_CURRENT_SOURCE_DIR}/${QUADFX_BOARD})
+  # QUADFX_BOARD names the board (the QEMU machine, the image's board record); its folder is
+  # QUADFX_BOARD_DIR (default: the same name). A folder with a board.cmake builds quadfx_board
+  # itself (its chip's linker script and vector table size); the others are MPS2 boards.
+  set(QUADFX_BOARD_DIR "${QUADFX_BOARD}" CACHE STRING "Board folder under firmware/boards")
+  set(_board_dir ${CMAKE_CURRENT_SOURCE_DIR}/${QUADFX_BOARD_DIR})
   if(NOT EXISTS ${_board_dir}/board.cpp)
-    message(FATAL_ERROR "QUADFX_BOARD=${QUADFX_BOARD}: no firmware/boards/${QUADFX_BOARD}/board.cpp "
-                        "(boards: mps2-an386, mps2-an500)")
+    message(FATAL_ERROR "QUADFX_BOARD_DIR=${QUADFX_BOARD_DIR}: no firmware/boards/${QUADFX_BOARD_DIR}/board.cpp "
+                        "(boards: mps2-an386, mps2-an500, stm32f405)")
   endif()
-  add_library(quadfx_board STATIC
-    ${CMAKE_CURRENT_SOURCE_DIR}/common/startup.cpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/common/common.cpp
-    ${_board_dir}/board.cpp)
-  target_include_directories(quadfx_board PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
-  target_compile_definitions(quadfx_board PRIVATE QUADFX_BOARD_NAME="${QUADFX_BOARD}")
-  set(QUADFX_BOARD_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/common/mps2.ld
-      CACHE INTERNAL "Linker script of the QEMU MPS2 boards")
+  if(EXISTS ${_board_dir}/board.cmake)
+    include(${_board_dir}/board.cmake)
+  else()
+    add_library(quadfx_board STATIC
+      ${CMAKE_CURRENT_SOURCE_DIR}/common/startup.cpp
+      ${CMAKE_CURRENT_SOURCE_DIR}/common/common.cpp
+      ${_board_dir}/board.cpp)
+    target_include_directories(quadfx_board PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+    target_compile_definitions(quadfx_board PRIVATE QUADFX_BOARD_NAME="${QUADFX_BOARD}")
+    set(QUADFX_BOARD_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/common/mps2.ld
+        CACHE INTERNAL "Linker script of the QEMU MPS2 boards")
+  endif()
 else()
   add_library(quadfx_board STATIC ${CMAKE_CURRENT_SOURCE_DIR}/host/board.cpp)
 endif()

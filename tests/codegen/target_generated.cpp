@@ -36,7 +36,7 @@ double instructions(F&& f) noexcept {
   const std::uint32_t t0 = quadfx::hal::counter_now();
   f();
   const std::uint32_t t1 = quadfx::hal::counter_now();
-  return static_cast<double>(quadfx::hal::counter_elapsed(t0, t1)) * quadfx::hal::kCounterNsPerTick /
+  return static_cast<double>(quadfx::hal::counter_elapsed(t0, t1)) * quadfx::hal::kCounterNsPerTickExact /
          static_cast<double>(1u << QUADFX_ICOUNT_SHIFT);
 }
 

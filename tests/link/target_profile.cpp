@@ -22,7 +22,8 @@
 // its policy period, the Telemetry frame its stage counts and network trace (COBS and CRC
 // costs depend on the bytes). That loop's controller is also the cross-check: its policy
 // period's controller stage count is AdaptiveController::step alone.
-// Counter: SysTick at 25 MHz; under -icount shift=N one tick is 40 / 2^N instructions.
+// Counter: the board's (SysTick at 25 MHz on MPS2: under -icount shift=N one tick is 40 / 2^N
+// instructions; hal::kCounterNsPerTickExact / 2^N on any board).
 #include <cmath>
 #include <cstdint>
 
@@ -66,7 +67,7 @@ const char* const kNames[kNum] = {"link_rx", "safety", "est_input", "estimator",
                                   "observation", "policy", "pd", "link_tx"};
 
 constexpr int kTicks = 200;  // policy ticks measured
-constexpr double kInstrPerTick = 40.0 / (1 << QUADFX_PROFILE_ICOUNT_SHIFT);
+constexpr double kInstrPerTick = hal::kCounterNsPerTickExact / (1 << QUADFX_PROFILE_ICOUNT_SHIFT);
 
 struct Acc {
   double sum[kNum] = {};

@@ -7,10 +7,22 @@ include(QuadfxTarget)
 quadfx_add_firmware(quadfx-target-selftest SOURCES test_selftest.cpp)
 quadfx_add_target_test(quadfx-target-selftest TEST_NAME target.selftest TIMEOUT 60)
 
+# The kernel tests and benchmarks keep their golden vectors and buffers in RAM (240 KB and
+# more): built for the MPS2 boards (4 MiB), not for a board with less (QUADFX_BOARD_RAM_BYTES,
+# set by its board.cmake: the stm32f405 has 128 KiB; the same Cortex-M4F core runs them on
+# mps2-an386).
+set(_big_ram ON)
+if(DEFINED QUADFX_BOARD_RAM_BYTES AND QUADFX_BOARD_RAM_BYTES LESS 1048576)
+  set(_big_ram OFF)
+  message(STATUS "target.kernels, target.bench: not built for ${QUADFX_BOARD} (${QUADFX_BOARD_RAM_BYTES} bytes of RAM)")
+endif()
+
 # Kernels: the host's golden vectors bit-exact on the board, DSP path == portable path.
-quadfx_add_firmware(quadfx-target-kernels SOURCES test_kernels.cpp LIBS quadfx::kernels)
-target_include_directories(quadfx-target-kernels PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
-quadfx_add_target_test(quadfx-target-kernels TEST_NAME target.kernels TIMEOUT 300)
+if(_big_ram)
+  quadfx_add_firmware(quadfx-target-kernels SOURCES test_kernels.cpp LIBS quadfx::kernels)
+  target_include_directories(quadfx-target-kernels PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
+  quadfx_add_target_test(quadfx-target-kernels TEST_NAME target.kernels TIMEOUT 300)
+endif()
 
 # The failure paths of the infrastructure itself.
 quadfx_add_firmware(quadfx-target-canary-fail SOURCES canary_fail.cpp)
@@ -41,6 +53,13 @@ set_tests_properties(target.link_forbids_heap PROPERTIES LABELS target TIMEOUT 1
   PASS_REGULAR_EXPRESSION "undefined reference to .__wrap_malloc")
 
 # Instruction counts under -icount (figures, not a timed test).
-quadfx_add_firmware(quadfx-bench-target SOURCES bench_target.cpp LIBS quadfx::kernels)
-target_compile_definitions(quadfx-bench-target PRIVATE QUADFX_ICOUNT_SHIFT=0)
-quadfx_add_target_test(quadfx-bench-target TEST_NAME target.bench TIMEOUT 300 ICOUNT_SHIFT 0)
+if(_big_ram)
+  quadfx_add_firmware(quadfx-bench-target SOURCES bench_target.cpp LIBS quadfx::kernels)
+  target_compile_definitions(quadfx-bench-target PRIVATE QUADFX_ICOUNT_SHIFT=0)
+  quadfx_add_target_test(quadfx-bench-target TEST_NAME target.bench TIMEOUT 300 ICOUNT_SHIFT 0)
+endif()
+
+# The board's own target tests (its drivers, free-running periods, preemption).
+if(EXISTS ${PROJECT_SOURCE_DIR}/tests/target/${QUADFX_BOARD_DIR}/CMakeLists.txt)
+  add_subdirectory(${QUADFX_BOARD_DIR})
+endif()

@@ -63,7 +63,7 @@ double instructions_per_call(F&& f) noexcept {
   }
   t1 = counter_now();
   const std::uint32_t ticks = counter_elapsed(t0, t1) - empty;
-  return static_cast<double>(ticks) * quadfx::hal::kCounterNsPerTick /
+  return static_cast<double>(ticks) * quadfx::hal::kCounterNsPerTickExact /
          static_cast<double>(1u << g_shift) / kReps;
 }
 

@@ -11,15 +11,10 @@
 
 #include "quadfx/app/board_controller.hpp"
 #include "quadfx/app/control_loop.hpp"
+#include "quadfx/app/firmware_session.hpp"
 #include "quadfx/drivers/cmsdk_uart.hpp"
 #include "quadfx/fw/robot.hpp"
 #include "quadfx/hal/board.hpp"
-
-// quadfx-fw runs the trained networks or nothing: without them the build stops here instead of
-// falling back to the example networks or the reference gait (quadfx-fw-reference is that).
-#if !defined(QUADFX_FW_REFERENCE) && !(QUADFX_HAVE_ADAPTIVE && QUADFX_DEPLOYED_TRAINED)
-#error "quadfx-fw: the trained networks are missing (weights/generated/policy.hpp, estimator.hpp, decision_table.hpp): regenerate them (scripts/regenerate-weights.sh, quadfx-codegen) or build quadfx-fw-reference"
-#endif
 
 namespace {
 
@@ -37,15 +32,6 @@ app::ControlLoop g_loop(g_controller, fw::kGo1,
                         [](void*, const std::uint8_t* d, std::size_t n) { g_uart0.write(d, n); },
                         nullptr);
 
-/// The 24-bit board counter extended to 32 bits (called far more often than once a wrap).
-std::uint32_t counter32() {
-  static std::uint32_t last = 0, high = 0;
-  const std::uint32_t now = hal::counter_now();
-  if (now < last) high += 0x01000000u;
-  last = now;
-  return high | now;
-}
-
 }  // namespace
 
 // Every external interrupt lands here (boards/common/startup.cpp); only UART0 RX is enabled.
@@ -54,20 +40,12 @@ extern "C" void quadfx_irq_handler() { g_uart0.on_rx_irq(); }
 int main() {
   hal::stack_paint();
   g_uart0.init(quadfx::drivers::kMps2PclkHz, kBaud);
-  g_loop.set_counter(&counter32);
+  g_loop.set_counter(&app::counter32);
   g_loop.set_network_trace(&app::network_trace<app::BoardController>, &g_controller);
   hal::log_printf("quadfx-fw: board %s, controller %s, link protocol v%u, UART0 lock-step\n",
                   hal::board_name(), app::kBoardControllerName,
                   static_cast<unsigned>(ql::kProtocolVersion));
-  // Boot self-test: the networks against their golden vectors; no Run on a mismatch.
-  const app::SelfTestResult st = app::board_self_test();
-  g_loop.refuse_run(st.failures());
-  hal::log_printf("quadfx-fw: self-test policy %lu/%lu, estimator %lu/%lu golden steps match%s\n",
-                  static_cast<unsigned long>(st.policy_steps - st.policy_mismatches),
-                  static_cast<unsigned long>(st.policy_steps),
-                  static_cast<unsigned long>(st.estimator_steps - st.estimator_mismatches),
-                  static_cast<unsigned long>(st.estimator_steps),
-                  st.failures() ? ": MISMATCH, Run refused (damping output)" : "");
+  app::boot_self_test(g_loop);
   g_uart0.enable_rx_irq(quadfx::drivers::kMps2Uart0RxIrq);
   std::uint8_t rx[256];
   while (!g_loop.stop_requested()) {
@@ -75,19 +53,10 @@ int main() {
     const std::size_t n = g_uart0.ring_read(rx, sizeof rx);
     if (n != 0) g_loop.receive(rx, n);
   }
-  hal::log_printf("quadfx-fw: stop after %lu periods, mode %s\n",
-                  static_cast<unsigned long>(g_loop.counter(ql::StatusCounter::Periods)),
-                  ql::safety_mode_name(g_loop.mode()));
-  for (std::size_t i = 0; i < ql::kNumStatusCounters; ++i) {
-    hal::log_printf("quadfx-fw: counter %s=%lu\n",
-                    ql::status_counter_name(static_cast<ql::StatusCounter>(i)),
-                    static_cast<unsigned long>(g_loop.counters()[i]));
-  }
+  app::log_session_counters(g_loop);
   hal::log_printf("quadfx-fw: uart rx_overruns=%lu ring_overflows=%lu\n",
                   static_cast<unsigned long>(g_uart0.rx_overruns()),
                   static_cast<unsigned long>(g_uart0.ring_overflows()));
-  hal::log_printf("quadfx-fw: stack_high_water_bytes=%lu of %lu\n",
-                  static_cast<unsigned long>(hal::stack_high_water_bytes()),
-                  static_cast<unsigned long>(hal::stack_size_bytes()));
+  app::log_stack_high_water();
   hal::exit(0);
 }

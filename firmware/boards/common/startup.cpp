@@ -1,4 +1,4 @@
-// Cortex-M startup for the QEMU MPS2 boards: vector table, reset handler, fault handlers.
+// Cortex-M startup for the QEMU MPS2 boards and the stm32f405: vector table, reset handler, fault handlers.
 // Reset: copy .data from flash, zero .bss, board_init() (enables the FPU first), run the
 // constructors (.init_array), call main(), exit with its status through semihosting.
 #include <cstdint>
@@ -40,8 +40,18 @@ void __cxa_pure_virtual() { quadfx::hal::log_write("pure virtual call\n"); quadf
 
 namespace {
 using Vector = void (*)();
-constexpr int kNumIrq = 32;  // MPS2 CMSDK peripherals use the first 32 external interrupts
+// External interrupts in the vector table: the MPS2 CMSDK peripherals use the first 32; a
+// board with more sets QUADFX_NUM_IRQ (stm32f405: 82). Every one goes to the one weak
+// quadfx_irq_handler, which reads IPSR - 16 for the number when it serves several.
+#ifndef QUADFX_NUM_IRQ
+#define QUADFX_NUM_IRQ 32
+#endif
+constexpr int kNumIrq = QUADFX_NUM_IRQ;
 }  // namespace
+
+#define QFX_IRQ2 quadfx_irq_handler, quadfx_irq_handler
+#define QFX_IRQ8 QFX_IRQ2, QFX_IRQ2, QFX_IRQ2, QFX_IRQ2
+#define QFX_IRQ32 QFX_IRQ8, QFX_IRQ8, QFX_IRQ8, QFX_IRQ8
 
 extern "C" __attribute__((section(".isr_vector"), used))
 const Vector quadfx_vector_table[16 + kNumIrq] = {
@@ -59,15 +69,15 @@ const Vector quadfx_vector_table[16 + kNumIrq] = {
     PendSV_Handler,
     SysTick_Handler,
     // external interrupts: all routed to one weak handler
-    quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler,
-    quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler,
-    quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler,
-    quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler,
-    quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler,
-    quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler,
-    quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler,
-    quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler, quadfx_irq_handler,
+    QFX_IRQ32,
+#if QUADFX_NUM_IRQ == 82
+    QFX_IRQ32, QFX_IRQ8, QFX_IRQ8, QFX_IRQ2,
+#elif QUADFX_NUM_IRQ != 32
+#error "QUADFX_NUM_IRQ: 32 or 82"
+#endif
 };
+static_assert(sizeof quadfx_vector_table / sizeof quadfx_vector_table[0] == 16 + kNumIrq,
+              "vector table: 16 system entries and kNumIrq interrupts");
 
 extern "C" void Reset_Handler() noexcept {
   // Enable the FPU (CP10, CP11 full access) before any code that may use VFP registers.

@@ -63,29 +63,12 @@ void CmsdkUart::enable_rx_irq(int irq) noexcept {
 
 void CmsdkUart::on_rx_irq() noexcept {
   reg(kIntStatus) = 1u << 1;  // clear RX before reading, so a byte arriving after is not lost
-  while (reg(kState) & kStateRxFull) {
-    const auto byte = static_cast<std::uint8_t>(reg(kData) & 0xFFu);
-    const std::uint32_t h = head_;
-    if (h - tail_ >= kRingSize) {
-      ++ring_overflows_;
-    } else {
-      ring_[h & (kRingSize - 1)] = byte;
-      head_ = h + 1;
-      if (byte == 0x00u) delimiters_ = delimiters_ + 1;
-    }
-  }
+  while (reg(kState) & kStateRxFull) ring_.push(static_cast<std::uint8_t>(reg(kData) & 0xFFu));
   check_overrun();
 }
 
 std::size_t CmsdkUart::ring_read(std::uint8_t* out, std::size_t capacity) noexcept {
-  std::size_t n = 0;
-  std::uint32_t t = tail_;
-  const std::uint32_t h = head_;
-  const std::uint32_t d = delimiters_;  // read before the bytes: never ahead of them
-  while (n < capacity && t != h) out[n++] = ring_[t++ & (kRingSize - 1)];
-  tail_ = t;
-  if (t == h) delimiters_seen_ = d;
-  return n;
+  return ring_.read(out, capacity);
 }
 
 void CmsdkUart::wait_for_rx() noexcept {
@@ -94,7 +77,7 @@ void CmsdkUart::wait_for_rx() noexcept {
   // A byte waiting in the UART without a pending interrupt is taken directly instead of
   // sleeping on it (belt and braces: the UART would hold further bytes back forever).
   __asm__ volatile("cpsid i" ::: "memory");
-  if (head_ == tail_) {
+  if (ring_.empty()) {
     if (reg(kState) & kStateRxFull) on_rx_irq();
     else __asm__ volatile("dsb\n wfi" ::: "memory");
   }
@@ -104,7 +87,7 @@ void CmsdkUart::wait_for_rx() noexcept {
 void CmsdkUart::wait_for_delimiter() noexcept {
   for (;;) {
     __asm__ volatile("cpsid i" ::: "memory");
-    const bool ready = delimiters_ != delimiters_seen_ || head_ - tail_ >= kRingSize / 2;
+    const bool ready = ring_.frame_ready();
     if (!ready) {
       if (reg(kState) & kStateRxFull) on_rx_irq();
       else __asm__ volatile("dsb\n wfi" ::: "memory");

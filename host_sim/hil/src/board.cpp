@@ -161,6 +161,12 @@ class QemuBoard final : public Board {
     if (conn_.get() < 0) throw std::runtime_error(errno_text("accept"));
     const int one = 1;
     ::setsockopt(conn_.get(), IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    if (o.wait_for_ready_byte) {
+      std::uint8_t ready = 0xFF;
+      if (receive(&ready, 1, o.connect_timeout_ms) != 1 || ready != 0x00)
+        throw std::runtime_error("the board did not send its ready byte (0x00) within " +
+                                 std::to_string(o.connect_timeout_ms) + " ms (" + command_line_ + "):\n" + log());
+    }
   }
 
   ~QemuBoard() override {

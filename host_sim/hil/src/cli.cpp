@@ -32,9 +32,9 @@ int quadfx::hil::hil_main(int argc, char** argv) {
   bool json = false, no_shadow = false;
   bool require_upright = false, require_recovery = false, require_bit_identical = false, skip_missing = false;
 
-  app.add_option("--board", o.board, "board: mps2-an386 (Cortex-M4F), mps2-an500 (Cortex-M7), host (the same loop, in process)")->capture_default_str();
+  app.add_option("--board", o.board, "board: mps2-an386 (Cortex-M4F), mps2-an500 (Cortex-M7), netduinoplus2 (STM32F405, Cortex-M4F), host (the same loop, in process)")->capture_default_str();
   app.add_option("--controller", o.controller, "firmware controller: adaptive (quadfx-fw: the networks) or reference (quadfx-fw-reference: the reference gait)")->capture_default_str();
-  app.add_option("--firmware", o.firmware_elf, "firmware ELF (default: build/cortex-m4/bin/quadfx-fw[-reference].elf for mps2-an386, build/cortex-m7/... for mps2-an500)");
+  app.add_option("--firmware", o.firmware_elf, "firmware ELF (default: build/cortex-m4/bin/quadfx-fw[-reference].elf for mps2-an386, build/cortex-m7/... for mps2-an500, build/cortex-m4-stm32/... for netduinoplus2)");
   app.add_option("--qemu", o.qemu, "qemu-system-arm executable")->capture_default_str();
   app.add_option("--icount", o.icount_shift, "QEMU -icount shift (instruction counting; < 0: off)")->capture_default_str();
   app.add_option("--board-log", o.board_log_path, "keep the board's semihosting log in this file");
@@ -86,7 +86,7 @@ int quadfx::hil::hil_main(int argc, char** argv) {
     if (o.board != "host") {
       const std::string elf =
           o.firmware_elf.empty() ? quadfx::hil::default_firmware_path(o.board, o.controller) : o.firmware_elf;
-      if ((o.board == "mps2-an386" || o.board == "mps2-an500") && std::filesystem::exists(elf))
+      if (quadfx::hil::is_qemu_board(o.board) && std::filesystem::exists(elf))
         quadfx::hil::check_firmware_image(elf, o.board);
     }
     c.record = !out_dir.empty();

@@ -99,10 +99,41 @@ long parse_stack(const std::string& log) {
 
 }  // namespace
 
+namespace {
+/// A QEMU machine, the cross preset that builds its images, and the board counter's period
+/// (the MPS2 boards: SysTick at 25 MHz; netduinoplus2: SysTick at the 168 MHz core clock).
+/// netduinoplus2's USART drops the bytes that arrive before the firmware enabled it: its
+/// firmware sends a ready byte, which the bridge waits for.
+struct QemuBoardKind {
+  const char* machine;
+  const char* preset;
+  double counter_ns_per_tick;
+  bool ready_byte;
+};
+constexpr QemuBoardKind kQemuBoards[] = {
+    {"mps2-an386", "cortex-m4", 40.0, false},
+    {"mps2-an500", "cortex-m7", 40.0, false},
+    {"netduinoplus2", "cortex-m4-stm32", 1e9 / 168e6, true},
+};
+const QemuBoardKind* qemu_board(const std::string& board) noexcept {
+  for (const QemuBoardKind& k : kQemuBoards)
+    if (board == k.machine) return &k;
+  return nullptr;
+}
+/// Board counter ticks to instructions under -icount shift N (one instruction = 2^N ns).
+double ticks_to_instructions(const std::string& board, int icount_shift) noexcept {
+  const QemuBoardKind* k = qemu_board(board);
+  return k ? k->counter_ns_per_tick / std::ldexp(1.0, icount_shift) : 0.0;
+}
+}  // namespace
+
+bool is_qemu_board(const std::string& board) noexcept { return qemu_board(board) != nullptr; }
+
 std::string default_firmware_path(const std::string& board, const std::string& controller) {
   const std::string elf = controller == "reference" ? "quadfx-fw-reference.elf" : "quadfx-fw.elf";
-  const char* preset = board == "mps2-an386" ? "cortex-m4" : board == "mps2-an500" ? "cortex-m7" : nullptr;
-  if (preset == nullptr) return {};
+  const QemuBoardKind* kind = qemu_board(board);
+  if (kind == nullptr) return {};
+  const char* preset = kind->preset;
   // The cross preset's build beside this one (build/<host dir>/bin/quadfx-sim ->
   // build/<preset>/bin/<elf>), found from the executable: no source path is compiled in.
   const std::string rel = std::string(preset) + "/bin/" + elf;
@@ -129,16 +160,17 @@ HilResult run_hil(const HilOptions& o) {
   std::unique_ptr<Board> board;
   if (o.board == "host") {
     board = make_host_board(o.controller);
-  } else if (o.board == "mps2-an386" || o.board == "mps2-an500") {
+  } else if (is_qemu_board(o.board)) {
     QemuOptions q;
     q.qemu = o.qemu;
     q.machine = o.board;
     q.firmware_elf = o.firmware_elf.empty() ? default_firmware_path(o.board, o.controller) : o.firmware_elf;
     q.icount_shift = o.icount_shift;
     q.log_path = o.board_log_path;
+    q.wait_for_ready_byte = qemu_board(o.board)->ready_byte;
     board = make_qemu_board(q);
   } else {
-    throw std::invalid_argument("unknown board '" + o.board + "' (known: mps2-an386, mps2-an500, host)");
+    throw std::invalid_argument("unknown board '" + o.board + "' (known: mps2-an386, mps2-an500, netduinoplus2, host)");
   }
   std::unique_ptr<Board> shadow;
   if (o.shadow && o.board != "host") shadow = make_host_board(o.controller);
@@ -365,7 +397,7 @@ nlohmann::json hil_json(const HilOptions& o, const HilResult& r) {
   h["faults"] = {{"sensor_frames", r.faults.sensor_frames}, {"dropped", r.faults.dropped},
                  {"corrupted", r.faults.corrupted},         {"delayed", r.faults.delayed},
                  {"nan_frames", r.faults.nan_frames},       {"corrupted_accepted", r.faults.corrupted_accepted}};
-  const double ticks_to_instr = o.board == "host" ? 0.0 : 40.0 / std::ldexp(1.0, o.icount_shift);
+  const double ticks_to_instr = ticks_to_instructions(o.board, o.icount_shift);
   nlohmann::json stages;
   for (std::size_t i = 0; i < link::kNumStages; ++i) {
     stages[link::stage_name(static_cast<link::Stage>(i))] = {
@@ -445,7 +477,7 @@ std::string format_hil_report(const HilOptions& o, const HilResult& r) {
                 static_cast<unsigned long long>(r.over_limit_joint_periods));
   out << buf;
   if (o.board != "host") {
-    const double k = 40.0 / std::ldexp(1.0, o.icount_shift);
+    const double k = ticks_to_instructions(o.board, o.icount_shift);
     out << "  instructions     per period (QEMU -icount shift " << o.icount_shift << ", mean / max)\n";
     for (std::size_t i = 0; i < link::kNumStages; ++i) {
       std::snprintf(buf, sizeof buf, "    %-12s policy tick %9.0f / %9.0f   other tick %9.0f / %9.0f\n",

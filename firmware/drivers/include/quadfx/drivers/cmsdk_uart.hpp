@@ -26,6 +26,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "quadfx/drivers/rx_ring.hpp"
+
 namespace quadfx::drivers {
 
 inline constexpr std::uintptr_t kMps2Uart0Base = 0x40004000u;
@@ -65,7 +67,7 @@ class CmsdkUart {
   /// since the last ring_read(), so the loop decodes whole frames, not byte by byte.
   void wait_for_delimiter() noexcept;
   /// Bytes lost because the ring was full.
-  std::uint32_t ring_overflows() const noexcept { return ring_overflows_; }
+  std::uint32_t ring_overflows() const noexcept { return ring_.overflows(); }
 
   /// RX overruns seen (bytes lost because the previous one was not read in time).
   std::uint32_t rx_overruns() const noexcept { return rx_overruns_; }
@@ -76,15 +78,9 @@ class CmsdkUart {
   }
   void check_overrun() noexcept;
 
-  static constexpr std::uint32_t kRingSize = 1024;  // power of two
   std::uintptr_t base_;
   std::uint32_t rx_overruns_ = 0;
-  std::uint32_t ring_overflows_ = 0;
-  std::uint8_t ring_[kRingSize]{};
-  volatile std::uint32_t head_ = 0;  // written by the interrupt
-  volatile std::uint32_t tail_ = 0;  // written by the main loop
-  volatile std::uint32_t delimiters_ = 0;  // 0x00 bytes received (interrupt)
-  std::uint32_t delimiters_seen_ = 0;      // ... when the main loop last read the ring
+  RxRing ring_{};
 };
 
 }  // namespace quadfx::drivers

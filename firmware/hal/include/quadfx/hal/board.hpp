@@ -51,7 +51,14 @@ std::uint32_t counter_elapsed(std::uint32_t start, std::uint32_t end) noexcept;
 void stack_paint() noexcept;
 std::uint32_t stack_high_water_bytes() noexcept;
 std::uint32_t stack_size_bytes() noexcept;
-/// Nanoseconds of (virtual) time per tick: 40 on the QEMU boards.
+/// Nanoseconds of (virtual) time per tick: 40 on the QEMU MPS2 boards and the host.
 inline constexpr std::uint32_t kCounterNsPerTick = 40;
+/// The same for every board: a board whose counter runs at another rate defines
+/// QUADFX_COUNTER_NS_PER_TICK (its board.cmake; the stm32f405: SysTick at the 168 MHz core
+/// clock, 1e9 / 168e6 ns). Instructions under -icount shift=N: ticks * this / 2^N.
+#ifndef QUADFX_COUNTER_NS_PER_TICK
+#define QUADFX_COUNTER_NS_PER_TICK 40.0
+#endif
+inline constexpr double kCounterNsPerTickExact = QUADFX_COUNTER_NS_PER_TICK;
 
 }  // namespace quadfx::hal

@@ -39,6 +39,10 @@ struct QemuOptions {
   int icount_shift = 0;  // < 0: no -icount
   std::string log_path;  // QEMU stdout + stderr; empty: a temporary file
   int connect_timeout_ms = 20000;
+  /// Wait for the board's ready byte (a lone 0x00, an empty frame to the link) before the
+  /// first frame: for a board whose UART drops what arrives before the firmware enabled it
+  /// (QEMU's netduinoplus2 USART).
+  bool wait_for_ready_byte = false;
 };
 
 /// Throws std::runtime_error unless `path` is a 32-bit ARM ELF that records (in its

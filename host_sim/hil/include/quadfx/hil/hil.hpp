@@ -37,7 +37,7 @@ struct FaultConfig {
 
 struct HilOptions {
   sim::RunConfig run{};  // world, reset, commands, seconds, metrics, stop_on_fall
-  std::string board = "mps2-an386";  // mps2-an386, mps2-an500, host
+  std::string board = "mps2-an386";  // mps2-an386, mps2-an500, netduinoplus2, host
   std::string controller = "adaptive";  // adaptive (quadfx-fw) or reference (quadfx-fw-reference)
   std::string firmware_elf;          // empty: default_firmware_path(board)
   std::string qemu = "qemu-system-arm";
@@ -110,10 +110,13 @@ struct HilResult {
 /// (QEMU / link failure), naming the problem.
 HilResult run_hil(const HilOptions& options);
 
-/// build/cortex-m4/bin/quadfx-fw.elf for mps2-an386, build/cortex-m7/... for mps2-an500
+/// build/cortex-m4/bin/quadfx-fw.elf for mps2-an386, build/cortex-m7/... for mps2-an500,
+/// build/cortex-m4-stm32/... for netduinoplus2
 /// (quadfx-fw-reference.elf for the reference controller), found from the executable's folder
 /// upwards (the cross build beside this one); the nearest guess when none exists.
 std::string default_firmware_path(const std::string& board, const std::string& controller);
+/// True for the QEMU machines quadfx-hil runs firmware on (mps2-an386, mps2-an500, netduinoplus2).
+bool is_qemu_board(const std::string& board) noexcept;
 
 nlohmann::json hil_json(const HilOptions& options, const HilResult& result);
 std::string format_hil_report(const HilOptions& options, const HilResult& result);
