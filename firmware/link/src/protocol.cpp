@@ -66,7 +66,7 @@ struct Layout<ActuationFrame> {
   static constexpr void fields(V& v, F& f) noexcept {
     v.u32(f.tick);
     v.u16(f.sensor_seq);
-    v.enum_u8(f.mode, SafetyMode::Stance, SafetyMode::Damping);
+    v.enum_u8(f.mode, app::kLastSafetyMode, SafetyMode::Damping);
     v.u8(f.flags);
     v.f32s(f.actuation.q_des_rad);
     v.f32s(f.actuation.qd_des_rad_s);
@@ -390,17 +390,6 @@ const char* status_counter_name(StatusCounter c) noexcept {
     case StatusCounter::FallDampingEntries: return "fall_damping_entries";
     case StatusCounter::SelfTestFailures: return "self_test_failures";
     case StatusCounter::kCount: break;
-  }
-  return "?";
-}
-
-const char* safety_mode_name(SafetyMode m) noexcept {
-  switch (m) {
-    case SafetyMode::Boot: return "boot";
-    case SafetyMode::Run: return "run";
-    case SafetyMode::Hold: return "hold";
-    case SafetyMode::Damping: return "damping";
-    case SafetyMode::Stance: return "stance";
   }
   return "?";
 }
