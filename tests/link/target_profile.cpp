@@ -22,20 +22,22 @@
 // its policy period, the Telemetry frame its stage counts and network trace (COBS and CRC
 // costs depend on the bytes). That loop's controller is also the cross-check: its policy
 // period's controller stage count is AdaptiveController::step alone.
-// Counter: SysTick at 25 MHz; under -icount shift=N one tick is 40 / 2^N instructions.
+// Counter: SysTick at the board's clock; instructions per tick are calibrated at start-up
+// (icount.hpp: 40 / 2^N on the MPS2 boards, 31.25 / 2^N on mps3-an547 under -icount shift=N).
+//
+// A third test breaks the two networks down per layer and per stage (kernel_breakdown.hpp),
+// on the shipped networks' own layer types with seeded data of trained-network scale.
 #include <cmath>
 #include <cstdint>
 
 #include "harness.hpp"
+#include "icount.hpp"
+#include "kernel_breakdown.hpp"
 #include "quadfx/app/board_controller.hpp"
 #include "quadfx/app/control_loop.hpp"
 #include "quadfx/app/safety.hpp"
 #include "quadfx/hal/board.hpp"
 #include "quadfx/link/protocol.hpp"
-
-#ifndef QUADFX_PROFILE_ICOUNT_SHIFT
-#define QUADFX_PROFILE_ICOUNT_SHIFT 2
-#endif
 
 namespace ql = quadfx::link;
 namespace fw = quadfx::fw;
@@ -66,7 +68,17 @@ const char* const kNames[kNum] = {"link_rx", "safety", "est_input", "estimator",
                                   "observation", "policy", "pd", "link_tx"};
 
 constexpr int kTicks = 200;  // policy ticks measured
-constexpr double kInstrPerTick = 40.0 / (1 << QUADFX_PROFILE_ICOUNT_SHIFT);
+double kInstrPerTick = 0.0;  // set by calibrate() before anything is measured
+
+void calibrate() {
+  const qfx_icount::Calibration c = qfx_icount::calibrate();
+  qfx_breakdown::calibration() = c;
+  kInstrPerTick = c.instr_per_tick;
+  hal::log_printf("icount calibration: %u ticks for 200000 instructions: %.4f instructions per tick (%s)\n",
+                  static_cast<unsigned>(c.ticks), c.instr_per_tick,
+                  c.detected ? (c.ns_per_tick == 40.0 ? "25 MHz counter" : "32 MHz counter") : "NOT DETECTED");
+  QFX_CHECK(c.detected);
+}
 
 struct Acc {
   double sum[kNum] = {};
@@ -242,11 +254,12 @@ QFX_TEST(boot_self_test_matches_the_golden_vectors) {
 }
 
 QFX_TEST(per_stage_instruction_counts_policy_tick) {
+  calibrate();
   hal::stack_paint();
   run_profile();
   double total = 0.0, nets = 0.0;
   hal::log_printf("quadfx-profile on %s (%s), -icount shift %d: instructions per policy tick, mean / max over %d ticks\n",
-                  hal::board_name(), app::kAdaptiveControllerName, QUADFX_PROFILE_ICOUNT_SHIFT, kTicks);
+                  hal::board_name(), app::kAdaptiveControllerName, qfx_breakdown::calibration().shift, kTicks);
   for (int i = 0; i < kNum; ++i) {
     const double mean = g_acc.sum[i] / kTicks * kInstrPerTick;
     total += mean;
@@ -285,6 +298,29 @@ QFX_TEST(per_stage_instruction_counts_policy_tick) {
   QFX_CHECK(stack <= kBudgetStackBytes);
   QFX_CHECK(stack > 256);  // the paint reached the profile's frames
 }
+
+#if QUADFX_DEPLOYED_TRAINED
+// The shipped networks layer by layer (types from the generated headers; the activation
+// formats are those of policy.cpp's Model::forward).
+QFX_TEST(per_layer_breakdown_of_the_networks) {
+  namespace pol = ::quadfx::weights::policy;
+  namespace est = ::quadfx::weights::estimator;
+  namespace kern = ::quadfx::kern;
+  if (qfx_breakdown::calibration().instr_per_tick == 0.0) calibrate();
+  hal::log_printf("per-layer breakdown (instructions; seeded data at trained-network scale, kernel_breakdown.hpp):\n");
+  double total = 0.0;
+  auto add = [&](const qfx_breakdown::DenseFigures& f) { total += f.forward + f.act; };
+  add(qfx_breakdown::dense_breakdown<pol::Layer0, kern::Act::Elu, 11>("policy layer 0"));
+  add(qfx_breakdown::dense_breakdown<pol::Layer1, kern::Act::Elu, 10>("policy layer 1"));
+  add(qfx_breakdown::dense_breakdown<pol::Layer2, kern::Act::Elu, 11>("policy layer 2"));
+  add(qfx_breakdown::dense_breakdown<pol::Layer3, kern::Act::None, 12>("policy layer 3"));
+  hal::log_printf("  policy layers + activations %.0f (the policy stage adds quantise/dequantise and calls)\n", total);
+  const double lstm = qfx_breakdown::lstm_breakdown<est::Lstm>("estimator lstm");
+  const qfx_breakdown::DenseFigures head = qfx_breakdown::dense_breakdown<est::Layer0, kern::Act::None, 14>("estimator head");
+  hal::log_printf("  estimator lstm + head %.0f\n", lstm + head.forward);
+  QFX_CHECK(total > 0.0 && lstm > 0.0);
+}
+#endif
 #else
 QFX_TEST(no_networks_in_this_build) { hal::log_printf("quadfx-profile: no generated networks, nothing to profile\n"); }
 #endif

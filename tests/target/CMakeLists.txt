@@ -42,5 +42,4 @@ set_tests_properties(target.link_forbids_heap PROPERTIES LABELS target TIMEOUT 1
 
 # Instruction counts under -icount (figures, not a timed test).
 quadfx_add_firmware(quadfx-bench-target SOURCES bench_target.cpp LIBS quadfx::kernels)
-target_compile_definitions(quadfx-bench-target PRIVATE QUADFX_ICOUNT_SHIFT=0)
 quadfx_add_target_test(quadfx-bench-target TEST_NAME target.bench TIMEOUT 300 ICOUNT_SHIFT 0)

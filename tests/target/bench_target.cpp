@@ -1,45 +1,25 @@
 // quadfx-bench-target: instruction counts of the kernels under QEMU -icount.
 //
-// With `-icount shift=N` every instruction advances virtual time by 2^N ns and SysTick ticks
-// every 40 ns (25 MHz), so instructions = ticks * 40 / 2^N. N is detected at start-up by
-// timing a loop of exactly 200,000 instructions (QUADFX_ICOUNT_SHIFT is only the fallback
-// when the detection is implausible, e.g. without -icount). Each region runs kReps times
-// between two counter reads; the cost of an empty region is subtracted. Prints figures; fails only on a wrong
+// Instructions per counter tick are calibrated at start-up (icount.hpp: a loop of exactly
+// 200,000 instructions; 40 / 2^N on the MPS2 boards, 31.25 / 2^N on mps3-an547 under
+// -icount shift=N). Each region runs kReps times between two counter reads; the cost of an
+// empty region is subtracted. Prints figures; fails only on a wrong
 // result (DSP vs portable mismatch), never on a figure.
 #include <cstdint>
 
 #include "harness.hpp"
+#include "icount.hpp"
+#include "kernel_breakdown.hpp"
 #include "quadfx/hal/board.hpp"
 #include "quadfx/kernels/dense.hpp"
 #include "quadfx/kernels/lstm.hpp"
 #include "quadfx/kernels/reference.hpp"
-
-#ifndef QUADFX_ICOUNT_SHIFT
-#define QUADFX_ICOUNT_SHIFT 0
-#endif
 
 using namespace quadfx::kern;
 
 namespace {
 
 constexpr int kReps = 8;
-int g_shift = QUADFX_ICOUNT_SHIFT;
-
-/// Times 100,000 iterations of a 2-instruction loop (subs + bne) and derives the icount shift.
-int detect_icount_shift() noexcept {
-  std::uint32_t n = 100000;
-  const std::uint32_t t0 = quadfx::hal::counter_now();
-  __asm__ volatile("1: subs %0, %0, #1\n bne 1b\n" : "+r"(n) : : "cc");
-  const std::uint32_t ticks = quadfx::hal::counter_elapsed(t0, quadfx::hal::counter_now());
-  // ticks = 200000 * 2^N / 40 = 5000 * 2^N
-  for (int shift = 0; shift <= 8; ++shift) {
-    const std::uint32_t want = 5000u << shift;
-    if (ticks + want / 50 >= want && ticks <= want + want / 50) return shift;
-  }
-  quadfx::hal::log_printf("icount shift not detected (%u ticks for 200000 instructions): using %d\n",
-                          static_cast<unsigned>(ticks), QUADFX_ICOUNT_SHIFT);
-  return QUADFX_ICOUNT_SHIFT;
-}
 
 std::uint32_t g_lcg = 12345u;
 std::uint32_t next_u32() noexcept {
@@ -63,8 +43,7 @@ double instructions_per_call(F&& f) noexcept {
   }
   t1 = counter_now();
   const std::uint32_t ticks = counter_elapsed(t0, t1) - empty;
-  return static_cast<double>(ticks) * quadfx::hal::kCounterNsPerTick /
-         static_cast<double>(1u << g_shift) / kReps;
+  return qfx_icount::instructions(qfx_breakdown::calibration(), static_cast<double>(ticks)) / kReps;
 }
 
 template <typename WeightT, int In, int Out>
@@ -190,9 +169,14 @@ void bench_stacked_lstm(B0& b0, B1& b1, const char* name) {
 }
 
 QFX_TEST(bench) {
-  g_shift = detect_icount_shift();
-  quadfx::hal::log_printf("kernels path: %s, icount shift %d (detected), %d reps per figure\n",
-                          QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD)" : "portable", g_shift, kReps);
+  const qfx_icount::Calibration cal = qfx_icount::calibrate();
+  qfx_breakdown::calibration() = cal;
+  quadfx::hal::log_printf("kernels path: %s, icount: %u ticks for 200000 instructions = %.4f instructions per tick "
+                          "(%s, shift %d), %d reps per figure\n",
+                          QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD)" : "portable", static_cast<unsigned>(cal.ticks),
+                          cal.instr_per_tick, cal.detected ? (cal.ns_per_tick == 40.0 ? "25 MHz counter" : "32 MHz counter") : "NOT DETECTED",
+                          cal.shift, kReps);
+  QFX_CHECK(cal.detected);
   g_d16.init();
   g_d8.init();
   bench_dense(g_d16, "int16 weights");
@@ -225,6 +209,24 @@ QFX_TEST(bench) {
   const double f32_instr = instructions_per_call([&] { plain_c_dense_f32(g_wf, g_xf, g_yf); });
   quadfx::hal::log_printf("BENCH dense 256x128 plain C float32 loop (baseline): %.0f instr = %.3f instr/MAC\n",
                           f32_instr, f32_instr / (256.0 * 128.0));
+}
+
+// The shipped networks' layer shapes (policy 58-256-128-64-12 ELU, estimator LSTM 64 -> 64 and
+// its 64 -> 1 head, int16 weights), stage by stage (kernel_breakdown.hpp), and the same with
+// int8 weights.
+QFX_TEST(breakdown) {
+  using namespace qfx_breakdown;
+  quadfx::hal::log_printf("breakdown of the shipped shapes (instructions):\n");
+  dense_breakdown<Dense<58, 256, std::int16_t>, Act::Elu, 11>("dense int16");
+  dense_breakdown<Dense<256, 128, std::int16_t>, Act::Elu, 10>("dense int16");
+  dense_breakdown<Dense<128, 64, std::int16_t>, Act::Elu, 11>("dense int16");
+  dense_breakdown<Dense<64, 12, std::int16_t>, Act::None, 12>("dense int16");
+  dense_breakdown<Dense<64, 1, std::int16_t>, Act::None, 14>("dense int16");
+  lstm_breakdown<Lstm<64, 64, std::int16_t>>("lstm int16");
+  dense_breakdown<Dense<58, 256, std::int8_t>, Act::Elu, 11>("dense int8");
+  dense_breakdown<Dense<256, 128, std::int8_t>, Act::Elu, 10>("dense int8");
+  dense_breakdown<Dense<64, 12, std::int8_t>, Act::None, 12>("dense int8");
+  lstm_breakdown<Lstm<64, 64, std::int8_t>>("lstm int8");
 }
 
 int main() { return qfx_test::run_all("bench"); }
