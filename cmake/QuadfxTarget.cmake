@@ -76,7 +76,7 @@ function(quadfx_add_firmware name)
     list(APPEND _wraps "-Wl,--wrap=${sym}")
   endforeach()
   target_link_options(${name} PRIVATE
-    -T${QUADFX_BOARD_LINKER_SCRIPT} -nostartfiles --specs=nano.specs
+    -T${QUADFX_BOARD_LINKER_SCRIPT} -L${QUADFX_BOARD_LINKER_DIR} -nostartfiles --specs=nano.specs
     -Wl,--defsym=__stack_size__=${ARG_STACK_SIZE}
     -Wl,-u,Reset_Handler -Wl,-u,quadfx_vector_table
     -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map -Wl,--gc-sections

@@ -1,23 +1,38 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds every preset CI covers, and runs all their tests.
-#   scripts/test.sh              host + host-asan + cortex-m4 + cortex-m7 (the full suite; CI runs this)
+#   scripts/test.sh              host + host-asan + cortex-m4 + cortex-m7 (the full suite), then
+#                                cortex-m33 + cortex-m55 for the kernels only (CI runs this)
 #   scripts/test.sh host         one preset only
+# cortex-m33 / cortex-m55 build only the kernel tests, the benchmark, the tick profile and the
+# firmware image, and run their target tests (a few minutes): the rest of the firmware is the
+# same source the M4 and M7 presets test in full.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 scripts/install-deps.sh
 
 presets=("$@")
-if ((${#presets[@]} == 0)); then presets=(host host-asan cortex-m4 cortex-m7); fi
+if ((${#presets[@]} == 0)); then presets=(host host-asan cortex-m4 cortex-m7 cortex-m33 cortex-m55); fi
+kernel_only_targets=(quadfx-target-selftest quadfx-target-kernels quadfx-bench-target quadfx-profile quadfx-fw)
+kernel_only_tests='^target\.(selftest|kernels|bench|profile_stages)$'
+is_kernel_only() { [[ "$1" == cortex-m33 || "$1" == cortex-m55 ]]; }
 
 for preset in "${presets[@]}"; do
   echo "=== ${preset}: configure + build"
   cmake --preset "${preset}" >/dev/null
-  cmake --build --preset "${preset}"
+  if is_kernel_only "${preset}"; then
+    cmake --build --preset "${preset}" --target "${kernel_only_targets[@]}"
+  else
+    cmake --build --preset "${preset}"
+  fi
 done
 status=0
 for preset in "${presets[@]}"; do
   echo "=== ${preset}: tests"
-  ctest --preset "${preset}" || status=1
+  if is_kernel_only "${preset}"; then
+    ctest --preset "${preset}" -R "${kernel_only_tests}" || status=1
+  else
+    ctest --preset "${preset}" || status=1
+  fi
 done
 exit ${status}

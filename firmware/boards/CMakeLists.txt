@@ -4,7 +4,7 @@ if(CMAKE_CROSSCOMPILING)
   set(_board_dir ${CMAKE_CURRENT_SOURCE_DIR}/${QUADFX_BOARD})
   if(NOT EXISTS ${_board_dir}/board.cpp)
     message(FATAL_ERROR "QUADFX_BOARD=${QUADFX_BOARD}: no firmware/boards/${QUADFX_BOARD}/board.cpp "
-                        "(boards: mps2-an386, mps2-an500)")
+                        "(boards: mps2-an386, mps2-an500, mps2-an505, mps3-an547)")
   endif()
   add_library(quadfx_board STATIC
     ${CMAKE_CURRENT_SOURCE_DIR}/common/startup.cpp
@@ -12,8 +12,13 @@ if(CMAKE_CROSSCOMPILING)
     ${_board_dir}/board.cpp)
   target_include_directories(quadfx_board PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
   target_compile_definitions(quadfx_board PRIVATE QUADFX_BOARD_NAME="${QUADFX_BOARD}")
-  set(QUADFX_BOARD_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/common/mps2.ld
-      CACHE INTERNAL "Linker script of the QEMU MPS2 boards")
+  # The board's own memory map (board.ld) or the MPS2 one; both INCLUDE common/sections.ld.
+  set(_board_ld ${CMAKE_CURRENT_SOURCE_DIR}/common/mps2.ld)
+  if(EXISTS ${_board_dir}/board.ld)
+    set(_board_ld ${_board_dir}/board.ld)
+  endif()
+  set(QUADFX_BOARD_LINKER_SCRIPT ${_board_ld} CACHE INTERNAL "Linker script of the QEMU board")
+  set(QUADFX_BOARD_LINKER_DIR ${CMAKE_CURRENT_SOURCE_DIR}/common CACHE INTERNAL "Where the board scripts find sections.ld")
 else()
   add_library(quadfx_board STATIC ${CMAKE_CURRENT_SOURCE_DIR}/host/board.cpp)
 endif()

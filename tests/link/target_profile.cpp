@@ -58,9 +58,9 @@ struct AdaptiveTraits<fw::AdaptiveController<P, E, T>> {
 using Traits = AdaptiveTraits<app::AdaptiveBoardController>;
 
 // Instruction budgets of a policy tick (QEMU -icount) and of the stack the profile uses.
-constexpr double kBudgetTick = 163300.0;
-constexpr double kBudgetEstimator = 64100.0;
-constexpr double kBudgetPolicy = 79400.0;
+constexpr double kBudgetTick = 144700.0;
+constexpr double kBudgetEstimator = 55300.0;
+constexpr double kBudgetPolicy = 69700.0;
 constexpr std::uint32_t kBudgetStackBytes = 6450u;
 
 enum Stage { kRx, kSafety, kEstInput, kEstimator, kDecision, kObservation, kPolicy, kPd, kTx, kNum };
@@ -74,9 +74,9 @@ void calibrate() {
   const qfx_icount::Calibration c = qfx_icount::calibrate();
   qfx_breakdown::calibration() = c;
   kInstrPerTick = c.instr_per_tick;
-  hal::log_printf("icount calibration: %u ticks for 200000 instructions: %.4f instructions per tick (%s)\n",
+  hal::log_printf("icount calibration: %u ticks for 200000 instructions: %.4f instructions per tick (%s: %.2f MHz)\n",
                   static_cast<unsigned>(c.ticks), c.instr_per_tick,
-                  c.detected ? (c.ns_per_tick == 40.0 ? "25 MHz counter" : "32 MHz counter") : "NOT DETECTED");
+                  c.detected ? "counter clock detected" : "NOT DETECTED", qfx_icount::clock_mhz(c));
   QFX_CHECK(c.detected);
 }
 
@@ -282,7 +282,7 @@ QFX_TEST(per_stage_instruction_counts_policy_tick) {
   // The split pieces are the controller's own calls: their sum must be close to the whole.
   const double split = total - (g_acc.sum[kRx] + g_acc.sum[kSafety] + g_acc.sum[kTx]) / kTicks * kInstrPerTick;
   QFX_CHECK(split > 0.8 * whole && split < 1.2 * whole);
-  // Budgets: about 10 % above the figures measured on both boards (firmware/app/README.md);
+  // Budgets: about 10 % above the figures measured on the boards (firmware/app/README.md);
   // -icount makes the counts deterministic, so a change that costs more fails here.
   const double est = g_acc.sum[kEstimator] / kTicks * kInstrPerTick;
   const double pol = g_acc.sum[kPolicy] / kTicks * kInstrPerTick;

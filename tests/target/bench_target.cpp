@@ -172,10 +172,10 @@ QFX_TEST(bench) {
   const qfx_icount::Calibration cal = qfx_icount::calibrate();
   qfx_breakdown::calibration() = cal;
   quadfx::hal::log_printf("kernels path: %s, icount: %u ticks for 200000 instructions = %.4f instructions per tick "
-                          "(%s, shift %d), %d reps per figure\n",
+                          "(%s: %.2f MHz, shift %d), %d reps per figure\n",
                           QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD)" : "portable", static_cast<unsigned>(cal.ticks),
-                          cal.instr_per_tick, cal.detected ? (cal.ns_per_tick == 40.0 ? "25 MHz counter" : "32 MHz counter") : "NOT DETECTED",
-                          cal.shift, kReps);
+                          cal.instr_per_tick, cal.detected ? "counter clock detected" : "NOT DETECTED",
+                          qfx_icount::clock_mhz(cal), cal.shift, kReps);
   QFX_CHECK(cal.detected);
   g_d16.init();
   g_d8.init();

@@ -5,8 +5,8 @@
 // filled with seeded data at trained-network scale (weights and inputs a quarter of the int16
 // range, requant factors that put the outputs near +-2^12, so most accumulators fit 32 bits
 // and a few saturate, as in the shipped networks), and its stages are timed apart:
-//   dense  forward (the whole Dense::forward), requant (requantize() on each row's exact
-//          accumulator), act (the activation over the outputs), floor (MACs / 2: one
+//   dense  forward (the whole Dense::forward), requant (Dense::requantize_rows, forward's own
+//          requantisation, on each row's exact accumulator), act (the activation over the outputs), floor (MACs / 2: one
 //          SMLALD/SMLAD per two MACs, the multiply count a DSP-extension M4 cannot go below),
 //          mac+rows = forward - requant: the MAC loop with its loads and the per-row set-up.
 //   lstm   step (Lstm::step), proj (the two gate projections, Dense forward each, requant
@@ -117,9 +117,7 @@ DenseFigures dense_breakdown(const char* name) noexcept {
   const auto p = d.params();
   DenseFigures f{};
   f.forward = instructions_per_call([&] { D::forward(p, d.x, d.y); });
-  f.requant = instructions_per_call([&] {
-    for (int o = 0; o < D::kOut; ++o) d.y[o] = kern::requantize(d.acc[o], d.rq[o]);
-  });
+  f.requant = instructions_per_call([&] { D::requantize_rows(p, 0, D::kOut, d.acc, d.y); });
   const double copy = instructions_per_call([&] {
     for (int o = 0; o < D::kOut; ++o) d.y_copy[o] = d.y[o];
   });

@@ -1,6 +1,8 @@
 /* Linker script for the QEMU MPS2 boards (mps2-an386 Cortex-M4F, mps2-an500 Cortex-M7).
  * Code and constants at 0x00000000 (the boards' 4 MiB code SSRAM, loaded by qemu -kernel),
- * data, bss and stack at 0x20000000 (4 MiB SSRAM). No heap section: the image has no heap. */
+ * data, bss and stack at 0x20000000 (4 MiB SSRAM). A board with another memory map has its
+ * own board.ld in its folder (firmware/boards/CMakeLists.txt picks it); the sections are
+ * common (sections.ld). */
 ENTRY(Reset_Handler)
 
 MEMORY
@@ -9,80 +11,4 @@ MEMORY
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
 }
 
-__stack_size__ = DEFINED(__stack_size__) ? __stack_size__ : 64K;
-
-SECTIONS
-{
-  .isr_vector : ALIGN(128)
-  {
-    KEEP(*(.isr_vector))
-  } > FLASH
-
-  .text :
-  {
-    *(.text .text.*)
-    *(.glue_7 .glue_7t .vfp11_veneer .v4_bx)
-    KEEP(*(.init))
-    KEEP(*(.fini))
-  } > FLASH
-
-  .rodata : ALIGN(8)
-  {
-    *(.rodata .rodata.*)
-    KEEP(*(.quadfx.board))   /* "quadfx-board=<board>": read by quadfx-hil */
-  } > FLASH
-
-  .ARM.extab : { *(.ARM.extab* .gnu.linkonce.armextab.*) } > FLASH
-  .ARM.exidx :
-  {
-    __exidx_start = .;
-    *(.ARM.exidx* .gnu.linkonce.armexidx.*)
-    __exidx_end = .;
-  } > FLASH
-
-  .preinit_array : ALIGN(4)
-  {
-    __preinit_array_start = .;
-    KEEP(*(.preinit_array))
-    __preinit_array_end = .;
-  } > FLASH
-  .init_array : ALIGN(4)
-  {
-    __init_array_start = .;
-    KEEP(*(SORT(.init_array.*)))
-    KEEP(*(.init_array))
-    __init_array_end = .;
-  } > FLASH
-  .fini_array : ALIGN(4)
-  {
-    KEEP(*(SORT(.fini_array.*)))
-    KEEP(*(.fini_array))
-  } > FLASH
-
-  .data : ALIGN(8)
-  {
-    __data_start__ = .;
-    *(.data .data.*)
-    . = ALIGN(8);
-    __data_end__ = .;
-  } > RAM AT > FLASH
-  __data_load__ = LOADADDR(.data);
-
-  .bss (NOLOAD) : ALIGN(8)
-  {
-    __bss_start__ = .;
-    *(.bss .bss.* COMMON)
-    . = ALIGN(8);
-    __bss_end__ = .;
-  } > RAM
-
-  .stack (NOLOAD) : ALIGN(8)
-  {
-    __stack_bottom__ = .;
-    . += __stack_size__;
-    . = ALIGN(8);
-    __stack_top__ = .;
-  } > RAM
-
-  /DISCARD/ : { *(.note.GNU-stack) }
-}
+INCLUDE sections.ld

@@ -11,9 +11,9 @@
 //   relu_q(x)        any format, max(x, 0).
 // Tables (constexpr-computed below in double precision and rounded half up to Q0.15, so the
 // host and ARM compilers produce the same integers; the golden-vector tests check it):
-//   tanh:    513 entries, step 1/64 on [0, 8]            (1026 bytes of flash)
-//   sigmoid: 513 entries, step 1/64 on [0, 8]            (1026 bytes)
-//   expm1:   1025 entries, step 1/64 on [-16, 0]         (2050 bytes)
+//   tanh:    513 entries, step 1/64 on [0, 8], + 1 guard  (1028 bytes of flash)
+//   sigmoid: 513 entries, step 1/64 on [0, 8], + 1 guard  (1028 bytes)
+//   expm1:   1025 entries, step 1/64 on [-16, 0], + 1 guard (2052 bytes)
 // Interpolation: y = T[i] + rounding_rshift((T[i+1] - T[i]) * frac, fracbits).
 // Maximum error against the exact function of the exact input (checked exhaustively over all
 // 65536 inputs by tests/kernels):
@@ -68,34 +68,39 @@ struct Table {
   q15_t v[N];
 };
 
-constexpr Table<513> make_tanh_table() noexcept {
-  Table<513> t{};
+// Each table ends with one guard entry, a copy of its last point: interpolating at the last
+// point (fraction 0) then reads a zero difference instead of taking a branch.
+constexpr Table<514> make_tanh_table() noexcept {
+  Table<514> t{};
   for (int i = 0; i < 513; ++i) {
     const double x = i / 64.0;
     const double e = cexp(-2.0 * x);
     t.v[i] = to_q15_round((1.0 - e) / (1.0 + e));
   }
+  t.v[513] = t.v[512];
   return t;
 }
-constexpr Table<513> make_sigmoid_table() noexcept {
-  Table<513> t{};
+constexpr Table<514> make_sigmoid_table() noexcept {
+  Table<514> t{};
   for (int i = 0; i < 513; ++i) t.v[i] = to_q15_round(1.0 / (1.0 + cexp(-(i / 64.0))));
+  t.v[513] = t.v[512];
   return t;
 }
-constexpr Table<1025> make_expm1_table() noexcept {
-  Table<1025> t{};
+constexpr Table<1026> make_expm1_table() noexcept {
+  Table<1026> t{};
   for (int i = 0; i < 1025; ++i) t.v[i] = to_q15_round(cexp(-(i / 64.0)) - 1.0);
+  t.v[1025] = t.v[1024];
   return t;
 }
 
-inline constexpr Table<513> kTanhTable = make_tanh_table();
-inline constexpr Table<513> kSigmoidTable = make_sigmoid_table();
-inline constexpr Table<1025> kExpm1Table = make_expm1_table();
+inline constexpr Table<514> kTanhTable = make_tanh_table();
+inline constexpr Table<514> kSigmoidTable = make_sigmoid_table();
+inline constexpr Table<1026> kExpm1Table = make_expm1_table();
 
-/// Interpolate table T (last index Last) at position (i + f / 2^fb).
+/// Interpolate table T (N entries, the last a guard copy) at position (i + f / 2^fb).
 template <int N>
 constexpr std::int32_t interp(const Table<N>& t, std::int32_t i, std::int32_t f, int fb) noexcept {
-  if (i >= N - 1) return t.v[N - 1];
+  if (i >= N - 2) return t.v[N - 2];
   const std::int32_t a = t.v[i];
   const std::int32_t d = static_cast<std::int32_t>(t.v[i + 1]) - a;
   return a + rounding_rshift(d * f, fb);
@@ -104,12 +109,17 @@ constexpr std::int32_t interp(const Table<N>& t, std::int32_t i, std::int32_t f,
 }  // namespace detail
 
 namespace detail {
-/// |x| in Q(15-F).F on a table of step 1/64: index |x| >> (F - 6), interpolated on the rest.
+/// |x| in Q(15-F).F (a in [0, 32768]) on a table of step 1/64 over [0, 8]: index a >> (F - 6)
+/// (at most 512, the last point, whose guard entry gives a zero difference: no branch),
+/// interpolated on the rest; the same integers as interp().
 template <int InFrac, int N>
 constexpr std::int32_t interp_abs(const Table<N>& t, std::int32_t a) noexcept {
   static_assert(InFrac >= 12 && InFrac <= 15, "tanh/sigmoid inputs in Q3.12 .. Q0.15 (the tables cover [-8, 8])");
+  static_assert(N == 514, "tanh/sigmoid tables: 513 points and the guard");
   constexpr int fb = InFrac - 6;
-  return interp(t, a >> fb, a & ((std::int32_t{1} << fb) - 1), fb);
+  const std::int32_t i = a >> fb;
+  const std::int32_t lo = t.v[i];
+  return lo + (((t.v[i + 1] - lo) * (a & ((std::int32_t{1} << fb) - 1)) + (std::int32_t{1} << (fb - 1))) >> fb);
 }
 }  // namespace detail
 

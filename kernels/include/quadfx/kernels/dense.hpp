@@ -87,11 +87,28 @@ struct Dense {
   static constexpr std::size_t kPackedWeights = kGroupStride * static_cast<std::size_t>(kGroups);
   static constexpr std::size_t kMacs = static_cast<std::size_t>(In) * Out;
 
+  /// The bias's storage type (at the accumulator scale). start_accumulators() is the one
+  /// place that reads it: every path starts its int64 accumulators there.
+  using Bias = std::int32_t;
+
   struct Params {
     const WeightT* weights;  // packed, kPackedWeights entries, 4-byte aligned
-    const std::int32_t* bias;  // Out entries at accumulator scale, or nullptr
+    const Bias* bias;          // Out entries at accumulator scale, or nullptr
     const Requant* requant;    // Out entries
   };
+
+  /// acc[r] = the accumulator start of row o0 + r (its bias, 0 without one, 0 for padding rows
+  /// o >= Out), r < n.
+  static void start_accumulators(const Params& p, int o0, int n, std::int64_t* acc) noexcept {
+    for (int r = 0; r < n; ++r) {
+      const int o = o0 + r;
+      acc[r] = (p.bias != nullptr && o < Out) ? static_cast<std::int64_t>(p.bias[o]) : 0;
+    }
+  }
+
+  /// out[o0 + r] = requantize(acc[r], requant[o0 + r]) for r < n and o0 + r < Out, as forward()
+  /// does it (the DSP path's asm fast rows, or C).
+  static void requantize_rows(const Params& p, int o0, int n, const std::int64_t* acc, q15_t* out) noexcept;
 
   /// Offline: reorder row-major weights W[Out][In] into the packed layout above.
   static constexpr void pack_weights(const WeightT* row_major, WeightT* packed) noexcept {
@@ -144,10 +161,7 @@ struct Dense {
     const WeightT* w = p.weights;
     for (int g = 0; g < kGroups; ++g) {
       std::int64_t acc[kRows];
-      for (int r = 0; r < kRows; ++r) {
-        const int o = g * kRows + r;
-        acc[r] = (p.bias != nullptr && o < Out) ? p.bias[o] : 0;
-      }
+      start_accumulators(p, g * kRows, kRows, acc);
       if constexpr (std::is_same_v<WeightT, std::int16_t>) {
         for (int c = 0; c < kChunks; ++c) {
           const q15_t* x = in + c * kChunk;
@@ -184,7 +198,7 @@ struct Dense {
       }
       accumulate_tail(w, in, acc);
       w += kTailPadded;
-      store(p, g, acc, out);
+      store_rows(p, g * kRows, kRows, acc, out);
     }
   }
 
@@ -208,13 +222,22 @@ struct Dense {
     }
   }
 
-  static void store(const Params& p, int g, const std::int64_t* acc, q15_t* out) noexcept {
-    for (int r = 0; r < kRows; ++r) {
-      const int o = g * kRows + r;
-      if (o < Out) out[o] = requantize(acc[r], p.requant[o]);
-    }
+  /// out[o0 + r] = requantize(acc[r], requant[o0 + r]) for r < n and o0 + r < Out (C).
+  static void store_rows(const Params& p, int o0, int n, const std::int64_t* acc, q15_t* out) noexcept {
+    const int rows = (o0 + n < Out) ? n : Out - o0;
+    const Requant* rq = p.requant + o0;
+    q15_t* y = out + o0;
+    for (int r = 0; r < rows; ++r) y[r] = requantize(acc[r], rq[r]);
   }
 };
+
+#if !QUADFX_KERNELS_DSP
+template <int In, int Out, typename WeightT>
+inline void Dense<In, Out, WeightT>::requantize_rows(const Params& p, int o0, int n, const std::int64_t* acc,
+                                                     q15_t* out) noexcept {
+  store_rows(p, o0, n, acc, out);
+}
+#endif
 
 }  // namespace quadfx::kern
 

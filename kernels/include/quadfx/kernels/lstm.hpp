@@ -18,7 +18,7 @@
 //     gh[k] = Dense<H, 4H>(W_hh, bias none, requant -> Q(15-G).G)(h)     (recurrent.hpp)
 //     pre[k] = sat16(gx[k] + gh[k]); i, f, o = sigmoid_q15_from<G>(pre), g = tanh_q15_from<G>(pre)
 //     c'[j]  = sat16(rounding_rshift(2^(15-C) * f*c + i*g, 30 - C))  (Q0.15*Q(15-C).C, Q0.15*Q0.15)
-//              (C = 11: rounding_rshift(16 * f*c + i*g, 19))
+//              (C = 11: rounding_rshift(16 * f*c + i*g, 19)), evaluated in 32 bits (cell_update)
 //     h'[j]  = rounding_rshift(o * tanh(c'[j]), 15), tanh on c' in Q3.12 (sat16(2^(12-C) c') for
 //              C < 12; C = 11: sat16(2 c')) or on c' as it is (tanh_q15_from<C> for C >= 12)
 // Both requants are per gate row (4H each); the two int16 partial results are each
@@ -73,6 +73,14 @@ struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
     else return Maths::tanh(shl_sat16(c, 12 - CellFrac));
   }
 
+  /// c' = sat16(rounding_rshift(2^(15-C) f c + i g, 30 - C)) in 32 bits: with k = 15 - C and
+  /// i g = 2^k q + r (q = i g >> k, 0 <= r < 2^k), floor((2^k (f c + q + 2^14) + r) / 2^(15+k))
+  /// = floor((f c + q + 2^14) / 2^15), and |f c| + |q| + 2^14 < 2^31 (f, i in [0, 32767],
+  /// |g| <= 32767, c >= -32768). f, ig = i * g: the gates' products.
+  static constexpr q15_t cell_update(std::int32_t f, q15_t c, std::int32_t ig) noexcept {
+    return sat16(static_cast<std::int32_t>((f * static_cast<std::int32_t>(c) + (ig >> (15 - CellFrac)) + (1 << 14)) >> 15));
+  }
+
   /// One time step: reads x (In values, 4-byte aligned) and state, updates state in place.
   static void step(const Params& p, const q15_t* x, State& s, Gates* gates = nullptr) noexcept {
     alignas(8) q15_t gx[Base::kGates];
@@ -83,9 +91,7 @@ struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
       const std::int32_t fg = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[Hidden + j], gh[Hidden + j]));
       const std::int32_t gg = Maths::template tanh_from<GateFrac>(add_sat16(gx[2 * Hidden + j], gh[2 * Hidden + j]));
       const std::int32_t og = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[3 * Hidden + j], gh[3 * Hidden + j]));
-      const std::int64_t sum = (std::int64_t{1} << (15 - CellFrac)) * (fg * static_cast<std::int32_t>(s.c[j])) +
-                               static_cast<std::int64_t>(ig * gg);
-      const q15_t c_new = sat16(rounding_rshift(sum, 30 - CellFrac));
+      const q15_t c_new = cell_update(fg, s.c[j], ig * gg);
       const std::int32_t t = cell_tanh(c_new);
       s.c[j] = c_new;
       s.h[j] = static_cast<q15_t>(rounding_rshift(og * t, 15));

@@ -55,6 +55,10 @@ using Q3_12 = Q<3, 12>;  // [-8, 8): tanh/sigmoid inputs, LSTM gate pre-activati
 using Q4_11 = Q<4, 11>;  // [-16, 16): LSTM cell state c
 
 constexpr q15_t sat16(std::int32_t x) noexcept {
+#if defined(__ARM_FEATURE_SAT) && __ARM_FEATURE_SAT
+  // One SSAT (GCC does not find it for the comparisons below); the same integer.
+  if (!__builtin_is_constant_evaluated()) return static_cast<q15_t>(__builtin_arm_ssat(x, 16));
+#endif
   return static_cast<q15_t>(x > 32767 ? 32767 : (x < -32768 ? -32768 : x));
 }
 constexpr q15_t sat16(std::int64_t x) noexcept {
@@ -106,14 +110,30 @@ struct Requant {
 /// for T > 32 (Y + [bit 31 of a0 * m] for T = 32): one unsigned and one signed 32x32->64
 /// multiply, no 96-bit intermediate.
 /// T < 32 takes a general (slower) exact path. Same integer for every acc on every target.
+/// Fast path (the usual case: T > 32 and acc in int32): with t = T - 32 >= 1,
+/// floor((acc * m + 2^(T-1)) / 2^T) = floor((floor(acc * m / 2^32) + 2^(t-1)) / 2^t): one
+/// 32x32 multiply-high (SMMLA adds the rounding term), one shift, one saturation. Exact:
+/// |acc * m| <= 2^62, so |floor(acc * m / 2^32)| <= 2^30 and adding 2^(t-1) <= 2^29 fits int32.
 inline q15_t requantize(std::int64_t acc, Requant r) noexcept {
   const int total = 31 + r.shift;  // in [1, 62]
+  const auto acc32 = static_cast<std::int32_t>(acc);
+  const int t = r.shift - 1;  // total - 32
+  if (t > 0 && static_cast<std::int32_t>(acc >> 32) == (acc32 >> 31)) {  // t in [1, 30], acc in int32
+    const std::int32_t rnd = std::int32_t{1} << (t - 1);
+#if defined(__ARM_FEATURE_DSP) && __ARM_FEATURE_DSP
+    std::int32_t y;
+    __asm__("smmla %0, %1, %2, %3" : "=r"(y) : "r"(acc32), "r"(r.multiplier), "r"(rnd));
+    return static_cast<q15_t>(__builtin_arm_ssat(y >> t, 16));
+#else
+    const auto y = static_cast<std::int32_t>((static_cast<std::int64_t>(acc32) * r.multiplier) >> 32) + rnd;
+    return sat16(static_cast<std::int64_t>(y >> t));
+#endif
+  }
   const std::int64_t m = r.multiplier;
   if (total >= 32) {
     // Y = floor(acc * m / 2^32) exactly, frac = (acc * m) mod 2^32.
     const auto a0 = static_cast<std::uint32_t>(static_cast<std::uint64_t>(acc));
     const auto a1 = static_cast<std::int32_t>(acc >> 32);
-    const int t = total - 32;  // [0, 30]
 #if defined(__ARM_ARCH_7EM__) || defined(__ARM_ARCH_7M__)
     // Cortex-M: one UMULL, one SMLAL, then the shift done on 32-bit halves (same integers).
     std::uint32_t plo, ylo;

@@ -21,31 +21,80 @@
 namespace quadfx::kern {
 namespace detail {
 
-// acc[0..1] (int64, two rows) += the sum over N chunks (fully unrolled with .rept).
-// Registers: w r0, x r1, acc r2; accumulators r4:r5, r6:r8; x pair r9, r10;
-// weights r3, r11, r12, lr (ldmia loads them in that ascending order). r7 is not touched
-// (Thumb frame pointer).
-template <int N>
-__attribute__((noinline, noclone)) inline void dense16_rows2(const std::int16_t* w, const q15_t* x, std::int64_t* acc) noexcept {
+// The tail inputs (In % 4 = T, packed per row pair as T words, dense.hpp) of one row pair,
+// appended to the chunk loop: x r1 (advanced past the tail), w r0, accumulators r4:r5
+// (row 0) and r6:r8 (row 1); scratch r3, r9-r12.
+//   T = 1: word [W0 W1] (rows 0, 1), x0 by ldrh: SMLALBB row 0, SMLALTB row 1.
+//   T = 2: words [W0a W0b] [W1a W1b], x pair by ldr: one SMLALD per row.
+//   T = 3: words [W0a W0b] [W0c W1a] [W1b W1c], x0 x1 by ldr, x2 by ldrh.
+#define QUADFX_DENSE16_TAIL0 ""
+#define QUADFX_DENSE16_TAIL1 \
+  "ldrh r9, [r1], #2\n"      \
+  "ldr r3, [r0], #4\n"       \
+  "smlalbb r4, r5, r3, r9\n" \
+  "smlaltb r6, r8, r3, r9\n"
+#define QUADFX_DENSE16_TAIL2 \
+  "ldr r9, [r1], #4\n"       \
+  "ldmia r0!, {r3, r11}\n"   \
+  "smlald r4, r5, r3, r9\n"  \
+  "smlald r6, r8, r11, r9\n"
+#define QUADFX_DENSE16_TAIL3    \
+  "ldr r9, [r1], #4\n"          \
+  "ldrh r10, [r1], #2\n"        \
+  "ldmia r0!, {r3, r11, r12}\n" \
+  "smlald r4, r5, r3, r9\n"     \
+  "smlalbb r4, r5, r11, r10\n"  \
+  "smlaltb r6, r8, r11, r9\n"   \
+  "smlalbt r6, r8, r12, r9\n"   \
+  "smlaltb r6, r8, r12, r10\n"
+
+// acc[2g], acc[2g+1] (int64: the accumulator start on entry, the sums on return) for the
+// row pairs g < groups (>= 1): N chunks fully unrolled with .rept, then the tail, per pair; x
+// is re-read from its start for every pair.
+// Registers: w r0, x r1, acc r2 (all three walk), accumulators r4:r5, r6:r8; x pair r9, r10;
+// weights r3, r11, r12, lr (ldmia loads them in that ascending order); the end of acc is kept
+// on the stack (pushed from r3). r7 is not touched (Thumb frame pointer).
+// Per pair: 6 N + 8 instructions + the tail's (4, 4, 8 for T = 1, 2, 3).
+#define QUADFX_DENSE16_PAIRS(TAIL)           \
+  "push {r3}\n"                              \
+  "1:\n"                                     \
+  "ldrd r4, r5, [r2]\n"                      \
+  "ldrd r6, r8, [r2, #8]\n"                  \
+  ".rept %c[n]\n"                            \
+  "ldrd r9, r10, [r1], #8\n"                 \
+  "ldmia r0!, {r3, r11, r12, lr}\n"          \
+  "smlald r4, r5, r3, r9\n"                  \
+  "smlald r4, r5, r11, r10\n"                \
+  "smlald r6, r8, r12, r9\n"                 \
+  "smlald r6, r8, lr, r10\n"                 \
+  ".endr\n" TAIL                             \
+  "subw r1, r1, %[xbytes]\n"                 \
+  "strd r6, r8, [r2, #8]\n"                  \
+  "strd r4, r5, [r2], #16\n"                 \
+  "ldr r9, [sp]\n"                           \
+  "cmp r2, r9\n"                             \
+  "bne 1b\n"                                 \
+  "add sp, sp, #4\n"
+
+template <int N, int T>
+__attribute__((noinline, noclone)) inline void dense16_pairs(const std::int16_t* w, const q15_t* x,
+                                                             std::int64_t* acc, int groups) noexcept {
+  static_assert(T >= 0 && T <= 3, "the tail is In % 4");
+  constexpr int kXBytes = 8 * N + 2 * T;
+  static_assert(kXBytes <= 4095, "dense16_pairs rewinds x with a 12-bit immediate (In <= 2047)");
   register const std::int16_t* pw __asm__("r0") = w;
   register const q15_t* px __asm__("r1") = x;
   register std::int64_t* pa __asm__("r2") = acc;
-  __asm__ volatile(
-      "ldrd r4, r5, [r2]\n"
-      "ldrd r6, r8, [r2, #8]\n"
-      ".rept %c[n]\n"
-      "ldrd r9, r10, [r1], #8\n"
-      "ldmia r0!, {r3, r11, r12, lr}\n"
-      "smlald r4, r5, r3, r9\n"
-      "smlald r4, r5, r11, r10\n"
-      "smlald r6, r8, r12, r9\n"
-      "smlald r6, r8, lr, r10\n"
-      ".endr\n"
-      "strd r4, r5, [r2]\n"
-      "strd r6, r8, [r2, #8]\n"
-      : "+r"(pw), "+r"(px)
-      : "r"(pa), [n] "i"(N)
-      : "r3", "r4", "r5", "r6", "r8", "r9", "r10", "r11", "r12", "lr", "memory");
+  register std::int64_t* pend __asm__("r3") = acc + 2 * groups;
+#define QUADFX_DENSE16_OPERANDS                                \
+  : "+r"(pw), "+r"(px), "+r"(pa), "+r"(pend)                   \
+  : [n] "i"(N), [xbytes] "i"(kXBytes)                          \
+  : "r4", "r5", "r6", "r8", "r9", "r10", "r11", "r12", "lr", "memory", "cc"
+  if constexpr (T == 0) __asm__ volatile(QUADFX_DENSE16_PAIRS(QUADFX_DENSE16_TAIL0) QUADFX_DENSE16_OPERANDS);
+  else if constexpr (T == 1) __asm__ volatile(QUADFX_DENSE16_PAIRS(QUADFX_DENSE16_TAIL1) QUADFX_DENSE16_OPERANDS);
+  else if constexpr (T == 2) __asm__ volatile(QUADFX_DENSE16_PAIRS(QUADFX_DENSE16_TAIL2) QUADFX_DENSE16_OPERANDS);
+  else __asm__ volatile(QUADFX_DENSE16_PAIRS(QUADFX_DENSE16_TAIL3) QUADFX_DENSE16_OPERANDS);
+#undef QUADFX_DENSE16_OPERANDS
 }
 
 // s[0..3] = sums of four rows over N chunks, 1 <= N <= 64 (32-bit exact, see above).
@@ -89,7 +138,60 @@ __attribute__((noinline, noclone)) inline void dense8_rows4(const std::int8_t* w
   s[3] = s3;
 }
 
+// y[r] = requantize(acc[r], rq[r]) for the leading rows whose accumulator fits int32 and whose
+// total shift T = 31 + s is above 32 (the fast path of qformat.hpp's requantize): stops at
+// the first other row and returns how many rows it wrote (rows >= 1).
+// With k = T - 33 = s - 2 >= 0 and Y = floor(acc * m / 2^32) (SMMUL):
+//   floor((Y + 2^k) / 2^(k+1)) = floor((floor(Y / 2^k) + 1) / 2)
+// (Y = q 2^k + r, r < 2^k: adding r / 2^(k+1) < 1/2 to (q + 1) / 2 crosses no integer),
+// so the rounding is one add and SSAT's own shift by 1: 13 instructions per row.
+inline int requant_rows_fast(const std::int64_t* acc, const Requant* rq, q15_t* y, int rows) noexcept {
+  q15_t* const y0 = y;
+  q15_t* const end = y + rows;
+  std::int32_t lo, hi, m, s, v;
+  __asm__ volatile(
+      "1:\n"
+      "ldrd %[lo], %[hi], [%[acc]], #8\n"
+      "ldrd %[m], %[s], [%[rq]], #8\n"
+      "cmp %[hi], %[lo], asr #31\n"
+      "bne 2f\n"
+      "subs %[s], %[s], #2\n"
+      "blt 2f\n"
+      "smmul %[v], %[lo], %[m]\n"
+      "asr %[v], %[v], %[s]\n"
+      "add %[v], %[v], #1\n"
+      "ssat %[v], #16, %[v], asr #1\n"
+      "strh %[v], [%[y]], #2\n"
+      "cmp %[y], %[end]\n"
+      "bne 1b\n"
+      "2:\n"
+      : [acc] "+r"(acc), [rq] "+r"(rq), [y] "+r"(y), [lo] "=&r"(lo), [hi] "=&r"(hi), [m] "=&r"(m), [s] "=&r"(s),
+        [v] "=&r"(v)
+      : [end] "r"(end)
+      : "memory", "cc");
+  return static_cast<int>(y - y0);
+}
+
+/// out[r] = requantize(acc[r], rq[r]) for r < rows: the fast rows in asm, the others in C.
+inline void requant_rows_dsp(const std::int64_t* acc, const Requant* rq, q15_t* out, int rows) noexcept {
+  int r = 0;
+  while (r < rows) {
+    r += requant_rows_fast(acc + r, rq + r, out + r, rows - r);
+    if (r < rows) {
+      out[r] = requantize(acc[r], rq[r]);
+      ++r;
+    }
+  }
+}
+
 }  // namespace detail
+
+template <int In, int Out, typename WeightT>
+inline void Dense<In, Out, WeightT>::requantize_rows(const Params& p, int o0, int n, const std::int64_t* acc,
+                                                     q15_t* out) noexcept {
+  const int rows = (o0 + n < Out) ? n : Out - o0;
+  if (rows > 0) detail::requant_rows_dsp(acc, p.requant + o0, out + o0, rows);
+}
 
 template <int In, int Out, typename WeightT>
 inline void Dense<In, Out, WeightT>::forward_dsp(const Params& p, const q15_t* in,
@@ -103,17 +205,23 @@ inline void Dense<In, Out, WeightT>::forward_dsp(const Params& p, const q15_t* i
     return;
   }
   const WeightT* w = p.weights;
-  for (int g = 0; g < kGroups; ++g) {
-    alignas(8) std::int64_t acc[kRows];
-    for (int r = 0; r < kRows; ++r) {
-      const int o = g * kRows + r;
-      acc[r] = (p.bias != nullptr && o < Out) ? p.bias[o] : 0;
+  if constexpr (std::is_same_v<WeightT, std::int16_t>) {
+    // Blocks of kBlockPairs row pairs: accumulator start, one asm call for the block's MACs,
+    // requantisation of its rows (128 bytes of accumulators on the stack).
+    constexpr int kBlockPairs = 8;
+    alignas(8) std::int64_t acc[2 * kBlockPairs];
+    for (int g0 = 0; g0 < kGroups; g0 += kBlockPairs) {
+      const int pairs = (kGroups - g0 < kBlockPairs) ? kGroups - g0 : kBlockPairs;
+      start_accumulators(p, 2 * g0, 2 * pairs, acc);
+      detail::dense16_pairs<kChunks, kTail>(w, in, acc, pairs);
+      w += static_cast<std::size_t>(pairs) * kGroupStride;
+      requantize_rows(p, 2 * g0, 2 * pairs, acc, out);
     }
-    if constexpr (kChunks > 0) {
-      if constexpr (std::is_same_v<WeightT, std::int16_t>) {
-        detail::dense16_rows2<kChunks>(w, in, acc);
-        w += static_cast<std::size_t>(kChunks) * kRows * kChunk;
-      } else {
+  } else {
+    for (int g = 0; g < kGroups; ++g) {
+      alignas(8) std::int64_t acc[kRows];
+      start_accumulators(p, g * kRows, kRows, acc);
+      if constexpr (kChunks > 0) {
         constexpr int kFullBlocks = kChunks / 64;
         constexpr int kLastBlock = kChunks % 64;
         alignas(8) std::int32_t s[4];
@@ -128,10 +236,10 @@ inline void Dense<In, Out, WeightT>::forward_dsp(const Params& p, const q15_t* i
           w += static_cast<std::size_t>(kLastBlock) * kRows * kChunk;
         }
       }
+      accumulate_tail(w, in, acc);
+      w += kTailPadded;
+      requantize_rows(p, g * kRows, kRows, acc, out);
     }
-    accumulate_tail(w, in, acc);
-    w += kTailPadded;
-    store(p, g, acc, out);
   }
 }
 
