@@ -1,5 +1,6 @@
 // Kernel tests on the board: the same golden vectors as the host tests (bit-exact), and the
-// DSP path against the portable path on random and extreme data (bit-identical).
+// DSP path (and on Armv8.1-M the MVE path) against the portable path on random and extreme
+// data (bit-identical).
 #include <cstdint>
 
 #include "golden_check.hpp"
@@ -49,7 +50,7 @@ int dsp_vs_portable(int trials, int mode) noexcept {
   static std::int32_t bias[Out];
   static quadfx::kern::Requant rq[Out];
   alignas(8) static quadfx::kern::q15_t x[In];
-  alignas(8) static quadfx::kern::q15_t y0[Out], y1[Out];
+  alignas(8) static quadfx::kern::q15_t y0[Out], y1[Out], y2[Out];
   const int wmin = sizeof(W) == 1 ? -128 : -32768;
   int bad = 0;
   for (int t = 0; t < trials; ++t) {
@@ -69,6 +70,12 @@ int dsp_vs_portable(int trials, int mode) noexcept {
     D::forward(p, x, y0);
     D::forward_portable(p, x, y1);
     for (int o = 0; o < Out; ++o) bad += y0[o] != y1[o];
+#if QUADFX_KERNELS_MVE
+    D::forward_dsp(p, x, y2);  // forward() is the MVE path here: the DSP path too
+    for (int o = 0; o < Out; ++o) bad += y2[o] != y1[o];
+#else
+    (void)y2;
+#endif
   }
   return bad;
 }
@@ -106,9 +113,13 @@ QFX_TEST(dense_unaligned_input) {
 }
 
 QFX_TEST(kernels_path_reported) {
-  quadfx::hal::log_printf("  kernels path: %s\n", QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD inline asm)" : "portable");
+  quadfx::hal::log_printf("  kernels path: %s\n", QUADFX_KERNELS_MVE ? "MVE (VMLALDAV, gathers) + DSP requantisation"
+                                                 : (QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD inline asm)" : "portable"));
 #if defined(__ARM_FEATURE_DSP) && __ARM_FEATURE_DSP
-  QFX_CHECK(QUADFX_KERNELS_DSP == 1);  // the M4/M7 builds must exercise the DSP path
+  QFX_CHECK(QUADFX_KERNELS_DSP == 1);  // the M4/M7/M33/M55 builds must exercise the DSP path
+#endif
+#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 1)
+  QFX_CHECK(QUADFX_KERNELS_MVE == 1);  // and the M55 build the MVE path
 #endif
 }
 

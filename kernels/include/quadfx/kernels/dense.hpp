@@ -38,6 +38,14 @@
 #else
 #define QUADFX_KERNELS_DSP 0
 #endif
+// Helium (MVE, integer) on Armv8.1-M: the MVE path of forward() (detail/dense_mve.hpp), beside
+// the DSP path it shares the requantisation with. QUADFX_KERNELS_NO_MVE keeps the DSP path.
+#if QUADFX_KERNELS_DSP && defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 1) && !defined(QUADFX_KERNELS_NO_MVE)
+#include <arm_mve.h>
+#define QUADFX_KERNELS_MVE 1
+#else
+#define QUADFX_KERNELS_MVE 0
+#endif
 
 namespace quadfx::kern {
 
@@ -149,7 +157,9 @@ struct Dense {
   /// out[o] = requantize(bias[o] + sum_i W[o][i] in[i], requant[o]) for o < Out.
   /// in: In values (4-byte aligned for speed), out: Out values (must not alias in).
   static void forward(const Params& p, const q15_t* in, q15_t* out) noexcept {
-#if QUADFX_KERNELS_DSP
+#if QUADFX_KERNELS_MVE
+    forward_mve(p, in, out);
+#elif QUADFX_KERNELS_DSP
     forward_dsp(p, in, out);
 #else
     forward_portable(p, in, out);
@@ -205,6 +215,11 @@ struct Dense {
 #if QUADFX_KERNELS_DSP
   static void forward_dsp(const Params& p, const q15_t* in, q15_t* out) noexcept;
 #endif
+#if QUADFX_KERNELS_MVE
+  /// The MVE path (in: 2-byte aligned is enough; the loads are halfword vectors). Not inlined:
+  /// one copy per layer type (flash, and the same code at every call site).
+  __attribute__((noinline)) static void forward_mve(const Params& p, const q15_t* in, q15_t* out) noexcept;
+#endif
 
  private:
   static void accumulate_tail(const WeightT* w, const q15_t* in, std::int64_t* acc) noexcept {
@@ -242,3 +257,4 @@ inline void Dense<In, Out, WeightT>::requantize_rows(const Params& p, int o0, in
 }  // namespace quadfx::kern
 
 #include "quadfx/kernels/detail/dense_dsp.hpp"
+#include "quadfx/kernels/detail/dense_mve.hpp"
