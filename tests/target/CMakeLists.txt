@@ -12,6 +12,13 @@ quadfx_add_firmware(quadfx-target-kernels SOURCES test_kernels.cpp LIBS quadfx::
 target_include_directories(quadfx-target-kernels PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
 quadfx_add_target_test(quadfx-target-kernels TEST_NAME target.kernels TIMEOUT 300)
 
+# The same on the size-optimised kernels (QUADFX_KERNELS_SMALL: looped instead of fully unrolled
+# int16 chunks), and their instruction counts.
+quadfx_add_firmware(quadfx-target-kernels-small SOURCES test_kernels.cpp LIBS quadfx::kernels)
+target_include_directories(quadfx-target-kernels-small PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
+target_compile_definitions(quadfx-target-kernels-small PRIVATE QUADFX_KERNELS_SMALL)
+quadfx_add_target_test(quadfx-target-kernels-small TEST_NAME target.kernels_small TIMEOUT 300)
+
 # The failure paths of the infrastructure itself.
 quadfx_add_firmware(quadfx-target-canary-fail SOURCES canary_fail.cpp)
 quadfx_add_target_test(quadfx-target-canary-fail TEST_NAME target.harness_reports_failure TIMEOUT 60)
@@ -43,3 +50,6 @@ set_tests_properties(target.link_forbids_heap PROPERTIES LABELS target TIMEOUT 1
 # Instruction counts under -icount (figures, not a timed test).
 quadfx_add_firmware(quadfx-bench-target SOURCES bench_target.cpp LIBS quadfx::kernels)
 quadfx_add_target_test(quadfx-bench-target TEST_NAME target.bench TIMEOUT 300 ICOUNT_SHIFT 0)
+quadfx_add_firmware(quadfx-bench-target-small SOURCES bench_target.cpp LIBS quadfx::kernels)
+target_compile_definitions(quadfx-bench-target-small PRIVATE QUADFX_KERNELS_SMALL)
+quadfx_add_target_test(quadfx-bench-target-small TEST_NAME target.bench_small TIMEOUT 300 ICOUNT_SHIFT 0)

@@ -17,6 +17,12 @@
 
 using namespace quadfx::kern;
 
+#if defined(QUADFX_KERNELS_SMALL)
+#define QUADFX_KERNELS_SMALL_ON 1
+#else
+#define QUADFX_KERNELS_SMALL_ON 0
+#endif
+
 namespace {
 
 constexpr int kReps = 8;
@@ -173,7 +179,7 @@ QFX_TEST(bench) {
   qfx_breakdown::calibration() = cal;
   quadfx::hal::log_printf("kernels path: %s, icount: %u ticks for 200000 instructions = %.4f instructions per tick "
                           "(%s: %.2f MHz, shift %d), %d reps per figure\n",
-                          QUADFX_KERNELS_MVE ? "MVE (VMLALDAV)" : (QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD)" : "portable"), static_cast<unsigned>(cal.ticks),
+                          QUADFX_KERNELS_MVE ? "MVE (VMLALDAV)" : (QUADFX_KERNELS_DSP ? (QUADFX_KERNELS_SMALL_ON ? "DSP (SMLALD/SMLAD), size-optimised" : "DSP (SMLALD/SMLAD)") : "portable"), static_cast<unsigned>(cal.ticks),
                           cal.instr_per_tick, cal.detected ? "counter clock detected" : "NOT DETECTED",
                           qfx_icount::clock_mhz(cal), cal.shift, kReps);
   QFX_CHECK(cal.detected);

@@ -55,26 +55,50 @@ namespace detail {
 // weights r3, r11, r12, lr (ldmia loads them in that ascending order); the end of acc is kept
 // on the stack (pushed from r3). r7 is not touched (Thumb frame pointer).
 // Per pair: 6 N + 8 instructions + the tail's (4, 4, 8 for T = 1, 2, 3).
-#define QUADFX_DENSE16_PAIRS(TAIL)           \
-  "push {r3}\n"                              \
-  "1:\n"                                     \
-  "ldrd r4, r5, [r2]\n"                      \
-  "ldrd r6, r8, [r2, #8]\n"                  \
-  ".rept %c[n]\n"                            \
-  "ldrd r9, r10, [r1], #8\n"                 \
-  "ldmia r0!, {r3, r11, r12, lr}\n"          \
-  "smlald r4, r5, r3, r9\n"                  \
-  "smlald r4, r5, r11, r10\n"                \
-  "smlald r6, r8, r12, r9\n"                 \
-  "smlald r6, r8, lr, r10\n"                 \
-  ".endr\n" TAIL                             \
-  "subw r1, r1, %[xbytes]\n"                 \
-  "strd r6, r8, [r2, #8]\n"                  \
-  "strd r4, r5, [r2], #16\n"                 \
-  "ldr r9, [sp]\n"                           \
-  "cmp r2, r9\n"                             \
-  "bne 1b\n"                                 \
+#define QUADFX_DENSE16_CHUNK    \
+  "ldrd r9, r10, [r1], #8\n"        \
+  "ldmia r0!, {r3, r11, r12, lr}\n" \
+  "smlald r4, r5, r3, r9\n"         \
+  "smlald r4, r5, r11, r10\n"       \
+  "smlald r6, r8, r12, r9\n"        \
+  "smlald r6, r8, lr, r10\n"
+#define QUADFX_DENSE16_PAIR_END     \
+  "subw r1, r1, %[xbytes]\n"        \
+  "strd r6, r8, [r2, #8]\n"         \
+  "strd r4, r5, [r2], #16\n"        \
+  "ldr r9, [sp]\n"                  \
+  "cmp r2, r9\n"                    \
+  "bne 1b\n"                        \
   "add sp, sp, #4\n"
+#if !defined(QUADFX_KERNELS_SMALL)
+#define QUADFX_DENSE16_PAIRS(TAIL)  \
+  "push {r3}\n"                     \
+  "1:\n"                            \
+  "ldrd r4, r5, [r2]\n"             \
+  "ldrd r6, r8, [r2, #8]\n"         \
+  ".rept %c[n]\n" QUADFX_DENSE16_CHUNK ".endr\n" TAIL QUADFX_DENSE16_PAIR_END
+#else
+// Size-optimised variant (QUADFX_KERNELS_SMALL): 4 chunks per loop iteration, the N % 4 others
+// unrolled; the loop's end (x after the looped chunks) is pushed per pair. 3 instructions per
+// 4 chunks and 3 per pair more; at most 7 chunks of code (168 bytes) per layer.
+#define QUADFX_DENSE16_PAIRS(TAIL)                                           \
+  "push {r3}\n"                                                              \
+  "1:\n"                                                                     \
+  "ldrd r4, r5, [r2]\n"                                                      \
+  "ldrd r6, r8, [r2, #8]\n"                                                  \
+  "addw r9, r1, %[loopbytes]\n"                                              \
+  "push {r9}\n"                                                              \
+  "cmp r1, r9\n"                                                             \
+  "beq 3f\n"                                                                 \
+  "2:\n"                                                                     \
+  ".rept 4\n" QUADFX_DENSE16_CHUNK ".endr\n"                                 \
+  "ldr r9, [sp]\n"                                                           \
+  "cmp r1, r9\n"                                                             \
+  "bne 2b\n"                                                                 \
+  "3:\n"                                                                     \
+  "add sp, sp, #4\n"                                                         \
+  ".rept %c[nrest]\n" QUADFX_DENSE16_CHUNK ".endr\n" TAIL QUADFX_DENSE16_PAIR_END
+#endif
 
 template <int N, int T>
 __attribute__((noinline, noclone)) inline void dense16_pairs(const std::int16_t* w, const q15_t* x,
@@ -88,7 +112,7 @@ __attribute__((noinline, noclone)) inline void dense16_pairs(const std::int16_t*
   register std::int64_t* pend __asm__("r3") = acc + 2 * groups;
 #define QUADFX_DENSE16_OPERANDS                                \
   : "+r"(pw), "+r"(px), "+r"(pa), "+r"(pend)                   \
-  : [n] "i"(N), [xbytes] "i"(kXBytes)                          \
+  : [n] "i"(N), [xbytes] "i"(kXBytes), [loopbytes] "i"(32 * (N / 4)), [nrest] "i"(N % 4) \
   : "r4", "r5", "r6", "r8", "r9", "r10", "r11", "r12", "lr", "memory", "cc"
   if constexpr (T == 0) __asm__ volatile(QUADFX_DENSE16_PAIRS(QUADFX_DENSE16_TAIL0) QUADFX_DENSE16_OPERANDS);
   else if constexpr (T == 1) __asm__ volatile(QUADFX_DENSE16_PAIRS(QUADFX_DENSE16_TAIL1) QUADFX_DENSE16_OPERANDS);
@@ -138,35 +162,46 @@ __attribute__((noinline, noclone)) inline void dense8_rows4(const std::int8_t* w
   s[3] = s3;
 }
 
-// y[r] = requantize(acc[r], rq[r]) for the leading rows whose accumulator fits int32 and whose
-// total shift T = 31 + s is above 32 (the fast path of qformat.hpp's requantize): stops at
-// the first other row and returns how many rows it wrote (rows >= 1).
-// With k = T - 33 = s - 2 >= 0 and Y = floor(acc * m / 2^32) (SMMUL):
+// y[r] = requantize(acc[r], rq[r]) for the leading rows whose total shift T = 31 + s is above
+// 32 and whose Y = floor(acc * m / 2^32) fits int32 (qformat.hpp's fast path, extended to any
+// int64 acc): stops at the first other row and returns how many rows it wrote (rows >= 1).
+// Y: SMMUL when acc fits int32; otherwise, with acc = a1 2^32 + a0 (a0 unsigned),
+// Y = a1 m + floor(a0 m / 2^32) (UMULL, then SMLAL of a1 m onto the high word).
+// With k = T - 33 = s - 2 >= 0:
 //   floor((Y + 2^k) / 2^(k+1)) = floor((floor(Y / 2^k) + 1) / 2)
 // (Y = q 2^k + r, r < 2^k: adding r / 2^(k+1) < 1/2 to (q + 1) / 2 crosses no integer),
-// so the rounding is one add and SSAT's own shift by 1: 13 instructions per row.
+// so the rounding is one add and SSAT's own shift by 1: 13 instructions per row whose acc
+// fits int32, 17 for the others.
 inline int requant_rows_fast(const std::int64_t* acc, const Requant* rq, q15_t* y, int rows) noexcept {
   q15_t* const y0 = y;
   q15_t* const end = y + rows;
-  std::int32_t lo, hi, m, s, v;
+  std::int32_t lo, hi, m, s, v, t;
   __asm__ volatile(
       "1:\n"
       "ldrd %[lo], %[hi], [%[acc]], #8\n"
       "ldrd %[m], %[s], [%[rq]], #8\n"
-      "cmp %[hi], %[lo], asr #31\n"
-      "bne 2f\n"
       "subs %[s], %[s], #2\n"
       "blt 2f\n"
+      "cmp %[hi], %[lo], asr #31\n"
+      "bne 3f\n"
       "smmul %[v], %[lo], %[m]\n"
+      "4:\n"
       "asr %[v], %[v], %[s]\n"
       "add %[v], %[v], #1\n"
       "ssat %[v], #16, %[v], asr #1\n"
       "strh %[v], [%[y]], #2\n"
       "cmp %[y], %[end]\n"
       "bne 1b\n"
+      "b 2f\n"
+      "3:\n"
+      "umull %[t], %[v], %[lo], %[m]\n"
+      "movs %[t], #0\n"
+      "smlal %[v], %[t], %[hi], %[m]\n"
+      "cmp %[t], %[v], asr #31\n"
+      "beq 4b\n"
       "2:\n"
       : [acc] "+r"(acc), [rq] "+r"(rq), [y] "+r"(y), [lo] "=&r"(lo), [hi] "=&r"(hi), [m] "=&r"(m), [s] "=&r"(s),
-        [v] "=&r"(v)
+        [v] "=&r"(v), [t] "=&r"(t)
       : [end] "r"(end)
       : "memory", "cc");
   return static_cast<int>(y - y0);
