@@ -1,6 +1,7 @@
 # Cross toolchain for Cortex-M with arm-none-eabi-gcc (Debian's gcc-arm-none-eabi + newlib).
-# The CPU is passed in by the preset: QUADFX_ARM_CPU (cortex-m4 | cortex-m7), QUADFX_ARM_FPU
-# (fpv4-sp-d16 | fpv5-d16) and QUADFX_BOARD (mps2-an386 | mps2-an500).
+# The CPU is passed in by the preset: QUADFX_ARM_CPU (cortex-m4 | cortex-m7 | cortex-m33 |
+# cortex-m55), QUADFX_ARM_FPU (fpv4-sp-d16 | fpv5-d16 | fpv5-sp-d16 | auto) and QUADFX_BOARD
+# (mps2-an386 | mps2-an500 | mps2-an505 | mps3-an547).
 set(CMAKE_SYSTEM_NAME Generic)
 set(CMAKE_SYSTEM_PROCESSOR arm)
 
