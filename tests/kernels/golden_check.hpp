@@ -89,15 +89,17 @@ int check_lstm(const WeightT* w_ih, const WeightT* w_hh, const std::int32_t* bia
   L::RecurrentDense::pack_weights(w_hh, phh);
   const typename L::Params p{{pih, bias, rq_ih}, {phh, nullptr, rq_hh}};
   int bad = 0;
-  // Run the sequence twice: reset() must give the same integers again.
+  // Run the sequence twice: reset() must give the same integers again. The first pass reports
+  // the gates (the scalar cell), the second does not (the vector cell where there is one).
   for (int pass = 0; pass < 2; ++pass) {
     state.reset();
     for (int t = 0; t < Steps; ++t) {
       for (int i = 0; i < In; ++i) in[i] = x[t * In + i];
-      L::step(p, in, state, &g);
+      L::step(p, in, state, pass == 0 ? &g : nullptr);
       for (int j = 0; j < Hidden; ++j) {
         bad += state.h[j] != h[t * Hidden + j];
         bad += state.c[j] != c[t * Hidden + j];
+        if (pass != 0) continue;
         const int base = t * 4 * Hidden;
         bad += g.i[j] != gates[base + j];
         bad += g.f[j] != gates[base + Hidden + j];

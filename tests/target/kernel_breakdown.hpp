@@ -196,6 +196,19 @@ double lstm_breakdown(const char* name) noexcept {
   });
   const double s = step - reset;
   const double macs = static_cast<double>(L::kMacs);
+  bool vector_cell = false;
+#if QUADFX_ACTIVATIONS_MVE
+  vector_cell = L::kMveCell;
+#endif
+  if (vector_cell) {
+    // The MVE cell does gates and cell update together: step - proj is both.
+    quadfx::hal::log_printf(
+        "  %-18s %4d->%-3d %6.0f MACs: step %7.0f (%.3f/MAC) = proj %7.0f (%.3f/MAC, %d requant rows) + gates and "
+        "cell (MVE, 8 units per pass) %6.0f (%.1f/unit; scalar gates alone %.0f); floor %6.0f (0.500/MAC)\n",
+        name, L::kIn, H, macs, s, s / macs, proj, proj / macs, 2 * L::kGates, s - proj, (s - proj) / H, gates,
+        macs / 2.0);
+    return s;
+  }
   quadfx::hal::log_printf(
       "  %-18s %4d->%-3d %6.0f MACs: step %7.0f (%.3f/MAC) = proj %7.0f (%.3f/MAC, %d requant rows) + gates %6.0f "
       "(%.1f/unit) + cell %6.0f (%.1f/unit); floor %6.0f (0.500/MAC)\n",

@@ -6,6 +6,7 @@
 #include "golden_check.hpp"
 #include "harness.hpp"
 #include "quadfx/kernels/dense.hpp"
+#include "quadfx/kernels/lstm.hpp"
 
 using namespace quadfx_golden;
 
@@ -111,6 +112,62 @@ QFX_TEST(dense_unaligned_input) {
   for (int o = 0; o < 12; ++o) bad += y[o] != dense_i16_70x12::y[o];
   QFX_CHECK_EQ(bad, 0);
 }
+
+#if QUADFX_ACTIVATIONS_MVE
+// The vector tables against the scalar ones on every int16 input.
+QFX_TEST(mve_tables_equal_scalar_on_every_input) {
+  int bad = 0;
+  alignas(8) static quadfx::kern::q15_t x[8], yt[8], ys[8];
+  for (int base = -32768; base < 32768; base += 8) {
+    for (int k = 0; k < 8; ++k) x[k] = static_cast<quadfx::kern::q15_t>(base + k);
+    vst1q_s16(yt, quadfx::kern::table_q15_mve<false>(vld1q_s16(x)));
+    vst1q_s16(ys, quadfx::kern::table_q15_mve<true>(vld1q_s16(x)));
+    for (int k = 0; k < 8; ++k) {
+      bad += yt[k] != quadfx::kern::tanh_q15(x[k]);
+      bad += ys[k] != quadfx::kern::sigmoid_q15(x[k]);
+    }
+  }
+  QFX_CHECK_EQ(bad, 0);
+}
+
+// The vector LSTM cell against the scalar one (a step that reports its gates) from the same
+// state, on random and saturating gate projections and cell states.
+QFX_TEST(mve_lstm_cell_equals_scalar) {
+  using L = quadfx::kern::Lstm<12, 16, std::int16_t>;
+  alignas(8) static std::int16_t wih[L::InputDense::kPackedWeights], whh[L::RecurrentDense::kPackedWeights];
+  static std::int32_t bias[L::kGates];
+  static quadfx::kern::Requant rq[L::kGates];
+  alignas(8) static quadfx::kern::q15_t x[12];
+  static L::State s0, s1;
+  static L::Gates g;
+  int bad = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const bool extreme = trial % 4 == 3;
+    for (auto& w : wih) w = static_cast<std::int16_t>(rnd());
+    for (auto& w : whh) w = static_cast<std::int16_t>(rnd());
+    for (int k = 0; k < L::kGates; ++k) {
+      bias[k] = static_cast<std::int32_t>(rnd()) >> (extreme ? 0 : 6);
+      rq[k] = quadfx::kern::make_requant(extreme ? 1.0 / 1024.0 : 1.0 / (1 << 20));
+    }
+    for (auto& v : x) v = static_cast<quadfx::kern::q15_t>(rnd());
+    for (int j = 0; j < 16; ++j) {
+      s0.h[j] = static_cast<quadfx::kern::q15_t>(rnd());
+      s0.c[j] = static_cast<quadfx::kern::q15_t>(extreme ? ((rnd() & 1) ? 32767 : -32768) : rnd());
+    }
+    s1 = s0;
+    const L::Params p{{wih, bias, rq}, {whh, nullptr, rq}};
+    L::step(p, x, s0, &g);
+    L::step(p, x, s1, nullptr);
+    for (int j = 0; j < 16; ++j) {
+      if (bad == 0 && ((s0.h[j] != s1.h[j]) || (s0.c[j] != s1.c[j])))
+        quadfx::hal::log_printf("  first mismatch: trial %d unit %d: h %d / %d, c %d / %d (scalar / vector)\n", trial, j,
+                                s0.h[j], s1.h[j], s0.c[j], s1.c[j]);
+      bad += (s0.h[j] != s1.h[j]) + (s0.c[j] != s1.c[j]);
+    }
+  }
+  QFX_CHECK_EQ(bad, 0);
+}
+#endif
 
 QFX_TEST(kernels_path_reported) {
   quadfx::hal::log_printf("  kernels path: %s\n", QUADFX_KERNELS_MVE ? "MVE (VMLALDAV, gathers) + DSP requantisation"

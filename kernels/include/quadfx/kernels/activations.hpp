@@ -31,6 +31,11 @@
 
 #include "quadfx/kernels/qformat.hpp"
 
+#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 1) && !defined(QUADFX_KERNELS_PORTABLE) && \
+    !defined(QUADFX_KERNELS_NO_MVE)
+#include <arm_mve.h>
+#endif
+
 namespace quadfx::kern {
 
 namespace detail {
@@ -138,6 +143,30 @@ constexpr q15_t sigmoid_q15_from(q15_t x) noexcept {
   const std::int32_t y = detail::interp_abs<InFrac>(detail::kSigmoidTable, a);
   return static_cast<q15_t>(x < 0 ? 32768 - y : y);
 }
+
+#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 1) && !defined(QUADFX_KERNELS_PORTABLE) && \
+    !defined(QUADFX_KERNELS_NO_MVE)
+#define QUADFX_ACTIVATIONS_MVE 1
+/// MVE: 8 lanes of tanh_q15 / sigmoid_q15 (Q3.12 in, Q0.15 out), the same integers: |x| as an
+/// unsigned 16-bit lane (|-32768| = 32768), the table pair by two gathers, the difference times
+/// the 6 fraction bits in 16 bits (the tables rise by at most 512 per step: d f + 32 < 2^15),
+/// then the sign. Sigmoid = true: sigmoid, false: tanh.
+template <bool Sigmoid>
+inline int16x8_t table_q15_mve(int16x8_t x) noexcept {
+  const auto& t = Sigmoid ? detail::kSigmoidTable : detail::kTanhTable;
+  const mve_pred16_t neg = vcmpltq_n_s16(x, 0);
+  const uint16x8_t a = vreinterpretq_u16_s16(vpselq_s16(vnegq_s16(x), x, neg));
+  const uint16x8_t i = vshrq_n_u16(a, 6);
+  const int16x8_t f = vreinterpretq_s16_u16(vandq_u16(a, vdupq_n_u16(63)));
+  const int16x8_t lo = vldrhq_gather_shifted_offset_s16(t.v, i);
+  const int16x8_t hi = vldrhq_gather_shifted_offset_s16(t.v + 1, i);
+  const int16x8_t y = vaddq_s16(lo, vshrq_n_s16(vaddq_n_s16(vmulq_s16(vsubq_s16(hi, lo), f), 32), 6));
+  const int16x8_t yneg = Sigmoid ? vsubq_s16(vdupq_n_s16(-32768), y) : vnegq_s16(y);  // 32768 - y wraps right
+  return vpselq_s16(yneg, y, neg);
+}
+#else
+#define QUADFX_ACTIVATIONS_MVE 0
+#endif
 
 /// tanh: Q3.12 in, Q0.15 out.
 constexpr q15_t tanh_q15(q15_t x_q3_12) noexcept { return tanh_q15_from<12>(x_q3_12); }

@@ -30,6 +30,7 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 #include "quadfx/kernels/activations.hpp"
 #include "quadfx/kernels/qformat.hpp"
@@ -81,11 +82,54 @@ struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
     return sat16(static_cast<std::int32_t>((f * static_cast<std::int32_t>(c) + (ig >> (15 - CellFrac)) + (1 << 14)) >> 15));
   }
 
+#if QUADFX_ACTIVATIONS_MVE
+  /// The MVE cell (8 units per pass) covers the table maths on Q3.12 gates with C <= 12 and H a
+  /// multiple of 8; anything else (and a step that reports its gates) runs the scalar loop.
+  static constexpr bool kMveCell =
+      std::is_same_v<Maths, TableMaths> && GateFrac == 12 && CellFrac <= 12 && Hidden % 8 == 0;
+
+  /// The gates, c' and h' of step() for 8 units at a time, the same integers: the pre-
+  /// activations by VQADD, the tables by table_q15_mve, the products in 32-bit lanes (even and
+  /// odd lanes apart: VMULLB / VMULLT), c' shifted (floor) and narrowed by VQMOVN (saturating: sat16),
+  /// h' shifted and narrowed by VMOVN (it fits).
+  static void cell_mve(const q15_t* gx, const q15_t* gh, State& s) noexcept {
+    static_assert(kMveCell, "cell_mve: table maths, Q3.12 gates, C <= 12, H % 8 == 0");
+    constexpr int H = Hidden;
+    for (int j = 0; j < H; j += 8) {
+      const int16x8_t ig = table_q15_mve<true>(vqaddq_s16(vld1q_s16(gx + j), vld1q_s16(gh + j)));
+      const int16x8_t fg = table_q15_mve<true>(vqaddq_s16(vld1q_s16(gx + H + j), vld1q_s16(gh + H + j)));
+      const int16x8_t gg = table_q15_mve<false>(vqaddq_s16(vld1q_s16(gx + 2 * H + j), vld1q_s16(gh + 2 * H + j)));
+      const int16x8_t og = table_q15_mve<true>(vqaddq_s16(vld1q_s16(gx + 3 * H + j), vld1q_s16(gh + 3 * H + j)));
+      const int16x8_t c = vld1q_s16(s.c + j);
+      const int32x4_t rnd = vdupq_n_s32(1 << 14);
+      const int32x4_t sum_b = vaddq_s32(vaddq_s32(vmullbq_int_s16(fg, c), vshrq_n_s32(vmullbq_int_s16(ig, gg), 15 - CellFrac)), rnd);
+      const int32x4_t sum_t = vaddq_s32(vaddq_s32(vmulltq_int_s16(fg, c), vshrq_n_s32(vmulltq_int_s16(ig, gg), 15 - CellFrac)), rnd);
+      const int16x8_t c_new =
+          vqmovntq_s32(vqmovnbq_s32(vdupq_n_s16(0), vshrq_n_s32(sum_b, 15)), vshrq_n_s32(sum_t, 15));
+      vst1q_s16(s.c + j, c_new);
+      int16x8_t ct = c_new;
+      if constexpr (CellFrac < 12) ct = vqshlq_n_s16(c_new, 12 - CellFrac);
+      const int16x8_t t = table_q15_mve<false>(ct);
+      const int32x4_t h_b = vaddq_s32(vmullbq_int_s16(og, t), rnd);
+      const int32x4_t h_t = vaddq_s32(vmulltq_int_s16(og, t), rnd);
+      vst1q_s16(s.h + j, vmovntq_s32(vmovnbq_s32(vdupq_n_s16(0), vshrq_n_s32(h_b, 15)), vshrq_n_s32(h_t, 15)));
+    }
+  }
+#endif
+
   /// One time step: reads x (In values, 4-byte aligned) and state, updates state in place.
   static void step(const Params& p, const q15_t* x, State& s, Gates* gates = nullptr) noexcept {
     alignas(8) q15_t gx[Base::kGates];
     alignas(8) q15_t gh[Base::kGates];
     Base::project(p, x, s.h, gx, gh);
+#if QUADFX_ACTIVATIONS_MVE
+    if constexpr (kMveCell) {
+      if (gates == nullptr) {
+        cell_mve(gx, gh, s);
+        return;
+      }
+    }
+#endif
     for (int j = 0; j < Hidden; ++j) {
       const std::int32_t ig = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[j], gh[j]));
       const std::int32_t fg = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[Hidden + j], gh[Hidden + j]));
