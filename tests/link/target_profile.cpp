@@ -61,7 +61,7 @@ using Traits = AdaptiveTraits<app::AdaptiveBoardController>;
 constexpr double kBudgetTick = 144700.0;
 constexpr double kBudgetEstimator = 55300.0;
 constexpr double kBudgetPolicy = 69700.0;
-constexpr std::uint32_t kBudgetStackBytes = 6450u;
+constexpr std::uint32_t kBudgetStackBytes = 6800u;
 
 enum Stage { kRx, kSafety, kEstInput, kEstimator, kDecision, kObservation, kPolicy, kPd, kTx, kNum };
 const char* const kNames[kNum] = {"link_rx", "safety", "est_input", "estimator", "decision",

@@ -130,6 +130,25 @@ QFX_TEST(mve_tables_equal_scalar_on_every_input) {
   QFX_CHECK_EQ(bad, 0);
 }
 
+// The vector ELU against the scalar one on every int16 input, for the formats it covers.
+template <int F>
+int elu_mve_mismatches() noexcept {
+  int bad = 0;
+  alignas(8) static quadfx::kern::q15_t x[8], y[8];
+  for (int base = -32768; base < 32768; base += 8) {
+    for (int k = 0; k < 8; ++k) x[k] = static_cast<quadfx::kern::q15_t>(base + k);
+    vst1q_s16(y, quadfx::kern::elu_q_mve<F>(vld1q_s16(x)));
+    for (int k = 0; k < 8; ++k) bad += y[k] != quadfx::kern::elu_q<F>(x[k]);
+  }
+  return bad;
+}
+QFX_TEST(mve_elu_equals_scalar_on_every_input) {
+  QFX_CHECK_EQ(elu_mve_mismatches<6>(), 0);
+  QFX_CHECK_EQ(elu_mve_mismatches<10>(), 0);
+  QFX_CHECK_EQ(elu_mve_mismatches<11>(), 0);
+  QFX_CHECK_EQ(elu_mve_mismatches<12>(), 0);
+}
+
 // The vector LSTM cell against the scalar one (a step that reports its gates) from the same
 // state, on random and saturating gate projections and cell states.
 QFX_TEST(mve_lstm_cell_equals_scalar) {

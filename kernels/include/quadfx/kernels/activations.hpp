@@ -28,6 +28,7 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 #include "quadfx/kernels/qformat.hpp"
 
@@ -210,10 +211,42 @@ enum class Act : std::uint8_t { None, Relu, Elu, Tanh, Sigmoid };
 
 /// In-place activation of n values in Q(15-F).F. Tanh and Sigmoid need F == 12 (Q3.12) and
 /// leave the values in Q0.15.
+#if QUADFX_ACTIVATIONS_MVE
+/// MVE: 8 lanes of elu_q<F> for F in [6, 12], the same integers: |x| of the negative lanes as
+/// unsigned 16-bit (|-32768| = 32768), the index clamped to the table's last point (whose guard
+/// gives a zero difference), the interpolation in 16 bits (the expm1 table falls by at most
+/// 512 per step and f < 2^(F-6) <= 64: |d f| < 2^15), the rounding shift to Q(15-F).F as an
+/// add and a shift, the positive lanes passed through.
+template <int FracBits>
+inline int16x8_t elu_q_mve(int16x8_t x) noexcept {
+  static_assert(FracBits >= 6 && FracBits <= 12, "elu_q_mve: F in [6, 12]");
+  constexpr int fb = FracBits - 6;
+  const uint16x8_t u = vreinterpretq_u16_s16(vnegq_s16(x));
+  uint16x8_t i = u;
+  if constexpr (fb > 0) i = vshrq_n_u16(u, fb);
+  i = vminq_u16(i, vdupq_n_u16(1024));
+  const int16x8_t f = vreinterpretq_s16_u16(vandq_u16(u, vdupq_n_u16((1u << fb) - 1u)));
+  const int16x8_t lo = vldrhq_gather_shifted_offset_s16(detail::kExpm1Table.v, i);
+  const int16x8_t hi = vldrhq_gather_shifted_offset_s16(detail::kExpm1Table.v + 1, i);
+  int16x8_t y = lo;
+  if constexpr (fb > 0) y = vaddq_s16(lo, vshrq_n_s16(vaddq_n_s16(vmulq_s16(vsubq_s16(hi, lo), f), 1 << (fb - 1)), fb));
+  if constexpr (FracBits < 15) y = vshrq_n_s16(vaddq_n_s16(y, 1 << (14 - FracBits)), 15 - FracBits);
+  return vpselq_s16(x, y, vcmpgtq_n_s16(x, 0));
+}
+#endif
+
 template <Act A, int FracBits, typename Maths = TableMaths>
 inline void activate(q15_t* x, int n) noexcept {
   static_assert(!(A == Act::Tanh || A == Act::Sigmoid) || FracBits == 12,
                 "tanh/sigmoid take Q3.12 inputs (requantise the layer to F = 12)");
+#if QUADFX_ACTIVATIONS_MVE
+  if constexpr (A == Act::Elu && std::is_same_v<Maths, TableMaths> && FracBits >= 6 && FracBits <= 12) {
+    int i = 0;
+    for (; i + 8 <= n; i += 8) vst1q_s16(x + i, elu_q_mve<FracBits>(vld1q_s16(x + i)));
+    for (; i < n; ++i) x[i] = elu_q<FracBits>(x[i]);
+    return;
+  }
+#endif
   for (int i = 0; i < n; ++i) {
     if constexpr (A == Act::Relu) x[i] = relu_q(x[i]);
     else if constexpr (A == Act::Elu) x[i] = Maths::template elu<FracBits>(x[i]);
