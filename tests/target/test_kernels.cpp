@@ -1,10 +1,12 @@
 // Kernel tests on the board: the same golden vectors as the host tests (bit-exact), and the
-// DSP path against the portable path on random and extreme data (bit-identical).
+// DSP path (and on Armv8.1-M the MVE path) against the portable path on random and extreme
+// data (bit-identical).
 #include <cstdint>
 
 #include "golden_check.hpp"
 #include "harness.hpp"
 #include "quadfx/kernels/dense.hpp"
+#include "quadfx/kernels/lstm.hpp"
 
 using namespace quadfx_golden;
 
@@ -49,7 +51,7 @@ int dsp_vs_portable(int trials, int mode) noexcept {
   static std::int32_t bias[Out];
   static quadfx::kern::Requant rq[Out];
   alignas(8) static quadfx::kern::q15_t x[In];
-  alignas(8) static quadfx::kern::q15_t y0[Out], y1[Out];
+  alignas(8) static quadfx::kern::q15_t y0[Out], y1[Out], y2[Out];
   const int wmin = sizeof(W) == 1 ? -128 : -32768;
   int bad = 0;
   for (int t = 0; t < trials; ++t) {
@@ -69,6 +71,12 @@ int dsp_vs_portable(int trials, int mode) noexcept {
     D::forward(p, x, y0);
     D::forward_portable(p, x, y1);
     for (int o = 0; o < Out; ++o) bad += y0[o] != y1[o];
+#if QUADFX_KERNELS_MVE
+    D::forward_dsp(p, x, y2);  // forward() is the MVE path here: the DSP path too
+    for (int o = 0; o < Out; ++o) bad += y2[o] != y1[o];
+#else
+    (void)y2;
+#endif
   }
   return bad;
 }
@@ -105,10 +113,89 @@ QFX_TEST(dense_unaligned_input) {
   QFX_CHECK_EQ(bad, 0);
 }
 
+#if QUADFX_ACTIVATIONS_MVE
+// The vector tables against the scalar ones on every int16 input.
+QFX_TEST(mve_tables_equal_scalar_on_every_input) {
+  int bad = 0;
+  alignas(8) static quadfx::kern::q15_t x[8], yt[8], ys[8];
+  for (int base = -32768; base < 32768; base += 8) {
+    for (int k = 0; k < 8; ++k) x[k] = static_cast<quadfx::kern::q15_t>(base + k);
+    vst1q_s16(yt, quadfx::kern::table_q15_mve<false>(vld1q_s16(x)));
+    vst1q_s16(ys, quadfx::kern::table_q15_mve<true>(vld1q_s16(x)));
+    for (int k = 0; k < 8; ++k) {
+      bad += yt[k] != quadfx::kern::tanh_q15(x[k]);
+      bad += ys[k] != quadfx::kern::sigmoid_q15(x[k]);
+    }
+  }
+  QFX_CHECK_EQ(bad, 0);
+}
+
+// The vector ELU against the scalar one on every int16 input, for the formats it covers.
+template <int F>
+int elu_mve_mismatches() noexcept {
+  int bad = 0;
+  alignas(8) static quadfx::kern::q15_t x[8], y[8];
+  for (int base = -32768; base < 32768; base += 8) {
+    for (int k = 0; k < 8; ++k) x[k] = static_cast<quadfx::kern::q15_t>(base + k);
+    vst1q_s16(y, quadfx::kern::elu_q_mve<F>(vld1q_s16(x)));
+    for (int k = 0; k < 8; ++k) bad += y[k] != quadfx::kern::elu_q<F>(x[k]);
+  }
+  return bad;
+}
+QFX_TEST(mve_elu_equals_scalar_on_every_input) {
+  QFX_CHECK_EQ(elu_mve_mismatches<6>(), 0);
+  QFX_CHECK_EQ(elu_mve_mismatches<10>(), 0);
+  QFX_CHECK_EQ(elu_mve_mismatches<11>(), 0);
+  QFX_CHECK_EQ(elu_mve_mismatches<12>(), 0);
+}
+
+// The vector LSTM cell against the scalar one (a step that reports its gates) from the same
+// state, on random and saturating gate projections and cell states.
+QFX_TEST(mve_lstm_cell_equals_scalar) {
+  using L = quadfx::kern::Lstm<12, 16, std::int16_t>;
+  alignas(8) static std::int16_t wih[L::InputDense::kPackedWeights], whh[L::RecurrentDense::kPackedWeights];
+  static std::int32_t bias[L::kGates];
+  static quadfx::kern::Requant rq[L::kGates];
+  alignas(8) static quadfx::kern::q15_t x[12];
+  static L::State s0, s1;
+  static L::Gates g;
+  int bad = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const bool extreme = trial % 4 == 3;
+    for (auto& w : wih) w = static_cast<std::int16_t>(rnd());
+    for (auto& w : whh) w = static_cast<std::int16_t>(rnd());
+    for (int k = 0; k < L::kGates; ++k) {
+      bias[k] = static_cast<std::int32_t>(rnd()) >> (extreme ? 0 : 6);
+      rq[k] = quadfx::kern::make_requant(extreme ? 1.0 / 1024.0 : 1.0 / (1 << 20));
+    }
+    for (auto& v : x) v = static_cast<quadfx::kern::q15_t>(rnd());
+    for (int j = 0; j < 16; ++j) {
+      s0.h[j] = static_cast<quadfx::kern::q15_t>(rnd());
+      s0.c[j] = static_cast<quadfx::kern::q15_t>(extreme ? ((rnd() & 1) ? 32767 : -32768) : rnd());
+    }
+    s1 = s0;
+    const L::Params p{{wih, bias, rq}, {whh, nullptr, rq}};
+    L::step(p, x, s0, &g);
+    L::step(p, x, s1, nullptr);
+    for (int j = 0; j < 16; ++j) {
+      if (bad == 0 && ((s0.h[j] != s1.h[j]) || (s0.c[j] != s1.c[j])))
+        quadfx::hal::log_printf("  first mismatch: trial %d unit %d: h %d / %d, c %d / %d (scalar / vector)\n", trial, j,
+                                s0.h[j], s1.h[j], s0.c[j], s1.c[j]);
+      bad += (s0.h[j] != s1.h[j]) + (s0.c[j] != s1.c[j]);
+    }
+  }
+  QFX_CHECK_EQ(bad, 0);
+}
+#endif
+
 QFX_TEST(kernels_path_reported) {
-  quadfx::hal::log_printf("  kernels path: %s\n", QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD inline asm)" : "portable");
+  quadfx::hal::log_printf("  kernels path: %s\n", QUADFX_KERNELS_MVE ? "MVE (VMLALDAV, gathers) + DSP requantisation"
+                                                 : (QUADFX_KERNELS_DSP ? "DSP (SMLALD/SMLAD inline asm)" : "portable"));
 #if defined(__ARM_FEATURE_DSP) && __ARM_FEATURE_DSP
-  QFX_CHECK(QUADFX_KERNELS_DSP == 1);  // the M4/M7 builds must exercise the DSP path
+  QFX_CHECK(QUADFX_KERNELS_DSP == 1);  // the M4/M7/M33/M55 builds must exercise the DSP path
+#endif
+#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 1)
+  QFX_CHECK(QUADFX_KERNELS_MVE == 1);  // and the M55 build the MVE path
 #endif
 }
 

@@ -11,9 +11,9 @@
 //   relu_q(x)        any format, max(x, 0).
 // Tables (constexpr-computed below in double precision and rounded half up to Q0.15, so the
 // host and ARM compilers produce the same integers; the golden-vector tests check it):
-//   tanh:    513 entries, step 1/64 on [0, 8]            (1026 bytes of flash)
-//   sigmoid: 513 entries, step 1/64 on [0, 8]            (1026 bytes)
-//   expm1:   1025 entries, step 1/64 on [-16, 0]         (2050 bytes)
+//   tanh:    513 entries, step 1/64 on [0, 8], + 1 guard  (1028 bytes of flash)
+//   sigmoid: 513 entries, step 1/64 on [0, 8], + 1 guard  (1028 bytes)
+//   expm1:   1025 entries, step 1/64 on [-16, 0], + 1 guard (2052 bytes)
 // Interpolation: y = T[i] + rounding_rshift((T[i+1] - T[i]) * frac, fracbits).
 // Maximum error against the exact function of the exact input (checked exhaustively over all
 // 65536 inputs by tests/kernels):
@@ -28,8 +28,14 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 #include "quadfx/kernels/qformat.hpp"
+
+#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 1) && !defined(QUADFX_KERNELS_PORTABLE) && \
+    !defined(QUADFX_KERNELS_NO_MVE)
+#include <arm_mve.h>
+#endif
 
 namespace quadfx::kern {
 
@@ -68,34 +74,39 @@ struct Table {
   q15_t v[N];
 };
 
-constexpr Table<513> make_tanh_table() noexcept {
-  Table<513> t{};
+// Each table ends with one guard entry, a copy of its last point: interpolating at the last
+// point (fraction 0) then reads a zero difference instead of taking a branch.
+constexpr Table<514> make_tanh_table() noexcept {
+  Table<514> t{};
   for (int i = 0; i < 513; ++i) {
     const double x = i / 64.0;
     const double e = cexp(-2.0 * x);
     t.v[i] = to_q15_round((1.0 - e) / (1.0 + e));
   }
+  t.v[513] = t.v[512];
   return t;
 }
-constexpr Table<513> make_sigmoid_table() noexcept {
-  Table<513> t{};
+constexpr Table<514> make_sigmoid_table() noexcept {
+  Table<514> t{};
   for (int i = 0; i < 513; ++i) t.v[i] = to_q15_round(1.0 / (1.0 + cexp(-(i / 64.0))));
+  t.v[513] = t.v[512];
   return t;
 }
-constexpr Table<1025> make_expm1_table() noexcept {
-  Table<1025> t{};
+constexpr Table<1026> make_expm1_table() noexcept {
+  Table<1026> t{};
   for (int i = 0; i < 1025; ++i) t.v[i] = to_q15_round(cexp(-(i / 64.0)) - 1.0);
+  t.v[1025] = t.v[1024];
   return t;
 }
 
-inline constexpr Table<513> kTanhTable = make_tanh_table();
-inline constexpr Table<513> kSigmoidTable = make_sigmoid_table();
-inline constexpr Table<1025> kExpm1Table = make_expm1_table();
+inline constexpr Table<514> kTanhTable = make_tanh_table();
+inline constexpr Table<514> kSigmoidTable = make_sigmoid_table();
+inline constexpr Table<1026> kExpm1Table = make_expm1_table();
 
-/// Interpolate table T (last index Last) at position (i + f / 2^fb).
+/// Interpolate table T (N entries, the last a guard copy) at position (i + f / 2^fb).
 template <int N>
 constexpr std::int32_t interp(const Table<N>& t, std::int32_t i, std::int32_t f, int fb) noexcept {
-  if (i >= N - 1) return t.v[N - 1];
+  if (i >= N - 2) return t.v[N - 2];
   const std::int32_t a = t.v[i];
   const std::int32_t d = static_cast<std::int32_t>(t.v[i + 1]) - a;
   return a + rounding_rshift(d * f, fb);
@@ -104,12 +115,17 @@ constexpr std::int32_t interp(const Table<N>& t, std::int32_t i, std::int32_t f,
 }  // namespace detail
 
 namespace detail {
-/// |x| in Q(15-F).F on a table of step 1/64: index |x| >> (F - 6), interpolated on the rest.
+/// |x| in Q(15-F).F (a in [0, 32768]) on a table of step 1/64 over [0, 8]: index a >> (F - 6)
+/// (at most 512, the last point, whose guard entry gives a zero difference: no branch),
+/// interpolated on the rest; the same integers as interp().
 template <int InFrac, int N>
 constexpr std::int32_t interp_abs(const Table<N>& t, std::int32_t a) noexcept {
   static_assert(InFrac >= 12 && InFrac <= 15, "tanh/sigmoid inputs in Q3.12 .. Q0.15 (the tables cover [-8, 8])");
+  static_assert(N == 514, "tanh/sigmoid tables: 513 points and the guard");
   constexpr int fb = InFrac - 6;
-  return interp(t, a >> fb, a & ((std::int32_t{1} << fb) - 1), fb);
+  const std::int32_t i = a >> fb;
+  const std::int32_t lo = t.v[i];
+  return lo + (((t.v[i + 1] - lo) * (a & ((std::int32_t{1} << fb) - 1)) + (std::int32_t{1} << (fb - 1))) >> fb);
 }
 }  // namespace detail
 
@@ -128,6 +144,30 @@ constexpr q15_t sigmoid_q15_from(q15_t x) noexcept {
   const std::int32_t y = detail::interp_abs<InFrac>(detail::kSigmoidTable, a);
   return static_cast<q15_t>(x < 0 ? 32768 - y : y);
 }
+
+#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 1) && !defined(QUADFX_KERNELS_PORTABLE) && \
+    !defined(QUADFX_KERNELS_NO_MVE)
+#define QUADFX_ACTIVATIONS_MVE 1
+/// MVE: 8 lanes of tanh_q15 / sigmoid_q15 (Q3.12 in, Q0.15 out), the same integers: |x| as an
+/// unsigned 16-bit lane (|-32768| = 32768), the table pair by two gathers, the difference times
+/// the 6 fraction bits in 16 bits (the tables rise by at most 512 per step: d f + 32 < 2^15),
+/// then the sign. Sigmoid = true: sigmoid, false: tanh.
+template <bool Sigmoid>
+inline int16x8_t table_q15_mve(int16x8_t x) noexcept {
+  const auto& t = Sigmoid ? detail::kSigmoidTable : detail::kTanhTable;
+  const mve_pred16_t neg = vcmpltq_n_s16(x, 0);
+  const uint16x8_t a = vreinterpretq_u16_s16(vpselq_s16(vnegq_s16(x), x, neg));
+  const uint16x8_t i = vshrq_n_u16(a, 6);
+  const int16x8_t f = vreinterpretq_s16_u16(vandq_u16(a, vdupq_n_u16(63)));
+  const int16x8_t lo = vldrhq_gather_shifted_offset_s16(t.v, i);
+  const int16x8_t hi = vldrhq_gather_shifted_offset_s16(t.v + 1, i);
+  const int16x8_t y = vaddq_s16(lo, vshrq_n_s16(vaddq_n_s16(vmulq_s16(vsubq_s16(hi, lo), f), 32), 6));
+  const int16x8_t yneg = Sigmoid ? vsubq_s16(vdupq_n_s16(-32768), y) : vnegq_s16(y);  // 32768 - y wraps right
+  return vpselq_s16(yneg, y, neg);
+}
+#else
+#define QUADFX_ACTIVATIONS_MVE 0
+#endif
 
 /// tanh: Q3.12 in, Q0.15 out.
 constexpr q15_t tanh_q15(q15_t x_q3_12) noexcept { return tanh_q15_from<12>(x_q3_12); }
@@ -171,10 +211,42 @@ enum class Act : std::uint8_t { None, Relu, Elu, Tanh, Sigmoid };
 
 /// In-place activation of n values in Q(15-F).F. Tanh and Sigmoid need F == 12 (Q3.12) and
 /// leave the values in Q0.15.
+#if QUADFX_ACTIVATIONS_MVE
+/// MVE: 8 lanes of elu_q<F> for F in [6, 12], the same integers: |x| of the negative lanes as
+/// unsigned 16-bit (|-32768| = 32768), the index clamped to the table's last point (whose guard
+/// gives a zero difference), the interpolation in 16 bits (the expm1 table falls by at most
+/// 512 per step and f < 2^(F-6) <= 64: |d f| < 2^15), the rounding shift to Q(15-F).F as an
+/// add and a shift, the positive lanes passed through.
+template <int FracBits>
+inline int16x8_t elu_q_mve(int16x8_t x) noexcept {
+  static_assert(FracBits >= 6 && FracBits <= 12, "elu_q_mve: F in [6, 12]");
+  constexpr int fb = FracBits - 6;
+  const uint16x8_t u = vreinterpretq_u16_s16(vnegq_s16(x));
+  uint16x8_t i = u;
+  if constexpr (fb > 0) i = vshrq_n_u16(u, fb);
+  i = vminq_u16(i, vdupq_n_u16(1024));
+  const int16x8_t f = vreinterpretq_s16_u16(vandq_u16(u, vdupq_n_u16((1u << fb) - 1u)));
+  const int16x8_t lo = vldrhq_gather_shifted_offset_s16(detail::kExpm1Table.v, i);
+  const int16x8_t hi = vldrhq_gather_shifted_offset_s16(detail::kExpm1Table.v + 1, i);
+  int16x8_t y = lo;
+  if constexpr (fb > 0) y = vaddq_s16(lo, vshrq_n_s16(vaddq_n_s16(vmulq_s16(vsubq_s16(hi, lo), f), 1 << (fb - 1)), fb));
+  if constexpr (FracBits < 15) y = vshrq_n_s16(vaddq_n_s16(y, 1 << (14 - FracBits)), 15 - FracBits);
+  return vpselq_s16(x, y, vcmpgtq_n_s16(x, 0));
+}
+#endif
+
 template <Act A, int FracBits, typename Maths = TableMaths>
 inline void activate(q15_t* x, int n) noexcept {
   static_assert(!(A == Act::Tanh || A == Act::Sigmoid) || FracBits == 12,
                 "tanh/sigmoid take Q3.12 inputs (requantise the layer to F = 12)");
+#if QUADFX_ACTIVATIONS_MVE
+  if constexpr (A == Act::Elu && std::is_same_v<Maths, TableMaths> && FracBits >= 6 && FracBits <= 12) {
+    int i = 0;
+    for (; i + 8 <= n; i += 8) vst1q_s16(x + i, elu_q_mve<FracBits>(vld1q_s16(x + i)));
+    for (; i < n; ++i) x[i] = elu_q<FracBits>(x[i]);
+    return;
+  }
+#endif
   for (int i = 0; i < n; ++i) {
     if constexpr (A == Act::Relu) x[i] = relu_q(x[i]);
     else if constexpr (A == Act::Elu) x[i] = Maths::template elu<FracBits>(x[i]);

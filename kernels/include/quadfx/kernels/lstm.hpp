@@ -18,7 +18,7 @@
 //     gh[k] = Dense<H, 4H>(W_hh, bias none, requant -> Q(15-G).G)(h)     (recurrent.hpp)
 //     pre[k] = sat16(gx[k] + gh[k]); i, f, o = sigmoid_q15_from<G>(pre), g = tanh_q15_from<G>(pre)
 //     c'[j]  = sat16(rounding_rshift(2^(15-C) * f*c + i*g, 30 - C))  (Q0.15*Q(15-C).C, Q0.15*Q0.15)
-//              (C = 11: rounding_rshift(16 * f*c + i*g, 19))
+//              (C = 11: rounding_rshift(16 * f*c + i*g, 19)), evaluated in 32 bits (cell_update)
 //     h'[j]  = rounding_rshift(o * tanh(c'[j]), 15), tanh on c' in Q3.12 (sat16(2^(12-C) c') for
 //              C < 12; C = 11: sat16(2 c')) or on c' as it is (tanh_q15_from<C> for C >= 12)
 // Both requants are per gate row (4H each); the two int16 partial results are each
@@ -30,6 +30,7 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 #include "quadfx/kernels/activations.hpp"
 #include "quadfx/kernels/qformat.hpp"
@@ -73,19 +74,68 @@ struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
     else return Maths::tanh(shl_sat16(c, 12 - CellFrac));
   }
 
+  /// c' = sat16(rounding_rshift(2^(15-C) f c + i g, 30 - C)) in 32 bits: with k = 15 - C and
+  /// i g = 2^k q + r (q = i g >> k, 0 <= r < 2^k), floor((2^k (f c + q + 2^14) + r) / 2^(15+k))
+  /// = floor((f c + q + 2^14) / 2^15), and |f c| + |q| + 2^14 < 2^31 (f, i in [0, 32767],
+  /// |g| <= 32767, c >= -32768). f, ig = i * g: the gates' products.
+  static constexpr q15_t cell_update(std::int32_t f, q15_t c, std::int32_t ig) noexcept {
+    return sat16(static_cast<std::int32_t>((f * static_cast<std::int32_t>(c) + (ig >> (15 - CellFrac)) + (1 << 14)) >> 15));
+  }
+
+#if QUADFX_ACTIVATIONS_MVE
+  /// The MVE cell (8 units per pass) covers the table maths on Q3.12 gates with C <= 12 and H a
+  /// multiple of 8; anything else (and a step that reports its gates) runs the scalar loop.
+  static constexpr bool kMveCell =
+      std::is_same_v<Maths, TableMaths> && GateFrac == 12 && CellFrac <= 12 && Hidden % 8 == 0;
+
+  /// The gates, c' and h' of step() for 8 units at a time, the same integers: the pre-
+  /// activations by VQADD, the tables by table_q15_mve, the products in 32-bit lanes (even and
+  /// odd lanes apart: VMULLB / VMULLT), c' shifted (floor) and narrowed by VQMOVN (saturating: sat16),
+  /// h' shifted and narrowed by VMOVN (it fits).
+  static void cell_mve(const q15_t* gx, const q15_t* gh, State& s) noexcept {
+    static_assert(kMveCell, "cell_mve: table maths, Q3.12 gates, C <= 12, H % 8 == 0");
+    constexpr int H = Hidden;
+    for (int j = 0; j < H; j += 8) {
+      const int16x8_t ig = table_q15_mve<true>(vqaddq_s16(vld1q_s16(gx + j), vld1q_s16(gh + j)));
+      const int16x8_t fg = table_q15_mve<true>(vqaddq_s16(vld1q_s16(gx + H + j), vld1q_s16(gh + H + j)));
+      const int16x8_t gg = table_q15_mve<false>(vqaddq_s16(vld1q_s16(gx + 2 * H + j), vld1q_s16(gh + 2 * H + j)));
+      const int16x8_t og = table_q15_mve<true>(vqaddq_s16(vld1q_s16(gx + 3 * H + j), vld1q_s16(gh + 3 * H + j)));
+      const int16x8_t c = vld1q_s16(s.c + j);
+      const int32x4_t rnd = vdupq_n_s32(1 << 14);
+      const int32x4_t sum_b = vaddq_s32(vaddq_s32(vmullbq_int_s16(fg, c), vshrq_n_s32(vmullbq_int_s16(ig, gg), 15 - CellFrac)), rnd);
+      const int32x4_t sum_t = vaddq_s32(vaddq_s32(vmulltq_int_s16(fg, c), vshrq_n_s32(vmulltq_int_s16(ig, gg), 15 - CellFrac)), rnd);
+      const int16x8_t c_new =
+          vqmovntq_s32(vqmovnbq_s32(vdupq_n_s16(0), vshrq_n_s32(sum_b, 15)), vshrq_n_s32(sum_t, 15));
+      vst1q_s16(s.c + j, c_new);
+      int16x8_t ct = c_new;
+      if constexpr (CellFrac < 12) ct = vqshlq_n_s16(c_new, 12 - CellFrac);
+      const int16x8_t t = table_q15_mve<false>(ct);
+      const int32x4_t h_b = vaddq_s32(vmullbq_int_s16(og, t), rnd);
+      const int32x4_t h_t = vaddq_s32(vmulltq_int_s16(og, t), rnd);
+      vst1q_s16(s.h + j, vmovntq_s32(vmovnbq_s32(vdupq_n_s16(0), vshrq_n_s32(h_b, 15)), vshrq_n_s32(h_t, 15)));
+    }
+  }
+#endif
+
   /// One time step: reads x (In values, 4-byte aligned) and state, updates state in place.
   static void step(const Params& p, const q15_t* x, State& s, Gates* gates = nullptr) noexcept {
     alignas(8) q15_t gx[Base::kGates];
     alignas(8) q15_t gh[Base::kGates];
     Base::project(p, x, s.h, gx, gh);
+#if QUADFX_ACTIVATIONS_MVE
+    if constexpr (kMveCell) {
+      if (gates == nullptr) {
+        cell_mve(gx, gh, s);
+        return;
+      }
+    }
+#endif
     for (int j = 0; j < Hidden; ++j) {
       const std::int32_t ig = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[j], gh[j]));
       const std::int32_t fg = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[Hidden + j], gh[Hidden + j]));
       const std::int32_t gg = Maths::template tanh_from<GateFrac>(add_sat16(gx[2 * Hidden + j], gh[2 * Hidden + j]));
       const std::int32_t og = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[3 * Hidden + j], gh[3 * Hidden + j]));
-      const std::int64_t sum = (std::int64_t{1} << (15 - CellFrac)) * (fg * static_cast<std::int32_t>(s.c[j])) +
-                               static_cast<std::int64_t>(ig * gg);
-      const q15_t c_new = sat16(rounding_rshift(sum, 30 - CellFrac));
+      const q15_t c_new = cell_update(fg, s.c[j], ig * gg);
       const std::int32_t t = cell_tanh(c_new);
       s.c[j] = c_new;
       s.h[j] = static_cast<q15_t>(rounding_rshift(og * t, 15));
