@@ -24,7 +24,8 @@ const char* act_enum(Activation a) {
 
 std::string q_type(int frac) { return "kern::Q<" + std::to_string(15 - frac) + ", " + std::to_string(frac) + ">"; }
 
-std::vector<long long> widen(const std::vector<std::int32_t>& v) { return std::vector<long long>(v.begin(), v.end()); }
+template <typename T>
+std::vector<long long> widen(const std::vector<T>& v) { return std::vector<long long>(v.begin(), v.end()); }
 
 std::string requant_list(const std::vector<kern::Requant>& r) {
   std::string o;
@@ -239,12 +240,12 @@ std::string emit_model_source(const QuantModel& q, const ResolvedModel& m, const
   o += "#include \"" + name + ".hpp\"\n\n";
   o += "namespace quadfx::weights::" + name + " {\n\nnamespace {\n\n";
   o += "static_assert(sizeof(kern::Requant) == 8, \"Requant layout differs from quadfx-codegen's: regenerate\");\n\n";
-  auto emit_matrix = [&](const std::string& type, const std::string& prefix, const QuantMatrix& w, const std::vector<std::int32_t>* bias,
+  auto emit_matrix = [&](const std::string& type, const std::string& prefix, const QuantMatrix& w, const std::vector<std::int64_t>* bias,
                          const std::vector<kern::Requant>& rq) {
     const auto packed = pack_dense_weights(w.q, w.rows, w.cols, w.bits);
     std::string s = "alignas(8) constexpr " + std::string(weight_type(w.bits)) + " " + prefix + "Weights[" + type +
                     "::kPackedWeights] = {\n" + int_list(widen(packed), w.bits == 8 ? 24 : 16) + "\n};\n";
-    if (bias) s += "constexpr std::int32_t " + prefix + "Bias[" + std::to_string(w.rows) + "] = {\n" + int_list(widen(*bias), 8) + "\n};\n";
+    if (bias) s += "constexpr std::int64_t " + prefix + "Bias[" + std::to_string(w.rows) + "] = {\n" + int_list(widen(*bias), 8) + "\n};\n";
     s += "constexpr kern::Requant " + prefix + "Requant[" + std::to_string(w.rows) + "] = {\n" + requant_list(rq) + "\n};\n";
     s += packing_asserts(type, prefix + "Weights", w);
     return s;

@@ -53,20 +53,41 @@ std::int64_t exact_dot(const std::int32_t* w, const std::int16_t* x, int n) {
   return acc;
 }
 
-std::int32_t quantize_bias(double b, double acc_scale, const std::string& tensor, int index, const std::string& file) {
-  const double q = std::floor(b / acc_scale + 0.5);
-  if (!(std::fabs(q) <= static_cast<double>(std::numeric_limits<std::int32_t>::max())))
-    fail_tensor(file, tensor, "element " + std::to_string(index) + " (" + num_text(b) +
-                                  ") does not fit int32 at the accumulator scale " + num_text(acc_scale));
-  return static_cast<std::int32_t>(q);
+// Row `row`'s bias b as the kernels' int64 accumulator start, at the accumulator scale
+// 2^-in_frac * s_w[row]. It fits unless |b| is more than about 2^31 (int16 weights, Q0.15 input)
+// times the row's largest weight; then the row's weight scale is coarsened until |b| lands at
+// 2^61 (half the kernels' limit, Dense::kMaxBias = 2^62) and the row is quantised again from its
+// float weights (which, that small against the bias, mostly become 0). Returns true in
+// `coarsened` when it did.
+std::int64_t fit_bias(double b, int in_frac, QuantMatrix& m, const std::vector<double>& w, int row, bool& coarsened) {
+  constexpr double kLimit = 4611686018427387904.0;  // 2^62 = kern::Dense<>::kMaxBias
+  coarsened = false;
+  double acc_scale = std::ldexp(m.scale[row], -in_frac);
+  if (!(std::fabs(b / acc_scale) < kLimit)) {
+    coarsened = true;
+    m.scale[row] = std::ldexp(std::fabs(b), in_frac - 61);
+    acc_scale = std::ldexp(m.scale[row], -in_frac);
+    const double qmax = std::ldexp(1.0, m.bits - 1) - 1.0;
+    for (int c = 0; c < m.cols; ++c) {
+      const std::size_t i = static_cast<std::size_t>(row) * m.cols + c;
+      m.q[i] = static_cast<std::int32_t>(std::clamp(std::floor(w[i] / m.scale[row] + 0.5), -qmax, qmax));
+    }
+  }
+  return static_cast<std::int64_t>(std::floor(b / acc_scale + 0.5));
 }
 
 // kern::make_requant clamps factors of 2^30 and above; a factor that large means the weights
 // are far outside what the activation formats can carry, so refuse it instead.
-kern::Requant checked_requant(double factor, const std::string& file, const std::string& tensor, int row) {
-  if (!(factor < std::ldexp(1.0, 30)))
+// A bias that coarsened its row (fit_bias) is what makes the factor large: `bias_tensor` names it.
+kern::Requant checked_requant(double factor, const std::string& file, const std::string& tensor, int row,
+                              const std::string* bias_tensor = nullptr) {
+  if (!(factor < std::ldexp(1.0, 30))) {
+    if (bias_tensor != nullptr)
+      fail_tensor(file, *bias_tensor, "element " + std::to_string(row) + ": requantisation factor " + num_text(factor) +
+                                          " is beyond the kernels' range (< 2^30): the bias is too large for int16 activations");
     fail_tensor(file, tensor, "row " + std::to_string(row) + ": requantisation factor " + num_text(factor) +
                                   " is beyond the kernels' range (< 2^30): the weights are too large for int16 activations");
+  }
   return kern::make_requant(factor);
 }
 
@@ -195,10 +216,10 @@ QuantMatrix quantize_matrix(const std::vector<double>& w, int rows, int cols, in
 }
 
 std::size_t QuantDense::weight_bytes() const noexcept {
-  return static_cast<std::size_t>(in) * out * (w.bits / 8) + static_cast<std::size_t>(out) * (4 + 8);
+  return static_cast<std::size_t>(in) * out * (w.bits / 8) + static_cast<std::size_t>(out) * (8 + 8);
 }
-std::size_t QuantLstm::weight_bytes() const noexcept {  // weights, int32 bias(es), two requants per gate row
-  return macs() * static_cast<std::size_t>(w_ih.bits / 8) + static_cast<std::size_t>(gate_rows()) * (4 + 8 + 8) + bias_hh.size() * 4;
+std::size_t QuantLstm::weight_bytes() const noexcept {  // weights, int64 bias(es), two requants per gate row
+  return macs() * static_cast<std::size_t>(w_ih.bits / 8) + static_cast<std::size_t>(gate_rows()) * (8 + 8 + 8) + bias_hh.size() * 8;
 }
 
 int QuantModel::output_frac() const noexcept {
@@ -275,13 +296,17 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
     const std::string sfx = "_l" + std::to_string(l.layer);
     const std::string bias_name = l.cell == Cell::Gru ? l.tensor("bias_ih") + " (+ bias_hh" + sfx + " rows r, z)"
                                                       : l.tensor("bias_ih") + " + bias_hh" + sfx;
+    const std::string bias_hh_name = l.tensor("bias_hh");
     for (int r = 0; r < rows; ++r) {
+      bool wide_x = false, wide_h = false;
+      ql.bias.push_back(fit_bias(l.b[r], frac, ql.w_ih, l.w_ih, r, wide_x));
+      if (l.cell == Cell::Gru) ql.bias_hh.push_back(fit_bias(l.b_hh[r], 15, ql.w_hh, l.w_hh, r, wide_h));
       const double acc_x = std::ldexp(ql.w_ih.scale[r], -frac);
       const double acc_h = std::ldexp(ql.w_hh.scale[r], -15);
-      ql.bias.push_back(quantize_bias(l.b[r], acc_x, bias_name, r, m.weights_path));
-      if (l.cell == Cell::Gru) ql.bias_hh.push_back(quantize_bias(l.b_hh[r], acc_h, l.tensor("bias_hh"), r, m.weights_path));
-      ql.requant_ih.push_back(checked_requant(acc_x / std::ldexp(1.0, -ql.gate_frac), m.weights_path, l.tensor("weight_ih"), r));
-      ql.requant_hh.push_back(checked_requant(acc_h / std::ldexp(1.0, -ql.gate_frac), m.weights_path, l.tensor("weight_hh"), r));
+      ql.requant_ih.push_back(checked_requant(acc_x / std::ldexp(1.0, -ql.gate_frac), m.weights_path, l.tensor("weight_ih"), r,
+                                              wide_x ? &bias_name : nullptr));
+      ql.requant_hh.push_back(checked_requant(acc_h / std::ldexp(1.0, -ql.gate_frac), m.weights_path, l.tensor("weight_hh"), r,
+                                              wide_h ? &bias_hh_name : nullptr));
     }
     q.lstm.push_back(ql);
     frac = 15;  // h in Q0.15
@@ -302,9 +327,11 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
     qd.pre_frac = table_in ? 12 : choose_frac_bits(pre[li].absmax(), headroom);
     qd.out_frac = table_in ? 15 : qd.pre_frac;
     for (int o = 0; o < d.out; ++o) {
+      bool wide = false;
+      qd.bias.push_back(fit_bias(d.b[o], frac, qd.w, d.w, o, wide));
       const double acc = std::ldexp(qd.w.scale[o], -frac);
-      qd.bias.push_back(quantize_bias(d.b[o], acc, d.bias_name, o, m.weights_path));
-      qd.requant.push_back(checked_requant(acc / std::ldexp(1.0, -qd.pre_frac), m.weights_path, d.weight_name, o));
+      qd.requant.push_back(checked_requant(acc / std::ldexp(1.0, -qd.pre_frac), m.weights_path, d.weight_name, o,
+                                           wide ? &d.bias_name : nullptr));
     }
     frac = qd.out_frac;
     q.dense.push_back(std::move(qd));

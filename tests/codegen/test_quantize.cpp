@@ -159,12 +159,12 @@ qc::Calibration random_calibration(std::uint64_t seed, int width, int sequences,
 template <typename W>
 struct PackedDense {
   std::vector<W> w;
-  std::vector<std::int32_t> b;
+  std::vector<std::int64_t> b;
   std::vector<kern::Requant> r;
 };
 
 template <int In, int Out, typename W>
-PackedDense<W> pack(const qc::QuantMatrix& m, const std::vector<std::int32_t>* bias, const std::vector<kern::Requant>& r) {
+PackedDense<W> pack(const qc::QuantMatrix& m, const std::vector<std::int64_t>* bias, const std::vector<kern::Requant>& r) {
   PackedDense<W> p;
   std::vector<W> rm(m.q.begin(), m.q.end());
   p.w.resize(kern::Dense<In, Out, W>::kPackedWeights);

@@ -99,13 +99,18 @@ std::vector<Requant> choose_requant(const std::vector<std::vector<std::int64_t>>
   return rq;
 }
 
+// bias_bits: random biases in +-2^bias_bits (20: int32 sized; 40 and 62 need the int64 bias).
 void dense_case(Emitter& e, Rng& rng, const std::string& name, int in, int out, int wbits, int nvec,
-                bool extreme = false) {
+                bool extreme = false, int bias_bits = 20) {
   const std::int64_t wmax = (1 << (wbits - 1)) - 1, wmin = -(1 << (wbits - 1));
   std::vector<std::int64_t> w(static_cast<std::size_t>(in) * out), b(out), x(static_cast<std::size_t>(nvec) * in);
   for (auto& v : w) v = extreme ? wmin : rng.range(wmin, wmax);
-  for (auto& v : b) v = extreme ? 0 : rng.range(-(1 << 20), 1 << 20);
+  for (auto& v : b) v = extreme ? 0 : rng.range(-(std::int64_t{1} << bias_bits), std::int64_t{1} << bias_bits);
   for (auto& v : x) v = extreme ? -32768 : rng.range(-32768, 32767);
+  if (bias_bits >= 62) {  // the contract's bounds: |bias| = 2^62 on the first two rows
+    b[0] = std::int64_t{1} << 62;
+    b[1] = -(std::int64_t{1} << 62);
+  }
   if (!extreme) {  // a few extremes inside the random data
     x[0] = -32768;
     x[1] = 32767;
@@ -120,13 +125,14 @@ void dense_case(Emitter& e, Rng& rng, const std::string& name, int in, int out, 
   for (int k = 0; k < nvec; ++k)
     for (int o = 0; o < out; ++o) y.push_back(requant_ref(accs[k][o], rq[o]));
   e.os << "\n// dense " << name << ": " << in << " -> " << out << ", int" << wbits << " weights, " << nvec
-       << " input vectors" << (extreme ? " (all weights and inputs at the negative extreme)" : "") << "\n";
+       << " input vectors" << (extreme ? " (all weights and inputs at the negative extreme)" : "")
+       << (bias_bits > 20 ? ", biases up to 2^" + std::to_string(bias_bits) : std::string()) << "\n";
   e.os << "namespace " << name << " {\n";
   e.constant("kIn", in);
   e.constant("kOut", out);
   e.constant("kVectors", nvec);
   e.array(wbits == 8 ? "std::int8_t" : "std::int16_t", "w", w);
-  e.array("std::int32_t", "bias", b);
+  e.array("std::int64_t", "bias", b);
   e.requants("requant", rq);
   e.array("std::int16_t", "x", x);
   e.array("std::int16_t", "y", y);
@@ -266,7 +272,7 @@ void lstm_case(Emitter& e, Rng& rng, const std::string& name, int in, int hid, i
   const char* wt = wbits == 8 ? "std::int8_t" : "std::int16_t";
   e.array(wt, "w_ih", wih);
   e.array(wt, "w_hh", whh);
-  e.array("std::int32_t", "bias", b);
+  e.array("std::int64_t", "bias", b);
   e.requants("requant_ih", rq_ih);
   e.requants("requant_hh", rq_hh);
   e.array("std::int16_t", "x", xs);
@@ -300,6 +306,9 @@ std::string generate() {
   lstm_case(e, rng, "lstm_i16_45x16", 45, 16, 16, 5);
   lstm_case(e, rng, "lstm_i8_45x16", 45, 16, 8, 5);
   lstm_case(e, rng, "lstm_i16_7x5", 7, 5, 16, 6);
+  dense_case(e, rng, "dense_i16_bias40_37x5", 37, 5, 16, 3, false, 40);
+  dense_case(e, rng, "dense_i8_bias40_70x12", 70, 12, 8, 3, false, 40);
+  dense_case(e, rng, "dense_i16_bias62_9x6", 9, 6, 16, 3, false, 62);
   e.os << "\n}  // namespace quadfx_golden\n";
   return e.os.str();
 }

@@ -47,7 +47,7 @@ inline int check_activations() noexcept {
 
 /// Dense case `C` (a namespace of golden_vectors.hpp wrapped in a struct by the macro below).
 template <typename WeightT, int In, int Out, int NVec>
-int check_dense(const WeightT* w, const std::int32_t* bias, const quadfx::kern::Requant* rq,
+int check_dense(const WeightT* w, const std::int64_t* bias, const quadfx::kern::Requant* rq,
                 const std::int16_t* x, const std::int16_t* y) noexcept {
   using D = quadfx::kern::Dense<In, Out, WeightT>;
   alignas(8) static WeightT packed[D::kPackedWeights];
@@ -75,7 +75,7 @@ int check_dense(const WeightT* w, const std::int32_t* bias, const quadfx::kern::
   (::quadfx_golden::check_dense<WeightT, ns::kIn, ns::kOut, ns::kVectors>(ns::w, ns::bias, ns::requant, ns::x, ns::y))
 
 template <typename WeightT, int In, int Hidden, int Steps>
-int check_lstm(const WeightT* w_ih, const WeightT* w_hh, const std::int32_t* bias,
+int check_lstm(const WeightT* w_ih, const WeightT* w_hh, const std::int64_t* bias,
                const quadfx::kern::Requant* rq_ih, const quadfx::kern::Requant* rq_hh,
                const std::int16_t* x, const std::int16_t* h, const std::int16_t* c,
                const std::int16_t* gates) noexcept {

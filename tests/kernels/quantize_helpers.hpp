@@ -24,7 +24,7 @@ struct QuantDense {
   std::vector<float> w, b;             // float weights, bias
   std::vector<WeightT> wq, packed;     // quantised row-major, packed
   std::vector<float> w_scale;          // per output channel
-  std::vector<std::int32_t> bq;
+  std::vector<std::int64_t> bq;
   std::vector<quadfx::kern::Requant> rq;
   double in_scale = 0, out_scale = 0;
 
@@ -42,7 +42,7 @@ struct QuantDense {
       for (int i = 0; i < In; ++i)
         wq[o * In + i] = static_cast<WeightT>(std::lround(w[o * In + i] / w_scale[o]));
       const double acc_scale = in_scale * w_scale[o];
-      bq[o] = static_cast<std::int32_t>(std::llround(b[o] / acc_scale));
+      bq[o] = static_cast<std::int64_t>(std::llround(b[o] / acc_scale));
       rq[o] = quadfx::kern::make_requant(acc_scale / out_scale);
     }
     packed.assign(D::kPackedWeights, 0);
@@ -58,7 +58,7 @@ struct QuantDense {
   }
   std::vector<float> b_dequant() const {
     std::vector<float> r(Out);
-    for (int o = 0; o < Out; ++o) r[o] = static_cast<float>(bq[o] * in_scale * w_scale[o]);
+    for (int o = 0; o < Out; ++o) r[o] = static_cast<float>(static_cast<double>(bq[o]) * in_scale * w_scale[o]);
     return r;
   }
 };

@@ -40,7 +40,7 @@ TEST(Dense, BiasAndRequantSemantics) {
   const std::int16_t w[5] = {1, 2, 3, 4, 5};
   alignas(8) std::int16_t packed[D::kPackedWeights];
   D::pack_weights(w, packed);
-  const std::int32_t bias[1] = {548};
+  const std::int64_t bias[1] = {548};
   const Requant rq[1] = {make_requant(1.0 / 16.0)};
   alignas(8) const q15_t x[5] = {100, 100, 100, 100, 100};
   q15_t y[1];

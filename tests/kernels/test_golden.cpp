@@ -23,6 +23,12 @@ TEST(Golden, DenseInt8) {
   EXPECT_EQ(QUADFX_GOLDEN_DENSE(dense_i8_600x6, std::int8_t), 0);
   EXPECT_EQ(QUADFX_GOLDEN_DENSE(dense_i8_extreme_600x4, std::int8_t), 0);
 }
+// Biases beyond int32 (up to the contract's 2^62): the int64 accumulator start.
+TEST(Golden, DenseInt64Bias) {
+  EXPECT_EQ(QUADFX_GOLDEN_DENSE(dense_i16_bias40_37x5, std::int16_t), 0);
+  EXPECT_EQ(QUADFX_GOLDEN_DENSE(dense_i8_bias40_70x12, std::int8_t), 0);
+  EXPECT_EQ(QUADFX_GOLDEN_DENSE(dense_i16_bias62_9x6, std::int16_t), 0);
+}
 TEST(Golden, LstmSteps) {
   EXPECT_EQ(QUADFX_GOLDEN_LSTM(lstm_i16_45x16, std::int16_t), 0);
   EXPECT_EQ(QUADFX_GOLDEN_LSTM(lstm_i8_45x16, std::int8_t), 0);

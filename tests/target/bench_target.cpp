@@ -72,7 +72,7 @@ struct DenseBench {
   using D = Dense<In, Out, WeightT>;
   alignas(8) WeightT row_major[In * Out];
   alignas(8) WeightT packed[D::kPackedWeights];
-  std::int32_t bias[Out];
+  std::int64_t bias[Out];
   Requant rq[Out];
   alignas(8) q15_t x[In];
   alignas(8) q15_t y[Out];
@@ -82,7 +82,7 @@ struct DenseBench {
     for (int i = 0; i < In * Out; ++i) row_major[i] = static_cast<WeightT>(next_u32() >> (sizeof(WeightT) == 1 ? 24 : 16));
     D::pack_weights(row_major, packed);
     for (int o = 0; o < Out; ++o) {
-      bias[o] = static_cast<std::int32_t>(next_u32() >> 12) - (1 << 19);
+      bias[o] = static_cast<std::int64_t>(next_u32() >> 12) - (1 << 19);
       rq[o] = make_requant(sizeof(WeightT) == 1 ? 1.0 / 4096.0 : 1.0 / (1 << 20));
     }
     for (int i = 0; i < In; ++i) x[i] = static_cast<q15_t>(next_u32() >> 16);
@@ -100,7 +100,7 @@ struct LstmBench {
   using L = Lstm<In, 64, WeightT>;
   alignas(8) WeightT wih[L::InputDense::kPackedWeights];
   alignas(8) WeightT whh[L::RecurrentDense::kPackedWeights];
-  std::int32_t bias[256];
+  std::int64_t bias[256];
   Requant rq_ih[256], rq_hh[256];
   alignas(8) q15_t x[In];
   typename L::State state;
@@ -108,7 +108,7 @@ struct LstmBench {
     for (auto& w : wih) w = static_cast<WeightT>(static_cast<std::int32_t>(next_u32() >> 24) - 128);
     for (auto& w : whh) w = static_cast<WeightT>(static_cast<std::int32_t>(next_u32() >> 24) - 128);
     for (int k = 0; k < 256; ++k) {
-      bias[k] = static_cast<std::int32_t>(next_u32() >> 16) - 32768;
+      bias[k] = static_cast<std::int64_t>(next_u32() >> 16) - 32768;
       rq_ih[k] = make_requant(1.0 / 2048.0);
       rq_hh[k] = make_requant(1.0 / 4096.0);
     }

@@ -17,6 +17,11 @@ QFX_TEST(golden_dense_int16) {
   QFX_CHECK_EQ(QUADFX_GOLDEN_DENSE(dense_i16_256x16, std::int16_t), 0);
   QFX_CHECK_EQ(QUADFX_GOLDEN_DENSE(dense_i16_extreme_600x2, std::int16_t), 0);
 }
+QFX_TEST(golden_dense_int64_bias) {
+  QFX_CHECK_EQ(QUADFX_GOLDEN_DENSE(dense_i16_bias40_37x5, std::int16_t), 0);
+  QFX_CHECK_EQ(QUADFX_GOLDEN_DENSE(dense_i8_bias40_70x12, std::int8_t), 0);
+  QFX_CHECK_EQ(QUADFX_GOLDEN_DENSE(dense_i16_bias62_9x6, std::int16_t), 0);
+}
 QFX_TEST(golden_dense_int8) {
   QFX_CHECK_EQ(QUADFX_GOLDEN_DENSE(dense_i8_70x12, std::int8_t), 0);
   QFX_CHECK_EQ(QUADFX_GOLDEN_DENSE(dense_i8_37x5, std::int8_t), 0);
@@ -46,7 +51,7 @@ template <int In, int Out, typename W>
 int dsp_vs_portable(int trials, int mode) noexcept {
   using D = quadfx::kern::Dense<In, Out, W>;
   alignas(8) static W packed[D::kPackedWeights];
-  static std::int32_t bias[Out];
+  static std::int64_t bias[Out];
   static quadfx::kern::Requant rq[Out];
   alignas(8) static quadfx::kern::q15_t x[In];
   alignas(8) static quadfx::kern::q15_t y0[Out], y1[Out];
@@ -62,7 +67,7 @@ int dsp_vs_portable(int trials, int mode) noexcept {
       x[i] = static_cast<quadfx::kern::q15_t>(mode == 1 ? -32768 : (mode == 2 ? ((r & 2) ? -32768 : 32767) : r));
     }
     for (int o = 0; o < Out; ++o) {
-      bias[o] = static_cast<std::int32_t>(rnd());
+      bias[o] = static_cast<std::int64_t>(static_cast<std::int32_t>(rnd())) * (std::int64_t{1} << (rnd() % 31));  // up to 2^61
       rq[o] = {static_cast<std::int32_t>((1u << 30) | (rnd() >> 2)), static_cast<std::int32_t>(rnd() % 40) - 8};
     }
     const typename D::Params p{packed, bias, rq};

@@ -4,7 +4,7 @@
 // and weight type as template arguments, chained by static_assert), a Model struct with the
 // integer `forward`, the float wrapper `forward_float` (normalise, quantise, forward,
 // dequantise, scale) and, for LSTM models, a caller-owned State with reset(). The source holds
-// the constexpr packed weights, int32 biases and requantisation constants. Same inputs, same
+// the constexpr packed weights, int64 biases and requantisation constants. Same inputs, same
 // bytes: no timestamps, no host-dependent text.
 #pragma once
 
@@ -17,7 +17,7 @@
 namespace quadfx::codegen {
 
 /// Kernel API version the emitted code is written against (see the guard in the header).
-inline constexpr int kExpectedKernelsVersion = 1;
+inline constexpr int kExpectedKernelsVersion = 2;
 
 /// Reorders a row-major [rows][cols] matrix into kern::Dense's packed layout (dense.hpp).
 std::vector<std::int32_t> pack_dense_weights(const std::vector<std::int32_t>& row_major, int rows, int cols, int bits);

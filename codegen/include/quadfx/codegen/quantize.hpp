@@ -5,7 +5,8 @@
 // - input: F from max |normalised input| over the calibration set x headroom (or the clip,
 //   which bounds it exactly).
 // - dense layer: weight scale s_w[o] = max_i |W[o][i]| / (2^(bits-1) - 1), W_q = round(W / s_w)
-//   (symmetric, per output channel); bias at the accumulator scale 2^-F_in * s_w[o] (int32);
+//   (symmetric, per output channel); bias int64 at the accumulator scale 2^-F_in * s_w[o] (the
+//   kernels' accumulator start; a bias beyond 2^62 there coarsens s_w[o] until it fits);
 //   pre-activation format F_pre from the calibrated max |W x + b| x headroom, forced to Q3.12
 //   before tanh/sigmoid (the tables' input); requant[o] = make_requant(2^-F_in s_w[o] / 2^-F_pre).
 //   Output format: F_pre (none/relu/elu) or Q0.15 (tanh/sigmoid).
@@ -73,7 +74,7 @@ struct QuantDense {
   Activation activation = Activation::None;
   int in_frac = 0, pre_frac = 0, out_frac = 0;
   QuantMatrix w;
-  std::vector<std::int32_t> bias;         // accumulator scale
+  std::vector<std::int64_t> bias;         // accumulator scale
   std::vector<kern::Requant> requant;     // accumulator -> pre-activation format
   Range pre_range, out_range;             // calibrated float ranges
   std::string weight_name, bias_name;
@@ -87,8 +88,8 @@ struct QuantLstm {
   int in = 0, hidden = 0;
   int in_frac = 0;                        // format of x
   QuantMatrix w_ih, w_hh;                 // [G*H][in], [G*H][H]
-  std::vector<std::int32_t> bias;         // [G*H] at the scale of the x accumulator
-  std::vector<std::int32_t> bias_hh;      // GRU: [3H] at the scale of the h accumulator (b_hn); LSTM: empty
+  std::vector<std::int64_t> bias;         // [G*H] at the scale of the x accumulator
+  std::vector<std::int64_t> bias_hh;      // GRU: [3H] at the scale of the h accumulator (b_hn); LSTM: empty
   std::vector<kern::Requant> requant_ih;  // x accumulator -> gate format
   std::vector<kern::Requant> requant_hh;  // h accumulator -> gate format
   int gate_frac = kern::kLstmDefaultGateFrac;  // gate projections and pre-activations in Q(15-F).F (GRU: Q3.12)

@@ -4,7 +4,9 @@
 // Maths, for each output row o (0 <= o < Out):
 //     acc_o  = bias[o] + sum_{i < In} W[o][i] * in[i]             (exact integer sum)
 //     out[o] = requantize(acc_o, requant[o])                       (qformat.hpp)
-// bias is at the accumulator scale (scale_in * scale_w[o]); bias == nullptr means 0.
+// bias is int64 at the accumulator scale (scale_in * scale_w[o]) and is the accumulator's start
+// value; bias == nullptr means 0. Contract: |bias[o]| <= 2^62 (kMaxBias), so bias + the sum (at most
+// In * 2^30 in magnitude) stays far inside int64 and requantize() gets |acc| < 2^63.
 // Accumulation is exact: int16 weights accumulate in int64 (SMLALD on the DSP path); int8
 // weights sum in int32 over blocks of at most 256 inputs (|sum| <= 256 * 128 * 32768 = 2^30
 // < 2^31, so no block can overflow; SMLAD on the DSP path), each block folded into int64.
@@ -86,10 +88,12 @@ struct Dense {
   /// Number of packed weights (including zero padding).
   static constexpr std::size_t kPackedWeights = kGroupStride * static_cast<std::size_t>(kGroups);
   static constexpr std::size_t kMacs = static_cast<std::size_t>(In) * Out;
+  /// Largest |bias| the contract allows (2^62).
+  static constexpr std::int64_t kMaxBias = std::int64_t{1} << 62;
 
   struct Params {
     const WeightT* weights;  // packed, kPackedWeights entries, 4-byte aligned
-    const std::int32_t* bias;  // Out entries at accumulator scale, or nullptr
+    const std::int64_t* bias;  // Out entries at accumulator scale (|b| <= kMaxBias), or nullptr
     const Requant* requant;    // Out entries
   };
 

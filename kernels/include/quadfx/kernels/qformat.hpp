@@ -20,8 +20,9 @@
 #include <cstdint>
 
 /// Version of the kernels' integer contract (packed weight layout, requantisation, activation
-/// tables, LSTM formats). Generated code checks it; bump it whenever any of these changes.
-#define QUADFX_KERNELS_VERSION 1
+/// tables, LSTM formats, bias type). Generated code checks it; bump it whenever any of these
+/// changes. 2: Dense biases are int64 (were int32).
+#define QUADFX_KERNELS_VERSION 2
 
 namespace quadfx::kern {
 

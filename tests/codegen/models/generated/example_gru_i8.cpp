@@ -374,7 +374,7 @@ alignas(8) constexpr std::int8_t kGruInputWeights[Gru::InputDense::kPackedWeight
     23, 88, 78, 88, 97, -103, 11, -109, 90, 63, -103, -74, 66, -19, 25, 124, 6, 122, 10, -36, -17, -87, -5, 126,
     -48, 106, 79, -29, -79, 96, 102, 11, -87, 20, -17, 4, 35, 77, -102, -102, 43, 66, -100, 108, 19, -112, -101, 78,
 };
-constexpr std::int32_t kGruInputBias[192] = {
+constexpr std::int64_t kGruInputBias[192] = {
     -3306336, -2385750, 2163315, 1552216, 466268, -793390, 1159253, -3231701,
     -1846292, -2300396, 800765, -1061529, -805421, 1173972, 628171, -71673,
     1343218, 1846902, 916099, 261998, 2292297, -1319410, -292647, -1620536,
@@ -972,7 +972,7 @@ alignas(8) constexpr std::int8_t kGruRecurrentWeights[Gru::RecurrentDense::kPack
     11, 124, -111, 50, -28, 72, 103, -25, 106, -104, 49, 117, 93, -39, 3, 85, 52, -123, -62, -121, -106, -64, 110, -106,
     87, 9, -89, -69, -88, 90, 94, -10, 39, -14, 79, -115, 1, -47, 59, 82, 124, 45, -3, -46, 43, -94, -13, -85,
 };
-constexpr std::int32_t kGruRecurrentBias[192] = {
+constexpr std::int64_t kGruRecurrentBias[192] = {
     0, 0, 0, 0, 0, 0, 0, 0,
     0, 0, 0, 0, 0, 0, 0, 0,
     0, 0, 0, 0, 0, 0, 0, 0,
@@ -1072,7 +1072,7 @@ alignas(8) constexpr std::int8_t kLayer0Weights[Layer0::kPackedWeights] = {
     0, 0, 0, 0, 0, 0, 0, 0, -58, 118, 67, -105, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
     58, 12, -65, 40, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
 };
-constexpr std::int32_t kLayer0Bias[1] = {
+constexpr std::int64_t kLayer0Bias[1] = {
     1033141,
 };
 constexpr kern::Requant kLayer0Requant[1] = {
