@@ -70,7 +70,7 @@ DecisionTable parse_decision_table_text(const std::string& text, const std::stri
     if (!j["name"].is_string()) fail(path, "field 'name' must be a string");
     t.name = j["name"].get<std::string>();
     if (!is_cpp_identifier(t.name))
-      fail(path, "field 'name' = '" + comment_safe(t.name) +
+      fail(path, "field 'name' = '" + t.name +
                      "' must be a C++ identifier (letters, digits, _; not a keyword, no '__'): it names the namespace and the file");
   }
   if (j.contains("comment")) {

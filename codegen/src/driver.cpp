@@ -48,8 +48,8 @@ std::vector<OutputFile> generate_model_files(const std::string& spec_path, const
   const std::string weights_path = options.weights.empty() ? spec.weights_path() : options.weights;
   const std::string calib_path = options.calibration.empty() ? spec.calibration_path() : options.calibration;
   if (calib_path.empty()) fail(spec_path, "no calibration set: give field 'calibration' or --calibration");
-  const auto weights_bytes = read_file_bytes(weights_path);
-  const auto calib_bytes = read_file_bytes(calib_path);
+  const auto weights_bytes = read_safetensors_bytes(weights_path);
+  const auto calib_bytes = read_safetensors_bytes(calib_path);
   return generate_model_files_from_bytes(spec_path, spec_bytes, weights_path, weights_bytes, calib_path, calib_bytes, options);
 }
 
@@ -119,16 +119,36 @@ std::vector<std::string> write_all_outputs(const std::vector<OutputJob>& jobs) {
     std::string path, tmp;
   };
   std::vector<Pending> pending;
-  auto discard = [&pending] {
+  std::vector<std::filesystem::path> created;  // folders this call made, parents first
+  // On any failure: every temporary file and every folder made here goes, so nothing new remains.
+  auto discard = [&] {
     for (const auto& p : pending) std::remove(p.tmp.c_str());
+    for (auto it = created.rbegin(); it != created.rend(); ++it) {
+      std::error_code ec;
+      std::filesystem::remove(*it, ec);  // empty by now; a folder something else filled stays
+    }
   };
+  // create_directories, remembering each level that did not exist.
+  auto make_folder = [&](const std::string& dir) {
+    std::vector<std::filesystem::path> missing;
+    for (std::filesystem::path p = std::filesystem::path(dir).lexically_normal(); !p.empty(); p = p.parent_path()) {
+      std::error_code ec;
+      if (std::filesystem::exists(std::filesystem::symlink_status(p, ec))) break;
+      missing.push_back(p);
+      if (p == p.parent_path()) break;
+    }
+    for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
+      std::error_code ec;
+      if (!std::filesystem::create_directory(*it, ec) && ec) fail(dir, "cannot create output folder: " + ec.message() + "; nothing was written");
+      created.push_back(*it);
+    }
+    std::error_code ec;
+    if (!std::filesystem::is_directory(dir, ec)) fail(dir, "output folder is not a folder; nothing was written");
+  };
+  std::vector<std::string> written;
   try {
     for (const auto& job : jobs) {
-      if (!job.dir.empty()) {
-        std::error_code ec;
-        std::filesystem::create_directories(job.dir, ec);
-        if (ec) fail(job.dir, "cannot create output folder: " + ec.message());
-      }
+      if (!job.dir.empty()) make_folder(job.dir);
       for (const auto& f : job.files) {
         const std::string path = join(job.dir, f.name);
         std::error_code ec;
@@ -146,19 +166,21 @@ std::vector<std::string> write_all_outputs(const std::vector<OutputJob>& jobs) {
         if (!out) fail(path, "write error on temporary file '" + tmp + "'; nothing was written");
       }
     }
+    // Every temporary is complete: rename them into place. A rename fails only on an odd file
+    // system (the folder and file were checked above); the ones before it stay renamed.
+    for (std::size_t i = 0; i < pending.size(); ++i) {
+      if (std::rename(pending[i].tmp.c_str(), pending[i].path.c_str()) != 0) {
+        const std::string why = std::strerror(errno);
+        pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(i));
+        if (!written.empty()) created.clear();  // folders now hold renamed outputs
+        fail(pending.front().path, "cannot rename temporary file into place: " + why +
+                                       (written.empty() ? std::string("; nothing was written") : "; written before: " + written.front() + " ..."));
+      }
+      written.push_back(pending[i].path);
+    }
   } catch (...) {
     discard();
     throw;
-  }
-  std::vector<std::string> written;
-  for (std::size_t i = 0; i < pending.size(); ++i) {
-    if (std::rename(pending[i].tmp.c_str(), pending[i].path.c_str()) != 0) {
-      const std::string why = std::strerror(errno);
-      for (std::size_t k = i; k < pending.size(); ++k) std::remove(pending[k].tmp.c_str());
-      fail(pending[i].path, "cannot rename temporary file into place: " + why +
-                                (written.empty() ? std::string("; nothing was written") : "; written before: " + written.front() + " ..."));
-    }
-    written.push_back(pending[i].path);
   }
   return written;
 }

@@ -94,20 +94,7 @@ bool is_cpp_identifier(const std::string& s) {
   return true;
 }
 
-std::string comment_safe(const std::string& s) {
-  std::string o;
-  for (char ch : s) {
-    const auto c = static_cast<unsigned char>(ch);
-    if (c >= 0x20 && c < 0x7f && c != '\\') {
-      o.push_back(ch);
-    } else {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\x%02x", c);
-      o += buf;
-    }
-  }
-  return o;
-}
+std::string comment_safe(const std::string& s) { return printable(s); }
 
 std::string float_literal(double v) {
   if (!(std::fabs(v) <= static_cast<double>(std::numeric_limits<float>::max())))

@@ -116,6 +116,19 @@ void choose_cell_formats(QuantLstm& ql, std::size_t stack_index, double headroom
   ql.cell_frac = std::max(kern::kLstmDefaultCellFrac, choose_frac_bits(ql.c_range.absmax(), headroom));
 }
 
+// The generated wrapper computes y = net * scale + offset in float: refused when that can leave
+// float range for a net value the output format holds (|net| <= 2^(15-F)), e.g. scale 3e38.
+void check_output_scaling(const ResolvedModel& m, int output_frac) {
+  const double net_max = std::ldexp(1.0, 15 - output_frac);
+  const double float_max = static_cast<double>(std::numeric_limits<float>::max());
+  for (std::size_t i = 0; i < m.output_scale.size(); ++i) {
+    const double scale = m.output_scale[i], offset = m.output_offset[i];
+    if (!(std::fabs(scale) * net_max + std::fabs(offset) <= float_max))
+      fail(m.spec.path, "field 'output.scale' / 'output.offset': output " + std::to_string(i) + " = net * " + num_text(scale) + " + " +
+                            num_text(offset) + " overflows float for |net| up to " + num_text(net_max) + " (the output format's range)");
+  }
+}
+
 }  // namespace
 
 std::size_t Calibration::samples() const noexcept {
@@ -336,6 +349,7 @@ QuantModel quantize_model(const FloatModel& fm, const Calibration& calib) {
     frac = qd.out_frac;
     q.dense.push_back(std::move(qd));
   }
+  check_output_scaling(m, q.output_frac());
   return q;
 }
 

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "quadfx/codegen/error.hpp"
+#include "quadfx/codegen/json_util.hpp"
 
 namespace quadfx::codegen {
 
@@ -152,13 +153,21 @@ const Tensor& TensorFile::get(const std::string& name) const {
   return it->second;
 }
 
-std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
+namespace {
+// Opens `path` for reading: Error naming it if it is a folder, not a regular file, or unreadable.
+std::ifstream open_input(const std::string& path) {
   std::error_code ec;
   const auto st = std::filesystem::status(path, ec);
   if (!ec && std::filesystem::is_directory(st)) fail(path, "is a directory, not a file");
   if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) fail(path, "is not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, std::string("cannot open: ") + std::strerror(errno));
+  return in;
+}
+}  // namespace
+
+std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
+  std::ifstream in = open_input(path);
   std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) fail(path, "read error");
   return bytes;
@@ -184,31 +193,32 @@ void write_file_atomic(const std::string& path, const std::string& bytes) {
   }
 }
 
-TensorFile parse_safetensors(const std::vector<std::uint8_t>& bytes, const std::string& path) {
-  if (bytes.size() < 8)
-    fail(path, "truncated: " + std::to_string(bytes.size()) + " bytes, a safetensors file starts with an 8-byte header length");
-  const std::uint64_t header_len = read_u64_le(bytes.data());
-  const std::uint64_t available = bytes.size() - 8;
+namespace {
+
+// The checks the first 8 bytes allow, before anything else is read: the header length against
+// the bytes that follow it and against the cap.
+void check_header_length(std::uint64_t header_len, std::uint64_t available, const std::string& path) {
   if (header_len > available)
     fail(path, "header length " + std::to_string(header_len) + " runs past the end of the file (" +
                    std::to_string(available) + " bytes after the length field)");
-  if (header_len > kMaxHeaderBytes) fail(path, "header length " + std::to_string(header_len) + " is implausibly large");
+  if (header_len > kMaxHeaderBytes)
+    fail(path, "header length " + std::to_string(header_len) + " exceeds the " + std::to_string(kMaxHeaderBytes) +
+                   "-byte cap (not a weights file)");
   if (header_len < 2) fail(path, "header of " + std::to_string(header_len) + " bytes cannot hold a JSON object");
+}
 
-  const char* hbegin = reinterpret_cast<const char*>(bytes.data() + 8);
-  json header;
-  try {
-    header = json::parse(hbegin, hbegin + header_len);
-  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number like 1e999
-    fail(path, std::string("header is not valid JSON: ") + e.what());
-  }
+// The header (its JSON text, `data_size` bytes of data after it): metadata into `file`, one
+// Entry per tensor, every offset checked against the data buffer, which the tensors must tile.
+std::vector<Entry> parse_layout(const char* hbegin, std::uint64_t header_len, std::uint64_t data_size, const std::string& path,
+                                TensorFile& file) {
+  // As the reference library: the header is a JSON object and its first byte is '{' (no BOM,
+  // no leading space); trailing spaces are the writers' padding.
+  if (hbegin[0] != '{')
+    fail(path, "header must start with '{', not '" + std::string(1, hbegin[0]) + "'" +
+                   (static_cast<unsigned char>(hbegin[0]) == 0xef ? " (a UTF-8 byte order mark)" : ""));
+  const json header = parse_json_strict(hbegin, hbegin + header_len, path, "header");
   if (!header.is_object()) fail(path, "header is JSON but not an object");
-
-  TensorFile file;
   file.path = path;
-  const std::uint8_t* data = bytes.data() + 8 + header_len;
-  const std::uint64_t data_size = available - header_len;
-
   std::vector<Entry> entries;
   for (auto it = header.begin(); it != header.end(); ++it) {
     const std::string& name = it.key();
@@ -274,23 +284,66 @@ TensorFile parse_safetensors(const std::vector<std::uint8_t>& bytes, const std::
   if (cursor != data_size)
     fail(path, std::to_string(data_size - cursor) + " trailing bytes after the last tensor (truncated or corrupt file)");
 
-  for (const auto& e : entries) {
-    Tensor t;
-    t.dtype = e.dtype;
-    t.shape = e.shape;
-    const std::size_t n = (e.end - e.begin) / dtype_size(e.dtype);
-    t.values.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      const double x = load_value(data + e.begin + i * dtype_size(e.dtype), e.dtype);
-      if (!std::isfinite(x)) fail_tensor(path, e.name, "element " + std::to_string(i) + " is " + (std::isnan(x) ? "NaN" : "Inf"));
-      t.values[i] = x;
-    }
-    file.tensors.emplace(e.name, std::move(t));
+  return entries;
+}
+
+// The values of one tensor from its bytes (Entry's dtype and shape), every one finite.
+Tensor decode_tensor(const Entry& e, const std::uint8_t* p, const std::string& path) {
+  Tensor t;
+  t.dtype = e.dtype;
+  t.shape = e.shape;
+  const std::size_t n = (e.end - e.begin) / dtype_size(e.dtype);
+  t.values.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = load_value(p + i * dtype_size(e.dtype), e.dtype);
+    if (!std::isfinite(x)) fail_tensor(path, e.name, "element " + std::to_string(i) + " is " + (std::isnan(x) ? "NaN" : "Inf"));
+    t.values[i] = x;
   }
+  return t;
+}
+
+}  // namespace
+
+TensorFile parse_safetensors(const std::vector<std::uint8_t>& bytes, const std::string& path) {
+  if (bytes.size() < 8)
+    fail(path, "truncated: " + std::to_string(bytes.size()) + " bytes, a safetensors file starts with an 8-byte header length");
+  const std::uint64_t header_len = read_u64_le(bytes.data());
+  const std::uint64_t available = bytes.size() - 8;
+  check_header_length(header_len, available, path);
+  TensorFile file;
+  const auto entries = parse_layout(reinterpret_cast<const char*>(bytes.data() + 8), header_len, available - header_len, path, file);
+  const std::uint8_t* data = bytes.data() + 8 + header_len;
+  for (const auto& e : entries) file.tensors.emplace(e.name, decode_tensor(e, data + e.begin, path));
   return file;
 }
 
-TensorFile read_safetensors(const std::string& path) { return parse_safetensors(read_file_bytes(path), path); }
+std::vector<std::uint8_t> read_safetensors_bytes(const std::string& path) {
+  std::ifstream in = open_input(path);
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  if (size < 0 || !in) fail(path, "cannot read its size");
+  const auto file_size = static_cast<std::uint64_t>(size);
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(std::min<std::uint64_t>(file_size, 8)));
+  in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  if (!in) fail(path, "read error");
+  if (file_size < 8)
+    fail(path, "truncated: " + std::to_string(file_size) + " bytes, a safetensors file starts with an 8-byte header length");
+  // Length, cap and header first: a file whose header is refused is never read further.
+  const std::uint64_t header_len = read_u64_le(bytes.data());
+  check_header_length(header_len, file_size - 8, path);
+  bytes.resize(static_cast<std::size_t>(8 + header_len));
+  in.read(reinterpret_cast<char*>(bytes.data() + 8), static_cast<std::streamsize>(header_len));
+  if (!in) fail(path, "read error in the header");
+  TensorFile layout_only;
+  parse_layout(reinterpret_cast<const char*>(bytes.data() + 8), header_len, file_size - 8 - header_len, path, layout_only);
+  bytes.resize(static_cast<std::size_t>(file_size));
+  in.read(reinterpret_cast<char*>(bytes.data() + 8 + header_len), static_cast<std::streamsize>(file_size - 8 - header_len));
+  if (!in || in.gcount() != static_cast<std::streamsize>(file_size - 8 - header_len)) fail(path, "read error in the data (file changed while read?)");
+  return bytes;
+}
+
+TensorFile read_safetensors(const std::string& path) { return parse_safetensors(read_safetensors_bytes(path), path); }
 
 std::vector<std::uint8_t> serialize_safetensors(const std::map<std::string, Tensor>& tensors,
                                                 const std::map<std::string, std::string>& metadata) {
@@ -343,7 +396,7 @@ void write_safetensors(const std::string& path, const std::map<std::string, Tens
   try {
     bytes = serialize_safetensors(tensors, metadata);
   } catch (const Error& e) {
-    fail(path, e.what());
+    throw Error(path, e);
   }
   write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
 }

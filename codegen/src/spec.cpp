@@ -243,7 +243,7 @@ ModelSpec parse_spec_text(const std::string& text, const std::string& path) {
   s.name = top.str("name", true);
   s.comment = top.str("comment", false);
   if (!is_cpp_identifier(s.name))
-    fail(path, "field 'name' = '" + comment_safe(s.name) +
+    fail(path, "field 'name' = '" + s.name +
                    "' must be a C++ identifier (letters, digits, _; not a keyword, no '__'): it names the namespace and the files");
   s.weights = top.str("weights", true);
   s.calibration = top.str("calibration", false);

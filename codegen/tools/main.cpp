@@ -81,7 +81,15 @@ int main(int argc, char** argv) {
   ex->add_option("--samples", ex_samples, "Calibration rows (mlp, default 256) or sequences (lstm/gru, default 16)");
   ex->add_option("--steps", ex_steps, "Steps per calibration sequence (lstm/gru)")->capture_default_str();
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and friends print as CLI11 does; a usage error is one escaped line (a file name
+    // given on the command line may hold a newline or an escape sequence).
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::fprintf(stderr, "quadfx-codegen: error: %s (see --help)\n", printable(e.what()).c_str());
+    return e.get_exit_code();
+  }
 
   try {
     if (*gen) {
@@ -98,7 +106,7 @@ int main(int argc, char** argv) {
         std::vector<std::string> problems;
         for (const auto& job : jobs)
           for (auto& p : check_outputs(job.dir, job.files)) problems.push_back(std::move(p));
-        for (const auto& p : problems) std::fprintf(stderr, "quadfx-codegen: check failed: %s\n", p.c_str());
+        for (const auto& p : problems) std::fprintf(stderr, "quadfx-codegen: check failed: %s\n", printable(p).c_str());
         if (!problems.empty()) return 2;
         std::printf("quadfx-codegen: %zu input(s) checked, generated files up to date\n", inputs.size());
         return 0;
@@ -108,7 +116,7 @@ int main(int argc, char** argv) {
         for (const auto& f : job.files) {
           const std::string path = job.dir.empty() ? f.name : (job.dir.back() == '/' ? job.dir + f.name : job.dir + "/" + f.name);
           const bool w = std::find(written.begin(), written.end(), path) != written.end();
-          std::printf("%s %s\n", w ? "wrote    " : "unchanged", path.c_str());
+          std::printf("%s %s\n", w ? "wrote    " : "unchanged", printable(path).c_str());
         }
       return 0;
     }
@@ -151,8 +159,11 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
-  } catch (const std::exception& e) {
+  } catch (const Error& e) {  // already one printable line
     std::fprintf(stderr, "quadfx-codegen: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quadfx-codegen: error: %s\n", printable(e.what()).c_str());
     return 1;
   }
   return 0;

@@ -38,6 +38,11 @@ TEST(DecisionTable, RejectsBadTablesNamingTheField) {
   EXPECT_NE(err(R"({"friction_axis": [0.1, 1.0], "speed_axis_mps": [0, 1], "com_height_offset_m": [[0, 0], [0]]})").find("row 1"),
             std::string::npos);
   EXPECT_NE(err(R"({"axis": []})").find("unknown field 'axis'"), std::string::npos);
+  // A key twice: refused by name (JSON parsers differ on which one wins).
+  const std::string dup = err(R"({"friction_axis": [0.1, 1.0], "friction_axis": [0.2, 1.0], "speed_axis_mps": [0, 1],
+                                  "com_height_offset_m": [[0, 0], [0, 0]]})");
+  EXPECT_NE(dup.find("t.json: file: duplicate key 'friction_axis'"), std::string::npos) << dup;
+  EXPECT_TRUE(err(kTable).empty());
 }
 
 TEST(DecisionTable, CommittedTableIsWithinTheTrainedBand) {

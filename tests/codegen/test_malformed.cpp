@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -162,9 +164,91 @@ TEST_F(Malformed, HeaderLengthPastTheEnd) {
 
 TEST_F(Malformed, NonJsonHeader) {
   std::string s = slurp(weights_);
-  s[8] = '#';  // the header's opening brace
+  s[9] = '#';  // the first byte after the header's opening brace
   spit(weights_, s);
   expect_rejected(weights_, "", "not valid JSON");
+}
+
+TEST_F(Malformed, HeaderWithAByteOrderMark) {
+  std::string s = slurp(weights_);
+  std::uint64_t n = 0;
+  for (int i = 7; i >= 0; --i) n = (n << 8) | static_cast<unsigned char>(s[static_cast<std::size_t>(i)]);
+  n += 3;
+  for (int i = 0; i < 8; ++i) s[static_cast<std::size_t>(i)] = static_cast<char>((n >> (8 * i)) & 0xff);
+  s.insert(8, "\xef\xbb\xbf");
+  spit(weights_, s);
+  expect_rejected(weights_, "", "header must start with '{', not '\\xef' (a UTF-8 byte order mark)");
+}
+
+TEST_F(Malformed, DuplicateTensorInTheHeader) {
+  // The writer's header holds each tensor once; repeat the first entry word for word.
+  std::string s = slurp(weights_);
+  const auto begin = s.find("\"actor.0.bias\""), end = s.find('}', begin) + 1;
+  ASSERT_NE(begin, std::string::npos);
+  const std::string entry = s.substr(begin, end - begin);  // "actor.0.bias":{...}
+  s.insert(end, "," + entry);
+  std::uint64_t n = 0;
+  for (int i = 7; i >= 0; --i) n = (n << 8) | static_cast<unsigned char>(s[static_cast<std::size_t>(i)]);
+  n += entry.size() + 1;
+  for (int i = 0; i < 8; ++i) s[static_cast<std::size_t>(i)] = static_cast<char>((n >> (8 * i)) & 0xff);
+  spit(weights_, s);
+  expect_rejected(weights_, "", "header: duplicate key 'actor.0.bias'");
+}
+
+TEST_F(Malformed, DuplicateKeyInTheSpec) {
+  // "name" twice: the last would name the output files.
+  edit_spec("\"name\":", "\"name\": \"other\", \"name\":");
+  expect_rejected(spec_, "", "duplicate key 'name'");
+  EXPECT_FALSE(fs::exists(out_ / "other.hpp"));
+}
+
+TEST_F(Malformed, DuplicateKeyInANestedSpecObject) {
+  edit_spec("\"index\": 0", "\"index\": 0, \"index\": 2");
+  expect_rejected(spec_, "", "duplicate key 'index'");
+}
+
+TEST_F(Malformed, OutputScaleThatOverflowsFloat) {
+  // 3e38 is within float range itself, but net * 3e38 is not for |net| > 1.13.
+  edit_spec("\"scale\": 1.0", "\"scale\": 3e38");
+  expect_rejected(spec_, "", "field 'output.scale' / 'output.offset': output 0 = net * 3e+38 + 0 overflows float");
+  edit_spec("\"offset\": 0.0", "\"offset\": 3e38");
+  edit_spec("\"scale\": 3e38", "\"scale\": 1e38");
+  expect_rejected(spec_, "", "output 0 = net * 1e+38 + 3e+38 overflows float");
+  edit_spec("\"scale\": 1e38", "\"scale\": Infinity");
+  expect_rejected(spec_, "", "not valid JSON");
+}
+
+// A file claiming a 2 GB header, backed by a 2 GB (sparse) file, is refused from its first 8
+// bytes: fast and without reading the rest.
+TEST_F(Malformed, HugeHeaderClaimIsRefusedBeforeReading) {
+  const std::uint64_t size = 2ull << 30;
+  {
+    std::string len(8, '\0');
+    const std::uint64_t n = size - 8;
+    for (int i = 0; i < 8; ++i) len[static_cast<std::size_t>(i)] = static_cast<char>((n >> (8 * i)) & 0xff);
+    spit(weights_, len + "{");
+  }
+  fs::resize_file(weights_, size);  // sparse: no disk blocks for the rest
+  const auto t0 = std::chrono::steady_clock::now();
+  // /usr/bin/time -f %M: the tool's max resident set size in KB, on the last line of the log.
+  const bool have_time = fs::exists("/usr/bin/time");
+  const ToolRun r = run_codegen("generate -o '" + out_.string() + "' '" + spec_.string() + "'", dir_ / "log.txt");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("exceeds the 104857600-byte cap"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_LT(seconds, 1.0);
+  EXPECT_EQ(snapshot(out_), before_);
+  if (have_time) {
+    const std::string cmd = "/usr/bin/time -f '%M' '" + std::string(QUADFX_CODEGEN_EXE) + "' generate -o '" + out_.string() + "' '" +
+                            spec_.string() + "' > /dev/null 2> '" + (dir_ / "rss.txt").string() + "'";
+    ASSERT_NE(std::system(cmd.c_str()), 0);
+    const std::string log = slurp(dir_ / "rss.txt");
+    const auto last = log.find_last_of('\n', log.size() - 2);
+    const long rss_kb = std::stol(log.substr(last == std::string::npos ? 0 : last + 1));
+    std::printf("huge header claim: refused in %.3f s, max RSS %ld KB\n", seconds, rss_kb);
+    EXPECT_LT(rss_kb, 64 * 1024);
+  }
 }
 
 TEST_F(Malformed, UnsupportedDtype) {
@@ -440,4 +524,76 @@ TEST_F(Malformed, HalfPrecisionWeightsAreReadAndReported) {
   expect_generated();
   EXPECT_NE(slurp(out_ / "m.report.md").find("weights file dtypes: 2 x BF16, 4 x F16 (converted exactly"), std::string::npos)
       << slurp(out_ / "m.report.md");
+}
+
+// Names and strings from an input reach the message quoted, with a newline and terminal escape
+// sequences escaped (\x0a, \x1b): one line that cannot fake a log line or hide text.
+TEST_F(Malformed, HostileStringsAreQuotedAndEscapedOnOneLine) {
+  const auto no_raw_control = [](const std::string& out) {
+    for (std::size_t i = 0; i + 1 < out.size(); ++i)
+      EXPECT_FALSE(static_cast<unsigned char>(out[i]) < 0x20 || out[i] == '\x7f') << "raw byte " << int(out[i]) << " at " << i << ": " << out;
+  };
+  // A tensor name (an extra tensor, refused by --strict).
+  auto w = weights();
+  w["evil\nquadfx-codegen: error: fake\x1b[2J"] = w["actor.0.bias"];
+  qc::write_safetensors(weights_.string(), w);
+  std::string out = expect_rejected(weights_, "", "tensor 'evil\\x0aquadfx-codegen: error: fake\\x1b[2J'");
+  no_raw_control(out);
+  // A spec field name (unknown field).
+  const std::string good_spec = slurp(spec_);
+  edit_spec("\"name\":", "\"bad\\nfield\\u001b[0m\": 1, \"name\":");
+  w.erase("evil\nquadfx-codegen: error: fake\x1b[2J");
+  qc::write_safetensors(weights_.string(), w);
+  out = expect_rejected(spec_, "", "unknown field 'bad\\x0afield\\x1b[0m'");
+  no_raw_control(out);
+  spit(spec_, good_spec);
+  // A dtype string.
+  std::string s = slurp(weights_);
+  const auto pos = s.find("\"F32\"");
+  ASSERT_NE(pos, std::string::npos);
+  s.replace(pos, 5, "\"F\\n3\\u001b\"");  // 7 bytes longer: the header length is rewritten below
+  const std::uint64_t old_len = static_cast<unsigned char>(s[0]) | (static_cast<std::uint64_t>(static_cast<unsigned char>(s[1])) << 8);
+  const std::uint64_t new_len = old_len + 7;
+  s[0] = static_cast<char>(new_len & 0xff);
+  s[1] = static_cast<char>((new_len >> 8) & 0xff);
+  spit(weights_, s);
+  out = expect_rejected(weights_, "actor.0.bias", "unsupported dtype 'F\\x0a3\\x1b'");
+  no_raw_control(out);
+  // A file name given on the command line (a JSON object that is neither a spec nor a table).
+  const fs::path odd = dir_ / "odd\nname\x1b[1m.spec.json";
+  spit(odd, "{}");
+  const ToolRun r = run_codegen("generate -o '" + out_.string() + "' '" + odd.string() + "'", dir_ / "log.txt");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("odd\\x0aname\\x1b[1m.spec.json"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  no_raw_control(r.output);
+}
+
+// Several inputs: all are generated and checked first, then every output goes through a
+// temporary file; when the second input's output folder cannot be made, the first input's
+// (new, empty) folders are removed again and nothing new remains anywhere.
+TEST_F(Malformed, SeveralInputsAllOrNothingIncludingNewFolders) {
+  fs::create_directories(dir_ / "b");
+  qc::ExampleOptions o;
+  o.name = "b";
+  o.kind = "mlp";
+  o.sizes = {3, 2};
+  o.calib_samples = 8;
+  qc::write_example(o, (dir_ / "b").string());
+  spit(dir_ / "b" / "generated", "a file where the output folder would go\n");
+  const auto tree_before = [&] {
+    std::vector<std::string> names;
+    for (const auto& e : fs::recursive_directory_iterator(dir_)) names.push_back(e.path().string());
+    std::sort(names.begin(), names.end());
+    return names;
+  };
+  const auto before = tree_before();
+  // Default output folders: <dir>/generated (new) for m, <dir>/b/generated (a file) for b.
+  const ToolRun r = run_codegen("generate '" + spec_.string() + "' '" + (dir_ / "b" / "b.spec.json").string() + "'", dir_ / "log.txt");
+  fs::remove(dir_ / "log.txt");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find((dir_ / "b" / "generated").string()), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "generated")) << "the first input's new output folder was left behind";
+  EXPECT_EQ(tree_before(), before);
 }

@@ -106,7 +106,20 @@ TEST(Safetensors, RejectsMalformedImagesNamingFileAndTensor) {
     EXPECT_NE(error_of(img).find("past the end"), std::string::npos);
   }
   EXPECT_NE(error_of(image("{not json", {})).find("not valid JSON"), std::string::npos);
-  EXPECT_NE(error_of(image("[1,2]", {})).find("not an object"), std::string::npos);
+  // The header starts with '{' (as the reference library requires): no array, no leading space, no BOM.
+  EXPECT_NE(error_of(image("[1,2]", {})).find("header must start with '{', not '['"), std::string::npos);
+  EXPECT_NE(error_of(image(" {}", {})).find("header must start with '{'"), std::string::npos);
+  EXPECT_NE(error_of(image("\xef\xbb\xbf{}", {})).find("not '\\xef' (a UTF-8 byte order mark)"), std::string::npos)
+      << error_of(image("\xef\xbb\xbf{}", {}));
+  // A key twice in one object is refused by name: a tensor, a field of a tensor, a metadata key.
+  const std::string dup = error_of(image("{\"w\":{\"dtype\":\"F32\",\"shape\":[1],\"data_offsets\":[0,4]},"
+                                         "\"w\":{\"dtype\":\"F32\",\"shape\":[1],\"data_offsets\":[0,4]}}", four));
+  EXPECT_NE(dup.find("header: duplicate key 'w'"), std::string::npos) << dup;
+  EXPECT_NE(error_of(image("{\"w\":{\"dtype\":\"F32\",\"dtype\":\"F32\",\"shape\":[1],\"data_offsets\":[0,4]}}", four))
+                .find("duplicate key 'dtype'"), std::string::npos);
+  EXPECT_NE(error_of(image("{\"__metadata__\":{\"a\":\"1\",\"a\":\"2\"}}", {})).find("duplicate key 'a'"), std::string::npos);
+  // The same key in two different objects is fine.
+  EXPECT_TRUE(error_of(image("{\"__metadata__\":{\"dtype\":\"x\"},\"w\":{\"dtype\":\"F32\",\"shape\":[1],\"data_offsets\":[0,4]}}", four)).empty());
   const std::string e1 = error_of(image("{\"w\":{\"dtype\":\"I64\",\"shape\":[1],\"data_offsets\":[0,8]}}", std::vector<std::uint8_t>(8)));
   EXPECT_NE(e1.find("tensor 'w'"), std::string::npos) << e1;
   EXPECT_NE(e1.find("unsupported dtype 'I64'"), std::string::npos) << e1;

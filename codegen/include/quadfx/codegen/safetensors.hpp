@@ -51,8 +51,13 @@ struct TensorFile {
 
 /// Parses a whole file image; `path` only names the source in messages.
 TensorFile parse_safetensors(const std::vector<std::uint8_t>& bytes, const std::string& path);
-/// Reads and parses `path`.
+/// Reads and parses `path` (read_safetensors_bytes, then parse_safetensors).
 TensorFile read_safetensors(const std::string& path);
+/// The bytes of a safetensors file, read in three steps so that a bad file is refused before
+/// the rest of it is read: the 8-byte header length (checked against the file size and the
+/// 100 MB cap), the header (JSON checked, every tensor's offsets checked against the file),
+/// then the data. Memory before the data: at most the cap.
+std::vector<std::uint8_t> read_safetensors_bytes(const std::string& path);
 
 /// Serialises tensors (values converted to each tensor's dtype) and metadata.
 std::vector<std::uint8_t> serialize_safetensors(const std::map<std::string, Tensor>& tensors,
