@@ -148,10 +148,7 @@ struct Dense {
     const WeightT* w = p.weights;
     for (int g = 0; g < kGroups; ++g) {
       std::int64_t acc[kRows];
-      for (int r = 0; r < kRows; ++r) {
-        const int o = g * kRows + r;
-        acc[r] = (p.bias != nullptr && o < Out) ? p.bias[o] : 0;
-      }
+      start_accumulators(p, g, acc);
       if constexpr (std::is_same_v<WeightT, std::int16_t>) {
         for (int c = 0; c < kChunks; ++c) {
           const q15_t* x = in + c * kChunk;
@@ -197,6 +194,15 @@ struct Dense {
 #endif
 
  private:
+  /// Row o's accumulator start: its bias (0 without bias and on padding rows; a whole number
+  /// of groups has no padding row to test for).
+  static std::int64_t row_bias(const Params& p, int o) noexcept {
+    return (p.bias != nullptr && (Out % kRows == 0 || o < Out)) ? p.bias[o] : 0;
+  }
+  static void start_accumulators(const Params& p, int g, std::int64_t* acc) noexcept {
+    for (int r = 0; r < kRows; ++r) acc[r] = row_bias(p, g * kRows + r);
+  }
+
   static void accumulate_tail(const WeightT* w, const q15_t* in, std::int64_t* acc) noexcept {
     if constexpr (kTail > 0) {
       const q15_t* x = in + kChunks * kChunk;

@@ -105,9 +105,13 @@ inline void Dense<In, Out, WeightT>::forward_dsp(const Params& p, const q15_t* i
   const WeightT* w = p.weights;
   for (int g = 0; g < kGroups; ++g) {
     alignas(8) std::int64_t acc[kRows];
-    for (int r = 0; r < kRows; ++r) {
-      const int o = g * kRows + r;
-      acc[r] = (p.bias != nullptr && o < Out) ? p.bias[o] : 0;
+    // int16: the asm adds onto acc, which starts at the biases. int8: the biases are added after
+    // the 32-bit block sums (the same exact integer), so they are not held across the calls.
+    constexpr bool kBiasFirst = std::is_same_v<WeightT, std::int16_t> || kChunks == 0;
+    if constexpr (kBiasFirst) {
+      start_accumulators(p, g, acc);
+    } else {
+      for (int r = 0; r < kRows; ++r) acc[r] = 0;
     }
     if constexpr (kChunks > 0) {
       if constexpr (std::is_same_v<WeightT, std::int16_t>) {
@@ -127,6 +131,7 @@ inline void Dense<In, Out, WeightT>::forward_dsp(const Params& p, const q15_t* i
           for (int r = 0; r < 4; ++r) acc[r] += s[r];
           w += static_cast<std::size_t>(kLastBlock) * kRows * kChunk;
         }
+        for (int r = 0; r < 4; ++r) acc[r] += row_bias(p, g * kRows + r);
       }
     }
     accumulate_tail(w, in, acc);
