@@ -76,6 +76,7 @@ std::vector<OutputFile> generate_model_files_from_bytes(const std::string& spec_
   in.digests = {{"spec", digest_of(spec_path, spec_bytes)},
                 {"weights", digest_of(weights_path, weights_bytes)},
                 {"calibration", digest_of(calib_path, calib_bytes)}};
+  in.comment = spec.comment;
   std::vector<OutputFile> files;
   files.push_back({spec.name + ".hpp", emit_model_header(q, fm.model(), in)});
   files.push_back({spec.name + ".cpp", emit_model_source(q, fm.model(), in)});

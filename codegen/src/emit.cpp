@@ -128,7 +128,7 @@ std::string q_name(int frac) { return "Q" + std::to_string(15 - frac) + "." + st
 
 std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const EmitInputs& inputs) {
   const std::string& name = q.name;
-  std::string o = banner(inputs.digests);
+  std::string o = banner(inputs.digests, inputs.comment);
   o += "//\n// Model '" + name + "': ";
   for (std::size_t k = 0; k < q.lstm.size(); ++k)
     o += std::string(k ? ", " : "") + cell_title(q.lstm[k].cell) + " " + std::to_string(q.lstm[k].in) + " -> " + std::to_string(q.lstm[k].hidden);
@@ -236,7 +236,7 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
 
 std::string emit_model_source(const QuantModel& q, const ResolvedModel& m, const EmitInputs& inputs) {
   const std::string& name = q.name;
-  std::string o = banner(inputs.digests);
+  std::string o = banner(inputs.digests, inputs.comment);
   o += "#include \"" + name + ".hpp\"\n\n";
   o += "namespace quadfx::weights::" + name + " {\n\nnamespace {\n\n";
   o += "static_assert(sizeof(kern::Requant) == 8, \"Requant layout differs from quadfx-codegen's: regenerate\");\n\n";

@@ -269,7 +269,7 @@ std::string report_json(const QuantModel& q, const ResolvedModel& m, const Evalu
 }
 
 std::string emit_golden_header(const QuantModel& q, const Evaluation& e, const EmitInputs& in) {
-  std::string o = banner(in.digests);
+  std::string o = banner(in.digests, in.comment);
   o += "// Golden vectors of model '" + q.name + "': the first " + std::to_string(e.golden_raw.size()) +
        " steps of the first calibration sequence" +
        (!q.lstm.empty() ? std::string(" (consecutive ") + cell_title(q.lstm[0].cell) + " steps from reset)" : std::string()) +

@@ -597,3 +597,22 @@ TEST_F(Malformed, SeveralInputsAllOrNothingIncludingNewFolders) {
   EXPECT_FALSE(fs::exists(dir_ / "generated")) << "the first input's new output folder was left behind";
   EXPECT_EQ(tree_before(), before);
 }
+
+// The spec's comment is one banner line of every generated C++ file, escaped.
+TEST_F(Malformed, CommentGoesIntoTheBannerOnOneEscapedLine) {
+  edit_spec("\"comment\": \"seeded example policy (random weights, seed 1), not a trained network\"",
+            "\"comment\": \"trained 1500 iterations\\n#error injected\\u001b[2J\"");
+  expect_generated();
+  for (const char* f : {"m.hpp", "m.cpp", "m.golden.hpp"}) {
+    const std::string text = slurp(out_ / f);
+    EXPECT_NE(text.find("\n// comment: trained 1500 iterations\\x0a#error injected\\x1b[2J\n"), std::string::npos) << f;
+    EXPECT_EQ(text.find("\n#error injected"), std::string::npos) << f;
+  }
+  // Without a comment there is no comment line.
+  std::string s = slurp(spec_);
+  const auto at = s.find("  \"comment\":");
+  s.erase(at, s.find('\n', at) + 1 - at);
+  spit(spec_, s);
+  expect_generated();
+  EXPECT_EQ(slurp(out_ / "m.hpp").find("// comment:"), std::string::npos);
+}

@@ -3,6 +3,7 @@
 // spec: estimator.spec.json sha256 df1b8d27663f9ace5e42426a0daa812df26ab3f5d6a4125f00158febd46c8d87
 // weights: estimator.safetensors sha256 643bcce4e30e676cdcdb417b585698ee3f36705b248dce69ee3efc5ec443bd63
 // calibration: estimator.calib.safetensors sha256 5b8e19d3c2c81190819db99d7340bcc470b1ee8888072f8fca7e7bf51274d9f5
+// comment: LSTM friction estimator (effective coefficient from proprioception), trained supervised on rollouts of the policy over randomised and switching floors
 //
 // Model 'estimator': LSTM 64 -> 64, dense 64 -> 1 none.
 // Fixed point: int16 activations (formats below), int8/int16 weights with per-output-channel

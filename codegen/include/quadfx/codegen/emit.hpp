@@ -27,6 +27,7 @@ std::string q_name(int frac_bits);
 
 struct EmitInputs {
   std::vector<std::pair<std::string, std::string>> digests;  // label -> "<file> sha256 <hex>"
+  std::string comment;                                        // the spec's comment (banner line), or empty
 };
 
 std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const EmitInputs& inputs);

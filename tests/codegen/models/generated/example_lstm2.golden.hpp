@@ -3,6 +3,7 @@
 // spec: example_lstm2.spec.json sha256 ddca6c4e0a89b905bc5ec81a0fb2b0cfe66dd31d3e0c9635371247d3a20534f7
 // weights: example_lstm2.safetensors sha256 ed4f822df6f5ad6143ff9912c1429854b0f3fd332733237067fdae092631dead
 // calibration: example_lstm2.calib.safetensors sha256 b36c58121a7edf66b7399710925d234197beb0818365a169c3e60866d9b34b2d
+// comment: seeded example estimator (random weights, seed 4), not a trained network
 // Golden vectors of model 'example_lstm2': the first 8 steps of the first calibration sequence (consecutive LSTM steps from reset).
 // kInputQ = Model::quantize_input(kRawInput), kOutputQ = Model::forward(kInputQ), as computed by
 // quadfx-codegen's integer runner; the compiled model must reproduce them bit for bit.
