@@ -54,7 +54,7 @@ std::int64_t exact_dot(const std::int32_t* w, const std::int16_t* x, int n) {
 }
 
 // Row `row`'s bias b as the kernels' int64 accumulator start, at the accumulator scale
-// 2^-in_frac * s_w[row]. It fits unless |b| is more than about 2^31 (int16 weights, Q0.15 input)
+// 2^-in_frac * s_w[row]. It fits unless |b| is more than about 2^32 (int16 weights, Q0.15 input)
 // times the row's largest weight; then the row's weight scale is coarsened until |b| lands at
 // 2^61 (half the kernels' limit, Dense::kMaxBias = 2^62) and the row is quantised again from its
 // float weights (which, that small against the bias, mostly become 0). Returns true in

@@ -616,3 +616,18 @@ TEST_F(Malformed, CommentGoesIntoTheBannerOnOneEscapedLine) {
   expect_generated();
   EXPECT_EQ(slurp(out_ / "m.hpp").find("// comment:"), std::string::npos);
 }
+
+// A bias beyond 2^62 at its accumulator scale (weights 1e-25 against a bias of 0.5, Q-format
+// input): the row's weight scale is coarsened until the bias fits, and the output is the bias.
+TEST_F(Malformed, BiasBeyondTheInt64LimitCoarsensItsRow) {
+  auto w = weights();
+  for (int c = 0; c < 4; ++c) w["actor.2.weight"].values[static_cast<std::size_t>(c)] = (c % 2 ? -1e-25 : 1e-25);
+  w["actor.2.bias"].values[0] = 0.5;
+  qc::write_safetensors(weights_.string(), w);
+  const std::string out = expect_generated();
+  const std::string report = slurp(out_ / "m.report.json");
+  const auto at = report.find("\"max_abs\"");
+  ASSERT_NE(at, std::string::npos) << out;
+  const double err0 = std::stod(report.substr(report.find('[', at) + 1));
+  EXPECT_LT(err0, 1e-4) << report.substr(at, 80);
+}

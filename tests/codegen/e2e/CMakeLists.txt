@@ -7,7 +7,8 @@ add_executable(quadfx-e2e-export export_torch.cpp)
 target_link_libraries(quadfx-e2e-export PRIVATE quadfx::codegen ${TORCH_LIBRARIES})
 
 set(E2E_MODELS e2e_mlp_i8 e2e_mlp_i16 e2e_lstm_i16 e2e_lstm_i8 e2e_lstm2_i16 e2e_lstm2_i8 e2e_gru_i16 e2e_gru_i8 e2e_gru2_i16 e2e_gru2_i8 e2e_nobias_i16 e2e_nobias_i8
-               e2e_policy_bf16_i16 e2e_policy_bf16_i8)
+               e2e_policy_bf16_i16 e2e_policy_bf16_i8
+               e2e_fgb_i16 e2e_head_bias_i16 e2e_tanh_lin_i16 e2e_tiny_row_i16 e2e_lstm2_default_i16)
 set(E2E_EXPORTS ${E2E_DIR}/e2e_gru.gates.safetensors ${E2E_DIR}/e2e_gru2.gates.safetensors)
 foreach(m IN LISTS E2E_MODELS)
   list(APPEND E2E_EXPORTS ${E2E_DIR}/${m}.spec.json)

@@ -12,6 +12,14 @@
 //   MLP 58-256-128-12 ELU, nn.Linear(bias=false) throughout (specs e2e_nobias_i16, e2e_nobias_i8)
 //   the shipped policy (weights/policy.safetensors) cast to bfloat16 by LibTorch and saved as
 //   BF16                                                   (specs e2e_policy_bf16_i16, _i8)
+// Biases far larger than their rows' weights, int16 weights only (an int32 bias at the
+// accumulator scale could not hold them; the int64 bias does):
+//   2-layer LSTM 45 -> 64 -> 64 with forget-gate bias 1.0  (e2e_fgb_i16)
+//   LSTM 45 -> 64 + head Linear(64, 4) with bias 0.3       (e2e_head_bias_i16)
+//   MLP 3 -> tanh -> Linear(1, 1), w 0.1, b 0.25           (e2e_tanh_lin_i16)
+//   MLP 8-16-3 tanh, output row 1: weights 1e-6, bias 0.5  (e2e_tiny_row_i16)
+//   default-init nn.LSTM(45, 64, num_layers=2), the first seed whose layer 1 has a row with
+//   |b_ih + b_hh| > 2 max |w_ih| (about 13 % of seeds)    (e2e_lstm2_default_i16)
 #include <torch/torch.h>
 
 #include <cstdio>
@@ -36,18 +44,37 @@ qc::Tensor to_tensor(const torch::Tensor& t, qc::DType dtype = qc::DType::F32) {
   return out;
 }
 
+// A module's named parameters under `prefix`, PyTorch names.
+template <typename Module>
+void add_parameters(std::map<std::string, qc::Tensor>& weights, Module& m, const std::string& prefix) {
+  for (const auto& p : m->named_parameters()) weights[prefix + p.key()] = to_tensor(p.value());
+}
+
+// DIR/<family>.safetensors (weights), .calib.safetensors (calibration inputs) and
+// .torch.safetensors (LibTorch's `run` on them and on the held-out inputs).
+template <typename Run>
+void write_family_files(const std::string& dir, const std::string& family, const std::map<std::string, qc::Tensor>& weights,
+                        const torch::Tensor& calib, const torch::Tensor& held, Run run) {
+  qc::write_safetensors(dir + "/" + family + ".safetensors", weights, {{"format", "pt"}});
+  qc::write_safetensors(dir + "/" + family + ".calib.safetensors", {{"inputs", to_tensor(calib)}});
+  qc::write_safetensors(dir + "/" + family + ".torch.safetensors",
+                        {{"calib_outputs", to_tensor(run(calib))}, {"heldout_inputs", to_tensor(held)}, {"heldout_outputs", to_tensor(run(held))}});
+}
+
+// LibTorch's recurrent output on sequences [S, T, I] (nn.LSTM / nn.GRU take [T, B, I]).
+template <typename Rnn>
+torch::Tensor run_sequences(Rnn& rnn, const torch::Tensor& s) {
+  return std::get<0>(rnn->forward(s.transpose(0, 1))).transpose(0, 1).contiguous();
+}
+
 // A recurrent module's tensors (PyTorch names under `prefix`), the calibration sequences
-// [S, T, I] and LibTorch's outputs ([T, B, I] in nn.LSTM / nn.GRU) on them and on held-out ones.
+// [S, T, I] and LibTorch's outputs on them and on held-out ones.
 template <typename Rnn>
 void export_recurrent(const std::string& dir, const std::string& family, Rnn& rnn, const std::string& prefix,
                       const torch::Tensor& seqs, const torch::Tensor& held_seqs) {
   std::map<std::string, qc::Tensor> weights;
-  for (const auto& p : rnn->named_parameters()) weights[prefix + p.key()] = to_tensor(p.value());
-  auto run = [&](const torch::Tensor& s) { return std::get<0>(rnn->forward(s.transpose(0, 1))).transpose(0, 1).contiguous(); };
-  qc::write_safetensors(dir + "/" + family + ".safetensors", weights, {{"format", "pt"}});
-  qc::write_safetensors(dir + "/" + family + ".calib.safetensors", {{"inputs", to_tensor(seqs)}});
-  qc::write_safetensors(dir + "/" + family + ".torch.safetensors",
-                        {{"calib_outputs", to_tensor(run(seqs))}, {"heldout_inputs", to_tensor(held_seqs)}, {"heldout_outputs", to_tensor(run(held_seqs))}});
+  add_parameters(weights, rnn, prefix);
+  write_family_files(dir, family, weights, seqs, held_seqs, [&](const torch::Tensor& s) { return run_sequences(rnn, s); });
 }
 
 void write_spec(const std::string& path, const json& j) {
@@ -216,6 +243,65 @@ int main(int argc, char** argv) {
     write_family_spec(dir, "e2e_policy_bf16", bits, 58,
                       {{"input", {{"mean", "obs_normalizer.mean"}, {"std", "obs_normalizer.std"}, {"clip", 5.0}}},
                        {"mlp", {{"prefix", "actor"}, {"layers", layers}}}});
+  }
+
+  // ---- biases an int32 at the accumulator scale could not hold (int16 weights) ----
+  const json lstm2_fields = {{"lstm", {{"prefix", "lstm"}, {"hidden_size", 64}, {"num_layers", 2}}}};
+  {  // 2-layer LSTM, forget-gate bias 1.0 (bias_ih rows H..2H of every layer)
+    torch::nn::LSTM fgb(torch::nn::LSTMOptions(45, 64).num_layers(2));
+    for (auto& p : fgb->named_parameters())
+      if (p.key().rfind("bias_ih", 0) == 0) p.value().narrow(0, 64, 64).fill_(1.0);
+    export_recurrent(dir, "e2e_fgb", fgb, "lstm.", seqs, held_seqs);
+    write_family_spec(dir, "e2e_fgb", 16, 45, lstm2_fields);
+  }
+  {  // LSTM + head with output bias 0.3
+    torch::nn::LSTM rnn(torch::nn::LSTMOptions(45, 64));
+    torch::nn::Linear head(64, 4);
+    head->bias.fill_(0.3);
+    std::map<std::string, qc::Tensor> w;
+    add_parameters(w, rnn, "lstm.");
+    add_parameters(w, head, "head.");
+    write_family_files(dir, "e2e_head_bias", w, seqs, held_seqs, [&](const torch::Tensor& s) { return head->forward(run_sequences(rnn, s)); });
+    write_family_spec(dir, "e2e_head_bias", 16, 45,
+                      {{"lstm", {{"prefix", "lstm"}, {"hidden_size", 64}}},
+                       {"mlp", {{"layers", {{{"weight", "head.weight"}, {"bias", "head.bias"}, {"activation", "none"}}}}}}});
+  }
+  auto export_mlp = [&](const std::string& family, torch::nn::Sequential& net, int in, const char* hidden_act) {
+    std::map<std::string, qc::Tensor> w;
+    add_parameters(w, net, "actor.");
+    write_family_files(dir, family, w, torch::randn({256, in}), torch::randn({64, in}), [&](const torch::Tensor& x) { return net->forward(x); });
+    write_family_spec(dir, family, 16, in,
+                      {{"mlp", {{"prefix", "actor"}, {"layers", {{{"index", 0}, {"activation", hidden_act}}, {{"index", 2}, {"activation", "none"}}}}}}});
+  };
+  {  // tanh -> Linear(1, 1), w 0.1, b 0.25
+    torch::nn::Sequential net(torch::nn::Linear(3, 1), torch::nn::Tanh(), torch::nn::Linear(1, 1));
+    auto* last = net[2]->as<torch::nn::Linear>();
+    last->weight.fill_(0.1);
+    last->bias.fill_(0.25);
+    export_mlp("e2e_tanh_lin", net, 3, "tanh");
+  }
+  {  // a row of 1e-6 weights with a 0.5 bias
+    torch::nn::Sequential net(torch::nn::Linear(8, 16), torch::nn::Tanh(), torch::nn::Linear(16, 3));
+    auto* last = net[2]->as<torch::nn::Linear>();
+    last->weight[1].fill_(1e-6);
+    last->bias[1].fill_(0.5);
+    export_mlp("e2e_tiny_row", net, 8, "tanh");
+  }
+  {  // default-init nn.LSTM(45, 64, num_layers=2) with a layer-1 row |b| > 2 max |w_ih|
+    for (int seed = 1;; ++seed) {
+      torch::manual_seed(seed);
+      torch::nn::LSTM rnn(torch::nn::LSTMOptions(45, 64).num_layers(2));
+      auto p = rnn->named_parameters();
+      const auto b = (p["bias_ih_l1"] + p["bias_hh_l1"]).abs();
+      const auto wmax = std::get<0>(p["weight_ih_l1"].abs().max(1));
+      if ((b > 2.0 * wmax).any().item<bool>() || seed == 200) {
+        std::printf("e2e_lstm2_default: seed %d, %lld rows of layer 1 with |b| > 2 max |w_ih|\n", seed,
+                    static_cast<long long>((b > 2.0 * wmax).sum().item<std::int64_t>()));
+        export_recurrent(dir, "e2e_lstm2_default", rnn, "lstm.", seqs, held_seqs);
+        write_family_spec(dir, "e2e_lstm2_default", 16, 45, lstm2_fields);
+        break;
+      }
+    }
   }
   std::printf("wrote e2e models to %s\n", dir.c_str());
   return 0;

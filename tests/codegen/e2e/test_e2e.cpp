@@ -22,6 +22,11 @@
 #include "e2e_nobias_i8.hpp"
 #include "e2e_policy_bf16_i16.hpp"
 #include "e2e_policy_bf16_i8.hpp"
+#include "e2e_fgb_i16.hpp"
+#include "e2e_head_bias_i16.hpp"
+#include "e2e_lstm2_default_i16.hpp"
+#include "e2e_tanh_lin_i16.hpp"
+#include "e2e_tiny_row_i16.hpp"
 #include "quadfx/codegen/quantize.hpp"
 #include "quadfx/codegen/float_model.hpp"
 #include "quadfx/codegen/safetensors.hpp"
@@ -280,4 +285,61 @@ TEST(EndToEnd, ReportedErrorsAreSmall) {
   for (double v : b) wb = std::max(wb, v);
   EXPECT_LT(wb, wa);
   EXPECT_LT(wa, 0.02);
+}
+
+// ---- biases beyond int32 at the accumulator scale (the int64 bias; refused before it) ----
+
+namespace {
+// The largest |value| in the generated source's ...Bias[] arrays.
+double max_generated_bias(const std::string& name) {
+  std::ifstream in(std::string(QUADFX_E2E_GENERATED) + "/" + name + ".cpp");
+  EXPECT_TRUE(in.good()) << name;
+  std::string line;
+  bool in_bias = false;
+  double mx = 0.0;
+  while (std::getline(in, line)) {
+    if (line.find("std::int64_t ") != std::string::npos && line.find("Bias[") != std::string::npos) {
+      in_bias = true;
+      continue;
+    }
+    if (!in_bias) continue;
+    if (line.find("};") != std::string::npos) {
+      in_bias = false;
+      continue;
+    }
+    std::size_t pos = 0;
+    while (pos < line.size()) {
+      std::size_t used = 0;
+      const auto c = line.find_first_of("-0123456789", pos);
+      if (c == std::string::npos) break;
+      mx = std::max(mx, std::fabs(std::stod(line.substr(c), &used)));
+      pos = c + used;
+    }
+  }
+  return mx;
+}
+
+template <typename M, bool kRecurrent>
+void check_wide_bias_model(const std::string& name, const std::string& family) {
+  const double mx = max_generated_bias(name);
+  std::printf("%s: largest bias %.3g at its accumulator scale (int32 max 2.15e+09)\n", name.c_str(), mx);
+  EXPECT_GT(mx, 2147483647.0) << name << ": the case must need more than an int32 bias";
+  check_model<M, kRecurrent>(name, family);
+}
+}  // namespace
+
+TEST(EndToEnd, ForgetGateBias1StackedLstmInt16) {
+  check_wide_bias_model<quadfx::weights::e2e_fgb_i16::Model, true>("e2e_fgb_i16", "e2e_fgb");
+}
+TEST(EndToEnd, LstmWithHeadBias03Int16) {
+  check_wide_bias_model<quadfx::weights::e2e_head_bias_i16::Model, true>("e2e_head_bias_i16", "e2e_head_bias");
+}
+TEST(EndToEnd, TanhThenLinear1x1W01B025Int16) {
+  check_wide_bias_model<quadfx::weights::e2e_tanh_lin_i16::Model, false>("e2e_tanh_lin_i16", "e2e_tanh_lin");
+}
+TEST(EndToEnd, RowOfTinyWeightsWithBias05Int16) {
+  check_wide_bias_model<quadfx::weights::e2e_tiny_row_i16::Model, false>("e2e_tiny_row_i16", "e2e_tiny_row");
+}
+TEST(EndToEnd, DefaultInitStackedLstmWithLargeLayer1BiasInt16) {
+  check_wide_bias_model<quadfx::weights::e2e_lstm2_default_i16::Model, true>("e2e_lstm2_default_i16", "e2e_lstm2_default");
 }
