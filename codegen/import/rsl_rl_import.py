@@ -48,8 +48,8 @@ class Refusal(Exception):
     """A refusal: printed as one line 'rsl_rl_import.py: error: <message>', exit 1."""
 
 
-def printable(text):
-    """One line of printable ASCII: other bytes (newline, escape, non-ASCII) and the backslash as \\xNN."""
+def one_line(text):
+    """A message as one line of printable ASCII: other bytes (newline, escape, non-ASCII) and the backslash as \\xNN."""
     return "".join(c if " " <= c <= "~" and c != "\\" else "".join(f"\\x{b:02x}" for b in c.encode("utf-8", "surrogateescape"))
                    for c in str(text))
 
@@ -653,7 +653,7 @@ def main(argv):
           + (f", normaliser {norm_where}" if norm is not None else ", no normaliser")
           + f") -> {os.path.join(out_dir, name)}.spec.json, .safetensors, .calib.safetensors ({calib_note})")
     if unknown:
-        print(f"{PROG}: not imported (--ignore-unknown): {printable(', '.join(unknown))}", file=sys.stderr)
+        print(f"{PROG}: not imported (--ignore-unknown): {one_line(', '.join(unknown))}", file=sys.stderr)
     return 0
 
 
@@ -662,7 +662,7 @@ def run(argv):
     try:
         return main(argv)
     except Refusal as e:
-        print(f"{PROG}: error: {printable(e)}", file=sys.stderr)
+        print(f"{PROG}: error: {one_line(e)}", file=sys.stderr)
         return 1
 
 
