@@ -8,8 +8,21 @@
 
 #include "quadfx/codegen/driver.hpp"
 #include "quadfx/codegen/emit_util.hpp"
+#include "quadfx/codegen/error.hpp"
 
 namespace quadfx::fuzz {
+
+/// Aborts (a libFuzzer finding) when a refusal is not one line of printable ASCII: a newline,
+/// an escape sequence or any other byte outside 0x20..0x7e that came from the input unescaped.
+inline void check_message(const codegen::Error& e) {
+  for (const char* p = e.what(); *p != '\0'; ++p) {
+    const auto c = static_cast<unsigned char>(*p);
+    if (c < 0x20 || c > 0x7e) {
+      std::fprintf(stderr, "error message with byte 0x%02x at %td: %s\n", c, p - e.what(), e.what());
+      std::abort();
+    }
+  }
+}
 
 /// Aborts (a libFuzzer finding) when a generated file could not compile as intended: a
 /// non-finite float literal, a line injected outside a comment, or a name that is not a file

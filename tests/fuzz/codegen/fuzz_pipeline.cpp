@@ -26,7 +26,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     o.strict = (data[0] & 1) != 0;
     quadfx::fuzz::check_generated(qc::generate_model_files_from_bytes("fuzz.spec.json", spec, "fuzz.safetensors", weights,
                                                                       "fuzz.calib.safetensors", calib, o));
-  } catch (const qc::Error&) {
+  } catch (const qc::Error& e) {
+    quadfx::fuzz::check_message(e);  // one printable line
   }
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdlib>
 
+#include "fuzz_common.hpp"
 #include "quadfx/codegen/error.hpp"
 #include "quadfx/codegen/safetensors.hpp"
 
@@ -19,7 +20,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const auto& t = again.get(kv.first);
       if (t.shape != kv.second.shape || t.values != kv.second.values || t.dtype != kv.second.dtype) std::abort();
     }
-  } catch (const qc::Error&) {
+  } catch (const qc::Error& e) {
+    quadfx::fuzz::check_message(e);  // one printable line
   }
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "fuzz_common.hpp"
 #include "quadfx/codegen/error.hpp"
 #include "quadfx/codegen/spec.hpp"
 
@@ -44,7 +45,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const auto spec = qc::parse_spec_text(std::string(reinterpret_cast<const char*>(data), size), "fuzz.spec.json");
     (void)qc::resolve_model(spec, weights);
-  } catch (const qc::Error&) {
+  } catch (const qc::Error& e) {
+    quadfx::fuzz::check_message(e);  // one printable line
   }
   return 0;
 }
