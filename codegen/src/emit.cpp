@@ -24,7 +24,8 @@ const char* act_enum(Activation a) {
 
 std::string q_type(int frac) { return "kern::Q<" + std::to_string(15 - frac) + ", " + std::to_string(frac) + ">"; }
 
-std::vector<long long> widen(const std::vector<std::int32_t>& v) { return std::vector<long long>(v.begin(), v.end()); }
+template <typename T>
+std::vector<long long> widen(const std::vector<T>& v) { return std::vector<long long>(v.begin(), v.end()); }
 
 std::string requant_list(const std::vector<kern::Requant>& r) {
   std::string o;
@@ -127,7 +128,7 @@ std::string q_name(int frac) { return "Q" + std::to_string(15 - frac) + "." + st
 
 std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const EmitInputs& inputs) {
   const std::string& name = q.name;
-  std::string o = banner(inputs.digests);
+  std::string o = banner(inputs.digests, inputs.comment);
   o += "//\n// Model '" + name + "': ";
   for (std::size_t k = 0; k < q.lstm.size(); ++k)
     o += std::string(k ? ", " : "") + cell_title(q.lstm[k].cell) + " " + std::to_string(q.lstm[k].in) + " -> " + std::to_string(q.lstm[k].hidden);
@@ -235,16 +236,16 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
 
 std::string emit_model_source(const QuantModel& q, const ResolvedModel& m, const EmitInputs& inputs) {
   const std::string& name = q.name;
-  std::string o = banner(inputs.digests);
+  std::string o = banner(inputs.digests, inputs.comment);
   o += "#include \"" + name + ".hpp\"\n\n";
   o += "namespace quadfx::weights::" + name + " {\n\nnamespace {\n\n";
   o += "static_assert(sizeof(kern::Requant) == 8, \"Requant layout differs from quadfx-codegen's: regenerate\");\n\n";
-  auto emit_matrix = [&](const std::string& type, const std::string& prefix, const QuantMatrix& w, const std::vector<std::int32_t>* bias,
+  auto emit_matrix = [&](const std::string& type, const std::string& prefix, const QuantMatrix& w, const std::vector<std::int64_t>* bias,
                          const std::vector<kern::Requant>& rq) {
     const auto packed = pack_dense_weights(w.q, w.rows, w.cols, w.bits);
     std::string s = "alignas(8) constexpr " + std::string(weight_type(w.bits)) + " " + prefix + "Weights[" + type +
                     "::kPackedWeights] = {\n" + int_list(widen(packed), w.bits == 8 ? 24 : 16) + "\n};\n";
-    if (bias) s += "constexpr std::int32_t " + prefix + "Bias[" + std::to_string(w.rows) + "] = {\n" + int_list(widen(*bias), 8) + "\n};\n";
+    if (bias) s += "constexpr std::int64_t " + prefix + "Bias[" + std::to_string(w.rows) + "] = {\n" + int_list(widen(*bias), 8) + "\n};\n";
     s += "constexpr kern::Requant " + prefix + "Requant[" + std::to_string(w.rows) + "] = {\n" + requant_list(rq) + "\n};\n";
     s += packing_asserts(type, prefix + "Weights", w);
     return s;

@@ -3,6 +3,7 @@
 // spec: estimator.spec.json sha256 df1b8d27663f9ace5e42426a0daa812df26ab3f5d6a4125f00158febd46c8d87
 // weights: estimator.safetensors sha256 643bcce4e30e676cdcdb417b585698ee3f36705b248dce69ee3efc5ec443bd63
 // calibration: estimator.calib.safetensors sha256 5b8e19d3c2c81190819db99d7340bcc470b1ee8888072f8fca7e7bf51274d9f5
+// comment: LSTM friction estimator (effective coefficient from proprioception), trained supervised on rollouts of the policy over randomised and switching floors
 #include "estimator.hpp"
 
 namespace quadfx::weights::estimator {
@@ -1038,7 +1039,7 @@ alignas(8) constexpr std::int16_t kLstmInputWeights[Lstm::InputDense::kPackedWei
     5143, 3726, 9724, 3280, -3205, 6027, 7153, 13595, 1272, 2644, 2927, 432, -2326, 8809, -11022, 5867,
     -2759, -5188, -9844, -3101, -8396, 6040, -5393, -2516, -12572, 15097, -8531, 5785, -7246, 11485, 10694, -5895,
 };
-constexpr std::int32_t kLstmInputBias[256] = {
+constexpr std::int64_t kLstmInputBias[256] = {
     -73718742, -833885226, -143551678, -841102556, -2038416, -88326698, -213225495, -148002298,
     -48299225, -104590223, -108769387, -179766212, -71265642, -101320712, -87202470, -332479324,
     -94362775, -34277776, -69442985, -110001529, -75006183, -476977549, -376122, -74676612,
@@ -2259,7 +2260,7 @@ alignas(8) constexpr std::int16_t kLayer0Weights[Layer0::kPackedWeights] = {
     -2946, 1795, 1721, 1399, 0, 0, 0, 0, -867, 1480, -489, 2012, 0, 0, 0, 0,
     430, 882, -311, 727, 0, 0, 0, 0, -4006, 342, 1239, -535, 0, 0, 0, 0,
 };
-constexpr std::int32_t kLayer0Bias[1] = {
+constexpr std::int64_t kLayer0Bias[1] = {
     711448253,
 };
 constexpr kern::Requant kLayer0Requant[1] = {

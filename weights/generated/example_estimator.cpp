@@ -3,6 +3,7 @@
 // spec: example_estimator.spec.json sha256 e9ddd1c35c7c4f94f61fa70476a0b376f30e1fa908948b46e38c9b6faa174637
 // weights: example_estimator.safetensors sha256 4cf51a2faf3fb5bf07aee972d31fd41d1aebfa97549c504c784abfeff5b9fb1b
 // calibration: example_estimator.calib.safetensors sha256 0e9dd8d54c8198482e3626b3e1b0e2b10ec9cbcca747309df1a85a5f539c7677
+// comment: seeded example estimator (random weights, seed 2), not a trained network
 #include "example_estimator.hpp"
 
 namespace quadfx::weights::example_estimator {
@@ -1038,7 +1039,7 @@ alignas(8) constexpr std::int16_t kLstmInputWeights[Lstm::InputDense::kPackedWei
     -22578, -30023, 37, -11063, 29507, -25539, 20450, -11666, -23600, 30115, 936, -29154, 5987, -20359, 10079, -3674,
     4950, 4600, -19433, 9737, -12236, -4543, -385, 8169, -11518, 28625, -6527, -5089, 19069, -4114, -14610, -14355,
 };
-constexpr std::int32_t kLstmInputBias[256] = {
+constexpr std::int64_t kLstmInputBias[256] = {
     -87442549, -74407001, 38276390, -18206910, 763698241, 126240195, 930279274, -718661704,
     83488851, 186419810, -299828927, 100211931, 121445187, -569248835, 48034579, 144925341,
     254026256, 315870336, -571698375, 227214597, -353992463, -522635621, -256284214, 391543305,
@@ -2259,7 +2260,7 @@ alignas(8) constexpr std::int16_t kLayer0Weights[Layer0::kPackedWeights] = {
     -18192, -4324, -12598, -13114, 0, 0, 0, 0, 17109, 16626, -28299, -14866, 0, 0, 0, 0,
     -13521, -21150, 6544, -8295, 0, 0, 0, 0, 31400, 26576, -2900, 29961, 0, 0, 0, 0,
 };
-constexpr std::int32_t kLayer0Bias[1] = {
+constexpr std::int64_t kLayer0Bias[1] = {
     -37455784,
 };
 constexpr kern::Requant kLayer0Requant[1] = {

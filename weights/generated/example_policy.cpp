@@ -3,6 +3,7 @@
 // spec: example_policy.spec.json sha256 056c0daedac84b2ab2a0257c8d6fb7f5ff3bd75f2bc92357d17d9000877422bb
 // weights: example_policy.safetensors sha256 926e612b4d71919e4191b74eedae49b61110317868a894ecd8159802b73576a0
 // calibration: example_policy.calib.safetensors sha256 923638fc3eb438ab6942c46aa0dd3e9d2b467fdfa543245802b19e43354a43b5
+// comment: seeded example policy (random weights, seed 1), not a trained network
 #include "example_policy.hpp"
 
 namespace quadfx::weights::example_policy {
@@ -633,7 +634,7 @@ alignas(8) constexpr std::int8_t kLayer0Weights[Layer0::kPackedWeights] = {
     -23, -55, -111, -7, -6, -70, 38, 36, -77, -127, -113, -91, 42, 54, -23, -61, -28, 43, -49, -51, 82, -71, -50, -123,
     121, -67, 60, -73, -93, -70, -2, -23, 7, 88, -86, 101, 60, 105, -89, -54,
 };
-constexpr std::int32_t kLayer0Bias[256] = {
+constexpr std::int64_t kLayer0Bias[256] = {
     -268158, 396668, -361993, 47938, 183163, -139576, -327809, 67097,
     13527, 476486, 177742, 159772, -377481, 520456, -213215, -196525,
     304092, -23158, -333788, -96980, -512515, -447373, 388741, -505404,
@@ -2111,7 +2112,7 @@ alignas(8) constexpr std::int8_t kLayer1Weights[Layer1::kPackedWeights] = {
     58, -31, 53, 68, -21, 39, -81, -109, -6, 15, -119, 86, 96, -127, -30, 17, 43, 117, -100, 12, 67, 32, -101, -90,
     65, -92, -17, 39, 19, 98, 90, 69,
 };
-constexpr std::int32_t kLayer1Bias[128] = {
+constexpr std::int64_t kLayer1Bias[128] = {
     793902, -823440, -776370, 69960, -649443, 758407, -872942, -200833,
     158446, -978679, 832134, -863511, 791969, 82703, -439919, -701537,
     981847, 404244, 219865, -996461, 729044, 251257, -923084, -247646,
@@ -2517,7 +2518,7 @@ alignas(8) constexpr std::int8_t kLayer2Weights[Layer2::kPackedWeights] = {
     19, 38, 103, 47, 96, -59, 85, -69, 11, -44, -37, 72, 37, 28, 51, 34, -34, 30, -30, -103, -104, 14, 63, -97,
     58, 120, -50, 28, -14, -40, -12, 61,
 };
-constexpr std::int32_t kLayer2Bias[64] = {
+constexpr std::int64_t kLayer2Bias[64] = {
     -1207058, 80086, -912458, 1786332, -234856, -889515, 603635, 1899401,
     532150, -1192358, -704995, -1743114, 1244405, -1314406, -1292607, -785947,
     -1567327, 1989680, -1801994, -205670, 17674, 1598019, 505396, 899462,
@@ -2589,7 +2590,7 @@ alignas(8) constexpr std::int8_t kLayer3Weights[Layer3::kPackedWeights] = {
     110, -18, 46, -55, 83, -120, 52, -20, -114, -36, -20, 29, -125, -17, -89, 127, 58, 99, -83, 27, 76, 107, -124, 3,
     -114, -80, 104, -37, 61, -38, -80, -68, 97, -83, -123, 35, 122, 13, 40, 48, 113, 5, -112, -85, 39, 67, -127, -91,
 };
-constexpr std::int32_t kLayer3Bias[12] = {
+constexpr std::int64_t kLayer3Bias[12] = {
     -649378, -2031399, 990832, 3669253, -3092784, 1279047, 791976, 2683103,
     -457962, -520945, -1800310, 528427,
 };

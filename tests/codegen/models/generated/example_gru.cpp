@@ -3,6 +3,7 @@
 // spec: example_gru.spec.json sha256 f2d7d96be6fc4aef35a252e8710e3f16986b7fd623c95a85e75d8884f7dfda99
 // weights: example_gru.safetensors sha256 de5acb5ee4b538cac97c2662aab1ad307f6822610c79f36f67e461c1ec8e3d4c
 // calibration: example_gru.calib.safetensors sha256 a358b136ab92c3cabb3a618d5eff19212f531f3acca473668c46f9502343bf39
+// comment: seeded example estimator (random weights, seed 3), not a trained network
 #include "example_gru.hpp"
 
 namespace quadfx::weights::example_gru {
@@ -554,7 +555,7 @@ alignas(8) constexpr std::int16_t kGruInputWeights[Gru::InputDense::kPackedWeigh
     -22934, -1780, -3354, 9385, 414, 32767, 24919, 2963, -26539, -28244, 23174, -26692, 16171, -19112, -4457, -1387,
     -22479, 32605, -12495, 20437, 27397, -7415, 8940, -26356, 19945, -26423, 11058, -25879, 17105, 27942, -26021, 20041,
 };
-constexpr std::int32_t kGruInputBias[192] = {
+constexpr std::int64_t kGruInputBias[192] = {
     -426530409, -307771156, 279076148, 200241939, 60150433, -102350458, 149548156, -416902209,
     -238178942, -296760143, 103301891, -136941475, -103902536, 151447046, 81036532, -9246053,
     173280419, 238257661, 118180438, 33798781, 295715358, -170209105, -37752562, -209055472,
@@ -1408,7 +1409,7 @@ alignas(8) constexpr std::int16_t kGruRecurrentWeights[Gru::RecurrentDense::kPac
     19532, -29055, -8325, -32538, 5143, 11366, -9489, -4001, 27266, 12524, -26772, 30095, 24083, 734, -9989, 21886,
     22482, -23088, 2371, -17895, -22613, 24125, 23158, -2670, 31868, -792, 11636, -11958, 11123, -3314, -24285, -21881,
 };
-constexpr std::int32_t kGruRecurrentBias[192] = {
+constexpr std::int64_t kGruRecurrentBias[192] = {
     0, 0, 0, 0, 0, 0, 0, 0,
     0, 0, 0, 0, 0, 0, 0, 0,
     0, 0, 0, 0, 0, 0, 0, 0,
