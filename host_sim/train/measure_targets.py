@@ -359,10 +359,8 @@ def main():
     if args.weights and not os.path.isdir(args.weights):
         print(f"measure_targets: --weights {args.weights}: not a folder", file=sys.stderr)
         sys.exit(2)
-    if args.seeds < 1 or args.first_seed < 0 or not (args.seconds > EST_SKIP_S) or args.jobs < 1:
-        print(f"measure_targets: --seeds and --jobs must be at least 1, --first-seed at least 0, --seconds above "
-              f"{EST_SKIP_S:g}",
-              file=sys.stderr)
+    if args.seeds < 1 or args.first_seed < 0 or args.jobs < 1:
+        print("measure_targets: --seeds and --jobs must be at least 1, --first-seed at least 0", file=sys.stderr)
         sys.exit(2)
     sc = scenarios(args.seconds)
     for s in sc.values():
@@ -377,6 +375,11 @@ def main():
             print(f"measure_targets: --only {args.only}: no scenario matches", file=sys.stderr)
             sys.exit(2)
 
+    skip = max(s.skip for s in sc.values())
+    if not args.seconds > skip:
+        print(f"measure_targets: --seconds {args.seconds:g}: the runs selected skip their first {skip:g} s, so "
+              f"--seconds must be above {skip:g}", file=sys.stderr)
+        sys.exit(2)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     with tempfile.TemporaryDirectory(prefix="quadfx-targets-") as tmp, cf.ThreadPoolExecutor(args.jobs) as pool:
         futs = {}

@@ -149,6 +149,7 @@ TEST(SimNetworks, SummaryCarriesTheDecisionLayerAndTheInferenceMode) {
 
   c.controller = "policy";
   c.seconds = 1.0;
+  c.metrics.skip_s = 0.5;  // the window must open for the table to print its figures
   const RunResult p = run_episode(c);
   EXPECT_FALSE(p.estimates_friction);
   const nlohmann::json jp = summary_json(c, p);
