@@ -13,7 +13,9 @@ add_library(quadfx_sim STATIC
   src/run.cpp
   src/episode.cpp
   src/plot.cpp
-  src/cli_options.cpp)
+  src/cli_options.cpp
+  src/replay.cpp
+  src/view.cpp)
 add_library(quadfx::sim ALIAS quadfx_sim)
 target_include_directories(quadfx_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(quadfx_sim SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})

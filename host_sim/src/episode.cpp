@@ -37,10 +37,25 @@ EpisodeRecorder::EpisodeRecorder(const RunConfig& config, const World& world, Ru
   result.effective_mu_start = world.truth().effective_mu_under_base;
   result.nominal_height_m = config.world.robot.nominal_base_height_m;
   if (config.record) result.series.reserve(static_cast<std::size_t>(episode_periods(config)));
+  if (config.replay_fps > 0.0) {  // the reset pose at t = 0, then one frame every stride periods
+    ReplayTrack& track = result.replay;
+    track.stride = replay_stride(config.replay_fps, dt_s_);
+    track.fps = 1.0 / (dt_s_ * static_cast<double>(track.stride));
+    track.values.reserve(replay_channels().size() *
+                         static_cast<std::size_t>(episode_periods(config) / track.stride + 2));
+    append_replay_frame(track, world.truth(), episode_commands(config), fw::Telemetry{}, link::SafetyMode::Boot,
+                        fw::LegVec{});
+  }
 }
 
-void EpisodeRecorder::add(const GroundTruth& gt, const fw::Commands& commands, const fw::Telemetry& tel) {
+void EpisodeRecorder::add(const GroundTruth& gt, const fw::Commands& commands, const fw::Telemetry& tel,
+                          link::SafetyMode mode) {
   metrics_.add(make_sample(gt, commands, tel, dt_s_));
+  if (config_->replay_fps > 0.0 && ++result_->replay.periods % result_->replay.stride == 0) {
+    fw::LegVec slip{};
+    for (int i = 0; i < fw::kNumLegs; ++i) slip[static_cast<std::size_t>(i)] = static_cast<float>(metrics_.stance_slip_cm(i));
+    append_replay_frame(result_->replay, gt, commands, tel, mode, slip);
+  }
   if (!config_->record) return;
   TimeRecord r;
   r.t_s = gt.time_s;
@@ -88,7 +103,7 @@ RunResult run_episode(const RunConfig& config) {
   for (std::int64_t k = 0; k < periods; ++k) {
     world.apply(bridge.step(world.sensors(), commands));
     world.step();
-    recorder.add(world.truth(), commands, bridge.telemetry());
+    recorder.add(world.truth(), commands, bridge.telemetry(), bridge.loop().mode());
     if (recorder.should_stop()) break;
   }
   recorder.finish(world, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -17,6 +17,7 @@
 #include "quadfx/sim/cli_options.hpp"
 #include "quadfx/sim/controllers.hpp"
 #include "quadfx/sim/loop_bridge.hpp"
+#include "quadfx/sim/replay.hpp"
 #include "quadfx/sim/run.hpp"
 #include "sweep.hpp"
 
@@ -258,6 +259,8 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, const quadf
             bool json, int seeds) {
   finish_common(o);
   if (plot && out_dir.empty()) throw std::invalid_argument("--plot needs --out DIR");
+  if (o.cfg.replay_fps > 0.0 && out_dir.empty()) throw std::invalid_argument("--replay needs --out DIR");
+  if (o.cfg.replay_fps > 0.0) quadfx::sim::replay_stride(o.cfg.replay_fps, o.cfg.world.dt_s);  // throws a bad rate
   if (seeds < 1 || seeds > 1000) throw std::invalid_argument("--seeds must be 1 .. 1000 (got " + std::to_string(seeds) + ")");
   if (seeds > 1 && !randomised(o.cfg.world.randomisation)) {
     std::cerr << "quadfx-sim run: --seeds " << seeds << " without randomisation: the " << seeds
@@ -315,6 +318,9 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, const quadf
     quadfx::sim::write_file_atomic(out_dir + "/timeseries.csv", quadfx::sim::timeseries_csv(r));
     quadfx::sim::write_file_atomic(out_dir + "/summary.json", summary.dump(2) + "\n");
     if (plot) quadfx::sim::write_plots(out_dir, o.cfg, r, plot_options);
+    if (o.cfg.replay_fps > 0.0) {
+      quadfx::sim::write_file_atomic(out_dir + "/" + quadfx::sim::kReplayFileName, quadfx::sim::encode_replay(o.cfg, r, summary));
+    }
   }
   if (json) {
     std::cout << summary.dump(2) << "\n";
@@ -330,7 +336,9 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, const quadf
     }
     if (!out_dir.empty()) {
       std::cout << "  wrote            " << out_dir << "/timeseries.csv, summary.json"
-                << (plot ? ", com_height.png, speed.png, foot_slip.png, friction.png, heading.png, gait.png" : "") << "\n";
+                << (plot ? ", com_height.png, speed.png, foot_slip.png, friction.png, heading.png, gait.png" : "")
+                << (o.cfg.replay_fps > 0.0 ? std::string(", ") + quadfx::sim::kReplayFileName + " (quadfx-sim view " + out_dir + ")" : "")
+                << "\n";
     }
   }
   return 0;
@@ -428,6 +436,18 @@ int main(int argc, char** argv) {
                   "T0:T1: the gait diagram's window, s (default: 2 s around the first floor switch or patch, else the "
                   "2 s after --skip)");
   run->add_flag("--json", json, "print the summary JSON on stdout instead of the table");
+  bool replay = false;
+  double replay_fps = quadfx::sim::kReplayDefaultFps;
+  run->add_flag("--replay", replay, "write --out/replay.qfxr for the 3D viewer (quadfx-sim view DIR; viewer/README.md)");
+  run->add_option("--replay-fps", replay_fps, "replay frames per second (divides the control rate)")->capture_default_str();
+
+  quadfx::sim::ViewOptions view_opts;
+  CLI::App* view = app.add_subcommand("view", "show runs' replays in the 3D viewer: served on 127.0.0.1 (address printed) "
+                                              "or written as one self-contained HTML file (--html)");
+  view->add_option("DIR", view_opts.runs, "run folders with replay.qfxr (or .qfxr files), 1 - 4, side by side")->required();
+  view->add_option("--html", view_opts.html_out, "write the page (viewer + replays, no network needed) to this file instead of serving it");
+  view->add_option("--port", view_opts.port, "port on 127.0.0.1 (0: a free one)")->capture_default_str();
+  view->add_option("--label", view_opts.labels, "a label per run (default: the folder names)")->delimiter(',');
 
   CommonOptions bench_opts;
   double bench_seconds = 20.0;
@@ -493,9 +513,12 @@ int main(int argc, char** argv) {
         plot_options.gait_t0_s = w[0];
         plot_options.gait_t1_s = w[1];
       }
+      if (replay) run_opts.cfg.replay_fps = replay_fps;
+      if (!replay && run->count("--replay-fps") > 0) throw std::invalid_argument("--replay-fps needs --replay");
       return cmd_run(run_opts, out_dir, plot, plot_options, json, seeds);
     }
     if (*bench) return cmd_bench(bench_opts, bench_seconds);
+    if (*view) return quadfx::sim::view_main(view_opts);
     if (*sweep) return cmd_sweep(grid_file, gf, sweep_out, sweep_jobs, emit_dir, sim_path, sweep_quiet);
     if (*list) {
       for (const auto& e : quadfx::sim::controller_registry()) std::printf("%-12s %s\n", e.name.c_str(), e.description.c_str());

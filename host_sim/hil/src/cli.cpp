@@ -50,6 +50,10 @@ int quadfx::hil::hil_main(int argc, char** argv) {
   quadfx::sim::add_run_options(app, c, shared);
   app.add_option("--out", out_dir, "output folder: timeseries.csv, summary.json");
   app.add_flag("--json", json, "print the summary JSON on stdout instead of the table");
+  bool replay = false;
+  double replay_fps = quadfx::sim::kReplayDefaultFps;
+  app.add_flag("--replay", replay, "write --out/replay.qfxr for the 3D viewer (quadfx-sim view DIR)");
+  app.add_option("--replay-fps", replay_fps, "replay frames per second (divides the control rate)")->capture_default_str();
   app.add_flag("--require-upright", require_upright, "exit 4 if the robot fell");
   app.add_flag("--require-recovery", require_recovery,
                "exit 4 unless the board entered a failsafe rung (stance or damping) and came back to run");
@@ -90,6 +94,11 @@ int quadfx::hil::hil_main(int argc, char** argv) {
         quadfx::hil::check_firmware_image(elf, o.board);
     }
     c.record = !out_dir.empty();
+    if (replay) {
+      if (out_dir.empty()) throw std::invalid_argument("--replay needs --out DIR");
+      quadfx::sim::replay_stride(replay_fps, c.world.dt_s);  // throws a bad rate
+      c.replay_fps = replay_fps;
+    }
     o.shadow = !no_shadow;
     if (!out_dir.empty()) std::filesystem::create_directories(out_dir);
 
@@ -98,6 +107,10 @@ int quadfx::hil::hil_main(int argc, char** argv) {
     if (!out_dir.empty()) {
       quadfx::sim::write_file_atomic(out_dir + "/timeseries.csv", quadfx::sim::timeseries_csv(r.run));
       quadfx::sim::write_file_atomic(out_dir + "/summary.json", summary.dump(2) + "\n");
+      if (replay) {
+        quadfx::sim::write_file_atomic(out_dir + "/" + quadfx::sim::kReplayFileName,
+                                       quadfx::sim::encode_replay(c, r.run, summary));
+      }
       if (!r.board_log.empty()) quadfx::sim::write_file_atomic(out_dir + "/board.log", r.board_log);
     }
     if (json) {

@@ -317,7 +317,7 @@ HilResult run_hil(const HilOptions& o) {
     // ---- physics and metrics, exactly as quadfx-sim run
     world.apply(act.actuation);
     world.step();
-    recorder.add(world.truth(), commands, tel.telemetry);
+    recorder.add(world.truth(), commands, tel.telemetry, act.mode);
     if (recorder.should_stop()) break;
   }
   res.board_counters = act.counters;

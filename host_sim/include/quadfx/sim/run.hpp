@@ -11,6 +11,7 @@
 #include "quadfx/link/protocol.hpp"
 #include "quadfx/sim/controllers.hpp"
 #include "quadfx/sim/metrics.hpp"
+#include "quadfx/sim/replay.hpp"
 #include "quadfx/sim/world.hpp"
 
 namespace quadfx::sim {
@@ -25,6 +26,7 @@ struct RunConfig {
   MetricsConfig metrics{};
   bool stop_on_fall = true;
   bool record = true;  // keep the time series
+  double replay_fps = 0.0;  // > 0: record a replay at this frame rate (replay.hpp; must divide the control rate)
 };
 
 /// One row of the time series (one control step).
@@ -56,6 +58,7 @@ struct RunResult {
   bool estimates_friction = false;  // the controller has a friction estimate (adaptive):
                                     // summary.friction_estimate_* are its figures
   link::StatusCounters supervisor_counters{};  // the control loop's (board's) counters at the end
+  ReplayTrack replay;  // config.replay_fps > 0: the replay frames (encode_replay)
 };
 
 /// Validates the config (throws std::invalid_argument naming the problem) and runs it: the
@@ -75,8 +78,9 @@ class EpisodeRecorder {
   /// from the freshly reset world. `config` and `result` must outlive the recorder.
   EpisodeRecorder(const RunConfig& config, const World& world, RunResult& result);
   /// After World::step(): the truth, the commands the period ran under and the controller's
-  /// telemetry of that period.
-  void add(const GroundTruth& truth, const fw::Commands& commands, const fw::Telemetry& telemetry);
+  /// telemetry of that period, and (for the replay) the supervisor's mode in it.
+  void add(const GroundTruth& truth, const fw::Commands& commands, const fw::Telemetry& telemetry,
+           link::SafetyMode mode = link::SafetyMode::Run);
   /// The episode should end here (stop_on_fall and the robot has fallen).
   bool should_stop() const noexcept { return config_->stop_on_fall && metrics_.fallen(); }
   /// Summary, simulated time, physics steps and wall time into the result.
