@@ -160,6 +160,7 @@ int view_main(const ViewOptions& o) {
   for (std::size_t i = 0; i < o.runs.size(); ++i) {
     namespace fs = std::filesystem;
     const fs::path run(o.runs[i]);
+    if (!fs::exists(run)) throw std::invalid_argument(run.string() + ": no such run folder or replay file");
     const fs::path file = fs::is_directory(run) ? run / kReplayFileName : run;
     if (!fs::is_regular_file(file)) {
       throw std::invalid_argument(file.string() + ": no replay (write one with quadfx-sim run --out DIR --replay)");

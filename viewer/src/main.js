@@ -61,10 +61,10 @@ function addRun(label, source, bytes) {
     <div class="meta"></div>
     <div class="view"><canvas class="view3d"></canvas><div class="hud"></div></div>
     <div class="panels">
-      <canvas class="plot" data-plot="speed"></canvas>
-      <canvas class="plot" data-plot="height"></canvas>
-      <canvas class="plot" data-plot="friction"></canvas>
-      <canvas class="plot" data-plot="gait"></canvas>
+      <div class="plotbox"><canvas class="plot" data-plot="speed"></canvas></div>
+      <div class="plotbox"><canvas class="plot" data-plot="height"></canvas></div>
+      <div class="plotbox"><canvas class="plot" data-plot="friction"></canvas></div>
+      <div class="plotbox"><canvas class="plot" data-plot="gait"></canvas></div>
     </div>`;
   section.querySelector('h2').textContent = label;
   section.querySelector('.meta').textContent =
@@ -92,7 +92,7 @@ function addRun(label, source, bytes) {
       { values: offset.map((o) => nominal + o), colour: '#555', label: 'nominal + CoM cmd', dash: [4, 3] },
     ],
     friction: [
-      { values: replay.column('friction_estimate'), colour: '#d62728', label: 'estimate' },
+      { values: replay.column('friction_estimate'), colour: '#d62728', label: s.friction_estimate_mean === null ? 'no estimate' : 'estimate' },
       { values: replay.column('effective_mu_true'), colour: '#555', label: 'true', dash: [4, 3] },
     ],
   };
