@@ -18,5 +18,8 @@ fi
 # The paper's low-friction case: ground mu 0.05 against a foot of 1.0, averaged as PhysX does
 # (effective 0.525), trot at 1.5 m/s.
 build/host/bin/quadfx-sim run --controller "${controller}" --gait trot --vx 1.5 --freq 3 \
-  --mu 0.05 --combine average --seconds 20 --seed 1 --out "${out}" --plot "$@"
+  --mu 0.05 --combine average --seconds 20 --seed 1 --out "${out}" --plot --replay "$@"
+# The replay in the 3D viewer as one self-contained page (no network needed to open it).
+build/host/bin/quadfx-sim view "${out}" --html "${out}/viewer.html" >/dev/null
 echo "demo: outputs in ${out}/"
+echo "demo: 3D replay: open ${out}/viewer.html in a browser, or serve it with: build/host/bin/quadfx-sim view ${out}"

@@ -12,9 +12,16 @@ packages=(
   gnuplot-nox python3-matplotlib python3-numpy
   parallel
   clang libclang-rt-14-dev
+  chromium fonts-liberation  # the viewer's browser test (headless) and its page's text
 )
 if [[ "${1:-}" != "--no-torch" ]]; then
   packages+=(libtorch-dev libopenblas0-pthread python3-torch)  # python3-torch: codegen/import (for /usr/bin/python3)
+fi
+
+# The viewer (viewer/) needs node and npm: Debian's unless a node with npm is already there
+# (a NodeSource nodejs carries its own npm, which Debian's npm package would conflict with).
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
 fi
 
 missing=()
@@ -26,12 +33,14 @@ done
 
 if ((${#missing[@]} == 0)); then
   echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
+else
+  echo "install-deps: installing ${missing[*]}"
+  SUDO=""
+  if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-echo "install-deps: installing ${missing[*]}"
-SUDO=""
-if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# The viewer's npm packages, as pinned in viewer/package-lock.json (npm ci, only when missing).
+"$(dirname "$0")/../viewer/build.sh" --deps-only

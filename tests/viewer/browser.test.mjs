@@ -6,19 +6,15 @@
 import test, { after, before } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn, execFileSync } from 'node:child_process';
-import { mkdtempSync, readFileSync, rmSync, writeFileSync, mkdirSync, copyFileSync } from 'node:fs';
-import { createRequire } from 'node:module';
+import { mkdtempSync, readFileSync, writeFileSync, mkdirSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { decodePng, differingPixels, pixelsNot } from './png.mjs';
-
-const require = createRequire(new URL('../../viewer/package.json', import.meta.url));
-const { chromium } = require('playwright-core');
+import { launch, openViewer } from './chromium.mjs';
 
 const SIM = process.env.QUADFX_SIM;
 const RUNS = (process.env.QUADFX_VIEWER_RUNS || '').split(':').filter(Boolean);
 const OUT = process.env.QUADFX_VIEWER_OUT || mkdtempSync(join(tmpdir(), 'quadfx-viewer-'));
-const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
 const OPEN_BUDGET_MS = 2000;
 mkdirSync(OUT, { recursive: true });
 
@@ -38,7 +34,6 @@ function readCsv(path) {
 }
 
 let server; let browser; let page; let url;
-const userData = mkdtempSync(join(tmpdir(), 'quadfx-chromium-'));
 
 before(async () => {
   assert.ok(SIM && RUNS.length === 2, 'QUADFX_SIM and QUADFX_VIEWER_RUNS=dirA:dirB are needed');
@@ -53,12 +48,7 @@ before(async () => {
     });
     server.on('exit', (code) => reject(new Error(`quadfx-sim view exited ${code}: ${text}`)));
   });
-  browser = await chromium.launch({
-    executablePath: CHROMIUM,
-    headless: true,
-    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'],
-  });
+  browser = await launch();
   page = await browser.newPage({ viewport: { width: 1400, height: 860 } });
   page.on('pageerror', (e) => console.log(`# page error: ${e.message}`));
 });
@@ -66,7 +56,6 @@ before(async () => {
 after(async () => {
   if (browser) await browser.close();
   if (server) server.kill('SIGTERM');
-  rmSync(userData, { recursive: true, force: true });
 });
 
 async function canvasShot(index) {
@@ -78,14 +67,8 @@ async function canvasShot(index) {
 // From navigation to the first frame of both runs drawn: in a fresh browser (its first WebGL
 // page: the GPU process and the software rasteriser start too) and opened again.
 test('the page opens on two runs within the budget', async () => {
-  const open = async () => {
-    const t0 = Date.now();
-    await page.goto(url);
-    await page.waitForFunction(() => window.quadfxViewer && window.quadfxViewer.ready, null, { timeout: 15000 });
-    return { wall_ms: Date.now() - t0, page_ms: Math.round(await page.evaluate(() => window.quadfxViewer.openMs)) };
-  };
-  const first = await open();
-  const again = await open();
+  const first = await openViewer(page, url);
+  const again = await openViewer(page, url);
   console.log(`# open: first ${first.wall_ms} ms (page clock ${first.page_ms} ms), again ${again.wall_ms} ms (${again.page_ms} ms)`);
   writeFileSync(join(OUT, 'open_time.json'), JSON.stringify({ first, again }) + '\n');
   assert.deepEqual(await page.evaluate(() => window.quadfxViewer.errors), []);
@@ -162,8 +145,7 @@ async function openBroken(name, bytes, expect) {
   const res = execFileSync(SIM, ['view', dir, '--html', html], { stdio: ['ignore', 'pipe', 'pipe'] });
   assert.match(res.toString(), /wrote/);
   const p = await browser.newPage({ viewport: { width: 1000, height: 600 } });
-  await p.goto(`file://${html}`);
-  await p.waitForFunction(() => window.quadfxViewer && window.quadfxViewer.ready, null, { timeout: 15000 });
+  await openViewer(p, `file://${html}`);
   const errors = await p.evaluate(() => window.quadfxViewer.errors);
   const shown = await p.locator('#error').isVisible();
   const text = await p.locator('#error').innerText();

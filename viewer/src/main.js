@@ -169,6 +169,7 @@ function wire() {
     drawAll();
   });
   $('#speed').addEventListener('change', (e) => { state.speed = Number(e.target.value); });
+  $('#camera').addEventListener('change', (e) => { for (const r of state.runs) r.view.setCameraMode(e.target.value); drawAll(); });
   $('#scrub').addEventListener('input', (e) => { state.playing = false; setTime(Number(e.target.value)); });
   document.addEventListener('keydown', (e) => {
     if (e.target.tagName === 'INPUT' && e.target.type !== 'range') return;
@@ -224,6 +225,7 @@ window.quadfxViewer = {
   state() {
     return state.runs.map((r) => ({ label: r.label, ...r.view.drawnPose() }));
   },
+  setCameraMode(m) { $('#camera').value = m; for (const r of state.runs) r.view.setCameraMode(m); drawAll(); },
   setRobotVisible(v) { for (const r of state.runs) { r.view.setRobotVisible(v); r.view.render(); } },
   /** The 3D canvases' rectangles on the page (CSS pixels). */
   /** WebGL programs compiled so far (the opening time is mostly their compilation). */

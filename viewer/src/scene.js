@@ -2,7 +2,7 @@
 // coloured by slip, the base's trail against the commanded path, a chase camera.
 import {
   AmbientLight, BoxGeometry, BufferAttribute, BufferGeometry, CircleGeometry, Color, CylinderGeometry,
-  DirectionalLight, GridHelper, Group, Line, LineBasicMaterial, LineSegments,
+  DirectionalLight, Group, Line, LineBasicMaterial, LineSegments,
   Mesh, Vector2, MeshLambertMaterial, PerspectiveCamera, PlaneGeometry, Quaternion, Scene, SphereGeometry, Vector3,
   WebGLRenderer,
 } from 'three';
@@ -45,7 +45,7 @@ export class RunView {
     this.context = canvas.getContext('2d');
     this.scene = new Scene();
     this.scene.background = new Color(BACKGROUND);
-    this.camera = new PerspectiveCamera(45, 1, 0.02, 200);
+    this.camera = new PerspectiveCamera(45, 1, 0.05, 80);
     this.camera.up.set(0, 0, 1);
     this.scene.add(new AmbientLight(0xffffff, 1.4));
     const sun = new DirectionalLight(0xffffff, 1.6);
@@ -60,7 +60,7 @@ export class RunView {
     const p0 = replay.basePose(0).pos;
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.target.set(p0[0], p0[1], p0[2]);
-    this.camera.position.set(p0[0] - 1.1, p0[1] - 1.5, p0[2] + 0.8);
+    this.camera.position.set(p0[0] - 1.5, p0[1] - 2.0, p0[2] + 1.0);
     this.controls.update();
     this.followed = new Vector3(p0[0], p0[1], p0[2]);
     this.frame = -1;
@@ -81,7 +81,10 @@ export class RunView {
     const m = 3;
     this.bounds = { x0: Math.floor(xmin - m), x1: Math.ceil(xmax + m), y0: Math.floor(ymin - m), y1: Math.ceil(ymax + m) };
     const { x0, x1, y0, y1 } = this.bounds;
-    this.floorMaterial = new MeshLambertMaterial({ color: new Color(...frictionColour(r.floor.effective_mu)) });
+    // The floor and its patches are pushed back in depth so that the grid, footprints and paths
+    // a few millimetres above them win even with a 16-bit depth buffer.
+    const behind = (material, steps) => Object.assign(material, { polygonOffset: true, polygonOffsetFactor: steps, polygonOffsetUnits: 4 * steps });
+    this.floorMaterial = behind(new MeshLambertMaterial({ color: new Color(...frictionColour(r.floor.effective_mu)) }), 4);
     const floor = new Mesh(new PlaneGeometry(x1 - x0, y1 - y0), this.floorMaterial);
     floor.position.set((x0 + x1) / 2, (y0 + y1) / 2, 0);
     this.scene.add(floor);
@@ -89,15 +92,19 @@ export class RunView {
       const a = Math.max(p.x_min_m, x0);
       const b = Math.min(p.x_max_m, x1);
       if (!(b > a)) continue;
-      const patch = new Mesh(new PlaneGeometry(b - a, y1 - y0), new MeshLambertMaterial({ color: new Color(...frictionColour(p.effective_mu)) }));
+      const patch = new Mesh(new PlaneGeometry(b - a, y1 - y0), behind(new MeshLambertMaterial({ color: new Color(...frictionColour(p.effective_mu)) }), 2));
       patch.position.set((a + b) / 2, (y0 + y1) / 2, 0.0008);
       this.scene.add(patch);
     }
-    const size = Math.max(x1 - x0, y1 - y0);
-    const grid = new GridHelper(size, size, 0x7d8f80, 0x7d8f80);
-    grid.rotation.x = Math.PI / 2;
-    grid.position.set((x0 + x1) / 2, (y0 + y1) / 2, 0.0015);
-    this.scene.add(grid);
+    // A 1 m grid of 1 m segments: long lines that run behind the camera are lost by some
+    // software rasterisers' clipping.
+    const seg = [];
+    for (let x = x0; x <= x1; ++x) for (let y = y0; y < y1; ++y) seg.push(x, y, 0.0015, x, y + 1, 0.0015);
+    for (let y = y0; y <= y1; ++y) for (let x = x0; x < x1; ++x) seg.push(x, y, 0.0015, x + 1, y, 0.0015);
+    const grid = new BufferGeometry();
+    grid.setAttribute('position', new BufferAttribute(new Float32Array(seg), 3));
+    grid.setAttribute('color', new BufferAttribute(new Float32Array(seg.length).fill(0.5), 3));
+    this.scene.add(new LineSegments(grid, new LineBasicMaterial({ vertexColors: true })));
   }
 
   buildRobot() {
@@ -238,6 +245,14 @@ export class RunView {
       return [v.x, v.y, v.z];
     });
     return { frame: this.frame, t_s: this.replay.time(this.frame), base: [p.x, p.y, p.z], quat: [q.w, q.x, q.y, q.z], feet, footprints: this.printsShown };
+  }
+
+  /** 'chase': behind and beside the robot; 'top': 16 m above it, the paths and the drift in view. */
+  setCameraMode(mode) {
+    const t = this.controls.target;
+    if (mode === 'top') this.camera.position.set(t.x, t.y - 0.01, t.z + 16);
+    else this.camera.position.set(t.x - 1.5, t.y - 2.0, t.z + 0.75);
+    this.controls.update();
   }
 
   setRobotVisible(visible) {
