@@ -130,11 +130,19 @@ nlohmann::json make_row(const std::vector<std::string>& args, const CommonOption
   return {{"cell", id}, {"command", sw::command_line(sw::self_exe(), args)}, {"summary", s}};
 }
 
-nlohmann::json run_cell(const std::vector<std::string>& args) {
+// replays_dir non-empty: the cell's replay too, as replays_dir/<replay_file_name(cell)>.
+nlohmann::json run_cell(const std::vector<std::string>& args, const std::string& replays_dir = {}) {
   CommonOptions o;
   parse_cell(args, o);
   o.cfg.record = false;
-  return make_row(args, o, quadfx::sim::run_episode(o.cfg));
+  if (!replays_dir.empty()) o.cfg.replay_fps = quadfx::sim::kReplayDefaultFps;
+  const quadfx::sim::RunResult r = quadfx::sim::run_episode(o.cfg);
+  nlohmann::json row = make_row(args, o, r);
+  if (!replays_dir.empty()) {
+    quadfx::sim::write_file_atomic(replays_dir + "/" + quadfx::sim::replay_file_name(row["cell"].get<std::string>()),
+                                   quadfx::sim::encode_replay(o.cfg, r, row["summary"]));
+  }
+  return row;
 }
 
 // `run ... --row`: the cell's row on one line (what a job of `sweep --emit-jobs` prints).
@@ -205,7 +213,7 @@ nlohmann::json grid_from_flags(const GridFlags& g) {
 }
 
 int cmd_sweep(const std::string& grid_file, const GridFlags& flags, const std::string& out, int jobs,
-              const std::string& emit_dir, const std::string& sim_path, bool quiet) {
+              const std::string& emit_dir, const std::string& sim_path, bool quiet, const std::string& replays_dir) {
   namespace sw = quadfx::sim::sweep;
   if (!grid_file.empty() && flags.any()) throw std::invalid_argument("give a grid file or axis flags, not both");
   if (grid_file.empty() && !flags.any()) throw std::invalid_argument("give a grid file (GRID) or axis flags (--gait, --vx, ...)");
@@ -214,6 +222,7 @@ int cmd_sweep(const std::string& grid_file, const GridFlags& flags, const std::s
     CommonOptions o;
     parse_cell(args, o);
   };
+  if (!replays_dir.empty() && !emit_dir.empty()) throw std::invalid_argument("--replays writes the replays of cells run here: not with --emit-jobs");
   if (!emit_dir.empty()) {
     sw::emit_jobs(grid, emit_dir, sim_path.empty() ? sw::self_exe() : sim_path, out, check);
     return 0;
@@ -223,7 +232,10 @@ int cmd_sweep(const std::string& grid_file, const GridFlags& flags, const std::s
   so.out = out;
   so.jobs = jobs;
   so.quiet = quiet;
-  const int failed = sw::run_local(grid, so, check, run_cell);
+  if (!replays_dir.empty()) std::filesystem::create_directories(replays_dir);
+  const int failed = sw::run_local(grid, so, check, [&replays_dir](const std::vector<std::string>& args) {
+    return run_cell(args, replays_dir);
+  });
   return failed == 0 ? 0 : 3;
 }
 
@@ -471,6 +483,9 @@ int main(int argc, char** argv) {
                                              "instead of running");
   sweep->add_option("--sim-path", sim_path, "with --emit-jobs: the quadfx-sim path the commands use (default: this one)");
   sweep->add_flag("--quiet", sweep_quiet, "no progress lines");
+  std::string sweep_replays;
+  sweep->add_option("--replays", sweep_replays, "also write each cell's replay (50 frames/s) into this folder, one "
+                                                "<cell>.qfxr per cell run (quadfx-sim view)");
   for (auto [flag, list, help] : std::initializer_list<std::tuple<const char*, std::vector<std::string>*, const char*>>{
            {"--gait", &gf.gait, "gaits, comma-separated"}, {"--vx", &gf.vx, "speeds, m/s"},
            {"--freq", &gf.freq, "gait frequencies, Hz, or auto"}, {"--mu", &gf.mu, "ground coefficients"},
@@ -519,7 +534,7 @@ int main(int argc, char** argv) {
     }
     if (*bench) return cmd_bench(bench_opts, bench_seconds);
     if (*view) return quadfx::sim::view_main(view_opts);
-    if (*sweep) return cmd_sweep(grid_file, gf, sweep_out, sweep_jobs, emit_dir, sim_path, sweep_quiet);
+    if (*sweep) return cmd_sweep(grid_file, gf, sweep_out, sweep_jobs, emit_dir, sim_path, sweep_quiet, sweep_replays);
     if (*list) {
       for (const auto& e : quadfx::sim::controller_registry()) std::printf("%-12s %s\n", e.name.c_str(), e.description.c_str());
       return 0;

@@ -2,6 +2,7 @@
 #include "quadfx/sim/replay.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
@@ -168,6 +169,23 @@ std::string encode_replay(const RunConfig& c, const RunResult& r, const nlohmann
     put_u32(out, bits);
   }
   return out;
+}
+
+std::string replay_file_name(const std::string& cell) {
+  std::string name;
+  for (char ch : cell.substr(0, 160)) {
+    const bool keep = (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '.' ||
+                      ch == '-' || ch == '_';
+    name.push_back(keep ? ch : '_');
+  }
+  std::uint64_t hash = 0xcbf29ce484222325ull;  // FNV-1a, 64 bits
+  for (char ch : cell) {
+    hash ^= static_cast<unsigned char>(ch);
+    hash *= 0x100000001b3ull;
+  }
+  char hex[20];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash));
+  return name + "_" + hex + ".qfxr";
 }
 
 std::string check_replay_prefix(const std::string& bytes) {

@@ -53,3 +53,9 @@ foreach(_case
   set_tests_properties(viewer.cli_${_name} PROPERTIES LABELS functional PASS_REGULAR_EXPRESSION "${_expect}.*exit=2")
 endforeach()
 set_tests_properties(viewer.cli_view_labels PROPERTIES FIXTURES_REQUIRED viewer_runs)
+
+# A sweep writes one replay per cell (--replays DIR), each one the page can open.
+add_test(NAME viewer.sweep_replays
+  COMMAND sh -c "d=$1; rm -rf \"$d\" && \"$0\" sweep --gait trot --vx 0.5,0.8 --controller reference --seed 1 --seconds 1 --skip 0.5 --jobs 1 --quiet --out \"$d/rows.jsonl\" --replays \"$d/replays\" && n=$(ls \"$d/replays\" | grep -c '[.]qfxr$') && test \"$n\" -eq 2 && \"$0\" view \"$d\"/replays/*.qfxr --html \"$d/page.html\" 2>\"$d/view.err\" && ! grep . \"$d/view.err\" && echo \"2 replays, page written\""
+          ${_sim} ${CMAKE_CURRENT_BINARY_DIR}/sweep)
+set_tests_properties(viewer.sweep_replays PROPERTIES LABELS functional PASS_REGULAR_EXPRESSION "2 replays, page written")

@@ -108,7 +108,7 @@ test('scrubbing to t puts the robot at the recorded pose', async () => {
   for (const [i, dir] of RUNS.entries()) {
     const rep = readReplay(join(dir, 'replay.qfxr'));
     const csv = readCsv(join(dir, 'timeseries.csv'));
-    for (const t of [0.5, 1.38, 2.9, rep.frames / rep.header.fps - 0.01]) {
+    for (const t of [0.5, 1.38, 2.9, (rep.frames - 1) / rep.header.fps - 0.01, (rep.frames - 1) / rep.header.fps]) {
       await page.evaluate((x) => window.quadfxViewer.setTime(x), t);
       const drawn = (await page.evaluate(() => window.quadfxViewer.state()))[i];
       const k = Math.floor(t * rep.header.fps + 1e-6);

@@ -130,3 +130,15 @@ TEST(Replay, PageEmbedsEachReplayAsBase64AtTheMarker) {
   EXPECT_THROW(qs::viewer_page("<p>no marker</p>", {}), std::invalid_argument);
   EXPECT_THROW(qs::viewer_page("<!--QUADFX_REPLAYS--><!--QUADFX_REPLAYS-->", {}), std::invalid_argument);
 }
+
+TEST(Replay, SweepCellFileNamesAreSafeAndDistinct) {
+  const std::string a = qs::replay_file_name("--gait trot --vx 0.5 --patch 1:2:0.05 --seed 1");
+  const std::string b = qs::replay_file_name("--gait trot --vx 0.5 --patch 1:2:0.05 --seed 2");
+  EXPECT_EQ(a.substr(0, 42), "--gait_trot_--vx_0.5_--patch_1_2_0.05_--se");
+  EXPECT_NE(a, b);
+  EXPECT_EQ(a.size(), std::string("--gait trot --vx 0.5 --patch 1:2:0.05 --seed 1").size() + 1 + 16 + 5);
+  EXPECT_EQ(a.find('/'), std::string::npos);
+  const std::string long_cell(400, 'x');
+  EXPECT_EQ(qs::replay_file_name(long_cell).size(), 160u + 1 + 16 + 5);
+  EXPECT_EQ(qs::replay_file_name("a/b"), qs::replay_file_name("a/b"));
+}

@@ -73,6 +73,11 @@ void append_replay_frame(ReplayTrack& track, const GroundTruth& truth, const fw:
 /// frames.
 std::string encode_replay(const RunConfig& config, const RunResult& result, const nlohmann::json& summary);
 
+/// The file name of a sweep cell's replay (`quadfx-sim sweep --replays DIR`): the cell's run
+/// arguments with every character but letters, digits, '.', '-' and '_' made '_' (cut to 160
+/// characters), then 16 hex digits of the full text's FNV-1a hash, then ".qfxr".
+std::string replay_file_name(const std::string& cell);
+
 /// Checks the fixed prefix of a replay file's bytes (magic, version, header length, size) and
 /// returns what is wrong ("truncated: 1000 frames of 55 channels need 220,040 bytes, the file
 /// has 8,192"), or an empty string. The JSON header is read by the viewer.
