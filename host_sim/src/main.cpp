@@ -17,6 +17,7 @@
 #include "quadfx/sim/cli_options.hpp"
 #include "quadfx/sim/controllers.hpp"
 #include "quadfx/sim/loop_bridge.hpp"
+#include "quadfx/sim/replay.hpp"
 #include "quadfx/sim/run.hpp"
 #include "sweep.hpp"
 
@@ -129,11 +130,19 @@ nlohmann::json make_row(const std::vector<std::string>& args, const CommonOption
   return {{"cell", id}, {"command", sw::command_line(sw::self_exe(), args)}, {"summary", s}};
 }
 
-nlohmann::json run_cell(const std::vector<std::string>& args) {
+// replays_dir non-empty: the cell's replay too, as replays_dir/<replay_file_name(cell)>.
+nlohmann::json run_cell(const std::vector<std::string>& args, const std::string& replays_dir = {}) {
   CommonOptions o;
   parse_cell(args, o);
   o.cfg.record = false;
-  return make_row(args, o, quadfx::sim::run_episode(o.cfg));
+  if (!replays_dir.empty()) o.cfg.replay_fps = quadfx::sim::kReplayDefaultFps;
+  const quadfx::sim::RunResult r = quadfx::sim::run_episode(o.cfg);
+  nlohmann::json row = make_row(args, o, r);
+  if (!replays_dir.empty()) {
+    quadfx::sim::write_file_atomic(replays_dir + "/" + quadfx::sim::replay_file_name(row["cell"].get<std::string>()),
+                                   quadfx::sim::encode_replay(o.cfg, r, row["summary"]));
+  }
+  return row;
 }
 
 // `run ... --row`: the cell's row on one line (what a job of `sweep --emit-jobs` prints).
@@ -204,7 +213,7 @@ nlohmann::json grid_from_flags(const GridFlags& g) {
 }
 
 int cmd_sweep(const std::string& grid_file, const GridFlags& flags, const std::string& out, int jobs,
-              const std::string& emit_dir, const std::string& sim_path, bool quiet) {
+              const std::string& emit_dir, const std::string& sim_path, bool quiet, const std::string& replays_dir) {
   namespace sw = quadfx::sim::sweep;
   if (!grid_file.empty() && flags.any()) throw std::invalid_argument("give a grid file or axis flags, not both");
   if (grid_file.empty() && !flags.any()) throw std::invalid_argument("give a grid file (GRID) or axis flags (--gait, --vx, ...)");
@@ -213,6 +222,7 @@ int cmd_sweep(const std::string& grid_file, const GridFlags& flags, const std::s
     CommonOptions o;
     parse_cell(args, o);
   };
+  if (!replays_dir.empty() && !emit_dir.empty()) throw std::invalid_argument("--replays writes the replays of cells run here: not with --emit-jobs");
   if (!emit_dir.empty()) {
     sw::emit_jobs(grid, emit_dir, sim_path.empty() ? sw::self_exe() : sim_path, out, check);
     return 0;
@@ -222,7 +232,10 @@ int cmd_sweep(const std::string& grid_file, const GridFlags& flags, const std::s
   so.out = out;
   so.jobs = jobs;
   so.quiet = quiet;
-  const int failed = sw::run_local(grid, so, check, run_cell);
+  if (!replays_dir.empty()) std::filesystem::create_directories(replays_dir);
+  const int failed = sw::run_local(grid, so, check, [&replays_dir](const std::vector<std::string>& args) {
+    return run_cell(args, replays_dir);
+  });
   return failed == 0 ? 0 : 3;
 }
 
@@ -258,6 +271,8 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, const quadf
             bool json, int seeds) {
   finish_common(o);
   if (plot && out_dir.empty()) throw std::invalid_argument("--plot needs --out DIR");
+  if (o.cfg.replay_fps > 0.0 && out_dir.empty()) throw std::invalid_argument("--replay needs --out DIR");
+  if (o.cfg.replay_fps > 0.0) quadfx::sim::replay_stride(o.cfg.replay_fps, o.cfg.world.dt_s);  // throws a bad rate
   if (seeds < 1 || seeds > 1000) throw std::invalid_argument("--seeds must be 1 .. 1000 (got " + std::to_string(seeds) + ")");
   if (seeds > 1 && !randomised(o.cfg.world.randomisation)) {
     std::cerr << "quadfx-sim run: --seeds " << seeds << " without randomisation: the " << seeds
@@ -315,6 +330,9 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, const quadf
     quadfx::sim::write_file_atomic(out_dir + "/timeseries.csv", quadfx::sim::timeseries_csv(r));
     quadfx::sim::write_file_atomic(out_dir + "/summary.json", quadfx::sim::summary_text(summary));
     if (plot) quadfx::sim::write_plots(out_dir, o.cfg, r, plot_options);
+    if (o.cfg.replay_fps > 0.0) {
+      quadfx::sim::write_file_atomic(out_dir + "/" + quadfx::sim::kReplayFileName, quadfx::sim::encode_replay(o.cfg, r, summary));
+    }
   }
   if (json) {
     std::cout << quadfx::sim::summary_text(summary);
@@ -330,7 +348,9 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, const quadf
     }
     if (!out_dir.empty()) {
       std::cout << "  wrote            " << out_dir << "/timeseries.csv, summary.json"
-                << (plot ? ", com_height.png, speed.png, foot_slip.png, friction.png, heading.png, gait.png" : "") << "\n";
+                << (plot ? ", com_height.png, speed.png, foot_slip.png, friction.png, heading.png, gait.png" : "")
+                << (o.cfg.replay_fps > 0.0 ? std::string(", ") + quadfx::sim::kReplayFileName + " (quadfx-sim view " + out_dir + ")" : "")
+                << "\n";
     }
   }
   return 0;
@@ -428,6 +448,18 @@ int main(int argc, char** argv) {
                   "T0:T1: the gait diagram's window, s (default: 2 s around the first floor switch or patch, else the "
                   "2 s after --skip)");
   run->add_flag("--json", json, "print the summary JSON on stdout instead of the table");
+  bool replay = false;
+  double replay_fps = quadfx::sim::kReplayDefaultFps;
+  run->add_flag("--replay", replay, "write --out/replay.qfxr for the 3D viewer (quadfx-sim view DIR; viewer/README.md)");
+  run->add_option("--replay-fps", replay_fps, "replay frames per second (divides the control rate)")->capture_default_str();
+
+  quadfx::sim::ViewOptions view_opts;
+  CLI::App* view = app.add_subcommand("view", "show runs' replays in the 3D viewer: served on 127.0.0.1 (address printed) "
+                                              "or written as one self-contained HTML file (--html)");
+  view->add_option("DIR", view_opts.runs, "run folders with replay.qfxr (or .qfxr files), 1 - 4, side by side")->required();
+  view->add_option("--html", view_opts.html_out, "write the page (viewer + replays, no network needed) to this file instead of serving it");
+  view->add_option("--port", view_opts.port, "port on 127.0.0.1 (0: a free one)")->capture_default_str();
+  view->add_option("--label", view_opts.labels, "a label per run (default: the folder names)")->delimiter(',');
 
   CommonOptions bench_opts;
   double bench_seconds = 20.0;
@@ -451,6 +483,9 @@ int main(int argc, char** argv) {
                                              "instead of running");
   sweep->add_option("--sim-path", sim_path, "with --emit-jobs: the quadfx-sim path the commands use (default: this one)");
   sweep->add_flag("--quiet", sweep_quiet, "no progress lines");
+  std::string sweep_replays;
+  sweep->add_option("--replays", sweep_replays, "also write each cell's replay (50 frames/s) into this folder, one "
+                                                "<cell>.qfxr per cell run (quadfx-sim view)");
   for (auto [flag, list, help] : std::initializer_list<std::tuple<const char*, std::vector<std::string>*, const char*>>{
            {"--gait", &gf.gait, "gaits, comma-separated"}, {"--vx", &gf.vx, "speeds, m/s"},
            {"--freq", &gf.freq, "gait frequencies, Hz, or auto"}, {"--mu", &gf.mu, "ground coefficients"},
@@ -499,10 +534,13 @@ int main(int argc, char** argv) {
         plot_options.gait_t0_s = w[0];
         plot_options.gait_t1_s = w[1];
       }
+      if (replay) run_opts.cfg.replay_fps = replay_fps;
+      if (!replay && run->count("--replay-fps") > 0) throw std::invalid_argument("--replay-fps needs --replay");
       return cmd_run(run_opts, out_dir, plot, plot_options, json, seeds);
     }
     if (*bench) return cmd_bench(bench_opts, bench_seconds);
-    if (*sweep) return cmd_sweep(grid_file, gf, sweep_out, sweep_jobs, emit_dir, sim_path, sweep_quiet);
+    if (*view) return quadfx::sim::view_main(view_opts);
+    if (*sweep) return cmd_sweep(grid_file, gf, sweep_out, sweep_jobs, emit_dir, sim_path, sweep_quiet, sweep_replays);
     if (*list) {
       for (const auto& e : quadfx::sim::controller_registry()) std::printf("%-12s %s\n", e.name.c_str(), e.description.c_str());
       return 0;
