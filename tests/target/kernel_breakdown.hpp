@@ -82,7 +82,7 @@ struct DenseData {
   static constexpr int kWBits = sizeof(W) == 1 ? 7 : 14;  // a quarter of the range
   alignas(8) W row_major[D::kIn * D::kOut];
   alignas(8) W packed[D::kPackedWeights];
-  std::int32_t bias[D::kOut];
+  typename D::Bias bias[D::kOut];
   kern::Requant rq[D::kOut];
   std::int64_t acc[D::kOut];
   alignas(8) kern::q15_t x[D::kIn];
@@ -141,7 +141,7 @@ struct LstmData {
   static constexpr int kWBits = sizeof(W) == 1 ? 7 : 14;
   alignas(8) W wih[L::InputDense::kPackedWeights];
   alignas(8) W whh[L::RecurrentDense::kPackedWeights];
-  std::int32_t bias[L::kGates];
+  std::int64_t bias[L::kGates];  // Dense::Bias of the gate projections
   kern::Requant rq_ih[L::kGates], rq_hh[L::kGates];
   alignas(8) kern::q15_t x[L::kIn];
   alignas(8) kern::q15_t gx[L::kGates];

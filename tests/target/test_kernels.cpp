@@ -159,7 +159,7 @@ QFX_TEST(mve_elu_equals_scalar_on_every_input) {
 QFX_TEST(mve_lstm_cell_equals_scalar) {
   using L = quadfx::kern::Lstm<12, 16, std::int16_t>;
   alignas(8) static std::int16_t wih[L::InputDense::kPackedWeights], whh[L::RecurrentDense::kPackedWeights];
-  static std::int32_t bias[L::kGates];
+  static std::int64_t bias[L::kGates];
   static quadfx::kern::Requant rq[L::kGates];
   alignas(8) static quadfx::kern::q15_t x[12];
   static L::State s0, s1;
