@@ -33,8 +33,10 @@ struct Rng {
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     return z ^ (z >> 31);
   }
-  std::int64_t range(std::int64_t lo, std::int64_t hi) {  // inclusive
-    return lo + static_cast<std::int64_t>(next() % static_cast<std::uint64_t>(hi - lo + 1));
+  std::int64_t range(std::int64_t lo, std::int64_t hi) {  // inclusive; in unsigned arithmetic, so
+    // that a span of 2^63 or more (the bias bounds +-2^62) does not overflow
+    const std::uint64_t span = static_cast<std::uint64_t>(hi) - static_cast<std::uint64_t>(lo) + 1u;
+    return static_cast<std::int64_t>(static_cast<std::uint64_t>(lo) + next() % span);
   }
 };
 
