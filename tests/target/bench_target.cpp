@@ -25,7 +25,7 @@ using namespace quadfx::kern;
 
 namespace {
 
-constexpr int kReps = 8;
+using qfx_breakdown::kReps;  // regions per measurement
 
 std::uint32_t g_lcg = 12345u;
 std::uint32_t next_u32() noexcept {
@@ -33,24 +33,8 @@ std::uint32_t next_u32() noexcept {
   return g_lcg;
 }
 
-template <typename F>
-double instructions_per_call(F&& f) noexcept {
-  using quadfx::hal::counter_elapsed;
-  using quadfx::hal::counter_now;
-  f();  // warm up (and page in nothing: QEMU has no caches, but keep it symmetric)
-  std::uint32_t t0 = counter_now();
-  for (int r = 0; r < kReps; ++r) __asm__ volatile("" ::: "memory");
-  std::uint32_t t1 = counter_now();
-  const std::uint32_t empty = counter_elapsed(t0, t1);
-  t0 = counter_now();
-  for (int r = 0; r < kReps; ++r) {
-    f();
-    __asm__ volatile("" ::: "memory");
-  }
-  t1 = counter_now();
-  const std::uint32_t ticks = counter_elapsed(t0, t1) - empty;
-  return qfx_icount::instructions(qfx_breakdown::calibration(), static_cast<double>(ticks)) / kReps;
-}
+// Instructions per call of f: the breakdown's measurement (kernel_breakdown.hpp).
+using qfx_breakdown::instructions_per_call;
 
 template <typename WeightT, int In, int Out>
 struct DenseBench {
