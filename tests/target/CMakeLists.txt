@@ -14,22 +14,21 @@ quadfx_add_target_test(quadfx-target-selftest TEST_NAME target.selftest TIMEOUT 
 set(_big_ram ON)
 if(DEFINED QUADFX_BOARD_RAM_BYTES AND QUADFX_BOARD_RAM_BYTES LESS 1048576)
   set(_big_ram OFF)
-  message(STATUS "target.kernels, target.bench: not built for ${QUADFX_BOARD} (${QUADFX_BOARD_RAM_BYTES} bytes of RAM)")
+  message(STATUS "target.kernels(_small), target.bench(_small): not built for ${QUADFX_BOARD} (${QUADFX_BOARD_RAM_BYTES} bytes of RAM)")
 endif()
 
-# Kernels: the host's golden vectors bit-exact on the board, DSP path == portable path.
+# Kernels: the host's golden vectors bit-exact on the board, DSP path == portable path; the same
+# on the size-optimised kernels (QUADFX_KERNELS_SMALL: looped instead of fully unrolled int16
+# chunks).
 if(_big_ram)
   quadfx_add_firmware(quadfx-target-kernels SOURCES test_kernels.cpp LIBS quadfx::kernels)
   target_include_directories(quadfx-target-kernels PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
   quadfx_add_target_test(quadfx-target-kernels TEST_NAME target.kernels TIMEOUT 300)
+  quadfx_add_firmware(quadfx-target-kernels-small SOURCES test_kernels.cpp LIBS quadfx::kernels)
+  target_include_directories(quadfx-target-kernels-small PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
+  target_compile_definitions(quadfx-target-kernels-small PRIVATE QUADFX_KERNELS_SMALL)
+  quadfx_add_target_test(quadfx-target-kernels-small TEST_NAME target.kernels_small TIMEOUT 300)
 endif()
-
-# The same on the size-optimised kernels (QUADFX_KERNELS_SMALL: looped instead of fully unrolled
-# int16 chunks), and their instruction counts.
-quadfx_add_firmware(quadfx-target-kernels-small SOURCES test_kernels.cpp LIBS quadfx::kernels)
-target_include_directories(quadfx-target-kernels-small PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
-target_compile_definitions(quadfx-target-kernels-small PRIVATE QUADFX_KERNELS_SMALL)
-quadfx_add_target_test(quadfx-target-kernels-small TEST_NAME target.kernels_small TIMEOUT 300)
 
 # The failure paths of the infrastructure itself.
 quadfx_add_firmware(quadfx-target-canary-fail SOURCES canary_fail.cpp)
