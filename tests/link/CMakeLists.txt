@@ -10,6 +10,13 @@ if(CMAKE_CROSSCOMPILING)
     # Profiling build: per-stage instruction counts of a policy tick (prints figures).
     quadfx_add_firmware(quadfx-profile SOURCES target_profile.cpp LIBS quadfx::app)
     target_include_directories(quadfx-profile PRIVATE ${PROJECT_SOURCE_DIR}/tests/target)
+    # The per-layer breakdown keeps seeded copies of every layer in RAM (about 260 KB): only on
+    # boards with that much (the stm32f405 has 128 KiB; the same core runs it on mps2-an386).
+    if(DEFINED QUADFX_BOARD_RAM_BYTES AND QUADFX_BOARD_RAM_BYTES LESS 1048576)
+      target_compile_definitions(quadfx-profile PRIVATE QUADFX_PROFILE_BREAKDOWN=0)
+    else()
+      target_compile_definitions(quadfx-profile PRIVATE QUADFX_PROFILE_BREAKDOWN=1)
+    endif()
     quadfx_add_target_test(quadfx-profile TEST_NAME target.profile_stages ICOUNT_SHIFT 2 TIMEOUT 300)
   endif()
   return()

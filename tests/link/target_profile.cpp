@@ -299,7 +299,7 @@ QFX_TEST(per_stage_instruction_counts_policy_tick) {
   QFX_CHECK(stack > 256);  // the paint reached the profile's frames
 }
 
-#if QUADFX_DEPLOYED_TRAINED
+#if QUADFX_DEPLOYED_TRAINED && QUADFX_PROFILE_BREAKDOWN
 // The shipped networks layer by layer (types from the generated headers; the activation
 // formats are those of policy.cpp's Model::forward).
 QFX_TEST(per_layer_breakdown_of_the_networks) {
