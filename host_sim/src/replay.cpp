@@ -46,12 +46,7 @@ std::uint32_t get_u32(const std::string& in, std::size_t at) {
   return v;
 }
 
-// Floats as the decimal a person typed (0.08, not 0.07999999821186066).
-double r6(float v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", static_cast<double>(v));
-  return std::strtod(buf, nullptr);
-}
+double r6(float v) { return typed_decimal(v); }  // run.hpp
 
 }  // namespace
 
@@ -129,22 +124,11 @@ std::string encode_replay(const RunConfig& c, const RunResult& r, const nlohmann
                 {"thigh_radius_m", r6(c.world.limbs.thigh_radius_m)},
                 {"calf_radius_m", r6(c.world.limbs.calf_radius_m)},
                 {"nominal_base_height_m", r6(robot.nominal_base_height_m)}};
-  nlohmann::json patches = nlohmann::json::array();
-  for (const FrictionPatch& p : c.world.patches) {
-    patches.push_back({{"x_min_m", r6(p.x_min_m)},
-                       {"x_max_m", r6(p.x_max_m)},
-                       {"ground_mu", r6(p.mu)},
-                       {"effective_mu", r6(combine_mu(c.world.combine, p.mu))}});
-  }
-  nlohmann::json switches = nlohmann::json::array();
-  for (const FrictionSwitch& w : c.world.switches) {
-    switches.push_back({{"t_s", w.t_s}, {"ground_mu", r6(w.mu)}, {"effective_mu", r6(combine_mu(c.world.combine, w.mu))}});
-  }
   h["floor"] = {{"ground_mu", r6(c.world.mu)},
                 {"effective_mu", r6(combine_mu(c.world.combine, c.world.mu))},
                 {"combine", to_string(c.world.combine)},
-                {"patches", patches},
-                {"switches", switches}};
+                {"patches", friction_patches_json(c.world)},
+                {"switches", friction_switches_json(c.world)}};
   h["run"] = {{"controller", summary.is_object() ? summary.value("controller", c.controller) : c.controller},
               {"gait", gait_name(c.commands.gait)},
               {"seconds", c.seconds},

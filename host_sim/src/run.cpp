@@ -60,13 +60,34 @@ std::string validate(const RunConfig& c) {
 
 // run_episode, EpisodeRecorder: episode.cpp.
 
-namespace {
-// Floats as the decimal a person typed (0.08, not 0.07999999821186066).
-double r6(float v) {
+double typed_decimal(float v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", static_cast<double>(v));
   return std::strtod(buf, nullptr);
 }
+
+nlohmann::json friction_patches_json(const WorldConfig& w) {
+  nlohmann::json patches = nlohmann::json::array();
+  for (const FrictionPatch& p : w.patches) {
+    patches.push_back({{"x_min_m", typed_decimal(p.x_min_m)},
+                       {"x_max_m", typed_decimal(p.x_max_m)},
+                       {"ground_mu", typed_decimal(p.mu)},
+                       {"effective_mu", typed_decimal(combine_mu(w.combine, p.mu))}});
+  }
+  return patches;
+}
+
+nlohmann::json friction_switches_json(const WorldConfig& w) {
+  nlohmann::json switches = nlohmann::json::array();
+  for (const FrictionSwitch& f : w.switches) {
+    switches.push_back({{"t_s", f.t_s}, {"ground_mu", typed_decimal(f.mu)},
+                        {"effective_mu", typed_decimal(combine_mu(w.combine, f.mu))}});
+  }
+  return switches;
+}
+
+namespace {
+double r6(float v) { return typed_decimal(v); }
 }  // namespace
 
 nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
@@ -129,19 +150,8 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   j["ground_mu"] = r6(c.world.mu);
   j["foot_mu"] = r6(kFootMaterialMu);
   j["combine"] = to_string(c.world.combine);
-  nlohmann::json patches = nlohmann::json::array();
-  for (const FrictionPatch& p : c.world.patches) {
-    patches.push_back({{"x_min_m", r6(p.x_min_m)},
-                       {"x_max_m", r6(p.x_max_m)},
-                       {"ground_mu", r6(p.mu)},
-                       {"effective_mu", r6(combine_mu(c.world.combine, p.mu))}});
-  }
-  j["patches"] = patches;
-  nlohmann::json switches = nlohmann::json::array();
-  for (const FrictionSwitch& w : c.world.switches) {
-    switches.push_back({{"t_s", w.t_s}, {"ground_mu", r6(w.mu)}, {"effective_mu", r6(combine_mu(c.world.combine, w.mu))}});
-  }
-  j["switches"] = switches;
+  j["patches"] = friction_patches_json(c.world);
+  j["switches"] = friction_switches_json(c.world);
   j["seconds"] = c.seconds;
   j["simulated_s"] = r.simulated_s;
   j["evaluated_s"] = s.evaluated_s;

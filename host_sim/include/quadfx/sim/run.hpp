@@ -101,6 +101,12 @@ std::string validate(const RunConfig& config);
 /// metrics window) and "decision_com_height_offset_m_mean" (the CoM height offset the decision
 /// layer chose, mean over the window) -- null for the others.
 nlohmann::json summary_json(const RunConfig& config, const RunResult& result);
+/// A float as the decimal a person typed (0.08, not 0.07999999821186066): 6 significant digits.
+double typed_decimal(float v);
+/// The world's friction patches and timed switches, as summary.json and the replay header hold
+/// them: ground and effective coefficient of each.
+nlohmann::json friction_patches_json(const WorldConfig& world);
+nlohmann::json friction_switches_json(const WorldConfig& world);
 /// A summary as summary.json holds it: the world-frame figures a person checks first
 /// (progress, heading drift, lateral drift), then every other key in name order; indented.
 std::string summary_text(const nlohmann::json& summary);
