@@ -24,8 +24,9 @@
 #              QUADFX_FINAL1, QUADFX_FINAL2, QUADFX_FINAL3 (7400, 7700, 8125: where the all-gaits
 #              stage raises the velocity and CoM weights, then rewards the shaped command),
 #              QUADFX_FINAL_ITERATIONS (default 9225: end of the all-gaits stage),
-#              QUADFX_HEADING1 (default 9925: end of the heading stage's part with the hold on),
-#              QUADFX_HEADING_ITERATIONS (default 10725: end of the heading stage, the committed
+#              QUADFX_HEADING1, QUADFX_HEADING2, QUADFX_HEADING3 (9925, 10725, 11350: where the
+#              heading stage turns the hold off, raises the yaw-rate reward, turns the hold on),
+#              QUADFX_HEADING_ITERATIONS (default 11950: end of the heading stage, the committed
 #              policy),
 #              QUADFX_FALL_PENALTY (default 20: reward -P on a fall in the two slippery-trot stages),
 #              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
@@ -128,19 +129,23 @@ if [[ $smoke == 0 ]]; then
   policy_stage "$run/com" "${QUADFX_FINAL_ITERATIONS:-9225}" "${final[@]}" --reward-weight com_height=-160 \
     --reward-weight planar_velocity=0.8 --velocity-target shaped --export-dir "$run/com-policy"
   # The heading stage, a new run from the all-gaits policy: a reward on the heading error the
-  # controller keeps (the commanded yaw rate integrated against the gyro's), a sharper velocity
+  # controller keeps (the commanded yaw rate integrated against the heading rate from the IMU), a sharper velocity
   # kernel, straight-line commands on 40 % of draws, and the left-right mirror loss (the robot
   # and its gaits are symmetric; the policy before it turned left under a zero command and hardly
   # right under a negative one). The entropy bonus is cut to 0.002: at 0.01 the action noise grew
-  # from 0.52 to 0.64 in 300 iterations and falls with it. Its first 700 iterations ran with
-  # PolicyCore's heading hold in the loop (--heading-gain 1); the rest without it, as the board
-  # runs the policy: on top of the reference gait's own heading term the hold integrates the
-  # error twice and spun the robot on mu 0.2 (docs/decisions).
+  # from 0.52 to 0.64 in 300 iterations and falls with it. Its first 700 iterations run with
+  # PolicyCore's heading hold in the loop (--heading-gain 1), the next 800 without it; then 625
+  # with the yaw-rate reward at 0.8 and its kernel widened to 0.1 (rad/s)^2 (a trot swings the
+  # instantaneous rate by +-0.3 - 0.5 rad/s; at 0.3 / 0.05 the policy turned at 0.5 - 0.7 of
+  # the command), and the last 600 with the hold in the loop again, as the board runs it.
   heading=("${final[@]}" --reward-weight com_height=-160 --reward-weight planar_velocity=0.8 --velocity-target shaped
            --reward-weight heading=0.5 --vel-sigma 0.1 --straight-share 0.4 --mirror-weight 1.0 --entropy-coef 0.002
            --init-from "$run/com-policy/policy.safetensors" --critic-warmup 30)
   policy_stage "$run/heading" "${QUADFX_HEADING1:-9925}" "${heading[@]}" --heading-gain 1.0 --no-export
-  policy_stage "$run/heading" "${QUADFX_HEADING_ITERATIONS:-10725}" "${heading[@]}" \
+  policy_stage "$run/heading" "${QUADFX_HEADING2:-10725}" "${heading[@]}" --no-export
+  yaw=(--reward-weight yaw_rate=0.8 --yaw-sigma 0.1)
+  policy_stage "$run/heading" "${QUADFX_HEADING3:-11350}" "${heading[@]}" "${yaw[@]}" --no-export
+  policy_stage "$run/heading" "${QUADFX_HEADING_ITERATIONS:-11950}" "${heading[@]}" "${yaw[@]}" --heading-gain 1.0 \
     --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)

@@ -313,6 +313,40 @@ TEST(PolicyCore, HeadingHoldReadsTheYawRateAboutTheWorldVertical) {
   EXPECT_NEAR(core.held_yaw_rate(), 2.0f * (-0.3f * Rates::kPolicyDt), 1e-5f);
 }
 
+TEST(PolicyCore, HeadingErrorFollowsTheEulerHeadingThroughATrotsRollAndPitch) {
+  // Roll and pitch oscillating a quarter period apart at a 2 Hz gait (phi = a sin wt, theta =
+  // a cos wt) with the heading psi = r t: the IMU's rates and gravity come from the ZYX Euler
+  // kinematics. The heading error, integrated every control period, must follow psi; the rate
+  // about the world vertical alone drifts by the mean of -phi_dot sin(theta), a^2 w / 2 =
+  // 0.016 rad/s here (0.08 rad in 5 s).
+  for (const float r : {0.0f, 0.3f, -0.3f}) {
+    PolicyConfig cfg;
+    cfg.heading_gain = 0.0f;
+    cfg.heading_error_max_rad = 10.0f;
+    PolicyCore core(kGo1, cfg);
+    float obs[kPolicyObsSize];
+    Actuation out;
+    Commands c;
+    c.wz_rad_s = r;  // commanded as followed: the error stays 0
+    const double a = 0.05, w = 2.0 * 3.14159265358979 * 2.0;
+    const int periods = static_cast<int>(5.0f / Rates::kControlDt);
+    for (int k = 0; k < periods; ++k) {
+      const double t = (k + 0.5) * Rates::kControlDt;  // mid-period rates
+      const double phi = a * std::sin(w * t), theta = a * std::cos(w * t);
+      const double phi_d = a * w * std::cos(w * t), theta_d = -a * w * std::sin(w * t), psi_d = r;
+      Sensors s = standing();
+      s.projected_gravity = {static_cast<float>(std::sin(theta)), static_cast<float>(-std::sin(phi) * std::cos(theta)),
+                             static_cast<float>(-std::cos(phi) * std::cos(theta))};
+      s.omega_body_rad_s = {static_cast<float>(phi_d - psi_d * std::sin(theta)),
+                            static_cast<float>(theta_d * std::cos(phi) + psi_d * std::sin(phi) * std::cos(theta)),
+                            static_cast<float>(-theta_d * std::sin(phi) + psi_d * std::cos(phi) * std::cos(theta))};
+      if (k % Rates::kDecimation == 0) core.prepare(s, c, obs);
+      else core.control_step(s, c, out);
+    }
+    EXPECT_NEAR(core.heading_error_rad(), 0.0f, 0.01f) << "r " << r;
+  }
+}
+
 TEST(PolicyCore, HeadingHoldOffPassesTheYawRateThrough) {
   PolicyConfig cfg;
   cfg.heading_gain = 0.0f;

@@ -37,6 +37,38 @@ void PolicyCore::estimator_input(const Sensors& sensors, const Commands& command
   build_estimator_input(*robot_, sensors, shaped(commands), ctx, input);
 }
 
+namespace {
+
+float heading_rate_rad_s(const Sensors& sensors) noexcept {
+  // The rate of the base's heading (its ZYX Euler yaw, the direction it points) from the IMU:
+  // psi_dot = (w_y sin(phi) + w_z cos(phi)) / cos(theta), and for the unit projected gravity g
+  // sin(phi) cos(theta) = -g_y, cos(phi) cos(theta) = -g_z, so psi_dot = -(w_y g_y + w_z g_z) /
+  // (g_y^2 + g_z^2). The rate about the world vertical (-w . g) differs from it by
+  // phi_dot sin(theta), which a trot's roll and pitch, oscillating out of phase, turn into a
+  // steady turn of the heading the vertical rate does not see (trot 1.0 m/s, mu 1.0: 0.25 rad
+  // in 12 s). Past 60 degrees of pitch, where Euler yaw is near its singularity, the vertical rate.
+  const auto& g = sensors.projected_gravity;
+  const auto& w = sensors.omega_body_rad_s;
+  const float g_sq = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+  const float cos_sq_pitch = g[1] * g[1] + g[2] * g[2];
+  if (g_sq > 0.25f && cos_sq_pitch > 0.25f * g_sq) return -(w[1] * g[1] + w[2] * g[2]) / cos_sq_pitch * std::sqrt(g_sq);
+  return g_sq > 0.25f ? -(w[0] * g[0] + w[1] * g[1] + w[2] * g[2]) / std::sqrt(g_sq) : w[2];
+}
+
+}  // namespace
+
+void PolicyCore::integrate_heading(const Sensors& sensors, const Commands& raw, float dt_s) noexcept {
+  // Every control period (prepare() and control_step()), so the gait's yaw oscillation, which
+  // one sample per policy period aliases into a bias, is integrated whole. Kept with the hold
+  // off too (the trainer's heading reward reads it).
+  const float yaw_rate = heading_rate_rad_s(sensors);
+  if (!std::isfinite(yaw_rate)) return;
+  const float wz_cmd = std::isfinite(raw.wz_rad_s) ? raw.wz_rad_s : 0.0f;
+  const float lim = config_.heading_error_max_rad;
+  const float e = heading_error_ + (wz_cmd - yaw_rate) * dt_s;
+  heading_error_ = e > lim ? lim : (e < -lim ? -lim : e);
+}
+
 void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
                          float obs[kPolicyObsSize]) noexcept {
   // Velocity command shaping, once per policy period. A non-finite command leaves the shaped
@@ -51,33 +83,19 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
     follow(shaped_v_.x, raw.vx_mps);
     follow(shaped_v_.y, raw.vy_mps);
   }
-  {
-    // Heading error: the commanded yaw rate integrated against the measured one (world z in
-    // the base frame is -g for the unit projected gravity g). Kept with the hold off too (the
-    // trainer's heading reward reads it); it changes the command only with heading_gain > 0.
-    const auto& g = sensors.projected_gravity;
-    const auto& w = sensors.omega_body_rad_s;
-    const float g_norm = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-    const float yaw_rate = g_norm > 0.5f ? -(w[0] * g[0] + w[1] * g[1] + w[2] * g[2]) / g_norm : w[2];
-    const float wz_cmd = std::isfinite(raw.wz_rad_s) ? raw.wz_rad_s : 0.0f;
-    if (std::isfinite(yaw_rate)) {
-      const float lim = config_.heading_error_max_rad;
-      float e = heading_error_ + (wz_cmd - yaw_rate) * Rates::kPolicyDt;
-      e = e > lim ? lim : (e < -lim ? -lim : e);
-      heading_error_ = e;
-    }
-    if (config_.heading_gain > 0.0f) {
-      const float wmax = config_.heading_wz_max_rad_s;
-      float wz = wz_cmd + config_.heading_gain * heading_error_;
-      held_wz_ = wz > wmax ? wmax : (wz < -wmax ? -wmax : wz);
-    }
-  }
-  const Commands commands = shaped(raw);
   // One policy period in all: whatever control_step() already advanced, the rest here (so a
   // caller that never calls control_step() gets the 50 Hz behaviour whatever the flag says).
   float dt = Rates::kPolicyDt - static_cast<float>(substeps_) * Rates::kControlDt;
   if (dt < Rates::kControlDt) dt = Rates::kControlDt;
   substeps_ = 0;
+  integrate_heading(sensors, raw, dt);
+  if (config_.heading_gain > 0.0f) {
+    const float wmax = config_.heading_wz_max_rad_s;
+    const float wz_cmd = std::isfinite(raw.wz_rad_s) ? raw.wz_rad_s : 0.0f;
+    const float wz = wz_cmd + config_.heading_gain * heading_error_;
+    held_wz_ = wz > wmax ? wmax : (wz < -wmax ? -wmax : wz);
+  }
+  const Commands commands = shaped(raw);
   // The estimator input of the next policy step averages the foot spread from here on (it
   // is built before prepare(): see estimator_input()).
   reference_.restart_spread_window();
@@ -108,6 +126,7 @@ void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept
 
 void PolicyCore::control_step(const Sensors& sensors, const Commands& commands,
                               Actuation& out) noexcept {
+  integrate_heading(sensors, commands, Rates::kControlDt);
   reference_.update(sensors, shaped(commands), Rates::kControlDt);
   ++substeps_;
   telemetry_.foot_phase = reference_.clock().foot_phase();

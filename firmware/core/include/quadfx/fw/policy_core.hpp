@@ -51,12 +51,14 @@ struct PolicyConfig {
   float command_accel_mps2 = 0.5f;
   /// Heading hold (legged_gym's heading command, on a yaw-rate command): the yaw-rate command
   /// the policy and the reference gait see is wz + heading_gain * (psi_ref - psi), where psi_ref
-  /// integrates the caller's wz and psi the IMU's yaw rate (-omega . g, world z in the base
-  /// frame), once per policy step; clipped to +-heading_wz_max_rad_s. psi_ref is held within
+  /// integrates the caller's wz and psi the heading's rate from the IMU (the ZYX Euler yaw
+  /// rate from the gyro and the projected gravity) every control period; the command is
+  /// updated once per policy step and clipped to +-heading_wz_max_rad_s. psi_ref is held within
   /// +-heading_error_max_rad of psi, so a robot that was spun round is not wound back a full turn.
-  /// 0: off (the caller's yaw rate passes through), as the shipped policy was trained; the
-  /// heading stage of host_sim/train/regenerate-weights.sh trains with it at 1 (/s).
-  float heading_gain = 0.0f;            // (rad/s) per rad
+  /// On at 1 /s, as the last stage of host_sim/train/regenerate-weights.sh trains the shipped
+  /// policy: a zero yaw command holds the heading and a nonzero one is followed on average
+  /// (the heading integrates it). 0: off (the caller's yaw rate passes through).
+  float heading_gain = 1.0f;            // (rad/s) per rad
   float heading_error_max_rad = 0.5f;
   float heading_wz_max_rad_s = 1.0f;
 };
@@ -111,6 +113,8 @@ class PolicyCore {
   PolicyConfig config_;
   ReferenceGait reference_;
   void compose(Actuation& out) noexcept;
+  /// heading_error_ += (wz - psi_dot) dt, held within +-heading_error_max_rad.
+  void integrate_heading(const Sensors& sensors, const Commands& raw, float dt_s) noexcept;
   /// `commands` with the shaped planar velocity in place of the caller's.
   Commands shaped(const Commands& commands) const noexcept;
 
