@@ -84,9 +84,12 @@ Sensors standing() {
 
 // The fake policies echo the commanded velocity: these tests take it unshaped (the shaping has
 // its own test, PolicyCore.VelocityCommandIsRateLimitedForEverythingDownstream).
+// The caller's commands as they are: no velocity ramp, no heading hold (a base that does not
+// turn under a yaw command would otherwise see the command grow with the heading error).
 PolicyConfig unshaped() {
   PolicyConfig cfg;
   cfg.command_accel_mps2 = 0.0f;
+  cfg.heading_gain = 0.0f;
   return cfg;
 }
 
