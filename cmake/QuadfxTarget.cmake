@@ -42,11 +42,6 @@ if(NOT CMAKE_CROSSCOMPILING)
 endif()
 
 find_program(QUADFX_QEMU_SYSTEM_ARM qemu-system-arm)
-# The target tests run in QEMU: without it a cross build would silently have none.
-if(NOT QUADFX_QEMU_SYSTEM_ARM)
-  message(FATAL_ERROR "qemu-system-arm not found: the target tests of this cross build run in it "
-                      "(scripts/install-deps.sh installs qemu-system-arm; or pass -DQUADFX_QEMU_SYSTEM_ARM=<path>)")
-endif()
 find_program(QUADFX_ARM_SIZE arm-none-eabi-size)
 find_program(QUADFX_ARM_NM arm-none-eabi-nm)
 find_program(QUADFX_ARM_OBJCOPY arm-none-eabi-objcopy)
@@ -70,7 +65,7 @@ function(quadfx_add_firmware name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   set_target_properties(${name} PROPERTIES SUFFIX ".elf")
-  target_link_libraries(${name} PRIVATE quadfx::hal quadfx_embedded_flags ${ARG_LIBS})
+  target_link_libraries(${name} PRIVATE quadfx::hal quadfx::embedded_flags ${ARG_LIBS})
   set(_wraps "")
   foreach(sym IN LISTS QUADFX_FORBIDDEN_SYMBOLS)
     list(APPEND _wraps "-Wl,--wrap=${sym}")
@@ -92,6 +87,11 @@ function(quadfx_add_firmware name)
 endfunction()
 
 function(quadfx_add_target_test name)
+  # The target tests run in QEMU: without it a cross build would silently have none.
+  if(NOT QUADFX_QEMU_SYSTEM_ARM)
+    message(FATAL_ERROR "qemu-system-arm not found: the target tests of this cross build run in it "
+                        "(scripts/install-deps.sh installs qemu-system-arm; or pass -DQUADFX_QEMU_SYSTEM_ARM=<path>)")
+  endif()
   cmake_parse_arguments(ARG "" "TIMEOUT;ICOUNT_SHIFT;TEST_NAME" "" ${ARGN})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)

@@ -32,19 +32,6 @@ target_link_libraries(quadfx_codegen_lib PUBLIC quadfx::modelio nlohmann_json::n
 add_executable(quadfx-codegen tools/main.cpp)
 target_link_libraries(quadfx-codegen PRIVATE quadfx::codegen CLI11::CLI11 quadfx_warnings)
 
-# quadfx_codegen_generate(<target> SPEC <spec.json> OUT_DIR <dir> [DEPENDS ...])
-# Runs quadfx-codegen at build time into OUT_DIR (never into weights/) and defines <target>,
-# a custom target producing OUT_DIR/<name>.cpp/.hpp/.report.{md,json}; NAME is the spec's name.
-function(quadfx_codegen_generate target)
-  cmake_parse_arguments(ARG "" "SPEC;OUT_DIR;NAME" "DEPENDS" ${ARGN})
-  set(outs ${ARG_OUT_DIR}/${ARG_NAME}.hpp ${ARG_OUT_DIR}/${ARG_NAME}.cpp
-           ${ARG_OUT_DIR}/${ARG_NAME}.report.md ${ARG_OUT_DIR}/${ARG_NAME}.report.json
-           ${ARG_OUT_DIR}/${ARG_NAME}.golden.hpp)
-  add_custom_command(OUTPUT ${outs}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${ARG_OUT_DIR}
-    COMMAND quadfx-codegen generate --out-dir ${ARG_OUT_DIR} ${ARG_SPEC}
-    DEPENDS quadfx-codegen ${ARG_SPEC} ${ARG_DEPENDS}
-    COMMENT "quadfx-codegen ${ARG_NAME}"
-    VERBATIM)
-  add_custom_target(${target} DEPENDS ${outs})
-endfunction()
+add_executable(quadfx::quadfx-codegen ALIAS quadfx-codegen)
+# quadfx_add_model(): generated models as a library, in this tree and for users of the package.
+include(QuadfxCodegen)

@@ -18,7 +18,7 @@ add_library(quadfx::sim ALIAS quadfx_sim)
 target_include_directories(quadfx_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(quadfx_sim SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(quadfx_sim
-  PUBLIC quadfx::fw_core quadfx::app nlohmann_json::nlohmann_json
+  PUBLIC quadfx::fw_core quadfx::app quadfx::weights nlohmann_json::nlohmann_json
   PRIVATE ${BULLET_LIBRARIES} CLI11::CLI11 quadfx_warnings)
 
 # Network controllers (src/controllers.cpp): `--float` runs codegen's FloatModel on the same

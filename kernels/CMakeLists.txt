@@ -1,5 +1,8 @@
-# Header-only fixed-point kernels (owned by the kernels work; see kernels/include/quadfx/kernels).
+# Header-only fixed-point kernels (see kernels/include/quadfx/kernels). Plain C++17: no Eigen,
+# no heap, no exceptions. Exported as quadfx::kernels.
 add_library(quadfx_kernels INTERFACE)
 add_library(quadfx::kernels ALIAS quadfx_kernels)
-target_include_directories(quadfx_kernels INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(quadfx_kernels INTERFACE quadfx_eigen)
+target_include_directories(quadfx_kernels INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_compile_features(quadfx_kernels INTERFACE cxx_std_17)
+set_target_properties(quadfx_kernels PROPERTIES EXPORT_NAME kernels)

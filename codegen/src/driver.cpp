@@ -77,18 +77,18 @@ std::vector<OutputFile> generate_model_files_from_bytes(const std::string& spec_
                 {"weights", digest_of(weights_path, weights_bytes)},
                 {"calibration", digest_of(calib_path, calib_bytes)}};
   std::vector<OutputFile> files;
-  files.push_back({spec.name + ".hpp", emit_model_header(q, fm.model(), in)});
-  files.push_back({spec.name + ".cpp", emit_model_source(q, fm.model(), in)});
+  files.push_back({generated_include_path(spec.name + ".hpp"), emit_model_header(q, fm.model(), in)});
+  files.push_back({generated_include_path(spec.name + ".cpp"), emit_model_source(q, fm.model(), in)});
   files.push_back({spec.name + ".report.md", report_markdown(q, fm.model(), ev, in)});
   files.push_back({spec.name + ".report.json", report_json(q, fm.model(), ev, in)});
-  files.push_back({spec.name + ".golden.hpp", emit_golden_header(q, ev, in)});
+  files.push_back({generated_include_path(spec.name + ".golden.hpp"), emit_golden_header(q, ev, in)});
   return files;
 }
 
 std::vector<OutputFile> generate_table_files(const std::string& table_path) {
   const auto bytes = read_file_bytes(table_path);
   const DecisionTable t = parse_decision_table_text(std::string(bytes.begin(), bytes.end()), table_path);
-  return {{t.name + ".hpp", emit_decision_table_header(t, digest_of(table_path, bytes))}};
+  return {{generated_include_path(t.name + ".hpp"), emit_decision_table_header(t, digest_of(table_path, bytes))}};
 }
 
 std::vector<OutputFile> generate_files(const std::string& path, const std::string& kind, const GenerateOptions& options) {
@@ -122,19 +122,26 @@ std::vector<std::string> write_all_outputs(const std::vector<OutputJob>& jobs) {
   auto discard = [&pending] {
     for (const auto& p : pending) std::remove(p.tmp.c_str());
   };
+  // Every path is checked before any folder or file is made.
+  for (const auto& job : jobs)
+    for (const auto& f : job.files) {
+      const std::string path = join(job.dir, f.name);
+      std::error_code ec;
+      const auto st = std::filesystem::symlink_status(path, ec);
+      if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+        fail(path, "exists and is not a regular file; nothing was written");
+    }
   try {
     for (const auto& job : jobs) {
-      if (!job.dir.empty()) {
-        std::error_code ec;
-        std::filesystem::create_directories(job.dir, ec);
-        if (ec) fail(job.dir, "cannot create output folder: " + ec.message());
-      }
       for (const auto& f : job.files) {
         const std::string path = join(job.dir, f.name);
-        std::error_code ec;
-        const auto st = std::filesystem::symlink_status(path, ec);
-        if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
-          fail(path, "exists and is not a regular file; nothing was written");
+        // The output folder and the include folder below it (kGeneratedIncludeDir).
+        const std::string folder = std::filesystem::path(path).parent_path().string();
+        if (!folder.empty()) {
+          std::error_code ec;
+          std::filesystem::create_directories(folder, ec);
+          if (ec) fail(folder, "cannot create output folder: " + ec.message());
+        }
         std::string old;
         if (read_existing(path, old) && old == f.content) continue;
         const std::string tmp = path + ".tmp." + std::to_string(::getpid());

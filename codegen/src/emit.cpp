@@ -236,7 +236,7 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
 std::string emit_model_source(const QuantModel& q, const ResolvedModel& m, const EmitInputs& inputs) {
   const std::string& name = q.name;
   std::string o = banner(inputs.digests);
-  o += "#include \"" + name + ".hpp\"\n\n";
+  o += "#include \"" + generated_include_path(name + ".hpp") + "\"\n\n";
   o += "namespace quadfx::weights::" + name + " {\n\nnamespace {\n\n";
   o += "static_assert(sizeof(kern::Requant) == 8, \"Requant layout differs from quadfx-codegen's: regenerate\");\n\n";
   auto emit_matrix = [&](const std::string& type, const std::string& prefix, const QuantMatrix& w, const std::vector<std::int32_t>* bias,

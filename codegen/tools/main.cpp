@@ -44,7 +44,7 @@ std::vector<int> parse_sizes(const std::string& text) {
 int main(int argc, char** argv) {
   CLI::App app{std::string("quadfx-codegen v") + kCodegenVersion +
                ": turns PyTorch-named safetensors weights, a model spec and a calibration set into static "
-               "fixed-point C++ (weights/generated/<name>.hpp/.cpp) and an accuracy report; also emits the "
+               "fixed-point C++ (<out>/quadfx/weights/<name>.hpp/.cpp) and an accuracy report; also emits the "
                "decision table header."};
   app.require_subcommand(1);
 

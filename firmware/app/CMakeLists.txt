@@ -2,19 +2,23 @@
 # built for the host (tests, HIL reference) and for the boards.
 add_library(quadfx_app STATIC src/safety.cpp src/control_loop.cpp)
 add_library(quadfx::app ALIAS quadfx_app)
-target_include_directories(quadfx_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(quadfx_app PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+set_target_properties(quadfx_app PROPERTIES EXPORT_NAME app)
 target_link_libraries(quadfx_app PUBLIC quadfx::link quadfx::fw_core
   PRIVATE quadfx_embedded_flags quadfx_warnings)
 
 # The board firmware ELF: the loop over the CMSDK UART0 (cross builds with a board).
-if(CMAKE_CROSSCOMPILING AND TARGET quadfx::drivers AND QUADFX_BOARD_LINKER_SCRIPT)
+# They run the shipped networks (quadfx::weights); quadfx/app/board_controller.hpp names them.
+if(CMAKE_CROSSCOMPILING AND QUADFX_BUILD_IMAGES AND TARGET quadfx_weights AND TARGET quadfx::drivers
+   AND QUADFX_BOARD_LINKER_SCRIPT)
   include(QuadfxTarget)
-  quadfx_add_firmware(quadfx-fw SOURCES board/main.cpp LIBS quadfx::app quadfx::drivers
+  quadfx_add_firmware(quadfx-fw SOURCES board/main.cpp LIBS quadfx::app quadfx::weights quadfx::drivers
     STACK_SIZE 16384)
   target_link_libraries(quadfx-fw PRIVATE quadfx_warnings)
   target_link_options(quadfx-fw PRIVATE -Wl,--print-memory-usage)
   # The same firmware with the reference gait alone (no network): a walking baseline for HIL.
-  quadfx_add_firmware(quadfx-fw-reference SOURCES board/main.cpp LIBS quadfx::app quadfx::drivers
+  quadfx_add_firmware(quadfx-fw-reference SOURCES board/main.cpp LIBS quadfx::app quadfx::weights quadfx::drivers
     STACK_SIZE 16384)
   target_compile_definitions(quadfx-fw-reference PRIVATE QUADFX_FW_REFERENCE=1)
   target_link_libraries(quadfx-fw-reference PRIVATE quadfx_warnings)

@@ -18,5 +18,5 @@ else()
   add_library(quadfx_board STATIC ${CMAKE_CURRENT_SOURCE_DIR}/host/board.cpp)
 endif()
 target_link_libraries(quadfx_board PUBLIC quadfx_hal_api
-  PRIVATE quadfx_hal_format quadfx_embedded_flags quadfx_warnings)
+  PRIVATE $<BUILD_INTERFACE:quadfx_hal_format> quadfx_embedded_flags quadfx_warnings)
 add_library(quadfx::hal ALIAS quadfx_board)

@@ -4,5 +4,7 @@ if(NOT CMAKE_CROSSCOMPILING)
 endif()
 add_library(quadfx_drivers STATIC src/cmsdk_uart.cpp)
 add_library(quadfx::drivers ALIAS quadfx_drivers)
-target_include_directories(quadfx_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(quadfx_drivers PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+set_target_properties(quadfx_drivers PROPERTIES EXPORT_NAME drivers)
 target_link_libraries(quadfx_drivers PRIVATE quadfx_embedded_flags quadfx_warnings)

@@ -7,7 +7,7 @@ RESULTS are rows files (JSON lines, optionally .gz) or folders holding them (eve
 *.jsonl.gz below), from `quadfx-sim sweep`, GNU parallel or Slurm tasks: they are merged by cell
 (the same cell twice is one row; two different rows for one cell are counted and the first is
 kept). Writes DIR/README.md, the PNGs, DIR/decision_table_{multiply,average}.json (derived from
-the Figure 7 grid) and, with --codegen, DIR/generated/<mode>/decision_table.hpp. Figures 5 and 6
+the Figure 7 grid) and, with --codegen, DIR/generated/<mode>/quadfx/weights/decision_table.hpp. Figures 5 and 6
 are time series: the report runs those few cells itself (`--sim`, given by quadfx-sim) unless
 --no-series. Uses the standard library and matplotlib.
 """
@@ -727,7 +727,7 @@ def main():
         if args.codegen:
             gen = os.path.join(args.out, "generated", mode)
             proc = subprocess.run([args.codegen, "generate", path, "-o", gen], capture_output=True, text=True)
-            text += (f"\n`quadfx-codegen generate` emitted `generated/{mode}/decision_table.hpp`.\n" if proc.returncode == 0
+            text += (f"\n`quadfx-codegen generate` emitted `generated/{mode}/quadfx/weights/decision_table.hpp`.\n" if proc.returncode == 0
                      else f"\nquadfx-codegen refused the table: {proc.stderr.strip()}\n")
         derived_text.append(text)
     f8 = []

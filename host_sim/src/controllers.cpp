@@ -11,18 +11,10 @@
 
 #include "quadfx/sim/stand_controller.hpp"
 
-#if __has_include("quadfx/fw/deployed_models.hpp")
+// The shipped trained networks (quadfx::weights); the example networks are kept for the tests
+// of the code generator and never stand in for them.
 #include "quadfx/fw/deployed_models.hpp"
-#endif
-// The network controllers run the trained networks only: with the example networks alone
-// (weights/generated/example_*.hpp, kept for the tests of the code generator and the loop)
-// `policy` and `adaptive` are an error that says so, never a silent stand-in.
-#if defined(QUADFX_DEPLOYED_AVAILABLE) && QUADFX_DEPLOYED_AVAILABLE && defined(QUADFX_DEPLOYED_TRAINED) && \
-    QUADFX_DEPLOYED_TRAINED
 #define QUADFX_SIM_HAVE_NETWORKS 1
-#else
-#define QUADFX_SIM_HAVE_NETWORKS 0
-#endif
 
 // codegen's FloatModel (host only) for --float; host_sim/CMakeLists.txt links it when built.
 #if defined(QUADFX_SIM_HAVE_FLOAT_MODEL) && QUADFX_SIM_HAVE_FLOAT_MODEL && QUADFX_SIM_HAVE_NETWORKS
@@ -372,10 +364,8 @@ std::unique_ptr<SimController> make_controller(const std::string& name, const Co
     why += "; the reference controller was not built (firmware/core has no reference_controller.hpp yet)";
   }
   if ((name == "policy" || name == "adaptive") && !has_network_controllers()) {
-    why += "; '" + name + "' needs the trained networks (weights/generated/policy.hpp and estimator.hpp, written by "
-           "host_sim/train/regenerate-weights.sh), and this build has " +
-           std::string(QUADFX_DEPLOYED_AVAILABLE ? "only the example networks, which never stand in for them"
-                                                 : "no generated networks");
+    why += "; '" + name + "' needs the trained networks (quadfx::weights: weights/generated/quadfx/weights/policy.hpp "
+           "and estimator.hpp, written by host_sim/train/regenerate-weights.sh)";
   }
   throw std::invalid_argument(why);
 }

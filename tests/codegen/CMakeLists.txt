@@ -4,8 +4,9 @@ if(CMAKE_CROSSCOMPILING)
   include(QuadfxTarget OPTIONAL)
   if(COMMAND quadfx_add_firmware AND TARGET quadfx::hal)
     # + the test models (GRU int16 / int8, 2-layer LSTM) committed under models/generated.
-    file(GLOB QUADFX_CODEGEN_TEST_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/generated/*.cpp)
-    quadfx_add_firmware(quadfx-target-generated SOURCES target_generated.cpp ${QUADFX_CODEGEN_TEST_MODEL_SOURCES} LIBS quadfx::weights)
+    file(GLOB QUADFX_CODEGEN_TEST_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/generated/quadfx/weights/*.cpp)
+    quadfx_add_firmware(quadfx-target-generated SOURCES target_generated.cpp ${QUADFX_CODEGEN_TEST_MODEL_SOURCES}
+                        LIBS quadfx_example_weights quadfx::weights)
     target_include_directories(quadfx-target-generated PRIVATE ${PROJECT_SOURCE_DIR}/tests/target
                                ${CMAKE_CURRENT_SOURCE_DIR}/models/generated)
     target_compile_definitions(quadfx-target-generated PRIVATE QUADFX_ICOUNT_SHIFT=0)
@@ -40,12 +41,12 @@ gtest_discover_tests(quadfx-test-codegen-malformed TEST_PREFIX "codegen." PROPER
 # The committed generated models against the golden vectors in their reports, and the test
 # models of tests/codegen/models (seeded GRU int16 / int8 and 2-layer LSTM, written by
 # `quadfx-codegen example`, generated into models/generated, compiled for host and target).
-file(GLOB QUADFX_CODEGEN_TEST_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/generated/*.cpp)
+file(GLOB QUADFX_CODEGEN_TEST_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/models/generated/quadfx/weights/*.cpp)
 add_library(quadfx_codegen_test_models STATIC ${QUADFX_CODEGEN_TEST_MODEL_SOURCES})
 target_include_directories(quadfx_codegen_test_models PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/models/generated)
 target_link_libraries(quadfx_codegen_test_models PUBLIC quadfx::kernels PRIVATE quadfx_embedded_flags)
 add_executable(quadfx-test-generated-models test_generated.cpp)
-target_link_libraries(quadfx-test-generated-models PRIVATE quadfx::weights quadfx_codegen_test_models nlohmann_json::nlohmann_json
+target_link_libraries(quadfx-test-generated-models PRIVATE quadfx_example_weights quadfx_codegen_test_models nlohmann_json::nlohmann_json
                       GTest::gtest_main)
 target_compile_definitions(quadfx-test-generated-models PRIVATE QUADFX_WEIGHTS_DIR="${QUADFX_WEIGHTS_DIR}")
 gtest_discover_tests(quadfx-test-generated-models TEST_PREFIX "codegen." PROPERTIES LABELS functional)

@@ -1,21 +1,21 @@
 // On the board (QEMU): the committed generated models reproduce, bit for bit, the golden
-// integers quadfx-codegen computed on the host (weights/generated/<name>.golden.hpp and the test
+// integers quadfx-codegen computed on the host (weights/generated/quadfx/weights/<name>.golden.hpp and the test
 // models' tests/codegen/models/generated: GRU int16, GRU int8 + head, 2-layer LSTM), the
 // recurrent state persists until reset(), the decision table is exact on its grid; and the
 // instructions per inference are printed (figures only: -icount, see tests/target/bench_target.cpp).
 #include <cstdint>
 
-#include "decision_table.hpp"
-#include "example_estimator.golden.hpp"
-#include "example_estimator.hpp"
-#include "example_gru.golden.hpp"
-#include "example_gru.hpp"
-#include "example_gru_i8.golden.hpp"
-#include "example_gru_i8.hpp"
-#include "example_lstm2.golden.hpp"
-#include "example_lstm2.hpp"
-#include "example_policy.golden.hpp"
-#include "example_policy.hpp"
+#include "quadfx/weights/decision_table.hpp"
+#include "quadfx/weights/example_estimator.golden.hpp"
+#include "quadfx/weights/example_estimator.hpp"
+#include "quadfx/weights/example_gru.golden.hpp"
+#include "quadfx/weights/example_gru.hpp"
+#include "quadfx/weights/example_gru_i8.golden.hpp"
+#include "quadfx/weights/example_gru_i8.hpp"
+#include "quadfx/weights/example_lstm2.golden.hpp"
+#include "quadfx/weights/example_lstm2.hpp"
+#include "quadfx/weights/example_policy.golden.hpp"
+#include "quadfx/weights/example_policy.hpp"
 #include "golden_sequence.hpp"
 #include "harness.hpp"
 #include "quadfx/hal/board.hpp"

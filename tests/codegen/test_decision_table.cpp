@@ -2,7 +2,7 @@
 #include <algorithm>
 #include <gtest/gtest.h>
 
-#include "decision_table.hpp"
+#include "quadfx/weights/decision_table.hpp"
 #include "quadfx/codegen/decision_table.hpp"
 #include "quadfx/codegen/error.hpp"
 

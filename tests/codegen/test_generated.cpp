@@ -6,14 +6,14 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "example_estimator.hpp"
-#include "example_gru.golden.hpp"
-#include "example_gru.hpp"
-#include "example_gru_i8.golden.hpp"
-#include "example_gru_i8.hpp"
-#include "example_lstm2.golden.hpp"
-#include "example_lstm2.hpp"
-#include "example_policy.hpp"
+#include "quadfx/weights/example_estimator.hpp"
+#include "quadfx/weights/example_gru.golden.hpp"
+#include "quadfx/weights/example_gru.hpp"
+#include "quadfx/weights/example_gru_i8.golden.hpp"
+#include "quadfx/weights/example_gru_i8.hpp"
+#include "quadfx/weights/example_lstm2.golden.hpp"
+#include "quadfx/weights/example_lstm2.hpp"
+#include "quadfx/weights/example_policy.hpp"
 #include "golden_sequence.hpp"
 
 namespace {

@@ -30,9 +30,11 @@ void spit(const fs::path& p, const std::string& s) {
   out << s;
 }
 
+// Every file below dir (the generated C++ is in quadfx/weights/), by path relative to dir.
 std::map<std::string, std::string> snapshot(const fs::path& dir) {
   std::map<std::string, std::string> m;
-  for (const auto& e : fs::directory_iterator(dir)) m[e.path().filename().string()] = slurp(e.path());
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) m[fs::relative(e.path(), dir).string()] = slurp(e.path());
   return m;
 }
 
@@ -57,7 +59,8 @@ class Malformed : public ::testing::Test {
     ASSERT_NE(::mkdtemp(tmpl), nullptr);
     dir_ = tmpl;
     out_ = dir_ / "out";
-    fs::create_directories(out_);
+    gen_ = out_ / "quadfx" / "weights";
+    fs::create_directories(gen_);
     qc::ExampleOptions o;
     o.name = "m";
     o.kind = "mlp";
@@ -68,8 +71,8 @@ class Malformed : public ::testing::Test {
     calib_ = dir_ / "m.calib.safetensors";
     spec_ = dir_ / "m.spec.json";
     // Previous outputs that a failed run must leave untouched.
-    spit(out_ / "m.hpp", "// previous m.hpp\n");
-    spit(out_ / "m.cpp", "// previous m.cpp\n");
+    spit(gen_ / "m.hpp", "// previous m.hpp\n");
+    spit(gen_ / "m.cpp", "// previous m.cpp\n");
     before_ = snapshot(out_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -117,7 +120,7 @@ class Malformed : public ::testing::Test {
     return out + h + data;
   }
 
-  fs::path dir_, out_, weights_, calib_, spec_;
+  fs::path dir_, out_, gen_, weights_, calib_, spec_;  // gen_: out_/quadfx/weights, the C++
   std::map<std::string, std::string> before_;
 };
 
@@ -127,8 +130,8 @@ TEST_F(Malformed, GoodInputGeneratesAndIsThenUpToDate) {
   const ToolRun r = run_codegen("generate -o '" + out_.string() + "' '" + spec_.string() + "'", dir_ / "log.txt");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_TRUE(fs::exists(out_ / "m.report.json"));
-  EXPECT_NE(slurp(out_ / "m.hpp"), before_["m.hpp"]);
-  for (const auto& e : fs::directory_iterator(out_)) EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+  EXPECT_NE(slurp(gen_ / "m.hpp"), before_["quadfx/weights/m.hpp"]);
+  for (const auto& e : fs::recursive_directory_iterator(out_)) EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
   const ToolRun c = run_codegen("generate --check -o '" + out_.string() + "' '" + spec_.string() + "'", dir_ / "log.txt");
   EXPECT_EQ(c.status, 0) << c.output;
   // Regenerating gives the same bytes.
@@ -136,10 +139,10 @@ TEST_F(Malformed, GoodInputGeneratesAndIsThenUpToDate) {
   ASSERT_EQ(run_codegen("generate -o '" + out_.string() + "' '" + spec_.string() + "'", dir_ / "log.txt").status, 0);
   EXPECT_EQ(snapshot(out_), gen1);
   // An edited generated file fails --check, naming it.
-  spit(out_ / "m.cpp", slurp(out_ / "m.cpp") + "// edited\n");
+  spit(gen_ / "m.cpp", slurp(gen_ / "m.cpp") + "// edited\n");
   const ToolRun d = run_codegen("generate --check -o '" + out_.string() + "' '" + spec_.string() + "'", dir_ / "log.txt");
   EXPECT_NE(d.status, 0);
-  EXPECT_NE(d.output.find((out_ / "m.cpp").string() + ": differs"), std::string::npos) << d.output;
+  EXPECT_NE(d.output.find((gen_ / "m.cpp").string() + ": differs"), std::string::npos) << d.output;
 }
 
 TEST_F(Malformed, TruncatedFile) {
@@ -357,19 +360,19 @@ TEST_F(Malformed, NewlinesInCommentsAndTensorNamesCannotInjectCode) {
   edit_spec("\"index\": 0", "\"weight\": \"actor.0.weight\\n#error injected\\\\\", \"bias\": \"actor.0.bias\"");
   expect_generated("'" + spec_.string() + "' '" + table.string() + "'");
   for (const char* f : {"t.hpp", "m.hpp", "m.cpp", "m.golden.hpp"}) {
-    const std::string text = slurp(out_ / f);
+    const std::string text = slurp(gen_ / f);
     EXPECT_EQ(text.find("\n#error injected"), std::string::npos) << f;
     EXPECT_EQ(text.find("\\\n"), std::string::npos) << f << ": a comment ending in a backslash continues onto the next line";
   }
-  EXPECT_NE(slurp(out_ / "t.hpp").find("// Table note: note\\x0a#error injected"), std::string::npos);
-  EXPECT_NE(slurp(out_ / "m.cpp").find("actor.0.weight\\x0a#error injected\\x5c"), std::string::npos);
+  EXPECT_NE(slurp(gen_ / "t.hpp").find("// Table note: note\\x0a#error injected"), std::string::npos);
+  EXPECT_NE(slurp(gen_ / "m.cpp").find("actor.0.weight\\x0a#error injected\\x5c"), std::string::npos);
 }
 
 TEST_F(Malformed, FailedLaterWriteLeavesNoPartialOutput) {
   fs::create_directories(out_ / "m.report.json");  // the 4th output cannot be replaced
   before_ = snapshot(out_);
   expect_rejected(out_ / "m.report.json", "", "exists and is not a regular file; nothing was written");
-  for (const auto& e : fs::directory_iterator(out_)) EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+  for (const auto& e : fs::recursive_directory_iterator(out_)) EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
 }
 
 TEST_F(Malformed, SubnormalWeightRowIsQuantisedAsZerosNotNaN) {
@@ -414,7 +417,7 @@ TEST_F(Malformed, KindIsReadFromTheContentNotTheName) {
   const fs::path table = dir_ / "table.spec.json";  // a table named like a spec
   spit(table, R"({"name": "t", "friction_axis": [0, 1], "speed_axis_mps": [0, 1], "com_height_offset_m": [[0, 0], [0, -0.1]]})");
   expect_generated("'" + table.string() + "'");
-  EXPECT_TRUE(fs::exists(out_ / "t.hpp"));
+  EXPECT_TRUE(fs::exists(gen_ / "t.hpp"));
   const fs::path neither = dir_ / "x.json";
   spit(neither, R"({"name": "x"})");
   expect_rejected(neither, "", "neither a model spec (field 'weights') nor a decision table", "'" + neither.string() + "'");
@@ -428,7 +431,7 @@ TEST_F(Malformed, BiasNullMeansNoBiasAndAnEmptyNameIsRefused) {
   w.erase("actor.2.bias");
   qc::write_safetensors(weights_.string(), w);
   expect_generated();
-  EXPECT_NE(slurp(out_ / "m.cpp").find("no bias (zeros)"), std::string::npos);
+  EXPECT_NE(slurp(gen_ / "m.cpp").find("no bias (zeros)"), std::string::npos);
   edit_spec("\"bias\": null", "\"bias\": \"\"");
   expect_rejected(spec_, "", "write \"bias\": null for a layer without bias");
 }

@@ -9,6 +9,6 @@ add_executable(quadfx_test_fw_core
   test_foothold_observation.cpp
   test_reference_policy.cpp
   test_controllers.cpp)
-target_link_libraries(quadfx_test_fw_core PRIVATE quadfx::fw_core GTest::gtest_main quadfx_warnings)
+target_link_libraries(quadfx_test_fw_core PRIVATE quadfx::fw_core quadfx::weights GTest::gtest_main quadfx_warnings)
 include(GoogleTest)
 gtest_discover_tests(quadfx_test_fw_core PROPERTIES LABELS unit)

@@ -1,5 +1,5 @@
 // PolicyController / AdaptiveController plumbing with fake network types that have the
-// generated models' interface (weights/generated/<name>.hpp).
+// generated models' interface (quadfx/weights/<name>.hpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -277,7 +277,6 @@ TEST(AdaptiveController, EstimatorInputCarriesCommandsAndLastAction) {
 namespace quadfx::fw {
 namespace {
 
-#if QUADFX_DEPLOYED_AVAILABLE
 TEST(DeployedControllers, GeneratedNetworksRunInTheLoop) {
   DeployedAdaptiveController ctl;
   ctl.reset(InferenceMode::FixedPoint);
@@ -307,7 +306,6 @@ TEST(DeployedControllers, GeneratedNetworksRunInTheLoop) {
   pol.step(standing(), c, out);
   EXPECT_EQ(pol.telemetry().policy_steps, 1u);
 }
-#endif
 
 }  // namespace
 }  // namespace quadfx::fw

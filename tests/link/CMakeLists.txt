@@ -8,7 +8,7 @@ if(CMAKE_CROSSCOMPILING)
       ${PROJECT_SOURCE_DIR}/tests/target)
     quadfx_add_target_test(quadfx-target-link TEST_NAME target.link TIMEOUT 120)
     # Profiling build: per-stage instruction counts of a policy tick (prints figures).
-    quadfx_add_firmware(quadfx-profile SOURCES target_profile.cpp LIBS quadfx::app)
+    quadfx_add_firmware(quadfx-profile SOURCES target_profile.cpp LIBS quadfx::app quadfx::weights)
     target_include_directories(quadfx-profile PRIVATE ${PROJECT_SOURCE_DIR}/tests/target)
     target_compile_definitions(quadfx-profile PRIVATE QUADFX_PROFILE_ICOUNT_SHIFT=2)
     quadfx_add_target_test(quadfx-profile TEST_NAME target.profile_stages ICOUNT_SHIFT 2 TIMEOUT 300)

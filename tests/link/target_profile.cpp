@@ -229,11 +229,7 @@ QFX_TEST(boot_self_test_matches_the_golden_vectors) {
   const app::SelfTestResult r = app::board_self_test();
   QFX_CHECK(r.policy_steps > 0 && r.estimator_steps > 0);
   QFX_CHECK_EQ(r.failures(), 0);
-#if QUADFX_DEPLOYED_TRAINED
   namespace pg = ::quadfx::weights::policy::golden;
-#else
-  namespace pg = ::quadfx::weights::example_policy::golden;
-#endif
   static std::int16_t wrong[pg::kSteps][Traits::Policy::kOutputSize];
   for (int s = 0; s < pg::kSteps; ++s)
     for (int i = 0; i < Traits::Policy::kOutputSize; ++i) wrong[s][i] = pg::kOutputQ[s][i];

@@ -15,12 +15,6 @@
 #include "quadfx/fw/robot.hpp"
 #include "quadfx/hal/board.hpp"
 
-// quadfx-fw runs the trained networks or nothing: without them the build stops here instead of
-// falling back to the example networks or the reference gait (quadfx-fw-reference is that).
-#if !defined(QUADFX_FW_REFERENCE) && !(QUADFX_HAVE_ADAPTIVE && QUADFX_DEPLOYED_TRAINED)
-#error "quadfx-fw: the trained networks are missing (weights/generated/policy.hpp, estimator.hpp, decision_table.hpp): regenerate them (scripts/regenerate-weights.sh, quadfx-codegen) or build quadfx-fw-reference"
-#endif
-
 namespace {
 
 namespace app = quadfx::app;

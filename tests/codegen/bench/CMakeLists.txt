@@ -18,14 +18,15 @@ foreach(entry IN LISTS BENCH_MODELS)
   list(GET f 1 kind)
   list(GET f 2 sizes)
   list(GET f 3 bits)
-  add_custom_command(OUTPUT ${BENCH_GEN}/${name}.hpp ${BENCH_GEN}/${name}.cpp ${BENCH_GEN}/${name}.report.md ${BENCH_GEN}/${name}.report.json
+  add_custom_command(OUTPUT ${BENCH_GEN}/quadfx/weights/${name}.hpp ${BENCH_GEN}/quadfx/weights/${name}.cpp
+                            ${BENCH_GEN}/${name}.report.md ${BENCH_GEN}/${name}.report.json
     COMMAND ${CMAKE_COMMAND} -E make_directory ${BENCH_DIR} ${BENCH_GEN}
     COMMAND quadfx-codegen example --out-dir ${BENCH_DIR} --name ${name} --kind ${kind} --sizes ${sizes} --weight-bits ${bits} --samples 64
     COMMAND quadfx-codegen generate --out-dir ${BENCH_GEN} ${BENCH_DIR}/${name}.spec.json
     DEPENDS quadfx-codegen
     COMMENT "quadfx-codegen ${name}"
     VERBATIM)
-  list(APPEND BENCH_SOURCES ${BENCH_GEN}/${name}.cpp)
+  list(APPEND BENCH_SOURCES ${BENCH_GEN}/quadfx/weights/${name}.cpp)
 endforeach()
 add_executable(quadfx-bench-models bench_models.cpp ${BENCH_SOURCES})
 target_include_directories(quadfx-bench-models PRIVATE ${BENCH_GEN})

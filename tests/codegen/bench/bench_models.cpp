@@ -6,12 +6,12 @@
 #include <string>
 #include <vector>
 
-#include "bench_lstm_i16.hpp"
-#include "bench_lstm_i8.hpp"
-#include "bench_small_i16.hpp"
-#include "bench_small_i8.hpp"
-#include "bench_wtw_i16.hpp"
-#include "bench_wtw_i8.hpp"
+#include "quadfx/weights/bench_lstm_i16.hpp"
+#include "quadfx/weights/bench_lstm_i8.hpp"
+#include "quadfx/weights/bench_small_i16.hpp"
+#include "quadfx/weights/bench_small_i8.hpp"
+#include "quadfx/weights/bench_wtw_i16.hpp"
+#include "quadfx/weights/bench_wtw_i8.hpp"
 #include "quadfx/codegen/example.hpp"
 #include "quadfx/codegen/float_model.hpp"
 #include "quadfx/codegen/safetensors.hpp"

@@ -21,13 +21,14 @@ add_custom_command(OUTPUT ${E2E_EXPORTS}
 
 set(E2E_SOURCES)
 foreach(m IN LISTS E2E_MODELS)
-  add_custom_command(OUTPUT ${E2E_GEN}/${m}.hpp ${E2E_GEN}/${m}.cpp ${E2E_GEN}/${m}.report.md ${E2E_GEN}/${m}.report.json
+  add_custom_command(OUTPUT ${E2E_GEN}/quadfx/weights/${m}.hpp ${E2E_GEN}/quadfx/weights/${m}.cpp
+                            ${E2E_GEN}/${m}.report.md ${E2E_GEN}/${m}.report.json
     COMMAND ${CMAKE_COMMAND} -E make_directory ${E2E_GEN}
     COMMAND quadfx-codegen generate --out-dir ${E2E_GEN} ${E2E_DIR}/${m}.spec.json
     DEPENDS quadfx-codegen ${E2E_DIR}/${m}.spec.json
     COMMENT "quadfx-codegen ${m}"
     VERBATIM)
-  list(APPEND E2E_SOURCES ${E2E_GEN}/${m}.cpp)
+  list(APPEND E2E_SOURCES ${E2E_GEN}/quadfx/weights/${m}.cpp)
 endforeach()
 
 add_executable(quadfx-test-codegen-e2e test_e2e.cpp ${E2E_SOURCES})

@@ -356,7 +356,7 @@ def main():
     with open(harness, "w") as f:
         f.write("#include <cstdio>\n#include <cstring>\n")
         for c in cases:
-            f.write(f'#include "{c[0]}.hpp"\n')
+            f.write(f'#include "quadfx/weights/{c[0]}.hpp"\n')
         f.write("""
 template <typename M, bool kRecurrent> struct State { struct type {}; };
 template <typename M> struct State<M, true> { using type = typename M::State; };
@@ -389,7 +389,7 @@ int main(int argc, char** argv) {
         f.write("    if (rc) return rc;\n  }\n  return 0;\n}\n")
     exe = os.path.join(work, "harness")
     # Two compiler processes (as a -j2 build), each a share of the sources, objects into work/.
-    sources = [harness] + [os.path.join(gen_dir, c[0] + ".cpp") for c in cases]
+    sources = [harness] + [os.path.join(gen_dir, "quadfx", "weights", c[0] + ".cpp") for c in cases]
     compilers = [subprocess.Popen([a.cxx, "-std=c++17", "-O1", "-I", gen_dir, "-I", a.include, "-c"] + sources[k::2],
                                   cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) for k in (0, 1)]
 

@@ -1,4 +1,5 @@
-// C++ emitter: a quantised model -> weights/generated/<name>.hpp and <name>.cpp.
+// C++ emitter: a quantised model -> quadfx/weights/<name>.hpp and <name>.cpp below the output
+// folder (weights/generated/quadfx/weights/ for the shipped networks).
 //
 // The header declares the model as a type: one kern::Dense / kern::Lstm alias per layer (sizes
 // and weight type as template arguments, chained by static_assert), a Model struct with the
@@ -18,6 +19,14 @@ namespace quadfx::codegen {
 
 /// Kernel API version the emitted code is written against (see the guard in the header).
 inline constexpr int kExpectedKernelsVersion = 1;
+
+/// The folder, below an output folder (which is the include root), that holds the generated C++
+/// of every model and table: model `name` is "quadfx/weights/<name>.hpp" (and .cpp,
+/// .golden.hpp), its symbols in namespace quadfx::weights::<name>. Reports stay in the output
+/// folder itself.
+inline constexpr const char* kGeneratedIncludeDir = "quadfx/weights";
+/// kGeneratedIncludeDir + "/" + file.
+inline std::string generated_include_path(const std::string& file) { return std::string(kGeneratedIncludeDir) + "/" + file; }
 
 /// Reorders a row-major [rows][cols] matrix into kern::Dense's packed layout (dense.hpp).
 std::vector<std::int32_t> pack_dense_weights(const std::vector<std::int32_t>& row_major, int rows, int cols, int bits);

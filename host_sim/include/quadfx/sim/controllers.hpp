@@ -98,7 +98,7 @@ std::string controller_names();
 /// True when the firmware's reference gait controller was available at build time.
 bool has_reference_controller() noexcept;
 /// True when the network controllers (`policy`, `adaptive`) are built: the trained networks
-/// are generated (weights/generated/policy.hpp, estimator.hpp). The example networks never
+/// are generated (weights/generated/quadfx/weights/policy.hpp, estimator.hpp). The example networks never
 /// stand in for them: without the trained ones, make_controller("policy") says what is missing.
 bool has_network_controllers() noexcept;
 /// True when `--float` can work in this build (codegen's FloatModel linked in).

@@ -1,15 +1,14 @@
 // The controllers the board firmware can run, shared with the host's shadow loop in
 // host-in-the-loop (so the two can be compared bit for bit given the same frames).
 //
-//   AdaptiveBoardController: fw::DeployedAdaptiveController (quadfx/fw/deployed_models.hpp:
-//     the trained networks; the seeded examples stand in for the host tests only: quadfx-fw
-//     does not build without the trained ones), when networks exist.
+//   AdaptiveBoardController: fw::DeployedAdaptiveController, the shipped trained networks
+//     (quadfx/fw/deployed_models.hpp: this header needs the quadfx::weights target).
 //   ReferenceBoardController: the reference gait alone (no network).
 //
-// The firmware ELF quadfx-fw runs the adaptive controller (the reference one without
-// networks); quadfx-fw-reference (QUADFX_FW_REFERENCE) always runs the reference gait.
-// network_trace<C>() fills the telemetry's network trace (policy output, CRC-32 of the
-// network input vectors) for a controller of type C.
+// The firmware ELF quadfx-fw runs the adaptive controller; quadfx-fw-reference
+// (QUADFX_FW_REFERENCE) runs the reference gait. network_trace<C>() fills the telemetry's
+// network trace (policy output, CRC-32 of the network input vectors) for a controller of type C.
+// A firmware with networks of its own uses the loop without this header (see examples/).
 #pragma once
 
 #include <cstdint>
@@ -20,34 +19,19 @@
 #include "quadfx/link/protocol.hpp"
 
 #include "quadfx/fw/deployed_models.hpp"
+#include "quadfx/weights/estimator.golden.hpp"
+#include "quadfx/weights/policy.golden.hpp"
 
 #include "quadfx/app/self_test.hpp"
 
-#if QUADFX_DEPLOYED_AVAILABLE && QUADFX_DEPLOYED_TRAINED
-#include "estimator.golden.hpp"
-#include "policy.golden.hpp"
-#elif QUADFX_DEPLOYED_AVAILABLE
-#include "example_estimator.golden.hpp"
-#include "example_policy.golden.hpp"
-#endif
-
-#if QUADFX_DEPLOYED_AVAILABLE && QUADFX_DEPLOYED_HAVE_TABLE
-#define QUADFX_HAVE_ADAPTIVE 1
 namespace quadfx::app {
+
 using AdaptiveBoardController = fw::DeployedAdaptiveController;
-inline constexpr const char* kAdaptiveControllerName =
-    QUADFX_DEPLOYED_TRAINED ? "adaptive (trained networks)" : "adaptive (seeded example networks)";
-}  // namespace quadfx::app
-#else
-#define QUADFX_HAVE_ADAPTIVE 0
-#endif
-
-namespace quadfx::app {
-
+inline constexpr const char* kAdaptiveControllerName = "adaptive (trained networks)";
 using ReferenceBoardController = fw::ReferenceController;
 inline constexpr const char* kReferenceControllerName = "reference gait";
 
-#if QUADFX_HAVE_ADAPTIVE && !defined(QUADFX_FW_REFERENCE)
+#if !defined(QUADFX_FW_REFERENCE)
 using BoardController = AdaptiveBoardController;
 inline constexpr const char* kBoardControllerName = kAdaptiveControllerName;
 #else
@@ -55,17 +39,12 @@ using BoardController = ReferenceBoardController;
 inline constexpr const char* kBoardControllerName = kReferenceControllerName;
 #endif
 
-/// The boot self-test of the board's networks (self_test.hpp); all zero without networks.
+/// The boot self-test of the board's networks (self_test.hpp); all zero for the reference gait.
 inline SelfTestResult board_self_test() noexcept {
   SelfTestResult r;
-#if QUADFX_HAVE_ADAPTIVE && !defined(QUADFX_FW_REFERENCE)
-#if QUADFX_DEPLOYED_TRAINED
+#if !defined(QUADFX_FW_REFERENCE)
   namespace pg = ::quadfx::weights::policy::golden;
   namespace eg = ::quadfx::weights::estimator::golden;
-#else
-  namespace pg = ::quadfx::weights::example_policy::golden;
-  namespace eg = ::quadfx::weights::example_estimator::golden;
-#endif
   r.policy_steps = pg::kSteps;
   r.policy_mismatches = golden_mismatches<fw::DeployedPolicy>(pg::kRawInput, pg::kInputQ, pg::kOutputQ);
   r.estimator_steps = eg::kSteps;

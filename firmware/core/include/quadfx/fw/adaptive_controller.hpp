@@ -18,7 +18,8 @@
 //
 // Estimator: generated LSTM model type (Model::State, kInputSize 64, kOutputSize 1).
 // Table: a type with `static float lookup(float mu, float speed_mps) noexcept`; for the
-// generated weights/generated/decision_table.hpp use GeneratedDecisionTable (deployed_models.hpp).
+// shipped table (weights/generated/quadfx/weights/decision_table.hpp) use GeneratedDecisionTable
+// (quadfx/fw/deployed_models.hpp, in quadfx::weights).
 #pragma once
 
 #include <cmath>

@@ -1,6 +1,6 @@
 // How the firmware controllers call a network, in either of two inference modes.
 //
-// A generated model (weights/generated/<name>.hpp, quadfx-codegen) is a type with
+// A generated model (quadfx/weights/<name>.hpp, quadfx-codegen) is a type with
 //   static constexpr int kInputSize, kOutputSize;
 //   static void forward_float(const float* raw, float* out) noexcept;            // MLP
 //   static void forward_float(const float* raw, State& s, float* out) noexcept;  // LSTM

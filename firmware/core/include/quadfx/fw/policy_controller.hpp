@@ -6,10 +6,10 @@
 //   PolicyCore::apply(action) -> Actuation             (residual on the reference, PD gains)
 // and the Actuation is held in between. The CoM height offset is the one in Commands.
 //
-// PolicyModel is a generated model type (weights/generated/<name>.hpp: Model with kInputSize
-// 58, kOutputSize 12, forward_float); see network.hpp for the two inference modes. The
-// controller is a header template so a trained model slots in by changing one type alias
-// (deployed_models.hpp).
+// PolicyModel is a generated model type (quadfx-codegen's quadfx/weights/<name>.hpp: Model with
+// kInputSize 58, kOutputSize 12, forward_float); see network.hpp for the two inference modes. The
+// controller is a header template so any generated model slots in as its argument (the shipped
+// ones: quadfx/fw/deployed_models.hpp in quadfx::weights).
 #pragma once
 
 #include "quadfx/fw/network.hpp"

@@ -3,7 +3,7 @@
 // spec: example_gru_i8.spec.json sha256 17475a53850a9d91fa7a6219fcea0b670219711b1e7bf14faf7358e79978e574
 // weights: example_gru_i8.safetensors sha256 915d1eda094d1566c8cf1ec22676ae35dc56ce81cad70dae7715f5ada4ea4f22
 // calibration: example_gru_i8.calib.safetensors sha256 4b8bdf0c084c06420c6ac3f2b64d372b292fc0589fb95a9e37e3d63b2b90cbe9
-#include "example_gru_i8.hpp"
+#include "quadfx/weights/example_gru_i8.hpp"
 
 namespace quadfx::weights::example_gru_i8 {
 

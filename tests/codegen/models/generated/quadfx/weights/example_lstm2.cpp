@@ -3,7 +3,7 @@
 // spec: example_lstm2.spec.json sha256 ddca6c4e0a89b905bc5ec81a0fb2b0cfe66dd31d3e0c9635371247d3a20534f7
 // weights: example_lstm2.safetensors sha256 ed4f822df6f5ad6143ff9912c1429854b0f3fd332733237067fdae092631dead
 // calibration: example_lstm2.calib.safetensors sha256 b36c58121a7edf66b7399710925d234197beb0818365a169c3e60866d9b34b2d
-#include "example_lstm2.hpp"
+#include "quadfx/weights/example_lstm2.hpp"
 
 namespace quadfx::weights::example_lstm2 {
 

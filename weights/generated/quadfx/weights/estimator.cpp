@@ -3,7 +3,7 @@
 // spec: estimator.spec.json sha256 df1b8d27663f9ace5e42426a0daa812df26ab3f5d6a4125f00158febd46c8d87
 // weights: estimator.safetensors sha256 643bcce4e30e676cdcdb417b585698ee3f36705b248dce69ee3efc5ec443bd63
 // calibration: estimator.calib.safetensors sha256 5b8e19d3c2c81190819db99d7340bcc470b1ee8888072f8fca7e7bf51274d9f5
-#include "estimator.hpp"
+#include "quadfx/weights/estimator.hpp"
 
 namespace quadfx::weights::estimator {
 

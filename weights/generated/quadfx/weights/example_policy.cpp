@@ -3,7 +3,7 @@
 // spec: example_policy.spec.json sha256 056c0daedac84b2ab2a0257c8d6fb7f5ff3bd75f2bc92357d17d9000877422bb
 // weights: example_policy.safetensors sha256 926e612b4d71919e4191b74eedae49b61110317868a894ecd8159802b73576a0
 // calibration: example_policy.calib.safetensors sha256 923638fc3eb438ab6942c46aa0dd3e9d2b467fdfa543245802b19e43354a43b5
-#include "example_policy.hpp"
+#include "quadfx/weights/example_policy.hpp"
 
 namespace quadfx::weights::example_policy {
 

@@ -3,7 +3,7 @@
 // spec: policy.spec.json sha256 27d1bb821d296fe95b6327032fb0a34cdf97b864345326bdce337ea6e2eceda0
 // weights: policy.safetensors sha256 69544caee804c27ec5402288bfa2dc76a5ec295ce1c4a45669db8f381bd0e881
 // calibration: policy.calib.safetensors sha256 bdb2d8731d8bdec95f792141fe4869eae5450d8d2fa08027d448ff4df827f0f9
-#include "policy.hpp"
+#include "quadfx/weights/policy.hpp"
 
 namespace quadfx::weights::policy {
 

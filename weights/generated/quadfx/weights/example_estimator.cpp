@@ -3,7 +3,7 @@
 // spec: example_estimator.spec.json sha256 e9ddd1c35c7c4f94f61fa70476a0b376f30e1fa908948b46e38c9b6faa174637
 // weights: example_estimator.safetensors sha256 4cf51a2faf3fb5bf07aee972d31fd41d1aebfa97549c504c784abfeff5b9fb1b
 // calibration: example_estimator.calib.safetensors sha256 0e9dd8d54c8198482e3626b3e1b0e2b10ec9cbcca747309df1a85a5f539c7677
-#include "example_estimator.hpp"
+#include "quadfx/weights/example_estimator.hpp"
 
 namespace quadfx::weights::example_estimator {
 

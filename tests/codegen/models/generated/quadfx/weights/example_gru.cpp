@@ -3,7 +3,7 @@
 // spec: example_gru.spec.json sha256 f2d7d96be6fc4aef35a252e8710e3f16986b7fd623c95a85e75d8884f7dfda99
 // weights: example_gru.safetensors sha256 de5acb5ee4b538cac97c2662aab1ad307f6822610c79f36f67e461c1ec8e3d4c
 // calibration: example_gru.calib.safetensors sha256 a358b136ab92c3cabb3a618d5eff19212f531f3acca473668c46f9502343bf39
-#include "example_gru.hpp"
+#include "quadfx/weights/example_gru.hpp"
 
 namespace quadfx::weights::example_gru {
 
