@@ -125,7 +125,9 @@ else()
 endif()
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/quadfxConfig.cmake.in
   ${PROJECT_BINARY_DIR}/quadfxConfig.cmake INSTALL_DESTINATION ${QUADFX_INSTALL_CMAKEDIR})
+# ARCH_INDEPENDENT: the headers suit any build; quadfxConfig.cmake itself refuses libraries of
+# another processor, with the reason (a 32-bit cross install in a host build, or the reverse).
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/quadfxConfigVersion.cmake
-  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
 install(FILES ${PROJECT_BINARY_DIR}/quadfxConfig.cmake ${PROJECT_BINARY_DIR}/quadfxConfigVersion.cmake
         DESTINATION ${QUADFX_INSTALL_CMAKEDIR})

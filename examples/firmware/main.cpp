@@ -66,7 +66,7 @@ int main() {
                   static_cast<unsigned long>(out_of_limits));
   failures += g_loop.mode() != quadfx::link::SafetyMode::Run;
   failures += g_loop.counter(quadfx::link::StatusCounter::Periods) != kPeriods;
-  failures += policy_steps < kPolicySteps - 2 || policy_steps > kPolicySteps;  // Boot periods run no policy
+  failures += policy_steps != kPolicySteps;
   failures += out_of_limits != 0;
   hal::log_printf("tiny-fw: %s\n", failures == 0 ? "PASS" : "FAIL");
   hal::exit(failures == 0 ? 0 : 1);
