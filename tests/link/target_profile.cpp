@@ -42,7 +42,6 @@ namespace fw = quadfx::fw;
 namespace app = quadfx::app;
 namespace hal = quadfx::hal;
 
-#if QUADFX_HAVE_ADAPTIVE
 namespace {
 
 template <class C>
@@ -281,8 +280,5 @@ QFX_TEST(per_stage_instruction_counts_policy_tick) {
   QFX_CHECK(stack <= kBudgetStackBytes);
   QFX_CHECK(stack > 256);  // the paint reached the profile's frames
 }
-#else
-QFX_TEST(no_networks_in_this_build) { hal::log_printf("quadfx-profile: no generated networks, nothing to profile\n"); }
-#endif
 
 int main() { return qfx_test::run_all("profile"); }

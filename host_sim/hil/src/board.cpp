@@ -291,17 +291,14 @@ class HostBoard final : public Board {
 std::unique_ptr<Board> make_qemu_board(const QemuOptions& options) {
   return std::make_unique<QemuBoard>(options);
 }
-bool have_adaptive_controller() noexcept { return QUADFX_HAVE_ADAPTIVE != 0; }
+bool have_adaptive_controller() noexcept { return true; }  // quadfx::weights is linked
 
 std::unique_ptr<Board> make_host_board(const std::string& controller) {
   if (controller == "reference")
     return std::make_unique<HostBoard<app::ReferenceBoardController>>(app::kReferenceControllerName);
-#if QUADFX_HAVE_ADAPTIVE
   if (controller == "adaptive")
     return std::make_unique<HostBoard<app::AdaptiveBoardController>>(app::kAdaptiveControllerName);
-#endif
-  throw std::invalid_argument("controller '" + controller + "' is not in this build (known: " +
-                              (QUADFX_HAVE_ADAPTIVE ? "adaptive, reference" : "reference") + ")");
+  throw std::invalid_argument("controller '" + controller + "' is not in this build (known: adaptive, reference)");
 }
 
 }  // namespace quadfx::hil
