@@ -38,6 +38,14 @@ for f in lib/cmake/quadfx/QuadfxTarget.cmake share/quadfx/boards/mps2-an386/mps2
   [[ -e $work/m4/$f ]] || fail "cortex-m4 install has no $f"
 done
 [[ ! -e $work/m4/bin/quadfx-codegen ]] || fail "cortex-m4 install has a host tool"
+if [[ -x $work/host/bin/quadfx-sim ]]; then
+  # The installed simulator finds its scripts and weights under <prefix>/share/quadfx (no
+  # source path compiled in): --float reads the policy's safetensors from there.
+  for f in share/quadfx/report/report.py share/quadfx/train/sweep_decision_table.py; do
+    [[ -e $work/host/$f ]] || fail "host install has no $f"
+  done
+  run "$work/host/bin/quadfx-sim" run --controller policy --float --seconds 0.2 --out "$work/sim"
+fi
 
 step "examples/firmware for the host"
 run cmake -S examples/firmware -B "$work/ex-host" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$work/host"
