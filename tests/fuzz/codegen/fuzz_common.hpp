@@ -7,17 +7,20 @@
 #include <string>
 
 #include "quadfx/codegen/driver.hpp"
+#include "quadfx/codegen/emit.hpp"
 #include "quadfx/codegen/emit_util.hpp"
 
 namespace quadfx::fuzz {
 
 /// Aborts (a libFuzzer finding) when a generated file could not compile as intended: a
 /// non-finite float literal, a line injected outside a comment, or a name that is not a file
-/// name inside the output folder.
+/// name inside the output folder or its include folder (codegen::kGeneratedIncludeDir).
 inline void check_generated(const std::vector<codegen::OutputFile>& files) {
   for (const auto& f : files) {
-    const auto dot = f.name.find('.');
-    if (dot == std::string::npos || !codegen::is_cpp_identifier(f.name.substr(0, dot)) || f.name.find('/') != std::string::npos) {
+    const std::string include_dir = std::string(codegen::kGeneratedIncludeDir) + "/";
+    const std::string file = f.name.compare(0, include_dir.size(), include_dir) == 0 ? f.name.substr(include_dir.size()) : f.name;
+    const auto dot = file.find('.');
+    if (dot == std::string::npos || !codegen::is_cpp_identifier(file.substr(0, dot)) || file.find('/') != std::string::npos) {
       std::fprintf(stderr, "bad output name '%s'\n", f.name.c_str());
       std::abort();
     }
