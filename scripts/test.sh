@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds every preset CI covers, and runs all their tests.
 #   scripts/test.sh              host + host-asan + cortex-m4 + cortex-m7 (the full suite), then
-#                                cortex-m33 + cortex-m55 for the kernels only (CI runs this)
+#                                cortex-m33 + cortex-m55 for the kernels only, then
+#                                scripts/test-package.sh (install, examples/, sub-project) (CI runs this)
 #   scripts/test.sh host         one preset only
 # cortex-m33 / cortex-m55 build only the kernel tests, the benchmark, the tick profile and the
 # firmware image, and run their target tests (a few minutes): the rest of the firmware is the
@@ -35,4 +36,8 @@ for preset in "${presets[@]}"; do
     ctest --preset "${preset}" || status=1
   fi
 done
+# The package (install + examples/firmware on host and M4) and the sub-project checks.
+if [[ " ${presets[*]} " == *" host "* && " ${presets[*]} " == *" cortex-m4 "* ]]; then
+  scripts/test-package.sh build/host build/cortex-m4 || status=1
+fi
 exit ${status}

@@ -8,7 +8,7 @@ if(CMAKE_CROSSCOMPILING)
       ${PROJECT_SOURCE_DIR}/tests/target)
     quadfx_add_target_test(quadfx-target-link TEST_NAME target.link TIMEOUT 120)
     # Profiling build: per-stage instruction counts of a policy tick (prints figures).
-    quadfx_add_firmware(quadfx-profile SOURCES target_profile.cpp LIBS quadfx::app)
+    quadfx_add_firmware(quadfx-profile SOURCES target_profile.cpp LIBS quadfx::app quadfx::weights)
     target_include_directories(quadfx-profile PRIVATE ${PROJECT_SOURCE_DIR}/tests/target)
     # The per-layer breakdown keeps seeded copies of every layer in RAM (about 260 KB): only on
     # boards with that much (the stm32f405 has 128 KiB; the same core runs it on mps2-an386).

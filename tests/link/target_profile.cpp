@@ -44,7 +44,6 @@ namespace fw = quadfx::fw;
 namespace app = quadfx::app;
 namespace hal = quadfx::hal;
 
-#if QUADFX_HAVE_ADAPTIVE
 namespace {
 
 template <class C>
@@ -241,11 +240,7 @@ QFX_TEST(boot_self_test_matches_the_golden_vectors) {
   const app::SelfTestResult r = app::board_self_test();
   QFX_CHECK(r.policy_steps > 0 && r.estimator_steps > 0);
   QFX_CHECK_EQ(r.failures(), 0);
-#if QUADFX_DEPLOYED_TRAINED
   namespace pg = ::quadfx::weights::policy::golden;
-#else
-  namespace pg = ::quadfx::weights::example_policy::golden;
-#endif
   static std::int16_t wrong[pg::kSteps][Traits::Policy::kOutputSize];
   for (int s = 0; s < pg::kSteps; ++s)
     for (int i = 0; i < Traits::Policy::kOutputSize; ++i) wrong[s][i] = pg::kOutputQ[s][i];
@@ -299,7 +294,7 @@ QFX_TEST(per_stage_instruction_counts_policy_tick) {
   QFX_CHECK(stack > 256);  // the paint reached the profile's frames
 }
 
-#if QUADFX_DEPLOYED_TRAINED && QUADFX_PROFILE_BREAKDOWN
+#if QUADFX_PROFILE_BREAKDOWN
 // The shipped networks layer by layer (types from the generated headers; the activation
 // formats are those of policy.cpp's Model::forward).
 QFX_TEST(per_layer_breakdown_of_the_networks) {
@@ -320,9 +315,6 @@ QFX_TEST(per_layer_breakdown_of_the_networks) {
   hal::log_printf("  estimator lstm + head %.0f\n", lstm + head.forward);
   QFX_CHECK(total > 0.0 && lstm > 0.0);
 }
-#endif
-#else
-QFX_TEST(no_networks_in_this_build) { hal::log_printf("quadfx-profile: no generated networks, nothing to profile\n"); }
 #endif
 
 int main() { return qfx_test::run_all("profile"); }

@@ -7,7 +7,7 @@ add_library(quadfx_board STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/common/common.cpp
   ${_board_dir}/board.cpp)
 target_include_directories(quadfx_board PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/common)
-target_include_directories(quadfx_board PUBLIC ${_board_dir}/include)
+target_include_directories(quadfx_board PUBLIC $<BUILD_INTERFACE:${_board_dir}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(quadfx_board PRIVATE quadfx::drivers)  # clocks, the timer it measures
 target_compile_definitions(quadfx_board PRIVATE QUADFX_BOARD_NAME="${QUADFX_BOARD}" QUADFX_NUM_IRQ=82)
 set(QUADFX_BOARD_LINKER_SCRIPT ${_board_dir}/stm32f405.ld CACHE INTERNAL "Linker script of the board")

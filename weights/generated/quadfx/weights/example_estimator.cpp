@@ -4,7 +4,7 @@
 // weights: example_estimator.safetensors sha256 4cf51a2faf3fb5bf07aee972d31fd41d1aebfa97549c504c784abfeff5b9fb1b
 // calibration: example_estimator.calib.safetensors sha256 0e9dd8d54c8198482e3626b3e1b0e2b10ec9cbcca747309df1a85a5f539c7677
 // comment: seeded example estimator (random weights, seed 2), not a trained network
-#include "example_estimator.hpp"
+#include "quadfx/weights/example_estimator.hpp"
 
 namespace quadfx::weights::example_estimator {
 

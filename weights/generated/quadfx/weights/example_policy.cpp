@@ -4,7 +4,7 @@
 // weights: example_policy.safetensors sha256 926e612b4d71919e4191b74eedae49b61110317868a894ecd8159802b73576a0
 // calibration: example_policy.calib.safetensors sha256 923638fc3eb438ab6942c46aa0dd3e9d2b467fdfa543245802b19e43354a43b5
 // comment: seeded example policy (random weights, seed 1), not a trained network
-#include "example_policy.hpp"
+#include "quadfx/weights/example_policy.hpp"
 
 namespace quadfx::weights::example_policy {
 
