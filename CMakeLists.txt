@@ -2,7 +2,7 @@
 # One tree builds the host tools (codegen, simulator, trainer, tests, benchmarks) and the
 # Cortex-M firmware images; the preset decides which (see CMakePresets.json).
 #
-# Also a CMake package: `cmake --install` writes quadfxConfig.cmake (find_package(quadfx
+# Also a CMake package: `cmake --install` writes <prefix>/lib/cmake/quadfx/quadfxConfig.cmake (find_package(quadfx
 # COMPONENTS kernels codegen core app weights)), and the tree works as a sub-project
 # (add_subdirectory / FetchContent): then tests, benchmarks, the simulator and the firmware
 # images are left out by default and no setting of the parent is changed (cmake/QuadfxPackage.cmake).

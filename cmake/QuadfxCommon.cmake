@@ -19,7 +19,7 @@ find_path(QUADFX_EIGEN3_INCLUDE_DIR Eigen/Core
   PATHS /usr/include/eigen3 /usr/local/include/eigen3
   NO_CMAKE_FIND_ROOT_PATH)
 if(QUADFX_EIGEN3_INCLUDE_DIR)
-  # Exported as quadfx::eigen; quadfxConfig.cmake finds the include folder again on the user's
+  # Exported as quadfx::eigen; the package config (cmake/quadfxConfig.cmake.in) finds the include folder again on the user's
   # machine (the path is not written into the package).
   add_library(quadfx_eigen INTERFACE)
   target_include_directories(quadfx_eigen SYSTEM INTERFACE $<BUILD_INTERFACE:${QUADFX_EIGEN3_INCLUDE_DIR}>)

@@ -3,7 +3,7 @@
 #   <prefix>/include/quadfx/{kernels,fw,link,app,hal,drivers,weights}/   headers
 #   <prefix>/lib/libquadfx_*.a                                          the libraries
 #   <prefix>/bin/quadfx-codegen                                         the code generator (host)
-#   <prefix>/lib/cmake/quadfx/                                          quadfxConfig.cmake, version,
+#   <prefix>/lib/cmake/quadfx/                                          the package config, version,
 #                                                   one targets file per component, QuadfxCodegen.cmake
 #                                                   (quadfx_add_model) and, for a cross build,
 #                                                   QuadfxTarget.cmake (quadfx_add_firmware, ..._target_test)
@@ -67,7 +67,7 @@ if(TARGET quadfx_app)
   list(APPEND _quadfx_components app)
   if(CMAKE_CROSSCOMPILING AND QUADFX_BOARD_LINKER_SCRIPT)
     # The board's memory map and the sections it INCLUDEs (firmware/boards/common/sections.ld),
-    # one folder: the link searches it (-L, QUADFX_BOARD_LINKER_DIR in quadfxConfig.cmake).
+    # one folder: the link searches it (-L, QUADFX_BOARD_LINKER_DIR in cmake/quadfxConfig.cmake.in).
     install(FILES ${QUADFX_BOARD_LINKER_SCRIPT} ${QUADFX_BOARD_LINKER_DIR}/sections.ld
             DESTINATION ${QUADFX_INSTALL_DATADIR}/boards/${QUADFX_BOARD})
     # A board folder's own headers (firmware/boards/<dir>/include: e.g. its clocks).
@@ -124,7 +124,7 @@ foreach(c IN LISTS _quadfx_components)
           FILE quadfx-${c}-targets.cmake)
 endforeach()
 
-# What quadfxConfig.cmake checks against the user's build.
+# What the package config (cmake/quadfxConfig.cmake.in) checks against the user's build.
 set(QUADFX_PACKAGE_COMPONENTS ${_quadfx_components})
 if(CMAKE_CROSSCOMPILING)
   set(QUADFX_PACKAGE_CROSS ON)
@@ -133,7 +133,7 @@ else()
 endif()
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/quadfxConfig.cmake.in
   ${PROJECT_BINARY_DIR}/quadfxConfig.cmake INSTALL_DESTINATION ${QUADFX_INSTALL_CMAKEDIR})
-# ARCH_INDEPENDENT: the headers suit any build; quadfxConfig.cmake itself refuses libraries of
+# ARCH_INDEPENDENT: the headers suit any build; the package config itself refuses libraries of
 # another processor, with the reason (a 32-bit cross install in a host build, or the reverse).
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/quadfxConfigVersion.cmake
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)

@@ -15,7 +15,7 @@ enable_testing()
 find_package(quadfx 0.1 CONFIG REQUIRED COMPONENTS kernels codegen core app)
 
 # Our own network: quadfx-codegen turns model/tiny_policy.{safetensors,calib.safetensors,
-# spec.json} into quadfx/weights/tiny_policy.{hpp,cpp,golden.hpp} in the build folder.
+# spec.json} into the model's header, source and golden vectors in <build>/tiny_models/quadfx/weights/.
 quadfx_add_model(tiny_models SPECS ${CMAKE_CURRENT_SOURCE_DIR}/model/tiny_policy.spec.json)
 target_link_libraries(tiny_models PRIVATE quadfx::embedded_flags)
 

@@ -607,7 +607,7 @@ TEST_F(Malformed, CommentGoesIntoTheBannerOnOneEscapedLine) {
             "\"comment\": \"trained 1500 iterations\\n#error injected\\u001b[2J\"");
   expect_generated();
   for (const char* f : {"m.hpp", "m.cpp", "m.golden.hpp"}) {
-    const std::string text = slurp(out_ / f);
+    const std::string text = slurp(gen_ / f);
     EXPECT_NE(text.find("\n// comment: trained 1500 iterations\\x0a#error injected\\x1b[2J\n"), std::string::npos) << f;
     EXPECT_EQ(text.find("\n#error injected"), std::string::npos) << f;
   }
@@ -617,7 +617,7 @@ TEST_F(Malformed, CommentGoesIntoTheBannerOnOneEscapedLine) {
   s.erase(at, s.find('\n', at) + 1 - at);
   spit(spec_, s);
   expect_generated();
-  EXPECT_EQ(slurp(out_ / "m.hpp").find("// comment:"), std::string::npos);
+  EXPECT_EQ(slurp(gen_ / "m.hpp").find("// comment:"), std::string::npos);
 }
 
 // A bias beyond 2^62 at its accumulator scale (weights 1e-25 against a bias of 0.5, Q-format

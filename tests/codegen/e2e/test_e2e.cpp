@@ -292,7 +292,7 @@ TEST(EndToEnd, ReportedErrorsAreSmall) {
 namespace {
 // The largest |value| in the generated source's ...Bias[] arrays.
 double max_generated_bias(const std::string& name) {
-  std::ifstream in(std::string(QUADFX_E2E_GENERATED) + "/" + name + ".cpp");
+  std::ifstream in(std::string(QUADFX_E2E_GENERATED) + "/quadfx/weights/" + name + ".cpp");
   EXPECT_TRUE(in.good()) << name;
   std::string line;
   bool in_bias = false;

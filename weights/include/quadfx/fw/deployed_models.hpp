@@ -5,7 +5,7 @@
 // (namespaces quadfx::weights::policy, ::estimator, ::decision_table). A firmware with
 // networks of its own does not link quadfx::weights and names its own types instead:
 //   fw::AdaptiveController<my::policy::Model, my::estimator::Model, MyTable>
-// (see examples/ and firmware/README.md).
+// (see examples/ and firmware/app/README.md).
 #pragma once
 
 #include "quadfx/weights/decision_table.hpp"
