@@ -22,7 +22,7 @@ stm32_build=${3:-}
 work=$(mktemp -d /tmp/quadfx-package.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 fail() { echo "test-package: $*" >&2; exit 1; }
-step() { echo "=== test-package: $*"; }
+step() { echo "=== test-package: [${SECONDS} s] $*"; }
 run() {  # run a command quietly, its log shown when it fails
   local log=$work/log.txt
   "$@" > "$log" 2>&1 || { cat "$log" >&2; fail "failed: $*"; }
@@ -94,4 +94,4 @@ done
 run cmake --build "$work/parent-OFF" -j2 --target parent-app
 [[ -x $work/parent-OFF/parent-bin/parent-app ]] || fail "the parent's program is not in the parent's output folder"
 run ctest --test-dir "$work/parent-OFF" --output-on-failure
-echo "test-package: all checks passed"
+echo "test-package: all checks passed (${SECONDS} s)"
