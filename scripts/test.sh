@@ -4,6 +4,9 @@
 #                                cortex-m33 + cortex-m55 for the kernels only, then
 #                                scripts/test-package.sh (install, examples/, sub-project) (CI runs this)
 #   scripts/test.sh host         one preset only
+#   scripts/test.sh host cortex-m4 cortex-m4-stm32   adds the STM32F405 board (not in the default
+#                                list: its build, target tests and the two host HIL runs it enables
+#                                take about 4.5 minutes)
 # cortex-m33 / cortex-m55 build only the kernel tests, the benchmark, the tick profile and the
 # firmware image, and run their target tests (a few minutes): the rest of the firmware is the
 # same source the M4 and M7 presets test in full.
@@ -36,8 +39,11 @@ for preset in "${presets[@]}"; do
     ctest --preset "${preset}" || status=1
   fi
 done
-# The package (install + examples/firmware on host and M4) and the sub-project checks.
+# The package (install + examples/firmware on host and M4, and on the STM32F405 when its preset
+# is in the list) and the sub-project checks.
 if [[ " ${presets[*]} " == *" host "* && " ${presets[*]} " == *" cortex-m4 "* ]]; then
-  scripts/test-package.sh build/host build/cortex-m4 || status=1
+  stm32=()
+  if [[ " ${presets[*]} " == *" cortex-m4-stm32 "* ]]; then stm32=(build/cortex-m4-stm32); fi
+  scripts/test-package.sh build/host build/cortex-m4 "${stm32[@]}" || status=1
 fi
 exit ${status}
