@@ -78,18 +78,18 @@ std::vector<OutputFile> generate_model_files_from_bytes(const std::string& spec_
                 {"calibration", digest_of(calib_path, calib_bytes)}};
   in.comment = spec.comment;
   std::vector<OutputFile> files;
-  files.push_back({spec.name + ".hpp", emit_model_header(q, fm.model(), in)});
-  files.push_back({spec.name + ".cpp", emit_model_source(q, fm.model(), in)});
+  files.push_back({generated_include_path(spec.name + ".hpp"), emit_model_header(q, fm.model(), in)});
+  files.push_back({generated_include_path(spec.name + ".cpp"), emit_model_source(q, fm.model(), in)});
   files.push_back({spec.name + ".report.md", report_markdown(q, fm.model(), ev, in)});
   files.push_back({spec.name + ".report.json", report_json(q, fm.model(), ev, in)});
-  files.push_back({spec.name + ".golden.hpp", emit_golden_header(q, ev, in)});
+  files.push_back({generated_include_path(spec.name + ".golden.hpp"), emit_golden_header(q, ev, in)});
   return files;
 }
 
 std::vector<OutputFile> generate_table_files(const std::string& table_path) {
   const auto bytes = read_file_bytes(table_path);
   const DecisionTable t = parse_decision_table_text(std::string(bytes.begin(), bytes.end()), table_path);
-  return {{t.name + ".hpp", emit_decision_table_header(t, digest_of(table_path, bytes))}};
+  return {{generated_include_path(t.name + ".hpp"), emit_decision_table_header(t, digest_of(table_path, bytes))}};
 }
 
 std::vector<OutputFile> generate_files(const std::string& path, const std::string& kind, const GenerateOptions& options) {
@@ -152,6 +152,9 @@ std::vector<std::string> write_all_outputs(const std::vector<OutputJob>& jobs) {
       if (!job.dir.empty()) make_folder(job.dir);
       for (const auto& f : job.files) {
         const std::string path = join(job.dir, f.name);
+        // The include folder below the output folder (kGeneratedIncludeDir), made the same way.
+        const std::string folder = std::filesystem::path(path).parent_path().string();
+        if (!folder.empty()) make_folder(folder);
         std::error_code ec;
         const auto st = std::filesystem::symlink_status(path, ec);
         if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))

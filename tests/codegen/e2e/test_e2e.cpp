@@ -8,25 +8,25 @@
 #include <type_traits>
 #include <nlohmann/json.hpp>
 
-#include "e2e_gru2_i16.hpp"
-#include "e2e_gru2_i8.hpp"
-#include "e2e_gru_i16.hpp"
-#include "e2e_gru_i8.hpp"
-#include "e2e_lstm_i16.hpp"
-#include "e2e_lstm_i8.hpp"
-#include "e2e_mlp_i16.hpp"
-#include "e2e_mlp_i8.hpp"
-#include "e2e_lstm2_i16.hpp"
-#include "e2e_lstm2_i8.hpp"
-#include "e2e_nobias_i16.hpp"
-#include "e2e_nobias_i8.hpp"
-#include "e2e_policy_bf16_i16.hpp"
-#include "e2e_policy_bf16_i8.hpp"
-#include "e2e_fgb_i16.hpp"
-#include "e2e_head_bias_i16.hpp"
-#include "e2e_lstm2_default_i16.hpp"
-#include "e2e_tanh_lin_i16.hpp"
-#include "e2e_tiny_row_i16.hpp"
+#include "quadfx/weights/e2e_gru2_i16.hpp"
+#include "quadfx/weights/e2e_gru2_i8.hpp"
+#include "quadfx/weights/e2e_gru_i16.hpp"
+#include "quadfx/weights/e2e_gru_i8.hpp"
+#include "quadfx/weights/e2e_lstm_i16.hpp"
+#include "quadfx/weights/e2e_lstm_i8.hpp"
+#include "quadfx/weights/e2e_mlp_i16.hpp"
+#include "quadfx/weights/e2e_mlp_i8.hpp"
+#include "quadfx/weights/e2e_lstm2_i16.hpp"
+#include "quadfx/weights/e2e_lstm2_i8.hpp"
+#include "quadfx/weights/e2e_nobias_i16.hpp"
+#include "quadfx/weights/e2e_nobias_i8.hpp"
+#include "quadfx/weights/e2e_policy_bf16_i16.hpp"
+#include "quadfx/weights/e2e_policy_bf16_i8.hpp"
+#include "quadfx/weights/e2e_fgb_i16.hpp"
+#include "quadfx/weights/e2e_head_bias_i16.hpp"
+#include "quadfx/weights/e2e_lstm2_default_i16.hpp"
+#include "quadfx/weights/e2e_tanh_lin_i16.hpp"
+#include "quadfx/weights/e2e_tiny_row_i16.hpp"
 #include "quadfx/codegen/quantize.hpp"
 #include "quadfx/codegen/float_model.hpp"
 #include "quadfx/codegen/safetensors.hpp"
@@ -292,7 +292,7 @@ TEST(EndToEnd, ReportedErrorsAreSmall) {
 namespace {
 // The largest |value| in the generated source's ...Bias[] arrays.
 double max_generated_bias(const std::string& name) {
-  std::ifstream in(std::string(QUADFX_E2E_GENERATED) + "/" + name + ".cpp");
+  std::ifstream in(std::string(QUADFX_E2E_GENERATED) + "/quadfx/weights/" + name + ".cpp");
   EXPECT_TRUE(in.good()) << name;
   std::string line;
   bool in_bias = false;

@@ -4,7 +4,7 @@
 // weights: estimator.safetensors sha256 5d6d68bfa1bd198104046807e664d282b18feef9d1771aa0ce465e6135792806
 // calibration: estimator.calib.safetensors sha256 cdba54c3e2c0c83879a89d1d8e7f0be667644cd1f7e5226fe22cf3e97866bdb7
 // comment: LSTM friction estimator (effective coefficient from proprioception), trained supervised on rollouts of the policy over randomised and switching floors
-#include "estimator.hpp"
+#include "quadfx/weights/estimator.hpp"
 
 namespace quadfx::weights::estimator {
 
