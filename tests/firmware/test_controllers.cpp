@@ -113,6 +113,34 @@ TEST(PolicyController, RunsThePolicyAt50HzAndHoldsTheActuation) {
   EXPECT_EQ(ctl.reset(InferenceMode::FloatReference), InferenceMode::FixedPoint);
 }
 
+// DecimatingController: runs_network_next() answers, before each step, whether that step
+// calls the network; both controllers take their decimation from it, and a reset restarts it.
+TEST(DecimatingController, RunsNetworkNextNamesTheStepThatCallsTheNetwork) {
+  FakePolicy::calls = 0;
+  PolicyController<FakePolicy> policy(kGo1, unshaped());
+  AdaptiveController<FakePolicy, FakeEstimator, FakeTable> adaptive(kGo1, unshaped());
+  Commands c;
+  c.vx_mps = 0.4f;
+  Actuation out;
+  for (int k = 0; k < 11; ++k) {
+    for (Controller* ctl : {static_cast<Controller*>(&policy), static_cast<Controller*>(&adaptive)}) {
+      const bool next = ctl == &policy ? policy.runs_network_next() : adaptive.runs_network_next();
+      EXPECT_EQ(next, k % Rates::kDecimation == 0) << "step " << k;
+      const int before = FakePolicy::calls;
+      ctl->step(standing(), c, out);
+      EXPECT_EQ(FakePolicy::calls - before, next ? 1 : 0) << "step " << k;
+    }
+    EXPECT_EQ(policy.control_steps(), static_cast<std::uint32_t>(k + 1));
+  }
+  // Step 11 is not a network step; after a reset the next one is.
+  EXPECT_FALSE(policy.runs_network_next());
+  policy.reset();
+  adaptive.reset();
+  EXPECT_TRUE(policy.runs_network_next());
+  EXPECT_TRUE(adaptive.runs_network_next());
+  EXPECT_EQ(policy.control_steps(), 0u);
+}
+
 TEST(PolicyController, ReferenceAtControlRateMovesTargetsUnderTheHeldResidual) {
   FakePolicy::calls = 0;
   PolicyController<FakePolicy> ctl(kGo1, unshaped());  // default: reference at the control rate

@@ -265,6 +265,11 @@ void LocomotionEnv::reset_instance(Instance& e) {
 }
 
 bool LocomotionEnv::look_ahead(Instance& e) {
+  // Which period runs the network is the controller's answer (DecimatingController). The
+  // observation it builds there exists only inside that period (the supervisor's checks and
+  // clamps, then PolicyCore::prepare, which advances the clock): the period is run on the
+  // loop and the controller and both are put back.
+  if (!e.ctrl.runs_network_next()) return false;
   e.saved_ctrl = e.ctrl;
   e.saved_loop.emplace(*e.loop);
   const std::uint64_t calls = e.seam.calls();
@@ -376,14 +381,15 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   rec.nominal_base_height_m = robot.nominal_base_height_m;
   rec.policy_step = e.step;
 
-  // The board's periods: the first one runs the policy (the learner's action at the network
-  // call: look_ahead() found it is a policy period), the others the held residual.
+  // The policy step's periods: the controller's network step takes the learner's action at
+  // the network call (look_ahead() saw that period run it), the others hold the residual.
   e.seam.set_action(action);
   const std::uint64_t calls = e.seam.calls();
   for (int k = 0; k < fw::Rates::kDecimation; ++k) {
     auto t = clock::now();
+    const bool network_period = e.ctrl.runs_network_next() && e.seam.calls() == calls;
     const fw::Actuation& act = e.loop->run_period(e.world.sensors(), e.cmd, ++e.tick);
-    if (k == 0) rec.desired_contact = e.ctrl.core().reference().desired_contact();
+    if (network_period) rec.desired_contact = e.ctrl.core().reference().desired_contact();
     controller += seconds_since(t);
     t = clock::now();
     e.world.apply(act);

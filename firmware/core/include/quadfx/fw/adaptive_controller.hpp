@@ -10,7 +10,8 @@
 //   h_com   = h_com + clamp(h_table - h_com, +-kMaxOffsetRate * dt)   (rate limit, no jumps)
 //   during the first kWarmupSteps policy steps the LSTM runs but h_com stays at 0: the
 //   estimate needs proprioceptive history before it means anything.
-// Execution layer: PolicyController's loop with commands.com_height_offset_m = h_com.
+// Execution layer: PolicyController's loop with commands.com_height_offset_m = h_com (the
+// decimation: decimating_controller.hpp).
 //
 // The low-pass: the LSTM's output ripples with the gait (single-step spikes of +-0.05 - 0.1 on a
 // steady floor) and one spike is enough to leave the target's 0.1 band after a floor switch;
@@ -23,8 +24,8 @@
 
 #include <cmath>
 
+#include "quadfx/fw/decimating_controller.hpp"
 #include "quadfx/fw/network.hpp"
-#include "quadfx/fw/policy_core.hpp"
 
 namespace quadfx::fw {
 
@@ -37,7 +38,10 @@ struct AdaptiveConfig {
 };
 
 template <class Policy, class Estimator, class Table>
-class AdaptiveController final : public Controller {
+class AdaptiveController final
+    : public DecimatingController<AdaptiveController<Policy, Estimator, Table>> {
+  using Base = DecimatingController<AdaptiveController<Policy, Estimator, Table>>;
+  friend Base;
   static_assert(Policy::kInputSize == kPolicyObsSize,
                 "policy network input must be the 58-float observation (observation.hpp)");
   static_assert(Policy::kOutputSize == kActionSize, "policy network must output 12 actions");
@@ -49,7 +53,7 @@ class AdaptiveController final : public Controller {
   explicit AdaptiveController(const RobotDescription& robot = kGo1,
                               const PolicyConfig& config = PolicyConfig{},
                               const AdaptiveConfig& adaptive = AdaptiveConfig{}) noexcept
-      : core_(robot, config),
+      : Base(robot, config),
         cfg_(adaptive),
         estimate_alpha_(adaptive.estimate_filter_tau_s > 0.0f
                             ? Rates::kPolicyDt / (adaptive.estimate_filter_tau_s + Rates::kPolicyDt)
@@ -72,32 +76,15 @@ class AdaptiveController final : public Controller {
     const InferenceMode m = float_reference_available() ? mode : InferenceMode::FixedPoint;
     policy_.reset(m);
     estimator_.reset(m);
-    core_.reset();
-    steps_ = 0;
+    Base::restart();
     policy_steps_ = 0;
     mu_raw_ = 0.0f;
     mu_est_ = 0.0f;
     h_com_m_ = 0.0f;
-    held_ = Actuation{};
-    core_.reference().actuation(held_);
     return m;
   }
   InferenceMode mode() const noexcept { return policy_.mode(); }
 
-  void step(const Sensors& sensors, const Commands& commands, Actuation& out) noexcept override {
-    if (steps_ % static_cast<std::uint32_t>(Rates::kDecimation) == 0) {
-      policy_step(sensors, commands);
-    } else if (core_.config().reference_at_control_rate) {
-      Commands c = commands;
-      c.com_height_offset_m = h_com_m_;
-      core_.control_step(sensors, c, held_);
-    }
-    ++steps_;
-    out = held_;
-  }
-
-  const Telemetry& telemetry() const noexcept override { return core_.telemetry(); }
-  const PolicyCore& core() const noexcept { return core_; }
   /// The decision layer's friction estimate (low-passed; what the table and the telemetry see).
   float friction_estimate() const noexcept { return mu_est_; }
   /// The estimator network's last output, clamped to [mu_min, mu_max], before the low-pass.
@@ -107,7 +94,13 @@ class AdaptiveController final : public Controller {
   const float* observation() const noexcept { return obs_; }
 
  private:
-  void policy_step(const Sensors& sensors, const Commands& commands) noexcept {
+  // DecimatingController's hooks: the execution layer's commands carry h_com.
+  Commands execution_commands(const Commands& commands) const noexcept {
+    Commands c = commands;
+    c.com_height_offset_m = h_com_m_;
+    return c;
+  }
+  void network_step(const Sensors& sensors, const Commands& commands, Actuation& held) noexcept {
     // Decision layer.
     core_.estimator_input(sensors, commands, est_in_);
     float mu_raw[1] = {0.0f};
@@ -131,27 +124,23 @@ class AdaptiveController final : public Controller {
     dh = dh < -dmax ? -dmax : (dh > dmax ? dmax : dh);
     h_com_m_ += dh;
     // Execution layer.
-    Commands c = commands;
-    c.com_height_offset_m = h_com_m_;
-    core_.prepare(sensors, c, obs_);
+    core_.prepare(sensors, execution_commands(commands), obs_);
     policy_.forward(obs_, action_);
-    core_.apply(action_, held_);
+    core_.apply(action_, held);
     core_.set_friction_estimate(mu_est_);
     ++policy_steps_;
   }
 
-  PolicyCore core_;
+  using Base::core_;
   AdaptiveConfig cfg_;
   float estimate_alpha_;  // dt / (tau + dt) of the estimate's low-pass; 1: no filter
   NetworkRunner<Policy> policy_{};
   NetworkRunner<Estimator> estimator_{};
   InferenceMode requested_mode_ = InferenceMode::FixedPoint;
-  std::uint32_t steps_ = 0;
   std::uint32_t policy_steps_ = 0;
   float mu_raw_ = 0.0f;
   float mu_est_ = 0.0f;
   float h_com_m_ = 0.0f;
-  Actuation held_{};
   float est_in_[kEstimatorInputSize] = {};
   float obs_[kPolicyObsSize] = {};
   float action_[kActionSize] = {};

@@ -1,6 +1,6 @@
 // PolicyController: the execution layer alone (learned policy at a fixed CoM height).
 //
-// Every Rates::kDecimation-th control step (50 Hz at 200 Hz):
+// Every Rates::kDecimation-th control step (50 Hz at 200 Hz; decimating_controller.hpp):
 //   obs = PolicyCore::prepare(sensors, commands)       (gait clock, reference gait, 58 floats)
 //   action = PolicyModel(obs)                          (generated network, fixed point or float)
 //   PolicyCore::apply(action) -> Actuation             (residual on the reference, PD gains)
@@ -12,13 +12,15 @@
 // (deployed_models.hpp).
 #pragma once
 
+#include "quadfx/fw/decimating_controller.hpp"
 #include "quadfx/fw/network.hpp"
-#include "quadfx/fw/policy_core.hpp"
 
 namespace quadfx::fw {
 
 template <class PolicyModel>
-class PolicyController final : public Controller {
+class PolicyController final : public DecimatingController<PolicyController<PolicyModel>> {
+  using Base = DecimatingController<PolicyController<PolicyModel>>;
+  friend Base;
   static_assert(PolicyModel::kInputSize == kPolicyObsSize,
                 "policy network input must be the 58-float observation (observation.hpp)");
   static_assert(PolicyModel::kOutputSize == kActionSize, "policy network must output 12 actions");
@@ -26,7 +28,7 @@ class PolicyController final : public Controller {
  public:
   explicit PolicyController(const RobotDescription& robot = kGo1,
                             const PolicyConfig& config = PolicyConfig{}) noexcept
-      : core_(robot, config) {
+      : Base(robot, config) {
     reset();
   }
 
@@ -39,37 +41,26 @@ class PolicyController final : public Controller {
   /// reference is available).
   InferenceMode reset(InferenceMode mode) noexcept {
     requested_mode_ = mode;
-    core_.reset();
-    steps_ = 0;
-    held_ = Actuation{};
-    core_.reference().actuation(held_);
+    Base::restart();
     return policy_.reset(mode);
   }
   InferenceMode mode() const noexcept { return policy_.mode(); }
 
-  void step(const Sensors& sensors, const Commands& commands, Actuation& out) noexcept override {
-    if (steps_ % static_cast<std::uint32_t>(Rates::kDecimation) == 0) {
-      core_.prepare(sensors, commands, obs_);
-      policy_.forward(obs_, action_);
-      core_.apply(action_, held_);
-    } else if (core_.config().reference_at_control_rate) {
-      core_.control_step(sensors, commands, held_);
-    }
-    ++steps_;
-    out = held_;
-  }
-
-  const Telemetry& telemetry() const noexcept override { return core_.telemetry(); }
-  const PolicyCore& core() const noexcept { return core_; }
   const float* observation() const noexcept { return obs_; }
   const float* action() const noexcept { return action_; }
 
  private:
-  PolicyCore core_;
+  // DecimatingController's hooks.
+  void network_step(const Sensors& sensors, const Commands& commands, Actuation& held) noexcept {
+    core_.prepare(sensors, commands, obs_);
+    policy_.forward(obs_, action_);
+    core_.apply(action_, held);
+  }
+  const Commands& execution_commands(const Commands& commands) const noexcept { return commands; }
+
+  using Base::core_;
   NetworkRunner<PolicyModel> policy_{};
   InferenceMode requested_mode_ = InferenceMode::FixedPoint;
-  std::uint32_t steps_ = 0;
-  Actuation held_{};
   float obs_[kPolicyObsSize] = {};
   float action_[kActionSize] = {};
 };

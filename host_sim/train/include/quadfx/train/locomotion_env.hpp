@@ -179,7 +179,8 @@ class LocomotionEnv final : public VecEnv {
                      float& reward, std::uint8_t& done, std::uint8_t& time_out);
   /// Runs the next control period as far as the network call and back (controller and loop
   /// restored): the observation the controller builds there is the learner's next input.
-  /// False when that period would not run the policy (the supervisor holds the controller).
+  /// False when that period would not run the policy (not a network step of the controller's
+  /// decimation, DecimatingController::runs_network_next, or the supervisor holds it).
   bool look_ahead(Instance& e);
   /// One control period's measurements into the step record (and the metrics, if enabled).
   void measure_period(Instance& e, StepRecord& rec);
