@@ -11,6 +11,7 @@ endif()
 add_library(quadfx_modelio STATIC
   src/safetensors.cpp
   src/spec.cpp
+  src/resolve.cpp
   src/float_model.cpp
   src/emit_util.cpp)
 add_library(quadfx::modelio ALIAS quadfx_modelio)
@@ -19,6 +20,7 @@ target_link_libraries(quadfx_modelio PUBLIC nlohmann_json::nlohmann_json PRIVATE
 
 add_library(quadfx_codegen_lib STATIC
   src/quantize.cpp
+  src/int_runner.cpp
   src/emit.cpp
   src/report.cpp
   src/decision_table.cpp

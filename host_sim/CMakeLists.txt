@@ -37,7 +37,7 @@ endif()
 target_compile_options(quadfx_sim PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fno-sanitize=vptr>)
 
 find_package(Threads REQUIRED)
-add_executable(quadfx-sim src/main.cpp src/sweep.cpp)
+add_executable(quadfx-sim src/main.cpp src/run_command.cpp src/sweep_command.cpp src/bench.cpp src/sweep.cpp)
 target_link_libraries(quadfx-sim PRIVATE quadfx_sim CLI11::CLI11 Threads::Threads quadfx_warnings)
 # `quadfx-sim report` runs the report generator from the source tree.
 quadfx_note_component("host_sim" "built" "(quadfx_sim library, quadfx-sim)")

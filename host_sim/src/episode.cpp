@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "quadfx/sim/closed_loop.hpp"
 #include "quadfx/sim/loop_bridge.hpp"
 #include "quadfx/sim/run.hpp"
 
@@ -100,12 +101,14 @@ RunResult run_episode(const RunConfig& config) {
   EpisodeRecorder recorder(config, world, result);
   const std::int64_t periods = episode_periods(config);
   const auto t0 = std::chrono::steady_clock::now();
-  for (std::int64_t k = 0; k < periods; ++k) {
-    world.apply(bridge.step(world.sensors(), commands));
-    world.step();
-    recorder.add(world.truth(), commands, bridge.telemetry(), bridge.loop().mode());
-    if (recorder.should_stop()) break;
-  }
+  run_periods(
+      world, periods, [&](std::int64_t, const fw::Sensors& sensors) -> const fw::Actuation& {
+        return bridge.step(sensors, commands);
+      },
+      [&](std::int64_t, const GroundTruth& truth) {
+        recorder.add(truth, commands, bridge.telemetry(), bridge.loop().mode());
+        return !recorder.should_stop();
+      });
   recorder.finish(world, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   result.supervisor_counters = bridge.loop().counters();
   return result;

@@ -24,13 +24,14 @@ add_executable(quadfx-test-codegen
   test_safetensors.cpp
   test_spec.cpp
   test_quantize.cpp
+  test_qformat.cpp
   test_decision_table.cpp)
 target_link_libraries(quadfx-test-codegen PRIVATE quadfx::codegen quadfx::weights GTest::gtest_main quadfx_warnings)
 target_compile_definitions(quadfx-test-codegen PRIVATE QUADFX_WEIGHTS_DIR="${QUADFX_WEIGHTS_DIR}")
 gtest_discover_tests(quadfx-test-codegen TEST_PREFIX "codegen." PROPERTIES LABELS unit)
 
 # Bad input: runs the real tool on a corpus of malformed files.
-add_executable(quadfx-test-codegen-malformed test_malformed.cpp)
+add_executable(quadfx-test-codegen-malformed test_malformed.cpp test_malformed_values.cpp)
 target_link_libraries(quadfx-test-codegen-malformed PRIVATE quadfx::codegen GTest::gtest_main quadfx_warnings)
 target_compile_definitions(quadfx-test-codegen-malformed PRIVATE
   QUADFX_CODEGEN_EXE="$<TARGET_FILE:quadfx-codegen>" QUADFX_WEIGHTS_DIR="${QUADFX_WEIGHTS_DIR}")

@@ -8,6 +8,7 @@ add_executable(quadfx_test_fw_core
   test_gait_contact.cpp
   test_foothold_observation.cpp
   test_reference_policy.cpp
+  test_policy_core.cpp
   test_controllers.cpp)
 target_link_libraries(quadfx_test_fw_core PRIVATE quadfx::fw_core GTest::gtest_main quadfx_warnings)
 include(GoogleTest)

@@ -28,7 +28,7 @@ if(NOT GTest_FOUND)
 endif()
 include(GoogleTest)
 
-add_executable(quadfx_link_tests test_link_protocol.cpp test_wire_bytes.cpp)
+add_executable(quadfx_link_tests test_link_protocol.cpp test_cobs_crc.cpp test_wire_bytes.cpp)
 target_link_libraries(quadfx_link_tests PRIVATE quadfx::link quadfx::fw_core GTest::gtest_main quadfx_warnings)
 gtest_discover_tests(quadfx_link_tests PROPERTIES LABELS unit)
 
@@ -111,7 +111,7 @@ else()
   quadfx_note_component("link fuzzer" "NOT built" "(needs clang++ with libFuzzer: clang-14 libclang-rt-14-dev; off under sanitizer presets)")
 endif()
 
-add_executable(quadfx_app_tests test_control_loop.cpp test_supervisor_limits.cpp test_loop_parts.cpp)
+add_executable(quadfx_app_tests test_control_loop.cpp test_supervisor_checks.cpp test_supervisor_limits.cpp test_loop_parts.cpp)
 target_link_libraries(quadfx_app_tests PRIVATE quadfx::app GTest::gtest_main quadfx_warnings)
 gtest_discover_tests(quadfx_app_tests PROPERTIES LABELS unit)
 

@@ -11,6 +11,7 @@
 #include "quadfx/app/control_loop.hpp"
 #include "quadfx/fw/foothold.hpp"
 #include "quadfx/fw/policy_controller.hpp"
+#include "quadfx/sim/closed_loop.hpp"
 #include "quadfx/train/reward_terms.hpp"
 
 namespace quadfx::train {
@@ -385,18 +386,23 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   // the network call (look_ahead() saw that period run it), the others hold the residual.
   e.seam.set_action(action);
   const std::uint64_t calls = e.seam.calls();
-  for (int k = 0; k < fw::Rates::kDecimation; ++k) {
-    auto t = clock::now();
-    const bool network_period = e.ctrl.runs_network_next() && e.seam.calls() == calls;
-    const fw::Actuation& act = e.loop->run_period(e.world.sensors(), e.cmd, ++e.tick);
-    if (network_period) rec.desired_contact = e.ctrl.core().reference().desired_contact();
-    controller += seconds_since(t);
-    t = clock::now();
-    e.world.apply(act);
-    e.world.step();
-    physics += seconds_since(t);
-    measure_period(e, rec);
-  }
+  clock::time_point t_physics{};
+  sim::run_periods(
+      e.world, fw::Rates::kDecimation,
+      [&](std::int64_t, const fw::Sensors& sensors) -> const fw::Actuation& {
+        const auto t = clock::now();
+        const bool network_period = e.ctrl.runs_network_next() && e.seam.calls() == calls;
+        const fw::Actuation& act = e.loop->run_period(sensors, e.cmd, ++e.tick);
+        if (network_period) rec.desired_contact = e.ctrl.core().reference().desired_contact();
+        controller += seconds_since(t);
+        t_physics = clock::now();
+        return act;
+      },
+      [&](std::int64_t, const sim::GroundTruth&) {
+        physics += seconds_since(t_physics);
+        measure_period(e, rec);
+        return true;
+      });
   // The learner's action went in once; otherwise the supervisor did not run the controller
   // as planned (a rejected sensor frame, a failsafe mode): the episode ends there.
   bool loop_ok = e.seam.calls() == calls + 1;

@@ -117,6 +117,9 @@ HilResult run_hil(const HilOptions& options);
 std::string default_firmware_path(const std::string& board, const std::string& controller);
 /// True for the QEMU machines quadfx-hil runs firmware on (mps2-an386, mps2-an500, netduinoplus2).
 bool is_qemu_board(const std::string& board) noexcept;
+/// A QEMU board's counter ticks to instructions under -icount shift N (one instruction = 2^N
+/// ns); 0 for a board that is not a QEMU machine.
+double ticks_to_instructions(const std::string& board, int icount_shift) noexcept;
 
 nlohmann::json hil_json(const HilOptions& options, const HilResult& result);
 std::string format_hil_report(const HilOptions& options, const HilResult& result);

@@ -1,0 +1,237 @@
+// PolicyCore: the residual on the reference gait, command shaping, the heading hold and the
+// clock (one policy step per prepare, one control period per control_step).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "quadfx/fw/policy_core.hpp"
+
+namespace quadfx::fw {
+namespace {
+
+Sensors standing() {
+  Sensors s;
+  s.q_rad = kGo1.default_q_rad;
+  return s;
+}
+
+TEST(PolicyCore, ZeroActionIsTheReferenceGait) {
+  PolicyCore core;
+  float obs[kPolicyObsSize];
+  Commands c;
+  c.vx_mps = 0.5f;
+  const Sensors s = standing();
+  core.prepare(s, c, obs);
+  const float zero[kActionSize] = {};
+  Actuation out;
+  core.apply(zero, out);
+  EXPECT_EQ(out.q_des_rad, core.q_ref());
+  EXPECT_FLOAT_EQ(out.kp_nm_rad[0], core.reference().gains().kp_nm_rad);
+  EXPECT_EQ(out.tau_ff_nm, core.reference().tau_ff());
+  EXPECT_EQ(core.telemetry().policy_steps, 1u);
+  // The observation carries the reference's phase and contact.
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kDesiredContact], core.reference().desired_contact()[0]);
+  // ... and the velocity command as shaped (first step from rest: one step of the rate limit).
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], core.config().command_accel_mps2 * Rates::kPolicyDt);
+}
+
+TEST(PolicyCore, VelocityCommandIsRateLimitedForEverythingDownstream) {
+  PolicyConfig cfg;
+  cfg.command_accel_mps2 = 1.0f;
+  cfg.heading_gain = 0.0f;  // the yaw rate passes through (HeadingHold* below)
+  PolicyCore core(kGo1, cfg);
+  float obs[kPolicyObsSize];
+  float est[kEstimatorInputSize];
+  Commands c;
+  c.vx_mps = 0.5f;
+  c.vy_mps = -0.1f;
+  const Sensors s = standing();
+  const float dv = cfg.command_accel_mps2 * Rates::kPolicyDt;  // 0.02 m/s per policy step
+  for (int k = 1; k <= 30; ++k) {
+    core.estimator_input(s, c, est);
+    // The estimator sees the command of the last prepare() (built before it, as in training).
+    EXPECT_NEAR(est[EstimatorInputLayout::kCommandVel], std::min(0.5f, dv * static_cast<float>(k - 1)), 1e-5f);
+    core.prepare(s, c, obs);
+    EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel], std::min(0.5f, dv * static_cast<float>(k)), 1e-5f) << k;
+    EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel + 1], std::max(-0.1f, -dv * static_cast<float>(k)), 1e-5f);
+    EXPECT_NEAR(core.shaped_velocity().x, obs[PolicyObsLayout::kCommandVel], 1e-6f);
+  }
+  // Other commands pass through unchanged.
+  c.wz_rad_s = 0.3f;
+  c.vx_mps = std::nanf("");  // non-finite: the shaped command stays where it was
+  core.prepare(s, c, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], 0.5f);
+  c.vx_mps = INFINITY;
+  core.prepare(s, c, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], 0.5f);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel + 2], 0.3f);
+  // Down again at the same rate, and reset starts from rest.
+  c.vx_mps = 0.0f;
+  core.prepare(s, c, obs);
+  EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel], 0.5f - dv, 1e-5f);
+  core.reset();
+  EXPECT_EQ(core.shaped_velocity().x, 0.0f);
+  // 0 turns the shaping off.
+  cfg.command_accel_mps2 = 0.0f;
+  PolicyCore raw(kGo1, cfg);
+  c.vx_mps = 1.5f;
+  raw.prepare(s, c, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], 1.5f);
+}
+
+// Sensors of a level base turning at `wz` rad/s about the world vertical.
+Sensors turning(float wz) {
+  Sensors s = standing();
+  s.omega_body_rad_s = {0.0f, 0.0f, wz};
+  return s;
+}
+
+TEST(PolicyCore, HeadingHoldTurnsTheYawCommandAgainstTheHeadingError) {
+  PolicyConfig cfg;
+  cfg.heading_gain = 1.0f;
+  cfg.heading_error_max_rad = 0.5f;
+  cfg.heading_wz_max_rad_s = 1.0f;
+  PolicyCore core(kGo1, cfg);
+  float obs[kPolicyObsSize];
+  Commands c;  // wz 0: hold the heading
+  // The base yaws at 0.2 rad/s: after k policy steps the heading error is -0.2 * 0.02 k rad and
+  // the command the policy sees is gain times that, until the error is held at -0.5 rad.
+  for (int k = 1; k <= 200; ++k) {
+    core.prepare(turning(0.2f), c, obs);
+    const float e = std::max(-0.5f, -0.2f * Rates::kPolicyDt * static_cast<float>(k));
+    EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel + 2], e, 1e-4f) << k;
+    EXPECT_NEAR(core.held_yaw_rate(), e, 1e-4f);
+  }
+  // A commanded turn that the base follows is no error: the command passes through.
+  PolicyCore follow(kGo1, cfg);
+  c.wz_rad_s = 0.5f;
+  for (int k = 1; k <= 50; ++k) follow.prepare(turning(0.5f), c, obs);
+  EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel + 2], 0.5f, 1e-5f);
+  // Clipped to the command range; reset clears the error.
+  PolicyCore stuck(kGo1, cfg);
+  c.wz_rad_s = 0.9f;
+  for (int k = 1; k <= 50; ++k) stuck.prepare(turning(0.0f), c, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel + 2], 1.0f);
+  stuck.reset();
+  stuck.prepare(turning(0.9f), c, obs);
+  EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel + 2], 0.9f, 1e-5f);
+}
+
+TEST(PolicyCore, HeadingHoldReadsTheYawRateAboutTheWorldVertical) {
+  // Base pitched nose-down by 90 degrees, g_b = (1, 0, 0): the world vertical is body -x, so
+  // omega_x = -0.3 is a yaw rate of +0.3 and omega_z turns about a horizontal axis.
+  PolicyConfig cfg;
+  cfg.heading_gain = 2.0f;
+  PolicyCore core(kGo1, cfg);
+  float obs[kPolicyObsSize];
+  Sensors s = standing();
+  s.projected_gravity = {1.0f, 0.0f, 0.0f};
+  s.omega_body_rad_s = {-0.3f, 0.0f, 0.7f};  // the z rate is about a horizontal axis now
+  Commands c;
+  core.prepare(s, c, obs);
+  EXPECT_NEAR(core.held_yaw_rate(), 2.0f * (-0.3f * Rates::kPolicyDt), 1e-5f);
+}
+
+TEST(PolicyCore, HeadingHoldOffPassesTheYawRateThrough) {
+  PolicyConfig cfg;
+  cfg.heading_gain = 0.0f;
+  PolicyCore core(kGo1, cfg);
+  float obs[kPolicyObsSize];
+  Commands c;
+  c.wz_rad_s = 0.25f;
+  for (int k = 0; k < 20; ++k) core.prepare(turning(0.0f), c, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel + 2], 0.25f);
+}
+
+TEST(PolicyCore, ResidualIsScaledClippedAndLimited) {
+  PolicyConfig cfg;
+  cfg.action_scale_rad = 0.5f;  // large enough to push a joint past its limit
+  PolicyCore core(kGo1, cfg);
+  float obs[kPolicyObsSize];
+  core.prepare(standing(), Commands{}, obs);
+  float a[kActionSize] = {};
+  a[0] = 0.5f;       // FL hip +0.25 rad
+  a[1] = 10.0f;      // FL thigh: clipped to 3 -> +1.5
+  a[2] = -1.0f;      // FL calf -0.5
+  a[3] = NAN;        // ignored
+  a[5] = 100.0f;     // FR calf: clipped, then held at the calf's upper limit
+  Actuation out;
+  core.apply(a, out);
+  const JointVec& r = core.q_ref();
+  EXPECT_NEAR(out.q_des_rad[0], r[0] + 0.25f, 1e-6f);
+  EXPECT_NEAR(out.q_des_rad[1], r[1] + 1.5f, 1e-6f);
+  EXPECT_NEAR(out.q_des_rad[2], r[2] - 0.5f, 1e-6f);
+  EXPECT_FLOAT_EQ(out.q_des_rad[3], r[3]);
+  EXPECT_FLOAT_EQ(out.q_des_rad[5], kGo1.limits[2].q_max_rad);
+  EXPECT_FLOAT_EQ(core.last_action()[0], 0.5f);
+  EXPECT_FLOAT_EQ(core.last_action()[1], 3.0f);
+  EXPECT_FLOAT_EQ(core.last_action()[3], 0.0f);
+  EXPECT_FLOAT_EQ(core.last_action()[5], 3.0f);
+  // The next observation carries the clipped action.
+  core.prepare(standing(), Commands{}, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kLastAction + 1], 3.0f);
+  // And so does the estimator input, with the phase the observation just used.
+  float in[kEstimatorInputSize];
+  core.estimator_input(standing(), Commands{}, in);
+  EXPECT_FLOAT_EQ(in[EstimatorInputLayout::kLastAction + 1], 3.0f);
+  EXPECT_FLOAT_EQ(in[EstimatorInputLayout::kPhaseSin], obs[PolicyObsLayout::kPhaseSin]);
+}
+
+TEST(PolicyCore, ClockAdvancesOnePolicyStepPerPrepare) {
+  PolicyCore core;
+  float obs[kPolicyObsSize];
+  Commands c;
+  c.freq_hz = 2.5f;
+  for (int i = 0; i < 11; ++i) core.prepare(standing(), c, obs);
+  // First prepare starts the clock at 0; ten more advance by 10 * 2.5 * 0.02 = 0.5 cycle.
+  EXPECT_NEAR(core.reference().clock().global_phase(), 0.5f, 1e-5f);
+  core.reset();
+  EXPECT_EQ(core.telemetry().policy_steps, 0u);
+  EXPECT_EQ(core.last_action()[0], 0.0f);
+}
+
+TEST(PolicyCore, ReferenceAtControlRateAdvancesOneControlPeriodPerCall) {
+  PolicyConfig cfg;
+  cfg.reference_at_control_rate = true;
+  PolicyCore core(kGo1, cfg);
+  Commands c;
+  c.freq_hz = 2.0f;
+  float obs[kPolicyObsSize];
+  const float zero[kActionSize] = {};
+  float a[kActionSize] = {};
+  a[4] = 1.0f;
+  Actuation out;
+  core.prepare(standing(), c, obs);  // first update: clock at 0
+  core.apply(a, out);
+  for (int k = 0; k < 3; ++k) {
+    core.control_step(standing(), c, out);
+    // The held residual rides on the moving reference.
+    EXPECT_NEAR(out.q_des_rad[4], core.q_ref()[4] + 0.25f, 1e-6f);
+  }
+  core.prepare(standing(), c, obs);
+  core.apply(zero, out);
+  // 4 control periods of 5 ms at 2 Hz: g = 0.04 = one policy period, as without sub-steps.
+  EXPECT_NEAR(core.reference().clock().global_phase(), 4 * 0.005f * 2.0f, 1e-6f);
+  EXPECT_EQ(core.telemetry().policy_steps, 2u);
+}
+
+TEST(PolicyCore, ClockRightWhetherOrNotControlStepIsCalled) {
+  // A caller that never calls control_step() still gets one policy period per prepare().
+  PolicyConfig cfg;
+  cfg.reference_at_control_rate = true;
+  PolicyCore core(kGo1, cfg);
+  Commands c;
+  c.freq_hz = 2.0f;
+  float obs[kPolicyObsSize];
+  for (int i = 0; i < 6; ++i) core.prepare(standing(), c, obs);
+  EXPECT_NEAR(core.reference().clock().global_phase(), 5 * 0.02f * 2.0f, 1e-5f);
+  // Mixed: 1 control step then prepare is still one period.
+  Actuation out;
+  core.control_step(standing(), c, out);
+  core.prepare(standing(), c, obs);
+  EXPECT_NEAR(core.reference().clock().global_phase(), 6 * 0.02f * 2.0f, 1e-5f);
+}
+
+}  // namespace
+}  // namespace quadfx::fw
