@@ -2,6 +2,7 @@
 """quadfx-sim report: the paper's Tables 5-7 and Figures 4-8 from sweep rows, beside the paper.
 
 usage: quadfx-sim report RESULTS... -o DIR [--no-series] [--codegen EXE] [--repo ROOT]
+       quadfx-sim report RESULTS... --headline [--check README [--covered]]
 
 RESULTS are rows files (JSON lines, optionally .gz) or folders holding them (every *.jsonl and
 *.jsonl.gz below), from `quadfx-sim sweep`, GNU parallel or Slurm tasks: they are merged by cell
@@ -35,6 +36,9 @@ def main():
                     help="print the headline table (Table 7, both combine modes) and stop")
     ap.add_argument("--check", metavar="FILE",
                     help="with --headline: exit 1 unless FILE (a README) holds the table verbatim")
+    ap.add_argument("--covered", action="store_true",
+                    help="with --check: check only the table's lines the rows cover in full (no 'no rows' cell), "
+                         "each verbatim in FILE; at least one (a headline cell regenerated from a few cells)")
     ap.add_argument("--sim", help="quadfx-sim (given by `quadfx-sim report`)")
     ap.add_argument("--no-series", action="store_true", help="leave out Figures 5 and 6 (they run the simulator)")
     ap.add_argument("--codegen", help="quadfx-codegen: emit the derived decision tables' headers into OUT/generated/")
@@ -46,10 +50,25 @@ def main():
         fail("no rows in " + ", ".join(args.results))
     if args.check and not args.headline:
         fail("--check goes with --headline (it checks a README's headline table)")
+    if args.covered and not args.check:
+        fail("--covered goes with --check")
     R = Rows(rows, args.repo)
     if args.headline:
         text = headline(R)
-        if args.check:
+        if args.check and args.covered:
+            with open(args.check) as fh:
+                readme = fh.read().splitlines()
+            lines = [ln for ln in text.splitlines()[2:] if "no rows" not in ln]
+            missing = [ln for ln in lines if ln not in readme]
+            if not lines:
+                fail(f"the rows ({', '.join(args.results)}) cover no line of the headline table in full")
+            if missing:
+                print("\n".join(missing))
+                fail(f"{args.check} does not hold the {len(missing)} of {len(lines)} headline line(s) above "
+                     f"(made from {', '.join(args.results)})")
+            print(f"quadfx-sim report: {args.check} holds the {len(lines)} headline line(s) the rows cover:")
+            print("\n".join(lines))
+        elif args.check:
             with open(args.check) as fh:
                 if text not in fh.read():
                     print(text, end="")
@@ -159,10 +178,6 @@ def main():
         fh.write("\n".join(md))
     os.replace(path + ".tmp", path)
     print(f"quadfx-sim report: wrote {path} ({len(rows)} rows)", file=sys.stderr)
-
-
-if __name__ == "__main__":
-    main()
 
 
 if __name__ == "__main__":

@@ -13,10 +13,12 @@ if(TARGET quadfx-sim)
                    $<TARGET_FILE_DIR:quadfx-sim> ${CMAKE_CURRENT_BINARY_DIR}/report_ci)
   set_tests_properties(sim.report_ci PROPERTIES LABELS functional TIMEOUT 300)
 endif()
-# The README's headline table (Table 7, both combine modes) is the one the committed rows give.
-if(TARGET quadfx-sim AND EXISTS ${PROJECT_SOURCE_DIR}/report/rows.jsonl.gz)
+# The README's headline table (Table 7, both combine modes) against the current code: a few of
+# its lines regenerated from their cells (headline_grid.json) must stand in the README verbatim.
+if(TARGET quadfx-sim)
   add_test(NAME sim.report_headline_in_readme
-           COMMAND quadfx-sim report ${PROJECT_SOURCE_DIR}/report/rows.jsonl.gz --headline
-                   --check ${PROJECT_SOURCE_DIR}/README.md)
-  set_tests_properties(sim.report_headline_in_readme PROPERTIES LABELS unit TIMEOUT 60)
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_headline_fresh.sh $<TARGET_FILE:quadfx-sim>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/headline_grid.json ${PROJECT_SOURCE_DIR}/README.md
+                   ${CMAKE_CURRENT_BINARY_DIR}/headline_fresh)
+  set_tests_properties(sim.report_headline_in_readme PROPERTIES LABELS closedloop TIMEOUT 300)
 endif()

@@ -2,24 +2,21 @@
 // breaks. Every run goes the way quadfx-sim run goes: run_episode -> LoopBridge ->
 // app::ControlLoop (the board's supervisor) -> the fixed-point generated networks.
 //
-// Motor strength is drawn per seed in 0.9 .. 1.1 (as measure_targets.py does), so seeds differ.
-// Spread measured through this path (quadfx-sim run ... --motor-strength 0.9:1.1):
-//   speed     policy, trot 1.5 m/s 3 Hz, 10 s, seeds 1-5: 1.649 .. 1.663 m/s, no falls
-//   CoM       policy, trot 1.0 m/s 3 Hz, mu 1.0, 10 s, seeds 1-3 against offset 0: -0.10 m moves
-//             the base -8.2 cm, -0.06 m -5.3 cm, -0.03 m -2.7 cm, +0.03 m +2.7 cm, no falls
-//   slip      trot 0.5 m/s 2 Hz on mu 0.2 (multiply), 12 s, 10 seeds pooled, adaptive / fixed
-//             height: seeds 1-10 4.445 / 6.088 cm (ratio 0.730), seeds 11-20 0.681, 21-30
-//             0.952; CoM offset -0.098 m, speed 0.577 / 0.589 m/s. The decision table lowers
-//             the body only at 0.5 m/s (its sweep finds no slip gain at 1.0 - 2.0 m/s)
-//   settling  adaptive, trot 1.0 m/s 2.5 Hz, floor switch at 5 s, seeds 1-5: 1.0 -> 0.2 within
-//             0.1 after 0.32 .. 0.36 s, seed 3 after 2.34 s (it reads the 0.2 floor as 0.30 -
-//             0.34 for a while); 0.2 -> 1.0 above 0.5 after 0.16 .. 0.18 s
-// The bounds are the claims' own targets (README): speed 1.58 .. 1.73 (the measured spread with
-// 0.07 on each side), the body within 1.5 cm of the CoM command (-0.10 m: at least 7 cm down),
-// slip at least 15 % lower at the speed kept, settling within 1.5 s in at least 4 of 5 seeds per
-// direction and within 2.5 s in every one (measure_targets.py, seeds 1 - 10: 9 and 10 of 10).
+// Held-out seeds. The recipe, the decision table and the targets were tuned on seeds 1 - 10
+// (measure_targets.py); a claim guarded on those seeds says little about the next seed. Every
+// claim here runs on seeds nothing was tuned on (kClaimSeeds: 101 - ; the slip claim, which
+// pools ten seeds, on 21 - 30), and every bound is set from the spread of those measures over
+// held-out seeds, with a margin, in the one block of constants below. Motor strength is drawn
+// per seed in 0.9 .. 1.1 (as measure_targets.py does), so seeds differ.
+//
+// Re-measure the spreads (after new weights or a new decision table), then set the constants:
+//   build/host/bin/test_sim_claims --gtest_also_run_disabled_tests \
+//       --gtest_filter='SimClaimsSpread.*'
+// It prints, per claim, the measure over kSpreadSeeds (and the slip ratio of kSpreadSlipPools)
+// with its min and max.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -30,6 +27,43 @@
 
 namespace quadfx::sim {
 namespace {
+
+struct Seeds {
+  std::uint64_t first;
+  int count;
+};
+
+// ---- Seeds and bounds: the one place each claim's figures live.
+constexpr Seeds kClaimSeeds{101, 5};     // speed, settling; the CoM claim takes the first 3
+constexpr Seeds kSlipSeeds{21, 10};      // the slip claim's pool (one pooled figure)
+constexpr Seeds kSpreadSeeds{101, 30};   // SimClaimsSpread: where the bounds below come from
+constexpr Seeds kSpreadComSeeds{101, 15};  // the CoM claim's spread: 5 triples
+constexpr Seeds kSpreadSlipPools[] = {{21, 10}, {31, 10}, {41, 10}, {51, 10}};
+// Speed, policy trot 1.5 m/s 3 Hz, 10 s: every seed within [kSpeedMin, kSpeedMax] m/s.
+// Held-out spread (kSpreadSeeds, 30 seeds): 1.626 .. 1.696 m/s, no falls; bound: that range
+// +- 0.03 m/s, rounded out.
+constexpr double kSpeedMin = 1.59, kSpeedMax = 1.73;
+// CoM, policy trot 1.0 m/s 3 Hz, mu 1.0, 10 s, mean base height of 3 seeds against offset 0:
+// -0.06 and +0.03 m within kComTolerance of the command, -0.10 m at least kComLowDrop down.
+// Held-out spread (kSpreadComSeeds, 5 triples): -0.10 m moves the base -8.26 .. -8.38 cm, the
+// worst |moved - command| of -0.06 / +0.03 m is 0.65 .. 0.76 cm, no falls; bound: the worst
+// with 0.5 cm of margin.
+constexpr double kComTolerance = 0.013, kComLowDrop = 0.077;
+// Slip, trot 0.5 m/s 2 Hz on mu 0.2 (multiply), 12 s, pooled adaptive / fixed-height ratio:
+// at most kSlipRatioMax. Held-out pools (kSpreadSlipPools): 0.952 (21 - 30), 0.696, 0.651,
+// 0.731, the CoM lowered by 0.097 - 0.098 m in each, no falls; bound: the worst + 0.05. So what
+// held-out seeds support is "no more slip than the fixed height, the body lowered" (5 - 35 %
+// less per pool of 10 seeds); the 27 % of seeds 1 - 10 is one draw of that spread.
+constexpr double kSlipRatioMax = 1.00;
+// Settling after a floor switch at 5 s (adaptive, trot 1.0 m/s 2.5 Hz): every seed within
+// kSettleMax s, at least kSettledFastOf5 of 5 within kSettleFast s, per direction.
+// Held-out spread (kSpreadSeeds, 30 seeds): 1.0 -> 0.2 in 0.28 .. 0.98 s for 27 seeds, then
+// 1.62, 2.48, 2.92 s; 0.2 -> 1.0 in 0.14 .. 0.36 s; no falls. Bound: the worst + 0.5 s for
+// every seed; within 1.5 s for 4 of 5 (27 of 30 held-out seeds are).
+constexpr double kSettleMax = 3.5, kSettleFast = 1.5;
+constexpr int kSettledFastOf5 = 4;
+
+std::uint64_t seed_at(Seeds s, int k) { return s.first + static_cast<std::uint64_t>(k); }
 
 RunConfig claim_run(const std::string& controller, float vx, float freq_hz, std::uint64_t seed, double seconds) {
   RunConfig c;
@@ -46,17 +80,46 @@ RunConfig claim_run(const std::string& controller, float vx, float freq_hz, std:
   return c;
 }
 
+// ---- The measures (each claim's one definition; the tests and the spread share them).
+
+Summary trot_1p5(std::uint64_t seed) { return run_episode(claim_run("policy", 1.5f, 3.0f, seed, 10.0)).summary; }
+
+// Mean base height over `seeds` of a 10 s policy trot at 1.0 m/s on mu 1.0 with a CoM offset.
+double mean_base_height(float offset_m, Seeds seeds, int* falls) {
+  double sum = 0.0;
+  for (int k = 0; k < seeds.count; ++k) {
+    RunConfig c = claim_run("policy", 1.0f, 3.0f, seed_at(seeds, k), 10.0);
+    c.commands.com_height_offset_m = offset_m;
+    const Summary s = run_episode(c).summary;
+    *falls += s.falls;
+    sum += s.base_height_mean_m;
+  }
+  return sum / seeds.count;
+}
+
+struct ComMoves {
+  float offset[3] = {-0.10f, -0.06f, 0.03f};
+  double moved[3] = {};
+  int falls = 0;
+};
+ComMoves com_moves(Seeds seeds) {
+  ComMoves m;
+  const double nominal = mean_base_height(0.0f, seeds, &m.falls);
+  for (int i = 0; i < 3; ++i) m.moved[i] = mean_base_height(m.offset[i], seeds, &m.falls) - nominal;
+  return m;
+}
+
 // Slip over every stance of several seeds (as quadfx-sim run --seeds pools it).
 struct Pooled {
   double slip_cm = 0.0, speed_mps = 0.0, com_offset_m = 0.0;
   int falls = 0;
 };
-Pooled pooled(const std::string& controller, float vx, float freq_hz, float mu, std::uint64_t first_seed, int seeds) {
+Pooled pooled(const std::string& controller, Seeds seeds) {
   std::vector<Summary> runs;
-  for (int k = 0; k < seeds; ++k) {
-    RunConfig c = claim_run(controller, vx, freq_hz, first_seed + static_cast<std::uint64_t>(k), 12.0);
+  for (int k = 0; k < seeds.count; ++k) {
+    RunConfig c = claim_run(controller, 0.5f, 2.0f, seed_at(seeds, k), 12.0);
     c.world.combine = CombineMode::Multiply;
-    c.world.mu = mu;
+    c.world.mu = 0.2f;
     runs.push_back(run_episode(c).summary);
   }
   const Summary s = pool_summaries(runs.data(), static_cast<int>(runs.size())).pooled;
@@ -75,55 +138,65 @@ double settle_time_s(const RunResult& r, double t_switch, float mu_after) {
   return last_unsettled - t_switch;
 }
 
-TEST(SimClaims, PolicyTracksTrot1p5WithoutFalls) {
-  if (!has_network_controllers()) GTEST_SKIP() << "no trained networks in this build";
-  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-    const RunResult r = run_episode(claim_run("policy", 1.5f, 3.0f, seed, 10.0));
-    std::printf("policy trot 1.5 m/s seed %llu: speed %.3f m/s, falls %d\n", static_cast<unsigned long long>(seed),
-                r.summary.speed_mps, r.summary.falls);
-    EXPECT_EQ(r.summary.falls, 0) << "seed " << seed;
-    EXPECT_GE(r.summary.speed_mps, 1.58) << "seed " << seed;
-    EXPECT_LE(r.summary.speed_mps, 1.73) << "seed " << seed;
-  }
+struct Switch {
+  float before, after;
+};
+constexpr Switch kSwitches[] = {{1.0f, 0.2f}, {0.2f, 1.0f}};
+
+// The settling time of one seed, and its falls.
+double settle_after_switch(Switch k, std::uint64_t seed, int* falls) {
+  RunConfig c = claim_run("adaptive", 1.0f, 2.5f, seed, 10.0);
+  c.record = true;
+  c.world.combine = CombineMode::Multiply;
+  c.world.mu = k.before;
+  c.world.switches.push_back({5.0, k.after});
+  const RunResult r = run_episode(c);
+  *falls += r.summary.falls;
+  return r.series.empty() ? 1e9 : settle_time_s(r, 5.0, k.after);
 }
 
-// Mean base height over seeds 1-3 of a 10 s policy trot at 1.0 m/s on mu 1.0 with a CoM offset.
-double mean_base_height(float offset_m) {
-  double sum = 0.0;
-  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
-    RunConfig c = claim_run("policy", 1.0f, 3.0f, seed, 10.0);
-    c.commands.com_height_offset_m = offset_m;
-    const Summary s = run_episode(c).summary;
-    EXPECT_EQ(s.falls, 0) << "offset " << offset_m << " seed " << seed;
-    sum += s.base_height_mean_m;
+// ---- The claims, on held-out seeds.
+
+TEST(SimClaims, PolicyTracksTrot1p5WithoutFalls) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no trained networks in this build";
+  for (int k = 0; k < kClaimSeeds.count; ++k) {
+    const std::uint64_t seed = seed_at(kClaimSeeds, k);
+    const Summary s = trot_1p5(seed);
+    std::printf("policy trot 1.5 m/s seed %llu: speed %.3f m/s, falls %d\n", static_cast<unsigned long long>(seed),
+                s.speed_mps, s.falls);
+    EXPECT_EQ(s.falls, 0) << "seed " << seed;
+    EXPECT_GE(s.speed_mps, kSpeedMin) << "seed " << seed;
+    EXPECT_LE(s.speed_mps, kSpeedMax) << "seed " << seed;
   }
-  return sum / 3.0;
 }
 
 TEST(SimClaims, PolicyBodyFollowsTheCoMCommand) {
   if (!has_network_controllers()) GTEST_SKIP() << "no trained networks in this build";
-  const double nominal = mean_base_height(0.0f);
-  for (const float offset : {-0.10f, -0.06f, 0.03f}) {
-    const double moved = mean_base_height(offset) - nominal;
-    std::printf("policy trot 1.0 m/s, CoM offset %+.2f m: the base moves %+.4f m\n", static_cast<double>(offset), moved);
-    if (offset < -0.08f) {
-      EXPECT_LE(moved, -0.07) << "a -0.10 m command must lower the body by at least 7 cm";
+  const ComMoves m = com_moves({kClaimSeeds.first, 3});
+  EXPECT_EQ(m.falls, 0);
+  for (int i = 0; i < 3; ++i) {
+    std::printf("policy trot 1.0 m/s, CoM offset %+.2f m: the base moves %+.4f m\n", static_cast<double>(m.offset[i]),
+                m.moved[i]);
+    if (m.offset[i] < -0.08f) {
+      EXPECT_LE(m.moved[i], -kComLowDrop) << "a -0.10 m command must lower the body by at least " << kComLowDrop << " m";
     } else {
-      EXPECT_NEAR(moved, offset, 0.015) << "offset " << offset;
+      EXPECT_NEAR(m.moved[i], m.offset[i], kComTolerance) << "offset " << m.offset[i];
     }
   }
 }
 
 TEST(SimClaims, AdaptiveSlipsLessThanFixedHeightOnMu02At0p5) {
   if (!has_network_controllers()) GTEST_SKIP() << "no trained networks in this build";
-  const Pooled adaptive = pooled("adaptive", 0.5f, 2.0f, 0.2f, 1, 10);
-  const Pooled fixed = pooled("policy", 0.5f, 2.0f, 0.2f, 1, 10);
+  const Pooled adaptive = pooled("adaptive", kSlipSeeds);
+  const Pooled fixed = pooled("policy", kSlipSeeds);
   const double ratio = adaptive.slip_cm / fixed.slip_cm;
-  std::printf("mu 0.2 trot 0.5 m/s, 10 seeds x 12 s: slip adaptive %.3f cm vs fixed %.3f cm (ratio %.3f), "
+  std::printf("mu 0.2 trot 0.5 m/s, seeds %llu - %llu x 12 s: slip adaptive %.3f cm vs fixed %.3f cm (ratio %.3f), "
               "speed %.3f / %.3f m/s, CoM offset %.4f m, falls %d / %d\n",
-              adaptive.slip_cm, fixed.slip_cm, ratio, adaptive.speed_mps, fixed.speed_mps, adaptive.com_offset_m,
-              adaptive.falls, fixed.falls);
-  EXPECT_LE(ratio, 0.85) << "adaptive must slip at least 15% less than the fixed height";
+              static_cast<unsigned long long>(kSlipSeeds.first),
+              static_cast<unsigned long long>(seed_at(kSlipSeeds, kSlipSeeds.count - 1)), adaptive.slip_cm,
+              fixed.slip_cm, ratio, adaptive.speed_mps, fixed.speed_mps, adaptive.com_offset_m, adaptive.falls,
+              fixed.falls);
+  EXPECT_LE(ratio, kSlipRatioMax) << "adaptive / fixed-height slip";
   EXPECT_LT(adaptive.com_offset_m, -0.05) << "the decision layer lowers the CoM on mu 0.2 at 0.5 m/s";
   EXPECT_EQ(adaptive.falls, 0);
   EXPECT_EQ(fixed.falls, 0);
@@ -132,28 +205,68 @@ TEST(SimClaims, AdaptiveSlipsLessThanFixedHeightOnMu02At0p5) {
 
 TEST(SimClaims, FrictionEstimateSettlesAfterAFloorSwitch) {
   if (!has_network_controllers()) GTEST_SKIP() << "no trained networks in this build";
-  struct Case {
-    float before, after;
-  };
-  for (const Case k : {Case{1.0f, 0.2f}, Case{0.2f, 1.0f}}) {
-    int settled = 0;
-    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-      RunConfig c = claim_run("adaptive", 1.0f, 2.5f, seed, 10.0);
-      c.record = true;
-      c.world.combine = CombineMode::Multiply;
-      c.world.mu = k.before;
-      c.world.switches.push_back({5.0, k.after});
-      const RunResult r = run_episode(c);
-      ASSERT_FALSE(r.series.empty());
-      const double settle = settle_time_s(r, 5.0, k.after);
-      std::printf("switch %.1f -> %.1f at 5 s, seed %llu: settled after %.2f s, last estimate %.3f\n",
-                  static_cast<double>(k.before), static_cast<double>(k.after), static_cast<unsigned long long>(seed),
-                  settle, static_cast<double>(r.series.back().friction_estimate));
-      settled += settle <= 1.5 ? 1 : 0;
-      EXPECT_LE(settle, 2.5) << k.before << " -> " << k.after << " seed " << seed;
-      EXPECT_EQ(r.summary.falls, 0) << k.before << " -> " << k.after << " seed " << seed;
+  for (const Switch k : kSwitches) {
+    int settled = 0, falls = 0;
+    for (int i = 0; i < kClaimSeeds.count; ++i) {
+      const std::uint64_t seed = seed_at(kClaimSeeds, i);
+      const double settle = settle_after_switch(k, seed, &falls);
+      std::printf("switch %.1f -> %.1f at 5 s, seed %llu: settled after %.2f s\n", static_cast<double>(k.before),
+                  static_cast<double>(k.after), static_cast<unsigned long long>(seed), settle);
+      settled += settle <= kSettleFast ? 1 : 0;
+      EXPECT_LE(settle, kSettleMax) << k.before << " -> " << k.after << " seed " << seed;
     }
-    EXPECT_GE(settled, 4) << k.before << " -> " << k.after << ": settled within 1.5 s in " << settled << " of 5 seeds";
+    EXPECT_EQ(falls, 0) << k.before << " -> " << k.after;
+    EXPECT_GE(settled, kSettledFastOf5) << k.before << " -> " << k.after << ": settled within " << kSettleFast
+                                        << " s in " << settled << " of " << kClaimSeeds.count << " seeds";
+  }
+}
+
+// ---- The held-out spreads behind the bounds (not run in CI: the command at the top).
+
+void print_range(const char* what, const std::vector<double>& v) {
+  std::printf("%s: min %.4f max %.4f over %zu\n", what, *std::min_element(v.begin(), v.end()),
+              *std::max_element(v.begin(), v.end()), v.size());
+}
+
+TEST(SimClaimsSpread, DISABLED_HeldOutSpread) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no trained networks in this build";
+  std::vector<double> speed;
+  int falls = 0;
+  for (int k = 0; k < kSpreadSeeds.count; ++k) {
+    const Summary s = trot_1p5(seed_at(kSpreadSeeds, k));
+    speed.push_back(s.speed_mps);
+    falls += s.falls;
+  }
+  print_range("speed, policy trot 1.5 m/s, m/s", speed);
+  std::printf("  falls %d\n", falls);
+  // The CoM claim averages 3 seeds: its spread over consecutive triples.
+  std::vector<double> com_low, com_dev;
+  for (int k = 0; k + 3 <= kSpreadComSeeds.count; k += 3) {
+    const ComMoves m = com_moves({seed_at(kSpreadComSeeds, k), 3});
+    com_low.push_back(m.moved[0]);
+    com_dev.push_back(std::max(std::fabs(m.moved[1] - m.offset[1]), std::fabs(m.moved[2] - m.offset[2])));
+    falls += m.falls;
+  }
+  print_range("CoM -0.10 m command: base moved, m (per 3 seeds)", com_low);
+  print_range("CoM -0.06 / +0.03 m: worst |moved - command|, m (per 3 seeds)", com_dev);
+  std::vector<double> ratio;
+  for (const Seeds pool : kSpreadSlipPools) {
+    const Pooled a = pooled("adaptive", pool), f = pooled("policy", pool);
+    ratio.push_back(a.slip_cm / f.slip_cm);
+    std::printf("  slip seeds %llu +%d: adaptive %.3f cm, fixed %.3f cm, ratio %.3f, CoM %.4f m, speed %.3f / %.3f, "
+                "falls %d / %d\n",
+                static_cast<unsigned long long>(pool.first), pool.count, a.slip_cm, f.slip_cm, a.slip_cm / f.slip_cm,
+                a.com_offset_m, a.speed_mps, f.speed_mps, a.falls, f.falls);
+  }
+  print_range("slip ratio adaptive / fixed (per pool of 10 seeds)", ratio);
+  for (const Switch k : kSwitches) {
+    std::vector<double> settle;
+    int switch_falls = 0;
+    for (int i = 0; i < kSpreadSeeds.count; ++i) settle.push_back(settle_after_switch(k, seed_at(kSpreadSeeds, i), &switch_falls));
+    std::sort(settle.begin(), settle.end());
+    std::printf("settling %.1f -> %.1f, s: sorted", static_cast<double>(k.before), static_cast<double>(k.after));
+    for (double s : settle) std::printf(" %.2f", s);
+    std::printf("; falls %d\n", switch_falls);
   }
 }
 
