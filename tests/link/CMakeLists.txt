@@ -154,18 +154,22 @@ if(TARGET quadfx-hil)
     COMMAND ${_hil} --board host --controller reference --vx 1.0 --seconds 5 ${_faults}
             --require-upright --require-recovery)
   set_tests_properties(hil.host.trot_faults PROPERTIES LABELS closedloop TIMEOUT 120)
-  # The failsafe ladder's figures (firmware/app/README.md): the adaptive controller upright
-  # through sensor blackouts of 0.2 s and 0.5 s starting at 8 + 0.13 k s, fault seeds k = 1..10,
-  # on the host loop (the boards give the same runs).
-  set(_k 0)
-  foreach(start 8.13 8.26 8.39 8.52 8.65 8.78 8.91 9.04 9.17 9.3)
-    math(EXPR _k "${_k} + 1")
-    foreach(dur 0.2 0.5)
-      add_test(NAME hil.host.adaptive_blackout_${dur}s_seed${_k}
-        COMMAND ${_hil} --board host --controller adaptive --vx 1.0 --freq 2.5 --seconds 20 --keep-going
-                --nan-burst ${start}:${dur} --fault-seed ${_k} --require-upright --require-recovery)
-      set_tests_properties(hil.host.adaptive_blackout_${dur}s_seed${_k} PROPERTIES LABELS closedloop TIMEOUT 120)
-    endforeach()
+  # Blackouts on held-out fault phases (firmware/app/README.md, "Failsafe ladder"): the adaptive
+  # controller upright and back in Run through sensor blackouts of 0.2 s and 0.5 s starting at
+  # 8 + 0.13 k s, on the host loop (the boards give the same runs), for fault seeds k = 11 - 20
+  # (the ladder's defaults were screened on k = 1 - 10: docs/decisions/failsafe-time-constants.md).
+  # Held-out spread, k = 11 - 30: 0.2 s upright in 20 of 20, 0.5 s in 19 of 20 (k = 14 falls).
+  # Bounds: one run of margin below what k = 11 - 20 gives (10 and 9 of 10). Re-measure:
+  #   tests/link/test_blackout_heldout.sh build/host/bin/quadfx-hil 0.5 11 20 0   (and 0.2)
+  set(QUADFX_BLACKOUT_FIRST_SEED 11)
+  set(QUADFX_BLACKOUT_SEEDS 10)
+  set(QUADFX_BLACKOUT_MIN_UPRIGHT_0.2 9)
+  set(QUADFX_BLACKOUT_MIN_UPRIGHT_0.5 8)
+  foreach(dur 0.2 0.5)
+    add_test(NAME hil.host.adaptive_blackout_${dur}s_heldout
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_blackout_heldout.sh ${_hil} ${dur} ${QUADFX_BLACKOUT_FIRST_SEED}
+              ${QUADFX_BLACKOUT_SEEDS} ${QUADFX_BLACKOUT_MIN_UPRIGHT_${dur}})
+    set_tests_properties(hil.host.adaptive_blackout_${dur}s_heldout PROPERTIES LABELS closedloop TIMEOUT 300)
   endforeach()
   set(QUADFX_HIL_FW_DIR_M4 ${PROJECT_SOURCE_DIR}/build/cortex-m4/bin CACHE PATH
       "Where the HIL tests find quadfx-fw*.elf for mps2-an386 (the cortex-m4 preset's bin)")
