@@ -4,7 +4,7 @@
 // weights: policy.safetensors sha256 c2e8298225b80bd70d40b7a35e4d18883f1e9ddca7f77b722332b56f2279ccd5
 // calibration: policy.calib.safetensors sha256 da321893426505c9f9e7aeb845666893eee194e169a0991c51632859b7bf01ed
 // comment: locomotion policy (PPO, residual over the reference gait, contact tanh), 11950 iterations, 73420800 samples; output = action before PolicyCore::apply (clip 3, scale 0.25 rad there)
-#include "policy.hpp"
+#include "quadfx/weights/policy.hpp"
 
 namespace quadfx::weights::policy {
 
