@@ -21,104 +21,186 @@
 namespace quadfx::kern {
 namespace detail {
 
-// The tail inputs (In % 4 = T, packed per row pair as T words, dense.hpp) of one row pair,
-// appended to the chunk loop: x r1 (advanced past the tail), w r0, accumulators r4:r5
-// (row 0) and r6:r8 (row 1); scratch r3, r9-r12.
+// The int16 layer, one asm call for all its row pairs: per pair the accumulator start (the two
+// rows' int64 biases), the MACs over 8 inputs at a time, the tail inputs, the requantisation of
+// both rows, the two stores.
+// Registers in the MAC loop (all 14 but sp, pc): w r0, x r1, accumulators r2:r3 (row 0) and
+// r4:r5 (row 1), 8 activations r6-r9, 4 weight words r10-r12, lr. r7 (the Thumb frame pointer
+// when there is one) is saved and restored by the asm itself, so the compiler never sees it
+// change. The per-call pointers live in a frame the asm copies onto the stack (Dense16Frame):
+//   [sp] bias (advanced by the stride per pair), [sp+4] stride (16, or 0 for a zero bias),
+//   [sp+8] requant, [sp+12] y, [sp+16] y end, [sp+20] x loop end (size variant), [sp+28] r7.
+// Two chunks (8 inputs, 16 MACs, the packed layout's chunk c and c + 1: row 0 then row 1 of each):
+//   ldmia x {4}, ldmia w {4}, 4 smlald, ldmia w {4}, 4 smlald = 11 instructions (0.6875/MAC);
+//   an odd last chunk: ldrd x, ldmia w {4}, 4 smlald = 6.
+// The tail inputs (In % 4 = T, packed per row pair as T words, dense.hpp):
 //   T = 1: word [W0 W1] (rows 0, 1), x0 by ldrh: SMLALBB row 0, SMLALTB row 1.
 //   T = 2: words [W0a W0b] [W1a W1b], x pair by ldr: one SMLALD per row.
 //   T = 3: words [W0a W0b] [W0c W1a] [W1b W1c], x0 x1 by ldr, x2 by ldrh.
+// Requantisation of a row (requant_rows_fast's integers, below): 10 instructions when the
+// total shift is above 32 and acc fits int32, 5 more for a wider acc whose Y fits int32; any
+// other row calls requant_row_c (requantize() in C) from the asm (r0, r1 saved around it).
+// Per pair: 4 (bias) + the chunks + the tail + 1 (x rewind) + 1 (ldm) + 2 x 10 + 3 = 29 + MACs.
 #define QUADFX_DENSE16_TAIL0 ""
 #define QUADFX_DENSE16_TAIL1 \
-  "ldrh r9, [r1], #2\n"      \
-  "ldr r3, [r0], #4\n"       \
-  "smlalbb r4, r5, r3, r9\n" \
-  "smlaltb r6, r8, r3, r9\n"
+  "ldrh r6, [r1], #2\n"      \
+  "ldr r10, [r0], #4\n"      \
+  "smlalbb r2, r3, r10, r6\n" \
+  "smlaltb r4, r5, r10, r6\n"
 #define QUADFX_DENSE16_TAIL2 \
-  "ldr r9, [r1], #4\n"       \
-  "ldmia r0!, {r3, r11}\n"   \
-  "smlald r4, r5, r3, r9\n"  \
-  "smlald r6, r8, r11, r9\n"
-#define QUADFX_DENSE16_TAIL3    \
-  "ldr r9, [r1], #4\n"          \
-  "ldrh r10, [r1], #2\n"        \
-  "ldmia r0!, {r3, r11, r12}\n" \
-  "smlald r4, r5, r3, r9\n"     \
-  "smlalbb r4, r5, r11, r10\n"  \
-  "smlaltb r6, r8, r11, r9\n"   \
-  "smlalbt r6, r8, r12, r9\n"   \
-  "smlaltb r6, r8, r12, r10\n"
-
-// acc[2g], acc[2g+1] (int64: the accumulator start on entry, the sums on return) for the
-// row pairs g < groups (>= 1): N chunks fully unrolled with .rept, then the tail, per pair; x
-// is re-read from its start for every pair.
-// Registers: w r0, x r1, acc r2 (all three walk), accumulators r4:r5, r6:r8; x pair r9, r10;
-// weights r3, r11, r12, lr (ldmia loads them in that ascending order); the end of acc is kept
-// on the stack (pushed from r3). r7 is not touched (Thumb frame pointer).
-// Per pair: 6 N + 8 instructions + the tail's (4, 4, 8 for T = 1, 2, 3).
-#define QUADFX_DENSE16_CHUNK    \
-  "ldrd r9, r10, [r1], #8\n"        \
-  "ldmia r0!, {r3, r11, r12, lr}\n" \
-  "smlald r4, r5, r3, r9\n"         \
-  "smlald r4, r5, r11, r10\n"       \
-  "smlald r6, r8, r12, r9\n"        \
-  "smlald r6, r8, lr, r10\n"
-#define QUADFX_DENSE16_PAIR_END     \
-  "subw r1, r1, %[xbytes]\n"        \
-  "strd r6, r8, [r2, #8]\n"         \
-  "strd r4, r5, [r2], #16\n"        \
-  "ldr r9, [sp]\n"                  \
-  "cmp r2, r9\n"                    \
-  "bne 1b\n"                        \
-  "add sp, sp, #4\n"
+  "ldr r6, [r1], #4\n"       \
+  "ldmia r0!, {r10, r11}\n"  \
+  "smlald r2, r3, r10, r6\n" \
+  "smlald r4, r5, r11, r6\n"
+#define QUADFX_DENSE16_TAIL3     \
+  "ldr r6, [r1], #4\n"           \
+  "ldrh r7, [r1], #2\n"          \
+  "ldmia r0!, {r10, r11, r12}\n" \
+  "smlald r2, r3, r10, r6\n"     \
+  "smlalbb r2, r3, r11, r7\n"    \
+  "smlaltb r4, r5, r11, r6\n"    \
+  "smlalbt r4, r5, r12, r6\n"    \
+  "smlaltb r4, r5, r12, r7\n"
+#define QUADFX_DENSE16_CHUNK2          \
+  "ldmia r1!, {r6, r7, r8, r9}\n"      \
+  "ldmia r0!, {r10, r11, r12, lr}\n"   \
+  "smlald r2, r3, r10, r6\n"           \
+  "smlald r2, r3, r11, r7\n"           \
+  "smlald r4, r5, r12, r6\n"           \
+  "smlald r4, r5, lr, r7\n"            \
+  "ldmia r0!, {r10, r11, r12, lr}\n"   \
+  "smlald r2, r3, r10, r8\n"           \
+  "smlald r2, r3, r11, r9\n"           \
+  "smlald r4, r5, r12, r8\n"           \
+  "smlald r4, r5, lr, r9\n"
+#define QUADFX_DENSE16_CHUNK1          \
+  "ldrd r6, r7, [r1], #8\n"            \
+  "ldmia r0!, {r10, r11, r12, lr}\n"   \
+  "smlald r2, r3, r10, r6\n"           \
+  "smlald r2, r3, r11, r7\n"           \
+  "smlald r4, r5, r12, r6\n"           \
+  "smlald r4, r5, lr, r7\n"
+// One row: acc LO:HI, requant pointer r8 (walks), y r9 (walks); m r11, shift r12, value lr.
+// Labels: SLOW (C), WIDE (64-bit acc), BACK (shift and round), STORE.
+#define QUADFX_DENSE16_ROW(LO, HI, SLOW, WIDE, BACK, STORE) \
+  "ldrd r11, r12, [r8], #8\n"                               \
+  "subs r12, r12, #2\n"                                     \
+  "blt " SLOW "f\n"                                         \
+  "cmp " HI ", " LO ", asr #31\n"                           \
+  "bne " WIDE "f\n"                                         \
+  "smmul lr, " LO ", r11\n"                                 \
+  BACK ":\n"                                                \
+  "asr lr, lr, r12\n"                                       \
+  "add lr, lr, #1\n"                                        \
+  "ssat lr, #16, lr, asr #1\n"                              \
+  STORE ":\n"                                               \
+  "strh lr, [r9], #2\n"
+#define QUADFX_DENSE16_ROW_SLOW(LO, HI, SLOW, WIDE, BACK, STORE) \
+  WIDE ":\n"                                                     \
+  "push {r6, r7}\n"                                              \
+  "umull r6, lr, " LO ", r11\n"                                  \
+  "movs r7, #0\n"                                                \
+  "smlal lr, r7, " HI ", r11\n"                                  \
+  "cmp r7, lr, asr #31\n"                                        \
+  "pop {r6, r7}\n"                                               \
+  "beq " BACK "b\n"                                              \
+  SLOW ":\n"                                                     \
+  "push {r0, r1}\n"                                              \
+  "mov r0, " LO "\n"                                             \
+  "mov r1, " HI "\n"                                             \
+  "sub r2, r8, #8\n"                                             \
+  "bl %c[slow]\n"                                                \
+  "mov lr, r0\n"                                                 \
+  "pop {r0, r1}\n"                                               \
+  "b " STORE "b\n"
 #if !defined(QUADFX_KERNELS_SMALL)
-#define QUADFX_DENSE16_PAIRS(TAIL)  \
-  "push {r3}\n"                     \
-  "1:\n"                            \
-  "ldrd r4, r5, [r2]\n"             \
-  "ldrd r6, r8, [r2, #8]\n"         \
-  ".rept %c[n]\n" QUADFX_DENSE16_CHUNK ".endr\n" TAIL QUADFX_DENSE16_PAIR_END
+// Fully unrolled: N / 2 chunk pairs, then an odd chunk.
+#define QUADFX_DENSE16_MACS                         \
+  ".rept %c[pairs]\n" QUADFX_DENSE16_CHUNK2 ".endr\n" \
+  ".rept %c[odd]\n" QUADFX_DENSE16_CHUNK1 ".endr\n"
 #else
-// Size-optimised variant (QUADFX_KERNELS_SMALL): 4 chunks per loop iteration, the N % 4 others
-// unrolled; the loop's end (x after the looped chunks) is pushed per pair. 3 instructions per
-// 4 chunks and 3 per pair more; at most 7 chunks of code (168 bytes) per layer.
-#define QUADFX_DENSE16_PAIRS(TAIL)                                           \
-  "push {r3}\n"                                                              \
-  "1:\n"                                                                     \
-  "ldrd r4, r5, [r2]\n"                                                      \
-  "ldrd r6, r8, [r2, #8]\n"                                                  \
-  "addw r9, r1, %[loopbytes]\n"                                              \
-  "push {r9}\n"                                                              \
-  "cmp r1, r9\n"                                                             \
-  "beq 3f\n"                                                                 \
-  "2:\n"                                                                     \
-  ".rept 4\n" QUADFX_DENSE16_CHUNK ".endr\n"                                 \
-  "ldr r9, [sp]\n"                                                           \
-  "cmp r1, r9\n"                                                             \
-  "bne 2b\n"                                                                 \
-  "3:\n"                                                                     \
-  "add sp, sp, #4\n"                                                         \
-  ".rept %c[nrest]\n" QUADFX_DENSE16_CHUNK ".endr\n" TAIL QUADFX_DENSE16_PAIR_END
+// Size-optimised variant (QUADFX_KERNELS_SMALL): 2 chunk pairs (4 chunks) per loop iteration,
+// ended by x reaching the loop end ([sp+20]: 3 instructions per iteration), then the N % 4
+// chunks unrolled; at most 4 chunk pairs of code per layer.
+#define QUADFX_DENSE16_MACS                              \
+  ".if %c[loops]\n"                                      \
+  "2:\n"                                                 \
+  ".rept 2\n" QUADFX_DENSE16_CHUNK2 ".endr\n"            \
+  "ldr r6, [sp, #20]\n"                                  \
+  "cmp r1, r6\n"                                         \
+  "bne 2b\n"                                             \
+  ".endif\n"                                             \
+  ".rept %c[restpairs]\n" QUADFX_DENSE16_CHUNK2 ".endr\n" \
+  ".rept %c[odd]\n" QUADFX_DENSE16_CHUNK1 ".endr\n"
 #endif
+#define QUADFX_DENSE16_LAYER(TAIL)                                  \
+  "push {r7}\n"                                                     \
+  "ldm r2, {r6, r7, r8, r9, r10, r11, r12}\n"                       \
+  "push {r6, r7, r8, r9, r10, r11, r12}\n"                          \
+  "1:\n"                                                            \
+  "ldrd r2, r3, [r6]\n"                                             \
+  "ldrd r4, r5, [r6, #8]\n"                                         \
+  "add r6, r6, r7\n"                                                \
+  "str r6, [sp]\n" QUADFX_DENSE16_MACS TAIL                         \
+  "subw r1, r1, %[xbytes]\n"                                        \
+  "ldm sp, {r6, r7, r8, r9, r10}\n"                                 \
+  QUADFX_DENSE16_ROW("r2", "r3", "50", "60", "70", "80")            \
+  QUADFX_DENSE16_ROW("r4", "r5", "51", "61", "71", "81")            \
+  "cmp r9, r10\n"                                                   \
+  "strd r8, r9, [sp, #8]\n"                                         \
+  "bne 1b\n"                                                        \
+  "b 9f\n"                                                          \
+  QUADFX_DENSE16_ROW_SLOW("r2", "r3", "50", "60", "70", "80")       \
+  QUADFX_DENSE16_ROW_SLOW("r4", "r5", "51", "61", "71", "81")       \
+  "9:\n"                                                            \
+  "add sp, sp, #28\n"                                               \
+  "pop {r7}\n"
 
+/// What the int16 layer asm reads: see QUADFX_DENSE16_LAYER (the order is the asm's).
+struct alignas(8) Dense16Frame {
+  const std::int64_t* bias;  // 2 int64 per pair, or a zero pair with stride 0
+  std::int32_t bias_stride;  // bytes: 16, or 0
+  const Requant* rq;
+  q15_t* y;
+  q15_t* y_end;              // y + 2 * pairs (pairs >= 1)
+  const q15_t* x_loop_end;   // size variant: x + 16 * (N / 4)
+  std::int32_t pad;
+};
+
+/// A zero accumulator start for a layer without bias (stride 0).
+alignas(8) inline constexpr std::int64_t kZeroBiasPair[2] = {0, 0};
+
+/// requantize() of one row for the asm's rare rows (total shift 32 or less, or a Y beyond int32).
+__attribute__((noinline)) inline q15_t requant_row_c(std::int64_t acc, const Requant* rq) noexcept {
+  return requantize(acc, *rq);
+}
+
+// The rows of f (pairs of them, f->y_end - f->y = 2 * pairs) over N chunks and T tail inputs.
 template <int N, int T>
-__attribute__((noinline, noclone)) inline void dense16_pairs(const std::int16_t* w, const q15_t* x,
-                                                             std::int64_t* acc, int groups) noexcept {
+__attribute__((noinline, noclone)) inline void dense16_rows(const std::int16_t* w, const q15_t* x,
+                                                            const Dense16Frame* f) noexcept {
   static_assert(T >= 0 && T <= 3, "the tail is In % 4");
   constexpr int kXBytes = 8 * N + 2 * T;
-  static_assert(kXBytes <= 4095, "dense16_pairs rewinds x with a 12-bit immediate (In <= 2047)");
+  static_assert(kXBytes <= 4095, "dense16_rows rewinds x with a 12-bit immediate (In <= 2047)");
   register const std::int16_t* pw __asm__("r0") = w;
   register const q15_t* px __asm__("r1") = x;
-  register std::int64_t* pa __asm__("r2") = acc;
-  register std::int64_t* pend __asm__("r3") = acc + 2 * groups;
-#define QUADFX_DENSE16_OPERANDS                                \
-  : "+r"(pw), "+r"(px), "+r"(pa), "+r"(pend)                   \
-  : [n] "i"(N), [xbytes] "i"(kXBytes), [loopbytes] "i"(32 * (N / 4)), [nrest] "i"(N % 4) \
-  : "r4", "r5", "r6", "r8", "r9", "r10", "r11", "r12", "lr", "memory", "cc"
-  if constexpr (T == 0) __asm__ volatile(QUADFX_DENSE16_PAIRS(QUADFX_DENSE16_TAIL0) QUADFX_DENSE16_OPERANDS);
-  else if constexpr (T == 1) __asm__ volatile(QUADFX_DENSE16_PAIRS(QUADFX_DENSE16_TAIL1) QUADFX_DENSE16_OPERANDS);
-  else if constexpr (T == 2) __asm__ volatile(QUADFX_DENSE16_PAIRS(QUADFX_DENSE16_TAIL2) QUADFX_DENSE16_OPERANDS);
-  else __asm__ volatile(QUADFX_DENSE16_PAIRS(QUADFX_DENSE16_TAIL3) QUADFX_DENSE16_OPERANDS);
+  register const Dense16Frame* pf __asm__("r2") = f;
+#if defined(__ARM_FP)
+#define QUADFX_DENSE16_FP_CLOBBERS , "d0", "d1", "d2", "d3", "d4", "d5", "d6", "d7"
+#else
+#define QUADFX_DENSE16_FP_CLOBBERS
+#endif
+#define QUADFX_DENSE16_OPERANDS                                                                       \
+  : "+r"(pw), "+r"(px), "+r"(pf)                                                                      \
+  : [pairs] "i"(N / 2), [odd] "i"(N % 2), [loops] "i"(N / 4), [restpairs] "i"((N % 4) / 2),           \
+    [xbytes] "i"(kXBytes), [slow] "i"(&requant_row_c)                                                 \
+  : "r3", "r4", "r5", "r6", "r8", "r9", "r10", "r11", "r12", "lr", "memory", "cc" QUADFX_DENSE16_FP_CLOBBERS
+  if constexpr (T == 0) __asm__ volatile(QUADFX_DENSE16_LAYER(QUADFX_DENSE16_TAIL0) QUADFX_DENSE16_OPERANDS);
+  else if constexpr (T == 1) __asm__ volatile(QUADFX_DENSE16_LAYER(QUADFX_DENSE16_TAIL1) QUADFX_DENSE16_OPERANDS);
+  else if constexpr (T == 2) __asm__ volatile(QUADFX_DENSE16_LAYER(QUADFX_DENSE16_TAIL2) QUADFX_DENSE16_OPERANDS);
+  else __asm__ volatile(QUADFX_DENSE16_LAYER(QUADFX_DENSE16_TAIL3) QUADFX_DENSE16_OPERANDS);
 #undef QUADFX_DENSE16_OPERANDS
+#undef QUADFX_DENSE16_FP_CLOBBERS
 }
 
 // s[0..3] = sums of four rows over N chunks, 1 <= N <= 64 (32-bit exact, see above).
@@ -241,16 +323,22 @@ inline void Dense<In, Out, WeightT>::forward_dsp(const Params& p, const q15_t* i
   }
   const WeightT* w = p.weights;
   if constexpr (std::is_same_v<WeightT, std::int16_t>) {
-    // Blocks of kBlockPairs row pairs: accumulator start, one asm call for the block's MACs,
-    // requantisation of its rows (128 bytes of accumulators on the stack).
-    constexpr int kBlockPairs = 8;
-    alignas(8) std::int64_t acc[2 * kBlockPairs];
-    for (int g0 = 0; g0 < kGroups; g0 += kBlockPairs) {
-      const int pairs = (kGroups - g0 < kBlockPairs) ? kGroups - g0 : kBlockPairs;
-      start_accumulators(p, 2 * g0, 2 * pairs, acc);
-      detail::dense16_pairs<kChunks, kTail>(w, in, acc, pairs);
-      w += static_cast<std::size_t>(pairs) * kGroupStride;
-      requantize_rows(p, 2 * g0, 2 * pairs, acc, out);
+    // One asm call for the Out / 2 whole row pairs; an odd last row runs as a pair of its own
+    // into a local buffer (row Out - 1 and the zero padding row of its group).
+    constexpr int kPairs = Out / 2;
+    const bool has_bias = p.bias != nullptr;
+    if constexpr (kPairs > 0) {
+      const detail::Dense16Frame f{has_bias ? p.bias : detail::kZeroBiasPair, has_bias ? 16 : 0, p.requant, out,
+                                   out + 2 * kPairs, in + 16 * (kChunks / 4), 0};
+      detail::dense16_rows<kChunks, kTail>(w, in, &f);
+    }
+    if constexpr (Out % 2 != 0) {
+      alignas(8) const std::int64_t bias[2] = {has_bias ? p.bias[Out - 1] : 0, 0};
+      const Requant rq[2] = {p.requant[Out - 1], Requant{1 << 30, 2}};
+      alignas(4) q15_t y[2];
+      const detail::Dense16Frame f{bias, 0, rq, y, y + 2, in + 16 * (kChunks / 4), 0};
+      detail::dense16_rows<kChunks, kTail>(w + static_cast<std::size_t>(kPairs) * kGroupStride, in, &f);
+      out[Out - 1] = y[0];
     }
   } else {
     for (int g = 0; g < kGroups; ++g) {
