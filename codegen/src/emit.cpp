@@ -309,6 +309,14 @@ std::string emit_model_source(const QuantModel& q, const ResolvedModel& m, const
   for (std::size_t i = 0; i < q.dense.size(); ++i) {
     const auto& d = q.dense[i];
     const std::string dst = (i % 2 == 0) ? "a" : "b";
+    // Without saturation counting, the activation goes with the layer (forward_act: the DSP
+    // path fuses an ELU into the requantisation); the counters read the values before it.
+    if (!count && d.activation != Activation::None) {
+      o += "  Layer" + std::to_string(i) + "::forward_act<" + std::string(act_enum(d.activation)) + ", " +
+           std::to_string(d.pre_frac) + ">(kLayer" + std::to_string(i) + ", " + cur + ", " + dst + ");\n";
+      cur = dst;
+      continue;
+    }
     o += "  Layer" + std::to_string(i) + "::forward(kLayer" + std::to_string(i) + ", " + cur + ", " + dst + ");\n";
     if (count)
       o += "  for (int i = 0; i < Layer" + std::to_string(i) + "::kOut; ++i) rails += (" + dst + "[i]" + rail + dst +

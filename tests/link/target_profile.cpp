@@ -309,12 +309,12 @@ QFX_TEST(per_layer_breakdown_of_the_networks) {
   if (qfx_breakdown::calibration().instr_per_tick == 0.0) calibrate();
   hal::log_printf("per-layer breakdown (instructions; seeded data at trained-network scale, kernel_breakdown.hpp):\n");
   double total = 0.0;
-  auto add = [&](const qfx_breakdown::DenseFigures& f) { total += f.forward + f.act; };
+  auto add = [&](const qfx_breakdown::DenseFigures& f) { total += f.fused; };  // as Model::forward calls them
   add(qfx_breakdown::dense_breakdown<pol::Layer0, kern::Act::Elu, 11>("policy layer 0"));
   add(qfx_breakdown::dense_breakdown<pol::Layer1, kern::Act::Elu, 10>("policy layer 1"));
   add(qfx_breakdown::dense_breakdown<pol::Layer2, kern::Act::Elu, 11>("policy layer 2"));
   add(qfx_breakdown::dense_breakdown<pol::Layer3, kern::Act::None, 12>("policy layer 3"));
-  hal::log_printf("  policy layers + activations %.0f (the policy stage adds quantise/dequantise and calls)\n", total);
+  hal::log_printf("  policy layers with their activations (forward_act) %.0f (the policy stage adds quantise/dequantise and calls)\n", total);
   const double lstm = qfx_breakdown::lstm_breakdown<est::Lstm>("estimator lstm");
   const qfx_breakdown::DenseFigures head = qfx_breakdown::dense_breakdown<est::Layer0, kern::Act::None, 14>("estimator head");
   hal::log_printf("  estimator lstm + head %.0f\n", lstm + head.forward);

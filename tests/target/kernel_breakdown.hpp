@@ -8,7 +8,9 @@
 //   dense  forward (the whole Dense::forward), requant (Dense::requantize_rows, forward's own
 //          requantisation, on each row's exact accumulator), act (the activation over the outputs), floor (MACs / 2: one
 //          SMLALD/SMLAD per two MACs, the multiply count a DSP-extension M4 cannot go below),
-//          mac+rows = forward - requant: the MAC loop with its loads and the per-row set-up.
+//          mac+rows = forward - requant: the MAC loop with its loads and the per-row set-up
+//          (the DSP int16 path requantises inside its asm: requant is the same work timed
+//          apart, in C), forward_act (the layer with its activation, as generated code calls it).
 //   lstm   step (Lstm::step), proj (the two gate projections, Dense forward each, requant
 //          included), gates (the 4H sigmoid/tanh of the gate pre-activations), cell (the cell
 //          and hidden update: step - proj - gates), floor (MACs / 2).
@@ -106,7 +108,7 @@ struct DenseData {
 };
 
 struct DenseFigures {
-  double forward, requant, act;
+  double forward, requant, act, fused;  // fused: forward_act (the layer and its activation, as generated code calls it)
 };
 
 /// Times one dense layer with activation A (output format FracBits) and prints one row.
@@ -117,6 +119,8 @@ DenseFigures dense_breakdown(const char* name) noexcept {
   const auto p = d.params();
   DenseFigures f{};
   f.forward = instructions_per_call([&] { D::forward(p, d.x, d.y); });
+  f.fused = A == kern::Act::None ? f.forward
+                                 : instructions_per_call([&] { D::template forward_act<A, FracBits>(p, d.x, d.y_copy); });
   f.requant = instructions_per_call([&] { D::requantize_rows(p, 0, D::kOut, d.acc, d.y); });
   const double copy = instructions_per_call([&] {
     for (int o = 0; o < D::kOut; ++o) d.y_copy[o] = d.y[o];
@@ -129,9 +133,9 @@ DenseFigures dense_breakdown(const char* name) noexcept {
   const double macs = static_cast<double>(D::kMacs);
   quadfx::hal::log_printf(
       "  %-18s %4dx%-4d %6.0f MACs: forward %7.0f (%.3f/MAC) = mac+rows %7.0f + requant %6.0f (%.1f/row); "
-      "act %6.0f (%.1f/value); floor %6.0f (0.500/MAC)\n",
+      "act %6.0f (%.1f/value); forward_act %7.0f (%.3f/MAC); floor %6.0f (0.500/MAC)\n",
       name, D::kIn, D::kOut, macs, f.forward, f.forward / macs, f.forward - f.requant, f.requant,
-      f.requant / D::kOut, f.act, f.act / D::kOut, macs / 2.0);
+      f.requant / D::kOut, f.act, f.act / D::kOut, f.fused, f.fused / macs, macs / 2.0);
   return f;
 }
 
@@ -187,12 +191,26 @@ double lstm_breakdown(const char* name) noexcept {
   const double reset = instructions_per_call([&] { d.state = d.state0; });
   const double proj = instructions_per_call([&] { L::Base::project(p, d.x, d.state0.h, d.gx, d.gh); });
   const double gates = instructions_per_call([&] {
+#if QUADFX_ACTIVATIONS_DSP
+    // the DSP step's gates: two pre-activations per QADD16, the pair tables
+    for (int j = 0; j < H; j += 2) {
+      for (int k = 0; k < 4; ++k) {
+        const std::int32_t pre = __qadd16(static_cast<int16x2_t>(kern::detail::load_word(d.gx + k * H + j)),
+                                          static_cast<int16x2_t>(kern::detail::load_word(d.gh + k * H + j)));
+        for (int u = 0; u < 2; ++u) {
+          const std::int32_t v = static_cast<std::int16_t>(pre >> (16 * u));
+          d.out[k * H + j + u] = static_cast<kern::q15_t>(k == 2 ? kern::table_q15_dsp<false, G>(v) : kern::table_q15_dsp<true, G>(v));
+        }
+      }
+    }
+#else
     for (int j = 0; j < H; ++j) {
       d.out[j] = kern::sigmoid_q15_from<G>(kern::add_sat16(d.gx[j], d.gh[j]));
       d.out[H + j] = kern::sigmoid_q15_from<G>(kern::add_sat16(d.gx[H + j], d.gh[H + j]));
       d.out[2 * H + j] = kern::tanh_q15_from<G>(kern::add_sat16(d.gx[2 * H + j], d.gh[2 * H + j]));
       d.out[3 * H + j] = kern::sigmoid_q15_from<G>(kern::add_sat16(d.gx[3 * H + j], d.gh[3 * H + j]));
     }
+#endif
   });
   const double s = step - reset;
   const double macs = static_cast<double>(L::kMacs);

@@ -102,6 +102,46 @@ QFX_TEST(dsp_equals_portable_int8) {
   QFX_CHECK_EQ((dsp_vs_portable<1027, 5, std::int8_t>(4, 2)), 0);
 }
 
+namespace {
+// forward_act<Elu, F> (the DSP path fuses the ELU into the requantisation) against forward() then
+// activate<Elu, F>; requant factors spread so the outputs cover the int16 range, both rails
+// included, and a layer without bias.
+template <int In, int Out, int F>
+int forward_act_vs_activate(int trials) noexcept {
+  using D = quadfx::kern::Dense<In, Out, std::int16_t>;
+  alignas(8) static std::int16_t packed[D::kPackedWeights];
+  static std::int64_t bias[Out];
+  static quadfx::kern::Requant rq[Out];
+  alignas(8) static quadfx::kern::q15_t x[In];
+  alignas(8) static quadfx::kern::q15_t y0[Out], y1[Out];
+  int bad = 0;
+  for (int t = 0; t < trials; ++t) {
+    for (auto& w : packed) w = static_cast<std::int16_t>(rnd());
+    for (auto& v : x) v = static_cast<quadfx::kern::q15_t>(rnd());
+    for (int o = 0; o < Out; ++o) {
+      bias[o] = static_cast<std::int64_t>(static_cast<std::int32_t>(rnd())) << (rnd() % 24);
+      rq[o] = quadfx::kern::make_requant(1.0 / static_cast<double>(std::int64_t{1} << (14 + rnd() % 24)));
+    }
+    const typename D::Params p{packed, (t % 3 == 2) ? nullptr : bias, rq};
+    D::template forward_act<quadfx::kern::Act::Elu, F>(p, x, y0);
+    D::forward(p, x, y1);
+    quadfx::kern::activate<quadfx::kern::Act::Elu, F>(y1, Out);
+    for (int o = 0; o < Out; ++o) bad += y0[o] != y1[o];
+  }
+  return bad;
+}
+}  // namespace
+
+QFX_TEST(forward_act_elu_equals_forward_then_activate) {
+  QFX_CHECK_EQ((forward_act_vs_activate<58, 256, 11>(4)), 0);
+  QFX_CHECK_EQ((forward_act_vs_activate<256, 16, 10>(6)), 0);
+  QFX_CHECK_EQ((forward_act_vs_activate<37, 5, 6>(30)), 0);
+  QFX_CHECK_EQ((forward_act_vs_activate<7, 3, 8>(30)), 0);
+  QFX_CHECK_EQ((forward_act_vs_activate<64, 12, 12>(30)), 0);
+  QFX_CHECK_EQ((forward_act_vs_activate<70, 13, 15>(30)), 0);
+  QFX_CHECK_EQ((forward_act_vs_activate<9, 4, 4>(30)), 0);  // F < 6: not fused, the same call
+}
+
 // An input that is only 2-byte aligned must not fault (ldrd/ldmia need word alignment) and
 // must give the same integers.
 QFX_TEST(dense_unaligned_input) {
@@ -117,6 +157,27 @@ QFX_TEST(dense_unaligned_input) {
   for (int o = 0; o < 12; ++o) bad += y[o] != dense_i16_70x12::y[o];
   QFX_CHECK_EQ(bad, 0);
 }
+
+#if QUADFX_ACTIVATIONS_DSP
+// The pair-table tanh / sigmoid (the LSTM cell's, DSP path) against the scalar tables on every
+// int16 input, for each input format.
+template <int F>
+int dsp_table_mismatches() noexcept {
+  int bad = 0;
+  for (int x = -32768; x < 32768; ++x) {
+    const auto q = static_cast<quadfx::kern::q15_t>(x);
+    bad += quadfx::kern::table_q15_dsp<false, F>(q) != quadfx::kern::tanh_q15_from<F>(q);
+    bad += quadfx::kern::table_q15_dsp<true, F>(q) != quadfx::kern::sigmoid_q15_from<F>(q);
+  }
+  return bad;
+}
+QFX_TEST(dsp_pair_tables_equal_scalar_on_every_input) {
+  QFX_CHECK_EQ(dsp_table_mismatches<12>(), 0);
+  QFX_CHECK_EQ(dsp_table_mismatches<13>(), 0);
+  QFX_CHECK_EQ(dsp_table_mismatches<14>(), 0);
+  QFX_CHECK_EQ(dsp_table_mismatches<15>(), 0);
+}
+#endif
 
 #if QUADFX_ACTIVATIONS_MVE
 // The vector tables against the scalar ones on every int16 input.

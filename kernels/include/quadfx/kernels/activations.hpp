@@ -32,6 +32,9 @@
 
 #include "quadfx/kernels/qformat.hpp"
 
+#if defined(__ARM_FEATURE_DSP) && __ARM_FEATURE_DSP && !defined(QUADFX_KERNELS_PORTABLE)
+#include <arm_acle.h>
+#endif
 #if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 1) && !defined(QUADFX_KERNELS_PORTABLE) && \
     !defined(QUADFX_KERNELS_NO_MVE)
 #include <arm_mve.h>
@@ -128,6 +131,46 @@ constexpr std::int32_t interp_abs(const Table<N>& t, std::int32_t a) noexcept {
   return lo + (((t.v[i + 1] - lo) * (a & ((std::int32_t{1} << fb) - 1)) + (std::int32_t{1} << (fb - 1))) >> fb);
 }
 }  // namespace detail
+
+#if defined(__ARM_FEATURE_DSP) && __ARM_FEATURE_DSP && !defined(QUADFX_KERNELS_PORTABLE)
+#define QUADFX_ACTIVATIONS_DSP 1
+namespace detail {
+/// The tanh / sigmoid tables as (T[i], T[i+1] - T[i]) pairs, one word per point (low half
+/// T[i], high half the difference, at most 512 in magnitude): the DSP path reads a point and
+/// its difference with one load (2,052 bytes each).
+template <int N>
+struct PairTable {
+  std::uint32_t v[N - 1];
+};
+template <int N>
+constexpr PairTable<N> make_pair_table(const Table<N>& t) noexcept {
+  PairTable<N> p{};
+  for (int i = 0; i + 1 < N; ++i) {
+    const std::int32_t d = static_cast<std::int32_t>(t.v[i + 1]) - t.v[i];
+    p.v[i] = static_cast<std::uint16_t>(t.v[i]) | (static_cast<std::uint32_t>(static_cast<std::uint16_t>(d)) << 16);
+  }
+  return p;
+}
+inline constexpr PairTable<514> kTanhPairs = make_pair_table(kTanhTable);
+inline constexpr PairTable<514> kSigmoidPairs = make_pair_table(kSigmoidTable);
+}  // namespace detail
+
+/// tanh_q15_from<F> (Sigmoid = false) / sigmoid_q15_from<F> (true) of x (an int16 value), the
+/// same integers: the point and its difference by one load of the pair table, the difference
+/// times the fraction plus the rounding term by one SMLATB, the point added back.
+template <bool Sigmoid, int InFrac>
+inline std::int32_t table_q15_dsp(std::int32_t x) noexcept {
+  static_assert(InFrac >= 12 && InFrac <= 15, "tanh/sigmoid inputs in Q3.12 .. Q0.15");
+  constexpr int fb = InFrac - 6;
+  const std::int32_t a = x < 0 ? -x : x;
+  const std::uint32_t e = (Sigmoid ? detail::kSigmoidPairs : detail::kTanhPairs).v[a >> fb];
+  const std::int32_t y = static_cast<std::int16_t>(e) +
+                         (__smlatb(static_cast<std::int32_t>(e), a & ((1 << fb) - 1), 1 << (fb - 1)) >> fb);
+  return x < 0 ? (Sigmoid ? 32768 - y : -y) : y;
+}
+#else
+#define QUADFX_ACTIVATIONS_DSP 0
+#endif
 
 /// tanh: Q(15-F).F in (F in [12, 15]), Q0.15 out.
 template <int InFrac>

@@ -32,6 +32,7 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "quadfx/kernels/activations.hpp"
 #include "quadfx/kernels/qformat.hpp"
 
 #if defined(__ARM_FEATURE_DSP) && __ARM_FEATURE_DSP && !defined(QUADFX_KERNELS_PORTABLE)
@@ -171,6 +172,21 @@ struct Dense {
 #endif
   }
 
+  /// out = the outputs of forward() through activate<A, FracBits> (activations.hpp), the same
+  /// integers; the DSP path (not the MVE one) fuses an ELU with FracBits >= 6 into the int16
+  /// layer's requantisation, so the outputs are stored once.
+  template <Act A, int FracBits>
+  static void forward_act(const Params& p, const q15_t* in, q15_t* out) noexcept {
+#if QUADFX_KERNELS_DSP && !QUADFX_KERNELS_MVE
+    if constexpr (A == Act::Elu && FracBits >= 6 && std::is_same_v<WeightT, std::int16_t>) {
+      forward_dsp_elu<FracBits>(p, in, out);
+      return;
+    }
+#endif
+    forward(p, in, out);
+    if constexpr (A != Act::None) activate<A, FracBits>(out, Out);
+  }
+
   /// The portable path (always available; the DSP path must match it bit for bit).
   static void forward_portable(const Params& p, const q15_t* in, q15_t* out) noexcept {
     const WeightT* w = p.weights;
@@ -219,6 +235,10 @@ struct Dense {
 
 #if QUADFX_KERNELS_DSP
   static void forward_dsp(const Params& p, const q15_t* in, q15_t* out) noexcept;
+  /// forward_dsp with elu_q<EluFrac> on each output (EluFrac in [6, 15], int16 weights), or
+  /// without (EluFrac = -1).
+  template <int EluFrac>
+  static void forward_dsp_elu(const Params& p, const q15_t* in, q15_t* out) noexcept;
 #endif
 #if QUADFX_KERNELS_MVE
   /// The MVE path (in: 2-byte aligned is enough; the loads are halfword vectors). Not inlined:

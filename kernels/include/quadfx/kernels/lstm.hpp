@@ -130,21 +130,62 @@ struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
       }
     }
 #endif
+#if QUADFX_ACTIVATIONS_DSP
+    if constexpr (std::is_same_v<Maths, TableMaths> && Hidden % 2 == 0) {
+      // Two units per pass: each gate's two pre-activations by one QADD16 of two words, the
+      // tables by table_q15_dsp; the same integers as the loop below.
+      const auto pre = [&](int k, int j) noexcept {
+        return __qadd16(static_cast<int16x2_t>(detail::load_word(gx + k * Hidden + j)),
+                        static_cast<int16x2_t>(detail::load_word(gh + k * Hidden + j)));
+      };
+      for (int j = 0; j < Hidden; j += 2) {
+        const std::int32_t pi = static_cast<std::int32_t>(pre(0, j)), pf = static_cast<std::int32_t>(pre(1, j));
+        const std::int32_t pg = static_cast<std::int32_t>(pre(2, j)), po = static_cast<std::int32_t>(pre(3, j));
+        for (int u = 0; u < 2; ++u) {
+          const int sh = 16 * u;
+          const auto half = [sh](std::int32_t w) noexcept { return static_cast<std::int32_t>(static_cast<std::int16_t>(w >> sh)); };
+          const std::int32_t ig = table_q15_dsp<true, GateFrac>(half(pi));
+          const std::int32_t fg = table_q15_dsp<true, GateFrac>(half(pf));
+          const std::int32_t gg = table_q15_dsp<false, GateFrac>(half(pg));
+          const std::int32_t og = table_q15_dsp<true, GateFrac>(half(po));
+          unit_update(j + u, ig, fg, gg, og, s, gates);
+        }
+      }
+      return;
+    }
+#endif
     for (int j = 0; j < Hidden; ++j) {
       const std::int32_t ig = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[j], gh[j]));
       const std::int32_t fg = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[Hidden + j], gh[Hidden + j]));
       const std::int32_t gg = Maths::template tanh_from<GateFrac>(add_sat16(gx[2 * Hidden + j], gh[2 * Hidden + j]));
       const std::int32_t og = Maths::template sigmoid_from<GateFrac>(add_sat16(gx[3 * Hidden + j], gh[3 * Hidden + j]));
-      const q15_t c_new = cell_update(fg, s.c[j], ig * gg);
-      const std::int32_t t = cell_tanh(c_new);
-      s.c[j] = c_new;
-      s.h[j] = static_cast<q15_t>(rounding_rshift(og * t, 15));
-      if (gates != nullptr) {
-        gates->i[j] = static_cast<q15_t>(ig);
-        gates->f[j] = static_cast<q15_t>(fg);
-        gates->g[j] = static_cast<q15_t>(gg);
-        gates->o[j] = static_cast<q15_t>(og);
-      }
+      unit_update(j, ig, fg, gg, og, s, gates);
+    }
+  }
+
+ private:
+  /// Unit j's c' and h' from its activated gates (Q0.15), and the gates reported if asked.
+  static void unit_update(int j, std::int32_t ig, std::int32_t fg, std::int32_t gg, std::int32_t og, State& s,
+                          Gates* gates) noexcept {
+    const q15_t c_new = cell_update(fg, s.c[j], ig * gg);
+    std::int32_t t;
+#if QUADFX_ACTIVATIONS_DSP
+    if constexpr (std::is_same_v<Maths, TableMaths>) {  // cell_tanh by the pair table
+      if constexpr (CellFrac >= 12) t = table_q15_dsp<false, CellFrac>(c_new);
+      else t = table_q15_dsp<false, 12>(shl_sat16(c_new, 12 - CellFrac));
+    } else {
+      t = cell_tanh(c_new);
+    }
+#else
+    t = cell_tanh(c_new);
+#endif
+    s.c[j] = c_new;
+    s.h[j] = static_cast<q15_t>(rounding_rshift(og * t, 15));
+    if (gates != nullptr) {
+      gates->i[j] = static_cast<q15_t>(ig);
+      gates->f[j] = static_cast<q15_t>(fg);
+      gates->g[j] = static_cast<q15_t>(gg);
+      gates->o[j] = static_cast<q15_t>(og);
     }
   }
 };

@@ -82,7 +82,7 @@ namespace detail {
   "smlald r4, r5, lr, r7\n"
 // One row: acc LO:HI, requant pointer r8 (walks), y r9 (walks); m r11, shift r12, value lr.
 // Labels: SLOW (C), WIDE (64-bit acc), BACK (shift and round), STORE.
-#define QUADFX_DENSE16_ROW(LO, HI, SLOW, WIDE, BACK, STORE) \
+#define QUADFX_DENSE16_ROW(LO, HI, SLOW, WIDE, BACK, STORE, ELU, ELUDONE) \
   "ldrd r11, r12, [r8], #8\n"                               \
   "subs r12, r12, #2\n"                                     \
   "blt " SLOW "f\n"                                         \
@@ -94,8 +94,13 @@ namespace detail {
   "add lr, lr, #1\n"                                        \
   "ssat lr, #16, lr, asr #1\n"                              \
   STORE ":\n"                                               \
+  ".if %c[elu]\n"                                           \
+  "cmp lr, #0\n"                                            \
+  "blt " ELU "f\n"                                          \
+  ".endif\n"                                                \
+  ELUDONE ":\n"                                             \
   "strh lr, [r9], #2\n"
-#define QUADFX_DENSE16_ROW_SLOW(LO, HI, SLOW, WIDE, BACK, STORE) \
+#define QUADFX_DENSE16_ROW_SLOW(LO, HI, SLOW, WIDE, BACK, STORE, ELU, ELUDONE) \
   WIDE ":\n"                                                     \
   "push {r6, r7}\n"                                              \
   "umull r6, lr, " LO ", r11\n"                                  \
@@ -112,7 +117,39 @@ namespace detail {
   "bl %c[slow]\n"                                                \
   "mov lr, r0\n"                                                 \
   "pop {r0, r1}\n"                                               \
-  "b " STORE "b\n"
+  "b " STORE "b\n"                                              \
+  ".if %c[elu]\n"                                               \
+  ELU ":\n"                                                     \
+  "rsb r2, lr, #0\n"                                            \
+  ".if %c[fb]\n"                                                \
+  "lsr r3, r2, #%c[fb]\n"                                       \
+  ".else\n"                                                     \
+  "mov r3, r2\n"                                                \
+  ".endif\n"                                                    \
+  ".if %c[clamp]\n"                                             \
+  "cmp r3, #1024\n"                                             \
+  "it gt\n"                                                     \
+  "movgt r3, #1024\n"                                           \
+  ".endif\n"                                                    \
+  "ldr r11, [sp, #24]\n"                                        \
+  "add r11, r11, r3, lsl #1\n"                                  \
+  "ldrsh r3, [r11]\n"                                           \
+  ".if %c[fb]\n"                                                \
+  "ldrsh r11, [r11, #2]\n"                                      \
+  "sub r11, r11, r3\n"                                          \
+  "ubfx r2, r2, #0, #%c[fb]\n"                                  \
+  "mul r11, r11, r2\n"                                          \
+  "add r11, r11, #%c[fbround]\n"                                \
+  "add r3, r3, r11, asr #%c[fb]\n"                              \
+  ".endif\n"                                                    \
+  ".if %c[outshift]\n"                                          \
+  "add r3, r3, #%c[outround]\n"                                 \
+  "asr lr, r3, #%c[outshift]\n"                                 \
+  ".else\n"                                                     \
+  "mov lr, r3\n"                                                \
+  ".endif\n"                                                    \
+  "b " ELUDONE "b\n"                                            \
+  ".endif\n"
 #if !defined(QUADFX_KERNELS_SMALL)
 // Fully unrolled: N / 2 chunk pairs, then an odd chunk.
 #define QUADFX_DENSE16_MACS                         \
@@ -144,14 +181,14 @@ namespace detail {
   "str r6, [sp]\n" QUADFX_DENSE16_MACS TAIL                         \
   "subw r1, r1, %[xbytes]\n"                                        \
   "ldm sp, {r6, r7, r8, r9, r10}\n"                                 \
-  QUADFX_DENSE16_ROW("r2", "r3", "50", "60", "70", "80")            \
-  QUADFX_DENSE16_ROW("r4", "r5", "51", "61", "71", "81")            \
+  QUADFX_DENSE16_ROW("r2", "r3", "50", "60", "70", "80", "90", "92")            \
+  QUADFX_DENSE16_ROW("r4", "r5", "51", "61", "71", "81", "91", "93")            \
   "cmp r9, r10\n"                                                   \
   "strd r8, r9, [sp, #8]\n"                                         \
   "bne 1b\n"                                                        \
   "b 9f\n"                                                          \
-  QUADFX_DENSE16_ROW_SLOW("r2", "r3", "50", "60", "70", "80")       \
-  QUADFX_DENSE16_ROW_SLOW("r4", "r5", "51", "61", "71", "81")       \
+  QUADFX_DENSE16_ROW_SLOW("r2", "r3", "50", "60", "70", "80", "90", "92")       \
+  QUADFX_DENSE16_ROW_SLOW("r4", "r5", "51", "61", "71", "81", "91", "93")       \
   "9:\n"                                                            \
   "add sp, sp, #28\n"                                               \
   "pop {r7}\n"
@@ -164,7 +201,7 @@ struct alignas(8) Dense16Frame {
   q15_t* y;
   q15_t* y_end;              // y + 2 * pairs (pairs >= 1)
   const q15_t* x_loop_end;   // size variant: x + 16 * (N / 4)
-  std::int32_t pad;
+  const q15_t* elu_table;    // the expm1 table when the layer's ELU is fused (EluFrac >= 6)
 };
 
 /// A zero accumulator start for a layer without bias (stride 0).
@@ -175,13 +212,21 @@ __attribute__((noinline)) inline q15_t requant_row_c(std::int64_t acc, const Req
   return requantize(acc, *rq);
 }
 
-// The rows of f (pairs of them, f->y_end - f->y = 2 * pairs) over N chunks and T tail inputs.
-template <int N, int T>
+// The rows of f (pairs of them, f->y_end - f->y = 2 * pairs) over N chunks and T tail inputs;
+// EluFrac in [6, 15]: each output then goes through elu_q<EluFrac> (activations.hpp) before its
+// store, the same integers (x >= 0 kept: 2 instructions; x < 0: the table interpolated on
+// u = -x, index u >> (F - 6) clamped to the table's last point for F < 11, whose guard entry
+// gives a zero difference, then the rounding shift to Q(15-F).F: 15 - 19 more).
+template <int N, int T, int EluFrac = -1>
 __attribute__((noinline, noclone)) inline void dense16_rows(const std::int16_t* w, const q15_t* x,
                                                             const Dense16Frame* f) noexcept {
   static_assert(T >= 0 && T <= 3, "the tail is In % 4");
   constexpr int kXBytes = 8 * N + 2 * T;
   static_assert(kXBytes <= 4095, "dense16_rows rewinds x with a 12-bit immediate (In <= 2047)");
+  static_assert(EluFrac == -1 || (EluFrac >= 6 && EluFrac <= 15), "the fused ELU covers Q9.6 .. Q0.15");
+  constexpr bool kElu = EluFrac >= 6;
+  constexpr int kFb = kElu ? EluFrac - 6 : 0;
+  constexpr int kOutShift = kElu ? 15 - EluFrac : 0;
   register const std::int16_t* pw __asm__("r0") = w;
   register const q15_t* px __asm__("r1") = x;
   register const Dense16Frame* pf __asm__("r2") = f;
@@ -193,7 +238,9 @@ __attribute__((noinline, noclone)) inline void dense16_rows(const std::int16_t* 
 #define QUADFX_DENSE16_OPERANDS                                                                       \
   : "+r"(pw), "+r"(px), "+r"(pf)                                                                      \
   : [pairs] "i"(N / 2), [odd] "i"(N % 2), [loops] "i"(N / 4), [restpairs] "i"((N % 4) / 2),           \
-    [xbytes] "i"(kXBytes), [slow] "i"(&requant_row_c)                                                 \
+    [xbytes] "i"(kXBytes), [slow] "i"(&requant_row_c), [elu] "i"(kElu ? 1 : 0), [fb] "i"(kFb),         \
+    [clamp] "i"(kElu && EluFrac < 11 ? 1 : 0), [fbround] "i"(kFb > 0 ? 1 << (kFb - 1) : 0),           \
+    [outshift] "i"(kOutShift), [outround] "i"(kOutShift > 0 ? 1 << (kOutShift - 1) : 0)               \
   : "r3", "r4", "r5", "r6", "r8", "r9", "r10", "r11", "r12", "lr", "memory", "cc" QUADFX_DENSE16_FP_CLOBBERS
   if constexpr (T == 0) __asm__ volatile(QUADFX_DENSE16_LAYER(QUADFX_DENSE16_TAIL0) QUADFX_DENSE16_OPERANDS);
   else if constexpr (T == 1) __asm__ volatile(QUADFX_DENSE16_LAYER(QUADFX_DENSE16_TAIL1) QUADFX_DENSE16_OPERANDS);
@@ -313,12 +360,20 @@ inline void Dense<In, Out, WeightT>::requantize_rows(const Params& p, int o0, in
 template <int In, int Out, typename WeightT>
 inline void Dense<In, Out, WeightT>::forward_dsp(const Params& p, const q15_t* in,
                                                  q15_t* out) noexcept {
+  forward_dsp_elu<-1>(p, in, out);
+}
+
+template <int In, int Out, typename WeightT>
+template <int EluFrac>
+inline void Dense<In, Out, WeightT>::forward_dsp_elu(const Params& p, const q15_t* in,
+                                                     q15_t* out) noexcept {
+  static_assert(EluFrac == -1 || std::is_same_v<WeightT, std::int16_t>, "the fused ELU is the int16 path's");
   // ldrd/ldmia fault on addresses that are not word aligned: an input that is only 2-byte
   // aligned is copied to an aligned stack buffer first (In * 2 bytes), same result.
   if ((reinterpret_cast<std::uintptr_t>(in) & 3u) != 0) {
     alignas(8) q15_t aligned[In];
     for (int i = 0; i < In; ++i) aligned[i] = in[i];
-    forward_dsp(p, aligned, out);
+    forward_dsp_elu<EluFrac>(p, aligned, out);
     return;
   }
   const WeightT* w = p.weights;
@@ -327,17 +382,18 @@ inline void Dense<In, Out, WeightT>::forward_dsp(const Params& p, const q15_t* i
     // into a local buffer (row Out - 1 and the zero padding row of its group).
     constexpr int kPairs = Out / 2;
     const bool has_bias = p.bias != nullptr;
+    const q15_t* const elu_table = detail::kExpm1Table.v;
     if constexpr (kPairs > 0) {
       const detail::Dense16Frame f{has_bias ? p.bias : detail::kZeroBiasPair, has_bias ? 16 : 0, p.requant, out,
-                                   out + 2 * kPairs, in + 16 * (kChunks / 4), 0};
-      detail::dense16_rows<kChunks, kTail>(w, in, &f);
+                                   out + 2 * kPairs, in + 16 * (kChunks / 4), elu_table};
+      detail::dense16_rows<kChunks, kTail, EluFrac>(w, in, &f);
     }
     if constexpr (Out % 2 != 0) {
       alignas(8) const std::int64_t bias[2] = {has_bias ? p.bias[Out - 1] : 0, 0};
       const Requant rq[2] = {p.requant[Out - 1], Requant{1 << 30, 2}};
       alignas(4) q15_t y[2];
-      const detail::Dense16Frame f{bias, 0, rq, y, y + 2, in + 16 * (kChunks / 4), 0};
-      detail::dense16_rows<kChunks, kTail>(w + static_cast<std::size_t>(kPairs) * kGroupStride, in, &f);
+      const detail::Dense16Frame f{bias, 0, rq, y, y + 2, in + 16 * (kChunks / 4), elu_table};
+      detail::dense16_rows<kChunks, kTail, EluFrac>(w + static_cast<std::size_t>(kPairs) * kGroupStride, in, &f);
       out[Out - 1] = y[0];
     }
   } else {
