@@ -72,7 +72,7 @@ int dsp_vs_portable(int trials, int mode) noexcept {
       bias[o] = static_cast<std::int64_t>(static_cast<std::int32_t>(rnd())) * (std::int64_t{1} << (rnd() % 31));  // up to 2^61
       rq[o] = {static_cast<std::int32_t>((1u << 30) | (rnd() >> 2)), static_cast<std::int32_t>(rnd() % 40) - 8};
     }
-    const typename D::Params p{packed, bias, rq};
+    const typename D::Params p{packed, (t % 4 == 3) ? nullptr : bias, rq};  // every fourth trial without bias
     D::forward(p, x, y0);
     D::forward_portable(p, x, y1);
     for (int o = 0; o < Out; ++o) bad += y0[o] != y1[o];
@@ -93,6 +93,11 @@ QFX_TEST(dsp_equals_portable_int16) {
   QFX_CHECK_EQ((dsp_vs_portable<5, 3, std::int16_t>(20, 0)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<1024, 4, std::int16_t>(2, 1)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<1024, 4, std::int16_t>(4, 2)), 0);
+  // the MVE asm's shapes: In % 4 = 2, Out % 4 = 1 and 2 (the last rows by the DSP asm)
+  QFX_CHECK_EQ((dsp_vs_portable<58, 13, std::int16_t>(10, 0)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<66, 6, std::int16_t>(10, 0)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<1026, 4, std::int16_t>(2, 1)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<1026, 4, std::int16_t>(4, 2)), 0);
 }
 QFX_TEST(dsp_equals_portable_int8) {
   QFX_CHECK_EQ((dsp_vs_portable<256, 128, std::int8_t>(3, 0)), 0);

@@ -284,9 +284,9 @@ inline void activate(q15_t* x, int n) noexcept {
                 "tanh/sigmoid take Q3.12 inputs (requantise the layer to F = 12)");
 #if QUADFX_ACTIVATIONS_MVE
   if constexpr (A == Act::Elu && std::is_same_v<Maths, TableMaths> && FracBits >= 6 && FracBits <= 12) {
-    int i = 0;
-    for (; i + 8 <= n; i += 8) vst1q_s16(x + i, elu_q_mve<FracBits>(vld1q_s16(x + i)));
-    for (; i < n; ++i) x[i] = elu_q<FracBits>(x[i]);
+    const int full = n - n % 8;
+    for (int i = 0; i < full; i += 8) vst1q_s16(x + i, elu_q_mve<FracBits>(vld1q_s16(x + i)));
+    for (int i = full; i < n; ++i) x[i] = elu_q<FracBits>(x[i]);
     return;
   }
 #endif

@@ -239,6 +239,9 @@ struct Dense {
   /// without (EluFrac = -1).
   template <int EluFrac>
   static void forward_dsp_elu(const Params& p, const q15_t* in, q15_t* out) noexcept;
+  /// The int16 DSP asm on the rows from 2 * first_pair on (in 4-byte aligned).
+  template <int EluFrac>
+  static void dense16_from(const Params& p, const q15_t* in, q15_t* out, int first_pair) noexcept;
 #endif
 #if QUADFX_KERNELS_MVE
   /// The MVE path (in: 2-byte aligned is enough; the loads are halfword vectors). Not inlined:

@@ -365,6 +365,32 @@ inline void Dense<In, Out, WeightT>::forward_dsp(const Params& p, const q15_t* i
 
 template <int In, int Out, typename WeightT>
 template <int EluFrac>
+inline void Dense<In, Out, WeightT>::dense16_from(const Params& p, const q15_t* in, q15_t* out,
+                                                  int first_pair) noexcept {
+  // One asm call for the whole row pairs from first_pair on; an odd last row runs as a pair of
+  // its own into a local buffer (row Out - 1 and the zero padding row of its group).
+  constexpr int kPairs = Out / 2;
+  const bool has_bias = p.bias != nullptr;
+  const q15_t* const elu_table = detail::kExpm1Table.v;
+  const std::int16_t* const w = p.weights;
+  if (first_pair < kPairs) {
+    const int o0 = 2 * first_pair;
+    const detail::Dense16Frame f{has_bias ? p.bias + o0 : detail::kZeroBiasPair, has_bias ? 16 : 0, p.requant + o0,
+                                 out + o0, out + 2 * kPairs, in + 16 * (kChunks / 4), elu_table};
+    detail::dense16_rows<kChunks, kTail, EluFrac>(w + static_cast<std::size_t>(first_pair) * kGroupStride, in, &f);
+  }
+  if constexpr (Out % 2 != 0) {
+    alignas(8) const std::int64_t bias[2] = {has_bias ? p.bias[Out - 1] : 0, 0};
+    const Requant rq[2] = {p.requant[Out - 1], Requant{1 << 30, 2}};
+    alignas(4) q15_t y[2];
+    const detail::Dense16Frame f{bias, 0, rq, y, y + 2, in + 16 * (kChunks / 4), elu_table};
+    detail::dense16_rows<kChunks, kTail, EluFrac>(w + static_cast<std::size_t>(kPairs) * kGroupStride, in, &f);
+    out[Out - 1] = y[0];
+  }
+}
+
+template <int In, int Out, typename WeightT>
+template <int EluFrac>
 inline void Dense<In, Out, WeightT>::forward_dsp_elu(const Params& p, const q15_t* in,
                                                      q15_t* out) noexcept {
   static_assert(EluFrac == -1 || std::is_same_v<WeightT, std::int16_t>, "the fused ELU is the int16 path's");
@@ -378,24 +404,7 @@ inline void Dense<In, Out, WeightT>::forward_dsp_elu(const Params& p, const q15_
   }
   const WeightT* w = p.weights;
   if constexpr (std::is_same_v<WeightT, std::int16_t>) {
-    // One asm call for the Out / 2 whole row pairs; an odd last row runs as a pair of its own
-    // into a local buffer (row Out - 1 and the zero padding row of its group).
-    constexpr int kPairs = Out / 2;
-    const bool has_bias = p.bias != nullptr;
-    const q15_t* const elu_table = detail::kExpm1Table.v;
-    if constexpr (kPairs > 0) {
-      const detail::Dense16Frame f{has_bias ? p.bias : detail::kZeroBiasPair, has_bias ? 16 : 0, p.requant, out,
-                                   out + 2 * kPairs, in + 16 * (kChunks / 4), elu_table};
-      detail::dense16_rows<kChunks, kTail, EluFrac>(w, in, &f);
-    }
-    if constexpr (Out % 2 != 0) {
-      alignas(8) const std::int64_t bias[2] = {has_bias ? p.bias[Out - 1] : 0, 0};
-      const Requant rq[2] = {p.requant[Out - 1], Requant{1 << 30, 2}};
-      alignas(4) q15_t y[2];
-      const detail::Dense16Frame f{bias, 0, rq, y, y + 2, in + 16 * (kChunks / 4), elu_table};
-      detail::dense16_rows<kChunks, kTail, EluFrac>(w + static_cast<std::size_t>(kPairs) * kGroupStride, in, &f);
-      out[Out - 1] = y[0];
-    }
+    dense16_from<EluFrac>(p, in, out, 0);
   } else {
     for (int g = 0; g < kGroups; ++g) {
       alignas(8) std::int64_t acc[kRows];

@@ -49,10 +49,183 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   return vldrbq_gather_offset_s16(base, off);
 }
 
+// The int16 layer in one asm call, 4 rows (two packed groups) per pass, for layers with an even
+// chunk count and In % 4 in {0, 2}: per pass the 4 rows' int64 biases (ldrd), per chunk pair one
+// activation vector (VLDRH post-increment) and per row one gather of its 8 weights (offsets in
+// q4 - q7: rows 0, 1 of the group, the same + the group stride for the next group, all from the
+// pass's base r0) and one VMLALDAVA into the row's register pair: 10 instructions per 32 MACs;
+// the tail pair by SMLALD; the requantisation of the DSP asm (10 instructions per row; slow rows
+// call requant_row_c). Accumulators r2:r3, r4:r5, r6:r7, r8:r9 (r7 saved by the asm), w r0,
+// x r1, scratch r10 - r12, lr. Frame (Mve16Frame, copied onto the stack): [sp] bias, [sp+4]
+// stride (32 or 0), [sp+8] requant, [sp+12] y, [sp+16] y end, [sp+20] offsets, [sp+28] r7.
+#define QUADFX_MVE16_ROW(LO, HI, SLOW, WIDE, BACK, STORE) \
+  "ldrd r11, r12, [r10], #8\n"                            \
+  "subs r12, r12, #2\n"                                   \
+  "blt " SLOW "f\n"                                       \
+  "cmp " HI ", " LO ", asr #31\n"                         \
+  "bne " WIDE "f\n"                                       \
+  "smmul lr, " LO ", r11\n"                               \
+  BACK ":\n"                                              \
+  "asr lr, lr, r12\n"                                     \
+  "add lr, lr, #1\n"                                      \
+  "ssat lr, #16, lr, asr #1\n"                            \
+  STORE ":\n"
+#define QUADFX_MVE16_ROW_SLOW(LO, HI, T0, T1, SLOW, WIDE, BACK, STORE) \
+  WIDE ":\n"                                                           \
+  "push {" T0 ", " T1 "}\n"                                            \
+  "umull " T0 ", lr, " LO ", r11\n"                                    \
+  "movs " T1 ", #0\n"                                                  \
+  "smlal lr, " T1 ", " HI ", r11\n"                                    \
+  "cmp " T1 ", lr, asr #31\n"                                          \
+  "pop {" T0 ", " T1 "}\n"                                             \
+  "beq " BACK "b\n"                                                    \
+  SLOW ":\n"                                                           \
+  "push {r0, r1, r2, r3}\n"                                            \
+  "mov r0, " LO "\n"                                                   \
+  "mov r1, " HI "\n"                                                   \
+  "sub r2, r10, #8\n"                                                  \
+  "bl %c[slow]\n"                                                      \
+  "mov lr, r0\n"                                                       \
+  "pop {r0, r1, r2, r3}\n"                                             \
+  "b " STORE "b\n"
+#define QUADFX_MVE16_TAIL0 ""
+#define QUADFX_MVE16_TAIL2          \
+  "ldr r10, [r1]\n"                 \
+  "ldrd r11, r12, [r0]\n"           \
+  "smlald r2, r3, r11, r10\n"       \
+  "smlald r4, r5, r12, r10\n"       \
+  ".if %c[gsbytes] < 4096\n"          \
+  "addw lr, r0, %[gsbytes]\n"        \
+  ".else\n"                           \
+  "movw lr, %[gsbytes]\n"            \
+  "add lr, r0, lr\n"                 \
+  ".endif\n"                          \
+  "ldrd r11, r12, [lr]\n"           \
+  "smlald r6, r7, r11, r10\n"       \
+  "smlald r8, r9, r12, r10\n"
+#define QUADFX_MVE16_CHUNK2                    \
+  "vldrh.u16 q0, [r1], #16\n"                  \
+  "vldrh.u16 q1, [r0, q4, uxtw #1]\n"          \
+  "vmlaldava.s16 r2, r3, q0, q1\n"             \
+  "vldrh.u16 q1, [r0, q5, uxtw #1]\n"          \
+  "vmlaldava.s16 r4, r5, q0, q1\n"             \
+  "vldrh.u16 q1, [r0, q6, uxtw #1]\n"          \
+  "vmlaldava.s16 r6, r7, q0, q1\n"             \
+  "vldrh.u16 q1, [r0, q7, uxtw #1]\n"          \
+  "vmlaldava.s16 r8, r9, q0, q1\n"             \
+  "add r0, r0, #32\n"
+#define QUADFX_MVE16_LAYER(TAIL)                                      \
+  "push {r7}\n"                                                       \
+  "ldm r2, {r6, r7, r8, r9, r10, r11, r12}\n"                         \
+  "push {r6, r7, r8, r9, r10, r11, r12}\n"                            \
+  "vldrw.u32 q4, [r11]\n"                                             \
+  "vldrw.u32 q5, [r11, #16]\n"                                        \
+  "vldrw.u32 q6, [r11, #32]\n"                                        \
+  "vldrw.u32 q7, [r11, #48]\n"                                        \
+  "1:\n"                                                              \
+  "ldrd r10, r11, [sp]\n"                                             \
+  "ldrd r2, r3, [r10]\n"                                              \
+  "ldrd r4, r5, [r10, #8]\n"                                          \
+  "ldrd r6, r7, [r10, #16]\n"                                         \
+  "ldrd r8, r9, [r10, #24]\n"                                         \
+  "add r10, r10, r11\n"                                               \
+  "str r10, [sp]\n"                                                   \
+  ".rept %c[pairs]\n" QUADFX_MVE16_CHUNK2 ".endr\n" TAIL              \
+  "subw r1, r1, %[xbytes]\n"                                          \
+  "movw r10, %[adv]\n"                                                \
+  "add r0, r0, r10\n"                                                 \
+  "ldr r10, [sp, #8]\n"                                               \
+  QUADFX_MVE16_ROW("r2", "r3", "50", "60", "70", "80")                \
+  "mov r3, lr\n"                                                      \
+  "ldr r2, [sp, #12]\n"                                               \
+  "strh r3, [r2], #2\n"                                               \
+  QUADFX_MVE16_ROW("r4", "r5", "51", "61", "71", "81")                \
+  "strh lr, [r2], #2\n"                                               \
+  QUADFX_MVE16_ROW("r6", "r7", "52", "62", "72", "82")                \
+  "strh lr, [r2], #2\n"                                               \
+  QUADFX_MVE16_ROW("r8", "r9", "53", "63", "73", "83")                \
+  "strh lr, [r2], #2\n"                                               \
+  "ldr r11, [sp, #16]\n"                                              \
+  "cmp r2, r11\n"                                                     \
+  "strd r10, r2, [sp, #8]\n"                                          \
+  "bne 1b\n"                                                          \
+  "b 9f\n"                                                            \
+  QUADFX_MVE16_ROW_SLOW("r2", "r3", "r4", "r5", "50", "60", "70", "80") \
+  QUADFX_MVE16_ROW_SLOW("r4", "r5", "r6", "r7", "51", "61", "71", "81") \
+  QUADFX_MVE16_ROW_SLOW("r6", "r7", "r8", "r9", "52", "62", "72", "82") \
+  QUADFX_MVE16_ROW_SLOW("r8", "r9", "r6", "r7", "53", "63", "73", "83") \
+  "9:\n"                                                              \
+  "add sp, sp, #28\n"                                                 \
+  "pop {r7}\n"
+
+/// What the MVE int16 layer asm reads (the order is the asm's).
+struct alignas(8) Mve16Frame {
+  const std::int64_t* bias;  // 4 int64 per pass, or a zero quad with stride 0
+  std::int32_t bias_stride;  // bytes: 32, or 0
+  const Requant* rq;
+  q15_t* y;
+  q15_t* y_end;              // y + 4 * passes (passes >= 1)
+  const std::uint16_t* offsets;  // 32 gather offsets (halfwords): rows 0 - 3 of a pass
+  std::int32_t pad;
+};
+
+alignas(8) inline constexpr std::int64_t kZeroBiasQuad[4] = {0, 0, 0, 0};
+
+/// Gather offsets of the 4 rows of a pass (two groups GS halfwords apart) over a chunk pair.
+template <std::size_t GS>
+struct Mve16Offsets {
+  alignas(8) std::uint16_t v[32];
+};
+template <std::size_t GS>
+constexpr Mve16Offsets<GS> make_mve16_offsets() noexcept {
+  Mve16Offsets<GS> o{};
+  for (int r = 0; r < 4; ++r) {
+    for (int k = 0; k < 4; ++k) {
+      const std::size_t base = (r >= 2 ? GS : 0) + 4u * static_cast<std::size_t>(r % 2) + static_cast<std::size_t>(k);
+      o.v[8 * r + k] = static_cast<std::uint16_t>(base);
+      o.v[8 * r + 4 + k] = static_cast<std::uint16_t>(base + 8);
+    }
+  }
+  return o;
+}
+template <std::size_t GS>
+inline constexpr Mve16Offsets<GS> kMve16Offsets = make_mve16_offsets<GS>();
+
+template <int N, int T, std::size_t GS>
+__attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w, const q15_t* x,
+                                                          const Mve16Frame* f) noexcept {
+  static_assert(N >= 2 && N % 2 == 0 && (T == 0 || T == 2), "mve16_rows: an even chunk count, In % 4 in {0, 2}");
+  static_assert(GS + 15 <= 65535 && 4 * GS <= 65535 + 32 * (N / 2), "mve16_rows: 16-bit offsets and advance");
+  register const std::int16_t* pw __asm__("r0") = w;
+  register const q15_t* px __asm__("r1") = x;
+  register const Mve16Frame* pf __asm__("r2") = f;
+#define QUADFX_MVE16_OPERANDS                                                                                   \
+  : "+r"(pw), "+r"(px), "+r"(pf)                                                                                \
+  : [pairs] "i"(N / 2), [xbytes] "i"(16 * (N / 2)), [adv] "i"(4 * GS - 32 * (N / 2)), [gsbytes] "i"(2 * GS),    \
+    [slow] "i"(&requant_row_c)                                                                                  \
+  : "r3", "r4", "r5", "r6", "r8", "r9", "r10", "r11", "r12", "lr", "memory", "cc", "d0", "d1", "d2", "d3", "d4", \
+    "d5", "d6", "d7", "d8", "d9", "d10", "d11", "d12", "d13", "d14", "d15"
+  if constexpr (T == 0) __asm__ volatile(QUADFX_MVE16_LAYER(QUADFX_MVE16_TAIL0) QUADFX_MVE16_OPERANDS);
+  else __asm__ volatile(QUADFX_MVE16_LAYER(QUADFX_MVE16_TAIL2) QUADFX_MVE16_OPERANDS);
+#undef QUADFX_MVE16_OPERANDS
+}
+
 }  // namespace detail
 
 template <int In, int Out, typename WeightT>
 inline void Dense<In, Out, WeightT>::forward_mve(const Params& p, const q15_t* in, q15_t* out) noexcept {
+  if constexpr (std::is_same_v<WeightT, std::int16_t> && kChunks >= 2 && kChunks % 2 == 0 &&
+                (kTail == 0 || kTail == 2) && Out >= 4 && kGroupStride + 15 <= 65535) {
+    if ((reinterpret_cast<std::uintptr_t>(in) & 3u) == 0) {  // the tail's ldr needs a word-aligned x
+      constexpr int kPasses = Out / 4;
+      const bool has_bias = p.bias != nullptr;
+      const detail::Mve16Frame f{has_bias ? p.bias : detail::kZeroBiasQuad, has_bias ? 32 : 0, p.requant, out,
+                                 out + 4 * kPasses, detail::kMve16Offsets<kGroupStride>.v, 0};
+      detail::mve16_rows<kChunks, kTail, kGroupStride>(p.weights, in, &f);
+      if constexpr (Out % 4 != 0) dense16_from<-1>(p, in, out, 2 * kPasses);  // the last 1 - 3 rows: DSP asm
+      return;
+    }
+  }
   // Rows per pass: two int16 groups, or one int8 group; 4 either way.
   constexpr int kGroupsPerPass = std::is_same_v<WeightT, std::int16_t> ? 2 : 1;
   constexpr int kPassRows = kGroupsPerPass * kRows;  // 4
