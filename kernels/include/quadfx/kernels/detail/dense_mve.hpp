@@ -88,6 +88,44 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "mov lr, r0\n"                                                       \
   "pop {r0, r1, r2, r3}\n"                                             \
   "b " STORE "b\n"
+// The 4 rows of a pass requantised together when every acc fits int32 and every total shift is
+// above 32 (the usual case; otherwise the scalar rows below it): the lo words in one vector
+// (two VMOVs), m and s de-interleaved by VLD20/VLD21, VMULH = SMMUL per lane, VSHL by -(s - 2)
+// (an arithmetic right shift), + 1, VSHR #1 and VQMOVNB = SSAT #16 of v >> 1, one VSTRH.32 of
+// the 4 results: 28 instructions for 4 rows instead of 47. (Not VQSHRNB #1: binutils 2.40 encodes
+// it as VQRSHRNB #7. The two-lane VMOV takes Rt into lane idx2, Rt2 into lane idx; target.kernels
+// checks both against the scalar rows.)
+#define QUADFX_MVE16_REQUANT4          \
+  "cmp r3, r2, asr #31\n"              \
+  "bne 40f\n"                          \
+  "cmp r5, r4, asr #31\n"              \
+  "bne 40f\n"                          \
+  "cmp r7, r6, asr #31\n"              \
+  "bne 40f\n"                          \
+  "cmp r9, r8, asr #31\n"              \
+  "bne 40f\n"                          \
+  "vld20.32 {q2, q3}, [r10]\n"         \
+  "vld21.32 {q2, q3}, [r10]!\n"        \
+  "movs r11, #2\n"                     \
+  "vminv.s32 r11, q3\n"                \
+  "cmp r11, #2\n"                      \
+  "blt 41f\n"                          \
+  "vmov q0[2], q0[0], r2, r6\n"        \
+  "vmov q0[3], q0[1], r4, r8\n"        \
+  "vmulh.s32 q1, q0, q2\n"             \
+  "vsub.i32 q3, q3, r11\n"             \
+  "vneg.s32 q3, q3\n"                  \
+  "vshl.s32 q1, q1, q3\n"              \
+  "movs r12, #1\n"                     \
+  "vadd.i32 q1, q1, r12\n"             \
+  "vshr.s32 q1, q1, #1\n"              \
+  "vqmovnb.s32 q0, q1\n"               \
+  "ldr r2, [sp, #12]\n"                \
+  "vstrh.32 q0, [r2], #8\n"            \
+  "b 42f\n"                            \
+  "41:\n"                              \
+  "sub r10, r10, #32\n"                \
+  "40:\n"
 #define QUADFX_MVE16_TAIL0 ""
 #define QUADFX_MVE16_TAIL2          \
   "ldr r10, [r1]\n"                 \
@@ -135,6 +173,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "movw r10, %[adv]\n"                                                \
   "add r0, r0, r10\n"                                                 \
   "ldr r10, [sp, #8]\n"                                               \
+  QUADFX_MVE16_REQUANT4                                               \
   QUADFX_MVE16_ROW("r2", "r3", "50", "60", "70", "80")                \
   "mov r3, lr\n"                                                      \
   "ldr r2, [sp, #12]\n"                                               \
@@ -145,6 +184,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "strh lr, [r2], #2\n"                                               \
   QUADFX_MVE16_ROW("r8", "r9", "53", "63", "73", "83")                \
   "strh lr, [r2], #2\n"                                               \
+  "42:\n"                                                             \
   "ldr r11, [sp, #16]\n"                                              \
   "cmp r2, r11\n"                                                     \
   "strd r10, r2, [sp, #8]\n"                                          \
