@@ -58,9 +58,9 @@ struct AdaptiveTraits<fw::AdaptiveController<P, E, T>> {
 using Traits = AdaptiveTraits<app::AdaptiveBoardController>;
 
 // Instruction budgets of a policy tick (QEMU -icount) and of the stack the profile uses.
-constexpr double kBudgetTick = 144700.0;
-constexpr double kBudgetEstimator = 55300.0;
-constexpr double kBudgetPolicy = 69700.0;
+constexpr double kBudgetTick = 110000.0;
+constexpr double kBudgetEstimator = 40000.0;
+constexpr double kBudgetPolicy = 54000.0;
 constexpr std::uint32_t kBudgetStackBytes = 6800u;
 
 enum Stage { kRx, kSafety, kEstInput, kEstimator, kDecision, kObservation, kPolicy, kPd, kTx, kNum };

@@ -247,6 +247,8 @@ struct Dense {
   /// The MVE path (in: 2-byte aligned is enough; the loads are halfword vectors). Not inlined:
   /// one copy per layer type (flash, and the same code at every call site).
   __attribute__((noinline)) static void forward_mve(const Params& p, const q15_t* in, q15_t* out) noexcept;
+  /// The MVE path's intrinsics loop (int8 weights and the shapes the layer asm does not cover).
+  static void forward_mve_intrinsics(const Params& p, const q15_t* in, q15_t* out) noexcept;
 #endif
 
  private:

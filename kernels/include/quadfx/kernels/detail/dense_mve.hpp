@@ -256,16 +256,25 @@ template <int In, int Out, typename WeightT>
 inline void Dense<In, Out, WeightT>::forward_mve(const Params& p, const q15_t* in, q15_t* out) noexcept {
   if constexpr (std::is_same_v<WeightT, std::int16_t> && kChunks >= 2 && kChunks % 2 == 0 &&
                 (kTail == 0 || kTail == 2) && Out >= 4 && kGroupStride + 15 <= 65535) {
-    if ((reinterpret_cast<std::uintptr_t>(in) & 3u) == 0) {  // the tail's ldr needs a word-aligned x
-      constexpr int kPasses = Out / 4;
-      const bool has_bias = p.bias != nullptr;
-      const detail::Mve16Frame f{has_bias ? p.bias : detail::kZeroBiasQuad, has_bias ? 32 : 0, p.requant, out,
-                                 out + 4 * kPasses, detail::kMve16Offsets<kGroupStride>.v, 0};
-      detail::mve16_rows<kChunks, kTail, kGroupStride>(p.weights, in, &f);
-      if constexpr (Out % 4 != 0) dense16_from<-1>(p, in, out, 2 * kPasses);  // the last 1 - 3 rows: DSP asm
+    if ((reinterpret_cast<std::uintptr_t>(in) & 3u) != 0) {  // the tail's ldr needs a word-aligned x
+      alignas(8) q15_t aligned[In];
+      for (int i = 0; i < In; ++i) aligned[i] = in[i];
+      forward_mve(p, aligned, out);
       return;
     }
+    constexpr int kPasses = Out / 4;
+    const bool has_bias = p.bias != nullptr;
+    const detail::Mve16Frame f{has_bias ? p.bias : detail::kZeroBiasQuad, has_bias ? 32 : 0, p.requant, out,
+                               out + 4 * kPasses, detail::kMve16Offsets<kGroupStride>.v, 0};
+    detail::mve16_rows<kChunks, kTail, kGroupStride>(p.weights, in, &f);
+    if constexpr (Out % 4 != 0) dense16_from<-1>(p, in, out, 2 * kPasses);  // the last 1 - 3 rows: DSP asm
+  } else {
+    forward_mve_intrinsics(p, in, out);
   }
+}
+
+template <int In, int Out, typename WeightT>
+inline void Dense<In, Out, WeightT>::forward_mve_intrinsics(const Params& p, const q15_t* in, q15_t* out) noexcept {
   // Rows per pass: two int16 groups, or one int8 group; 4 either way.
   constexpr int kGroupsPerPass = std::is_same_v<WeightT, std::int16_t> ? 2 : 1;
   constexpr int kPassRows = kGroupsPerPass * kRows;  // 4
