@@ -257,9 +257,7 @@ inline void Dense<In, Out, WeightT>::forward_mve(const Params& p, const q15_t* i
   if constexpr (std::is_same_v<WeightT, std::int16_t> && kChunks >= 2 && kChunks % 2 == 0 &&
                 (kTail == 0 || kTail == 2) && Out >= 4 && kGroupStride + 15 <= 65535) {
     if ((reinterpret_cast<std::uintptr_t>(in) & 3u) != 0) {  // the tail's ldr needs a word-aligned x
-      alignas(8) q15_t aligned[In];
-      for (int i = 0; i < In; ++i) aligned[i] = in[i];
-      forward_mve(p, aligned, out);
+      forward_mve_unaligned(p, in, out);
       return;
     }
     constexpr int kPasses = Out / 4;
@@ -271,6 +269,13 @@ inline void Dense<In, Out, WeightT>::forward_mve(const Params& p, const q15_t* i
   } else {
     forward_mve_intrinsics(p, in, out);
   }
+}
+
+template <int In, int Out, typename WeightT>
+inline void Dense<In, Out, WeightT>::forward_mve_unaligned(const Params& p, const q15_t* in, q15_t* out) noexcept {
+  alignas(8) q15_t aligned[In];
+  for (int i = 0; i < In; ++i) aligned[i] = in[i];
+  forward_mve(p, aligned, out);
 }
 
 template <int In, int Out, typename WeightT>
