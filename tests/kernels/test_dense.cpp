@@ -130,6 +130,9 @@ TEST(Dense, ActivationChainMatchesFloat) {
     alignas(8) q15_t y[12];
     Dense<70, 64, std::int16_t>::forward(l1.params(), x, h);
     activate<Act::Elu, 11>(h, 64);
+    alignas(8) q15_t h_act[64];  // the layer with its activation, as generated code calls it
+    Dense<70, 64, std::int16_t>::forward_act<Act::Elu, 11>(l1.params(), x, h_act);
+    for (int o = 0; o < 64; ++o) ASSERT_EQ(h_act[o], h[o]) << "forward_act row " << o;
     Dense<64, 12, std::int16_t>::forward(l2.params(), h, y);
     float hf[64], yf[12];
     DenseF<70, 64>::forward({l1.w.data(), l1.b.data()}, xf, hf);
