@@ -5,8 +5,9 @@
 // chunks with .rept (the chunk count is a template constant), because the instruction count
 // depends on loading 4 weight words with ONE ldmia and 4 activations with ONE ldrd, which the
 // compiler does not do reliably:
-//   int16 weights, 2 rows x 4 inputs per chunk: ldrd x, ldmia w{4}, 4 x smlald
-//       = 6 instructions per 8 MACs (0.75/MAC), 24 bytes of code per chunk
+//   int16 weights, 2 rows x 8 inputs per step (dense16_rows, the whole layer in one call):
+//       ldmia x{4}, 2 x (ldmia w{4}, 4 x smlald) = 11 instructions per 16 MACs (0.6875/MAC),
+//       44 bytes of code per 8 inputs
 //   int8 weights, 4 rows x 4 inputs per chunk: ldrd x, ldmia w{4}, 4 x (sxtb16, smlad,
 //       sxtb16 ror 8, smlad) = 18 instructions per 16 MACs (1.125/MAC), 72 bytes per chunk
 // The asm bodies live in noinline, noclone functions: GCC sizes an asm statement by its line
@@ -300,7 +301,8 @@ __attribute__((noinline, noclone)) inline void dense8_rows4(const std::int8_t* w
 //   floor((Y + 2^k) / 2^(k+1)) = floor((floor(Y / 2^k) + 1) / 2)
 // (Y = q 2^k + r, r < 2^k: adding r / 2^(k+1) < 1/2 to (q + 1) / 2 crosses no integer),
 // so the rounding is one add and SSAT's own shift by 1: 13 instructions per row whose acc
-// fits int32, 17 for the others.
+// fits int32, 17 for the others (the C path's requantize_rows, the MVE intrinsics path's and the
+// breakdown's; the int16 asm layers carry the same steps inline, 10 per row).
 inline int requant_rows_fast(const std::int64_t* acc, const Requant* rq, q15_t* y, int rows) noexcept {
   q15_t* const y0 = y;
   q15_t* const end = y + rows;
