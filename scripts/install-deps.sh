@@ -16,6 +16,7 @@ packages=(
 )
 if [[ "${1:-}" != "--no-torch" ]]; then
   packages+=(libtorch-dev libopenblas0-pthread python3-torch)  # python3-torch: codegen/import (for /usr/bin/python3)
+  packages+=(libopenmpi-dev openmpi-bin)  # quadfx-train policy --mpi (optional: the trainer builds without)
 fi
 
 # The viewer (viewer/) needs node and npm: Debian's unless a node with npm is already there

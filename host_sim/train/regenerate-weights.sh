@@ -12,27 +12,19 @@
 #                  the committed ones live in weights/)
 #   GENERATED_DIR  quadfx-codegen output (default RUN_DIR/generated; committed: weights/generated)
 #   --smoke        CI version: a few iterations and tiny rollouts, starts from scratch
-# Environment: QUADFX_POLICY_ITERATIONS (default 2350: end of the trot stages),
-#              QUADFX_STAGE1/2/3 (350, 725, 1800: where the stages end, see step 1),
-#              QUADFX_GAIT_ITERATIONS (default 4000: end of the gait stage),
-#              QUADFX_DUTY_ITERATIONS (default 4800: end of the 4 Hz stage),
-#              QUADFX_TOUCHDOWN1 (default 6000: end of the stance-airborne stage at weight 0.1),
-#              QUADFX_TOUCHDOWN_ITERATIONS (default 6400: end of the stance-airborne stage at
-#              weight 0.2),
-#              QUADFX_COM1 (default 6700: end of the CoM stage at com_height weight -20),
-#              QUADFX_COM_ITERATIONS (default 6894: end of the CoM stage at weight -50),
-#              QUADFX_FINAL1, QUADFX_FINAL2, QUADFX_FINAL3 (7400, 7700, 8125: where the all-gaits
-#              stage raises the velocity and CoM weights, then rewards the shaped command),
-#              QUADFX_FINAL_ITERATIONS (default 9225: end of the all-gaits stage),
-#              QUADFX_HEADING1 (default 9925: end of the heading stage's part with the hold on),
-#              QUADFX_HEADING_ITERATIONS (default 10725: end of the heading stage, the committed
-#              policy),
-#              QUADFX_FALL_PENALTY (default 20: reward -P on a fall in the two slippery-trot stages),
-#              QUADFX_ENVS (default 256), QUADFX_CONTACT (tanh|binary, default tanh).
+#   --dry-run      print the policy stages' quadfx-train commands (recipe.json) and stop
+# The policy stages, their iterations and options are in recipe.json (next to this script);
+# each stage's 'until_env' environment variable there overrides where it ends (e.g.
+# QUADFX_STAGE1=350). Environment: QUADFX_ENVS (envs per iteration, default the recipe's),
+#              QUADFX_FALL_PENALTY (default 20: reward -P on a fall, {fall} in the recipe),
+#              QUADFX_CONTACT (tanh|binary, default tanh),
+#              QUADFX_TRAIN_LAUNCH (a launcher put before quadfx-train, e.g. "mpirun -np 2";
+#              quadfx-train then gets --mpi).
 set -euo pipefail
 
-smoke=0
+smoke=0 dry=0
 if [[ "${1:-}" == "--smoke" ]]; then smoke=1; shift; fi
+if [[ "${1:-}" == "--dry-run" ]]; then dry=1; shift; fi
 if [[ $# -lt 2 ]]; then
   sed -n '2,/^set -euo/{/^#/p}' "$0" >&2  # the header comment
   exit 2
@@ -47,8 +39,11 @@ train=$bin/quadfx-train
 codegen=$bin/quadfx-codegen
 sim=$bin/quadfx-sim
 for exe in "$train" "$codegen" "$sim"; do
-  [[ -x $exe ]] || { echo "regenerate-weights: $exe not found or not executable (build it first)" >&2; exit 2; }
+  [[ -x $exe || $dry == 1 ]] || { echo "regenerate-weights: $exe not found or not executable (build it first)" >&2; exit 2; }
 done
+recipe=$here/recipe.json
+launch=()
+[[ -n ${QUADFX_TRAIN_LAUNCH:-} ]] && read -r -a launch <<< "$QUADFX_TRAIN_LAUNCH"
 
 if [[ $smoke == 1 ]]; then
   rm -rf "$run"
@@ -59,7 +54,7 @@ else
   sweep_args=()
 fi
 contact=${QUADFX_CONTACT:-tanh}
-mkdir -p "$run" "$weights" "$gen"
+[[ $dry == 1 ]] || mkdir -p "$run" "$weights" "$gen"
 start=$(date +%s)
 
 # 1. Policy, in the stages the committed policy went through (each resumes from the checkpoint;
@@ -79,69 +74,54 @@ policy_stage() {  # policy_stage OUT_DIR UNTIL_ITERATION EXTRA_ARGS...
   local out=$1 until=$2; shift 2
   local resume=()
   [[ -f $out/checkpoint.pt ]] && resume=(--resume)
-  "$train" policy "${common[@]}" --iterations "$until" "${resume[@]}" "$@" --contact "$contact" --out "$out"
+  local mpi=()
+  ((${#launch[@]})) && mpi=(--mpi)
+  "${launch[@]}" "$train" policy "${mpi[@]}" "${common[@]}" --iterations "$until" "${resume[@]}" "$@" --contact "$contact" --out "$out"
 }
 fall=(--fall-penalty "${QUADFX_FALL_PENALTY:-20}")
+last_iteration() {  # last_iteration RUN_FOLDER: the last iteration in its progress.csv + 1 (0: none)
+  [[ -s $1/progress.csv ]] || { echo 0; return; }
+  awk -F, 'NR > 1 && $1 != "" { n = $1 + 1 } END { print n + 0 }' "$1/progress.csv"
+}
 if [[ $smoke == 0 ]]; then
-  common=(--envs "${QUADFX_ENVS:-256}" --init-std 0.3 --checkpoint-every 25 --velocity-target commanded)
-  trot=$run/trot-policy
-  policy_stage "$run/policy" "${QUADFX_STAGE1:-350}" --no-export
-  policy_stage "$run/policy" "${QUADFX_STAGE2:-725}" --level 3 --no-export
-  policy_stage "$run/policy" "${QUADFX_STAGE3:-1800}" --level 3 --hold-level --trot-share 1.0 "${fall[@]}" --no-export
-  policy_stage "$run/policy" "${QUADFX_POLICY_ITERATIONS:-2350}" --level 3 --hold-level --trot-share 1.0 --com-cue 0.5 \
-    "${fall[@]}" --export-dir "$trot"
-  # The two stages that learn pronk, pace and bound from an export, trot held to it.
-  gaits=(--anchor-gaits trot --anchor-weight 1 --level 3 --hold-level --trot-share 0.15 --other-gaits-vx-max 1.6
-         --other-gaits-mu-min 0.5 --com-cue 0.5 --lr 2e-4)
-  policy_stage "$run/gaits" "${QUADFX_GAIT_ITERATIONS:-4000}" "${gaits[@]}" --init-from "$trot/policy.safetensors" \
-    --anchor "$trot/policy.safetensors" --critic-warmup 40 --other-gaits-freq-min 3 --export-dir "$run/gaits-policy"
-  policy_stage "$run/duty" "${QUADFX_DUTY_ITERATIONS:-4800}" "${gaits[@]}" \
-    --init-from "$run/gaits-policy/policy.safetensors" --anchor "$run/gaits-policy/policy.safetensors" \
-    --critic-warmup 30 --other-gaits-freq-min 3.5 --export-dir "$run/duty-policy"
-  touchdown=("${gaits[@]}" --init-from "$run/duty-policy/policy.safetensors"
-             --anchor "$run/duty-policy/policy.safetensors" --critic-warmup 30 --other-gaits-freq-min 3.5)
-  policy_stage "$run/touchdown" "${QUADFX_TOUCHDOWN1:-6000}" "${touchdown[@]}" --stance-airborne-weight 0.1 --no-export
-  policy_stage "$run/touchdown" "${QUADFX_TOUCHDOWN_ITERATIONS:-6400}" "${touchdown[@]}" --stance-airborne-weight 0.2 \
-    --export-dir "$run/touchdown-policy"
-  # The CoM stage: Table 3's com_height weight (-0.08) is worth -0.0002 per step next to the
-  # +0.14 of velocity tracking, so the body ignored the command; at -20, then -50, it follows.
-  # Trot only, CoM offsets independent of the floor (--com-cue 0), every floor of level 4.
-  com=(--level 4 --hold-level --trot-share 1.0 --com-cue 0 "${fall[@]}" --stance-airborne-weight 0.2 --lr 2e-4)
-  policy_stage "$run/com" "${QUADFX_COM1:-6700}" "${com[@]}" --reward-weight com_height=-20 \
-    --init-from "$run/touchdown-policy/policy.safetensors" --critic-warmup 20 --no-export
-  policy_stage "$run/com" "${QUADFX_COM_ITERATIONS:-6894}" "${com[@]}" --reward-weight com_height=-50 --no-export
-  # The final stage, same run: every gait again (trot 40 %), pronk/pace/bound at 2.5 - 4 Hz up to
-  # 1.7 m/s on floors of mu >= 0.5, yaw-rate tracking weighted x3 (0.3: heading on slippery
-  # floors). At planar velocity 0.2 that yaw weight bought a lower yaw-rate error with speed
-  # (trot 1.0 m/s commanded ran 1.46), so the velocity weight goes to 0.5, then 0.8, with the CoM
-  # term raised alongside (-120, -160) to keep its share.
-  final=(--level 4 --hold-level --trot-share 0.4 --com-cue 0 --other-gaits-vx-max 1.7 --other-gaits-mu-min 0.5
-         --other-gaits-freq-min 2.5 "${fall[@]}" --stance-airborne-weight 0.2 --lr 2e-4 --reward-weight yaw_rate=0.3)
-  policy_stage "$run/com" "${QUADFX_FINAL1:-7400}" "${final[@]}" --reward-weight com_height=-50 --no-export
-  policy_stage "$run/com" "${QUADFX_FINAL2:-7700}" "${final[@]}" --reward-weight com_height=-120 \
-    --reward-weight planar_velocity=0.5 --no-export
-  policy_stage "$run/com" "${QUADFX_FINAL3:-8125}" "${final[@]}" --reward-weight com_height=-160 \
-    --reward-weight planar_velocity=0.8 --no-export
-  # The stages so far rewarded velocity against the caller's command; from here against the
-  # command as PolicyCore shapes it (0.5 m/s^2), which the policy sees: the ramp after each
-  # resample had paid for running ahead (trot 1.0 m/s ran 1.3).
-  policy_stage "$run/com" "${QUADFX_FINAL_ITERATIONS:-9225}" "${final[@]}" --reward-weight com_height=-160 \
-    --reward-weight planar_velocity=0.8 --velocity-target shaped --export-dir "$run/com-policy"
-  # The heading stage, a new run from the all-gaits policy: a reward on the heading error the
-  # controller keeps (the commanded yaw rate integrated against the gyro's), a sharper velocity
-  # kernel, straight-line commands on 40 % of draws, and the left-right mirror loss (the robot
-  # and its gaits are symmetric; the policy before it turned left under a zero command and hardly
-  # right under a negative one). The entropy bonus is cut to 0.002: at 0.01 the action noise grew
-  # from 0.52 to 0.64 in 300 iterations and falls with it. Its first 700 iterations ran with
-  # PolicyCore's heading hold in the loop (--heading-gain 1); the rest without it, as the board
-  # runs the policy: on top of the reference gait's own heading term the hold integrates the
-  # error twice and spun the robot on mu 0.2 (docs/decisions).
-  heading=("${final[@]}" --reward-weight com_height=-160 --reward-weight planar_velocity=0.8 --velocity-target shaped
-           --reward-weight heading=0.5 --vel-sigma 0.1 --straight-share 0.4 --mirror-weight 1.0 --entropy-coef 0.002
-           --init-from "$run/com-policy/policy.safetensors" --critic-warmup 30)
-  policy_stage "$run/heading" "${QUADFX_HEADING1:-9925}" "${heading[@]}" --heading-gain 1.0 --no-export
-  policy_stage "$run/heading" "${QUADFX_HEADING_ITERATIONS:-10725}" "${heading[@]}" \
-    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+  # The stages of recipe.json, in order. ETA of the whole regeneration: the policy iterations
+  # left at the rate this invocation has measured (1.4 s per iteration, two cores, until a stage
+  # has run), plus the estimator and the sweep (72 and 17 min as measured: README).
+  mapfile -t stages < <(/usr/bin/env python3 "$here/recipe.py" "$recipe" stages)
+  read -r _ _ total total_env <<< "${stages[-1]}"
+  total=${!total_env:-$total}
+  after_policy_s=$(( (72 + 17) * 60 ))
+  trained=0 k=0 prev=0
+  for line in "${stages[@]}"; do
+    read -r name folder until until_env <<< "$line"
+    until=${!until_env:-$until}
+    k=$((k + 1))
+    mapfile -d '' args < <(/usr/bin/env python3 "$here/recipe.py" "$recipe" args "$name" run="$run" weights="$weights" \
+      generated="$gen" codegen="$codegen" fall="${QUADFX_FALL_PENALTY:-20}")
+    if [[ -n ${QUADFX_ENVS:-} ]]; then
+      for i in "${!args[@]}"; do [[ ${args[$i]} == --envs ]] && args[$((i + 1))]=$QUADFX_ENVS; done
+    fi
+    common=()
+    if [[ $dry == 1 ]]; then
+      echo "$name: quadfx-train policy --iterations $until ${args[*]} --contact $contact --out $run/$folder"
+      prev=$until
+      continue
+    fi
+    have=$(last_iteration "$run/$folder")
+    ((have < prev)) && have=$prev
+    elapsed=$(( $(date +%s) - start ))
+    rate=1.4
+    ((trained > 0)) && rate=$(awk "BEGIN { print $elapsed / $trained }")
+    left=$(( total - (have > until ? until : have) ))
+    eta=$(awk "BEGIN { printf \"%d\", $left * $rate + $after_policy_s }")
+    printf 'regenerate-weights: stage %d/%d %s (iterations %d - %d, from %d) | elapsed %d min | ETA %d min (%s s/iteration)\n' \
+      "$k" "${#stages[@]}" "$name" "$prev" "$until" "$have" $((elapsed / 60)) $((eta / 60)) "$rate"
+    policy_stage "$run/$folder" "$until" "${args[@]}"
+    now=$(last_iteration "$run/$folder")
+    ((now > have)) && trained=$((trained + now - have))
+    prev=$until
+  done
+  [[ $dry == 1 ]] && exit 0
 else
   common=(--envs 8 --steps 8 --calibration-samples 64 --checkpoint-every 1)
   trot=$run/trot-policy

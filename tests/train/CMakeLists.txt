@@ -36,6 +36,19 @@ if(TARGET quadfx-train AND TARGET quadfx-codegen AND TARGET quadfx-sim)
   add_test(NAME train.cli_errors
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors_test.sh $<TARGET_FILE:quadfx-train> ${CMAKE_CURRENT_BINARY_DIR}/cli_errors)
   set_tests_properties(train.cli_errors PROPERTIES LABELS unit TIMEOUT 60)
+  # The recipe's one home: quadfx-train's defaults and regenerate-weights.sh's stages are recipe.json's.
+  add_test(NAME train.recipe_one_home
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/recipe_test.sh $<TARGET_FILE:quadfx-train> ${PROJECT_SOURCE_DIR}
+            ${CMAKE_CURRENT_BINARY_DIR}/recipe)
+  set_tests_properties(train.recipe_one_home PROPERTIES LABELS unit TIMEOUT 60)
+  # 2 MPI ranks x 128 envs train what one process with 256 envs and --shards 2 trains, bit for
+  # bit (also the CI's 2-rank smoke run on localhost).
+  if(QUADFX_TRAIN_MPI AND MPIEXEC_EXECUTABLE)
+    add_test(NAME train.mpi_two_ranks_bit_identical
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_shards_test.sh $<TARGET_FILE:quadfx-train> ${MPIEXEC_EXECUTABLE}
+              ${CMAKE_CURRENT_BINARY_DIR}/mpi_shards)
+    set_tests_properties(train.mpi_two_ranks_bit_identical PROPERTIES LABELS functional TIMEOUT 300)
+  endif()
 endif()
 
 # The committed decision table is what the sweep's rule picks from the committed sweep runs.

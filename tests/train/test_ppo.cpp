@@ -300,3 +300,61 @@ TEST(PpoLearning, LearnsToReachTarget) {
   EXPECT_LT(after.second, 0.15);
   EXPECT_GT(last_return, first_return + 10.0);
 }
+
+// W shards in one process run the single-process algorithm: one iteration with one minibatch
+// gives the same normaliser, losses and gradient up to rounding (the sums are formed per shard
+// and added in shard order, shards.hpp). A shard weighted wrongly (its mean taken as the
+// minibatch's) or given another shard's samples changes the gradient. (Over many Adam steps the
+// two drift apart: Adam's first steps follow the sign of each gradient element, and rounding
+// flips the sign of the near-zero ones.)
+TEST(Ppo, ShardedUpdateMatchesSingleProcessUpToRounding) {
+  torch::set_num_threads(1);
+  qt::PpoConfig cfg;
+  cfg.actor_hidden = {32, 32};
+  cfg.critic_hidden = {32, 32};
+  cfg.epochs = 1;
+  cfg.minibatches = 1;
+  struct Run {
+    std::vector<torch::Tensor> grads;
+    torch::Tensor obs_mean, obs_var;
+    qt::UpdateStats stats;
+    double reward = 0;
+  };
+  auto run = [&](const qt::ShardGroup* shards) {
+    qt::test::PointMassEnv env(16, 7);
+    qt::OnPolicyRunner r(env, cfg, 11, shards);
+    Run out;
+    r.learn(1, [&](const qt::IterationInfo& it) {
+      out.stats = it.update;
+      out.reward = it.mean_step_reward;
+    });
+    for (const auto& p : r.ppo().model()->parameters()) out.grads.push_back(p.grad().clone());
+    out.obs_mean = r.ppo().obs_normalizer()->mean.clone();
+    out.obs_var = r.ppo().obs_normalizer()->var.clone();
+    return out;
+  };
+  const Run one = run(nullptr);
+  const qt::LocalShards four(4);
+  const Run sharded = run(&four);
+  EXPECT_NEAR(one.reward, sharded.reward, 1e-5 * std::abs(one.reward));
+  EXPECT_TRUE(torch::allclose(one.obs_mean, sharded.obs_mean, 1e-5, 1e-6));
+  EXPECT_TRUE(torch::allclose(one.obs_var, sharded.obs_var, 1e-4, 1e-6));
+  EXPECT_NEAR(one.stats.value_loss, sharded.stats.value_loss, 1e-4 * std::abs(one.stats.value_loss));
+  EXPECT_NEAR(one.stats.surrogate_loss, sharded.stats.surrogate_loss, 1e-4 * std::abs(one.stats.surrogate_loss) + 1e-7);
+  EXPECT_NEAR(one.stats.entropy, sharded.stats.entropy, 1e-6 * std::abs(one.stats.entropy));
+  ASSERT_EQ(one.grads.size(), sharded.grads.size());
+  for (size_t k = 0; k < one.grads.size(); ++k) {
+    const double scale = one.grads[k].abs().max().item<double>();
+    EXPECT_LT((one.grads[k] - sharded.grads[k]).abs().max().item<double>(), 1e-4 * scale + 1e-7)
+        << "parameter " << k << " (largest gradient element " << scale << ")";
+  }
+}
+
+TEST(Ppo, ShardLayoutRefusesUnevenSplits) {
+  const qt::LocalShards three(3);
+  EXPECT_THROW(qt::shard_layout(16, &three), std::invalid_argument);
+  const auto l = qt::shard_layout(12, &three);
+  EXPECT_EQ(l.shard_size, 4);
+  EXPECT_EQ(l.n_global, 12);
+  EXPECT_THROW(qt::LocalShards(0), std::invalid_argument);
+}

@@ -12,6 +12,7 @@
 #include "quadfx/fw/foothold.hpp"
 #include "quadfx/fw/policy_controller.hpp"
 #include "quadfx/train/reward_terms.hpp"
+#include "locomotion_instance.hpp"
 
 namespace quadfx::train {
 
@@ -20,35 +21,6 @@ namespace {
 constexpr int kMinAirSteps = 4;  // control steps out of contact before a new touchdown counts
 
 float sq(float x) { return x * x; }
-
-/// The generated network's place in the board's PolicyController, answered by the learner:
-/// forward() keeps the observation the controller built and returns the learner's action.
-class LearnerSeam final : public fw::FloatNetwork {
- public:
-  void reset_state() noexcept override {}
-  void forward(const float* obs, float* out) noexcept override {
-    std::copy(obs, obs + fw::kPolicyObsSize, obs_);
-    std::copy(action_, action_ + fw::kActionSize, out);
-    ++calls_;
-  }
-  void set_action(const float* a) noexcept { std::copy(a, a + fw::kActionSize, action_); }
-  const float* observation() const noexcept { return obs_; }
-  std::uint64_t calls() const noexcept { return calls_; }
-
- private:
-  float obs_[fw::kPolicyObsSize]{};
-  float action_[fw::kActionSize]{};
-  std::uint64_t calls_ = 0;
-};
-
-/// The model type of the trainer's PolicyController: its network is the seam (the controller
-/// runs in InferenceMode::FloatReference); the fixed-point path is never taken.
-struct LearnerModel {
-  static constexpr int kInputSize = fw::kPolicyObsSize;
-  static constexpr int kOutputSize = fw::kActionSize;
-  static void forward_float(const float*, float* out) noexcept { std::fill(out, out + kOutputSize, 0.0f); }
-};
-using LearnerController = fw::PolicyController<LearnerModel>;
 
 }  // namespace
 
@@ -74,51 +46,6 @@ float com_cue_offset(float mu_eff) noexcept {
   return 0.0f;
 }
 
-// One robot: the World, and the board's control loop (supervisor + PolicyController with the
-// learner at its network call) fed in process, as quadfx-sim feeds it.
-struct LocomotionEnv::Instance {
-  Instance(const sim::WorldConfig& wc, const fw::PolicyConfig& pc, std::uint64_t seed)
-      : world(wc), ctrl(fw::kGo1, pc), saved_ctrl(fw::kGo1, pc), rng(seed) {
-    ctrl.set_float_reference(&seam);
-    if (ctrl.reset(fw::InferenceMode::FloatReference) != fw::InferenceMode::FloatReference) {
-      throw std::logic_error("LocomotionEnv: the controller did not take the learner's network");
-    }
-    loop.emplace(ctrl, fw::kGo1, nullptr, nullptr, app::LoopConfig{});
-  }
-  Instance(const Instance&) = delete;
-  Instance& operator=(const Instance&) = delete;
-  sim::World world;
-  LearnerSeam seam;
-  LearnerController ctrl, saved_ctrl;  // saved_*: the state before a look-ahead period
-  std::optional<app::ControlLoop> loop, saved_loop;
-  std::uint32_t tick = 0;  // control periods since the loop's reset
-  std::mt19937_64 rng;
-  fw::Commands cmd{};
-  fw::JointVec a_prev1{}, a_prev2{};
-  std::array<bool, fw::kNumLegs> contact_prev{};
-  std::array<int, fw::kNumLegs> air_steps{};
-  int step = 0;            // policy steps into the episode
-  int max_steps = 750;
-  int next_resample = 250;
-  float added_mass_kg = 0.0f;
-  bool fixed_cmd = false;    // commands fixed by set_fixed_commands
-  bool fixed_floor = false;  // floor fixed by set_floor
-  sim::CombineMode floor_mode = sim::CombineMode::Multiply;
-  float floor_mu = 1.0f;     // ground material coefficient
-  fw::JointVec qd_prev{};    // joint velocities at the previous policy step
-  float obs[fw::kPolicyObsSize]{};
-  float est_in[fw::kEstimatorInputSize]{};
-  std::optional<sim::MetricsAccumulator> metrics;  // enable_metrics(): the first episode's
-  bool metrics_open = false;                       // until that episode ends
-  // Log accumulators (weighted term sums, steps, episodes, falls, raw tracking kernel).
-  std::array<double, kNumRewardTerms> term_sum{};
-  double steps_logged = 0, episodes = 0, falls = 0, track_raw = 0, loop_ends = 0;
-  double cur_steps = 0, cur_episodes = 0, cur_falls = 0, cur_track = 0;  // curriculum window
-  // Thread time of the step's parts since the last take_log(), s: Bullet (apply + step), the
-  // board's loop (run_period and the look-ahead), measurement + reward + bookkeeping, resets.
-  double physics_s = 0, controller_s = 0, reward_s = 0, reset_s = 0;
-};
-
 LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
     : config_(config), level_(config.start_level), rng_(config.seed) {
   if (config_.num_envs <= 0) throw std::invalid_argument("LocomotionEnv: num_envs must be > 0");
@@ -130,7 +57,8 @@ LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
   std::uniform_real_distribution<float> mass(config_.ranges.added_mass_min_kg,
                                              config_.ranges.added_mass_max_kg);
   envs_.reserve(static_cast<size_t>(config_.num_envs));
-  for (int i = 0; i < config_.num_envs; ++i) {
+  if (config_.first_env < 0) throw std::invalid_argument("LocomotionEnv: first_env must be >= 0");
+  for (int i = 0; i < config_.first_env + config_.num_envs; ++i) {  // the envs before first_env only draw
     sim::WorldConfig wc;
     const float dm = mass(rng_);
     wc.robot.trunk.mass_kg += dm;  // the controller keeps the nominal kGo1
@@ -146,6 +74,7 @@ LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
       wc.randomisation.joint_pos_noise_rad = R.joint_pos_noise_rad;
       wc.randomisation.joint_vel_noise_rad_s = R.joint_vel_noise_rad_s;
     }
+    if (i < config_.first_env) continue;
     wc.seed = config_.seed * 1000003ULL + static_cast<std::uint64_t>(i);
     const std::string err = sim::validate(wc);
     if (!err.empty()) throw std::invalid_argument("LocomotionEnv: world config: " + err);
@@ -475,156 +404,6 @@ void LocomotionEnv::step(const float* actions, float* obs, float* critic_obs, fl
     step_instance(*envs_[s], actions + s * act_dim(), obs + s * obs_dim(),
                   critic_obs + s * critic_obs_dim(), rewards[s], dones[s], time_outs[s]);
   });
-}
-
-void LocomotionEnv::anchor_weights(float* w) const {
-  for (int i = 0; i < config_.num_envs; ++i) {
-    const Instance& e = *envs_[static_cast<size_t>(i)];
-    const unsigned bit = 1u << static_cast<unsigned>(e.cmd.gait);
-    const bool anchored = (config_.anchor_gaits & bit) != 0 &&
-                          sim::combine_mu(e.floor_mode, e.floor_mu) >= config_.anchor_mu_min;
-    w[i] = anchored ? 1.0f : 0.0f;
-  }
-}
-
-LogItems LocomotionEnv::take_log() {
-  std::array<double, kNumRewardTerms> sum{};
-  double steps = 0, episodes = 0, falls = 0, track = 0, loop_ends = 0;
-  double physics = 0, controller = 0, reward_time = 0, reset = 0;
-  for (auto& p : envs_) {
-    Instance& e = *p;
-    physics += e.physics_s;
-    controller += e.controller_s;
-    reward_time += e.reward_s;
-    reset += e.reset_s;
-    e.physics_s = e.controller_s = e.reward_s = e.reset_s = 0;
-    for (int k = 0; k < kNumRewardTerms; ++k) sum[k] += e.term_sum[k];
-    steps += e.steps_logged;
-    episodes += e.episodes;
-    falls += e.falls;
-    track += e.track_raw;
-    loop_ends += e.loop_ends;
-    e.term_sum.fill(0.0);
-    e.steps_logged = e.episodes = e.falls = e.track_raw = e.loop_ends = 0;
-  }
-  LogItems out;
-  if (steps <= 0) return out;
-  std::array<double, 4> group{};
-  double total = 0;
-  for (int k = 0; k < kNumRewardTerms; ++k) {
-    const double m = sum[k] / steps;
-    out.emplace_back(std::string("rew_") + kRewardTerms[k].name, m);
-    group[static_cast<size_t>(kRewardTerms[k].group)] += m;
-    total += m;
-  }
-  out.emplace_back("rew_total", total);
-  for (int g = 0; g < 4; ++g) {
-    out.emplace_back(std::string("grp_") + reward_group_name(static_cast<RewardGroup>(g)), group[g]);
-  }
-  out.emplace_back("tracking_kernel", track / steps);
-  out.emplace_back("fall_rate", episodes > 0 ? falls / episodes : 0.0);
-  out.emplace_back("survival_steps", steps / std::max(1.0, falls));  // policy steps per fall
-  out.emplace_back("level", level_);
-  out.emplace_back("loop_ends", loop_ends);  // episodes the supervisor ended (not a fall)
-  // Thread seconds of the environment steps since the last call, summed over the envs (on T
-  // threads the wall share is about this / T).
-  out.emplace_back("cpu_physics_s", physics);
-  out.emplace_back("cpu_controller_s", controller);
-  out.emplace_back("cpu_reward_s", reward_time);
-  out.emplace_back("cpu_reset_s", reset);
-  return out;
-}
-
-void LocomotionEnv::on_iteration(int iteration) {
-  last_iteration_ = iteration;
-  if (!config_.curriculum) return;
-  double steps = 0, episodes = 0, falls = 0, track = 0;
-  for (auto& p : envs_) {
-    steps += p->cur_steps;
-    episodes += p->cur_episodes;
-    falls += p->cur_falls;
-    track += p->cur_track;
-  }
-  ++iterations_at_level_;
-  // Decide over windows of at least min_iterations_per_level iterations.
-  if (iterations_at_level_ < config_.min_iterations_per_level || steps <= 0) return;
-  const double tracking = track / steps;
-  (void)episodes;
-  const double survival = steps / std::max(1.0, falls);
-  if (tracking > config_.promote_tracking && survival > config_.promote_survival_steps &&
-      level_ + 1 < static_cast<int>(command_curriculum().size())) {
-    ++level_;
-  } else if (level_ > 0 && survival < config_.demote_survival_steps) {
-    --level_;  // too hard: back to where the policy can still learn
-  }
-  // Next window (at the same or the new level).
-  iterations_at_level_ = 0;
-  for (auto& p : envs_) p->cur_steps = p->cur_episodes = p->cur_falls = p->cur_track = 0;
-}
-
-std::string LocomotionEnv::save_state() const {
-  std::ostringstream os;
-  os << "level " << level_ << " iterations_at_level " << iterations_at_level_ << " seed "
-     << config_.seed << " iteration " << last_iteration_;
-  return os.str();
-}
-
-void LocomotionEnv::load_state(const std::string& state) {
-  std::istringstream is(state);
-  std::string key;
-  int level = level_, at_level = 0, iteration = 0;
-  std::uint64_t seed = config_.seed;
-  while (is >> key) {
-    if (key == "level") is >> level;
-    else if (key == "iterations_at_level") is >> at_level;
-    else if (key == "seed") is >> seed;
-    else if (key == "iteration") is >> iteration;
-  }
-  set_level(level);
-  iterations_at_level_ = at_level;
-  // Fresh, reproducible streams after a resume: derived from the seed and the iteration.
-  for (size_t i = 0; i < envs_.size(); ++i) {
-    envs_[i]->rng.seed(seed * 7919ULL + static_cast<std::uint64_t>(iteration) * 104729ULL + i);
-  }
-}
-
-const float* LocomotionEnv::estimator_input(int i) const { return envs_[static_cast<size_t>(i)]->est_in; }
-
-float LocomotionEnv::effective_mu(int i) const {
-  return envs_[static_cast<size_t>(i)]->world.truth().effective_mu_under_base;
-}
-
-void LocomotionEnv::set_floor(int i, sim::CombineMode mode, float mu_ground) {
-  Instance& e = *envs_[static_cast<size_t>(i)];
-  e.fixed_floor = true;
-  e.floor_mode = mode;
-  e.floor_mu = mu_ground;
-  e.world.set_combine(mode);
-  e.world.set_mu(mu_ground);
-}
-
-void LocomotionEnv::set_fixed_commands(int i, const fw::Commands& c) {
-  Instance& e = *envs_[static_cast<size_t>(i)];
-  e.fixed_cmd = true;
-  e.cmd = c;
-}
-
-const sim::GroundTruth& LocomotionEnv::truth(int i) const {
-  return envs_[static_cast<size_t>(i)]->world.truth();
-}
-
-const fw::Commands& LocomotionEnv::commands(int i) const { return envs_[static_cast<size_t>(i)]->cmd; }
-
-void LocomotionEnv::enable_metrics(const sim::MetricsConfig& config) {
-  for (auto& e : envs_) e->metrics.emplace(config);
-}
-
-const app::ControlLoop& LocomotionEnv::control_loop(int i) const { return *envs_[static_cast<size_t>(i)]->loop; }
-
-sim::Summary LocomotionEnv::metrics_summary(int i) const {
-  const Instance& e = *envs_[static_cast<size_t>(i)];
-  if (!e.metrics) throw std::logic_error("LocomotionEnv::metrics_summary: enable_metrics() was not called");
-  return e.metrics->summary();
 }
 
 }  // namespace quadfx::train

@@ -109,8 +109,16 @@ int main(int argc, char** argv) {
   pol->add_option("--iterations", po.iterations, "train until this PPO iteration (counts across --resume, and on from an --init-from export's iterations)")
       ->check(range(1, 1000000))->capture_default_str();
   pol->add_option("--envs", po.envs, "parallel simulated robots")->check(range(1, 4096))->capture_default_str();
-  pol->add_option("--steps", po.steps_per_env, "policy steps per env per iteration")
-      ->check(range(2, 1000))->capture_default_str();
+  // Table 4's values: the recipe's (compiled in, or --recipe FILE), unless given here.
+  const quadfx::train::PpoConfig recipe = quadfx::train::recipe_ppo(quadfx::train::load_recipe(""), "recipe.json");
+  auto from_recipe = [](const char* what, double v) {
+    return std::string(what) + " (default: the recipe's, " + CLI::detail::to_string(v) + " in the compiled-in recipe.json)";
+  };
+  pol->add_option("--recipe", po.recipe,
+                  "PPO hyper-parameters (Table 4) from this recipe file instead of the compiled-in host_sim/train/recipe.json")
+      ->check(CLI::ExistingFile);
+  pol->add_option("--steps", po.steps_per_env, from_recipe("policy steps per env per iteration", recipe.steps_per_env))
+      ->check(range(2, 1000));
   pol->add_option("--out", po.out, "run folder: checkpoint.pt, progress.csv, reward_curves.png, export/")
       ->capture_default_str();
   pol->add_flag("--resume", po.resume, "continue from <out>/checkpoint.pt");
@@ -119,11 +127,18 @@ int main(int argc, char** argv) {
   pol->add_option("--seed", po.seed, "random seed")->capture_default_str();
   pol->add_option("--threads", po.threads, "simulation threads")->check(range(1, 64))->capture_default_str();
   pol->add_option("--torch-threads", po.torch_threads, "LibTorch threads")->check(range(1, 64))->capture_default_str();
+  pol->add_flag("--mpi", po.mpi,
+                "run as one rank of an MPI job (mpirun -np N / srun): --envs are the run's, split over the ranks; "
+                "rank 0 writes checkpoints, logs and the export");
+  pol->add_option("--shards", po.shards,
+                  "in one process, sum over the envs as N MPI ranks would (the same policy as --mpi with N ranks, "
+                  "bit for bit); 1: the single-process sums")
+      ->check(range(1, 4096))->capture_default_str();
   pol->add_option("--hidden", po.hidden, "actor/critic hidden layers, comma separated")->check(kHiddenList)->capture_default_str();
-  pol->add_option("--init-std", po.init_std, "initial action noise std (units of action)")
-      ->check(range(0.01, 5.0))->capture_default_str();
-  pol->add_option("--lr", po.learning_rate, "initial learning rate (adaptive on KL)")
-      ->check(range(1e-5, 1e-2))->capture_default_str();
+  pol->add_option("--init-std", po.init_std, from_recipe("initial action noise std (units of action)", recipe.init_std))
+      ->check(range(0.01, 5.0));
+  pol->add_option("--lr", po.learning_rate, from_recipe("initial learning rate (adaptive on KL)", recipe.learning_rate))
+      ->check(range(1e-5, 1e-2));
   pol->add_option("--episode-s", po.episode_s, "episode length, s")->check(range(1.0, 60.0))->capture_default_str();
   pol->add_option("--tracking-scale", po.tracking_scale, "factor on Table 3's tracking weights (1 = as printed)")
       ->check(range(0.1, 100.0))->capture_default_str();
@@ -180,8 +195,9 @@ int main(int argc, char** argv) {
                   "coefficient of the left-right mirror loss on the actor (0: off)")
       ->check(range(0.0, 100.0))->capture_default_str();
   pol->add_option("--entropy-coef", po.entropy_coef,
-                  "PPO entropy bonus per action dimension (it raises the action noise while the policy gradient is weak)")
-      ->check(range(0.0, 1.0))->capture_default_str();
+                  from_recipe("PPO entropy bonus per action dimension (it raises the action noise while the policy "
+                              "gradient is weak)", recipe.entropy_coef))
+      ->check(range(0.0, 1.0));
   pol->add_option("--init-from", po.init_from,
                   "start a new run from an exported policy (e.g. weights/policy.safetensors): actor, "
                   "normaliser, std; fresh critic")
@@ -303,12 +319,18 @@ int main(int argc, char** argv) {
       ->check(range(0.5, 1.5))->capture_default_str();
   ev->add_option("--motor-strength-max", vo.motor_strength_max)->check(range(0.5, 1.5))->capture_default_str();
 
+  auto* rcp = app.add_subcommand("recipe", "print the compiled-in recipe (host_sim/train/recipe.json: Table 4 and the stages)");
+
   // Exit status: 0 done (or --help), 2 a bad command line, 1 the run failed.
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
+  }
+  if (rcp->parsed()) {
+    std::fputs(kRecipeText, stdout);
+    return 0;
   }
   if (ev->parsed()) return run_eval(vo);
   if (prb->parsed()) return probe(pr_envs, pr_steps, pr_std, pr_level, pr_threads, pr_seed, pr_vx, pr_mu);

@@ -101,7 +101,31 @@ int export_policy(OnPolicyRunner& runner, const PolicyOptions& o, const std::vec
 int run_policy(const PolicyOptions& o) {
   try {
     set_compute_threads(o.torch_threads);
+    // The shards of the run: the MPI job's ranks, or --shards in this process (shards.hpp).
+    std::unique_ptr<ShardGroup> group;
+    if (o.mpi) {
+      if (o.shards != 1) {
+        std::fprintf(stderr, "quadfx-train policy: --shards is for one process; with --mpi the ranks are the shards\n");
+        return 2;
+      }
+      group = mpi_shards();
+    } else if (launcher_world_size() > 1) {
+      std::fprintf(stderr, "quadfx-train policy: started as one of %d processes of a launcher (mpirun/srun): add --mpi\n",
+                   launcher_world_size());
+      return 2;
+    } else if (o.shards > 1) {
+      group = std::make_unique<LocalShards>(o.shards);
+    }
+    const int shards = group ? group->shards() : 1;
+    if (o.envs % shards != 0) {
+      std::fprintf(stderr, "quadfx-train policy: --envs %d do not split into %d equal shards (%s)\n", o.envs, shards,
+                   o.mpi ? "MPI ranks" : "--shards");
+      return 2;
+    }
+    const bool root = !group || group->is_root();
+    if (!root && std::freopen("/dev/null", "w", stdout) == nullptr) return 1;  // rank 0 reports
     const std::vector<int> hidden = parse_hidden(o.hidden);
+    const PpoConfig ppo = ppo_config(hidden, o);
     const fs::path out(o.out);
     const fs::path ckpt = out / "checkpoint.pt", csv = out / "progress.csv", png = out / "reward_curves.png";
     if (o.resume && !fs::exists(ckpt)) {
@@ -116,11 +140,11 @@ int run_policy(const PolicyOptions& o) {
     }
     fs::create_directories(out);
     json cfg = {{"hidden", join(hidden)}, {"contact", o.contact}, {"seed", o.seed}, {"envs", o.envs},
-                {"steps_per_env", o.steps_per_env}, {"init_std", o.init_std}, {"episode_s", o.episode_s},
+                {"steps_per_env", ppo.steps_per_env}, {"init_std", ppo.init_std}, {"episode_s", o.episode_s},
                 {"tracking_scale", o.tracking_scale}, {"stance_vel_sigma", o.stance_vel_sigma},
                 {"stance_airborne_weight", o.stance_airborne_weight}, {"fall_penalty", o.fall_penalty},
                 {"velocity_target", o.velocity_target}, {"heading_gain", o.heading_gain},
-                {"yaw_sigma", o.yaw_sigma}, {"vel_sigma", o.vel_sigma}, {"entropy_coef", o.entropy_coef}, {"mirror_weight", o.mirror_weight},
+                {"yaw_sigma", o.yaw_sigma}, {"vel_sigma", o.vel_sigma}, {"entropy_coef", ppo.entropy_coef}, {"mirror_weight", o.mirror_weight},
                 {"reward_weights", o.reward_weights}};
     if (o.resume && fs::exists(ckpt)) {
       const json old = read_train_config(out);
@@ -146,7 +170,12 @@ int run_policy(const PolicyOptions& o) {
         return 2;
       }
     }
-    const LocomotionEnvConfig ec = env_config(o);
+    LocomotionEnvConfig ec = env_config(o);
+    if (group) {  // this process's envs: its consecutive shards of the run's --envs
+      const int shard_envs = o.envs / shards;
+      ec.num_envs = shard_envs * group->local_shards();
+      ec.first_env = shard_envs * group->first_local_shard();
+    }
     if (ec.ranges.other_gait_vx_min > ec.ranges.other_gait_vx_max) {
       std::fprintf(stderr, "quadfx-train policy: --other-gaits-vx-min %g is above --other-gaits-vx-max %g\n",
                    static_cast<double>(ec.ranges.other_gait_vx_min), static_cast<double>(ec.ranges.other_gait_vx_max));
@@ -158,7 +187,8 @@ int run_policy(const PolicyOptions& o) {
     }
 
     LocomotionEnv env(ec);
-    OnPolicyRunner runner(env, ppo_config(hidden, o), o.seed);
+    env.set_shards(group.get());
+    OnPolicyRunner runner(env, ppo, o.seed, group.get());
     if (o.resume && fs::exists(ckpt)) {
       runner.load(ckpt.string());
       if (o.start_level >= 0) env.set_level(o.start_level);  // explicit --level wins over the checkpoint
@@ -185,14 +215,25 @@ int run_policy(const PolicyOptions& o) {
       if (!cfg.contains("actor_frozen_until")) cfg["actor_frozen_until"] = runner.iteration() + o.critic_warmup;
       runner.freeze_actor_until(cfg["actor_frozen_until"].get<int>());
     }
-    write_json_atomic(out / "train_config.json", cfg);
     if (o.anchor_weight > 0.0f) {
       runner.set_anchor(exported_actor(cg::read_safetensors(o.anchor), hidden, env.obs_dim(), env.act_dim()));
       std::printf("anchor: %s on %s samples on floors of mu >= %g, weight %g\n", o.anchor.c_str(),
                   o.anchor_gaits.c_str(), static_cast<double>(o.anchor_mu_min), static_cast<double>(o.anchor_weight));
     }
-    std::printf("quadfx-train policy: %d envs x %d steps, actor %s, contact %s, %d sim threads, %d torch threads\n",
-                o.envs, o.steps_per_env, join(hidden).c_str(), o.contact.c_str(), o.threads, o.torch_threads);
+    if (shards > 1) cfg["shards"] = shards;
+    // Every process has read the run folder before the root writes to it.
+    if (group) group->sum(std::vector<std::vector<double>>(static_cast<size_t>(group->local_shards()), {0.0}));
+    if (!root) {
+      runner.learn(o.iterations, nullptr, ckpt.string(), o.checkpoint_every);
+      return 0;
+    }
+    write_json_atomic(out / "train_config.json", cfg);
+    std::printf("quadfx-train policy: %d envs x %d steps, actor %s, contact %s, %d sim threads, %d torch threads",
+                o.envs, ppo.steps_per_env, join(hidden).c_str(), o.contact.c_str(), o.threads, o.torch_threads);
+    if (group) {
+      std::printf(", %d shards (%s)", shards, o.mpi ? "one per MPI rank, threads per rank" : "in this process");
+    }
+    std::printf("\n");
 
     // progress.csv: one row per iteration. On --resume rows are appended under the existing
     // header (columns matched by name), so the file stays one table across resumes.

@@ -24,10 +24,13 @@ void RunningNormalizerImpl::update(const torch::Tensor& x) {
   torch::NoGradGuard ng;
   const double n_b = static_cast<double>(x.size(0));
   if (n_b <= 0) return;
-  const double n_a = count.item<double>();
   const auto x64 = x.to(torch::kFloat64);
-  const auto mean_b = x64.mean(0);
-  const auto var_b = x64.var(0, /*unbiased=*/false);
+  merge(n_b, x64.mean(0), x64.var(0, /*unbiased=*/false));
+}
+
+void RunningNormalizerImpl::merge(double n_b, const torch::Tensor& mean_b, const torch::Tensor& var_b) {
+  torch::NoGradGuard ng;
+  const double n_a = count.item<double>();
   const auto mean_a = mean.to(torch::kFloat64);
   const auto var_a = var.to(torch::kFloat64);
   const double n = n_a + n_b;
@@ -37,6 +40,30 @@ void RunningNormalizerImpl::update(const torch::Tensor& x) {
   mean.copy_(new_mean.to(torch::kFloat32));
   var.copy_((m2 / n).to(torch::kFloat32));
   count.fill_(n);
+}
+
+void RunningNormalizerImpl::update(const torch::Tensor& x, const ShardGroup* shards) {
+  if (shards == nullptr || shards->shards() == 1) {
+    update(x);
+    return;
+  }
+  torch::NoGradGuard ng;
+  const int local = shards->local_shards();
+  const int64_t rows = x.size(0) / local, dim = x.size(1);
+  std::vector<std::vector<double>> part(static_cast<size_t>(local));
+  for (int l = 0; l < local; ++l) {  // per shard: rows, mean [dim], variance [dim]
+    const auto x64 = x.slice(0, l * rows, (l + 1) * rows).to(torch::kFloat64);
+    const auto m = x64.mean(0).contiguous(), v = x64.var(0, /*unbiased=*/false).contiguous();
+    auto& p = part[static_cast<size_t>(l)];
+    p.push_back(static_cast<double>(rows));
+    p.insert(p.end(), m.data_ptr<double>(), m.data_ptr<double>() + dim);
+    p.insert(p.end(), v.data_ptr<double>(), v.data_ptr<double>() + dim);
+  }
+  const auto opts = torch::TensorOptions().dtype(torch::kFloat64);
+  for (auto& p : shards->allgather(part)) {
+    if (p[0] <= 0) continue;
+    merge(p[0], torch::from_blob(p.data() + 1, {dim}, opts).clone(), torch::from_blob(p.data() + 1 + dim, {dim}, opts).clone());
+  }
 }
 
 torch::Tensor RunningNormalizerImpl::stddev() const {
@@ -116,7 +143,8 @@ torch::Tensor AnchorPolicy::action_mean(const torch::Tensor& raw_obs) {
   return actor->forward(n);
 }
 
-void RolloutStorage::compute_returns(const torch::Tensor& last_values, float gamma, float lambda) {
+void RolloutStorage::compute_returns(const torch::Tensor& last_values, float gamma, float lambda,
+                                     const ShardGroup* shards) {
   torch::NoGradGuard ng;
   auto adv = torch::zeros({envs});
   for (int t = steps - 1; t >= 0; --t) {
@@ -127,7 +155,25 @@ void RolloutStorage::compute_returns(const torch::Tensor& last_values, float gam
     returns[t].copy_(adv + values[t]);
   }
   advantages = returns - values;
-  advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8);
+  if (shards == nullptr || shards->shards() == 1) {
+    advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8);
+    return;
+  }
+  // The run's mean and (unbiased) std from per-shard sums, added in shard order.
+  const int local = shards->local_shards();
+  const int64_t cols = envs / local;
+  auto shard_sums = [&](const std::function<double(const torch::Tensor&)>& f) {
+    std::vector<std::vector<double>> part(static_cast<size_t>(local));
+    for (int l = 0; l < local; ++l) {
+      part[static_cast<size_t>(l)] = {f(advantages.slice(1, l * cols, (l + 1) * cols).to(torch::kFloat64))};
+    }
+    return shards->sum(part)[0];
+  };
+  const double n = static_cast<double>(steps) * static_cast<double>(cols) * static_cast<double>(shards->shards());
+  const double mean = shard_sums([](const torch::Tensor& a) { return a.sum().item<double>(); }) / n;
+  const double m2 = shard_sums([mean](const torch::Tensor& a) { return (a - mean).pow(2).sum().item<double>(); });
+  const double std = std::sqrt(m2 / std::max(1.0, n - 1.0));
+  advantages = (advantages - mean) / (std + 1e-8);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -178,7 +224,7 @@ void Ppo::set_learning_rate(double lr) {
 
 torch::Tensor Ppo::norm_obs(const torch::Tensor& obs, bool update) {
   if (!cfg_.normalize_obs) return obs;
-  if (update) obs_norm_->update(obs);
+  if (update) obs_norm_->update(obs, shards_);
   auto n = obs_norm_->normalize(obs);
   return cfg_.obs_clip > 0 ? n.clamp(-cfg_.obs_clip, cfg_.obs_clip) : n;
 }
@@ -191,7 +237,7 @@ torch::Tensor Ppo::norm_obs_stats(const torch::Tensor& obs) const {
 
 torch::Tensor Ppo::norm_critic_obs(const torch::Tensor& obs, bool update) {
   if (!cfg_.normalize_obs) return obs;
-  if (update) critic_norm_->update(obs);
+  if (update) critic_norm_->update(obs, shards_);
   auto n = critic_norm_->normalize(obs);
   return cfg_.obs_clip > 0 ? n.clamp(-cfg_.obs_clip, cfg_.obs_clip) : n;
 }
@@ -199,47 +245,106 @@ torch::Tensor Ppo::norm_critic_obs(const torch::Tensor& obs, bool update) {
 UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
   using clock = std::chrono::steady_clock;
   auto seconds_since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
-  const int64_t batch = static_cast<int64_t>(s.steps) * s.envs;
+  // Minibatches are drawn from the samples of the whole run (every shard's envs); each shard
+  // computes the loss terms of its members and the terms are added in shard order.
+  const ShardLayout lay = shard_layout(s.envs, shards_);
+  const bool sharded = lay.shards > 1;
+  const int local = lay.local_shards;
+  const int64_t batch = static_cast<int64_t>(s.steps) * lay.n_global;
   const int64_t mb = batch / cfg_.minibatches;
-  auto obs = s.obs.reshape({batch, -1});
-  auto cobs = s.critic_obs.reshape({batch, -1});
-  auto actions = s.actions.reshape({batch, -1});
-  auto old_logp = s.log_probs.reshape({batch});
-  auto old_values = s.values.reshape({batch});
-  auto returns = s.returns.reshape({batch});
-  auto adv = s.advantages.reshape({batch});
-  auto old_mu = s.mu.reshape({batch, -1});
-  auto old_sigma = s.sigma.reshape({batch, -1});
-  auto anchor_mu = s.anchor_mu.reshape({batch, -1});
-  auto anchor_w = s.anchor_w.reshape({batch});
-  const bool anchored = cfg_.anchor_coef > 0.0f && anchor_w.sum().item<double>() > 0.0;
+  const int64_t local_batch = static_cast<int64_t>(s.steps) * s.envs;
+  auto obs = s.obs.reshape({local_batch, -1});
+  auto cobs = s.critic_obs.reshape({local_batch, -1});
+  auto actions = s.actions.reshape({local_batch, -1});
+  auto old_logp = s.log_probs.reshape({local_batch});
+  auto old_values = s.values.reshape({local_batch});
+  auto returns = s.returns.reshape({local_batch});
+  auto adv = s.advantages.reshape({local_batch});
+  auto old_mu = s.mu.reshape({local_batch, -1});
+  auto old_sigma = s.sigma.reshape({local_batch, -1});
+  auto anchor_mu = s.anchor_mu.reshape({local_batch, -1});
+  auto anchor_w = s.anchor_w.reshape({local_batch});
+  bool anchored = cfg_.anchor_coef > 0.0f;
+  if (anchored && sharded) {
+    std::vector<std::vector<double>> w(static_cast<size_t>(local));
+    for (int l = 0; l < local; ++l) {
+      w[static_cast<size_t>(l)] = {s.anchor_w.slice(1, l * lay.shard_size, (l + 1) * lay.shard_size).sum().item<double>()};
+    }
+    anchored = shards_->sum(w)[0] > 0.0;
+  } else if (anchored) {
+    anchored = anchor_w.sum().item<double>() > 0.0;
+  }
   const bool mirrored = cfg_.mirror_coef > 0.0f && !actor_frozen;
+  const auto params = model_->parameters();
+  int64_t n_params = 0;
+  for (const auto& p : params) n_params += p.numel();
+  // Parameters the loss reaches (the actor and its std not while it is frozen): the others keep
+  // no gradient, as with one shard, so that the optimiser leaves them alone.
+  std::vector<bool> trained;
+  for (const auto& item : model_->named_parameters()) {
+    const bool actor_part = item.key().rfind("actor.", 0) == 0 || item.key() == "log_std";
+    trained.push_back(!(actor_frozen && actor_part));
+  }
+  if (sharded) {
+    grad_buf_.assign(static_cast<size_t>(local * n_params), 0.0f);
+    grad_sum_.assign(static_cast<size_t>(n_params), 0.0f);
+  }
 
   UpdateStats st;
+  // Per local shard: value, surrogate, entropy, anchor, mirror loss sums (weighted by the
+  // shard's share of each minibatch; one shard: the minibatch means).
+  std::vector<std::vector<double>> part(static_cast<size_t>(local), std::vector<double>(5, 0.0));
   int n_updates = 0;
   for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
     const auto perm = torch::randperm(batch, torch::kLong);
     for (int m = 0; m < cfg_.minibatches; ++m) {
       auto t = clock::now();
-      const auto idx = perm.slice(0, m * mb, (m + 1) * mb);
-      const auto o = obs.index_select(0, idx);
-      const auto co = cobs.index_select(0, idx);
-      const auto a = actions.index_select(0, idx);
-      const auto mu = model_->action_mean(o);
-      const auto sigma = model_->action_std().expand_as(mu);
-      const auto logp = gaussian_log_prob(a, mu, sigma);
-      const auto value = model_->value(co).squeeze(-1);
-      const auto entropy = gaussian_entropy(sigma).mean();
+      const auto idx_run = perm.slice(0, m * mb, (m + 1) * mb);
+      struct Shard {
+        torch::Tensor idx, o, mu, sigma, logp, value, entropy;
+        int64_t count = 0;
+      };
+      std::vector<Shard> sh(static_cast<size_t>(local));
+      std::vector<std::vector<double>> pre(static_cast<size_t>(local), std::vector<double>(3, 0.0));
+      for (int l = 0; l < local; ++l) {
+        Shard& x = sh[static_cast<size_t>(l)];
+        if (sharded) {  // the minibatch's samples of this shard's envs, as rows of this storage
+          const int64_t b = lay.env_begin + l * lay.shard_size;
+          const auto env = idx_run.remainder(lay.n_global), step = idx_run.div(lay.n_global, "floor");
+          const auto in = (env >= b) & (env < b + lay.shard_size);
+          x.idx = step.masked_select(in) * s.envs + (env.masked_select(in) - lay.env_begin);
+        } else {
+          x.idx = idx_run;
+        }
+        x.count = x.idx.size(0);
+        if (x.count == 0) continue;
+        x.o = obs.index_select(0, x.idx);
+        const auto co = cobs.index_select(0, x.idx);
+        const auto a = actions.index_select(0, x.idx);
+        x.mu = model_->action_mean(x.o);
+        x.sigma = model_->action_std().expand_as(x.mu);
+        x.logp = gaussian_log_prob(a, x.mu, x.sigma);
+        x.value = model_->value(co).squeeze(-1);
+        x.entropy = gaussian_entropy(x.sigma).mean();
+        const auto t_kl = clock::now();
+        {
+          torch::NoGradGuard ng;
+          const double kl = gaussian_kl(old_mu.index_select(0, x.idx), old_sigma.index_select(0, x.idx), x.mu, x.sigma)
+                                .mean()
+                                .item<double>();
+          pre[static_cast<size_t>(l)] = {static_cast<double>(x.count), kl * static_cast<double>(x.count),
+                                         anchored ? anchor_w.index_select(0, x.idx).sum().item<double>() : 0.0};
+        }
+        st.kl_s += seconds_since(t_kl);
+        t = t + (clock::now() - t_kl);  // the KL's time is not forward time
+      }
       st.forward_s += seconds_since(t);
 
       t = clock::now();
-      double kl_mean = 0.0;
-      {
-        torch::NoGradGuard ng;
-        kl_mean = gaussian_kl(old_mu.index_select(0, idx), old_sigma.index_select(0, idx), mu, sigma)
-                      .mean()
-                      .item<double>();
-      }
+      // The minibatch's KL and anchor weight over the whole run (one shard: its own).
+      const std::vector<double> run = sharded ? shards_->sum(pre) : pre[0];
+      const double kl_mean = run[1] / static_cast<double>(mb);
+      const double anchor_w_sum = std::max(1.0, run[2]);
       if (cfg_.desired_kl > 0 && !actor_frozen) {
         if (kl_mean > 2.0 * cfg_.desired_kl) {
           set_learning_rate(std::max<double>(cfg_.lr_min, lr_ / 1.5));
@@ -249,254 +354,99 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
       }
       st.kl_s += seconds_since(t);
 
-      t = clock::now();
-      const auto adv_b = adv.index_select(0, idx);
-      const auto ratio = torch::exp(logp - old_logp.index_select(0, idx));
-      const auto surr = -adv_b * ratio;
-      const auto surr_clipped = -adv_b * ratio.clamp(1.0 - cfg_.clip, 1.0 + cfg_.clip);
-      const auto surrogate_loss = torch::max(surr, surr_clipped).mean();
+      for (int l = 0; l < local; ++l) {
+        Shard& x = sh[static_cast<size_t>(l)];
+        auto& pl = part[static_cast<size_t>(l)];
+        t = clock::now();
+        // The shard's share of the minibatch: its means weighted by it add up to the
+        // minibatch's means (1 with one shard, which leaves the arithmetic untouched).
+        const double share = static_cast<double>(x.count) / static_cast<double>(mb);
+        torch::Tensor loss;
+        if (x.count > 0) {
+          const auto adv_b = adv.index_select(0, x.idx);
+          const auto ratio = torch::exp(x.logp - old_logp.index_select(0, x.idx));
+          const auto surr = -adv_b * ratio;
+          const auto surr_clipped = -adv_b * ratio.clamp(1.0 - cfg_.clip, 1.0 + cfg_.clip);
+          const auto surrogate_loss = torch::max(surr, surr_clipped).mean();
 
-      const auto ov = old_values.index_select(0, idx);
-      const auto ret = returns.index_select(0, idx);
-      const auto v_clipped = ov + (value - ov).clamp(-cfg_.clip, cfg_.clip);
-      const auto value_loss = torch::max((value - ret).pow(2), (v_clipped - ret).pow(2)).mean();
+          const auto ov = old_values.index_select(0, x.idx);
+          const auto ret = returns.index_select(0, x.idx);
+          const auto v_clipped = ov + (x.value - ov).clamp(-cfg_.clip, cfg_.clip);
+          const auto value_loss = torch::max((x.value - ret).pow(2), (v_clipped - ret).pow(2)).mean();
 
-      auto loss = actor_frozen ? cfg_.value_loss_coef * value_loss
-                               : surrogate_loss + cfg_.value_loss_coef * value_loss - cfg_.entropy_coef * entropy;
-      if (anchored && !actor_frozen) {
-        // KL(anchor || actor) at the anchor's std, on the anchored samples only.
-        const auto w = anchor_w.index_select(0, idx);
-        const auto d = (mu - anchor_mu.index_select(0, idx)) / s.anchor_sigma;
-        const auto anchor_loss = (w * (0.5 * d * d).sum(-1)).sum() / w.sum().clamp_min(1.0);
-        loss = loss + cfg_.anchor_coef * anchor_loss;
-        st.anchor_loss += anchor_loss.item<double>();
+          loss = actor_frozen ? cfg_.value_loss_coef * value_loss
+                              : surrogate_loss + cfg_.value_loss_coef * value_loss - cfg_.entropy_coef * x.entropy;
+          if (sharded) loss = loss * share;
+          if (anchored && !actor_frozen) {
+            // KL(anchor || actor) at the anchor's std, on the anchored samples only.
+            const auto w = anchor_w.index_select(0, x.idx);
+            const auto d = (x.mu - anchor_mu.index_select(0, x.idx)) / s.anchor_sigma;
+            const auto anchor_loss = (w * (0.5 * d * d).sum(-1)).sum() / anchor_w_sum;
+            loss = loss + cfg_.anchor_coef * anchor_loss;
+            pl[3] += anchor_loss.item<double>();
+          }
+          if (mirrored) {
+            const auto ml = mirror_loss(x.o, x.mu);
+            loss = loss + (sharded ? cfg_.mirror_coef * share : cfg_.mirror_coef) * ml;
+            pl[4] += ml.item<double>() * share;
+          }
+          pl[0] += value_loss.item<double>() * share;
+          pl[1] += surrogate_loss.item<double>() * share;
+          pl[2] += x.entropy.item<double>() * share;
+        }
+        st.forward_s += seconds_since(t);
+
+        t = clock::now();
+        optimizer_->zero_grad();
+        if (loss.defined()) loss.backward();
+        if (sharded) {  // this shard's gradient, parameters in order, into its row
+          float* row = grad_buf_.data() + static_cast<int64_t>(l) * n_params;
+          for (const auto& p : params) {
+            if (p.grad().defined()) {
+              const auto g = p.grad().contiguous();
+              std::copy(g.data_ptr<float>(), g.data_ptr<float>() + g.numel(), row);
+            } else {
+              std::fill(row, row + p.numel(), 0.0f);
+            }
+            row += p.numel();
+          }
+        }
+        st.backward_s += seconds_since(t);
       }
-      if (mirrored) {
-        const auto ml = mirror_loss(o, mu);
-        loss = loss + cfg_.mirror_coef * ml;
-        st.mirror_loss += ml.item<double>();
+      t = clock::now();
+      if (sharded) {  // the run's gradient: the shards' gradients added in shard order
+        std::vector<const float*> rows;
+        for (int l = 0; l < local; ++l) rows.push_back(grad_buf_.data() + static_cast<int64_t>(l) * n_params);
+        shards_->sum_in_order(rows, n_params, grad_sum_.data());
+        const float* g = grad_sum_.data();
+        for (size_t k = 0; k < params.size(); ++k) {
+          auto p = params[k];
+          if (trained[k]) {
+            p.mutable_grad() = torch::from_blob(const_cast<float*>(g), p.sizes()).clone();
+          } else {
+            p.mutable_grad() = torch::Tensor();
+          }
+          g += p.numel();
+        }
       }
-      st.forward_s += seconds_since(t);
-
-      t = clock::now();
-      optimizer_->zero_grad();
-      loss.backward();
-      st.backward_s += seconds_since(t);
-      t = clock::now();
       torch::nn::utils::clip_grad_norm_(model_->parameters(), cfg_.max_grad_norm);
       optimizer_->step();
       st.optimizer_s += seconds_since(t);
-
-      st.value_loss += value_loss.item<double>();
-      st.surrogate_loss += surrogate_loss.item<double>();
-      st.entropy += entropy.item<double>();
       st.kl += kl_mean;
       ++n_updates;
     }
   }
+  const std::vector<double> sums = sharded ? shards_->sum(part) : part[0];
   if (n_updates > 0) {
-    st.value_loss /= n_updates;
-    st.surrogate_loss /= n_updates;
-    st.entropy /= n_updates;
+    st.value_loss = sums[0] / n_updates;
+    st.surrogate_loss = sums[1] / n_updates;
+    st.entropy = sums[2] / n_updates;
     st.kl /= n_updates;
-    st.anchor_loss /= n_updates;
-    st.mirror_loss /= n_updates;
+    st.anchor_loss = sums[3] / n_updates;
+    st.mirror_loss = sums[4] / n_updates;
   }
   st.learning_rate = lr_;
   return st;
-}
-
-// ---------------------------------------------------------------------------------------------
-OnPolicyRunner::OnPolicyRunner(VecEnv& env, const PpoConfig& cfg, std::uint64_t seed)
-    : env_(env),
-      ppo_(env.obs_dim(), env.critic_obs_dim(), env.act_dim(), cfg),
-      storage_(cfg.steps_per_env, env.num_envs(), env.obs_dim(), env.critic_obs_dim(), env.act_dim()) {
-  torch::manual_seed(seed);
-  const int n = env.num_envs();
-  obs_.resize(static_cast<size_t>(n) * env.obs_dim());
-  critic_obs_.resize(static_cast<size_t>(n) * env.critic_obs_dim());
-  rewards_.resize(n);
-  dones_.resize(n);
-  time_outs_.resize(n);
-  ep_return_.assign(n, 0.0);
-  ep_len_.assign(n, 0);
-  anchor_w_.assign(n, 0.0f);
-}
-
-torch::Tensor OnPolicyRunner::act_inference(const torch::Tensor& raw_obs) {
-  torch::NoGradGuard ng;
-  return ppo_.model()->action_mean(ppo_.norm_obs(raw_obs, false));
-}
-
-void OnPolicyRunner::learn(int until_iteration,
-                           const std::function<void(const IterationInfo&)>& on_iteration,
-                           const std::string& checkpoint_path, int checkpoint_every) {
-  const int n = env_.num_envs();
-  const int od = env_.obs_dim(), cd = env_.critic_obs_dim(), ad = env_.act_dim();
-  const float gamma = ppo_.config().gamma;
-  if (!started_) {
-    env_.reset_all(obs_.data(), critic_obs_.data());
-    started_ = true;
-  }
-  std::deque<double> ret_window, len_window;  // last 200 finished episodes
-  using clock = std::chrono::steady_clock;
-  const auto run_start = clock::now();
-  const int first_iteration = iteration_;
-  std::vector<float> act_buf(static_cast<size_t>(n) * ad);
-
-  for (; iteration_ < until_iteration; ++iteration_) {
-    const auto t0 = clock::now();
-    env_.on_iteration(iteration_);
-    storage_.clear();
-    double reward_sum = 0.0;
-    double policy_s = 0.0;
-    {
-      torch::NoGradGuard ng;
-      for (int t = 0; t < storage_.steps; ++t) {
-        const auto tp = clock::now();
-        const auto obs_raw = torch::from_blob(obs_.data(), {n, od}).clone();
-        const auto cobs_raw = torch::from_blob(critic_obs_.data(), {n, cd}).clone();
-        const auto o = ppo_.norm_obs(obs_raw, true);
-        const auto co = ppo_.norm_critic_obs(cobs_raw, true);
-        const auto mu = ppo_.model()->action_mean(o);
-        const auto sigma = ppo_.model()->action_std().expand_as(mu);
-        const auto a = mu + sigma * torch::randn_like(mu);
-        const auto v = ppo_.model()->value(co).squeeze(-1);
-        storage_.obs[t].copy_(o);
-        storage_.critic_obs[t].copy_(co);
-        storage_.actions[t].copy_(a);
-        storage_.values[t].copy_(v);
-        storage_.log_probs[t].copy_(gaussian_log_prob(a, mu, sigma));
-        storage_.mu[t].copy_(mu);
-        storage_.sigma[t].copy_(sigma);
-        if (anchor_.defined()) {
-          if (t == 0) storage_.anchor_sigma = anchor_.action_std;
-          storage_.anchor_mu[t].copy_(anchor_.action_mean(obs_raw));
-          env_.anchor_weights(anchor_w_.data());
-          storage_.anchor_w[t].copy_(torch::from_blob(anchor_w_.data(), {n}));
-        }
-
-        const auto a_c = a.contiguous();
-        std::copy(a_c.data_ptr<float>(), a_c.data_ptr<float>() + act_buf.size(), act_buf.begin());
-        policy_s += std::chrono::duration<double>(clock::now() - tp).count();
-        env_.step(act_buf.data(), obs_.data(), critic_obs_.data(), rewards_.data(), dones_.data(),
-                  time_outs_.data());
-
-        auto r = torch::from_blob(rewards_.data(), {n}).clone();
-        auto d = torch::zeros({n});
-        auto to = torch::zeros({n});
-        auto d_a = d.accessor<float, 1>();
-        auto to_a = to.accessor<float, 1>();
-        for (int i = 0; i < n; ++i) {
-          d_a[i] = static_cast<float>(dones_[i]);
-          to_a[i] = static_cast<float>(time_outs_[i]);
-          reward_sum += rewards_[i];
-          ep_return_[i] += rewards_[i];
-          ep_len_[i] += 1;
-          if (dones_[i]) {
-            ret_window.push_back(ep_return_[i]);
-            len_window.push_back(ep_len_[i]);
-            if (ret_window.size() > 200) {
-              ret_window.pop_front();
-              len_window.pop_front();
-            }
-            ep_return_[i] = 0.0;
-            ep_len_[i] = 0;
-          }
-        }
-        // Bootstrap time-outs with the value of the state the episode was cut in.
-        storage_.rewards[t].copy_(r + gamma * v * to);
-        storage_.dones[t].copy_(d);
-        ++storage_.step;
-      }
-      const auto cobs_raw = torch::from_blob(critic_obs_.data(), {n, cd}).clone();
-      const auto last_v = ppo_.model()->value(ppo_.norm_critic_obs(cobs_raw, false)).squeeze(-1);
-      storage_.compute_returns(last_v, gamma, ppo_.config().lambda);
-    }
-    const auto t1 = clock::now();
-    const auto stats = ppo_.update(storage_, iteration_ < actor_frozen_until_);
-    const auto t2 = clock::now();
-    total_steps_ += static_cast<std::int64_t>(n) * storage_.steps;
-
-    IterationInfo info;
-    info.iteration = iteration_;
-    info.total_iterations = until_iteration;
-    info.collect_s = std::chrono::duration<double>(t1 - t0).count();
-    info.learn_s = std::chrono::duration<double>(t2 - t1).count();
-    info.policy_s = policy_s;
-    info.steps_per_s = static_cast<double>(n) * storage_.steps / (info.collect_s + info.learn_s);
-    for (double x : ret_window) info.mean_return += x;
-    for (double x : len_window) info.mean_episode_len += x;
-    if (!ret_window.empty()) {
-      info.mean_return /= static_cast<double>(ret_window.size());
-      info.mean_episode_len /= static_cast<double>(len_window.size());
-    }
-    info.mean_step_reward = reward_sum / (static_cast<double>(n) * storage_.steps);
-    info.update = stats;
-    info.env_log = env_.take_log();
-    info.total_steps = total_steps_;
-    const double elapsed = std::chrono::duration<double>(clock::now() - run_start).count();
-    const int done_here = iteration_ + 1 - first_iteration;
-    info.eta_s = elapsed / done_here * (until_iteration - iteration_ - 1);
-    if (on_iteration) on_iteration(info);
-    if (!checkpoint_path.empty() && checkpoint_every > 0 && (iteration_ + 1) % checkpoint_every == 0) {
-      ++iteration_;
-      save(checkpoint_path);
-      --iteration_;
-    }
-  }
-  if (!checkpoint_path.empty()) save(checkpoint_path);
-}
-
-void OnPolicyRunner::save(const std::string& path) {
-  torch::serialize::OutputArchive root;
-  torch::serialize::OutputArchive model_ar, opt_ar, norm_ar, cnorm_ar;
-  ppo_.model()->save(model_ar);
-  ppo_.optimizer().save(opt_ar);
-  ppo_.obs_normalizer()->save(norm_ar);
-  ppo_.critic_normalizer()->save(cnorm_ar);
-  root.write("model", model_ar);
-  root.write("optimizer", opt_ar);
-  root.write("obs_normalizer", norm_ar);
-  root.write("critic_normalizer", cnorm_ar);
-  root.write("iteration", c10::IValue(static_cast<int64_t>(iteration_)));
-  root.write("total_steps", c10::IValue(static_cast<int64_t>(total_steps_)));
-  root.write("learning_rate", c10::IValue(ppo_.learning_rate()));
-  root.write("env_state", c10::IValue(env_.save_state()));
-  root.write("torch_rng", at::detail::getDefaultCPUGenerator().get_state());
-  const std::string tmp = path + ".tmp";
-  root.save_to(tmp);
-  std::filesystem::rename(tmp, path);
-}
-
-void OnPolicyRunner::load(const std::string& path) {
-  if (!std::filesystem::exists(path)) {
-    throw std::runtime_error("checkpoint not found: " + path);
-  }
-  torch::serialize::InputArchive root;
-  root.load_from(path);
-  torch::serialize::InputArchive model_ar, opt_ar, norm_ar, cnorm_ar;
-  root.read("model", model_ar);
-  root.read("optimizer", opt_ar);
-  root.read("obs_normalizer", norm_ar);
-  root.read("critic_normalizer", cnorm_ar);
-  ppo_.model()->load(model_ar);
-  ppo_.optimizer().load(opt_ar);
-  ppo_.obs_normalizer()->load(norm_ar);
-  ppo_.critic_normalizer()->load(cnorm_ar);
-  c10::IValue v;
-  root.read("iteration", v);
-  iteration_ = static_cast<int>(v.toInt());
-  root.read("total_steps", v);
-  total_steps_ = v.toInt();
-  root.read("learning_rate", v);
-  ppo_.set_learning_rate(v.toDouble());
-  root.read("env_state", v);
-  env_.load_state(v.toStringRef());
-  torch::Tensor rng;
-  root.read("torch_rng", rng);
-  at::Generator gen = at::detail::getDefaultCPUGenerator();
-  gen.set_state(rng);
 }
 
 }  // namespace quadfx::train

@@ -184,17 +184,68 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   return c;
 }
 
-PpoConfig ppo_config(const std::vector<int>& hidden, const PolicyOptions& o) {
+json load_recipe(const std::string& path) {
+  const std::string where = path.empty() ? std::string("the compiled-in recipe.json") : path;
+  try {
+    if (path.empty()) return json::parse(kRecipeText);
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error("cannot open it");
+    return json::parse(in);
+  } catch (const json::exception& e) {
+    throw std::runtime_error("recipe " + where + ": " + e.what());
+  }
+}
+
+PpoConfig recipe_ppo(const json& recipe, const std::string& where) {
+  if (!recipe.is_object() || !recipe.contains("ppo") || !recipe["ppo"].is_object()) {
+    throw std::runtime_error("recipe " + where + ": no \"ppo\" object");
+  }
   PpoConfig p;
+  const json& j = recipe["ppo"];
+  const std::vector<std::pair<const char*, float*>> floats = {
+      {"init_std", &p.init_std}, {"clip", &p.clip}, {"value_loss_coef", &p.value_loss_coef},
+      {"entropy_coef", &p.entropy_coef}, {"gamma", &p.gamma}, {"lambda", &p.lambda},
+      {"learning_rate", &p.learning_rate}, {"max_grad_norm", &p.max_grad_norm}, {"desired_kl", &p.desired_kl},
+      {"lr_min", &p.lr_min}, {"lr_max", &p.lr_max}};
+  const std::vector<std::pair<const char*, int*>> ints = {
+      {"steps_per_env", &p.steps_per_env}, {"epochs", &p.epochs}, {"minibatches", &p.minibatches}};
+  size_t known = 0;
+  for (const auto& [name, field] : floats) {
+    if (!j.contains(name) || !j[name].is_number()) {
+      throw std::runtime_error("recipe " + where + ": ppo." + name + " missing or not a number");
+    }
+    *field = j[name].get<float>();
+    ++known;
+  }
+  for (const auto& [name, field] : ints) {
+    if (!j.contains(name) || !j[name].is_number_integer() || j[name].get<int>() < 1) {
+      throw std::runtime_error("recipe " + where + ": ppo." + name + " missing or not a positive integer");
+    }
+    *field = j[name].get<int>();
+    ++known;
+  }
+  if (j.size() != known) {
+    for (const auto& item : j.items()) {
+      bool found = false;
+      for (const auto& f : floats) found = found || item.key() == f.first;
+      for (const auto& f : ints) found = found || item.key() == f.first;
+      if (!found) throw std::runtime_error("recipe " + where + ": unknown entry ppo." + item.key());
+    }
+  }
+  return p;
+}
+
+PpoConfig ppo_config(const std::vector<int>& hidden, const PolicyOptions& o) {
+  PpoConfig p = recipe_ppo(load_recipe(o.recipe), o.recipe.empty() ? "recipe.json (compiled in)" : o.recipe);
   p.actor_hidden = hidden;
   p.critic_hidden = hidden;
-  p.init_std = o.init_std;
-  p.steps_per_env = o.steps_per_env;
-  p.learning_rate = o.learning_rate;
+  if (o.init_std >= 0.0f) p.init_std = o.init_std;
+  if (o.steps_per_env >= 0) p.steps_per_env = o.steps_per_env;
+  if (o.learning_rate >= 0.0f) p.learning_rate = o.learning_rate;
   p.obs_clip = kObsClip;
   p.anchor_coef = o.anchor_weight;
   p.mirror_coef = o.mirror_weight;
-  p.entropy_coef = o.entropy_coef;
+  if (o.entropy_coef >= 0.0f) p.entropy_coef = o.entropy_coef;
   if (o.mirror_weight > 0.0f) {
     const auto& mo = mirror_observation();
     const auto& ma = mirror_action();

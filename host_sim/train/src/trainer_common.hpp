@@ -33,7 +33,17 @@ fw::ContactMode parse_contact(const std::string& s);
 /// lists the names.
 void apply_reward_weight(const std::string& item, RewardConfig& c);
 LocomotionEnvConfig env_config(const PolicyOptions& o);
+/// The recipe's PPO hyper-parameters (its "ppo" object), with the options o gives in their place.
 PpoConfig ppo_config(const std::vector<int>& hidden, const PolicyOptions& o);
+
+// ---- the recipe (host_sim/train/recipe.json)
+/// The recipe compiled into this binary, byte for byte.
+extern const char* const kRecipeText;
+/// The recipe at `path`, or the compiled-in one when path is empty; throws std::runtime_error
+/// naming the file and the entry on a malformed one.
+json load_recipe(const std::string& path);
+/// Its "ppo" object as a PpoConfig: every scalar hyper-parameter must be there, and nothing else.
+PpoConfig recipe_ppo(const json& recipe, const std::string& where);
 
 /// LibTorch's intra-op threads and, when LibTorch's BLAS is OpenBLAS, OpenBLAS's own threads:
 /// both to n. OpenBLAS starts one thread per core and spins them between calls; beside the

@@ -11,9 +11,14 @@ namespace quadfx::train {
 struct PolicyOptions {
   int iterations = 1500;
   int envs = 256;
-  int steps_per_env = 24;
-  int threads = 2;          // simulation threads
+  // The PPO hyper-parameters (Table 4) come from the recipe (host_sim/train/recipe.json,
+  // compiled in; `recipe` names another copy); an option given (>= 0 here) replaces its value.
+  std::string recipe;
+  int steps_per_env = -1;
+  int threads = 2;          // simulation threads (per process)
   int torch_threads = 1;    // LibTorch intra-op threads (1 measured fastest: see README)
+  bool mpi = false;         // one rank of an MPI job: the run's envs split over the ranks (shards.hpp)
+  int shards = 1;           // without MPI: reduce as this many ranks would (same arithmetic as --mpi with N ranks)
   std::string out = "runs/policy";
   bool resume = false;
   std::string contact = "tanh";  // tanh | binary
@@ -21,8 +26,8 @@ struct PolicyOptions {
   int checkpoint_every = 50;
   int start_level = -1;     // -1: 0 for a new run, the checkpoint's on --resume
   std::string hidden = "256,128,64";
-  float init_std = 0.5f;
-  float learning_rate = 1e-3f;
+  float init_std = -1.0f;
+  float learning_rate = -1.0f;
   float episode_s = 15.0f;
   float tracking_scale = 10.0f;  // multiplies Table 3's two tracking weights (README)
   float stance_vel_sigma = 10.0f;  // (m/s)^2 of the stance-velocity kernel (walk-these-ways: 10)
@@ -49,7 +54,7 @@ struct PolicyOptions {
   float vel_sigma = 0.25f;       // (m/s)^2 of the planar-velocity tracking kernel (RewardConfig::sigma_vel)
   float yaw_sigma = 0.05f;       // (rad/s)^2 of the yaw-rate tracking kernel (RewardConfig::sigma_yaw)
   float mirror_weight = 0.0f;    // coefficient of the left-right mirror loss (PpoConfig::mirror_coef)
-  float entropy_coef = 0.01f;    // PPO's entropy bonus (PpoConfig::entropy_coef)
+  float entropy_coef = -1.0f;    // PPO's entropy bonus (PpoConfig::entropy_coef)
   // Export after training (safetensors + spec + calibration + codegen).
   bool do_export = true;
   std::string export_dir;     // default <out>/export

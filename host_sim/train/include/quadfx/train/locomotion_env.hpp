@@ -35,6 +35,7 @@
 #include "quadfx/sim/world.hpp"
 #include "quadfx/train/reward.hpp"
 #include "quadfx/train/reward_terms.hpp"
+#include "quadfx/train/shards.hpp"
 #include "quadfx/train/vec_env.hpp"
 
 namespace quadfx::train {
@@ -98,6 +99,9 @@ struct CommandRanges {
 
 struct LocomotionEnvConfig {
   int num_envs = 256;
+  /// Index of this env set's first env in the run (an MPI rank's envs: rank x num_envs): env i
+  /// is drawn (mass, latency, noise, seeds) as env first_env + i of a run from env 0.
+  int first_env = 0;
   int threads = 2;
   std::uint64_t seed = 1;
   fw::ContactMode contact = fw::ContactMode::Tanh;
@@ -148,6 +152,10 @@ class LocomotionEnv final : public VecEnv {
 
   int level() const { return level_; }
   void set_level(int level);
+  /// The shards the envs of the run are split into (shards.hpp): take_log's figures and the
+  /// curriculum's windows are then sums over the whole run, formed per shard (this env's envs
+  /// are the process's local shards). nullptr: this env alone.
+  void set_shards(const ShardGroup* shards);
   const LocomotionEnvConfig& config() const { return config_; }
 
   /// Estimator input of env i, built by PolicyCore::estimator_input just before the last
@@ -193,6 +201,11 @@ class LocomotionEnv final : public VecEnv {
   int iterations_at_level_ = 0;
   int last_iteration_ = 0;
   std::mt19937_64 rng_;
+  const ShardGroup* shards_ = nullptr;
+  /// Per-env figures summed over each local shard (f(instance, sums) adds env's), then over the
+  /// run in shard order; one shard without a group: the plain sum.
+  template <class F>
+  std::vector<double> sum_over_run(size_t width, F&& f);
 };
 
 }  // namespace quadfx::train

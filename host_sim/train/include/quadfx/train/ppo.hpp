@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "quadfx/train/shards.hpp"
 #include "quadfx/train/vec_env.hpp"
 
 namespace quadfx::train {
@@ -56,6 +57,11 @@ struct RunningNormalizerImpl : torch::nn::Module {
   explicit RunningNormalizerImpl(int dim);
   /// Fold a batch [B x dim] into the statistics.
   void update(const torch::Tensor& x);
+  /// Fold a batch of n rows with mean and (biased) variance [dim] (float64) into the statistics.
+  void merge(double n, const torch::Tensor& batch_mean, const torch::Tensor& batch_var);
+  /// With more than one shard: the rows of x are this process's shards (equal row counts); each
+  /// shard's statistics are merged in shard order. One shard: update(x).
+  void update(const torch::Tensor& x, const ShardGroup* shards);
   torch::Tensor normalize(const torch::Tensor& x) const;
   torch::Tensor stddev() const;
   torch::Tensor mean, var, count;  // buffers: [dim], [dim], [1] (float64 count)
@@ -89,7 +95,10 @@ struct RolloutStorage {
   RolloutStorage(int steps, int envs, int obs_dim, int critic_obs_dim, int act_dim);
   void clear() { step = 0; }
   bool full() const { return step >= steps; }
-  void compute_returns(const torch::Tensor& last_values, float gamma, float lambda);
+  /// GAE returns; the advantages are normalised by their mean and std over the whole run
+  /// (every shard's envs; `shards` nullptr: this storage alone).
+  void compute_returns(const torch::Tensor& last_values, float gamma, float lambda,
+                       const ShardGroup* shards = nullptr);
   int steps, envs, step = 0;
   torch::Tensor obs, critic_obs, actions, rewards, dones, values, log_probs, mu, sigma, returns,
       advantages;
@@ -133,6 +142,10 @@ class Ppo {
   /// norm_obs(obs, false): the current statistics, clipped as the policy sees them.
   torch::Tensor norm_obs_stats(const torch::Tensor& obs) const;
   torch::Tensor norm_critic_obs(const torch::Tensor& critic_obs, bool update);
+  /// The shards of the run this learner is one part of (nullptr: this process alone). With W
+  /// shards each minibatch's loss and gradient are summed per shard, in shard order, and every
+  /// process takes the same optimiser step (shards.hpp).
+  void set_shards(const ShardGroup* shards) { shards_ = shards; }
   /// One PPO update over a full storage (returns must be computed). With actor_frozen only
   /// the critic learns (value loss alone; the learning rate is not adapted).
   UpdateStats update(RolloutStorage& storage, bool actor_frozen = false);
@@ -147,6 +160,8 @@ class Ppo {
   std::unique_ptr<torch::optim::Adam> optimizer_;
   double lr_;
   torch::Tensor mirror_obs_src_, mirror_obs_sign_, mirror_act_src_, mirror_act_sign_;
+  const ShardGroup* shards_ = nullptr;
+  std::vector<float> grad_buf_, grad_sum_;  // [local shards x parameters], [parameters]
 };
 
 /// Progress of one iteration, handed to the runner's callback.
@@ -169,7 +184,10 @@ struct IterationInfo {
 /// resume bit-for-bit in structure (model, optimiser, normalisers, iteration, RNG, env state).
 class OnPolicyRunner {
  public:
-  OnPolicyRunner(VecEnv& env, const PpoConfig& cfg, std::uint64_t seed);
+  /// `shards`: the run's shards (env.num_envs() is this process's envs, env indices offset by
+  /// the layout's env_begin; nullptr: one process, one shard). Every process runs learn();
+  /// the root alone calls on_iteration and writes checkpoints.
+  OnPolicyRunner(VecEnv& env, const PpoConfig& cfg, std::uint64_t seed, const ShardGroup* shards = nullptr);
   Ppo& ppo() { return ppo_; }
   int iteration() const { return iteration_; }
   std::int64_t total_steps() const { return total_steps_; }
@@ -207,6 +225,8 @@ class OnPolicyRunner {
   AnchorPolicy anchor_;
   std::vector<float> anchor_w_;
   bool started_ = false;
+  const ShardGroup* shards_ = nullptr;
+  ShardLayout layout_;
 };
 
 }  // namespace quadfx::train

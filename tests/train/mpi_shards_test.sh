@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# 2 MPI ranks x 128 envs train the policy of one process with 256 envs reducing as 2 shards
+# (--shards 2), bit for bit: the same progress.csv (timing columns aside) and the same
+# checkpoint tensors, after 3 iterations and after a --resume to 4. Then a 1-rank MPI job against the
+# plain single process. usage: mpi_shards_test.sh QUADFX_TRAIN MPIEXEC WORK_DIR
+set -euo pipefail
+train=$1 mpiexec=$2 work=$3
+rm -rf "$work" && mkdir -p "$work"
+mpi=("$mpiexec" --oversubscribe --bind-to none)
+[[ $(id -u) == 0 ]] && mpi+=(--allow-run-as-root)
+args=(--envs 256 --steps 8 --checkpoint-every 100 --no-export --seed 3)
+
+# progress.csv without the wall-time columns (names ending in _s, and steps_per_s).
+figures() { python3 -c '
+import csv, sys
+rows = list(csv.reader(open(sys.argv[1])))
+keep = [i for i, c in enumerate(rows[0]) if not c.endswith("_s")]
+for r in rows: print(",".join(r[i] if i < len(r) else "" for i in keep))' "$1"; }
+same() {  # same DIR_A DIR_B WHAT
+  if ! diff <(figures "$1/progress.csv") <(figures "$2/progress.csv") > "$work/diff.txt"; then
+    echo "FAIL: $3: progress.csv differs:"; head -20 "$work/diff.txt"; exit 1
+  fi
+  # Every tensor of the checkpoints (model, Adam moments, normalisers, RNG) byte for byte; as a
+  # set, since LibTorch names the optimiser's entries by address.
+  python3 -c '
+import sys, zipfile
+blobs = [sorted(z.read(n) for n in z.namelist() if "/data/" in n) for z in map(zipfile.ZipFile, sys.argv[1:])]
+sys.exit(blobs[0] != blobs[1] or not blobs[0])' "$1/checkpoint.pt" "$2/checkpoint.pt" || { echo "FAIL: $3: checkpoints differ"; exit 1; }
+}
+
+"$train" policy "${args[@]}" --iterations 3 --shards 2 --threads 2 --out "$work/one" > "$work/one.log"
+"${mpi[@]}" -np 2 "$train" policy --mpi "${args[@]}" --iterations 3 --threads 1 --out "$work/two" > "$work/two.log"
+grep -q "2 shards (one per MPI rank" "$work/two.log"
+[[ $(wc -l < "$work/two/progress.csv") == 4 ]] || { echo "FAIL: the ranks wrote $(wc -l < "$work/two/progress.csv") lines"; exit 1; }
+same "$work/one" "$work/two" "2 ranks x 128 envs against 1 process x 256 envs (--shards 2)"
+"$train" policy "${args[@]}" --iterations 4 --shards 2 --threads 2 --resume --out "$work/one" > /dev/null
+"${mpi[@]}" -np 2 "$train" policy --mpi "${args[@]}" --iterations 4 --threads 1 --resume --out "$work/two" > "$work/resume.log"
+grep -q "resumed .* at iteration 3" "$work/resume.log"
+same "$work/one" "$work/two" "after --resume"
+
+# The reduction order matters (the test would not see a wrong one otherwise): 2 shards do not
+# reproduce the single-process sums bit for bit ...
+"$train" policy "${args[@]}" --iterations 3 --threads 2 --out "$work/plain" > /dev/null
+if diff -q <(figures "$work/plain/progress.csv") <(figures "$work/two/progress.csv" | head -4) > /dev/null; then
+  echo "FAIL: 2 shards gave the single-process figures bit for bit (is the sharded path used?)"; exit 1
+fi
+# ... and a 1-rank job is the single process.
+"${mpi[@]}" -np 1 "$train" policy --mpi "${args[@]}" --iterations 3 --threads 2 --out "$work/rank1" > /dev/null
+same "$work/plain" "$work/rank1" "1 MPI rank against the single process"
+# A launcher's processes without --mpi are refused (they would all write the same run).
+if "${mpi[@]}" -np 2 "$train" policy "${args[@]}" --iterations 1 --out "$work/refused" > "$work/refused.log" 2>&1; then
+  echo "FAIL: 2 processes without --mpi ran"; exit 1
+fi
+grep -q "add --mpi" "$work/refused.log"
+echo "mpi_shards_test: 2 ranks = --shards 2 bit for bit (3 iterations, resume to 4); 1 rank = single process"
