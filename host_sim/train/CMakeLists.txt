@@ -29,7 +29,7 @@ else()
 endif()
 
 # PPO core: the only LibTorch translation units of the algorithm (LibTorch TUs compile slowly).
-add_library(quadfx_train_ppo STATIC src/ppo.cpp src/runner.cpp)
+add_library(quadfx_train_ppo STATIC src/ppo.cpp src/normalizer.cpp src/runner.cpp)
 target_include_directories(quadfx_train_ppo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(quadfx_train_ppo PUBLIC torch quadfx_train_shards PRIVATE quadfx_warnings)
 # LibTorch headers are noisy under the project's warning set.
