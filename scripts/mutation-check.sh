@@ -4,7 +4,7 @@
 #
 #   reward sign     planar-velocity kernel negated        -> train.Reward.* (tests/train/test_reward.cpp)
 #   estimator zero  the estimator's output replaced by 0  -> SimClaims.FrictionEstimateSettlesAfterAFloorSwitch
-#   table off       the decision table's lookup -> 0 m    -> SimClaims.AdaptiveSlipsLessThanFixedHeightOnMu02At0p5
+#   table off       the decision table's lookup -> 0 m    -> SimClaims.AdaptiveSlipsLessThanFixedHeightOnMu01At0p5
 #   tick +20 %      busy work in ControlLoop::run_period  -> target.profile_stages (Cortex-M4 under QEMU)
 #
 # Each test is first run on the unbroken tree and must pass there (a test that fails anyway

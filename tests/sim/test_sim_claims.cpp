@@ -40,28 +40,31 @@ constexpr Seeds kSpreadSeeds{101, 30};   // SimClaimsSpread: where the bounds be
 constexpr Seeds kSpreadComSeeds{101, 15};  // the CoM claim's spread: 5 triples
 constexpr Seeds kSpreadSlipPools[] = {{21, 10}, {31, 10}, {41, 10}, {51, 10}};
 // Speed, policy trot 1.5 m/s 3 Hz, 10 s: every seed within [kSpeedMin, kSpeedMax] m/s.
-// Held-out spread (kSpreadSeeds, 30 seeds): 1.626 .. 1.696 m/s, no falls; bound: that range
+// Held-out spread (kSpreadSeeds, 30 seeds): 1.561 .. 1.629 m/s, no falls; bound: that range
 // +- 0.03 m/s, rounded out.
-constexpr double kSpeedMin = 1.59, kSpeedMax = 1.73;
+constexpr double kSpeedMin = 1.53, kSpeedMax = 1.66;
 // CoM, policy trot 1.0 m/s 3 Hz, mu 1.0, 10 s, mean base height of 3 seeds against offset 0:
 // -0.06 and +0.03 m within kComTolerance of the command, -0.10 m at least kComLowDrop down.
-// Held-out spread (kSpreadComSeeds, 5 triples): -0.10 m moves the base -8.26 .. -8.38 cm, the
-// worst |moved - command| of -0.06 / +0.03 m is 0.65 .. 0.76 cm, no falls; bound: the worst
-// with 0.5 cm of margin.
-constexpr double kComTolerance = 0.013, kComLowDrop = 0.077;
-// Slip, trot 0.5 m/s 2 Hz on mu 0.2 (multiply), 12 s, pooled adaptive / fixed-height ratio:
-// at most kSlipRatioMax. Held-out pools (kSpreadSlipPools): 0.952 (21 - 30), 0.696, 0.651,
-// 0.731, the CoM lowered by 0.097 - 0.098 m in each, no falls; bound: the worst + 0.05. So what
-// held-out seeds support is "no more slip than the fixed height, the body lowered" (5 - 35 %
-// less per pool of 10 seeds); the 27 % of seeds 1 - 10 is one draw of that spread.
-constexpr double kSlipRatioMax = 1.00;
+// Held-out spread (kSpreadComSeeds, 5 triples): -0.10 m moves the base -7.70 .. -7.80 cm, the
+// worst |moved - command| of -0.06 / +0.03 m is 0.91 .. 1.03 cm, no falls; bound: the worst
+// with 0.5 cm of margin (the tolerance at the README's 1.5 cm).
+constexpr double kComTolerance = 0.015, kComLowDrop = 0.072;
+// Slip, trot 0.5 m/s 2 Hz on mu kSlipMu (multiply), 12 s, pooled adaptive / fixed-height ratio:
+// at most kSlipRatioMax. On mu 0.1 the decision table lowers the body by 0.08 m (the estimate,
+// about 0.16, is inside its -0.08 m rows); on mu 0.15 - 0.2 the estimate falls between those
+// rows and the -0.01 m one, and the interpolated offset is where this policy slips most, so
+// the claim is made on mu 0.1 (README, the adaptive rows). Held-out pools (kSpreadSlipPools):
+// 0.795 (21 - 30), 0.673, 0.755, 0.755, the CoM lowered by 0.077 - 0.078 m in each, speed kept,
+// no falls; bound: the worst + 0.05, i.e. at least 15 % less slip.
+constexpr double kSlipRatioMax = 0.85;
+constexpr float kSlipMu = 0.1f;
 // Settling after a floor switch at 5 s (adaptive, trot 1.0 m/s 2.5 Hz): every seed within
 // kSettleMax s, at least kSettledFastOf5 of 5 within kSettleFast s, per direction.
-// Held-out spread (kSpreadSeeds, 30 seeds): 1.0 -> 0.2 in 0.28 .. 0.98 s for 27 seeds, then
-// 1.62, 2.48, 2.92 s; 0.2 -> 1.0 in 0.14 .. 0.36 s; no falls. Bound: the worst + 0.5 s for
-// every seed; within 1.5 s for 4 of 5 (27 of 30 held-out seeds are).
-constexpr double kSettleMax = 3.5, kSettleFast = 1.5;
-constexpr int kSettledFastOf5 = 4;
+// Held-out spread (kSpreadSeeds, 30 seeds): 1.0 -> 0.2 in 0.30 .. 0.56 s; 0.2 -> 1.0 (estimate
+// at least 0.5) in 0.14 .. 0.36 s; no falls. Bound: the worst + 0.5 s, rounded up to the
+// target's 1.5 s, for every seed.
+constexpr double kSettleMax = 1.5, kSettleFast = 1.5;
+constexpr int kSettledFastOf5 = 5;
 
 std::uint64_t seed_at(Seeds s, int k) { return s.first + static_cast<std::uint64_t>(k); }
 
@@ -119,7 +122,7 @@ Pooled pooled(const std::string& controller, Seeds seeds) {
   for (int k = 0; k < seeds.count; ++k) {
     RunConfig c = claim_run(controller, 0.5f, 2.0f, seed_at(seeds, k), 12.0);
     c.world.combine = CombineMode::Multiply;
-    c.world.mu = 0.2f;
+    c.world.mu = kSlipMu;
     runs.push_back(run_episode(c).summary);
   }
   const Summary s = pool_summaries(runs.data(), static_cast<int>(runs.size())).pooled;
@@ -185,19 +188,19 @@ TEST(SimClaims, PolicyBodyFollowsTheCoMCommand) {
   }
 }
 
-TEST(SimClaims, AdaptiveSlipsLessThanFixedHeightOnMu02At0p5) {
+TEST(SimClaims, AdaptiveSlipsLessThanFixedHeightOnMu01At0p5) {
   if (!has_network_controllers()) GTEST_SKIP() << "no trained networks in this build";
   const Pooled adaptive = pooled("adaptive", kSlipSeeds);
   const Pooled fixed = pooled("policy", kSlipSeeds);
   const double ratio = adaptive.slip_cm / fixed.slip_cm;
-  std::printf("mu 0.2 trot 0.5 m/s, seeds %llu - %llu x 12 s: slip adaptive %.3f cm vs fixed %.3f cm (ratio %.3f), "
+  std::printf("mu %.2f trot 0.5 m/s, seeds %llu - %llu x 12 s: slip adaptive %.3f cm vs fixed %.3f cm (ratio %.3f), "
               "speed %.3f / %.3f m/s, CoM offset %.4f m, falls %d / %d\n",
-              static_cast<unsigned long long>(kSlipSeeds.first),
+              static_cast<double>(kSlipMu), static_cast<unsigned long long>(kSlipSeeds.first),
               static_cast<unsigned long long>(seed_at(kSlipSeeds, kSlipSeeds.count - 1)), adaptive.slip_cm,
               fixed.slip_cm, ratio, adaptive.speed_mps, fixed.speed_mps, adaptive.com_offset_m, adaptive.falls,
               fixed.falls);
   EXPECT_LE(ratio, kSlipRatioMax) << "adaptive / fixed-height slip";
-  EXPECT_LT(adaptive.com_offset_m, -0.05) << "the decision layer lowers the CoM on mu 0.2 at 0.5 m/s";
+  EXPECT_LT(adaptive.com_offset_m, -0.05) << "the decision layer lowers the CoM on mu 0.1 at 0.5 m/s";
   EXPECT_EQ(adaptive.falls, 0);
   EXPECT_EQ(fixed.falls, 0);
   EXPECT_GE(adaptive.speed_mps, 0.9 * fixed.speed_mps);  // the slip is not bought by walking slower

@@ -3796,12 +3796,9 @@ constexpr float kOutputOffset[Model::kOutputSize] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0
 void Model::forward(const kern::q15_t* in, kern::q15_t* out) noexcept {
   alignas(8) kern::q15_t a[kScratchValues];
   alignas(8) kern::q15_t b[kScratchValues];
-  Layer0::forward(kLayer0, in, a);
-  kern::activate<kern::Act::Elu, 12>(a, Layer0::kOut);
-  Layer1::forward(kLayer1, a, b);
-  kern::activate<kern::Act::Elu, 11>(b, Layer1::kOut);
-  Layer2::forward(kLayer2, b, a);
-  kern::activate<kern::Act::Elu, 11>(a, Layer2::kOut);
+  Layer0::forward_act<kern::Act::Elu, 12>(kLayer0, in, a);
+  Layer1::forward_act<kern::Act::Elu, 11>(kLayer1, a, b);
+  Layer2::forward_act<kern::Act::Elu, 11>(kLayer2, b, a);
   Layer3::forward(kLayer3, a, b);
   for (int i = 0; i < kOutputSize; ++i) out[i] = b[i];
 }
