@@ -201,7 +201,7 @@ if [[ $smoke == 1 ]]; then
 fi
 "$codegen" generate --out-dir "$gen" "$weights/decision_table.json"
 
-for f in policy.hpp policy.cpp estimator.hpp estimator.cpp; do
+for f in quadfx/weights/{policy.hpp,policy.cpp,estimator.hpp,estimator.cpp}; do
   [[ -s $gen/$f ]] || { echo "regenerate-weights: $gen/$f missing" >&2; exit 1; }
 done
 echo "regenerate-weights: done in $(( $(date +%s) - start )) s; weights in $weights, code in $gen"
