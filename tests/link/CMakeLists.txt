@@ -111,7 +111,7 @@ else()
   quadfx_note_component("link fuzzer" "NOT built" "(needs clang++ with libFuzzer: clang-14 libclang-rt-14-dev; off under sanitizer presets)")
 endif()
 
-add_executable(quadfx_app_tests test_control_loop.cpp test_supervisor_checks.cpp test_supervisor_limits.cpp test_loop_parts.cpp)
+add_executable(quadfx_app_tests test_control_loop.cpp test_control_loop_frames.cpp test_supervisor_checks.cpp test_supervisor_limits.cpp test_loop_parts.cpp)
 target_link_libraries(quadfx_app_tests PRIVATE quadfx::app GTest::gtest_main quadfx_warnings)
 gtest_discover_tests(quadfx_app_tests PROPERTIES LABELS unit)
 
