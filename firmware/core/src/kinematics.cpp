@@ -16,7 +16,6 @@ float wrap_pi(float a) noexcept {
   return a;
 }
 
-float clampf(float x, float lo, float hi) noexcept { return x < lo ? lo : (x > hi ? hi : x); }
 
 }  // namespace
 

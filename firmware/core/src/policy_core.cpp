@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "quadfx/fw/fastmath.hpp"
+
 namespace quadfx::fw {
 
 PolicyCore::PolicyCore(const RobotDescription& robot, const PolicyConfig& config) noexcept
@@ -63,10 +65,8 @@ void PolicyCore::integrate_heading(const Sensors& sensors, const Commands& raw, 
   // off too (the trainer's heading reward reads it).
   const float yaw_rate = heading_rate_rad_s(sensors);
   if (!std::isfinite(yaw_rate)) return;
-  const float wz_cmd = std::isfinite(raw.wz_rad_s) ? raw.wz_rad_s : 0.0f;
   const float lim = config_.heading_error_max_rad;
-  const float e = heading_error_ + (wz_cmd - yaw_rate) * dt_s;
-  heading_error_ = e > lim ? lim : (e < -lim ? -lim : e);
+  heading_error_ = clampf(heading_error_ + (finite_or(raw.wz_rad_s, 0.0f) - yaw_rate) * dt_s, -lim, lim);
 }
 
 void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
@@ -91,9 +91,7 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
   integrate_heading(sensors, raw, dt);
   if (config_.heading_gain > 0.0f) {
     const float wmax = config_.heading_wz_max_rad_s;
-    const float wz_cmd = std::isfinite(raw.wz_rad_s) ? raw.wz_rad_s : 0.0f;
-    const float wz = wz_cmd + config_.heading_gain * heading_error_;
-    held_wz_ = wz > wmax ? wmax : (wz < -wmax ? -wmax : wz);
+    held_wz_ = clampf(finite_or(raw.wz_rad_s, 0.0f) + config_.heading_gain * heading_error_, -wmax, wmax);
   }
   const Commands commands = shaped(raw);
   // The estimator input of the next policy step averages the foot spread from here on (it

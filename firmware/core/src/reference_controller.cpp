@@ -13,8 +13,6 @@ namespace {
 constexpr float kPi = 3.14159265358979323846f;
 constexpr float kGravity = 9.81f;
 
-float clampf(float x, float lo, float hi) noexcept { return x < lo ? lo : (x > hi ? hi : x); }
-float finite_or(float x, float fallback) noexcept { return std::isfinite(x) ? x : fallback; }
 float smoothstep(float s) noexcept { return s * s * (3.0f - 2.0f * s); }
 
 }  // namespace

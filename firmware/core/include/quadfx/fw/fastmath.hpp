@@ -21,6 +21,11 @@
 
 namespace quadfx::fw {
 
+/// x held within [lo, hi]; a NaN passes through (the callers check finiteness where it matters).
+inline float clampf(float x, float lo, float hi) noexcept { return x < lo ? lo : (x > hi ? hi : x); }
+/// x, or `fallback` where x is NaN or infinite.
+inline float finite_or(float x, float fallback) noexcept { return std::isfinite(x) ? x : fallback; }
+
 namespace detail {
 /// 1.5 * 2^23: for |v| < 2^22, v + kRoundShift rounds v to the nearest integer n (ties to
 /// even) and holds n in its low mantissa bits; subtracting it again gives n exactly.
