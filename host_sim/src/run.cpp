@@ -1,5 +1,6 @@
 #include "quadfx/sim/run.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -268,13 +269,18 @@ std::string timeseries_csv(const RunResult& r) {
     }
   }
   out += '\n';
-  char buf[128];
+  // std::to_chars with a format and a precision writes what printf writes in the "C" locale
+  // ("%.4f", "%.6g"), without printf's format parsing: the same bytes, several times faster.
+  char buf[64];
+  auto put = [&](double v, std::chars_format format, int precision) {
+    const std::to_chars_result res = std::to_chars(buf, buf + sizeof buf, v, format, precision);
+    out.append(buf, res.ptr);
+  };
   for (const TimeRecord& t : r.series) {
-    std::snprintf(buf, sizeof buf, "%.4f", t.t_s);
-    out += buf;
+    put(t.t_s, std::chars_format::fixed, 4);
     auto num = [&](double v) {
-      std::snprintf(buf, sizeof buf, ",%.6g", v);
-      out += buf;
+      out += ',';
+      put(v, std::chars_format::general, 6);
     };
     for (float v : t.base_pos_m) num(v);
     for (float v : t.rpy_rad) num(v);

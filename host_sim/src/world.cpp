@@ -397,14 +397,16 @@ void World::Impl::refresh() noexcept {
   gt.base_omega_body_rad_s = to_vec3(rot.transpose() * omega_w);
   gt.base_omega_yaw_rad_s = to_vec3(yaw_rot.transpose() * omega_w);
 
-  // Link poses and velocities (velocities in link frames, of each link's COM).
-  body->forwardKinematics(scratch_rot, scratch_pos);
+  // Link velocities (in link frames, of each link's COM). The calf poses are the colliders'
+  // world transforms: Bullet's step ends by setting them from the integrated state
+  // (updateCollisionObjectWorldTransforms), the same pose btMultiBody::forwardKinematics
+  // would compute again; reset() sets them the same way.
   body->compTreeLinkVelocities(link_omega.data(), link_vel.data());
 
   for (int leg = 0; leg < fw::kNumLegs; ++leg) {
     const auto lu = static_cast<std::size_t>(leg);
     const int calf = fw::joint_index(leg, 2);
-    const btTransform& t = body->getLink(calf).m_cachedWorldTransform;
+    const btTransform& t = link_colliders[static_cast<std::size_t>(calf)]->getWorldTransform();
     const btVector3 centre = t * foot_in_calf[lu];
     const btVector3 w = t.getBasis() * link_omega[static_cast<std::size_t>(calf + 1)];
     const btVector3 v_com = t.getBasis() * link_vel[static_cast<std::size_t>(calf + 1)];
