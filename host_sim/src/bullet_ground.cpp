@@ -59,6 +59,58 @@ void install_process_callbacks() {
   });
 }
 
+namespace {
+
+// Height of a level, untransformed quadfx ground plane, or false for any other object.
+bool level_ground_height(const btCollisionObject* object, btScalar& height_m) {
+  if (field_of(object) == nullptr) return false;
+  const btCollisionShape* shape = object->getCollisionShape();
+  if (shape == nullptr || shape->getShapeType() != STATIC_PLANE_PROXYTYPE) return false;
+  const auto* plane = static_cast<const btStaticPlaneShape*>(shape);
+  const btVector3& n = plane->getPlaneNormal();
+  const btTransform& t = object->getWorldTransform();
+  if (n.x() != 0 || n.y() != 0 || n.z() != 1 || !(t.getBasis() == btMatrix3x3::getIdentity())) return false;
+  height_m = t.getOrigin().z() + plane->getPlaneConstant();
+  return true;
+}
+
+bool narrow_phase_cannot_change_anything(const btBroadphasePair& pair) {
+  const auto* a = static_cast<const btCollisionObject*>(pair.m_pProxy0->m_clientObject);
+  const auto* b = static_cast<const btCollisionObject*>(pair.m_pProxy1->m_clientObject);
+  btScalar ground_z = 0;
+  const btBroadphaseProxy* other = nullptr;
+  if (level_ground_height(a, ground_z)) {
+    other = pair.m_pProxy1;
+  } else if (level_ground_height(b, ground_z)) {
+    other = pair.m_pProxy0;
+  } else {
+    return false;
+  }
+  if (!(other->m_aabbMin.z() - ground_z > kNarrowPhaseSkipClearance_m)) return false;
+  // One array per thread, kept between calls: no allocation once it has grown.
+  thread_local btManifoldArray manifolds;
+  manifolds.resize(0);
+  pair.m_algorithm->getAllContactManifolds(manifolds);
+  for (int i = 0; i < manifolds.size(); ++i) {
+    if (manifolds[i]->getNumContacts() > 0) return false;
+  }
+  return true;
+}
+
+thread_local std::uint64_t skipped = 0;
+
+}  // namespace
+
+std::uint64_t narrow_phases_skipped() noexcept { return skipped; }
+
+void ground_near_callback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher, const btDispatcherInfo& info) {
+  if (pair.m_algorithm != nullptr && narrow_phase_cannot_change_anything(pair)) {
+    ++skipped;
+    return;
+  }
+  btCollisionDispatcher::defaultNearCallback(pair, dispatcher, info);
+}
+
 void attach_friction_field(btCollisionObject& ground, FrictionField& field) {
   install_process_callbacks();
   ground.setFriction(field.base_mu());

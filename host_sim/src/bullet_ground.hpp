@@ -8,6 +8,8 @@
 
 #include <btBulletCollisionCommon.h>
 
+#include <cstdint>
+
 #include "quadfx/sim/friction.hpp"
 
 namespace quadfx::sim::detail {
@@ -25,5 +27,24 @@ void attach_friction_field(btCollisionObject& ground, FrictionField& field);
 
 /// The friction field of a quadfx ground, nullptr for any other object.
 const FrictionField* field_of(const btCollisionObject* object);
+
+/// Vertical clearance, m, above which ground_near_callback skips a pair's narrow phase: the
+/// broadphase box (the shape's box grown by gContactBreakingThreshold, 0.02 m) must start this
+/// far above a level quadfx ground plane. Any contact point needs the shape within the
+/// manifold's breaking threshold (below 0.02 m for these shapes) of the plane; the convex-plane
+/// algorithm's perturbed poses of a box move its points by at most 0.02 m; 0.05 m leaves room.
+inline constexpr btScalar kNarrowPhaseSkipClearance_m = 0.05f;
+
+/// Bullet near callback (btCollisionDispatcher::setNearCallback) for worlds with a quadfx
+/// ground: Bullet's default, except that the narrow phase of an object-ground pair is skipped
+/// when it can change nothing: the pair's collision algorithm exists already (so manifolds are
+/// created when Bullet creates them, in Bullet's order), every manifold of that algorithm is
+/// empty, the ground is a level plane (normal +z, untransformed) and the object's broadphase
+/// box starts more than kNarrowPhaseSkipClearance_m above it. Bullet's narrow phase of such a
+/// pair neither adds nor refreshes a point, so skipping it leaves every trajectory bit-identical.
+void ground_near_callback(btBroadphasePair& pair, btCollisionDispatcher& dispatcher, const btDispatcherInfo& info);
+
+/// Narrow phases ground_near_callback skipped on the calling thread so far (for tests).
+std::uint64_t narrow_phases_skipped() noexcept;
 
 }  // namespace quadfx::sim::detail

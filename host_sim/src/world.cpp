@@ -164,6 +164,7 @@ World::Impl::Impl(const WorldConfig& config)
   physics_dt = cfg.dt_s / static_cast<float>(cfg.substeps);
   physics_dt_exact = std::round(static_cast<double>(cfg.dt_s) * 1e9) * 1e-9 / cfg.substeps;
 
+  if (cfg.skip_idle_narrow_phase) dispatcher.setNearCallback(&detail::ground_near_callback);
   world.setGravity(btVector3(0, 0, -cfg.gravity_mps2));
   world.getSolverInfo().m_numIterations = cfg.solver_iterations;
 

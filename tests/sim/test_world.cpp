@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "bullet_ground.hpp"
 #include "quadfx/fw/kinematics.hpp"
 #include "quadfx/sim/stand_controller.hpp"
 #include "quadfx/sim/world.hpp"
@@ -310,6 +311,54 @@ TEST(World, KneelingReportsLimbCollisions) {
   }
   EXPECT_GT(limb, 100);
   // Standing normally has none (checked in StandingContactForcesCarryTheWeight).
+}
+
+TEST(World, NarrowPhaseSkipIsBitIdentical) {
+  // Dropped from 0.15 m with a 1.2 rad roll, the robot hits the floor with its feet, tips onto
+  // the side (trunk and thigh contacts) and lies there; the swinging legs leave the floor and
+  // come back. Every physics step's truth must be the same bits with and without skipping the
+  // narrow phase of pairs that cannot touch, and the skip must have happened.
+  WorldConfig with_skip;
+  with_skip.randomisation.motor_strength_min = 0.8f;  // arbitrary strengths, the same draw
+  WorldConfig without_skip = with_skip;
+  without_skip.skip_idle_narrow_phase = false;
+  ResetOptions o;
+  o.roll_rad = 1.2f;
+  o.height_offset_m = 0.15f;
+  World a(with_skip), b(without_skip);
+  a.reset(o);
+  b.reset(o);
+  StandController stand_a, stand_b;
+  fw::Actuation act_a, act_b;
+  const std::uint64_t skipped_before = detail::narrow_phases_skipped();
+  int trunk_or_thigh_contacts = 0;
+  for (int k = 0; k < 600; ++k) {
+    stand_a.step(a.sensors(), fw::Commands{}, act_a);
+    stand_b.step(b.sensors(), fw::Commands{}, act_b);
+    a.apply(act_a);
+    b.apply(act_b);
+    a.step();
+    b.step();
+    const GroundTruth& ta = a.truth();
+    const GroundTruth& tb = b.truth();
+    ASSERT_EQ(ta.base_pos_world_m, tb.base_pos_world_m) << "step " << k;
+    ASSERT_EQ(ta.base_quat_wxyz, tb.base_quat_wxyz) << "step " << k;
+    ASSERT_EQ(ta.base_lin_vel_world_mps, tb.base_lin_vel_world_mps) << "step " << k;
+    ASSERT_EQ(ta.q_rad, tb.q_rad) << "step " << k;
+    ASSERT_EQ(ta.qd_rad_s, tb.qd_rad_s) << "step " << k;
+    ASSERT_EQ(ta.contact_points, tb.contact_points) << "step " << k;
+    for (std::size_t leg = 0; leg < static_cast<std::size_t>(fw::kNumLegs); ++leg) {
+      ASSERT_EQ(ta.feet[leg].normal_force_n, tb.feet[leg].normal_force_n) << "step " << k;
+      ASSERT_EQ(ta.feet[leg].friction_force_world_n, tb.feet[leg].friction_force_world_n) << "step " << k;
+      ASSERT_EQ(ta.thigh_collision[leg], tb.thigh_collision[leg]) << "step " << k;
+      trunk_or_thigh_contacts += ta.thigh_collision[leg] ? 1 : 0;
+    }
+    ASSERT_EQ(ta.trunk_collision, tb.trunk_collision) << "step " << k;
+    trunk_or_thigh_contacts += ta.trunk_collision ? 1 : 0;
+  }
+  EXPECT_GT(trunk_or_thigh_contacts, 50);  // the skipped pairs did touch at times
+  // Trunk and four thighs clear of the floor for most of the drop: hundreds of skips.
+  EXPECT_GT(detail::narrow_phases_skipped() - skipped_before, 300u);
 }
 
 }  // namespace

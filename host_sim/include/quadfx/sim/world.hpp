@@ -63,6 +63,10 @@ struct WorldConfig {
   int substeps = 1;                      // physics steps per World::step()
   int solver_iterations = 10;
   bool joint_limits = true;             // btMultiBodyJointLimitConstraint on every joint
+  // Skip Bullet's narrow phase of a robot-ground pair that cannot touch this step (empty
+  // manifolds, broadphase box well above the floor; src/bullet_ground.hpp). Bit-identical
+  // trajectories either way (test World.NarrowPhaseSkipIsBitIdentical); on only saves time.
+  bool skip_idle_narrow_phase = true;
   float linear_damping = 0.04f;
   float angular_damping = 0.04f;
   float gravity_mps2 = 9.81f;
