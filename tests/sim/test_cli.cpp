@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <exception>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -49,6 +50,41 @@ void expect_error_raw(const std::string& args, const std::string& message) {
 
 void expect_error(const std::string& args, const std::string& message) {
   expect_error_raw("run --controller stand --seconds 1 " + args, message);
+}
+
+// The figure `quadfx-sim bench` prints for one controller ("closed loop per core, NAME : Nx
+// real time"); -1 when the line is missing or has no number.
+double bench_real_time_factor(const std::string& out, const std::string& controller) {
+  const std::string key = "closed loop per core, " + controller;
+  const std::size_t at = out.find(key);
+  if (at == std::string::npos) return -1.0;
+  const std::size_t colon = out.find(':', at);
+  const std::size_t x = out.find("x real time", colon);
+  if (colon == std::string::npos || x == std::string::npos || x > out.find('\n', at)) return -1.0;
+  try {
+    return std::stod(out.substr(colon + 1, x - colon - 1));
+  } catch (const std::exception&) {
+    return -1.0;
+  }
+}
+
+TEST(Cli, BenchPrintsTheClosedLoopPerCoreForReferenceAndPolicy) {
+  const Outcome o = run("bench --vx 1.0 --seconds 1", false);
+  ASSERT_EQ(o.exit_code, 0) << o.out;
+  // Any working build runs the loop faster than real time; a broken loop (no figure, a
+  // crash, a fall on every period) does not print a positive finite factor.
+  const double reference = bench_real_time_factor(o.out, "reference");
+  EXPECT_GT(reference, 1.0) << o.out;
+  EXPECT_LT(reference, 1e6) << o.out;
+  const bool networks = run("controllers").out.find("trained 'policy'") != std::string::npos;
+  if (networks) {
+    const double policy = bench_real_time_factor(o.out, "policy");
+    EXPECT_GT(policy, 1.0) << o.out;
+    EXPECT_LT(policy, 1e6) << o.out;
+  }
+  EXPECT_NE(o.out.find("0 falls"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("narrow phase of every pair"), std::string::npos) << o.out;
+  expect_error_raw("bench --seconds 0", "--seconds");
 }
 
 TEST(Cli, RejectsBadValuesNamingThem) {
