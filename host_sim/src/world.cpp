@@ -40,6 +40,21 @@ btDefaultCollisionConstructionInfo small_pools() {
   return info;
 }
 
+// Bullet's multibody world without the motion prediction that only continuous collision
+// detection uses. btMultiBodyDynamicsWorld::predictUnconstraintMotion integrates every body's
+// pose ahead by one step to set the colliders' interpolation transforms; with no rigid bodies
+// and continuous collision off (World::Impl sets m_useContinuous = false) nothing reads them:
+// the broadphase boxes come from the current transforms alone, and the pairs with the ground
+// plane overlap whatever the boxes are. Bit-identical trajectories (the runs and test
+// World.NarrowPhaseSkipIsBitIdentical do not change), one pass over the links less per step.
+class MultiBodyWorldWithoutPrediction : public btMultiBodyDynamicsWorld {
+ public:
+  using btMultiBodyDynamicsWorld::btMultiBodyDynamicsWorld;
+
+ protected:
+  void predictUnconstraintMotion(btScalar) override {}
+};
+
 btVector3 to_bt(const fw::Vec3f& v) { return btVector3(v.x, v.y, v.z); }
 Vec3 to_vec3(const btVector3& v) {
   return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
@@ -103,7 +118,7 @@ struct World::Impl {
   btCollisionDispatcher dispatcher{&collision_config};
   btDbvtBroadphase broadphase;
   btMultiBodyConstraintSolver solver;
-  btMultiBodyDynamicsWorld world{&dispatcher, &broadphase, &solver, &collision_config};
+  MultiBodyWorldWithoutPrediction world{&dispatcher, &broadphase, &solver, &collision_config};
 
   btStaticPlaneShape ground_shape{btVector3(0, 0, 1), 0};
   btCollisionObject ground;
@@ -165,6 +180,7 @@ World::Impl::Impl(const WorldConfig& config)
   physics_dt_exact = std::round(static_cast<double>(cfg.dt_s) * 1e9) * 1e-9 / cfg.substeps;
 
   if (cfg.skip_idle_narrow_phase) dispatcher.setNearCallback(&detail::ground_near_callback);
+  world.getDispatchInfo().m_useContinuous = false;  // see MultiBodyWorldWithoutPrediction
   world.setGravity(btVector3(0, 0, -cfg.gravity_mps2));
   world.getSolverInfo().m_numIterations = cfg.solver_iterations;
 
