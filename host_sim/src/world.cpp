@@ -40,6 +40,21 @@ btDefaultCollisionConstructionInfo small_pools() {
   return info;
 }
 
+// Bullet's multibody world without the motion prediction that only continuous collision
+// detection uses. btMultiBodyDynamicsWorld::predictUnconstraintMotion integrates every body's
+// pose ahead by one step to set the colliders' interpolation transforms; with no rigid bodies
+// and continuous collision off (World::Impl sets m_useContinuous = false) nothing reads them:
+// the broadphase boxes come from the current transforms alone, and the pairs with the ground
+// plane overlap whatever the boxes are. Bit-identical trajectories (the runs and test
+// World.NarrowPhaseSkipIsBitIdentical do not change), one pass over the links less per step.
+class MultiBodyWorldWithoutPrediction : public btMultiBodyDynamicsWorld {
+ public:
+  using btMultiBodyDynamicsWorld::btMultiBodyDynamicsWorld;
+
+ protected:
+  void predictUnconstraintMotion(btScalar) override {}
+};
+
 btVector3 to_bt(const fw::Vec3f& v) { return btVector3(v.x, v.y, v.z); }
 Vec3 to_vec3(const btVector3& v) {
   return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
@@ -103,7 +118,7 @@ struct World::Impl {
   btCollisionDispatcher dispatcher{&collision_config};
   btDbvtBroadphase broadphase;
   btMultiBodyConstraintSolver solver;
-  btMultiBodyDynamicsWorld world{&dispatcher, &broadphase, &solver, &collision_config};
+  MultiBodyWorldWithoutPrediction world{&dispatcher, &broadphase, &solver, &collision_config};
 
   btStaticPlaneShape ground_shape{btVector3(0, 0, 1), 0};
   btCollisionObject ground;
@@ -164,6 +179,8 @@ World::Impl::Impl(const WorldConfig& config)
   physics_dt = cfg.dt_s / static_cast<float>(cfg.substeps);
   physics_dt_exact = std::round(static_cast<double>(cfg.dt_s) * 1e9) * 1e-9 / cfg.substeps;
 
+  if (cfg.skip_idle_narrow_phase) dispatcher.setNearCallback(&detail::ground_near_callback);
+  world.getDispatchInfo().m_useContinuous = false;  // see MultiBodyWorldWithoutPrediction
   world.setGravity(btVector3(0, 0, -cfg.gravity_mps2));
   world.getSolverInfo().m_numIterations = cfg.solver_iterations;
 
@@ -397,14 +414,16 @@ void World::Impl::refresh() noexcept {
   gt.base_omega_body_rad_s = to_vec3(rot.transpose() * omega_w);
   gt.base_omega_yaw_rad_s = to_vec3(yaw_rot.transpose() * omega_w);
 
-  // Link poses and velocities (velocities in link frames, of each link's COM).
-  body->forwardKinematics(scratch_rot, scratch_pos);
+  // Link velocities (in link frames, of each link's COM). The calf poses are the colliders'
+  // world transforms: Bullet's step ends by setting them from the integrated state
+  // (updateCollisionObjectWorldTransforms), the same pose btMultiBody::forwardKinematics
+  // would compute again; reset() sets them the same way.
   body->compTreeLinkVelocities(link_omega.data(), link_vel.data());
 
   for (int leg = 0; leg < fw::kNumLegs; ++leg) {
     const auto lu = static_cast<std::size_t>(leg);
     const int calf = fw::joint_index(leg, 2);
-    const btTransform& t = body->getLink(calf).m_cachedWorldTransform;
+    const btTransform& t = link_colliders[static_cast<std::size_t>(calf)]->getWorldTransform();
     const btVector3 centre = t * foot_in_calf[lu];
     const btVector3 w = t.getBasis() * link_omega[static_cast<std::size_t>(calf + 1)];
     const btVector3 v_com = t.getBasis() * link_vel[static_cast<std::size_t>(calf + 1)];
