@@ -247,8 +247,9 @@ struct Dense {
   /// The MVE path (in: 2-byte aligned is enough; the loads are halfword vectors). Not inlined:
   /// one copy per layer type (flash, and the same code at every call site).
   __attribute__((noinline)) static void forward_mve(const Params& p, const q15_t* in, q15_t* out) noexcept;
-  /// The MVE path's intrinsics loop (int8 weights and the shapes the layer asm does not cover).
-  static void forward_mve_intrinsics(const Params& p, const q15_t* in, q15_t* out) noexcept;
+  /// The MVE path's intrinsics loop (the shapes the layer asm does not cover), from pass
+  /// first_pass on (4 rows per pass).
+  static void forward_mve_intrinsics(const Params& p, const q15_t* in, q15_t* out, int first_pass) noexcept;
   /// forward_mve on a copy of an input that is only 2-byte aligned (its own frame, so the
   /// aligned call's stack carries no copy buffer).
   __attribute__((noinline)) static void forward_mve_unaligned(const Params& p, const q15_t* in, q15_t* out) noexcept;

@@ -50,14 +50,18 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 }
 
 // The int16 layer in one asm call, 4 rows (two packed groups) per pass, for layers with an even
-// chunk count and In % 4 in {0, 2}: per pass the 4 rows' int64 biases (ldrd), per chunk pair one
-// activation vector (VLDRH post-increment) and per row one gather of its 8 weights (offsets in
-// q4 - q7: rows 0, 1 of the group, the same + the group stride for the next group, all from the
-// pass's base r0) and one VMLALDAVA into the row's register pair: 10 instructions per 32 MACs;
-// the tail pair by SMLALD; the requantisation of the DSP asm (10 instructions per row; slow rows
-// call requant_row_c). Accumulators r2:r3, r4:r5, r6:r7, r8:r9 (r7 saved by the asm), w r0,
-// x r1, scratch r10 - r12, lr. Frame (Mve16Frame, copied onto the stack): [sp] bias, [sp+4]
-// stride (32 or 0), [sp+8] requant, [sp+12] y, [sp+16] y end, [sp+20] offsets, [sp+28] r7.
+// chunk count and In % 4 in {0, 2}. Per pass: the 4 rows' int64 biases by one LDM (bias r0), per
+// chunk pair one activation vector (VLDRH post-increment) and per row one word gather from a
+// vector of 4 addresses with pre-index writeback (VLDRW.U32 q, [qN, #32]!: the row's two words
+// of chunk 2k and two of chunk 2k+1, i.e. its 8 weights in input order; bases q4 - q7 for rows
+// 0 - 3, rows 2, 3 one group stride on) and one VMLALDAVA into the row's register pair:
+// 9 instructions per 32 MACs; the tail pair by SMLALD (addresses from lane 0 of q4 / q6); the
+// bases moved on to the next pass by 4 VADDs; the requantisation of the 4 rows vectorised
+// (below; the scalar rows of the DSP asm, slow rows calling requant_row_c, when it does not
+// apply). Accumulators r2:r3, r4:r5, r6:r7, r8:r9 (r7 saved by the asm), bias r0, x r1,
+// requant r10, scratch r11, r12, lr. Frame (Mve16Frame, copied onto the stack): [sp] bias,
+// [sp+4] bias stride (32 or 0), [sp+8] requant, [sp+12] y, [sp+16] y end, [sp+20] offsets
+// (bytes), [sp+28] r7.
 #define QUADFX_MVE16_ROW(LO, HI, SLOW, WIDE, BACK, STORE) \
   "ldrd r11, r12, [r10], #8\n"                            \
   "subs r12, r12, #2\n"                                   \
@@ -88,21 +92,21 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "mov lr, r0\n"                                                       \
   "pop {r0, r1, r2, r3}\n"                                             \
   "b " STORE "b\n"
-// The 4 rows of a pass requantised together when every acc fits int32 and every total shift is
-// above 32 (the usual case; otherwise the scalar rows below it): the lo words in one vector
-// (two VMOVs), m and s de-interleaved by VLD20/VLD21, VMULH = SMMUL per lane, VSHL by -(s - 2)
-// (an arithmetic right shift), + 1, VSHR #1 and VQMOVNB = SSAT #16 of v >> 1, one VSTRH.32 of
-// the 4 results: 28 instructions for 4 rows instead of 47. (Not VQSHRNB #1: binutils 2.40 encodes
-// it as VQRSHRNB #7. The two-lane VMOV takes Rt into lane idx2, Rt2 into lane idx; target.kernels
-// checks both against the scalar rows.)
-#define QUADFX_MVE16_REQUANT4          \
+// The 4 rows of a pass requantised together when every acc fits int32 and every shift s is at
+// least 2 (the usual case; otherwise the scalar rows, out of line at 40): the lo words in one
+// vector (two VMOVs), m and s de-interleaved by VLD20/VLD21, VQDMULH = floor(acc * m / 2^31) per
+// lane (m > 0, so it never saturates), VRSHL by -s = the rounding shift by s (computed without
+// overflow), VQMOVNB = sat16, one VSTRH.32 of the 4 results: 21 instructions for 4 rows. The same
+// integers as requantize(): floor((floor(x / 2^31) + 2^(s-1)) / 2^s) = floor((x + 2^(30+s)) /
+// 2^(31+s)) for s >= 1. (Not VQSHRNB #1: binutils 2.40 encodes it as VQRSHRNB #7. The two-lane
+// VMOV takes Rt into lane idx2, Rt2 into lane idx; target.kernels checks both against the
+// scalar rows.) Falls through to 42 when done.
+#define QUADFX_MVE_REQUANT4            \
   "cmp r3, r2, asr #31\n"              \
-  "bne 40f\n"                          \
-  "cmp r5, r4, asr #31\n"              \
-  "bne 40f\n"                          \
-  "cmp r7, r6, asr #31\n"              \
-  "bne 40f\n"                          \
-  "cmp r9, r8, asr #31\n"              \
+  "ittt eq\n"                          \
+  "cmpeq r5, r4, asr #31\n"            \
+  "cmpeq r7, r6, asr #31\n"            \
+  "cmpeq r9, r8, asr #31\n"            \
   "bne 40f\n"                          \
   "vld20.32 {q2, q3}, [r10]\n"         \
   "vld21.32 {q2, q3}, [r10]!\n"        \
@@ -112,68 +116,18 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "blt 41f\n"                          \
   "vmov q0[2], q0[0], r2, r6\n"        \
   "vmov q0[3], q0[1], r4, r8\n"        \
-  "vmulh.s32 q1, q0, q2\n"             \
-  "vsub.i32 q3, q3, r11\n"             \
+  "vqdmulh.s32 q1, q0, q2\n"           \
   "vneg.s32 q3, q3\n"                  \
-  "vshl.s32 q1, q1, q3\n"              \
-  "movs r12, #1\n"                     \
-  "vadd.i32 q1, q1, r12\n"             \
-  "vshr.s32 q1, q1, #1\n"              \
+  "vrshl.s32 q1, q1, q3\n"             \
   "vqmovnb.s32 q0, q1\n"               \
   "ldr r2, [sp, #12]\n"                \
   "vstrh.32 q0, [r2], #8\n"            \
-  "b 42f\n"                            \
-  "41:\n"                              \
-  "sub r10, r10, #32\n"                \
-  "40:\n"
-#define QUADFX_MVE16_TAIL0 ""
-#define QUADFX_MVE16_TAIL2          \
-  "ldr r10, [r1]\n"                 \
-  "ldrd r11, r12, [r0]\n"           \
-  "smlald r2, r3, r11, r10\n"       \
-  "smlald r4, r5, r12, r10\n"       \
-  ".if %c[gsbytes] < 4096\n"          \
-  "addw lr, r0, %[gsbytes]\n"        \
-  ".else\n"                           \
-  "movw lr, %[gsbytes]\n"            \
-  "add lr, r0, lr\n"                 \
-  ".endif\n"                          \
-  "ldrd r11, r12, [lr]\n"           \
-  "smlald r6, r7, r11, r10\n"       \
-  "smlald r8, r9, r12, r10\n"
-#define QUADFX_MVE16_CHUNK2                    \
-  "vldrh.u16 q0, [r1], #16\n"                  \
-  "vldrh.u16 q1, [r0, q4, uxtw #1]\n"          \
-  "vmlaldava.s16 r2, r3, q0, q1\n"             \
-  "vldrh.u16 q1, [r0, q5, uxtw #1]\n"          \
-  "vmlaldava.s16 r4, r5, q0, q1\n"             \
-  "vldrh.u16 q1, [r0, q6, uxtw #1]\n"          \
-  "vmlaldava.s16 r6, r7, q0, q1\n"             \
-  "vldrh.u16 q1, [r0, q7, uxtw #1]\n"          \
-  "vmlaldava.s16 r8, r9, q0, q1\n"             \
-  "add r0, r0, #32\n"
-#define QUADFX_MVE16_LAYER(TAIL)                                      \
-  "push {r7}\n"                                                       \
-  "ldm r2, {r6, r7, r8, r9, r10, r11, r12}\n"                         \
-  "push {r6, r7, r8, r9, r10, r11, r12}\n"                            \
-  "vldrw.u32 q4, [r11]\n"                                             \
-  "vldrw.u32 q5, [r11, #16]\n"                                        \
-  "vldrw.u32 q6, [r11, #32]\n"                                        \
-  "vldrw.u32 q7, [r11, #48]\n"                                        \
-  "1:\n"                                                              \
-  "ldrd r10, r11, [sp]\n"                                             \
-  "ldrd r2, r3, [r10]\n"                                              \
-  "ldrd r4, r5, [r10, #8]\n"                                          \
-  "ldrd r6, r7, [r10, #16]\n"                                         \
-  "ldrd r8, r9, [r10, #24]\n"                                         \
-  "add r10, r10, r11\n"                                               \
-  "str r10, [sp]\n"                                                   \
-  ".rept %c[pairs]\n" QUADFX_MVE16_CHUNK2 ".endr\n" TAIL              \
-  "subw r1, r1, %[xbytes]\n"                                          \
-  "movw r10, %[adv]\n"                                                \
-  "add r0, r0, r10\n"                                                 \
-  "ldr r10, [sp, #8]\n"                                               \
-  QUADFX_MVE16_REQUANT4                                               \
+  "42:\n"
+// The scalar rows of a pass (out of line; back to 42 with r2 = y after the 4 stores).
+#define QUADFX_MVE_SCALAR4                                            \
+  "41:\n"                                                             \
+  "sub r10, r10, #32\n"                                               \
+  "40:\n"                                                             \
   QUADFX_MVE16_ROW("r2", "r3", "50", "60", "70", "80")                \
   "mov r3, lr\n"                                                      \
   "ldr r2, [sp, #12]\n"                                               \
@@ -184,46 +138,138 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "strh lr, [r2], #2\n"                                               \
   QUADFX_MVE16_ROW("r8", "r9", "53", "63", "73", "83")                \
   "strh lr, [r2], #2\n"                                               \
-  "42:\n"                                                             \
-  "ldr r11, [sp, #16]\n"                                              \
-  "cmp r2, r11\n"                                                     \
-  "strd r10, r2, [sp, #8]\n"                                          \
-  "bne 1b\n"                                                          \
-  "b 9f\n"                                                            \
+  "b 42b\n"                                                           \
   QUADFX_MVE16_ROW_SLOW("r2", "r3", "r4", "r5", "50", "60", "70", "80") \
   QUADFX_MVE16_ROW_SLOW("r4", "r5", "r6", "r7", "51", "61", "71", "81") \
   QUADFX_MVE16_ROW_SLOW("r6", "r7", "r8", "r9", "52", "62", "72", "82") \
-  QUADFX_MVE16_ROW_SLOW("r8", "r9", "r6", "r7", "53", "63", "73", "83") \
+  QUADFX_MVE16_ROW_SLOW("r8", "r9", "r6", "r7", "53", "63", "73", "83")
+// End of a pass: y (r2) saved, back to 1 until y end.
+#define QUADFX_MVE_PASS_END \
+  "ldr r11, [sp, #16]\n"    \
+  "cmp r2, r11\n"           \
+  "str r2, [sp, #12]\n"     \
+  "bne 1b\n"                \
+  "b 9f\n"
+#define QUADFX_MVE16_TAIL0 ""
+#define QUADFX_MVE16_TAIL2          \
+  "ldr lr, [r1]\n"                  \
+  "vmov r11, s16\n"                 \
+  "ldrd r11, r12, [r11, #32]\n"     \
+  "smlald r2, r3, r11, lr\n"        \
+  "smlald r4, r5, r12, lr\n"        \
+  "vmov r11, s24\n"                 \
+  "ldrd r11, r12, [r11, #32]\n"     \
+  "smlald r6, r7, r11, lr\n"        \
+  "smlald r8, r9, r12, lr\n"
+#define QUADFX_MVE16_CHUNK2                    \
+  "vldrh.u16 q0, [r1], #16\n"                  \
+  "vldrw.u32 q1, [q4, #32]!\n"                 \
+  "vmlaldava.s16 r2, r3, q0, q1\n"             \
+  "vldrw.u32 q1, [q5, #32]!\n"                 \
+  "vmlaldava.s16 r4, r5, q0, q1\n"             \
+  "vldrw.u32 q1, [q6, #32]!\n"                 \
+  "vmlaldava.s16 r6, r7, q0, q1\n"             \
+  "vldrw.u32 q1, [q7, #32]!\n"                 \
+  "vmlaldava.s16 r8, r9, q0, q1\n"
+#define QUADFX_MVE16_LAYER(TAIL)                                      \
+  "push {r7}\n"                                                       \
+  "ldm r2, {r6, r7, r8, r9, r10, r11, r12}\n"                         \
+  "push {r6, r7, r8, r9, r10, r11, r12}\n"                            \
+  "vldrw.u32 q4, [r11]\n"                                             \
+  "vldrw.u32 q5, [r11, #16]\n"                                        \
+  "vldrw.u32 q6, [r11, #32]\n"                                        \
+  "vldrw.u32 q7, [r11, #48]\n"                                        \
+  "sub r0, r0, #32\n"                                                 \
+  "vadd.i32 q4, q4, r0\n"                                             \
+  "vadd.i32 q5, q5, r0\n"                                             \
+  "vadd.i32 q6, q6, r0\n"                                             \
+  "vadd.i32 q7, q7, r0\n"                                             \
+  "mov r0, r6\n"                                                      \
+  "mov r10, r8\n"                                                     \
+  "1:\n"                                                              \
+  "ldr r11, [sp, #4]\n"                                               \
+  "ldm r0, {r2, r3, r4, r5, r6, r7, r8, r9}\n"                        \
+  "add r0, r0, r11\n"                                                 \
+  ".rept %c[pairs]\n" QUADFX_MVE16_CHUNK2 ".endr\n" TAIL              \
+  "subw r1, r1, %[xbytes]\n"                                          \
+  "movw r11, %[adv]\n"                                                \
+  "vadd.i32 q4, q4, r11\n"                                            \
+  "vadd.i32 q5, q5, r11\n"                                            \
+  "vadd.i32 q6, q6, r11\n"                                            \
+  "vadd.i32 q7, q7, r11\n"                                            \
+  QUADFX_MVE_REQUANT4                                                 \
+  QUADFX_MVE_PASS_END                                                 \
+  QUADFX_MVE_SCALAR4                                                  \
   "9:\n"                                                              \
   "add sp, sp, #28\n"                                                 \
   "pop {r7}\n"
 
-/// What the MVE int16 layer asm reads (the order is the asm's).
+// The int8 layer in one asm call (even chunk count, In % 4 == 0, the whole groups): one group
+// (4 rows) per pass, per chunk pair one activation vector and per row one byte gather of its 8
+// weights sign-extended to int16 (VLDRB.S16 [r0, qN], byte offsets q4 - q7 from the pass's
+// base r0), one VMLALDAVA, one ADD of r0: 10 instructions per 32 MACs (the int64 sum is exact
+// as the int16 one). Biases by one LDM, requantisation as the int16 layer's. Registers: w r0,
+// x r1, accumulators r2 - r9, requant r10, scratch r11, r12, lr; frame as Mve16Frame.
+#define QUADFX_MVE8_CHUNK2                     \
+  "vldrh.u16 q0, [r1], #16\n"                  \
+  "vldrb.s16 q1, [r0, q4]\n"                   \
+  "vmlaldava.s16 r2, r3, q0, q1\n"             \
+  "vldrb.s16 q1, [r0, q5]\n"                   \
+  "vmlaldava.s16 r4, r5, q0, q1\n"             \
+  "vldrb.s16 q1, [r0, q6]\n"                   \
+  "vmlaldava.s16 r6, r7, q0, q1\n"             \
+  "vldrb.s16 q1, [r0, q7]\n"                   \
+  "vmlaldava.s16 r8, r9, q0, q1\n"             \
+  "add r0, r0, #32\n"
+#define QUADFX_MVE8_LAYER                                             \
+  "push {r7}\n"                                                       \
+  "ldm r2, {r6, r7, r8, r9, r10, r11, r12}\n"                         \
+  "push {r6, r7, r8, r9, r10, r11, r12}\n"                            \
+  "vldrh.u16 q4, [r11]\n"                                             \
+  "vldrh.u16 q5, [r11, #16]\n"                                        \
+  "vldrh.u16 q6, [r11, #32]\n"                                        \
+  "vldrh.u16 q7, [r11, #48]\n"                                        \
+  "mov r10, r8\n"                                                     \
+  "1:\n"                                                              \
+  "ldrd r11, r12, [sp]\n"                                             \
+  "ldm r11, {r2, r3, r4, r5, r6, r7, r8, r9}\n"                       \
+  "add r11, r11, r12\n"                                               \
+  "str r11, [sp]\n"                                                   \
+  ".rept %c[pairs]\n" QUADFX_MVE8_CHUNK2 ".endr\n"                    \
+  "subw r1, r1, %[xbytes]\n"                                          \
+  QUADFX_MVE_REQUANT4                                                 \
+  QUADFX_MVE_PASS_END                                                 \
+  QUADFX_MVE_SCALAR4                                                  \
+  "9:\n"                                                              \
+  "add sp, sp, #28\n"                                                 \
+  "pop {r7}\n"
+
+/// What the MVE layer asm reads (the order is the asm's).
 struct alignas(8) Mve16Frame {
   const std::int64_t* bias;  // 4 int64 per pass, or a zero quad with stride 0
   std::int32_t bias_stride;  // bytes: 32, or 0
   const Requant* rq;
   q15_t* y;
   q15_t* y_end;              // y + 4 * passes (passes >= 1)
-  const std::uint16_t* offsets;  // 32 gather offsets (halfwords): rows 0 - 3 of a pass
+  const void* offsets;       // the gather offsets of rows 0 - 3 of a pass (Mve16Offsets / Mve8Offsets)
   std::int32_t pad;
 };
 
 alignas(8) inline constexpr std::int64_t kZeroBiasQuad[4] = {0, 0, 0, 0};
 
-/// Gather offsets of the 4 rows of a pass (two groups GS halfwords apart) over a chunk pair.
+/// int16 weights: the byte offsets of the 4 words each of rows 0 - 3 of a pass over a chunk
+/// pair (the two groups GS halfwords apart): row r%2 of its group at 8 (r%2) + {0, 4, 16, 20}.
 template <std::size_t GS>
 struct Mve16Offsets {
-  alignas(8) std::uint16_t v[32];
+  alignas(16) std::uint32_t v[16];
 };
 template <std::size_t GS>
 constexpr Mve16Offsets<GS> make_mve16_offsets() noexcept {
   Mve16Offsets<GS> o{};
+  constexpr std::uint32_t kWord[4] = {0, 4, 16, 20};
   for (int r = 0; r < 4; ++r) {
     for (int k = 0; k < 4; ++k) {
-      const std::size_t base = (r >= 2 ? GS : 0) + 4u * static_cast<std::size_t>(r % 2) + static_cast<std::size_t>(k);
-      o.v[8 * r + k] = static_cast<std::uint16_t>(base);
-      o.v[8 * r + 4 + k] = static_cast<std::uint16_t>(base + 8);
+      o.v[4 * r + k] = static_cast<std::uint32_t>((r >= 2 ? 2 * GS : 0) + 8u * static_cast<std::size_t>(r % 2)) + kWord[k];
     }
   }
   return o;
@@ -231,43 +277,82 @@ constexpr Mve16Offsets<GS> make_mve16_offsets() noexcept {
 template <std::size_t GS>
 inline constexpr Mve16Offsets<GS> kMve16Offsets = make_mve16_offsets<GS>();
 
+/// int8 weights: the byte offsets (16-bit lanes) of rows 0 - 3 of a group over a chunk pair.
+struct Mve8Offsets {
+  alignas(16) std::uint16_t v[32];
+};
+constexpr Mve8Offsets make_mve8_offsets() noexcept {
+  Mve8Offsets o{};
+  for (int r = 0; r < 4; ++r) {
+    for (int k = 0; k < 4; ++k) {
+      const int slot = PackTraits<std::int8_t>::slot(k);
+      o.v[8 * r + k] = static_cast<std::uint16_t>(4 * r + slot);
+      o.v[8 * r + 4 + k] = static_cast<std::uint16_t>(16 + 4 * r + slot);
+    }
+  }
+  return o;
+}
+inline constexpr Mve8Offsets kMve8Offsets = make_mve8_offsets();
+
+#define QUADFX_MVE_CLOBBERS                                                                                    \
+  "r3", "r4", "r5", "r6", "r8", "r9", "r10", "r11", "r12", "lr", "memory", "cc", "d0", "d1", "d2", "d3", "d4", \
+      "d5", "d6", "d7", "d8", "d9", "d10", "d11", "d12", "d13", "d14", "d15"
+
 template <int N, int T, std::size_t GS>
 __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w, const q15_t* x,
                                                           const Mve16Frame* f) noexcept {
   static_assert(N >= 2 && N % 2 == 0 && (T == 0 || T == 2), "mve16_rows: an even chunk count, In % 4 in {0, 2}");
-  static_assert(GS + 15 <= 65535 && 4 * GS <= 65535 + 32 * (N / 2), "mve16_rows: 16-bit offsets and advance");
+  static_assert(4 * GS + 8 <= 65535 && 16 * (N / 2) <= 4095, "mve16_rows: the advance and the x rewind as immediates");
   register const std::int16_t* pw __asm__("r0") = w;
   register const q15_t* px __asm__("r1") = x;
   register const Mve16Frame* pf __asm__("r2") = f;
-#define QUADFX_MVE16_OPERANDS                                                                                   \
-  : "+r"(pw), "+r"(px), "+r"(pf)                                                                                \
-  : [pairs] "i"(N / 2), [xbytes] "i"(16 * (N / 2)), [adv] "i"(4 * GS - 32 * (N / 2)), [gsbytes] "i"(2 * GS),    \
-    [slow] "i"(&requant_row_c)                                                                                  \
-  : "r3", "r4", "r5", "r6", "r8", "r9", "r10", "r11", "r12", "lr", "memory", "cc", "d0", "d1", "d2", "d3", "d4", \
-    "d5", "d6", "d7", "d8", "d9", "d10", "d11", "d12", "d13", "d14", "d15"
+#define QUADFX_MVE16_OPERANDS                                                        \
+  : "+r"(pw), "+r"(px), "+r"(pf)                                                     \
+  : [pairs] "i"(N / 2), [xbytes] "i"(16 * (N / 2)), [adv] "i"(2 * GS + 2 * T * 2), \
+    [slow] "i"(&requant_row_c)                                                       \
+  : QUADFX_MVE_CLOBBERS
   if constexpr (T == 0) __asm__ volatile(QUADFX_MVE16_LAYER(QUADFX_MVE16_TAIL0) QUADFX_MVE16_OPERANDS);
   else __asm__ volatile(QUADFX_MVE16_LAYER(QUADFX_MVE16_TAIL2) QUADFX_MVE16_OPERANDS);
 #undef QUADFX_MVE16_OPERANDS
+}
+
+template <int N>
+__attribute__((noinline, noclone)) inline void mve8_rows(const std::int8_t* w, const q15_t* x,
+                                                         const Mve16Frame* f) noexcept {
+  static_assert(N >= 2 && N % 2 == 0 && 16 * (N / 2) <= 4095, "mve8_rows: an even chunk count");
+  register const std::int8_t* pw __asm__("r0") = w;
+  register const q15_t* px __asm__("r1") = x;
+  register const Mve16Frame* pf __asm__("r2") = f;
+  __asm__ volatile(QUADFX_MVE8_LAYER
+                   : "+r"(pw), "+r"(px), "+r"(pf)
+                   : [pairs] "i"(N / 2), [xbytes] "i"(16 * (N / 2)), [slow] "i"(&requant_row_c)
+                   : QUADFX_MVE_CLOBBERS);
 }
 
 }  // namespace detail
 
 template <int In, int Out, typename WeightT>
 inline void Dense<In, Out, WeightT>::forward_mve(const Params& p, const q15_t* in, q15_t* out) noexcept {
+  constexpr int kPasses = Out / 4;
+  const bool has_bias = p.bias != nullptr;
   if constexpr (std::is_same_v<WeightT, std::int16_t> && kChunks >= 2 && kChunks % 2 == 0 &&
-                (kTail == 0 || kTail == 2) && Out >= 4 && kGroupStride + 15 <= 65535) {
+                (kTail == 0 || kTail == 2) && Out >= 4 && 4 * kGroupStride + 8 <= 65535) {
     if ((reinterpret_cast<std::uintptr_t>(in) & 3u) != 0) {  // the tail's ldr needs a word-aligned x
       forward_mve_unaligned(p, in, out);
       return;
     }
-    constexpr int kPasses = Out / 4;
-    const bool has_bias = p.bias != nullptr;
     const detail::Mve16Frame f{has_bias ? p.bias : detail::kZeroBiasQuad, has_bias ? 32 : 0, p.requant, out,
                                out + 4 * kPasses, detail::kMve16Offsets<kGroupStride>.v, 0};
     detail::mve16_rows<kChunks, kTail, kGroupStride>(p.weights, in, &f);
     if constexpr (Out % 4 != 0) dense16_from<-1>(p, in, out, 2 * kPasses);  // the last 1 - 3 rows: DSP asm
+  } else if constexpr (std::is_same_v<WeightT, std::int8_t> && kChunks >= 2 && kChunks % 2 == 0 && kTail == 0 &&
+                       Out >= 4) {
+    const detail::Mve16Frame f{has_bias ? p.bias : detail::kZeroBiasQuad, has_bias ? 32 : 0, p.requant, out,
+                               out + 4 * kPasses, detail::kMve8Offsets.v, 0};
+    detail::mve8_rows<kChunks>(p.weights, in, &f);
+    if constexpr (Out % 4 != 0) forward_mve_intrinsics(p, in, out, kPasses);  // the last group's 1 - 3 rows
   } else {
-    forward_mve_intrinsics(p, in, out);
+    forward_mve_intrinsics(p, in, out, 0);
   }
 }
 
@@ -279,7 +364,8 @@ inline void Dense<In, Out, WeightT>::forward_mve_unaligned(const Params& p, cons
 }
 
 template <int In, int Out, typename WeightT>
-inline void Dense<In, Out, WeightT>::forward_mve_intrinsics(const Params& p, const q15_t* in, q15_t* out) noexcept {
+inline void Dense<In, Out, WeightT>::forward_mve_intrinsics(const Params& p, const q15_t* in, q15_t* out,
+                                                             int first_pass) noexcept {
   // Rows per pass: two int16 groups, or one int8 group; 4 either way.
   constexpr int kGroupsPerPass = std::is_same_v<WeightT, std::int16_t> ? 2 : 1;
   constexpr int kPassRows = kGroupsPerPass * kRows;  // 4
@@ -293,7 +379,7 @@ inline void Dense<In, Out, WeightT>::forward_mve_intrinsics(const Params& p, con
     off1[r] = detail::mve_row_offsets<WeightT>(r, true);
   }
   constexpr int kPasses = (kGroups + kGroupsPerPass - 1) / kGroupsPerPass;
-  for (int pass = 0; pass < kPasses; ++pass) {
+  for (int pass = first_pass; pass < kPasses; ++pass) {
     const int g0 = pass * kGroupsPerPass;
     const int groups = (kGroups - g0 < kGroupsPerPass) ? kGroups - g0 : kGroupsPerPass;
     alignas(8) std::int64_t acc[kPassRows];
