@@ -57,9 +57,16 @@ struct AdaptiveTraits<fw::AdaptiveController<P, E, T>> {
 using Traits = AdaptiveTraits<app::AdaptiveBoardController>;
 
 // Instruction budgets of a policy tick (QEMU -icount) and of the stack the profile uses.
+#if QUADFX_KERNELS_MVE
+// Cortex-M55 (Helium): measured tick 61,070, estimator 19,016, policy 24,325.
+constexpr double kBudgetTick = 64000.0;
+constexpr double kBudgetEstimator = 20000.0;
+constexpr double kBudgetPolicy = 25500.0;
+#else
 constexpr double kBudgetTick = 110000.0;
 constexpr double kBudgetEstimator = 40000.0;
 constexpr double kBudgetPolicy = 54000.0;
+#endif
 constexpr std::uint32_t kBudgetStackBytes = 6800u;
 
 enum Stage { kRx, kSafety, kEstInput, kEstimator, kDecision, kObservation, kPolicy, kPd, kTx, kNum };
@@ -306,7 +313,11 @@ QFX_TEST(per_layer_breakdown_of_the_networks) {
   double total = 0.0;
   auto add = [&](const qfx_breakdown::DenseFigures& f) { total += f.fused; };  // as Model::forward calls them
   add(qfx_breakdown::dense_breakdown<pol::Layer0, kern::Act::Elu, 11>("policy layer 0"));
-  add(qfx_breakdown::dense_breakdown<pol::Layer1, kern::Act::Elu, 10>("policy layer 1"));
+  const qfx_breakdown::DenseFigures l1 = qfx_breakdown::dense_breakdown<pol::Layer1, kern::Act::Elu, 10>("policy layer 1");
+  add(l1);
+#if QUADFX_KERNELS_MVE
+  QFX_CHECK(l1.forward <= 0.35 * pol::Layer1::kMacs);  // Helium int16 256x128 (measured 0.315 per MAC)
+#endif
   add(qfx_breakdown::dense_breakdown<pol::Layer2, kern::Act::Elu, 11>("policy layer 2"));
   add(qfx_breakdown::dense_breakdown<pol::Layer3, kern::Act::None, 12>("policy layer 3"));
   hal::log_printf("  policy layers with their activations (forward_act) %.0f (the policy stage adds quantise/dequantise and calls)\n", total);

@@ -122,7 +122,7 @@ __attribute__((noinline)) void plain_c_dense_f32(const float* w, const float* x,
 }  // namespace
 
 template <typename B>
-void bench_dense(B& b, const char* name) {
+double bench_dense(B& b, const char* name) {
   using D = typename B::D;
   const auto p = b.params();
   const double dsp_instr = instructions_per_call([&] { D::forward(p, b.x, b.y); });
@@ -133,6 +133,7 @@ void bench_dense(B& b, const char* name) {
                           D::kIn, D::kOut, name, dsp_instr, dsp_instr / D::kMacs, port_instr,
                           port_instr / D::kMacs, same ? "" : "  MISMATCH");
   QFX_CHECK(same);
+  return dsp_instr / D::kMacs;
 }
 
 template <typename B>
@@ -170,8 +171,17 @@ QFX_TEST(bench) {
   QFX_CHECK(cal.detected);
   g_d16.init();
   g_d8.init();
-  bench_dense(g_d16, "int16 weights");
-  bench_dense(g_d8, "int8 weights");
+  const double d16_per_mac = bench_dense(g_d16, "int16 weights");
+  const double d8_per_mac = bench_dense(g_d8, "int8 weights");
+#if QUADFX_KERNELS_MVE
+  // Helium budgets per MAC (measured 0.379 on this full-range data, 0.315 at trained scale in
+  // target.profile_stages, whose rows take the vector requantisation; int8 0.342).
+  QFX_CHECK(d16_per_mac <= 0.40);
+  QFX_CHECK(d8_per_mac <= 0.40);
+#else
+  (void)d16_per_mac;
+  (void)d8_per_mac;
+#endif
   g_l16.init();
   g_l8.init();
   bench_lstm(g_l16, "int16 weights");
