@@ -237,7 +237,7 @@ std::string emit_model_header(const QuantModel& q, const ResolvedModel& m, const
 std::string emit_model_source(const QuantModel& q, const ResolvedModel& m, const EmitInputs& inputs) {
   const std::string& name = q.name;
   std::string o = banner(inputs.digests, inputs.comment);
-  o += "#include \"" + generated_include_path(name + ".hpp") + "\"\n\n";
+  o += "#include \"" + generated_include_path(name + ".hpp") + "\"\n\n#include \"quadfx/kernels/normalize.hpp\"\n\n";
   o += "namespace quadfx::weights::" + name + " {\n\nnamespace {\n\n";
   o += "static_assert(sizeof(kern::Requant) == 8, \"Requant layout differs from quadfx-codegen's: regenerate\");\n\n";
   auto emit_matrix = [&](const std::string& type, const std::string& prefix, const QuantMatrix& w, const std::vector<std::int64_t>* bias,
@@ -332,15 +332,12 @@ std::string emit_model_source(const QuantModel& q, const ResolvedModel& m, const
   else if (q.dense.size() == 1) o += "  (void)b;\n";
   o += "}\n\n";
 
-  o += "void Model::quantize_input(const float* raw, kern::q15_t* in) noexcept {\n";
-  if (count) o += "  std::uint32_t rails = 0;\n";
-  o += "  for (int i = 0; i < kInputSize; ++i) {\n"
-       "    float v = (raw[i] - kInputMean[i]) * kInputInvStd[i];\n"
-       "    if (kInputClip > 0.0f) v = v < -kInputClip ? -kInputClip : (v > kInputClip ? kInputClip : v);\n"
-       "    in[i] = InputQ::from_float(v);\n";
-  if (count) o += "    rails += (in[i] == 32767 || in[i] == -32768) ? 1u : 0u;\n";
-  o += "  }\n";
-  if (count) o += "  g_input_saturations = rails;\n";
+  o += "void Model::quantize_input(const float* raw, kern::q15_t* in) noexcept {\n"
+       "  kern::normalize_quantize<InputQ>(raw, kInputMean, kInputInvStd, kInputClip, kInputSize, in);\n";
+  if (count)
+    o += "  std::uint32_t rails = 0;\n"
+         "  for (int i = 0; i < kInputSize; ++i) rails += (in[i] == 32767 || in[i] == -32768) ? 1u : 0u;\n"
+         "  g_input_saturations = rails;\n";
   o += "}\n\n";
   if (count) o += "std::uint32_t Model::saturations() noexcept { return g_input_saturations + g_net_saturations; }\n\n";
   o += "void Model::dequantize_output(const kern::q15_t* out_q, float* out) noexcept {\n"

@@ -7,6 +7,7 @@
 #include "harness.hpp"
 #include "quadfx/kernels/dense.hpp"
 #include "quadfx/kernels/lstm.hpp"
+#include "quadfx/kernels/normalize.hpp"
 
 using namespace quadfx_golden;
 
@@ -48,7 +49,9 @@ std::uint32_t rnd() noexcept {
 }
 
 // forward() (DSP on the board) against forward_portable() on `trials` random inputs; mode 0
-// random, 1 all extremes (weights at the minimum, inputs -32768), 2 mixed extremes.
+// random, 1 all extremes (weights at the minimum, inputs -32768), 2 mixed extremes, 3 trained-
+// network scale (accumulators within int32, so the MVE asm's vector requantisation runs; shifts
+// from -2 on, so its scalar rows for a shift below 2 too).
 template <int In, int Out, typename W>
 int dsp_vs_portable(int trials, int mode) noexcept {
   using D = quadfx::kern::Dense<In, Out, W>;
@@ -62,15 +65,19 @@ int dsp_vs_portable(int trials, int mode) noexcept {
   for (int t = 0; t < trials; ++t) {
     for (std::size_t i = 0; i < D::kPackedWeights; ++i) {
       const int r = static_cast<int>(rnd());
-      packed[i] = static_cast<W>(mode == 1 ? wmin : (mode == 2 ? ((r & 1) ? wmin : -wmin - 1) : r));
+      packed[i] = static_cast<W>(mode == 1 ? wmin : (mode == 2 ? ((r & 1) ? wmin : -wmin - 1) : (mode == 3 ? r >> 23 : r)));
     }
     for (int i = 0; i < In; ++i) {
       const int r = static_cast<int>(rnd());
-      x[i] = static_cast<quadfx::kern::q15_t>(mode == 1 ? -32768 : (mode == 2 ? ((r & 2) ? -32768 : 32767) : r));
+      x[i] = static_cast<quadfx::kern::q15_t>(mode == 1 ? -32768 : (mode == 2 ? ((r & 2) ? -32768 : 32767) : (mode == 3 ? r >> 20 : r)));
     }
     for (int o = 0; o < Out; ++o) {
       bias[o] = static_cast<std::int64_t>(static_cast<std::int32_t>(rnd())) * (std::int64_t{1} << (rnd() % 31));  // up to 2^61
       rq[o] = {static_cast<std::int32_t>((1u << 30) | (rnd() >> 2)), static_cast<std::int32_t>(rnd() % 40) - 8};
+      if (mode == 3) {
+        bias[o] = static_cast<std::int32_t>(rnd()) >> 9;
+        rq[o].shift = static_cast<std::int32_t>(rnd() % 24) - 2;
+      }
     }
     const typename D::Params p{packed, (t % 4 == 3) ? nullptr : bias, rq};  // every fourth trial without bias
     D::forward(p, x, y0);
@@ -98,6 +105,10 @@ QFX_TEST(dsp_equals_portable_int16) {
   QFX_CHECK_EQ((dsp_vs_portable<66, 6, std::int16_t>(10, 0)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<1026, 4, std::int16_t>(2, 1)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<1026, 4, std::int16_t>(4, 2)), 0);
+  // trained-network scale (the vector requantisation of the MVE asm)
+  QFX_CHECK_EQ((dsp_vs_portable<256, 128, std::int16_t>(4, 3)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<58, 13, std::int16_t>(12, 3)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<64, 6, std::int16_t>(12, 3)), 0);
 }
 QFX_TEST(dsp_equals_portable_int8) {
   QFX_CHECK_EQ((dsp_vs_portable<256, 128, std::int8_t>(3, 0)), 0);
@@ -105,6 +116,54 @@ QFX_TEST(dsp_equals_portable_int8) {
   QFX_CHECK_EQ((dsp_vs_portable<6, 3, std::int8_t>(20, 0)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<1027, 5, std::int8_t>(2, 1)), 0);  // 4 blocks of 64 chunks + tail
   QFX_CHECK_EQ((dsp_vs_portable<1027, 5, std::int8_t>(4, 2)), 0);
+  // the MVE int8 asm's shapes (even chunk count, In % 4 = 0; Out % 4 = 1, 2: the last group by
+  // the intrinsics), full range and trained-network scale
+  QFX_CHECK_EQ((dsp_vs_portable<256, 128, std::int8_t>(4, 3)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<64, 13, std::int8_t>(12, 0)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<64, 13, std::int8_t>(12, 3)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<1024, 6, std::int8_t>(4, 1)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<1024, 6, std::int8_t>(4, 2)), 0);
+}
+
+// normalize_quantize (the MVE float path on the M55) against its scalar loop, with and without
+// the clip, on random values and on the edges: the rounding ties of InputQ, the rails, the clip
+// bounds, subnormals, infinities and NaN.
+QFX_TEST(normalize_quantize_equals_scalar) {
+  using Q = quadfx::kern::Q<3, 12>;
+  constexpr int kN = 58;  // 14 vectors and a scalar tail
+  static float raw[kN], mean[kN], inv_std[kN];
+  static quadfx::kern::q15_t y0[kN], y1[kN];
+  const float edges[] = {0.0f, -0.0f, 0.5f / 4096.0f, -0.5f / 4096.0f, 1.5f / 4096.0f, -1.5f / 4096.0f,
+                         32767.0f / 4096.0f, 32767.5f / 4096.0f, 7.9998f, -2.5f / 4096.0f, -8.0f, -8.0002f, 5.0f, -5.0f, 5.0000005f, -5.0000005f,
+                         1e-40f, -1e-40f, 1e30f, -1e30f, __builtin_inff(), -__builtin_inff(), __builtin_nanf("")};
+  constexpr int kEdges = static_cast<int>(sizeof edges / sizeof edges[0]);
+  constexpr float kClips[] = {5.0f, 0.0f};
+  int bad = 0;
+  for (int t = 0; t < 200; ++t) {
+    for (int i = 0; i < kN; ++i) {
+      const float u = static_cast<float>(static_cast<std::int32_t>(rnd())) * (1.0f / 2147483648.0f);  // [-1, 1)
+      mean[i] = (i % 7 == 0) ? 0.0f : u * 0.5f;
+      inv_std[i] = 0.1f + static_cast<float>(rnd() % 1000) * 0.1f;
+      raw[i] = u * 12.0f;
+      if (t % 2 == 1 && (rnd() % 2) == 0) {  // the normalised value is the edge itself
+        mean[i] = 0.0f;
+        inv_std[i] = 1.0f;
+        raw[i] = edges[rnd() % kEdges];
+      } else if (t % 4 == 2 && i % 3 == 0) {
+        raw[i] = edges[rnd() % kEdges];
+      }
+    }
+    for (const float clip : kClips) {
+      quadfx::kern::normalize_quantize<Q>(raw, mean, inv_std, clip, kN, y0);
+      quadfx::kern::normalize_quantize_scalar<Q>(raw, mean, inv_std, clip, 0, kN, y1);
+      for (int i = 0; i < kN; ++i) bad += y0[i] != y1[i];
+    }
+  }
+  QFX_CHECK_EQ(bad, 0);
+  quadfx::hal::log_printf("  normalize_quantize: %s\n", QUADFX_NORMALIZE_MVE ? "MVE float" : "scalar");
+#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 2)
+  QFX_CHECK(QUADFX_NORMALIZE_MVE == 1);
+#endif
 }
 
 namespace {

@@ -6,6 +6,8 @@
 // comment: seeded example estimator (random weights, seed 2), not a trained network
 #include "quadfx/weights/example_estimator.hpp"
 
+#include "quadfx/kernels/normalize.hpp"
+
 namespace quadfx::weights::example_estimator {
 
 namespace {
@@ -2293,11 +2295,7 @@ void Model::forward(const kern::q15_t* in, State& state, kern::q15_t* out) noexc
 }
 
 void Model::quantize_input(const float* raw, kern::q15_t* in) noexcept {
-  for (int i = 0; i < kInputSize; ++i) {
-    float v = (raw[i] - kInputMean[i]) * kInputInvStd[i];
-    if (kInputClip > 0.0f) v = v < -kInputClip ? -kInputClip : (v > kInputClip ? kInputClip : v);
-    in[i] = InputQ::from_float(v);
-  }
+  kern::normalize_quantize<InputQ>(raw, kInputMean, kInputInvStd, kInputClip, kInputSize, in);
 }
 
 void Model::dequantize_output(const kern::q15_t* out_q, float* out) noexcept {

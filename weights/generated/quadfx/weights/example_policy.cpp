@@ -6,6 +6,8 @@
 // comment: seeded example policy (random weights, seed 1), not a trained network
 #include "quadfx/weights/example_policy.hpp"
 
+#include "quadfx/kernels/normalize.hpp"
+
 namespace quadfx::weights::example_policy {
 
 namespace {
@@ -2627,11 +2629,7 @@ void Model::forward(const kern::q15_t* in, kern::q15_t* out) noexcept {
 }
 
 void Model::quantize_input(const float* raw, kern::q15_t* in) noexcept {
-  for (int i = 0; i < kInputSize; ++i) {
-    float v = (raw[i] - kInputMean[i]) * kInputInvStd[i];
-    if (kInputClip > 0.0f) v = v < -kInputClip ? -kInputClip : (v > kInputClip ? kInputClip : v);
-    in[i] = InputQ::from_float(v);
-  }
+  kern::normalize_quantize<InputQ>(raw, kInputMean, kInputInvStd, kInputClip, kInputSize, in);
 }
 
 void Model::dequantize_output(const kern::q15_t* out_q, float* out) noexcept {

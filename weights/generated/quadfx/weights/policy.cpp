@@ -6,6 +6,8 @@
 // comment: locomotion policy (PPO, residual over the reference gait, contact tanh), 11950 iterations, 73420800 samples; output = action before PolicyCore::apply (clip 3, scale 0.25 rad there)
 #include "quadfx/weights/policy.hpp"
 
+#include "quadfx/kernels/normalize.hpp"
+
 namespace quadfx::weights::policy {
 
 namespace {
@@ -3804,11 +3806,7 @@ void Model::forward(const kern::q15_t* in, kern::q15_t* out) noexcept {
 }
 
 void Model::quantize_input(const float* raw, kern::q15_t* in) noexcept {
-  for (int i = 0; i < kInputSize; ++i) {
-    float v = (raw[i] - kInputMean[i]) * kInputInvStd[i];
-    if (kInputClip > 0.0f) v = v < -kInputClip ? -kInputClip : (v > kInputClip ? kInputClip : v);
-    in[i] = InputQ::from_float(v);
-  }
+  kern::normalize_quantize<InputQ>(raw, kInputMean, kInputInvStd, kInputClip, kInputSize, in);
 }
 
 void Model::dequantize_output(const kern::q15_t* out_q, float* out) noexcept {
