@@ -58,10 +58,10 @@ using Traits = AdaptiveTraits<app::AdaptiveBoardController>;
 
 // Instruction budgets of a policy tick (QEMU -icount) and of the stack the profile uses.
 #if QUADFX_KERNELS_MVE
-// Cortex-M55 (Helium): measured tick 61,070, estimator 19,016, policy 24,325.
-constexpr double kBudgetTick = 64000.0;
-constexpr double kBudgetEstimator = 20000.0;
-constexpr double kBudgetPolicy = 25500.0;
+// Cortex-M55 (Helium): measured tick 56,400, estimator 16,239, policy 22,430.
+constexpr double kBudgetTick = 60000.0;
+constexpr double kBudgetEstimator = 17500.0;
+constexpr double kBudgetPolicy = 24000.0;
 #else
 constexpr double kBudgetTick = 110000.0;
 constexpr double kBudgetEstimator = 40000.0;

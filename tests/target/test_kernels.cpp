@@ -51,7 +51,9 @@ std::uint32_t rnd() noexcept {
 // forward() (DSP on the board) against forward_portable() on `trials` random inputs; mode 0
 // random, 1 all extremes (weights at the minimum, inputs -32768), 2 mixed extremes, 3 trained-
 // network scale (accumulators within int32, so the MVE asm's vector requantisation runs; shifts
-// from -2 on, so its scalar rows for a shift below 2 too).
+// from -2 on, so its scalar rows for a shift below 2 too), 4 full-range weights and inputs with
+// small biases (accumulators of 30 - 36 bits: the MVE asm's vector requantisation of 64-bit
+// accumulators, and its scalar rows where Y exceeds int32).
 template <int In, int Out, typename W>
 int dsp_vs_portable(int trials, int mode) noexcept {
   using D = quadfx::kern::Dense<In, Out, W>;
@@ -74,7 +76,7 @@ int dsp_vs_portable(int trials, int mode) noexcept {
     for (int o = 0; o < Out; ++o) {
       bias[o] = static_cast<std::int64_t>(static_cast<std::int32_t>(rnd())) * (std::int64_t{1} << (rnd() % 31));  // up to 2^61
       rq[o] = {static_cast<std::int32_t>((1u << 30) | (rnd() >> 2)), static_cast<std::int32_t>(rnd() % 40) - 8};
-      if (mode == 3) {
+      if (mode >= 3) {
         bias[o] = static_cast<std::int32_t>(rnd()) >> 9;
         rq[o].shift = static_cast<std::int32_t>(rnd() % 24) - 2;
       }
@@ -109,6 +111,9 @@ QFX_TEST(dsp_equals_portable_int16) {
   QFX_CHECK_EQ((dsp_vs_portable<256, 128, std::int16_t>(4, 3)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<58, 13, std::int16_t>(12, 3)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<64, 6, std::int16_t>(12, 3)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<64, 256, std::int16_t>(4, 4)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<256, 128, std::int16_t>(4, 4)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<58, 13, std::int16_t>(12, 4)), 0);
 }
 QFX_TEST(dsp_equals_portable_int8) {
   QFX_CHECK_EQ((dsp_vs_portable<256, 128, std::int8_t>(3, 0)), 0);
@@ -121,6 +126,7 @@ QFX_TEST(dsp_equals_portable_int8) {
   QFX_CHECK_EQ((dsp_vs_portable<256, 128, std::int8_t>(4, 3)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<64, 13, std::int8_t>(12, 0)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<64, 13, std::int8_t>(12, 3)), 0);
+  QFX_CHECK_EQ((dsp_vs_portable<1024, 6, std::int8_t>(8, 4)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<1024, 6, std::int8_t>(4, 1)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<1024, 6, std::int8_t>(4, 2)), 0);
 }

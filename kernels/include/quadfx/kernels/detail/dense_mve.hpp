@@ -107,7 +107,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "cmpeq r5, r4, asr #31\n"            \
   "cmpeq r7, r6, asr #31\n"            \
   "cmpeq r9, r8, asr #31\n"            \
-  "bne 40f\n"                          \
+  "bne 43f\n"                          \
   "vld20.32 {q2, q3}, [r10]\n"         \
   "vld21.32 {q2, q3}, [r10]!\n"        \
   "movs r11, #2\n"                     \
@@ -124,7 +124,48 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "vstrh.32 q0, [r2], #8\n"            \
   "42:\n"
 // The scalar rows of a pass (out of line; back to 42 with r2 = y after the 4 stores).
+// A 64-bit acc in some row: the same vector requantisation on Y = floor(acc * m / 2^32) =
+// hi * m + floor(lo * m / 2^32) (VMULH.U32 of lo, VMUL / VMULH.S32 of hi, the carry of the low
+// word by VPT + VADDT), taken when every Y fits int32 (the scalar rows' condition; otherwise
+// the scalar rows), then VRSHL by 1 - s (= the scalar rows' ASR s - 2, + 1, ASR 1) and VQMOVNB:
+// 35 instructions for 4 rows instead of about 68 (q7 kept on the stack meanwhile).
+#define QUADFX_MVE_WIDE4                                              \
+  "43:\n"                                                             \
+  "vld20.32 {q2, q3}, [r10]\n"                                        \
+  "vld21.32 {q2, q3}, [r10]!\n"                                       \
+  "movs r11, #2\n"                                                    \
+  "vminv.s32 r11, q3\n"                                               \
+  "cmp r11, #2\n"                                                     \
+  "blt 41f\n"                                                         \
+  "sub sp, sp, #16\n"                                                 \
+  "vstrw.32 q7, [sp]\n"                                               \
+  "vmov q0[2], q0[0], r2, r6\n"                                       \
+  "vmov q0[3], q0[1], r4, r8\n"                                       \
+  "vmov q1[2], q1[0], r3, r7\n"                                       \
+  "vmov q1[3], q1[1], r5, r9\n"                                       \
+  "vmulh.u32 q0, q0, q2\n"                                            \
+  "vmul.i32 q7, q1, q2\n"                                             \
+  "vmulh.s32 q1, q1, q2\n"                                            \
+  "vadd.i32 q2, q7, q0\n"                                             \
+  "movs r12, #1\n"                                                    \
+  "vpt.u32 hi, q7, q2\n"                                              \
+  "vaddt.i32 q1, q1, r12\n"                                           \
+  "vshr.s32 q0, q2, #31\n"                                            \
+  "vcmp.i32 ne, q1, q0\n"                                             \
+  "vmrs r11, p0\n"                                                    \
+  "vldrw.u32 q7, [sp]\n"                                              \
+  "add sp, sp, #16\n"                                                 \
+  "cmp r11, #0\n"                                                     \
+  "bne 41f\n"                                                         \
+  "vneg.s32 q3, q3\n"                                                 \
+  "vadd.i32 q3, q3, r12\n"                                            \
+  "vrshl.s32 q2, q2, q3\n"                                            \
+  "vqmovnb.s32 q0, q2\n"                                              \
+  "ldr r2, [sp, #12]\n"                                               \
+  "vstrh.32 q0, [r2], #8\n"                                           \
+  "b 42b\n"
 #define QUADFX_MVE_SCALAR4                                            \
+  QUADFX_MVE_WIDE4                                                    \
   "41:\n"                                                             \
   "sub r10, r10, #32\n"                                               \
   "40:\n"                                                             \
