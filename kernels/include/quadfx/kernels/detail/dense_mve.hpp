@@ -5,18 +5,21 @@
 // same for every target. One VMLALDAVA.S16 adds the 8 products of two int16 vectors to a
 // 64-bit accumulator (exact: 8 products of at most 2^30). The 8 weights of one row over two
 // consecutive chunks (inputs 8k .. 8k+7) are not contiguous in the packed layout, so they are
-// fetched with one gather load of constant offsets:
+// fetched with one gather load:
 //   int16 weights (2 rows per group, chunk c = 8 halfwords: row 0's 4, row 1's 4):
-//       row r, chunks 2k, 2k+1: halfwords 16k + {4r .. 4r+3, 8+4r .. 8+4r+3}  (VLDRH gather)
+//       row r, chunks 2k, 2k+1: the words at bytes 32k + 8r + {0, 4, 16, 20}; the layer asm
+//       gathers them from a vector of 4 addresses with writeback (VLDRW.U32 q, [qN, #32]!), the
+//       intrinsics by a halfword gather of constant offsets (VLDRH)
 //   int8 weights (4 rows per group, chunk c = 16 bytes: row r's word W0 W2 W1 W3 at 4r):
 //       row r, chunks 2k, 2k+1: bytes 32k + {4r, 4r+2, 4r+1, 4r+3, 16 + the same}, sign-
 //       extended to int16 by the gather (VLDRB.S16)
 // int16: two groups (4 rows) per pass share the activation vector: 1 + 4 x (gather, VMLALDAVA)
-// = 9 instructions per 32 MACs in the loop body; int8: one group (4 rows), the same count.
-// An odd last chunk loads 4 activations (the other lanes zero) and the same gathers (their
-// lanes 4..7 read the chunk's own weights again, multiplied by zero). The In % 4 tail inputs,
-// the accumulator start and the requantisation are shared with the DSP path (dense.hpp,
-// detail/dense_dsp.hpp).
+// = 9 instructions per 32 MACs in the asm's loop body; int8: one group (4 rows), one more for
+// the pointer. In the intrinsics, an odd last chunk loads 4 activations (the other lanes zero)
+// and the same gathers (their lanes 4..7 read the chunk's own weights again, multiplied by
+// zero). The In % 4 tail inputs and the accumulator start are shared with the DSP path
+// (dense.hpp, detail/dense_dsp.hpp); the asm layers requantise 4 rows per vector (below), the
+// DSP asm's scalar rows where that does not apply.
 #pragma once
 
 #if QUADFX_KERNELS_MVE
