@@ -58,7 +58,7 @@ using Traits = AdaptiveTraits<app::AdaptiveBoardController>;
 
 // Instruction budgets of a policy tick (QEMU -icount) and of the stack the profile uses.
 #if QUADFX_KERNELS_MVE
-// Cortex-M55 (Helium): measured tick 56,400, estimator 16,239, policy 22,430.
+// Cortex-M55 (Helium): measured tick 56,380, estimator 16,220, policy 22,430.
 constexpr double kBudgetTick = 60000.0;
 constexpr double kBudgetEstimator = 17500.0;
 constexpr double kBudgetPolicy = 24000.0;

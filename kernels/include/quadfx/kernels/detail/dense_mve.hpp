@@ -77,15 +77,37 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "add lr, lr, #1\n"                                      \
   "ssat lr, #16, lr, asr #1\n"                            \
   STORE ":\n"
-#define QUADFX_MVE16_ROW_SLOW(LO, HI, T0, T1, SLOW, WIDE, BACK, STORE) \
+// A row whose Y = floor(acc * m / 2^32) exceeds int32 (shift s >= 2): Y in T1:lr, the same
+// rounding shift in 64 bits (ASRL by s - 2, + 1 with carry, ASRL #1), then sat16 (SSAT when the
+// result fits int32, the rail of its sign otherwise); a shift below 2 calls requant_row_c.
+#define QUADFX_MVE16_ROW_SLOW(LO, HI, T0, T1, SLOW, WIDE, BACK, STORE, W64, SAT) \
   WIDE ":\n"                                                           \
   "push {" T0 ", " T1 "}\n"                                            \
   "umull " T0 ", lr, " LO ", r11\n"                                    \
   "movs " T1 ", #0\n"                                                  \
   "smlal lr, " T1 ", " HI ", r11\n"                                    \
   "cmp " T1 ", lr, asr #31\n"                                          \
+  "bne " W64 "f\n"                                                     \
   "pop {" T0 ", " T1 "}\n"                                             \
-  "beq " BACK "b\n"                                                    \
+  "b " BACK "b\n"                                                      \
+  W64 ":\n"                                                            \
+  "asrl lr, " T1 ", r12\n"                                             \
+  "adds lr, lr, #1\n"                                                  \
+  "adc " T1 ", " T1 ", #0\n"                                           \
+  "asrl lr, " T1 ", #1\n"                                              \
+  "cmp " T1 ", lr, asr #31\n"                                          \
+  "bne " SAT "f\n"                                                     \
+  "pop {" T0 ", " T1 "}\n"                                             \
+  "ssat lr, #16, lr\n"                                                 \
+  "b " STORE "b\n"                                                     \
+  SAT ":\n"                                                            \
+  "cmp " T1 ", #0\n"                                                   \
+  "pop {" T0 ", " T1 "}\n"                                             \
+  "ite ge\n"                                                           \
+  "mvnge lr, #0x80000000\n"                                            \
+  "movlt lr, #0x80000000\n"                                            \
+  "ssat lr, #16, lr\n"                                                 \
+  "b " STORE "b\n"                                                     \
   SLOW ":\n"                                                           \
   "push {r0, r1, r2, r3}\n"                                            \
   "mov r0, " LO "\n"                                                   \
@@ -183,10 +205,10 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   QUADFX_MVE16_ROW("r8", "r9", "53", "63", "73", "83")                \
   "strh lr, [r2], #2\n"                                               \
   "b 42b\n"                                                           \
-  QUADFX_MVE16_ROW_SLOW("r2", "r3", "r4", "r5", "50", "60", "70", "80") \
-  QUADFX_MVE16_ROW_SLOW("r4", "r5", "r6", "r7", "51", "61", "71", "81") \
-  QUADFX_MVE16_ROW_SLOW("r6", "r7", "r8", "r9", "52", "62", "72", "82") \
-  QUADFX_MVE16_ROW_SLOW("r8", "r9", "r6", "r7", "53", "63", "73", "83")
+  QUADFX_MVE16_ROW_SLOW("r2", "r3", "r4", "r5", "50", "60", "70", "80", "90", "94") \
+  QUADFX_MVE16_ROW_SLOW("r4", "r5", "r6", "r7", "51", "61", "71", "81", "91", "95") \
+  QUADFX_MVE16_ROW_SLOW("r6", "r7", "r8", "r9", "52", "62", "72", "82", "92", "96") \
+  QUADFX_MVE16_ROW_SLOW("r8", "r9", "r6", "r7", "53", "63", "73", "83", "93", "97")
 // End of a pass: y (r2) saved, back to 1 until y end.
 #define QUADFX_MVE_PASS_END \
   "ldr r11, [sp, #16]\n"    \
