@@ -29,7 +29,7 @@ else()
 endif()
 
 # PPO core: the only LibTorch translation units of the algorithm (LibTorch TUs compile slowly).
-add_library(quadfx_train_ppo STATIC src/ppo.cpp src/normalizer.cpp src/runner.cpp)
+add_library(quadfx_train_ppo STATIC src/ppo.cpp src/normalizer.cpp src/runner.cpp src/sharded_gradient.cpp)
 target_include_directories(quadfx_train_ppo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(quadfx_train_ppo PUBLIC torch quadfx_train_shards PRIVATE quadfx_warnings)
 # LibTorch headers are noisy under the project's warning set.
@@ -57,7 +57,7 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/recipe.json QUADFX_RECIPE_TEXT)
 configure_file(src/recipe_text.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/recipe_text.cpp @ONLY)
 
 # One LibTorch translation unit per sub-command, and what they share.
-add_executable(quadfx-train src/main.cpp src/trainer_common.cpp src/policy.cpp src/estimator.cpp src/eval.cpp
+add_executable(quadfx-train src/main.cpp src/trainer_common.cpp src/policy.cpp src/estimator.cpp src/eval.cpp src/estimator_data.cpp src/recipe_stages.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/recipe_text.cpp)
 target_link_libraries(quadfx-train PRIVATE quadfx_train_ppo quadfx_train_env quadfx_modelio CLI11::CLI11 ${CMAKE_DL_LIBS}
   nlohmann_json::nlohmann_json Threads::Threads)

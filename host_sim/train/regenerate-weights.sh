@@ -12,11 +12,13 @@
 #                  the committed ones live in weights/)
 #   GENERATED_DIR  quadfx-codegen output (default RUN_DIR/generated; committed: weights/generated)
 #   --smoke        CI version: a few iterations and tiny rollouts, starts from scratch
-#   --dry-run      print the policy stages' quadfx-train commands (recipe.json) and stop
-# The policy stages, their iterations and options are in recipe.json (next to this script);
-# each stage's 'until_env' environment variable there overrides where it ends (e.g.
-# QUADFX_STAGE1=350). Environment: QUADFX_ENVS (envs per iteration, default the recipe's),
-#              QUADFX_FALL_PENALTY (default 20: reward -P on a fall, {fall} in the recipe),
+#   --dry-run      print the policy stages' quadfx-train commands and stop (needs quadfx-train)
+# The policy stages, their iterations and options are in recipe.json (next to this script,
+# compiled into quadfx-train: `quadfx-train policy --list-stages`; each is run as
+# `quadfx-train policy --stage NAME`); each stage's 'until_env' environment variable there
+# overrides where it ends (e.g. QUADFX_STAGE1=350). Environment: QUADFX_ENVS (envs per
+# iteration, default the recipe's), QUADFX_FALL_PENALTY (reward -P on a fall, {fall} in the
+# recipe; default its "values"),
 #              QUADFX_CONTACT (tanh|binary, default tanh),
 #              QUADFX_TRAIN_LAUNCH (a launcher put before quadfx-train, e.g. "mpirun -np 2";
 #              quadfx-train then gets --mpi).
@@ -39,9 +41,8 @@ train=$bin/quadfx-train
 codegen=$bin/quadfx-codegen
 sim=$bin/quadfx-sim
 for exe in "$train" "$codegen" "$sim"; do
-  [[ -x $exe || $dry == 1 ]] || { echo "regenerate-weights: $exe not found or not executable (build it first)" >&2; exit 2; }
+  [[ -x $exe || ($dry == 1 && $exe != "$train") ]] || { echo "regenerate-weights: $exe not found or not executable (build it first)" >&2; exit 2; }
 done
-recipe=$here/recipe.json
 launch=()
 [[ -n ${QUADFX_TRAIN_LAUNCH:-} ]] && read -r -a launch <<< "$QUADFX_TRAIN_LAUNCH"
 
@@ -84,26 +85,25 @@ last_iteration() {  # last_iteration RUN_FOLDER: the last iteration in its progr
   awk -F, 'NR > 1 && $1 != "" { n = $1 + 1 } END { print n + 0 }' "$1/progress.csv"
 }
 if [[ $smoke == 0 ]]; then
-  # The stages of recipe.json, in order. ETA of the whole regeneration: the policy iterations
-  # left at the rate this invocation has measured (1.4 s per iteration, two cores, until a stage
-  # has run), plus the estimator and the sweep (72 and 17 min as measured: README).
-  mapfile -t stages < <(/usr/bin/env python3 "$here/recipe.py" "$recipe" stages)
-  read -r _ _ total total_env <<< "${stages[-1]}"
-  total=${!total_env:-$total}
+  # The stages of recipe.json, in order, each run by quadfx-train policy --stage (its options,
+  # its end iteration or its until_env variable, --resume when its folder has a checkpoint).
+  # ETA of the whole regeneration: the policy iterations left at the rate this invocation has
+  # measured (1.4 s per iteration, two cores, until a stage has run), plus the estimator and the
+  # sweep (72 and 17 min as measured: README).
+  mapfile -t stages < <("$train" policy --list-stages)
+  ((${#stages[@]})) || { echo "regenerate-weights: $train policy --list-stages listed no stage" >&2; exit 1; }
+  read -r _ _ total _ <<< "${stages[-1]}"
   after_policy_s=$(( (72 + 17) * 60 ))
   trained=0 k=0 prev=0
   for line in "${stages[@]}"; do
-    read -r name folder until until_env <<< "$line"
-    until=${!until_env:-$until}
+    read -r name folder until _ <<< "$line"
     k=$((k + 1))
-    mapfile -d '' args < <(/usr/bin/env python3 "$here/recipe.py" "$recipe" args "$name" run="$run" weights="$weights" \
-      generated="$gen" codegen="$codegen" fall="${QUADFX_FALL_PENALTY:-20}")
-    if [[ -n ${QUADFX_ENVS:-} ]]; then
-      for i in "${!args[@]}"; do [[ ${args[$i]} == --envs ]] && args[$((i + 1))]=$QUADFX_ENVS; done
-    fi
-    common=()
+    stage=(--stage "$name" --run-dir "$run" --value weights="$weights" --value generated="$gen" --value codegen="$codegen")
+    [[ -n ${QUADFX_FALL_PENALTY:-} ]] && stage+=(--value fall="$QUADFX_FALL_PENALTY")
+    [[ -n ${QUADFX_ENVS:-} ]] && stage+=(--envs "$QUADFX_ENVS")
+    stage+=(--contact "$contact")
     if [[ $dry == 1 ]]; then
-      echo "$name: quadfx-train policy --iterations $until ${args[*]} --contact $contact --out $run/$folder"
+      echo "$name: $("$train" policy "${stage[@]}" --dry-run)"
       prev=$until
       continue
     fi
@@ -116,7 +116,9 @@ if [[ $smoke == 0 ]]; then
     eta=$(awk "BEGIN { printf \"%d\", $left * $rate + $after_policy_s }")
     printf 'regenerate-weights: stage %d/%d %s (iterations %d - %d, from %d) | elapsed %d min | ETA %d min (%s s/iteration)\n' \
       "$k" "${#stages[@]}" "$name" "$prev" "$until" "$have" $((elapsed / 60)) $((eta / 60)) "$rate"
-    policy_stage "$run/$folder" "$until" "${args[@]}"
+    mpi=()
+    ((${#launch[@]})) && mpi=(--mpi)
+    "${launch[@]}" "$train" policy "${mpi[@]}" "${stage[@]}"
     now=$(last_iteration "$run/$folder")
     ((now > have)) && trained=$((trained + now - have))
     prev=$until
@@ -176,11 +178,21 @@ from_policy() {  # from_policy WHAT OUTPUT STAMP COMMAND...: COMMAND makes OUTPU
   echo "$policy_sum" > "$stamp"
 }
 
-# 2. Estimator.
+# 2. Estimator: resumed from its checkpoint when that was started from this policy, else from scratch.
+estimator_run() {
+  local resume=() mpi=()
+  if [[ -f $run/estimator/checkpoint.pt && "$(cat "$run/estimator.started.sha256" 2> /dev/null)" == "$policy_sum" ]]; then
+    resume=(--resume)
+  else
+    rm -rf "$run/estimator"
+    echo "$policy_sum" > "$run/estimator.started.sha256"
+  fi
+  ((${#launch[@]})) && mpi=(--mpi)
+  "${launch[@]}" "$train" estimator "${mpi[@]}" "${estimator_args[@]}" "${resume[@]}" --policy "$weights/policy.safetensors" \
+    --out "$run/estimator" --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+}
 estimator_step() {
-  from_policy estimator "$weights/estimator.safetensors" "$run/estimator.policy.sha256" \
-    "$train" estimator "${estimator_args[@]}" --policy "$weights/policy.safetensors" --out "$run/estimator" \
-    --export-dir "$weights" --codegen-out "$gen" --codegen "$codegen"
+  from_policy estimator "$weights/estimator.safetensors" "$run/estimator.policy.sha256" estimator_run
 }
 
 # 3. Decision table (CoM height from friction estimate and speed), derived by a sweep of the new

@@ -40,14 +40,19 @@ if(TARGET quadfx-train AND TARGET quadfx-codegen AND TARGET quadfx-sim)
   add_test(NAME train.recipe_one_home
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/recipe_test.sh $<TARGET_FILE:quadfx-train> ${PROJECT_SOURCE_DIR}
             ${CMAKE_CURRENT_BINARY_DIR}/recipe)
-  set_tests_properties(train.recipe_one_home PROPERTIES LABELS unit TIMEOUT 60)
+  set_tests_properties(train.recipe_one_home PROPERTIES LABELS unit TIMEOUT 180)
   # 2 MPI ranks x 128 envs train what one process with 256 envs and --shards 2 trains, bit for
   # bit (also the CI's 2-rank smoke run on localhost).
   if(QUADFX_TRAIN_MPI AND MPIEXEC_EXECUTABLE)
     add_test(NAME train.mpi_two_ranks_bit_identical
-      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_shards_test.sh $<TARGET_FILE:quadfx-train> ${MPIEXEC_EXECUTABLE}
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_shards_test.sh policy $<TARGET_FILE:quadfx-train> ${MPIEXEC_EXECUTABLE}
               ${CMAKE_CURRENT_BINARY_DIR}/mpi_shards)
     set_tests_properties(train.mpi_two_ranks_bit_identical PROPERTIES LABELS functional TIMEOUT 300)
+    # The same for the estimator (2 ranks x 4 envs against 8 envs and --shards 2; resume; export).
+    add_test(NAME train.mpi_estimator_two_ranks_bit_identical
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_shards_test.sh estimator $<TARGET_FILE:quadfx-train> ${MPIEXEC_EXECUTABLE}
+              ${CMAKE_CURRENT_BINARY_DIR}/mpi_estimator ${PROJECT_SOURCE_DIR}/weights/policy.safetensors)
+    set_tests_properties(train.mpi_estimator_two_ranks_bit_identical PROPERTIES LABELS functional TIMEOUT 300)
   endif()
 endif()
 

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <random>
 #include <tuple>
@@ -12,6 +13,8 @@
 #include "quadfx/codegen/spec.hpp"
 #include "quadfx/fw/observation.hpp"
 #include "quadfx/fw/policy_core.hpp"
+#include "estimator_data.hpp"
+#include "quadfx/train/sharded_gradient.hpp"
 #include "trainer_common.hpp"
 
 namespace quadfx::train {
@@ -35,75 +38,16 @@ TORCH_MODULE(EstimatorNet);
 
 constexpr double kMuOffset = 0.65, kMuScale = 0.6;  // mu = offset + scale * net
 
-struct EstimatorData {
-  torch::Tensor x;     // [E, T, kEstimatorInputSize] raw
-  torch::Tensor mu;    // [E, T]
-  torch::Tensor mask;  // [E, T] 1 where valid (before any fall)
-  torch::Tensor after_switch;  // [E, T] 1 within kSwitchWindowS of a floor switch (not the first floor)
-};
 
-/// The settling time the estimator targets ask of the estimate after a switch of floor: the validation
-/// error over the samples this long after a switch is printed beside the others.
-constexpr double kSwitchWindowS = 1.5;
-
-/// Floors of the rollouts: effective mu 0.05 .. 1.25, 75 % `multiply`; `low_share` of those
-/// `multiply` floors from the slippery end (0.05 .. 0.5, where the decision layer acts), the
-/// rest uniform. Each env switches floor at random times, `switch_every_s` apart on average
-/// (exponential gaps).
-EstimatorData collect_estimator_data(OnPolicyRunner& runner, LocomotionEnv& env, int steps, std::mt19937_64& rng,
-                                     float low_share, float switch_every_s) {
-  const int n = env.num_envs();
-  const int w = fw::kEstimatorInputSize;
-  std::vector<float> obs(static_cast<size_t>(n) * env.obs_dim()), cobs(static_cast<size_t>(n) * env.critic_obs_dim()),
-      rew(n), act(static_cast<size_t>(n) * env.act_dim());
-  std::vector<std::uint8_t> d(n), to(n);
-  std::uniform_real_distribution<float> U(0.0f, 1.0f);
-  auto pick_floor = [&](int i) {
-    const bool multiply = U(rng) < 0.75f;
-    const auto mode = multiply ? sim::CombineMode::Multiply : sim::CombineMode::Average;
-    const bool slippery = multiply && U(rng) < low_share;
-    const float lo = multiply ? 0.05f : 0.525f, hi = slippery ? 0.5f : 1.25f;
-    const float mu_eff = lo + (hi - lo) * U(rng);
-    env.set_floor(i, mode, LocomotionEnv::ground_mu_for_effective(mode, mu_eff));
-  };
-  for (int i = 0; i < n; ++i) pick_floor(i);
-  env.reset_all(obs.data(), cobs.data());
-  std::exponential_distribution<float> gap(1.0f / (switch_every_s * static_cast<float>(fw::Rates::kPolicyHz)));
-  std::vector<int> next_switch(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) next_switch[i] = 1 + static_cast<int>(gap(rng));
-  auto x = torch::zeros({n, steps, w});
-  auto mu = torch::zeros({n, steps});
-  auto mask = torch::ones({n, steps});
-  auto after_switch = torch::zeros({n, steps});
-  auto xa = x.accessor<float, 3>();
-  auto ma = mu.accessor<float, 2>();
-  auto ka = mask.accessor<float, 2>();
-  auto sa = after_switch.accessor<float, 2>();
-  const int window = static_cast<int>(kSwitchWindowS * fw::Rates::kPolicyHz);
-  std::vector<int> last_switch(static_cast<size_t>(n), -window - 1);
-  std::vector<bool> dead(n, false);
-  for (int t = 0; t < steps; ++t) {
-    for (int i = 0; i < n; ++i) {
-      const float* in = env.estimator_input(i);
-      for (int k = 0; k < w; ++k) xa[i][t][k] = in[k];
-      ma[i][t] = env.effective_mu(i);
-      if (dead[i]) ka[i][t] = 0.0f;
-      if (t - last_switch[i] <= window) sa[i][t] = 1.0f;
-    }
-    const auto o = torch::from_blob(obs.data(), {n, env.obs_dim()}).clone();
-    const auto a = runner.act_inference(o).contiguous();
-    std::copy(a.data_ptr<float>(), a.data_ptr<float>() + act.size(), act.begin());
-    env.step(act.data(), obs.data(), cobs.data(), rew.data(), d.data(), to.data());
-    for (int i = 0; i < n; ++i) {
-      if (d[i]) dead[i] = true;  // the env was reset: the rest of its stream is another episode
-      if (t >= next_switch[i]) {
-        pick_floor(i);
-        last_switch[i] = t + 1;  // sample t + 1 is the first on the new floor
-        next_switch[i] = t + 1 + static_cast<int>(gap(rng));
-      }
-    }
-  }
-  return {x, mu, mask, after_switch};
+/// The options a run's folder was started with (train_config.json), which a --resume must
+/// repeat (the rollouts are collected again from them); the checkpoint holds the network, the
+/// Adam state and the next epoch.
+json estimator_config(const EstimatorOptions& o) {
+  return {{"policy", o.policy_checkpoint}, {"envs", o.envs}, {"rounds", o.rollouts}, {"seconds", o.rollout_seconds},
+          {"hidden", o.hidden}, {"lr", o.lr}, {"low_mu_weight", o.low_mu_weight},
+          {"low_mu_share", o.low_mu_share}, {"switch_every", o.switch_every_s}, {"smooth_weight", o.smooth_weight},
+          {"seq_len", o.seq_len}, {"seed", o.seed}, {"level", o.level}, {"latency_max", o.latency_max_steps},
+          {"noise_prob", o.noise_prob}, {"shards", o.mpi ? -1 : o.shards}};  // not --epochs: a resume may extend the run
 }
 
 }  // namespace
@@ -112,6 +56,12 @@ int run_estimator(const EstimatorOptions& o) {
   try {
     set_compute_threads(o.torch_threads);
     torch::manual_seed(o.seed);
+    // The shards of the run: the MPI job's ranks, or --shards in this process (shards.hpp).
+    std::unique_ptr<ShardGroup> group;
+    if (const int rc = make_shard_group("estimator", o.mpi, o.shards, o.envs, group)) return rc;
+    const ShardGroup* G = group.get();
+    const bool root = !group || group->is_root();
+    if (!root && std::freopen("/dev/null", "w", stdout) == nullptr) return 1;  // rank 0 reports
     const fs::path ckpt(o.policy_checkpoint);
     if (!fs::exists(ckpt)) {
       std::fprintf(stderr, "quadfx-train estimator: policy checkpoint %s not found (run quadfx-train policy first)\n",
@@ -122,6 +72,19 @@ int run_estimator(const EstimatorOptions& o) {
       std::fprintf(stderr, "quadfx-train estimator: --hidden %d outside 1..64\n", o.hidden);
       return 2;
     }
+    const fs::path out(o.out), state_path = out / "checkpoint.pt", csv = out / "progress.csv";
+    if (o.resume != fs::exists(state_path)) {
+      std::fprintf(stderr, o.resume ? "quadfx-train estimator: --resume: no %s to continue (drop --resume)\n"
+                                    : "quadfx-train estimator: %s exists: pass --resume to continue it or choose another --out\n",
+                   state_path.string().c_str());
+      return 2;
+    }
+    const json cfg = estimator_config(o);
+    if (o.resume && read_train_config(out) != cfg) {
+      std::fprintf(stderr, "quadfx-train estimator: --resume: %s/train_config.json holds other options than this "
+                   "command's (%s): rerun with those\n", out.string().c_str(), read_train_config(out).dump().c_str());
+      return 2;
+    }
     PolicyOptions po;
     po.contact = o.contact;
     policy_shape(ckpt, po.hidden, po.contact);
@@ -129,7 +92,9 @@ int run_estimator(const EstimatorOptions& o) {
     const int steps = o.rollout_seconds * fw::Rates::kPolicyHz;
 
     LocomotionEnvConfig ec;
-    ec.num_envs = o.envs;
+    const int shard_envs = o.envs / (group ? group->shards() : 1);
+    ec.num_envs = group ? shard_envs * group->local_shards() : o.envs;  // this process's envs of the run's
+    ec.first_env = group ? shard_envs * group->first_local_shard() : 0;
     ec.threads = o.threads;
     ec.seed = o.seed + 4242;
     ec.contact = parse_contact(po.contact);
@@ -144,100 +109,215 @@ int run_estimator(const EstimatorOptions& o) {
     // closed loop a low CoM then held the estimate low on a grippy floor (measured: two of five
     // 0.2 -> 1.0 switches never settled).
     LocomotionEnv env(ec);
-    OnPolicyRunner runner(env, ppo_config(hidden, po), o.seed);
+    env.set_shards(G);
+    const ShardLayout L = shard_layout(env.num_envs(), G);
+    const bool sharded = L.shards > 1;
+    OnPolicyRunner runner(env, ppo_config(hidden, po), o.seed);  // the policy, for its actions only
     // A checkpoint also restores the curriculum level the policy reached; an export trained
     // through every level (the committed weights) has none: the requested level is used.
     if (is_export(ckpt)) env.set_level(static_cast<int>(command_curriculum().size()) - 1);
     load_policy(runner, ckpt);
     env.set_level(std::min(env.level(), o.level));
-    std::printf("quadfx-train estimator: policy %s (level %d), %d envs x %d rounds x %d steps\n",
-                ckpt.string().c_str(), env.level(), o.envs, o.rollouts, steps);
+    // Every process has read the run folder before the root writes to it.
+    if (group) group->sum(std::vector<std::vector<double>>(static_cast<size_t>(L.local_shards), {0.0}));
+    if (root) {
+      fs::create_directories(out);
+      write_json_atomic(out / "train_config.json", cfg);
+    }
+    std::printf("quadfx-train estimator: policy %s (level %d), %d envs x %d rounds x %d steps", ckpt.string().c_str(),
+                env.level(), o.envs, o.rollouts, steps);
+    if (group) std::printf(", %d shards (%s)", L.shards, o.mpi ? "one per MPI rank" : "in this process");
+    std::printf("\n");
 
     std::mt19937_64 rng(o.seed);
     std::vector<EstimatorData> rounds;
+    CollectTimes ct;
     const auto t0 = std::chrono::steady_clock::now();
-    for (int r = 0; r < o.rollouts + 1; ++r) rounds.push_back(collect_estimator_data(runner, env, steps, rng, o.low_mu_share,
-                                                                            o.switch_every_s));
+    for (int r = 0; r < o.rollouts + 1; ++r) {
+      rounds.push_back(collect_estimator_data(runner, env, L, steps, rng, o.low_mu_share, o.switch_every_s, ct));
+    }
     const double collect_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EstimatorData val = rounds.back();
     rounds.pop_back();
-    std::printf("collected %d x %d x %d samples in %.1f s\n", o.rollouts, o.envs, steps, collect_s);
+    const double round_samples = static_cast<double>(L.n_global) * steps;
+    std::printf("collected %d x %d x %d samples in %.1f s (%.0f samples/s; policy %.1f s, env steps %.1f s)\n",
+                o.rollouts, o.envs, steps, collect_s, round_samples * (o.rollouts + 1) / collect_s, ct.policy_s, ct.env_s);
 
-    // Input normalisation from the training data (valid samples).
+    // Input normalisation from the training data; the training rounds are normalised once.
     const int w = fw::kEstimatorInputSize;
-    auto all_x = torch::cat(std::vector<torch::Tensor>{rounds[0].x.reshape({-1, w})}, 0);
-    for (size_t r = 1; r < rounds.size(); ++r) all_x = torch::cat({all_x, rounds[r].x.reshape({-1, w})}, 0);
-    const auto in_mean = all_x.mean(0);
-    const auto in_std = all_x.std(0).clamp_min(1e-2);
+    const auto moments = input_moments(rounds, L, G);
+    const auto in_mean = moments.first;
+    const auto in_std = moments.second.clamp_min(1e-2);
     auto norm = [&](const torch::Tensor& x) { return ((x - in_mean) / in_std).clamp(-5.0, 5.0); };
+    for (EstimatorData& d : rounds) d.x = norm(d.x);
 
     EstimatorNet net(w, o.hidden);
     torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(o.lr));
+    int first_epoch = 0;
+    if (o.resume) {
+      torch::serialize::InputArchive ar, net_ar, opt_ar;
+      ar.load_from(state_path.string());
+      ar.read("net", net_ar);
+      ar.read("optimizer", opt_ar);
+      net->load(net_ar);
+      opt.load(opt_ar);
+      c10::IValue v;
+      ar.read("epoch", v);
+      first_epoch = static_cast<int>(v.toInt());
+      std::printf("resumed %s at epoch %d (the rollouts collected again)\n", state_path.string().c_str(), first_epoch);
+    }
+    auto save = [&](int next_epoch) {
+      torch::serialize::OutputArchive ar, net_ar, opt_ar;
+      net->save(net_ar);
+      opt.save(opt_ar);
+      ar.write("net", net_ar);
+      ar.write("optimizer", opt_ar);
+      ar.write("epoch", c10::IValue(static_cast<int64_t>(next_epoch)));
+      const std::string tmp = state_path.string() + ".tmp";
+      ar.save_to(tmp);
+      fs::rename(tmp, state_path);
+    };
     const int chunks = steps / o.seq_len;
     auto zero_state = [&](int b) {
       return std::make_tuple(torch::zeros({1, b, o.hidden}), torch::zeros({1, b, o.hidden}));
     };
+    // Rows of local shard l (all of them with one shard).
+    auto rows = [&](const torch::Tensor& t, int l) {
+      return sharded ? t.slice(0, static_cast<int64_t>(l) * L.shard_size, static_cast<int64_t>(l + 1) * L.shard_size) : t;
+    };
     auto evaluate = [&](const EstimatorData& d) {
       torch::NoGradGuard ng;
-      auto st = zero_state(o.envs);
-      auto [y, s2] = net->forward(norm(d.x), st);
-      (void)s2;
-      const auto mu_hat = kMuOffset + kMuScale * y;
-      const auto err = (mu_hat - d.mu).abs() * d.mask;
-      // after 2 s of each run
-      const auto late = d.mask.clone();
-      late.slice(1, 0, 2 * fw::Rates::kPolicyHz).zero_();
-      const auto switched = d.mask * d.after_switch;
-      return std::make_tuple((err.sum() / d.mask.sum()).item<double>(),
-                             ((err * late).sum() / late.sum().clamp_min(1.0)).item<double>(),
-                             ((err * switched).sum() / switched.sum().clamp_min(1.0)).item<double>());
+      std::vector<std::vector<double>> part(static_cast<size_t>(L.local_shards));
+      for (int l = 0; l < L.local_shards; ++l) {
+        auto [y, s2] = net->forward(norm(rows(d.x, l)), zero_state(sharded ? L.shard_size : L.n_local));
+        (void)s2;
+        const auto mask = rows(d.mask, l);
+        const auto err = (kMuOffset + kMuScale * y - rows(d.mu, l)).abs() * mask;
+        const auto late = mask.clone();  // after 2 s of each run
+        late.slice(1, 0, 2 * fw::Rates::kPolicyHz).zero_();
+        const auto switched = mask * rows(d.after_switch, l);
+        part[static_cast<size_t>(l)] = {err.sum().item<double>(),          mask.sum().item<double>(),
+                                        (err * late).sum().item<double>(), late.sum().item<double>(),
+                                        (err * switched).sum().item<double>(), switched.sum().item<double>()};
+      }
+      const std::vector<double> s = G ? G->sum(part) : part[0];
+      return std::make_tuple(s[0] / s[1], s[2] / std::max(1.0, s[3]), s[4] / std::max(1.0, s[5]));
     };
-    for (int epoch = 0; epoch < o.epochs; ++epoch) {
+    // Loss: squared error weighted by 1 + w at mu 0 .. 1 from mu 0.5 up (the decision layer acts on
+    // slippery floors; on grippy ones the friction is not observable anyway), plus the squared
+    // step-to-step change of the estimate on pairs of valid samples (the gait makes the input
+    // ripple, the friction under the robot does not). Both are means over the run's samples of
+    // the chunk: with shards, each shard's sums over the run's weights (`den`, `den_pairs`).
+    auto weights = [&](const torch::Tensor& mus, const torch::Tensor& ms) {
+      return ms * (1.0 + o.low_mu_weight * ((0.5 - mus) / 0.5).clamp(0.0, 1.0));
+    };
+    auto pairs = [](const torch::Tensor& ms) { return ms.slice(1, 1) * ms.slice(1, 0, -1); };
+    auto chunk = [&](const torch::Tensor& t, int c) { return t.slice(1, c * o.seq_len, (c + 1) * o.seq_len); };
+    // The run's weight sums per (round, chunk): data only, summed once.
+    std::vector<double> den;
+    if (sharded) {
+      std::vector<std::vector<double>> part(static_cast<size_t>(L.local_shards));
+      for (int l = 0; l < L.local_shards; ++l) {
+        for (const EstimatorData& d : rounds) {
+          for (int c = 0; c < chunks; ++c) {
+            const auto mus = chunk(rows(d.mu, l), c), ms = chunk(rows(d.mask, l), c);
+            part[static_cast<size_t>(l)].push_back(weights(mus, ms).sum().item<double>());
+            part[static_cast<size_t>(l)].push_back(pairs(ms).sum().item<double>());
+          }
+        }
+      }
+      den = G->sum(part);
+    }
+    ShardedGradient grad(net->parameters(), L.local_shards);
+    std::ofstream log;
+    if (root) log.open(csv, o.resume ? std::ios::app : std::ios::trunc);
+    if (root && !o.resume) log << "epoch,learning_rate,train_loss,val_mae,val_mae_after_2s,val_mae_after_switch,"
+                                  "learn_s,forward_s,backward_s,optimizer_s,samples_per_s\n";
+    using clock = std::chrono::steady_clock;
+    for (int epoch = first_epoch; epoch < o.epochs; ++epoch) {
+      const auto te = clock::now();
+      double forward_s = 0, backward_s = 0, optimizer_s = 0;
+      auto lap = [](clock::time_point& t) {
+        const auto now = clock::now();
+        const double s = std::chrono::duration<double>(now - t).count();
+        t = now;
+        return s;
+      };
       // Cosine decay from lr to lr / 10: the last epochs refine instead of jumping around.
       const double progress = o.epochs > 1 ? static_cast<double>(epoch) / (o.epochs - 1) : 1.0;
       const double lr_now = o.lr * (0.1 + 0.9 * 0.5 * (1.0 + std::cos(3.14159265358979 * progress)));
-      for (auto& group : opt.param_groups())
-        static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr_now);
-      double loss_sum = 0;
+      for (auto& group_opts : opt.param_groups())
+        static_cast<torch::optim::AdamOptions&>(group_opts.options()).lr(lr_now);
+      std::vector<std::vector<double>> loss_sum(static_cast<size_t>(L.local_shards), std::vector<double>(1, 0.0));
       int n_loss = 0;
-      for (const EstimatorData& d : rounds) {
-        auto st = zero_state(o.envs);
-        const auto xn = norm(d.x);
+      for (size_t r = 0; r < rounds.size(); ++r) {
+        const EstimatorData& d = rounds[r];
+        std::vector<std::tuple<torch::Tensor, torch::Tensor>> st(static_cast<size_t>(L.local_shards),
+                                                                 zero_state(sharded ? L.shard_size : L.n_local));
         for (int c = 0; c < chunks; ++c) {
-          const auto xs = xn.slice(1, c * o.seq_len, (c + 1) * o.seq_len);
-          const auto mus = d.mu.slice(1, c * o.seq_len, (c + 1) * o.seq_len);
-          const auto ys = (mus - kMuOffset) / kMuScale;
-          const auto ms = d.mask.slice(1, c * o.seq_len, (c + 1) * o.seq_len);
-          auto [y, st2] = net->forward(xs, st);
-          // Slippery floors weigh more (1 + w at mu 0, 1 from mu 0.5 up): the decision layer acts
-          // on them, and on grippy floors the friction is not observable anyway.
-          const auto wts = ms * (1.0 + o.low_mu_weight * ((0.5 - mus) / 0.5).clamp(0.0, 1.0));
-          auto loss = ((y - ys).pow(2) * wts).sum() / wts.sum().clamp_min(1.0);
-          if (o.smooth_weight > 0.0) {
-            // The estimate's step-to-step change, on pairs of valid samples: the gait cycle makes
-            // the input ripple, the friction under the robot does not.
+          auto t = clock::now();
+          for (int l = 0; l < L.local_shards; ++l) {
+            const auto mus = chunk(rows(d.mu, l), c), ms = chunk(rows(d.mask, l), c);
+            const auto ys = (mus - kMuOffset) / kMuScale;
+            auto [y, st2] = net->forward(chunk(rows(d.x, l), c), st[static_cast<size_t>(l)]);
+            const auto wts = weights(mus, ms);
             const auto dy = y.slice(1, 1) - y.slice(1, 0, -1);
-            const auto mp = ms.slice(1, 1) * ms.slice(1, 0, -1);
-            loss = loss + o.smooth_weight * (dy.pow(2) * mp).sum() / mp.sum().clamp_min(1.0);
+            const auto mp = pairs(ms);
+            torch::Tensor loss;
+            if (!sharded) {  // one shard: the chunk's own means (the arithmetic of a single process)
+              loss = ((y - ys).pow(2) * wts).sum() / wts.sum().clamp_min(1.0);
+              if (o.smooth_weight > 0.0) loss = loss + o.smooth_weight * (dy.pow(2) * mp).sum() / mp.sum().clamp_min(1.0);
+            } else {
+              const size_t k = 2 * (r * static_cast<size_t>(chunks) + static_cast<size_t>(c));
+              loss = ((y - ys).pow(2) * wts).sum() / std::max(1.0, den[k]);
+              if (o.smooth_weight > 0.0) {
+                loss = loss + o.smooth_weight * (dy.pow(2) * mp).sum() / std::max(1.0, den[k + 1]);
+              }
+            }
+            forward_s += lap(t);
+            opt.zero_grad();
+            loss.backward();
+            if (sharded) grad.keep(l);
+            st[static_cast<size_t>(l)] = std::make_tuple(std::get<0>(st2).detach(), std::get<1>(st2).detach());
+            loss_sum[static_cast<size_t>(l)][0] += loss.item<double>();
+            backward_s += lap(t);
           }
-          opt.zero_grad();
-          loss.backward();
+          if (sharded) grad.reduce(*G);  // the run's gradient: the shards' added in shard order
           torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);
           opt.step();
-          st = std::make_tuple(std::get<0>(st2).detach(), std::get<1>(st2).detach());
-          loss_sum += loss.item<double>();
+          optimizer_s += lap(t);
           ++n_loss;
         }
       }
-      if (epoch % 5 == 4 || epoch == o.epochs - 1) {
+      const double learn_s = std::chrono::duration<double>(clock::now() - te).count();
+      const double train_loss = (G ? G->sum(loss_sum)[0] : loss_sum[0][0]) / std::max(1, n_loss);
+      const double samples_per_s = round_samples * static_cast<double>(rounds.size()) / learn_s;
+      const bool report = epoch % 5 == 4 || epoch == o.epochs - 1;
+      std::string val_cols = ",,";
+      if (report) {
         const auto [mae, mae_late, mae_switch] = evaluate(val);
         std::printf("epoch %3d/%d | lr %.1e | train loss %.5f | validation |mu_hat - mu| %.4f (after 2 s: %.4f, "
-                    "1.5 s after a switch: %.4f)\n",
-                    epoch + 1, o.epochs, lr_now, loss_sum / std::max(1, n_loss), mae, mae_late, mae_switch);
+                    "1.5 s after a switch: %.4f) | learn %.1f s/epoch (forward %.1f, backward %.1f, optimizer %.1f), "
+                    "%.0f samples/s\n",
+                    epoch + 1, o.epochs, lr_now, train_loss, mae, mae_late, mae_switch, learn_s, forward_s, backward_s,
+                    optimizer_s, samples_per_s);
         std::fflush(stdout);
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "%.9g,%.9g,%.9g", mae, mae_late, mae_switch);
+        val_cols = buf;
+      }
+      if (root) {
+        char buf[256];
+        std::snprintf(buf, sizeof buf, "%d,%.9g,%.12g,%s,%.4f,%.4f,%.4f,%.4f,%.1f\n", epoch + 1, lr_now, train_loss,
+                      val_cols.c_str(), learn_s, forward_s, backward_s, optimizer_s, samples_per_s);
+        log << buf;
+        log.flush();
+        if ((epoch + 1) % o.checkpoint_every == 0 || epoch + 1 == o.epochs) save(epoch + 1);
       }
     }
+    if (root) log.close();
 
+    if (!root) return 0;  // rank 0 checks, exports and generates
     // Check against the estimator targets (measure_targets.py): trot 1.0 m/s, `multiply`, fixed floors
     // (mean estimate after 2 s) and a switch 1.0 -> 0.2 at 5 s (time to get within 0.1).
     {
@@ -323,7 +403,7 @@ int run_estimator(const EstimatorOptions& o) {
                                                   {"epochs", std::to_string(o.epochs)}};
     const std::string wname = o.name + ".safetensors", cname = o.name + ".calib.safetensors";
     cg::write_safetensors((dir / wname).string(), tensors, meta);
-    const int cal_seqs = std::min(16, o.envs), cal_len = std::min(steps, 200);
+    const int cal_seqs = std::min(16, L.shard_size), cal_len = std::min(steps, 200);
     cg::write_safetensors((dir / cname).string(),
                           {{"inputs", to_cg(val.x.slice(0, 0, cal_seqs).slice(1, 0, cal_len))}}, meta);
     cg::ModelSpec spec;

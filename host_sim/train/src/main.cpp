@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <map>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -13,6 +15,7 @@
 #include "quadfx/fw/policy_core.hpp"
 #include "quadfx/train/app.hpp"
 #include "quadfx/train/locomotion_env.hpp"
+#include "recipe_stages.hpp"
 #include "trainer_common.hpp"
 
 namespace {
@@ -96,6 +99,70 @@ const CLI::Validator kRewardWeight = reader_check(
       quadfx::train::apply_reward_weight(t, c);
     },
     "--reward-weight", "NAME=W");
+
+// quadfx-train policy --stage / --list-stages (recipe_stages.hpp).
+struct StageRequest {
+  std::string name;
+  bool list = false, dry_run = false;
+  std::string run_dir = "runs/regen";
+  std::vector<std::string> values;  // KEY=VALUE
+};
+
+// --list-stages: prints the stages, returns 0. --stage: fills `out` with the command line to
+// parse instead of argv (the stage's options, then argv's after `policy`) and returns -1; a bad
+// request is one line on stderr and 2.
+int expand_stage(const StageRequest& sr, const quadfx::train::PolicyOptions& po, int argc, char** argv,
+                 std::vector<std::string>& out) {
+  using namespace quadfx::train;
+  const std::string where = po.recipe.empty() ? std::string("recipe.json (compiled in)") : po.recipe;
+  try {
+    const RecipeStages r = recipe_stages(load_recipe(po.recipe), where);
+    if (sr.list) {
+      for (const RecipeStage& s : r.stages) std::printf("%s %s %d %s\n", s.name.c_str(), s.run.c_str(), stage_until(s), s.until_env.c_str());
+      return 0;
+    }
+    const RecipeStage* s = r.find(sr.name);
+    if (s == nullptr) {
+      std::fprintf(stderr, "quadfx-train policy: --stage %s: no such stage in %s; the stages: %s\n", sr.name.c_str(),
+                   where.c_str(), r.names().c_str());
+      return 2;
+    }
+    if (po.out != PolicyOptions{}.out) {
+      std::fprintf(stderr, "quadfx-train policy: --stage runs in <run-dir>/%s: give --run-dir, not --out\n", s->run.c_str());
+      return 2;
+    }
+    const std::string run = sr.run_dir;
+    std::map<std::string, std::string> values = r.values;
+    values["run"] = run;
+    values["weights"] = run + "/weights";
+    values["generated"] = run + "/generated";
+    values["codegen"] = codegen_exe(po.codegen_exe);
+    for (const std::string& kv : sr.values) {
+      const size_t eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0 || values.count(kv.substr(0, eq)) == 0) {
+        std::string keys;
+        for (const auto& v : values) keys += (keys.empty() ? "" : ", ") + v.first;
+        std::fprintf(stderr, "quadfx-train policy: --value '%s': not KEY=VALUE with KEY one of %s\n", kv.c_str(),
+                     keys.c_str());
+        return 2;
+      }
+      values[kv.substr(0, eq)] = kv.substr(eq + 1);
+    }
+    const std::string folder = run + "/" + s->run;
+    out = {argv[0], "policy"};
+    for (std::string& a : stage_args(r, *s, values)) out.push_back(std::move(a));
+    out.insert(out.end(), {"--iterations", std::to_string(stage_until(*s))});
+    if (std::filesystem::exists(folder + "/checkpoint.pt")) out.push_back("--resume");
+    out.insert(out.end(), {"--out", folder});
+    int k = 1;
+    while (k < argc && std::string(argv[k]) != "policy") ++k;
+    for (++k; k < argc; ++k) out.push_back(argv[k]);
+    return -1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quadfx-train policy: %s\n", e.what());
+    return 2;
+  }
+}
 
 }  // namespace
 
@@ -227,6 +294,20 @@ int main(int argc, char** argv) {
   pol->add_option("--calibration-samples", po.calibration_samples, "observations in the calibration set")
       ->check(range(16, 1000000))->capture_default_str();
   pol->add_option("--name", po.name, "model name (C++ identifier, file stem)")->capture_default_str();
+  // One stage of the recipe (its "policy" options, then the stage's, --iterations its `until`,
+  // --resume when its folder has a checkpoint); options given here replace the recipe's.
+  StageRequest sr;
+  pol->add_option("--stage", sr.name,
+                  "run this stage of the recipe (--list-stages) in <run-dir>/<its run folder>, with its options and "
+                  "iteration bound, resuming from the folder's checkpoint; other options given replace the stage's");
+  pol->add_flag("--list-stages", sr.list, "print the recipe's stages (name, run folder, until iteration, its variable)");
+  pol->add_option("--run-dir", sr.run_dir, "with --stage: the regeneration's folder ({run}; regenerate-weights.sh RUN_DIR)")
+      ->capture_default_str();
+  pol->add_option("--value", sr.values,
+                  "with --stage: KEY=VALUE for a {KEY} of the recipe's options (weights, generated: default "
+                  "<run-dir>/KEY; codegen: beside quadfx-train; fall and the recipe's \"values\"); repeatable")
+      ->take_all();
+  pol->add_flag("--dry-run", sr.dry_run, "with --stage: print the stage's quadfx-train command and stop");
 
   PolicyOptions xo;
   auto* exp = app.add_subcommand("export", "export a trained policy checkpoint (safetensors, spec, calibration) + codegen");
@@ -243,7 +324,19 @@ int main(int argc, char** argv) {
   auto* est = app.add_subcommand("estimator", "train the LSTM friction estimator on rollouts of the policy, then export + codegen");
   est->add_option("--policy", eo.policy_checkpoint, "policy checkpoint (checkpoint.pt) or export (policy.safetensors)")
       ->capture_default_str();
-  est->add_option("--out", eo.out, "run folder")->capture_default_str();
+  est->add_option("--out", eo.out, "run folder: checkpoint.pt, progress.csv, train_config.json, export/")
+      ->capture_default_str();
+  est->add_flag("--resume", eo.resume,
+                "continue from <out>/checkpoint.pt (same options; the rollouts are collected again, --epochs may grow)");
+  est->add_option("--checkpoint-every", eo.checkpoint_every, "epochs between checkpoints")
+      ->check(range(1, 100000))->capture_default_str();
+  est->add_flag("--mpi", eo.mpi,
+                "run as one rank of an MPI job (mpirun -np N / srun): --envs are the run's, split over the ranks; "
+                "rank 0 writes checkpoints, logs and the export");
+  est->add_option("--shards", eo.shards,
+                  "in one process, sum over the envs as N MPI ranks would (the same estimator as --mpi with N ranks, "
+                  "bit for bit); 1: the single-process sums")
+      ->check(range(1, 4096))->capture_default_str();
   est->add_option("--envs", eo.envs, "parallel robots per rollout round")->check(range(1, 4096))->capture_default_str();
   est->add_option("--rounds", eo.rollouts, "rollout rounds for training (one more is kept for validation)")
       ->check(range(1, 100))->capture_default_str();
@@ -334,6 +427,40 @@ int main(int argc, char** argv) {
   }
   if (ev->parsed()) return run_eval(vo);
   if (prb->parsed()) return probe(pr_envs, pr_steps, pr_std, pr_level, pr_threads, pr_seed, pr_vx, pr_mu);
+  if (pol->parsed() && (sr.list || !sr.name.empty())) {
+    // The stage's options go in front of the ones given (which win: every single-valued option
+    // takes the last value), then the command line is parsed again.
+    std::vector<std::string> stage_argv;
+    const int rc = expand_stage(sr, po, argc, argv, stage_argv);
+    if (rc >= 0) return rc;
+    if (sr.dry_run) {
+      std::string line = "quadfx-train";
+      for (size_t k = 1; k < stage_argv.size(); ++k) {  // without the request itself
+        const std::string& a = stage_argv[k];
+        if (a == "--dry-run") continue;
+        if (a == "--stage" || a == "--run-dir" || a == "--value") {
+          ++k;
+          continue;
+        }
+        if (a.rfind("--stage=", 0) == 0 || a.rfind("--run-dir=", 0) == 0 || a.rfind("--value=", 0) == 0) continue;
+        line += " " + a;
+      }
+      std::printf("%s\n", line.c_str());
+      return 0;
+    }
+    for (CLI::Option* opt : pol->get_options()) {
+      if (opt->get_multi_option_policy() == CLI::MultiOptionPolicy::Throw) opt->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+    }
+    std::vector<char*> args;
+    for (std::string& a : stage_argv) args.push_back(a.data());
+    po = PolicyOptions{};
+    try {
+      app.parse(static_cast<int>(args.size()), args.data());
+    } catch (const CLI::ParseError& e) {
+      const int rc2 = app.exit(e);
+      return rc2 == 0 ? 0 : 2;
+    }
+  }
   if (pol->parsed()) return run_policy(po);
   if (exp->parsed()) return export_policy_only(xo);
   if (est->parsed()) {

@@ -103,25 +103,8 @@ int run_policy(const PolicyOptions& o) {
     set_compute_threads(o.torch_threads);
     // The shards of the run: the MPI job's ranks, or --shards in this process (shards.hpp).
     std::unique_ptr<ShardGroup> group;
-    if (o.mpi) {
-      if (o.shards != 1) {
-        std::fprintf(stderr, "quadfx-train policy: --shards is for one process; with --mpi the ranks are the shards\n");
-        return 2;
-      }
-      group = mpi_shards();
-    } else if (launcher_world_size() > 1) {
-      std::fprintf(stderr, "quadfx-train policy: started as one of %d processes of a launcher (mpirun/srun): add --mpi\n",
-                   launcher_world_size());
-      return 2;
-    } else if (o.shards > 1) {
-      group = std::make_unique<LocalShards>(o.shards);
-    }
+    if (const int rc = make_shard_group("policy", o.mpi, o.shards, o.envs, group)) return rc;
     const int shards = group ? group->shards() : 1;
-    if (o.envs % shards != 0) {
-      std::fprintf(stderr, "quadfx-train policy: --envs %d do not split into %d equal shards (%s)\n", o.envs, shards,
-                   o.mpi ? "MPI ranks" : "--shards");
-      return 2;
-    }
     const bool root = !group || group->is_root();
     if (!root && std::freopen("/dev/null", "w", stdout) == nullptr) return 1;  // rank 0 reports
     const std::vector<int> hidden = parse_hidden(o.hidden);

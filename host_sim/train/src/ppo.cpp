@@ -1,4 +1,5 @@
 #include "quadfx/train/ppo.hpp"
+#include "quadfx/train/sharded_gradient.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -215,8 +216,6 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
   }
   const bool mirrored = cfg_.mirror_coef > 0.0f && !actor_frozen;
   const auto params = model_->parameters();
-  int64_t n_params = 0;
-  for (const auto& p : params) n_params += p.numel();
   // Parameters the loss reaches (the actor and its std not while it is frozen): the others keep
   // no gradient, as with one shard, so that the optimiser leaves them alone.
   std::vector<bool> trained;
@@ -224,10 +223,8 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
     const bool actor_part = item.key().rfind("actor.", 0) == 0 || item.key() == "log_std";
     trained.push_back(!(actor_frozen && actor_part));
   }
-  if (sharded) {
-    grad_buf_.assign(static_cast<size_t>(local * n_params), 0.0f);
-    grad_sum_.assign(static_cast<size_t>(n_params), 0.0f);
-  }
+  std::unique_ptr<ShardedGradient> grad;
+  if (sharded) grad = std::make_unique<ShardedGradient>(params, local);
 
   UpdateStats st;
   // Per local shard: value, surrogate, entropy, anchor, mirror loss sums (weighted by the
@@ -338,36 +335,11 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
         t = clock::now();
         optimizer_->zero_grad();
         if (loss.defined()) loss.backward();
-        if (sharded) {  // this shard's gradient, parameters in order, into its row
-          float* row = grad_buf_.data() + static_cast<int64_t>(l) * n_params;
-          for (const auto& p : params) {
-            if (p.grad().defined()) {
-              const auto g = p.grad().contiguous();
-              std::copy(g.data_ptr<float>(), g.data_ptr<float>() + g.numel(), row);
-            } else {
-              std::fill(row, row + p.numel(), 0.0f);
-            }
-            row += p.numel();
-          }
-        }
+        if (sharded) grad->keep(l);  // this shard's gradient
         st.backward_s += seconds_since(t);
       }
       t = clock::now();
-      if (sharded) {  // the run's gradient: the shards' gradients added in shard order
-        std::vector<const float*> rows;
-        for (int l = 0; l < local; ++l) rows.push_back(grad_buf_.data() + static_cast<int64_t>(l) * n_params);
-        shards_->sum_in_order(rows, n_params, grad_sum_.data());
-        const float* g = grad_sum_.data();
-        for (size_t k = 0; k < params.size(); ++k) {
-          auto p = params[k];
-          if (trained[k]) {
-            p.mutable_grad() = torch::from_blob(const_cast<float*>(g), p.sizes()).clone();
-          } else {
-            p.mutable_grad() = torch::Tensor();
-          }
-          g += p.numel();
-        }
-      }
+      if (sharded) grad->reduce(*shards_, trained);  // the run's gradient: the shards' added in shard order
       torch::nn::utils::clip_grad_norm_(model_->parameters(), cfg_.max_grad_norm);
       optimizer_->step();
       st.optimizer_s += seconds_since(t);

@@ -8,6 +8,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 
 #include "quadfx/train/ppo.hpp"
+#include "quadfx/train/sharded_gradient.hpp"
 
 namespace quadfx::train {
 namespace {
@@ -66,13 +67,9 @@ void OnPolicyRunner::learn(int until_iteration,
   const bool root = shards_ == nullptr || shards_->is_root();
   // Episodes finished this iteration: (policy step, return, length) in env order per step.
   std::vector<double> finished;
-  // A forward pass per local shard, on that shard's rows alone, as its MPI rank runs it: a GEMM's
-  // result for a row can depend on how many rows it is given.
+  // A forward pass per local shard, on that shard's rows alone, as its MPI rank runs it.
   auto by_shard = [&](const torch::Tensor& x, const std::function<torch::Tensor(const torch::Tensor&)>& f) {
-    if (L.local_shards == 1) return f(x);
-    std::vector<torch::Tensor> parts;
-    for (int l = 0; l < L.local_shards; ++l) parts.push_back(f(x.slice(0, l * L.shard_size, (l + 1) * L.shard_size)));
-    return torch::cat(parts, 0);
+    return per_shard_rows(L, x, f);
   };
   auto actor = [&](const torch::Tensor& x) { return ppo_.model()->action_mean(x); };
   auto critic = [&](const torch::Tensor& x) { return ppo_.model()->value(x).squeeze(-1); };

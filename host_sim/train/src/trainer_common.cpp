@@ -53,6 +53,29 @@ void set_compute_threads(int n) {
   if (void* f = dlsym(RTLD_DEFAULT, "openblas_set_num_threads")) reinterpret_cast<SetThreads>(f)(n);
 }
 
+int make_shard_group(const char* command, bool mpi, int shards, int envs, std::unique_ptr<ShardGroup>& group) {
+  if (mpi) {
+    if (shards != 1) {
+      std::fprintf(stderr, "quadfx-train %s: --shards is for one process; with --mpi the ranks are the shards\n", command);
+      return 2;
+    }
+    group = mpi_shards();
+  } else if (launcher_world_size() > 1) {
+    std::fprintf(stderr, "quadfx-train %s: started as one of %d processes of a launcher (mpirun/srun): add --mpi\n",
+                 command, launcher_world_size());
+    return 2;
+  } else if (shards > 1) {
+    group = std::make_unique<LocalShards>(shards);
+  }
+  const int n = group ? group->shards() : 1;
+  if (envs % n != 0) {
+    std::fprintf(stderr, "quadfx-train %s: --envs %d do not split into %d equal shards (%s)\n", command, envs, n,
+                 mpi ? "MPI ranks" : "--shards");
+    return 2;
+  }
+  return 0;
+}
+
 std::string codegen_exe(const std::string& given) {
   if (!given.empty()) return given;
   const std::string dir = sim::executable_dir();

@@ -36,6 +36,12 @@ LocomotionEnvConfig env_config(const PolicyOptions& o);
 /// The recipe's PPO hyper-parameters (its "ppo" object), with the options o gives in their place.
 PpoConfig ppo_config(const std::vector<int>& hidden, const PolicyOptions& o);
 
+/// The shards of a run (shards.hpp) into `group`: the MPI job's ranks (`mpi`), `shards` in
+/// this process (> 1), or none (one process, one shard: group stays empty). Returns 0, or 2
+/// after one line on stderr naming `command` when the request is refused: --shards with --mpi,
+/// a process of a launcher (mpirun/srun) without --mpi, `envs` that do not split into equal shards.
+int make_shard_group(const char* command, bool mpi, int shards, int envs, std::unique_ptr<ShardGroup>& group);
+
 // ---- the recipe (host_sim/train/recipe.json)
 /// The recipe compiled into this binary, byte for byte.
 extern const char* const kRecipeText;

@@ -87,7 +87,10 @@ struct EstimatorOptions {
   std::string codegen_exe;
   std::string name = "estimator";
   std::string contact = "tanh";
-  bool resume = false;
+  bool resume = false;         // continue <out>/checkpoint.pt (the rollouts are collected again)
+  bool mpi = false;            // one rank of an MPI job: the run's envs split over the ranks (shards.hpp)
+  int shards = 1;              // without MPI: reduce as this many ranks would
+  int checkpoint_every = 5;    // epochs between checkpoints
   int level = 2;              // command level of the rollouts (at most the policy's; 2: trot only, 0..2 m/s)
   int latency_max_steps = 2;  // rollout envs: actuation latency uniform in 0 .. this many physics steps
   float noise_prob = 0.5f;    // share of rollout envs with sensor noise (levels: CommandRanges)

@@ -161,7 +161,6 @@ class Ppo {
   double lr_;
   torch::Tensor mirror_obs_src_, mirror_obs_sign_, mirror_act_src_, mirror_act_sign_;
   const ShardGroup* shards_ = nullptr;
-  std::vector<float> grad_buf_, grad_sum_;  // [local shards x parameters], [parameters]
 };
 
 /// Progress of one iteration, handed to the runner's callback.
