@@ -260,19 +260,18 @@ int run_estimator(const EstimatorOptions& o) {
             const auto mus = chunk(rows(d.mu, l), c), ms = chunk(rows(d.mask, l), c);
             const auto ys = (mus - kMuOffset) / kMuScale;
             auto [y, st2] = net->forward(chunk(rows(d.x, l), c), st[static_cast<size_t>(l)]);
+            // The error term's graph before the smoothness term's: the order in which autograd
+            // adds y's gradient parts follows it (one shard: the single process's arithmetic).
             const auto wts = weights(mus, ms);
-            const auto dy = y.slice(1, 1) - y.slice(1, 0, -1);
-            const auto mp = pairs(ms);
-            torch::Tensor loss;
-            if (!sharded) {  // one shard: the chunk's own means (the arithmetic of a single process)
-              loss = ((y - ys).pow(2) * wts).sum() / wts.sum().clamp_min(1.0);
-              if (o.smooth_weight > 0.0) loss = loss + o.smooth_weight * (dy.pow(2) * mp).sum() / mp.sum().clamp_min(1.0);
-            } else {
-              const size_t k = 2 * (r * static_cast<size_t>(chunks) + static_cast<size_t>(c));
-              loss = ((y - ys).pow(2) * wts).sum() / std::max(1.0, den[k]);
-              if (o.smooth_weight > 0.0) {
-                loss = loss + o.smooth_weight * (dy.pow(2) * mp).sum() / std::max(1.0, den[k + 1]);
-              }
+            const size_t k = 2 * (r * static_cast<size_t>(chunks) + static_cast<size_t>(c));
+            auto loss = ((y - ys).pow(2) * wts).sum();
+            loss = sharded ? loss / std::max(1.0, den[k]) : loss / wts.sum().clamp_min(1.0);
+            if (o.smooth_weight > 0.0) {
+              const auto dy = y.slice(1, 1) - y.slice(1, 0, -1);
+              const auto mp = pairs(ms);
+              const auto smooth = (dy.pow(2) * mp).sum();
+              loss = loss + (sharded ? o.smooth_weight * smooth / std::max(1.0, den[k + 1])
+                                     : o.smooth_weight * smooth / mp.sum().clamp_min(1.0));
             }
             forward_s += lap(t);
             opt.zero_grad();
