@@ -5,8 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
-#include <map>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -99,70 +97,6 @@ const CLI::Validator kRewardWeight = reader_check(
       quadfx::train::apply_reward_weight(t, c);
     },
     "--reward-weight", "NAME=W");
-
-// quadfx-train policy --stage / --list-stages (recipe_stages.hpp).
-struct StageRequest {
-  std::string name;
-  bool list = false, dry_run = false;
-  std::string run_dir = "runs/regen";
-  std::vector<std::string> values;  // KEY=VALUE
-};
-
-// --list-stages: prints the stages, returns 0. --stage: fills `out` with the command line to
-// parse instead of argv (the stage's options, then argv's after `policy`) and returns -1; a bad
-// request is one line on stderr and 2.
-int expand_stage(const StageRequest& sr, const quadfx::train::PolicyOptions& po, int argc, char** argv,
-                 std::vector<std::string>& out) {
-  using namespace quadfx::train;
-  const std::string where = po.recipe.empty() ? std::string("recipe.json (compiled in)") : po.recipe;
-  try {
-    const RecipeStages r = recipe_stages(load_recipe(po.recipe), where);
-    if (sr.list) {
-      for (const RecipeStage& s : r.stages) std::printf("%s %s %d %s\n", s.name.c_str(), s.run.c_str(), stage_until(s), s.until_env.c_str());
-      return 0;
-    }
-    const RecipeStage* s = r.find(sr.name);
-    if (s == nullptr) {
-      std::fprintf(stderr, "quadfx-train policy: --stage %s: no such stage in %s; the stages: %s\n", sr.name.c_str(),
-                   where.c_str(), r.names().c_str());
-      return 2;
-    }
-    if (po.out != PolicyOptions{}.out) {
-      std::fprintf(stderr, "quadfx-train policy: --stage runs in <run-dir>/%s: give --run-dir, not --out\n", s->run.c_str());
-      return 2;
-    }
-    const std::string run = sr.run_dir;
-    std::map<std::string, std::string> values = r.values;
-    values["run"] = run;
-    values["weights"] = run + "/weights";
-    values["generated"] = run + "/generated";
-    values["codegen"] = codegen_exe(po.codegen_exe);
-    for (const std::string& kv : sr.values) {
-      const size_t eq = kv.find('=');
-      if (eq == std::string::npos || eq == 0 || values.count(kv.substr(0, eq)) == 0) {
-        std::string keys;
-        for (const auto& v : values) keys += (keys.empty() ? "" : ", ") + v.first;
-        std::fprintf(stderr, "quadfx-train policy: --value '%s': not KEY=VALUE with KEY one of %s\n", kv.c_str(),
-                     keys.c_str());
-        return 2;
-      }
-      values[kv.substr(0, eq)] = kv.substr(eq + 1);
-    }
-    const std::string folder = run + "/" + s->run;
-    out = {argv[0], "policy"};
-    for (std::string& a : stage_args(r, *s, values)) out.push_back(std::move(a));
-    out.insert(out.end(), {"--iterations", std::to_string(stage_until(*s))});
-    if (std::filesystem::exists(folder + "/checkpoint.pt")) out.push_back("--resume");
-    out.insert(out.end(), {"--out", folder});
-    int k = 1;
-    while (k < argc && std::string(argv[k]) != "policy") ++k;
-    for (++k; k < argc; ++k) out.push_back(argv[k]);
-    return -1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "quadfx-train policy: %s\n", e.what());
-    return 2;
-  }
-}
 
 }  // namespace
 
@@ -431,21 +365,18 @@ int main(int argc, char** argv) {
     // The stage's options go in front of the ones given (which win: every single-valued option
     // takes the last value), then the command line is parsed again.
     std::vector<std::string> stage_argv;
-    const int rc = expand_stage(sr, po, argc, argv, stage_argv);
+    nlohmann::json recipe_json;
+    try {
+      recipe_json = load_recipe(po.recipe);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "quadfx-train policy: %s\n", e.what());
+      return 2;
+    }
+    const int rc = expand_stage(sr, recipe_json, po.recipe.empty() ? "recipe.json (compiled in)" : po.recipe,
+                                po.out != PolicyOptions{}.out, codegen_exe(po.codegen_exe), argc, argv, stage_argv);
     if (rc >= 0) return rc;
-    if (sr.dry_run) {
-      std::string line = "quadfx-train";
-      for (size_t k = 1; k < stage_argv.size(); ++k) {  // without the request itself
-        const std::string& a = stage_argv[k];
-        if (a == "--dry-run") continue;
-        if (a == "--stage" || a == "--run-dir" || a == "--value") {
-          ++k;
-          continue;
-        }
-        if (a.rfind("--stage=", 0) == 0 || a.rfind("--run-dir=", 0) == 0 || a.rfind("--value=", 0) == 0) continue;
-        line += " " + a;
-      }
-      std::printf("%s\n", line.c_str());
+    if (sr.dry_run) {  // the command, without the request itself
+      std::printf("%s\n", stage_command_line(stage_argv).c_str());
       return 0;
     }
     for (CLI::Option* opt : pol->get_options()) {

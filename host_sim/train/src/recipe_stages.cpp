@@ -1,7 +1,9 @@
 #include "recipe_stages.hpp"
 
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <set>
 #include <stdexcept>
 
@@ -112,6 +114,74 @@ std::vector<std::string> stage_args(const RecipeStages& r, const RecipeStage& s,
     }
   }
   return out;
+}
+
+int expand_stage(const StageRequest& sr, const nlohmann::json& recipe, const std::string& where, bool out_given,
+                 const std::string& codegen, int argc, char** argv, std::vector<std::string>& out) {
+  try {
+    const RecipeStages r = recipe_stages(recipe, where);
+    if (sr.list) {
+      for (const RecipeStage& s : r.stages) {
+        std::printf("%s %s %d %s\n", s.name.c_str(), s.run.c_str(), stage_until(s), s.until_env.c_str());
+      }
+      return 0;
+    }
+    const RecipeStage* s = r.find(sr.name);
+    if (s == nullptr) {
+      std::fprintf(stderr, "quadfx-train policy: --stage %s: no such stage in %s; the stages: %s\n", sr.name.c_str(),
+                   where.c_str(), r.names().c_str());
+      return 2;
+    }
+    if (out_given) {
+      std::fprintf(stderr, "quadfx-train policy: --stage runs in <run-dir>/%s: give --run-dir, not --out\n", s->run.c_str());
+      return 2;
+    }
+    const std::string run = sr.run_dir;
+    std::map<std::string, std::string> values = r.values;
+    values["run"] = run;
+    values["weights"] = run + "/weights";
+    values["generated"] = run + "/generated";
+    values["codegen"] = codegen;
+    for (const std::string& kv : sr.values) {
+      const size_t eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0 || values.count(kv.substr(0, eq)) == 0) {
+        std::string keys;
+        for (const auto& v : values) keys += (keys.empty() ? "" : ", ") + v.first;
+        std::fprintf(stderr, "quadfx-train policy: --value '%s': not KEY=VALUE with KEY one of %s\n", kv.c_str(),
+                     keys.c_str());
+        return 2;
+      }
+      values[kv.substr(0, eq)] = kv.substr(eq + 1);
+    }
+    const std::string folder = run + "/" + s->run;
+    out = {argv[0], "policy"};
+    for (std::string& a : stage_args(r, *s, values)) out.push_back(std::move(a));
+    out.insert(out.end(), {"--iterations", std::to_string(stage_until(*s))});
+    if (std::filesystem::exists(folder + "/checkpoint.pt")) out.push_back("--resume");
+    out.insert(out.end(), {"--out", folder});
+    int k = 1;
+    while (k < argc && std::string(argv[k]) != "policy") ++k;
+    for (++k; k < argc; ++k) out.push_back(argv[k]);
+    return -1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quadfx-train policy: %s\n", e.what());
+    return 2;
+  }
+}
+
+std::string stage_command_line(const std::vector<std::string>& argv) {
+  std::string line = "quadfx-train";
+  for (size_t k = 1; k < argv.size(); ++k) {
+    const std::string& a = argv[k];
+    if (a == "--dry-run") continue;
+    if (a == "--stage" || a == "--run-dir" || a == "--value") {
+      ++k;
+      continue;
+    }
+    if (a.rfind("--stage=", 0) == 0 || a.rfind("--run-dir=", 0) == 0 || a.rfind("--value=", 0) == 0) continue;
+    line += " " + a;
+  }
+  return line;
 }
 
 }  // namespace quadfx::train

@@ -41,4 +41,24 @@ int stage_until(const RecipeStage& s);
 std::vector<std::string> stage_args(const RecipeStages& r, const RecipeStage& s,
                                     const std::map<std::string, std::string>& values);
 
+/// `quadfx-train policy --stage NAME` / `--list-stages` as given on the command line.
+struct StageRequest {
+  std::string name;
+  bool list = false, dry_run = false;
+  std::string run_dir = "runs/regen";
+  std::vector<std::string> values;  // KEY=VALUE
+};
+
+/// --list-stages: prints the stages of `recipe` (read from `where`), returns 0. --stage: fills
+/// `out` with the command line to parse instead of argv (argv[0], "policy", the stage's options,
+/// --iterations, --resume when its folder has a checkpoint, --out, then argv's after `policy`,
+/// which win) and returns -1. A bad request (unknown stage, --out given, a --value that is not
+/// KEY=VALUE of a known key, a malformed recipe) is one line on stderr and 2.
+int expand_stage(const StageRequest& request, const nlohmann::json& recipe, const std::string& where, bool out_given,
+                 const std::string& codegen, int argc, char** argv, std::vector<std::string>& out);
+
+/// "quadfx-train policy ..." from such a command line, without --stage, --run-dir, --value and
+/// --dry-run (what `--dry-run` prints).
+std::string stage_command_line(const std::vector<std::string>& argv);
+
 }  // namespace quadfx::train
