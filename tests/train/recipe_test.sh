@@ -48,8 +48,10 @@ for line, s in zip(lines, r["stages"]):
     if line != want:
         sys.exit(f"stage {s['name']}:\n  script: {line}\n  recipe: {want}")
 PY
-QUADFX_STAGE1=300 bash "$src/host_sim/train/regenerate-weights.sh" --dry-run "$bin" "$work/R" > "$work/moved.txt"
-head -1 "$work/moved.txt" | grep -q -- "--iterations 300 " || fail "QUADFX_STAGE1 did not move the first stage's end"
+QUADFX_STAGE1=300 "$train" policy --list-stages | head -1 | grep -qx "curriculum policy 300 QUADFX_STAGE1" ||
+  fail "QUADFX_STAGE1 did not move the first stage's end in --list-stages"
+QUADFX_STAGE1=300 "$train" policy --stage curriculum --dry-run | grep -q -- "--iterations 300 " ||
+  fail "QUADFX_STAGE1 did not move the first stage's end in --stage"
 
 # 3. --stage runs what it says: a recipe of two small stages in one folder; the first trains
 #    to its end with its options, the second resumes from the first's checkpoint with its own,
