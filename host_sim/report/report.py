@@ -15,6 +15,7 @@ are time series: the report runs those few cells itself (`--sim`, given by quadf
 import argparse
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -26,6 +27,19 @@ from figures import fig5, fig6, fig7, fig8  # noqa: E402
 from rows import FIXED_LOW, MODES, T7_MUS, LOW_MUS, Rows, fail, load_rows  # noqa: E402
 from tables import compare_tables, derive_table, headline, table5, table6, table7  # noqa: E402
 from verdicts import verdict_com, verdict_contact  # noqa: E402
+
+
+def shipped_iterations(repo):
+    """'N iterations' from the shipped policy's spec comment (the trainer writes it there)."""
+    path = os.path.join(repo, "weights", "policy.spec.json")
+    try:
+        with open(path) as fh:
+            m = re.search(r"(\d+) iterations", json.load(fh).get("comment", ""))
+    except (OSError, ValueError) as e:
+        fail(f"{path}: {e}")
+    if not m:
+        fail(f"{path}: the comment does not say how many iterations the policy trained")
+    return f"{int(m.group(1)):,} iterations"
 
 
 def main():
@@ -170,8 +184,8 @@ def main():
             "policies live in `weights/contact/<schedule>/seed<N>/`: one recipe and budget for both schedules "
             "(`host_sim/report/train-contact-policies.sh`: the first two stages of the shipped recipe, 725 "
             "iterations, 4.5 M samples, training seeds 1 and 2); a row says \"not trained yet\" until its folder "
-            "holds a policy.safetensors. The shipped policy (`weights/`, tanh, 9,225 iterations) is shown beside "
-            "them and left out of the verdict.", ""]
+            "holds a policy.safetensors. The shipped policy (`weights/`, tanh, "
+            f"{shipped_iterations(args.repo)}) is shown beside them and left out of the verdict.", ""]
     md = head + sections + derived_text + fig_text
     path = os.path.join(args.out, "README.md")
     with open(path + ".tmp", "w") as fh:

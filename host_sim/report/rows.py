@@ -16,7 +16,7 @@ LOW_MUS = (0.1, 0.2, 0.3)
 # Policies of Table 5, per schedule: the weights folders (relative to the repository), trained
 # with one recipe and budget for both schedules (host_sim/report/train-contact-policies.sh:
 # regenerate-weights.sh's first two stages, 725 iterations, seeds 1 and 2). The shipped policy
-# (weights/, tanh, 9,225 iterations of the full recipe) has a row of its own, outside the verdict.
+# (weights/, tanh, the full recipe) has a row of its own, outside the verdict.
 POLICY_SEEDS = {"tanh": ["weights/contact/tanh/seed1", "weights/contact/tanh/seed2"],
                 "binary": ["weights/contact/binary/seed1", "weights/contact/binary/seed2"]}
 SHIPPED_POLICY = "weights"

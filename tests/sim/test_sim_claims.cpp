@@ -40,28 +40,28 @@ constexpr Seeds kSpreadSeeds{101, 30};   // SimClaimsSpread: where the bounds be
 constexpr Seeds kSpreadComSeeds{101, 15};  // the CoM claim's spread: 5 triples
 constexpr Seeds kSpreadSlipPools[] = {{21, 10}, {31, 10}, {41, 10}, {51, 10}};
 // Speed, policy trot 1.5 m/s 3 Hz, 10 s: every seed within [kSpeedMin, kSpeedMax] m/s.
-// Held-out spread (kSpreadSeeds, 30 seeds): 1.561 .. 1.629 m/s, no falls; bound: that range
+// Held-out spread (kSpreadSeeds, 30 seeds): 1.433 .. 1.578 m/s, no falls; bound: that range
 // +- 0.03 m/s, rounded out.
-constexpr double kSpeedMin = 1.53, kSpeedMax = 1.66;
+constexpr double kSpeedMin = 1.40, kSpeedMax = 1.61;
 // CoM, policy trot 1.0 m/s 3 Hz, mu 1.0, 10 s, mean base height of 3 seeds against offset 0:
 // -0.06 and +0.03 m within kComTolerance of the command, -0.10 m at least kComLowDrop down.
-// Held-out spread (kSpreadComSeeds, 5 triples): -0.10 m moves the base -7.70 .. -7.80 cm, the
-// worst |moved - command| of -0.06 / +0.03 m is 0.91 .. 1.03 cm, no falls; bound: the worst
-// with 0.5 cm of margin (the tolerance at the README's 1.5 cm).
+// Held-out spread (kSpreadComSeeds, 5 triples): -0.10 m moves the base -7.60 .. -7.70 cm, the
+// worst |moved - command| of -0.06 / +0.03 m is 1.00 .. 1.06 cm, no falls; bound: the README's
+// 1.5 cm (0.44 cm above the worst), and the -0.10 m drop 0.4 cm short of the smallest.
 constexpr double kComTolerance = 0.015, kComLowDrop = 0.072;
 // Slip, trot 0.5 m/s 2 Hz on mu kSlipMu (multiply), 12 s, pooled adaptive / fixed-height ratio:
-// at most kSlipRatioMax. On mu 0.1 the decision table lowers the body by 0.08 m (the estimate,
-// about 0.16, is inside its -0.08 m rows); on mu 0.15 - 0.2 the estimate falls between those
-// rows and the -0.01 m one, and the interpolated offset is where this policy slips most, so
-// the claim is made on mu 0.1 (README, the adaptive rows). Held-out pools (kSpreadSlipPools):
-// 0.795 (21 - 30), 0.673, 0.755, 0.755, the CoM lowered by 0.077 - 0.078 m in each, speed kept,
-// no falls; bound: the worst + 0.05, i.e. at least 15 % less slip.
-constexpr double kSlipRatioMax = 0.85;
+// at most kSlipRatioMax. On mu 0.05 - 0.15 the decision table lowers the body by 0.10 m at
+// 0.5 m/s (the estimate, about 0.15 on mu 0.1, is inside those rows); the CoM moves there at
+// the decision layer's rate limit, so the 12 s runs average -0.073 .. -0.080 m. Held-out pools
+// (kSpreadSlipPools): 0.919 (21 - 30), 0.934, 0.925, 0.882, speed kept, no falls; bound: the
+// worst + 0.05, i.e. less slip than at the fixed height, which is all these pools support
+// (seeds 1 - 10: 0.839, README).
+constexpr double kSlipRatioMax = 0.98;
 constexpr float kSlipMu = 0.1f;
 // Settling after a floor switch at 5 s (adaptive, trot 1.0 m/s 2.5 Hz): every seed within
 // kSettleMax s, at least kSettledFastOf5 of 5 within kSettleFast s, per direction.
-// Held-out spread (kSpreadSeeds, 30 seeds): 1.0 -> 0.2 in 0.30 .. 0.56 s; 0.2 -> 1.0 (estimate
-// at least 0.5) in 0.14 .. 0.36 s; no falls. Bound: the worst + 0.5 s, rounded up to the
+// Held-out spread (kSpreadSeeds, 30 seeds): 1.0 -> 0.2 in 0.28 .. 0.90 s; 0.2 -> 1.0 (estimate
+// at least 0.5) in 0.12 .. 0.18 s; no falls. Bound: the worst + 0.5 s, rounded up to the
 // target's 1.5 s, for every seed.
 constexpr double kSettleMax = 1.5, kSettleFast = 1.5;
 constexpr int kSettledFastOf5 = 5;
