@@ -68,6 +68,7 @@ void EpisodeRecorder::add(const GroundTruth& gt, const fw::Commands& commands, c
   r.effective_mu = gt.effective_mu_under_base;
   r.friction_estimate = tel.friction_estimate;
   r.collisions = gt.num_collisions;
+  r.odometry_v_mps = tel.odometry_v_mps;
   for (int i = 0; i < fw::kNumLegs; ++i) {
     const auto iu = static_cast<std::size_t>(i);
     r.foot_phase[iu] = tel.foot_phase[iu];

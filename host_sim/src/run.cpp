@@ -268,7 +268,7 @@ std::string timeseries_csv(const RunResult& r) {
       out += foot;
     }
   }
-  out += '\n';
+  out += ",odometry_vx_mps,odometry_vy_mps\n";
   // std::to_chars with a format and a precision writes what printf writes in the "C" locale
   // ("%.4f", "%.6g"), without printf's format parsing: the same bytes, several times faster.
   char buf[64];
@@ -295,6 +295,7 @@ std::string timeseries_csv(const RunResult& r) {
     for (float v : t.normal_force_n) num(v);
     for (float v : t.normal_force_n) num(v > 1.0f ? 1 : 0);
     for (float v : t.stance_slip_cm) num(v);
+    for (float v : t.odometry_v_mps) num(v);
     out += '\n';
   }
   return out;

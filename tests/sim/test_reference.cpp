@@ -40,6 +40,35 @@ RunConfig trot_config() {
   return c;
 }
 
+// The leg odometry the controller reports (Telemetry::odometry_v_mps, the time series'
+// odometry_* columns) against the true base velocity, means over t > 2 s: on a floor where the
+// reference gait's feet hold, the two agree (measured within 0.006 m/s at 0.5, 1.0 and -0.5 m/s).
+TEST(ReferenceController, LegOdometryFollowsTheTrueVelocityWhereTheFeetHold) {
+  if (!has_reference_controller()) GTEST_SKIP() << "firmware reference controller not built";
+  for (const float vx : {0.5f, 1.0f, -0.5f}) {
+    RunConfig c = trot_config();
+    c.world.mu = 1.0f;
+    c.commands.vx_mps = vx;
+    c.commands.freq_hz = 2.0f;
+    const RunResult r = run_episode(c);
+    ASSERT_EQ(r.summary.falls, 0) << "vx " << vx;
+    double true_x = 0.0, true_y = 0.0, odo_x = 0.0, odo_y = 0.0;
+    int n = 0;
+    for (const TimeRecord& t : r.series) {
+      if (t.t_s <= 2.0) continue;
+      true_x += t.vel_yaw_mps[0];
+      true_y += t.vel_yaw_mps[1];
+      odo_x += t.odometry_v_mps[0];
+      odo_y += t.odometry_v_mps[1];
+      ++n;
+    }
+    ASSERT_GT(n, 0);
+    EXPECT_NEAR(odo_x / n, true_x / n, 0.02) << "vx " << vx;
+    EXPECT_NEAR(odo_y / n, true_y / n, 0.03) << "vx " << vx;
+    EXPECT_GT(std::fabs(odo_x / n), 0.8 * std::fabs(vx)) << "vx " << vx << ": odometry not recorded";
+  }
+}
+
 TEST(ReferenceController, LowFrictionPatchUnderTheRobotRaisesSlip) {
   if (!has_reference_controller()) GTEST_SKIP() << "firmware reference controller not built";
   RunConfig dry = trot_config();

@@ -104,6 +104,7 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
   telemetry_.foot_phase = reference_.clock().foot_phase();
   telemetry_.desired_contact = reference_.desired_contact();
   telemetry_.com_height_offset_m = commands.com_height_offset_m;
+  record_odometry();
   ++telemetry_.policy_steps;
 }
 
@@ -129,7 +130,13 @@ void PolicyCore::control_step(const Sensors& sensors, const Commands& commands,
   ++substeps_;
   telemetry_.foot_phase = reference_.clock().foot_phase();
   telemetry_.desired_contact = reference_.desired_contact();
+  record_odometry();
   compose(out);
+}
+
+void PolicyCore::record_odometry() noexcept {
+  const Vec3& v = reference_.state_estimator().estimate().v_yaw_mps;
+  telemetry_.odometry_v_mps = {v.x(), v.y()};
 }
 
 void PolicyCore::compose(Actuation& out) noexcept {

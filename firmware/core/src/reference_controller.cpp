@@ -361,6 +361,8 @@ void ReferenceController::step(const Sensors& sensors, const Commands& commands,
   telemetry_.desired_contact = gait_.desired_contact();
   telemetry_.com_height_offset_m = commands.com_height_offset_m;
   telemetry_.friction_estimate = 0.0f;
+  const Vec3& v_odo = gait_.state_estimator().estimate().v_yaw_mps;
+  telemetry_.odometry_v_mps = {v_odo.x(), v_odo.y()};
   telemetry_.policy_steps = steps_ / static_cast<std::uint32_t>(Rates::kDecimation);
 }
 

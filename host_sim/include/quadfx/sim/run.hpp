@@ -44,6 +44,7 @@ struct TimeRecord {
   fw::LegVec desired_contact{};
   fw::LegVec normal_force_n{};
   fw::LegVec stance_slip_cm{};  // net slide of the current stance so far, 0 in the air
+  std::array<float, 2> odometry_v_mps{};  // the controller's leg odometry (Telemetry)
 };
 
 struct RunResult {

@@ -113,6 +113,8 @@ class PolicyCore {
   PolicyConfig config_;
   ReferenceGait reference_;
   void compose(Actuation& out) noexcept;
+  /// Telemetry::odometry_v_mps from the reference gait's state estimate.
+  void record_odometry() noexcept;
   /// heading_error_ += (wz - psi_dot) dt, held within +-heading_error_max_rad.
   void integrate_heading(const Sensors& sensors, const Commands& raw, float dt_s) noexcept;
   /// `commands` with the shaped planar velocity in place of the caller's.
