@@ -52,6 +52,16 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   return vldrbq_gather_offset_s16(base, off);
 }
 
+// The 4 rows' multipliers and shifts (q2, q3) of a pass, and the scalar rows (41) when some
+// shift is below 2: shared by the 32-bit and the 64-bit vector requantisation.
+#define QUADFX_MVE_LOAD_PARAMS4  \
+  "vld20.32 {q2, q3}, [r10]\n"  \
+  "vld21.32 {q2, q3}, [r10]!\n" \
+  "movs r11, #2\n"              \
+  "vminv.s32 r11, q3\n"         \
+  "cmp r11, #2\n"               \
+  "blt 41f\n"
+
 // The int16 layer in one asm call, 4 rows (two packed groups) per pass, for layers with an even
 // chunk count and In % 4 in {0, 2}. Per pass: the 4 rows' int64 biases by one LDM (bias r0), per
 // chunk pair one activation vector (VLDRH post-increment) and per row one word gather from a
@@ -133,12 +143,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "cmpeq r7, r6, asr #31\n"            \
   "cmpeq r9, r8, asr #31\n"            \
   "bne 43f\n"                          \
-  "vld20.32 {q2, q3}, [r10]\n"         \
-  "vld21.32 {q2, q3}, [r10]!\n"        \
-  "movs r11, #2\n"                     \
-  "vminv.s32 r11, q3\n"                \
-  "cmp r11, #2\n"                      \
-  "blt 41f\n"                          \
+  QUADFX_MVE_LOAD_PARAMS4                \
   "vmov q0[2], q0[0], r2, r6\n"        \
   "vmov q0[3], q0[1], r4, r8\n"        \
   "vqdmulh.s32 q1, q0, q2\n"           \
@@ -156,12 +161,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 // 35 instructions for 4 rows instead of about 68 (q7 kept on the stack meanwhile).
 #define QUADFX_MVE_WIDE4                                              \
   "43:\n"                                                             \
-  "vld20.32 {q2, q3}, [r10]\n"                                        \
-  "vld21.32 {q2, q3}, [r10]!\n"                                       \
-  "movs r11, #2\n"                                                    \
-  "vminv.s32 r11, q3\n"                                               \
-  "cmp r11, #2\n"                                                     \
-  "blt 41f\n"                                                         \
+  QUADFX_MVE_LOAD_PARAMS4                                             \
   "sub sp, sp, #16\n"                                                 \
   "vstrw.32 q7, [sp]\n"                                               \
   "vmov q0[2], q0[0], r2, r6\n"                                       \
