@@ -1,6 +1,7 @@
 // The locomotion env: firmware observation, reward terms, friction sampling, resets.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -280,4 +281,33 @@ TEST(LocomotionEnv, StraightShareDrawsStraightLineCommands) {
   EXPECT_GE(moving_all, 48);  // only the zero-command share (0.1) stands still
   EXPECT_LE(none, 16);        // without it: only zero commands are straight
   EXPECT_GE(moving_none, 48);
+}
+
+// --vx-min: the lowest forward speed of every level's band; the other gaits keep their own
+// floor (other_gait_vx_min). Unset, the level's own band.
+TEST(LocomotionEnv, VxMinWidensTheBackwardBand) {
+  auto lowest = [](float vx_min, float* lowest_other) {
+    qt::LocomotionEnvConfig c = small(256, 13);
+    c.start_level = 4;  // band -1.0 .. 2.5
+    c.ranges.vx_min = vx_min;
+    c.ranges.zero_command_prob = 0.0f;
+    qt::LocomotionEnv env(c);
+    Rollout r(env);
+    env.reset_all(r.obs.data(), r.cobs.data());
+    float lo = 10.0f;
+    *lowest_other = 10.0f;
+    for (int i = 0; i < env.num_envs(); ++i) {
+      const fw::Commands& cmd = env.commands(i);
+      float& slot = cmd.gait == fw::Gait::Trot ? lo : *lowest_other;
+      slot = std::min(slot, cmd.vx_mps);
+    }
+    return lo;
+  };
+  float other_default = 0.0f, other_wide = 0.0f;
+  const float level = lowest(100.0f, &other_default);
+  const float wide = lowest(-1.5f, &other_wide);
+  EXPECT_GE(level, -1.0f);
+  EXPECT_LT(wide, -1.1f);   // ~70 trot draws in 256 envs: the lowest of them well below -1.0
+  EXPECT_GE(wide, -1.5f);
+  EXPECT_GE(other_wide, -0.3f);  // pronk, pace, bound: their own floor
 }

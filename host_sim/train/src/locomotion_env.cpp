@@ -130,7 +130,8 @@ void LocomotionEnv::sample_commands(Instance& e) {
     c.gait = others[std::uniform_int_distribution<int>(0, 2)(e.rng)];
   }
   const bool trot = c.gait == fw::Gait::Trot;
-  const float vx_min = trot ? L.vx_min : std::max(L.vx_min, R.other_gait_vx_min);
+  const float level_vx_min = R.vx_min > 10.0f ? L.vx_min : R.vx_min;
+  const float vx_min = trot ? level_vx_min : std::max(level_vx_min, R.other_gait_vx_min);
   const float vx_max = trot ? L.vx_max : std::min(L.vx_max, R.other_gait_vx_max);
   c.vx_mps = U(vx_min, vx_max);
   c.vy_mps = U(-L.vy_abs, L.vy_abs);

@@ -172,6 +172,9 @@ int main(int argc, char** argv) {
   pol->add_option("--com-cue", po.com_cue,
                   "probability that a command's CoM offset is the one for the env's friction (0: independent)")
       ->check(range(0.0, 1.0))->capture_default_str();
+  pol->add_option("--vx-min", po.vx_min,
+                  "lowest forward speed commanded at every level, every gait, m/s (default: the level's, -1.0 from level 4)")
+      ->check(range(-2.0, 0.0));
   pol->add_option("--other-gaits-vx-min", po.other_gait_vx_min, "pronk, pace, bound: lowest forward speed commanded, m/s (default -0.3)")
       ->check(range(-1.0, 3.0));
   pol->add_option("--other-gaits-vx-max", po.other_gait_vx_max, "pronk, pace, bound: highest forward speed commanded, m/s")

@@ -38,6 +38,7 @@ struct PolicyOptions {
   float trot_share = -1.0f;      // probability of trot at every level (< 0: the level's own)
   bool hold_level = false;       // no promotion or demotion: stay at the start level
   float com_cue = 0.0f;          // probability of the friction-matched CoM command (README)
+  float vx_min = 100.0f;              // > 10: the levels' own
   float other_gait_vx_min = -100.0f;  // < -10: CommandRanges' default
   float other_gait_vx_max = -1.0f;    // < 0: CommandRanges' defaults
   float other_gait_freq_min = -1.0f;

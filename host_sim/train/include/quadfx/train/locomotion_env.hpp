@@ -91,6 +91,10 @@ struct CommandRanges {
   // targets ask for only end episodes early (measured: 0.7 falls per 15 s episode at level 3
   // with the trot range), and the residual never sees the speeds it has to learn.
   float other_gait_vx_min = -0.3f, other_gait_vx_max = 1.8f;
+  // Lowest forward speed commanded at every level, every gait (the other gaits stay at or above
+  // other_gait_vx_min): a command band that ends at the -1.0 m/s the targets ask for leaves the
+  // edge itself rarely drawn. Above 10: the level's own.
+  float vx_min = 100.0f;
   float other_gait_freq_min = 2.0f;
   // Below this effective friction only trot is commanded (the targets of the other gaits are
   // on mu 1.0; the slippery floors are there for the decision layer, which trots). 0: any.
