@@ -311,3 +311,43 @@ TEST(LocomotionEnv, VxMinWidensTheBackwardBand) {
   EXPECT_GE(wide, -1.5f);
   EXPECT_GE(other_wide, -0.3f);  // pronk, pace, bound: their own floor
 }
+
+// The swing-height term: the reference gait (zero residual) lifts its swing feet along the
+// commanded apex, so it costs a small fraction of what feet that stayed down through their
+// swings would (sum_f (1 - C_f) z_target^2, the same schedule); a higher commanded apex that
+// the feet do not follow exactly costs more than that small share, never nothing.
+TEST(LocomotionEnv, SwingHeightTermFollowsTheCommandedApex) {
+  auto term = [](float apex_m, double* held_down) {
+    qt::LocomotionEnvConfig c = small(2);
+    c.stagger_episodes = false;
+    c.reward.weight.fill(0.0);
+    c.reward.weight[qt::kRewSwingHeight] = -1.0;
+    qt::LocomotionEnv env(c);
+    fw::Commands cmd;
+    cmd.vx_mps = 0.5f;
+    cmd.freq_hz = 2.5f;
+    cmd.swing_height_m = apex_m;
+    for (int i = 0; i < 2; ++i) {
+      env.set_fixed_commands(i, cmd);
+      env.set_floor(i, sim::CombineMode::Multiply, 1.0f);
+    }
+    Rollout r(env);
+    env.reset_all(r.obs.data(), r.cobs.data());
+    env.take_log();
+    for (int t = 0; t < 100; ++t) env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
+    // Feet held at z = 0: the schedule's mean of sum_f (1 - C_f) target^2, duty 0.5 and
+    // (1 - cos)^2 / 4 averaging 3/8 over the swing: 4 feet x 0.5 x 3/8 x apex^2.
+    *held_down = 4.0 * 0.5 * 0.375 * apex_m * apex_m;
+    for (const auto& kv : env.take_log()) {
+      if (kv.first == "rew_swing_height") return -kv.second;
+    }
+    return -1.0;
+  };
+  double held_low = 0.0, held_high = 0.0;
+  const double low = term(0.06, &held_low), high = term(0.12, &held_high);
+  std::printf("swing-height term, reference gait: apex 0.06 m %.2e (held down %.2e), 0.12 m %.2e (held down %.2e)\n",
+              low, held_low, high, held_high);
+  EXPECT_GT(low, 0.0);
+  EXPECT_LT(low, 0.25 * held_low);
+  EXPECT_LT(high, 0.25 * held_high);
+}

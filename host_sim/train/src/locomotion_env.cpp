@@ -285,6 +285,21 @@ void LocomotionEnv::measure_period(Instance& e, StepRecord& rec) {
     }
     e.contact_prev[f] = contact;
   }
+  {
+    // The swing foot's height (sphere bottom over the plane z = 0) against the commanded
+    // apex along the schedule's swing, 1 - C_f of this period's schedule.
+    const fw::ReferenceGait& ref = e.ctrl.core().reference();
+    const fw::LegVec& phase = ref.clock().foot_phase();
+    const fw::LegVec& c = ref.desired_contact();
+    const float duty = std::clamp(e.cmd.duty, 0.05f, 0.95f);
+    for (int f = 0; f < fw::kNumLegs; ++f) {
+      const size_t k = static_cast<size_t>(f);
+      const float s = std::clamp((phase[k] - duty) / (1.0f - duty), 0.0f, 1.0f);
+      const float target = e.cmd.swing_height_m * 0.5f * (1.0f - std::cos(2.0f * 3.14159265f * s));
+      const float z = gt.feet[k].pos_world_m[2] - robot.foot_radius_m;
+      rec.swing_height_sq += (1.0 - c[k]) * sq(z - target);
+    }
+  }
   for (int j = 0; j < fw::kNumJoints; ++j) {
     const auto& lim = robot.limits[static_cast<size_t>(j % fw::kJointsPerLeg)];
     rec.torque_sq += sq(gt.tau_nm[j] / lim.tau_max_nm);

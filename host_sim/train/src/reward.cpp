@@ -66,6 +66,10 @@ double stance_airborne(const StepRecord& r, const RewardConfig&, const fw::Robot
   return per_period(r.airborne, r);
 }
 
+double swing_height(const StepRecord& r, const RewardConfig&, const fw::RobotDescription&) {
+  return per_period(r.swing_height_sq, r);
+}
+
 double touchdown_deviation(const StepRecord& r, const RewardConfig&, const fw::RobotDescription&) {
   return r.touchdown_m;
 }
@@ -135,6 +139,7 @@ const std::array<RewardTermFn, kNumRewardTerms> kRewardTermFns{{
     reward::vertical_velocity,   reward::roll_pitch_rate, reward::foot_slip,       reward::collision,
     reward::joint_limit,         reward::joint_torque,   reward::joint_velocity,  reward::joint_acceleration,
     reward::action_rate,         reward::action_smoothness_2, reward::fall,    reward::heading,
+    reward::swing_height,
 }};
 
 StepReward reward_terms(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot) {

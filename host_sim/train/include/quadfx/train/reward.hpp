@@ -42,6 +42,7 @@ enum RewardTerm : int {
   kRewActionSmooth2,
   kRewFall,
   kRewHeading,
+  kRewSwingHeight,
   kNumRewardTerms
 };
 
@@ -93,6 +94,13 @@ inline constexpr std::array<RewardTermInfo, kNumRewardTerms> kRewardTerms{{
     // free there; the heading error integrates it away from the swing. quadfx-train policy
     // --reward-weight heading=W sets it.
     {"heading", RewardGroup::Tracking, 0.0},
+    // Not in Table 3 (weight 0 there): the swing foot's height against the commanded swing
+    // height, sum_f (1 - C_f) (z_f - h_swing (1 - cos 2 pi s) / 2)^2 over the control periods,
+    // s the swing's progress (walk-these-ways' foot clearance). Nothing else in the reward
+    // looks at the swing height a command asks for, and a foot that stays down through a
+    // whole swing costs only the saturated swing-force kernel: at 4 Hz the policy skips
+    // swings. quadfx-train policy --reward-weight swing_height=W sets it.
+    {"swing_height", RewardGroup::GaitExecution, 0.0},
 }};
 
 inline const char* reward_group_name(RewardGroup g) {

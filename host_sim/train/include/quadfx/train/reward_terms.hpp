@@ -30,6 +30,7 @@ struct StepRecord {
   double slip_sq = 0.0;            // |v_xy|^2 of the contact point, over (period, foot in contact)
   double touchdown_m = 0.0;        // |foot - commanded foothold|, over the touchdowns of the step
   double airborne = 0.0;           // C_f over (period, foot out of contact)
+  double swing_height_sq = 0.0;    // (1 - C_f) (z_f - z_target_f)^2, over (period, foot): reward.hpp
   double collisions = 0.0;         // thigh and calf ground contacts, over periods
   double joint_limit = 0.0;        // joints beyond the soft limits, over periods
   double torque_sq = 0.0;          // (tau / tau_max)^2, over (period, joint)
@@ -59,6 +60,7 @@ namespace reward {
 double planar_velocity(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double yaw_rate(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double heading(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
+double swing_height(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double com_height(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double body_pitch(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double swing_force(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
