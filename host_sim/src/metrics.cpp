@@ -122,19 +122,23 @@ void MetricsAccumulator::add(const MetricSample& s) noexcept {
     const bool contact = s.foot_normal_force_n[i] > cfg_.contact_force_threshold_n;
     const bool desired = s.desired_contact[i] > cfg_.desired_contact_threshold;
     if (desired && !c.desired_prev) {  // the schedule's touchdown
-      if (c.measured_s >= 0.0 && s.t_s - c.measured_s <= kTouchdownEarlyS) {
+      if (c.last_rise_s >= 0.0) c.period_s = s.t_s - c.last_rise_s;
+      c.last_rise_s = s.t_s;
+      if (c.measured_s >= 0.0 && s.t_s - c.measured_s <= c.pairing_window_s()) {
         add_touchdown_lag(c.measured_s - s.t_s, in_window);  // landed early
         c.scheduled_s = -1.0;
       } else {
-        c.scheduled_s = s.t_s;
+        c.scheduled_s = s.t_s;  // a scheduled touchdown still unpaired is dropped
       }
       c.measured_s = -1.0;
     }
     if (contact && !c.contact_prev && c.air_s >= kTouchdownMinAirS) {  // a measured touchdown
-      if (c.scheduled_s >= 0.0) {
+      if (c.scheduled_s >= 0.0 && s.t_s - c.scheduled_s <= c.pairing_window_s()) {
         add_touchdown_lag(s.t_s - c.scheduled_s, in_window);
         c.scheduled_s = -1.0;
       } else {
+        // Nearer the next scheduled touchdown than the unpaired one: early for the next.
+        c.scheduled_s = -1.0;
         c.measured_s = s.t_s;
       }
     }
@@ -157,6 +161,8 @@ void MetricsAccumulator::add_touchdown_lag(double lag_s, bool in_window) noexcep
   touchdown_lag_ms_.add(ms);
   const int bin = static_cast<int>(std::floor(ms)) - kLagBinMin;
   ++lag_hist_[static_cast<std::size_t>(std::clamp(bin, 0, kLagBins - 1))];
+  const int abs_bin = static_cast<int>(std::floor(std::fabs(ms)));
+  ++abs_lag_hist_[static_cast<std::size_t>(std::clamp(abs_bin, 0, kLagBins - 1))];
 }
 
 Summary MetricsAccumulator::summary() const noexcept {
@@ -188,14 +194,16 @@ Summary MetricsAccumulator::summary() const noexcept {
   out.touchdown_lag_mean_ms = touchdown_lag_ms_.mean();
   if (out.touchdowns > 0) {  // the upper edge of the bin that holds the 95th percentile
     const auto need = static_cast<std::uint64_t>(std::ceil(0.95 * static_cast<double>(out.touchdowns)));
-    std::uint64_t seen = 0;
-    for (int b = 0; b < kLagBins; ++b) {
-      seen += lag_hist_[static_cast<std::size_t>(b)];
-      if (seen >= need) {
-        out.touchdown_lag_p95_ms = static_cast<double>(b + kLagBinMin + 1);
-        break;
+    auto p95_edge = [need](const std::array<std::uint32_t, kLagBins>& hist, int bin_min) {
+      std::uint64_t seen = 0;
+      for (int b = 0; b < kLagBins; ++b) {
+        seen += hist[static_cast<std::size_t>(b)];
+        if (seen >= need) return static_cast<double>(b + bin_min + 1);
       }
-    }
+      return static_cast<double>(kLagBins + bin_min);
+    };
+    out.touchdown_lag_p95_ms = p95_edge(lag_hist_, kLagBinMin);
+    out.touchdown_lag_abs_p95_ms = p95_edge(abs_lag_hist_, 0);
   }
   out.falls = falls_;
   out.first_fall_s = first_fall_s_;
@@ -243,6 +251,8 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
     p.window_reached = p.window_reached && s.window_reached;
     p.touchdowns += s.touchdowns;
     p.touchdown_lag_p95_ms = i == 0 ? s.touchdown_lag_p95_ms : std::max(p.touchdown_lag_p95_ms, s.touchdown_lag_p95_ms);
+    p.touchdown_lag_abs_p95_ms =
+        i == 0 ? s.touchdown_lag_abs_p95_ms : std::max(p.touchdown_lag_abs_p95_ms, s.touchdown_lag_abs_p95_ms);
     p.falls += s.falls;
     if (s.first_fall_s >= 0.0 && (p.first_fall_s < 0.0 || s.first_fall_s < p.first_fall_s)) p.first_fall_s = s.first_fall_s;
   }

@@ -128,6 +128,7 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   j["contact_agreement"] = s.contact_agreement;
   j["touchdown_lag_mean_ms"] = s.touchdowns > 0 ? nlohmann::json(s.touchdown_lag_mean_ms) : nlohmann::json(nullptr);
   j["touchdown_lag_p95_ms"] = s.touchdowns > 0 ? nlohmann::json(s.touchdown_lag_p95_ms) : nlohmann::json(nullptr);
+  j["touchdown_lag_abs_p95_ms"] = s.touchdowns > 0 ? nlohmann::json(s.touchdown_lag_abs_p95_ms) : nlohmann::json(nullptr);
   j["touchdowns"] = s.touchdowns;
   j["float_inference"] = r.float_inference;
   // The decision layer's figures (fw::Telemetry over the window); the CoM offset the adaptive
@@ -210,10 +211,12 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
                   header, r.simulated_s, c.metrics.skip_s, s.falls, fall_note);
     return buf;
   }
-  char touchdown[128] = "no touchdowns in the window";
+  char touchdown[192] = "no touchdowns in the window";
   if (s.touchdowns > 0) {
-    std::snprintf(touchdown, sizeof touchdown, "mean %.1f ms, 95th percentile %.0f ms after the schedule's (%llu)",
-                  s.touchdown_lag_mean_ms, s.touchdown_lag_p95_ms, static_cast<unsigned long long>(s.touchdowns));
+    std::snprintf(touchdown, sizeof touchdown,
+                  "mean %.1f ms, 95th percentile %.0f ms after the schedule's, 95 %% within %.0f ms (%llu)",
+                  s.touchdown_lag_mean_ms, s.touchdown_lag_p95_ms, s.touchdown_lag_abs_p95_ms,
+                  static_cast<unsigned long long>(s.touchdowns));
   }
   char buf[4096];
   std::snprintf(

@@ -19,8 +19,8 @@ Groups of targets (`--only` takes scenario-key prefixes, e.g. `com_,head_`):
           runs; speed: trot 1.0 / 1.5 / 2.0 within 7 %, -1.0 within 0.15 (mu 1.0 runs)
   gait_   pace, bound, pronk at 1.0 and 1.5 m/s and 2.5 / 3 / 4 Hz on mu 1.0, trot 1.0 m/s at 2 / 3 /
           4 Hz: no falls, speed >= 80 % of the command, contact agreement >= 0.90 (trot 0.93),
-          touchdown lag (measured touchdown after the schedule's) mean <= 10 ms and 95th
-          percentile <= 25 ms
+          touchdown lag (measured touchdown after the schedule's nearest, negative when early)
+          mean within 10 ms and 95 % of the touchdowns within 25 ms (the worst seed's)
   yaw_    trot 1.0 m/s with +-0.2 / +-0.4 / +-0.8 rad/s on mu 1.0 and 0.3: mean yaw rate within 15 %
           (mu 1.0) / 25 % (mu 0.3) of the command, +w and -w within 10 % of each other in
           magnitude; zero command (head_ runs at 1.0 m/s): mean yaw rate within 0.01 rad/s
@@ -243,7 +243,8 @@ def evaluate(sc, n_seeds):
             row("yaw", f"yaw 0 rad/s, trot 1.0 m/s mu {mu}: mean yaw rate within 0.01 rad/s", f"{w0:+.4f} rad/s",
                 abs(w0) <= 0.01)
     def touchdown(s):
-        return s.mean("touchdown_lag_mean_ms"), s.worst("touchdown_lag_p95_ms")
+        """Mean lag (signed) and the worst seed's 95th percentile of |lag|: "within" either way."""
+        return s.mean("touchdown_lag_mean_ms"), s.worst("touchdown_lag_abs_p95_ms")
 
     for g in ("pace", "bound", "pronk"):
         for v in (1.0, 1.5):
@@ -255,18 +256,19 @@ def evaluate(sc, n_seeds):
                 speed, agree = s.mean("speed_mps"), s.mean("contact_agreement")
                 lag, p95 = touchdown(s)
                 row("gait", f"{g} {v} m/s {f:g} Hz: no falls, speed >= {0.8 * v:.2f}, agreement >= 0.90, touchdown lag "
-                    "mean <= 10 ms, p95 <= 25 ms",
-                    f"{speed:.3f} m/s, agreement {agree:.3f}, lag {lag:.1f} ms (p95 worst {p95:.0f}), falls {s.falls()}",
-                    s.falls() == 0 and speed >= 0.8 * v and agree >= 0.90 and lag <= 10.0 and p95 <= 25.0)
+                    "mean within 10 ms, 95 % within 25 ms",
+                    f"{speed:.3f} m/s, agreement {agree:.3f}, lag {lag:.1f} ms (95 % within {p95:.0f}, worst seed), "
+                    f"falls {s.falls()}",
+                    s.falls() == 0 and speed >= 0.8 * v and agree >= 0.90 and abs(lag) <= 10.0 and p95 <= 25.0)
     for f in (2.0, 3.0, 4.0):
         key = f"gait_trot_1.0_{f}"
         if have(key):
             s = sc[key]
             agree = s.mean("contact_agreement")
             lag, p95 = touchdown(s)
-            row("gait", f"trot 1.0 m/s {f:g} Hz: agreement >= 0.93, touchdown lag mean <= 10 ms, p95 <= 25 ms",
-                f"agreement {agree:.3f}, lag {lag:.1f} ms (p95 worst {p95:.0f}), falls {s.falls()}",
-                agree >= 0.93 and lag <= 10.0 and p95 <= 25.0 and s.falls() == 0)
+            row("gait", f"trot 1.0 m/s {f:g} Hz: agreement >= 0.93, touchdown lag mean within 10 ms, 95 % within 25 ms",
+                f"agreement {agree:.3f}, lag {lag:.1f} ms (95 % within {p95:.0f}, worst seed), falls {s.falls()}",
+                agree >= 0.93 and abs(lag) <= 10.0 and p95 <= 25.0 and s.falls() == 0)
     for v, ok, what in [(0.3, lambda x: abs(x - 0.3) <= 0.1, "within 0.1"), (2.5, lambda x: x >= 2.3, ">= 2.3")]:
         key = f"speed_{v}"
         if have(key):

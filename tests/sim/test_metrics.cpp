@@ -305,3 +305,41 @@ TEST(Metrics, PooledDriftIsTheMeanOfMagnitudesWithTheWorstBeside) {
 
 }  // namespace
 }  // namespace quadfx::sim
+
+namespace quadfx::sim {
+namespace {
+
+// Foot 0 on a 4 Hz schedule (stance the first half of each 250 ms cycle), landing `offset_s`
+// after each scheduled touchdown (negative: early) and lifting off as late; the run starts at
+// phase 0.96, where an early foot is already down: the first scheduled touchdown the
+// accumulator sees has no measured one of its own.
+Summary periodic_touchdowns(double offset_s) {
+  MetricsAccumulator m(no_skip());
+  const double period = 0.25;
+  for (int k = 0; k < 4000; ++k) {
+    const double t = k * kDt + 0.24;  // phase 0.96 at the start
+    const double phase = std::fmod(t, period) / period;
+    const double foot_phase = std::fmod(t - offset_s + 10.0 * period, period) / period;
+    MetricSample s = standing_sample(t);
+    s.desired_contact[0] = phase < 0.5 ? 1.0f : 0.0f;
+    s.foot_normal_force_n[0] = foot_phase < 0.5 ? 50.0f : 0.0f;
+    m.add(s);
+  }
+  return m.summary();
+}
+
+TEST(Metrics, TouchdownLagPairsTheNearestScheduledTouchdown) {
+  const Summary early = periodic_touchdowns(-0.015), late = periodic_touchdowns(0.020),
+                on_time = periodic_touchdowns(0.0);
+  EXPECT_NEAR(early.touchdown_lag_mean_ms, -15.0, 0.6);  // not 235 ms after the previous one
+  EXPECT_LE(early.touchdown_lag_p95_ms, -13.0);
+  EXPECT_NEAR(early.touchdown_lag_abs_p95_ms, 16.0, 1.01);  // |lag| 15 ms: the bin's upper edge
+  EXPECT_NEAR(late.touchdown_lag_abs_p95_ms, 21.0, 1.01);
+  EXPECT_NEAR(late.touchdown_lag_mean_ms, 20.0, 0.6);
+  EXPECT_NEAR(on_time.touchdown_lag_mean_ms, 0.0, 0.6);
+  EXPECT_GE(early.touchdowns, 75u);  // 20 s at 4 Hz, every touchdown paired
+  EXPECT_GE(late.touchdowns, 75u);
+}
+
+}  // namespace
+}  // namespace quadfx::sim

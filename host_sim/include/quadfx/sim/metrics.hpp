@@ -28,9 +28,14 @@
 //   touchdown lag       per foot, the time from the schedule's touchdown (desired contact rising
 //                       through desired_contact_threshold) to the measured one (normal force
 //                       rising through contact_force_threshold_n after at least
-//                       kTouchdownMinAirS in the air), ms; negative when the foot lands early
-//                       (a measured touchdown within kTouchdownEarlyS before the schedule's).
-//                       Mean and 95th percentile (1 ms bins) over the touchdowns in the window.
+//                       kTouchdownMinAirS in the air), ms, each measured touchdown paired with
+//                       the schedule's nearest one: within half the foot's schedule period
+//                       (the time between its last two scheduled touchdowns; kTouchdownEarlyS
+//                       before the second) on either side, negative when the foot lands early.
+//                       A foot landing 15 ms early at 4 Hz is -15 ms, not +235 ms after the
+//                       previous scheduled touchdown. Mean and 95th percentile (1 ms bins) over
+//                       the touchdowns in the window, and the 95th percentile of |lag| (95 % of
+//                       the touchdowns land within it of the schedule's, early or late).
 //   friction estimate   the decision layer's estimate (fw::Telemetry::friction_estimate), mean
 //                       over the window and its value at the window's last sample; 0 for
 //                       controllers without an estimator (RunResult says which).
@@ -159,6 +164,7 @@ struct Summary {
   double contact_agreement = 0.0;
   double touchdown_lag_mean_ms = 0.0;  // measured touchdown after the schedule's (negative: early)
   double touchdown_lag_p95_ms = 0.0;
+  double touchdown_lag_abs_p95_ms = 0.0;  // 95 % of the touchdowns within this of the schedule's
   std::uint64_t touchdowns = 0;        // paired touchdowns in the window
   int falls = 0;
   double first_fall_s = -1.0;  // < 0: never fell
@@ -190,16 +196,20 @@ class MetricsAccumulator {
     PathTracker path;
     std::uint64_t agree = 0, pairs = 0;
   };
+  static constexpr double kTouchdownMinAirS = 0.02;
+  static constexpr double kTouchdownEarlyS = 0.1;  // the pairing window before a period is known
   /// Touchdown timing of one foot against the schedule's (see "touchdown lag" above).
   struct TouchdownClock {
     bool desired_prev = true, contact_prev = true;
     double air_s = 0.0;               // time in the air so far
     double scheduled_s = -1.0;        // unpaired scheduled touchdown (< 0: none)
     double measured_s = -1.0;         // unpaired measured touchdown (< 0: none)
+    double last_rise_s = -1.0;        // the last scheduled touchdown, paired or not (< 0: none)
+    double period_s = 0.0;            // between the last two scheduled touchdowns (0: unknown)
+    /// How far a touchdown may be from a scheduled one and still be paired with it.
+    double pairing_window_s() const noexcept { return period_s > 0.0 ? 0.5 * period_s : kTouchdownEarlyS; }
   };
-  static constexpr double kTouchdownMinAirS = 0.02;
-  static constexpr double kTouchdownEarlyS = 0.1;
-  static constexpr int kLagBinMin = -100, kLagBins = 400;  // 1 ms bins from -100 ms to +300 ms
+  static constexpr int kLagBinMin = -400, kLagBins = 800;  // 1 ms bins from -400 ms to +400 ms
   void add_touchdown_lag(double lag_s, bool in_window) noexcept;
   struct Stance {
     bool active = false;
@@ -213,6 +223,7 @@ class MetricsAccumulator {
   std::array<TouchdownClock, fw::kNumLegs> touchdown_{};
   RunningStat touchdown_lag_ms_;
   std::array<std::uint32_t, kLagBins> lag_hist_{};
+  std::array<std::uint32_t, kLagBins> abs_lag_hist_{};  // |lag|, 1 ms bins from 0
   RunningStat slip_cm_, slip_path_cm_;
   int falls_ = 0;
   bool fallen_ = false;
