@@ -124,7 +124,7 @@ void MetricsAccumulator::add(const MetricSample& s) noexcept {
     if (desired && !c.desired_prev) {  // the schedule's touchdown
       if (c.last_rise_s >= 0.0) c.period_s = s.t_s - c.last_rise_s;
       c.last_rise_s = s.t_s;
-      if (c.measured_s >= 0.0 && s.t_s - c.measured_s <= c.pairing_window_s()) {
+      if (c.measured_s >= 0.0 && s.t_s - c.measured_s <= c.early_window_s()) {
         add_touchdown_lag(c.measured_s - s.t_s, in_window);  // landed early
         c.scheduled_s = -1.0;
       } else {
@@ -133,7 +133,7 @@ void MetricsAccumulator::add(const MetricSample& s) noexcept {
       c.measured_s = -1.0;
     }
     if (contact && !c.contact_prev && c.air_s >= kTouchdownMinAirS) {  // a measured touchdown
-      if (c.scheduled_s >= 0.0 && s.t_s - c.scheduled_s <= c.pairing_window_s()) {
+      if (c.scheduled_s >= 0.0 && s.t_s - c.scheduled_s <= c.late_window_s()) {
         add_touchdown_lag(s.t_s - c.scheduled_s, in_window);
         c.scheduled_s = -1.0;
       } else {

@@ -309,13 +309,12 @@ TEST(Metrics, PooledDriftIsTheMeanOfMagnitudesWithTheWorstBeside) {
 namespace quadfx::sim {
 namespace {
 
-// Foot 0 on a 4 Hz schedule (stance the first half of each 250 ms cycle), landing `offset_s`
+// Foot 0 on a 4 Hz schedule (stance the first half of each `period`), landing `offset_s`
 // after each scheduled touchdown (negative: early) and lifting off as late; the run starts at
 // phase 0.96, where an early foot is already down: the first scheduled touchdown the
 // accumulator sees has no measured one of its own.
-Summary periodic_touchdowns(double offset_s) {
+Summary periodic_touchdowns(double offset_s, double period = 0.25, bool scuff = false) {
   MetricsAccumulator m(no_skip());
-  const double period = 0.25;
   for (int k = 0; k < 4000; ++k) {
     const double t = k * kDt + 0.24;  // phase 0.96 at the start
     const double phase = std::fmod(t, period) / period;
@@ -323,6 +322,8 @@ Summary periodic_touchdowns(double offset_s) {
     MetricSample s = standing_sample(t);
     s.desired_contact[0] = phase < 0.5 ? 1.0f : 0.0f;
     s.foot_normal_force_n[0] = foot_phase < 0.5 ? 50.0f : 0.0f;
+    // A scuff: the swing foot touches the ground for 25 ms after 25 ms in the air.
+    if (scuff && foot_phase >= 0.5 + 0.025 / period && foot_phase < 0.5 + 0.05 / period) s.foot_normal_force_n[0] = 20.0f;
     m.add(s);
   }
   return m.summary();
@@ -339,6 +340,12 @@ TEST(Metrics, TouchdownLagPairsTheNearestScheduledTouchdown) {
   EXPECT_NEAR(on_time.touchdown_lag_mean_ms, 0.0, 0.6);
   EXPECT_GE(early.touchdowns, 75u);  // 20 s at 4 Hz, every touchdown paired
   EXPECT_GE(late.touchdowns, 75u);
+  // 2 Hz with a scuff 25 ms into every swing: the scuff is 200 ms before the next stance,
+  // nearer the next scheduled touchdown than the last, but no touchdown of it.
+  const Summary scuffed = periodic_touchdowns(0.0, 0.5, true);
+  EXPECT_NEAR(scuffed.touchdown_lag_mean_ms, 0.0, 0.6);
+  EXPECT_LE(scuffed.touchdown_lag_abs_p95_ms, 1.0);
+  EXPECT_GE(scuffed.touchdowns, 37u);
 }
 
 }  // namespace

@@ -29,9 +29,10 @@
 //                       through desired_contact_threshold) to the measured one (normal force
 //                       rising through contact_force_threshold_n after at least
 //                       kTouchdownMinAirS in the air), ms, each measured touchdown paired with
-//                       the schedule's nearest one: within half the foot's schedule period
-//                       (the time between its last two scheduled touchdowns; kTouchdownEarlyS
-//                       before the second) on either side, negative when the foot lands early.
+//                       the schedule's nearest one: up to half the foot's schedule period (the
+//                       time between its last two scheduled touchdowns) after it, or up to
+//                       kTouchdownEarlyS (at most half the period) before it: negative when the
+//                       foot lands early.
 //                       A foot landing 15 ms early at 4 Hz is -15 ms, not +235 ms after the
 //                       previous scheduled touchdown. Mean and 95th percentile (1 ms bins) over
 //                       the touchdowns in the window, and the 95th percentile of |lag| (95 % of
@@ -206,8 +207,14 @@ class MetricsAccumulator {
     double measured_s = -1.0;         // unpaired measured touchdown (< 0: none)
     double last_rise_s = -1.0;        // the last scheduled touchdown, paired or not (< 0: none)
     double period_s = 0.0;            // between the last two scheduled touchdowns (0: unknown)
-    /// How far a touchdown may be from a scheduled one and still be paired with it.
-    double pairing_window_s() const noexcept { return period_s > 0.0 ? 0.5 * period_s : kTouchdownEarlyS; }
+    /// How long after a scheduled touchdown a measured one is still its own (none until a
+    /// period is known: the first scheduled touchdown only starts the clock), and how long
+    /// before it an early one may come (a swing-start scuff of a 2 Hz trot touches down 200 ms
+    /// before the next stance: not a touchdown of it).
+    double late_window_s() const noexcept { return period_s > 0.0 ? 0.5 * period_s : -1.0; }
+    double early_window_s() const noexcept {
+      return period_s > 0.0 && 0.5 * period_s < kTouchdownEarlyS ? 0.5 * period_s : kTouchdownEarlyS;
+    }
   };
   static constexpr int kLagBinMin = -400, kLagBins = 800;  // 1 ms bins from -400 ms to +400 ms
   void add_touchdown_lag(double lag_s, bool in_window) noexcept;
