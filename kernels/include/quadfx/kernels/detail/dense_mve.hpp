@@ -14,8 +14,8 @@
 //       row r, chunks 2k, 2k+1: bytes 32k + {4r, 4r+2, 4r+1, 4r+3, 16 + the same}, sign-
 //       extended to int16 by the gather (VLDRB.S16)
 // int16: two groups (4 rows) per pass share the activation vector: 1 + 4 x (gather, VMLALDAVA)
-// = 9 instructions per 32 MACs in the asm's loop body; int8: one group (4 rows), one more for
-// the pointer. In the intrinsics, an odd last chunk loads 4 activations (the other lanes zero)
+// = 9 instructions per 32 MACs in the asm's loop body (one vector of addresses per group: row 1
+// of a group reads row 0's words + 8); int8: one group (4 rows), one more for the pointer. In the intrinsics, an odd last chunk loads 4 activations (the other lanes zero)
 // and the same gathers (their lanes 4..7 read the chunk's own weights again, multiplied by
 // zero). The In % 4 tail inputs and the accumulator start are shared with the DSP path
 // (dense.hpp, detail/dense_dsp.hpp); the asm layers requantise 4 rows per vector (below), the
@@ -63,18 +63,21 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "blt 41f\n"
 
 // The int16 layer in one asm call, 4 rows (two packed groups) per pass, for layers with an even
-// chunk count and In % 4 in {0, 2}. Per pass: the 4 rows' int64 biases by one LDM (bias r0), per
-// chunk pair one activation vector (VLDRH post-increment) and per row one word gather from a
-// vector of 4 addresses with pre-index writeback (VLDRW.U32 q, [qN, #32]!: the row's two words
-// of chunk 2k and two of chunk 2k+1, i.e. its 8 weights in input order; bases q4 - q7 for rows
-// 0 - 3, rows 2, 3 one group stride on) and one VMLALDAVA into the row's register pair:
-// 9 instructions per 32 MACs; the tail pair by SMLALD (addresses from lane 0 of q4 / q6); the
-// bases moved on to the next pass by 4 VADDs; the requantisation of the 4 rows vectorised
-// (below; the scalar rows of the DSP asm, slow rows calling requant_row_c, when it does not
-// apply). Accumulators r2:r3, r4:r5, r6:r7, r8:r9 (r7 saved by the asm), bias r0, x r1,
-// requant r10, scratch r11, r12, lr. Frame (Mve16Frame, copied onto the stack): [sp] bias,
-// [sp+4] bias stride (32 or 0), [sp+8] requant, [sp+12] y, [sp+16] y end, [sp+20] offsets
-// (bytes), [sp+28] r7.
+// chunk count and In % 4 in {0, 2}. Per pass: the 4 rows' int64 biases by one LDM (bias r0, with
+// writeback when the layer has a bias, from a zero quad otherwise), per chunk pair one activation
+// vector (VLDRH at a constant offset from x for up to 16 pairs, so x needs no rewind; post-
+// increment beyond) and per row one word gather from a vector of 4 addresses (row 0 of a group:
+// VLDRW.U32 q, [qN, #32]!, pre-index writeback: the row's two words of chunk 2k and two of chunk
+// 2k+1, i.e. its 8 weights in input order; row 1: the same addresses + 8, no writeback; bases q4
+// for rows 0 - 1 and q6 for rows 2 - 3, one group stride on) and one VMLALDAVA into the row's
+// register pair: 9 instructions per 32 MACs; the tail pair by SMLALD (addresses from lane 0 of
+// q4 / q6); the two bases moved on to the next pass by 2 VADDs; the requantisation of the 4 rows
+// vectorised (below; the scalar rows of the DSP asm, slow rows calling requant_row_c, when it does
+// not apply); the pass loop closed by LE (LR counts the passes) in layers without the tail pair
+// (which needs LR) and of at most 64 chunks, by a compare with y end otherwise. Accumulators
+// r2:r3, r4:r5, r6:r7, r8:r9 (r7 saved by the asm), bias r0, x r1, requant r10, scratch r11, r12
+// (and lr without LE). Frame (Mve16Frame, copied onto the stack): [sp] bias, [sp+4] bias stride,
+// [sp+8] requant, [sp+12] y, [sp+16] y end, [sp+20] offsets (bytes), [sp+24] passes, [sp+28] r7.
 #define QUADFX_MVE16_ROW(LO, HI, SLOW, WIDE, BACK, STORE) \
   "ldrd r11, r12, [r10], #8\n"                            \
   "subs r12, r12, #2\n"                                   \
@@ -158,28 +161,31 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 // hi * m + floor(lo * m / 2^32) (VMULH.U32 of lo, VMUL / VMULH.S32 of hi, the carry of the low
 // word by VPT + VADDT), taken when every Y fits int32 (the scalar rows' condition; otherwise
 // the scalar rows), then VRSHL by 1 - s (= the scalar rows' ASR s - 2, + 1, ASR 1) and VQMOVNB:
-// 35 instructions for 4 rows instead of about 68 (q7 kept on the stack meanwhile).
-#define QUADFX_MVE_WIDE4                                              \
+// 31 instructions for 4 rows instead of about 68 (q5, which the int16 asm leaves free, and q7,
+// which the int8 asm's gathers use, as the temporary: VTMP).
+#define QUADFX_MVE_VTMP_SAVE_q5 ""
+#define QUADFX_MVE_VTMP_RESTORE_q5 ""
+#define QUADFX_MVE_VTMP_SAVE_q7 "sub sp, sp, #16\n" "vstrw.32 q7, [sp]\n"
+#define QUADFX_MVE_VTMP_RESTORE_q7 "vldrw.u32 q7, [sp]\n" "add sp, sp, #16\n"
+#define QUADFX_MVE_WIDE4(VTMP)                                        \
   "43:\n"                                                             \
   QUADFX_MVE_LOAD_PARAMS4                                             \
-  "sub sp, sp, #16\n"                                                 \
-  "vstrw.32 q7, [sp]\n"                                               \
+  QUADFX_MVE_VTMP_SAVE_##VTMP                                         \
   "vmov q0[2], q0[0], r2, r6\n"                                       \
   "vmov q0[3], q0[1], r4, r8\n"                                       \
   "vmov q1[2], q1[0], r3, r7\n"                                       \
   "vmov q1[3], q1[1], r5, r9\n"                                       \
   "vmulh.u32 q0, q0, q2\n"                                            \
-  "vmul.i32 q7, q1, q2\n"                                             \
+  "vmul.i32 " #VTMP ", q1, q2\n"                                      \
   "vmulh.s32 q1, q1, q2\n"                                            \
-  "vadd.i32 q2, q7, q0\n"                                             \
+  "vadd.i32 q2, " #VTMP ", q0\n"                                      \
   "movs r12, #1\n"                                                    \
-  "vpt.u32 hi, q7, q2\n"                                              \
+  "vpt.u32 hi, " #VTMP ", q2\n"                                       \
   "vaddt.i32 q1, q1, r12\n"                                           \
   "vshr.s32 q0, q2, #31\n"                                            \
   "vcmp.i32 ne, q1, q0\n"                                             \
   "vmrs r11, p0\n"                                                    \
-  "vldrw.u32 q7, [sp]\n"                                              \
-  "add sp, sp, #16\n"                                                 \
+  QUADFX_MVE_VTMP_RESTORE_##VTMP                                      \
   "cmp r11, #0\n"                                                     \
   "bne 41f\n"                                                         \
   "vneg.s32 q3, q3\n"                                                 \
@@ -189,11 +195,17 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "ldr r2, [sp, #12]\n"                                               \
   "vstrh.32 q0, [r2], #8\n"                                           \
   "b 42b\n"
-#define QUADFX_MVE_SCALAR4                                            \
-  QUADFX_MVE_WIDE4                                                    \
+// The scalar rows use lr: LR_SAVE / LR_RESTORE keep it (the pass count of the int16 asm's LE
+// loop) in s20 (q5, callee-saved, so requant_row_c keeps it too).
+#define QUADFX_MVE_LR_SAVE_q5 "vmov s20, lr\n"
+#define QUADFX_MVE_LR_RESTORE_q5 "vmov lr, s20\n"
+#define QUADFX_MVE_LR_SAVE_q7 ""
+#define QUADFX_MVE_LR_RESTORE_q7 ""
+#define QUADFX_MVE_SCALAR4(VTMP)                                      \
+  QUADFX_MVE_WIDE4(VTMP)                                              \
   "41:\n"                                                             \
+  QUADFX_MVE_LR_SAVE_##VTMP                                           \
   "sub r10, r10, #32\n"                                               \
-  "40:\n"                                                             \
   QUADFX_MVE16_ROW("r2", "r3", "50", "60", "70", "80")                \
   "mov r3, lr\n"                                                      \
   "ldr r2, [sp, #12]\n"                                               \
@@ -204,21 +216,32 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "strh lr, [r2], #2\n"                                               \
   QUADFX_MVE16_ROW("r8", "r9", "53", "63", "73", "83")                \
   "strh lr, [r2], #2\n"                                               \
+  QUADFX_MVE_LR_RESTORE_##VTMP                                        \
   "b 42b\n"                                                           \
   QUADFX_MVE16_ROW_SLOW("r2", "r3", "r4", "r5", "50", "60", "70", "80", "90", "94") \
   QUADFX_MVE16_ROW_SLOW("r4", "r5", "r6", "r7", "51", "61", "71", "81", "91", "95") \
   QUADFX_MVE16_ROW_SLOW("r6", "r7", "r8", "r9", "52", "62", "72", "82", "92", "96") \
   QUADFX_MVE16_ROW_SLOW("r8", "r9", "r6", "r7", "53", "63", "73", "83", "93", "97")
-// End of a pass: y (r2) saved, back to 1 until y end.
+// End of a pass: y (r2) saved, back to 1 until y end (PASS_END) or while LE counts passes left.
 #define QUADFX_MVE_PASS_END \
   "ldr r11, [sp, #16]\n"    \
   "cmp r2, r11\n"           \
   "str r2, [sp, #12]\n"     \
   "bne 1b\n"                \
   "b 9f\n"
-#define QUADFX_MVE16_TAIL0 ""
-#define QUADFX_MVE16_TAIL2          \
-  "ldr lr, [r1]\n"                  \
+#define QUADFX_MVE_PASS_END_LE \
+  "str r2, [sp, #12]\n"        \
+  "le lr, 1b\n"                \
+  "b 9f\n"
+// x of chunk pair k: at a constant offset from r1 (XIMM; the offset counter qfx_xo restarted by
+// XIMM_START), or post-incremented (XPOST, rewound after the pass).
+#define QUADFX_MVE16_XIMM_START ".set qfx_xo, 0\n"
+#define QUADFX_MVE16_XIMM "vldrh.u16 q0, [r1, #qfx_xo]\n.set qfx_xo, qfx_xo + 16\n"
+#define QUADFX_MVE16_XPOST "vldrh.u16 q0, [r1], #16\n"
+// The tail pair, after the chunk pairs: x's word at r1 + XOFF.
+#define QUADFX_MVE16_TAIL0(XOFF) ""
+#define QUADFX_MVE16_TAIL2(XOFF)    \
+  "ldr lr, [r1" XOFF "]\n"          \
   "vmov r11, s16\n"                 \
   "ldrd r11, r12, [r11, #32]\n"     \
   "smlald r2, r3, r11, lr\n"        \
@@ -227,45 +250,42 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "ldrd r11, r12, [r11, #32]\n"     \
   "smlald r6, r7, r11, lr\n"        \
   "smlald r8, r9, r12, lr\n"
-#define QUADFX_MVE16_CHUNK2                    \
-  "vldrh.u16 q0, [r1], #16\n"                  \
+#define QUADFX_MVE16_CHUNK2(XLOAD)             \
+  XLOAD                                        \
   "vldrw.u32 q1, [q4, #32]!\n"                 \
   "vmlaldava.s16 r2, r3, q0, q1\n"             \
-  "vldrw.u32 q1, [q5, #32]!\n"                 \
+  "vldrw.u32 q1, [q4, #8]\n"                   \
   "vmlaldava.s16 r4, r5, q0, q1\n"             \
   "vldrw.u32 q1, [q6, #32]!\n"                 \
   "vmlaldava.s16 r6, r7, q0, q1\n"             \
-  "vldrw.u32 q1, [q7, #32]!\n"                 \
+  "vldrw.u32 q1, [q6, #8]\n"                   \
   "vmlaldava.s16 r8, r9, q0, q1\n"
-#define QUADFX_MVE16_LAYER(TAIL)                                      \
+// BIAS_LDM: "ldm r0!" (a bias per row) or "ldm r0" (the zero quad); LOOP_START / PASS_END: the
+// LE loop ("dls lr, r12" / QUADFX_MVE_PASS_END_LE) or the y end compare ("" / QUADFX_MVE_PASS_END);
+// XSTART, XLOAD, XREWIND: the activation addressing above.
+#define QUADFX_MVE16_LAYER(BIAS_LDM, LOOP_START, PASS_END, XSTART, XLOAD, XREWIND, TAIL) \
   "push {r7}\n"                                                       \
   "ldm r2, {r6, r7, r8, r9, r10, r11, r12}\n"                         \
   "push {r6, r7, r8, r9, r10, r11, r12}\n"                            \
   "vldrw.u32 q4, [r11]\n"                                             \
-  "vldrw.u32 q5, [r11, #16]\n"                                        \
   "vldrw.u32 q6, [r11, #32]\n"                                        \
-  "vldrw.u32 q7, [r11, #48]\n"                                        \
   "sub r0, r0, #32\n"                                                 \
   "vadd.i32 q4, q4, r0\n"                                             \
-  "vadd.i32 q5, q5, r0\n"                                             \
   "vadd.i32 q6, q6, r0\n"                                             \
-  "vadd.i32 q7, q7, r0\n"                                             \
   "mov r0, r6\n"                                                      \
   "mov r10, r8\n"                                                     \
+  LOOP_START                                                          \
   "1:\n"                                                              \
-  "ldr r11, [sp, #4]\n"                                               \
-  "ldm r0, {r2, r3, r4, r5, r6, r7, r8, r9}\n"                        \
-  "add r0, r0, r11\n"                                                 \
-  ".rept %c[pairs]\n" QUADFX_MVE16_CHUNK2 ".endr\n" TAIL              \
-  "subw r1, r1, %[xbytes]\n"                                          \
+  BIAS_LDM ", {r2, r3, r4, r5, r6, r7, r8, r9}\n"                     \
+  XSTART                                                              \
+  ".rept %c[pairs]\n" QUADFX_MVE16_CHUNK2(XLOAD) ".endr\n" TAIL       \
+  XREWIND                                                             \
   "movw r11, %[adv]\n"                                                \
   "vadd.i32 q4, q4, r11\n"                                            \
-  "vadd.i32 q5, q5, r11\n"                                            \
   "vadd.i32 q6, q6, r11\n"                                            \
-  "vadd.i32 q7, q7, r11\n"                                            \
   QUADFX_MVE_REQUANT4                                                 \
-  QUADFX_MVE_PASS_END                                                 \
-  QUADFX_MVE_SCALAR4                                                  \
+  PASS_END                                                            \
+  QUADFX_MVE_SCALAR4(q5)                                              \
   "9:\n"                                                              \
   "add sp, sp, #28\n"                                                 \
   "pop {r7}\n"
@@ -305,7 +325,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "subw r1, r1, %[xbytes]\n"                                          \
   QUADFX_MVE_REQUANT4                                                 \
   QUADFX_MVE_PASS_END                                                 \
-  QUADFX_MVE_SCALAR4                                                  \
+  QUADFX_MVE_SCALAR4(q7)                                              \
   "9:\n"                                                              \
   "add sp, sp, #28\n"                                                 \
   "pop {r7}\n"
@@ -318,7 +338,7 @@ struct alignas(8) Mve16Frame {
   q15_t* y;
   q15_t* y_end;              // y + 4 * passes (passes >= 1)
   const void* offsets;       // the gather offsets of rows 0 - 3 of a pass (Mve16Offsets / Mve8Offsets)
-  std::int32_t pad;
+  std::int32_t passes;       // (y end - y) / 4 rows: the int16 asm's LE count
 };
 
 alignas(8) inline constexpr std::int64_t kZeroBiasQuad[4] = {0, 0, 0, 0};
@@ -364,11 +384,17 @@ inline constexpr Mve8Offsets kMve8Offsets = make_mve8_offsets();
   "r3", "r4", "r5", "r6", "r8", "r9", "r10", "r11", "r12", "lr", "memory", "cc", "d0", "d1", "d2", "d3", "d4", \
       "d5", "d6", "d7", "d8", "d9", "d10", "d11", "d12", "d13", "d14", "d15"
 
-template <int N, int T, std::size_t GS>
+/// The int16 layer asm for N chunks, In % 4 == T, group stride GS; Bias: the rows have biases
+/// (LDM with writeback) or start from the zero quad.
+template <int N, int T, std::size_t GS, bool Bias>
 __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w, const q15_t* x,
                                                           const Mve16Frame* f) noexcept {
   static_assert(N >= 2 && N % 2 == 0 && (T == 0 || T == 2), "mve16_rows: an even chunk count, In % 4 in {0, 2}");
   static_assert(4 * GS + 8 <= 65535 && 16 * (N / 2) <= 4095, "mve16_rows: the advance and the x rewind as immediates");
+  // x at constant offsets while they fit VLDRH's immediate (+-254 bytes: up to 16 pairs); the LE
+  // loop when the tail pair leaves LR free and the pass is within LE's reach (4094 bytes back).
+  constexpr bool kXImm = N / 2 <= 16;
+  constexpr bool kLe = T == 0 && N <= 64;
   register const std::int16_t* pw __asm__("r0") = w;
   register const q15_t* px __asm__("r1") = x;
   register const Mve16Frame* pf __asm__("r2") = f;
@@ -377,8 +403,32 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
   : [pairs] "i"(N / 2), [xbytes] "i"(16 * (N / 2)), [adv] "i"(2 * GS + 2 * T * 2), \
     [slow] "i"(&requant_row_c)                                                       \
   : QUADFX_MVE_CLOBBERS
-  if constexpr (T == 0) __asm__ volatile(QUADFX_MVE16_LAYER(QUADFX_MVE16_TAIL0) QUADFX_MVE16_OPERANDS);
-  else __asm__ volatile(QUADFX_MVE16_LAYER(QUADFX_MVE16_TAIL2) QUADFX_MVE16_OPERANDS);
+#define QUADFX_MVE16_ASM(BIAS, LOOP, END, XS, XL, XR, TAIL) \
+  __asm__ volatile(QUADFX_MVE16_LAYER(BIAS, LOOP, END, XS, XL, XR, TAIL) QUADFX_MVE16_OPERANDS)
+#define QUADFX_MVE16_ASM_BIAS(...)                   \
+  if constexpr (Bias) QUADFX_MVE16_ASM("ldm r0!", __VA_ARGS__); \
+  else QUADFX_MVE16_ASM("ldm r0", __VA_ARGS__)
+#define QUADFX_MVE16_LE "dls lr, r12\n", QUADFX_MVE_PASS_END_LE
+#define QUADFX_MVE16_CMP "", QUADFX_MVE_PASS_END
+#define QUADFX_MVE16_XI QUADFX_MVE16_XIMM_START, QUADFX_MVE16_XIMM, ""
+#define QUADFX_MVE16_XP "", QUADFX_MVE16_XPOST, "subw r1, r1, %[xbytes]\n"
+  if constexpr (T == 0 && kLe && kXImm) {
+    QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL0(""));
+  } else if constexpr (T == 0 && kLe) {
+    QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
+  } else if constexpr (T == 0) {
+    QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
+  } else if constexpr (kXImm) {
+    QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL2(", %[xbytes]"));
+  } else {
+    QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL2(""));
+  }
+#undef QUADFX_MVE16_XP
+#undef QUADFX_MVE16_XI
+#undef QUADFX_MVE16_CMP
+#undef QUADFX_MVE16_LE
+#undef QUADFX_MVE16_ASM_BIAS
+#undef QUADFX_MVE16_ASM
 #undef QUADFX_MVE16_OPERANDS
 }
 
@@ -408,13 +458,14 @@ inline void Dense<In, Out, WeightT>::forward_mve(const Params& p, const q15_t* i
       return;
     }
     const detail::Mve16Frame f{has_bias ? p.bias : detail::kZeroBiasQuad, has_bias ? 32 : 0, p.requant, out,
-                               out + 4 * kPasses, detail::kMve16Offsets<kGroupStride>.v, 0};
-    detail::mve16_rows<kChunks, kTail, kGroupStride>(p.weights, in, &f);
+                               out + 4 * kPasses, detail::kMve16Offsets<kGroupStride>.v, kPasses};
+    if (has_bias) detail::mve16_rows<kChunks, kTail, kGroupStride, true>(p.weights, in, &f);
+    else detail::mve16_rows<kChunks, kTail, kGroupStride, false>(p.weights, in, &f);
     if constexpr (Out % 4 != 0) dense16_from<-1>(p, in, out, 2 * kPasses);  // the last 1 - 3 rows: DSP asm
   } else if constexpr (std::is_same_v<WeightT, std::int8_t> && kChunks >= 2 && kChunks % 2 == 0 && kTail == 0 &&
                        Out >= 4) {
     const detail::Mve16Frame f{has_bias ? p.bias : detail::kZeroBiasQuad, has_bias ? 32 : 0, p.requant, out,
-                               out + 4 * kPasses, detail::kMve8Offsets.v, 0};
+                               out + 4 * kPasses, detail::kMve8Offsets.v, kPasses};
     detail::mve8_rows<kChunks>(p.weights, in, &f);
     if constexpr (Out % 4 != 0) forward_mve_intrinsics(p, in, out, kPasses);  // the last group's 1 - 3 rows
   } else {
