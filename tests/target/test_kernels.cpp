@@ -280,6 +280,9 @@ int elu_mve_mismatches() noexcept {
 }
 QFX_TEST(mve_elu_equals_scalar_on_every_input) {
   QFX_CHECK_EQ(elu_mve_mismatches<6>(), 0);
+  QFX_CHECK_EQ(elu_mve_mismatches<7>(), 0);
+  QFX_CHECK_EQ(elu_mve_mismatches<8>(), 0);
+  QFX_CHECK_EQ(elu_mve_mismatches<9>(), 0);
   QFX_CHECK_EQ(elu_mve_mismatches<10>(), 0);
   QFX_CHECK_EQ(elu_mve_mismatches<11>(), 0);
   QFX_CHECK_EQ(elu_mve_mismatches<12>(), 0);

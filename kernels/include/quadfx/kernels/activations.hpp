@@ -258,8 +258,10 @@ enum class Act : std::uint8_t { None, Relu, Elu, Tanh, Sigmoid };
 /// MVE: 8 lanes of elu_q<F> for F in [6, 12], the same integers: |x| of the negative lanes as
 /// unsigned 16-bit (|-32768| = 32768), the index clamped to the table's last point (whose guard
 /// gives a zero difference), the interpolation in 16 bits (the expm1 table falls by at most
-/// 512 per step and f < 2^(F-6) <= 64: |d f| < 2^15), the rounding shift to Q(15-F).F as an
-/// add and a shift, the positive lanes passed through.
+/// 512 per step and f < 2^(F-6) <= 64: |d f| < 2^15), both rounding shifts (of d f, and to
+/// Q(15-F).F) by VRSHR (the add of half and the shift; the sums stay inside int16: d f <= 0 and
+/// y <= 0, so it is the scalar add and shift), the positive lanes passed through by a max (the
+/// table part is <= 0, and >= x where x <= 0: checked on every input, target.kernels).
 template <int FracBits>
 inline int16x8_t elu_q_mve(int16x8_t x) noexcept {
   static_assert(FracBits >= 6 && FracBits <= 12, "elu_q_mve: F in [6, 12]");
@@ -272,9 +274,9 @@ inline int16x8_t elu_q_mve(int16x8_t x) noexcept {
   const int16x8_t lo = vldrhq_gather_shifted_offset_s16(detail::kExpm1Table.v, i);
   const int16x8_t hi = vldrhq_gather_shifted_offset_s16(detail::kExpm1Table.v + 1, i);
   int16x8_t y = lo;
-  if constexpr (fb > 0) y = vaddq_s16(lo, vshrq_n_s16(vaddq_n_s16(vmulq_s16(vsubq_s16(hi, lo), f), 1 << (fb - 1)), fb));
-  if constexpr (FracBits < 15) y = vshrq_n_s16(vaddq_n_s16(y, 1 << (14 - FracBits)), 15 - FracBits);
-  return vpselq_s16(x, y, vcmpgtq_n_s16(x, 0));
+  if constexpr (fb > 0) y = vaddq_s16(lo, vrshrq_n_s16(vmulq_s16(vsubq_s16(hi, lo), f), fb));
+  if constexpr (FracBits < 15) y = vrshrq_n_s16(y, 15 - FracBits);
+  return vmaxq_s16(x, y);
 }
 #endif
 

@@ -250,26 +250,31 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "ldrd r11, r12, [r11, #32]\n"     \
   "smlald r6, r7, r11, lr\n"        \
   "smlald r8, r9, r12, lr\n"
-#define QUADFX_MVE16_CHUNK2(XLOAD)             \
+// One chunk pair: rows 0 and 2 gather with pre-index writeback by IMM (#32, the next pair; the
+// first pair of a pass with ADV32 = #32 + the group stride: the move to the pass's groups folded
+// into it), rows 1 and 3 at the same addresses + 8.
+#define QUADFX_MVE16_CHUNK2(XLOAD, IMM)        \
   XLOAD                                        \
-  "vldrw.u32 q1, [q4, #32]!\n"                 \
+  "vldrw.u32 q1, [q4, " IMM "]!\n"             \
   "vmlaldava.s16 r2, r3, q0, q1\n"             \
   "vldrw.u32 q1, [q4, #8]\n"                   \
   "vmlaldava.s16 r4, r5, q0, q1\n"             \
-  "vldrw.u32 q1, [q6, #32]!\n"                 \
+  "vldrw.u32 q1, [q6, " IMM "]!\n"             \
   "vmlaldava.s16 r6, r7, q0, q1\n"             \
   "vldrw.u32 q1, [q6, #8]\n"                   \
   "vmlaldava.s16 r8, r9, q0, q1\n"
 // BIAS_LDM: "ldm r0!" (a bias per row) or "ldm r0" (the zero quad); LOOP_START / PASS_END: the
 // LE loop ("dls lr, r12" / QUADFX_MVE_PASS_END_LE) or the y end compare ("" / QUADFX_MVE_PASS_END);
-// XSTART, XLOAD, XREWIND: the activation addressing above.
-#define QUADFX_MVE16_LAYER(BIAS_LDM, LOOP_START, PASS_END, XSTART, XLOAD, XREWIND, TAIL) \
+// XSTART, XLOAD, XREWIND: the activation addressing above; FIRST: the first pair's writeback,
+// "%[adv32]" when it fits the gather's immediate (+-508), so the bases need no VADDs between
+// passes, or "#32" and the VADDs (ADVANCE).
+#define QUADFX_MVE16_LAYER(BIAS_LDM, LOOP_START, PASS_END, XSTART, XLOAD, XREWIND, TAIL, FIRST, ADVANCE) \
   "push {r7}\n"                                                       \
   "ldm r2, {r6, r7, r8, r9, r10, r11, r12}\n"                         \
   "push {r6, r7, r8, r9, r10, r11, r12}\n"                            \
   "vldrw.u32 q4, [r11]\n"                                             \
   "vldrw.u32 q6, [r11, #32]\n"                                        \
-  "sub r0, r0, #32\n"                                                 \
+  "subw r0, r0, " FIRST "\n"                                          \
   "vadd.i32 q4, q4, r0\n"                                             \
   "vadd.i32 q6, q6, r0\n"                                             \
   "mov r0, r6\n"                                                      \
@@ -278,17 +283,21 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "1:\n"                                                              \
   BIAS_LDM ", {r2, r3, r4, r5, r6, r7, r8, r9}\n"                     \
   XSTART                                                              \
-  ".rept %c[pairs]\n" QUADFX_MVE16_CHUNK2(XLOAD) ".endr\n" TAIL       \
+  QUADFX_MVE16_CHUNK2(XLOAD, FIRST)                                   \
+  ".rept %c[pairs] - 1\n" QUADFX_MVE16_CHUNK2(XLOAD, "#32") ".endr\n" \
+  TAIL                                                                \
   XREWIND                                                             \
-  "movw r11, %[adv]\n"                                                \
-  "vadd.i32 q4, q4, r11\n"                                            \
-  "vadd.i32 q6, q6, r11\n"                                            \
+  ADVANCE                                                             \
   QUADFX_MVE_REQUANT4                                                 \
   PASS_END                                                            \
   QUADFX_MVE_SCALAR4(q5)                                              \
   "9:\n"                                                              \
   "add sp, sp, #28\n"                                                 \
   "pop {r7}\n"
+#define QUADFX_MVE16_ADVANCE  \
+  "movw r11, %[adv]\n"        \
+  "vadd.i32 q4, q4, r11\n"    \
+  "vadd.i32 q6, q6, r11\n"
 
 // The int8 layer in one asm call (even chunk count, In % 4 == 0, the whole groups): one group
 // (4 rows) per pass, per chunk pair one activation vector and per row one byte gather of its 8
@@ -395,19 +404,23 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
   // loop when the tail pair leaves LR free and the pass is within LE's reach (4094 bytes back).
   constexpr bool kXImm = N / 2 <= 16;
   constexpr bool kLe = T == 0 && N <= 64;
+  constexpr bool kFoldAdvance = 2 * GS + 2 * T * 2 + 32 <= 508;  // the first gather's immediate
   register const std::int16_t* pw __asm__("r0") = w;
   register const q15_t* px __asm__("r1") = x;
   register const Mve16Frame* pf __asm__("r2") = f;
 #define QUADFX_MVE16_OPERANDS                                                        \
   : "+r"(pw), "+r"(px), "+r"(pf)                                                     \
   : [pairs] "i"(N / 2), [xbytes] "i"(16 * (N / 2)), [adv] "i"(2 * GS + 2 * T * 2), \
-    [slow] "i"(&requant_row_c)                                                       \
+    [adv32] "i"(2 * GS + 2 * T * 2 + 32), [slow] "i"(&requant_row_c)                 \
   : QUADFX_MVE_CLOBBERS
-#define QUADFX_MVE16_ASM(BIAS, LOOP, END, XS, XL, XR, TAIL) \
-  __asm__ volatile(QUADFX_MVE16_LAYER(BIAS, LOOP, END, XS, XL, XR, TAIL) QUADFX_MVE16_OPERANDS)
-#define QUADFX_MVE16_ASM_BIAS(...)                   \
-  if constexpr (Bias) QUADFX_MVE16_ASM("ldm r0!", __VA_ARGS__); \
-  else QUADFX_MVE16_ASM("ldm r0", __VA_ARGS__)
+#define QUADFX_MVE16_ASM(BIAS, LOOP, END, XS, XL, XR, TAIL, FIRST, ADVANCE) \
+  __asm__ volatile(QUADFX_MVE16_LAYER(BIAS, LOOP, END, XS, XL, XR, TAIL, FIRST, ADVANCE) QUADFX_MVE16_OPERANDS)
+#define QUADFX_MVE16_ASM_ADV(...)                                                        \
+  if constexpr (kFoldAdvance) QUADFX_MVE16_ASM(__VA_ARGS__, "%[adv32]", "");               \
+  else QUADFX_MVE16_ASM(__VA_ARGS__, "#32", QUADFX_MVE16_ADVANCE)
+#define QUADFX_MVE16_ASM_BIAS(...)                       \
+  if constexpr (Bias) { QUADFX_MVE16_ASM_ADV("ldm r0!", __VA_ARGS__); } \
+  else { QUADFX_MVE16_ASM_ADV("ldm r0", __VA_ARGS__); }
 #define QUADFX_MVE16_LE "dls lr, r12\n", QUADFX_MVE_PASS_END_LE
 #define QUADFX_MVE16_CMP "", QUADFX_MVE_PASS_END
 #define QUADFX_MVE16_XI QUADFX_MVE16_XIMM_START, QUADFX_MVE16_XIMM, ""
@@ -428,6 +441,7 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
 #undef QUADFX_MVE16_CMP
 #undef QUADFX_MVE16_LE
 #undef QUADFX_MVE16_ASM_BIAS
+#undef QUADFX_MVE16_ASM_ADV
 #undef QUADFX_MVE16_ASM
 #undef QUADFX_MVE16_OPERANDS
 }
