@@ -56,6 +56,45 @@ QFX_TEST(crc32_check_value) {
   QFX_CHECK_EQ(ql::crc32(check, sizeof check), 0xCBF43926u);
 }
 
+// The board's CRC (word path, and the 16-byte MVE blocks on the M55) against the bit-by-bit
+// definition on every length 0..600 at every start offset 0..3, over pseudo-random bytes with
+// runs of zeros and 0xFF, and in two pieces through crc32_update.
+QFX_TEST(crc32_equals_the_bitwise_definition) {
+  static std::uint8_t buf[608];
+  std::uint32_t x = 0x2545F491u;
+  for (std::size_t i = 0; i < sizeof buf; ++i) {
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    buf[i] = (i % 97) < 9 ? 0x00u : ((i % 89) < 5 ? 0xFFu : static_cast<std::uint8_t>(x >> 11));
+  }
+  auto bitwise = [](const std::uint8_t* p, std::size_t n) {
+    std::uint32_t c = 0xFFFFFFFFu;
+    for (std::size_t i = 0; i < n; ++i) {
+      c ^= p[i];
+      for (int b = 0; b < 8; ++b) c = (c & 1u) ? (0xEDB88320u ^ (c >> 1)) : (c >> 1);
+    }
+    return c ^ 0xFFFFFFFFu;
+  };
+  int bad = 0;
+  for (std::size_t offset = 0; offset < 4; ++offset) {
+    std::uint32_t want = 0xFFFFFFFFu;  // the running bitwise register, one byte at a time
+    const std::uint8_t* p = buf + offset;
+    for (std::size_t len = 0; len <= 600; ++len) {
+      bad += ql::crc32(p, len) != (want ^ 0xFFFFFFFFu);
+      if (len == 600) break;
+      want ^= p[len];
+      for (int b = 0; b < 8; ++b) want = (want & 1u) ? (0xEDB88320u ^ (want >> 1)) : (want >> 1);
+    }
+  }
+  for (std::size_t cut = 0; cut <= 100; ++cut) {
+    std::uint32_t reg = ql::crc32_update(ql::kCrc32Init, buf + 1, cut);
+    reg = ql::crc32_update(reg, buf + 1 + cut, 400 - cut);
+    bad += ql::crc32_final(reg) != bitwise(buf + 1, 400);
+  }
+  QFX_CHECK_EQ(bad, 0);
+}
+
 QFX_TEST(golden_frames_encode_to_host_bytes) {
   std::uint8_t w[ql::kMaxWireSize];
   std::size_t n = ql::encode(ql::golden::sensor_frame(), ql::golden::kSensorSeq, w, sizeof w);

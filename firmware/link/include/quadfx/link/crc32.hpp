@@ -10,6 +10,11 @@
 // byte-assembled words, about 9 with one table). In constant evaluation (static_assert) the
 // same tables are used byte-assembled. CRC-32 keeps a Hamming distance of 5 up to 2974 bits,
 // longer than every quadfx frame, so any 1..4 bit errors inside a frame are always detected.
+// On Armv8.1-M with MVE (Cortex-M55) 16 bytes go at a time, slicing by 16 (16 tables, 16 KiB):
+// the 16 table indices in four vectors (VLDRB.U32 of 4 bytes each, the register's bytes XORed
+// into the first four), four word gathers, the XOR of their lanes: about 1.6 instructions per
+// byte; the rest of the buffer by the word path. The same CRC (each step is the table
+// definition's own XOR of lookups); QUADFX_LINK_NO_MVE keeps the word path.
 #pragma once
 
 #include <array>
@@ -17,6 +22,13 @@
 #include <cstdint>
 
 #include "quadfx/link/words.hpp"
+
+#if defined(__ARM_FEATURE_MVE) && !defined(QUADFX_LINK_NO_MVE)
+#include <arm_mve.h>
+#define QUADFX_CRC32_MVE 1
+#else
+#define QUADFX_CRC32_MVE 0
+#endif
 
 namespace quadfx::link {
 
@@ -64,6 +76,36 @@ inline std::uint32_t load_aligned_le32(const std::uint8_t* p) noexcept {
   return load_le32(static_cast<const std::uint8_t*>(__builtin_assume_aligned(p, 4)));
 }
 
+#if QUADFX_CRC32_MVE
+/// kCrc32Slice16[256 k + i]: CRC register contribution of byte i followed by k zero bytes,
+/// k in [0, 16).
+constexpr std::array<std::uint32_t, 16 * 256> make_slice16_tables() noexcept {
+  std::array<std::uint32_t, 16 * 256> t{};
+  const std::array<std::uint32_t, 256> t0 = make_crc32_table();
+  for (std::uint32_t i = 0; i < 256u; ++i) t[i] = t0[i];
+  for (std::uint32_t k = 1; k < 16u; ++k)
+    for (std::uint32_t i = 0; i < 256u; ++i) {
+      const std::uint32_t prev = t[256u * (k - 1u) + i];
+      t[256u * k + i] = (prev >> 8) ^ t0[prev & 0xFFu];
+    }
+  return t;
+}
+inline constexpr std::array<std::uint32_t, 16 * 256> kCrc32Slice16 = make_slice16_tables();
+
+/// The register after 16 more bytes at `p` (any alignment): byte b (0..15) looked up in table
+/// 15 - b, the register's byte j XORed into byte j's index first.
+inline std::uint32_t crc32_block16_mve(std::uint32_t reg, const std::uint8_t* p, const uint32x4_t (&k)[4],
+                                       int32x4_t byte_shifts, uint32x4_t low_byte) noexcept {
+  const std::uint32_t* t = kCrc32Slice16.data();
+  const uint32x4_t reg_bytes = vandq_u32(vshlq_u32(vdupq_n_u32(reg), byte_shifts), low_byte);
+  uint32x4_t acc = vldrwq_gather_shifted_offset_u32(t, vaddq_u32(veorq_u32(vldrbq_u32(p), reg_bytes), k[0]));
+  acc = veorq_u32(acc, vldrwq_gather_shifted_offset_u32(t, vaddq_u32(vldrbq_u32(p + 4), k[1])));
+  acc = veorq_u32(acc, vldrwq_gather_shifted_offset_u32(t, vaddq_u32(vldrbq_u32(p + 8), k[2])));
+  acc = veorq_u32(acc, vldrwq_gather_shifted_offset_u32(t, vaddq_u32(vldrbq_u32(p + 12), k[3])));
+  return (vgetq_lane_u32(acc, 0) ^ vgetq_lane_u32(acc, 1)) ^ (vgetq_lane_u32(acc, 2) ^ vgetq_lane_u32(acc, 3));
+}
+#endif
+
 /// Run-time path: unaligned head byte by byte, aligned words, tail byte by byte.
 inline std::uint32_t crc32_update_words(std::uint32_t reg, const std::uint8_t* data,
                                         std::size_t size) noexcept {
@@ -99,7 +141,21 @@ inline std::uint32_t crc32_update_words(std::uint32_t reg, const std::uint8_t* d
 /// Feeds bytes into a running (not yet finalised) CRC register. Any alignment and length.
 constexpr std::uint32_t crc32_update(std::uint32_t reg, const std::uint8_t* data,
                                      std::size_t size) noexcept {
-  if (!__builtin_is_constant_evaluated()) return detail::crc32_update_words(reg, data, size);
+  if (!__builtin_is_constant_evaluated()) {
+#if QUADFX_CRC32_MVE
+    if (size >= 16) {
+      // Lane j of vector g: byte 4g + j, table 15 - 4g - j (its offset in words).
+      const uint32x4_t k[4] = {vsubq_u32(vdupq_n_u32(15u * 256u), vmulq_n_u32(vidupq_n_u32(0u, 1), 256u)),
+                               vsubq_u32(vdupq_n_u32(11u * 256u), vmulq_n_u32(vidupq_n_u32(0u, 1), 256u)),
+                               vsubq_u32(vdupq_n_u32(7u * 256u), vmulq_n_u32(vidupq_n_u32(0u, 1), 256u)),
+                               vsubq_u32(vdupq_n_u32(3u * 256u), vmulq_n_u32(vidupq_n_u32(0u, 1), 256u))};
+      const int32x4_t byte_shifts = vnegq_s32(vreinterpretq_s32_u32(vidupq_n_u32(0u, 8)));
+      const uint32x4_t low_byte = vdupq_n_u32(0xFFu);
+      for (; size >= 16; size -= 16, data += 16) reg = detail::crc32_block16_mve(reg, data, k, byte_shifts, low_byte);
+    }
+#endif
+    return detail::crc32_update_words(reg, data, size);
+  }
   std::size_t i = 0;
   for (; i + 4 <= size; i += 4) {
     reg = detail::crc32_slice4(
