@@ -93,16 +93,19 @@ constexpr std::array<std::uint32_t, 16 * 256> make_slice16_tables() noexcept {
 inline constexpr std::array<std::uint32_t, 16 * 256> kCrc32Slice16 = make_slice16_tables();
 
 /// The register after 16 more bytes at `p` (any alignment): byte b (0..15) looked up in table
-/// 15 - b, the register's byte j XORed into byte j's index first.
-inline std::uint32_t crc32_block16_mve(std::uint32_t reg, const std::uint8_t* p, const uint32x4_t (&k)[4],
-                                       int32x4_t byte_shifts, uint32x4_t low_byte) noexcept {
+/// 15 - b, the register's byte j XORed into byte j's index first (the register's bytes as
+/// lanes by one VLDRB.U32 from memory). Lane j of each index vector reads table 3 - j from the
+/// vector's base (`t + 1024 * (12 - 4g)` words for bytes 4g .. 4g + 3): `lane_tables`.
+inline std::uint32_t crc32_block16_mve(std::uint32_t reg, const std::uint8_t* p, uint32x4_t lane_tables) noexcept {
   const std::uint32_t* t = kCrc32Slice16.data();
-  const uint32x4_t reg_bytes = vandq_u32(vshlq_u32(vdupq_n_u32(reg), byte_shifts), low_byte);
-  uint32x4_t acc = vldrwq_gather_shifted_offset_u32(t, vaddq_u32(veorq_u32(vldrbq_u32(p), reg_bytes), k[0]));
-  acc = veorq_u32(acc, vldrwq_gather_shifted_offset_u32(t, vaddq_u32(vldrbq_u32(p + 4), k[1])));
-  acc = veorq_u32(acc, vldrwq_gather_shifted_offset_u32(t, vaddq_u32(vldrbq_u32(p + 8), k[2])));
-  acc = veorq_u32(acc, vldrwq_gather_shifted_offset_u32(t, vaddq_u32(vldrbq_u32(p + 12), k[3])));
-  return (vgetq_lane_u32(acc, 0) ^ vgetq_lane_u32(acc, 1)) ^ (vgetq_lane_u32(acc, 2) ^ vgetq_lane_u32(acc, 3));
+  alignas(4) std::uint8_t reg_le[4];
+  store_le32(reg_le, reg);
+  const uint32x4_t i0 = veorq_u32(vldrbq_u32(p), vldrbq_u32(reg_le));
+  uint32x4_t acc = vldrwq_gather_shifted_offset_u32(t + 12 * 256, vaddq_u32(i0, lane_tables));
+  acc = veorq_u32(acc, vldrwq_gather_shifted_offset_u32(t + 8 * 256, vaddq_u32(vldrbq_u32(p + 4), lane_tables)));
+  acc = veorq_u32(acc, vldrwq_gather_shifted_offset_u32(t + 4 * 256, vaddq_u32(vldrbq_u32(p + 8), lane_tables)));
+  acc = veorq_u32(acc, vldrwq_gather_shifted_offset_u32(t, vaddq_u32(vldrbq_u32(p + 12), lane_tables)));
+  return (vgetq_lane_u32(acc, 0) ^ vgetq_lane_u32(acc, 2)) ^ (vgetq_lane_u32(acc, 1) ^ vgetq_lane_u32(acc, 3));
 }
 #endif
 
@@ -144,14 +147,9 @@ constexpr std::uint32_t crc32_update(std::uint32_t reg, const std::uint8_t* data
   if (!__builtin_is_constant_evaluated()) {
 #if QUADFX_CRC32_MVE
     if (size >= 16) {
-      // Lane j of vector g: byte 4g + j, table 15 - 4g - j (its offset in words).
-      const uint32x4_t k[4] = {vsubq_u32(vdupq_n_u32(15u * 256u), vmulq_n_u32(vidupq_n_u32(0u, 1), 256u)),
-                               vsubq_u32(vdupq_n_u32(11u * 256u), vmulq_n_u32(vidupq_n_u32(0u, 1), 256u)),
-                               vsubq_u32(vdupq_n_u32(7u * 256u), vmulq_n_u32(vidupq_n_u32(0u, 1), 256u)),
-                               vsubq_u32(vdupq_n_u32(3u * 256u), vmulq_n_u32(vidupq_n_u32(0u, 1), 256u))};
-      const int32x4_t byte_shifts = vnegq_s32(vreinterpretq_s32_u32(vidupq_n_u32(0u, 8)));
-      const uint32x4_t low_byte = vdupq_n_u32(0xFFu);
-      for (; size >= 16; size -= 16, data += 16) reg = detail::crc32_block16_mve(reg, data, k, byte_shifts, low_byte);
+      // Lane j: table 3 - j from the vector's base.
+      const uint32x4_t lane_tables = vsubq_u32(vdupq_n_u32(3u * 256u), vmulq_n_u32(vidupq_n_u32(0u, 1), 256u));
+      for (; size >= 16; size -= 16, data += 16) reg = detail::crc32_block16_mve(reg, data, lane_tables);
     }
 #endif
     return detail::crc32_update_words(reg, data, size);
