@@ -510,6 +510,9 @@ inline void Dense<In, Out, WeightT>::forward_mve_intrinsics(const Params& p, con
     off1[r] = detail::mve_row_offsets<WeightT>(r, true);
   }
   constexpr int kPasses = (kGroups + kGroupsPerPass - 1) / kGroupsPerPass;
+  // A layer of one group (Out <= kRows, e.g. a 64x1 head): only its real rows are summed (the
+  // padding rows' accumulators keep their zero start and are not stored).
+  constexpr int kLiveRows = kGroups == 1 ? Out : kRows;
   for (int pass = first_pass; pass < kPasses; ++pass) {
     const int g0 = pass * kGroupsPerPass;
     const int groups = (kGroups - g0 < kGroupsPerPass) ? kGroups - g0 : kGroupsPerPass;
@@ -523,8 +526,9 @@ inline void Dense<In, Out, WeightT>::forward_mve_intrinsics(const Params& p, con
 #pragma GCC unroll 8
     for (int k = 0; k < kChunkPairs; ++k) {
       const int16x8_t xv = vld1q_s16(x);
-      for (int r = 0; r < kRows; ++r) a[r] = vmlaldavaq_s16(a[r], xv, detail::mve_gather(w0, off[r]));
-      if constexpr (kGroupsPerPass > 1) {
+      for (int r = 0; r < kRows; ++r)
+        if (kLiveRows > r) a[r] = vmlaldavaq_s16(a[r], xv, detail::mve_gather(w0, off[r]));
+      if constexpr (kGroupsPerPass > 1 && kGroups > 1) {
         for (int r = 0; r < kRows; ++r)
           a[kRows + r] = vmlaldavaq_s16(a[kRows + r], xv, detail::mve_gather(w1, off[r]));
         w1 += kPairStride;
@@ -534,8 +538,9 @@ inline void Dense<In, Out, WeightT>::forward_mve_intrinsics(const Params& p, con
     }
     if constexpr (kOddChunk) {
       const int16x8_t xv = vldrhq_z_s16(x, vctp16q(4));
-      for (int r = 0; r < kRows; ++r) a[r] = vmlaldavaq_s16(a[r], xv, detail::mve_gather(w0, off1[r]));
-      if constexpr (kGroupsPerPass > 1) {
+      for (int r = 0; r < kRows; ++r)
+        if (kLiveRows > r) a[r] = vmlaldavaq_s16(a[r], xv, detail::mve_gather(w0, off1[r]));
+      if constexpr (kGroupsPerPass > 1 && kGroups > 1) {
         for (int r = 0; r < kRows; ++r)
           a[kRows + r] = vmlaldavaq_s16(a[kRows + r], xv, detail::mve_gather(w1, off1[r]));
         w1 += kPairStride / 2;
