@@ -112,6 +112,14 @@ QFX_TEST(dsp_equals_portable_int16) {
   QFX_CHECK_EQ((dsp_vs_portable<58, 13, std::int16_t>(12, 3)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<64, 6, std::int16_t>(12, 3)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<64, 256, std::int16_t>(4, 4)), 0);
+  // The MVE int16 asm's other variants: 16 chunk pairs (x at constant offsets, the bases moved by
+  // VADDs) without and with the tail pair, 32 pairs (x post-incremented, LE), on every mode.
+  for (int mode = 0; mode <= 4; ++mode) {
+    QFX_CHECK_EQ((dsp_vs_portable<128, 64, std::int16_t>(4, mode)), 0);
+    QFX_CHECK_EQ((dsp_vs_portable<130, 8, std::int16_t>(4, mode)), 0);
+    QFX_CHECK_EQ((dsp_vs_portable<256, 12, std::int16_t>(4, mode)), 0);
+    QFX_CHECK_EQ((dsp_vs_portable<64, 12, std::int16_t>(4, mode)), 0);
+  }
   QFX_CHECK_EQ((dsp_vs_portable<256, 128, std::int16_t>(4, 4)), 0);
   QFX_CHECK_EQ((dsp_vs_portable<58, 13, std::int16_t>(12, 4)), 0);
 }

@@ -53,11 +53,14 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 }
 
 // The 4 rows' multipliers and shifts (q2, q3) of a pass, and the scalar rows (41) when some
-// shift is below 2: shared by the 32-bit and the 64-bit vector requantisation.
-#define QUADFX_MVE_LOAD_PARAMS4  \
+// shift is below 2: shared by the 32-bit and the 64-bit vector requantisation. VMINV takes the
+// minimum of r11 and the shifts: R11 = "movs r11, #2" sets r11 first, or "" where the asm keeps
+// r11 = 2 between requantisations (the int16 asm without the tail pair: set before the loop and
+// again at the end of the out-of-line paths).
+#define QUADFX_MVE_LOAD_PARAMS4(R11) \
   "vld20.32 {q2, q3}, [r10]\n"  \
   "vld21.32 {q2, q3}, [r10]!\n" \
-  "movs r11, #2\n"              \
+  R11                           \
   "vminv.s32 r11, q3\n"         \
   "cmp r11, #2\n"               \
   "blt 41f\n"
@@ -139,14 +142,14 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 // 2^(31+s)) for s >= 1. (Not VQSHRNB #1: binutils 2.40 encodes it as VQRSHRNB #7. The two-lane
 // VMOV takes Rt into lane idx2, Rt2 into lane idx; target.kernels checks both against the
 // scalar rows.) Falls through to 42 when done.
-#define QUADFX_MVE_REQUANT4            \
+#define QUADFX_MVE_REQUANT4(R11)       \
   "cmp r3, r2, asr #31\n"              \
   "ittt eq\n"                          \
   "cmpeq r5, r4, asr #31\n"            \
   "cmpeq r7, r6, asr #31\n"            \
   "cmpeq r9, r8, asr #31\n"            \
   "bne 43f\n"                          \
-  QUADFX_MVE_LOAD_PARAMS4                \
+  QUADFX_MVE_LOAD_PARAMS4(R11)         \
   "vmov q0[2], q0[0], r2, r6\n"        \
   "vmov q0[3], q0[1], r4, r8\n"        \
   "vqdmulh.s32 q1, q0, q2\n"           \
@@ -167,9 +170,9 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 #define QUADFX_MVE_VTMP_RESTORE_q5 ""
 #define QUADFX_MVE_VTMP_SAVE_q7 "sub sp, sp, #16\n" "vstrw.32 q7, [sp]\n"
 #define QUADFX_MVE_VTMP_RESTORE_q7 "vldrw.u32 q7, [sp]\n" "add sp, sp, #16\n"
-#define QUADFX_MVE_WIDE4(VTMP)                                        \
+#define QUADFX_MVE_WIDE4(VTMP, R11)                                   \
   "43:\n"                                                             \
-  QUADFX_MVE_LOAD_PARAMS4                                             \
+  QUADFX_MVE_LOAD_PARAMS4(R11)                                        \
   QUADFX_MVE_VTMP_SAVE_##VTMP                                         \
   "vmov q0[2], q0[0], r2, r6\n"                                       \
   "vmov q0[3], q0[1], r4, r8\n"                                       \
@@ -194,6 +197,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "vqmovnb.s32 q0, q2\n"                                              \
   "ldr r2, [sp, #12]\n"                                               \
   "vstrh.32 q0, [r2], #8\n"                                           \
+  "movs r11, #2\n"                                                    \
   "b 42b\n"
 // The scalar rows use lr: LR_SAVE / LR_RESTORE keep it (the pass count of the int16 asm's LE
 // loop) in s20 (q5, callee-saved, so requant_row_c keeps it too).
@@ -201,8 +205,8 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 #define QUADFX_MVE_LR_RESTORE_q5 "vmov lr, s20\n"
 #define QUADFX_MVE_LR_SAVE_q7 ""
 #define QUADFX_MVE_LR_RESTORE_q7 ""
-#define QUADFX_MVE_SCALAR4(VTMP)                                      \
-  QUADFX_MVE_WIDE4(VTMP)                                              \
+#define QUADFX_MVE_SCALAR4(VTMP, R11)                                 \
+  QUADFX_MVE_WIDE4(VTMP, R11)                                         \
   "41:\n"                                                             \
   QUADFX_MVE_LR_SAVE_##VTMP                                           \
   "sub r10, r10, #32\n"                                               \
@@ -217,6 +221,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   QUADFX_MVE16_ROW("r8", "r9", "53", "63", "73", "83")                \
   "strh lr, [r2], #2\n"                                               \
   QUADFX_MVE_LR_RESTORE_##VTMP                                        \
+  "movs r11, #2\n"                                                    \
   "b 42b\n"                                                           \
   QUADFX_MVE16_ROW_SLOW("r2", "r3", "r4", "r5", "50", "60", "70", "80", "90", "94") \
   QUADFX_MVE16_ROW_SLOW("r4", "r5", "r6", "r7", "51", "61", "71", "81", "91", "95") \
@@ -268,7 +273,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 // XSTART, XLOAD, XREWIND: the activation addressing above; FIRST: the first pair's writeback,
 // "%[adv32]" when it fits the gather's immediate (+-508), so the bases need no VADDs between
 // passes, or "#32" and the VADDs (ADVANCE).
-#define QUADFX_MVE16_LAYER(BIAS_LDM, LOOP_START, PASS_END, XSTART, XLOAD, XREWIND, TAIL, FIRST, ADVANCE) \
+#define QUADFX_MVE16_LAYER(BIAS_LDM, LOOP_START, PASS_END, XSTART, XLOAD, XREWIND, TAIL, FIRST, ADVANCE, R11) \
   "push {r7}\n"                                                       \
   "ldm r2, {r6, r7, r8, r9, r10, r11, r12}\n"                         \
   "push {r6, r7, r8, r9, r10, r11, r12}\n"                            \
@@ -279,6 +284,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "vadd.i32 q6, q6, r0\n"                                             \
   "mov r0, r6\n"                                                      \
   "mov r10, r8\n"                                                     \
+  "movs r11, #2\n"                                                    \
   LOOP_START                                                          \
   "1:\n"                                                              \
   BIAS_LDM ", {r2, r3, r4, r5, r6, r7, r8, r9}\n"                     \
@@ -288,16 +294,16 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   TAIL                                                                \
   XREWIND                                                             \
   ADVANCE                                                             \
-  QUADFX_MVE_REQUANT4                                                 \
+  QUADFX_MVE_REQUANT4(R11)                                            \
   PASS_END                                                            \
-  QUADFX_MVE_SCALAR4(q5)                                              \
+  QUADFX_MVE_SCALAR4(q5, R11)                                         \
   "9:\n"                                                              \
   "add sp, sp, #28\n"                                                 \
   "pop {r7}\n"
 #define QUADFX_MVE16_ADVANCE  \
-  "movw r11, %[adv]\n"        \
-  "vadd.i32 q4, q4, r11\n"    \
-  "vadd.i32 q6, q6, r11\n"
+  "movw r12, %[adv]\n"        \
+  "vadd.i32 q4, q4, r12\n"    \
+  "vadd.i32 q6, q6, r12\n"
 
 // The int8 layer in one asm call (even chunk count, In % 4 == 0, the whole groups): one group
 // (4 rows) per pass, per chunk pair one activation vector and per row one byte gather of its 8
@@ -332,9 +338,9 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "str r11, [sp]\n"                                                   \
   ".rept %c[pairs]\n" QUADFX_MVE8_CHUNK2 ".endr\n"                    \
   "subw r1, r1, %[xbytes]\n"                                          \
-  QUADFX_MVE_REQUANT4                                                 \
+  QUADFX_MVE_REQUANT4("movs r11, #2\n")                               \
   QUADFX_MVE_PASS_END                                                 \
-  QUADFX_MVE_SCALAR4(q7)                                              \
+  QUADFX_MVE_SCALAR4(q7, "movs r11, #2\n")                            \
   "9:\n"                                                              \
   "add sp, sp, #28\n"                                                 \
   "pop {r7}\n"
@@ -413,8 +419,9 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
   : [pairs] "i"(N / 2), [xbytes] "i"(16 * (N / 2)), [adv] "i"(2 * GS + 2 * T * 2), \
     [adv32] "i"(2 * GS + 2 * T * 2 + 32), [slow] "i"(&requant_row_c)                 \
   : QUADFX_MVE_CLOBBERS
-#define QUADFX_MVE16_ASM(BIAS, LOOP, END, XS, XL, XR, TAIL, FIRST, ADVANCE) \
-  __asm__ volatile(QUADFX_MVE16_LAYER(BIAS, LOOP, END, XS, XL, XR, TAIL, FIRST, ADVANCE) QUADFX_MVE16_OPERANDS)
+#define QUADFX_MVE16_ASM(BIAS, LOOP, END, XS, XL, XR, TAIL, FIRST, ADVANCE)                                  \
+  __asm__ volatile(QUADFX_MVE16_LAYER(BIAS, LOOP, END, XS, XL, XR, TAIL, FIRST, ADVANCE, QUADFX_MVE16_R11) \
+                       QUADFX_MVE16_OPERANDS)
 #define QUADFX_MVE16_ASM_ADV(...)                                                        \
   if constexpr (kFoldAdvance) QUADFX_MVE16_ASM(__VA_ARGS__, "%[adv32]", "");               \
   else QUADFX_MVE16_ASM(__VA_ARGS__, "#32", QUADFX_MVE16_ADVANCE)
@@ -425,16 +432,25 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
 #define QUADFX_MVE16_CMP "", QUADFX_MVE_PASS_END
 #define QUADFX_MVE16_XI QUADFX_MVE16_XIMM_START, QUADFX_MVE16_XIMM, ""
 #define QUADFX_MVE16_XP "", QUADFX_MVE16_XPOST, "subw r1, r1, %[xbytes]\n"
-  if constexpr (T == 0 && kLe && kXImm) {
-    QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL0(""));
-  } else if constexpr (T == 0 && kLe) {
-    QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
-  } else if constexpr (T == 0) {
-    QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
-  } else if constexpr (kXImm) {
-    QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL2(", %[xbytes]"));
+  // R11: r11 = 2 kept between passes (VMINV's start), except where the tail pair uses r11.
+  if constexpr (T == 0) {
+#define QUADFX_MVE16_R11 ""
+    if constexpr (kLe && kXImm) {
+      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL0(""));
+    } else if constexpr (kLe) {
+      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
+    } else {
+      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
+    }
+#undef QUADFX_MVE16_R11
   } else {
-    QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL2(""));
+#define QUADFX_MVE16_R11 "movs r11, #2\n"
+    if constexpr (kXImm) {
+      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL2(", %[xbytes]"));
+    } else {
+      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL2(""));
+    }
+#undef QUADFX_MVE16_R11
   }
 #undef QUADFX_MVE16_XP
 #undef QUADFX_MVE16_XI
