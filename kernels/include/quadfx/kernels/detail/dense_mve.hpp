@@ -52,19 +52,6 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   return vldrbq_gather_offset_s16(base, off);
 }
 
-// The 4 rows' multipliers and shifts (q2, q3) of a pass, and the scalar rows (41) when some
-// shift is below 2: shared by the 32-bit and the 64-bit vector requantisation. VMINV takes the
-// minimum of r11 and the shifts: R11 = "movs r11, #2" sets r11 first, or "" where the asm keeps
-// r11 = 2 between requantisations (the int16 asm without the tail pair: set before the loop and
-// again at the end of the out-of-line paths).
-#define QUADFX_MVE_LOAD_PARAMS4(R11) \
-  "vld20.32 {q2, q3}, [r10]\n"  \
-  "vld21.32 {q2, q3}, [r10]!\n" \
-  R11                           \
-  "vminv.s32 r11, q3\n"         \
-  "cmp r11, #2\n"               \
-  "blt 41f\n"
-
 // The int16 layer in one asm call, 4 rows (two packed groups) per pass, for layers with an even
 // chunk count and In % 4 in {0, 2}. Per pass: the 4 rows' int64 biases by one LDM (bias r0, with
 // writeback when the layer has a bias, from a zero quad otherwise), per chunk pair one activation
@@ -134,22 +121,30 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "pop {r0, r1, r2, r3}\n"                                             \
   "b " STORE "b\n"
 // The 4 rows of a pass requantised together when every acc fits int32 and every shift s is at
-// least 2 (the usual case; otherwise the scalar rows, out of line at 40): the lo words in one
-// vector (two VMOVs), m and s de-interleaved by VLD20/VLD21, VQDMULH = floor(acc * m / 2^31) per
-// lane (m > 0, so it never saturates), VRSHL by -s = the rounding shift by s (computed without
-// overflow), VQMOVNB = sat16, one VSTRH.32 of the 4 results: 21 instructions for 4 rows. The same
-// integers as requantize(): floor((floor(x / 2^31) + 2^(s-1)) / 2^s) = floor((x + 2^(30+s)) /
-// 2^(31+s)) for s >= 1. (Not VQSHRNB #1: binutils 2.40 encodes it as VQRSHRNB #7. The two-lane
-// VMOV takes Rt into lane idx2, Rt2 into lane idx; target.kernels checks both against the
-// scalar rows.) Falls through to 42 when done.
+// least 2 (the usual case; otherwise out of line at 43: the 64-bit vector requantisation or the
+// scalar rows): m and s de-interleaved by VLD20/VLD21 (q2, q3), the shift check by VMINV (the
+// minimum of r11 and the shifts: R11 = "movs r11, #2" sets r11 first, or "" where the asm keeps
+// r11 = 2 between passes, set before the loop and again at the end of the out-of-line paths;
+// r11 is 2 then if and only if every shift is at least 2) chained with the four int32 checks of
+// the accumulators in one IT block and one branch, the lo words in one vector (two VMOVs),
+// VQDMULH = floor(acc * m / 2^31) per lane (m > 0, so it never saturates), VRSHL by -s = the
+// rounding shift by s (computed without overflow), VQMOVNB = sat16, one VSTRH.32 of the 4
+// results: 18 - 19 instructions for 4 rows. The same integers as requantize(): floor((floor(x /
+// 2^31) + 2^(s-1)) / 2^s) = floor((x + 2^(30+s)) / 2^(31+s)) for s >= 1. (Not VQSHRNB #1:
+// binutils 2.40 encodes it as VQRSHRNB #7. The two-lane VMOV takes Rt into lane idx2, Rt2 into
+// lane idx; target.kernels checks both against the scalar rows.) Falls through to 42 when done.
 #define QUADFX_MVE_REQUANT4(R11)       \
-  "cmp r3, r2, asr #31\n"              \
-  "ittt eq\n"                          \
+  "vld20.32 {q2, q3}, [r10]\n"         \
+  "vld21.32 {q2, q3}, [r10]!\n"        \
+  R11                                  \
+  "vminv.s32 r11, q3\n"                \
+  "cmp r11, #2\n"                      \
+  "itttt eq\n"                         \
+  "cmpeq r3, r2, asr #31\n"            \
   "cmpeq r5, r4, asr #31\n"            \
   "cmpeq r7, r6, asr #31\n"            \
   "cmpeq r9, r8, asr #31\n"            \
   "bne 43f\n"                          \
-  QUADFX_MVE_LOAD_PARAMS4(R11)         \
   "vmov q0[2], q0[0], r2, r6\n"        \
   "vmov q0[3], q0[1], r4, r8\n"        \
   "vqdmulh.s32 q1, q0, q2\n"           \
@@ -170,9 +165,10 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 #define QUADFX_MVE_VTMP_RESTORE_q5 ""
 #define QUADFX_MVE_VTMP_SAVE_q7 "sub sp, sp, #16\n" "vstrw.32 q7, [sp]\n"
 #define QUADFX_MVE_VTMP_RESTORE_q7 "vldrw.u32 q7, [sp]\n" "add sp, sp, #16\n"
-#define QUADFX_MVE_WIDE4(VTMP, R11)                                   \
+#define QUADFX_MVE_WIDE4(VTMP)                                        \
   "43:\n"                                                             \
-  QUADFX_MVE_LOAD_PARAMS4(R11)                                        \
+  "cmp r11, #2\n"                                                     \
+  "blt 41f\n"                                                         \
   QUADFX_MVE_VTMP_SAVE_##VTMP                                         \
   "vmov q0[2], q0[0], r2, r6\n"                                       \
   "vmov q0[3], q0[1], r4, r8\n"                                       \
@@ -205,8 +201,8 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 #define QUADFX_MVE_LR_RESTORE_q5 "vmov lr, s20\n"
 #define QUADFX_MVE_LR_SAVE_q7 ""
 #define QUADFX_MVE_LR_RESTORE_q7 ""
-#define QUADFX_MVE_SCALAR4(VTMP, R11)                                 \
-  QUADFX_MVE_WIDE4(VTMP, R11)                                         \
+#define QUADFX_MVE_SCALAR4(VTMP)                                      \
+  QUADFX_MVE_WIDE4(VTMP)                                              \
   "41:\n"                                                             \
   QUADFX_MVE_LR_SAVE_##VTMP                                           \
   "sub r10, r10, #32\n"                                               \
@@ -296,7 +292,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   ADVANCE                                                             \
   QUADFX_MVE_REQUANT4(R11)                                            \
   PASS_END                                                            \
-  QUADFX_MVE_SCALAR4(q5, R11)                                         \
+  QUADFX_MVE_SCALAR4(q5)                                              \
   "9:\n"                                                              \
   "add sp, sp, #28\n"                                                 \
   "pop {r7}\n"
@@ -340,7 +336,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "subw r1, r1, %[xbytes]\n"                                          \
   QUADFX_MVE_REQUANT4("movs r11, #2\n")                               \
   QUADFX_MVE_PASS_END                                                 \
-  QUADFX_MVE_SCALAR4(q7, "movs r11, #2\n")                            \
+  QUADFX_MVE_SCALAR4(q7)                                              \
   "9:\n"                                                              \
   "add sp, sp, #28\n"                                                 \
   "pop {r7}\n"
