@@ -199,12 +199,13 @@ template <bool Sigmoid>
 inline int16x8_t table_q15_mve(int16x8_t x) noexcept {
   const auto& t = Sigmoid ? detail::kSigmoidTable : detail::kTanhTable;
   const mve_pred16_t neg = vcmpltq_n_s16(x, 0);
-  const uint16x8_t a = vreinterpretq_u16_s16(vpselq_s16(vnegq_s16(x), x, neg));
+  const uint16x8_t a = vreinterpretq_u16_s16(vabsq_s16(x));  // VABS wraps: |-32768| = 32768 as u16
   const uint16x8_t i = vshrq_n_u16(a, 6);
   const int16x8_t f = vreinterpretq_s16_u16(vandq_u16(a, vdupq_n_u16(63)));
   const int16x8_t lo = vldrhq_gather_shifted_offset_s16(t.v, i);
   const int16x8_t hi = vldrhq_gather_shifted_offset_s16(t.v + 1, i);
-  const int16x8_t y = vaddq_s16(lo, vshrq_n_s16(vaddq_n_s16(vmulq_s16(vsubq_s16(hi, lo), f), 32), 6));
+  // (hi - lo) f + 32 stays below 2^15 (steps of at most 512, f < 64), so VRSHR is the add and shift.
+  const int16x8_t y = vaddq_s16(lo, vrshrq_n_s16(vmulq_s16(vsubq_s16(hi, lo), f), 6));
   const int16x8_t yneg = Sigmoid ? vsubq_s16(vdupq_n_s16(-32768), y) : vnegq_s16(y);  // 32768 - y wraps right
   return vpselq_s16(yneg, y, neg);
 }
