@@ -90,8 +90,8 @@ struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
 
   /// The gates, c' and h' of step() for 8 units at a time, the same integers: the pre-
   /// activations by VQADD, the tables by table_q15_mve, the products in 32-bit lanes (even and
-  /// odd lanes apart: VMULLB / VMULLT), c' shifted (floor) and narrowed by VQMOVN (saturating: sat16),
-  /// h' shifted and narrowed by VMOVN (it fits).
+  /// odd lanes apart: VMULLB / VMULLT), c' and h' rounded, shifted and narrowed in one step each
+  /// (VQRSHRN, saturating: sat16; VRSHRN for h', which fits).
   static void cell_mve(const q15_t* gx, const q15_t* gh, State& s) noexcept {
     static_assert(kMveCell, "cell_mve: table maths, Q3.12 gates, C <= 12, H % 8 == 0");
     constexpr int H = Hidden;
@@ -101,18 +101,18 @@ struct Lstm : GateProjections<In, Hidden, 4, WeightT> {
       const int16x8_t gg = table_q15_mve<false>(vqaddq_s16(vld1q_s16(gx + 2 * H + j), vld1q_s16(gh + 2 * H + j)));
       const int16x8_t og = table_q15_mve<true>(vqaddq_s16(vld1q_s16(gx + 3 * H + j), vld1q_s16(gh + 3 * H + j)));
       const int16x8_t c = vld1q_s16(s.c + j);
-      const int32x4_t rnd = vdupq_n_s32(1 << 14);
-      const int32x4_t sum_b = vaddq_s32(vaddq_s32(vmullbq_int_s16(fg, c), vshrq_n_s32(vmullbq_int_s16(ig, gg), 15 - CellFrac)), rnd);
-      const int32x4_t sum_t = vaddq_s32(vaddq_s32(vmulltq_int_s16(fg, c), vshrq_n_s32(vmulltq_int_s16(ig, gg), 15 - CellFrac)), rnd);
-      const int16x8_t c_new =
-          vqmovntq_s32(vqmovnbq_s32(vdupq_n_s16(0), vshrq_n_s32(sum_b, 15)), vshrq_n_s32(sum_t, 15));
+      // f c + (i g >> k) (its 2^14 and the shift by 15: VQRSHRNB / VQRSHRNT, the rounding shift
+      // and sat16 of each lane, exact as the sum with 2^14 stays inside int32), then o tanh(c')
+      // by VRSHRNB / VRSHRNT (it fits int16).
+      const int32x4_t sum_b = vaddq_s32(vmullbq_int_s16(fg, c), vshrq_n_s32(vmullbq_int_s16(ig, gg), 15 - CellFrac));
+      const int32x4_t sum_t = vaddq_s32(vmulltq_int_s16(fg, c), vshrq_n_s32(vmulltq_int_s16(ig, gg), 15 - CellFrac));
+      const int16x8_t c_new = vqrshrntq_n_s32(vqrshrnbq_n_s32(vdupq_n_s16(0), sum_b, 15), sum_t, 15);
       vst1q_s16(s.c + j, c_new);
       int16x8_t ct = c_new;
       if constexpr (CellFrac < 12) ct = vqshlq_n_s16(c_new, 12 - CellFrac);
       const int16x8_t t = table_q15_mve<false>(ct);
-      const int32x4_t h_b = vaddq_s32(vmullbq_int_s16(og, t), rnd);
-      const int32x4_t h_t = vaddq_s32(vmulltq_int_s16(og, t), rnd);
-      vst1q_s16(s.h + j, vmovntq_s32(vmovnbq_s32(vdupq_n_s16(0), vshrq_n_s32(h_b, 15)), vshrq_n_s32(h_t, 15)));
+      vst1q_s16(s.h + j, vrshrntq_n_s32(vrshrnbq_n_s32(vdupq_n_s16(0), vmullbq_int_s16(og, t), 15),
+                                        vmulltq_int_s16(og, t), 15));
     }
   }
 #endif
