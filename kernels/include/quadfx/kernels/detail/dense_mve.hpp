@@ -133,7 +133,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 // 2^31) + 2^(s-1)) / 2^s) = floor((x + 2^(30+s)) / 2^(31+s)) for s >= 1. (Not VQSHRNB #1:
 // binutils 2.40 encodes it as VQRSHRNB #7. The two-lane VMOV takes Rt into lane idx2, Rt2 into
 // lane idx; target.kernels checks both against the scalar rows.) Falls through to 42 when done.
-#define QUADFX_MVE_REQUANT4(R11)       \
+#define QUADFX_MVE_REQUANT4(R11, Y)    \
   "vld20.32 {q2, q3}, [r10]\n"         \
   "vld21.32 {q2, q3}, [r10]!\n"        \
   R11                                  \
@@ -151,8 +151,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "vneg.s32 q3, q3\n"                  \
   "vrshl.s32 q1, q1, q3\n"             \
   "vqmovnb.s32 q0, q1\n"               \
-  "ldr r2, [sp, #12]\n"                \
-  "vstrh.32 q0, [r2], #8\n"            \
+  QUADFX_MVE_YSTORE_##Y                \
   "42:\n"
 // The scalar rows of a pass (out of line; back to 42 with r2 = y after the 4 stores).
 // A 64-bit acc in some row: the same vector requantisation on Y = floor(acc * m / 2^32) =
@@ -165,7 +164,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 #define QUADFX_MVE_VTMP_RESTORE_q5 ""
 #define QUADFX_MVE_VTMP_SAVE_q7 "sub sp, sp, #16\n" "vstrw.32 q7, [sp]\n"
 #define QUADFX_MVE_VTMP_RESTORE_q7 "vldrw.u32 q7, [sp]\n" "add sp, sp, #16\n"
-#define QUADFX_MVE_WIDE4(VTMP)                                        \
+#define QUADFX_MVE_WIDE4(VTMP, Y)                                     \
   "43:\n"                                                             \
   "cmp r11, #2\n"                                                     \
   "blt 41f\n"                                                         \
@@ -178,37 +177,49 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "vmul.i32 " #VTMP ", q1, q2\n"                                      \
   "vmulh.s32 q1, q1, q2\n"                                            \
   "vadd.i32 q2, " #VTMP ", q0\n"                                      \
-  "movs r12, #1\n"                                                    \
+  "movs r11, #1\n"                                                    \
   "vpt.u32 hi, " #VTMP ", q2\n"                                       \
-  "vaddt.i32 q1, q1, r12\n"                                           \
+  "vaddt.i32 q1, q1, r11\n"                                           \
+  "vneg.s32 q3, q3\n"                                                 \
+  "vadd.i32 q3, q3, r11\n"                                            \
   "vshr.s32 q0, q2, #31\n"                                            \
   "vcmp.i32 ne, q1, q0\n"                                             \
   "vmrs r11, p0\n"                                                    \
   QUADFX_MVE_VTMP_RESTORE_##VTMP                                      \
   "cmp r11, #0\n"                                                     \
   "bne 41f\n"                                                         \
-  "vneg.s32 q3, q3\n"                                                 \
-  "vadd.i32 q3, q3, r12\n"                                            \
   "vrshl.s32 q2, q2, q3\n"                                            \
   "vqmovnb.s32 q0, q2\n"                                              \
-  "ldr r2, [sp, #12]\n"                                               \
-  "vstrh.32 q0, [r2], #8\n"                                           \
+  QUADFX_MVE_YSTORE_##Y                                               \
   "movs r11, #2\n"                                                    \
   "b 42b\n"
+// Where the output pointer y lives between passes: Y = MEM, in the frame ([sp, #12]; r2 holds it
+// at 42, PASS_END stores it back; the bias pointer in r0), or Y = REG, in r0 (VSTRH.32 takes a
+// low register; the int16 asm's LE loop, with the bias pointer in r12; the scalar rows keep both
+// in s21, s22, q5, meanwhile).
+#define QUADFX_MVE_YSTORE_MEM "ldr r2, [sp, #12]\n" "vstrh.32 q0, [r2], #8\n"
+#define QUADFX_MVE_YSTORE_REG "vstrh.32 q0, [r0], #8\n"
+#define QUADFX_MVE_YSAVE_MEM ""
+#define QUADFX_MVE_YSAVE_REG "vmov s21, r0\n" "vmov s22, r12\n"
+#define QUADFX_MVE_YLOAD_MEM "ldr r2, [sp, #12]\n"
+#define QUADFX_MVE_YLOAD_REG "vmov r2, s21\n"
+#define QUADFX_MVE_YEXIT_MEM ""
+#define QUADFX_MVE_YEXIT_REG "mov r0, r2\n" "vmov r12, s22\n"
 // The scalar rows use lr: LR_SAVE / LR_RESTORE keep it (the pass count of the int16 asm's LE
 // loop) in s20 (q5, callee-saved, so requant_row_c keeps it too).
 #define QUADFX_MVE_LR_SAVE_q5 "vmov s20, lr\n"
 #define QUADFX_MVE_LR_RESTORE_q5 "vmov lr, s20\n"
 #define QUADFX_MVE_LR_SAVE_q7 ""
 #define QUADFX_MVE_LR_RESTORE_q7 ""
-#define QUADFX_MVE_SCALAR4(VTMP)                                      \
-  QUADFX_MVE_WIDE4(VTMP)                                              \
+#define QUADFX_MVE_SCALAR4(VTMP, Y)                                   \
+  QUADFX_MVE_WIDE4(VTMP, Y)                                           \
   "41:\n"                                                             \
   QUADFX_MVE_LR_SAVE_##VTMP                                           \
+  QUADFX_MVE_YSAVE_##Y                                                \
   "sub r10, r10, #32\n"                                               \
   QUADFX_MVE16_ROW("r2", "r3", "50", "60", "70", "80")                \
   "mov r3, lr\n"                                                      \
-  "ldr r2, [sp, #12]\n"                                               \
+  QUADFX_MVE_YLOAD_##Y                                                \
   "strh r3, [r2], #2\n"                                               \
   QUADFX_MVE16_ROW("r4", "r5", "51", "61", "71", "81")                \
   "strh lr, [r2], #2\n"                                               \
@@ -217,13 +228,15 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   QUADFX_MVE16_ROW("r8", "r9", "53", "63", "73", "83")                \
   "strh lr, [r2], #2\n"                                               \
   QUADFX_MVE_LR_RESTORE_##VTMP                                        \
+  QUADFX_MVE_YEXIT_##Y                                                \
   "movs r11, #2\n"                                                    \
   "b 42b\n"                                                           \
   QUADFX_MVE16_ROW_SLOW("r2", "r3", "r4", "r5", "50", "60", "70", "80", "90", "94") \
   QUADFX_MVE16_ROW_SLOW("r4", "r5", "r6", "r7", "51", "61", "71", "81", "91", "95") \
   QUADFX_MVE16_ROW_SLOW("r6", "r7", "r8", "r9", "52", "62", "72", "82", "92", "96") \
   QUADFX_MVE16_ROW_SLOW("r8", "r9", "r6", "r7", "53", "63", "73", "83", "93", "97")
-// End of a pass: y (r2) saved, back to 1 until y end (PASS_END) or while LE counts passes left.
+// End of a pass: y (r2) saved, back to 1 until y end (PASS_END); or, y in r12, back to 1 while
+// LE counts passes left (PASS_END_LE).
 #define QUADFX_MVE_PASS_END \
   "ldr r11, [sp, #16]\n"    \
   "cmp r2, r11\n"           \
@@ -231,7 +244,6 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "bne 1b\n"                \
   "b 9f\n"
 #define QUADFX_MVE_PASS_END_LE \
-  "str r2, [sp, #12]\n"        \
   "le lr, 1b\n"                \
   "b 9f\n"
 // x of chunk pair k: at a constant offset from r1 (XIMM; the offset counter qfx_xo restarted by
@@ -269,7 +281,7 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 // XSTART, XLOAD, XREWIND: the activation addressing above; FIRST: the first pair's writeback,
 // "%[adv32]" when it fits the gather's immediate (+-508), so the bases need no VADDs between
 // passes, or "#32" and the VADDs (ADVANCE).
-#define QUADFX_MVE16_LAYER(BIAS_LDM, LOOP_START, PASS_END, XSTART, XLOAD, XREWIND, TAIL, FIRST, ADVANCE, R11) \
+#define QUADFX_MVE16_LAYER(BIAS_LDM, LOOP_START, PASS_END, XSTART, XLOAD, XREWIND, TAIL, FIRST, ADVANCE, R11, Y) \
   "push {r7}\n"                                                       \
   "ldm r2, {r6, r7, r8, r9, r10, r11, r12}\n"                         \
   "push {r6, r7, r8, r9, r10, r11, r12}\n"                            \
@@ -290,16 +302,21 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   TAIL                                                                \
   XREWIND                                                             \
   ADVANCE                                                             \
-  QUADFX_MVE_REQUANT4(R11)                                            \
+  QUADFX_MVE_REQUANT4(R11, Y)                                         \
   PASS_END                                                            \
-  QUADFX_MVE_SCALAR4(q5)                                              \
+  QUADFX_MVE_SCALAR4(q5, Y)                                           \
   "9:\n"                                                              \
   "add sp, sp, #28\n"                                                 \
   "pop {r7}\n"
-#define QUADFX_MVE16_ADVANCE  \
-  "movw r12, %[adv]\n"        \
-  "vadd.i32 q4, q4, r12\n"    \
+#define QUADFX_MVE16_ADVANCE_MEM \
+  "movw r12, %[adv]\n"           \
+  "vadd.i32 q4, q4, r12\n"       \
   "vadd.i32 q6, q6, r12\n"
+#define QUADFX_MVE16_ADVANCE_REG \
+  "movw r11, %[adv]\n"           \
+  "vadd.i32 q4, q4, r11\n"       \
+  "vadd.i32 q6, q6, r11\n"       \
+  "movs r11, #2\n"
 
 // The int8 layer in one asm call (even chunk count, In % 4 == 0, the whole groups): one group
 // (4 rows) per pass, per chunk pair one activation vector and per row one byte gather of its 8
@@ -334,9 +351,9 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "str r11, [sp]\n"                                                   \
   ".rept %c[pairs]\n" QUADFX_MVE8_CHUNK2 ".endr\n"                    \
   "subw r1, r1, %[xbytes]\n"                                          \
-  QUADFX_MVE_REQUANT4("movs r11, #2\n")                               \
+  QUADFX_MVE_REQUANT4("movs r11, #2\n", MEM)                          \
   QUADFX_MVE_PASS_END                                                 \
-  QUADFX_MVE_SCALAR4(q7)                                              \
+  QUADFX_MVE_SCALAR4(q7, MEM)                                         \
   "9:\n"                                                              \
   "add sp, sp, #28\n"                                                 \
   "pop {r7}\n"
@@ -416,36 +433,50 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
     [adv32] "i"(2 * GS + 2 * T * 2 + 32), [slow] "i"(&requant_row_c)                 \
   : QUADFX_MVE_CLOBBERS
 #define QUADFX_MVE16_ASM(BIAS, LOOP, END, XS, XL, XR, TAIL, FIRST, ADVANCE)                                  \
-  __asm__ volatile(QUADFX_MVE16_LAYER(BIAS, LOOP, END, XS, XL, XR, TAIL, FIRST, ADVANCE, QUADFX_MVE16_R11) \
-                       QUADFX_MVE16_OPERANDS)
+  __asm__ volatile(QUADFX_MVE16_LAYER(BIAS, LOOP, END, XS, XL, XR, TAIL, FIRST, ADVANCE, QUADFX_MVE16_R11, \
+                                      QUADFX_MVE16_Y) QUADFX_MVE16_OPERANDS)
 #define QUADFX_MVE16_ASM_ADV(...)                                                        \
   if constexpr (kFoldAdvance) QUADFX_MVE16_ASM(__VA_ARGS__, "%[adv32]", "");               \
   else QUADFX_MVE16_ASM(__VA_ARGS__, "#32", QUADFX_MVE16_ADVANCE)
-#define QUADFX_MVE16_ASM_BIAS(...)                       \
-  if constexpr (Bias) { QUADFX_MVE16_ASM_ADV("ldm r0!", __VA_ARGS__); } \
-  else { QUADFX_MVE16_ASM_ADV("ldm r0", __VA_ARGS__); }
-#define QUADFX_MVE16_LE "dls lr, r12\n", QUADFX_MVE_PASS_END_LE
+#define QUADFX_MVE16_ASM_BIAS(...)                                                  \
+  if constexpr (Bias) { QUADFX_MVE16_ASM_ADV("ldm " QUADFX_MVE16_BREG "!", __VA_ARGS__); } \
+  else { QUADFX_MVE16_ASM_ADV("ldm " QUADFX_MVE16_BREG, __VA_ARGS__); }
+#define QUADFX_MVE16_LE "dls lr, r12\nmov r12, r0\nmov r0, r9\n", QUADFX_MVE_PASS_END_LE
 #define QUADFX_MVE16_CMP "", QUADFX_MVE_PASS_END
 #define QUADFX_MVE16_XI QUADFX_MVE16_XIMM_START, QUADFX_MVE16_XIMM, ""
 #define QUADFX_MVE16_XP "", QUADFX_MVE16_XPOST, "subw r1, r1, %[xbytes]\n"
-  // R11: r11 = 2 kept between passes (VMINV's start), except where the tail pair uses r11.
-  if constexpr (T == 0) {
+  // The LE loop (no tail pair, at most 64 chunks): y in r0, the bias pointer in r12 and r11 = 2
+  // kept between passes (VMINV's start). Otherwise y in the frame, the bias pointer in r0 and r11
+  // set every pass.
+  if constexpr (kLe) {
 #define QUADFX_MVE16_R11 ""
-    if constexpr (kLe && kXImm) {
+#define QUADFX_MVE16_Y REG
+#define QUADFX_MVE16_BREG "r12"
+#define QUADFX_MVE16_ADVANCE QUADFX_MVE16_ADVANCE_REG
+    if constexpr (kXImm) {
       QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL0(""));
-    } else if constexpr (kLe) {
-      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
     } else {
-      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
+      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
     }
+#undef QUADFX_MVE16_BREG
+#undef QUADFX_MVE16_ADVANCE
+#undef QUADFX_MVE16_Y
 #undef QUADFX_MVE16_R11
   } else {
 #define QUADFX_MVE16_R11 "movs r11, #2\n"
-    if constexpr (kXImm) {
+#define QUADFX_MVE16_Y MEM
+#define QUADFX_MVE16_BREG "r0"
+#define QUADFX_MVE16_ADVANCE QUADFX_MVE16_ADVANCE_MEM
+    if constexpr (T == 0) {
+      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
+    } else if constexpr (kXImm) {
       QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL2(", %[xbytes]"));
     } else {
       QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL2(""));
     }
+#undef QUADFX_MVE16_BREG
+#undef QUADFX_MVE16_ADVANCE
+#undef QUADFX_MVE16_Y
 #undef QUADFX_MVE16_R11
   }
 #undef QUADFX_MVE16_XP
