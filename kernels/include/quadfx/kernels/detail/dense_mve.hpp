@@ -266,6 +266,26 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
 // One chunk pair: rows 0 and 2 gather with pre-index writeback by IMM (#32, the next pair; the
 // first pair of a pass with ADV32 = #32 + the group stride: the move to the pass's groups folded
 // into it), rows 1 and 3 at the same addresses + 8.
+// The tail pair in the LE loop (lr, r11, r12 taken): x's pair in lane 0 of q7 (zeros elsewhere,
+// set before the loop), the 4 rows' tail words by two gathers predicated to lanes 0 - 1 (VCTP.32
+// of r11 = 2; inactive lanes load zero, so nothing past the layer's weights is read), each row
+// in lane 0 (VREV64 swaps lanes 0 and 1 for rows 1 and 3) for one VMLALDAVA.
+#define QUADFX_MVE16_TAIL2_LE_START \
+  "ldr r11, [r1, %[xbytes]]\n"      \
+  "vmov.i32 q7, #0\n"               \
+  "vmov.32 q7[0], r11\n"            \
+  "movs r11, #2\n"
+#define QUADFX_MVE16_TAIL2_LE             \
+  "vctp.32 r11\n"                         \
+  "vpstt\n"                               \
+  "vldrwt.u32 q1, [q4, #32]\n"            \
+  "vldrwt.u32 q2, [q6, #32]\n"            \
+  "vmlaldava.s16 r2, r3, q7, q1\n"        \
+  "vrev64.32 q3, q1\n"                    \
+  "vmlaldava.s16 r4, r5, q7, q3\n"        \
+  "vmlaldava.s16 r6, r7, q7, q2\n"        \
+  "vrev64.32 q0, q2\n"                    \
+  "vmlaldava.s16 r8, r9, q7, q0\n"
 #define QUADFX_MVE16_CHUNK2(XLOAD, IMM)        \
   XLOAD                                        \
   "vldrw.u32 q1, [q4, " IMM "]!\n"             \
@@ -420,9 +440,9 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
   static_assert(N >= 2 && N % 2 == 0 && (T == 0 || T == 2), "mve16_rows: an even chunk count, In % 4 in {0, 2}");
   static_assert(4 * GS + 8 <= 65535 && 16 * (N / 2) <= 4095, "mve16_rows: the advance and the x rewind as immediates");
   // x at constant offsets while they fit VLDRH's immediate (+-254 bytes: up to 16 pairs); the LE
-  // loop when the tail pair leaves LR free and the pass is within LE's reach (4094 bytes back).
+  // loop when the pass is within LE's reach (4094 bytes back).
   constexpr bool kXImm = N / 2 <= 16;
-  constexpr bool kLe = T == 0 && N <= 64;
+  constexpr bool kLe = N <= 64;
   constexpr bool kFoldAdvance = 2 * GS + 2 * T * 2 + 32 <= 508;  // the first gather's immediate
   register const std::int16_t* pw __asm__("r0") = w;
   register const q15_t* px __asm__("r1") = x;
@@ -442,10 +462,11 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
   if constexpr (Bias) { QUADFX_MVE16_ASM_ADV("ldm " QUADFX_MVE16_BREG "!", __VA_ARGS__); } \
   else { QUADFX_MVE16_ASM_ADV("ldm " QUADFX_MVE16_BREG, __VA_ARGS__); }
 #define QUADFX_MVE16_LE "dls lr, r12\nmov r12, r0\nmov r0, r9\n", QUADFX_MVE_PASS_END_LE
+#define QUADFX_MVE16_LE2 "dls lr, r12\nmov r12, r0\nmov r0, r9\n" QUADFX_MVE16_TAIL2_LE_START, QUADFX_MVE_PASS_END_LE
 #define QUADFX_MVE16_CMP "", QUADFX_MVE_PASS_END
 #define QUADFX_MVE16_XI QUADFX_MVE16_XIMM_START, QUADFX_MVE16_XIMM, ""
 #define QUADFX_MVE16_XP "", QUADFX_MVE16_XPOST, "subw r1, r1, %[xbytes]\n"
-  // The LE loop (no tail pair, at most 64 chunks): y in r0, the bias pointer in r12 and r11 = 2
+  // The LE loop (at most 64 chunks): y in r0, the bias pointer in r12 and r11 = 2
   // kept between passes (VMINV's start). Otherwise y in the frame, the bias pointer in r0 and r11
   // set every pass.
   if constexpr (kLe) {
@@ -453,10 +474,14 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
 #define QUADFX_MVE16_Y REG
 #define QUADFX_MVE16_BREG "r12"
 #define QUADFX_MVE16_ADVANCE QUADFX_MVE16_ADVANCE_REG
-    if constexpr (kXImm) {
+    if constexpr (T == 0 && kXImm) {
       QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL0(""));
-    } else {
+    } else if constexpr (T == 0) {
       QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
+    } else if constexpr (kXImm) {
+      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE2, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL2_LE);
+    } else {
+      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE2, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL2_LE);
     }
 #undef QUADFX_MVE16_BREG
 #undef QUADFX_MVE16_ADVANCE
@@ -469,8 +494,6 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
 #define QUADFX_MVE16_ADVANCE QUADFX_MVE16_ADVANCE_MEM
     if constexpr (T == 0) {
       QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
-    } else if constexpr (kXImm) {
-      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL2(", %[xbytes]"));
     } else {
       QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_CMP, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL2(""));
     }
@@ -482,6 +505,7 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
 #undef QUADFX_MVE16_XP
 #undef QUADFX_MVE16_XI
 #undef QUADFX_MVE16_CMP
+#undef QUADFX_MVE16_LE2
 #undef QUADFX_MVE16_LE
 #undef QUADFX_MVE16_ASM_BIAS
 #undef QUADFX_MVE16_ASM_ADV
