@@ -144,7 +144,7 @@ QFX_TEST(dsp_equals_portable_int8) {
 // bounds, subnormals, infinities and NaN.
 QFX_TEST(normalize_quantize_equals_scalar) {
   using Q = quadfx::kern::Q<3, 12>;
-  constexpr int kN = 58;  // 14 vectors and a scalar tail
+  constexpr int kN = 58;  // 14 vectors and a tail of 2 (n = 55 .. 58 below: tails of 3, 0, 1, 2)
   static float raw[kN], mean[kN], inv_std[kN];
   static quadfx::kern::q15_t y0[kN], y1[kN];
   const float edges[] = {0.0f, -0.0f, 0.5f / 4096.0f, -0.5f / 4096.0f, 1.5f / 4096.0f, -1.5f / 4096.0f,
@@ -168,9 +168,12 @@ QFX_TEST(normalize_quantize_equals_scalar) {
       }
     }
     for (const float clip : kClips) {
-      quadfx::kern::normalize_quantize<Q>(raw, mean, inv_std, clip, kN, y0);
-      quadfx::kern::normalize_quantize_scalar<Q>(raw, mean, inv_std, clip, 0, kN, y1);
-      for (int i = 0; i < kN; ++i) bad += y0[i] != y1[i];
+      for (int n = kN - 3; n <= kN; ++n) {
+        for (int i = 0; i < kN; ++i) y0[i] = y1[i] = static_cast<quadfx::kern::q15_t>(0x5A5A);
+        quadfx::kern::normalize_quantize<Q>(raw, mean, inv_std, clip, n, y0);
+        quadfx::kern::normalize_quantize_scalar<Q>(raw, mean, inv_std, clip, 0, n, y1);
+        for (int i = 0; i < kN; ++i) bad += y0[i] != y1[i];  // beyond n: both untouched
+      }
     }
   }
   QFX_CHECK_EQ(bad, 0);
