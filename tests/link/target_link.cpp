@@ -12,6 +12,7 @@
 #include "link_golden.hpp"
 #include "quadfx/app/control_loop.hpp"
 #include "quadfx/fw/reference_controller.hpp"
+#include "quadfx/link/cobs.hpp"
 #include "quadfx/link/crc32.hpp"
 #include "quadfx/link/protocol.hpp"
 
@@ -91,6 +92,51 @@ QFX_TEST(crc32_equals_the_bitwise_definition) {
     std::uint32_t reg = ql::crc32_update(ql::kCrc32Init, buf + 1, cut);
     reg = ql::crc32_update(reg, buf + 1 + cut, 400 - cut);
     bad += ql::crc32_final(reg) != bitwise(buf + 1, 400);
+  }
+  QFX_CHECK_EQ(bad, 0);
+}
+
+// The board's COBS encoder (words, and 16-byte vectors on the M55) against the byte-by-byte
+// definition on every length 0..600, over bytes with zero runs of every length (1..40), long
+// runs without a zero (the 254-byte blocks) and all-zero stretches.
+QFX_TEST(cobs_encode_equals_the_bytewise_definition) {
+  static std::uint8_t in[600], out[700], want[700];
+  std::uint32_t x = 0x9E3779B9u;
+  auto next = [&x]() {
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    return x;
+  };
+  int bad = 0;
+  for (int pattern = 0; pattern < 4; ++pattern) {
+    for (std::size_t i = 0; i < sizeof in;) {
+      const std::uint32_t r = next();
+      const std::size_t run = 1 + (r >> 8) % (pattern == 1 ? 300u : 40u);
+      const bool zeros = pattern == 3 ? (r & 1u) : (r & 7u) == 0;
+      for (std::size_t k = 0; k < run && i < sizeof in; ++k, ++i)
+        in[i] = zeros ? 0 : static_cast<std::uint8_t>(1 + next() % 255);
+    }
+    for (std::size_t len = 0; len <= sizeof in; len += (pattern == 0 ? 1 : 7)) {
+      // The definition: a code byte per block of at most 254 data bytes, a block ending at each zero.
+      std::size_t w = 1, code_at = 0;
+      for (std::size_t i = 0; i < len; ++i) {
+        if (in[i] == 0) {
+          want[code_at] = static_cast<std::uint8_t>(w - code_at);
+          code_at = w++;
+          continue;
+        }
+        want[w++] = in[i];
+        if (w - code_at == 0xFF) {
+          want[code_at] = 0xFF;
+          code_at = w++;
+        }
+      }
+      want[code_at] = static_cast<std::uint8_t>(w - code_at);
+      const std::size_t n = ql::cobs_encode(in, len, out, sizeof out);
+      bad += n != w;
+      for (std::size_t i = 0; i < n && i < w; ++i) bad += out[i] != want[i];
+    }
   }
   QFX_CHECK_EQ(bad, 0);
 }

@@ -5,6 +5,13 @@
 
 #include "quadfx/link/words.hpp"
 
+#if defined(__ARM_FEATURE_MVE) && !defined(QUADFX_LINK_NO_MVE)
+#include <arm_mve.h>
+#define QUADFX_COBS_MVE 1
+#else
+#define QUADFX_COBS_MVE 0
+#endif
+
 namespace quadfx::link {
 
 namespace {
@@ -52,7 +59,8 @@ std::size_t cobs_encode(const std::uint8_t* in, std::size_t size, std::uint8_t* 
   // current block, whose code is now known, and is itself the next block's code byte, written
   // when that block closes. A word of four zeros (frequent: counters, 0.0f) is four one-byte
   // blocks. Where a block could reach 254 bytes without a zero within the next word, the
-  // bytes go one at a time, which inserts the full 0xFF blocks.
+  // bytes go one at a time, which inserts the full 0xFF blocks. With MVE (Cortex-M55) 16 bytes
+  // are checked at once (below), the same bytes.
   // Invariant: the current block's code is w - code_at (its bytes + 1). In the word loop
   // input and output move together, so out index = i + d with d = w - i fixed, and both
   // word conditions fold into one bound on i (`last`).
@@ -78,24 +86,48 @@ std::size_t cobs_encode(const std::uint8_t* in, std::size_t size, std::uint8_t* 
       const std::uint8_t* const p_last = in + last;
       std::uint8_t* q = o + i;
       std::uint8_t* code_p = out + code_at;
-      for (; p <= p_last; p += 4, q += 4) {
-        const std::uint32_t v = detail::load_le32(p);
-        std::memcpy(q, p, 4);  // the zero bytes are overwritten by codes later
+      // One word: copied, its zero bytes patched.
+      auto word = [&code_p](const std::uint8_t* wp, std::uint8_t* wq) noexcept {
+        const std::uint32_t v = detail::load_le32(wp);
+        std::memcpy(wq, wp, 4);  // the zero bytes are overwritten by codes later
         if (v == 0u) {
-          *code_p = static_cast<std::uint8_t>(q - code_p);
-          detail::store_le32(q, 0x01010101u);  // three empty blocks; the 4th code is open
-          code_p = q + 3;
-          continue;
+          *code_p = static_cast<std::uint8_t>(wq - code_p);
+          detail::store_le32(wq, 0x01010101u);  // three empty blocks; the 4th code is open
+          code_p = wq + 3;
+          return;
         }
         std::uint32_t m = detail::zero_byte_mask(v);
-        if (m == 0u) continue;  // four data bytes
+        if (m == 0u) return;  // four data bytes
         // Keeps GCC from computing the pattern lookup ahead of the branch, on every word.
         __asm__ volatile("" : "+r"(m));
         const ZeroPattern& z = kZeroPatterns[zero_pattern_index(m)];
-        detail::store_le32(q, v | z.patch);
-        *code_p = static_cast<std::uint8_t>(q + z.first - code_p);
-        code_p = q + z.last;
+        detail::store_le32(wq, v | z.patch);
+        *code_p = static_cast<std::uint8_t>(wq + z.first - code_p);
+        code_p = wq + z.last;
+      };
+#if QUADFX_COBS_MVE
+      // 16 bytes at a time while all four words are inside the bound: copied by one vector, and
+      // done when none of them is zero (one VCMP); sixteen zeros are sixteen one-byte blocks
+      // (the current block closed, fifteen codes 1, the last code open); otherwise word by word.
+      const uint8x16_t ones = vdupq_n_u8(1);
+      for (; p_last - p >= 12; p += 16, q += 16) {
+        const uint8x16_t v = vld1q_u8(p);
+        vst1q_u8(q, v);
+        const mve_pred16_t zero = vcmpeqq_n_u8(v, 0);
+        if (zero == 0) continue;
+        if (zero == 0xFFFFu) {
+          *code_p = static_cast<std::uint8_t>(q - code_p);
+          vst1q_u8(q, ones);
+          code_p = q + 15;
+          continue;
+        }
+        word(p, q);
+        word(p + 4, q + 4);
+        word(p + 8, q + 8);
+        word(p + 12, q + 12);
       }
+#endif
+      for (; p <= p_last; p += 4, q += 4) word(p, q);
       i = p - in;
       code_at = code_p - out;
     }
