@@ -96,10 +96,10 @@ QFX_TEST(crc32_equals_the_bitwise_definition) {
   QFX_CHECK_EQ(bad, 0);
 }
 
-// The board's COBS encoder (words, and 16-byte vectors on the M55) against the byte-by-byte
+// The board's COBS encoder and stream decoder (words, and 16-byte vectors on the M55) against the byte-by-byte
 // definition on every length 0..600, over bytes with zero runs of every length (1..40), long
 // runs without a zero (the 254-byte blocks) and all-zero stretches.
-QFX_TEST(cobs_encode_equals_the_bytewise_definition) {
+QFX_TEST(cobs_encode_and_stream_decode_equal_the_bytewise_definition) {
   static std::uint8_t in[600], out[700], want[700];
   std::uint32_t x = 0x9E3779B9u;
   auto next = [&x]() {
@@ -136,6 +136,19 @@ QFX_TEST(cobs_encode_equals_the_bytewise_definition) {
       const std::size_t n = ql::cobs_encode(in, len, out, sizeof out);
       bad += n != w;
       for (std::size_t i = 0; i < n && i < w; ++i) bad += out[i] != want[i];
+      // And back through the stream decoder (words, and 16-byte vectors on the M55), framed by
+      // delimiters and fed in two pieces.
+      static ql::CobsStreamDecoder<sizeof in> dec;
+      static std::uint8_t wire[704];
+      wire[0] = 0;
+      for (std::size_t i = 0; i < n; ++i) wire[1 + i] = out[i];
+      wire[n + 1] = 0;
+      ql::CobsStreamDecoder<sizeof in>::Event ev{};
+      const std::size_t cut = (n + 2) / 3;
+      std::size_t used = dec.feed(wire, cut, ev);
+      if (ev == ql::CobsStreamDecoder<sizeof in>::Event::None) used += dec.feed(wire + cut, n + 2 - cut, ev);
+      bad += ev != ql::CobsStreamDecoder<sizeof in>::Event::Frame || used != n + 2 || dec.size() != len;
+      for (std::size_t i = 0; i < len && i < dec.size(); ++i) bad += dec.data()[i] != in[i];
     }
   }
   QFX_CHECK_EQ(bad, 0);

@@ -13,6 +13,13 @@
 
 #include "quadfx/link/words.hpp"
 
+#if defined(__ARM_FEATURE_MVE) && !defined(QUADFX_LINK_NO_MVE)
+#include <arm_mve.h>
+#define QUADFX_COBS_DECODE_MVE 1
+#else
+#define QUADFX_COBS_DECODE_MVE 0
+#endif
+
 namespace quadfx::link {
 
 constexpr std::size_t cobs_max_encoded_size(std::size_t payload_size) noexcept {
@@ -80,7 +87,8 @@ class CobsStreamDecoder {
   /// bytes hold no delimiter and fit, they are copied with one load and one store, and the
   /// code bytes among them (found by following the block lengths) become zeros in place.
   /// The first code byte, the bytes next to a delimiter, a code after a 0xFF block and the
-  /// last bytes before Capacity go one at a time.
+  /// last bytes before Capacity go one at a time. With MVE (Cortex-M55) 16 bytes of one block
+  /// without a delimiter are copied at once.
   std::size_t feed(const std::uint8_t* data, std::size_t n, Event& ev) noexcept {
     std::size_t size = size_;
     std::uint8_t remaining = remaining_;  // data bytes left in the block; then a code byte
@@ -98,6 +106,15 @@ class CobsStreamDecoder {
         std::uint8_t* dst = buffer_ + size;  // beyond size: scratch until committed
         std::size_t rem = remaining;         // natural width: no narrowing in the loop
         unsigned c = code;
+#if QUADFX_COBS_DECODE_MVE
+        // 16 data bytes at a time while the block has them (no code byte among them) and no
+        // delimiter is among them (one VCMP): one vector copy.
+        for (; words >= 4 && rem >= 16; words -= 4, rem -= 16, src += 16, dst += 16) {
+          const uint8x16_t v = vld1q_u8(src);
+          if (vcmpeqq_n_u8(v, 0) != 0) break;  // the word loop finds the delimiter
+          vst1q_u8(dst, v);
+        }
+#endif
         for (; words != 0; --words, src += 4, dst += 4) {
           if (detail::zero_byte_mask(detail::load_le32(src)) != 0) break;  // a delimiter
           std::memcpy(dst, src, 4);
