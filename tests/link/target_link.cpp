@@ -96,9 +96,9 @@ QFX_TEST(crc32_equals_the_bitwise_definition) {
   QFX_CHECK_EQ(bad, 0);
 }
 
-// The board's COBS encoder and stream decoder (words, and 16-byte vectors on the M55) against the byte-by-byte
-// definition on every length 0..600, over bytes with zero runs of every length (1..40), long
-// runs without a zero (the 254-byte blocks) and all-zero stretches.
+// The board's COBS encoder and stream decoder (words, and 16-byte vectors on the M55) against
+// the byte-by-byte definition on lengths 0..600, over bytes with zero runs of 1..40, long runs
+// without a zero (the 254-byte blocks) and all-zero stretches.
 QFX_TEST(cobs_encode_and_stream_decode_equal_the_bytewise_definition) {
   static std::uint8_t in[600], out[700], want[700];
   std::uint32_t x = 0x9E3779B9u;
