@@ -7,9 +7,9 @@
 #   scripts/test.sh host cortex-m4 cortex-m4-stm32   adds the STM32F405 board (not in the default
 #                                list: its build, target tests and the two host HIL runs it enables
 #                                take about 4.5 minutes)
-# cortex-m33 / cortex-m55 build only the kernel tests, the benchmark, the tick profile and the
-# firmware image, and run their target tests (a few minutes): the rest of the firmware is the
-# same source the M4 and M7 presets test in full.
+# cortex-m33 / cortex-m55 build only the kernel tests, the benchmark, the tick profile, the link
+# test (the M55's vector CRC and COBS) and the firmware image, and run their target tests (a few
+# minutes): the rest of the firmware is the same source the M4 and M7 presets test in full.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -17,8 +17,8 @@ scripts/install-deps.sh
 
 presets=("$@")
 if ((${#presets[@]} == 0)); then presets=(host host-asan cortex-m4 cortex-m7 cortex-m33 cortex-m55); fi
-kernel_only_targets=(quadfx-target-selftest quadfx-target-kernels quadfx-bench-target quadfx-profile quadfx-fw)
-kernel_only_tests='^target\.(selftest|kernels|bench|profile_stages)$'
+kernel_only_targets=(quadfx-target-selftest quadfx-target-kernels quadfx-bench-target quadfx-profile quadfx-target-link quadfx-fw)
+kernel_only_tests='^target\.(selftest|kernels|bench|profile_stages|link)$'
 is_kernel_only() { [[ "$1" == cortex-m33 || "$1" == cortex-m55 ]]; }
 
 for preset in "${presets[@]}"; do

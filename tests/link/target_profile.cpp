@@ -58,10 +58,10 @@ using Traits = AdaptiveTraits<app::AdaptiveBoardController>;
 
 // Instruction budgets of a policy tick (QEMU -icount) and of the stack the profile uses.
 #if QUADFX_KERNELS_MVE
-// Cortex-M55 (Helium): measured tick 56,380, estimator 16,220, policy 22,430.
-constexpr double kBudgetTick = 60000.0;
-constexpr double kBudgetEstimator = 17500.0;
-constexpr double kBudgetPolicy = 24000.0;
+// Cortex-M55 (Helium): measured tick 51,306, estimator 14,333, policy 20,551.
+constexpr double kBudgetTick = 51500.0;
+constexpr double kBudgetEstimator = 15000.0;
+constexpr double kBudgetPolicy = 21500.0;
 #else
 constexpr double kBudgetTick = 110000.0;
 constexpr double kBudgetEstimator = 40000.0;
