@@ -86,24 +86,23 @@ std::size_t cobs_encode(const std::uint8_t* in, std::size_t size, std::uint8_t* 
       const std::uint8_t* const p_last = in + last;
       std::uint8_t* q = o + i;
       std::uint8_t* code_p = out + code_at;
-      // One word: copied, its zero bytes patched.
-      auto word = [&code_p](const std::uint8_t* wp, std::uint8_t* wq) noexcept {
+      // One word: copied, its zero bytes patched; returns where the open block's code goes.
+      auto word = [](const std::uint8_t* wp, std::uint8_t* wq, std::uint8_t* code_p) noexcept {
         const std::uint32_t v = detail::load_le32(wp);
         std::memcpy(wq, wp, 4);  // the zero bytes are overwritten by codes later
         if (v == 0u) {
           *code_p = static_cast<std::uint8_t>(wq - code_p);
           detail::store_le32(wq, 0x01010101u);  // three empty blocks; the 4th code is open
-          code_p = wq + 3;
-          return;
+          return wq + 3;
         }
         std::uint32_t m = detail::zero_byte_mask(v);
-        if (m == 0u) return;  // four data bytes
+        if (m == 0u) return code_p;  // four data bytes
         // Keeps GCC from computing the pattern lookup ahead of the branch, on every word.
         __asm__ volatile("" : "+r"(m));
         const ZeroPattern& z = kZeroPatterns[zero_pattern_index(m)];
         detail::store_le32(wq, v | z.patch);
         *code_p = static_cast<std::uint8_t>(wq + z.first - code_p);
-        code_p = wq + z.last;
+        return wq + z.last;
       };
 #if QUADFX_COBS_MVE
       // 16 bytes at a time while all four words are inside the bound: copied by one vector, and
@@ -121,13 +120,13 @@ std::size_t cobs_encode(const std::uint8_t* in, std::size_t size, std::uint8_t* 
           code_p = q + 15;
           continue;
         }
-        word(p, q);
-        word(p + 4, q + 4);
-        word(p + 8, q + 8);
-        word(p + 12, q + 12);
+        code_p = word(p, q, code_p);
+        code_p = word(p + 4, q + 4, code_p);
+        code_p = word(p + 8, q + 8, code_p);
+        code_p = word(p + 12, q + 12, code_p);
       }
 #endif
-      for (; p <= p_last; p += 4, q += 4) word(p, q);
+      for (; p <= p_last; p += 4, q += 4) code_p = word(p, q, code_p);
       i = p - in;
       code_at = code_p - out;
     }
