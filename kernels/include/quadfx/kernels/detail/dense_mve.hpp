@@ -337,6 +337,10 @@ inline int16x8_t mve_gather(const std::int8_t* base, uint16x8_t off) noexcept {
   "vadd.i32 q4, q4, r11\n"       \
   "vadd.i32 q6, q6, r11\n"       \
   "movs r11, #2\n"
+// The LE loop without the tail pair keeps the advance in every lane of q7 (set before the loop).
+#define QUADFX_MVE16_ADVANCE_Q7 \
+  "vadd.i32 q4, q4, q7\n"       \
+  "vadd.i32 q6, q6, q7\n"
 
 // The int8 layer in one asm call (even chunk count, In % 4 == 0, the whole groups): one group
 // (4 rows) per pass, per chunk pair one activation vector and per row one byte gather of its 8
@@ -461,7 +465,8 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
 #define QUADFX_MVE16_ASM_BIAS(...)                                                  \
   if constexpr (Bias) { QUADFX_MVE16_ASM_ADV("ldm " QUADFX_MVE16_BREG "!", __VA_ARGS__); } \
   else { QUADFX_MVE16_ASM_ADV("ldm " QUADFX_MVE16_BREG, __VA_ARGS__); }
-#define QUADFX_MVE16_LE "dls lr, r12\nmov r12, r0\nmov r0, r9\n", QUADFX_MVE_PASS_END_LE
+#define QUADFX_MVE16_LE \
+  "dls lr, r12\nmov r12, r0\nmov r0, r9\nmovw r11, %[adv]\nvdup.32 q7, r11\nmovs r11, #2\n", QUADFX_MVE_PASS_END_LE
 #define QUADFX_MVE16_LE2 "dls lr, r12\nmov r12, r0\nmov r0, r9\n" QUADFX_MVE16_TAIL2_LE_START, QUADFX_MVE_PASS_END_LE
 #define QUADFX_MVE16_CMP "", QUADFX_MVE_PASS_END
 #define QUADFX_MVE16_XI QUADFX_MVE16_XIMM_START, QUADFX_MVE16_XIMM, ""
@@ -473,18 +478,24 @@ __attribute__((noinline, noclone)) inline void mve16_rows(const std::int16_t* w,
 #define QUADFX_MVE16_R11 ""
 #define QUADFX_MVE16_Y REG
 #define QUADFX_MVE16_BREG "r12"
-#define QUADFX_MVE16_ADVANCE QUADFX_MVE16_ADVANCE_REG
-    if constexpr (T == 0 && kXImm) {
-      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL0(""));
-    } else if constexpr (T == 0) {
-      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
-    } else if constexpr (kXImm) {
-      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE2, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL2_LE);
+    if constexpr (T == 0) {
+#define QUADFX_MVE16_ADVANCE QUADFX_MVE16_ADVANCE_Q7
+      if constexpr (kXImm) {
+        QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL0(""));
+      } else {
+        QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL0(""));
+      }
+#undef QUADFX_MVE16_ADVANCE
     } else {
-      QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE2, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL2_LE);
+#define QUADFX_MVE16_ADVANCE QUADFX_MVE16_ADVANCE_REG  // q7 holds x's tail pair
+      if constexpr (kXImm) {
+        QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE2, QUADFX_MVE16_XI, QUADFX_MVE16_TAIL2_LE);
+      } else {
+        QUADFX_MVE16_ASM_BIAS(QUADFX_MVE16_LE2, QUADFX_MVE16_XP, QUADFX_MVE16_TAIL2_LE);
+      }
+#undef QUADFX_MVE16_ADVANCE
     }
 #undef QUADFX_MVE16_BREG
-#undef QUADFX_MVE16_ADVANCE
 #undef QUADFX_MVE16_Y
 #undef QUADFX_MVE16_R11
   } else {
