@@ -58,7 +58,7 @@ using Traits = AdaptiveTraits<app::AdaptiveBoardController>;
 
 // Instruction budgets of a policy tick (QEMU -icount) and of the stack the profile uses.
 #if QUADFX_KERNELS_MVE
-// Cortex-M55 (Helium): measured tick 51,306, estimator 14,333, policy 20,551.
+// Cortex-M55 (Helium): measured tick 51,225, estimator 14,339, policy 20,463.
 constexpr double kBudgetTick = 51500.0;
 constexpr double kBudgetEstimator = 15000.0;
 constexpr double kBudgetPolicy = 21500.0;
@@ -316,7 +316,7 @@ QFX_TEST(per_layer_breakdown_of_the_networks) {
   const qfx_breakdown::DenseFigures l1 = qfx_breakdown::dense_breakdown<pol::Layer1, kern::Act::Elu, 10>("policy layer 1");
   add(l1);
 #if QUADFX_KERNELS_MVE
-  QFX_CHECK(l1.forward <= 0.35 * pol::Layer1::kMacs);  // Helium int16 256x128 (measured 0.306 per MAC)
+  QFX_CHECK(l1.forward <= 0.35 * pol::Layer1::kMacs);  // Helium int16 256x128 (measured 0.304 per MAC)
 #endif
   add(qfx_breakdown::dense_breakdown<pol::Layer2, kern::Act::Elu, 11>("policy layer 2"));
   add(qfx_breakdown::dense_breakdown<pol::Layer3, kern::Act::None, 12>("policy layer 3"));

@@ -174,7 +174,7 @@ QFX_TEST(bench) {
   const double d16_per_mac = bench_dense(g_d16, "int16 weights");
   const double d8_per_mac = bench_dense(g_d8, "int8 weights");
 #if QUADFX_KERNELS_MVE
-  // Helium budgets per MAC (measured 0.355 on this full-range data, 0.306 at trained scale in
+  // Helium budgets per MAC (measured 0.353 on this full-range data, 0.304 at trained scale in
   // target.profile_stages, whose rows take the vector requantisation; int8 0.341).
   QFX_CHECK(d16_per_mac <= 0.40);
   QFX_CHECK(d8_per_mac <= 0.40);
