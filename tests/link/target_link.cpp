@@ -12,6 +12,7 @@
 #include "link_golden.hpp"
 #include "quadfx/app/control_loop.hpp"
 #include "quadfx/fw/reference_controller.hpp"
+#include "quadfx/link/cobs.hpp"
 #include "quadfx/link/crc32.hpp"
 #include "quadfx/link/protocol.hpp"
 
@@ -54,6 +55,103 @@ void period(std::uint32_t tick, const fw::Sensors* s) {
 QFX_TEST(crc32_check_value) {
   const std::uint8_t check[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
   QFX_CHECK_EQ(ql::crc32(check, sizeof check), 0xCBF43926u);
+}
+
+// The board's CRC (word path, and the 16-byte MVE blocks on the M55) against the bit-by-bit
+// definition on every length 0..600 at every start offset 0..3, over pseudo-random bytes with
+// runs of zeros and 0xFF, and in two pieces through crc32_update.
+QFX_TEST(crc32_equals_the_bitwise_definition) {
+  static std::uint8_t buf[608];
+  std::uint32_t x = 0x2545F491u;
+  for (std::size_t i = 0; i < sizeof buf; ++i) {
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    buf[i] = (i % 97) < 9 ? 0x00u : ((i % 89) < 5 ? 0xFFu : static_cast<std::uint8_t>(x >> 11));
+  }
+  auto bitwise = [](const std::uint8_t* p, std::size_t n) {
+    std::uint32_t c = 0xFFFFFFFFu;
+    for (std::size_t i = 0; i < n; ++i) {
+      c ^= p[i];
+      for (int b = 0; b < 8; ++b) c = (c & 1u) ? (0xEDB88320u ^ (c >> 1)) : (c >> 1);
+    }
+    return c ^ 0xFFFFFFFFu;
+  };
+  int bad = 0;
+  for (std::size_t offset = 0; offset < 4; ++offset) {
+    std::uint32_t want = 0xFFFFFFFFu;  // the running bitwise register, one byte at a time
+    const std::uint8_t* p = buf + offset;
+    for (std::size_t len = 0; len <= 600; ++len) {
+      bad += ql::crc32(p, len) != (want ^ 0xFFFFFFFFu);
+      if (len == 600) break;
+      want ^= p[len];
+      for (int b = 0; b < 8; ++b) want = (want & 1u) ? (0xEDB88320u ^ (want >> 1)) : (want >> 1);
+    }
+  }
+  for (std::size_t cut = 0; cut <= 100; ++cut) {
+    std::uint32_t reg = ql::crc32_update(ql::kCrc32Init, buf + 1, cut);
+    reg = ql::crc32_update(reg, buf + 1 + cut, 400 - cut);
+    bad += ql::crc32_final(reg) != bitwise(buf + 1, 400);
+  }
+  QFX_CHECK_EQ(bad, 0);
+}
+
+// The board's COBS encoder and stream decoder (words, and 16-byte vectors on the M55) against
+// the byte-by-byte definition on lengths 0..600, over bytes with zero runs of 1..40, long runs
+// without a zero (the 254-byte blocks) and all-zero stretches.
+QFX_TEST(cobs_encode_and_stream_decode_equal_the_bytewise_definition) {
+  static std::uint8_t in[600], out[700], want[700];
+  std::uint32_t x = 0x9E3779B9u;
+  auto next = [&x]() {
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    return x;
+  };
+  int bad = 0;
+  for (int pattern = 0; pattern < 4; ++pattern) {
+    for (std::size_t i = 0; i < sizeof in;) {
+      const std::uint32_t r = next();
+      const std::size_t run = 1 + (r >> 8) % (pattern == 1 ? 300u : 40u);
+      const bool zeros = pattern == 3 ? (r & 1u) : (r & 7u) == 0;
+      for (std::size_t k = 0; k < run && i < sizeof in; ++k, ++i)
+        in[i] = zeros ? 0 : static_cast<std::uint8_t>(1 + next() % 255);
+    }
+    for (std::size_t len = 0; len <= sizeof in; len += (pattern == 0 ? 1 : 7)) {
+      // The definition: a code byte per block of at most 254 data bytes, a block ending at each zero.
+      std::size_t w = 1, code_at = 0;
+      for (std::size_t i = 0; i < len; ++i) {
+        if (in[i] == 0) {
+          want[code_at] = static_cast<std::uint8_t>(w - code_at);
+          code_at = w++;
+          continue;
+        }
+        want[w++] = in[i];
+        if (w - code_at == 0xFF) {
+          want[code_at] = 0xFF;
+          code_at = w++;
+        }
+      }
+      want[code_at] = static_cast<std::uint8_t>(w - code_at);
+      const std::size_t n = ql::cobs_encode(in, len, out, sizeof out);
+      bad += n != w;
+      for (std::size_t i = 0; i < n && i < w; ++i) bad += out[i] != want[i];
+      // And back through the stream decoder (words, and 16-byte vectors on the M55), framed by
+      // delimiters and fed in two pieces.
+      static ql::CobsStreamDecoder<sizeof in> dec;
+      static std::uint8_t wire[704];
+      wire[0] = 0;
+      for (std::size_t i = 0; i < n; ++i) wire[1 + i] = out[i];
+      wire[n + 1] = 0;
+      ql::CobsStreamDecoder<sizeof in>::Event ev{};
+      const std::size_t cut = (n + 2) / 3;
+      std::size_t used = dec.feed(wire, cut, ev);
+      if (ev == ql::CobsStreamDecoder<sizeof in>::Event::None) used += dec.feed(wire + cut, n + 2 - cut, ev);
+      bad += ev != ql::CobsStreamDecoder<sizeof in>::Event::Frame || used != n + 2 || dec.size() != len;
+      for (std::size_t i = 0; i < len && i < dec.size(); ++i) bad += dec.data()[i] != in[i];
+    }
+  }
+  QFX_CHECK_EQ(bad, 0);
 }
 
 QFX_TEST(golden_frames_encode_to_host_bytes) {
