@@ -404,7 +404,8 @@ def main():
 
     rows = evaluate(sc, args.seeds)
     which = (f"seeds {args.first_seed} - {args.first_seed + args.seeds - 1}")
-    print(f"| target ({which}, {args.seconds:g} s, fixed point unless noted) | measured | |")
+    arithmetic = "float" if args.float else "fixed point unless noted"
+    print(f"| target ({which}, {args.seconds:g} s, {arithmetic}) | measured | |")
     print("|---|---|---|")
     for _, target, measured, ok in rows:
         print(f"| {target} | {measured} | {'met' if ok else '**missed**'} |")
