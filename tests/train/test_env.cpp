@@ -32,6 +32,26 @@ qt::LocomotionEnvConfig small(int n, std::uint64_t seed = 3) {
   return c;
 }
 
+// Every env of `c` (episodes not staggered) on a mu 1.0 `multiply` floor under `cmd`, zero
+// actions for `steps` policy steps from a reset: the logged value `key` over those steps
+// (-1 if the log has no such item).
+double logged_over_fixed_command(qt::LocomotionEnvConfig c, const fw::Commands& cmd, int steps, const char* key) {
+  c.stagger_episodes = false;
+  qt::LocomotionEnv env(c);
+  for (int i = 0; i < env.num_envs(); ++i) {
+    env.set_fixed_commands(i, cmd);
+    env.set_floor(i, sim::CombineMode::Multiply, 1.0f);
+  }
+  Rollout r(env);
+  env.reset_all(r.obs.data(), r.cobs.data());
+  env.take_log();
+  for (int t = 0; t < steps; ++t) env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
+  for (const auto& kv : env.take_log()) {
+    if (kv.first == key) return kv.second;
+  }
+  return -1.0;
+}
+
 }  // namespace
 
 TEST(LocomotionEnv, FrictionSampledInRangeInBothModes) {
@@ -230,23 +250,10 @@ TEST(LocomotionEnv, VelocityRewardTargetsTheShapedCommand) {
   auto planar_kernel = [](bool shaped) {
     qt::LocomotionEnvConfig c = small(2);
     c.reward_shaped_velocity = shaped;
-    c.stagger_episodes = false;
-    qt::LocomotionEnv env(c);
     fw::Commands cmd;
     cmd.vx_mps = 2.0f;
     cmd.freq_hz = 2.0f;
-    for (int i = 0; i < 2; ++i) {
-      env.set_fixed_commands(i, cmd);
-      env.set_floor(i, sim::CombineMode::Multiply, 1.0f);
-    }
-    Rollout r(env);
-    env.reset_all(r.obs.data(), r.cobs.data());
-    env.take_log();
-    for (int t = 0; t < 20; ++t) env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
-    for (const auto& kv : env.take_log()) {
-      if (kv.first == "tracking_kernel") return kv.second;
-    }
-    return -1.0;
+    return logged_over_fixed_command(c, cmd, 20, "tracking_kernel");
   };
   const double shaped = planar_kernel(true), commanded = planar_kernel(false);
   std::printf("planar-velocity kernel over the first 0.4 s of a 2 m/s command: shaped %.3f, commanded %.3f\n", shaped,
@@ -319,29 +326,16 @@ TEST(LocomotionEnv, VxMinWidensTheBackwardBand) {
 TEST(LocomotionEnv, SwingHeightTermFollowsTheCommandedApex) {
   auto term = [](float apex_m, double* held_down) {
     qt::LocomotionEnvConfig c = small(2);
-    c.stagger_episodes = false;
     c.reward.weight.fill(0.0);
     c.reward.weight[qt::kRewSwingHeight] = -1.0;
-    qt::LocomotionEnv env(c);
     fw::Commands cmd;
     cmd.vx_mps = 0.5f;
     cmd.freq_hz = 2.5f;
     cmd.swing_height_m = apex_m;
-    for (int i = 0; i < 2; ++i) {
-      env.set_fixed_commands(i, cmd);
-      env.set_floor(i, sim::CombineMode::Multiply, 1.0f);
-    }
-    Rollout r(env);
-    env.reset_all(r.obs.data(), r.cobs.data());
-    env.take_log();
-    for (int t = 0; t < 100; ++t) env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
     // Feet held at z = 0: the schedule's mean of sum_f (1 - C_f) target^2, duty 0.5 and
     // (1 - cos)^2 / 4 averaging 3/8 over the swing: 4 feet x 0.5 x 3/8 x apex^2.
     *held_down = 4.0 * 0.5 * 0.375 * apex_m * apex_m;
-    for (const auto& kv : env.take_log()) {
-      if (kv.first == "rew_swing_height") return -kv.second;
-    }
-    return -1.0;
+    return -logged_over_fixed_command(c, cmd, 100, "rew_swing_height");
   };
   double held_low = 0.0, held_high = 0.0;
   const double low = term(0.06, &held_low), high = term(0.12, &held_high);

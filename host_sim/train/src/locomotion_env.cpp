@@ -285,9 +285,10 @@ void LocomotionEnv::measure_period(Instance& e, StepRecord& rec) {
     }
     e.contact_prev[f] = contact;
   }
-  {
+  if (config_.reward.weight[kRewSwingHeight] != 0.0) {
     // The swing foot's height (sphere bottom over the plane z = 0) against the commanded
-    // apex along the schedule's swing, 1 - C_f of this period's schedule.
+    // apex along the schedule's swing, 1 - C_f of this period's schedule (only read through
+    // its weight: off, no cosines in the step).
     const fw::ReferenceGait& ref = e.ctrl.core().reference();
     const fw::LegVec& phase = ref.clock().foot_phase();
     const fw::LegVec& c = ref.desired_contact();

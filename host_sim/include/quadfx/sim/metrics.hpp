@@ -44,6 +44,7 @@
 // MetricsAccumulator takes one Sample per control step: no allocation, O(1) per sample.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -213,7 +214,7 @@ class MetricsAccumulator {
     /// before the next stance: not a touchdown of it).
     double late_window_s() const noexcept { return period_s > 0.0 ? 0.5 * period_s : -1.0; }
     double early_window_s() const noexcept {
-      return period_s > 0.0 && 0.5 * period_s < kTouchdownEarlyS ? 0.5 * period_s : kTouchdownEarlyS;
+      return period_s > 0.0 ? std::min(kTouchdownEarlyS, 0.5 * period_s) : kTouchdownEarlyS;
     }
   };
   static constexpr int kLagBinMin = -400, kLagBins = 800;  // 1 ms bins from -400 ms to +400 ms
