@@ -226,6 +226,11 @@ fw::PolicyConfig policy_config(const char* controller, const ControllerOptions& 
                                          "--command-accel must be in 0 .. 100 m/s^2");
   c.heading_gain = option_in_range(o.heading_gain, c.heading_gain, 0.0f, 10.0f,
                                    "--heading-gain must be in 0 .. 10 (rad/s)/rad");
+  c.position_gain = option_in_range(o.position_gain, c.position_gain, 0.0f, 10.0f,
+                                    "--position-gain must be in 0 .. 10 (m/s)/m");
+  c.reference.odometry_load_floor_n =
+      option_in_range(o.odometry_load_floor_n, c.reference.odometry_load_floor_n, 0.0f, 200.0f,
+                      "--odometry-load-floor must be in 0 .. 200 N");
   return c;
 }
 

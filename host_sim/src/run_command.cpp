@@ -37,6 +37,14 @@ void add_common(CLI::App& app, CommonOptions& o) {
                  "learned controllers: heading hold, (rad/s) of yaw-rate command per rad of heading error against the "
                  "integrated yaw-rate command (0: off; default: the firmware's, " +
                      std::to_string(quadfx::fw::PolicyConfig{}.heading_gain).substr(0, 4) + ")");
+  app.add_option("--position-gain", c.controller_options.position_gain,
+                 "learned controllers: position hold, (m/s) of velocity command per m of the commanded velocity "
+                 "integrated against the leg odometry (0: off; default: the firmware's, " +
+                     std::to_string(quadfx::fw::PolicyConfig{}.position_gain).substr(0, 4) + ")");
+  app.add_option("--odometry-load-floor", c.controller_options.odometry_load_floor_n,
+                 "learned controllers: load floor of the leg odometry, N: a stance foot counts with its normal force "
+                 "above it, from the joint torques (0: the contact schedule alone; default: the firmware's, " +
+                     std::to_string(quadfx::fw::ReferenceGains{}.odometry_load_floor_n).substr(0, 4) + ")");
   qs::add_run_options(app, c, o.shared, qs::kFloorOptions);
   app.add_option("--dt", c.world.dt_s, "control period and physics step, s")->capture_default_str();
   qs::add_run_options(app, c, o.shared, qs::kPhysicsOptions);

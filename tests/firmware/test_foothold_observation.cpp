@@ -141,6 +141,70 @@ TEST(StateEstimator, FootSpreadSeesAFootThatSlides) {
   EXPECT_NEAR(est.window_spread(), 0.5f * (agree + slide), 1e-6f);
 }
 
+// Joint torques with which foot `leg` presses on the ground with normal force fn_n (the force
+// the foot exerts is -fn_n up, tau = J^T f; level body).
+void set_foot_load(const Sensors& s, int leg, float fn_n, JointVec& tau) {
+  LegKinematics kin(kGo1);
+  const Vec3 t = kin.jacobian(leg, LegKinematics::leg_angles(s.q_rad, leg)).transpose() * Vec3(0.0f, 0.0f, -fn_n);
+  for (int j = 0; j < kJointsPerLeg; ++j) tau[static_cast<unsigned>(leg * kJointsPerLeg + j)] = t(j);
+}
+
+TEST(StateEstimator, LoadFloorDropsFeetThatCarryNothing) {
+  // FL and RR stand still under a base moving at 0.5 m/s; RL, inside the schedule's window
+  // too, is in the air and swings (it says 1.5 m/s). The schedule alone averages it in.
+  Sensors s;
+  s.q_rad = kGo1.default_q_rad;
+  set_foot_says(s, 0, 0.5f);
+  set_foot_says(s, 3, 0.5f);
+  set_foot_says(s, 2, 1.5f);
+  const LegVec window{1.0f, 0.0f, 1.0f, 1.0f};
+  StateEstimator schedule_only(kGo1, 0.0f);
+  schedule_only.update(s, window, 0.005f);
+  EXPECT_NEAR(schedule_only.estimate().v_yaw_mps.x(), (0.5f + 0.5f + 1.5f) / 3.0f, 1e-3f);
+
+  // With the torques, floor 20 N: FL and RR carry 60 N (weight (60 - 20) / 20 = 2), RL 15 N
+  // (below the floor: none).
+  JointVec tau{};
+  set_foot_load(s, 0, 60.0f, tau);
+  set_foot_load(s, 3, 60.0f, tau);
+  set_foot_load(s, 2, 15.0f, tau);
+  StateEstimator floored(kGo1, 0.0f);
+  floored.update(s, window, 0.005f, &tau, 20.0f);
+  EXPECT_NEAR(floored.estimate().v_yaw_mps.x(), 0.5f, 1e-3f);
+  EXPECT_NEAR(floored.estimate().stance_weight, 4.0f, 1e-3f);
+
+  // Above the floor the weight grows with the load: RL at 30 N counts a quarter of FL at 60 N;
+  // a schedule weight of 1/2 halves it; the weight stops growing at kMaxLoadWeight.
+  set_foot_load(s, 2, 30.0f, tau);
+  StateEstimator light(kGo1, 0.0f);
+  light.update(s, window, 0.005f, &tau, 20.0f);
+  EXPECT_NEAR(light.estimate().stance_weight, 4.5f, 1e-3f);
+  EXPECT_NEAR(light.estimate().v_yaw_mps.x(), (2.0f * 0.5f + 2.0f * 0.5f + 0.5f * 1.5f) / 4.5f, 1e-3f);
+  StateEstimator half(kGo1, 0.0f);
+  half.update(s, LegVec{1.0f, 0.0f, 0.5f, 1.0f}, 0.005f, &tau, 20.0f);
+  EXPECT_NEAR(half.estimate().stance_weight, 4.25f, 1e-3f);
+  set_foot_load(s, 0, 1000.0f, tau);
+  StateEstimator heavy(kGo1, 0.0f);
+  heavy.update(s, window, 0.005f, &tau, 20.0f);
+  EXPECT_NEAR(heavy.estimate().stance_weight, StateEstimator::kMaxLoadWeight + 2.5f, 1e-3f);
+  set_foot_load(s, 0, 60.0f, tau);
+
+  // A swinging leg's torque that flips sign every period (+-80 N implied) is not a load: the
+  // smaller of the last two readings counts.
+  StateEstimator chatter(kGo1, 0.0f);
+  for (int i = 0; i < 6; ++i) {
+    set_foot_load(s, 2, (i % 2 == 0) ? 80.0f : -80.0f, tau);
+    chatter.update(s, window, 0.005f, &tau, 20.0f);
+    const float expect = i == 0 ? (2.0f * 0.5f + 2.0f * 0.5f + 3.0f * 1.5f) / 7.0f : 0.5f;
+    EXPECT_NEAR(chatter.estimate().v_yaw_mps.x(), expect, 1e-3f) << i;
+  }
+  // A foot that drops out of the window starts afresh: its first reading counts alone.
+  chatter.update(s, LegVec{1.0f, 0.0f, 0.0f, 1.0f}, 0.005f, &tau, 20.0f);
+  set_foot_load(s, 2, 80.0f, tau);
+  chatter.update(s, window, 0.005f, &tau, 20.0f);
+  EXPECT_NEAR(chatter.estimate().stance_weight, 7.0f, 1e-3f);
+}
+
 class ObservationTest : public ::testing::Test {
  protected:
   void SetUp() override {

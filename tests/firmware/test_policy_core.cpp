@@ -118,6 +118,62 @@ TEST(PolicyCore, HeadingHoldTurnsTheYawCommandAgainstTheHeadingError) {
   EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel + 2], 0.9f, 1e-5f);
 }
 
+TEST(PolicyCore, PositionHoldAddsTheIntegratedVelocityErrorToTheCommand) {
+  PolicyConfig cfg;
+  cfg.command_accel_mps2 = 0.0f;  // the caller's command as it is
+  cfg.heading_gain = 0.0f;
+  cfg.position_gain = 1.0f;
+  cfg.position_error_max_m = 0.5f;
+  cfg.position_v_max_mps = 0.3f;
+  PolicyCore core(kGo1, cfg);
+  float obs[kPolicyObsSize];
+  Commands c;
+  c.vx_mps = 0.5f;
+  // The base stands (odometry 0) while told 0.5 m/s: the error grows 0.5 m/s x 0.02 s per
+  // policy step, and each step's command carries gain times the error of the steps before,
+  // clipped to 0.3 m/s.
+  for (int k = 1; k <= 60; ++k) {
+    core.prepare(standing(), c, obs);
+    const float before = std::min(0.5f, 0.5f * Rates::kPolicyDt * static_cast<float>(k - 1));
+    EXPECT_NEAR(core.held_velocity_correction().x, std::min(0.3f, before), 1e-4f) << k;
+    EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel], 0.5f + std::min(0.3f, before), 1e-4f) << k;
+    EXPECT_NEAR(core.held_velocity_correction().y, 0.0f, 1e-6f);
+    EXPECT_NEAR(core.position_error_m().x, std::min(0.5f, 0.5f * Rates::kPolicyDt * static_cast<float>(k)), 1e-4f);
+  }
+  EXPECT_FLOAT_EQ(core.position_error_m().x, 0.5f);  // held at position_error_max_m
+  // The path turns at the commanded yaw rate (0.5 rad/s; the base stands, so the heading error
+  // psi_ref - psi grows by as much), and the error turns the other way in its frame:
+  // e' = e + a (e_y, -e_x) + (v_cmd - v) dt, a = wz dt. The correction goes to the body's frame,
+  // turned by the heading error: (c dx - s dy, s dx + c dy).
+  PolicyCore turn(kGo1, cfg);
+  c.wz_rad_s = 0.5f;
+  double ex = 0.0, ey = 0.0;
+  for (int k = 1; k <= 20; ++k) {
+    turn.prepare(standing(), c, obs);
+    const double he = 0.5 * Rates::kPolicyDt * k;
+    EXPECT_NEAR(turn.heading_error_rad(), he, 1e-5);
+    EXPECT_NEAR(turn.held_velocity_correction().x, std::cos(he) * ex - std::sin(he) * ey, 1e-4) << k;
+    EXPECT_NEAR(turn.held_velocity_correction().y, std::sin(he) * ex + std::cos(he) * ey, 1e-4) << k;
+    const double a = 0.5 * Rates::kPolicyDt;
+    const double nx = ex + a * ey + 0.5 * Rates::kPolicyDt, ny = ey - a * ex;
+    ex = nx;
+    ey = ny;
+  }
+  EXPECT_NEAR(turn.position_error_m().x, ex, 1e-4);
+  EXPECT_NEAR(turn.position_error_m().y, ey, 1e-4);
+  EXPECT_LT(turn.position_error_m().y, -0.01f);
+  // Off (gain 0): the command passes through; the error is still kept.
+  cfg.position_gain = 0.0f;
+  PolicyCore off(kGo1, cfg);
+  c.wz_rad_s = 0.0f;
+  for (int k = 1; k <= 10; ++k) off.prepare(standing(), c, obs);
+  EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], 0.5f);
+  EXPECT_EQ(off.held_velocity_correction().x, 0.0f);
+  EXPECT_GT(off.position_error_m().x, 0.05f);
+  off.reset();
+  EXPECT_EQ(off.position_error_m().x, 0.0f);
+}
+
 TEST(PolicyCore, HeadingHoldReadsTheYawRateAboutTheWorldVertical) {
   // Base pitched nose-down by 90 degrees, g_b = (1, 0, 0): the world vertical is body -x, so
   // omega_x = -0.3 is a yaw rate of +0.3 and omega_z turns about a horizontal axis.

@@ -19,6 +19,8 @@ void PolicyCore::reset() noexcept {
   shaped_v_ = Vec2f{0.0f, 0.0f};
   heading_error_ = 0.0f;
   held_wz_ = 0.0f;
+  position_error_ = Vec2f{0.0f, 0.0f};
+  held_v_ = Vec2f{0.0f, 0.0f};
   telemetry_ = Telemetry{};
 }
 
@@ -27,6 +29,10 @@ Commands PolicyCore::shaped(const Commands& commands) const noexcept {
   if (config_.command_accel_mps2 > 0.0f) {
     c.vx_mps = shaped_v_.x;
     c.vy_mps = shaped_v_.y;
+  }
+  if (config_.position_gain > 0.0f) {
+    c.vx_mps = finite_or(c.vx_mps, 0.0f) + held_v_.x;
+    c.vy_mps = finite_or(c.vy_mps, 0.0f) + held_v_.y;
   }
   if (config_.heading_gain > 0.0f) c.wz_rad_s = held_wz_;
   return c;
@@ -69,6 +75,28 @@ void PolicyCore::integrate_heading(const Sensors& sensors, const Commands& raw, 
   heading_error_ = clampf(heading_error_ + (finite_or(raw.wz_rad_s, 0.0f) - yaw_rate) * dt_s, -lim, lim);
 }
 
+void PolicyCore::integrate_position(const Commands& raw, float dt_s) noexcept {
+  // In the commanded path's frame (heading psi_ref, the caller's yaw rate integrated): the
+  // caller's velocity (rate-limited as the policy sees it, without the hold's correction)
+  // against the odometry of this period's state estimate turned from the body's heading psi by
+  // psi - psi_ref = -heading_error_, so a body that points off the path and walks straight on
+  // drifts off it in this error too. The frame turns at the commanded rate, so the error turns
+  // the other way (first order in the step's angle).
+  const Vec2f v_cmd = config_.command_accel_mps2 > 0.0f ? shaped_v_
+                                                        : Vec2f{finite_or(raw.vx_mps, 0.0f), finite_or(raw.vy_mps, 0.0f)};
+  const Vec3& v_odo = reference_.state_estimator().estimate().v_yaw_mps;
+  float s = 0.0f, c = 1.0f;
+  sin_cos(heading_error_, s, c);
+  const float vx_path = c * v_odo.x() + s * v_odo.y();
+  const float vy_path = c * v_odo.y() - s * v_odo.x();
+  const float a = finite_or(raw.wz_rad_s, 0.0f) * dt_s;
+  const float ex = position_error_.x + a * position_error_.y + (v_cmd.x - vx_path) * dt_s;
+  const float ey = position_error_.y - a * position_error_.x + (v_cmd.y - vy_path) * dt_s;
+  if (!std::isfinite(ex) || !std::isfinite(ey)) return;
+  const float lim = config_.position_error_max_m;
+  position_error_ = Vec2f{clampf(ex, -lim, lim), clampf(ey, -lim, lim)};
+}
+
 void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
                          float obs[kPolicyObsSize]) noexcept {
   // Velocity command shaping, once per policy period. A non-finite command leaves the shaped
@@ -93,11 +121,21 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
     const float wmax = config_.heading_wz_max_rad_s;
     held_wz_ = clampf(finite_or(raw.wz_rad_s, 0.0f) + config_.heading_gain * heading_error_, -wmax, wmax);
   }
+  if (config_.position_gain > 0.0f) {
+    const float vmax = config_.position_v_max_mps;
+    // The correction in the path frame, turned into the body's (by heading_error_).
+    float s = 0.0f, c = 1.0f;
+    sin_cos(heading_error_, s, c);
+    const float dx = config_.position_gain * position_error_.x;
+    const float dy = config_.position_gain * position_error_.y;
+    held_v_ = Vec2f{clampf(c * dx - s * dy, -vmax, vmax), clampf(s * dx + c * dy, -vmax, vmax)};
+  }
   const Commands commands = shaped(raw);
   // The estimator input of the next policy step averages the foot spread from here on (it
   // is built before prepare(): see estimator_input()).
   reference_.restart_spread_window();
   reference_.update(sensors, commands, dt);
+  integrate_position(raw, dt);
   const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
                                &reference_.desired_contact(), nullptr, nullptr};
   build_policy_observation(*robot_, sensors, commands, ctx, obs);
@@ -127,6 +165,7 @@ void PolicyCore::control_step(const Sensors& sensors, const Commands& commands,
                               Actuation& out) noexcept {
   integrate_heading(sensors, commands, Rates::kControlDt);
   reference_.update(sensors, shaped(commands), Rates::kControlDt);
+  integrate_position(commands, Rates::kControlDt);
   ++substeps_;
   telemetry_.foot_phase = reference_.clock().foot_phase();
   telemetry_.desired_contact = reference_.desired_contact();
@@ -147,6 +186,7 @@ void PolicyCore::compose(Actuation& out) noexcept {
     q = q < lim.q_min_rad ? lim.q_min_rad : (q > lim.q_max_rad ? lim.q_max_rad : q);
     q_des_[j] = q;
   }
+  if (config_.reference.odometry_load_floor_n > 0.0f) reference_.set_sent_q_des(q_des_);
   out.q_des_rad = q_des_;
 }
 

@@ -5,6 +5,7 @@
 
 #include "quadfx/fw/command_limits.hpp"
 #include "quadfx/fw/fastmath.hpp"
+#include "quadfx/fw/pd.hpp"
 
 namespace quadfx::fw {
 
@@ -56,6 +57,7 @@ void ReferenceGait::reset() noexcept {
   clock_.reset(0.0f, Gait::Trot);
   estimator_.reset();
   q_ref_ = robot_->default_q_rad;
+  q_des_sent_ = q_ref_;
   tau_ff_.fill(0.0f);
   qd_ref_.fill(0.0f);
   contact_.fill(1.0f);
@@ -123,7 +125,19 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
     trust[i] = clampf(2.0f * trust[i] - 1.0f, 0.0f, 1.0f);
   }
-  estimator_.update(s, trust, dt);
+  if (gains_.odometry_load_floor_n > 0.0f && !first_update_) {
+    // The torques the drivers produce now: the last targets sent, the reference's velocity
+    // target and feed-forward of the last update (steps 6 - 7 below have not run yet).
+    JointVec tau{};
+    for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
+      const float t = pd_torque(gains_.kp_nm_rad, gains_.kd_nm_s_rad, q_des_sent_[j], qd_ref_[j], tau_ff_[j],
+                                s.q_rad[j], s.qd_rad_s[j]);
+      tau[j] = motor_torque(t, s.qd_rad_s[j], robot_->limits[j % static_cast<unsigned>(kJointsPerLeg)]);
+    }
+    estimator_.update(s, trust, dt, &tau, gains_.odometry_load_floor_n);
+  } else {
+    estimator_.update(s, trust, dt);
+  }
   const StateEstimate& est = estimator_.estimate();
 
   // Commanded velocity, rate-limited (a step from 0 to 1.5 m/s would tip the robot over).
@@ -329,6 +343,7 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
       }
     }
   }
+  if (gains_.odometry_load_floor_n > 0.0f) q_des_sent_ = q_ref_;
   first_update_ = false;
 }
 

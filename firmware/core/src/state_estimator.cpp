@@ -27,7 +27,8 @@ Mat3 base_to_yaw_aligned(const Attitude& att) noexcept {
   return ry * rx;
 }
 
-void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s) noexcept {
+void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s, const JointVec* tau_nm,
+                            float load_floor_n) noexcept {
   est_.attitude = attitude_from_gravity(s.projected_gravity);
   r_yaw_ = base_to_yaw_aligned(est_.attitude);
   jac_valid_.fill(false);
@@ -38,8 +39,9 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s) noexc
   const Vec3 r_foot_g = foot_radius_m_ * g_b;
   Vec3 sum = Vec3::Zero();
   float wsum = 0.0f, sq_xy = 0.0f;
+  std::array<bool, kNumLegs> fn_now_valid{};
   for (int leg = 0; leg < kNumLegs; ++leg) {
-    const float wi = w[static_cast<unsigned>(leg)];
+    float wi = w[static_cast<unsigned>(leg)];
     if (!(wi > 1e-3f)) continue;
     const LegAngles q = LegKinematics::leg_angles(s.q_rad, leg);
     const LegAngles qd = LegKinematics::leg_angles(s.qd_rad_s, leg);
@@ -49,6 +51,25 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s) noexc
     float c0 = 0.0f, s0 = 0.0f;
     kin_.foot_and_jacobian(leg, q, p, jac_[k], &c0, &s0);
     jac_valid_[k] = true;
+    if (tau_nm != nullptr && load_floor_n > 0.0f) {
+      Mat3 J_inv;
+      float det = 0.0f;
+      bool invertible = false;
+      jac_[k].computeInverseAndDetWithCheck(J_inv, det, invertible, 1e-6f);
+      float load = 0.0f;  // a singular leg (knee straight) carries no evidence
+      if (invertible) {
+        const auto j0 = static_cast<unsigned>(leg * kJointsPerLeg);
+        const Vec3 tau((*tau_nm)[j0], (*tau_nm)[j0 + 1], (*tau_nm)[j0 + 2]);
+        const float fn_now = tau.dot(J_inv * g_b);  // -tau . J^-1 u with u = -g_b
+        const float fn = fn_valid_[k] && fn_prev_[k] < fn_now ? fn_prev_[k] : fn_now;
+        fn_prev_[k] = fn_now;
+        fn_now_valid[k] = true;
+        load = (fn - load_floor_n) / load_floor_n;
+        load = !(load > 0.0f) ? 0.0f : (load > kMaxLoadWeight ? kMaxLoadWeight : load);
+      }
+      wi *= load;
+      if (!(wi > 1e-3f)) continue;
+    }
     const Vec3 dq(qd.hip_rad, qd.thigh_rad, qd.calf_rad);
     const Vec3 v_foot_rel = jac_[k] * dq;
     // The foot is a sphere that rolls: its bottom point stands still, so its centre moves at
@@ -61,6 +82,7 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s) noexc
     sq_xy += wi * (v_i.x() * v_i.x() + v_i.y() * v_i.y());
     wsum += wi;
   }
+  fn_valid_ = fn_now_valid;
   est_.stance_weight = wsum;
   est_.foot_spread_mps = 0.0f;
   if (wsum < 0.05f) return;  // flight: hold

@@ -55,6 +55,8 @@ LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
   fw::PolicyConfig pc;  // the firmware's defaults (gains, scale, clip, reference rate)
   pc.reference.contact_mode = config_.contact;
   pc.heading_gain = config_.heading_gain;
+  if (config_.odometry_load_floor_n >= 0.0f) pc.reference.odometry_load_floor_n = config_.odometry_load_floor_n;
+  if (config_.position_gain >= 0.0f) pc.position_gain = config_.position_gain;
   std::uniform_real_distribution<float> mass(config_.ranges.added_mass_min_kg,
                                              config_.ranges.added_mass_max_kg);
   envs_.reserve(static_cast<size_t>(config_.num_envs));
@@ -357,6 +359,11 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
     const fw::Vec2f v = e.ctrl.core().shaped_velocity();
     rec.commands.vx_mps = v.x;
     rec.commands.vy_mps = v.y;
+  }
+  if (e.ctrl.core().config().position_gain > 0.0f) {
+    const fw::Vec2f dv = e.ctrl.core().held_velocity_correction();
+    rec.commands.vx_mps += dv.x;
+    rec.commands.vy_mps += dv.y;
   }
   // With the heading hold on, the yaw rate the policy sees (and is paid to follow) is the
   // hold's, derived from the heading error each policy step (legged_gym's heading command).

@@ -127,6 +127,7 @@ int run_policy(const PolicyOptions& o) {
                 {"tracking_scale", o.tracking_scale}, {"stance_vel_sigma", o.stance_vel_sigma},
                 {"stance_airborne_weight", o.stance_airborne_weight}, {"fall_penalty", o.fall_penalty},
                 {"velocity_target", o.velocity_target}, {"heading_gain", o.heading_gain},
+                {"odometry_load_floor_n", o.odometry_load_floor_n}, {"position_gain", o.position_gain},
                 {"yaw_sigma", o.yaw_sigma}, {"vel_sigma", o.vel_sigma}, {"entropy_coef", ppo.entropy_coef}, {"mirror_weight", o.mirror_weight},
                 {"reward_weights", o.reward_weights}};
     if (o.resume && fs::exists(ckpt)) {

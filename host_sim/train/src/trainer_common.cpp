@@ -190,6 +190,8 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   if (o.low_mu_share >= 0.0f) c.ranges.low_mu_prob = o.low_mu_share;
   c.ranges.straight_prob = o.straight_share;
   c.heading_gain = o.heading_gain;
+  c.odometry_load_floor_n = o.odometry_load_floor_n;
+  c.position_gain = o.position_gain;
   c.reward.sigma_yaw = o.yaw_sigma;
   c.reward.sigma_vel = o.vel_sigma;
   c.anchor_gaits = 0;

@@ -28,6 +28,10 @@ struct ControllerOptions {
                                                // fw::AdaptiveConfig's default, the board's)
   std::optional<float> command_accel_mps2;     // --command-accel: learned controllers' velocity
                                                // command rate limit (unset: fw::PolicyConfig's)
+  std::optional<float> odometry_load_floor_n;  // --odometry-load-floor: load floor of the leg
+                                               // odometry, N (0: the schedule alone; unset: fw's)
+  std::optional<float> position_gain;          // --position-gain: learned controllers' position
+                                               // hold, 1/s (0: off; unset: fw::PolicyConfig's)
   std::optional<float> heading_gain;           // --heading-gain: learned controllers' heading hold
                                                // (0: off; unset: fw::PolicyConfig's)
   std::string weights_dir;                   // where --float finds the safetensors and specs

@@ -61,6 +61,17 @@ struct PolicyConfig {
   float heading_gain = 1.0f;            // (rad/s) per rad
   float heading_error_max_rad = 0.5f;
   float heading_wz_max_rad_s = 1.0f;
+  /// Position hold, the heading hold's planar counterpart: the velocity command the policy and
+  /// the reference gait see is the shaped one plus position_gain * e, e the shaped command
+  /// integrated against the leg odometry every control period (in the yaw-aligned frame,
+  /// turned with the heading), held within +-position_error_max_m per axis; the correction is
+  /// updated once per policy step and clipped to +-position_v_max_mps per axis. It closes on
+  /// the odometry, so it needs one that sees where the feet carry load
+  /// (ReferenceGains::odometry_load_floor_n); where the feet slide the odometry does not see
+  /// the body's motion. 0: off.
+  float position_gain = 0.0f;           // (m/s) per m
+  float position_error_max_m = 0.5f;
+  float position_v_max_mps = 0.3f;
 };
 
 class PolicyCore {
@@ -99,6 +110,11 @@ class PolicyCore {
   const Telemetry& telemetry() const noexcept { return telemetry_; }
   /// Planar velocity command after shaping (last prepare()), m/s.
   Vec2f shaped_velocity() const noexcept { return shaped_v_; }
+  /// Planar velocity correction of the position hold (last prepare()), m/s (0 with it off).
+  Vec2f held_velocity_correction() const noexcept { return held_v_; }
+  /// Commanded minus odometry displacement the position hold integrates, m (kept with the
+  /// hold off too).
+  Vec2f position_error_m() const noexcept { return position_error_; }
   /// Yaw-rate command after the heading hold (last prepare()), rad/s.
   float held_yaw_rate() const noexcept { return held_wz_; }
   /// psi_ref - psi after the last prepare(), rad: the caller's yaw rate integrated against the
@@ -117,6 +133,8 @@ class PolicyCore {
   void record_odometry() noexcept;
   /// heading_error_ += (wz - psi_dot) dt, held within +-heading_error_max_rad.
   void integrate_heading(const Sensors& sensors, const Commands& raw, float dt_s) noexcept;
+  /// position_error_ += (shaped command - odometry) dt in the commanded path's frame.
+  void integrate_position(const Commands& raw, float dt_s) noexcept;
   /// `commands` with the shaped planar velocity in place of the caller's.
   Commands shaped(const Commands& commands) const noexcept;
 
@@ -125,6 +143,8 @@ class PolicyCore {
   Vec2f shaped_v_{0.0f, 0.0f};  // rate-limited velocity command (command_accel_mps2)
   float heading_error_ = 0.0f;  // psi_ref - psi (heading hold), rad
   float held_wz_ = 0.0f;        // yaw-rate command after the heading hold
+  Vec2f position_error_{0.0f, 0.0f};  // commanded - odometry displacement (position hold), m
+  Vec2f held_v_{0.0f, 0.0f};          // velocity correction of the position hold, m/s
   JointVec q_des_{};
   Telemetry telemetry_{};
 };

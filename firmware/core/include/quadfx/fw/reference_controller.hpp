@@ -92,6 +92,12 @@ struct ReferenceGains {
   ContactMode contact_mode = ContactMode::Tanh;
   float contact_smoothness = kDefaultContactSmoothness;
   float estimator_tau_s = 0.05f;
+  /// Load floor of the odometry, N (0: the schedule alone). The schedule's stance window is
+  /// not where a learned policy's feet are: with the policy of weights/ (trot 1.0 m/s, 3 Hz,
+  /// mu 1.0) feet inside the window are in the air often enough that the odometry reads
+  /// 1.17 - 1.20 m/s for 0.95 - 0.99 and misses the body's lateral drift. With F0 > 0 each
+  /// foot also counts with its load above F0, from the joint torques (StateEstimator::update).
+  float odometry_load_floor_n = 0.0f;
 };
 
 /// Stance fraction of the foot trajectories for a commanded gait, duty and frequency (step 5).
@@ -106,6 +112,11 @@ class ReferenceGait {
 
   /// Advance by dt_s and recompute everything (steps 1-7 above).
   void update(const Sensors& sensors, const Commands& commands, float dt_s) noexcept;
+
+  /// The position targets the joints were last sent (q_ref() plus a policy's residual), for
+  /// the joint torques the next update() reads the feet's loads from (odometry_load_floor_n > 0).
+  /// update() resets them to q_ref(); a caller that sends other targets sets them after it.
+  void set_sent_q_des(const JointVec& q_des) noexcept { q_des_sent_ = q_des; }
 
   const JointVec& q_ref() const noexcept { return q_ref_; }
   const JointVec& tau_ff() const noexcept { return tau_ff_; }
@@ -149,6 +160,7 @@ class ReferenceGait {
   JointVec q_ref_{};
   JointVec tau_ff_{};
   JointVec qd_ref_{};
+  JointVec q_des_sent_{};
   LegVec contact_{};
   std::array<bool, kNumLegs> stance_{};
   std::array<Vec3, kNumLegs> target_yaw_{};

@@ -55,6 +55,7 @@ class StateEstimator {
     est_ = StateEstimate{};
     r_yaw_ = Mat3::Identity();
     jac_valid_.fill(false);
+    fn_valid_.fill(false);
     restart_window();
   }
 
@@ -70,7 +71,17 @@ class StateEstimator {
 
   /// contact_weight_i in [0, 1]: how much foot i is trusted to stand still (the desired
   /// contact schedule is a fine choice). dt_s is the time since the previous update.
-  void update(const Sensors& s, const LegVec& contact_weight, float dt_s) noexcept;
+  /// With joint torques tau_nm (what the drivers produce at s) and load_floor_n F0 > 0, each
+  /// weight is also scaled by the foot's load above the floor, clamp((F_n - F0) / F0, 0,
+  /// kMaxLoadWeight), F_n the smaller of this update's and the last one's normal ground force
+  /// on the foot, -tau_leg . J^-1 u for a massless leg in balance (tau = J^T f, f the force the
+  /// foot exerts, u the base-frame up direction). A foot the schedule calls down but that
+  /// carries nothing does not count; a swinging leg whose torque flips sign every period (its
+  /// PD chattering) reads low in one of the two; and the feet that carry the body, which slide
+  /// least, count most.
+  void update(const Sensors& s, const LegVec& contact_weight, float dt_s,
+              const JointVec* tau_nm = nullptr, float load_floor_n = 0.0f) noexcept;
+  static constexpr float kMaxLoadWeight = 8.0f;
 
   const StateEstimate& estimate() const noexcept { return est_; }
 
@@ -93,6 +104,8 @@ class StateEstimator {
   Mat3 r_yaw_ = Mat3::Identity();
   std::array<Mat3, kNumLegs> jac_{};
   std::array<bool, kNumLegs> jac_valid_{};
+  std::array<float, kNumLegs> fn_prev_{};   // each leg's normal force of the last update
+  std::array<bool, kNumLegs> fn_valid_{};   // (only for the legs that update weighed)
   float spread_sum_ = 0.0f;
   int spread_updates_ = 0;
 };

@@ -128,6 +128,12 @@ struct LocomotionEnvConfig {
   /// reward is against that command (legged_gym's heading command); 0: the caller's yaw rate,
   /// passed through and rewarded. The estimator's rollouts run the firmware's default.
   float heading_gain = 0.0f;
+  /// The odometry's load floor in the loop (ReferenceGains::odometry_load_floor_n, N; < 0:
+  /// the firmware's default, what the board runs). Stages trained before the gate existed ran 0.
+  float odometry_load_floor_n = -1.0f;
+  /// The position hold in the loop (PolicyConfig::position_gain, 1/s; < 0: the firmware's).
+  /// The planar-velocity reward is against the command with its correction, what the policy sees.
+  float position_gain = -1.0f;
   /// The planar-velocity reward's target: true, the command as PolicyCore shaped it
   /// (PolicyConfig::command_accel_mps2), which the policy, the reference gait and the estimator
   /// see; false, the caller's command. Against the caller's, the 0.5 m/s^2 ramp after each
