@@ -47,6 +47,14 @@ void PolicyCore::estimator_input(const Sensors& sensors, const Commands& command
 
 namespace {
 
+// sin and cos of a heading error (|x| <= heading_error_max_rad, 0.5 rad by default) to 3rd and
+// 4th order: within 3e-4 at 0.5 rad, and a quarter of sin_cos's instructions.
+void small_sin_cos(float x, float& s, float& c) noexcept {
+  const float x2 = x * x;
+  s = x * (1.0f - x2 * (1.0f / 6.0f));
+  c = 1.0f - 0.5f * x2 * (1.0f - x2 * (1.0f / 12.0f));
+}
+
 float heading_rate_rad_s(const Sensors& sensors) noexcept {
   // The rate of the base's heading (its ZYX Euler yaw, the direction it points) from the IMU:
   // psi_dot = (w_y sin(phi) + w_z cos(phi)) / cos(theta), and for the unit projected gravity g
@@ -86,7 +94,7 @@ void PolicyCore::integrate_position(const Commands& raw, float dt_s) noexcept {
                                                         : Vec2f{finite_or(raw.vx_mps, 0.0f), finite_or(raw.vy_mps, 0.0f)};
   const Vec3& v_odo = reference_.state_estimator().estimate().v_yaw_mps;
   float s = 0.0f, c = 1.0f;
-  sin_cos(heading_error_, s, c);
+  small_sin_cos(heading_error_, s, c);
   const float vx_path = c * v_odo.x() + s * v_odo.y();
   const float vy_path = c * v_odo.y() - s * v_odo.x();
   const float a = finite_or(raw.wz_rad_s, 0.0f) * dt_s;
@@ -125,7 +133,7 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
     const float vmax = config_.position_v_max_mps;
     // The correction in the path frame, turned into the body's (by heading_error_).
     float s = 0.0f, c = 1.0f;
-    sin_cos(heading_error_, s, c);
+    small_sin_cos(heading_error_, s, c);
     const float dx = config_.position_gain * position_error_.x;
     const float dy = config_.position_gain * position_error_.y;
     held_v_ = Vec2f{clampf(c * dx - s * dy, -vmax, vmax), clampf(s * dx + c * dy, -vmax, vmax)};

@@ -127,12 +127,17 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
   }
   if (gains_.odometry_load_floor_n > 0.0f && !first_update_) {
     // The torques the drivers produce now: the last targets sent, the reference's velocity
-    // target and feed-forward of the last update (steps 6 - 7 below have not run yet).
+    // target and feed-forward of the last update (steps 6 - 7 below have not run yet); only
+    // the trusted legs' are read.
     JointVec tau{};
-    for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
-      const float t = pd_torque(gains_.kp_nm_rad, gains_.kd_nm_s_rad, q_des_sent_[j], qd_ref_[j], tau_ff_[j],
-                                s.q_rad[j], s.qd_rad_s[j]);
-      tau[j] = motor_torque(t, s.qd_rad_s[j], robot_->limits[j % static_cast<unsigned>(kJointsPerLeg)]);
+    for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
+      if (!(trust[i] > 1e-3f)) continue;
+      for (unsigned jl = 0; jl < static_cast<unsigned>(kJointsPerLeg); ++jl) {
+        const unsigned j = i * static_cast<unsigned>(kJointsPerLeg) + jl;
+        const float t = pd_torque(gains_.kp_nm_rad, gains_.kd_nm_s_rad, q_des_sent_[j], qd_ref_[j], tau_ff_[j],
+                                  s.q_rad[j], s.qd_rad_s[j]);
+        tau[j] = motor_torque(t, s.qd_rad_s[j], robot_->limits[jl]);
+      }
     }
     estimator_.update(s, trust, dt, &tau, gains_.odometry_load_floor_n);
   } else {

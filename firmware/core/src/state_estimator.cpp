@@ -52,15 +52,17 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s, const
     kin_.foot_and_jacobian(leg, q, p, jac_[k], &c0, &s0);
     jac_valid_[k] = true;
     if (tau_nm != nullptr && load_floor_n > 0.0f) {
-      Mat3 J_inv;
-      float det = 0.0f;
-      bool invertible = false;
-      jac_[k].computeInverseAndDetWithCheck(J_inv, det, invertible, 1e-6f);
+      // J^-1 g_b from the adjugate, whose columns are the cross products of J's rows.
+      const Mat3& J = jac_[k];
+      const Vec3 r0 = J.row(0).transpose(), r1 = J.row(1).transpose(), r2 = J.row(2).transpose();
+      const Vec3 c12 = r1.cross(r2);
+      const float det = r0.dot(c12);
       float load = 0.0f;  // a singular leg (knee straight) carries no evidence
-      if (invertible) {
+      if (det > 1e-6f || det < -1e-6f) {
         const auto j0 = static_cast<unsigned>(leg * kJointsPerLeg);
         const Vec3 tau((*tau_nm)[j0], (*tau_nm)[j0 + 1], (*tau_nm)[j0 + 2]);
-        const float fn_now = tau.dot(J_inv * g_b);  // -tau . J^-1 u with u = -g_b
+        const Vec3 adj_g = g_b.x() * c12 + g_b.y() * r2.cross(r0) + g_b.z() * r0.cross(r1);
+        const float fn_now = tau.dot(adj_g) / det;  // -tau . J^-1 u with u = -g_b
         const float fn = fn_valid_[k] && fn_prev_[k] < fn_now ? fn_prev_[k] : fn_now;
         fn_prev_[k] = fn_now;
         fn_now_valid[k] = true;
