@@ -69,7 +69,7 @@ struct Telemetry {
   float friction_estimate = 0.0f;    // decision layer's estimate (0 when not estimated)
   /// The reference gait's leg odometry: planar base velocity, yaw-aligned frame, filtered
   /// (state_estimator.hpp), m/s. Not a measurement of the ground truth: see
-  /// docs/decisions/no-velocity-hold.md for how far it is off under the learned gait.
+  /// docs/decisions/position-hold.md for how far it is off under the learned gait.
   std::array<float, 2> odometry_v_mps{};
   std::uint32_t policy_steps = 0;
 };
