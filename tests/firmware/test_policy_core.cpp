@@ -162,16 +162,17 @@ TEST(PolicyCore, PositionHoldAddsTheIntegratedVelocityErrorToTheCommand) {
   EXPECT_NEAR(turn.position_error_m().x, ex, 1e-4);
   EXPECT_NEAR(turn.position_error_m().y, ey, 1e-4);
   EXPECT_LT(turn.position_error_m().y, -0.01f);
-  // Off (gain 0): the command passes through; the error is still kept.
+  // Off (gain 0): the command passes through and nothing is integrated.
   cfg.position_gain = 0.0f;
   PolicyCore off(kGo1, cfg);
   c.wz_rad_s = 0.0f;
   for (int k = 1; k <= 10; ++k) off.prepare(standing(), c, obs);
   EXPECT_FLOAT_EQ(obs[PolicyObsLayout::kCommandVel], 0.5f);
   EXPECT_EQ(off.held_velocity_correction().x, 0.0f);
-  EXPECT_GT(off.position_error_m().x, 0.05f);
-  off.reset();
   EXPECT_EQ(off.position_error_m().x, 0.0f);
+  core.reset();
+  EXPECT_EQ(core.position_error_m().x, 0.0f);
+  EXPECT_EQ(core.held_velocity_correction().x, 0.0f);
 }
 
 TEST(PolicyCore, HeadingHoldReadsTheYawRateAboutTheWorldVertical) {

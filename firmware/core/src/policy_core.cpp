@@ -143,7 +143,7 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
   // is built before prepare(): see estimator_input()).
   reference_.restart_spread_window();
   reference_.update(sensors, commands, dt);
-  integrate_position(raw, dt);
+  if (config_.position_gain > 0.0f) integrate_position(raw, dt);
   const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
                                &reference_.desired_contact(), nullptr, nullptr};
   build_policy_observation(*robot_, sensors, commands, ctx, obs);
@@ -173,7 +173,7 @@ void PolicyCore::control_step(const Sensors& sensors, const Commands& commands,
                               Actuation& out) noexcept {
   integrate_heading(sensors, commands, Rates::kControlDt);
   reference_.update(sensors, shaped(commands), Rates::kControlDt);
-  integrate_position(commands, Rates::kControlDt);
+  if (config_.position_gain > 0.0f) integrate_position(commands, Rates::kControlDt);
   ++substeps_;
   telemetry_.foot_phase = reference_.clock().foot_phase();
   telemetry_.desired_contact = reference_.desired_contact();

@@ -112,8 +112,7 @@ class PolicyCore {
   Vec2f shaped_velocity() const noexcept { return shaped_v_; }
   /// Planar velocity correction of the position hold (last prepare()), m/s (0 with it off).
   Vec2f held_velocity_correction() const noexcept { return held_v_; }
-  /// Commanded minus odometry displacement the position hold integrates, m (kept with the
-  /// hold off too).
+  /// Commanded minus odometry displacement the position hold integrates, m (0 with it off).
   Vec2f position_error_m() const noexcept { return position_error_; }
   /// Yaw-rate command after the heading hold (last prepare()), rad/s.
   float held_yaw_rate() const noexcept { return held_wz_; }
