@@ -5,6 +5,13 @@
 
 #include "quadfx/fw/fastmath.hpp"
 
+#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 2) && !defined(QUADFX_FW_NO_MVE)
+#include <arm_mve.h>
+#define QUADFX_CONTACT_MVE 1
+#else
+#define QUADFX_CONTACT_MVE 0
+#endif
+
 namespace quadfx::fw {
 
 const char* contact_mode_name(ContactMode mode) noexcept {
@@ -48,7 +55,73 @@ float ContactSchedule::operator()(float phi, float duty) const noexcept {
   return c < 0.0f ? 0.0f : (c > 1.0f ? 1.0f : c);
 }
 
+#if QUADFX_CONTACT_MVE
+namespace {
+
+/// 1 / x lane by lane (Helium has no vector division): four VDIVs.
+float32x4_t reciprocal_lanes(float32x4_t x) noexcept {
+  alignas(16) float v[4];
+  vst1q_f32(v, x);
+  for (float& e : v) e = 1.0f / e;
+  return vld1q_f32(v);
+}
+
+/// T of operator() on four values u = x / s, operation for operation as the scalar code the
+/// compiler makes of it on this core (its FMA contractions in exp_f made explicit): the same
+/// bits (target test). |u| >= 10 selects the exact 1 or 0; no lane may be NaN.
+float32x4_t logistic_lanes(float32x4_t u) noexcept {
+  constexpr float kLog2e = 1.44269504088896341f, kLn2Hi = 6.93145751953125e-01f,
+                  kLn2Lo = 1.42860682030941723e-06f;
+  const float32x4_t x = vmulq_n_f32(u, -2.0f);
+  const float32x4_t t = vfmaq_n_f32(vdupq_n_f32(detail::kRoundShift), x, kLog2e);
+  const float32x4_t kf = vsubq_n_f32(t, detail::kRoundShift);
+  const float32x4_t r = vfmsq_f32(vfmsq_f32(x, kf, vdupq_n_f32(kLn2Hi)), kf, vdupq_n_f32(kLn2Lo));
+  float32x4_t p = vfmaq_f32(vdupq_n_f32(1.0f / 720.0f), r, vdupq_n_f32(1.0f / 5040.0f));
+  p = vfmaq_f32(vdupq_n_f32(1.0f / 120.0f), r, p);
+  p = vfmaq_f32(vdupq_n_f32(1.0f / 24.0f), r, p);
+  p = vfmaq_f32(vdupq_n_f32(1.0f / 6.0f), r, p);
+  p = vfmaq_f32(vdupq_n_f32(0.5f), r, p);
+  p = vfmaq_f32(vdupq_n_f32(1.0f), r, p);
+  p = vfmaq_f32(vdupq_n_f32(1.0f), r, p);
+  // 2^k from the low bits of t (detail::rounded_int(t) + 127, shifted into the exponent).
+  const float32x4_t scale =
+      vreinterpretq_f32_u32(vshlq_n_u32(vaddq_n_u32(vreinterpretq_u32_f32(t), 127u - 0x4B400000u), 23));
+  const float32x4_t logistic = reciprocal_lanes(vaddq_n_f32(vmulq_f32(p, scale), 1.0f));
+  const float32x4_t ten = vdupq_n_f32(10.0f);
+  const float32x4_t low = vpselq_f32(vdupq_n_f32(0.0f), logistic, vcmpgeq_f32(vnegq_f32(ten), u));
+  return vpselq_f32(vdupq_n_f32(1.0f), low, vcmpgeq_f32(u, ten));
+}
+
+}  // namespace
+#endif
+
 void ContactSchedule::evaluate(const LegVec& phi, float duty, LegVec& c) const noexcept {
+#if QUADFX_CONTACT_MVE
+  // Helium: the four feet in the lanes, each of the four terms of operator() one vector; the
+  // same bits as operator() foot by foot (target test). Binary mode, and a NaN or infinite
+  // phase or duty (not seen in a running loop), take the scalar path.
+  static_assert(kNumLegs == 4, "one lane per foot");
+  bool finite = std::isfinite(duty);
+  for (float f : phi) finite &= std::isfinite(f);
+  if (mode_ == ContactMode::Tanh && finite) {
+    alignas(16) float u[4][4];
+    for (unsigned i = 0; i < 4; ++i) {
+      u[0][i] = phi[i] / s_;
+      u[1][i] = (phi[i] - duty) / s_;
+      u[2][i] = (phi[i] - 1.0f) / s_;
+      u[3][i] = (phi[i] - 1.0f - duty) / s_;
+    }
+    const float32x4_t one = vdupq_n_f32(1.0f);
+    const float32x4_t a = vmulq_f32(logistic_lanes(vld1q_f32(u[0])), vsubq_f32(one, logistic_lanes(vld1q_f32(u[1]))));
+    const float32x4_t b = vmulq_f32(logistic_lanes(vld1q_f32(u[2])), vsubq_f32(one, logistic_lanes(vld1q_f32(u[3]))));
+    float32x4_t v = vaddq_f32(a, b);
+    const float32x4_t zero = vdupq_n_f32(0.0f);
+    v = vpselq_f32(zero, v, vcmpgtq_f32(zero, v));
+    v = vpselq_f32(one, v, vcmpgtq_f32(v, one));
+    vst1q_f32(c.data(), v);
+    return;
+  }
+#endif
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) c[i] = (*this)(phi[i], duty);
 }
 

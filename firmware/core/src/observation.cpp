@@ -4,6 +4,13 @@
 
 #include "quadfx/fw/fastmath.hpp"
 
+#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 2) && !defined(QUADFX_FW_NO_MVE)
+#include <arm_mve.h>
+#define QUADFX_OBSERVATION_MVE 1
+#else
+#define QUADFX_OBSERVATION_MVE 0
+#endif
+
 namespace quadfx::fw {
 
 namespace {
@@ -14,11 +21,22 @@ float phase_sin(float phase) noexcept { return sin_turns(phase); }
 void put_common_joint_blocks(const RobotDescription& robot, const Sensors& s,
                              const JointVec& last_action, float* q_out, float* qd_out,
                              float* a_out) noexcept {
+#if QUADFX_OBSERVATION_MVE
+  // Helium: four joints per instruction (the same subtraction; the outputs need 4-byte
+  // alignment only, and no aliasing check is needed: they never overlap the inputs).
+  static_assert(kNumJoints % 4 == 0, "joints in groups of four lanes");
+  for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); j += 4) {
+    vst1q_f32(q_out + j, vsubq_f32(vld1q_f32(&s.q_rad[j]), vld1q_f32(&robot.default_q_rad[j])));
+    vst1q_f32(qd_out + j, vld1q_f32(&s.qd_rad_s[j]));
+    vst1q_f32(a_out + j, vld1q_f32(&last_action[j]));
+  }
+#else
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
     q_out[j] = s.q_rad[j] - robot.default_q_rad[j];
     qd_out[j] = s.qd_rad_s[j];
     a_out[j] = last_action[j];
   }
+#endif
 }
 
 }  // namespace

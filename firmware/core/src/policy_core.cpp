@@ -4,6 +4,13 @@
 
 #include "quadfx/fw/fastmath.hpp"
 
+#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 2) && !defined(QUADFX_FW_NO_MVE)
+#include <arm_mve.h>
+#define QUADFX_POLICY_CORE_MVE 1
+#else
+#define QUADFX_POLICY_CORE_MVE 0
+#endif
+
 namespace quadfx::fw {
 
 PolicyCore::PolicyCore(const RobotDescription& robot, const PolicyConfig& config) noexcept
@@ -110,6 +117,23 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
 
 void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept {
   const float clip = config_.action_clip;
+#if QUADFX_POLICY_CORE_MVE
+  // Helium: the whole action inside the clip range (the common case; vcmpge fails a NaN) is
+  // kept as it is, four joints per instruction.
+  static_assert(kActionSize == 12, "the action as three vectors");
+  const float32x4_t hi = vdupq_n_f32(clip), lo = vnegq_f32(hi);
+  const float32x4_t a0 = vld1q_f32(action), a1 = vld1q_f32(action + 4), a2 = vld1q_f32(action + 8);
+  mve_pred16_t inside = vcmpgeq_m_f32(hi, a0, vcmpgeq_f32(a0, lo));
+  inside = vcmpgeq_m_f32(hi, a1, vcmpgeq_m_f32(a1, lo, inside));
+  inside = vcmpgeq_m_f32(hi, a2, vcmpgeq_m_f32(a2, lo, inside));
+  if (inside == 0xFFFF) {
+    vst1q_f32(&last_action_[0], a0);
+    vst1q_f32(&last_action_[4], a1);
+    vst1q_f32(&last_action_[8], a2);
+    compose(out);
+    return;
+  }
+#endif
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
     const float a = action[j];
     // Inside the clip range (NaN fails both comparisons) the action is kept as it is; the

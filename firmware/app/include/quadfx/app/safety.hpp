@@ -128,6 +128,16 @@ class Supervisor {
   /// outside the limits at the state `s` (for tests, the fuzz harness and the target tests).
   LimitViolation check_actuation(const fw::Sensors& s, const fw::Actuation& a) const noexcept;
 
+  /// The joints clamp_actuation's two passes leave as they are, bit u for joint u:
+  /// joints_in_range: every field of the joint within its clamp range (a NaN fails);
+  /// joints_within_torque_bound: q and qd finite and the PD torque bound over the period
+  /// within tau_max * (1 - torque_margin). With `vector` on a Helium (MVE) core, four joints
+  /// per instruction (the same IEEE operations: equal bits, tested on the board against the
+  /// scalar definition); otherwise joint by joint, as clamp_actuation checks them.
+  std::uint32_t joints_in_range(const fw::Actuation& a, bool vector = true) const noexcept;
+  std::uint32_t joints_within_torque_bound(const fw::Sensors& s, const fw::Actuation& a,
+                                           bool vector = true) const noexcept;
+
   const SafetyConfig& config() const noexcept { return config_; }
   const fw::RobotDescription& robot() const noexcept { return *robot_; }
 
