@@ -5,12 +5,15 @@
 // cases as the host property test (limit_cases.hpp).
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "harness.hpp"
 #include "limit_cases.hpp"
 #include "link_golden.hpp"
 #include "quadfx/app/control_loop.hpp"
+#include "quadfx/fw/contact.hpp"
+#include "quadfx/fw/policy_core.hpp"
 #include "quadfx/fw/reference_controller.hpp"
 #include "quadfx/link/cobs.hpp"
 #include "quadfx/link/crc32.hpp"
@@ -276,6 +279,99 @@ QFX_TEST(the_two_outputs_that_once_broke_the_torque_limit) {
   }
   sup.clamp_actuation(s, a);
   QFX_CHECK(!sup.check_actuation(s, a));
+}
+
+// The supervisor's per-joint checks four lanes at a time (Helium, on the M55) against the
+// same checks joint by joint (the scalar definition; elsewhere both are the scalar code), on
+// the property test's cases (NaN, infinities, denormals, values at and beyond the limits),
+// before and after the clamps; and check_sensors against the checks in their specified order.
+QFX_TEST(supervisor_vector_checks_equal_the_scalar_definition) {
+  const app::Supervisor sup(fw::kGo1);
+  const app::SafetyConfig& cfg = sup.config();
+  quadfx::testing::XorShift r;
+  int bad = 0, partial_range = 0, partial_bound = 0, full_bound = 0, sensor_ok = 0, sensor_bad = 0;
+  for (int k = 0; k < 20000; ++k) {
+    fw::Sensors s;
+    fw::Actuation a;
+    quadfx::testing::make_case(r, fw::kGo1, k % 8 != 0, s, a);
+    for (int pass = 0; pass < 2; ++pass) {
+      const std::uint32_t range = sup.joints_in_range(a, true), bound = sup.joints_within_torque_bound(s, a, true);
+      bad += range != sup.joints_in_range(a, false);
+      bad += bound != sup.joints_within_torque_bound(s, a, false);
+      partial_range += range != 0xFFFu && range != 0u;
+      partial_bound += bound != 0xFFFu && bound != 0u;
+      full_bound += bound == 0xFFFu;
+      sup.clamp_actuation(s, a);
+    }
+    // The sensor checks in their specified order: every value finite, then the ranges.
+    bool finite = true, in_range = true;
+    for (float x : s.projected_gravity) finite &= std::isfinite(x);
+    for (float x : s.omega_body_rad_s) finite &= std::isfinite(x), in_range &= std::fabs(x) <= cfg.omega_max_rad_s;
+    const auto& g = s.projected_gravity;
+    in_range &= std::fabs(std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) - 1.0f) <= cfg.gravity_norm_tolerance;
+    for (unsigned j = 0; j < 12; ++j) {
+      const fw::JointLimits& lim = fw::kGo1.limits[j % 3];
+      finite &= std::isfinite(s.q_rad[j]) && std::isfinite(s.qd_rad_s[j]);
+      in_range &= s.q_rad[j] >= lim.q_min_rad - cfg.q_margin_rad && s.q_rad[j] <= lim.q_max_rad + cfg.q_margin_rad &&
+                  std::fabs(s.qd_rad_s[j]) <= cfg.qd_limit_factor * lim.qd_max_rad_s;
+    }
+    const app::SensorCheck want =
+        !finite ? app::SensorCheck::NotFinite : (in_range ? app::SensorCheck::Ok : app::SensorCheck::OutOfRange);
+    bad += sup.check_sensors(s) != want;
+    (want == app::SensorCheck::Ok ? sensor_ok : sensor_bad) += 1;
+  }
+  QFX_CHECK_EQ(bad, 0);
+  QFX_CHECK(partial_range > 1000 && partial_bound > 1000 && full_bound > 1000);  // both outcomes seen
+  QFX_CHECK(sensor_ok > 1000 && sensor_bad > 1000);
+}
+
+// The contact schedule of the four feet at once (Helium lanes on the M55) equals operator()
+// foot by foot bit for bit: phases over the whole cycle, durations and smoothness values of
+// the gaits, the saturated terms (exact 0 and 1) and the exp terms between them.
+QFX_TEST(contact_schedule_evaluate_equals_operator_bit_for_bit) {
+  int bad = 0, inside = 0;
+  for (float smooth : {0.082f, 0.02f, 0.3f}) {
+    const fw::ContactSchedule sched(fw::ContactMode::Tanh, smooth);
+    for (int d = 0; d < 19; ++d) {
+      const float duty = 0.05f + 0.05f * static_cast<float>(d);
+      for (int i = 0; i < 1024; ++i) {
+        fw::LegVec phi{};
+        for (unsigned f = 0; f < 4; ++f)
+          phi[f] = static_cast<float>((i * 4 + static_cast<int>(f) * 1031) % 4096) * (1.0f / 4096.0f);
+        fw::LegVec c{};
+        sched.evaluate(phi, duty, c);
+        for (unsigned f = 0; f < 4; ++f) {
+          const float want = sched(phi[f], duty);
+          bad += std::memcmp(&want, &c[f], sizeof want) != 0;
+          inside += want > 0.0f && want < 1.0f;
+        }
+      }
+    }
+  }
+  QFX_CHECK_EQ(bad, 0);
+  QFX_CHECK(inside > 10000);
+}
+
+// The action clip (vector fast path on the M55): inside the clip range the action is kept bit
+// for bit, outside it is clipped and a non-finite value counts as zero.
+QFX_TEST(policy_core_apply_keeps_and_clips_the_action) {
+  fw::PolicyCore core(fw::kGo1);
+  quadfx::testing::XorShift r;
+  int bad = 0;
+  for (int k = 0; k < 2000; ++k) {
+    float action[fw::kActionSize];
+    for (float& x : action) x = r.uniform(-2.99f, 2.99f);
+    if (k % 4 == 1) action[r.next() % 12] = r.chance(2) ? 3.5f : -7.0f;
+    if (k % 4 == 2) action[r.next() % 12] = std::numeric_limits<float>::quiet_NaN();
+    fw::Actuation out;
+    core.apply(action, out);
+    for (unsigned j = 0; j < 12; ++j) {
+      const float a = action[j];
+      const float want = (a >= -3.0f && a <= 3.0f) ? a : (!std::isfinite(a) ? 0.0f : (a < 0.0f ? -3.0f : 3.0f));
+      bad += std::memcmp(&want, &core.last_action()[j], sizeof want) != 0;
+    }
+  }
+  QFX_CHECK_EQ(bad, 0);
 }
 
 int main() { return qfx_test::run_all("link"); }
