@@ -4,12 +4,7 @@
 #include <cstddef>
 #include <limits>
 
-#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 2) && !defined(QUADFX_APP_NO_MVE)
-#include <arm_mve.h>
-#define QUADFX_SAFETY_MVE 1
-#else
-#define QUADFX_SAFETY_MVE 0
-#endif
+#include "quadfx/fw/joint_lanes.hpp"
 
 namespace quadfx::app {
 
@@ -22,37 +17,9 @@ bool finite(float x) noexcept { return std::isfinite(x); }
 /// lo <= x <= hi, false for a NaN.
 bool within(float x, float lo, float hi) noexcept { return x >= lo && x <= hi; }
 
-#if QUADFX_SAFETY_MVE
-static_assert(fw::kNumJoints == 12 && fw::kJointsPerLeg == 3 && sizeof(fw::JointLimits) == 16,
-              "the Helium checks take the 12 joints as 3 groups of 4 lanes, limits[j % 3] by gather");
-/// Byte offsets into robot.limits of joint j's JointLimits (limits[j % 3]), lanes j = 4g..4g+3.
-alignas(16) constexpr std::uint32_t kLimitOffsets[3][4] = {{0, 16, 32, 0}, {16, 32, 0, 16}, {32, 0, 16, 32}};
-
-/// The joint limits as lanes: group g holds joints 4g..4g+3 (limits[j % 3], gathered).
-struct JointLimitLanes {
-  float32x4_t q_min[3], q_max[3], tau_max[3], qd_max[3];
-  explicit JointLimitLanes(const fw::RobotDescription& robot) noexcept {
-    const float* lim = &robot.limits[0].q_min_rad;
-    for (unsigned g = 0; g < 3; ++g) {
-      const uint32x4_t off = vld1q_u32(kLimitOffsets[g]);
-      q_min[g] = vldrwq_gather_offset_f32(lim, off);
-      q_max[g] = vldrwq_gather_offset_f32(lim + 1, off);
-      tau_max[g] = vldrwq_gather_offset_f32(lim + 2, off);
-      qd_max[g] = vldrwq_gather_offset_f32(lim + 3, off);
-    }
-  }
-};
-
-/// Lane l of a predicate (its bits 4l..4l+3) to bit l.
-inline std::uint32_t lane_bits(mve_pred16_t p) noexcept {
-  return (p & 1u) | ((p >> 3) & 2u) | ((p >> 6) & 4u) | ((p >> 9) & 8u);
-}
-
-/// lo <= x <= hi in the lanes of p (vcmpge only: false for a NaN), as within().
-inline mve_pred16_t within_m(float32x4_t x, float32x4_t lo, float32x4_t hi, mve_pred16_t p) noexcept {
-  return vcmpgeq_m_f32(hi, x, vcmpgeq_m_f32(x, lo, p));
-}
-
+#if QUADFX_FW_MVE
+using fw::lanes::JointLimitLanes;
+using fw::lanes::lane_bits;
 /// a > b ? a : b, lane by lane (fw::pd_max).
 inline float32x4_t max_gt(float32x4_t a, float32x4_t b) noexcept { return vpselq_f32(a, b, vcmpgtq_f32(a, b)); }
 #endif
@@ -110,7 +77,7 @@ SensorCheck Supervisor::check_sensors(const fw::Sensors& s) const noexcept {
   const float norm = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
   bool ok = std::fabs(norm - 1.0f) <= config_.gravity_norm_tolerance;  // NaN or inf in g: false
   for (float w : s.omega_body_rad_s) ok &= std::fabs(w) <= config_.omega_max_rad_s;
-#if QUADFX_SAFETY_MVE
+#if QUADFX_FW_MVE
   // Helium: the same comparisons four joints at a time (vcmpge only: a NaN fails them).
   const JointLimitLanes limits(*robot_);
   mve_pred16_t p = 0xFFFF;
@@ -138,7 +105,7 @@ SensorCheck Supervisor::check_sensors(const fw::Sensors& s) const noexcept {
 
 ClampCounts Supervisor::clamp_commands(fw::Commands& c, std::uint8_t gait_raw) const noexcept {
   const CommandLimits& L = config_.commands;
-#if QUADFX_SAFETY_MVE
+#if QUADFX_FW_MVE
   // Helium: every field within its range (the common case; a NaN fails vcmpge) and a known
   // gait: nothing to clamp or replace, the counts are zero.
   {
@@ -153,7 +120,7 @@ ClampCounts Supervisor::clamp_commands(fw::Commands& c, std::uint8_t gait_raw) c
     for (unsigned k = 0; k < 2; ++k) {
       const float32x4_t x = vldrwq_gather_offset_f32(field0, vld1q_u32(kFieldOffsets[k]));
       const uint32x4_t range = vld1q_u32(kRangeOffsets[k]);
-      p = within_m(x, vldrwq_gather_offset_f32(min0, range), vldrwq_gather_offset_f32(min0 + 1, range), p);
+      p = fw::lanes::within(x, vldrwq_gather_offset_f32(min0, range), vldrwq_gather_offset_f32(min0 + 1, range), p);
     }
     if (p == 0xFFFF && gait_raw < fw::kNumGaits) return ClampCounts{};
   }
@@ -245,17 +212,17 @@ bool limit_joint_torque(float& q_des, float& qd_des, float& kp, float& kd, float
 
 std::uint32_t Supervisor::joints_in_range(const fw::Actuation& a, bool vector) const noexcept {
   std::uint32_t mask = 0;
-#if QUADFX_SAFETY_MVE
+#if QUADFX_FW_MVE
   if (vector) {
     const JointLimitLanes lim(*robot_);
     const float32x4_t zero = vdupq_n_f32(0.0f), kp_max = vdupq_n_f32(config_.kp_max_nm_rad),
                       kd_max = vdupq_n_f32(config_.kd_max_nm_s_rad);
     for (unsigned g = 0; g < 3; ++g) {
-      mve_pred16_t p = within_m(vld1q_f32(&a.q_des_rad[4 * g]), lim.q_min[g], lim.q_max[g], 0xFFFF);
-      p = within_m(vld1q_f32(&a.kp_nm_rad[4 * g]), zero, kp_max, p);
-      p = within_m(vld1q_f32(&a.kd_nm_s_rad[4 * g]), zero, kd_max, p);
-      p = within_m(vld1q_f32(&a.qd_des_rad_s[4 * g]), vnegq_f32(lim.qd_max[g]), lim.qd_max[g], p);
-      p = within_m(vld1q_f32(&a.tau_ff_nm[4 * g]), vnegq_f32(lim.tau_max[g]), lim.tau_max[g], p);
+      mve_pred16_t p = fw::lanes::within(vld1q_f32(&a.q_des_rad[4 * g]), lim.q_min[g], lim.q_max[g]);
+      p = fw::lanes::within(vld1q_f32(&a.kp_nm_rad[4 * g]), zero, kp_max, p);
+      p = fw::lanes::within(vld1q_f32(&a.kd_nm_s_rad[4 * g]), zero, kd_max, p);
+      p = fw::lanes::within(vld1q_f32(&a.qd_des_rad_s[4 * g]), vnegq_f32(lim.qd_max[g]), lim.qd_max[g], p);
+      p = fw::lanes::within(vld1q_f32(&a.tau_ff_nm[4 * g]), vnegq_f32(lim.tau_max[g]), lim.tau_max[g], p);
       mask |= lane_bits(p) << (4 * g);
     }
     return mask;
@@ -276,7 +243,7 @@ std::uint32_t Supervisor::joints_in_range(const fw::Actuation& a, bool vector) c
 std::uint32_t Supervisor::joints_within_torque_bound(const fw::Sensors& s, const fw::Actuation& a,
                                                       bool vector) const noexcept {
   std::uint32_t mask = 0;
-#if QUADFX_SAFETY_MVE
+#if QUADFX_FW_MVE
   if (vector) {
     // fw::pd_torque_bound_over_period four joints at a time, operation for operation:
     // max(|F + P + V|, |F + P|) + (kp max(|qd|, |qd_des|)) T. vabs clears the sign of a -0
@@ -326,7 +293,7 @@ ClampCounts Supervisor::clamp_actuation(const fw::Sensors& s, fw::Actuation& a) 
     finite_all &= finite(x);
     return clamp_to(x, lo, hi);
   };
-#if QUADFX_SAFETY_MVE
+#if QUADFX_FW_MVE
   // Helium: the joints in range (almost always all of them) found four at a time; the loops
   // below visit only the others.
   for (std::uint32_t todo = kAllJoints & ~joints_in_range(a); todo != 0; todo &= todo - 1u) {
@@ -344,7 +311,7 @@ ClampCounts Supervisor::clamp_actuation(const fw::Sensors& s, fw::Actuation& a) 
   }
   if (!finite_all) damping_actuation(s.q_rad, a);
   // The torque bound over the period, joint by joint (after a fault: of the damping output).
-#if QUADFX_SAFETY_MVE
+#if QUADFX_FW_MVE
   for (std::uint32_t todo = kAllJoints & ~joints_within_torque_bound(s, a); todo != 0; todo &= todo - 1u) {
     const auto u = static_cast<unsigned>(__builtin_ctz(todo));
 #else

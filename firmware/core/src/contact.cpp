@@ -5,12 +5,7 @@
 
 #include "quadfx/fw/fastmath.hpp"
 
-#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 2) && !defined(QUADFX_FW_NO_MVE)
-#include <arm_mve.h>
-#define QUADFX_CONTACT_MVE 1
-#else
-#define QUADFX_CONTACT_MVE 0
-#endif
+#include "quadfx/fw/joint_lanes.hpp"
 
 namespace quadfx::fw {
 
@@ -55,7 +50,7 @@ float ContactSchedule::operator()(float phi, float duty) const noexcept {
   return c < 0.0f ? 0.0f : (c > 1.0f ? 1.0f : c);
 }
 
-#if QUADFX_CONTACT_MVE
+#if QUADFX_FW_MVE
 namespace {
 
 /// 1 / x lane by lane (Helium has no vector division): four VDIVs.
@@ -96,7 +91,7 @@ float32x4_t logistic_lanes(float32x4_t u) noexcept {
 #endif
 
 void ContactSchedule::evaluate(const LegVec& phi, float duty, LegVec& c) const noexcept {
-#if QUADFX_CONTACT_MVE
+#if QUADFX_FW_MVE
   // Helium: the four feet in the lanes, each of the four terms of operator() one vector; the
   // same bits as operator() foot by foot (target test). Binary mode, and a NaN or infinite
   // phase or duty (not seen in a running loop), take the scalar path.

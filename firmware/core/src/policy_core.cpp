@@ -4,12 +4,7 @@
 
 #include "quadfx/fw/fastmath.hpp"
 
-#if defined(__ARM_FEATURE_MVE) && (__ARM_FEATURE_MVE & 2) && !defined(QUADFX_FW_NO_MVE)
-#include <arm_mve.h>
-#define QUADFX_POLICY_CORE_MVE 1
-#else
-#define QUADFX_POLICY_CORE_MVE 0
-#endif
+#include "quadfx/fw/joint_lanes.hpp"
 
 namespace quadfx::fw {
 
@@ -117,15 +112,13 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
 
 void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept {
   const float clip = config_.action_clip;
-#if QUADFX_POLICY_CORE_MVE
+#if QUADFX_FW_MVE
   // Helium: the whole action inside the clip range (the common case; vcmpge fails a NaN) is
   // kept as it is, four joints per instruction.
   static_assert(kActionSize == 12, "the action as three vectors");
   const float32x4_t hi = vdupq_n_f32(clip), lo = vnegq_f32(hi);
   const float32x4_t a0 = vld1q_f32(action), a1 = vld1q_f32(action + 4), a2 = vld1q_f32(action + 8);
-  mve_pred16_t inside = vcmpgeq_m_f32(hi, a0, vcmpgeq_f32(a0, lo));
-  inside = vcmpgeq_m_f32(hi, a1, vcmpgeq_m_f32(a1, lo, inside));
-  inside = vcmpgeq_m_f32(hi, a2, vcmpgeq_m_f32(a2, lo, inside));
+  const mve_pred16_t inside = lanes::within(a2, lo, hi, lanes::within(a1, lo, hi, lanes::within(a0, lo, hi)));
   if (inside == 0xFFFF) {
     vst1q_f32(&last_action_[0], a0);
     vst1q_f32(&last_action_[4], a1);
@@ -165,12 +158,23 @@ void PolicyCore::record_odometry() noexcept {
 
 void PolicyCore::compose(Actuation& out) noexcept {
   reference_.actuation(out);
+#if QUADFX_FW_MVE
+  // Helium: q_ref + scale a as one fused multiply-add per lane, as the compiler contracts the
+  // scalar loop below on this core (VFMA), then the joint range: the same bits (target test).
+  const lanes::JointLimitLanes lim(*robot_);
+  for (unsigned g = 0; g < 3; ++g) {
+    const float32x4_t q = vfmaq_n_f32(vld1q_f32(&reference_.q_ref()[4 * g]), vld1q_f32(&last_action_[4 * g]),
+                                      config_.action_scale_rad);
+    vst1q_f32(&q_des_[4 * g], lanes::clamp(q, lim.q_min[g], lim.q_max[g]));
+  }
+#else
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
     const auto& lim = robot_->limits[j % static_cast<unsigned>(kJointsPerLeg)];
     float q = reference_.q_ref()[j] + config_.action_scale_rad * last_action_[j];
     q = q < lim.q_min_rad ? lim.q_min_rad : (q > lim.q_max_rad ? lim.q_max_rad : q);
     q_des_[j] = q;
   }
+#endif
   out.q_des_rad = q_des_;
 }
 
