@@ -13,6 +13,9 @@
 #include "link_golden.hpp"
 #include "quadfx/app/control_loop.hpp"
 #include "quadfx/fw/contact.hpp"
+#include "quadfx/fw/fastmath.hpp"
+#include "quadfx/fw/joint_lanes.hpp"
+#include "quadfx/fw/observation.hpp"
 #include "quadfx/fw/policy_core.hpp"
 #include "quadfx/fw/reference_controller.hpp"
 #include "quadfx/link/cobs.hpp"
@@ -352,8 +355,35 @@ QFX_TEST(contact_schedule_evaluate_equals_operator_bit_for_bit) {
   QFX_CHECK(inside > 10000);
 }
 
+// The phase entries of both network inputs (four lanes at once on the M55) are fw::sin_turns
+// of each foot's phase bit for bit, over the cycle in steps of 2^-12 and at its quadrant edges.
+QFX_TEST(observation_phase_sines_equal_sin_turns_bit_for_bit) {
+  fw::JointVec last{};
+  fw::LegVec contact{};
+  fw::Sensors s;
+  const fw::Commands c;
+  int bad = 0;
+  for (int i = 0; i < 4096; ++i) {
+    fw::LegVec phi{};
+    for (unsigned f = 0; f < 4; ++f) phi[f] = static_cast<float>((i + static_cast<int>(f) * 1025) % 4096) * (1.0f / 4096.0f);
+    if (i < 8) phi[i % 4] = i < 4 ? 0.99999994f : 0.24999999f;  // just below a turn and a quarter
+    const fw::ObservationContext ctx{&last, &phi, &contact, nullptr, nullptr};
+    float obs[fw::kPolicyObsSize], in[fw::kEstimatorInputSize];
+    fw::build_policy_observation(fw::kGo1, s, c, ctx, obs);
+    fw::build_estimator_input(fw::kGo1, s, c, ctx, in);
+    for (unsigned f = 0; f < 4; ++f) {
+      const float want = fw::sin_turns(phi[f]);
+      bad += std::memcmp(&want, &obs[fw::PolicyObsLayout::kPhaseSin + f], sizeof want) != 0;
+      bad += std::memcmp(&want, &in[fw::EstimatorInputLayout::kPhaseSin + f], sizeof want) != 0;
+    }
+  }
+  QFX_CHECK_EQ(bad, 0);
+}
+
 // The action clip (vector fast path on the M55): inside the clip range the action is kept bit
-// for bit, outside it is clipped and a non-finite value counts as zero.
+// for bit, outside it is clipped and a non-finite value counts as zero. On the M55 also the
+// composed target, q_ref + scale a as one fused multiply-add (as the compiler contracts the
+// scalar loop there) within the joint range.
 QFX_TEST(policy_core_apply_keeps_and_clips_the_action) {
   fw::PolicyCore core(fw::kGo1);
   quadfx::testing::XorShift r;
@@ -369,6 +399,11 @@ QFX_TEST(policy_core_apply_keeps_and_clips_the_action) {
       const float a = action[j];
       const float want = (a >= -3.0f && a <= 3.0f) ? a : (!std::isfinite(a) ? 0.0f : (a < 0.0f ? -3.0f : 3.0f));
       bad += std::memcmp(&want, &core.last_action()[j], sizeof want) != 0;
+#if QUADFX_FW_MVE
+      const fw::JointLimits& lim = fw::kGo1.limits[j % 3];
+      const float q = fw::clampf(std::fma(0.25f, want, core.q_ref()[j]), lim.q_min_rad, lim.q_max_rad);
+      bad += std::memcmp(&q, &core.q_des()[j], sizeof q) != 0;
+#endif
     }
   }
   QFX_CHECK_EQ(bad, 0);
