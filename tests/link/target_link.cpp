@@ -14,10 +14,12 @@
 #include "quadfx/app/control_loop.hpp"
 #include "quadfx/fw/contact.hpp"
 #include "quadfx/fw/fastmath.hpp"
+#include "quadfx/fw/gait.hpp"
 #include "quadfx/fw/joint_lanes.hpp"
 #include "quadfx/fw/observation.hpp"
 #include "quadfx/fw/policy_core.hpp"
 #include "quadfx/fw/reference_controller.hpp"
+#include "quadfx/fw/state_estimator.hpp"
 #include "quadfx/link/cobs.hpp"
 #include "quadfx/link/crc32.hpp"
 #include "quadfx/link/protocol.hpp"
@@ -378,6 +380,71 @@ QFX_TEST(observation_phase_sines_equal_sin_turns_bit_for_bit) {
     }
   }
   QFX_CHECK_EQ(bad, 0);
+}
+
+#if QUADFX_FW_MVE
+// fastmath's sin_cos in four lanes equals the scalar one bit for bit over |x| < 200 (every
+// quadrant, and the turns where the reduction's integer changes); base_to_yaw_aligned, which
+// takes roll and pitch through it, equals the same product on the scalar sin_cos.
+QFX_TEST(sin_cos_lanes_and_base_to_yaw_aligned_equal_the_scalar_code) {
+  int bad = 0;
+  for (int i = -40000; i < 40000; i += 4) {
+    alignas(16) float x[4], s[4], c[4];
+    for (int l = 0; l < 4; ++l) x[l] = static_cast<float>(i + l) * (199.9f / 40000.0f);
+    if (i == 0) x[1] = -0.0f;
+    float32x4_t sv, cv;
+    fw::lanes::sin_cos(fw::lanes::load(x), sv, cv);
+    fw::lanes::store(s, sv);
+    fw::lanes::store(c, cv);
+    for (int l = 0; l < 4; ++l) {
+      float ws, wc;
+      fw::sin_cos(x[l], ws, wc);
+      const int b = (std::memcmp(&ws, &s[l], 4) != 0) + (std::memcmp(&wc, &c[l], 4) != 0);
+      bad += b;
+    }
+  }
+  QFX_CHECK_EQ(bad, 0);
+  int bad2 = 0;
+  for (int i = 0; i < 2000; ++i) {
+    fw::Attitude att;
+    att.roll_rad = 0.001f * static_cast<float>(i - 1000);
+    att.pitch_rad = 0.0007f * static_cast<float>(1000 - i);
+    const fw::Mat3 m = fw::base_to_yaw_aligned(att);
+    float sr, cr, sp, cp;
+    fw::sin_cos(att.roll_rad, sr, cr);
+    fw::sin_cos(att.pitch_rad, sp, cp);
+    fw::Mat3 rx, ry;
+    rx << 1.0f, 0.0f, 0.0f, 0.0f, cr, -sr, 0.0f, sr, cr;
+    ry << cp, 0.0f, sp, 0.0f, 1.0f, 0.0f, -sp, 0.0f, cp;
+    const fw::Mat3 w = ry * rx;
+    for (int e = 0; e < 9; ++e) {
+      const float a = m.data()[e], b = w.data()[e];
+      bad2 += std::memcmp(&a, &b, 4) != 0;
+    }
+  }
+  QFX_CHECK_EQ(bad2, 0);
+}
+#endif
+
+// The gait clock's foot phases (four lanes at once on the M55) are wrap01(g + offset) bit for
+// bit: every gait, transitions between them, steps of every size, phases at and near the wrap.
+QFX_TEST(gait_clock_phases_equal_wrap01_bit_for_bit) {
+  fw::GaitClock clock;
+  clock.set_transition_rate(2.0f);
+  quadfx::testing::XorShift r;
+  int bad = 0, wrapped = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const auto gait = static_cast<fw::Gait>(r.next() % static_cast<unsigned>(fw::kNumGaits));
+    if (k % 500 == 0) clock.reset(k % 1000 == 0 ? 0.99999994f : r.uniform(0.0f, 1.0f), gait);
+    clock.advance(r.uniform(0.0f, 5.0f), r.chance(10) ? 0.0f : r.uniform(0.0f, 0.03f), gait);
+    for (unsigned f = 0; f < 4; ++f) {
+      const float want = fw::wrap01(clock.global_phase() + clock.offsets()[f]);
+      bad += std::memcmp(&want, &clock.foot_phase()[f], sizeof want) != 0;
+      wrapped += clock.global_phase() + clock.offsets()[f] >= 1.0f;
+    }
+  }
+  QFX_CHECK_EQ(bad, 0);
+  QFX_CHECK(wrapped > 10000);
 }
 
 // The action clip (vector fast path on the M55): inside the clip range the action is kept bit

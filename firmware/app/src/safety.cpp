@@ -82,10 +82,10 @@ SensorCheck Supervisor::check_sensors(const fw::Sensors& s) const noexcept {
   const JointLimitLanes limits(*robot_);
   mve_pred16_t p = 0xFFFF;
   for (unsigned k = 0; k < 3; ++k) {  // joints 4k..4k+3
-    const float32x4_t q = vld1q_f32(&s.q_rad[4 * k]);
+    const float32x4_t q = fw::lanes::load(&s.q_rad[4 * k]);
     p = vcmpgeq_m_f32(q, vsubq_n_f32(limits.q_min[k], config_.q_margin_rad), p);
     p = vcmpgeq_m_f32(vaddq_n_f32(limits.q_max[k], config_.q_margin_rad), q, p);
-    p = vcmpgeq_m_f32(vmulq_n_f32(limits.qd_max[k], config_.qd_limit_factor), vabsq_f32(vld1q_f32(&s.qd_rad_s[4 * k])), p);
+    p = vcmpgeq_m_f32(vmulq_n_f32(limits.qd_max[k], config_.qd_limit_factor), vabsq_f32(fw::lanes::load(&s.qd_rad_s[4 * k])), p);
   }
   ok &= p == 0xFFFF;
 #else
@@ -218,11 +218,11 @@ std::uint32_t Supervisor::joints_in_range(const fw::Actuation& a, bool vector) c
     const float32x4_t zero = vdupq_n_f32(0.0f), kp_max = vdupq_n_f32(config_.kp_max_nm_rad),
                       kd_max = vdupq_n_f32(config_.kd_max_nm_s_rad);
     for (unsigned g = 0; g < 3; ++g) {
-      mve_pred16_t p = fw::lanes::within(vld1q_f32(&a.q_des_rad[4 * g]), lim.q_min[g], lim.q_max[g]);
-      p = fw::lanes::within(vld1q_f32(&a.kp_nm_rad[4 * g]), zero, kp_max, p);
-      p = fw::lanes::within(vld1q_f32(&a.kd_nm_s_rad[4 * g]), zero, kd_max, p);
-      p = fw::lanes::within(vld1q_f32(&a.qd_des_rad_s[4 * g]), vnegq_f32(lim.qd_max[g]), lim.qd_max[g], p);
-      p = fw::lanes::within(vld1q_f32(&a.tau_ff_nm[4 * g]), vnegq_f32(lim.tau_max[g]), lim.tau_max[g], p);
+      mve_pred16_t p = fw::lanes::within(fw::lanes::load(&a.q_des_rad[4 * g]), lim.q_min[g], lim.q_max[g]);
+      p = fw::lanes::within(fw::lanes::load(&a.kp_nm_rad[4 * g]), zero, kp_max, p);
+      p = fw::lanes::within(fw::lanes::load(&a.kd_nm_s_rad[4 * g]), zero, kd_max, p);
+      p = fw::lanes::within(fw::lanes::load(&a.qd_des_rad_s[4 * g]), vnegq_f32(lim.qd_max[g]), lim.qd_max[g], p);
+      p = fw::lanes::within(fw::lanes::load(&a.tau_ff_nm[4 * g]), vnegq_f32(lim.tau_max[g]), lim.tau_max[g], p);
       mask |= lane_bits(p) << (4 * g);
     }
     return mask;
@@ -253,13 +253,13 @@ std::uint32_t Supervisor::joints_within_torque_bound(const fw::Sensors& s, const
     const float32x4_t huge = vdupq_n_f32(std::numeric_limits<float>::max());
     for (unsigned g = 0; g < 3; ++g) {
       const float32x4_t limit = vmulq_n_f32(lim.tau_max[g], margin);
-      const float32x4_t q = vld1q_f32(&s.q_rad[4 * g]), qd = vld1q_f32(&s.qd_rad_s[4 * g]);
-      const float32x4_t kp = vld1q_f32(&a.kp_nm_rad[4 * g]), kd = vld1q_f32(&a.kd_nm_s_rad[4 * g]);
-      const float32x4_t qd_des = vld1q_f32(&a.qd_des_rad_s[4 * g]);
-      const float32x4_t position = vmulq_f32(kp, vsubq_f32(vld1q_f32(&a.q_des_rad[4 * g]), q));
+      const float32x4_t q = fw::lanes::load(&s.q_rad[4 * g]), qd = fw::lanes::load(&s.qd_rad_s[4 * g]);
+      const float32x4_t kp = fw::lanes::load(&a.kp_nm_rad[4 * g]), kd = fw::lanes::load(&a.kd_nm_s_rad[4 * g]);
+      const float32x4_t qd_des = fw::lanes::load(&a.qd_des_rad_s[4 * g]);
+      const float32x4_t position = vmulq_f32(kp, vsubq_f32(fw::lanes::load(&a.q_des_rad[4 * g]), q));
       const float32x4_t velocity = vmulq_f32(kd, vsubq_f32(qd_des, qd));
       const float32x4_t drift = vmulq_n_f32(vmulq_f32(kp, max_gt(vabsq_f32(qd), vabsq_f32(qd_des))), config_.period_s);
-      const float32x4_t fp = vaddq_f32(vld1q_f32(&a.tau_ff_nm[4 * g]), position);
+      const float32x4_t fp = vaddq_f32(fw::lanes::load(&a.tau_ff_nm[4 * g]), position);
       const float32x4_t bound = vaddq_f32(max_gt(vabsq_f32(vaddq_f32(fp, velocity)), vabsq_f32(fp)), drift);
       mve_pred16_t p = vcmpgeq_f32(huge, vabsq_f32(q));  // finite (NaN fails)
       p = vcmpgeq_m_f32(huge, vabsq_f32(qd), p);

@@ -53,12 +53,13 @@ float ContactSchedule::operator()(float phi, float duty) const noexcept {
 #if QUADFX_FW_MVE
 namespace {
 
-/// 1 / x lane by lane (Helium has no vector division): four VDIVs.
+/// 1 / x lane by lane (Helium has no vector division): four VDIVs. (Lanes by vgetq/vsetq, not
+/// through an array: GCC 12 may move a scalar reload of an array above the vst1q that wrote it.)
 float32x4_t reciprocal_lanes(float32x4_t x) noexcept {
-  alignas(16) float v[4];
-  vst1q_f32(v, x);
-  for (float& e : v) e = 1.0f / e;
-  return vld1q_f32(v);
+  x = vsetq_lane_f32(1.0f / vgetq_lane_f32(x, 0), x, 0);
+  x = vsetq_lane_f32(1.0f / vgetq_lane_f32(x, 1), x, 1);
+  x = vsetq_lane_f32(1.0f / vgetq_lane_f32(x, 2), x, 2);
+  return vsetq_lane_f32(1.0f / vgetq_lane_f32(x, 3), x, 3);
 }
 
 /// T of operator() on four values u = x / s, operation for operation as the scalar code the
@@ -107,13 +108,13 @@ void ContactSchedule::evaluate(const LegVec& phi, float duty, LegVec& c) const n
       u[3][i] = (phi[i] - 1.0f - duty) / s_;
     }
     const float32x4_t one = vdupq_n_f32(1.0f);
-    const float32x4_t a = vmulq_f32(logistic_lanes(vld1q_f32(u[0])), vsubq_f32(one, logistic_lanes(vld1q_f32(u[1]))));
-    const float32x4_t b = vmulq_f32(logistic_lanes(vld1q_f32(u[2])), vsubq_f32(one, logistic_lanes(vld1q_f32(u[3]))));
+    const float32x4_t a = vmulq_f32(logistic_lanes(lanes::load(u[0])), vsubq_f32(one, logistic_lanes(lanes::load(u[1]))));
+    const float32x4_t b = vmulq_f32(logistic_lanes(lanes::load(u[2])), vsubq_f32(one, logistic_lanes(lanes::load(u[3]))));
     float32x4_t v = vaddq_f32(a, b);
     const float32x4_t zero = vdupq_n_f32(0.0f);
     v = vpselq_f32(zero, v, vcmpgtq_f32(zero, v));
     v = vpselq_f32(one, v, vcmpgtq_f32(v, one));
-    vst1q_f32(c.data(), v);
+    lanes::store(c.data(), v);
     return;
   }
 #endif

@@ -3,6 +3,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
+
+#include "quadfx/fw/joint_lanes.hpp"
 
 namespace quadfx::fw {
 
@@ -90,6 +93,25 @@ void GaitClock::set_gait(Gait gait) noexcept {
 }
 
 void GaitClock::update_phases() noexcept {
+#if QUADFX_FW_MVE
+  // Helium: wrap01 in the four lanes, the same operations (sum, truncation, compares,
+  // subtraction; the same bits: target test). A non-finite phase takes the scalar path.
+  static_assert(kNumLegs == 4, "one lane per foot");
+  const float32x4_t x = vaddq_n_f32(lanes::load(offset_.data()), g_);
+  const float32x4_t ax = vabsq_f32(x);
+  if (vcmpgeq_f32(vdupq_n_f32(std::numeric_limits<float>::max()), ax) == 0xFFFF) {
+    // floor_finite: truncation, one down where that rounded up; x itself at |x| >= 2^23 and +-0.
+    const float32x4_t t = vcvtq_f32_s32(vcvtq_s32_f32(x));
+    float32x4_t fl = vpselq_f32(vsubq_n_f32(t, 1.0f), t, vcmpgtq_f32(t, x));
+    fl = vpselq_f32(fl, x, vcmpgtq_f32(vdupq_n_f32(8388608.0f), ax));
+    fl = vpselq_f32(x, fl, vcmpeqq_n_f32(x, 0.0f));
+    const float32x4_t zero = vdupq_n_f32(0.0f);
+    float32x4_t r = vsubq_f32(x, fl);
+    r = vpselq_f32(zero, r, vcmpgeq_n_f32(r, 1.0f));
+    lanes::store(phi_.data(), vpselq_f32(zero, r, vcmpgtq_f32(zero, r)));
+    return;
+  }
+#endif
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) phi_[i] = wrap01(g_ + offset_[i]);
 }
 

@@ -1,7 +1,6 @@
 #include "quadfx/fw/observation.hpp"
 
 #include <cmath>
-#include <initializer_list>
 
 #include "quadfx/fw/fastmath.hpp"
 
@@ -17,33 +16,12 @@ float phase_sin(float phase) noexcept { return sin_turns(phase); }
 /// out[i] = phase_sin(phase[i]) for the four feet.
 void phase_sins(const LegVec& phase, float* out) noexcept {
 #if QUADFX_FW_MVE
-  // Helium: sin_turns in the four lanes, operation for operation as the compiler builds the
-  // scalar one on this core (its FMA contractions made explicit; both kernels evaluated, the
-  // quadrant selects and negates): the same bits (target test). A phase outside |t| < 2^20
-  // (or NaN) in any lane takes the scalar path.
+  // Helium: sin_turns in the four lanes (lanes::sin_turns, the same bits: target test). A
+  // phase outside |t| < 2^20 (or NaN) in any lane takes the scalar path.
   static_assert(kNumLegs == 4, "one lane per foot");
-  const float32x4_t t = vld1q_f32(phase.data());
+  const float32x4_t t = lanes::load(phase.data());
   if (vcmpgtq_f32(vdupq_n_f32(1048576.0f), vabsq_f32(t)) == 0xFFFF) {
-    const float32x4_t t4 = vmulq_n_f32(t, 4.0f);  // exact
-    const float32x4_t shifted = vaddq_n_f32(t4, detail::kRoundShift);
-    const float32x4_t r = vmulq_n_f32(vsubq_f32(t4, vsubq_n_f32(shifted, detail::kRoundShift)), 1.57079632679489661923f);
-    const float32x4_t z = vmulq_f32(r, r);
-    auto poly = [z](float c_hi, std::initializer_list<float> cs) noexcept {  // c_hi z^n + ... (Horner, fused)
-      float32x4_t p = vdupq_n_f32(c_hi);
-      for (float c : cs) p = vfmaq_f32(vdupq_n_f32(c), z, p);
-      return p;
-    };
-    // detail::kernel_sin: r + (r z) (S1 + z ps), ps = S2 + z (S3 + ... z S6).
-    const float32x4_t ps = poly(1.5896910177e-10f, {-2.5050759689e-08f, 2.7557314297e-06f, -1.9841270114e-04f, 8.3333337680e-03f});
-    const float32x4_t sin_r = vfmaq_f32(r, vmulq_f32(r, z), vfmaq_f32(vdupq_n_f32(-1.6666667163e-01f), z, ps));
-    // detail::kernel_cos: 1 - (0.5 z - z pc), pc = z (C1 + z (C2 + ... z C6)).
-    const float32x4_t pc = vmulq_f32(z, poly(-1.1359647598e-11f, {2.0875723372e-09f, -2.7557314297e-07f, 2.4801587642e-05f,
-                                                                  -1.3888889225e-03f, 4.1666667908e-02f}));
-    const float32x4_t cos_r = vsubq_f32(vdupq_n_f32(1.0f), vfmaq_n_f32(vnegq_f32(vmulq_f32(z, pc)), z, 0.5f));
-    const uint32x4_t quadrant = vreinterpretq_u32_f32(shifted);  // its low two bits (detail::rounded_int)
-    const float32x4_t v = vpselq_f32(cos_r, sin_r, vcmpeqq_u32(vandq_u32(quadrant, vdupq_n_u32(1u)), vdupq_n_u32(1u)));
-    const uint32x4_t sign = vshlq_n_u32(vandq_u32(quadrant, vdupq_n_u32(2u)), 30);  // quadrants 2, 3: -
-    vst1q_f32(out, vreinterpretq_f32_u32(veorq_u32(vreinterpretq_u32_f32(v), sign)));
+    lanes::store(out, lanes::sin_turns(t));
     return;
   }
 #endif
@@ -58,9 +36,9 @@ void put_common_joint_blocks(const RobotDescription& robot, const Sensors& s,
   // alignment only, and no aliasing check is needed: they never overlap the inputs).
   static_assert(kNumJoints % 4 == 0, "joints in groups of four lanes");
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); j += 4) {
-    vst1q_f32(q_out + j, vsubq_f32(vld1q_f32(&s.q_rad[j]), vld1q_f32(&robot.default_q_rad[j])));
-    vst1q_f32(qd_out + j, vld1q_f32(&s.qd_rad_s[j]));
-    vst1q_f32(a_out + j, vld1q_f32(&last_action[j]));
+    lanes::store(q_out + j, vsubq_f32(lanes::load(&s.q_rad[j]), lanes::load(&robot.default_q_rad[j])));
+    lanes::store(qd_out + j, lanes::load(&s.qd_rad_s[j]));
+    lanes::store(a_out + j, lanes::load(&last_action[j]));
   }
 #else
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
@@ -119,7 +97,7 @@ void build_estimator_input(const RobotDescription& robot, const Sensors& s, cons
 #if QUADFX_FW_MVE
   if (ctx.q_des != nullptr) {
     for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); j += 4)
-      vst1q_f32(in + L::kJointError + j, vsubq_f32(vld1q_f32(&(*ctx.q_des)[j]), vld1q_f32(&s.q_rad[j])));
+      lanes::store(in + L::kJointError + j, vsubq_f32(lanes::load(&(*ctx.q_des)[j]), lanes::load(&s.q_rad[j])));
     return;
   }
 #endif

@@ -117,12 +117,12 @@ void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept
   // kept as it is, four joints per instruction.
   static_assert(kActionSize == 12, "the action as three vectors");
   const float32x4_t hi = vdupq_n_f32(clip), lo = vnegq_f32(hi);
-  const float32x4_t a0 = vld1q_f32(action), a1 = vld1q_f32(action + 4), a2 = vld1q_f32(action + 8);
+  const float32x4_t a0 = lanes::load(action), a1 = lanes::load(action + 4), a2 = lanes::load(action + 8);
   const mve_pred16_t inside = lanes::within(a2, lo, hi, lanes::within(a1, lo, hi, lanes::within(a0, lo, hi)));
   if (inside == 0xFFFF) {
-    vst1q_f32(&last_action_[0], a0);
-    vst1q_f32(&last_action_[4], a1);
-    vst1q_f32(&last_action_[8], a2);
+    lanes::store(&last_action_[0], a0);
+    lanes::store(&last_action_[4], a1);
+    lanes::store(&last_action_[8], a2);
     compose(out);
     return;
   }
@@ -163,9 +163,9 @@ void PolicyCore::compose(Actuation& out) noexcept {
   // scalar loop below on this core (VFMA), then the joint range: the same bits (target test).
   const lanes::JointLimitLanes lim(*robot_);
   for (unsigned g = 0; g < 3; ++g) {
-    const float32x4_t q = vfmaq_n_f32(vld1q_f32(&reference_.q_ref()[4 * g]), vld1q_f32(&last_action_[4 * g]),
+    const float32x4_t q = vfmaq_n_f32(lanes::load(&reference_.q_ref()[4 * g]), lanes::load(&last_action_[4 * g]),
                                       config_.action_scale_rad);
-    vst1q_f32(&q_des_[4 * g], lanes::clamp(q, lim.q_min[g], lim.q_max[g]));
+    lanes::store(&q_des_[4 * g], lanes::clamp(q, lim.q_min[g], lim.q_max[g]));
   }
 #else
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "quadfx/fw/fastmath.hpp"
+#include "quadfx/fw/joint_lanes.hpp"
 
 namespace quadfx::fw {
 
@@ -19,8 +20,23 @@ Attitude attitude_from_gravity(const std::array<float, 3>& g) noexcept {
 
 Mat3 base_to_yaw_aligned(const Attitude& att) noexcept {
   float cr, sr, cp, sp;
-  sin_cos(att.roll_rad, sr, cr);
-  sin_cos(att.pitch_rad, sp, cp);
+#if QUADFX_FW_MVE
+  // Helium: roll and pitch in two lanes of one lanes::sin_cos (the same bits as sin_cos).
+  if (std::fabs(att.roll_rad) < 200.0f && std::fabs(att.pitch_rad) < 200.0f) {
+    // (Lanes in and out by vsetq/vgetq: GCC 12 may move a scalar reload of an array above the
+    // vst1q that wrote it.)
+    float32x4_t s, c;
+    lanes::sin_cos(vsetq_lane_f32(att.pitch_rad, vdupq_n_f32(att.roll_rad), 1), s, c);
+    sr = vgetq_lane_f32(s, 0);
+    cr = vgetq_lane_f32(c, 0);
+    sp = vgetq_lane_f32(s, 1);
+    cp = vgetq_lane_f32(c, 1);
+  } else
+#endif
+  {
+    sin_cos(att.roll_rad, sr, cr);
+    sin_cos(att.pitch_rad, sp, cp);
+  }
   Mat3 rx, ry;
   rx << 1.0f, 0.0f, 0.0f, 0.0f, cr, -sr, 0.0f, sr, cr;
   ry << cp, 0.0f, sp, 0.0f, 1.0f, 0.0f, -sp, 0.0f, cp;

@@ -38,18 +38,21 @@ inline int rounded_int(float shifted) noexcept {
 }
 
 // newlib __kernel_sinf / __kernel_cosf coefficients, for |r| <= ~pi/4, z = r * r.
+inline constexpr float kS1 = -1.6666667163e-01f, kS2 = 8.3333337680e-03f, kS3 = -1.9841270114e-04f,
+                       kS4 = 2.7557314297e-06f, kS5 = -2.5050759689e-08f, kS6 = 1.5896910177e-10f;
+inline constexpr float kC1 = 4.1666667908e-02f, kC2 = -1.3888889225e-03f, kC3 = 2.4801587642e-05f,
+                       kC4 = -2.7557314297e-07f, kC5 = 2.0875723372e-09f, kC6 = -1.1359647598e-11f;
 inline float kernel_sin(float r, float z) noexcept {
-  constexpr float S1 = -1.6666667163e-01f, S2 = 8.3333337680e-03f, S3 = -1.9841270114e-04f,
-                  S4 = 2.7557314297e-06f, S5 = -2.5050759689e-08f, S6 = 1.5896910177e-10f;
-  const float ps = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
-  return r + r * z * (S1 + z * ps);
+  const float ps = kS2 + z * (kS3 + z * (kS4 + z * (kS5 + z * kS6)));
+  return r + r * z * (kS1 + z * ps);
 }
 inline float kernel_cos(float z) noexcept {
-  constexpr float C1 = 4.1666667908e-02f, C2 = -1.3888889225e-03f, C3 = 2.4801587642e-05f,
-                  C4 = -2.7557314297e-07f, C5 = 2.0875723372e-09f, C6 = -1.1359647598e-11f;
-  const float pc = z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+  const float pc = z * (kC1 + z * (kC2 + z * (kC3 + z * (kC4 + z * (kC5 + z * kC6)))));
   return 1.0f - (0.5f * z - z * pc);
 }
+inline constexpr float kTwoOverPi = 6.3661980629e-01f;
+inline constexpr float kPio2_1 = 1.5707855225e+00f;   // first 17 bits of pi/2 (fdlibm pio2_1)
+inline constexpr float kPio2_1t = 1.0804334124e-05f;  // pi/2 - kPio2_1 (fdlibm pio2_1t)
 }  // namespace detail
 
 inline void sin_cos(float x, float& s, float& c) noexcept {
@@ -58,12 +61,10 @@ inline void sin_cos(float x, float& s, float& c) noexcept {
     c = std::cos(x);
     return;
   }
-  constexpr float kTwoOverPi = 6.3661980629e-01f;
-  constexpr float kPio2Hi = 1.5707855225e+00f;  // first 17 bits of pi/2 (fdlibm pio2_1)
-  constexpr float kPio2Lo = 1.0804334124e-05f;  // pi/2 - kPio2Hi (fdlibm pio2_1t)
+  using detail::kTwoOverPi, detail::kPio2_1, detail::kPio2_1t;
   const float kf = static_cast<float>(static_cast<int>(x * kTwoOverPi + (x >= 0.0f ? 0.5f : -0.5f)));
   const int quadrant = static_cast<int>(kf) & 3;
-  const float r = (x - kf * kPio2Hi) - kf * kPio2Lo;  // |r| <= ~pi/4
+  const float r = (x - kf * kPio2_1) - kf * kPio2_1t;  // |r| <= ~pi/4
   const float z = r * r;
   const float sr = detail::kernel_sin(r, z);
   const float cr = detail::kernel_cos(z);
