@@ -79,13 +79,14 @@ SensorCheck Supervisor::check_sensors(const fw::Sensors& s) const noexcept {
   for (float w : s.omega_body_rad_s) ok &= std::fabs(w) <= config_.omega_max_rad_s;
 #if QUADFX_FW_MVE
   // Helium: the same comparisons four joints at a time (vcmpge only: a NaN fails them).
-  const JointLimitLanes limits(*robot_);
   mve_pred16_t p = 0xFFFF;
+#pragma GCC unroll 1
   for (unsigned k = 0; k < 3; ++k) {  // joints 4k..4k+3
+    const JointLimitLanes lim(*robot_, k);
     const float32x4_t q = fw::lanes::load(&s.q_rad[4 * k]);
-    p = vcmpgeq_m_f32(q, vsubq_n_f32(limits.q_min[k], config_.q_margin_rad), p);
-    p = vcmpgeq_m_f32(vaddq_n_f32(limits.q_max[k], config_.q_margin_rad), q, p);
-    p = vcmpgeq_m_f32(vmulq_n_f32(limits.qd_max[k], config_.qd_limit_factor), vabsq_f32(fw::lanes::load(&s.qd_rad_s[4 * k])), p);
+    p = vcmpgeq_m_f32(q, vsubq_n_f32(lim.q_min, config_.q_margin_rad), p);
+    p = vcmpgeq_m_f32(vaddq_n_f32(lim.q_max, config_.q_margin_rad), q, p);
+    p = vcmpgeq_m_f32(vmulq_n_f32(lim.qd_max, config_.qd_limit_factor), vabsq_f32(fw::lanes::load(&s.qd_rad_s[4 * k])), p);
   }
   ok &= p == 0xFFFF;
 #else
@@ -214,15 +215,16 @@ std::uint32_t Supervisor::joints_in_range(const fw::Actuation& a, bool vector) c
   std::uint32_t mask = 0;
 #if QUADFX_FW_MVE
   if (vector) {
-    const JointLimitLanes lim(*robot_);
     const float32x4_t zero = vdupq_n_f32(0.0f), kp_max = vdupq_n_f32(config_.kp_max_nm_rad),
                       kd_max = vdupq_n_f32(config_.kd_max_nm_s_rad);
+#pragma GCC unroll 1
     for (unsigned g = 0; g < 3; ++g) {
-      mve_pred16_t p = fw::lanes::within(fw::lanes::load(&a.q_des_rad[4 * g]), lim.q_min[g], lim.q_max[g]);
+      const JointLimitLanes lim(*robot_, g);
+      mve_pred16_t p = fw::lanes::within(fw::lanes::load(&a.q_des_rad[4 * g]), lim.q_min, lim.q_max);
       p = fw::lanes::within(fw::lanes::load(&a.kp_nm_rad[4 * g]), zero, kp_max, p);
       p = fw::lanes::within(fw::lanes::load(&a.kd_nm_s_rad[4 * g]), zero, kd_max, p);
-      p = fw::lanes::within(fw::lanes::load(&a.qd_des_rad_s[4 * g]), vnegq_f32(lim.qd_max[g]), lim.qd_max[g], p);
-      p = fw::lanes::within(fw::lanes::load(&a.tau_ff_nm[4 * g]), vnegq_f32(lim.tau_max[g]), lim.tau_max[g], p);
+      p = fw::lanes::within(fw::lanes::load(&a.qd_des_rad_s[4 * g]), vnegq_f32(lim.qd_max), lim.qd_max, p);
+      p = fw::lanes::within(fw::lanes::load(&a.tau_ff_nm[4 * g]), vnegq_f32(lim.tau_max), lim.tau_max, p);
       mask |= lane_bits(p) << (4 * g);
     }
     return mask;
@@ -248,11 +250,11 @@ std::uint32_t Supervisor::joints_within_torque_bound(const fw::Sensors& s, const
     // fw::pd_torque_bound_over_period four joints at a time, operation for operation:
     // max(|F + P + V|, |F + P|) + (kp max(|qd|, |qd_des|)) T. vabs clears the sign of a -0
     // where fw::pd_abs keeps it: the same magnitudes, so the same comparison.
-    const JointLimitLanes lim(*robot_);
     const float margin = 1.0f - config_.torque_margin;
     const float32x4_t huge = vdupq_n_f32(std::numeric_limits<float>::max());
+#pragma GCC unroll 1
     for (unsigned g = 0; g < 3; ++g) {
-      const float32x4_t limit = vmulq_n_f32(lim.tau_max[g], margin);
+      const float32x4_t limit = vmulq_n_f32(JointLimitLanes(*robot_, g).tau_max, margin);
       const float32x4_t q = fw::lanes::load(&s.q_rad[4 * g]), qd = fw::lanes::load(&s.qd_rad_s[4 * g]);
       const float32x4_t kp = fw::lanes::load(&a.kp_nm_rad[4 * g]), kd = fw::lanes::load(&a.kd_nm_s_rad[4 * g]);
       const float32x4_t qd_des = fw::lanes::load(&a.qd_des_rad_s[4 * g]);

@@ -65,7 +65,7 @@ float32x4_t reciprocal_lanes(float32x4_t x) noexcept {
 /// T of operator() on four values u = x / s, operation for operation as the scalar code the
 /// compiler makes of it on this core (its FMA contractions in exp_f made explicit): the same
 /// bits (target test). |u| >= 10 selects the exact 1 or 0; no lane may be NaN.
-float32x4_t logistic_lanes(float32x4_t u) noexcept {
+[[gnu::always_inline]] inline float32x4_t logistic_lanes(float32x4_t u) noexcept {
   constexpr float kLog2e = 1.44269504088896341f, kLn2Hi = 6.93145751953125e-01f,
                   kLn2Lo = 1.42860682030941723e-06f;
   const float32x4_t x = vmulq_n_f32(u, -2.0f);

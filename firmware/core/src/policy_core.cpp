@@ -161,11 +161,12 @@ void PolicyCore::compose(Actuation& out) noexcept {
 #if QUADFX_FW_MVE
   // Helium: q_ref + scale a as one fused multiply-add per lane, as the compiler contracts the
   // scalar loop below on this core (VFMA), then the joint range: the same bits (target test).
-  const lanes::JointLimitLanes lim(*robot_);
+#pragma GCC unroll 1
   for (unsigned g = 0; g < 3; ++g) {
+    const lanes::JointLimitLanes lim(*robot_, g);
     const float32x4_t q = vfmaq_n_f32(lanes::load(&reference_.q_ref()[4 * g]), lanes::load(&last_action_[4 * g]),
                                       config_.action_scale_rad);
-    lanes::store(&q_des_[4 * g], lanes::clamp(q, lim.q_min[g], lim.q_max[g]));
+    lanes::store(&q_des_[4 * g], lanes::clamp(q, lim.q_min, lim.q_max));
   }
 #else
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {

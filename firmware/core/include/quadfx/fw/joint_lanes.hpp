@@ -36,18 +36,17 @@ inline void store(float* p, float32x4_t v) noexcept { std::memcpy(p, &v, sizeof 
 /// Byte offsets into RobotDescription::limits of joint j's JointLimits, lanes j = 4g..4g+3.
 alignas(16) inline constexpr std::uint32_t kLimitOffsets[3][4] = {{0, 16, 32, 0}, {16, 32, 0, 16}, {32, 0, 16, 32}};
 
-/// The joint limits as lanes: group g holds joints 4g..4g+3.
+/// The limits of joints 4g..4g+3 as lanes (one group at a time keeps the vectors in the eight
+/// Q registers).
 struct JointLimitLanes {
-  float32x4_t q_min[3], q_max[3], tau_max[3], qd_max[3];
-  explicit JointLimitLanes(const RobotDescription& robot) noexcept {
+  float32x4_t q_min, q_max, tau_max, qd_max;
+  JointLimitLanes(const RobotDescription& robot, unsigned g) noexcept {
     const float* lim = &robot.limits[0].q_min_rad;
-    for (unsigned g = 0; g < 3; ++g) {
-      const uint32x4_t off = vld1q_u32(kLimitOffsets[g]);
-      q_min[g] = vldrwq_gather_offset_f32(lim, off);
-      q_max[g] = vldrwq_gather_offset_f32(lim + 1, off);
-      tau_max[g] = vldrwq_gather_offset_f32(lim + 2, off);
-      qd_max[g] = vldrwq_gather_offset_f32(lim + 3, off);
-    }
+    const uint32x4_t off = vld1q_u32(kLimitOffsets[g]);
+    q_min = vldrwq_gather_offset_f32(lim, off);
+    q_max = vldrwq_gather_offset_f32(lim + 1, off);
+    tau_max = vldrwq_gather_offset_f32(lim + 2, off);
+    qd_max = vldrwq_gather_offset_f32(lim + 3, off);
   }
 };
 
