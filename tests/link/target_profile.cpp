@@ -58,8 +58,8 @@ using Traits = AdaptiveTraits<app::AdaptiveBoardController>;
 
 // Instruction budgets of a policy tick (QEMU -icount) and of the stack the profile uses.
 #if QUADFX_KERNELS_MVE
-// Cortex-M55 (Helium): measured tick 49,979, estimator 14,339, policy 20,462.
-constexpr double kBudgetTick = 50500.0;
+// Cortex-M55 (Helium): measured tick 49,510, estimator 14,339, policy 20,463.
+constexpr double kBudgetTick = 50000.0;
 constexpr double kBudgetEstimator = 15000.0;
 constexpr double kBudgetPolicy = 21500.0;
 #else
