@@ -13,9 +13,9 @@ namespace {
 /// sin(2 pi phase), phase in cycles: fw::sin_turns (within 2 ulp, no libm).
 float phase_sin(float phase) noexcept { return sin_turns(phase); }
 
+#if QUADFX_FW_MVE
 /// out[i] = phase_sin(phase[i]) for the four feet.
 void phase_sins(const LegVec& phase, float* out) noexcept {
-#if QUADFX_FW_MVE
   // Helium: sin_turns in the four lanes (lanes::sin_turns, the same bits: target test). A
   // phase outside |t| < 2^20 (or NaN) in any lane takes the scalar path.
   static_assert(kNumLegs == 4, "one lane per foot");
@@ -24,9 +24,9 @@ void phase_sins(const LegVec& phase, float* out) noexcept {
     lanes::store(out, lanes::sin_turns(t));
     return;
   }
-#endif
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) out[i] = phase_sin(phase[i]);
 }
+#endif
 
 void put_common_joint_blocks(const RobotDescription& robot, const Sensors& s,
                              const JointVec& last_action, float* q_out, float* qd_out,
@@ -68,8 +68,15 @@ void build_policy_observation(const RobotDescription& robot, const Sensors& s, c
   obs[L::kPitch] = c.pitch_rad;
   put_common_joint_blocks(robot, s, *ctx.last_action, obs + L::kJointPos, obs + L::kJointVel,
                           obs + L::kLastAction);
+#if QUADFX_FW_MVE
   phase_sins(*ctx.foot_phase, obs + L::kPhaseSin);
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) obs[L::kDesiredContact + i] = (*ctx.desired_contact)[i];
+#else
+  for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
+    obs[L::kPhaseSin + i] = phase_sin((*ctx.foot_phase)[i]);
+    obs[L::kDesiredContact + i] = (*ctx.desired_contact)[i];
+  }
+#endif
 }
 
 void build_estimator_input(const RobotDescription& robot, const Sensors& s, const Commands& c,
@@ -85,7 +92,13 @@ void build_estimator_input(const RobotDescription& robot, const Sensors& s, cons
   in[L::kCommandVel + 0] = c.vx_mps;
   in[L::kCommandVel + 1] = c.vy_mps;
   in[L::kCommandVel + 2] = c.wz_rad_s;
+#if QUADFX_FW_MVE
   phase_sins(*ctx.foot_phase, in + L::kPhaseSin);
+#else
+  for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
+    in[L::kPhaseSin + i] = phase_sin((*ctx.foot_phase)[i]);
+  }
+#endif
   if (ctx.state != nullptr) {
     const Vec3& v = ctx.state->estimate().v_yaw_mps;
     in[L::kOdometry + 0] = v.x();
