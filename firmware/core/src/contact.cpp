@@ -4,7 +4,6 @@
 #include <cstring>
 
 #include "quadfx/fw/fastmath.hpp"
-
 #include "quadfx/fw/joint_lanes.hpp"
 
 namespace quadfx::fw {

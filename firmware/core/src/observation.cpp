@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "quadfx/fw/fastmath.hpp"
-
 #include "quadfx/fw/joint_lanes.hpp"
 
 namespace quadfx::fw {

@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "quadfx/fw/fastmath.hpp"
-
 #include "quadfx/fw/joint_lanes.hpp"
 
 namespace quadfx::fw {
@@ -160,7 +159,7 @@ void PolicyCore::compose(Actuation& out) noexcept {
   reference_.actuation(out);
 #if QUADFX_FW_MVE
   // Helium: q_ref + scale a as one fused multiply-add per lane, as the compiler contracts the
-  // scalar loop below on this core (VFMA), then the joint range: the same bits (target test).
+  // scalar loop (#else) on this core (VFMA), then the joint range: the same bits (target test).
 #pragma GCC unroll 1
   for (unsigned g = 0; g < 3; ++g) {
     const lanes::JointLimitLanes lim(*robot_, g);
