@@ -23,7 +23,7 @@ static_assert(kNumJoints == 12 && kJointsPerLeg == 3 && sizeof(JointLimits) == 1
               "three groups of four lanes; joint j's limits are limits[j % 3], gathered");
 
 /// Four floats from p (4-byte aligned) and to p. Through memcpy, not vld1q_f32 / vst1q_f32:
-/// GCC 12's arm_mve.h passes those an int pointer, so under strict aliasing the compiler may
+/// GCC 12's MVE header passes those an int pointer, so under strict aliasing the compiler may
 /// move float accesses of the same memory across them (seen: a float read hoisted above the
 /// vst1q that wrote it). memcpy aliases everything and compiles to the same VLDRW / VSTRW.
 inline float32x4_t load(const float* p) noexcept {
