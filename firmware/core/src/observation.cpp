@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "quadfx/fw/fastmath.hpp"
+#include "quadfx/fw/joint_lanes.hpp"
 
 namespace quadfx::fw {
 
@@ -11,14 +12,40 @@ namespace {
 /// sin(2 pi phase), phase in cycles: fw::sin_turns (within 2 ulp, no libm).
 float phase_sin(float phase) noexcept { return sin_turns(phase); }
 
+#if QUADFX_FW_MVE
+/// out[i] = phase_sin(phase[i]) for the four feet.
+void phase_sins(const LegVec& phase, float* out) noexcept {
+  // Helium: sin_turns in the four lanes (lanes::sin_turns, the same bits: target test). A
+  // phase outside |t| < 2^20 (or NaN) in any lane takes the scalar path.
+  static_assert(kNumLegs == 4, "one lane per foot");
+  const float32x4_t t = lanes::load(phase.data());
+  if (vcmpgtq_f32(vdupq_n_f32(1048576.0f), vabsq_f32(t)) == 0xFFFF) {
+    lanes::store(out, lanes::sin_turns(t));
+    return;
+  }
+  for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) out[i] = phase_sin(phase[i]);
+}
+#endif
+
 void put_common_joint_blocks(const RobotDescription& robot, const Sensors& s,
                              const JointVec& last_action, float* q_out, float* qd_out,
                              float* a_out) noexcept {
+#if QUADFX_FW_MVE
+  // Helium: four joints per instruction (the same subtraction; the outputs need 4-byte
+  // alignment only, and no aliasing check is needed: they never overlap the inputs).
+  static_assert(kNumJoints % 4 == 0, "joints in groups of four lanes");
+  for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); j += 4) {
+    lanes::store(q_out + j, vsubq_f32(lanes::load(&s.q_rad[j]), lanes::load(&robot.default_q_rad[j])));
+    lanes::store(qd_out + j, lanes::load(&s.qd_rad_s[j]));
+    lanes::store(a_out + j, lanes::load(&last_action[j]));
+  }
+#else
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
     q_out[j] = s.q_rad[j] - robot.default_q_rad[j];
     qd_out[j] = s.qd_rad_s[j];
     a_out[j] = last_action[j];
   }
+#endif
 }
 
 }  // namespace
@@ -40,10 +67,15 @@ void build_policy_observation(const RobotDescription& robot, const Sensors& s, c
   obs[L::kPitch] = c.pitch_rad;
   put_common_joint_blocks(robot, s, *ctx.last_action, obs + L::kJointPos, obs + L::kJointVel,
                           obs + L::kLastAction);
+#if QUADFX_FW_MVE
+  phase_sins(*ctx.foot_phase, obs + L::kPhaseSin);
+  for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) obs[L::kDesiredContact + i] = (*ctx.desired_contact)[i];
+#else
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
     obs[L::kPhaseSin + i] = phase_sin((*ctx.foot_phase)[i]);
     obs[L::kDesiredContact + i] = (*ctx.desired_contact)[i];
   }
+#endif
 }
 
 void build_estimator_input(const RobotDescription& robot, const Sensors& s, const Commands& c,
@@ -59,9 +91,13 @@ void build_estimator_input(const RobotDescription& robot, const Sensors& s, cons
   in[L::kCommandVel + 0] = c.vx_mps;
   in[L::kCommandVel + 1] = c.vy_mps;
   in[L::kCommandVel + 2] = c.wz_rad_s;
+#if QUADFX_FW_MVE
+  phase_sins(*ctx.foot_phase, in + L::kPhaseSin);
+#else
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
     in[L::kPhaseSin + i] = phase_sin((*ctx.foot_phase)[i]);
   }
+#endif
   if (ctx.state != nullptr) {
     const Vec3& v = ctx.state->estimate().v_yaw_mps;
     in[L::kOdometry + 0] = v.x();
@@ -70,6 +106,13 @@ void build_estimator_input(const RobotDescription& robot, const Sensors& s, cons
   } else {
     in[L::kOdometry + 0] = in[L::kOdometry + 1] = in[L::kFootSpread] = 0.0f;
   }
+#if QUADFX_FW_MVE
+  if (ctx.q_des != nullptr) {
+    for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); j += 4)
+      lanes::store(in + L::kJointError + j, vsubq_f32(lanes::load(&(*ctx.q_des)[j]), lanes::load(&s.q_rad[j])));
+    return;
+  }
+#endif
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
     in[L::kJointError + j] = ctx.q_des != nullptr ? (*ctx.q_des)[j] - s.q_rad[j] : 0.0f;
   }

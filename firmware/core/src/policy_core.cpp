@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "quadfx/fw/fastmath.hpp"
+#include "quadfx/fw/joint_lanes.hpp"
 
 namespace quadfx::fw {
 
@@ -156,6 +157,21 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
 
 void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept {
   const float clip = config_.action_clip;
+#if QUADFX_FW_MVE
+  // Helium: the whole action inside the clip range (the common case; vcmpge fails a NaN) is
+  // kept as it is, four joints per instruction.
+  static_assert(kActionSize == 12, "the action as three vectors");
+  const float32x4_t hi = vdupq_n_f32(clip), lo = vnegq_f32(hi);
+  const float32x4_t a0 = lanes::load(action), a1 = lanes::load(action + 4), a2 = lanes::load(action + 8);
+  const mve_pred16_t inside = lanes::within(a2, lo, hi, lanes::within(a1, lo, hi, lanes::within(a0, lo, hi)));
+  if (inside == 0xFFFF) {
+    lanes::store(&last_action_[0], a0);
+    lanes::store(&last_action_[4], a1);
+    lanes::store(&last_action_[8], a2);
+    compose(out);
+    return;
+  }
+#endif
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
     const float a = action[j];
     // Inside the clip range (NaN fails both comparisons) the action is kept as it is; the
@@ -188,12 +204,24 @@ void PolicyCore::record_odometry() noexcept {
 
 void PolicyCore::compose(Actuation& out) noexcept {
   reference_.actuation(out);
+#if QUADFX_FW_MVE
+  // Helium: q_ref + scale a as one fused multiply-add per lane, as the compiler contracts the
+  // scalar loop (#else) on this core (VFMA), then the joint range: the same bits (target test).
+#pragma GCC unroll 1
+  for (unsigned g = 0; g < 3; ++g) {
+    const lanes::JointLimitLanes lim(*robot_, g);
+    const float32x4_t q = vfmaq_n_f32(lanes::load(&reference_.q_ref()[4 * g]), lanes::load(&last_action_[4 * g]),
+                                      config_.action_scale_rad);
+    lanes::store(&q_des_[4 * g], lanes::clamp(q, lim.q_min, lim.q_max));
+  }
+#else
   for (unsigned j = 0; j < static_cast<unsigned>(kNumJoints); ++j) {
     const auto& lim = robot_->limits[j % static_cast<unsigned>(kJointsPerLeg)];
     float q = reference_.q_ref()[j] + config_.action_scale_rad * last_action_[j];
     q = q < lim.q_min_rad ? lim.q_min_rad : (q > lim.q_max_rad ? lim.q_max_rad : q);
     q_des_[j] = q;
   }
+#endif
   if (config_.reference.odometry_load_floor_n > 0.0f) reference_.set_sent_q_des(q_des_);
   out.q_des_rad = q_des_;
 }
