@@ -87,21 +87,21 @@ std::size_t cobs_encode(const std::uint8_t* in, std::size_t size, std::uint8_t* 
       std::uint8_t* q = o + i;
       std::uint8_t* code_p = out + code_at;
       // One word: copied, its zero bytes patched; returns where the open block's code goes.
-      auto word = [](const std::uint8_t* wp, std::uint8_t* wq, std::uint8_t* code_p) noexcept {
+      auto word = [](const std::uint8_t* wp, std::uint8_t* wq, std::uint8_t* wcode) noexcept {
         const std::uint32_t v = detail::load_le32(wp);
         std::memcpy(wq, wp, 4);  // the zero bytes are overwritten by codes later
         if (v == 0u) {
-          *code_p = static_cast<std::uint8_t>(wq - code_p);
+          *wcode = static_cast<std::uint8_t>(wq - wcode);
           detail::store_le32(wq, 0x01010101u);  // three empty blocks; the 4th code is open
           return wq + 3;
         }
         std::uint32_t m = detail::zero_byte_mask(v);
-        if (m == 0u) return code_p;  // four data bytes
+        if (m == 0u) return wcode;  // four data bytes
         // Keeps GCC from computing the pattern lookup ahead of the branch, on every word.
         __asm__ volatile("" : "+r"(m));
         const ZeroPattern& z = kZeroPatterns[zero_pattern_index(m)];
         detail::store_le32(wq, v | z.patch);
-        *code_p = static_cast<std::uint8_t>(wq + z.first - code_p);
+        *wcode = static_cast<std::uint8_t>(wq + z.first - wcode);
         return wq + z.last;
       };
 #if QUADFX_COBS_MVE
