@@ -235,6 +235,60 @@ TEST(SimNetworks, CommandAccelAndEstimateTauReachTheFirmware) {
   EXPECT_THROW(make_controller("adaptive", opts), std::invalid_argument);
 }
 
+// --odometry-load-floor and --position-gain reach the firmware: under the learned gait (trot
+// 1.0 m/s 3 Hz, mu 1.0, seed 2) the schedule-weighted odometry reads high (measured 1.185 for a
+// true 1.010 m/s), the load floor brings it to the truth (1.011 for 1.016), and the position
+// hold moves the command the policy sees. Means over t > 2 s of an 8 s run.
+TEST(SimNetworks, OdometryLoadFloorAndPositionHoldReachTheFirmware) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
+  struct Means {
+    double true_vx = 0.0, odo_vx = 0.0;
+  };
+  auto run = [](std::optional<float> floor_n, std::optional<float> gain) {
+    RunConfig c = trot_episode("policy", 8.0);
+    c.commands.vx_mps = 1.0f;
+    c.commands.freq_hz = 3.0f;
+    c.world.mu = 1.0f;
+    c.world.combine = CombineMode::Multiply;
+    c.world.seed = 2;
+    c.world.randomisation.motor_strength_min = 0.9f;
+    c.world.randomisation.motor_strength_max = 1.1f;
+    c.controller_options.odometry_load_floor_n = floor_n;
+    c.controller_options.position_gain = gain;
+    const RunResult r = run_episode(c);
+    Means m;
+    int n = 0;
+    for (const TimeRecord& t : r.series) {
+      if (t.t_s <= 2.0) continue;
+      m.true_vx += t.vel_yaw_mps[0];
+      m.odo_vx += t.odometry_v_mps[0];
+      ++n;
+    }
+    if (n > 0) {
+      m.true_vx /= n;
+      m.odo_vx /= n;
+    }
+    return std::make_pair(m, r);
+  };
+  const auto [schedule, r0] = run(std::nullopt, std::nullopt);
+  const auto [floored, r1] = run(20.0f, std::nullopt);
+  ASSERT_EQ(r0.summary.falls, 0);
+  ASSERT_EQ(r1.summary.falls, 0);
+  EXPECT_GT(schedule.odo_vx - schedule.true_vx, 0.1) << "the schedule odometry's bias, measured +0.175";
+  EXPECT_NEAR(floored.odo_vx, floored.true_vx, 0.03);
+  EXPECT_GT(floored.odo_vx, 0.8);
+  // The hold changes the run (the command the policy sees), and a bad value is refused.
+  const auto [held, r2] = run(20.0f, 1.0f);
+  ASSERT_EQ(r2.series.size(), r1.series.size());
+  EXPECT_NE(r2.series.back().base_pos_m[0], r1.series.back().base_pos_m[0]);
+  ControllerOptions bad;
+  bad.position_gain = -1.0f;
+  EXPECT_THROW(make_controller("policy", bad), std::invalid_argument);
+  bad.position_gain = std::nullopt;
+  bad.odometry_load_floor_n = 500.0f;
+  EXPECT_THROW(make_controller("policy", bad), std::invalid_argument);
+}
+
 TEST(SimNetworks, FloatWithoutWeightFilesIsAClearError) {
   if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
   ControllerOptions opts;
