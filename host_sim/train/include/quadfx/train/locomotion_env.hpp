@@ -129,7 +129,7 @@ struct LocomotionEnvConfig {
   /// passed through and rewarded. The estimator's rollouts run the firmware's default.
   float heading_gain = 0.0f;
   /// The odometry's load floor in the loop (ReferenceGains::odometry_load_floor_n, N; < 0:
-  /// the firmware's default, what the board runs). Stages trained before the gate existed ran 0.
+  /// the firmware's default, what the board runs: 0, off).
   float odometry_load_floor_n = -1.0f;
   /// The position hold in the loop (PolicyConfig::position_gain, 1/s; < 0: the firmware's).
   /// The planar-velocity reward is against the command with its correction, what the policy sees.
