@@ -95,6 +95,7 @@ void MetricsAccumulator::add_window(Window& w, const MetricSample& s, const Metr
 void MetricsAccumulator::add(const MetricSample& s) noexcept {
   // A sample stands for (t - dt, t]: the one at t = skip_s is still inside the skipped part.
   const bool in_window = cfg_.skip_s <= 0.0 || s.t_s > cfg_.skip_s + 1e-9;
+  if (in_window) window_.path.continue_frame(all_.path);  // before all_ takes this sample
   add_window(all_, s, cfg_);
   if (in_window) add_window(window_, s, cfg_);
 

@@ -258,6 +258,37 @@ TEST(Metrics, ProgressAndHeadingDriftOfATurningRobot) {
   EXPECT_NEAR(s.heading_drift_abs_deg, s.heading_drift_deg, 1e-12);
 }
 
+// The commanded path is the run's first heading, not the heading when the window opens: a
+// robot that turns by 0.1 rad during the skipped 2 s and walks on along the new heading has
+// drifted by that turn and walks off the path; one that turns back before the window has not.
+TEST(Metrics, PathFrameIsTheRunsFirstHeadingNotTheWindowsFirst) {
+  MetricsConfig c;
+  c.skip_s = 2.0;
+  auto run = [&](bool turn_back) {
+    MetricsAccumulator m(c);
+    for (int k = 1; k <= 2000; ++k) {  // 10 s
+      const double t = k * kDt;
+      MetricSample s = standing_sample(t);
+      s.vx_cmd_mps = 1.0f;
+      const double u = t - kDt;                      // the first sample at heading 0
+      const double ramp = std::min(u, 1.0) * 0.1;  // 0 -> 0.1 rad over the first second
+      const double yaw = turn_back && u > 1.0 ? std::max(0.0, 0.1 - (u - 1.0) * 0.1) : ramp;
+      s.yaw_rad = static_cast<float>(yaw);
+      s.vel_world_xy_mps = {static_cast<float>(std::cos(yaw)), static_cast<float>(std::sin(yaw))};
+      m.add(s);
+    }
+    return m.summary();
+  };
+  const Summary kept = run(false);
+  EXPECT_NEAR(kept.heading_drift_deg, 0.1 * 180.0 / 3.14159265358979323846, 1e-3);
+  EXPECT_NEAR(kept.lateral_drift_m, 8.0 * std::sin(0.1), 1e-3);  // the 8 s window along 0.1 rad
+  EXPECT_NEAR(kept.progress_m, 8.0 * std::cos(0.1), 1e-3);
+  const Summary back = run(true);
+  EXPECT_NEAR(back.heading_drift_deg, 0.0, 1e-6);
+  EXPECT_NEAR(back.lateral_drift_m, 0.0, 1e-6);
+  EXPECT_NEAR(back.progress_m, 8.0, 1e-3);
+}
+
 // A commanded turn is not drift: yaw rate 0.5 commanded and done, across the +-pi wrap.
 TEST(Metrics, CommandedTurnIsNotHeadingDrift) {
   MetricsAccumulator m(no_skip());

@@ -19,12 +19,16 @@
 //                       offset the controller commanded, mean over the window): a command the
 //                       body does not follow shows as base_height_error_m.
 //   progress, drift     in the world frame over the window: the commanded path starts at the
-//                       base's heading at the window's start and turns at the commanded yaw
-//                       rate; progress_m is the base's displacement along it (integral of
-//                       v_world . d_cmd dt), lateral_drift_m across it, commanded_distance_m
-//                       the integral of |v_cmd|; heading_drift_deg the unwrapped yaw change
-//                       minus the commanded one. Speed in the heading frame hides a robot that
-//                       spins on ice; these do not.
+//                       base's heading at the run's start (the heading the robot was told to
+//                       keep: a controller's heading hold integrates from there too) and turns
+//                       at the commanded yaw rate; progress_m is the base's displacement along
+//                       it over the window (integral of v_world . d_cmd dt), lateral_drift_m
+//                       across it, commanded_distance_m the integral of |v_cmd|;
+//                       heading_drift_deg the unwrapped yaw change since the run's start minus
+//                       the commanded one, at the window's end. A robot that turns during the
+//                       skipped start-up and walks on along the new heading drifts by that
+//                       turn; one that turns back does not. Speed in the heading frame hides a
+//                       robot that spins on ice; these do not.
 //   touchdown lag       per foot, the time from the schedule's touchdown (desired contact rising
 //                       through desired_contact_threshold) to the measured one (normal force
 //                       rising through contact_force_threshold_n after at least
@@ -122,6 +126,8 @@ class RunningStat {
 /// Heading and path against the commanded frame, one step at a time: the frame starts at the
 /// first step's measured heading and turns at the commanded yaw rate; progress and lateral drift
 /// are the base's displacement along the commanded direction of travel and across it.
+/// continue_frame() starts a tracker (an evaluation window) in another's frame: the heading
+/// and commanded turn carried over, the displacements from zero.
 /// `dx_m, dy_m` is the world-frame displacement the step stands for (velocity x dt, or the
 /// change of position between two records).
 class PathTracker {
@@ -133,6 +139,15 @@ class PathTracker {
   double progress_m() const noexcept { return progress_; }
   double lateral_m() const noexcept { return lateral_; }
   double commanded_distance_m() const noexcept { return cmd_distance_; }
+  /// Continues from `run`'s frame and heading (before this tracker's first add()).
+  void continue_frame(const PathTracker& run) noexcept {
+    if (started_ || !run.started_) return;
+    started_ = true;
+    yaw_start_ = run.yaw_start_;
+    yaw_last_ = run.yaw_last_;
+    yaw_unwrapped_ = run.yaw_unwrapped_;
+    yaw_cmd_turn_ = run.yaw_cmd_turn_;
+  }
 
  private:
   bool started_ = false;
