@@ -190,6 +190,7 @@ Summary MetricsAccumulator::summary() const noexcept {
   out.lateral_drift_m = w.path.lateral_m();
   out.heading_drift_deg = w.path.heading_drift_deg();
   out.heading_drift_abs_deg = std::fabs(out.heading_drift_deg);
+  out.yaw_rate_mean_rad_s = w.seconds > 0.0 ? w.path.yaw_change_rad() / w.seconds : 0.0;
   out.contact_agreement = w.pairs ? static_cast<double>(w.agree) / static_cast<double>(w.pairs) : 0.0;
   out.touchdowns = touchdown_lag_ms_.count();
   out.touchdown_lag_mean_ms = touchdown_lag_ms_.mean();
@@ -222,7 +223,7 @@ constexpr double Summary::*kTimeWeighted[] = {
     &Summary::base_height_mean_m, &Summary::base_height_commanded_m, &Summary::progress_m,
     &Summary::commanded_distance_m, &Summary::progress_pct,          &Summary::lateral_drift_m,
     &Summary::heading_drift_deg,  &Summary::heading_drift_abs_deg,   &Summary::friction_estimate_mean,
-    &Summary::friction_estimate_last, &Summary::touchdown_lag_mean_ms};
+    &Summary::friction_estimate_last, &Summary::touchdown_lag_mean_ms, &Summary::yaw_rate_mean_rad_s};
 // RMS figures, pooled as the root of the time-weighted mean of their squares.
 constexpr double Summary::*kTimeWeightedRms[] = {&Summary::vx_error_rms_mps, &Summary::vy_error_rms_mps,
                                                  &Summary::yaw_rate_error_rms_rad_s};

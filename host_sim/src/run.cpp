@@ -124,6 +124,7 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   j["lateral_drift_m"] = s.lateral_drift_m;
   j["heading_drift_deg"] = s.heading_drift_deg;
   j["heading_drift_abs_deg"] = s.heading_drift_abs_deg;
+  j["yaw_rate_mean_rad_s"] = s.yaw_rate_mean_rad_s;
   j["nominal_base_height_m"] = r6(r.nominal_height_m);
   j["contact_agreement"] = s.contact_agreement;
   j["touchdown_lag_mean_ms"] = s.touchdowns > 0 ? nlohmann::json(s.touchdown_lag_mean_ms) : nlohmann::json(nullptr);

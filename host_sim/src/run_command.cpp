@@ -150,6 +150,7 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, const quadf
                           {"contact_agreement", s.contact_agreement}, {"progress_pct", s.progress_pct},
                           {"lateral_drift_m", s.lateral_drift_m}, {"heading_drift_deg", s.heading_drift_deg},
                           {"yaw_rate_error_rms_rad_s", s.yaw_rate_error_rms_rad_s},
+                          {"yaw_rate_mean_rad_s", s.yaw_rate_mean_rad_s},
                           {"base_height_mean_m", s.base_height_mean_m},
                           {"friction_estimate_mean", s.friction_estimate_mean}});
     };

@@ -222,8 +222,8 @@ def evaluate(sc, n_seeds):
                 ok and s.falls() == 0)
 
     def mean_yaw_rate(s, wz):
-        # the commanded rate plus the heading drift over the window
-        return wz + s.mean_of(lambda x: math.radians(x["heading_drift_deg"]) / x["evaluated_s"])
+        # the base's yaw change over the window / its length (summary.json)
+        return s.mean_of(lambda x: x["yaw_rate_mean_rad_s"])
 
     for mu in (1.0, 0.3):
         tol = 0.15 if mu >= 1.0 else 0.25

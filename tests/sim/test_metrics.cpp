@@ -256,6 +256,7 @@ TEST(Metrics, ProgressAndHeadingDriftOfATurningRobot) {
   EXPECT_NEAR(s.progress_pct, 100.0 * s.progress_m / s.commanded_distance_m, 1e-9);
   EXPECT_NEAR(s.heading_drift_deg, w * (n - 1) * kDt * 180.0 / 3.14159265358979323846, 0.01);
   EXPECT_NEAR(s.heading_drift_abs_deg, s.heading_drift_deg, 1e-12);
+  EXPECT_NEAR(s.yaw_rate_mean_rad_s, w * (n - 1) / n, 1e-6);  // the yaw turned over T minus one step
 }
 
 // The commanded path is the run's first heading, not the heading when the window opens: a
@@ -272,7 +273,7 @@ TEST(Metrics, PathFrameIsTheRunsFirstHeadingNotTheWindowsFirst) {
       s.vx_cmd_mps = 1.0f;
       const double u = t - kDt;                      // the first sample at heading 0
       const double ramp = std::min(u, 1.0) * 0.1;  // 0 -> 0.1 rad over the first second
-      const double yaw = turn_back && u > 1.0 ? std::max(0.0, 0.1 - (u - 1.0) * 0.1) : ramp;
+      const double yaw = turn_back && u > 1.0 ? std::max(0.0, 0.1 - (u - 1.0) * 0.2) : ramp;  // back by 1.5 s
       s.yaw_rad = static_cast<float>(yaw);
       s.vel_world_xy_mps = {static_cast<float>(std::cos(yaw)), static_cast<float>(std::sin(yaw))};
       m.add(s);
@@ -283,10 +284,12 @@ TEST(Metrics, PathFrameIsTheRunsFirstHeadingNotTheWindowsFirst) {
   EXPECT_NEAR(kept.heading_drift_deg, 0.1 * 180.0 / 3.14159265358979323846, 1e-3);
   EXPECT_NEAR(kept.lateral_drift_m, 8.0 * std::sin(0.1), 1e-3);  // the 8 s window along 0.1 rad
   EXPECT_NEAR(kept.progress_m, 8.0 * std::cos(0.1), 1e-3);
+  EXPECT_NEAR(kept.yaw_rate_mean_rad_s, 0.0, 1e-9);  // the window's own yaw rate: it did not turn there
   const Summary back = run(true);
   EXPECT_NEAR(back.heading_drift_deg, 0.0, 1e-6);
   EXPECT_NEAR(back.lateral_drift_m, 0.0, 1e-6);
   EXPECT_NEAR(back.progress_m, 8.0, 1e-3);
+  EXPECT_NEAR(back.yaw_rate_mean_rad_s, 0.0, 1e-9);
 }
 
 // A commanded turn is not drift: yaw rate 0.5 commanded and done, across the +-pi wrap.

@@ -136,6 +136,8 @@ class PathTracker {
            double dt_s) noexcept;
   /// Unwrapped yaw change minus the commanded one, deg (signed).
   double heading_drift_deg() const noexcept { return 57.29577951308232 * (yaw_unwrapped_ - yaw_cmd_turn_); }
+  /// Unwrapped yaw change over this tracker's own samples, rad (from where continue_frame() took over).
+  double yaw_change_rad() const noexcept { return yaw_unwrapped_ - yaw_unwrapped_begin_; }
   double progress_m() const noexcept { return progress_; }
   double lateral_m() const noexcept { return lateral_; }
   double commanded_distance_m() const noexcept { return cmd_distance_; }
@@ -146,12 +148,14 @@ class PathTracker {
     yaw_start_ = run.yaw_start_;
     yaw_last_ = run.yaw_last_;
     yaw_unwrapped_ = run.yaw_unwrapped_;
+    yaw_unwrapped_begin_ = run.yaw_unwrapped_;
     yaw_cmd_turn_ = run.yaw_cmd_turn_;
   }
 
  private:
   bool started_ = false;
   double yaw_start_ = 0.0, yaw_last_ = 0.0, yaw_unwrapped_ = 0.0;  // unwrapped: change since the start
+  double yaw_unwrapped_begin_ = 0.0;  // yaw_unwrapped_ when this tracker's samples began
   double yaw_cmd_turn_ = 0.0;  // commanded heading change since the start
   double progress_ = 0.0, lateral_ = 0.0, cmd_distance_ = 0.0;
 };
@@ -178,6 +182,7 @@ struct Summary {
   double lateral_drift_m = 0.0;          // world-frame displacement across the commanded path
   double heading_drift_deg = 0.0;        // unwrapped yaw change minus the commanded one (signed)
   double heading_drift_abs_deg = 0.0;    // |heading_drift_deg| (pooled: mean over runs)
+  double yaw_rate_mean_rad_s = 0.0;      // the base's yaw change over the window / its length
   double contact_agreement = 0.0;
   double touchdown_lag_mean_ms = 0.0;  // measured touchdown after the schedule's (negative: early)
   double touchdown_lag_p95_ms = 0.0;
