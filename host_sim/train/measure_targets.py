@@ -221,7 +221,7 @@ def evaluate(sc, n_seeds):
                 f"{speed:.3f} m/s (seeds {s.worst('speed_mps', min):.3f} - {s.worst('speed_mps'):.3f}), falls {s.falls()}",
                 ok and s.falls() == 0)
 
-    def mean_yaw_rate(s, wz):
+    def mean_yaw_rate(s):
         # the base's yaw change over the window / its length (summary.json)
         return s.mean_of(lambda x: x["yaw_rate_mean_rad_s"])
 
@@ -231,7 +231,7 @@ def evaluate(sc, n_seeds):
             pos, neg = f"yaw_{mu}_{w:+.1f}", f"yaw_{mu}_{-w:+.1f}"
             if not have(pos, neg):
                 continue
-            wp, wn = mean_yaw_rate(sc[pos], w), mean_yaw_rate(sc[neg], -w)
+            wp, wn = mean_yaw_rate(sc[pos]), mean_yaw_rate(sc[neg])
             falls = sc[pos].falls() + sc[neg].falls()
             row("yaw", f"yaw +-{w} rad/s, trot 1.0 m/s mu {mu}: within {100 * tol:.0f} % both signs, |+w| and |-w| "
                 "within 10 %", f"{wp:+.3f} / {wn:+.3f} rad/s, falls {falls}",
@@ -239,7 +239,7 @@ def evaluate(sc, n_seeds):
                 and falls == 0)
         key = f"head_{mu}_1.0"
         if have(key):
-            w0 = mean_yaw_rate(sc[key], 0.0)
+            w0 = mean_yaw_rate(sc[key])
             row("yaw", f"yaw 0 rad/s, trot 1.0 m/s mu {mu}: mean yaw rate within 0.01 rad/s", f"{w0:+.4f} rad/s",
                 abs(w0) <= 0.01)
     def touchdown(s):
