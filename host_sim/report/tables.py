@@ -159,7 +159,7 @@ def derive_table(R, mode, rule=None):
     grid, choices, moves = derive(results, mus, speeds, hs, rule)
     notes = [f"mu {mu:g}, {v:g} m/s: {best['offset']:+.2f} m ({why})" for mu, v, best, _, why in choices
              if why.startswith("every offset")]
-    notes += [f"mu {mu:g}, {v:g} m/s: {before:+.2f} -> {after:+.2f} m by the isotonic fit in friction"
+    notes += [f"mu {mu:g}, {v:g} m/s: {before:+.2f} m on its own, {after:+.2f} m on the column's path through friction"
               for mu, v, before, after in moves]
     by_cell = {(r["mu"], r["speed"], r["offset"]): r for r in results}
     slip_nom = {(mu, v): nominal["slip_cm"] for mu, v, _, nominal, _ in choices}

@@ -5,15 +5,20 @@ The one definition of that rule; `sweep_decision_table.py` (which made the shipp
 weights/decision_table.json) and the report (`quadfx-sim report`, its tables derived from the
 Figure 7 grid) both call `derive`.
 
-Per moving cell, among the offsets up to `max_offset`: the one with the lowest pooled foot slip
-among those that never fell and kept `min_speed_ratio` of the commanded speed. An offset other
-than the nominal one (the offset nearest 0) must beat the nominal slip by `min_gain` (relative)
-and `min_gain_cm` (absolute), and significantly: the seeds are paired (seed k draws the same
-motor strengths at every offset) and the mean per-seed reduction must exceed `z` standard
-errors. A cell where every offset fell or was slow takes the fewest falls, then the fastest.
-The zero-speed column is the nominal height. The table is then made non-decreasing along the
-friction axis at every speed (at least as low on a more slippery floor) by an isotonic fit of
-each column, rounded to the offsets tried.
+A speed column's offsets are chosen together (`column_path`), because the decision layer
+interpolates the table bilinearly: an estimate between two friction rows whose offsets differ
+gets an offset between them, and the policy's slip against the offset is not convex (at 0.5 m/s
+on mu 0.1 - 0.2 both -0.10 m and nominal slip less than -0.05 m). The column is the non-decreasing
+sequence (at least as low on a more slippery floor) that minimises the cells' own slip plus the
+slip along every segment between neighbouring rows as the interpolation walks it, the slip at a
+point between two rows taken as the blend of their measured slip-against-offset curves. Among
+the offsets up to `max_offset`, only those that never fell and kept `min_speed_ratio` of the
+commanded speed count, unless no monotone path avoids the others. An offset other than the
+nominal one (the offset nearest 0) pays a charge: `min_gain` of the nominal slip (relative),
+`min_gain_cm` (absolute), and `z` standard errors of its paired per-seed reduction (seed k draws
+the same motor strengths at every offset), so a cell leaves the nominal height only for a gain
+larger than the seeds' noise. The zero-speed column is the nominal height. `choose` is the rule
+for one cell on its own; the cells where the path differs from it are reported.
 
 A cell's runs (`pool_cells`): {"mu", "speed", "offset", "falls", "speed_mps", "slip_cm",
 "base_height_m", "slip_cm_per_seed"}: slip pooled over every stance of every seed, speed the
@@ -36,11 +41,11 @@ class Rule:
 
     def describe(self):
         """The rule in one clause (for a table's comment)."""
-        return (f"the offset with the lowest foot slip among those up to {self.max_offset:+g} m without falls that "
-                f"kept {self.min_speed_ratio:g} of the command (nominal unless {self.min_gain:g} and "
-                f"{self.min_gain_cm:g} cm better, and by {self.z:g} standard errors of the paired per-seed "
-                "reduction), then made monotone in friction (at least as low on slipperier floors) by an isotonic "
-                "fit per speed")
+        return (f"per speed, the offsets up to {self.max_offset:+g} m, without falls and keeping "
+                f"{self.min_speed_ratio:g} of the command, that are monotone in friction (at least as low on "
+                "slipperier floors) and minimise the foot slip at the rows and along the interpolation between "
+                f"them (an offset off nominal charged {self.min_gain:g} of the nominal slip, {self.min_gain_cm:g} cm "
+                f"and {self.z:g} standard errors of its paired per-seed reduction)")
 
 
 def pool_cells(summaries, jobs):
@@ -97,18 +102,6 @@ def choose(rows, speed, rule):
     return best, "every offset fell or was slow: fewest falls, then fastest"
 
 
-def isotonic(values):
-    """Least-squares non-decreasing fit of a sequence (pool adjacent violators)."""
-    blocks = []  # [mean, count]
-    for v in values:
-        blocks.append([v, 1])
-        while len(blocks) > 1 and blocks[-2][0] > blocks[-1][0]:
-            m2, n2 = blocks.pop()
-            m1, n1 = blocks.pop()
-            blocks.append([(m1 * n1 + m2 * n2) / (n1 + n2), n1 + n2])
-    return [m for m, n in blocks for _ in range(n)]
-
-
 def shape_violations(table, tol=1e-9):
     """Cells that break the decision layer's shape: (row, col, what)."""
     bad = []
@@ -122,41 +115,135 @@ def shape_violations(table, tol=1e-9):
     return bad
 
 
-def give_shape(table, offsets):
-    """Each moving column made monotone in friction (lower on slipperier floors) by an isotonic
-    fit, each value then rounded to the nearest offset tried (rounding to a sorted grid keeps
-    the order). Column 0 (standing) stays nominal."""
-    fit = [list(map(float, row)) for row in table]
-    grid = sorted(offsets)
-    for j in range(1, len(fit[0])):
-        col = isotonic([row[j] for row in fit])
-        for i, x in enumerate(col):
-            fit[i][j] = x
-    return [[row[0]] + [min(grid, key=lambda g: (abs(g - x), g)) for x in row[1:]] for row in fit]
+# Slip charged for a sweep offset that fell or was slow when the interpolation passes through it, cm.
+INFEASIBLE_CM = 100.0
+# Samples along one friction segment of the path (the trapezoid rule over t in [0, 1]).
+SEGMENT_SAMPLES = 21
+
+
+def feasible(row, speed, rule):
+    return row["falls"] == 0 and row["speed_mps"] >= rule.min_speed_ratio * speed
+
+
+def slip_curve(cell, speed, rule):
+    """The row's slip against the offset, linear between the offsets tried, with an offset that
+    fell or was slow charged INFEASIBLE_CM: x -> cm."""
+    pts = sorted((r["offset"], r["slip_cm"] + (0.0 if feasible(r, speed, rule) else INFEASIBLE_CM)) for r in cell)
+
+    def at(x):
+        if x <= pts[0][0]:
+            return pts[0][1]
+        for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
+            if x <= x1:
+                return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+        return pts[-1][1]
+    return at
+
+
+def segment_cost(lo, hi, a, b):
+    """Mean slip along the decision layer's interpolation between two friction rows: the estimate
+    at fraction t of the way from row lo's friction to row hi's gets offset a + t (b - a), and its
+    slip is taken as (1 - t) lo(offset) + t hi(offset)."""
+    n = SEGMENT_SAMPLES - 1
+    total = 0.0
+    for k in range(SEGMENT_SAMPLES):
+        t = k / n
+        x = a + t * (b - a)
+        w = 0.5 if k in (0, n) else 1.0
+        total += w * ((1 - t) * lo(x) + t * hi(x))
+    return total / n
+
+
+def off_nominal_charge(nominal, row, rule):
+    """What an offset other than the nominal one pays for being chosen, cm: the minimum gain
+    (relative and absolute) and `z` standard errors of its paired per-seed reduction, so a
+    cell leaves the nominal height only for a gain that is larger than the seeds' noise."""
+    charge = max(rule.min_gain * nominal["slip_cm"], rule.min_gain_cm)
+    paired = paired_reduction(nominal, row)
+    if paired is not None:
+        charge = max(charge, rule.z * paired[1])
+    return charge
+
+
+def column_path(cells, speed, rule):
+    """One speed column's offsets (cells: per friction row, its runs one per offset), chosen
+    together: the non-decreasing sequence (at least as low on a slipperier floor) that minimises
+    each cell's own slip plus the slip along the friction axis between rows as the decision
+    layer interpolates it (segment_cost per pair of neighbouring rows) plus each off-nominal
+    cell's charge. An offset that fell or kept less than `min_speed_ratio` of the speed is taken
+    only when no monotone path avoids it (fewest falls first, then fastest). Returns [(chosen
+    row, why)] per friction row."""
+    curves = [slip_curve(c, speed, rule) for c in cells]
+    cands, charges = [], []
+    for c, curve in zip(cells, curves):
+        nominal = min(c, key=lambda r: abs(r["offset"]))
+        ok = sorted(c, key=lambda r: r["offset"])
+        # An offset that fell or was slow stays a candidate (a monotone path always exists) but
+        # only as a last resort: ranked by fewest falls, then fastest.
+        bad = sorted((r for r in ok if not feasible(r, speed, rule)), key=lambda r: (r["falls"], -r["speed_mps"]))
+        charge = []
+        for r in ok:
+            if r in bad:
+                charge.append(INFEASIBLE_CM * (1 + bad.index(r)))
+            elif r is nominal or not feasible(nominal, speed, rule):
+                charge.append(0.0)
+            else:
+                charge.append(off_nominal_charge(nominal, r, rule))
+        cands.append(ok)
+        # A cell's own slip counts once (the floors at the table's rows), the path between rows
+        # once per segment, an off-nominal cell's charge once.
+        charges.append([ch + curve(r["offset"]) for ch, r in zip(charge, ok)])
+    # best[i][k]: cost of rows 0..i with row i at cands[i][k]; ties go to the offset nearer nominal.
+    best = [[(charges[0][k], None) for k in range(len(cands[0]))]]
+    for i in range(1, len(cells)):
+        layer = []
+        for k, r in enumerate(cands[i]):
+            options = [(best[i - 1][m][0] + segment_cost(curves[i - 1], curves[i], p["offset"], r["offset"]), m)
+                       for m, p in enumerate(cands[i - 1]) if p["offset"] <= r["offset"] + 1e-9]
+            cost, m = min(options, key=lambda o: (round(o[0], 9), abs(cands[i - 1][o[1]]["offset"])))
+            layer.append((cost + charges[i][k], m))
+        best.append(layer)
+    k = min(range(len(cands[-1])), key=lambda k: (round(best[-1][k][0], 9), abs(cands[-1][k]["offset"])))
+    path = []
+    for i in range(len(cells) - 1, -1, -1):
+        path.append(cands[i][k])
+        k = best[i][k][1]
+    path.reverse()
+    out = []
+    for c, r in zip(cells, path):
+        nominal = min(c, key=lambda q: abs(q["offset"]))
+        if not feasible(r, speed, rule):
+            why = "every offset fell or was slow: fewest falls, then fastest"
+        elif r is nominal:
+            why = "nominal"
+        else:
+            why = f"lowest slip along the friction axis ({r['slip_cm']:.2f} cm here, nominal {nominal['slip_cm']:.2f})"
+        out.append((r, why))
+    return out
 
 
 def derive(results, mus, speeds, offsets, rule):
     """The decision table (rows: mus, columns: speeds, 0 for a speed <= 0) from the pooled
-    cells `results` (every (mu, moving speed, offset) present). Returns (table, choices,
-    moves): choices one (mu, v, chosen, nominal, why) per moving cell before the shape fit,
-    moves one (mu, v, before, after) per cell the fit changed."""
-    table, choices = [], []
-    for mu in mus:
-        row = []
-        for v in speeds:
-            if v <= 0:
-                row.append(0.0)
-                continue
-            cell = [r for r in results if r["mu"] == mu and r["speed"] == v]
-            best, why = choose(cell, v, rule)
-            nominal = min(cell, key=lambda r: abs(r["offset"]))
-            choices.append((mu, v, best, nominal, why))
-            row.append(round(best["offset"], 4))
-        table.append(row)
-    shaped = give_shape(table, [h for h in offsets if h <= rule.max_offset + 1e-9])
-    moves = [(mu, v, table[i][j], shaped[i][j]) for i, mu in enumerate(mus) for j, v in enumerate(speeds)
-             if shaped[i][j] != table[i][j]]
-    return [[round(x, 4) for x in row] for row in shaped], choices, moves
+    cells `results` (every (mu, moving speed, offset) present), a column at a time by
+    column_path. Returns (table, choices, moves): choices one (mu, v, chosen, nominal, why) per
+    moving cell, moves one (mu, v, alone, chosen) per cell whose offset differs from the one
+    `choose` gives the cell on its own (what the path through friction changed)."""
+    allowed = [h for h in offsets if h <= rule.max_offset + 1e-9]
+    table = [[0.0] * len(speeds) for _ in mus]
+    choices, moves = [], []
+    for j, v in enumerate(speeds):
+        if v <= 0:
+            continue
+        cells = [[r for r in results if r["mu"] == mu and r["speed"] == v and any(abs(r["offset"] - h) < 1e-9 for h in allowed)]
+                 for mu in mus]
+        for i, (mu, cell, (r, why)) in enumerate(zip(mus, cells, column_path(cells, v, rule))):
+            nominal = min(cell, key=lambda q: abs(q["offset"]))
+            table[i][j] = round(r["offset"], 4)
+            choices.append((mu, v, r, nominal, why))
+            alone = round(choose(cell, v, rule)[0]["offset"], 4)
+            if alone != table[i][j]:
+                moves.append((mu, v, alone, table[i][j]))
+    return table, choices, moves
 
 
 def format_table_json(spec):

@@ -5,9 +5,10 @@ For every (effective friction, forward speed) cell of the table the trained poli
 fixed CoM height offset (`quadfx-sim run --controller policy --com-height H`, `multiply` floor,
 several seeds pooled) for every offset of the band. Seeds differ by the motor strength drawn
 per run (--motor-strength, as in training) and are paired across offsets. The rule that picks
-each cell's offset from those runs (minimum gain, paired significance test, isotonic fit along
-the friction axis) is `decision_rule.py`, the one the report uses too; its thresholds are the
-options below. The cells the fit moved are printed.
+each column's offsets from those runs (least slip at the rows and along the interpolation
+between them, monotone in friction, a charge for leaving the nominal height: minimum gain and
+paired significance) is `decision_rule.py`, the one the report uses too; its thresholds are the
+options below. The cells where the column's path differs from the cell's own best are printed.
 Every run's measured mean base height is in the CSV beside its commanded offset, and the printed
 choice gives the drop the body really made.
 
@@ -160,7 +161,7 @@ def main():
         print(f"mu {mu:4.2f} v {v:3.1f}: offset {best['offset']:+.2f} m{drop}  slip {best['slip_cm']:.2f} cm "
               f"(nominal {nominal['slip_cm']:.2f}, falls {nominal['falls']})  speed {best['speed_mps']:.2f}  [{why}]")
     for mu, v, before, after in moves:
-        print(f"shape: mu {mu:4.2f} v {v:3.1f}: {before:+.2f} -> {after:+.2f} m", file=sys.stderr)
+        print(f"path: mu {mu:4.2f} v {v:3.1f}: {before:+.2f} m on its own -> {after:+.2f} m", file=sys.stderr)
 
     spec = {
         "name": "decision_table",
