@@ -231,6 +231,11 @@ fw::PolicyConfig policy_config(const char* controller, const ControllerOptions& 
   c.reference.odometry_load_floor_n =
       option_in_range(o.odometry_load_floor_n, c.reference.odometry_load_floor_n, 0.0f, 200.0f,
                       "--odometry-load-floor must be in 0 .. 200 N");
+  if (o.odometry_load_hold_only) {
+    if (!(c.reference.odometry_load_floor_n > 0.0f))
+      throw std::invalid_argument("--odometry-load-hold-only needs --odometry-load-floor above 0");
+    c.reference.odometry_load_hold_only = true;
+  }
   return c;
 }
 

@@ -149,25 +149,30 @@ void set_foot_load(const Sensors& s, int leg, float fn_n, JointVec& tau) {
   for (int j = 0; j < kJointsPerLeg; ++j) tau[static_cast<unsigned>(leg * kJointsPerLeg + j)] = t(j);
 }
 
-TEST(StateEstimator, LoadFloorDropsFeetThatCarryNothing) {
-  // FL and RR stand still under a base moving at 0.5 m/s; RL, inside the schedule's window
-  // too, is in the air and swings (it says 1.5 m/s). The schedule alone averages it in.
-  Sensors s;
+// FL and RR stand still under a base moving at 0.5 m/s and carry 60 N; RL, inside the
+// schedule's window too, is in the air and swings (it says 1.5 m/s) and carries 15 N.
+void one_foot_in_the_air(Sensors& s, JointVec& tau) {
   s.q_rad = kGo1.default_q_rad;
   set_foot_says(s, 0, 0.5f);
   set_foot_says(s, 3, 0.5f);
   set_foot_says(s, 2, 1.5f);
+  set_foot_load(s, 0, 60.0f, tau);
+  set_foot_load(s, 3, 60.0f, tau);
+  set_foot_load(s, 2, 15.0f, tau);
+}
+
+TEST(StateEstimator, LoadFloorDropsFeetThatCarryNothing) {
+  // The schedule alone averages the airborne foot in.
+  Sensors s;
+  JointVec tau{};
+  one_foot_in_the_air(s, tau);
   const LegVec window{1.0f, 0.0f, 1.0f, 1.0f};
   StateEstimator schedule_only(kGo1, 0.0f);
   schedule_only.update(s, window, 0.005f);
   EXPECT_NEAR(schedule_only.estimate().v_yaw_mps.x(), (0.5f + 0.5f + 1.5f) / 3.0f, 1e-3f);
 
-  // With the torques, floor 20 N: FL and RR carry 60 N (weight (60 - 20) / 20 = 2), RL 15 N
-  // (below the floor: none).
-  JointVec tau{};
-  set_foot_load(s, 0, 60.0f, tau);
-  set_foot_load(s, 3, 60.0f, tau);
-  set_foot_load(s, 2, 15.0f, tau);
+  // With the torques, floor 20 N: FL and RR count with weight (60 - 20) / 20 = 2, RL (15 N,
+  // below the floor) not at all.
   StateEstimator floored(kGo1, 0.0f);
   floored.update(s, window, 0.005f, &tau, 20.0f);
   EXPECT_NEAR(floored.estimate().v_yaw_mps.x(), 0.5f, 1e-3f);
@@ -203,6 +208,45 @@ TEST(StateEstimator, LoadFloorDropsFeetThatCarryNothing) {
   set_foot_load(s, 2, 80.0f, tau);
   chatter.update(s, window, 0.005f, &tau, 20.0f);
   EXPECT_NEAR(chatter.estimate().stance_weight, 7.0f, 1e-3f);
+}
+
+TEST(StateEstimator, LoadFloorForTheHoldAloneLeavesTheScheduleOdometryAsItIs) {
+  // One foot in the air. hold_only: the schedule's estimate, stance weight and spread are the
+  // floorless ones bit for bit, the hold's velocity the floored one; without hold_only
+  // hold_velocity() is the estimate itself.
+  Sensors s;
+  JointVec tau{};
+  one_foot_in_the_air(s, tau);
+  const LegVec window{1.0f, 0.0f, 1.0f, 1.0f};
+  StateEstimator schedule_only(kGo1, 0.05f), floored(kGo1, 0.05f), split(kGo1, 0.05f);
+  for (int i = 0; i < 5; ++i) {
+    schedule_only.update(s, window, 0.005f);
+    floored.update(s, window, 0.005f, &tau, 20.0f);
+    split.update(s, window, 0.005f, &tau, 20.0f, true);
+  }
+  const StateEstimate& a = schedule_only.estimate();
+  const StateEstimate& b = split.estimate();
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(b.v_yaw_mps[k], a.v_yaw_mps[k]) << k;
+    EXPECT_EQ(b.v_raw_yaw_mps[k], a.v_raw_yaw_mps[k]) << k;
+    EXPECT_EQ(split.hold_velocity()[k], floored.estimate().v_yaw_mps[k]) << k;
+    EXPECT_EQ(floored.hold_velocity()[k], floored.estimate().v_yaw_mps[k]) << k;
+    EXPECT_EQ(schedule_only.hold_velocity()[k], a.v_yaw_mps[k]) << k;
+  }
+  EXPECT_EQ(b.stance_weight, a.stance_weight);
+  EXPECT_EQ(b.foot_spread_mps, a.foot_spread_mps);
+  EXPECT_EQ(split.window_spread(), schedule_only.window_spread());
+  EXPECT_NEAR(a.v_raw_yaw_mps.x(), (0.5f + 0.5f + 1.5f) / 3.0f, 1e-3f);  // the airborne foot averaged in
+  EXPECT_NEAR(split.hold_velocity().x(), 0.5f * (1.0f - std::pow(1.0f - 0.005f / 0.055f, 5.0f)), 1e-3f);
+  // A period in which no foot carries above the floor: the hold's velocity holds.
+  const Vec3 before = split.hold_velocity();
+  JointVec none{};
+  split.update(s, window, 0.005f, &none, 20.0f, true);
+  EXPECT_EQ(split.hold_velocity(), before);
+  // hold_only without torques or a floor is the plain estimator.
+  StateEstimator no_floor(kGo1, 0.05f);
+  no_floor.update(s, window, 0.005f, nullptr, 20.0f, true);
+  EXPECT_EQ(no_floor.hold_velocity(), no_floor.estimate().v_yaw_mps);
 }
 
 class ObservationTest : public ::testing::Test {

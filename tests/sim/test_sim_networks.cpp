@@ -287,6 +287,37 @@ TEST(SimNetworks, OdometryLoadFloorAndPositionHoldReachTheFirmware) {
   bad.position_gain = std::nullopt;
   bad.odometry_load_floor_n = 500.0f;
   EXPECT_THROW(make_controller("policy", bad), std::invalid_argument);
+  bad.odometry_load_floor_n = std::nullopt;
+  bad.odometry_load_hold_only = true;  // hold-only without a floor: refused by name
+  EXPECT_THROW(make_controller("policy", bad), std::invalid_argument);
+}
+
+// The load floor on the hold alone: without the hold the run is the floorless one bit for bit
+// (the reference gait's loops and the estimator input keep the schedule odometry), with it the
+// hold integrates the load-weighted odometry (the run differs from the schedule odometry's hold).
+TEST(SimNetworks, OdometryLoadFloorForTheHoldAloneKeepsTheLoops) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
+  auto run = [](std::optional<float> floor_n, bool hold_only, std::optional<float> gain) {
+    RunConfig c = trot_episode("policy", 4.0);
+    c.commands.vx_mps = 1.0f;
+    c.commands.freq_hz = 3.0f;
+    c.world.seed = 2;
+    c.controller_options.odometry_load_floor_n = floor_n;
+    c.controller_options.odometry_load_hold_only = hold_only;
+    c.controller_options.position_gain = gain;
+    return run_episode(c);
+  };
+  const RunResult plain = run(std::nullopt, false, std::nullopt);
+  const RunResult split = run(20.0f, true, std::nullopt);
+  ASSERT_EQ(plain.series.size(), split.series.size());
+  for (size_t i = 0; i < plain.series.size(); ++i) {
+    ASSERT_EQ(plain.series[i].base_pos_m, split.series[i].base_pos_m) << i;
+    ASSERT_EQ(plain.series[i].odometry_v_mps, split.series[i].odometry_v_mps) << i;
+  }
+  const RunResult held_schedule = run(std::nullopt, false, 1.0f);
+  const RunResult held_split = run(20.0f, true, 1.0f);
+  ASSERT_EQ(held_schedule.series.size(), held_split.series.size());
+  EXPECT_NE(held_schedule.series.back().base_pos_m[0], held_split.series.back().base_pos_m[0]);
 }
 
 TEST(SimNetworks, FloatWithoutWeightFilesIsAClearError) {

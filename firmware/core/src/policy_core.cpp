@@ -93,7 +93,7 @@ void PolicyCore::integrate_position(const Commands& raw, float dt_s) noexcept {
   // the other way (first order in the step's angle).
   const Vec2f v_cmd = config_.command_accel_mps2 > 0.0f ? shaped_v_
                                                         : Vec2f{finite_or(raw.vx_mps, 0.0f), finite_or(raw.vy_mps, 0.0f)};
-  const Vec3& v_odo = reference_.state_estimator().estimate().v_yaw_mps;
+  const Vec3& v_odo = reference_.state_estimator().hold_velocity();
   float s = 0.0f, c = 1.0f;
   small_sin_cos(heading_error_, s, c);
   const float vx_path = c * v_odo.x() + s * v_odo.y();

@@ -139,7 +139,7 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
         tau[j] = motor_torque(t, s.qd_rad_s[j], robot_->limits[jl]);
       }
     }
-    estimator_.update(s, trust, dt, &tau, gains_.odometry_load_floor_n);
+    estimator_.update(s, trust, dt, &tau, gains_.odometry_load_floor_n, gains_.odometry_load_hold_only);
   } else {
     estimator_.update(s, trust, dt);
   }

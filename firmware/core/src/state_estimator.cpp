@@ -44,7 +44,7 @@ Mat3 base_to_yaw_aligned(const Attitude& att) noexcept {
 }
 
 void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s, const JointVec* tau_nm,
-                            float load_floor_n) noexcept {
+                            float load_floor_n, bool hold_only) noexcept {
   est_.attitude = attitude_from_gravity(s.projected_gravity);
   r_yaw_ = base_to_yaw_aligned(est_.attitude);
   jac_valid_.fill(false);
@@ -53,12 +53,15 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s, const
   const float gn = g_b.norm();
   g_b = gn > 1e-6f && std::isfinite(gn) ? Vec3(g_b / gn) : Vec3(0.0f, 0.0f, -1.0f);
   const Vec3 r_foot_g = foot_radius_m_ * g_b;
-  Vec3 sum = Vec3::Zero();
-  float wsum = 0.0f, sq_xy = 0.0f;
+  const bool weigh_loads = tau_nm != nullptr && load_floor_n > 0.0f;
+  hold_only_ = weigh_loads && hold_only;
+  Vec3 sum = Vec3::Zero(), sum_hold = Vec3::Zero();
+  float wsum = 0.0f, sq_xy = 0.0f, wsum_hold = 0.0f;
   std::array<bool, kNumLegs> fn_now_valid{};
   for (int leg = 0; leg < kNumLegs; ++leg) {
     float wi = w[static_cast<unsigned>(leg)];
     if (!(wi > 1e-3f)) continue;
+    float w_hold = 0.0f;
     const LegAngles q = LegKinematics::leg_angles(s.q_rad, leg);
     const LegAngles qd = LegKinematics::leg_angles(s.qd_rad_s, leg);
     // One set of sin/cos for the foot position, the Jacobian and the hip axis.
@@ -67,7 +70,7 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s, const
     float c0 = 0.0f, s0 = 0.0f;
     kin_.foot_and_jacobian(leg, q, p, jac_[k], &c0, &s0);
     jac_valid_[k] = true;
-    if (tau_nm != nullptr && load_floor_n > 0.0f) {
+    if (weigh_loads) {
       // J^-1 g_b from the adjugate, whose columns are the cross products of J's rows.
       const Mat3& J = jac_[k];
       const Vec3 r0 = J.row(0).transpose(), r1 = J.row(1).transpose(), r2 = J.row(2).transpose();
@@ -85,8 +88,12 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s, const
         load = (fn - load_floor_n) / load_floor_n;
         load = !(load > 0.0f) ? 0.0f : (load > kMaxLoadWeight ? kMaxLoadWeight : load);
       }
-      wi *= load;
-      if (!(wi > 1e-3f)) continue;
+      if (hold_only_) {
+        w_hold = wi * load;
+      } else {
+        wi *= load;
+        if (!(wi > 1e-3f)) continue;
+      }
     }
     const Vec3 dq(qd.hip_rad, qd.thigh_rad, qd.calf_rad);
     const Vec3 v_foot_rel = jac_[k] * dq;
@@ -99,6 +106,10 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s, const
     sum += wi * v_i;
     sq_xy += wi * (v_i.x() * v_i.x() + v_i.y() * v_i.y());
     wsum += wi;
+    if (hold_only_) {
+      sum_hold += w_hold * v_i;
+      wsum_hold += w_hold;
+    }
   }
   fn_valid_ = fn_now_valid;
   est_.stance_weight = wsum;
@@ -114,6 +125,12 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s, const
   est_.v_raw_yaw_mps = v_yaw;
   const float a = tau_s_ > 0.0f ? dt_s / (tau_s_ + dt_s) : 1.0f;
   est_.v_yaw_mps += a * (v_yaw - est_.v_yaw_mps);
+  if (hold_only_ && wsum_hold >= 0.05f) {  // no loaded foot: the hold's velocity holds
+    const Vec3 v_hold = r_yaw_ * (sum_hold / wsum_hold);
+    if (std::isfinite(v_hold.x()) && std::isfinite(v_hold.y()) && std::isfinite(v_hold.z())) {
+      est_.v_hold_yaw_mps += a * (v_hold - est_.v_hold_yaw_mps);
+    }
+  }
 }
 
 }  // namespace quadfx::fw

@@ -201,6 +201,9 @@ int main(int argc, char** argv) {
                   "from the joint torques (0: the contact schedule alone; default: the firmware's, " +
                       std::to_string(quadfx::fw::ReferenceGains{}.odometry_load_floor_n).substr(0, 4) + ")")
       ->check(range(0.0, 200.0));
+  pol->add_flag("--odometry-load-hold-only", po.odometry_load_hold_only,
+                "with --odometry-load-floor: the load floor weighs only the odometry the position hold integrates; the "
+                "reference gait's loops and the estimator input keep the schedule odometry");
   pol->add_option("--vel-sigma", po.vel_sigma, "(m/s)^2 of the planar-velocity tracking kernel exp(-|e|^2/sigma)")
       ->check(range(1e-3, 10.0))->capture_default_str();
   pol->add_option("--yaw-sigma", po.yaw_sigma, "(rad/s)^2 of the yaw-rate tracking kernel exp(-e^2/sigma)")

@@ -127,9 +127,14 @@ int run_policy(const PolicyOptions& o) {
                 {"tracking_scale", o.tracking_scale}, {"stance_vel_sigma", o.stance_vel_sigma},
                 {"stance_airborne_weight", o.stance_airborne_weight}, {"fall_penalty", o.fall_penalty},
                 {"velocity_target", o.velocity_target}, {"heading_gain", o.heading_gain},
-                {"odometry_load_floor_n", o.odometry_load_floor_n}, {"position_gain", o.position_gain},
+                {"odometry_load_floor_n", o.odometry_load_floor_n},
+                {"odometry_load_hold_only", o.odometry_load_hold_only}, {"position_gain", o.position_gain},
                 {"yaw_sigma", o.yaw_sigma}, {"vel_sigma", o.vel_sigma}, {"entropy_coef", ppo.entropy_coef}, {"mirror_weight", o.mirror_weight},
                 {"reward_weights", o.reward_weights}};
+    if (o.odometry_load_hold_only && !(o.odometry_load_floor_n > 0.0f)) {
+      std::fprintf(stderr, "quadfx-train policy: --odometry-load-hold-only needs --odometry-load-floor above 0\n");
+      return 2;
+    }
     if (o.resume && fs::exists(ckpt)) {
       const json old = read_train_config(out);
       if (!old.empty() && (old.value("hidden", "") != cfg["hidden"] || old.value("contact", "") != o.contact)) {

@@ -98,6 +98,12 @@ struct ReferenceGains {
   /// 1.17 - 1.20 m/s for 0.95 - 0.99 and misses the body's lateral drift. With F0 > 0 each
   /// foot also counts with its load above F0, from the joint torques (StateEstimator::update).
   float odometry_load_floor_n = 0.0f;
+  /// With odometry_load_floor_n > 0: the loads weigh only the position hold's odometry
+  /// (StateEstimator::hold_velocity()); the loops here and the estimator input keep the
+  /// schedule's. A policy trained with the floor on the loops falls backward on ice (the loops
+  /// close on a different odometry than the one its residual learned); with the floor on the
+  /// hold alone it does not.
+  bool odometry_load_hold_only = false;
 };
 
 /// Stance fraction of the foot trajectories for a commanded gait, duty and frequency (step 5).

@@ -44,6 +44,9 @@ struct StateEstimate {
   Vec3 v_raw_yaw_mps = Vec3::Zero(); // unfiltered value of the last update
   float stance_weight = 0.0f;        // sum of the contact weights used in the last update
   float foot_spread_mps = 0.0f;      // spread of the per-foot velocities, last update (0 in flight)
+  // The load-weighted velocity when update() weighs the loads for the position hold alone
+  // (hold_only): filtered, yaw-aligned frame; otherwise unused (hold_velocity() is v_yaw_mps).
+  Vec3 v_hold_yaw_mps = Vec3::Zero();
 };
 
 class StateEstimator {
@@ -53,6 +56,7 @@ class StateEstimator {
 
   void reset() noexcept {
     est_ = StateEstimate{};
+    hold_only_ = false;
     r_yaw_ = Mat3::Identity();
     jac_valid_.fill(false);
     fn_valid_.fill(false);
@@ -79,11 +83,17 @@ class StateEstimator {
   /// carries nothing does not count; a swinging leg whose torque flips sign every period (its
   /// PD chattering) reads low in one of the two; and the feet that carry the body, which slide
   /// least, count most.
+  /// hold_only: the loads weigh only hold_velocity(); v_yaw_mps, v_raw_yaw_mps, the stance
+  /// weight and the foot spread stay the schedule's alone (bit for bit what they are without
+  /// tau_nm), so the reference gait's loops and the estimator input do not change.
   void update(const Sensors& s, const LegVec& contact_weight, float dt_s,
-              const JointVec* tau_nm = nullptr, float load_floor_n = 0.0f) noexcept;
+              const JointVec* tau_nm = nullptr, float load_floor_n = 0.0f, bool hold_only = false) noexcept;
   static constexpr float kMaxLoadWeight = 8.0f;
 
   const StateEstimate& estimate() const noexcept { return est_; }
+  /// The velocity the position hold integrates (yaw-aligned frame): v_hold_yaw_mps when the
+  /// last update weighed the loads for the hold alone, else v_yaw_mps.
+  const Vec3& hold_velocity() const noexcept { return hold_only_ ? est_.v_hold_yaw_mps : est_.v_yaw_mps; }
 
   /// base_to_yaw_aligned(estimate().attitude) of the last update (identity before the first).
   const Mat3& yaw_rotation() const noexcept { return r_yaw_; }
@@ -108,6 +118,7 @@ class StateEstimator {
   std::array<bool, kNumLegs> fn_valid_{};   // (only for the legs that update weighed)
   float spread_sum_ = 0.0f;
   int spread_updates_ = 0;
+  bool hold_only_ = false;
 };
 
 }  // namespace quadfx::fw

@@ -131,6 +131,8 @@ struct LocomotionEnvConfig {
   /// The odometry's load floor in the loop (ReferenceGains::odometry_load_floor_n, N; < 0:
   /// the firmware's default, what the board runs: 0, off).
   float odometry_load_floor_n = -1.0f;
+  /// The floor weighs only the position hold's odometry (ReferenceGains::odometry_load_hold_only).
+  bool odometry_load_hold_only = false;
   /// The position hold in the loop (PolicyConfig::position_gain, 1/s; < 0: the firmware's).
   /// The planar-velocity reward is against the command with its correction, what the policy sees.
   float position_gain = -1.0f;
