@@ -168,7 +168,7 @@ def derive_table(R, mode, rule=None):
     spec = {"name": "decision_table",
             "comment": (f"CoM height offset from the friction estimate and the planar speed, derived by quadfx-sim report "
                         f"from the Figure 7 grid ({mode} floors, policy trotting at fixed offsets {', '.join(f'{h:+g}' for h in hs)} m, "
-                        f"host_sim/train/decision_rule.py): per cell {rule.describe()}. "
+                        f"host_sim/train/decision_rule.py): {rule.describe()}. "
                         "Rows: friction_axis; columns: speed_axis_mps."),
             "friction_axis": mus, "speed_axis_mps": speeds, "com_height_offset_m": grid}
     return spec, notes, slip_nom, slip_best, hs

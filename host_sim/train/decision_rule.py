@@ -172,20 +172,22 @@ def column_path(cells, speed, rule):
     layer interpolates it (segment_cost per pair of neighbouring rows) plus each off-nominal
     cell's charge. An offset that fell or kept less than `min_speed_ratio` of the speed is taken
     only when no monotone path avoids it (fewest falls first, then fastest). Returns [(chosen
-    row, why)] per friction row."""
+    row, nominal row, why)] per friction row."""
     curves = [slip_curve(c, speed, rule) for c in cells]
+    nominals = [min(c, key=lambda r: abs(r["offset"])) for c in cells]
     cands, charges = [], []
-    for c, curve in zip(cells, curves):
-        nominal = min(c, key=lambda r: abs(r["offset"]))
+    for c, curve, nominal in zip(cells, curves, nominals):
         ok = sorted(c, key=lambda r: r["offset"])
         # An offset that fell or was slow stays a candidate (a monotone path always exists) but
         # only as a last resort: ranked by fewest falls, then fastest.
         bad = sorted((r for r in ok if not feasible(r, speed, rule)), key=lambda r: (r["falls"], -r["speed_mps"]))
+        rank = {id(r): i for i, r in enumerate(bad)}
+        nominal_ok = feasible(nominal, speed, rule)
         charge = []
         for r in ok:
-            if r in bad:
-                charge.append(INFEASIBLE_CM * (1 + bad.index(r)))
-            elif r is nominal or not feasible(nominal, speed, rule):
+            if id(r) in rank:
+                charge.append(INFEASIBLE_CM * (1 + rank[id(r)]))
+            elif r is nominal or not nominal_ok:
                 charge.append(0.0)
             else:
                 charge.append(off_nominal_charge(nominal, r, rule))
@@ -210,15 +212,14 @@ def column_path(cells, speed, rule):
         k = best[i][k][1]
     path.reverse()
     out = []
-    for c, r in zip(cells, path):
-        nominal = min(c, key=lambda q: abs(q["offset"]))
+    for r, nominal in zip(path, nominals):
         if not feasible(r, speed, rule):
             why = "every offset fell or was slow: fewest falls, then fastest"
         elif r is nominal:
             why = "nominal"
         else:
             why = f"lowest slip along the friction axis ({r['slip_cm']:.2f} cm here, nominal {nominal['slip_cm']:.2f})"
-        out.append((r, why))
+        out.append((r, nominal, why))
     return out
 
 
@@ -236,8 +237,7 @@ def derive(results, mus, speeds, offsets, rule):
             continue
         cells = [[r for r in results if r["mu"] == mu and r["speed"] == v and any(abs(r["offset"] - h) < 1e-9 for h in allowed)]
                  for mu in mus]
-        for i, (mu, cell, (r, why)) in enumerate(zip(mus, cells, column_path(cells, v, rule))):
-            nominal = min(cell, key=lambda q: abs(q["offset"]))
+        for i, (mu, cell, (r, nominal, why)) in enumerate(zip(mus, cells, column_path(cells, v, rule))):
             table[i][j] = round(r["offset"], 4)
             choices.append((mu, v, r, nominal, why))
             alone = round(choose(cell, v, rule)[0]["offset"], 4)
