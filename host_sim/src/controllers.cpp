@@ -231,10 +231,10 @@ fw::PolicyConfig policy_config(const char* controller, const ControllerOptions& 
   c.reference.odometry_load_floor_n =
       option_in_range(o.odometry_load_floor_n, c.reference.odometry_load_floor_n, 0.0f, 200.0f,
                       "--odometry-load-floor must be in 0 .. 200 N");
-  if (o.odometry_load_hold_only) {
+  if (o.odometry_load_loops) {
     if (!(c.reference.odometry_load_floor_n > 0.0f))
-      throw std::invalid_argument("--odometry-load-hold-only needs --odometry-load-floor above 0");
-    c.reference.odometry_load_hold_only = true;
+      throw std::invalid_argument("--odometry-load-loops needs a load floor above 0 (--odometry-load-floor)");
+    c.reference.odometry_load_hold_only = false;
   }
   return c;
 }

@@ -45,9 +45,9 @@ void add_common(CLI::App& app, CommonOptions& o) {
                  "learned controllers: load floor of the leg odometry, N: a stance foot counts with its normal force "
                  "above it, from the joint torques (0: the contact schedule alone; default: the firmware's, " +
                      std::to_string(quadfx::fw::ReferenceGains{}.odometry_load_floor_n).substr(0, 4) + ")");
-  app.add_flag("--odometry-load-hold-only", c.controller_options.odometry_load_hold_only,
-               "learned controllers, with --odometry-load-floor: the load floor weighs only the odometry the position "
-               "hold integrates; the reference gait's loops and the estimator input keep the schedule odometry");
+  app.add_flag("--odometry-load-loops", c.controller_options.odometry_load_loops,
+               "learned controllers: the load floor weighs the reference gait's loops and the estimator input too "
+               "(default: only the odometry the position hold integrates; the loops keep the schedule's)");
   qs::add_run_options(app, c, o.shared, qs::kFloorOptions);
   app.add_option("--dt", c.world.dt_s, "control period and physics step, s")->capture_default_str();
   qs::add_run_options(app, c, o.shared, qs::kPhysicsOptions);

@@ -70,7 +70,10 @@ start=$(date +%s)
 #    stance-airborne penalty (feet on the ground when the schedule says stance; weight 0.1,
 #    then 0.2), trot held to the 4 Hz policy's, exported; then a fifth run from that export that
 #    makes the body follow the CoM command (trot), then brings every gait back at 2.5 - 4 Hz with
-#    heavier velocity and yaw-rate tracking, then export + codegen.
+#    heavier velocity and yaw-rate tracking, exported; then a sixth run from that export with the
+#    heading hold in the loop, the feet brought down on the schedule, then lifted on it (swing
+#    force) and the CoM term raised, and last the position hold in the loop (gain 0.5 on the
+#    load-weighted odometry), then export + codegen (recipe.json: every stage).
 policy_stage() {  # policy_stage OUT_DIR UNTIL_ITERATION EXTRA_ARGS...
   local out=$1 until=$2; shift 2
   local resume=()

@@ -90,6 +90,7 @@ PolicyConfig unshaped() {
   PolicyConfig cfg;
   cfg.command_accel_mps2 = 0.0f;
   cfg.heading_gain = 0.0f;
+  cfg.position_gain = 0.0f;
   return cfg;
 }
 

@@ -243,9 +243,26 @@ TEST(StateEstimator, LoadFloorForTheHoldAloneLeavesTheScheduleOdometryAsItIs) {
   JointVec none{};
   split.update(s, window, 0.005f, &none, 20.0f, true);
   EXPECT_EQ(split.hold_velocity(), before);
-  // hold_only without torques or a floor is the plain estimator.
+  // An update without torques (PolicyCore's policy tick) weighs the hold's velocity with the
+  // feet's last loads: what the same update with the same torques gives (the loads have not
+  // changed), while the schedule's estimate moves on with it.
+  for (int i = 0; i < 2; ++i) split.update(s, window, 0.005f, &tau, 20.0f, true);  // loaded again
+  const Vec3 loaded = split.hold_velocity();
+  StateEstimator twin = split;
+  s.qd_rad_s[0] += 1.0f;
+  split.update(s, window, 0.005f, nullptr, 20.0f, true);
+  twin.update(s, window, 0.005f, &tau, 20.0f, true);
+  EXPECT_NE(split.hold_velocity(), loaded);
+  for (int k = 0; k < 3; ++k) EXPECT_FLOAT_EQ(split.hold_velocity()[k], twin.hold_velocity()[k]) << k;
+  EXPECT_EQ(split.estimate().v_yaw_mps, twin.estimate().v_yaw_mps);
+  // Before any torques the hold's velocity is at rest; hold_only without a floor is the plain
+  // estimator.
+  StateEstimator fresh(kGo1, 0.05f);
+  fresh.update(s, window, 0.005f, nullptr, 20.0f, true);
+  EXPECT_EQ(fresh.hold_velocity(), Vec3::Zero());
+  EXPECT_NE(fresh.estimate().v_yaw_mps, Vec3::Zero());
   StateEstimator no_floor(kGo1, 0.05f);
-  no_floor.update(s, window, 0.005f, nullptr, 20.0f, true);
+  no_floor.update(s, window, 0.005f, nullptr, 0.0f, true);
   EXPECT_EQ(no_floor.hold_velocity(), no_floor.estimate().v_yaw_mps);
 }
 

@@ -40,6 +40,7 @@ TEST(PolicyCore, VelocityCommandIsRateLimitedForEverythingDownstream) {
   PolicyConfig cfg;
   cfg.command_accel_mps2 = 1.0f;
   cfg.heading_gain = 0.0f;  // the yaw rate passes through (HeadingHold* below)
+  cfg.position_gain = 0.0f;  // the velocity too (PositionHold* below)
   PolicyCore core(kGo1, cfg);
   float obs[kPolicyObsSize];
   float est[kEstimatorInputSize];
@@ -280,6 +281,41 @@ TEST(PolicyCore, ClockAdvancesOnePolicyStepPerPrepare) {
   core.reset();
   EXPECT_EQ(core.telemetry().policy_steps, 0u);
   EXPECT_EQ(core.last_action()[0], 0.0f);
+}
+
+// The feet's loads for the hold's odometry are read from the joint torques in the control
+// ticks, not in the policy tick (prepare()) after them, which weighs the feet with the loads
+// of the control tick before. A caller without control_step() gets them read in prepare().
+// Here the control ticks see loaded feet and the policy ticks unloaded ones.
+TEST(PolicyCore, HoldOdometryLoadsAreReadInTheControlTicks) {
+  PolicyConfig cfg;  // the defaults: the hold on, the load floor on its odometry alone
+  ASSERT_GT(cfg.position_gain, 0.0f);
+  ASSERT_GT(cfg.reference.odometry_load_floor_n, 0.0f);
+  ASSERT_TRUE(cfg.reference.odometry_load_hold_only);
+  // The calves bent 0.15 rad past the pose: the PD pushes the feet down (loads above the
+  // floor); bent 0.15 rad less, it lifts them (no load).
+  auto sensors = [](int k, float calf) {
+    Sensors s = standing();
+    for (int j = 0; j < kNumJoints; ++j) s.qd_rad_s[j] = 0.2f * std::sin(0.7f * static_cast<float>(k + j));
+    for (unsigned leg = 0; leg < static_cast<unsigned>(kNumLegs); ++leg)
+      s.q_rad[3 * leg + 2] = kGo1.default_q_rad[3 * leg + 2] + calf;
+    return s;
+  };
+  Commands c;
+  c.vx_mps = 0.5f;
+  float obs[kPolicyObsSize];
+  Actuation out;
+  PolicyCore stepped(kGo1, cfg), plain(kGo1, cfg);
+  int moved_in_prepare = 0;
+  for (int k = 0; k < 12; ++k) {
+    const Vec3 before = stepped.reference().state_estimator().hold_velocity();
+    stepped.prepare(sensors(k, 0.15f), c, obs);
+    if (k > 0 && stepped.reference().state_estimator().hold_velocity() != before) ++moved_in_prepare;
+    for (int m = 0; m < 3; ++m) stepped.control_step(sensors(k, -0.15f), c, out);
+    plain.prepare(sensors(k, 0.15f), c, obs);  // no control ticks: its own (absent) loads
+    EXPECT_EQ(plain.reference().state_estimator().hold_velocity(), Vec3::Zero()) << k;
+  }
+  EXPECT_GE(moved_in_prepare, 10);
 }
 
 TEST(PolicyCore, ReferenceAtControlRateAdvancesOneControlPeriodPerCall) {

@@ -229,6 +229,11 @@ void run_profile() {
     c[kTx] = since(t0);
     QFX_CHECK(m > 0);
 
+    // The control periods up to the next policy tick, as the board's loop runs them (not
+    // measured): the reference gait advances there, and the position hold's odometry weighs
+    // the feet's loads there rather than in the policy tick.
+    for (int p = 1; p < fw::Rates::kDecimation; ++p) g_core.control_step(rx.sensors, c2, af.actuation);
+
     for (int i = 0; i < kNum; ++i) {
       g_acc.sum[i] += c[i];
       if (c[i] > g_acc.max[i]) g_acc.max[i] = c[i];

@@ -246,6 +246,8 @@ TEST(SimNetworks, OdometryLoadFloorAndPositionHoldReachTheFirmware) {
   };
   auto run = [](std::optional<float> floor_n, std::optional<float> gain) {
     RunConfig c = trot_episode("policy", 8.0);
+    // The floor on the odometry the series logs (the loops' own), where there is one.
+    c.controller_options.odometry_load_loops = floor_n.value_or(1.0f) > 0.0f;
     c.commands.vx_mps = 1.0f;
     c.commands.freq_hz = 3.0f;
     c.world.mu = 1.0f;
@@ -270,8 +272,8 @@ TEST(SimNetworks, OdometryLoadFloorAndPositionHoldReachTheFirmware) {
     }
     return std::make_pair(m, r);
   };
-  const auto [schedule, r0] = run(std::nullopt, std::nullopt);
-  const auto [floored, r1] = run(20.0f, std::nullopt);
+  const auto [schedule, r0] = run(0.0f, 0.0f);
+  const auto [floored, r1] = run(20.0f, 0.0f);
   ASSERT_EQ(r0.summary.falls, 0);
   ASSERT_EQ(r1.summary.falls, 0);
   EXPECT_GT(schedule.odo_vx - schedule.true_vx, 0.1) << "the schedule odometry's bias, measured +0.175";
@@ -287,37 +289,47 @@ TEST(SimNetworks, OdometryLoadFloorAndPositionHoldReachTheFirmware) {
   bad.position_gain = std::nullopt;
   bad.odometry_load_floor_n = 500.0f;
   EXPECT_THROW(make_controller("policy", bad), std::invalid_argument);
-  bad.odometry_load_floor_n = std::nullopt;
-  bad.odometry_load_hold_only = true;  // hold-only without a floor: refused by name
-  EXPECT_THROW(make_controller("policy", bad), std::invalid_argument);
+  bad.odometry_load_floor_n = 0.0f;
+  bad.odometry_load_loops = true;  // the floor on the loops without a floor: refused by name
+  try {
+    make_controller("policy", bad);
+    ADD_FAILURE() << "expected an error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--odometry-load-loops"), std::string::npos) << e.what();
+  }
 }
 
-// The load floor on the hold alone: without the hold the run is the floorless one bit for bit
-// (the reference gait's loops and the estimator input keep the schedule odometry), with it the
-// hold integrates the load-weighted odometry (the run differs from the schedule odometry's hold).
+// The load floor on the hold alone (the firmware's default): without the hold the run is the
+// floorless one bit for bit (the reference gait's loops and the estimator input keep the
+// schedule odometry), with it the hold integrates the load-weighted odometry (the run differs
+// from the schedule odometry's hold); and the hold is on by default.
 TEST(SimNetworks, OdometryLoadFloorForTheHoldAloneKeepsTheLoops) {
   if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
-  auto run = [](std::optional<float> floor_n, bool hold_only, std::optional<float> gain) {
+  auto run = [](std::optional<float> floor_n, std::optional<float> gain) {
     RunConfig c = trot_episode("policy", 4.0);
     c.commands.vx_mps = 1.0f;
     c.commands.freq_hz = 3.0f;
     c.world.seed = 2;
     c.controller_options.odometry_load_floor_n = floor_n;
-    c.controller_options.odometry_load_hold_only = hold_only;
     c.controller_options.position_gain = gain;
     return run_episode(c);
   };
-  const RunResult plain = run(std::nullopt, false, std::nullopt);
-  const RunResult split = run(20.0f, true, std::nullopt);
+  const RunResult plain = run(0.0f, 0.0f);
+  const RunResult split = run(std::nullopt, 0.0f);
   ASSERT_EQ(plain.series.size(), split.series.size());
   for (size_t i = 0; i < plain.series.size(); ++i) {
     ASSERT_EQ(plain.series[i].base_pos_m, split.series[i].base_pos_m) << i;
     ASSERT_EQ(plain.series[i].odometry_v_mps, split.series[i].odometry_v_mps) << i;
   }
-  const RunResult held_schedule = run(std::nullopt, false, 1.0f);
-  const RunResult held_split = run(20.0f, true, 1.0f);
+  const RunResult held_schedule = run(0.0f, 1.0f);
+  const RunResult held_split = run(std::nullopt, 1.0f);
   ASSERT_EQ(held_schedule.series.size(), held_split.series.size());
   EXPECT_NE(held_schedule.series.back().base_pos_m[0], held_split.series.back().base_pos_m[0]);
+  const RunResult by_default = run(std::nullopt, std::nullopt);
+  const RunResult explicit_hold = run(20.0f, 0.5f);
+  ASSERT_EQ(by_default.series.size(), explicit_hold.series.size());
+  EXPECT_EQ(by_default.series.back().base_pos_m, explicit_hold.series.back().base_pos_m);
+  EXPECT_NE(by_default.series.back().base_pos_m[0], split.series.back().base_pos_m[0]);
 }
 
 TEST(SimNetworks, FloatWithoutWeightFilesIsAClearError) {

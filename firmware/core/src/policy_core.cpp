@@ -84,7 +84,7 @@ void PolicyCore::integrate_heading(const Sensors& sensors, const Commands& raw, 
   heading_error_ = clampf(heading_error_ + (finite_or(raw.wz_rad_s, 0.0f) - yaw_rate) * dt_s, -lim, lim);
 }
 
-void PolicyCore::integrate_position(const Commands& raw, float dt_s) noexcept {
+void PolicyCore::integrate_position(const Commands& raw, float dt_s, float s, float c) noexcept {
   // In the commanded path's frame (heading psi_ref, the caller's yaw rate integrated): the
   // caller's velocity (rate-limited as the policy sees it, without the hold's correction)
   // against the odometry of this period's state estimate turned from the body's heading psi by
@@ -94,8 +94,6 @@ void PolicyCore::integrate_position(const Commands& raw, float dt_s) noexcept {
   const Vec2f v_cmd = config_.command_accel_mps2 > 0.0f ? shaped_v_
                                                         : Vec2f{finite_or(raw.vx_mps, 0.0f), finite_or(raw.vy_mps, 0.0f)};
   const Vec3& v_odo = reference_.state_estimator().hold_velocity();
-  float s = 0.0f, c = 1.0f;
-  small_sin_cos(heading_error_, s, c);
   const float vx_path = c * v_odo.x() + s * v_odo.y();
   const float vy_path = c * v_odo.y() - s * v_odo.x();
   const float a = finite_or(raw.wz_rad_s, 0.0f) * dt_s;
@@ -124,16 +122,22 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
   // caller that never calls control_step() gets the 50 Hz behaviour whatever the flag says).
   float dt = Rates::kPolicyDt - static_cast<float>(substeps_) * Rates::kControlDt;
   if (dt < Rates::kControlDt) dt = Rates::kControlDt;
+  // With control_step() between policy steps, the feet's loads for the position hold's
+  // odometry are read from the joint torques there and not here (the policy tick, which runs
+  // the networks, is the loop's longest): this update weighs the feet with the loads of the
+  // control period before.
+  const bool weigh_loads = substeps_ == 0;
   substeps_ = 0;
   integrate_heading(sensors, raw, dt);
   if (config_.heading_gain > 0.0f) {
     const float wmax = config_.heading_wz_max_rad_s;
     held_wz_ = clampf(finite_or(raw.wz_rad_s, 0.0f) + config_.heading_gain * heading_error_, -wmax, wmax);
   }
+  // sin and cos of the heading error, for the position hold here and after the update below.
+  float s = 0.0f, c = 1.0f;
   if (config_.position_gain > 0.0f) {
     const float vmax = config_.position_v_max_mps;
     // The correction in the path frame, turned into the body's (by heading_error_).
-    float s = 0.0f, c = 1.0f;
     small_sin_cos(heading_error_, s, c);
     const float dx = config_.position_gain * position_error_.x;
     const float dy = config_.position_gain * position_error_.y;
@@ -143,8 +147,8 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
   // The estimator input of the next policy step averages the foot spread from here on (it
   // is built before prepare(): see estimator_input()).
   reference_.restart_spread_window();
-  reference_.update(sensors, commands, dt);
-  if (config_.position_gain > 0.0f) integrate_position(raw, dt);
+  reference_.update(sensors, commands, dt, weigh_loads);
+  if (config_.position_gain > 0.0f) integrate_position(raw, dt, s, c);
   const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
                                &reference_.desired_contact(), nullptr, nullptr};
   build_policy_observation(*robot_, sensors, commands, ctx, obs);
@@ -189,7 +193,11 @@ void PolicyCore::control_step(const Sensors& sensors, const Commands& commands,
                               Actuation& out) noexcept {
   integrate_heading(sensors, commands, Rates::kControlDt);
   reference_.update(sensors, shaped(commands), Rates::kControlDt);
-  if (config_.position_gain > 0.0f) integrate_position(commands, Rates::kControlDt);
+  if (config_.position_gain > 0.0f) {
+    float s = 0.0f, c = 1.0f;
+    small_sin_cos(heading_error_, s, c);
+    integrate_position(commands, Rates::kControlDt, s, c);
+  }
   ++substeps_;
   telemetry_.foot_phase = reference_.clock().foot_phase();
   telemetry_.desired_contact = reference_.desired_contact();

@@ -82,7 +82,7 @@ void ReferenceGait::reset() noexcept {
   first_update_ = true;
 }
 
-void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) noexcept {
+void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s, bool weigh_loads) noexcept {
   // Sanitise commands: the controller never fails, whatever it is told.
   // To the one command table (quadfx/fw/command_limits.hpp), non-finite -> the default.
   const CommandTable& L = kCommandLimits;
@@ -125,7 +125,7 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
   for (unsigned i = 0; i < static_cast<unsigned>(kNumLegs); ++i) {
     trust[i] = clampf(2.0f * trust[i] - 1.0f, 0.0f, 1.0f);
   }
-  if (gains_.odometry_load_floor_n > 0.0f && !first_update_) {
+  if (gains_.odometry_load_floor_n > 0.0f && !first_update_ && (weigh_loads || !gains_.odometry_load_hold_only)) {
     // The torques the drivers produce now: the last targets sent, the reference's velocity
     // target and feed-forward of the last update (steps 6 - 7 below have not run yet); only
     // the trusted legs' are read.
@@ -141,7 +141,8 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s) n
     }
     estimator_.update(s, trust, dt, &tau, gains_.odometry_load_floor_n, gains_.odometry_load_hold_only);
   } else {
-    estimator_.update(s, trust, dt);
+    // No torques: with the floor on the hold alone, its odometry weighs the last loads.
+    estimator_.update(s, trust, dt, nullptr, gains_.odometry_load_floor_n, gains_.odometry_load_hold_only);
   }
   const StateEstimate& est = estimator_.estimate();
 

@@ -54,7 +54,7 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s, const
   g_b = gn > 1e-6f && std::isfinite(gn) ? Vec3(g_b / gn) : Vec3(0.0f, 0.0f, -1.0f);
   const Vec3 r_foot_g = foot_radius_m_ * g_b;
   const bool weigh_loads = tau_nm != nullptr && load_floor_n > 0.0f;
-  hold_only_ = weigh_loads && hold_only;
+  hold_only_ = load_floor_n > 0.0f && hold_only;  // without torques: the last loads
   Vec3 sum = Vec3::Zero(), sum_hold = Vec3::Zero();
   float wsum = 0.0f, sq_xy = 0.0f, wsum_hold = 0.0f;
   std::array<bool, kNumLegs> fn_now_valid{};
@@ -88,12 +88,16 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s, const
         load = (fn - load_floor_n) / load_floor_n;
         load = !(load > 0.0f) ? 0.0f : (load > kMaxLoadWeight ? kMaxLoadWeight : load);
       }
+      load_prev_[k] = load;
       if (hold_only_) {
         w_hold = wi * load;
       } else {
         wi *= load;
         if (!(wi > 1e-3f)) continue;
       }
+    } else if (hold_only_) {
+      // No torques this update: each leg weighs with its load of the last update that read them.
+      w_hold = fn_valid_[k] ? wi * load_prev_[k] : 0.0f;
     }
     const Vec3 dq(qd.hip_rad, qd.thigh_rad, qd.calf_rad);
     const Vec3 v_foot_rel = jac_[k] * dq;
@@ -111,7 +115,7 @@ void StateEstimator::update(const Sensors& s, const LegVec& w, float dt_s, const
       wsum_hold += w_hold;
     }
   }
-  fn_valid_ = fn_now_valid;
+  if (weigh_loads) fn_valid_ = fn_now_valid;  // an update without torques keeps the last readings
   est_.stance_weight = wsum;
   est_.foot_spread_mps = 0.0f;
   if (wsum < 0.05f) return;  // flight: hold

@@ -56,7 +56,7 @@ LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
   pc.reference.contact_mode = config_.contact;
   pc.heading_gain = config_.heading_gain;
   if (config_.odometry_load_floor_n >= 0.0f) pc.reference.odometry_load_floor_n = config_.odometry_load_floor_n;
-  pc.reference.odometry_load_hold_only = config_.odometry_load_hold_only;
+  if (config_.odometry_load_loops) pc.reference.odometry_load_hold_only = false;
   if (config_.position_gain >= 0.0f) pc.position_gain = config_.position_gain;
   std::uniform_real_distribution<float> mass(config_.ranges.added_mass_min_kg,
                                              config_.ranges.added_mass_max_kg);

@@ -193,17 +193,17 @@ int main(int argc, char** argv) {
       ->check(range(0.0, 5.0))->capture_default_str();
   pol->add_option("--position-gain", po.position_gain,
                   "position hold in the loop, (m/s) per m: the velocity command the policy sees and is rewarded "
-                  "against adds this times the command integrated against the leg odometry (0: off; default: the "
-                  "firmware's, " + std::to_string(quadfx::fw::PolicyConfig{}.position_gain).substr(0, 4) + ")")
-      ->check(range(0.0, 10.0));
+                  "against adds this times the command integrated against the leg odometry (0: off; the board's is "
+                  + std::to_string(quadfx::fw::PolicyConfig{}.position_gain).substr(0, 4) + ")")
+      ->check(range(0.0, 10.0))->capture_default_str();
   pol->add_option("--odometry-load-floor", po.odometry_load_floor_n,
                   "load floor of the leg odometry in the loop, N: a stance foot counts with its normal force above it, "
                   "from the joint torques (0: the contact schedule alone; default: the firmware's, " +
                       std::to_string(quadfx::fw::ReferenceGains{}.odometry_load_floor_n).substr(0, 4) + ")")
       ->check(range(0.0, 200.0));
-  pol->add_flag("--odometry-load-hold-only", po.odometry_load_hold_only,
-                "with --odometry-load-floor: the load floor weighs only the odometry the position hold integrates; the "
-                "reference gait's loops and the estimator input keep the schedule odometry");
+  pol->add_flag("--odometry-load-loops", po.odometry_load_loops,
+                "the load floor weighs the reference gait's loops and the estimator input too (default: only the "
+                "odometry the position hold integrates; the loops keep the schedule odometry)");
   pol->add_option("--vel-sigma", po.vel_sigma, "(m/s)^2 of the planar-velocity tracking kernel exp(-|e|^2/sigma)")
       ->check(range(1e-3, 10.0))->capture_default_str();
   pol->add_option("--yaw-sigma", po.yaw_sigma, "(rad/s)^2 of the yaw-rate tracking kernel exp(-e^2/sigma)")

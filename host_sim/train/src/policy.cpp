@@ -8,6 +8,7 @@
 
 #include "quadfx/codegen/spec.hpp"
 #include "quadfx/fw/observation.hpp"
+#include "quadfx/fw/reference_controller.hpp"
 #include "trainer_common.hpp"
 
 namespace quadfx::train {
@@ -128,11 +129,13 @@ int run_policy(const PolicyOptions& o) {
                 {"stance_airborne_weight", o.stance_airborne_weight}, {"fall_penalty", o.fall_penalty},
                 {"velocity_target", o.velocity_target}, {"heading_gain", o.heading_gain},
                 {"odometry_load_floor_n", o.odometry_load_floor_n},
-                {"odometry_load_hold_only", o.odometry_load_hold_only}, {"position_gain", o.position_gain},
+                {"odometry_load_loops", o.odometry_load_loops}, {"position_gain", o.position_gain},
                 {"yaw_sigma", o.yaw_sigma}, {"vel_sigma", o.vel_sigma}, {"entropy_coef", ppo.entropy_coef}, {"mirror_weight", o.mirror_weight},
                 {"reward_weights", o.reward_weights}};
-    if (o.odometry_load_hold_only && !(o.odometry_load_floor_n > 0.0f)) {
-      std::fprintf(stderr, "quadfx-train policy: --odometry-load-hold-only needs --odometry-load-floor above 0\n");
+    const float load_floor = o.odometry_load_floor_n >= 0.0f ? o.odometry_load_floor_n
+                                                             : fw::ReferenceGains{}.odometry_load_floor_n;
+    if (o.odometry_load_loops && !(load_floor > 0.0f)) {
+      std::fprintf(stderr, "quadfx-train policy: --odometry-load-loops needs a load floor above 0 (--odometry-load-floor)\n");
       return 2;
     }
     if (o.resume && fs::exists(ckpt)) {

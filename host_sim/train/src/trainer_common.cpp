@@ -191,7 +191,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.ranges.straight_prob = o.straight_share;
   c.heading_gain = o.heading_gain;
   c.odometry_load_floor_n = o.odometry_load_floor_n;
-  c.odometry_load_hold_only = o.odometry_load_hold_only;
+  c.odometry_load_loops = o.odometry_load_loops;
   c.position_gain = o.position_gain;
   c.reward.sigma_yaw = o.yaw_sigma;
   c.reward.sigma_vel = o.vel_sigma;

@@ -30,8 +30,9 @@ struct ControllerOptions {
                                                // command rate limit (unset: fw::PolicyConfig's)
   std::optional<float> odometry_load_floor_n;  // --odometry-load-floor: load floor of the leg
                                                // odometry, N (0: the schedule alone; unset: fw's)
-  bool odometry_load_hold_only = false;        // --odometry-load-hold-only: the floor weighs
-                                               // the position hold's odometry alone
+  bool odometry_load_loops = false;            // --odometry-load-loops: the floor weighs the
+                                               // reference gait's loops and the estimator input
+                                               // too, not only the position hold's odometry
   std::optional<float> position_gain;          // --position-gain: learned controllers' position
                                                // hold, 1/s (0: off; unset: fw::PolicyConfig's)
   std::optional<float> heading_gain;           // --heading-gain: learned controllers' heading hold

@@ -67,9 +67,11 @@ struct PolicyConfig {
   /// turned with the heading), held within +-position_error_max_m per axis; the correction is
   /// updated once per policy step and clipped to +-position_v_max_mps per axis. It closes on
   /// the odometry, so it needs one that sees where the feet carry load
-  /// (ReferenceGains::odometry_load_floor_n); where the feet slide the odometry does not see
-  /// the body's motion. 0: off.
-  float position_gain = 0.0f;           // (m/s) per m
+  /// (ReferenceGains::odometry_load_floor_n, on the hold's odometry alone); where the feet
+  /// slide the odometry does not see the body's motion (on mu 0.1 it reads 15 - 20 % fast and
+  /// the hold slows the robot by as much). On at 0.5 /s, as the last stage of
+  /// host_sim/train/regenerate-weights.sh trains the shipped policy. 0: off.
+  float position_gain = 0.5f;           // (m/s) per m
   float position_error_max_m = 0.5f;
   float position_v_max_mps = 0.3f;
 };
@@ -133,7 +135,8 @@ class PolicyCore {
   /// heading_error_ += (wz - psi_dot) dt, held within +-heading_error_max_rad.
   void integrate_heading(const Sensors& sensors, const Commands& raw, float dt_s) noexcept;
   /// position_error_ += (shaped command - odometry) dt in the commanded path's frame.
-  void integrate_position(const Commands& raw, float dt_s) noexcept;
+  /// s, c: sin and cos of heading_error_ (small_sin_cos).
+  void integrate_position(const Commands& raw, float dt_s, float s, float c) noexcept;
   /// `commands` with the shaped planar velocity in place of the caller's.
   Commands shaped(const Commands& commands) const noexcept;
 

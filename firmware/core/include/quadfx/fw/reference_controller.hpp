@@ -97,13 +97,15 @@ struct ReferenceGains {
   /// mu 1.0) feet inside the window are in the air often enough that the odometry reads
   /// 1.17 - 1.20 m/s for 0.95 - 0.99 and misses the body's lateral drift. With F0 > 0 each
   /// foot also counts with its load above F0, from the joint torques (StateEstimator::update).
-  float odometry_load_floor_n = 0.0f;
+  /// 20 N, for the position hold alone (odometry_load_hold_only), as the shipped policy was
+  /// trained in its last stage.
+  float odometry_load_floor_n = 20.0f;
   /// With odometry_load_floor_n > 0: the loads weigh only the position hold's odometry
   /// (StateEstimator::hold_velocity()); the loops here and the estimator input keep the
   /// schedule's. A policy trained with the floor on the loops falls backward on ice (the loops
   /// close on a different odometry than the one its residual learned); with the floor on the
-  /// hold alone it does not.
-  bool odometry_load_hold_only = false;
+  /// hold alone it does not. false: the floor weighs every use of the odometry.
+  bool odometry_load_hold_only = true;
 };
 
 /// Stance fraction of the foot trajectories for a commanded gait, duty and frequency (step 5).
@@ -116,8 +118,11 @@ class ReferenceGait {
 
   void reset() noexcept;
 
-  /// Advance by dt_s and recompute everything (steps 1-7 above).
-  void update(const Sensors& sensors, const Commands& commands, float dt_s) noexcept;
+  /// Advance by dt_s and recompute everything (steps 1-7 above). weigh_loads false, with the
+  /// load floor on the hold's odometry alone: this update skips the joint torques and weighs
+  /// the hold's odometry with the feet's loads of the last update (PolicyCore reads the loads
+  /// in the control ticks, not in the policy tick, the loop's longest).
+  void update(const Sensors& sensors, const Commands& commands, float dt_s, bool weigh_loads = true) noexcept;
 
   /// The position targets the joints were last sent (q_ref() plus a policy's residual), for
   /// the joint torques the next update() reads the feet's loads from (odometry_load_floor_n > 0).

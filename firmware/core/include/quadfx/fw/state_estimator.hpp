@@ -83,16 +83,18 @@ class StateEstimator {
   /// carries nothing does not count; a swinging leg whose torque flips sign every period (its
   /// PD chattering) reads low in one of the two; and the feet that carry the body, which slide
   /// least, count most.
-  /// hold_only: the loads weigh only hold_velocity(); v_yaw_mps, v_raw_yaw_mps, the stance
-  /// weight and the foot spread stay the schedule's alone (bit for bit what they are without
-  /// tau_nm), so the reference gait's loops and the estimator input do not change.
+  /// hold_only (with load_floor_n > 0): the loads weigh only hold_velocity(); v_yaw_mps,
+  /// v_raw_yaw_mps, the stance weight and the foot spread stay the schedule's alone (bit for
+  /// bit what they are without tau_nm), so the reference gait's loops and the estimator input
+  /// do not change. An update without tau_nm then weighs hold_velocity() with each foot's load
+  /// of the last update that read the torques (and keeps those readings).
   void update(const Sensors& s, const LegVec& contact_weight, float dt_s,
               const JointVec* tau_nm = nullptr, float load_floor_n = 0.0f, bool hold_only = false) noexcept;
   static constexpr float kMaxLoadWeight = 8.0f;
 
   const StateEstimate& estimate() const noexcept { return est_; }
   /// The velocity the position hold integrates (yaw-aligned frame): v_hold_yaw_mps when the
-  /// last update weighed the loads for the hold alone, else v_yaw_mps.
+  /// last update had the load floor on the hold alone, else v_yaw_mps.
   const Vec3& hold_velocity() const noexcept { return hold_only_ ? est_.v_hold_yaw_mps : est_.v_yaw_mps; }
 
   /// base_to_yaw_aligned(estimate().attitude) of the last update (identity before the first).
@@ -116,6 +118,7 @@ class StateEstimator {
   std::array<bool, kNumLegs> jac_valid_{};
   std::array<float, kNumLegs> fn_prev_{};   // each leg's normal force of the last update
   std::array<bool, kNumLegs> fn_valid_{};   // (only for the legs that update weighed)
+  std::array<float, kNumLegs> load_prev_{}; // each leg's load weight of that update
   float spread_sum_ = 0.0f;
   int spread_updates_ = 0;
   bool hold_only_ = false;

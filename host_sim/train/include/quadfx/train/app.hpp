@@ -52,9 +52,9 @@ struct PolicyOptions {
   float low_mu_share = -1.0f;    // share of `multiply` floors from the slippery end (< 0: default)
   float straight_share = 0.0f;   // share of commands with no lateral speed and no yaw rate
   float heading_gain = 0.0f;     // the controller's heading hold in the loop (PolicyConfig::heading_gain)
-  float position_gain = -1.0f;   // the position hold in the loop (PolicyConfig::position_gain; < 0: the firmware's)
+  float position_gain = 0.0f;    // the position hold in the loop (PolicyConfig::position_gain; 0: off)
   float odometry_load_floor_n = -1.0f;  // the odometry's load floor (ReferenceGains::odometry_load_floor_n; < 0: the firmware's)
-  bool odometry_load_hold_only = false; // the floor weighs the hold's odometry alone (ReferenceGains::odometry_load_hold_only)
+  bool odometry_load_loops = false;     // the floor weighs the loops too (ReferenceGains::odometry_load_hold_only false)
   float vel_sigma = 0.25f;       // (m/s)^2 of the planar-velocity tracking kernel (RewardConfig::sigma_vel)
   float yaw_sigma = 0.05f;       // (rad/s)^2 of the yaw-rate tracking kernel (RewardConfig::sigma_yaw)
   float mirror_weight = 0.0f;    // coefficient of the left-right mirror loss (PpoConfig::mirror_coef)

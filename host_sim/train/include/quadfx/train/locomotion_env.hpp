@@ -129,10 +129,12 @@ struct LocomotionEnvConfig {
   /// passed through and rewarded. The estimator's rollouts run the firmware's default.
   float heading_gain = 0.0f;
   /// The odometry's load floor in the loop (ReferenceGains::odometry_load_floor_n, N; < 0:
-  /// the firmware's default, what the board runs: 0, off).
+  /// the firmware's default, what the board runs: 20 N on the position hold's odometry).
   float odometry_load_floor_n = -1.0f;
-  /// The floor weighs only the position hold's odometry (ReferenceGains::odometry_load_hold_only).
-  bool odometry_load_hold_only = false;
+  /// The floor weighs the reference gait's loops and the estimator input too, not only the
+  /// position hold's odometry (ReferenceGains::odometry_load_hold_only false; default: the
+  /// firmware's, the hold's alone).
+  bool odometry_load_loops = false;
   /// The position hold in the loop (PolicyConfig::position_gain, 1/s; < 0: the firmware's).
   /// The planar-velocity reward is against the command with its correction, what the policy sees.
   float position_gain = -1.0f;
