@@ -4,7 +4,7 @@
 #
 #   reward sign     planar-velocity kernel negated        -> train.Reward.* (tests/train/test_reward.cpp)
 #   estimator zero  the estimator's output replaced by 0  -> SimClaims.FrictionEstimateSettlesAfterAFloorSwitch
-#   table off       the decision table's lookup -> 0 m    -> SimClaims.AdaptiveSlipsLessThanFixedHeightOnMu01At0p5
+#   table low       the decision table's lookup -> -0.06 m -> SimClaims.AdaptiveSlipsNoMoreThanFixedHeightOnIce
 #   tick +20 %      busy work in ControlLoop::run_period  -> target.profile_stages (Cortex-M4 under QEMU)
 #
 # Each test is first run on the unbroken tree and must pass there (a test that fails anyway
@@ -58,22 +58,22 @@ mutate() {
 }
 restore() { cp "$work/saved" "$wt/$1"; }
 
-declare -a names=(reward_sign estimator_zero table_off tick_plus_20pct)
+declare -a names=(reward_sign estimator_zero table_low tick_plus_20pct)
 declare -A file=(
   [reward_sign]=host_sim/train/src/reward.cpp
   [estimator_zero]=firmware/core/include/quadfx/fw/adaptive_controller.hpp
-  [table_off]=firmware/core/include/quadfx/fw/adaptive_controller.hpp
+  [table_low]=firmware/core/include/quadfx/fw/adaptive_controller.hpp
   [tick_plus_20pct]=firmware/app/src/control_loop.cpp)
 declare -A edit=(
   [reward_sign]='s/return std::exp\(-e2 \/ c\.sigma_vel\);/return -std::exp(-e2 \/ c.sigma_vel);/'
   [estimator_zero]='s/estimator_\.forward\(est_in_, mu_raw\);/estimator_.forward(est_in_, mu_raw);\n    mu_raw[0] = 0.0f;/'
-  [table_off]='s/: Table::lookup\(mu_est_, std::isfinite\(speed\) \? speed : 0\.0f\);/: 0.0f;/'
+  [table_low]='s/: Table::lookup\(mu_est_, std::isfinite\(speed\) \? speed : 0\.0f\);/: -0.06f;/'
   [tick_plus_20pct]='s/(const std::uint32_t t_start = now\(\);)/$1\n  for (volatile std::uint32_t i = 0; i < 7500u; i = i + 1u) {}/')
-declare -A dir=([reward_sign]=$host [estimator_zero]=$host [table_off]=$host [tick_plus_20pct]=$m4)
+declare -A dir=([reward_sign]=$host [estimator_zero]=$host [table_low]=$host [tick_plus_20pct]=$m4)
 declare -A targets=([reward_sign]=quadfx_test_train_reward [estimator_zero]=test_sim_claims
-                    [table_off]=test_sim_claims [tick_plus_20pct]=quadfx-profile)
+                    [table_low]=test_sim_claims [tick_plus_20pct]=quadfx-profile)
 declare -A tests=([reward_sign]='^train\.Reward\.' [estimator_zero]='FrictionEstimateSettles'
-                  [table_off]='AdaptiveSlipsLessThanFixedHeight' [tick_plus_20pct]='^target\.profile_stages$')
+                  [table_low]='AdaptiveSlipsNoMoreThanFixedHeight' [tick_plus_20pct]='^target\.profile_stages$')
 
 status=0
 for n in "${names[@]}"; do

@@ -78,8 +78,10 @@ def main():
     ap.add_argument("--sim", default="build/host/bin/quadfx-sim", help="quadfx-sim executable")
     ap.add_argument("--weights", help="weights folder for --float (default: the compiled-in networks)")
     ap.add_argument("--float", action="store_true", help="float inference (e.g. weights not yet generated)")
-    ap.add_argument("--mu", type=floats, default=floats("0.05,0.1,0.15,0.2,0.25,0.3,0.4,0.5,1.0"),
-                    help="effective friction axis (multiply mode)")
+    ap.add_argument("--mu", type=floats, default=floats("0.1,0.15,0.2,0.25,0.3,0.4,0.5,1.0"),
+                    help="effective friction axis (multiply mode); the table's rows, at the floor's friction. "
+                         "From 0.1: the estimator reads a 0.05 floor as about 0.07, so a 0.05 row is reached only "
+                         "by interpolation towards the 0.1 row, through the offsets between them")
     ap.add_argument("--speeds", type=floats, default=floats("0,0.5,1.0,1.5,2.0"), help="speed axis, m/s")
     ap.add_argument("--offsets", type=floats,
                     default=floats("-0.10,-0.09,-0.08,-0.07,-0.06,-0.05,-0.04,-0.03,-0.02,-0.01,0,0.01,0.02,0.03"),

@@ -158,7 +158,7 @@ if(TARGET quadfx-hil)
   # controller upright and back in Run through sensor blackouts of 0.2 s and 0.5 s starting at
   # 8 + 0.13 k s, on the host loop (the boards give the same runs), for fault seeds k = 11 - 20
   # (the ladder's defaults were screened on k = 1 - 10: docs/decisions/failsafe-time-constants.md).
-  # Held-out spread, k = 11 - 30: 0.2 s upright in 20 of 20, 0.5 s in 17 of 20 (k = 19, 22, 28 fall).
+  # Held-out spread, k = 11 - 30: 0.2 s upright in 20 of 20, 0.5 s in 18 of 20 (k = 16, 26 fall).
   # Bounds: one run of margin below what k = 11 - 20 gives (10 and 9 of 10). Re-measure:
   #   tests/link/test_blackout_heldout.sh build/host/bin/quadfx-hil 0.5 11 20 0   (and 0.2)
   set(QUADFX_BLACKOUT_FIRST_SEED 11)
