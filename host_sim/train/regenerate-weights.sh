@@ -92,11 +92,11 @@ if [[ $smoke == 0 ]]; then
   # its end iteration or its until_env variable, --resume when its folder has a checkpoint).
   # ETA of the whole regeneration: the policy iterations left at the rate this invocation has
   # measured (1.4 s per iteration, two cores, until a stage has run), plus the estimator and the
-  # sweep (72 and 17 min as measured: README).
+  # sweep (25 and 14 min as measured side by side: README; here one after the other).
   mapfile -t stages < <("$train" policy --list-stages)
   ((${#stages[@]})) || { echo "regenerate-weights: $train policy --list-stages listed no stage" >&2; exit 1; }
   read -r _ _ total _ <<< "${stages[-1]}"
-  after_policy_s=$(( (72 + 17) * 60 ))
+  after_policy_s=$(( (25 + 14) * 60 ))
   trained=0 k=0 prev=0
   for line in "${stages[@]}"; do
     read -r name folder until _ <<< "$line"
