@@ -244,21 +244,18 @@ def evaluate(sc, n_seeds):
                 abs(w0) <= 0.01)
     def touchdown(s):
         """Mean lag (signed) over the seeds that touched down, the worst seed's 95th percentile of
-        |lag| ("within" either way), and the text for the row; a seed without a touchdown (it fell
-        or never lifted a foot) is named there and fails the row."""
+        |lag| ("within" either way), the text for the row, and whether the lag target is met; a
+        seed without a touchdown (it fell or never lifted a foot) is named there and fails it."""
         runs = [x for _, x, _ in s.runs if x.get("touchdown_lag_mean_ms") is not None]
         none = len(s.runs) - len(runs)
         if not runs:
-            return None, None, f"no touchdown in any of {none} seeds"
+            return f"no touchdown in any of {none} seeds", False
         lag = sum(x["touchdown_lag_mean_ms"] for x in runs) / len(runs)
         p95 = max(x["touchdown_lag_abs_p95_ms"] for x in runs)
         text = f"lag {lag:.1f} ms (95 % within {p95:.0f}, worst seed)"
         if none:
             text += f", {none} seeds without a touchdown"
-        return lag, p95, text
-
-    def lag_ok(lag, p95, text):
-        return lag is not None and "without a touchdown" not in text and abs(lag) <= 10.0 and p95 <= 25.0
+        return text, none == 0 and abs(lag) <= 10.0 and p95 <= 25.0
 
     for g in ("pace", "bound", "pronk"):
         for v in (1.0, 1.5):
@@ -268,20 +265,20 @@ def evaluate(sc, n_seeds):
                     continue
                 s = sc[key]
                 speed, agree = s.mean("speed_mps"), s.mean("contact_agreement")
-                lag, p95, lag_text = touchdown(s)
+                lag_text, lag_met = touchdown(s)
                 row("gait", f"{g} {v} m/s {f:g} Hz: no falls, speed >= {0.8 * v:.2f}, agreement >= 0.90, touchdown lag "
                     "mean within 10 ms, 95 % within 25 ms",
                     f"{speed:.3f} m/s, agreement {agree:.3f}, {lag_text}, falls {s.falls()}",
-                    s.falls() == 0 and speed >= 0.8 * v and agree >= 0.90 and lag_ok(lag, p95, lag_text))
+                    s.falls() == 0 and speed >= 0.8 * v and agree >= 0.90 and lag_met)
     for f in (2.0, 3.0, 4.0):
         key = f"gait_trot_1.0_{f}"
         if have(key):
             s = sc[key]
             agree = s.mean("contact_agreement")
-            lag, p95, lag_text = touchdown(s)
+            lag_text, lag_met = touchdown(s)
             row("gait", f"trot 1.0 m/s {f:g} Hz: agreement >= 0.93, touchdown lag mean within 10 ms, 95 % within 25 ms",
                 f"agreement {agree:.3f}, {lag_text}, falls {s.falls()}",
-                agree >= 0.93 and lag_ok(lag, p95, lag_text) and s.falls() == 0)
+                agree >= 0.93 and lag_met and s.falls() == 0)
     for v, ok, what in [(0.3, lambda x: abs(x - 0.3) <= 0.1, "within 0.1"), (2.5, lambda x: x >= 2.3, ">= 2.3")]:
         key = f"speed_{v}"
         if have(key):
