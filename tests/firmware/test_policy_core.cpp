@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "quadfx/fw/policy_core.hpp"
 
 namespace quadfx::fw {
@@ -14,6 +16,14 @@ Sensors standing() {
   Sensors s;
   s.q_rad = kGo1.default_q_rad;
   return s;
+}
+
+// Heading hold off, error unbounded: heading_error_rad() is the integrated heading rate alone.
+PolicyConfig unheld_unbounded() {
+  PolicyConfig cfg;
+  cfg.heading_gain = 0.0f;
+  cfg.heading_error_max_rad = 10.0f;
+  return cfg;
 }
 
 TEST(PolicyCore, ZeroActionIsTheReferenceGait) {
@@ -198,10 +208,7 @@ TEST(PolicyCore, HeadingErrorFollowsTheEulerHeadingThroughATrotsRollAndPitch) {
   // about the world vertical alone drifts by the mean of -phi_dot sin(theta), a^2 w / 2 =
   // 0.016 rad/s here (0.08 rad in 5 s).
   for (const float r : {0.0f, 0.3f, -0.3f}) {
-    PolicyConfig cfg;
-    cfg.heading_gain = 0.0f;
-    cfg.heading_error_max_rad = 10.0f;
-    PolicyCore core(kGo1, cfg);
+    PolicyCore core(kGo1, unheld_unbounded());
     float obs[kPolicyObsSize];
     Actuation out;
     Commands c;
@@ -222,6 +229,44 @@ TEST(PolicyCore, HeadingErrorFollowsTheEulerHeadingThroughATrotsRollAndPitch) {
       else core.control_step(s, c, out);
     }
     EXPECT_NEAR(core.heading_error_rad(), 0.0f, 0.01f) << "r " << r;
+  }
+}
+
+TEST(PolicyCore, HeadingErrorFollowsAnAttitudeTurnedByTheSampledRates) {
+  // The simulator (and a gyro read once per period) turns the body by each period's rate over
+  // that period: R_k = R_{k-1} exp([w_k] dt), and the sample of period k is (w_k, gravity of
+  // R_k). With roll and pitch rates in phase, as a trot's diagonal pairs give them (1 rad/s at
+  // 3 Hz), the ZYX heading rate read at the end of each period alone adds dt/2 w_x w_y per
+  // period, 0.023 rad in 18 s; at the attitude halfway through the period it follows the
+  // heading. A yaw-rate component at twice the gait's frequency turns the heading by as much
+  // as the error must follow.
+  for (const double wz_amp : {0.0, 0.5}) {
+    PolicyCore core(kGo1, unheld_unbounded());
+    float obs[kPolicyObsSize];
+    Actuation out;
+    const Commands c;
+    Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+    const double w = 2.0 * 3.14159265358979 * 3.0, dt = Rates::kControlDt;
+    const int periods = static_cast<int>(18.0 / dt);
+    core.prepare(standing(), c, obs);  // at rest: the first policy step integrates a whole policy period
+    for (int k = 1; k <= periods; ++k) {
+      const double t = k * dt;
+      const Eigen::Vector3d rate(std::cos(w * t), std::cos(w * t + 0.3), wz_amp * std::cos(2.0 * w * t + 1.0));
+      r = r * Eigen::AngleAxisd(rate.norm() * dt, rate.normalized()).toRotationMatrix();
+      const Eigen::Vector3d g = r.transpose() * Eigen::Vector3d(0.0, 0.0, -1.0);
+      Sensors s = standing();
+      s.projected_gravity = {static_cast<float>(g.x()), static_cast<float>(g.y()), static_cast<float>(g.z())};
+      s.omega_body_rad_s = {static_cast<float>(rate.x()), static_cast<float>(rate.y()), static_cast<float>(rate.z())};
+      if (k % Rates::kDecimation == 0) core.prepare(s, c, obs);
+      else core.control_step(s, c, out);
+    }
+    const double psi = std::atan2(r(1, 0), r(0, 0));
+    if (wz_amp > 0.0) {
+      EXPECT_GT(std::fabs(psi), 0.05) << "the case turns the heading";
+    }
+    EXPECT_NEAR(core.heading_error_rad(), -psi, 0.002) << "yaw-rate amplitude " << wz_amp;
+    // The reference gait's heading loop reads the same rate (its error: command minus heading).
+    EXPECT_NEAR(core.reference().heading_error_rad(), -psi, 0.002) << "yaw-rate amplitude " << wz_amp;
   }
 }
 

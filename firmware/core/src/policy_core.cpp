@@ -20,6 +20,7 @@ void PolicyCore::reset() noexcept {
   shaped_v_ = Vec2f{0.0f, 0.0f};
   heading_error_ = 0.0f;
   held_wz_ = 0.0f;
+  heading_rate_.reset();
   position_error_ = Vec2f{0.0f, 0.0f};
   held_v_ = Vec2f{0.0f, 0.0f};
   telemetry_ = Telemetry{};
@@ -56,29 +57,14 @@ void small_sin_cos(float x, float& s, float& c) noexcept {
   c = 1.0f - 0.5f * x2 * (1.0f - x2 * (1.0f / 12.0f));
 }
 
-float heading_rate_rad_s(const Sensors& sensors) noexcept {
-  // The rate of the base's heading (its ZYX Euler yaw, the direction it points) from the IMU:
-  // psi_dot = (w_y sin(phi) + w_z cos(phi)) / cos(theta), and for the unit projected gravity g
-  // sin(phi) cos(theta) = -g_y, cos(phi) cos(theta) = -g_z, so psi_dot = -(w_y g_y + w_z g_z) /
-  // (g_y^2 + g_z^2). The rate about the world vertical (-w . g) differs from it by
-  // phi_dot sin(theta), which a trot's roll and pitch, oscillating out of phase, turn into a
-  // steady turn of the heading the vertical rate does not see (trot 1.0 m/s, mu 1.0: 0.25 rad
-  // in 12 s). Past 60 degrees of pitch, where Euler yaw is near its singularity, the vertical rate.
-  const auto& g = sensors.projected_gravity;
-  const auto& w = sensors.omega_body_rad_s;
-  const float g_sq = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-  const float cos_sq_pitch = g[1] * g[1] + g[2] * g[2];
-  if (g_sq > 0.25f && cos_sq_pitch > 0.25f * g_sq) return -(w[1] * g[1] + w[2] * g[2]) / cos_sq_pitch * std::sqrt(g_sq);
-  return g_sq > 0.25f ? -(w[0] * g[0] + w[1] * g[1] + w[2] * g[2]) / std::sqrt(g_sq) : w[2];
-}
-
 }  // namespace
 
 void PolicyCore::integrate_heading(const Sensors& sensors, const Commands& raw, float dt_s) noexcept {
   // Every control period (prepare() and control_step()), so the gait's yaw oscillation, which
   // one sample per policy period aliases into a bias, is integrated whole. Kept with the hold
   // off too (the trainer's heading reward reads it).
-  const float yaw_rate = heading_rate_rad_s(sensors);
+  const float yaw_rate = heading_rate_.update(sensors);
+  heading_rate_rad_s_ = yaw_rate;
   if (!std::isfinite(yaw_rate)) return;
   const float lim = config_.heading_error_max_rad;
   heading_error_ = clampf(heading_error_ + (finite_or(raw.wz_rad_s, 0.0f) - yaw_rate) * dt_s, -lim, lim);
@@ -147,7 +133,7 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
   // The estimator input of the next policy step averages the foot spread from here on (it
   // is built before prepare(): see estimator_input()).
   reference_.restart_spread_window();
-  reference_.update(sensors, commands, dt, weigh_loads);
+  reference_.update(sensors, commands, dt, weigh_loads, &heading_rate_rad_s_);
   if (config_.position_gain > 0.0f) integrate_position(raw, dt, s, c);
   const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
                                &reference_.desired_contact(), nullptr, nullptr};
@@ -192,7 +178,7 @@ void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept
 void PolicyCore::control_step(const Sensors& sensors, const Commands& commands,
                               Actuation& out) noexcept {
   integrate_heading(sensors, commands, Rates::kControlDt);
-  reference_.update(sensors, shaped(commands), Rates::kControlDt);
+  reference_.update(sensors, shaped(commands), Rates::kControlDt, true, &heading_rate_rad_s_);
   if (config_.position_gain > 0.0f) {
     float s = 0.0f, c = 1.0f;
     small_sin_cos(heading_error_, s, c);

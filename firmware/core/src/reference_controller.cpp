@@ -74,6 +74,7 @@ void ReferenceGait::reset() noexcept {
     target_base_[k] = target_yaw_[k];
   }
   v_integral_ = Vec2f{0.0f, 0.0f};
+  heading_rate_.reset();
   heading_est_rad_ = 0.0f;
   heading_cmd_rad_ = 0.0f;
   time_s_ = 0.0f;
@@ -82,7 +83,8 @@ void ReferenceGait::reset() noexcept {
   first_update_ = true;
 }
 
-void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s, bool weigh_loads) noexcept {
+void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s, bool weigh_loads,
+                           const float* heading_rate_rad_s) noexcept {
   // Sanitise commands: the controller never fails, whatever it is told.
   // To the one command table (quadfx/fw/command_limits.hpp), non-finite -> the default.
   const CommandTable& L = kCommandLimits;
@@ -155,10 +157,7 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s, b
   const float vy_cmd = v_ramped_.y;
 
   // Velocity and heading corrections.
-  const Mat3& r_meas = estimator_.yaw_rotation();  // base_to_yaw_aligned(est.attitude)
-  const Vec3 omega_yaw =
-      r_meas *
-      Vec3(s.omega_body_rad_s[0], s.omega_body_rad_s[1], s.omega_body_rad_s[2]);
+  const float heading_rate = heading_rate_rad_s != nullptr ? *heading_rate_rad_s : heading_rate_.update(s);
   if (!first_update_) {
     const float imax = gains_.velocity_i_max_mps;
     // Integrate only while the last sweep was not capped (no wind-up against the cap).
@@ -166,7 +165,7 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s, b
     v_integral_.x = clampf(v_integral_.x + ki * (vx_cmd - est.v_yaw_mps.x()) * dt, -imax, imax);
     v_integral_.y = clampf(v_integral_.y + ki * (vy_cmd - est.v_yaw_mps.y()) * dt, -imax, imax);
     if (!std::isfinite(v_integral_.x) || !std::isfinite(v_integral_.y)) v_integral_ = Vec2f{0, 0};
-    heading_est_rad_ += finite_or(omega_yaw.z(), 0.0f) * dt;
+    heading_est_rad_ += finite_or(heading_rate, 0.0f) * dt;
     heading_cmd_rad_ += wz_cmd * dt;
     // Keep the two close (no wind-up, no wrap): the error is what matters.
     const float err = heading_cmd_rad_ - heading_est_rad_;
@@ -329,7 +328,7 @@ void ReferenceGait::update(const Sensors& s, const Commands& c_in, float dt_s, b
     float csum = 0.0f;
     for (float ci : contact_) csum += ci;
     if (csum > 0.05f) {
-      const Mat3 r_meas_t = r_meas.transpose();
+      const Mat3 r_meas_t = estimator_.yaw_rotation().transpose();  // base_to_yaw_aligned(est.attitude)
       const float mg = total_mass_kg(*robot_) * kGravity * gains_.gravity_ff_scale[gi];
       for (int leg = 0; leg < kNumLegs; ++leg) {
         const auto k = static_cast<unsigned>(leg);

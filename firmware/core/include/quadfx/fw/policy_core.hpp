@@ -145,6 +145,8 @@ class PolicyCore {
   Vec2f shaped_v_{0.0f, 0.0f};  // rate-limited velocity command (command_accel_mps2)
   float heading_error_ = 0.0f;  // psi_ref - psi (heading hold), rad
   float held_wz_ = 0.0f;        // yaw-rate command after the heading hold
+  HeadingRate heading_rate_;    // the IMU's heading rate, for the hold and the reference gait
+  float heading_rate_rad_s_ = 0.0f;  // this period's reading of it
   Vec2f position_error_{0.0f, 0.0f};  // commanded - odometry displacement (position hold), m
   Vec2f held_v_{0.0f, 0.0f};          // velocity correction of the position hold, m/s
   JointVec q_des_{};

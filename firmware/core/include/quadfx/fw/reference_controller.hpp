@@ -8,7 +8,8 @@
 //     kinematics with the rolling-foot term (state_estimator.hpp), each foot weighted by
 //     max(0, 2 C_i - 1) so that feet near touchdown or lift-off do not count;
 //  4. velocity command: rate-limited (max_accel), plus k_vi * integral(v_cmd - v_est) (bounded),
-//     yaw rate plus k_heading * (heading_cmd - heading_gyro); the stance sweep |v| T_stance is
+//     yaw rate plus k_heading * (heading_cmd - heading), the heading integrated from the IMU
+//     (heading_rate.hpp); the stance sweep |v| T_stance is
 //     capped at max_stride (the speed then saturates instead of the robot tipping over);
 //  5. foot targets in the yaw-aligned frame (origin at the trunk, z up), trajectory duty
 //     d_traj = d + w(f) (max(d, min_trajectory_duty[gait]) - d), w 1 up to 3 Hz falling
@@ -47,6 +48,7 @@
 #include "quadfx/fw/contact.hpp"
 #include "quadfx/fw/foothold.hpp"
 #include "quadfx/fw/gait.hpp"
+#include "quadfx/fw/heading_rate.hpp"
 #include "quadfx/fw/kinematics.hpp"
 #include "quadfx/fw/state_estimator.hpp"
 #include "quadfx/fw/types.hpp"
@@ -121,8 +123,11 @@ class ReferenceGait {
   /// Advance by dt_s and recompute everything (steps 1-7 above). weigh_loads false, with the
   /// load floor on the hold's odometry alone: this update skips the joint torques and weighs
   /// the hold's odometry with the feet's loads of the last update (PolicyCore reads the loads
-  /// in the control ticks, not in the policy tick, the loop's longest).
-  void update(const Sensors& sensors, const Commands& commands, float dt_s, bool weigh_loads = true) noexcept;
+  /// in the control ticks, not in the policy tick, the loop's longest). heading_rate_rad_s:
+  /// this period's HeadingRate reading where the caller has taken it (PolicyCore, whose
+  /// heading hold reads the same); nullptr: the gait reads its own.
+  void update(const Sensors& sensors, const Commands& commands, float dt_s, bool weigh_loads = true,
+              const float* heading_rate_rad_s = nullptr) noexcept;
 
   /// The position targets the joints were last sent (q_ref() plus a policy's residual), for
   /// the joint torques the next update() reads the feet's loads from (odometry_load_floor_n > 0).
@@ -187,7 +192,8 @@ class ReferenceGait {
   Vec2f v_integral_{0.0f, 0.0f};  // m/s added to the commanded velocity
   Vec2f v_ramped_{0.0f, 0.0f};    // rate-limited velocity command
   bool stride_capped_ = false;
-  float heading_est_rad_ = 0.0f;  // integrated gyro yaw rate
+  HeadingRate heading_rate_;       // read when the caller does not give the rate
+  float heading_est_rad_ = 0.0f;  // integrated heading rate (HeadingRate)
   float heading_cmd_rad_ = 0.0f;  // integrated commanded yaw rate
   bool first_update_ = true;
 };
