@@ -63,14 +63,10 @@ struct SlipCase {
 };
 constexpr SlipCase kSlipCases[] = {{0.1f, 0.5f, 2.0f}, {0.05f, 1.0f, 3.0f}};
 // Settling after a floor switch at 5 s (adaptive, trot 1.0 m/s 2.5 Hz): every seed within
-// kSettleMax s, at least kSettledFastOf5 of 5 within kSettleFast s, per direction.
-// Held-out spread (kSpreadSeeds, 30 seeds): 1.0 -> 0.2 in 0.28 .. 0.40 s in 29 seeds and 1.74 s
-// in seed 102 (its estimate on mu 0.2 wanders up to 0.30 for a second after the drop); 0.2 ->
-// 1.0 (estimate at least 0.5) in 0.14 .. 0.32 s; no falls. Bound: the worst + 0.5 s, for every
-// seed (the target, 1.5 s in every seed, is missed by seed 102), and the target's 1.5 s for 4
-// of the 5 claim seeds (101 - 105).
-constexpr double kSettleMax = 2.25, kSettleFast = 1.5;
-constexpr int kSettledFastOf5 = 4;
+// kSettleMax s, per direction. Held-out spread (kSpreadSeeds, 30 seeds): 1.0 -> 0.2 in
+// 0.28 .. 0.42 s, 0.2 -> 1.0 (estimate at least 0.5) in 0.14 .. 0.22 s; no falls. Bound: the
+// worst + 0.5 s, rounded up (the target: 1.5 s in every seed).
+constexpr double kSettleMax = 1.0;
 
 std::uint64_t seed_at(Seeds s, int k) { return s.first + static_cast<std::uint64_t>(k); }
 
@@ -217,18 +213,15 @@ TEST(SimClaims, AdaptiveSlipsNoMoreThanFixedHeightOnIce) {
 TEST(SimClaims, FrictionEstimateSettlesAfterAFloorSwitch) {
   if (!has_network_controllers()) GTEST_SKIP() << "no trained networks in this build";
   for (const Switch k : kSwitches) {
-    int settled = 0, falls = 0;
+    int falls = 0;
     for (int i = 0; i < kClaimSeeds.count; ++i) {
       const std::uint64_t seed = seed_at(kClaimSeeds, i);
       const double settle = settle_after_switch(k, seed, &falls);
       std::printf("switch %.1f -> %.1f at 5 s, seed %llu: settled after %.2f s\n", static_cast<double>(k.before),
                   static_cast<double>(k.after), static_cast<unsigned long long>(seed), settle);
-      settled += settle <= kSettleFast ? 1 : 0;
       EXPECT_LE(settle, kSettleMax) << k.before << " -> " << k.after << " seed " << seed;
     }
     EXPECT_EQ(falls, 0) << k.before << " -> " << k.after;
-    EXPECT_GE(settled, kSettledFastOf5) << k.before << " -> " << k.after << ": settled within " << kSettleFast
-                                        << " s in " << settled << " of " << kClaimSeeds.count << " seeds";
   }
 }
 

@@ -37,9 +37,9 @@
 // lag and touchdown losses); heading 1.0 /s; k_att 1.0; gait switches slide the phase
 // offsets at 2 cycles/s. Measured with these defaults (quadfx-sim run --controller reference
 // --gait G --vx V --seconds 20, f 2 Hz unless said; speed m/s, slip cm per stance, agreement):
-//   trot  0.5: 0.499, 0.23, 0.93   1.0: 0.98, 1.01, 0.94   1.5 at 3 Hz: 1.50   2.0 at 4 Hz: 2.03
+//   trot  0.5: 0.499, 0.23, 0.93   1.0: 0.99, 0.87, 0.94   1.5 at 3 Hz: 1.50   2.0 at 4 Hz: 2.03
 //         (at 2 Hz the stride cap holds the speed near 0.99 m/s instead of falling)
-//   pace  0.5: 0.46, 1.14, 0.83    bound 0.5: 0.49, 0.36, 0.76    pronk 0.5: 0.30, 2.99, 0.82
+//   pace  0.5: 0.46, 1.14, 0.83    bound 0.5: 0.50, 0.44, 0.76    pronk 0.5: 0.30, 2.99, 0.82
 //   in place, all four gaits, and gait switches every 5 s: no fall in 20 / 40 s.
 #pragma once
 
