@@ -21,7 +21,9 @@
 # recipe; default its "values"),
 #              QUADFX_CONTACT (tanh|binary, default tanh),
 #              QUADFX_TRAIN_LAUNCH (a launcher put before quadfx-train, e.g. "mpirun -np 2";
-#              quadfx-train then gets --mpi).
+#              quadfx-train then gets --mpi),
+#              QUADFX_TRAIN_ARGS (options added to every policy stage, e.g. "--shards 2
+#              --learner-threads 2": the PPO update on both cores of a two-core machine).
 set -euo pipefail
 
 smoke=0 dry=0
@@ -45,6 +47,8 @@ for exe in "$train" "$codegen" "$sim"; do
 done
 launch=()
 [[ -n ${QUADFX_TRAIN_LAUNCH:-} ]] && read -r -a launch <<< "$QUADFX_TRAIN_LAUNCH"
+extra=()
+[[ -n ${QUADFX_TRAIN_ARGS:-} ]] && read -r -a extra <<< "$QUADFX_TRAIN_ARGS"
 
 if [[ $smoke == 1 ]]; then
   rm -rf "$run"
@@ -80,7 +84,7 @@ policy_stage() {  # policy_stage OUT_DIR UNTIL_ITERATION EXTRA_ARGS...
   [[ -f $out/checkpoint.pt ]] && resume=(--resume)
   local mpi=()
   ((${#launch[@]})) && mpi=(--mpi)
-  "${launch[@]}" "$train" policy "${mpi[@]}" "${common[@]}" --iterations "$until" "${resume[@]}" "$@" --contact "$contact" --out "$out"
+  "${launch[@]}" "$train" policy "${mpi[@]}" "${common[@]}" --iterations "$until" "${resume[@]}" "$@" "${extra[@]}" --contact "$contact" --out "$out"
 }
 fall=(--fall-penalty "${QUADFX_FALL_PENALTY:-20}")
 last_iteration() {  # last_iteration RUN_FOLDER: the last iteration in its progress.csv + 1 (0: none)
@@ -91,7 +95,7 @@ if [[ $smoke == 0 ]]; then
   # The stages of recipe.json, in order, each run by quadfx-train policy --stage (its options,
   # its end iteration or its until_env variable, --resume when its folder has a checkpoint).
   # ETA of the whole regeneration: the policy iterations left at the rate this invocation has
-  # measured (1.4 s per iteration, two cores, until a stage has run), plus the estimator and the
+  # measured (0.7 s per iteration, two cores, until a stage has run), plus the estimator and the
   # sweep (25 and 14 min as measured side by side: README; here one after the other).
   mapfile -t stages < <("$train" policy --list-stages)
   ((${#stages[@]})) || { echo "regenerate-weights: $train policy --list-stages listed no stage" >&2; exit 1; }
@@ -104,7 +108,7 @@ if [[ $smoke == 0 ]]; then
     stage=(--stage "$name" --run-dir "$run" --value weights="$weights" --value generated="$gen" --value codegen="$codegen")
     [[ -n ${QUADFX_FALL_PENALTY:-} ]] && stage+=(--value fall="$QUADFX_FALL_PENALTY")
     [[ -n ${QUADFX_ENVS:-} ]] && stage+=(--envs "$QUADFX_ENVS")
-    stage+=(--contact "$contact")
+    stage+=(--contact "$contact" "${extra[@]}")
     if [[ $dry == 1 ]]; then
       echo "$name: $("$train" policy "${stage[@]}" --dry-run)"
       prev=$until
@@ -113,7 +117,7 @@ if [[ $smoke == 0 ]]; then
     have=$(last_iteration "$run/$folder")
     ((have < prev)) && have=$prev
     elapsed=$(( $(date +%s) - start ))
-    rate=1.4
+    rate=0.7
     ((trained > 0)) && rate=$(awk "BEGIN { print $elapsed / $trained }")
     left=$(( total - (have > until ? until : have) ))
     eta=$(awk "BEGIN { printf \"%d\", $left * $rate + $after_policy_s }")

@@ -41,6 +41,11 @@ if(TARGET quadfx-train AND TARGET quadfx-codegen AND TARGET quadfx-sim)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/recipe_test.sh $<TARGET_FILE:quadfx-train> ${PROJECT_SOURCE_DIR}
             ${CMAKE_CURRENT_BINARY_DIR}/recipe)
   set_tests_properties(train.recipe_one_home PROPERTIES LABELS functional TIMEOUT 300)
+  # One process's shards on 2 learner threads train what they train on one, bit for bit.
+  add_test(NAME train.learner_threads_bit_identical
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_shards_test.sh threads $<TARGET_FILE:quadfx-train> none
+            ${CMAKE_CURRENT_BINARY_DIR}/learner_threads)
+  set_tests_properties(train.learner_threads_bit_identical PROPERTIES LABELS functional TIMEOUT 300)
   # 2 MPI ranks x 128 envs train what one process with 256 envs and --shards 2 trains, bit for
   # bit (also the CI's 2-rank smoke run on localhost).
   if(QUADFX_TRAIN_MPI AND MPIEXEC_EXECUTABLE)

@@ -20,6 +20,8 @@ expect "--lr: 'nan' is not a finite number" policy --lr nan --out "$work/a"
 expect "--init-std: '0.5x' is not a finite number" policy --init-std 0.5x --out "$work/a"
 expect "--reward-weight 'foo=1': unknown term 'foo'" policy --reward-weight foo=1 --iterations 1 --envs 1 --out "$work/a"
 expect "--resume: no .*checkpoint.pt to continue" policy --resume --out "$work/a"
+expect "--learner-threads 2 needs a multiple of it as this process's shards" policy --learner-threads 2 --out "$work/a"
+expect "--learner-threads 2 needs a multiple of it as this process's shards" policy --learner-threads 2 --shards 3 --envs 255 --out "$work/a"
 expect "--vx: 'inf' is not a finite number" eval --vx inf
 expect "--init-from: File does not exist" policy --init-from "$work/none.safetensors" --out "$work/a"
 expect "policy checkpoint .* not found" estimator --policy "$work/none.pt" --out "$work/e"

@@ -5,7 +5,9 @@
 #   policy:    2 ranks x 128 envs against 256 envs; 3 iterations, resume to 4; then a 1-rank MPI
 #              job against the plain single process, and a launcher's processes without --mpi refused.
 #   estimator: 2 ranks x 4 envs against 8 envs; 2 epochs, resume to 3, and the same export.
-# usage: mpi_shards_test.sh policy|estimator QUADFX_TRAIN MPIEXEC WORK_DIR [POLICY_FILE (estimator)]
+#   threads:   no MPI: one process's 2 shards on 2 learner threads (--learner-threads 2) against
+#              the same shards on one; 3 iterations, resume to 4 (MPIEXEC is not used).
+# usage: mpi_shards_test.sh policy|estimator|threads QUADFX_TRAIN MPIEXEC WORK_DIR [POLICY_FILE (estimator)]
 set -euo pipefail
 mode=$1 train=$2 mpiexec=$3 work=$4
 rm -rf "$work" && mkdir -p "$work"
@@ -31,6 +33,17 @@ import sys, zipfile
 blobs = [sorted(z.read(n) for n in z.namelist() if "/data/" in n) for z in map(zipfile.ZipFile, sys.argv[1:])]
 sys.exit(blobs[0] != blobs[1] or not blobs[0])' "$1" "$2"; }
 
+if [[ $mode == threads ]]; then
+  args=(--envs 64 --steps 8 --checkpoint-every 100 --no-export --seed 3 --shards 2 --threads 2)
+  "$train" policy "${args[@]}" --iterations 3 --out "$work/one" > /dev/null
+  "$train" policy "${args[@]}" --iterations 3 --learner-threads 2 --out "$work/two" > /dev/null
+  same "$work/one" "$work/two" "2 shards on 2 learner threads against 1"
+  "$train" policy "${args[@]}" --iterations 4 --resume --out "$work/one" > /dev/null
+  "$train" policy "${args[@]}" --iterations 4 --learner-threads 2 --resume --out "$work/two" > /dev/null
+  same "$work/one" "$work/two" "after --resume"
+  echo "mpi_shards_test: threads: 2 learner threads = 1 bit for bit (3 iterations, resume to 4)"
+  exit 0
+fi
 if [[ $mode == estimator ]]; then
   args=(--policy "$5" --envs 8 --rounds 1 --seconds 4 --seq-len 50 --seed 3 --checkpoint-every 1)
   "$train" estimator "${args[@]}" --epochs 2 --shards 2 --threads 2 --out "$work/one" > "$work/one.log"
@@ -54,7 +67,7 @@ if [[ $mode == estimator ]]; then
   echo "mpi_shards_test: estimator: 2 ranks = --shards 2 bit for bit (2 epochs, resume to 3, export)"
   exit 0
 fi
-[[ $mode == policy ]] || { echo "mpi_shards_test.sh: mode '$mode' is not policy or estimator" >&2; exit 2; }
+[[ $mode == policy ]] || { echo "mpi_shards_test.sh: mode '$mode' is not policy, estimator or threads" >&2; exit 2; }
 args=(--envs 256 --steps 8 --checkpoint-every 100 --no-export --seed 3)
 
 "$train" policy "${args[@]}" --iterations 3 --shards 2 --threads 2 --out "$work/one" > "$work/one.log"

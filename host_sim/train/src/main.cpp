@@ -2,6 +2,10 @@
 // estimator), exports them (safetensors + model spec + calibration set) and runs quadfx-codegen.
 #include <CLI/CLI.hpp>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -100,8 +104,25 @@ const CLI::Validator kRewardWeight = reader_check(
 
 }  // namespace
 
+namespace {
+
+// The learner's tensors come and go every minibatch, many above glibc's mmap threshold (128 KiB
+// to start with): each such allocation was a fresh mmap whose pages faulted in again and a
+// munmap on free, and the faults serialise the threads on the address space. Kept in the heap
+// instead (and the heap not trimmed back), a first-stage PPO update took 0.25 s instead of
+// 0.57 (host_sim/train/README.md, "Throughput"). Allocation sizes and results are unchanged.
+void keep_freed_memory_in_the_heap() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);   // glibc's largest
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace quadfx::train;
+  keep_freed_memory_in_the_heap();
   CLI::App app{"quadfx-train: PPO locomotion policy and LSTM friction estimator for quadfx"};
   app.require_subcommand(1);
 
@@ -135,6 +156,10 @@ int main(int argc, char** argv) {
                   "in one process, sum over the envs as N MPI ranks would (the same policy as --mpi with N ranks, "
                   "bit for bit); 1: the single-process sums")
       ->check(range(1, 4096))->capture_default_str();
+  pol->add_option("--learner-threads", po.learner_threads,
+                  "threads of the PPO update: the local shards (--shards) on that many threads, each its own copy "
+                  "of the network; the same policy as on one, bit for bit")
+      ->check(range(1, 64))->capture_default_str();
   pol->add_option("--hidden", po.hidden, "actor/critic hidden layers, comma separated")->check(kHiddenList)->capture_default_str();
   pol->add_option("--init-std", po.init_std, from_recipe("initial action noise std (units of action)", recipe.init_std))
       ->check(range(0.01, 5.0));

@@ -106,6 +106,14 @@ int run_policy(const PolicyOptions& o) {
     std::unique_ptr<ShardGroup> group;
     if (const int rc = make_shard_group("policy", o.mpi, o.shards, o.envs, group)) return rc;
     const int shards = group ? group->shards() : 1;
+    const int local_shards = group ? group->local_shards() : 1;
+    if (o.learner_threads > local_shards || local_shards % o.learner_threads != 0) {
+      std::fprintf(stderr,
+                   "quadfx-train policy: --learner-threads %d needs a multiple of it as this process's shards "
+                   "(--shards; it has %d): each thread computes whole shards\n",
+                   o.learner_threads, local_shards);
+      return 2;
+    }
     const bool root = !group || group->is_root();
     if (!root && std::freopen("/dev/null", "w", stdout) == nullptr) return 1;  // rank 0 reports
     const std::vector<int> hidden = parse_hidden(o.hidden);

@@ -8,7 +8,10 @@
 #include <deque>
 #include <filesystem>
 #include <sstream>
+#include <exception>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 #include <ATen/CPUGeneratorImpl.h>
 
@@ -122,7 +125,11 @@ Ppo::Ppo(int obs_dim, int critic_obs_dim, int act_dim, const PpoConfig& cfg)
       model_(obs_dim, critic_obs_dim, act_dim, cfg.actor_hidden, cfg.critic_hidden, cfg.init_std),
       obs_norm_(obs_dim),
       critic_norm_(critic_obs_dim),
-      lr_(cfg.learning_rate) {
+      lr_(cfg.learning_rate),
+      obs_dim_(obs_dim),
+      critic_obs_dim_(critic_obs_dim),
+      act_dim_(act_dim) {
+  if (cfg.learner_threads < 1) throw std::invalid_argument("Ppo: learner_threads must be at least 1");
   optimizer_ = std::make_unique<torch::optim::Adam>(model_->parameters(),
                                                     torch::optim::AdamOptions(cfg.learning_rate));
   if (cfg.mirror_coef > 0.0f) {
@@ -142,6 +149,10 @@ Ppo::Ppo(int obs_dim, int critic_obs_dim, int act_dim, const PpoConfig& cfg)
 }
 
 torch::Tensor Ppo::mirror_loss(const torch::Tensor& norm_obs, const torch::Tensor& mu) {
+  return mirror_loss(model_, norm_obs, mu);
+}
+
+torch::Tensor Ppo::mirror_loss(ActorCritic& net, const torch::Tensor& norm_obs, const torch::Tensor& mu) {
   // Back to raw units (the normaliser is affine), mirror, normalise again: the maps are defined
   // on physical quantities, the statistics need not be symmetric.
   torch::Tensor mirrored;
@@ -150,10 +161,64 @@ torch::Tensor Ppo::mirror_loss(const torch::Tensor& norm_obs, const torch::Tenso
     const auto raw = cfg_.normalize_obs ? norm_obs * obs_norm_->stddev() + obs_norm_->mean : norm_obs;
     mirrored = norm_obs_stats(raw.index_select(1, mirror_obs_src_) * mirror_obs_sign_);
   }
-  const auto mu_of_mirror = model_->action_mean(mirrored);
+  const auto mu_of_mirror = net->action_mean(mirrored);
   const auto mirror_of_mu = mu.index_select(1, mirror_act_src_) * mirror_act_sign_;
   return (mu_of_mirror - mirror_of_mu).pow(2).sum(-1).mean();
 }
+
+void Ppo::sync_learner_copies() {
+  if (learner_nets_.empty()) learner_nets_.push_back(model_);
+  if (static_cast<int>(learner_nets_.size()) < cfg_.learner_threads) {
+    // The copies' initial weights (overwritten below) are drawn from LibTorch's generator: its
+    // state is put back, so the rest of the run draws what it draws with one thread.
+    at::Generator gen = at::detail::getDefaultCPUGenerator();
+    at::Tensor state;
+    {
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      state = gen.get_state();
+    }
+    while (static_cast<int>(learner_nets_.size()) < cfg_.learner_threads) {
+      learner_nets_.emplace_back(obs_dim_, critic_obs_dim_, act_dim_, cfg_.actor_hidden, cfg_.critic_hidden, cfg_.init_std);
+    }
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    gen.set_state(state);
+  }
+  torch::NoGradGuard ng;
+  const auto master = model_->parameters();
+  for (size_t t = 1; t < learner_nets_.size(); ++t) {
+    auto copy = learner_nets_[t]->parameters();
+    for (size_t k = 0; k < master.size(); ++k) copy[k].copy_(master[k]);
+  }
+}
+
+namespace {
+
+/// f(l, t) for every local shard l, on `threads` threads: shard l on thread t = l mod threads,
+/// each thread its shards in order (thread 0 is this one). The first exception is rethrown.
+template <class F>
+void for_each_local_shard(int local, int threads, F&& f) {
+  if (threads <= 1) {
+    for (int l = 0; l < local; ++l) f(l, 0);
+    return;
+  }
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(threads));
+  auto run = [&](int t) {
+    try {
+      for (int l = t; l < local; l += threads) f(l, t);
+    } catch (...) {
+      errors[static_cast<size_t>(t)] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(run, t);
+  run(0);
+  for (auto& th : pool) th.join();
+  for (const auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+}
+
+}  // namespace
 
 void Ppo::set_learning_rate(double lr) {
   lr_ = lr;
@@ -225,6 +290,17 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
   }
   std::unique_ptr<ShardedGradient> grad;
   if (sharded) grad = std::make_unique<ShardedGradient>(params, local);
+  // Learner threads: whole shards each, on their own copy of the network (bit for bit the
+  // shards one after the other). More threads than local shards would idle.
+  const int threads = std::min(cfg_.learner_threads, local);
+  if (threads > 1) sync_learner_copies();
+  auto net = [&](int t) -> ActorCritic& { return threads > 1 ? learner_nets_[static_cast<size_t>(t)] : model_; };
+  // Per thread: forward / backward / KL seconds; the update reports thread 0's (this one's),
+  // which the shards' equal sizes make the phases' wall time.
+  struct Times {
+    double forward = 0, backward = 0, kl = 0;
+  };
+  std::vector<Times> times(static_cast<size_t>(std::max(1, threads)));
 
   UpdateStats st;
   // Per local shard: value, surrogate, entropy, anchor, mirror loss sums (weighted by the
@@ -234,7 +310,6 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
   for (int epoch = 0; epoch < cfg_.epochs; ++epoch) {
     const auto perm = torch::randperm(batch, torch::kLong);
     for (int m = 0; m < cfg_.minibatches; ++m) {
-      auto t = clock::now();
       const auto idx_run = perm.slice(0, m * mb, (m + 1) * mb);
       struct Shard {
         torch::Tensor idx, o, mu, sigma, logp, value, entropy;
@@ -242,7 +317,9 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
       };
       std::vector<Shard> sh(static_cast<size_t>(local));
       std::vector<std::vector<double>> pre(static_cast<size_t>(local), std::vector<double>(3, 0.0));
-      for (int l = 0; l < local; ++l) {
+      for_each_local_shard(local, threads, [&](int l, int th) {
+        auto t = clock::now();
+        ActorCritic& model = net(th);
         Shard& x = sh[static_cast<size_t>(l)];
         if (sharded) {  // the minibatch's samples of this shard's envs, as rows of this storage
           const int64_t b = lay.env_begin + l * lay.shard_size;
@@ -253,14 +330,14 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
           x.idx = idx_run;
         }
         x.count = x.idx.size(0);
-        if (x.count == 0) continue;
+        if (x.count == 0) return;
         x.o = obs.index_select(0, x.idx);
         const auto co = cobs.index_select(0, x.idx);
         const auto a = actions.index_select(0, x.idx);
-        x.mu = model_->action_mean(x.o);
-        x.sigma = model_->action_std().expand_as(x.mu);
+        x.mu = model->action_mean(x.o);
+        x.sigma = model->action_std().expand_as(x.mu);
         x.logp = gaussian_log_prob(a, x.mu, x.sigma);
-        x.value = model_->value(co).squeeze(-1);
+        x.value = model->value(co).squeeze(-1);
         x.entropy = gaussian_entropy(x.sigma).mean();
         const auto t_kl = clock::now();
         {
@@ -271,12 +348,12 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
           pre[static_cast<size_t>(l)] = {static_cast<double>(x.count), kl * static_cast<double>(x.count),
                                          anchored ? anchor_w.index_select(0, x.idx).sum().item<double>() : 0.0};
         }
-        st.kl_s += seconds_since(t_kl);
-        t = t + (clock::now() - t_kl);  // the KL's time is not forward time
-      }
-      st.forward_s += seconds_since(t);
+        Times& tm = times[static_cast<size_t>(th)];
+        tm.kl += std::chrono::duration<double>(clock::now() - t_kl).count();
+        tm.forward += std::chrono::duration<double>(t_kl - t).count();  // the KL's time is not forward time
+      });
 
-      t = clock::now();
+      auto t = clock::now();
       // The minibatch's KL and anchor weight over the whole run (one shard: its own).
       const std::vector<double> run = sharded ? shards_->sum(pre) : pre[0];
       const double kl_mean = run[1] / static_cast<double>(mb);
@@ -290,10 +367,12 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
       }
       st.kl_s += seconds_since(t);
 
-      for (int l = 0; l < local; ++l) {
+      for_each_local_shard(local, threads, [&](int l, int th) {
+        ActorCritic& model = net(th);
+        Times& tm = times[static_cast<size_t>(th)];
         Shard& x = sh[static_cast<size_t>(l)];
         auto& pl = part[static_cast<size_t>(l)];
-        t = clock::now();
+        auto t0 = clock::now();
         // The shard's share of the minibatch: its means weighted by it add up to the
         // minibatch's means (1 with one shard, which leaves the arithmetic untouched).
         const double share = static_cast<double>(x.count) / static_cast<double>(mb);
@@ -322,7 +401,7 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
             pl[3] += anchor_loss.item<double>();
           }
           if (mirrored) {
-            const auto ml = mirror_loss(x.o, x.mu);
+            const auto ml = mirror_loss(model, x.o, x.mu);
             loss = loss + (sharded ? cfg_.mirror_coef * share : cfg_.mirror_coef) * ml;
             pl[4] += ml.item<double>() * share;
           }
@@ -330,23 +409,31 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
           pl[1] += surrogate_loss.item<double>() * share;
           pl[2] += x.entropy.item<double>() * share;
         }
-        st.forward_s += seconds_since(t);
+        const auto t1 = clock::now();
+        tm.forward += std::chrono::duration<double>(t1 - t0).count();
 
-        t = clock::now();
-        optimizer_->zero_grad();
+        if (threads > 1) {
+          model->zero_grad();  // a copy's gradient only reaches the reduction (keep)
+        } else {
+          optimizer_->zero_grad();
+        }
         if (loss.defined()) loss.backward();
-        if (sharded) grad->keep(l);  // this shard's gradient
-        st.backward_s += seconds_since(t);
-      }
+        if (sharded) grad->keep(l, model->parameters());  // this shard's gradient
+        tm.backward += std::chrono::duration<double>(clock::now() - t1).count();
+      });
       t = clock::now();
       if (sharded) grad->reduce(*shards_, trained);  // the run's gradient: the shards' added in shard order
       torch::nn::utils::clip_grad_norm_(model_->parameters(), cfg_.max_grad_norm);
       optimizer_->step();
+      if (threads > 1) sync_learner_copies();
       st.optimizer_s += seconds_since(t);
       st.kl += kl_mean;
       ++n_updates;
     }
   }
+  st.forward_s = times[0].forward;
+  st.backward_s = times[0].backward;
+  st.kl_s += times[0].kl;
   const std::vector<double> sums = sharded ? shards_->sum(part) : part[0];
   if (n_updates > 0) {
     st.value_loss = sums[0] / n_updates;

@@ -14,10 +14,13 @@ ShardedGradient::ShardedGradient(std::vector<torch::Tensor> params, int local_sh
   sum_.assign(static_cast<size_t>(n_), 0.0f);
 }
 
-void ShardedGradient::keep(int l) {
+void ShardedGradient::keep(int l) { keep(l, params_); }
+
+void ShardedGradient::keep(int l, const std::vector<torch::Tensor>& params) {
   if (l < 0 || l >= local_) throw std::out_of_range("ShardedGradient::keep: shard " + std::to_string(l));
+  if (params.size() != params_.size()) throw std::invalid_argument("ShardedGradient::keep: another network");
   float* row = rows_.data() + static_cast<std::int64_t>(l) * n_;
-  for (const auto& p : params_) {
+  for (const auto& p : params) {
     if (p.grad().defined()) {
       const auto g = p.grad().contiguous();
       std::copy(g.data_ptr<float>(), g.data_ptr<float>() + g.numel(), row);

@@ -272,6 +272,7 @@ PpoConfig ppo_config(const std::vector<int>& hidden, const PolicyOptions& o) {
   p.obs_clip = kObsClip;
   p.anchor_coef = o.anchor_weight;
   p.mirror_coef = o.mirror_weight;
+  p.learner_threads = o.learner_threads;
   if (o.entropy_coef >= 0.0f) p.entropy_coef = o.entropy_coef;
   if (o.mirror_weight > 0.0f) {
     const auto& mo = mirror_observation();

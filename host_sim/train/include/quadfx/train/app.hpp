@@ -19,6 +19,7 @@ struct PolicyOptions {
   int torch_threads = 1;    // LibTorch intra-op threads (1 measured fastest: see README)
   bool mpi = false;         // one rank of an MPI job: the run's envs split over the ranks (shards.hpp)
   int shards = 1;           // without MPI: reduce as this many ranks would (same arithmetic as --mpi with N ranks)
+  int learner_threads = 1;  // threads of the PPO update, whole shards each (PpoConfig::learner_threads)
   std::string out = "runs/policy";
   bool resume = false;
   std::string contact = "tanh";  // tanh | binary

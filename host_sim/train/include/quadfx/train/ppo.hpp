@@ -50,6 +50,11 @@ struct PpoConfig {
   float mirror_coef = 0.0f;
   std::vector<std::int64_t> mirror_obs_source, mirror_act_source;
   std::vector<float> mirror_obs_sign, mirror_act_sign;
+  // Threads the update's forward and backward passes run on, with more than one local shard:
+  // each thread takes whole shards (shard l on thread l mod T) on its own copy of the network,
+  // so the gradients, losses and steps are those of the shards computed one after the other,
+  // bit for bit. 1: this thread alone.
+  int learner_threads = 1;
 };
 
 /// Running mean / variance (parallel Welford merge of batch statistics).
@@ -153,6 +158,10 @@ class Ppo {
   torch::Tensor mirror_loss(const torch::Tensor& norm_obs, const torch::Tensor& mu);
 
  private:
+  torch::Tensor mirror_loss(ActorCritic& net, const torch::Tensor& norm_obs, const torch::Tensor& mu);
+  /// The networks of the learner threads: model_ and learner_threads - 1 copies, set to its
+  /// parameters.
+  void sync_learner_copies();
   PpoConfig cfg_;
   ActorCritic model_;
   RunningNormalizer obs_norm_;
@@ -161,6 +170,8 @@ class Ppo {
   double lr_;
   torch::Tensor mirror_obs_src_, mirror_obs_sign_, mirror_act_src_, mirror_act_sign_;
   const ShardGroup* shards_ = nullptr;
+  int obs_dim_, critic_obs_dim_, act_dim_;
+  std::vector<ActorCritic> learner_nets_;  // [0] is model_
 };
 
 /// Progress of one iteration, handed to the runner's callback.

@@ -21,6 +21,9 @@ class ShardedGradient {
   /// Copies the parameters' current gradients (zeros where a parameter has none) into the row
   /// of local shard `l` (0 <= l < local_shards).
   void keep(int l);
+  /// The same from another copy of the network (`params` in the same order and shapes): the
+  /// gradient a learner thread computed on its own copy.
+  void keep(int l, const std::vector<torch::Tensor>& params);
   /// Every parameter's gradient := the sum of the run's shards' rows, in shard order. A
   /// parameter with trained[k] false is left without a gradient (so the optimiser leaves it
   /// alone); an empty `trained`: every parameter is trained.
