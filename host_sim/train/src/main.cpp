@@ -110,7 +110,7 @@ namespace {
 // to start with): each such allocation was a fresh mmap whose pages faulted in again and a
 // munmap on free, and the faults serialise the threads on the address space. Kept in the heap
 // instead (and the heap not trimmed back), a first-stage PPO update took 0.25 s instead of
-// 0.57 (host_sim/train/README.md, "Throughput"). Allocation sizes and results are unchanged.
+// 0.57 (host_sim/train/README.md, "Throughput on two cores"). Allocations and results are unchanged.
 void keep_freed_memory_in_the_heap() {
 #if defined(__GLIBC__)
   mallopt(M_MMAP_THRESHOLD, 32 << 20);   // glibc's largest
