@@ -102,10 +102,6 @@ const CLI::Validator kRewardWeight = reader_check(
     },
     "--reward-weight", "NAME=W");
 
-}  // namespace
-
-namespace {
-
 // The learner's tensors come and go every minibatch, many above glibc's mmap threshold (128 KiB
 // to start with): each such allocation was a fresh mmap whose pages faulted in again and a
 // munmap on free, and the faults serialise the threads on the address space. Kept in the heap

@@ -6,10 +6,10 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
-#include <filesystem>
-#include <sstream>
 #include <exception>
+#include <filesystem>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -293,14 +293,13 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
   // Learner threads: whole shards each, on their own copy of the network (bit for bit the
   // shards one after the other). More threads than local shards would idle.
   const int threads = std::min(cfg_.learner_threads, local);
-  if (threads > 1) sync_learner_copies();
   auto net = [&](int t) -> ActorCritic& { return threads > 1 ? learner_nets_[static_cast<size_t>(t)] : model_; };
   // Per thread: forward / backward / KL seconds; the update reports thread 0's (this one's),
   // which the shards' equal sizes make the phases' wall time.
   struct Times {
     double forward = 0, backward = 0, kl = 0;
   };
-  std::vector<Times> times(static_cast<size_t>(std::max(1, threads)));
+  std::vector<Times> times(static_cast<size_t>(threads));
 
   UpdateStats st;
   // Per local shard: value, surrogate, entropy, anchor, mirror loss sums (weighted by the
@@ -317,6 +316,7 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
       };
       std::vector<Shard> sh(static_cast<size_t>(local));
       std::vector<std::vector<double>> pre(static_cast<size_t>(local), std::vector<double>(3, 0.0));
+      if (threads > 1) sync_learner_copies();  // the copies take the network of this minibatch
       for_each_local_shard(local, threads, [&](int l, int th) {
         auto t = clock::now();
         ActorCritic& model = net(th);
@@ -425,7 +425,6 @@ UpdateStats Ppo::update(RolloutStorage& s, bool actor_frozen) {
       if (sharded) grad->reduce(*shards_, trained);  // the run's gradient: the shards' added in shard order
       torch::nn::utils::clip_grad_norm_(model_->parameters(), cfg_.max_grad_norm);
       optimizer_->step();
-      if (threads > 1) sync_learner_copies();
       st.optimizer_s += seconds_since(t);
       st.kl += kl_mean;
       ++n_updates;
