@@ -59,15 +59,15 @@ void small_sin_cos(float x, float& s, float& c) noexcept {
 
 }  // namespace
 
-void PolicyCore::integrate_heading(const Sensors& sensors, const Commands& raw, float dt_s) noexcept {
+float PolicyCore::integrate_heading(const Sensors& sensors, const Commands& raw, float dt_s) noexcept {
   // Every control period (prepare() and control_step()), so the gait's yaw oscillation, which
   // one sample per policy period aliases into a bias, is integrated whole. Kept with the hold
   // off too (the trainer's heading reward reads it).
   const float yaw_rate = heading_rate_.update(sensors);
-  heading_rate_rad_s_ = yaw_rate;
-  if (!std::isfinite(yaw_rate)) return;
+  if (!std::isfinite(yaw_rate)) return yaw_rate;
   const float lim = config_.heading_error_max_rad;
   heading_error_ = clampf(heading_error_ + (finite_or(raw.wz_rad_s, 0.0f) - yaw_rate) * dt_s, -lim, lim);
+  return yaw_rate;
 }
 
 void PolicyCore::integrate_position(const Commands& raw, float dt_s, float s, float c) noexcept {
@@ -114,7 +114,7 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
   // control period before.
   const bool weigh_loads = substeps_ == 0;
   substeps_ = 0;
-  integrate_heading(sensors, raw, dt);
+  const float heading_rate = integrate_heading(sensors, raw, dt);
   if (config_.heading_gain > 0.0f) {
     const float wmax = config_.heading_wz_max_rad_s;
     held_wz_ = clampf(finite_or(raw.wz_rad_s, 0.0f) + config_.heading_gain * heading_error_, -wmax, wmax);
@@ -133,7 +133,7 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
   // The estimator input of the next policy step averages the foot spread from here on (it
   // is built before prepare(): see estimator_input()).
   reference_.restart_spread_window();
-  reference_.update(sensors, commands, dt, weigh_loads, &heading_rate_rad_s_);
+  reference_.update(sensors, commands, dt, weigh_loads, &heading_rate);
   if (config_.position_gain > 0.0f) integrate_position(raw, dt, s, c);
   const ObservationContext ctx{&last_action_, &reference_.clock().foot_phase(),
                                &reference_.desired_contact(), nullptr, nullptr};
@@ -177,8 +177,8 @@ void PolicyCore::apply(const float action[kActionSize], Actuation& out) noexcept
 
 void PolicyCore::control_step(const Sensors& sensors, const Commands& commands,
                               Actuation& out) noexcept {
-  integrate_heading(sensors, commands, Rates::kControlDt);
-  reference_.update(sensors, shaped(commands), Rates::kControlDt, true, &heading_rate_rad_s_);
+  const float heading_rate = integrate_heading(sensors, commands, Rates::kControlDt);
+  reference_.update(sensors, shaped(commands), Rates::kControlDt, true, &heading_rate);
   if (config_.position_gain > 0.0f) {
     float s = 0.0f, c = 1.0f;
     small_sin_cos(heading_error_, s, c);

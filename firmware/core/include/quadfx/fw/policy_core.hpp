@@ -133,7 +133,8 @@ class PolicyCore {
   /// Telemetry::odometry_v_mps from the reference gait's state estimate.
   void record_odometry() noexcept;
   /// heading_error_ += (wz - psi_dot) dt, held within +-heading_error_max_rad.
-  void integrate_heading(const Sensors& sensors, const Commands& raw, float dt_s) noexcept;
+  /// Returns this period's heading rate (HeadingRate), which the reference gait reads too.
+  float integrate_heading(const Sensors& sensors, const Commands& raw, float dt_s) noexcept;
   /// position_error_ += (shaped command - odometry) dt in the commanded path's frame.
   /// s, c: sin and cos of heading_error_ (small_sin_cos).
   void integrate_position(const Commands& raw, float dt_s, float s, float c) noexcept;
@@ -146,7 +147,6 @@ class PolicyCore {
   float heading_error_ = 0.0f;  // psi_ref - psi (heading hold), rad
   float held_wz_ = 0.0f;        // yaw-rate command after the heading hold
   HeadingRate heading_rate_;    // the IMU's heading rate, for the hold and the reference gait
-  float heading_rate_rad_s_ = 0.0f;  // this period's reading of it
   Vec2f position_error_{0.0f, 0.0f};  // commanded - odometry displacement (position hold), m
   Vec2f held_v_{0.0f, 0.0f};          // velocity correction of the position hold, m/s
   JointVec q_des_{};
