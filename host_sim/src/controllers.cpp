@@ -217,6 +217,20 @@ float option_in_range(const std::optional<float>& v, float fallback, float lo, f
   return *v;
 }
 
+}  // namespace
+
+void apply_odometry_options(std::optional<float> load_floor_n, bool load_loops, fw::ReferenceGains& gains) {
+  gains.odometry_load_floor_n = option_in_range(load_floor_n, gains.odometry_load_floor_n, 0.0f, 200.0f,
+                                                "--odometry-load-floor must be in 0 .. 200 N");
+  if (load_loops) {
+    if (!(gains.odometry_load_floor_n > 0.0f))
+      throw std::invalid_argument("--odometry-load-loops needs a load floor above 0 (--odometry-load-floor)");
+    gains.odometry_load_hold_only = false;
+  }
+}
+
+namespace {
+
 /// The firmware's PolicyConfig with --command-accel and the contact schedule applied (throws
 /// on a bad value or a schedule the policy was not trained on).
 fw::PolicyConfig policy_config(const char* controller, const ControllerOptions& o) {
@@ -228,14 +242,9 @@ fw::PolicyConfig policy_config(const char* controller, const ControllerOptions& 
                                    "--heading-gain must be in 0 .. 10 (rad/s)/rad");
   c.position_gain = option_in_range(o.position_gain, c.position_gain, 0.0f, 10.0f,
                                     "--position-gain must be in 0 .. 10 (m/s)/m");
-  c.reference.odometry_load_floor_n =
-      option_in_range(o.odometry_load_floor_n, c.reference.odometry_load_floor_n, 0.0f, 200.0f,
-                      "--odometry-load-floor must be in 0 .. 200 N");
-  if (o.odometry_load_loops) {
-    if (!(c.reference.odometry_load_floor_n > 0.0f))
-      throw std::invalid_argument("--odometry-load-loops needs a load floor above 0 (--odometry-load-floor)");
-    c.reference.odometry_load_hold_only = false;
-  }
+  c.position_v_max_along_mps = option_in_range(o.position_v_max_along_mps, c.position_v_max_along_mps, 0.0f, 1.0f,
+                                               "--position-along-max must be in 0 .. 1 m/s");
+  apply_odometry_options(o.odometry_load_floor_n, o.odometry_load_loops, c.reference);
   return c;
 }
 

@@ -136,6 +136,7 @@ TEST(PolicyCore, PositionHoldAddsTheIntegratedVelocityErrorToTheCommand) {
   cfg.position_gain = 1.0f;
   cfg.position_error_max_m = 0.5f;
   cfg.position_v_max_mps = 0.3f;
+  cfg.position_v_max_along_mps = 0.3f;  // as across (PositionHoldBoundsTheCorrectionAlongThePath)
   PolicyCore core(kGo1, cfg);
   float obs[kPolicyObsSize];
   Commands c;
@@ -184,6 +185,36 @@ TEST(PolicyCore, PositionHoldAddsTheIntegratedVelocityErrorToTheCommand) {
   core.reset();
   EXPECT_EQ(core.position_error_m().x, 0.0f);
   EXPECT_EQ(core.held_velocity_correction().x, 0.0f);
+}
+
+TEST(PolicyCore, PositionHoldBoundsTheCorrectionAlongThePath) {
+  // The same standing base told to go forward and sideways in both directions: across the
+  // path the correction reaches position_v_max_mps, along it position_v_max_along_mps.
+  PolicyConfig cfg;
+  cfg.command_accel_mps2 = 0.0f;
+  cfg.heading_gain = 0.0f;
+  cfg.position_gain = 1.0f;
+  cfg.position_error_max_m = 0.5f;
+  cfg.position_v_max_mps = 0.3f;
+  cfg.position_v_max_along_mps = 0.15f;
+  for (const float sign : {1.0f, -1.0f}) {
+    PolicyCore core(kGo1, cfg);
+    float obs[kPolicyObsSize];
+    Commands c;
+    c.vx_mps = sign * 0.5f;
+    c.vy_mps = sign * 0.5f;
+    for (int k = 1; k <= 60; ++k) {
+      core.prepare(standing(), c, obs);
+      const float before = std::min(0.5f, 0.5f * Rates::kPolicyDt * static_cast<float>(k - 1));
+      EXPECT_NEAR(core.held_velocity_correction().x, sign * std::min(0.15f, before), 1e-4f) << k;
+      EXPECT_NEAR(core.held_velocity_correction().y, sign * std::min(0.3f, before), 1e-4f) << k;
+    }
+    EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel], sign * 0.65f, 1e-4f);
+    EXPECT_NEAR(obs[PolicyObsLayout::kCommandVel + 1], sign * 0.8f, 1e-4f);
+    // The error itself is not bounded by the correction's limit: it keeps integrating to
+    // position_error_max_m.
+    EXPECT_FLOAT_EQ(core.position_error_m().x, sign * 0.5f);
+  }
 }
 
 TEST(PolicyCore, HeadingHoldReadsTheYawRateAboutTheWorldVertical) {

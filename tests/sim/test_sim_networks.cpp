@@ -287,6 +287,9 @@ TEST(SimNetworks, OdometryLoadFloorAndPositionHoldReachTheFirmware) {
   bad.position_gain = -1.0f;
   EXPECT_THROW(make_controller("policy", bad), std::invalid_argument);
   bad.position_gain = std::nullopt;
+  bad.position_v_max_along_mps = 2.0f;
+  EXPECT_THROW(make_controller("policy", bad), std::invalid_argument);
+  bad.position_v_max_along_mps = std::nullopt;
   bad.odometry_load_floor_n = 500.0f;
   EXPECT_THROW(make_controller("policy", bad), std::invalid_argument);
   bad.odometry_load_floor_n = 0.0f;
@@ -296,6 +299,36 @@ TEST(SimNetworks, OdometryLoadFloorAndPositionHoldReachTheFirmware) {
     ADD_FAILURE() << "expected an error";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("--odometry-load-loops"), std::string::npos) << e.what();
+  }
+}
+
+// On ice the leg odometry reads the sliding feet as speed (1.0 m/s on mu 0.1: about 15 %
+// fast), so a position hold free along the path slows the robot by as much; bounded there to
+// 0.15 m/s (the default) it keeps 90 % of the commanded world progress. Trot 1.0 m/s 3 Hz,
+// mu 0.1 multiply, motor strength 0.9 - 1.1, 20 s, seeds 1 - 3: measured 92.3 / 92.9 / 94.4 %
+// against 86.4 / 87.8 / 89.2 % with the bound at 0.3 m/s (above the hold's reach: as before it).
+TEST(SimNetworks, PositionHoldBoundAlongThePathKeepsTheProgressOnIce) {
+  if (!has_network_controllers()) GTEST_SKIP() << "no generated networks in this build";
+  auto progress = [](int seed, std::optional<float> along_max) {
+    RunConfig c = trot_episode("policy", 20.0);
+    c.commands.vx_mps = 1.0f;
+    c.commands.freq_hz = 3.0f;
+    c.world.mu = 0.1f;
+    c.world.combine = CombineMode::Multiply;
+    c.world.seed = static_cast<std::uint64_t>(seed);
+    c.world.randomisation.motor_strength_min = 0.9f;
+    c.world.randomisation.motor_strength_max = 1.1f;
+    c.controller_options.position_v_max_along_mps = along_max;
+    const RunResult r = run_episode(c);
+    EXPECT_EQ(r.summary.falls, 0) << seed;
+    return r.summary.progress_pct;
+  };
+  for (int seed = 1; seed <= 3; ++seed) {
+    const double bounded = progress(seed, std::nullopt);
+    const double free_along = progress(seed, 0.3f);
+    EXPECT_GE(bounded, 90.0) << seed;
+    EXPECT_LE(bounded, 110.0) << seed;
+    EXPECT_GT(bounded - free_along, 3.0) << seed << ": " << bounded << " against " << free_along;
   }
 }
 

@@ -125,7 +125,8 @@ void PolicyCore::prepare(const Sensors& sensors, const Commands& raw,
     const float vmax = config_.position_v_max_mps;
     // The correction in the path frame, turned into the body's (by heading_error_).
     small_sin_cos(heading_error_, s, c);
-    const float dx = config_.position_gain * position_error_.x;
+    const float dx = clampf(config_.position_gain * position_error_.x, -config_.position_v_max_along_mps,
+                            config_.position_v_max_along_mps);
     const float dy = config_.position_gain * position_error_.y;
     held_v_ = Vec2f{clampf(c * dx - s * dy, -vmax, vmax), clampf(s * dx + c * dy, -vmax, vmax)};
   }

@@ -12,6 +12,7 @@
 #include "quadfx/fw/foothold.hpp"
 #include "quadfx/fw/policy_controller.hpp"
 #include "quadfx/sim/closed_loop.hpp"
+#include "quadfx/sim/controllers.hpp"
 #include "quadfx/train/reward_terms.hpp"
 #include "locomotion_instance.hpp"
 
@@ -55,8 +56,9 @@ LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
   fw::PolicyConfig pc;  // the firmware's defaults (gains, scale, clip, reference rate)
   pc.reference.contact_mode = config_.contact;
   pc.heading_gain = config_.heading_gain;
-  if (config_.odometry_load_floor_n >= 0.0f) pc.reference.odometry_load_floor_n = config_.odometry_load_floor_n;
-  if (config_.odometry_load_loops) pc.reference.odometry_load_hold_only = false;
+  sim::apply_odometry_options(config_.odometry_load_floor_n >= 0.0f ? std::optional<float>(config_.odometry_load_floor_n)
+                                                                    : std::nullopt,
+                              config_.odometry_load_loops, pc.reference);
   if (config_.position_gain >= 0.0f) pc.position_gain = config_.position_gain;
   std::uniform_real_distribution<float> mass(config_.ranges.added_mass_min_kg,
                                              config_.ranges.added_mass_max_kg);

@@ -4,11 +4,14 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "quadfx/codegen/spec.hpp"
 #include "quadfx/fw/observation.hpp"
 #include "quadfx/fw/reference_controller.hpp"
+#include "quadfx/sim/controllers.hpp"
 #include "trainer_common.hpp"
 
 namespace quadfx::train {
@@ -140,10 +143,13 @@ int run_policy(const PolicyOptions& o) {
                 {"odometry_load_loops", o.odometry_load_loops}, {"position_gain", o.position_gain},
                 {"yaw_sigma", o.yaw_sigma}, {"vel_sigma", o.vel_sigma}, {"entropy_coef", ppo.entropy_coef}, {"mirror_weight", o.mirror_weight},
                 {"reward_weights", o.reward_weights}};
-    const float load_floor = o.odometry_load_floor_n >= 0.0f ? o.odometry_load_floor_n
-                                                             : fw::ReferenceGains{}.odometry_load_floor_n;
-    if (o.odometry_load_loops && !(load_floor > 0.0f)) {
-      std::fprintf(stderr, "quadfx-train policy: --odometry-load-loops needs a load floor above 0 (--odometry-load-floor)\n");
+    try {  // refused before anything is written (the envs apply the same check)
+      fw::ReferenceGains gains;
+      sim::apply_odometry_options(o.odometry_load_floor_n >= 0.0f ? std::optional<float>(o.odometry_load_floor_n)
+                                                                  : std::nullopt,
+                                  o.odometry_load_loops, gains);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "quadfx-train policy: %s\n", e.what());
       return 2;
     }
     if (o.resume && fs::exists(ckpt)) {

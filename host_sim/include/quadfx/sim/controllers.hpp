@@ -17,6 +17,10 @@
 #include "quadfx/fw/robot.hpp"
 #include "quadfx/fw/types.hpp"
 
+namespace quadfx::fw {
+struct ReferenceGains;
+}  // namespace quadfx::fw
+
 namespace quadfx::sim {
 
 /// Everything a factory may need; controllers ignore what they do not use.
@@ -35,6 +39,7 @@ struct ControllerOptions {
                                                // too, not only the position hold's odometry
   std::optional<float> position_gain;          // --position-gain: learned controllers' position
                                                // hold, 1/s (0: off; unset: fw::PolicyConfig's)
+  std::optional<float> position_v_max_along_mps;  // --position-along-max: the hold's authority along the path, m/s
   std::optional<float> heading_gain;           // --heading-gain: learned controllers' heading hold
                                                // (0: off; unset: fw::PolicyConfig's)
   std::string weights_dir;                   // where --float finds the safetensors and specs
@@ -42,6 +47,11 @@ struct ControllerOptions {
   std::optional<fw::ContactMode> contact;    // --contact: desired contact schedule (unset:
                                              // the policy's trained one; tanh for reference)
 };
+
+/// The leg odometry's options on `gains`, the one check the simulator's and the trainer's share:
+/// the load floor (--odometry-load-floor, unset: the firmware's) must be in 0 .. 200 N, and
+/// --odometry-load-loops needs one above 0. Throws std::invalid_argument naming the option.
+void apply_odometry_options(std::optional<float> load_floor_n, bool load_loops, fw::ReferenceGains& gains);
 
 class SimController {
  public:

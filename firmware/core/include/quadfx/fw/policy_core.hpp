@@ -65,15 +65,20 @@ struct PolicyConfig {
   /// the reference gait see is the shaped one plus position_gain * e, e the shaped command
   /// integrated against the leg odometry every control period (in the yaw-aligned frame,
   /// turned with the heading), held within +-position_error_max_m per axis; the correction is
-  /// updated once per policy step and clipped to +-position_v_max_mps per axis. It closes on
+  /// updated once per policy step and clipped to +-position_v_max_mps per axis, and its
+  /// component along the commanded path first to +-position_v_max_along_mps. It closes on
   /// the odometry, so it needs one that sees where the feet carry load
   /// (ReferenceGains::odometry_load_floor_n, on the hold's odometry alone); where the feet
-  /// slide the odometry does not see the body's motion (on mu 0.1 it reads 15 - 20 % fast and
-  /// the hold slows the robot by as much). On at 0.5 /s, as the last stage of
-  /// host_sim/train/regenerate-weights.sh trains the shipped policy. 0: off.
+  /// slide the odometry does not see the body's motion (on mu 0.1 it reads 15 - 20 % fast):
+  /// along the path the bound keeps the hold from slowing the robot by as much (world progress
+  /// on mu 0.1 82 - 92 % unbounded, 90 - 102 % at 0.15 m/s) while it still takes out the
+  /// policy's own speed error of up to 10 - 15 % on grippy floors (docs/decisions/position-hold.md).
+  /// On at 0.5 /s, as the last stage of host_sim/train/regenerate-weights.sh trains the shipped
+  /// policy. 0: off.
   float position_gain = 0.5f;           // (m/s) per m
   float position_error_max_m = 0.5f;
   float position_v_max_mps = 0.3f;
+  float position_v_max_along_mps = 0.15f;  // along the path, before the turn into the body frame
 };
 
 class PolicyCore {
