@@ -39,7 +39,8 @@ struct ControllerOptions {
                                                // too, not only the position hold's odometry
   std::optional<float> position_gain;          // --position-gain: learned controllers' position
                                                // hold, 1/s (0: off; unset: fw::PolicyConfig's)
-  std::optional<float> position_v_max_along_mps;  // --position-along-max: the hold's authority along the path, m/s
+  std::optional<float> position_v_max_along_mps;  // --position-along-max: the hold's reach along
+                                                  // the path, m/s (unset: fw::PolicyConfig's)
   std::optional<float> heading_gain;           // --heading-gain: learned controllers' heading hold
                                                // (0: off; unset: fw::PolicyConfig's)
   std::string weights_dir;                   // where --float finds the safetensors and specs

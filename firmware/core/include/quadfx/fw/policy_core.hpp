@@ -70,9 +70,10 @@ struct PolicyConfig {
   /// the odometry, so it needs one that sees where the feet carry load
   /// (ReferenceGains::odometry_load_floor_n, on the hold's odometry alone); where the feet
   /// slide the odometry does not see the body's motion (on mu 0.1 it reads 15 - 20 % fast):
-  /// along the path the bound keeps the hold from slowing the robot by as much (world progress
-  /// on mu 0.1 82 - 92 % unbounded, 90 - 102 % at 0.15 m/s) while it still takes out the
-  /// policy's own speed error of up to 10 - 15 % on grippy floors (docs/decisions/position-hold.md).
+  /// along the path the bound keeps the hold from slowing the robot by as much (trot 1.0 -
+  /// 2.0 m/s on mu 0.1: 82 - 92 % of the commanded progress unbounded, 92 - 97 % at 0.15 m/s)
+  /// while it still takes out most of the policy's own speed error on grippy floors
+  /// (docs/decisions/position-hold.md).
   /// On at 0.5 /s, as the last stage of host_sim/train/regenerate-weights.sh trains the shipped
   /// policy. 0: off.
   float position_gain = 0.5f;           // (m/s) per m
