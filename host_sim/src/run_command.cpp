@@ -43,7 +43,9 @@ void add_common(CLI::App& app, CommonOptions& o) {
                      std::to_string(quadfx::fw::PolicyConfig{}.position_gain).substr(0, 4) + ")");
   app.add_option("--position-along-max", c.controller_options.position_v_max_along_mps,
                  "learned controllers: the position hold's correction along the commanded path, at most this, m/s "
-                 "(across it: 0.3; default: the firmware's, " +
+                 "(across it: " +
+                     std::to_string(quadfx::fw::PolicyConfig{}.position_v_max_mps).substr(0, 4) +
+                     "; default: the firmware's, " +
                      std::to_string(quadfx::fw::PolicyConfig{}.position_v_max_along_mps).substr(0, 4) + ")");
   app.add_option("--odometry-load-floor", c.controller_options.odometry_load_floor_n,
                  "learned controllers: load floor of the leg odometry, N: a stance foot counts with its normal force "
