@@ -22,6 +22,8 @@ expect "--reward-weight 'foo=1': unknown term 'foo'" policy --reward-weight foo=
 expect "--resume: no .*checkpoint.pt to continue" policy --resume --out "$work/a"
 expect "--learner-threads 2 needs a multiple of it as this process's shards" policy --learner-threads 2 --out "$work/a"
 expect "--learner-threads 2 needs a multiple of it as this process's shards" policy --learner-threads 2 --shards 3 --envs 255 --out "$work/a"
+expect "--com-min: Value -0.2 not in range" policy --com-min -0.2 --out "$work/a"
+expect "--odometry-load-loops needs a load floor above 0" policy --odometry-load-loops --odometry-load-floor 0 --iterations 1 --envs 1 --out "$work/a"
 expect "--vx: 'inf' is not a finite number" eval --vx inf
 expect "--init-from: File does not exist" policy --init-from "$work/none.safetensors" --out "$work/a"
 expect "policy checkpoint .* not found" estimator --policy "$work/none.pt" --out "$work/e"

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
+#include <utility>
 
 #include "quadfx/fw/observation.hpp"
 #include "quadfx/fw/policy_core.hpp"
@@ -320,6 +322,32 @@ TEST(LocomotionEnv, VxMinWidensTheBackwardBand) {
 }
 
 // The swing-height term: the reference gait (zero residual) lifts its swing feet along the
+
+// --com-min: the lowest CoM offset of every level's band, so that the targets' -0.10 m is inside
+// the band rather than at its edge. Unset, the level's band (-0.10 m from level 3).
+TEST(LocomotionEnv, ComMinWidensTheCoMBand) {
+  auto range = [](std::optional<float> com_min) {
+    qt::LocomotionEnvConfig c = small(256, 17);
+    c.start_level = 4;
+    c.ranges.com_min_m = com_min;
+    qt::LocomotionEnv env(c);
+    Rollout r(env);
+    env.reset_all(r.obs.data(), r.cobs.data());
+    float lo = 1.0f, hi = -1.0f;
+    for (int i = 0; i < env.num_envs(); ++i) {
+      lo = std::min(lo, env.commands(i).com_height_offset_m);
+      hi = std::max(hi, env.commands(i).com_height_offset_m);
+    }
+    return std::pair<float, float>(lo, hi);
+  };
+  const auto level = range(std::nullopt);
+  const auto wide = range(-0.13f);
+  EXPECT_GE(level.first, -0.10f);
+  EXPECT_LT(level.first, -0.09f);
+  EXPECT_LT(wide.first, -0.115f);  // 256 uniform draws over 0.16 m: the lowest within 2 cm of -0.13
+  EXPECT_GE(wide.first, -0.13f);
+  EXPECT_LE(wide.second, 0.03f);   // the top of the band is unchanged
+}
 // commanded apex, so it costs a small fraction of what feet that stayed down through their
 // swings would (sum_f (1 - C_f) z_target^2, the same schedule); a higher commanded apex that
 // the feet do not follow exactly costs more than that small share, never nothing.

@@ -56,8 +56,7 @@ LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
   fw::PolicyConfig pc;  // the firmware's defaults (gains, scale, clip, reference rate)
   pc.reference.contact_mode = config_.contact;
   pc.heading_gain = config_.heading_gain;
-  sim::apply_odometry_options(config_.odometry_load_floor_n >= 0.0f ? std::optional<float>(config_.odometry_load_floor_n)
-                                                                    : std::nullopt,
+  sim::apply_odometry_options(config_.odometry_load_floor_n,
                               config_.odometry_load_loops, pc.reference);
   if (config_.position_gain >= 0.0f) pc.position_gain = config_.position_gain;
   std::uniform_real_distribution<float> mass(config_.ranges.added_mass_min_kg,
@@ -146,7 +145,7 @@ void LocomotionEnv::sample_commands(Instance& e) {
   const float f_min = trot ? L.freq_min : std::min(std::max(L.freq_min, R.other_gait_freq_min), L.freq_max);
   c.freq_hz = U(f_min, L.freq_max);
   c.duty = 0.5f;
-  const float com_lo = std::max(R.com_offset_min_m, L.com_offset_min_m);
+  const float com_lo = R.com_min_m ? *R.com_min_m : std::max(R.com_offset_min_m, L.com_offset_min_m);
   if (R.com_cue_prob > 0.0f && U(0.0f, 1.0f) < R.com_cue_prob) {
     const float h = com_cue_offset(sim::combine_mu(e.floor_mode, e.floor_mu)) +
                     U(-R.com_cue_noise_m, R.com_cue_noise_m);

@@ -193,6 +193,9 @@ int main(int argc, char** argv) {
   pol->add_option("--com-cue", po.com_cue,
                   "probability that a command's CoM offset is the one for the env's friction (0: independent)")
       ->check(range(0.0, 1.0))->capture_default_str();
+  pol->add_option("--com-min", po.com_min,
+                  "lowest CoM height offset commanded at every level, m (default: the level's, -0.10 from level 3)")
+      ->check(range(-0.15, 0.0));
   pol->add_option("--vx-min", po.vx_min,
                   "lowest forward speed commanded at every level, every gait, m/s (default: the level's, -1.0 from level 4)")
       ->check(range(-2.0, 0.0));

@@ -133,25 +133,24 @@ int run_policy(const PolicyOptions& o) {
                    ckpt.string().c_str());
       return 2;
     }
+    try {  // refused before anything is written (the envs apply the same check)
+      fw::ReferenceGains gains;
+      sim::apply_odometry_options(o.odometry_load_floor_n, o.odometry_load_loops, gains);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "quadfx-train policy: %s\n", e.what());
+      return 2;
+    }
     fs::create_directories(out);
     json cfg = {{"hidden", join(hidden)}, {"contact", o.contact}, {"seed", o.seed}, {"envs", o.envs},
                 {"steps_per_env", ppo.steps_per_env}, {"init_std", ppo.init_std}, {"episode_s", o.episode_s},
                 {"tracking_scale", o.tracking_scale}, {"stance_vel_sigma", o.stance_vel_sigma},
                 {"stance_airborne_weight", o.stance_airborne_weight}, {"fall_penalty", o.fall_penalty},
                 {"velocity_target", o.velocity_target}, {"heading_gain", o.heading_gain},
-                {"odometry_load_floor_n", o.odometry_load_floor_n},
+                {"odometry_load_floor_n", o.odometry_load_floor_n ? json(*o.odometry_load_floor_n) : json(nullptr)},
+                {"com_min", o.com_min ? json(*o.com_min) : json(nullptr)},
                 {"odometry_load_loops", o.odometry_load_loops}, {"position_gain", o.position_gain},
                 {"yaw_sigma", o.yaw_sigma}, {"vel_sigma", o.vel_sigma}, {"entropy_coef", ppo.entropy_coef}, {"mirror_weight", o.mirror_weight},
                 {"reward_weights", o.reward_weights}};
-    try {  // refused before anything is written (the envs apply the same check)
-      fw::ReferenceGains gains;
-      sim::apply_odometry_options(o.odometry_load_floor_n >= 0.0f ? std::optional<float>(o.odometry_load_floor_n)
-                                                                  : std::nullopt,
-                                  o.odometry_load_loops, gains);
-    } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "quadfx-train policy: %s\n", e.what());
-      return 2;
-    }
     if (o.resume && fs::exists(ckpt)) {
       const json old = read_train_config(out);
       if (!old.empty() && (old.value("hidden", "") != cfg["hidden"] || old.value("contact", "") != o.contact)) {

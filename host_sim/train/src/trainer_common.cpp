@@ -182,6 +182,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.curriculum = !o.hold_level;
   c.trot_prob_override = o.trot_share;
   c.ranges.com_cue_prob = o.com_cue;
+  c.ranges.com_min_m = o.com_min;
   if (o.vx_min <= 10.0f) c.ranges.vx_min = o.vx_min;
   if (o.other_gait_vx_min > -10.0f) c.ranges.other_gait_vx_min = o.other_gait_vx_min;
   if (o.other_gait_vx_max >= 0.0f) c.ranges.other_gait_vx_max = o.other_gait_vx_max;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,7 @@ struct PolicyOptions {
   float trot_share = -1.0f;      // probability of trot at every level (< 0: the level's own)
   bool hold_level = false;       // no promotion or demotion: stay at the start level
   float com_cue = 0.0f;          // probability of the friction-matched CoM command (README)
+  std::optional<float> com_min;  // lowest CoM offset commanded at every level (unset: the level's)
   float vx_min = 100.0f;              // > 10: the levels' own
   float other_gait_vx_min = -100.0f;  // < -10: CommandRanges' default
   float other_gait_vx_max = -1.0f;    // < 0: CommandRanges' defaults
@@ -54,7 +56,7 @@ struct PolicyOptions {
   float straight_share = 0.0f;   // share of commands with no lateral speed and no yaw rate
   float heading_gain = 0.0f;     // the controller's heading hold in the loop (PolicyConfig::heading_gain)
   float position_gain = 0.0f;    // the position hold in the loop (PolicyConfig::position_gain; 0: off)
-  float odometry_load_floor_n = -1.0f;  // the odometry's load floor (ReferenceGains::odometry_load_floor_n; < 0: the firmware's)
+  std::optional<float> odometry_load_floor_n;  // the odometry's load floor (ReferenceGains::odometry_load_floor_n; unset: the firmware's)
   bool odometry_load_loops = false;     // the floor weighs the loops too (ReferenceGains::odometry_load_hold_only false)
   float vel_sigma = 0.25f;       // (m/s)^2 of the planar-velocity tracking kernel (RewardConfig::sigma_vel)
   float yaw_sigma = 0.05f;       // (rad/s)^2 of the yaw-rate tracking kernel (RewardConfig::sigma_yaw)

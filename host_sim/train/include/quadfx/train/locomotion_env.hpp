@@ -23,6 +23,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -64,6 +65,9 @@ const std::vector<CommandLevel>& command_curriculum();
 /// Command-independent ranges (fitted to the Go1-class robot, README explains them).
 struct CommandRanges {
   float com_offset_min_m = -0.10f, com_offset_max_m = 0.03f;
+  // Lowest CoM offset commanded at every level, in place of the level's band (unset: the
+  // level's, at most com_offset_min_m). The targets' -0.10 m is the edge of the default band.
+  std::optional<float> com_min_m;
   float swing_min_m = 0.04f, swing_max_m = 0.12f;
   float mu_eff_max = 1.25f;
   float low_mu_prob = 0.5f, low_mu_max = 0.5f;  // `multiply` floors drawn from [mu_min, low_mu_max]
@@ -128,9 +132,9 @@ struct LocomotionEnvConfig {
   /// reward is against that command (legged_gym's heading command); 0: the caller's yaw rate,
   /// passed through and rewarded. The estimator's rollouts run the firmware's default.
   float heading_gain = 0.0f;
-  /// The odometry's load floor in the loop (ReferenceGains::odometry_load_floor_n, N; < 0:
+  /// The odometry's load floor in the loop (ReferenceGains::odometry_load_floor_n, N; unset:
   /// the firmware's default, what the board runs: 20 N on the position hold's odometry).
-  float odometry_load_floor_n = -1.0f;
+  std::optional<float> odometry_load_floor_n;
   /// The floor weighs the reference gait's loops and the estimator input too, not only the
   /// position hold's odometry (ReferenceGains::odometry_load_hold_only false; default: the
   /// firmware's, the hold's alone).
