@@ -321,6 +321,42 @@ TEST(LocomotionEnv, VxMinWidensTheBackwardBand) {
   EXPECT_GE(other_wide, -0.3f);  // pronk, pace, bound: their own floor
 }
 
+// --position-along-max reaches the board's loop in the env: with the position hold on and no
+// reach along the path the forward command the policy sees is the shaped command, as without the
+// hold; with the reach the hold corrects it (zero actions: the reference gait, mu 1.0, 1.0 m/s).
+TEST(LocomotionEnv, PositionHoldReachAlongThePathReachesTheLoop) {
+  auto seen_vx = [](float gain, std::optional<float> along) {
+    qt::LocomotionEnvConfig c = small(1, 21);
+    c.stagger_episodes = false;
+    c.position_gain = gain;
+    c.position_v_max_along_mps = along;
+    qt::LocomotionEnv env(c);
+    fw::Commands cmd;
+    cmd.vx_mps = 1.0f;
+    env.set_fixed_commands(0, cmd);
+    env.set_floor(0, sim::CombineMode::Multiply, 1.0f);
+    Rollout r(env);
+    env.reset_all(r.obs.data(), r.cobs.data());
+    std::vector<float> vx;
+    for (int t = 0; t < 150; ++t) {
+      env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
+      vx.push_back(r.obs[6]);  // commanded vx as the policy sees it (observation.hpp)
+    }
+    return vx;
+  };
+  const std::vector<float> off = seen_vx(0.0f, std::nullopt);
+  const std::vector<float> none = seen_vx(0.5f, 0.0f);
+  const std::vector<float> reach = seen_vx(0.5f, 0.3f);
+  float d_none = 0.0f, d_reach = 0.0f;
+  for (size_t t = 0; t < off.size(); ++t) {
+    d_none = std::max(d_none, std::fabs(none[t] - off[t]));
+    d_reach = std::max(d_reach, std::fabs(reach[t] - off[t]));
+  }
+  EXPECT_LT(d_none, 0.01f);
+  EXPECT_GT(d_reach, 0.01f);
+  EXPECT_LE(d_reach, 0.3f + 1e-5f);
+}
+
 // The swing-height term: the reference gait (zero residual) lifts its swing feet along the
 
 // --com-min: the lowest CoM offset of every level's band, so that the targets' -0.10 m is inside

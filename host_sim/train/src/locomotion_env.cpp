@@ -59,6 +59,7 @@ LocomotionEnv::LocomotionEnv(const LocomotionEnvConfig& config)
   sim::apply_odometry_options(config_.odometry_load_floor_n,
                               config_.odometry_load_loops, pc.reference);
   if (config_.position_gain >= 0.0f) pc.position_gain = config_.position_gain;
+  if (config_.position_v_max_along_mps) pc.position_v_max_along_mps = *config_.position_v_max_along_mps;
   std::uniform_real_distribution<float> mass(config_.ranges.added_mass_min_kg,
                                              config_.ranges.added_mass_max_kg);
   envs_.reserve(static_cast<size_t>(config_.num_envs));

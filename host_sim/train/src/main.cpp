@@ -215,6 +215,12 @@ int main(int argc, char** argv) {
                   "heading hold in the loop, (rad/s) per rad: the yaw-rate command the policy sees and is "
                   "rewarded against comes from the heading error (0: the caller's yaw rate)")
       ->check(range(0.0, 5.0))->capture_default_str();
+  pol->add_option("--position-along-max", po.position_along_max,
+                  "the position hold's reach along the commanded path, m/s (default: the board's, " +
+                      std::to_string(quadfx::fw::PolicyConfig{}.position_v_max_along_mps).substr(0, 4) +
+                      "; up to the across-path limit, " +
+                      std::to_string(quadfx::fw::PolicyConfig{}.position_v_max_mps).substr(0, 4) + ")")
+      ->check(range(0.0, static_cast<double>(quadfx::fw::PolicyConfig{}.position_v_max_mps)));
   pol->add_option("--position-gain", po.position_gain,
                   "position hold in the loop, (m/s) per m: the velocity command the policy sees and is rewarded "
                   "against adds this times the command integrated against the leg odometry (0: off; the board's is "

@@ -149,6 +149,7 @@ int run_policy(const PolicyOptions& o) {
                 {"odometry_load_floor_n", o.odometry_load_floor_n ? json(*o.odometry_load_floor_n) : json(nullptr)},
                 {"com_min", o.com_min ? json(*o.com_min) : json(nullptr)},
                 {"odometry_load_loops", o.odometry_load_loops}, {"position_gain", o.position_gain},
+                {"position_along_max", o.position_along_max ? json(*o.position_along_max) : json(nullptr)},
                 {"yaw_sigma", o.yaw_sigma}, {"vel_sigma", o.vel_sigma}, {"entropy_coef", ppo.entropy_coef}, {"mirror_weight", o.mirror_weight},
                 {"reward_weights", o.reward_weights}};
     if (o.resume && fs::exists(ckpt)) {

@@ -194,6 +194,7 @@ LocomotionEnvConfig env_config(const PolicyOptions& o) {
   c.odometry_load_floor_n = o.odometry_load_floor_n;
   c.odometry_load_loops = o.odometry_load_loops;
   c.position_gain = o.position_gain;
+  c.position_v_max_along_mps = o.position_along_max;
   c.reward.sigma_yaw = o.yaw_sigma;
   c.reward.sigma_vel = o.vel_sigma;
   c.anchor_gaits = 0;

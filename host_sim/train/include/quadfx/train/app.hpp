@@ -56,6 +56,7 @@ struct PolicyOptions {
   float straight_share = 0.0f;   // share of commands with no lateral speed and no yaw rate
   float heading_gain = 0.0f;     // the controller's heading hold in the loop (PolicyConfig::heading_gain)
   float position_gain = 0.0f;    // the position hold in the loop (PolicyConfig::position_gain; 0: off)
+  std::optional<float> position_along_max;  // its reach along the path (PolicyConfig::position_v_max_along_mps; unset: the firmware's)
   std::optional<float> odometry_load_floor_n;  // the odometry's load floor (ReferenceGains::odometry_load_floor_n; unset: the firmware's)
   bool odometry_load_loops = false;     // the floor weighs the loops too (ReferenceGains::odometry_load_hold_only false)
   float vel_sigma = 0.25f;       // (m/s)^2 of the planar-velocity tracking kernel (RewardConfig::sigma_vel)

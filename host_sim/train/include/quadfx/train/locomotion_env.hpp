@@ -142,6 +142,9 @@ struct LocomotionEnvConfig {
   /// The position hold in the loop (PolicyConfig::position_gain, 1/s; < 0: the firmware's).
   /// The planar-velocity reward is against the command with its correction, what the policy sees.
   float position_gain = -1.0f;
+  /// The hold's reach along the commanded path (PolicyConfig::position_v_max_along_mps, m/s;
+  /// unset: the firmware's).
+  std::optional<float> position_v_max_along_mps;
   /// The planar-velocity reward's target: true, the command as PolicyCore shaped it
   /// (PolicyConfig::command_accel_mps2), which the policy, the reference gait and the estimator
   /// see; false, the caller's command. Against the caller's, the 0.5 m/s^2 ramp after each
