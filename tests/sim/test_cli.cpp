@@ -120,6 +120,7 @@ TEST(Cli, RefusesValuesThatWouldBeTakenSilently) {
     EXPECT_NE(o.out.find(message), std::string::npos) << args << " printed: " << o.out;
   }
   EXPECT_EQ(run("run --controller stand --seconds 1 --com-height -0.12 --switch 0.5:0.2").exit_code, 0);
+  EXPECT_EQ(run("run --controller stand --seconds 1 --com-height 0.05").exit_code, 0);  // both ends of the help's range
 }
 
 // A run that ends before the evaluation window opens (here: 1 s against the default 2 s skip)

@@ -31,8 +31,9 @@ namespace quadfx::sim {
 /// The shared options that are not plain RunConfig fields: kept as parsed, turned into the
 /// config by finish_run_options.
 /// CoM height offsets the body reaches (m against the 0.30 m stance); --com-height outside is
-/// refused. The learned controllers were trained on -0.10 .. +0.03 m.
-inline constexpr double kReachableComOffsetMin = -0.12, kReachableComOffsetMax = 0.05;
+/// refused. The learned controllers were trained on -0.10 .. +0.03 m. Floats, as the option
+/// is: both ends are accepted.
+inline constexpr float kReachableComOffsetMin = -0.12f, kReachableComOffsetMax = 0.05f;
 
 struct RunCliOptions {
   std::string gait = "trot";            // --gait
