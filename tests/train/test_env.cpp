@@ -34,6 +34,16 @@ qt::LocomotionEnvConfig small(int n, std::uint64_t seed = 3) {
   return c;
 }
 
+// The commands every env of `c` draws at reset.
+std::vector<fw::Commands> commands_at_reset(const qt::LocomotionEnvConfig& c) {
+  qt::LocomotionEnv env(c);
+  Rollout r(env);
+  env.reset_all(r.obs.data(), r.cobs.data());
+  std::vector<fw::Commands> cmds;
+  for (int i = 0; i < env.num_envs(); ++i) cmds.push_back(env.commands(i));
+  return cmds;
+}
+
 // Every env of `c` (episodes not staggered) on a mu 1.0 `multiply` floor under `cmd`, zero
 // actions for `steps` policy steps from a reset: the logged value `key` over those steps
 // (-1 if the log has no such item).
@@ -271,13 +281,9 @@ TEST(LocomotionEnv, StraightShareDrawsStraightLineCommands) {
     qt::LocomotionEnvConfig c = small(64, 11);
     c.start_level = 4;
     c.ranges.straight_prob = prob;
-    qt::LocomotionEnv env(c);
-    Rollout r(env);
-    env.reset_all(r.obs.data(), r.cobs.data());
     int straight = 0;
     *moving = 0;
-    for (int i = 0; i < env.num_envs(); ++i) {
-      const fw::Commands& cmd = env.commands(i);
+    for (const fw::Commands& cmd : commands_at_reset(c)) {
       if (cmd.vy_mps == 0.0f && cmd.wz_rad_s == 0.0f) ++straight;
       if (cmd.vx_mps != 0.0f) ++*moving;
     }
@@ -300,13 +306,9 @@ TEST(LocomotionEnv, VxMinWidensTheBackwardBand) {
     c.start_level = 4;  // band -1.0 .. 2.5
     c.ranges.vx_min = vx_min;
     c.ranges.zero_command_prob = 0.0f;
-    qt::LocomotionEnv env(c);
-    Rollout r(env);
-    env.reset_all(r.obs.data(), r.cobs.data());
     float lo = 10.0f;
     *lowest_other = 10.0f;
-    for (int i = 0; i < env.num_envs(); ++i) {
-      const fw::Commands& cmd = env.commands(i);
+    for (const fw::Commands& cmd : commands_at_reset(c)) {
       float& slot = cmd.gait == fw::Gait::Trot ? lo : *lowest_other;
       slot = std::min(slot, cmd.vx_mps);
     }
@@ -357,8 +359,6 @@ TEST(LocomotionEnv, PositionHoldReachAlongThePathReachesTheLoop) {
   EXPECT_LE(d_reach, 0.3f + 1e-5f);
 }
 
-// The swing-height term: the reference gait (zero residual) lifts its swing feet along the
-
 // --com-min: the lowest CoM offset of every level's band, so that the targets' -0.10 m is inside
 // the band rather than at its edge. Unset, the level's band (-0.10 m from level 3).
 TEST(LocomotionEnv, ComMinWidensTheCoMBand) {
@@ -366,13 +366,10 @@ TEST(LocomotionEnv, ComMinWidensTheCoMBand) {
     qt::LocomotionEnvConfig c = small(256, 17);
     c.start_level = 4;
     c.ranges.com_min_m = com_min;
-    qt::LocomotionEnv env(c);
-    Rollout r(env);
-    env.reset_all(r.obs.data(), r.cobs.data());
     float lo = 1.0f, hi = -1.0f;
-    for (int i = 0; i < env.num_envs(); ++i) {
-      lo = std::min(lo, env.commands(i).com_height_offset_m);
-      hi = std::max(hi, env.commands(i).com_height_offset_m);
+    for (const fw::Commands& cmd : commands_at_reset(c)) {
+      lo = std::min(lo, cmd.com_height_offset_m);
+      hi = std::max(hi, cmd.com_height_offset_m);
     }
     return std::pair<float, float>(lo, hi);
   };
@@ -384,6 +381,8 @@ TEST(LocomotionEnv, ComMinWidensTheCoMBand) {
   EXPECT_GE(wide.first, -0.13f);
   EXPECT_LE(wide.second, 0.03f);   // the top of the band is unchanged
 }
+
+// The swing-height term: the reference gait (zero residual) lifts its swing feet along the
 // commanded apex, so it costs a small fraction of what feet that stayed down through their
 // swings would (sum_f (1 - C_f) z_target^2, the same schedule); a higher commanded apex that
 // the feet do not follow exactly costs more than that small share, never nothing.

@@ -17,6 +17,9 @@
 namespace quadfx::train {
 namespace {
 
+/// An option left unset is null in train_config.json.
+json or_null(const std::optional<float>& v) { return v ? json(*v) : json(nullptr); }
+
 /// Raw observations from deterministic rollouts of the policy (calibration set).
 torch::Tensor collect_calibration(OnPolicyRunner& runner, LocomotionEnv& env, int samples) {
   const int n = env.num_envs();
@@ -146,10 +149,10 @@ int run_policy(const PolicyOptions& o) {
                 {"tracking_scale", o.tracking_scale}, {"stance_vel_sigma", o.stance_vel_sigma},
                 {"stance_airborne_weight", o.stance_airborne_weight}, {"fall_penalty", o.fall_penalty},
                 {"velocity_target", o.velocity_target}, {"heading_gain", o.heading_gain},
-                {"odometry_load_floor_n", o.odometry_load_floor_n ? json(*o.odometry_load_floor_n) : json(nullptr)},
-                {"com_min", o.com_min ? json(*o.com_min) : json(nullptr)},
+                {"odometry_load_floor_n", or_null(o.odometry_load_floor_n)},
+                {"com_min", or_null(o.com_min)},
                 {"odometry_load_loops", o.odometry_load_loops}, {"position_gain", o.position_gain},
-                {"position_along_max", o.position_along_max ? json(*o.position_along_max) : json(nullptr)},
+                {"position_along_max", or_null(o.position_along_max)},
                 {"yaw_sigma", o.yaw_sigma}, {"vel_sigma", o.vel_sigma}, {"entropy_coef", ppo.entropy_coef}, {"mirror_weight", o.mirror_weight},
                 {"reward_weights", o.reward_weights}};
     if (o.resume && fs::exists(ckpt)) {
