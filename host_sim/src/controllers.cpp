@@ -242,8 +242,13 @@ fw::PolicyConfig policy_config(const char* controller, const ControllerOptions& 
                                    "--heading-gain must be in 0 .. 10 (rad/s)/rad");
   c.position_gain = option_in_range(o.position_gain, c.position_gain, 0.0f, 10.0f,
                                     "--position-gain must be in 0 .. 10 (m/s)/m");
-  c.position_v_max_along_mps = option_in_range(o.position_v_max_along_mps, c.position_v_max_along_mps, 0.0f, 1.0f,
-                                               "--position-along-max must be in 0 .. 1 m/s");
+  // Up to the across-path limit, as quadfx-train checks it: above it the per-axis clip would
+  // make the extra reach moot.
+  c.position_v_max_along_mps =
+      option_in_range(o.position_v_max_along_mps, c.position_v_max_along_mps, 0.0f, c.position_v_max_mps,
+                      ("--position-along-max must be in 0 .. " + std::to_string(c.position_v_max_mps).substr(0, 4) +
+                       " m/s (the across-path limit)")
+                          .c_str());
   apply_odometry_options(o.odometry_load_floor_n, o.odometry_load_loops, c.reference);
   return c;
 }

@@ -287,7 +287,10 @@ TEST(SimNetworks, OdometryLoadFloorAndPositionHoldReachTheFirmware) {
   bad.position_gain = -1.0f;
   EXPECT_THROW(make_controller("policy", bad), std::invalid_argument);
   bad.position_gain = std::nullopt;
-  bad.position_v_max_along_mps = 2.0f;
+  // The reach along the path goes up to the across-path limit, as quadfx-train checks it.
+  bad.position_v_max_along_mps = fw::PolicyConfig{}.position_v_max_mps;
+  EXPECT_NO_THROW(make_controller("policy", bad));
+  bad.position_v_max_along_mps = fw::PolicyConfig{}.position_v_max_mps + 0.01f;
   EXPECT_THROW(make_controller("policy", bad), std::invalid_argument);
   bad.position_v_max_along_mps = std::nullopt;
   bad.odometry_load_floor_n = 500.0f;
