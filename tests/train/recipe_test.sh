@@ -90,6 +90,38 @@ PY
 grep -q -- "--fall-penalty 13 --reward-weight com_height=-3 --iterations 2 --out $work/T2/p " "$work/dry.txt" ||
   fail "--dry-run of the first stage: $(cat "$work/dry.txt")"
 
+# --dry-run prints a command that runs as printed: an option given again replaces the stage's
+# (one --fall-penalty, one --envs, with the values given), a repeatable one is added to them.
+"$train" policy --recipe "$work/tiny.json" --stage first --run-dir "$work/T3" --fall-penalty 5 --envs 4 \
+  --reward-weight heading=0.1 --dry-run > "$work/dry2.txt"
+read -r -a printed < "$work/dry2.txt"
+[[ $(grep -o -- "--fall-penalty [^ ]*" "$work/dry2.txt") == "--fall-penalty 5" ]] || fail "--dry-run with --fall-penalty 5: $(cat "$work/dry2.txt")"
+[[ $(grep -o -- "--envs [^ ]*" "$work/dry2.txt") == "--envs 4" ]] || fail "--dry-run with --envs 4: $(cat "$work/dry2.txt")"
+[[ $(grep -o -- "--reward-weight [^ ]*" "$work/dry2.txt" | tr '\n' ' ') == "--reward-weight com_height=-3 --reward-weight heading=0.1 " ]] ||
+  fail "--dry-run with a second --reward-weight: $(cat "$work/dry2.txt")"
+"$train" "${printed[@]:1}" > "$work/printed.log" 2>&1 || fail "the line --dry-run printed does not run: $(cat "$work/printed.log")"
+python3 -c 'import json,sys; c=json.load(open(sys.argv[1])); sys.exit(c["envs"] != 4 or c["fall_penalty"] != 5)' \
+  "$work/T3/p/train_config.json" || fail "the printed line did not train with --envs 4 --fall-penalty 5"
+
+# time-stages.sh times the stages' own options from the committed policy (two stages, tiny runs;
+# gaits runs only with its anchor: its --anchor-weight 1 is refused without one).
+QUADFX_ENVS=8 bash "$src/host_sim/train/time-stages.sh" --iterations 3 --only curriculum,gaits "$bin" \
+  "$src/weights/policy.safetensors" "$work/times" > "$work/times.txt" 2> "$work/times.err" ||
+  fail "time-stages.sh: $(cat "$work/times.err")"
+python3 - "$work/times.txt" <<'PY' || fail "time-stages.sh printed: $(cat "$work/times.txt")"
+import sys
+lines = open(sys.argv[1]).read().splitlines()
+rows = [l.split() for l in lines[1:-1]]
+if [r[0] for r in rows] != ["curriculum", "gaits"] or not all(float(r[4]) > 0 for r in rows):
+    sys.exit("not one timed line per stage asked for")
+if not lines[-1].startswith("the stages timed, 2000 iterations: "):
+    sys.exit("no total over the two stages (350 + 1650 iterations)")
+PY
+if bash "$src/host_sim/train/time-stages.sh" --only no-such "$bin" "$src/weights/policy.safetensors" "$work/t2" 2> "$work/t2.err"; then
+  fail "time-stages.sh --only no-such accepted"
+fi
+grep -q "no stage 'no-such'; the stages: curriculum," "$work/t2.err" || fail "$(cat "$work/t2.err")"
+
 # 4. Bad requests: an unknown stage lists the valid ones; a malformed recipe is refused, naming the entry.
 if "$train" policy --stage no-such-stage > "$work/err0.txt" 2>&1; then fail "an unknown stage was accepted"; fi
 "$train" policy --stage no-such-stage > /dev/null 2>&1 || [[ $? == 2 ]] || fail "an unknown stage: exit status not 2"

@@ -422,7 +422,12 @@ int main(int argc, char** argv) {
                                 po.out != PolicyOptions{}.out, codegen_exe(po.codegen_exe), argc, argv, stage_argv);
     if (rc >= 0) return rc;
     if (sr.dry_run) {  // the command, without the request itself
-      std::printf("%s\n", stage_command_line(stage_argv).c_str());
+      auto single_valued = [&](const std::string& name) {
+        const CLI::Option* opt = pol->get_option_no_throw(name);
+        return opt != nullptr && opt->get_type_size_max() > 0 && opt->get_items_expected_max() == 1 &&
+               opt->get_multi_option_policy() == CLI::MultiOptionPolicy::Throw;
+      };
+      std::printf("%s\n", stage_command_line(stage_argv, single_valued).c_str());
       return 0;
     }
     for (CLI::Option* opt : pol->get_options()) {

@@ -169,8 +169,10 @@ int expand_stage(const StageRequest& sr, const nlohmann::json& recipe, const std
   }
 }
 
-std::string stage_command_line(const std::vector<std::string>& argv) {
-  std::string line = "quadfx-train";
+std::string stage_command_line(const std::vector<std::string>& argv,
+                               const std::function<bool(const std::string&)>& single_valued) {
+  // The arguments as (option, its value tokens) groups, the request itself left out.
+  std::vector<std::vector<std::string>> groups;
   for (size_t k = 1; k < argv.size(); ++k) {
     const std::string& a = argv[k];
     if (a == "--dry-run") continue;
@@ -179,7 +181,22 @@ std::string stage_command_line(const std::vector<std::string>& argv) {
       continue;
     }
     if (a.rfind("--stage=", 0) == 0 || a.rfind("--run-dir=", 0) == 0 || a.rfind("--value=", 0) == 0) continue;
-    line += " " + a;
+    if (a.rfind("--", 0) == 0 || groups.empty()) {
+      groups.push_back({a});
+    } else {
+      groups.back().push_back(a);
+    }
+  }
+  auto name_of = [](const std::string& opt) { return opt.substr(0, opt.find('=')); };
+  std::string line = "quadfx-train";
+  for (size_t g = 0; g < groups.size(); ++g) {
+    const std::string name = name_of(groups[g][0]);
+    bool later = false;
+    if (name.rfind("--", 0) == 0 && single_valued(name)) {
+      for (size_t h = g + 1; h < groups.size() && !later; ++h) later = name_of(groups[h][0]) == name;
+    }
+    if (later) continue;
+    for (const std::string& a : groups[g]) line += " " + a;
   }
   return line;
 }

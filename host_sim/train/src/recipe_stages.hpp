@@ -3,6 +3,7 @@
 // regenerate-weights.sh runs through them. No LibTorch here.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -58,7 +59,10 @@ int expand_stage(const StageRequest& request, const nlohmann::json& recipe, cons
                  const std::string& codegen, int argc, char** argv, std::vector<std::string>& out);
 
 /// "quadfx-train policy ..." from such a command line, without --stage, --run-dir, --value and
-/// --dry-run (what `--dry-run` prints).
-std::string stage_command_line(const std::vector<std::string>& argv);
+/// --dry-run (what `--dry-run` prints). An option that `single_valued` names (one value, given
+/// at most once on a plain command line) keeps only its last occurrence, the one the stage run
+/// takes, so the line runs as printed when the caller overrode a stage's option.
+std::string stage_command_line(const std::vector<std::string>& argv,
+                               const std::function<bool(const std::string&)>& single_valued);
 
 }  // namespace quadfx::train
