@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds the host tools and runs the main job: the closed-loop
 # demo of the adaptive controller with the shipped weights in the Bullet simulator.
-# Extra arguments are passed to `quadfx-sim run`.
+# Extra arguments are passed to `quadfx-sim run` (`build/host/bin/quadfx-sim run --help` lists
+# them). Usage: scripts/demo.sh [quadfx-sim run options]
 set -euo pipefail
+if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then sed -n '2,/^set -euo/{/^#/p}' "$0"; exit 0; fi
 cd "$(dirname "$0")/.."
 
 scripts/install-deps.sh

@@ -2,6 +2,7 @@
 # Installs the Debian packages quadfx needs, only those that are missing (fast when all are
 # present). Usage: scripts/install-deps.sh [--no-torch]
 set -euo pipefail
+if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then sed -n '2,/^set -euo/{/^#/p}' "$0"; exit 0; fi
 
 packages=(
   cmake g++ make pkg-config

@@ -14,6 +14,7 @@
 #   scripts/test-package.sh [HOST_BUILD [M4_BUILD [STM32_BUILD]]]
 #     default build/host build/cortex-m4 (both built); STM32_BUILD only when given
 set -euo pipefail
+if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then sed -n '2,/^set -euo/{/^#/p}' "$0"; exit 0; fi
 cd "$(dirname "$0")/.."
 src=$PWD
 host_build=${1:-build/host}
@@ -28,6 +29,9 @@ run() {  # run a command quietly, its log shown when it fails
   "$@" > "$log" 2>&1 || { cat "$log" >&2; fail "failed: $*"; }
 }
 
+for b in "$host_build" "$m4_build" ${stm32_build:+"$stm32_build"}; do
+  [[ -f $b/CMakeCache.txt ]] || fail "no build at $b (scripts/test.sh builds it; usage: scripts/test-package.sh --help)"
+done
 step "install $host_build and $m4_build"
 run cmake --install "$host_build" --prefix "$work/host"
 run cmake --install "$m4_build" --prefix "$work/m4"

@@ -11,6 +11,7 @@
 # test (the M55's vector CRC and COBS) and the firmware image, and run their target tests (a few
 # minutes): the rest of the firmware is the same source the M4 and M7 presets test in full.
 set -euo pipefail
+if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then sed -n '2,/^set -euo/{/^#/p}' "$0"; exit 0; fi
 cd "$(dirname "$0")/.."
 
 scripts/install-deps.sh

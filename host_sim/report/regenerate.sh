@@ -20,7 +20,7 @@ for a in "$@"; do
   case "$a" in
     --ci) grid=$here/ci_grid.json ;;
     --fresh) fresh=1 ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,/^set -euo/{/^#/p}' "$0"; exit 0 ;;
     -*) echo "regenerate.sh: unknown option $a" >&2; exit 2 ;;
     *) pos+=("$a") ;;
   esac

@@ -17,6 +17,7 @@
 # Environment: QUADFX_CONTACT_SEEDS (default "1 2"), QUADFX_CONTACT_SCHEDULES (default
 #              "tanh binary"), QUADFX_STAGE1 / QUADFX_STAGE2 (350, 725), QUADFX_ENVS (256).
 set -euo pipefail
+if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then sed -n '2,/^set -euo/{/^#/p}' "$0"; exit 0; fi
 
 if [[ $# -lt 2 || $# -gt 3 ]]; then
   sed -n '2,/^set -euo/{/^#/p}' "$0" >&2

@@ -25,6 +25,7 @@
 #              QUADFX_TRAIN_ARGS (options added to every policy stage, e.g. "--shards 2
 #              --learner-threads 2": the PPO update on both cores of a two-core machine).
 set -euo pipefail
+if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then sed -n '2,/^set -euo/{/^#/p}' "$0"; exit 0; fi
 
 smoke=0 dry=0
 if [[ "${1:-}" == "--smoke" ]]; then smoke=1; shift; fi

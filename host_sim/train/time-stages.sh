@@ -18,6 +18,7 @@
 # recipe, seconds per iteration: collection + learning from progress.csv, the stage's minutes)
 # and the total; the estimator and the decision-table sweep come on top.
 set -euo pipefail
+if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then sed -n '2,/^set -euo/{/^#/p}' "$0"; exit 0; fi
 
 iterations=12 only=
 while [[ "${1:-}" == --iterations || "${1:-}" == --only ]]; do
