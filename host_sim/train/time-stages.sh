@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Measures how long each policy stage of recipe.json takes per PPO iteration on this machine and
+# Measures how long each policy stage of recipe.json takes per PPO iteration where it runs and
 # projects the policy part of regenerate-weights.sh from it, before hours are spent on it.
 #
 # usage: time-stages.sh [--iterations N] [--only STAGE,...] BIN_DIR POLICY OUT_DIR
@@ -10,9 +10,10 @@
 #   --iterations N   iterations timed per stage (default 12; the first 2 are not counted)
 #   --only S1,S2     time these stages only (`quadfx-train policy --list-stages` names them); the
 #                    total is then theirs
-# Each stage runs with its own options from `quadfx-train policy --stage NAME --dry-run`, without
-# export, critic-only warm-up or checkpoint: what differs between stages (envs, anchor, mirror
-# loss, heading and position holds) is what the timing sees. QUADFX_TRAIN_LAUNCH and
+# Each stage runs as `quadfx-train policy --stage NAME`, its own options with a few given over
+# them (from POLICY, anchored to POLICY where the stage anchors, no critic-only warm-up, no export
+# or checkpoint): what differs between stages (envs, anchor, mirror loss, heading and position
+# holds) is what the timing sees. QUADFX_TRAIN_LAUNCH and
 # QUADFX_TRAIN_ARGS are honoured as regenerate-weights.sh honours them (e.g.
 # QUADFX_TRAIN_LAUNCH="mpirun -np 2 --bind-to none"), and QUADFX_ENVS (envs per iteration). Prints one line per stage (iterations in the
 # recipe, seconds per iteration: collection + learning from progress.csv, the stage's minutes)
@@ -74,39 +75,28 @@ done
 total_s=0 prev=0 timed=0
 printf '%-20s %12s %8s %8s\n' stage iterations s/iter min
 for line in "${stages[@]}"; do
-  read -r name _ until _ <<< "$line"
+  read -r name run_folder until _ <<< "$line"
   if [[ -n $only && $only != *",$name,"* ]]; then
     prev=$until
     continue
   fi
-  cmd=$("$train" policy --stage "$name" --run-dir "$out/recipe" --dry-run)
-  anchored=0
-  [[ " $cmd " == *" --anchor "* ]] && anchored=1
-  read -r -a words <<< "$cmd"
-  opts=() envs=${QUADFX_ENVS:-}
-  for ((i = 2; i < ${#words[@]}; ++i)); do  # words 0 - 1: "quadfx-train policy"
-    case ${words[i]} in
-      --init-from | --anchor | --export-dir | --codegen-out | --codegen | --out | --iterations | --critic-warmup | --checkpoint-every) ((++i)) ;;
-      --envs) ((++i)); [[ -n $envs ]] || envs=${words[i]} ;;
-      --no-export) ;;
-      *) opts+=("${words[i]}") ;;
-    esac
-  done
-  opts+=(--init-from "$policy" --no-export --checkpoint-every 100000)
-  [[ -n $envs ]] && opts+=(--envs "$envs")
-  ((anchored)) && opts+=(--anchor "$policy")
   dir=$out/$name
   rm -rf "$dir"
-  if ! "${launch[@]}" "$train" policy "${mpi[@]}" "${opts[@]}" "${extra[@]}" --iterations $((have + iterations)) \
-      --out "$dir" > "$dir.log" 2>&1; then
+  envs=()
+  [[ -n ${QUADFX_ENVS:-} ]] && envs=(--envs "$QUADFX_ENVS")
+  # Options given after --stage replace the stage's; --anchor is read only where the stage's
+  # --anchor-weight is above 0.
+  if ! "${launch[@]}" "$train" policy "${mpi[@]}" --stage "$name" --run-dir "$dir" --init-from "$policy" \
+      --anchor "$policy" --critic-warmup 0 --no-export --checkpoint-every 100000 "${envs[@]}" "${extra[@]}" \
+      --iterations $((have + iterations)) > "$dir.log" 2>&1; then
     echo "time-stages: stage $name failed (log: $dir.log):" >&2
     tail -n 5 "$dir.log" >&2
     exit 1
   fi
   s=$(awk -F, 'NR == 1 { for (c = 1; c <= NF; ++c) col[$c] = c; next }
                NR > 3 { t += $col["collect_s"] + $col["learn_s"]; ++n }
-               END { if (n) printf "%.3f", t / n }' "$dir/progress.csv")
-  [[ -n $s ]] || { echo "time-stages: stage $name: no iteration timed in $dir/progress.csv" >&2; exit 1; }
+               END { if (n) printf "%.3f", t / n }' "$dir/$run_folder/progress.csv")
+  [[ -n $s ]] || { echo "time-stages: stage $name: no iteration timed in $dir/$run_folder/progress.csv" >&2; exit 1; }
   n=$((until - prev))
   min=$(awk "BEGIN { printf \"%.1f\", $n * $s / 60 }")
   total_s=$(awk "BEGIN { print $total_s + $n * $s }")

@@ -104,7 +104,8 @@ python3 -c 'import json,sys; c=json.load(open(sys.argv[1])); sys.exit(c["envs"] 
   "$work/T3/p/train_config.json" || fail "the printed line did not train with --envs 4 --fall-penalty 5"
 
 # time-stages.sh times the stages' own options from the committed policy (two stages, tiny runs;
-# gaits runs only with its anchor: its --anchor-weight 1 is refused without one).
+# gaits, whose own --init-from and --anchor name exports this run never made, runs only when the
+# ones given replace them).
 QUADFX_ENVS=8 bash "$src/host_sim/train/time-stages.sh" --iterations 3 --only curriculum,gaits "$bin" \
   "$src/weights/policy.safetensors" "$work/times" > "$work/times.txt" 2> "$work/times.err" ||
   fail "time-stages.sh: $(cat "$work/times.err")"

@@ -408,8 +408,8 @@ int main(int argc, char** argv) {
   if (ev->parsed()) return run_eval(vo);
   if (prb->parsed()) return probe(pr_envs, pr_steps, pr_std, pr_level, pr_threads, pr_seed, pr_vx, pr_mu);
   if (pol->parsed() && (sr.list || !sr.name.empty())) {
-    // The stage's options go in front of the ones given (which win: every single-valued option
-    // takes the last value), then the command line is parsed again.
+    // The stage's options go in front of the ones given, which replace them (a single-valued
+    // option keeps its last occurrence only), then the command line is parsed again.
     std::vector<std::string> stage_argv;
     nlohmann::json recipe_json;
     try {
@@ -421,17 +421,13 @@ int main(int argc, char** argv) {
     const int rc = expand_stage(sr, recipe_json, po.recipe.empty() ? "recipe.json (compiled in)" : po.recipe,
                                 po.out != PolicyOptions{}.out, codegen_exe(po.codegen_exe), argc, argv, stage_argv);
     if (rc >= 0) return rc;
+    stage_argv = last_occurrences(stage_argv, [&](const std::string& name) {
+      const CLI::Option* opt = pol->get_option_no_throw(name);
+      return opt != nullptr && opt->get_multi_option_policy() == CLI::MultiOptionPolicy::Throw;
+    });
     if (sr.dry_run) {  // the command, without the request itself
-      auto single_valued = [&](const std::string& name) {
-        const CLI::Option* opt = pol->get_option_no_throw(name);
-        return opt != nullptr && opt->get_type_size_max() > 0 && opt->get_items_expected_max() == 1 &&
-               opt->get_multi_option_policy() == CLI::MultiOptionPolicy::Throw;
-      };
-      std::printf("%s\n", stage_command_line(stage_argv, single_valued).c_str());
+      std::printf("%s\n", stage_command_line(stage_argv).c_str());
       return 0;
-    }
-    for (CLI::Option* opt : pol->get_options()) {
-      if (opt->get_multi_option_policy() == CLI::MultiOptionPolicy::Throw) opt->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
     }
     std::vector<char*> args;
     for (std::string& a : stage_argv) args.push_back(a.data());

@@ -169,10 +169,32 @@ int expand_stage(const StageRequest& sr, const nlohmann::json& recipe, const std
   }
 }
 
-std::string stage_command_line(const std::vector<std::string>& argv,
-                               const std::function<bool(const std::string&)>& single_valued) {
-  // The arguments as (option, its value tokens) groups, the request itself left out.
+std::vector<std::string> last_occurrences(const std::vector<std::string>& argv,
+                                          const std::function<bool(const std::string&)>& single_valued) {
+  // The arguments after argv[0] as (option, its value tokens) groups.
   std::vector<std::vector<std::string>> groups;
+  for (size_t k = 1; k < argv.size(); ++k) {
+    if (argv[k].rfind("--", 0) == 0 || groups.empty()) {
+      groups.push_back({argv[k]});
+    } else {
+      groups.back().push_back(argv[k]);
+    }
+  }
+  auto name_of = [](const std::string& opt) { return opt.substr(0, opt.find('=')); };
+  std::vector<std::string> out{argv.empty() ? std::string() : argv[0]};
+  for (size_t g = 0; g < groups.size(); ++g) {
+    const std::string name = name_of(groups[g][0]);
+    bool later = false;
+    if (name.rfind("--", 0) == 0 && single_valued(name)) {
+      for (size_t h = g + 1; h < groups.size() && !later; ++h) later = name_of(groups[h][0]) == name;
+    }
+    if (!later) out.insert(out.end(), groups[g].begin(), groups[g].end());
+  }
+  return out;
+}
+
+std::string stage_command_line(const std::vector<std::string>& argv) {
+  std::string line = "quadfx-train";
   for (size_t k = 1; k < argv.size(); ++k) {
     const std::string& a = argv[k];
     if (a == "--dry-run") continue;
@@ -181,22 +203,7 @@ std::string stage_command_line(const std::vector<std::string>& argv,
       continue;
     }
     if (a.rfind("--stage=", 0) == 0 || a.rfind("--run-dir=", 0) == 0 || a.rfind("--value=", 0) == 0) continue;
-    if (a.rfind("--", 0) == 0 || groups.empty()) {
-      groups.push_back({a});
-    } else {
-      groups.back().push_back(a);
-    }
-  }
-  auto name_of = [](const std::string& opt) { return opt.substr(0, opt.find('=')); };
-  std::string line = "quadfx-train";
-  for (size_t g = 0; g < groups.size(); ++g) {
-    const std::string name = name_of(groups[g][0]);
-    bool later = false;
-    if (name.rfind("--", 0) == 0 && single_valued(name)) {
-      for (size_t h = g + 1; h < groups.size() && !later; ++h) later = name_of(groups[h][0]) == name;
-    }
-    if (later) continue;
-    for (const std::string& a : groups[g]) line += " " + a;
+    line += " " + a;
   }
   return line;
 }

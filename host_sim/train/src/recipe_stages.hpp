@@ -58,11 +58,14 @@ struct StageRequest {
 int expand_stage(const StageRequest& request, const nlohmann::json& recipe, const std::string& where, bool out_given,
                  const std::string& codegen, int argc, char** argv, std::vector<std::string>& out);
 
+/// Such a command line with every option that `single_valued` names (given at most once on a
+/// plain command line) at its last occurrence only, with its values: an option given after
+/// --stage replaces the stage's, and the file checks of the replaced value are never run.
+std::vector<std::string> last_occurrences(const std::vector<std::string>& argv,
+                                          const std::function<bool(const std::string&)>& single_valued);
+
 /// "quadfx-train policy ..." from such a command line, without --stage, --run-dir, --value and
-/// --dry-run (what `--dry-run` prints). An option that `single_valued` names (one value, given
-/// at most once on a plain command line) keeps only its last occurrence, the one the stage run
-/// takes, so the line runs as printed when the caller overrode a stage's option.
-std::string stage_command_line(const std::vector<std::string>& argv,
-                               const std::function<bool(const std::string&)>& single_valued);
+/// --dry-run (what `--dry-run` prints).
+std::string stage_command_line(const std::vector<std::string>& argv);
 
 }  // namespace quadfx::train
