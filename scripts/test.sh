@@ -22,8 +22,22 @@ kernel_only_targets=(quadfx-target-selftest quadfx-target-kernels quadfx-bench-t
 kernel_only_tests='^target\.(selftest|kernels|bench|profile_stages|link)$'
 is_kernel_only() { [[ "$1" == cortex-m33 || "$1" == cortex-m55 ]]; }
 
+# "=== name" at the start of each phase, and the seconds it took at its end (where CI's time goes).
+started=${SECONDS}
+last_phase=""
+phase_start=${SECONDS}
+end_phase() {
+  if [[ -n "${last_phase}" ]]; then echo "=== ${last_phase}: $((SECONDS - phase_start)) s"; fi
+  last_phase=""
+}
+phase() {
+  end_phase
+  last_phase="$1"
+  phase_start=${SECONDS}
+  echo "=== $1"
+}
 for preset in "${presets[@]}"; do
-  echo "=== ${preset}: configure + build"
+  phase "${preset}: configure + build"
   cmake --preset "${preset}" >/dev/null
   if is_kernel_only "${preset}"; then
     cmake --build --preset "${preset}" --target "${kernel_only_targets[@]}"
@@ -33,7 +47,7 @@ for preset in "${presets[@]}"; do
 done
 status=0
 for preset in "${presets[@]}"; do
-  echo "=== ${preset}: tests"
+  phase "${preset}: tests"
   if is_kernel_only "${preset}"; then
     ctest --preset "${preset}" -R "${kernel_only_tests}" || status=1
   else
@@ -45,6 +59,9 @@ done
 if [[ " ${presets[*]} " == *" host "* && " ${presets[*]} " == *" cortex-m4 "* ]]; then
   stm32=()
   if [[ " ${presets[*]} " == *" cortex-m4-stm32 "* ]]; then stm32=(build/cortex-m4-stm32); fi
+  phase "package"
   scripts/test-package.sh build/host build/cortex-m4 "${stm32[@]}" || status=1
 fi
+end_phase
+echo "test.sh: $((SECONDS - started)) s in all, exit ${status}"
 exit ${status}

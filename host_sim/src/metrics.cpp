@@ -126,7 +126,7 @@ void MetricsAccumulator::add(const MetricSample& s) noexcept {
       if (c.last_rise_s >= 0.0) c.period_s = s.t_s - c.last_rise_s;
       c.last_rise_s = s.t_s;
       if (c.measured_s >= 0.0 && s.t_s - c.measured_s <= c.early_window_s()) {
-        add_touchdown_lag(c.measured_s - s.t_s, in_window);  // landed early
+        add_touchdown_lag(i, c.measured_s - s.t_s, in_window);  // landed early
         c.scheduled_s = -1.0;
       } else {
         c.scheduled_s = s.t_s;  // a scheduled touchdown still unpaired is dropped
@@ -135,7 +135,7 @@ void MetricsAccumulator::add(const MetricSample& s) noexcept {
     }
     if (contact && !c.contact_prev && c.air_s >= kTouchdownMinAirS) {  // a measured touchdown
       if (c.scheduled_s >= 0.0 && s.t_s - c.scheduled_s <= c.late_window_s()) {
-        add_touchdown_lag(s.t_s - c.scheduled_s, in_window);
+        add_touchdown_lag(i, s.t_s - c.scheduled_s, in_window);
         c.scheduled_s = -1.0;
       } else {
         // Nearer the next scheduled touchdown than the unpaired one: early for the next.
@@ -156,10 +156,11 @@ void MetricsAccumulator::add(const MetricSample& s) noexcept {
   fallen_ = fallen;
 }
 
-void MetricsAccumulator::add_touchdown_lag(double lag_s, bool in_window) noexcept {
+void MetricsAccumulator::add_touchdown_lag(std::size_t leg, double lag_s, bool in_window) noexcept {
   if (!in_window) return;
   const double ms = 1000.0 * lag_s;
   touchdown_lag_ms_.add(ms);
+  touchdown_lag_foot_ms_[leg].add(ms);
   const int bin = static_cast<int>(std::floor(ms)) - kLagBinMin;
   ++lag_hist_[static_cast<std::size_t>(std::clamp(bin, 0, kLagBins - 1))];
   const int abs_bin = static_cast<int>(std::floor(std::fabs(ms)));
@@ -194,6 +195,10 @@ Summary MetricsAccumulator::summary() const noexcept {
   out.contact_agreement = w.pairs ? static_cast<double>(w.agree) / static_cast<double>(w.pairs) : 0.0;
   out.touchdowns = touchdown_lag_ms_.count();
   out.touchdown_lag_mean_ms = touchdown_lag_ms_.mean();
+  for (std::size_t i = 0; i < touchdown_lag_foot_ms_.size(); ++i) {
+    out.touchdowns_foot[i] = touchdown_lag_foot_ms_[i].count();
+    out.touchdown_lag_foot_mean_ms[i] = touchdown_lag_foot_ms_[i].mean();
+  }
   if (out.touchdowns > 0) {  // the upper edge of the bin that holds the 95th percentile
     const auto need = static_cast<std::uint64_t>(std::ceil(0.95 * static_cast<double>(out.touchdowns)));
     auto p95_edge = [need](const std::array<std::uint32_t, kLagBins>& hist, int bin_min) {
@@ -252,6 +257,10 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
     p.evaluated_s += s.evaluated_s;
     p.window_reached = p.window_reached && s.window_reached;
     p.touchdowns += s.touchdowns;
+    for (std::size_t f = 0; f < p.touchdowns_foot.size(); ++f) {  // weighted by touchdowns, divided below
+      p.touchdowns_foot[f] += s.touchdowns_foot[f];
+      p.touchdown_lag_foot_mean_ms[f] += static_cast<double>(s.touchdowns_foot[f]) * s.touchdown_lag_foot_mean_ms[f];
+    }
     p.touchdown_lag_p95_ms = i == 0 ? s.touchdown_lag_p95_ms : std::max(p.touchdown_lag_p95_ms, s.touchdown_lag_p95_ms);
     p.touchdown_lag_abs_p95_ms =
         i == 0 ? s.touchdown_lag_abs_p95_ms : std::max(p.touchdown_lag_abs_p95_ms, s.touchdown_lag_abs_p95_ms);
@@ -261,6 +270,9 @@ PooledSummary pool_summaries(const Summary* runs, int count) noexcept {
   for (double Summary::*f : kTimeWeighted) p.*f /= w_total;
   for (double Summary::*f : kTimeWeightedRms) p.*f = std::sqrt(p.*f / w_total);
   p.base_height_error_m = p.base_height_mean_m - p.base_height_commanded_m;
+  for (std::size_t f = 0; f < p.touchdowns_foot.size(); ++f) {
+    if (p.touchdowns_foot[f] > 0) p.touchdown_lag_foot_mean_ms[f] /= static_cast<double>(p.touchdowns_foot[f]);
+  }
   p.slip_cm_mean = slip.mean();
   p.slip_cm_std = slip.stddev();
   p.slip_path_cm_mean = path.mean();

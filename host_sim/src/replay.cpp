@@ -12,18 +12,17 @@ namespace quadfx::sim {
 
 namespace {
 
-constexpr const char* kLegNames[fw::kNumLegs] = {"FL", "FR", "RL", "RR"};
 constexpr const char* kJointNames[fw::kJointsPerLeg] = {"hip", "thigh", "calf"};
 constexpr const char* kSafetyModeNames[] = {"boot", "run", "hold", "damping", "stance"};
 
 std::vector<std::string> make_channels() {
   std::vector<std::string> c{"t_s", "base_x_m", "base_y_m", "base_z_m", "base_qw", "base_qx", "base_qy", "base_qz"};
-  for (const char* leg : kLegNames)
+  for (const char* leg : kFootNames)
     for (const char* joint : kJointNames) c.push_back(std::string("q_") + leg + "_" + joint + "_rad");
-  for (const char* leg : kLegNames)
+  for (const char* leg : kFootNames)
     for (const char* axis : {"x", "y", "z"}) c.push_back(std::string("foot_") + leg + "_" + axis + "_m");
   for (const char* what : {"normal_force_%_n", "desired_contact_%", "stance_slip_%_cm"}) {
-    for (const char* leg : kLegNames) {
+    for (const char* leg : kFootNames) {
       std::string name(what);
       name.replace(name.find('%'), 1, leg);
       c.push_back(name);
@@ -113,7 +112,7 @@ std::string encode_replay(const RunConfig& c, const RunResult& r, const nlohmann
   h["channels"] = channels;
   h["contact_threshold_n"] = 1.0;  // a foot is in stance while its normal force exceeds this
   h["safety_modes"] = kSafetyModeNames;
-  h["legs"] = kLegNames;
+  h["legs"] = kFootNames;
   h["robot"] = {{"trunk_box_m", {r6(robot.trunk_box_m.x), r6(robot.trunk_box_m.y), r6(robot.trunk_box_m.z)}},
                 {"hip_offset_x_m", r6(robot.hip_offset_x_m)},
                 {"hip_offset_y_m", r6(robot.hip_offset_y_m)},

@@ -131,6 +131,15 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   j["touchdown_lag_p95_ms"] = s.touchdowns > 0 ? nlohmann::json(s.touchdown_lag_p95_ms) : nlohmann::json(nullptr);
   j["touchdown_lag_abs_p95_ms"] = s.touchdowns > 0 ? nlohmann::json(s.touchdown_lag_abs_p95_ms) : nlohmann::json(nullptr);
   j["touchdowns"] = s.touchdowns;
+  {  // per foot, FL FR RL RR (null: no touchdown of that foot)
+    nlohmann::json feet = nlohmann::json::array();
+    for (std::size_t f = 0; f < s.touchdowns_foot.size(); ++f) {
+      feet.push_back(s.touchdowns_foot[f] > 0 ? nlohmann::json(s.touchdown_lag_foot_mean_ms[f]) : nlohmann::json(nullptr));
+    }
+    j["touchdown_lag_foot_mean_ms"] = feet;
+    j["touchdowns_foot"] = s.touchdowns_foot;
+    j["touchdown_lag_worst_foot_ms"] = s.touchdowns > 0 ? nlohmann::json(s.touchdown_lag_worst_foot_ms()) : nlohmann::json(nullptr);
+  }
   j["float_inference"] = r.float_inference;
   // The decision layer's figures (fw::Telemetry over the window); the CoM offset the adaptive
   // controller commands is the one its decision layer chose, so its mean is com_height_change_m.
@@ -212,12 +221,22 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
                   header, r.simulated_s, c.metrics.skip_s, s.falls, fall_note);
     return buf;
   }
-  char touchdown[192] = "no touchdowns in the window";
+  char touchdown[320] = "no touchdowns in the window";
   if (s.touchdowns > 0) {
+    std::string feet;  // each foot's mean: a pair landing early and a pair late cancel in the mean of all four
+    for (std::size_t f = 0; f < s.touchdowns_foot.size(); ++f) {
+      char one[32];
+      if (s.touchdowns_foot[f] > 0) {
+        std::snprintf(one, sizeof one, " %s %+.1f", kFootNames[f], s.touchdown_lag_foot_mean_ms[f]);
+      } else {
+        std::snprintf(one, sizeof one, " %s -", kFootNames[f]);
+      }
+      feet += one;
+    }
     std::snprintf(touchdown, sizeof touchdown,
-                  "mean %.1f ms, 95th percentile %.0f ms after the schedule's, 95 %% within %.0f ms (%llu)",
+                  "mean %.1f ms, 95th percentile %.0f ms after the schedule's, 95 %% within %.0f ms (%llu); by foot%s",
                   s.touchdown_lag_mean_ms, s.touchdown_lag_p95_ms, s.touchdown_lag_abs_p95_ms,
-                  static_cast<unsigned long long>(s.touchdowns));
+                  static_cast<unsigned long long>(s.touchdowns), feet.c_str());
   }
   char buf[4096];
   std::snprintf(
@@ -259,13 +278,12 @@ void write_file_atomic(const std::string& path, const std::string& text) {
 }
 
 std::string timeseries_csv(const RunResult& r) {
-  static const char* kFeet[] = {"FL", "FR", "RL", "RR"};
   std::string out;
   out.reserve(r.series.size() * 400 + 512);
   out += "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,vx_mps,vy_mps,vz_mps,wz_rad_s,com_height_offset_m,"
          "effective_mu,friction_estimate,collisions";
   for (const char* f : {"phase", "desired_contact", "normal_force_n", "contact", "stance_slip_cm"}) {
-    for (const char* foot : kFeet) {
+    for (const char* foot : kFootNames) {
       out += ',';
       out += f;
       out += '_';

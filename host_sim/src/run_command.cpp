@@ -206,12 +206,17 @@ int cmd_run(CommonOptions& o, const std::string& out_dir, bool plot, const quadf
   } else {
     std::cout << quadfx::sim::format_summary_table(o.cfg, r);
     if (seeds > 1) {
-      std::cout << "  seeds            " << seeds << " (" << o.cfg.world.seed << " .. " << o.cfg.world.seed + static_cast<std::uint64_t>(seeds - 1)
-                << "), pooled; speed std over seeds " << summary["speed_std_over_seeds_mps"].get<double>()
-                << " m/s; worst seed: heading drift " << summary["heading_drift_abs_max_deg"].get<double>()
-                << " deg, lateral drift " << summary["lateral_drift_abs_max_m"].get<double>() << " m, progress "
-                << summary["progress_pct_min"].get<double>() << "%; time series and plots of seed " << o.cfg.world.seed
-                << (summary["seeds_identical"].get<bool>() ? " (the runs are identical: no randomisation)" : "") << "\n";
+      char line[512];
+      std::snprintf(line, sizeof line,
+                    "  seeds            %d (%llu .. %llu), pooled; speed std over seeds %.3f m/s; worst seed: heading drift "
+                    "%.1f deg, lateral drift %.2f m, progress %.1f%%; time series and plots of seed %llu%s\n",
+                    seeds, static_cast<unsigned long long>(o.cfg.world.seed),
+                    static_cast<unsigned long long>(o.cfg.world.seed + static_cast<std::uint64_t>(seeds - 1)),
+                    summary["speed_std_over_seeds_mps"].get<double>(), summary["heading_drift_abs_max_deg"].get<double>(),
+                    summary["lateral_drift_abs_max_m"].get<double>(), summary["progress_pct_min"].get<double>(),
+                    static_cast<unsigned long long>(o.cfg.world.seed),
+                    summary["seeds_identical"].get<bool>() ? " (the runs are identical: no randomisation)" : "");
+      std::cout << line;
     }
     if (!out_dir.empty()) {
       std::cout << "  wrote            " << out_dir << "/timeseries.csv, summary.json"

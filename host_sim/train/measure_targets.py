@@ -20,7 +20,8 @@ Groups of targets (`--only` takes scenario-key prefixes, e.g. `com_,head_`):
   gait_   pace, bound, pronk at 1.0 and 1.5 m/s and 2.5 / 3 / 4 Hz on mu 1.0, trot 1.0 m/s at 2 / 3 /
           4 Hz: no falls, speed >= 80 % of the command, contact agreement >= 0.90 (trot 0.93),
           touchdown lag (measured touchdown after the schedule's nearest, negative when early)
-          mean within 10 ms and 95 % of the touchdowns within 25 ms (the worst seed's)
+          mean within 10 ms for every foot (its touchdowns over the seeds) and 95 % of the
+          touchdowns within 25 ms (the worst seed's)
   yaw_    trot 1.0 m/s with +-0.2 / +-0.4 / +-0.8 rad/s on mu 1.0 and 0.3: mean yaw rate within 15 %
           (mu 1.0) / 25 % (mu 0.3) of the command, +w and -w within 10 % of each other in
           magnitude; zero command (head_ runs at 1.0 m/s): mean yaw rate within 0.01 rad/s
@@ -243,19 +244,28 @@ def evaluate(sc, n_seeds):
             row("yaw", f"yaw 0 rad/s, trot 1.0 m/s mu {mu}: mean yaw rate within 0.01 rad/s", f"{w0:+.4f} rad/s",
                 abs(w0) <= 0.01)
     def touchdown(s):
-        """Mean lag (signed) over the seeds that touched down, the worst seed's 95th percentile of
-        |lag| ("within" either way), the text for the row, and whether the lag target is met; a
-        seed without a touchdown (it fell or never lifted a foot) is named there and fails it."""
+        """Mean lag (signed) over the seeds that touched down, each foot's mean (over its
+        touchdowns in every seed: a pair landing early and a pair as late cancel in the mean of
+        all four), the worst seed's 95th percentile of |lag| ("within" either way), the text for
+        the row, and whether the lag target is met (every foot's mean and the 95th percentile);
+        a seed without a touchdown (it fell or never lifted a foot) is named there and fails it."""
         runs = [x for _, x, _ in s.runs if x.get("touchdown_lag_mean_ms") is not None]
         none = len(s.runs) - len(runs)
         if not runs:
             return f"no touchdown in any of {none} seeds", False
         lag = sum(x["touchdown_lag_mean_ms"] for x in runs) / len(runs)
         p95 = max(x["touchdown_lag_abs_p95_ms"] for x in runs)
-        text = f"lag {lag:.1f} ms (95 % within {p95:.0f}, worst seed)"
+        feet = []
+        for f in range(4):
+            n = sum(x["touchdowns_foot"][f] for x in runs)
+            feet.append(sum(x["touchdowns_foot"][f] * x["touchdown_lag_foot_mean_ms"][f] for x in runs
+                            if x["touchdowns_foot"][f]) / n if n else None)
+        feet_text = " / ".join("-" if m is None else f"{m:+.0f}" for m in feet)
+        text = f"lag {lag:.1f} ms (feet {feet_text}; 95 % within {p95:.0f}, worst seed)"
         if none:
             text += f", {none} seeds without a touchdown"
-        return text, none == 0 and abs(lag) <= 10.0 and p95 <= 25.0
+        feet_met = all(m is not None and abs(m) <= 10.0 for m in feet)
+        return text, none == 0 and feet_met and p95 <= 25.0
 
     for g in ("pace", "bound", "pronk"):
         for v in (1.0, 1.5):
@@ -267,7 +277,7 @@ def evaluate(sc, n_seeds):
                 speed, agree = s.mean("speed_mps"), s.mean("contact_agreement")
                 lag_text, lag_met = touchdown(s)
                 row("gait", f"{g} {v} m/s {f:g} Hz: no falls, speed >= {0.8 * v:.2f}, agreement >= 0.90, touchdown lag "
-                    "mean within 10 ms, 95 % within 25 ms",
+                    "mean within 10 ms (every foot), 95 % within 25 ms",
                     f"{speed:.3f} m/s, agreement {agree:.3f}, {lag_text}, falls {s.falls()}",
                     s.falls() == 0 and speed >= 0.8 * v and agree >= 0.90 and lag_met)
     for f in (2.0, 3.0, 4.0):
@@ -276,7 +286,7 @@ def evaluate(sc, n_seeds):
             s = sc[key]
             agree = s.mean("contact_agreement")
             lag_text, lag_met = touchdown(s)
-            row("gait", f"trot 1.0 m/s {f:g} Hz: agreement >= 0.93, touchdown lag mean within 10 ms, 95 % within 25 ms",
+            row("gait", f"trot 1.0 m/s {f:g} Hz: agreement >= 0.93, touchdown lag mean within 10 ms (every foot), 95 % within 25 ms",
                 f"agreement {agree:.3f}, {lag_text}, falls {s.falls()}",
                 agree >= 0.93 and lag_met and s.falls() == 0)
     for v, ok, what in [(0.3, lambda x: abs(x - 0.3) <= 0.1, "within 0.1"), (2.5, lambda x: x >= 2.3, ">= 2.3")]:
@@ -301,8 +311,18 @@ def evaluate(sc, n_seeds):
         q, f = sc["track_trot_1.5"], sc["track_trot_1.5_float"]
         dv = abs(q.mean("speed_mps") - f.mean("speed_mps")) / f.mean("speed_mps")
         ds = abs(q.mean("slip_cm_mean") - f.mean("slip_cm_mean")) / f.mean("slip_cm_mean")
+        # The two runs of a seed start alike and part within seconds (a 1e-4 action difference
+        # grows as any perturbation of a walking robot does), so the gap of the means is mostly
+        # seed noise: its standard error over the seed pairs is printed beside it.
+        pairs = {seed: x["slip_cm_mean"] for seed, x, _ in f.runs}
+        d = [x["slip_cm_mean"] - pairs[seed] for seed, x, _ in q.runs if seed in pairs]
+        se = ""
+        if len(d) > 1:
+            md = sum(d) / len(d)
+            sd = math.sqrt(sum((v - md) ** 2 for v in d) / (len(d) - 1))
+            se = f" (+- {100 * sd / math.sqrt(len(d)) / f.mean('slip_cm_mean'):.2f} % standard error over {len(d)} seed pairs)"
         row("track", "fixed point vs float (trot 1.5): speed and slip within 3 %",
-            f"speed {100 * dv:.2f} %, slip {100 * ds:.2f} %", dv <= 0.03 and ds <= 0.03)
+            f"speed {100 * dv:.2f} %, slip {100 * ds:.2f} %{se}", dv <= 0.03 and ds <= 0.03)
     for v in (1.5, 2.0):
         for mu in (0.1, 0.2, 0.3, 1.0):
             a_key, f_key = f"ada_{v}_{mu}_adaptive", f"ada_{v}_{mu}_fixed"

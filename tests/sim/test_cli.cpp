@@ -1,5 +1,7 @@
 // quadfx-sim as a user runs it: clear errors with a non-zero exit, complete outputs.
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -144,6 +146,17 @@ TEST(Cli, RunThatNeverReachesTheWindowSaysSo) {
   EXPECT_EQ(so["evaluation_window_reached"], true);
   EXPECT_TRUE(so["speed_mps"].is_number());
   EXPECT_TRUE(so["touchdown_lag_mean_ms"].is_number());
+  // The trot's every foot touches down in the 1 s window: a mean per foot, and the worst of them.
+  ASSERT_EQ(so["touchdown_lag_foot_mean_ms"].size(), 4u) << so.dump();
+  double worst = 0.0;
+  for (int f = 0; f < 4; ++f) {
+    EXPECT_TRUE(so["touchdown_lag_foot_mean_ms"][f].is_number()) << f;
+    EXPECT_GT(so["touchdowns_foot"][f].get<int>(), 0) << f;
+    const double m = so["touchdown_lag_foot_mean_ms"][f].get<double>();
+    if (std::fabs(m) > std::fabs(worst)) worst = m;
+  }
+  EXPECT_DOUBLE_EQ(so["touchdown_lag_worst_foot_ms"].get<double>(), worst);
+  EXPECT_NE(ok.out.find("\"touchdowns_foot\""), std::string::npos);
 }
 
 TEST(Cli, HelpListsTheOptions) {
@@ -202,6 +215,15 @@ TEST(Cli, SeedsPoolTheMetrics) {
   EXPECT_EQ(j["physics_steps"], 3 * 600);
   EXPECT_NEAR(j["simulated_s"].get<double>(), 9.0, 1e-9);
   expect_error("--seeds 0", "--seeds must be 1 .. 1000");
+  // The printed table: the seeds' line with the worst seed's figures, rounded as the rest.
+  const Outcome t = run("run --controller stand --seconds 3 --seeds 3 --gyro-noise 0.05");
+  ASSERT_EQ(t.exit_code, 0) << t.out;
+  char worst[160];
+  std::snprintf(worst, sizeof worst, "worst seed: heading drift %.1f deg, lateral drift %.2f m, progress %.1f%%",
+                j["heading_drift_abs_max_deg"].get<double>(), j["lateral_drift_abs_max_m"].get<double>(),
+                j["progress_pct_min"].get<double>());
+  EXPECT_NE(t.out.find(std::string("  seeds            3 (1 .. 3), pooled; speed std over seeds ")), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find(worst), std::string::npos) << worst << "\n" << t.out;
 }
 
 TEST(Cli, PlotWritesTheFourPngs) {

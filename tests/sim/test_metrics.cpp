@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "quadfx/sim/metrics.hpp"
 
@@ -343,24 +344,34 @@ TEST(Metrics, PooledDriftIsTheMeanOfMagnitudesWithTheWorstBeside) {
 namespace quadfx::sim {
 namespace {
 
-// Foot 0 on a 4 Hz schedule (stance the first half of each `period`), landing `offset_s`
-// after each scheduled touchdown (negative: early) and lifting off as late; the run starts at
-// phase 0.96, where an early foot is already down: the first scheduled touchdown the
-// accumulator sees has no measured one of its own.
-Summary periodic_touchdowns(double offset_s, double period = 0.25, bool scuff = false) {
+// The feet with a finite `offsets_s[i]` on a 4 Hz schedule (stance the first half of each
+// `period`), landing that offset after each scheduled touchdown (negative: early) and lifting
+// off as late; the others stand. The run starts at phase 0.96, where an early foot is already
+// down: the first scheduled touchdown the accumulator sees has no measured one of its own.
+Summary periodic_touchdowns(const std::array<double, fw::kNumLegs>& offsets_s, double period = 0.25,
+                            bool scuff = false) {
   MetricsAccumulator m(no_skip());
   for (int k = 0; k < 4000; ++k) {
     const double t = k * kDt + 0.24;  // phase 0.96 at the start
     const double phase = std::fmod(t, period) / period;
-    const double foot_phase = std::fmod(t - offset_s + 10.0 * period, period) / period;
     MetricSample s = standing_sample(t);
-    s.desired_contact[0] = phase < 0.5 ? 1.0f : 0.0f;
-    s.foot_normal_force_n[0] = foot_phase < 0.5 ? 50.0f : 0.0f;
-    // A scuff: the swing foot touches the ground for 25 ms after 25 ms in the air.
-    if (scuff && foot_phase >= 0.5 + 0.025 / period && foot_phase < 0.5 + 0.05 / period) s.foot_normal_force_n[0] = 20.0f;
+    for (std::size_t i = 0; i < offsets_s.size(); ++i) {
+      if (!std::isfinite(offsets_s[i])) continue;
+      const double foot_phase = std::fmod(t - offsets_s[i] + 10.0 * period, period) / period;
+      s.desired_contact[i] = phase < 0.5 ? 1.0f : 0.0f;
+      s.foot_normal_force_n[i] = foot_phase < 0.5 ? 50.0f : 0.0f;
+      // A scuff: the swing foot touches the ground for 25 ms after 25 ms in the air.
+      if (scuff && foot_phase >= 0.5 + 0.025 / period && foot_phase < 0.5 + 0.05 / period) s.foot_normal_force_n[i] = 20.0f;
+    }
     m.add(s);
   }
   return m.summary();
+}
+
+// Foot 0 alone on the schedule.
+Summary periodic_touchdowns(double offset_s, double period = 0.25, bool scuff = false) {
+  const double stand = std::numeric_limits<double>::quiet_NaN();
+  return periodic_touchdowns({offset_s, stand, stand, stand}, period, scuff);
 }
 
 TEST(Metrics, TouchdownLagPairsTheNearestScheduledTouchdown) {
@@ -380,6 +391,34 @@ TEST(Metrics, TouchdownLagPairsTheNearestScheduledTouchdown) {
   EXPECT_NEAR(scuffed.touchdown_lag_mean_ms, 0.0, 0.6);
   EXPECT_LE(scuffed.touchdown_lag_abs_p95_ms, 1.0);
   EXPECT_GE(scuffed.touchdowns, 37u);
+  EXPECT_EQ(early.touchdowns_foot[0], early.touchdowns);
+  EXPECT_EQ(early.touchdowns_foot[1], 0u);
+  EXPECT_NEAR(early.touchdown_lag_worst_foot_ms(), -15.0, 0.6);
+}
+
+TEST(Metrics, TouchdownLagPerFootShowsPairsThatCancel) {
+  // Front feet 25 ms early, rear feet 25 ms late (a trot's pairs, as the shipped policy lands
+  // them at 3 Hz): the mean over all four is 0, the feet are not. A touchdown is seen at the
+  // first 5 ms sample after it, so a foot's mean may sit up to one sample off: 1.5 ms allowed.
+  constexpr double kTol = 1.5;
+  const Summary s = periodic_touchdowns({-0.025, -0.025, 0.025, 0.025});
+  EXPECT_NEAR(s.touchdown_lag_mean_ms, 0.0, kTol);
+  for (std::size_t f = 0; f < 4; ++f) {
+    EXPECT_GE(s.touchdowns_foot[f], 75u);
+    EXPECT_NEAR(s.touchdown_lag_foot_mean_ms[f], f < 2 ? -25.0 : 25.0, kTol) << kFootNames[f];
+  }
+  EXPECT_NEAR(std::fabs(s.touchdown_lag_worst_foot_ms()), 25.0, kTol);
+  // Pooled over runs, each foot's mean is over the touchdowns of that foot in every run.
+  const double stand = std::numeric_limits<double>::quiet_NaN();
+  const Summary runs[] = {s, periodic_touchdowns({-0.005, stand, stand, 0.015})};
+  const PooledSummary p = pool_summaries(runs, 2);
+  EXPECT_EQ(p.pooled.touchdowns_foot[0], s.touchdowns_foot[0] + runs[1].touchdowns_foot[0]);
+  EXPECT_EQ(p.pooled.touchdowns_foot[1], s.touchdowns_foot[1]);
+  const double fl = (s.touchdowns_foot[0] * -25.0 + runs[1].touchdowns_foot[0] * -5.0) /
+                    static_cast<double>(s.touchdowns_foot[0] + runs[1].touchdowns_foot[0]);
+  EXPECT_NEAR(p.pooled.touchdown_lag_foot_mean_ms[0], fl, kTol);
+  EXPECT_NEAR(p.pooled.touchdown_lag_foot_mean_ms[1], -25.0, kTol);
+  EXPECT_NEAR(std::fabs(p.pooled.touchdown_lag_worst_foot_ms()), 25.0, kTol);  // FR, and RL in the one run it has
 }
 
 }  // namespace

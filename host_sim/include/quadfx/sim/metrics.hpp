@@ -40,7 +40,9 @@
 //                       A foot landing 15 ms early at 4 Hz is -15 ms, not +235 ms after the
 //                       previous scheduled touchdown. Mean and 95th percentile (1 ms bins) over
 //                       the touchdowns in the window, and the 95th percentile of |lag| (95 % of
-//                       the touchdowns land within it of the schedule's, early or late).
+//                       the touchdowns land within it of the schedule's, early or late). The
+//                       mean per foot too: at a 3 Hz trot the front feet land 15 - 20 ms early
+//                       and the rear ones 25 - 30 ms late, and the mean over all four is 6 ms.
 //   friction estimate   the decision layer's estimate (fw::Telemetry::friction_estimate), mean
 //                       over the window and its value at the window's last sample; 0 for
 //                       controllers without an estimator (RunResult says which).
@@ -160,6 +162,9 @@ class PathTracker {
   double progress_ = 0.0, lateral_ = 0.0, cmd_distance_ = 0.0;
 };
 
+/// The feet in the order of every per-foot array here, the time series and the replay.
+inline constexpr const char* kFootNames[fw::kNumLegs] = {"FL", "FR", "RL", "RR"};
+
 struct Summary {
   double evaluated_s = 0.0;  // length of the evaluation window actually used
   bool window_reached = true;  // false: no sample after skip_s (the figures are the whole run's)
@@ -188,6 +193,20 @@ struct Summary {
   double touchdown_lag_p95_ms = 0.0;
   double touchdown_lag_abs_p95_ms = 0.0;  // 95 % of the touchdowns within this of the schedule's
   std::uint64_t touchdowns = 0;        // paired touchdowns in the window
+  // Per foot (FL, FR, RL, RR): the signed mean lag and the touchdowns it is over. One pair of
+  // feet landing early and the other as late cancels in touchdown_lag_mean_ms, not here.
+  std::array<double, fw::kNumLegs> touchdown_lag_foot_mean_ms{};
+  std::array<std::uint64_t, fw::kNumLegs> touchdowns_foot{};
+  /// The foot mean farthest from the schedule (signed; 0 without touchdowns).
+  double touchdown_lag_worst_foot_ms() const noexcept {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < touchdown_lag_foot_mean_ms.size(); ++i) {
+      if (touchdowns_foot[i] > 0 && std::fabs(touchdown_lag_foot_mean_ms[i]) > std::fabs(worst)) {
+        worst = touchdown_lag_foot_mean_ms[i];
+      }
+    }
+    return worst;
+  }
   int falls = 0;
   double first_fall_s = -1.0;  // < 0: never fell
   double friction_estimate_mean = 0.0;  // over the window
@@ -238,7 +257,7 @@ class MetricsAccumulator {
     }
   };
   static constexpr int kLagBinMin = -400, kLagBins = 800;  // 1 ms bins from -400 ms to +400 ms
-  void add_touchdown_lag(double lag_s, bool in_window) noexcept;
+  void add_touchdown_lag(std::size_t leg, double lag_s, bool in_window) noexcept;
   struct Stance {
     bool active = false;
     bool counts = false;  // started inside the window
@@ -250,6 +269,7 @@ class MetricsAccumulator {
   std::array<Stance, fw::kNumLegs> stance_{};
   std::array<TouchdownClock, fw::kNumLegs> touchdown_{};
   RunningStat touchdown_lag_ms_;
+  std::array<RunningStat, fw::kNumLegs> touchdown_lag_foot_ms_{};
   std::array<std::uint32_t, kLagBins> lag_hist_{};
   std::array<std::uint32_t, kLagBins> abs_lag_hist_{};  // |lag|, 1 ms bins from 0
   RunningStat slip_cm_, slip_path_cm_;
