@@ -1,9 +1,8 @@
 // quadfx-sim as a user runs it: clear errors with a non-zero exit, complete outputs.
 #include <gtest/gtest.h>
-
-#include <cmath>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <exception>
