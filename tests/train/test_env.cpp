@@ -44,16 +44,21 @@ std::vector<fw::Commands> commands_at_reset(const qt::LocomotionEnvConfig& c) {
   return cmds;
 }
 
+// Every env of `env` under `cmd` on a mu 1.0 `multiply` floor.
+void fix_commands(qt::LocomotionEnv& env, const fw::Commands& cmd) {
+  for (int i = 0; i < env.num_envs(); ++i) {
+    env.set_fixed_commands(i, cmd);
+    env.set_floor(i, sim::CombineMode::Multiply, 1.0f);
+  }
+}
+
 // Every env of `c` (episodes not staggered) on a mu 1.0 `multiply` floor under `cmd`, zero
 // actions for `steps` policy steps from a reset: the logged value `key` over those steps
 // (-1 if the log has no such item).
 double logged_over_fixed_command(qt::LocomotionEnvConfig c, const fw::Commands& cmd, int steps, const char* key) {
   c.stagger_episodes = false;
   qt::LocomotionEnv env(c);
-  for (int i = 0; i < env.num_envs(); ++i) {
-    env.set_fixed_commands(i, cmd);
-    env.set_floor(i, sim::CombineMode::Multiply, 1.0f);
-  }
+  fix_commands(env, cmd);
   Rollout r(env);
   env.reset_all(r.obs.data(), r.cobs.data());
   env.take_log();
@@ -92,10 +97,7 @@ TEST(LocomotionEnv, ZeroResidualIsTheReferenceGaitAndWalks) {
   cmd.vx_mps = 0.5f;
   cmd.freq_hz = 2.0f;
   cmd.gait = fw::Gait::Trot;
-  for (int i = 0; i < 4; ++i) {
-    env.set_fixed_commands(i, cmd);
-    env.set_floor(i, sim::CombineMode::Multiply, 1.0f);
-  }
+  fix_commands(env, cmd);
   Rollout r(env);
   env.reset_all(r.obs.data(), r.cobs.data());
   // The observation is the firmware's: commands sit where observation.hpp puts them, the
@@ -236,10 +238,7 @@ TEST(LocomotionEnv, MetricsAreTheSimulatorsOverTheFirstEpisode) {
   qt::LocomotionEnv env(c);
   fw::Commands cmd;
   cmd.vx_mps = 0.5f;
-  for (int i = 0; i < 2; ++i) {
-    env.set_fixed_commands(i, cmd);
-    env.set_floor(i, sim::CombineMode::Multiply, 1.0f);
-  }
+  fix_commands(env, cmd);
   sim::MetricsConfig m;
   m.skip_s = 1.0;
   env.enable_metrics(m);
@@ -253,6 +252,48 @@ TEST(LocomotionEnv, MetricsAreTheSimulatorsOverTheFirstEpisode) {
     EXPECT_GT(s.stances, 0u) << i;
     EXPECT_EQ(s.falls, 0) << i;
   }
+}
+
+// The touchdown-timing term measures what the simulator's metrics measure: the reference gait
+// (zero residual) lands every foot early at 2 Hz, and the term's mean per touchdown is the
+// metrics' mean lag in units of 10 ms. Both count a touchdown only after a few periods in the
+// air; the metrics also drop a touchdown they cannot pair with the schedule, hence the margin.
+TEST(LocomotionEnv, TouchdownTimingTermIsTheMetricsLag) {
+  qt::LocomotionEnvConfig c = small(2);
+  c.stagger_episodes = false;
+  c.reward.weight.fill(0.0);
+  c.reward.weight[qt::kRewTouchdownTiming] = -1.0;
+  qt::LocomotionEnv env(c);
+  fw::Commands cmd;
+  cmd.vx_mps = 0.5f;
+  cmd.freq_hz = 2.0f;
+  fix_commands(env, cmd);
+  sim::MetricsConfig m;
+  m.skip_s = 0.0;
+  env.enable_metrics(m);
+  Rollout r(env);
+  env.reset_all(r.obs.data(), r.cobs.data());
+  env.take_log();
+  constexpr int kSteps = 200;
+  for (int t = 0; t < kSteps; ++t) env.step(r.act.data(), r.obs.data(), r.cobs.data(), r.rew.data(), r.done.data(), r.to.data());
+  double term = -1.0;
+  for (const auto& kv : env.take_log()) {
+    if (kv.first == "rew_touchdown_timing") term = -kv.second * kSteps * 2;  // summed over steps and envs
+  }
+  double abs_lag_ms = 0.0, touchdowns = 0.0;
+  for (int i = 0; i < 2; ++i) {
+    const sim::Summary s = env.metrics_summary(i);
+    for (size_t f = 0; f < 4; ++f) {
+      abs_lag_ms += static_cast<double>(s.touchdowns_foot[f]) * std::fabs(s.touchdown_lag_foot_mean_ms[f]);
+      touchdowns += static_cast<double>(s.touchdowns_foot[f]);
+      EXPECT_LT(s.touchdown_lag_foot_mean_ms[f], -5.0) << i << " " << f;  // early, every foot
+    }
+  }
+  ASSERT_GT(touchdowns, 50.0);
+  const double term_ms = 10.0 * term / touchdowns, metrics_ms = abs_lag_ms / touchdowns;
+  std::printf("reference gait, trot 2 Hz: touchdown-timing term %.1f ms per touchdown, metrics %.1f ms\n", term_ms,
+              metrics_ms);
+  EXPECT_NEAR(term_ms, metrics_ms, 4.0);
 }
 
 // The planar-velocity reward is against the command as PolicyCore shapes it (what the policy

@@ -145,6 +145,13 @@ TEST(Reward, TouchdownIsTheSumOfTheStepsTouchdowns) {
   EXPECT_DOUBLE_EQ(via_table(r, kRewTouchdown), 0.07);
 }
 
+TEST(Reward, TouchdownTimingIsTheSumOfTheStepsLags) {
+  StepRecord r = still_record();
+  r.touchdown_lag = 3.5;  // touchdowns 20 ms early and 15 ms late, in units of 10 ms
+  EXPECT_DOUBLE_EQ(reward::touchdown_timing(r, {}, robot()), 3.5);
+  EXPECT_DOUBLE_EQ(via_table(r, kRewTouchdownTiming), 3.5);
+}
+
 TEST(Reward, BaseMotionTerms) {
   StepRecord r = still_record();
   r.base_vel_yaw_mps = {0.0f, 0.0f, -0.3f};

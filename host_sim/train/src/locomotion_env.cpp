@@ -21,6 +21,8 @@ namespace quadfx::train {
 namespace {
 
 constexpr int kMinAirSteps = 4;  // control steps out of contact before a new touchdown counts
+constexpr float kTouchdownLagUnitS = 0.01f;  // the touchdown-timing term's unit (reward.hpp)
+constexpr float kTouchdownLagCap = 5.0f;     // and its cap per touchdown, in those units
 
 float sq(float x) { return x * x; }
 
@@ -282,6 +284,10 @@ void LocomotionEnv::measure_period(Instance& e, StepRecord& rec) {
         const fw::FootholdCommand fc{e.cmd.vx_mps, e.cmd.vy_mps, e.cmd.wz_rad_s, stance_time};
         const fw::Vec2f p = fw::commanded_foothold(robot, f, fc);
         rec.touchdown_m += std::hypot(fx - p.x, fy - p.y);
+        // Its time against the schedule's touchdown (phase 0; late below 1/2, early above).
+        const float phi = e.ctrl.core().reference().clock().foot_phase()[static_cast<size_t>(f)];
+        const float lag_s = (phi < 0.5f ? phi : phi - 1.0f) / std::max(e.cmd.freq_hz, 0.1f);
+        rec.touchdown_lag += std::min(std::fabs(lag_s) / kTouchdownLagUnitS, kTouchdownLagCap);
       }
       e.air_steps[f] = 0;
     } else {

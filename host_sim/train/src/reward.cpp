@@ -74,6 +74,10 @@ double touchdown_deviation(const StepRecord& r, const RewardConfig&, const fw::R
   return r.touchdown_m;
 }
 
+double touchdown_timing(const StepRecord& r, const RewardConfig&, const fw::RobotDescription&) {
+  return r.touchdown_lag;
+}
+
 double vertical_velocity(const StepRecord& r, const RewardConfig&, const fw::RobotDescription&) {
   return sq(r.base_vel_yaw_mps[2]);
 }
@@ -139,7 +143,7 @@ const std::array<RewardTermFn, kNumRewardTerms> kRewardTermFns{{
     reward::vertical_velocity,   reward::roll_pitch_rate, reward::foot_slip,       reward::collision,
     reward::joint_limit,         reward::joint_torque,   reward::joint_velocity,  reward::joint_acceleration,
     reward::action_rate,         reward::action_smoothness_2, reward::fall,    reward::heading,
-    reward::swing_height,
+    reward::swing_height,        reward::touchdown_timing,
 }};
 
 StepReward reward_terms(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot) {

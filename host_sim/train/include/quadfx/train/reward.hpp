@@ -43,6 +43,7 @@ enum RewardTerm : int {
   kRewFall,
   kRewHeading,
   kRewSwingHeight,
+  kRewTouchdownTiming,
   kNumRewardTerms
 };
 
@@ -101,6 +102,14 @@ inline constexpr std::array<RewardTermInfo, kNumRewardTerms> kRewardTerms{{
     // whole swing costs only the saturated swing-force kernel: at 4 Hz the policy skips
     // swings. quadfx-train policy --reward-weight swing_height=W sets it.
     {"swing_height", RewardGroup::GaitExecution, 0.0},
+    // Not in Table 3 (weight 0 there): how far each touchdown of the step is from the
+    // schedule's, |t - t_sched| in units of 10 ms, capped at 5 (50 ms), summed over the step's
+    // touchdowns (t_sched where the foot's phase wraps to 0, C_f = 1/2). The stance-airborne
+    // and swing-force terms read the smooth schedule, whose ramp is s / f wide (41 ms at 2 Hz):
+    // a foot that lands 40 ms late or early costs them little, and a trot learned that way
+    // lands its front pair early and its rear pair late. quadfx-train policy --reward-weight
+    // touchdown_timing=W sets it.
+    {"touchdown_timing", RewardGroup::GaitExecution, 0.0},
 }};
 
 inline const char* reward_group_name(RewardGroup g) {

@@ -29,6 +29,7 @@ struct StepRecord {
   int periods = 0;                 // control periods measured (Rates::kDecimation)
   double slip_sq = 0.0;            // |v_xy|^2 of the contact point, over (period, foot in contact)
   double touchdown_m = 0.0;        // |foot - commanded foothold|, over the touchdowns of the step
+  double touchdown_lag = 0.0;      // min(|t - t_sched| / 10 ms, 5), over the touchdowns of the step
   double airborne = 0.0;           // C_f over (period, foot out of contact)
   double swing_height_sq = 0.0;    // (1 - C_f) (z_f - z_target_f)^2, over (period, foot): reward.hpp
   double collisions = 0.0;         // thigh and calf ground contacts, over periods
@@ -66,6 +67,7 @@ double body_pitch(const StepRecord& r, const RewardConfig& c, const fw::RobotDes
 double swing_force(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double stance_velocity(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double stance_airborne(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
+double touchdown_timing(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double touchdown_deviation(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double vertical_velocity(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double roll_pitch_rate(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
