@@ -125,6 +125,10 @@ nlohmann::json summary_json(const RunConfig& c, const RunResult& r) {
   j["heading_drift_deg"] = s.heading_drift_deg;
   j["heading_drift_abs_deg"] = s.heading_drift_abs_deg;
   j["yaw_rate_mean_rad_s"] = s.yaw_rate_mean_rad_s;
+  j["roll_rms_deg"] = s.roll_rms_deg;
+  j["roll_abs_max_deg"] = s.roll_abs_max_deg;
+  j["pitch_rms_deg"] = s.pitch_rms_deg;
+  j["pitch_abs_max_deg"] = s.pitch_abs_max_deg;
   j["nominal_base_height_m"] = r6(r.nominal_height_m);
   j["contact_agreement"] = s.contact_agreement;
   j["touchdown_lag_mean_ms"] = s.touchdowns > 0 ? nlohmann::json(s.touchdown_lag_mean_ms) : nlohmann::json(nullptr);
@@ -247,6 +251,7 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
       "  tracking rms     vx %.3f m/s, vy %.3f m/s, yaw rate %.3f rad/s\n"
       "  foot slip        %.3f +- %.3f cm per stance (%llu stances; path %.3f +- %.3f cm)\n"
       "  CoM height       change %.4f m commanded, base %.4f m mean against %.4f m commanded (error %+.4f; nominal %.3f)\n"
+      "  body attitude    roll %.1f deg rms (at most %.1f), pitch %.1f deg rms (at most %.1f)\n"
       "  contact agree    %.3f\n"
       "  touchdown lag    %s\n"
       "  float inference  %s\n"
@@ -257,7 +262,7 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
       s.slip_cm_mean, s.slip_cm_std, static_cast<unsigned long long>(s.stances),
       s.slip_path_cm_mean, s.slip_path_cm_std, s.com_height_change_m, s.base_height_mean_m,
       s.base_height_commanded_m, s.base_height_error_m, r.nominal_height_m,
-      s.contact_agreement, touchdown, r.float_inference ? "yes" : "no", estimate,
+      s.roll_rms_deg, s.roll_abs_max_deg, s.pitch_rms_deg, s.pitch_abs_max_deg, s.contact_agreement, touchdown, r.float_inference ? "yes" : "no", estimate,
       s.falls, fall_note);
   return buf;
 }

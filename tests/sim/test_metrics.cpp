@@ -421,5 +421,34 @@ TEST(Metrics, TouchdownLagPerFootShowsPairsThatCancel) {
   EXPECT_NEAR(std::fabs(p.pooled.touchdown_lag_worst_foot_ms()), 25.0, kTol);  // FR, and RL in the one run it has
 }
 
+// A trunk that rocks: roll 0.4 rad sin(2 pi 2 t) after the skipped first second (and a large
+// roll inside it, which must not count), pitch a constant 0.05 rad. RMS 0.4 / sqrt 2 =
+// 16.2 deg, at most 22.9 deg; pooled with a still run of the same length the RMS is the root of
+// the mean square, the largest the rocking run's.
+TEST(Metrics, BodyAttitudeShowsARockingTrunk) {
+  MetricsConfig cfg;
+  cfg.skip_s = 1.0;
+  MetricsAccumulator m(cfg);
+  for (int k = 0; k < 1000; ++k) {  // 5 s
+    MetricSample s = standing_sample(k * kDt);
+    s.roll_rad = s.t_s <= 1.0 ? 0.6f : static_cast<float>(0.4 * std::sin(2.0 * 3.141592653589793 * 2.0 * s.t_s));
+    s.pitch_rad = 0.05f;
+    m.add(s);
+  }
+  const Summary rocking = m.summary();
+  constexpr double kDeg = 57.29577951308232;
+  EXPECT_NEAR(rocking.roll_rms_deg, kDeg * 0.4 / std::sqrt(2.0), 0.05);
+  EXPECT_NEAR(rocking.roll_abs_max_deg, kDeg * 0.4, 0.01);
+  EXPECT_NEAR(rocking.pitch_rms_deg, kDeg * 0.05, 1e-4);
+  EXPECT_NEAR(rocking.pitch_abs_max_deg, kDeg * 0.05, 1e-4);
+
+  MetricsAccumulator still_m(cfg);
+  for (int k = 0; k < 1000; ++k) still_m.add(standing_sample(k * kDt));
+  const Summary runs[] = {rocking, still_m.summary()};
+  const PooledSummary p = pool_summaries(runs, 2);
+  EXPECT_NEAR(p.pooled.roll_rms_deg, rocking.roll_rms_deg / std::sqrt(2.0), 0.05);
+  EXPECT_DOUBLE_EQ(p.pooled.roll_abs_max_deg, rocking.roll_abs_max_deg);
+}
+
 }  // namespace
 }  // namespace quadfx::sim

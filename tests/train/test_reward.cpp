@@ -89,6 +89,14 @@ TEST(Reward, BodyPitchAgainstTheCommandedPitch) {
   EXPECT_NEAR(via_table(r, kRewPitch), 0.09, 1e-7);
 }
 
+TEST(Reward, BodyRollIsTheSquaredRollAngle) {
+  StepRecord r = still_record();
+  r.roll_rad = -0.3f;
+  r.pitch_rad = 0.2f;  // the pitch plays no part
+  EXPECT_NEAR(reward::body_roll(r, {}, robot()), 0.09, 1e-7);
+  EXPECT_NEAR(via_table(r, kRewRoll), 0.09, 1e-7);
+}
+
 TEST(Reward, SwingForceCountsLoadedSwingFeetOnly) {
   StepRecord r = still_record();
   r.desired_contact = {0.0f, 1.0f, 0.25f, 0.0f};

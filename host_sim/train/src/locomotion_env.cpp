@@ -384,6 +384,7 @@ void LocomotionEnv::step_instance(Instance& e, const float* action, float* obs, 
   rec.base_omega_body_rad_s = gt.base_omega_body_rad_s;
   rec.base_height_m = gt.base_pos_world_m[2];
   rec.pitch_rad = gt.rpy_rad[1];
+  rec.roll_rad = gt.rpy_rad[0];
   for (std::size_t f = 0; f < static_cast<std::size_t>(fw::kNumLegs); ++f) {
     rec.foot_normal_force_n[f] = gt.feet[f].normal_force_n;
     rec.foot_friction_force_n[f] = gt.feet[f].friction_force_world_n;

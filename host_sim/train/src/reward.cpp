@@ -42,6 +42,8 @@ double body_pitch(const StepRecord& r, const RewardConfig&, const fw::RobotDescr
   return sq(r.pitch_rad - r.commands.pitch_rad);
 }
 
+double body_roll(const StepRecord& r, const RewardConfig&, const fw::RobotDescription&) { return sq(r.roll_rad); }
+
 double swing_force(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription&) {
   double sum = 0.0;
   for (int f = 0; f < fw::kNumLegs; ++f) {
@@ -143,7 +145,7 @@ const std::array<RewardTermFn, kNumRewardTerms> kRewardTermFns{{
     reward::vertical_velocity,   reward::roll_pitch_rate, reward::foot_slip,       reward::collision,
     reward::joint_limit,         reward::joint_torque,   reward::joint_velocity,  reward::joint_acceleration,
     reward::action_rate,         reward::action_smoothness_2, reward::fall,    reward::heading,
-    reward::swing_height,        reward::touchdown_timing,
+    reward::swing_height,        reward::touchdown_timing, reward::body_roll,
 }};
 
 StepReward reward_terms(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot) {

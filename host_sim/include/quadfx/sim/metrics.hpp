@@ -188,6 +188,12 @@ struct Summary {
   double heading_drift_deg = 0.0;        // unwrapped yaw change minus the commanded one (signed)
   double heading_drift_abs_deg = 0.0;    // |heading_drift_deg| (pooled: mean over runs)
   double yaw_rate_mean_rad_s = 0.0;      // the base's yaw change over the window / its length
+  // The body's attitude over the window: a gait that rocks the trunk shows here, not in the
+  // tracking figures (pooled: RMS over the runs' time, the worst run's largest).
+  double roll_rms_deg = 0.0;
+  double roll_abs_max_deg = 0.0;
+  double pitch_rms_deg = 0.0;
+  double pitch_abs_max_deg = 0.0;
   double contact_agreement = 0.0;
   double touchdown_lag_mean_ms = 0.0;  // measured touchdown after the schedule's (negative: early)
   double touchdown_lag_p95_ms = 0.0;
@@ -232,7 +238,8 @@ class MetricsAccumulator {
  private:
   struct Window {
     double seconds = 0.0;
-    RunningStat vx, vx_err2, vy_err2, wz_err2, com_offset, height, friction;
+    RunningStat vx, vx_err2, vy_err2, wz_err2, com_offset, height, friction, roll2, pitch2;
+    double roll_abs_max = 0.0, pitch_abs_max = 0.0;  // rad
     double friction_last = 0.0;
     PathTracker path;
     std::uint64_t agree = 0, pairs = 0;

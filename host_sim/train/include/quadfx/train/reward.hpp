@@ -44,6 +44,7 @@ enum RewardTerm : int {
   kRewHeading,
   kRewSwingHeight,
   kRewTouchdownTiming,
+  kRewRoll,
   kNumRewardTerms
 };
 
@@ -110,6 +111,11 @@ inline constexpr std::array<RewardTermInfo, kNumRewardTerms> kRewardTerms{{
     // lands its front pair early and its rear pair late. quadfx-train policy --reward-weight
     // touchdown_timing=W sets it.
     {"touchdown_timing", RewardGroup::GaitExecution, 0.0},
+    // Not in Table 3 (weight 0 there): roll^2, the body's roll angle. Table 3 holds the pitch
+    // to its command but the roll only through the roll/pitch rate at -2e-5, which costs
+    // nothing: a trot trained on it rolls +-0.3 - 0.45 rad every cycle (trot 1.0 m/s 2 Hz,
+    // mu 1.0). quadfx-train policy --reward-weight body_roll=W sets it.
+    {"body_roll", RewardGroup::Tracking, 0.0},
 }};
 
 inline const char* reward_group_name(RewardGroup g) {

@@ -44,6 +44,7 @@ struct StepRecord {
   Vec3f base_omega_body_rad_s{};   // body frame (roll, pitch, yaw rates)
   float base_height_m = 0.0f;
   float pitch_rad = 0.0f;
+  float roll_rad = 0.0f;
   fw::LegVec foot_normal_force_n{};
   std::array<Vec3f, fw::kNumLegs> foot_friction_force_n{};
   std::array<Vec3f, fw::kNumLegs> foot_contact_vel_mps{};
@@ -68,6 +69,7 @@ double swing_force(const StepRecord& r, const RewardConfig& c, const fw::RobotDe
 double stance_velocity(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double stance_airborne(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double touchdown_timing(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
+double body_roll(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double touchdown_deviation(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double vertical_velocity(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
 double roll_pitch_rate(const StepRecord& r, const RewardConfig& c, const fw::RobotDescription& robot);
