@@ -82,10 +82,8 @@ void MetricsAccumulator::add_window(Window& w, const MetricSample& s, const Metr
   w.height.add(s.base_height_m);
   w.friction.add(s.friction_estimate);
   w.friction_last = s.friction_estimate;
-  w.roll2.add(static_cast<double>(s.roll_rad) * s.roll_rad);
-  w.pitch2.add(static_cast<double>(s.pitch_rad) * s.pitch_rad);
-  w.roll_abs_max = std::max(w.roll_abs_max, std::fabs(static_cast<double>(s.roll_rad)));
-  w.pitch_abs_max = std::max(w.pitch_abs_max, std::fabs(static_cast<double>(s.pitch_rad)));
+  w.roll.add(s.roll_rad);
+  w.pitch.add(s.pitch_rad);
   w.path.add(s.yaw_rad, s.vel_world_xy_mps[0] * s.dt_s, s.vel_world_xy_mps[1] * s.dt_s, s.vx_cmd_mps,
              s.vy_cmd_mps, s.wz_cmd_rad_s, s.dt_s);
   for (std::size_t i = 0; i < static_cast<std::size_t>(fw::kNumLegs); ++i) {
@@ -196,11 +194,10 @@ Summary MetricsAccumulator::summary() const noexcept {
   out.heading_drift_deg = w.path.heading_drift_deg();
   out.heading_drift_abs_deg = std::fabs(out.heading_drift_deg);
   out.yaw_rate_mean_rad_s = w.seconds > 0.0 ? w.path.yaw_change_rad() / w.seconds : 0.0;
-  constexpr double kDeg = 57.29577951308232;
-  out.roll_rms_deg = kDeg * std::sqrt(w.roll2.mean());
-  out.roll_abs_max_deg = kDeg * w.roll_abs_max;
-  out.pitch_rms_deg = kDeg * std::sqrt(w.pitch2.mean());
-  out.pitch_abs_max_deg = kDeg * w.pitch_abs_max;
+  out.roll_rms_deg = w.roll.rms_deg();
+  out.roll_abs_max_deg = w.roll.abs_max_deg();
+  out.pitch_rms_deg = w.pitch.rms_deg();
+  out.pitch_abs_max_deg = w.pitch.abs_max_deg();
   out.contact_agreement = w.pairs ? static_cast<double>(w.agree) / static_cast<double>(w.pairs) : 0.0;
   out.touchdowns = touchdown_lag_ms_.count();
   out.touchdown_lag_mean_ms = touchdown_lag_ms_.mean();

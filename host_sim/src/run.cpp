@@ -262,7 +262,8 @@ std::string format_summary_table(const RunConfig& c, const RunResult& r) {
       s.slip_cm_mean, s.slip_cm_std, static_cast<unsigned long long>(s.stances),
       s.slip_path_cm_mean, s.slip_path_cm_std, s.com_height_change_m, s.base_height_mean_m,
       s.base_height_commanded_m, s.base_height_error_m, r.nominal_height_m,
-      s.roll_rms_deg, s.roll_abs_max_deg, s.pitch_rms_deg, s.pitch_abs_max_deg, s.contact_agreement, touchdown, r.float_inference ? "yes" : "no", estimate,
+      s.roll_rms_deg, s.roll_abs_max_deg, s.pitch_rms_deg, s.pitch_abs_max_deg,
+      s.contact_agreement, touchdown, r.float_inference ? "yes" : "no", estimate,
       s.falls, fall_note);
   return buf;
 }

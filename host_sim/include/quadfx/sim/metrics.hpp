@@ -97,6 +97,8 @@ struct MetricSample {
 MetricSample make_sample(const GroundTruth& truth, const fw::Commands& commands,
                          const fw::Telemetry& telemetry, double dt_s) noexcept;
 
+inline constexpr double kDegPerRad = 57.29577951308232;
+
 /// Running mean and standard deviation (Welford), population std.
 class RunningStat {
  public:
@@ -137,7 +139,7 @@ class PathTracker {
   void add(double yaw_rad, double dx_m, double dy_m, double vx_cmd_mps, double vy_cmd_mps, double wz_cmd_rad_s,
            double dt_s) noexcept;
   /// Unwrapped yaw change minus the commanded one, deg (signed).
-  double heading_drift_deg() const noexcept { return 57.29577951308232 * (yaw_unwrapped_ - yaw_cmd_turn_); }
+  double heading_drift_deg() const noexcept { return kDegPerRad * (yaw_unwrapped_ - yaw_cmd_turn_); }
   /// Unwrapped yaw change over this tracker's own samples, rad (from where continue_frame() took over).
   double yaw_change_rad() const noexcept { return yaw_unwrapped_ - yaw_unwrapped_begin_; }
   double progress_m() const noexcept { return progress_; }
@@ -236,10 +238,21 @@ class MetricsAccumulator {
   const MetricsConfig& config() const noexcept { return cfg_; }
 
  private:
+  /// An angle's mean square and largest magnitude over a window.
+  struct AngleStat {
+    RunningStat sq;
+    double abs_max_rad = 0.0;
+    void add(float rad) noexcept {
+      sq.add(static_cast<double>(rad) * rad);
+      abs_max_rad = std::max(abs_max_rad, std::fabs(static_cast<double>(rad)));
+    }
+    double rms_deg() const noexcept { return kDegPerRad * std::sqrt(sq.mean()); }
+    double abs_max_deg() const noexcept { return kDegPerRad * abs_max_rad; }
+  };
   struct Window {
     double seconds = 0.0;
-    RunningStat vx, vx_err2, vy_err2, wz_err2, com_offset, height, friction, roll2, pitch2;
-    double roll_abs_max = 0.0, pitch_abs_max = 0.0;  // rad
+    RunningStat vx, vx_err2, vy_err2, wz_err2, com_offset, height, friction;
+    AngleStat roll, pitch;
     double friction_last = 0.0;
     PathTracker path;
     std::uint64_t agree = 0, pairs = 0;
